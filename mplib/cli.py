@@ -15,6 +15,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from mplib.errors import MplibError
@@ -27,7 +28,8 @@ app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
     help="Motion-primitive planning for agile ground vehicles (Gray et al., ACC 2012).",
 )
-out = Console()
+# Piped output gets a wide page instead of rich's 80-column default, so tables stay whole.
+out = Console(width=None if sys.stdout.isatty() else 160)
 err = Console(stderr=True)
 
 
@@ -48,15 +50,21 @@ def _guard(fn):
     return wrapper
 
 
+def _num(x: float, digits: int = 3) -> str:
+    """Fixed-point text without a '-0.000' for round-off values."""
+    return f"{x if abs(x) >= 0.5 * 10**-digits else 0.0:.{digits}f}"
+
+
 def _deg(x: float) -> str:
-    return f"{math.degrees(x):.2f}"
+    return _num(math.degrees(x), 2)
 
 
 def _progress():
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    return Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                    TimeElapsedColumn(), console=err, transient=True)
+    return Progress(TextColumn("{task.description}"), BarColumn(),
+                    TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
+                    console=err, transient=True)
 
 
 @app.command()
@@ -70,7 +78,6 @@ def trims(
     """Solve the trim equilibria of a trims config (Table I) and write a library."""
     from mplib.pipeline import build_trims
     from mplib.primitives.paper import TABLE_I
-
     from mplib.primitives.trims import load_trims_config
 
     loaded = load_trims_config(config)
@@ -91,15 +98,16 @@ def trims(
         }
         print(json.dumps(payload, indent=2))
         return
-    table = Table(title=f"Trims of {build.loaded.vehicle.params.name} at μ = {build.loaded.config.mu}")
+    vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
+    table = Table(title=f"Trims of {vehicle} at μ = {mu}")
     for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
                 "β [deg]", "α_f [deg]", "α_r [deg]", "util", "residual", "max Re λ [1/s]", "stable",
                 "ms"):
-        table.add_column(col, justify="right" if col not in ("trim", "paper") else "left")
+        table.add_column(escape(col), justify="right" if col not in ("trim", "paper") else "left")
     for r in results:
         table.add_row(
-            r.name, r.paper_id or "-", f"{r.body_state[0]:.3f}", f"{r.body_state[1]:.3f}",
-            f"{r.body_state[2]:.3f}", f"{r.input[0]:.4f}", f"{r.input[1]:.4f}",
+            r.name, r.paper_id or "-", *[_num(v) for v in r.body_state],
+            *[_num(v, 4) for v in r.input],
             _deg(r.sideslip_rad), _deg(r.front_slip_angle_rad), _deg(r.rear_slip_angle_rad),
             f"{max(r.utilisation):.2f}", f"{r.residual:.1e}", f"{max(r.eigenvalues.real):+.3f}",
             "[green]yes[/]" if r.stable else "[red]no[/]", f"{1e3 * r.wall_time:.1f}",
@@ -114,8 +122,9 @@ def trims(
             continue
         ours = [*r.body_state, *r.input]
         paper = [*ref[1], *ref[2]]
-        cmp.add_row(f"{r.name} ({r.paper_id})",
-                    *[f"{o:.3f} / {p:.3f} ({o - p:+.3f})" for o, p in zip(ours, paper, strict=True)])
+        cells = [f"{_num(o, d)} / {_num(p, d)} ({o - p:+.{d}f})"
+                 for o, p, d in zip(ours, paper, (3, 3, 3, 3, 4), strict=True)]
+        cmp.add_row(f"{r.name} ({r.paper_id})", *cells)
     out.print(cmp)
     out.print("Differences come from the model, not from tuning: see docs/trims.md. "
               "Quantities a spec fixes agree by construction.")
@@ -164,17 +173,17 @@ def inspect(
     t = Table(title="trims")
     for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
                 "residual", "stable"):
-        t.add_column(col)
+        t.add_column(escape(col))
     for name, tr in lib.trims.items():
-        t.add_row(name, tr.paper_id or "-", *[f"{v:.4f}" for v in tr.body_state],
-                  *[f"{v:.4f}" for v in tr.input], f"{tr.residual:.1e}",
+        t.add_row(name, tr.paper_id or "-", *[_num(v, 4) for v in tr.body_state],
+                  *[_num(v, 4) for v in tr.input], f"{tr.residual:.1e}",
                   "yes" if tr.stable else "no")
     out.print(t)
     if lib.maneuvers:
         m = Table(title="maneuvers")
         for col in ("maneuver", "paper", "from", "to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
                     "α_max [deg]", "landing err", "status"):
-            m.add_column(col)
+            m.add_column(escape(col))
         for name, mr in lib.maneuvers.items():
             m.add_row(name, mr.paper_id or "-", mr.from_trim, mr.to_trim, f"{mr.duration:.2f}",
                       *[f"{v:.2f}" for v in mr.displacement], _deg(mr.alpha_max),

@@ -76,7 +76,7 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
     if origin in (list, tuple):
         if not isinstance(value, list | tuple):
             raise ConfigError(f"{where}: expected {_describe(tp)}, found {value!r}")
-        (item_tp, *rest) = get_args(tp) or (Any,)
+        (item_tp, *_rest) = get_args(tp) or (Any,)
         items = [_convert(v, item_tp, f"{where}[{i}]") for i, v in enumerate(value)]
         return tuple(items) if origin is tuple else items
     if origin is dict:

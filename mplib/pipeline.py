@@ -21,8 +21,6 @@ from mplib.primitives.trims import (
 )
 from mplib.vehicle.model import VehicleModel
 
-TRIM_UNITS = "body_state: [vx m/s, vy m/s, yaw_rate rad/s]; input: [front_steer rad, rear_slip_ratio -]"
-
 
 def trim_record(result: TrimResult) -> TrimRecord:
     """The library record of a solved trim."""
@@ -34,7 +32,6 @@ def trim_record(result: TrimResult) -> TrimRecord:
         stable=bool(result.stable),
         residual=float(result.residual),
         paper_id=result.paper_id,
-        units=TRIM_UNITS,
         extra={
             "sideslip_rad": float(result.sideslip_rad),
             "front_slip_angle_rad": float(result.front_slip_angle_rad),

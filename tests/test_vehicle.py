@@ -1,5 +1,6 @@
 """The four-wheel model and the tire: physics properties, symmetry, regularisation."""
 
+import itertools
 import math
 
 import casadi as ca
@@ -60,7 +61,7 @@ def test_combined_slip_reduces_lateral_force(paper_vehicle):
     """Adding driving slip at a fixed slip angle lowers Fy (shared friction)."""
     t = _tire_fn(paper_vehicle.params, 0.55)
     fy = [float(t(math.radians(8), k, 5000.0)[1]) for k in (0.0, 0.05, 0.1, 0.2)]
-    assert all(a > b for a, b in zip(fy, fy[1:], strict=False))
+    assert all(a > b for a, b in itertools.pairwise(fy))
 
 
 def test_pure_slip_cases_are_exact(paper_vehicle):

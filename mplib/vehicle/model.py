@@ -266,7 +266,7 @@ class VehicleModel:
     def spin_state(self, xi: np.ndarray, rear_slip_ratio: float) -> np.ndarray:
         """Extend a 6-state ξ with rear wheel speeds that realise ``rear_slip_ratio`` [-]."""
         p = self.params
-        vx, vy, r = xi[3], xi[4], xi[5]
+        vx, _vy, r = xi[3], xi[4], xi[5]
         c, eps = p.half_track_m, p.speed_eps_mps
         v_rear = np.array([vx - c * r, vx + c * r])
         omega = (v_rear + rear_slip_ratio * np.sqrt(v_rear**2 + eps**2)) / p.wheel_radius_m

@@ -1,0 +1,31 @@
+"""The versioned HDF5 library file: trims, maneuvers and planning data of one vehicle.
+
+Imports numpy and h5py only, so the light runtime can load libraries quickly. The format is
+documented in ``docs/library-format.md``.
+"""
+
+from mplib.library.reader import Library, ManeuverRecord, TrimRecord, read_library
+from mplib.library.schema import SCHEMA_VERSION, config_hash
+from mplib.library.writer import (
+    atomic_update,
+    atomic_write,
+    write_group_dict,
+    write_maneuver,
+    write_root,
+    write_trim,
+)
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "Library",
+    "ManeuverRecord",
+    "TrimRecord",
+    "atomic_update",
+    "atomic_write",
+    "config_hash",
+    "read_library",
+    "write_group_dict",
+    "write_maneuver",
+    "write_root",
+    "write_trim",
+]

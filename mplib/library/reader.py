@@ -1,0 +1,480 @@
+"""Load and validate a library file (numpy and h5py only: this is the light runtime's loader)."""
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from mplib.errors import LibraryError
+from mplib.library import schema
+
+
+@dataclass(frozen=True, eq=False)
+class TrimRecord:
+    """A trim: a steady-state operating point of the body dynamics, stored in ``/trims/<name>``.
+
+    Attributes
+    ----------
+    name : str
+        Trim name (the HDF5 group name), e.g. ``"q4"``.
+    body_state : numpy.ndarray, shape (3,), float64
+        ``[ẋ, ẏ, ψ̇]``: body-frame longitudinal and lateral velocity [m/s, m/s], yaw rate [rad/s].
+    input : numpy.ndarray, shape (2,), float64
+        ``[δ_f, σ_r]``: front steering angle [rad], rear longitudinal slip ratio [-].
+    eigenvalues : numpy.ndarray, shape (3,), complex128
+        Eigenvalues of the body-dynamics Jacobian at the trim [1/s].
+    stable : bool
+        Whether the trim is asymptotically stable (decided by the trim stage).
+    residual : float
+        Euclidean norm of the body-dynamics right-hand side at the trim [mixed: m/s², rad/s²].
+    paper_id : str
+        Identifier of the matching trim in the reference paper (e.g. ``"q4"``), ``""`` if none.
+    units : str
+        Human-readable units of the datasets.
+    extra : dict
+        Optional further content: numpy arrays are datasets, other values attributes
+        (e.g. ``sideslip_rad``, ``front_slip_angle_rad``, ``rear_slip_angle_rad`` [rad]).
+
+    Records are compared field by field (``==`` is identity); arrays read from a file are
+    read-only.
+    """
+
+    name: str
+    body_state: np.ndarray
+    input: np.ndarray
+    eigenvalues: np.ndarray
+    stable: bool
+    residual: float
+    paper_id: str = ""
+    units: str = schema.DEFAULT_TRIM_UNITS
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class ManeuverRecord:
+    """A maneuver: a finite-time transition between two trims, stored in ``/maneuvers/<name>``.
+
+    Attributes
+    ----------
+    name : str
+        Maneuver name (the HDF5 group name).
+    t : numpy.ndarray, shape (N,), float64
+        Sample times from the start of the maneuver [s].
+    state : numpy.ndarray, shape (N, 6), float64
+        ``[X, Y, ψ, ẋ, ẏ, ψ̇]`` per sample: world position [m, m], heading [rad],
+        body-frame velocities [m/s, m/s], yaw rate [rad/s].
+    input : numpy.ndarray, shape (N, 2), float64
+        ``[δ_f, σ_r]`` per sample: front steering angle [rad], rear slip ratio [-].
+    displacement : numpy.ndarray, shape (3,), float64
+        ``[ΔX, ΔY, Δψ]``: pose change from the first to the last sample [m, m, rad].
+    feedback_gain : numpy.ndarray, shape (N, 2, 6), float64
+        Time-varying gain ``K(t)`` mapping the full-state error to an input correction.
+    from_trim, to_trim : str
+        Names of the start and end trims (keys of :attr:`Library.trims`).
+    duration : float
+        Maneuver duration [s].
+    alpha_max : float
+        Tyre slip-angle bound the maneuver was solved with [rad].
+    paper_id : str
+        Identifier of the matching maneuver in the reference paper, ``""`` if none.
+    landing_error : float
+        Distance of the final body state from the target trim (solver-defined norm).
+    status : str
+        Solver status text, e.g. ``"Solve_Succeeded"``.
+    iterations : int
+        Number of solver iterations.
+    extra : dict
+        Optional further content: numpy arrays are datasets, other values attributes.
+    """
+
+    name: str
+    t: np.ndarray
+    state: np.ndarray
+    input: np.ndarray
+    displacement: np.ndarray
+    feedback_gain: np.ndarray
+    from_trim: str
+    to_trim: str
+    duration: float
+    alpha_max: float
+    paper_id: str
+    landing_error: float
+    status: str
+    iterations: int
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class Library:
+    """The content of a library file, as returned by :func:`read_library`.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        File the library was read from.
+    schema_version, mplib_version : str
+        Semantic versions of the file layout and of the mplib that wrote it.
+    created_utc : str
+        ISO-8601 creation time in UTC.
+    mu : float
+        Road friction coefficient the library was built for [-].
+    vehicle_hash, config_hash : str
+        Hex SHA-256 identifying the vehicle parameters and all resolved config texts.
+    configs : dict[str, str]
+        Config kind (e.g. ``"vehicle"``, ``"trims"``) -> resolved YAML text.
+    vehicle : dict
+        Vehicle parameters: str, int, float, bool or list of float.
+    trims : dict[str, TrimRecord]
+    maneuvers : dict[str, ManeuverRecord]
+    clothoid : dict or None
+        ``{"attrs": {...}, "datasets": {...}}`` of ``/clothoid``, ``None`` if absent.
+    value_functions : dict[str, dict]
+        Scenario -> ``{"attrs": {...}, "datasets": {...}}`` of ``/value_functions/<scenario>``.
+    """
+
+    path: Path
+    schema_version: str
+    mplib_version: str
+    created_utc: str
+    mu: float
+    vehicle_hash: str
+    config_hash: str
+    configs: dict[str, str]
+    vehicle: dict[str, Any]
+    trims: dict[str, TrimRecord]
+    maneuvers: dict[str, ManeuverRecord]
+    clothoid: dict[str, dict[str, Any]] | None
+    value_functions: dict[str, dict[str, dict[str, Any]]]
+
+    def summary(self) -> dict[str, Any]:
+        """Everything but the large arrays, as a ``json.dumps``-able dict.
+
+        Arrays of trims become lists of floats, complex eigenvalues ``[re, im]`` pairs,
+        non-finite floats ``None``; maneuver time series and generic datasets are
+        described by ``{"shape": [...], "dtype": "..."}``.
+        """
+        return _jsonable(
+            {
+                "path": str(self.path),
+                schema.ATTR_SCHEMA_VERSION: self.schema_version,
+                schema.ATTR_MPLIB_VERSION: self.mplib_version,
+                schema.ATTR_CREATED_UTC: self.created_utc,
+                schema.ATTR_MU: self.mu,
+                schema.ATTR_VEHICLE_HASH: self.vehicle_hash,
+                schema.ATTR_CONFIG_HASH: self.config_hash,
+                "configs": self.configs,
+                schema.GROUP_VEHICLE: self.vehicle,
+                schema.GROUP_TRIMS: {name: _trim_summary(r) for name, r in self.trims.items()},
+                schema.GROUP_MANEUVERS: {
+                    name: _maneuver_summary(r) for name, r in self.maneuvers.items()
+                },
+                schema.GROUP_CLOTHOID: None if self.clothoid is None else _described(self.clothoid),
+                schema.GROUP_VALUE_FUNCTIONS: {
+                    name: _described(group) for name, group in self.value_functions.items()
+                },
+            }
+        )
+
+
+def read_library(path: str | os.PathLike[str]) -> Library:
+    """Read and validate the library file at ``path``.
+
+    Raises
+    ------
+    LibraryError
+        If the file is missing, unreadable, not HDF5, corrupted, of an unsupported schema
+        MAJOR version, or lacks a required attribute/dataset (or has one of the wrong shape).
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise LibraryError(
+            f"{file}: expected a library file, found a folder"
+            if file.is_dir()
+            else f"{file}: library file not found"
+        )
+    try:
+        if not h5py.is_hdf5(file):
+            raise LibraryError(f"{file}: not an HDF5 file (expected an mplib library)")
+        with h5py.File(file, "r") as h5:
+            return _read(file, h5)
+    except PermissionError:
+        raise LibraryError(f"{file}: cannot read the library file (permission denied)") from None
+    except (OSError, RuntimeError, KeyError) as exc:
+        message = " ".join(str(exc).split())
+        raise LibraryError(f"{file}: corrupted or truncated HDF5 file ({message})") from exc
+
+
+def _read(file: Path, h5: h5py.File) -> Library:
+    """Validate the open file ``h5`` and build the :class:`Library`."""
+    if schema.ATTR_SCHEMA_VERSION not in h5.attrs:
+        raise LibraryError(f"{file}: missing root attribute schema_version (not an mplib library?)")
+    version = _attr(file, h5, schema.ATTR_SCHEMA_VERSION, str)
+    schema.check_schema_version(str(file), version)
+    root = {key: _attr(file, h5, key, kind) for key, kind in schema.ROOT_ATTRS.items()}
+    configs = {
+        key.removesuffix(schema.YAML_SUFFIX): _attr(file, h5, key, str)
+        for key in h5.attrs
+        if key.endswith(schema.YAML_SUFFIX) and key != schema.YAML_SUFFIX
+    }
+    vehicle = _group(file, h5, schema.GROUP_VEHICLE, required=True)
+    trims = {
+        name: _read_trim(file, group)
+        for name, group in _subgroups(file, _group(file, h5, schema.GROUP_TRIMS, required=True))
+    }
+    maneuvers = {
+        name: _read_maneuver(file, group, trims)
+        for name, group in _subgroups(file, _group(file, h5, schema.GROUP_MANEUVERS))
+    }
+    clothoid = _group(file, h5, schema.GROUP_CLOTHOID)
+    value_functions = {
+        name: _read_group_dict(group)
+        for name, group in _subgroups(file, _group(file, h5, schema.GROUP_VALUE_FUNCTIONS))
+    }
+    return Library(
+        path=file,
+        schema_version=root[schema.ATTR_SCHEMA_VERSION],
+        mplib_version=root[schema.ATTR_MPLIB_VERSION],
+        created_utc=root[schema.ATTR_CREATED_UTC],
+        mu=root[schema.ATTR_MU],
+        vehicle_hash=root[schema.ATTR_VEHICLE_HASH],
+        config_hash=root[schema.ATTR_CONFIG_HASH],
+        configs=configs,
+        vehicle={key: _to_python(value) for key, value in vehicle.attrs.items()},
+        trims=trims,
+        maneuvers=maneuvers,
+        clothoid=None if clothoid is None else _read_group_dict(clothoid),
+        value_functions=value_functions,
+    )
+
+
+def _read_trim(file: Path, group: h5py.Group) -> TrimRecord:
+    """Build a :class:`TrimRecord` from ``/trims/<name>``."""
+    arrays = {
+        key: _dataset(file, group, key, shape, dtype, None)
+        for key, (shape, dtype) in schema.TRIM_DATASETS.items()
+    }
+    attrs = {key: _attr(file, group, key, kind) for key, kind in schema.TRIM_ATTRS.items()}
+    return TrimRecord(
+        name=_basename(group),
+        body_state=arrays[schema.TRIM_BODY_STATE],
+        input=arrays[schema.TRIM_INPUT],
+        eigenvalues=arrays[schema.TRIM_EIGENVALUES],
+        stable=attrs[schema.TRIM_STABLE],
+        residual=attrs[schema.TRIM_RESIDUAL],
+        paper_id=attrs[schema.TRIM_PAPER_ID],
+        units=attrs[schema.TRIM_UNITS],
+        extra=_extra(file, group, schema.TRIM_DATASETS.keys() | schema.TRIM_ATTRS.keys()),
+    )
+
+
+def _read_maneuver(file: Path, group: h5py.Group, trims: dict[str, TrimRecord]) -> ManeuverRecord:
+    """Build a :class:`ManeuverRecord` from ``/maneuvers/<name>``; its trims must exist."""
+    t = group.get(schema.MAN_T)
+    n = t.shape[0] if isinstance(t, h5py.Dataset) and t.ndim == 1 else None
+    arrays = {
+        key: _dataset(file, group, key, shape, dtype, n)
+        for key, (shape, dtype) in schema.MANEUVER_DATASETS.items()
+    }
+    attrs = {key: _attr(file, group, key, kind) for key, kind in schema.MANEUVER_ATTRS.items()}
+    for key in (schema.MAN_FROM, schema.MAN_TO):
+        if attrs[key] not in trims:
+            raise LibraryError(
+                f"{file}: attribute {key!r} of {group.name} names trim {attrs[key]!r}, "
+                f"expected one of /{schema.GROUP_TRIMS}: {sorted(trims)}"
+            )
+    return ManeuverRecord(
+        name=_basename(group),
+        t=arrays[schema.MAN_T],
+        state=arrays[schema.MAN_STATE],
+        input=arrays[schema.MAN_INPUT],
+        displacement=arrays[schema.MAN_DISPLACEMENT],
+        feedback_gain=arrays[schema.MAN_FEEDBACK_GAIN],
+        from_trim=attrs[schema.MAN_FROM],
+        to_trim=attrs[schema.MAN_TO],
+        duration=attrs[schema.MAN_DURATION],
+        alpha_max=attrs[schema.MAN_ALPHA_MAX],
+        paper_id=attrs[schema.MAN_PAPER_ID],
+        landing_error=attrs[schema.MAN_LANDING_ERROR],
+        status=attrs[schema.MAN_STATUS],
+        iterations=attrs[schema.MAN_ITERATIONS],
+        extra=_extra(file, group, schema.MANEUVER_DATASETS.keys() | schema.MANEUVER_ATTRS.keys()),
+    )
+
+
+def _group(file: Path, parent: h5py.Group, key: str, required: bool = False) -> h5py.Group | None:
+    """Return ``parent[key]`` if it is a group, ``None`` if absent and optional."""
+    if key not in parent:
+        if required:
+            raise LibraryError(f"{file}: missing group /{key}")
+        return None
+    group = parent[key]
+    if not isinstance(group, h5py.Group):
+        raise LibraryError(f"{file}: {group.name} must be a group, found a dataset")
+    return group
+
+
+def _subgroups(file: Path, parent: h5py.Group | None) -> list[tuple[str, h5py.Group]]:
+    """The ``(name, group)`` children of ``parent`` (all must be groups), in stored order."""
+    if parent is None:
+        return []
+    children = list(parent.items())
+    for _, child in children:
+        if not isinstance(child, h5py.Group):
+            raise LibraryError(f"{file}: {child.name} must be a group, found a dataset")
+    return children
+
+
+def _dataset(
+    file: Path,
+    group: h5py.Group,
+    key: str,
+    shape: tuple[int | str, ...],
+    dtype: type,
+    n: int | None,
+) -> np.ndarray:
+    """Read the required dataset ``group[key]`` as a read-only array of checked shape."""
+    obj = group.get(key)
+    if not isinstance(obj, h5py.Dataset):
+        what = "missing" if obj is None else "expected a dataset, found a group:"
+        raise LibraryError(f"{file}: {what} dataset {group.name}/{key}")
+    array = schema.conform_array(f"{file}: {obj.name}", obj[()], shape, dtype, n)
+    array.flags.writeable = False
+    return array
+
+
+def _attr(file: Path, obj: h5py.HLObject, key: str, kind: type) -> Any:
+    """Read the required attribute ``key`` of ``obj`` as the Python type ``kind``."""
+    if key not in obj.attrs:
+        raise LibraryError(f"{file}: missing attribute {key!r} of {obj.name}")
+    where = f"{file}: attribute {key!r} of {obj.name}"
+    return schema.conform_scalar(where, _to_python(obj.attrs[key]), kind)
+
+
+def _extra(file: Path, group: h5py.Group, known: set[str]) -> dict[str, Any]:
+    """Attributes (as Python values) and datasets (as arrays) of ``group`` not in ``known``."""
+    extra = {key: _to_python(value) for key, value in group.attrs.items() if key not in known}
+    for key, obj in group.items():
+        if key in known or not isinstance(obj, h5py.Dataset):
+            continue
+        if key in extra:
+            raise LibraryError(
+                f"{file}: {group.name} has both an attribute and a dataset named {key!r}"
+            )
+        extra[key] = _read_array(obj)
+    return extra
+
+
+def _read_group_dict(group: h5py.Group) -> dict[str, dict[str, Any]]:
+    """``{"attrs": ..., "datasets": ...}`` of ``group``; nested datasets keyed ``"sub/name"``."""
+    datasets: dict[str, np.ndarray] = {}
+
+    def collect(node: h5py.Group, prefix: str) -> None:
+        for key, obj in node.items():
+            if isinstance(obj, h5py.Dataset):
+                datasets[prefix + key] = _read_array(obj)
+            else:
+                collect(obj, f"{prefix}{key}/")
+
+    collect(group, "")
+    return {
+        schema.KEY_ATTRS: {key: _to_python(value) for key, value in group.attrs.items()},
+        schema.KEY_DATASETS: datasets,
+    }
+
+
+def _read_array(dataset: h5py.Dataset) -> np.ndarray:
+    """A dataset as a read-only numpy array; strings become a ``str`` (``<U``) array."""
+    if h5py.check_string_dtype(dataset.dtype) is not None:
+        array = np.asarray(dataset.asstr()[()], dtype=str)
+    else:
+        array = np.asarray(dataset[()])
+    array.flags.writeable = False
+    return array
+
+
+def _to_python(value: Any) -> Any:
+    """An attribute value as a Python value: numpy scalars unwrapped, arrays as (nested) lists."""
+    if isinstance(value, h5py.Empty):
+        return None
+    if isinstance(value, bytes | np.bytes_):
+        return bytes(value).decode("utf-8", errors="replace")
+    if isinstance(value, np.ndarray):
+        return _to_python(value[()]) if value.ndim == 0 else [_to_python(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _basename(group: h5py.Group) -> str:
+    """Last component of a group's path."""
+    return group.name.rsplit("/", 1)[-1]
+
+
+def _trim_summary(record: TrimRecord) -> dict[str, Any]:
+    """A trim's fields for :meth:`Library.summary`."""
+    return {
+        schema.TRIM_BODY_STATE: record.body_state,
+        schema.TRIM_INPUT: record.input,
+        schema.TRIM_EIGENVALUES: record.eigenvalues,
+        schema.TRIM_STABLE: record.stable,
+        schema.TRIM_RESIDUAL: record.residual,
+        schema.TRIM_PAPER_ID: record.paper_id,
+        schema.TRIM_UNITS: record.units,
+        "extra": _described_values(record.extra),
+    }
+
+
+def _maneuver_summary(record: ManeuverRecord) -> dict[str, Any]:
+    """A maneuver's scalars and displacement for :meth:`Library.summary`."""
+    return {
+        schema.MAN_FROM: record.from_trim,
+        schema.MAN_TO: record.to_trim,
+        schema.MAN_DURATION: record.duration,
+        schema.MAN_ALPHA_MAX: record.alpha_max,
+        schema.MAN_PAPER_ID: record.paper_id,
+        schema.MAN_LANDING_ERROR: record.landing_error,
+        schema.MAN_STATUS: record.status,
+        schema.MAN_ITERATIONS: record.iterations,
+        schema.MAN_DISPLACEMENT: record.displacement,
+        "n_samples": len(record.t),
+        "extra": _described_values(record.extra),
+    }
+
+
+def _described(group: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """A generic group dict with its datasets replaced by shape/dtype descriptions."""
+    return {
+        schema.KEY_ATTRS: group[schema.KEY_ATTRS],
+        schema.KEY_DATASETS: _described_values(group[schema.KEY_DATASETS]),
+    }
+
+
+def _described_values(values: dict[str, Any]) -> dict[str, Any]:
+    """``values`` with every numpy array replaced by ``{"shape": [...], "dtype": "..."}``."""
+    return {
+        key: {"shape": list(value.shape), "dtype": str(value.dtype)}
+        if isinstance(value, np.ndarray)
+        else value
+        for key, value in values.items()
+    }
+
+
+def _jsonable(value: Any) -> Any:
+    """Convert arrays, numpy scalars, complex and non-finite floats for ``json.dumps``."""
+    if isinstance(value, dict):
+        return {str(key): _jsonable(item) for key, item in value.items()}
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, list | tuple):
+        return [_jsonable(item) for item in value]
+    if isinstance(value, np.generic):
+        return _jsonable(value.item())
+    if isinstance(value, complex):
+        return [_jsonable(value.real), _jsonable(value.imag)]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

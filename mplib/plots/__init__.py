@@ -1,0 +1,1 @@
+"""Figures; every module here imports matplotlib lazily, inside its plotting functions."""

@@ -1,0 +1,1 @@
+"""Motion primitives: trims, maneuvers and the parameterized clothoid lane change."""

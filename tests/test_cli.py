@@ -1,0 +1,118 @@
+"""The command line: output contracts, and bad input -> one line, non-zero exit, nothing lost."""
+
+import json
+import subprocess
+import sys
+
+import h5py
+import pytest
+from typer.testing import CliRunner
+
+from mplib.cli import app
+
+from .conftest import CONFIGS
+
+runner = CliRunner()
+VEHICLE = CONFIGS / "vehicles" / "paper_car.yaml"
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory):
+    path = tmp_path_factory.mktemp("lib") / "lib.h5"
+    res = runner.invoke(app, ["trims", "--out", str(path)])
+    assert res.exit_code == 0, res.output
+    return path
+
+
+def _one_line_error(res, code):
+    assert res.exit_code == code, res.output
+    assert "Traceback" not in res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
+    return lines[0]
+
+
+def test_trims_json_contract(library):
+    res = runner.invoke(app, ["trims", "--json"])
+    assert res.exit_code == 0
+    payload = json.loads(res.stdout)
+    names = [t["name"] for t in payload["trims"]]
+    assert names == ["straight", "left_turn", "right_turn", "drift_left", "drift_right",
+                     "straight_slow"]
+    drift = payload["trims"][3]
+    assert drift["paper"]["body_state"] == [8.0, -1.09, 0.5] and drift["stable"] is False
+
+
+def test_inspect_shows_provenance_and_trims(library):
+    res = runner.invoke(app, ["inspect", str(library), "--json"])
+    assert res.exit_code == 0
+    summary = json.loads(res.stdout)
+    assert summary["schema_version"] == "1.0.0" and summary["mu"] == 0.55
+    assert set(summary["trims"]) >= {"straight", "drift_left"}
+    table = runner.invoke(app, ["inspect", str(library)])
+    assert "vehicle_hash" in table.stdout and "drift_left" in table.stdout
+
+
+def test_trims_png(tmp_path):
+    png = tmp_path / "b.png"
+    res = runner.invoke(app, ["trims", "--png", str(png)])
+    assert res.exit_code == 0 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("vehicle: VEH\nmu: 0.55\ntrims: [{name: a, fix: {vx: 11}}]", "fixes exactly 2"),
+        ("vehicle: VEH\nmu: 0.0\ntrims: [{name: a, fix: {vx: 11, front_steer: 0}}]", "mu"),
+        ("vehicle: VEH\nmu: 0.5\ncolour: 1\ntrims: []", "unknown key 'colour'"),
+        ("vehicle: VEH\nmu: [0.5\n", "malformed YAML"),
+        ("vehicle: nowhere.yaml\nmu: 0.5\ntrims: [{name: a, fix: {vx: 1, vy: 0}}]",
+         "file not found"),
+    ],
+)
+def test_bad_config_is_one_line_exit_2(tmp_path, text, fragment):
+    cfg = tmp_path / "t.yaml"
+    cfg.write_text(text.replace("VEH", str(VEHICLE)))
+    line = _one_line_error(runner.invoke(app, ["trims", str(cfg)]), 2)
+    assert fragment in line and str(cfg) in line or "nowhere.yaml" in line
+
+
+def test_missing_config_file(tmp_path):
+    _one_line_error(runner.invoke(app, ["trims", str(tmp_path / "none.yaml")]), 2)
+
+
+def test_unsolvable_trim_names_it_and_keeps_old_library(tmp_path, library):
+    target = tmp_path / "lib.h5"
+    target.write_bytes(library.read_bytes())
+    before = target.read_bytes()
+    cfg = tmp_path / "t.yaml"
+    cfg.write_text(f"vehicle: {VEHICLE}\nmu: 0.55\ntrims:\n"
+                   "  - {name: ok, fix: {vx: 11, front_steer: 0}}\n"
+                   "  - {name: impossible, fix: {vx: 30, yaw_rate: 2.5}}\n")
+    line = _one_line_error(runner.invoke(app, ["trims", str(cfg), "--out", str(target)]), 1)
+    assert "impossible" in line and "smallest residual" in line
+    assert target.read_bytes() == before
+
+
+def test_unwritable_output(tmp_path):
+    line = _one_line_error(runner.invoke(app, ["trims", "--out",
+                                               str(tmp_path / "no" / "dir" / "x.h5")]), 2)
+    assert "x.h5" in line
+
+
+def test_future_schema_refused(tmp_path, library):
+    path = tmp_path / "future.h5"
+    path.write_bytes(library.read_bytes())
+    with h5py.File(path, "r+") as f:
+        f.attrs["schema_version"] = "2.0.0"
+    line = _one_line_error(runner.invoke(app, ["inspect", str(path)]), 2)
+    assert "2.0.0" in line
+
+
+def test_console_script_has_no_traceback(tmp_path):
+    """The installed entry point, as a user runs it."""
+    exe = [sys.executable, "-c", "from mplib.cli import main; main()"]
+    proc = subprocess.run([*exe, "inspect", str(tmp_path / "missing.h5")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().startswith("error:")
