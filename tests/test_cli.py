@@ -74,7 +74,7 @@ def test_bad_config_is_one_line_exit_2(tmp_path, text, fragment):
     cfg = tmp_path / "t.yaml"
     cfg.write_text(text.replace("VEH", str(VEHICLE)))
     line = _one_line_error(runner.invoke(app, ["trims", str(cfg)]), 2)
-    assert fragment in line and str(cfg) in line or "nowhere.yaml" in line
+    assert fragment in line and (str(cfg) in line or "nowhere.yaml" in line)
 
 
 def test_missing_config_file(tmp_path):
