@@ -22,6 +22,7 @@ from mplib.errors import MplibError
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_TRIMS = ROOT / "configs" / "trims" / "default.yaml"
+DEFAULT_MANEUVERS = ROOT / "configs" / "maneuvers" / "default.yaml"
 DEFAULT_LIBRARY = ROOT / "libraries" / "paper_car_mu055.h5"
 
 app = typer.Typer(
@@ -150,6 +151,162 @@ def _trim_json(r, ref) -> dict:
 
 @app.command()
 @_guard
+def maneuvers(
+    config: Annotated[Path, typer.Argument(help="maneuvers config YAML")] = DEFAULT_MANEUVERS,
+    library: Annotated[Path, typer.Option("--library", help="library to add the maneuvers to")] = (
+        DEFAULT_LIBRARY),
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
+    keep_going: Annotated[bool, typer.Option(
+        "--keep-going", help="store the maneuvers that succeed even if some fail")] = False,
+    png: Annotated[Path | None, typer.Option("--png", help="folder for maneuver pictures")] = None,
+) -> None:
+    """Optimise the maneuvers of a config (Table II) and store them in a library."""
+    from mplib.pipeline import build_maneuvers
+    from mplib.primitives.maneuvers import load_maneuvers_config
+    from mplib.primitives.paper import TABLE_II
+
+    total = len(load_maneuvers_config(config).config.maneuvers)
+    with _progress() as bar:
+        task = bar.add_task("maneuvers", total=total)
+
+        def advance(r):
+            mark = "[green]ok[/]" if r.success else "[red]FAILED[/]"
+            err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
+            bar.advance(task)
+
+        build = build_maneuvers(config, library, keep_going=keep_going, progress=advance)
+    if png is not None:
+        _maneuver_pictures(build, png)
+    if as_json:
+        print(json.dumps({
+            "library": str(build.path), "k_lateral": build.lateral_coefficient,
+            "maneuvers": [_maneuver_json(r, TABLE_II.get(r.paper_id)) for r in build.results],
+        }, indent=2))
+    else:
+        _maneuver_tables(build, TABLE_II)
+    if build.failed:
+        names = ", ".join(f"{r.name} ({r.status}: {r.message})" for r in build.failed)
+        err.print(f"[bold red]error:[/] {len(build.failed)} maneuver(s) failed and were not "
+                  f"stored: {names}", highlight=False, soft_wrap=True)
+        raise typer.Exit(1)
+
+
+def _maneuver_json(r, ref) -> dict:
+    d = {"name": r.name, "paper_id": r.paper_id, "from": r.from_trim, "to": r.to_trim,
+         "success": r.success, "status": r.status, "message": r.message,
+         "iterations": r.iterations, "homotopy_steps": r.homotopy_steps,
+         "solve_s": r.wall_time, "duration": float(r.t[-1]),
+         "displacement": [float(v) for v in r.displacement], "alpha_max": r.alpha_max,
+         "landing_error": r.landing_error, "max_violation": r.max_violation}
+    if ref is not None:
+        d["paper"] = {"displacement": list(ref[3]), "duration": ref[4]}
+    return d
+
+
+def _maneuver_tables(build, table_ii) -> None:
+    t = Table(title=f"Maneuvers in {build.path} (ours / paper Table II, difference)")
+    for col in ("maneuver", "paper", "from → to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
+                "α_max [deg]", "it", "solve [s]", "landing err", "status"):
+        t.add_column(escape(col), justify="left" if col in ("maneuver", "from → to") else "right")
+    for r in build.results:
+        ref = table_ii.get(r.paper_id)
+        disp = [f"{_num(o, 2)}" if ref is None else f"{_num(o, 2)} / {p:.2f} ({o - p:+.2f})"
+                for o, p in zip(r.displacement, ref[3] if ref else (0, 0, 0), strict=True)]
+        tau = f"{r.t[-1]:.1f}" + ("" if ref is None else f" / {ref[4]:.1f}")
+        status = "[green]ok[/]" if r.success else f"[red]{escape(r.status)}[/]"
+        t.add_row(r.name, r.paper_id or "-", f"{r.from_trim} → {r.to_trim}", tau, *disp,
+                  _deg(r.alpha_max), str(r.iterations), f"{r.wall_time:.2f}",
+                  f"{r.landing_error:.1e}", status)
+    out.print(t)
+    out.print(f"eq. 10 coefficient k = {build.lateral_coefficient:.3f} (paper: 0.46); "
+              "differences from Table II: see docs/maneuvers.md")
+
+
+def _maneuver_pictures(build, folder: Path) -> None:
+    import numpy as np
+
+    from mplib.library import read_library
+    from mplib.plots.maneuvers import plot_drift_vs_turn, plot_maneuver
+
+    folder.mkdir(parents=True, exist_ok=True)
+    lib = read_library(build.path)
+    alpha = build.model.tire_info.map(1)
+    for name, m in lib.maneuvers.items():
+        slips = np.array([np.asarray(alpha(x[3:6], u)[0]).ravel()
+                          for x, u in zip(m.state, m.input, strict=True)])
+        plot_maneuver(m, slips, folder / f"{name}.png")
+    drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
+              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
+    turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
+             and m not in drifts and m.to_trim != "straight"]
+    if drifts and turns:
+        sharpest = max(turns, key=lambda m: abs(m.displacement[2]))
+        plot_drift_vs_turn(drifts[0], sharpest, lib.trims, folder / "drift_vs_turn.png")
+    out.print(f"pictures in [bold]{folder}[/]")
+
+
+@app.command()
+@_guard
+def clothoid(
+    a: Annotated[float, typer.Option("--a", help="clothoid sharpness a [1/m]")],
+    L: Annotated[float, typer.Option("--L", help="length of each of the 4 pieces [m]")],
+    speed: Annotated[float, typer.Option("--speed", help="longitudinal speed ẋ [m/s]")],
+    mu: Annotated[float, typer.Option("--mu", help="road friction μ [-]")] = 0.55,
+    k: Annotated[float | None, typer.Option(
+        "--k", help="eq. 10 coefficient (default: from --library, else the paper's 0.46)")] = None,
+    library: Annotated[Path | None, typer.Option(
+        "--library", help="library whose k_lateral to use")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+    png: Annotated[Path | None, typer.Option("--png", help="draw Fig. 4 (paths, curvature)")] = (
+        None),
+) -> None:
+    """The four-clothoid lane change p10: displacement, curvature and eq. 10 feasibility."""
+    from mplib.primitives import clothoid as cl
+
+    if k is None:
+        if library is not None:
+            from mplib.library import read_library
+
+            lib = read_library(library)
+            if lib.clothoid is None:
+                raise MplibError(f"{library}: no /clothoid group (run mplib maneuvers first)")
+            k = float(lib.clothoid["attrs"]["k_lateral"])
+        else:
+            k = 0.46
+    dX, dY = cl.lane_change_displacement(a, L)
+    kappa = float(cl.peak_curvature(a, L))
+    limit = float(cl.curvature_limit(k, mu, speed))
+    result = {
+        "a": a, "L": L, "speed": speed, "mu": mu, "k": k,
+        "displacement": [float(dX), float(dY), 0.0], "peak_curvature": kappa,
+        "max_heading": float(cl.max_heading(a, L)), "length": float(cl.total_length(L)),
+        "duration": float(cl.duration(L, speed)),
+        "peak_lateral_acceleration": float(cl.peak_lateral_acceleration(a, L, speed)),
+        "curvature_limit": limit, "feasible": bool(kappa <= limit),
+    }
+    if png is not None:
+        from mplib.plots.clothoid import plot_lane_changes
+
+        offsets = [(a, L), (a, 0.75 * L), (a, 1.25 * L), (0.8 * a, L), (1.2 * a, L)]
+        plot_lane_changes(offsets, speed, mu, k, png)
+    if as_json:
+        print(json.dumps(result, indent=2))
+        return
+    t = Table(title="four-clothoid lane change (p10)", show_header=False)
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    t.add_row("ΔX, ΔY [m]", f"{dX:.3f}, {dY:.3f}")
+    t.add_row("length 4L [m] / duration [s]", f"{result['length']:.2f} / {result['duration']:.2f}")
+    t.add_row("peak curvature 2a²L [1/m]", f"{kappa:.5f}")
+    t.add_row("max heading 2a²L² [deg]", f"{math.degrees(result['max_heading']):.2f}")
+    t.add_row("peak lateral acceleration [m/s²]", f"{result['peak_lateral_acceleration']:.3f}")
+    t.add_row(f"eq. 10 limit k·μ·g/ẋ² [1/m] (k = {k:.3f})", f"{limit:.5f}")
+    t.add_row("feasible", "[green]yes[/]" if result["feasible"] else "[red]no[/]")
+    out.print(t)
+
+
+@app.command()
+@_guard
 def inspect(
     file: Annotated[Path, typer.Argument(help="library file (.h5)")] = DEFAULT_LIBRARY,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
@@ -159,7 +316,11 @@ def inspect(
 
     lib = read_library(file)
     if as_json:
-        print(json.dumps(lib.summary(), indent=2))
+        from mplib.planning.automaton import Automaton
+
+        summary = lib.summary()
+        summary["automaton"] = Automaton.from_library(lib).summary()
+        print(json.dumps(summary, indent=2))
         return
     prov = Table(title=f"{file}", show_header=False)
     prov.add_column("key")
@@ -189,8 +350,31 @@ def inspect(
                       *[f"{v:.2f}" for v in mr.displacement], _deg(mr.alpha_max),
                       f"{mr.landing_error:.1e}", mr.status)
         out.print(m)
+    if lib.maneuvers:
+        _automaton_table(lib)
+    if lib.clothoid is not None:
+        attrs = lib.clothoid["attrs"]
+        out.print(f"clothoid p10: k = {attrs['k_lateral']:.3f}, a ∈ [{attrs['a_min']}, "
+                  f"{attrs['a_max']}] 1/m, L ∈ [{attrs['L_min']}, {attrs['L_max']}] m")
     if lib.value_functions:
         out.print("value functions: " + ", ".join(lib.value_functions))
+
+
+def _automaton_table(lib) -> None:
+    from mplib.planning.automaton import Automaton
+
+    auto = Automaton.from_library(lib)
+    t = Table(title="hybrid automaton (paper Fig. 3): trims and the maneuvers between them")
+    for col in ("trim", "maneuvers out", "maneuvers in"):
+        t.add_column(col)
+    for trim in lib.trims:
+        t.add_row(trim, ", ".join(auto.outgoing[trim]) or "[red]none[/]",
+                  ", ".join(auto.incoming[trim]) or "[red]none[/]")
+    out.print(t)
+    if auto.cannot_leave:
+        out.print(f"[yellow]trims that cannot be left:[/] {', '.join(auto.cannot_leave)}")
+    if auto.cannot_reach:
+        out.print(f"[yellow]trims that cannot be reached:[/] {', '.join(auto.cannot_reach)}")
 
 
 def main() -> None:

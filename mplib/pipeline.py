@@ -12,7 +12,29 @@ from pathlib import Path
 
 import numpy as np
 
-from mplib.library import TrimRecord, atomic_write, config_hash, write_root, write_trim
+from mplib.errors import ConfigError, SolveError
+from mplib.library import (
+    Library,
+    ManeuverRecord,
+    TrimRecord,
+    atomic_update,
+    atomic_write,
+    config_hash,
+    read_library,
+    write_group_dict,
+    write_maneuver,
+    write_root,
+    write_trim,
+)
+from mplib.primitives.maneuvers import (
+    LoadedManeuversConfig,
+    ManeuverOptimizer,
+    ManeuverResult,
+    Trim,
+    check_endpoints,
+    front_lateral_coefficient,
+    load_maneuvers_config,
+)
 from mplib.primitives.trims import (
     LoadedTrimsConfig,
     TrimResult,
@@ -20,6 +42,7 @@ from mplib.primitives.trims import (
     solve_trims,
 )
 from mplib.vehicle.model import VehicleModel
+from mplib.vehicle.params import LoadedVehicle
 
 
 def trim_record(result: TrimResult) -> TrimRecord:
@@ -84,3 +107,114 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
             for r in results:
                 write_trim(f, trim_record(r))
     return TrimsBuild(loaded, model, results, path)
+
+
+@dataclass
+class ManeuversBuild:
+    """What :func:`build_maneuvers` produced."""
+
+    loaded: LoadedManeuversConfig
+    model: VehicleModel
+    results: list[ManeuverResult]
+    lateral_coefficient: float
+    path: Path
+
+    @property
+    def failed(self) -> list[ManeuverResult]:
+        """Maneuvers whose NLP or closed-loop replay failed (not stored)."""
+        return [r for r in self.results if not r.success]
+
+
+def maneuver_record(result: ManeuverResult, duration: float) -> ManeuverRecord:
+    """The library record of a solved maneuver."""
+    return ManeuverRecord(
+        name=result.name, t=result.t, state=result.state, input=result.input,
+        displacement=result.displacement, feedback_gain=result.feedback_gain,
+        from_trim=result.from_trim, to_trim=result.to_trim, duration=float(duration),
+        alpha_max=result.alpha_max, paper_id=result.paper_id,
+        landing_error=result.landing_error, status=result.status,
+        iterations=result.iterations,
+        extra={"input_rate": result.input_rate, "homotopy_steps": result.homotopy_steps,
+               "solve_time_s": round(result.wall_time, 3), "max_violation": result.max_violation},
+    )
+
+
+def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, config: Path) -> None:
+    """Refuse a library built for another vehicle or μ than ``config`` asks for (naming both)."""
+    if lib.vehicle_hash != vehicle.hash:
+        raise ConfigError(
+            f"{lib.path}: built for vehicle {lib.vehicle.get('name', '?')!r} "
+            f"(hash {lib.vehicle_hash[:12]}), but {config} asks for {vehicle.params.name!r} "
+            f"(hash {vehicle.hash[:12]})"
+        )
+    if abs(lib.mu - mu) > 1e-12:
+        raise ConfigError(f"{lib.path}: built for mu = {lib.mu}, but {config} asks for mu = {mu}")
+
+
+def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool = False,
+                    progress: Callable[[ManeuverResult], None] | None = None) -> ManeuversBuild:
+    """Compute every maneuver of a maneuvers config and store them in an existing library.
+
+    The library is rewritten atomically: its trims are kept, ``/maneuvers`` is replaced by
+    the maneuvers of this config, ``/clothoid`` gets the eq. 10 coefficient and the (a, L)
+    bounds, and ``/value_functions`` (which depend on the maneuvers) are dropped.
+
+    Parameters
+    ----------
+    config : path
+        A ``configs/maneuvers/*.yaml`` file.
+    library : path
+        A library written by :func:`build_trims` for the same vehicle and μ.
+    keep_going : bool
+        Store the maneuvers that succeeded even when some fail; otherwise the first
+        failure raises and nothing is written.
+    progress : callable, optional
+        Called with each :class:`ManeuverResult` as it is finished.
+
+    Raises
+    ------
+    ConfigError
+        Vehicle or μ mismatch, or a maneuver whose trim is not in the library.
+    SolveError
+        A maneuver failed and ``keep_going`` is false.
+    """
+    loaded = load_maneuvers_config(config)
+    lib = read_library(library)
+    check_library_matches(lib, loaded.vehicle, loaded.config.mu, loaded.path)
+    trims = {n: Trim(n, t.body_state, t.input) for n, t in lib.trims.items()}
+    for spec in loaded.config.maneuvers:
+        check_endpoints(spec, trims)
+    model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
+    optimizer = ManeuverOptimizer(model, loaded.config)
+    results = []
+    for spec in loaded.config.maneuvers:
+        result = optimizer.solve(spec, trims[spec.from_trim], trims[spec.to_trim])
+        results.append(result)
+        if progress is not None:
+            progress(result)
+        if not result.success and not keep_going:
+            raise SolveError(f"maneuver {spec.name!r} failed (status {result.status}): "
+                             f"{result.message}; nothing was written")
+    cb = loaded.config.clothoid
+    k = front_lateral_coefficient(model, cb.sample_speeds)
+    durations = {s.name: s.duration for s in loaded.config.maneuvers}
+    configs = dict(lib.configs, maneuvers=loaded.resolved_yaml)
+    with atomic_update(library) as f:
+        for group in ("maneuvers", "value_functions"):
+            if group in f:
+                del f[group]
+        for r in results:
+            if r.success:
+                write_maneuver(f, maneuver_record(r, durations[r.name]))
+        write_group_dict(
+            f, "/clothoid",
+            attrs={"k_lateral": k, "a_min": cb.a_min, "a_max": cb.a_max, "L_min": cb.L_min,
+                   "L_max": cb.L_max, "symbol": "k of eq. 10: 2a²L ≤ k·μ·g/ẋ²",
+                   "units": "a: 1/m; L: m; k: -"},
+            datasets={"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
+                      "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
+                      "k_sample_speeds": np.asarray(cb.sample_speeds, float)},
+        )
+        f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
+        f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
+    return ManeuversBuild(loaded, model, results, k, Path(library))

@@ -1,0 +1,1 @@
+"""Planning with motion primitives (paper Sec. V): scenarios, geometry, costs and solvers."""

@@ -1,0 +1,604 @@
+"""Planar geometry for planning: SE(2) poses, the vehicle footprint, roads and obstacles.
+
+numpy only: the runtime planner imports this module. Every query is vectorised over any
+leading dimensions of poses ``(..., 3)`` = [X, Y, ψ] [m, m, rad] or points ``(..., 2)`` =
+[X, Y] [m]; there are no Python loops over poses or points. Point–segment queries build
+``points × segments`` arrays, so their memory is O(number of points · number of segments).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+# --------------------------------------------------------------------------- SE(2) poses
+
+
+def wrap_angle(angle: ArrayLike) -> np.ndarray:
+    """Wrap angles to (−π, π] [rad]."""
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    # np.mod can round up to exactly 2π for tiny negative arguments.
+    return np.where(wrapped <= -np.pi, wrapped + 2.0 * np.pi, wrapped)
+
+
+def compose(pose: ArrayLike, rel: ArrayLike, *, wrap: bool = True) -> np.ndarray:
+    """Apply a relative displacement expressed in the frame of ``pose`` (SE(2) group action).
+
+    Parameters
+    ----------
+    pose : array_like, shape (..., 3)
+        World pose(s) [X, Y, ψ] [m, m, rad].
+    rel : array_like, shape (..., 3)
+        Displacement(s) [ΔX, ΔY, Δψ] [m, m, rad] in the body frame of ``pose``; broadcasts
+        against ``pose``.
+    wrap : bool
+        Wrap the resulting heading to (−π, π] (default); otherwise ψ' = ψ + Δψ unwrapped.
+
+    Returns
+    -------
+    numpy.ndarray, shape (broadcast of ..., 3)
+        X' = X + cos ψ·ΔX − sin ψ·ΔY, Y' = Y + sin ψ·ΔX + cos ψ·ΔY, ψ' = ψ + Δψ.
+
+    Notes
+    -----
+    The paper writes the end state of a trim or maneuver as a plain sum,
+    ξ_g(t⁺) = ξ_g(t₀) + Δξ_g (eq. 7a; eq. 5a without the rotation ℝ). A stored
+    displacement is measured from a start at ψ = 0, so the plain sum is right only when the
+    start heading is ψ = 0; in general the displacement must be rotated by ψ, as here.
+    """
+    pose = np.asarray(pose, dtype=float)
+    rel = np.asarray(rel, dtype=float)
+    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    x = pose[..., 0] + c * rel[..., 0] - s * rel[..., 1]
+    y = pose[..., 1] + s * rel[..., 0] + c * rel[..., 1]
+    psi = pose[..., 2] + rel[..., 2]
+    x, y, psi = np.broadcast_arrays(x, y, wrap_angle(psi) if wrap else psi)
+    return np.stack([x, y, psi], axis=-1)
+
+
+def relative(pose_a: ArrayLike, pose_b: ArrayLike) -> np.ndarray:
+    """The displacement of ``pose_b`` in the frame of ``pose_a`` (inverse of :func:`compose`).
+
+    ``compose(a, relative(a, b)) == b`` and ``relative(a, compose(a, d)) == d`` (headings
+    wrapped to (−π, π]). Shapes ``(..., 3)`` broadcast; units [m, m, rad].
+    """
+    a = np.asarray(pose_a, dtype=float)
+    b = np.asarray(pose_b, dtype=float)
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    return np.stack([c * dx + s * dy, -s * dx + c * dy, wrap_angle(b[..., 2] - a[..., 2])], -1)
+
+
+def place_path(pose: ArrayLike, path: ArrayLike) -> np.ndarray:
+    """Place a maneuver path, stored relative to a start at (0, 0, 0), at world pose(s).
+
+    Parameters
+    ----------
+    pose : array_like, shape (..., 3)
+        Start pose(s) [X, Y, ψ] [m, m, rad], e.g. ``(M, 3)`` for M start poses.
+    path : array_like, shape (N, 3)
+        Path samples [ΔX, ΔY, Δψ] relative to the start.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., N, 3)
+        The placed path. Headings are wrap(ψ) + Δψ, *not* wrapped sample by sample, so a
+        continuous stored path stays continuous (no ±2π jump) and can be tracked directly;
+        wrap differences with :func:`wrap_angle` before comparing headings.
+    """
+    start = np.asarray(pose, dtype=float).copy()
+    start[..., 2] = wrap_angle(start[..., 2])
+    return compose(start[..., None, :], np.asarray(path, dtype=float), wrap=False)
+
+
+# --------------------------------------------------------------------------- footprint
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The vehicle body as a length × width rectangle centred at the CoG, covered by circles.
+
+    The rectangle is cut along its length into ``n`` equal pieces of (length/n) × width;
+    circle i is the circumscribed circle of piece i, centred on the body x axis at
+    x_i = −length/2 + (i + ½)·length/n with radius r = √((length/(2n))² + (width/2)²).
+    Every point of the rectangle therefore lies in some circle. The default
+    n = ⌈length/width⌉ keeps the pieces close to square (r ≤ width/√2·√2 = width), which
+    bounds the over-approximation at the sides; a larger ``n`` tightens it.
+
+    Parameters
+    ----------
+    length : float
+        Body length [m].
+    width : float
+        Body width [m].
+    n : int, optional
+        Number of covering circles (default ⌈length/width⌉).
+    """
+
+    length: float
+    width: float
+    n: int = field(default=0)
+
+    def __post_init__(self) -> None:
+        if not (self.length > 0 and self.width > 0):
+            raise ValueError(
+                f"footprint: expected length, width > 0 m, found {self.length}, {self.width}"
+            )
+        if self.n == 0:
+            object.__setattr__(self, "n", math.ceil(self.length / self.width))
+        if self.n < 1:
+            raise ValueError(f"footprint: expected n >= 1 circles, found {self.n}")
+
+    @property
+    def radius(self) -> float:
+        """Radius of every covering circle [m]."""
+        return math.hypot(self.length / (2 * self.n), self.width / 2)
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """Circle centres along the body x axis, relative to the CoG [m], shape (n,)."""
+        return -self.length / 2 + (np.arange(self.n) + 0.5) * self.length / self.n
+
+    def circle_centres(self, poses: ArrayLike) -> np.ndarray:
+        """World positions of the circle centres, shape (..., n, 2) [m], for poses (..., 3)."""
+        poses = np.asarray(poses, dtype=float)
+        c = np.cos(poses[..., 2])[..., None]
+        s = np.sin(poses[..., 2])[..., None]
+        off = self.offsets
+        return np.stack([poses[..., 0, None] + c * off, poses[..., 1, None] + s * off], axis=-1)
+
+
+# --------------------------------------------------------------------------- segments
+
+
+def _as_points(points: ArrayLike, what: str, min_count: int) -> np.ndarray:
+    pts = np.array(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < min_count:
+        raise ValueError(f"{what}: expected at least {min_count} [x, y] points, found {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError(f"{what}: expected finite coordinates")
+    pts.flags.writeable = False
+    return pts
+
+
+def _flatten(points: ArrayLike) -> tuple[np.ndarray, tuple[int, ...]]:
+    pts = np.asarray(points, dtype=float)
+    return pts.reshape(-1, 2), pts.shape[:-1]
+
+
+def _closest_on_segments(
+    points: np.ndarray, a: np.ndarray, b: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from each point (P, 2) to each segment a→b (S, 2), and the segment parameter.
+
+    The parameter t of the closest point a + t·(b − a) is clipped to [t_lo, t_hi] per
+    segment ([0, 1] for a segment; an infinite bound extends the segment to a ray).
+    Returns ``(distance (P, S) [m], t (P, S) [-])``.
+    """
+    d = b - a
+    rel = points[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("psk,sk->ps", rel, d) / np.einsum("sk,sk->s", d, d), t_lo, t_hi)
+    diff = rel - t[..., None] * d
+    return np.hypot(diff[..., 0], diff[..., 1]), t
+
+
+def _segment_lengths(vertices: np.ndarray, what: str) -> np.ndarray:
+    lengths = np.hypot(*np.diff(vertices, axis=0).T)
+    if np.any(lengths <= 0):
+        i = int(np.argmax(lengths <= 0))
+        raise ValueError(f"{what}: vertices {i} and {i + 1} coincide")
+    return lengths
+
+
+class Projection(NamedTuple):
+    """The nearest point of a :class:`Polyline` to each query point."""
+
+    station: np.ndarray
+    """Arc length along the polyline [m] (< 0 before the start, > length past the end)."""
+    offset: np.ndarray
+    """Signed lateral distance [m], positive to the left of the direction of travel."""
+    heading: np.ndarray
+    """Direction of the nearest segment [rad]."""
+
+
+class Polyline:
+    """An open polyline, e.g. a road centre line or a lane centre.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (K, 2)
+        K ≥ 2 points [m]; consecutive points must differ.
+    """
+
+    def __init__(self, vertices: ArrayLike) -> None:
+        self.vertices = _as_points(vertices, "polyline", 2)
+        v = self.vertices
+        self._lengths = _segment_lengths(v, "polyline")
+        self._stations = np.concatenate([[0.0], np.cumsum(self._lengths)])
+        d = np.diff(v, axis=0) / self._lengths[:, None]
+        self._headings = np.arctan2(d[:, 1], d[:, 0])
+        self._normals = np.stack([-d[:, 1], d[:, 0]], axis=-1)  # unit left normals
+        # Interior vertices get the bisector of the adjacent normals: the side of a point
+        # whose nearest polyline point is a vertex is the sign along it.
+        n = self._normals
+        bisector = n[:-1] + n[1:]
+        norm = np.hypot(bisector[:, 0], bisector[:, 1])[:, None]
+        bisector = np.where(norm > 1e-12, bisector / np.where(norm > 0, norm, 1.0), n[1:])
+        self._vertex_normals = np.concatenate([n[:1], bisector, n[-1:]])
+        self._cos_turn = np.einsum("sk,sk->s", n[:-1], n[1:])
+
+    @property
+    def length(self) -> float:
+        """Total arc length [m]."""
+        return float(self._stations[-1])
+
+    def distance(self, points: ArrayLike) -> np.ndarray:
+        """Euclidean distance [m] from points (..., 2) to the polyline (ends included)."""
+        flat, shape = _flatten(points)
+        a, b = self.vertices[:-1], self.vertices[1:]
+        dist, _ = _closest_on_segments(flat, a, b, np.zeros(len(a)), np.ones(len(a)))
+        return dist.min(axis=1).reshape(shape)
+
+    def project(self, points: ArrayLike) -> Projection:
+        """Project points (..., 2) onto the polyline, its first and last segments extended.
+
+        Extending the end segments to rays keeps the lateral offset meaningful before the
+        start and past the end. The side (sign of the offset) is taken along the segment
+        normal, or along the bisector of the two normals where the nearest point is a
+        vertex, so it is right at both the inside and the outside of a corner.
+        """
+        flat, shape = _flatten(points)
+        a, b = self.vertices[:-1], self.vertices[1:]
+        n_seg = len(a)
+        t_lo, t_hi = np.zeros(n_seg), np.ones(n_seg)
+        t_lo[0], t_hi[-1] = -np.inf, np.inf
+        dist, t = _closest_on_segments(flat, a, b, t_lo, t_hi)
+        rows = np.arange(len(flat))
+        j = np.argmin(dist, axis=1)
+        tj, dj = t[rows, j], dist[rows, j]
+        closest = a[j] + tj[:, None] * (b[j] - a[j])
+        at_start = (tj <= 0.0) & (j > 0)
+        at_end = (tj >= 1.0) & (j < n_seg - 1)
+        normal = np.where(
+            at_start[:, None],
+            self._vertex_normals[j],
+            np.where(at_end[:, None], self._vertex_normals[j + 1], self._normals[j]),
+        )
+        side = np.einsum("pk,pk->p", flat - closest, normal)
+        offset = np.where(side < 0, -dj, dj)
+        station = self._stations[j] + tj * self._lengths[j]
+        return Projection(
+            station.reshape(shape), offset.reshape(shape), self._headings[j].reshape(shape)
+        )
+
+    def offset(self, distance: float) -> Polyline:
+        """The parallel polyline at ``distance`` [m] to the left (negative: right).
+
+        Interior vertices use mitre joins, so each offset segment stays parallel to its
+        original at exactly ``distance``; turns sharper than 150° are refused.
+        """
+        if distance == 0.0:
+            return self
+        if np.any(self._cos_turn < math.cos(math.radians(150.0))):
+            raise ValueError("polyline: a turn sharper than 150° cannot be offset")
+        n = self._normals
+        mitre = (n[:-1] + n[1:]) / (1.0 + self._cos_turn)[:, None]
+        shift = np.concatenate([n[:1], mitre, n[-1:]])
+        return Polyline(self.vertices + distance * shift)
+
+
+class Polygon:
+    """A simple polygon (not self-intersecting), either orientation.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (K, 2)
+        K ≥ 3 corners [m]; the closing edge is implied (a repeated first vertex is dropped).
+    """
+
+    def __init__(self, vertices: ArrayLike) -> None:
+        v = _as_points(vertices, "polygon", 3)
+        if np.array_equal(v[0], v[-1]):
+            v = v[:-1]
+        if len(v) < 3:
+            raise ValueError("polygon: expected at least 3 distinct corners")
+        self.vertices = v
+        self._a = v
+        self._b = np.roll(v, -1, axis=0)
+        _segment_lengths(np.concatenate([v, v[:1]]), "polygon")
+        x, y = v[:, 0], v[:, 1]
+        self.area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+        """Signed area [m²]: positive for counter-clockwise vertices."""
+        if abs(self.area) <= 1e-12:
+            raise ValueError("polygon: the corners enclose no area")
+
+    def contains(self, points: ArrayLike) -> np.ndarray:
+        """Whether points (..., 2) are inside (crossing-number test; boundary undefined)."""
+        flat, shape = _flatten(points)
+        px, py = flat[:, 0, None], flat[:, 1, None]
+        ax, ay = self._a[:, 0], self._a[:, 1]
+        bx, by = self._b[:, 0], self._b[:, 1]
+        straddles = (ay > py) != (by > py)
+        dy = np.where(by == ay, 1.0, by - ay)
+        x_cross = ax + (py - ay) * (bx - ax) / dy
+        crossings = np.count_nonzero(straddles & (px < x_cross), axis=1)
+        return (crossings % 2 == 1).reshape(shape)
+
+    def boundary_distance(self, points: ArrayLike) -> np.ndarray:
+        """Distance [m] from points (..., 2) to the nearest edge."""
+        flat, shape = _flatten(points)
+        n = len(self._a)
+        dist, _ = _closest_on_segments(flat, self._a, self._b, np.zeros(n), np.ones(n))
+        return dist.min(axis=1).reshape(shape)
+
+    def signed_distance(self, points: ArrayLike) -> np.ndarray:
+        """Signed distance [m] to the boundary: negative inside, positive outside."""
+        dist = self.boundary_distance(points)
+        return np.where(self.contains(points), -dist, dist)
+
+
+# --------------------------------------------------------------------------- road
+
+
+class Road:
+    """The drivable area: a corridor about a centre line, or the area between two boundaries.
+
+    Build it with :meth:`corridor` or :meth:`from_boundaries`. Lanes are numbered from the
+    right: lane i of ``lanes`` has its centre at the lateral offset
+    (i − (lanes − 1)/2)·lane_width from the centre line (positive left), as a mitre-joined
+    parallel polyline (:meth:`lane_center`).
+
+    Attributes
+    ----------
+    centerline : Polyline
+        The given centre line, or for a boundary road the midline between the boundaries.
+    width : float
+        Corridor width; for a boundary road the mean width, area / centre-line length [m].
+    polygon : Polygon or None
+        The road polygon of a boundary road (None for a corridor).
+    lanes : int
+        Number of lanes.
+    lane_width : float
+        Lane width [m] (default width / lanes).
+    """
+
+    def __init__(
+        self,
+        centerline: Polyline,
+        width: float,
+        polygon: Polygon | None,
+        lanes: int,
+        lane_width: float | None,
+    ) -> None:
+        if lanes < 1:
+            raise ValueError(f"road: expected lanes >= 1, found {lanes}")
+        lane_width = width / lanes if lane_width is None else lane_width
+        if lane_width <= 0 or lanes * lane_width > width * (1 + 1e-9):
+            raise ValueError(
+                f"road: {lanes} lane(s) of {lane_width:g} m do not fit the road width "
+                f"{width:g} m"
+            )
+        self.centerline = centerline
+        self.width = width
+        self.polygon = polygon
+        self.lanes = lanes
+        self.lane_width = lane_width
+        self._lane_centers = tuple(
+            centerline.offset((i - (lanes - 1) / 2) * lane_width) for i in range(lanes)
+        )
+
+    @classmethod
+    def corridor(
+        cls,
+        centerline: ArrayLike,
+        width: float,
+        lanes: int = 1,
+        lane_width: float | None = None,
+    ) -> Road:
+        """A corridor: every point within width/2 [m] of the centre polyline (K, 2) [m].
+
+        The corridor is the union of the per-segment rectangles and discs of radius width/2
+        at the vertices, so a corner is rounded on its outside and the two ends are
+        rounded caps.
+        """
+        if not width > 0:
+            raise ValueError(f"road: expected width > 0 m, found {width}")
+        return cls(Polyline(centerline), float(width), None, lanes, lane_width)
+
+    @classmethod
+    def from_boundaries(
+        cls,
+        left: ArrayLike,
+        right: ArrayLike,
+        lanes: int = 1,
+        lane_width: float | None = None,
+    ) -> Road:
+        """The polygon bounded by the left and right boundary polylines (each (K, 2) [m]).
+
+        Both run in the direction of travel; the polygon closes them with straight edges
+        at the start and the end. The centre line is the midline of points at equal
+        arc-length fractions of the two boundaries.
+        """
+        left_line, right_line = Polyline(left), Polyline(right)
+        polygon = Polygon(np.concatenate([left_line.vertices, right_line.vertices[::-1]]))
+        if polygon.area > 0:
+            raise ValueError("road: the left boundary lies to the right of the right boundary")
+        centerline = Polyline(_midline(left_line, right_line))
+        return cls(centerline, -polygon.area / centerline.length, polygon, lanes, lane_width)
+
+    def lane_center(self, lane: int) -> Polyline:
+        """The centre line of lane ``lane`` (0 = rightmost)."""
+        if not 0 <= lane < self.lanes:
+            raise ValueError(f"road: lane {lane} does not exist (lanes 0..{self.lanes - 1})")
+        return self._lane_centers[lane]
+
+    def signed_lateral_offset(self, points: ArrayLike) -> np.ndarray:
+        """Lateral offset [m] of points (..., 2) from the centre line, positive to the left."""
+        return self.centerline.project(points).offset
+
+    def inside(self, points: ArrayLike, margin: float = 0.0) -> np.ndarray:
+        """Whether points (..., 2) lie on the road at least ``margin`` [m] from its edge."""
+        if self.polygon is None:
+            return self.centerline.distance(points) <= self.width / 2 - margin
+        return self.polygon.signed_distance(points) <= -margin
+
+    def footprint_on_road(self, poses: ArrayLike, footprint: Footprint) -> np.ndarray:
+        """Whether the whole footprint at poses (..., 3) is on the road: every covering
+        circle's centre lies at least its radius inside. Returns a bool array (...)."""
+        centres = footprint.circle_centres(poses)
+        return np.all(self.inside(centres, footprint.radius), axis=-1)
+
+
+def _midline(left: Polyline, right: Polyline) -> np.ndarray:
+    """Midpoints of the two boundaries at the union of their vertex arc-length fractions."""
+    frac_left = left._stations / left.length
+    frac_right = right._stations / right.length
+    frac = np.unique(np.round(np.concatenate([frac_left, frac_right]), 12))
+
+    def at(line: Polyline, own: np.ndarray) -> np.ndarray:
+        return np.stack([np.interp(frac, own, line.vertices[:, k]) for k in (0, 1)], axis=-1)
+
+    mid = 0.5 * (at(left, frac_left) + at(right, frac_right))
+    keep = np.concatenate([[True], np.hypot(*np.diff(mid, axis=0).T) > 1e-9])
+    return mid[keep]
+
+
+# --------------------------------------------------------------------------- obstacles
+
+
+class Obstacle(ABC):
+    """An obstacle that may appear only later (paper Sec. VII-B: an upcoming obstacle).
+
+    Parameters
+    ----------
+    appear_time : float, optional
+        The obstacle exists from this time on [s].
+    appear_distance : float, optional
+        The obstacle exists once the ego reference point is within this distance of its
+        boundary [m].
+
+    With neither trigger the obstacle always exists; otherwise it exists once any of its
+    triggers has fired. See :meth:`is_active` for unknown time or ego position.
+    """
+
+    def __init__(self, appear_time: float | None = None, appear_distance: float | None = None):
+        for name, value in (("appear_time", appear_time), ("appear_distance", appear_distance)):
+            if value is not None and not value >= 0:
+                raise ValueError(f"obstacle: expected {name} >= 0, found {value}")
+        self.appear_time = appear_time
+        self.appear_distance = appear_distance
+
+    @abstractmethod
+    def signed_distance(self, points: ArrayLike) -> np.ndarray:
+        """Signed distance [m] from points (..., 2) to the boundary: negative inside."""
+
+    def is_active(self, t: float | None = None, ego_xy: ArrayLike | None = None) -> bool:
+        """Whether the obstacle exists at time ``t`` [s] with the ego at ``ego_xy`` [m].
+
+        A trigger whose input is not given (None) counts as fired: not knowing the time or
+        the ego position, assume the obstacle is there. The test is instantaneous; a
+        simulator that wants a distance-triggered obstacle to stay once seen keeps the
+        mask of :meth:`Obstacles.active` latched and uses :meth:`Obstacles.select`.
+        """
+        if self.appear_time is None and self.appear_distance is None:
+            return True
+        by_time = self.appear_time is not None and (t is None or t >= self.appear_time)
+        by_distance = self.appear_distance is not None and (
+            ego_xy is None or float(self.signed_distance(ego_xy)) <= self.appear_distance
+        )
+        return bool(by_time or by_distance)
+
+
+class CircleObstacle(Obstacle):
+    """A disc of ``radius`` [m] about ``centre`` [x, y] [m]."""
+
+    def __init__(
+        self,
+        centre: ArrayLike,
+        radius: float,
+        appear_time: float | None = None,
+        appear_distance: float | None = None,
+    ) -> None:
+        super().__init__(appear_time, appear_distance)
+        self.centre = _as_points([centre], "circle obstacle centre", 1)[0]
+        if not radius > 0:
+            raise ValueError(f"circle obstacle: expected radius > 0 m, found {radius}")
+        self.radius = float(radius)
+
+    def signed_distance(self, points: ArrayLike) -> np.ndarray:
+        """Signed distance [m] from points (..., 2) to the circle: negative inside."""
+        p = np.asarray(points, dtype=float)
+        return np.hypot(p[..., 0] - self.centre[0], p[..., 1] - self.centre[1]) - self.radius
+
+
+class PolygonObstacle(Obstacle):
+    """A simple polygon with corners ``vertices`` (K, 2) [m], either orientation."""
+
+    def __init__(
+        self,
+        vertices: ArrayLike,
+        appear_time: float | None = None,
+        appear_distance: float | None = None,
+    ) -> None:
+        super().__init__(appear_time, appear_distance)
+        self.polygon = Polygon(vertices)
+
+    def signed_distance(self, points: ArrayLike) -> np.ndarray:
+        """Signed distance [m] from points (..., 2) to the polygon: negative inside."""
+        return self.polygon.signed_distance(points)
+
+
+class Obstacles:
+    """A collection of obstacles queried together.
+
+    Parameters
+    ----------
+    items : iterable of Obstacle
+        The obstacles (may be empty).
+    """
+
+    def __init__(self, items: Iterable[Obstacle] = ()) -> None:
+        self.items: tuple[Obstacle, ...] = tuple(items)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def active(self, t: float | None = None, ego_xy: ArrayLike | None = None) -> np.ndarray:
+        """Which obstacles exist at time ``t`` [s] with the ego at ``ego_xy`` [m]; bool (n,)."""
+        return np.array([o.is_active(t, ego_xy) for o in self.items], dtype=bool)
+
+    def select(self, mask: Sequence[bool] | np.ndarray) -> Obstacles:
+        """The obstacles where ``mask`` (n,) is true."""
+        return Obstacles(o for o, keep in zip(self.items, mask, strict=True) if keep)
+
+    def distance(
+        self, points: ArrayLike, t: float | None = None, ego_xy: ArrayLike | None = None
+    ) -> np.ndarray:
+        """Signed distance [m] from points (..., 2) to the nearest active obstacle.
+
+        Negative inside an obstacle; ``inf`` where no obstacle is active.
+        """
+        flat, shape = _flatten(points)
+        nearest = np.full(len(flat), np.inf)
+        for obstacle, on in zip(self.items, self.active(t, ego_xy), strict=True):
+            if on:
+                nearest = np.minimum(nearest, obstacle.signed_distance(flat))
+        return nearest.reshape(shape)
+
+    def footprint_collides(
+        self,
+        poses: ArrayLike,
+        footprint: Footprint,
+        t: float | None = None,
+        ego_xy: ArrayLike | None = None,
+    ) -> np.ndarray:
+        """Whether the footprint at poses (..., 3) overlaps an active obstacle: some covering
+        circle's centre is closer than its radius. Returns a bool array (...)."""
+        d = self.distance(footprint.circle_centres(poses), t, ego_xy)
+        return np.any(d < footprint.radius, axis=-1)

@@ -1,0 +1,89 @@
+"""Pictures of maneuvers: path, inputs and slip angles (paper Fig. 5 style)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from mplib.library import ManeuverRecord, TrimRecord
+from mplib.planning.motion import trim_arc
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) -> Path:
+    """Path, inputs and slip angles of one maneuver.
+
+    Parameters
+    ----------
+    m : ManeuverRecord
+    slip_angles : ndarray (N, 4)
+        Slip angles of (fl, fr, rl, rr) along the samples [rad].
+    path : path
+        PNG to write.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+    X, Y, psi = m.state[:, 0], m.state[:, 1], m.state[:, 2]
+    ax[0].plot(X, Y, "b-")
+    step = max(1, len(X) // 12)
+    ax[0].quiver(X[::step], Y[::step], np.cos(psi[::step]), np.sin(psi[::step]), width=0.003,
+                 color="0.4", label="heading")
+    ax[0].set(xlabel="X [m]", ylabel="Y [m]", title=f"{m.name}: {m.from_trim} → {m.to_trim}")
+    ax[0].axis("equal")
+    ax[0].grid(alpha=0.3)
+    ax[1].plot(m.t, m.input[:, 0], label="δ_f [rad]")
+    ax[1].plot(m.t, m.input[:, 1], label="σ_r [-]")
+    ax[1].set(xlabel="t [s]", title="inputs")
+    ax[1].legend()
+    ax[1].grid(alpha=0.3)
+    deg = np.degrees(slip_angles)
+    ax[2].plot(m.t, deg[:, :2].mean(axis=1), label="front α")
+    ax[2].plot(m.t, deg[:, 2:].mean(axis=1), label="rear α")
+    ax[2].plot(m.t, np.degrees(np.arctan2(m.state[:, 4], m.state[:, 3])), "k--", label="β")
+    title = f"slip angles (α_max {math.degrees(m.alpha_max):.2f}°)"
+    ax[2].set(xlabel="t [s]", ylabel="[deg]", title=title)
+    ax[2].legend()
+    ax[2].grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_drift_vs_turn(drift: ManeuverRecord, turn: ManeuverRecord,
+                       trims: dict[str, TrimRecord], path: str | Path,
+                       horizon: float = 4.0) -> Path:
+    """Fig. 5: the drift entry beside the sharpest non-drifting turn from the same start.
+
+    Each maneuver is followed by coasting in its target trim until ``horizon`` [s].
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 7))
+    for m, colour in ((drift, "r"), (turn, "b")):
+        times = np.linspace(0.0, max(horizon - m.duration, 0.0), 60)
+        coast = trim_arc(trims[m.to_trim].body_state, m.state[-1, :3], times)
+        ax.plot(m.state[:, 0], m.state[:, 1], colour + "-", lw=2.5,
+                label=f"{m.name} (α_max {math.degrees(m.alpha_max):.1f}°)")
+        ax.plot(coast[:, 0], coast[:, 1], colour + "--", lw=1.5, label=f"then {m.to_trim}")
+        for X, Y, psi in coast[:: max(1, len(coast) // 6)]:
+            ax.arrow(X, Y, 2 * math.cos(psi), 2 * math.sin(psi), head_width=0.5, color=colour)
+    ax.set(xlabel="X [m]", ylabel="Y [m]",
+           title=f"Drift vs sharpest turn from the same start, {horizon:.0f} s")
+    ax.axis("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
