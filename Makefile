@@ -5,18 +5,26 @@ BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed-stamp
 OUT    ?= out
 
-.PHONY: demo test test-fast lint bench clean
+LIBRARY = libraries/paper_car_mu055.h5
+
+.PHONY: demo test test-fast lint bench library clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --disable-pip-version-check -e ".[dev]"
 	touch $(STAMP)
 
-## demo: the main job on the shipped defaults (trims of the default library, printed and drawn)
+## demo: the main job on the shipped defaults: build the default library (trims, maneuvers), print and draw it
 demo: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/mplib trims configs/trims/default.yaml --out $(OUT)/paper_car_mu055.h5 --png $(OUT)/trim_branches.png
+	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(OUT)/paper_car_mu055.h5 --png $(OUT)/maneuvers
 	$(BIN)/mplib inspect $(OUT)/paper_car_mu055.h5
+
+## library: rebuild the shipped default library in libraries/ (a test checks it is reproducible)
+library: $(STAMP)
+	$(BIN)/mplib trims configs/trims/default.yaml --out $(LIBRARY)
+	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(LIBRARY)
 
 ## test: the whole test suite, slow end-to-end cases included (what CI runs)
 test: $(STAMP)
@@ -32,6 +40,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_trims.py
 	$(BIN)/python bench/bench_clothoid.py
+	$(BIN)/python bench/bench_library.py
 
 clean:
 	rm -rf $(OUT) .pytest_cache .ruff_cache

@@ -27,3 +27,14 @@ def default_trims():
     from mplib.pipeline import build_trims
 
     return build_trims(CONFIGS / "trims" / "default.yaml", None)
+
+
+@pytest.fixture(scope="session")
+def built_library(tmp_path_factory):
+    """A library with trims and the default maneuvers, built once per session."""
+    from mplib.pipeline import build_maneuvers, build_trims
+
+    path = tmp_path_factory.mktemp("library") / "lib.h5"
+    build_trims(CONFIGS / "trims" / "default.yaml", path)
+    build = build_maneuvers(CONFIGS / "maneuvers" / "default.yaml", path)
+    return path, build

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -108,8 +108,9 @@ class Footprint:
     circle i is the circumscribed circle of piece i, centred on the body x axis at
     x_i = −length/2 + (i + ½)·length/n with radius r = √((length/(2n))² + (width/2)²).
     Every point of the rectangle therefore lies in some circle. The default
-    n = ⌈length/width⌉ keeps the pieces close to square (r ≤ width/√2·√2 = width), which
-    bounds the over-approximation at the sides; a larger ``n`` tightens it.
+    n = ⌈length/width⌉ makes the pieces no longer than they are wide, so r ≤ width/√2:
+    the circles stick out at most (√2 − 1)·width/2 beyond the sides; a larger ``n``
+    tightens this towards 0.
 
     Parameters
     ----------
@@ -118,19 +119,19 @@ class Footprint:
     width : float
         Body width [m].
     n : int, optional
-        Number of covering circles (default ⌈length/width⌉).
+        Number of covering circles (None: ⌈length/width⌉; always an int after construction).
     """
 
     length: float
     width: float
-    n: int = field(default=0)
+    n: int | None = None
 
     def __post_init__(self) -> None:
         if not (self.length > 0 and self.width > 0):
             raise ValueError(
                 f"footprint: expected length, width > 0 m, found {self.length}, {self.width}"
             )
-        if self.n == 0:
+        if self.n is None:
             object.__setattr__(self, "n", math.ceil(self.length / self.width))
         if self.n < 1:
             raise ValueError(f"footprint: expected n >= 1 circles, found {self.n}")
@@ -229,7 +230,7 @@ class Polyline:
         n = self._normals
         bisector = n[:-1] + n[1:]
         norm = np.hypot(bisector[:, 0], bisector[:, 1])[:, None]
-        bisector = np.where(norm > 1e-12, bisector / np.where(norm > 0, norm, 1.0), n[1:])
+        bisector = np.where(norm > 1e-12, bisector / np.maximum(norm, 1e-12), n[1:])
         self._vertex_normals = np.concatenate([n[:1], bisector, n[-1:]])
         self._cos_turn = np.einsum("sk,sk->s", n[:-1], n[1:])
 
@@ -237,6 +238,11 @@ class Polyline:
     def length(self) -> float:
         """Total arc length [m]."""
         return float(self._stations[-1])
+
+    @property
+    def stations(self) -> np.ndarray:
+        """Arc length at each vertex [m], shape (K,)."""
+        return self._stations
 
     def distance(self, points: ArrayLike) -> np.ndarray:
         """Euclidean distance [m] from points (..., 2) to the polyline (ends included)."""
@@ -300,6 +306,13 @@ class Polygon:
     ----------
     vertices : array_like, shape (K, 2)
         K ≥ 3 corners [m]; the closing edge is implied (a repeated first vertex is dropped).
+
+    Attributes
+    ----------
+    vertices : numpy.ndarray, shape (K, 2)
+        The corners [m].
+    area : float
+        Signed area [m²], positive for counter-clockwise corners.
     """
 
     def __init__(self, vertices: ArrayLike) -> None:
@@ -314,7 +327,6 @@ class Polygon:
         _segment_lengths(np.concatenate([v, v[:1]]), "polygon")
         x, y = v[:, 0], v[:, 1]
         self.area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-        """Signed area [m²]: positive for counter-clockwise vertices."""
         if abs(self.area) <= 1e-12:
             raise ValueError("polygon: the corners enclose no area")
 
@@ -377,12 +389,11 @@ class Road:
         lane_width: float | None,
     ) -> None:
         if lanes < 1:
-            raise ValueError(f"road: expected lanes >= 1, found {lanes}")
+            raise ValueError(f"expected lanes >= 1, found {lanes}")
         lane_width = width / lanes if lane_width is None else lane_width
         if lane_width <= 0 or lanes * lane_width > width * (1 + 1e-9):
             raise ValueError(
-                f"road: {lanes} lane(s) of {lane_width:g} m do not fit the road width "
-                f"{width:g} m"
+                f"{lanes} lane(s) of {lane_width:g} m do not fit the road width {width:g} m"
             )
         self.centerline = centerline
         self.width = width
@@ -408,7 +419,7 @@ class Road:
         rounded caps.
         """
         if not width > 0:
-            raise ValueError(f"road: expected width > 0 m, found {width}")
+            raise ValueError(f"expected a road width > 0 m, found {width}")
         return cls(Polyline(centerline), float(width), None, lanes, lane_width)
 
     @classmethod
@@ -428,14 +439,14 @@ class Road:
         left_line, right_line = Polyline(left), Polyline(right)
         polygon = Polygon(np.concatenate([left_line.vertices, right_line.vertices[::-1]]))
         if polygon.area > 0:
-            raise ValueError("road: the left boundary lies to the right of the right boundary")
+            raise ValueError("the left boundary lies to the right of the right boundary")
         centerline = Polyline(_midline(left_line, right_line))
         return cls(centerline, -polygon.area / centerline.length, polygon, lanes, lane_width)
 
     def lane_center(self, lane: int) -> Polyline:
         """The centre line of lane ``lane`` (0 = rightmost)."""
         if not 0 <= lane < self.lanes:
-            raise ValueError(f"road: lane {lane} does not exist (lanes 0..{self.lanes - 1})")
+            raise ValueError(f"lane {lane} is not a lane of the road (0..{self.lanes - 1})")
         return self._lane_centers[lane]
 
     def signed_lateral_offset(self, points: ArrayLike) -> np.ndarray:
@@ -457,8 +468,8 @@ class Road:
 
 def _midline(left: Polyline, right: Polyline) -> np.ndarray:
     """Midpoints of the two boundaries at the union of their vertex arc-length fractions."""
-    frac_left = left._stations / left.length
-    frac_right = right._stations / right.length
+    frac_left = left.stations / left.length
+    frac_right = right.stations / right.length
     frac = np.unique(np.round(np.concatenate([frac_left, frac_right]), 12))
 
     def at(line: Polyline, own: np.ndarray) -> np.ndarray:

@@ -288,9 +288,10 @@ class ManeuverOptimizer:
         cfg, lim = self.config, self.model.params.limits
         n = max(2, round(spec.duration / cfg.solver.dt))
         h = spec.duration / n
-        X = ca.SX.sym("X", 8, n + 1)
-        W = ca.SX.sym("W", 2, n)
-        soft = ca.SX.sym("soft")  # 0: exact terminal constraint; > 0: penalty weight
+        # MX with mapped SX kernels: the NLP graph stays small and builds in milliseconds.
+        X = ca.MX.sym("X", 8, n + 1)
+        W = ca.MX.sym("W", 2, n)
+        soft = ca.MX.sym("soft")  # 0: exact terminal constraint; > 0: penalty weight
         x0 = np.r_[0.0, 0.0, 0.0, a.body_state, a.input]
         terminal = X[3:8, -1] - np.r_[b.body_state, b.input]
         if spec.lateral_offset is not None:

@@ -1,0 +1,424 @@
+"""Scenario files: one format for the DP solver, the runtime planner and the simulator.
+
+A scenario (``docs/scenarios.md``) names the vehicle, the road friction μ, the road, the
+start pose and trim, the reference η_ref, the obstacles, the target set, the primitives
+allowed, the cost weights of eq. 11–12, the DP grid of eq. 13 and the closed-loop
+settings. :func:`load_scenario` validates it; the ``build_*`` helpers turn it into the
+:mod:`mplib.planning.geometry` objects the planners query.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from fnmatch import fnmatchcase
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
+from mplib.errors import ConfigError
+from mplib.planning.geometry import (
+    CircleObstacle,
+    Footprint,
+    Obstacle,
+    Obstacles,
+    PolygonObstacle,
+    Polyline,
+    Road,
+)
+
+
+def _check_length(values: list[Any], n: int, key: str, what: str) -> None:
+    if len(values) != n:
+        raise ValueError(f"{key}: expected {what}, found {values!r}")
+
+
+def _check_points(points: list[list[float]], key: str, min_count: int) -> None:
+    for i, point in enumerate(points):
+        _check_length(point, 2, f"{key}[{i}]", "an [x, y] pair")
+    if len(points) < min_count:
+        raise ValueError(f"{key}: expected at least {min_count} [x, y] points, found {len(points)}")
+
+
+def _check_geometry(key: str, build: Callable[..., object], *args: Any) -> None:
+    """Run a geometry constructor, naming ``key`` in its error."""
+    try:
+        build(*args)
+    except ValueError as exc:
+        raise ValueError(f"{key}: {exc}") from None
+
+
+def _check_interval(values: list[float], key: str) -> None:
+    _check_length(values, 2, key, "an interval [lo, hi]")
+    if not values[0] < values[1]:
+        raise ValueError(f"{key}: expected lo < hi, found {values!r}")
+
+
+@dataclass(frozen=True)
+class RoadConfig:
+    """The road: ``centerline`` + ``width`` (a corridor) or ``left`` + ``right`` boundaries."""
+
+    centerline: list[list[float]] | None = None
+    width: float | None = bounded(None, doc="corridor width [m]", gt=0.0)
+    left: list[list[float]] | None = None
+    right: list[list[float]] | None = None
+    lanes: int = bounded(1, doc="number of lanes", ge=1)
+    lane_width: float | None = bounded(None, doc="lane width [m]", gt=0.0)
+
+    def __post_init__(self) -> None:
+        corridor = self.centerline is not None or self.width is not None
+        bounded_road = self.left is not None or self.right is not None
+        if corridor == bounded_road:
+            raise ValueError(
+                "expected exactly one road form: {centerline, width} or {left, right}, found "
+                + ("both" if corridor else "neither")
+            )
+        for key in ("centerline", "width") if corridor else ("left", "right"):
+            if getattr(self, key) is None:
+                raise ValueError(f"{key}: missing required key")
+        for key in ("centerline", "left", "right"):
+            if getattr(self, key) is not None:
+                _check_points(getattr(self, key), key, 2)
+                _check_geometry(key, Polyline, getattr(self, key))
+        self.build()  # swapped boundaries, lanes that do not fit
+
+    def build(self) -> Road:
+        """The :class:`~mplib.planning.geometry.Road`."""
+        if self.centerline is not None:
+            return Road.corridor(self.centerline, self.width, self.lanes, self.lane_width)
+        return Road.from_boundaries(self.left, self.right, self.lanes, self.lane_width)
+
+
+@dataclass(frozen=True)
+class StartConfig:
+    """The initial state: a world pose and the trim the vehicle is in."""
+
+    pose: list[float]
+    trim: str
+
+    def __post_init__(self) -> None:
+        _check_length(self.pose, 3, "pose", "[X, Y, psi] (m, m, rad)")
+        if not self.trim:
+            raise ValueError("trim: expected a trim name, found ''")
+
+
+@dataclass(frozen=True)
+class ReferenceConfig:
+    """The reference η_ref of eq. 11–12: a path to follow at a speed."""
+
+    kind: Literal["lane_center", "polyline", "none"] = "lane_center"
+    lane: int = bounded(0, doc="lane to follow, 0 = rightmost", ge=0)
+    speed: float | None = bounded(None, doc="reference speed ẋ_ref [m/s]", gt=0.0)
+    path: list[list[float]] | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind == "polyline":
+            if self.path is None:
+                raise ValueError("path: missing required key (kind 'polyline' needs a path)")
+            _check_points(self.path, "path", 2)
+            _check_geometry("path", Polyline, self.path)
+        elif self.path is not None:
+            raise ValueError(f"path: only kind 'polyline' takes a path, found kind {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class ObstacleConfig:
+    """One obstacle: ``kind: circle`` with ``center`` and ``radius``, or ``kind: polygon``
+    with ``vertices``; optionally appearing late."""
+
+    kind: Literal["circle", "polygon"]
+    center: list[float] | None = None
+    radius: float | None = bounded(None, doc="circle radius [m]", gt=0.0)
+    vertices: list[list[float]] | None = None
+    appear_time: float | None = bounded(None, doc="appears at this time [s]", ge=0.0)
+    appear_distance: float | None = bounded(
+        None, doc="appears when the ego is this close [m]", ge=0.0
+    )
+
+    def __post_init__(self) -> None:
+        needed, refused = {
+            "circle": (("center", "radius"), ("vertices",)),
+            "polygon": (("vertices",), ("center", "radius")),
+        }[self.kind]
+        for key in needed:
+            if getattr(self, key) is None:
+                raise ValueError(f"{key}: missing required key (for kind {self.kind!r})")
+        for key in refused:
+            if getattr(self, key) is not None:
+                raise ValueError(f"{key}: not a key of a {self.kind} obstacle")
+        if self.center is not None:
+            _check_length(self.center, 2, "center", "an [x, y] pair")
+        if self.vertices is not None:
+            _check_points(self.vertices, "vertices", 3)
+            _check_geometry("vertices", PolygonObstacle, self.vertices)
+
+    def build(self) -> Obstacle:
+        """The :mod:`~mplib.planning.geometry` obstacle."""
+        if self.kind == "circle":
+            return CircleObstacle(self.center, self.radius, self.appear_time, self.appear_distance)
+        return PolygonObstacle(self.vertices, self.appear_time, self.appear_distance)
+
+
+@dataclass(frozen=True)
+class TargetConfig:
+    """The target set: a box in X [m] × Y [m] and optionally an interval of ψ [rad]."""
+
+    x: list[float]
+    y: list[float]
+    psi: list[float] | None = None
+
+    def __post_init__(self) -> None:
+        _check_interval(self.x, "x")
+        _check_interval(self.y, "y")
+        if self.psi is not None:
+            _check_interval(self.psi, "psi")
+
+
+@dataclass(frozen=True)
+class PrimitivesConfig:
+    """Which library maneuvers and trims the planner may use (``fnmatch`` globs)."""
+
+    allow: list[str] = field(default_factory=lambda: ["*"])
+    exclude: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.allow:
+            raise ValueError("allow: expected at least one name or glob")
+
+    def allowed(self, name: str) -> bool:
+        """Whether ``name`` matches an ``allow`` pattern and no ``exclude`` pattern."""
+        return any(fnmatchcase(name, p) for p in self.allow) and not any(
+            fnmatchcase(name, p) for p in self.exclude
+        )
+
+
+@dataclass(frozen=True)
+class CostsConfig:
+    """Weights of the trim cost C_q (eq. 11) and the maneuver cost C_p (eq. 12).
+
+    The tracking integrand is Σ_i w_i·(η_i − η_ref,i)² with η = [ẋ, ψ, ψ̇, Y]. The default
+    weights make an error of 1 m/s, ≈ 0.32 rad (18°), 1 rad/s or 1 m cost the same; the
+    defaults of K_o, K_p_m put an obstacle 5 m ahead at 11 m/s (K_o·Ẋ/(d + ε) ≈ 22) and a
+    maneuver at the paper's α_max = 3.7° (K_p_m·α_max ≈ 6.5) on the scale of a few seconds
+    of a 1–2 m tracking error.
+    """
+
+    K_r: float = bounded(1.0, doc="trim tracking weight K_r [-]", ge=0.0)
+    K_o: float = bounded(10.0, doc="obstacle weight K_o [s]", ge=0.0)
+    K_r_m: float = bounded(1.0, doc="maneuver tracking weight K_r^m [-]", ge=0.0)
+    K_p_m: float = bounded(100.0, doc="aggressiveness weight K_p^m on α_max [1/rad]", ge=0.0)
+    epsilon: float = bounded(0.1, doc="obstacle-distance regulariser ε [m]", gt=0.0)
+    tracking_weights: list[float] = field(default_factory=lambda: [1.0, 10.0, 1.0, 1.0])
+
+    def __post_init__(self) -> None:
+        _check_length(
+            self.tracking_weights, 4, "tracking_weights", "[w_vx, w_psi, w_yaw_rate, w_Y]"
+        )
+        if any(w < 0 for w in self.tracking_weights):
+            raise ValueError(
+                f"tracking_weights: expected weights >= 0, found {self.tracking_weights!r}"
+            )
+
+
+@dataclass(frozen=True)
+class GridConfig:
+    """The DP grid of eq. 13 over (X, Y, ψ) and the coasting times τ_q tried in a trim."""
+
+    x: list[float]
+    y: list[float]
+    psi_step_deg: float = bounded(10.0, doc="heading step [deg]", gt=0.0, le=360.0)
+    coast_times: list[float] = field(default_factory=lambda: [0.0, 0.5, 1.0, 2.0])
+
+    def __post_init__(self) -> None:
+        for key in ("x", "y"):
+            values = getattr(self, key)
+            _check_length(values, 3, key, "[lo, hi, step] (m)")
+            _check_interval(values[:2], key)
+            if not values[2] > 0:
+                raise ValueError(f"{key}: expected step > 0, found {values[2]!r}")
+        cells = 360.0 / self.psi_step_deg
+        if abs(cells - round(cells)) > 1e-9 * cells:
+            raise ValueError(
+                f"psi_step_deg: expected a divisor of 360 (a periodic heading grid), "
+                f"found {self.psi_step_deg!r}"
+            )
+        if not self.coast_times or any(t < 0 for t in self.coast_times):
+            raise ValueError(f"coast_times: expected times >= 0 s, found {self.coast_times!r}")
+        if any(b <= a for a, b in zip(self.coast_times, self.coast_times[1:], strict=False)):
+            raise ValueError(
+                f"coast_times: expected strictly increasing times, found {self.coast_times!r}"
+            )
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Grid nodes: X [m] and Y [m] from lo by step up to hi, ψ [rad] on (−π, π]."""
+
+        def nodes(lo: float, hi: float, step: float) -> np.ndarray:
+            return lo + step * np.arange(math.floor((hi - lo) / step + 1e-9) + 1)
+
+        n_psi = round(360.0 / self.psi_step_deg)
+        psi = -np.pi + 2.0 * np.pi * np.arange(1, n_psi + 1) / n_psi
+        return nodes(*self.x), nodes(*self.y), psi
+
+
+@dataclass(frozen=True)
+class FootprintConfig:
+    """Covering circles of the body rectangle (size from the vehicle's length_m, width_m)."""
+
+    kind: Literal["circles"] = "circles"
+    n: int | None = bounded(None, doc="number of circles", ge=1)
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Plant mismatch for the closed-loop simulation."""
+
+    mu: float | None = bounded(None, doc="plant road friction μ [-]", gt=0.0, le=2.0)
+    mass_scale: float = bounded(1.0, doc="plant mass / nominal mass [-]", gt=0.0)
+    wheel_spin: bool = False
+    noise_std: list[float] | None = None
+    seed: int = bounded(0, doc="random seed", ge=0)
+
+    def __post_init__(self) -> None:
+        if self.noise_std is not None:
+            _check_length(
+                self.noise_std, 6, "noise_std", "6 values for [X, Y, psi, vx, vy, yaw_rate]"
+            )
+            if any(s < 0 for s in self.noise_std):
+                raise ValueError(f"noise_std: expected values >= 0, found {self.noise_std!r}")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Closed-loop simulation settings (planner + MPC + plant)."""
+
+    duration: float = bounded(10.0, doc="simulated time [s]", gt=0.0)
+    control_dt: float = bounded(0.05, doc="MPC sample time [s]", gt=0.0)
+    plant_dt: float = bounded(0.001, doc="plant integration step [s]", gt=0.0)
+    replan_dt: float = bounded(0.5, doc="planner period [s]", gt=0.0)
+    driver: Literal["autonomous", "attentive", "distracted"] = "autonomous"
+    takeover_alpha_max_deg: float = bounded(3.7, doc="takeover threshold on α_max [deg]", gt=0.0)
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    braking_recovery: bool = True
+    brake_to_trim: str = "straight_slow"
+
+    def __post_init__(self) -> None:
+        for fine, coarse in (("plant_dt", "control_dt"), ("control_dt", "replan_dt")):
+            ratio = getattr(self, coarse) / getattr(self, fine)
+            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+                raise ValueError(
+                    f"{coarse}: expected a whole multiple of {fine} ({getattr(self, fine)!r} s), "
+                    f"found {getattr(self, coarse)!r} s"
+                )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """A planning and simulation scenario (``docs/scenarios.md``)."""
+
+    name: str
+    description: str = ""
+    vehicle: str
+    mu: float = bounded(doc="road friction coefficient μ [-]", gt=0.0, le=2.0)
+    library: str | None = None
+    road: RoadConfig
+    start: StartConfig
+    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
+    obstacles: list[ObstacleConfig] = field(default_factory=list)
+    target: TargetConfig
+    primitives: PrimitivesConfig = field(default_factory=PrimitivesConfig)
+    costs: CostsConfig = field(default_factory=CostsConfig)
+    grid: GridConfig
+    footprint: FootprintConfig | None = None
+    sim: SimConfig = field(default_factory=SimConfig)
+
+    def build_road(self) -> Road:
+        """The road geometry."""
+        return self.road.build()
+
+    def build_obstacles(self) -> Obstacles:
+        """All obstacles, with their appearance triggers."""
+        return Obstacles(o.build() for o in self.obstacles)
+
+    def build_footprint(self, length_m: float, width_m: float) -> Footprint:
+        """The covering-circle footprint of a body length_m × width_m [m] (the vehicle's)."""
+        return Footprint(length_m, width_m, None if self.footprint is None else self.footprint.n)
+
+    def reference_path(self) -> Polyline | None:
+        """The path of η_ref: the lane centre, the given polyline, or None (kind ``none``)."""
+        if self.reference.kind == "lane_center":
+            return self.build_road().lane_center(self.reference.lane)
+        if self.reference.kind == "polyline":
+            return Polyline(self.reference.path)
+        return None
+
+    def reference_speed(self, start_trim_speed: float) -> float:
+        """ẋ_ref [m/s]: ``reference.speed``, or else the start trim's speed ẋ [m/s]."""
+        return start_trim_speed if self.reference.speed is None else self.reference.speed
+
+    def target_contains(self, poses: ArrayLike) -> np.ndarray:
+        """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
+
+        The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo.
+        """
+        p = np.asarray(poses, dtype=float)
+        t = self.target
+        inside = (t.x[0] <= p[..., 0]) & (p[..., 0] <= t.x[1])
+        inside &= (t.y[0] <= p[..., 1]) & (p[..., 1] <= t.y[1])
+        if t.psi is not None:
+            inside &= np.mod(p[..., 2] - t.psi[0], 2 * np.pi) <= t.psi[1] - t.psi[0]
+        return inside
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A validated scenario with its resolved YAML text, hash and resolved file paths."""
+
+    scenario: Scenario
+    path: Path
+    resolved_yaml: str
+    hash: str
+    vehicle_path: Path
+    """The vehicle YAML, absolute."""
+    library_path: Path | None
+    """The default library, absolute (None if the scenario names none; may not exist yet)."""
+
+
+def _resolve(base: Path, relative_to_base: str) -> Path:
+    p = Path(relative_to_base)
+    return (p if p.is_absolute() else base.parent / p).resolve()
+
+
+def load_scenario(path: str | Path) -> LoadedScenario:
+    """Load and validate a scenario file.
+
+    ``vehicle`` and ``library`` are paths relative to the scenario file; the resolved YAML
+    (all defaults filled in) keeps them as written, the returned object holds them absolute.
+
+    Raises
+    ------
+    ConfigError
+        On a missing or malformed file, an unknown or missing key, a wrong type or an
+        out-of-range value, naming the file and the key; also if the vehicle file does not
+        exist, the reference lane is not a lane of the road, or the start is off the road.
+    """
+    path = Path(path)
+    data, _ = read_yaml(path)
+    scenario = from_mapping(Scenario, data, f"{path}:")
+    vehicle_path = _resolve(path, scenario.vehicle)
+    if not vehicle_path.is_file():
+        raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
+    road = scenario.build_road()
+    if scenario.reference.kind == "lane_center" and scenario.reference.lane >= road.lanes:
+        raise ConfigError(
+            f"{path}: reference.lane: expected a lane of the road (0..{road.lanes - 1}), "
+            f"found {scenario.reference.lane}"
+        )
+    if not road.inside(scenario.start.pose[:2]):
+        raise ConfigError(f"{path}: start.pose: the start position is off the road")
+    library_path = None if scenario.library is None else _resolve(path, scenario.library)
+    text = dump_yaml(scenario)
+    return LoadedScenario(scenario, path, text, text_hash(text), vehicle_path, library_path)
