@@ -58,12 +58,16 @@ def _describe(tp: Any) -> str:
 def _convert(value: Any, tp: Any, where: str) -> Any:
     origin = get_origin(tp)
     if origin in (types.UnionType, typing.Union):
-        errors = []
-        for arg in get_args(tp):
+        options = [a for a in get_args(tp) if a is not type(None)]
+        if value is None and len(options) < len(get_args(tp)):
+            return None
+        if len(options) == 1:  # Optional[X]: report X's own, more precise error
+            return _convert(value, options[0], where)
+        for arg in options:
             try:
                 return _convert(value, arg, where)
-            except ConfigError as exc:
-                errors.append(str(exc))
+            except ConfigError:
+                continue
         raise ConfigError(f"{where}: expected {_describe(tp)}, found {value!r}")
     if tp is type(None):
         if value is None:
@@ -122,6 +126,11 @@ def _check_bounds(value: Any, meta: typing.Mapping[str, Any], where: str) -> Non
             raise ConfigError(f"{where}: expected a value {sym} {meta[key]}{doc}, found {value!r}")
 
 
+def _at(where: str, message: str) -> str:
+    """``where`` and ``message`` joined by one colon (``where`` may already end in one)."""
+    return f"{where} {message}" if where.endswith(":") else f"{where}: {message}"
+
+
 def from_mapping(cls: type[T], data: Any, where: str) -> T:
     """Build the dataclass ``cls`` from a mapping, rejecting unknown keys.
 
@@ -142,13 +151,13 @@ def from_mapping(cls: type[T], data: Any, where: str) -> T:
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise ConfigError(f"{where}: expected a mapping, found {data!r}")
+        raise ConfigError(_at(where, f"expected a mapping, found {data!r}"))
     hints = get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise ConfigError(
-            f"{where}: unknown key {unknown[0]!r} (expected one of: {', '.join(fields)})"
+            _at(where, f"unknown key {unknown[0]!r} (expected one of: {', '.join(fields)})")
         )
     kwargs = {}
     for name, field in fields.items():
@@ -167,7 +176,7 @@ def from_mapping(cls: type[T], data: Any, where: str) -> T:
     try:
         return cls(**kwargs)
     except ValueError as exc:  # __post_init__ cross-field checks
-        raise ConfigError(f"{where}: {exc}") from None
+        raise ConfigError(_at(where, str(exc))) from None
 
 
 def read_yaml(path: str | Path) -> tuple[Any, str]:

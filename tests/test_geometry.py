@@ -1,5 +1,6 @@
 """Planar geometry: SE(2) group laws, exact distances against brute force, roads, obstacles."""
 
+import itertools
 import math
 
 import numpy as np
@@ -165,12 +166,11 @@ def test_polyline_distance_matches_brute_force(vertices, pts):
         return
     line = Polyline(v)
     pts = np.array(pts)
-    brute = [min(_segment_distance(p, a, b) for a, b in zip(v[:-1], v[1:], strict=True))
-             for p in pts]
+    brute = [min(_segment_distance(p, a, b) for a, b in itertools.pairwise(v)) for p in pts]
     assert np.allclose(line.distance(pts), brute, atol=1e-9)
     # Dense sampling of the polyline can only be farther than the exact distance.
     s = np.linspace(0, 1, 2001)[:, None]
-    dense = np.concatenate([a + s * (b - a) for a, b in zip(v[:-1], v[1:], strict=True)])
+    dense = np.concatenate([a + s * (b - a) for a, b in itertools.pairwise(v)])
     sampled = np.min(np.hypot(*(pts[:, None, :] - dense[None]).transpose(2, 0, 1)), axis=1)
     assert np.all(line.distance(pts) <= sampled + 1e-12)
     spacing = np.hypot(*np.diff(v, axis=0).T).max() / 2000
@@ -204,8 +204,17 @@ def test_corner_corridor_inside_and_outer_corner():
 
 def test_lateral_offset_sign_and_projection():
     line = Polyline(CORNER)
-    pts = np.array([(0.0, 1.0), (0.0, -2.0), (28.0, 20.0), (33.0, 20.0), (33.0, -4.0),
-                    (-60.0, 2.0), (30.0, 70.0)])
+    pts = np.array(
+        [
+            (0.0, 1.0),
+            (0.0, -2.0),
+            (28.0, 20.0),
+            (33.0, 20.0),
+            (33.0, -4.0),
+            (-60.0, 2.0),
+            (30.0, 70.0),
+        ]
+    )
     proj = line.project(pts)
     # +left of travel: north of the eastward leg, west of the northward leg.
     assert np.allclose(proj.offset, [1.0, -2.0, 2.0, -3.0, -5.0, 2.0, 0.0])
@@ -269,8 +278,9 @@ def test_footprint_on_road():
 @given(st.floats(2.0, 6.0), st.floats(1.0, 2.5), st.sampled_from([None, 1, 2, 5]), pose)
 def test_footprint_circles_cover_the_rectangle(length, width, n, p):
     fp = Footprint(length, width, n)
-    u, v = np.meshgrid(np.linspace(-length / 2, length / 2, 41), np.linspace(-width / 2,
-                                                                             width / 2, 21))
+    u, v = np.meshgrid(
+        np.linspace(-length / 2, length / 2, 41), np.linspace(-width / 2, width / 2, 21)
+    )
     body = np.stack([u.ravel(), v.ravel(), np.zeros(u.size)], axis=-1)
     world = compose(p, body)[:, :2]
     centres = fp.circle_centres(p)

@@ -332,7 +332,7 @@ class Scenario:
     primitives: PrimitivesConfig = field(default_factory=PrimitivesConfig)
     costs: CostsConfig = field(default_factory=CostsConfig)
     grid: GridConfig
-    footprint: FootprintConfig | None = None
+    footprint: FootprintConfig = field(default_factory=FootprintConfig)
     sim: SimConfig = field(default_factory=SimConfig)
 
     def build_road(self) -> Road:
@@ -345,7 +345,7 @@ class Scenario:
 
     def build_footprint(self, length_m: float, width_m: float) -> Footprint:
         """The covering-circle footprint of a body length_m × width_m [m] (the vehicle's)."""
-        return Footprint(length_m, width_m, None if self.footprint is None else self.footprint.n)
+        return Footprint(length_m, width_m, self.footprint.n)
 
     def reference_path(self) -> Polyline | None:
         """The path of η_ref: the lane centre, the given polyline, or None (kind ``none``)."""
