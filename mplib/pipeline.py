@@ -6,8 +6,9 @@ library atomically, so a failed run leaves the previous file untouched.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,12 @@ from mplib.library import (
     write_root,
     write_trim,
 )
+from mplib.planning.actions import build_actions
+from mplib.planning.costs import CostModel, CostWeights
+from mplib.planning.dp import ValueFunction, ValueProblem
+from mplib.planning.dp import solve as dp_solve
+from mplib.planning.fields import rasterise
+from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import (
     LoadedManeuversConfig,
     ManeuverOptimizer,
@@ -40,9 +47,15 @@ from mplib.primitives.trims import (
     TrimResult,
     load_trims_config,
     solve_trims,
+    steady_front_slip_table,
 )
 from mplib.vehicle.model import VehicleModel
-from mplib.vehicle.params import LoadedVehicle
+from mplib.vehicle.params import LoadedVehicle, load_vehicle
+
+RASTER_STEP_M = 0.25
+"""Step of the rasterised road/obstacle/reference fields [m]."""
+RASTER_PAD_M = 10.0
+"""Margin of the raster around the DP grid [m] (paths may leave the grid and come back)."""
 
 
 def trim_record(result: TrimResult) -> TrimRecord:
@@ -197,6 +210,8 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
                              f"{result.message}; nothing was written")
     cb = loaded.config.clothoid
     k = front_lateral_coefficient(model, cb.sample_speeds)
+    lateral_accels = np.linspace(0.0, loaded.config.mu * 9.81, 41)
+    alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
     durations = {s.name: s.duration for s in loaded.config.maneuvers}
     configs = dict(lib.configs, maneuvers=loaded.resolved_yaml)
     with atomic_update(library) as f:
@@ -213,8 +228,122 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
                    "units": "a: 1/m; L: m; k: -"},
             datasets={"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
                       "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
-                      "k_sample_speeds": np.asarray(cb.sample_speeds, float)},
+                      "k_sample_speeds": np.asarray(cb.sample_speeds, float),
+                      "alpha_lateral_accels": lateral_accels,
+                      "alpha_front": alpha_table},
         )
         f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
         f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
     return ManeuversBuild(loaded, model, results, k, Path(library))
+
+
+@dataclass
+class DPBuild:
+    """What :func:`solve_dp` produced."""
+
+    loaded: LoadedScenario
+    problem: ValueProblem
+    value: ValueFunction
+    path: Path | None
+
+
+def value_problem(lib: Library, loaded: LoadedScenario) -> ValueProblem:
+    """The grid, actions, fields and costs of eq. 13 for a scenario on a library."""
+    scen = loaded.scenario
+    if scen.start.trim not in lib.trims:
+        raise ConfigError(f"{loaded.path}: start.trim: trim {scen.start.trim!r} is not in "
+                          f"{lib.path} (it has: {', '.join(lib.trims)})")
+    road = scen.build_road()
+    x, y, psi = scen.grid.axes()
+    actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
+                            scen.clothoid.resolved_offsets(road), scen.clothoid.lengths)
+    if scen.start.trim not in actions:
+        actions = {scen.start.trim: [], **actions}
+        actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
+                                scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
+                                trims=list(actions))
+    pad = RASTER_PAD_M
+    fields = rasterise(road, scen.build_obstacles(), scen.reference_path(),
+                       np.array([x[0] - pad, y[0] - pad]), np.array([x[-1] + pad, y[-1] + pad]),
+                       RASTER_STEP_M)
+    fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
+    v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
+    costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets, fp.radius)
+    X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
+    target = scen.target_contains(np.stack([X, Y, PSI], axis=-1))
+    return ValueProblem(x, y, psi, list(actions), actions, costs, target)
+
+
+def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: bool = True,
+             progress: Callable[[str, int], None] | None = None,
+             on_problem: Callable[[ValueProblem], None] | None = None) -> DPBuild:
+    """Solve eq. 13 for a scenario and store ``/value_functions/<scenario name>``.
+
+    Parameters
+    ----------
+    scenario : path
+        A ``configs/scenarios/*.yaml`` file.
+    library : path, optional
+        Default: the scenario's ``library``.
+    write : bool
+        Store the value function in the library (atomically).
+    progress : callable, optional
+        ``progress(stage, amount)``, see :func:`mplib.planning.dp.solve`.
+    on_problem : callable, optional
+        Called with the problem before solving (e.g. to size a progress bar).
+
+    Raises
+    ------
+    ConfigError
+        Scenario invalid, or its μ or vehicle differ from the library's.
+    """
+    loaded = load_scenario(scenario)
+    path = _scenario_library(loaded, library)
+    lib = read_library(path)
+    vehicle = load_vehicle(loaded.vehicle_path)
+    check_library_matches(lib, vehicle, loaded.scenario.mu, loaded.path)
+    problem = value_problem(lib, loaded)
+    if on_problem is not None:
+        on_problem(problem)
+    value = dp_solve(problem, progress=progress)
+    if write:
+        store_value_function(path, loaded, problem, value)
+    return DPBuild(loaded, problem, value, path if write else None)
+
+
+def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:
+    if library is not None:
+        return Path(library)
+    if loaded.library_path is None:
+        raise ConfigError(f"{loaded.path}: no library given (use --library or the scenario's "
+                          "'library' key)")
+    return loaded.library_path
+
+
+def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProblem,
+                         value: ValueFunction) -> None:
+    """Write ``/value_functions/<scenario>`` (see docs/library-format.md)."""
+    scen = loaded.scenario
+    labels = {q: [a.label for a in problem.actions[q]] for q in problem.trims}
+    c = problem.costs
+    attrs = {
+        "scenario": scen.name, "scenario_hash": loaded.hash, "scenario_yaml": loaded.resolved_yaml,
+        "mu": scen.mu, "trims": ",".join(problem.trims),
+        "action_labels": json.dumps(labels), "iterations": value.iterations,
+        "residual": value.residual, "reachable_fraction": value.reachable_fraction,
+        "free_fraction": value.free_fraction, "memory_bytes": value.memory_bytes,
+        "solve_time_s": round(value.wall_time, 3), "reference_speed": c.v_ref,
+        "footprint_radius": c.radius, "coast_times": list(scen.grid.coast_times),
+        "clothoid_offsets": scen.clothoid.resolved_offsets(scen.build_road()),
+        "clothoid_lengths": list(scen.clothoid.lengths),
+        "allowed_maneuvers": ",".join(n for n in problem.actions_names()),
+        "weights": json.dumps(asdict(c.w)),
+        "target": json.dumps({"x": scen.target.x, "y": scen.target.y, "psi": scen.target.psi}),
+        "start": json.dumps({"pose": scen.start.pose, "trim": scen.start.trim}),
+        "road_blocked": value.road_blocked, "obstacle_blocked": value.obstacle_blocked,
+    }
+    datasets = {"x": problem.x, "y": problem.y, "psi": problem.psi, "J": value.J,
+                "best_action": value.best_action, "footprint_offsets": c.offsets,
+                **c.fields.to_datasets()}
+    with atomic_update(path) as f:
+        write_group_dict(f, f"/value_functions/{scen.name}", attrs, datasets)

@@ -265,6 +265,32 @@ class GridConfig:
 
 
 @dataclass(frozen=True)
+class ClothoidConfig:
+    """The parameterised lane change p10 in this scenario.
+
+    The DP (offline) offers the clothoids that shift the car by each of ``offsets`` with
+    each piece length of ``lengths`` (a solved for the offset; dropped if eq. 10 fails at
+    the trim's speed). The runtime planner (online) searches the library's full (a, L) grid
+    for the best lane change of eq. 13 (Fig. 10).
+    """
+
+    offsets: list[float] | None = None
+    """Lateral offsets ΔY [m]; default ±lane_width on a road of 2 or more lanes, else none."""
+    lengths: list[float] = field(default_factory=lambda: [10.0, 15.0, 20.0, 25.0, 30.0])
+    """Piece lengths L [m] offered to the DP."""
+
+    def __post_init__(self) -> None:
+        if any(v <= 0 for v in self.lengths):
+            raise ValueError(f"lengths: expected lengths > 0 m, found {self.lengths!r}")
+
+    def resolved_offsets(self, road: Road) -> list[float]:
+        """The DP's lateral offsets [m] on ``road``."""
+        if self.offsets is not None:
+            return list(self.offsets)
+        return [road.lane_width, -road.lane_width] if road.lanes >= 2 else []
+
+
+@dataclass(frozen=True)
 class FootprintConfig:
     """Covering circles of the body rectangle (size from the vehicle's length_m, width_m)."""
 
@@ -332,6 +358,7 @@ class Scenario:
     primitives: PrimitivesConfig = field(default_factory=PrimitivesConfig)
     costs: CostsConfig = field(default_factory=CostsConfig)
     grid: GridConfig
+    clothoid: ClothoidConfig = field(default_factory=ClothoidConfig)
     footprint: FootprintConfig = field(default_factory=FootprintConfig)
     sim: SimConfig = field(default_factory=SimConfig)
 

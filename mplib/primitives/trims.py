@@ -399,3 +399,33 @@ def equilibrium_sweep(model: VehicleModel, vx: float, steer_grid_rad: np.ndarray
     arr = np.array(rows).reshape(-1, 5)
     keys = ("front_steer", "beta", "yaw_rate", "rear_slip_ratio", "max_real_eig")
     return {k: arr[:, i] for i, k in enumerate(keys)}
+
+
+def steady_front_slip_table(model: VehicleModel, speeds: np.ndarray, lateral_accels: np.ndarray
+                            ) -> np.ndarray:
+    """Front slip angle [rad] of the steady turn at each (speed, lateral acceleration).
+
+    For speed ẋ and lateral acceleration a_y the turn trim has ψ̇ = a_y/ẋ; the normal branch
+    is solved for (ẏ, δ_f, σ_r) by batched Newton (all speeds at once), continued in a_y
+    from the straight trim. From the first a_y a speed cannot reach (the tires' capability),
+    its entries are NaN. The planner uses this table (numpy only) to give a clothoid lane
+    change its α_max.
+
+    Returns
+    -------
+    ndarray (len(speeds), len(lateral_accels))
+    """
+    solver = TrimSolver(model)
+    speeds = np.asarray(speeds, float)
+    z = np.stack([speeds, *np.zeros((4, speeds.size))], axis=1)
+    out = np.full((speeds.size, len(lateral_accels)), np.nan)
+    alive = np.ones(speeds.size, bool)
+    for j, ay in enumerate(np.asarray(lateral_accels, float)):
+        z[:, 2] = ay / speeds
+        z, _ = solver._newton(z, np.array([1, 3, 4]), 60)
+        res, _ = solver._eval(z)
+        alpha = np.asarray(model.tire_info.map(z.shape[0])(z[:, :3].T, z[:, 3:].T)[0])
+        steer_ok = np.abs(z[:, 3]) <= model.params.limits.max_steer_rad
+        alive &= (np.linalg.norm(res, axis=1) < 1e-8) & steer_ok
+        out[alive, j] = alpha[:2].mean(axis=0)[alive]
+    return out

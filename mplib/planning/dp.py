@@ -1,0 +1,289 @@
+"""The dynamic program of eq. 13 over an (X, Y, ψ, q) grid, solved offline (numpy only).
+
+Stages and grid
+    From a grid cell (X, Y, ψ) in trim q the actions are: coast in q for a time τ from the
+    coasting-time grid (eq. 5), or start a maneuver p (eq. 7) or a clothoid lane change
+    (eq. 8–10) out of q. A pair (τ_q, p) of eq. 13 is the sequence "coast τ, then p", so
+    the minimum over pairs is the same while each stage is priced once; the obstacle term
+    of eq. 11, evaluated at the end of coasting, is charged when the maneuver starts. Every
+    action is placed by the SE(2) group action, checked with the vehicle's footprint along
+    its whole path, and priced along it (:class:`~mplib.planning.costs.CostModel`).
+
+Interpolation
+    A successor pose (X', Y', ψ') falls between nodes; J there is the trilinear
+    interpolation of the 8 surrounding nodes (ψ periodic), renormalised over the corners
+    where J is finite (a successor next to an unreachable cell keeps the value of its
+    reachable neighbours; the successor pose itself has been checked free). The error is
+    O(h²·|∇²J|) for grid steps h where J is smooth; near the edge of the reachable set the
+    renormalisation makes it first order. The runtime planner follows J with exact
+    placements, so grid error changes which plan is chosen, never whether a chosen plan is
+    feasible; ``bench/bench_planning.py`` reports the gap between J at the start and the
+    cost of the plan actually found.
+
+Solution
+    Value iteration (Bellman–Ford on the transition list): J = 0 on the target set, ∞
+    elsewhere, then J ← min over transitions of cost + J(successor), all cells at once with
+    numpy, until no value changes by more than ``tol`` and no cell becomes reachable.
+    Costs are positive, so it converges in at most as many sweeps as the longest optimal
+    plan has stages.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mplib.planning.actions import Action
+from mplib.planning.costs import CostModel
+
+MIN_FINITE_WEIGHT = 0.5
+"""Interpolation weight that must lie on reachable corners for a successor to count as
+reachable. Requiring all 8 corners (0.999) shrinks the reachable set by a cell at every
+stage, which erases the thin reachable sets of multi-stage plans such as the drifting
+corner; any finite corner (the default) can leak values a cell past the edge of the
+reachable set, which the runtime planner's exact checks and backtracking absorb."""
+
+
+@dataclass
+class ValueProblem:
+    """Everything eq. 13 needs on a grid.
+
+    Attributes
+    ----------
+    x, y, psi : ndarray
+        Grid nodes [m, m, rad]; ψ periodic on (−π, π] with uniform step.
+    trims : list of str
+    actions : dict[str, list[Action]]
+        Per trim (in ``trims`` order).
+    costs : CostModel
+    target : ndarray (nx, ny, npsi) bool
+        Cells in the target set.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    psi: np.ndarray
+    trims: list[str]
+    actions: dict[str, list[Action]]
+    costs: CostModel
+    target: np.ndarray
+
+    def actions_names(self) -> list[str]:
+        """Names of the maneuvers (and the clothoid) the actions use, each once."""
+        return list(dict.fromkeys(a.name for q in self.trims for a in self.actions[q]
+                                  if a.kind != "coast"))
+
+    @property
+    def shape(self) -> tuple[int, int, int, int]:
+        """(n_trims, nx, ny, npsi)."""
+        return (len(self.trims), self.x.size, self.y.size, self.psi.size)
+
+    def interpolation(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Corner cell indices (M, 8), weights (M, 8) and an in-domain mask for poses (M, 3)."""
+        x, y, psi = self.x, self.y, self.psi
+        u = (poses[:, 0] - x[0]) / (x[1] - x[0])
+        v = (poses[:, 1] - y[0]) / (y[1] - y[0])
+        dpsi = 2 * np.pi / psi.size
+        w = np.mod(poses[:, 2] - psi[0], 2 * np.pi) / dpsi
+        inside = (u >= 0) & (u <= x.size - 1) & (v >= 0) & (v <= y.size - 1)
+        i = np.clip(np.floor(u).astype(np.int64), 0, x.size - 2)
+        j = np.clip(np.floor(v).astype(np.int64), 0, y.size - 2)
+        k = np.floor(w).astype(np.int64) % psi.size
+        fu, fv, fw = u - i, v - j, w - np.floor(w)
+        k1 = (k + 1) % psi.size
+        idx, wts = [], []
+        for di, wi in ((i, 1 - fu), (i + 1, fu)):
+            for dj, wj in ((j, 1 - fv), (j + 1, fv)):
+                for dk, wk in ((k, 1 - fw), (k1, fw)):
+                    idx.append((di * y.size + dj) * psi.size + dk)
+                    wts.append(wi * wj * wk)
+        return np.stack(idx, 1), np.stack(wts, 1), inside
+
+
+@dataclass
+class Transitions:
+    """All feasible (cell, action) pairs, sorted by source cell."""
+
+    src: np.ndarray        # flat index into (n_trims, nx, ny, npsi)
+    action: np.ndarray     # index into the source trim's action list
+    cost: np.ndarray
+    corners: np.ndarray    # flat indices into J (destination trim included), (T, 8)
+    weights: np.ndarray    # (T, 8)
+    road_blocked: int      # placements dropped because they leave the road
+    obstacle_blocked: int  # ... because they hit an obstacle (on the road, in the grid)
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held [bytes]."""
+        return sum(a.nbytes for a in (self.src, self.action, self.cost, self.corners,
+                                      self.weights))
+
+
+@dataclass
+class ValueFunction:
+    """The solved DP.
+
+    Attributes
+    ----------
+    J : ndarray (n_trims, nx, ny, npsi) float32
+        Cost to go; ∞ where the target cannot be reached.
+    best_action : ndarray (n_trims, nx, ny, npsi) int16
+        Index into the trim's action list of the minimiser; −1 where none (and in the
+        target set, where the plan ends).
+    iterations : int
+    residual : float
+        Largest change of a finite value in the last sweep.
+    reachable_fraction : float
+        Share of the free (footprint on the road and clear) grid states with finite J.
+    free_fraction : float
+        Share of all grid states that are free.
+    memory_bytes : int
+        Peak memory of the transition list and the value arrays.
+    wall_time : float
+        [s].
+    road_blocked, obstacle_blocked : int
+        Transitions dropped for leaving the road / for a collision.
+    """
+
+    J: np.ndarray
+    best_action: np.ndarray
+    iterations: int
+    residual: float
+    reachable_fraction: float
+    free_fraction: float
+    memory_bytes: int
+    wall_time: float
+    road_blocked: int
+    obstacle_blocked: int
+
+
+def build_transitions(problem: ValueProblem, progress=None) -> tuple[Transitions, np.ndarray]:
+    """Place, check and price every action from every free, non-target grid state.
+
+    Returns the transitions and the free mask (nx, ny, npsi).
+    """
+    p = problem
+    _, nx, ny, npsi = p.shape
+    ncell = nx * ny * npsi
+    X, Y, PSI = np.meshgrid(p.x, p.y, p.psi, indexing="ij")
+    poses = np.stack([X, Y, PSI], axis=-1).reshape(-1, 3)
+    free = p.costs.pose_free(poses)
+    start_cells = np.flatnonzero(free & ~p.target.ravel())
+    starts = poses[start_cells]
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
+    road_blocked = obstacle_blocked = 0
+    for qi, q in enumerate(p.trims):
+        for ai, action in enumerate(p.actions[q]):
+            cost, ok, end = p.costs.evaluate(starts, action)
+            to = p.trims.index(action.to_trim)
+            idx, w, inside = p.interpolation(end)
+            if not np.all(ok):
+                blocked = ~ok
+                on_road = _stays_on_road(p.costs, starts[blocked], action)
+                road_blocked += int(np.sum(~on_road))
+                obstacle_blocked += int(np.sum(on_road & inside[blocked]))
+            ok &= inside
+            parts["src"].append(qi * ncell + start_cells[ok])
+            parts["act"].append(np.full(int(ok.sum()), ai, np.int16))
+            parts["cost"].append(cost[ok])
+            parts["idx"].append((to * ncell + idx[ok]).astype(np.int64))
+            parts["w"].append(w[ok])
+            if progress is not None:
+                progress(1)
+    src = np.concatenate(parts["src"])
+    order = np.argsort(src, kind="stable")
+    return Transitions(
+        src=src[order], action=np.concatenate(parts["act"])[order],
+        cost=np.concatenate(parts["cost"])[order],
+        corners=np.concatenate(parts["idx"])[order],
+        weights=np.concatenate(parts["w"])[order].astype(np.float64),
+        road_blocked=road_blocked, obstacle_blocked=obstacle_blocked,
+    ), free.reshape(nx, ny, npsi)
+
+
+def _stays_on_road(costs: CostModel, starts: np.ndarray, action: Action) -> np.ndarray:
+    """For blocked placements: True where the path stays on the road (so an obstacle blocked it)."""
+    from mplib.planning.geometry import place_path
+
+    world = place_path(starts, action.path)
+    clearance = costs.fields.sample(costs.centres(world), slice(0, 1))[0]
+    return np.all(clearance >= costs.radius, axis=(1, 2))
+
+
+def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Trilinear J at successors, renormalised over finite corners (∞ if none is finite)."""
+    Jc = J_flat[corners]
+    finite = np.isfinite(Jc)
+    wsum = np.sum(weights * finite, axis=1)
+    val = np.sum(weights * np.where(finite, Jc, 0.0), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(wsum > MIN_FINITE_WEIGHT, val / wsum, np.inf)
+
+
+def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
+          progress=None, transitions: Transitions | None = None) -> ValueFunction:
+    """Value iteration for eq. 13.
+
+    Parameters
+    ----------
+    problem : ValueProblem
+    tol : float
+        Convergence threshold on the largest change of a finite value.
+    max_iterations : int
+    progress : callable, optional
+        ``progress(stage, amount)`` with stage ``"transitions"`` (one per trim-action) or
+        ``"sweeps"`` (one per value-iteration sweep).
+    transitions : Transitions, optional
+        Reuse a transition list (e.g. to re-solve with fewer actions).
+    """
+    t0 = time.perf_counter()
+    nq, nx, ny, npsi = problem.shape
+    ncell = nx * ny * npsi
+    if transitions is None:
+        transitions, free = build_transitions(
+            problem, None if progress is None else (lambda n: progress("transitions", n)))
+    else:
+        X, Y, PSI = np.meshgrid(problem.x, problem.y, problem.psi, indexing="ij")
+        free = problem.costs.pose_free(np.stack([X, Y, PSI], -1)).reshape(nx, ny, npsi)
+    tr = transitions
+    J = np.full(nq * ncell, np.inf)
+    target = np.tile((problem.target & free).ravel(), nq)
+    J[target] = 0.0
+    starts_of = np.flatnonzero(np.r_[True, tr.src[1:] != tr.src[:-1]]) if tr.src.size else (
+        np.zeros(0, np.int64))
+    cells = tr.src[starts_of]
+    residual, iterations = np.inf, 0
+    while iterations < max_iterations:
+        iterations += 1
+        total = tr.cost + interpolate(J, tr.corners, tr.weights)
+        best = np.minimum.reduceat(total, starts_of) if tr.src.size else np.zeros(0)
+        new = J.copy()
+        new[cells] = np.minimum(best, np.inf)
+        new[target] = 0.0
+        both = np.isfinite(new) & np.isfinite(J)
+        residual = float(np.max(np.abs(new[both] - J[both]), initial=0.0))
+        grew = int(np.sum(np.isfinite(new) & ~np.isfinite(J)))
+        J = new
+        if progress is not None:
+            progress("sweeps", 1)
+        if residual <= tol and grew == 0:
+            break
+    total = tr.cost + interpolate(J, tr.corners, tr.weights)
+    best_action = np.full(nq * ncell, -1, np.int16)
+    order = np.lexsort((total, tr.src))
+    first = order[np.r_[True, tr.src[order][1:] != tr.src[order][:-1]]] if tr.src.size else order
+    finite = np.isfinite(total[first])
+    best_action[tr.src[first][finite]] = tr.action[first][finite]
+    best_action[target] = -1
+    free_all = np.tile(free.ravel(), nq)
+    reachable = float(np.sum(np.isfinite(J) & free_all) / max(1, np.sum(free_all)))
+    Jf = J.astype(np.float32).reshape(nq, nx, ny, npsi)
+    return ValueFunction(
+        J=Jf, best_action=best_action.reshape(nq, nx, ny, npsi), iterations=iterations,
+        residual=residual, reachable_fraction=reachable,
+        free_fraction=float(free.mean()), memory_bytes=int(tr.nbytes + 3 * J.nbytes),
+        wall_time=time.perf_counter() - t0, road_blocked=tr.road_blocked,
+        obstacle_blocked=tr.obstacle_blocked,
+    )

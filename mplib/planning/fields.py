@@ -1,0 +1,112 @@
+"""Rasterised scenario fields: road clearance, obstacle distance and the reference (numpy).
+
+The DP and the runtime planner check and cost thousands of placed paths per query, so the
+scenario geometry is sampled once on a fine grid and looked up by bilinear interpolation:
+
+* ``road_clearance`` [m] — distance to the road edge, positive on the road;
+* ``obstacle_distance`` [m] — signed distance to the nearest obstacle (a large value if none);
+* ``lateral_offset`` [m], ``ref_cos``, ``ref_sin`` — offset from the reference path and the
+  unit vector of its heading at the projection (η_ref of eq. 11–12; a unit vector rather
+  than an angle, so interpolation never averages across the ±π cut or a corner).
+
+A footprint circle of radius ρ at p is free iff both distance fields at p are ≥ ρ. The
+interpolation error of a distance field is at most ≈ h/2 near a corner of the geometry and
+O(h²·κ) elsewhere (h the raster step; 0.25 m by default); outside the raster everything is
+off the road. The runtime planner loads these arrays from the library: it never needs the
+geometry code or the YAML.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+NO_OBSTACLE_M = 1e3
+"""Obstacle distance stored where there is no obstacle [m]."""
+
+NAMES = ("road_clearance", "obstacle_distance", "lateral_offset", "ref_cos", "ref_sin")
+
+
+@dataclass(frozen=True)
+class Fields:
+    """Scalar fields on a regular raster with origin ``origin`` [m] and step ``step`` [m].
+
+    ``data`` has shape (5, nx, ny) in the order of :data:`NAMES`.
+    """
+
+    origin: np.ndarray
+    step: float
+    data: np.ndarray
+
+    def sample(self, points: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
+        """Fields (default all) at points (..., 2) by bilinear interpolation → (k, ...).
+
+        Points outside the raster get road clearance −∞ (off the road).
+        """
+        pts = np.asarray(points, float)
+        u = (pts[..., 0] - self.origin[0]) / self.step
+        v = (pts[..., 1] - self.origin[1]) / self.step
+        nx, ny = self.data.shape[1:]
+        i = np.clip(np.floor(u).astype(np.int64), 0, nx - 2)
+        j = np.clip(np.floor(v).astype(np.int64), 0, ny - 2)
+        fu, fv = u - i, v - j
+        d = self.data[fields]
+        out = (d[:, i, j] * (1 - fu) * (1 - fv) + d[:, i + 1, j] * fu * (1 - fv)
+               + d[:, i, j + 1] * (1 - fu) * fv + d[:, i + 1, j + 1] * fu * fv)
+        if fields.start in (None, 0):
+            outside = (u < 0) | (v < 0) | (u > nx - 1) | (v > ny - 1)
+            out[0] = np.where(outside, -np.inf, out[0])
+        return out
+
+    def free(self, centres: np.ndarray, radius: float) -> np.ndarray:
+        """Whether footprint circles at ``centres`` (..., 2) are on the road and clear."""
+        f = self.sample(centres, slice(0, 2))
+        return (f[0] >= radius) & (f[1] >= radius)
+
+    def to_datasets(self) -> dict[str, np.ndarray]:
+        """Datasets for the library (``fields/...``)."""
+        out = {f"fields/{n}": self.data[k].astype(np.float32) for k, n in enumerate(NAMES)}
+        out["fields/origin"] = self.origin.astype(float)
+        out["fields/step"] = np.array([self.step])
+        return out
+
+    @classmethod
+    def from_datasets(cls, datasets: dict[str, np.ndarray]) -> Fields:
+        """Inverse of :meth:`to_datasets`."""
+        data = np.stack([np.asarray(datasets[f"fields/{n}"], float) for n in NAMES])
+        return cls(np.asarray(datasets["fields/origin"], float),
+                   float(np.asarray(datasets["fields/step"]).ravel()[0]), data)
+
+
+def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: float) -> Fields:
+    """Sample the scenario geometry on the raster covering [lo, hi] (2,) [m].
+
+    Parameters
+    ----------
+    road : mplib.planning.geometry.Road
+    obstacles : mplib.planning.geometry.Obstacles
+        All obstacles, as if present (a pop-up obstacle is planned around once it exists).
+    reference : mplib.planning.geometry.Polyline or None
+        The reference path; ``None`` gives zero offset and heading fields.
+    lo, hi : array (2,)
+        Corners of the raster [m].
+    step : float
+        Raster step h [m].
+    """
+    xs = np.arange(lo[0], hi[0] + 0.5 * step, step)
+    ys = np.arange(lo[1], hi[1] + 0.5 * step, step)
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+    if road.polygon is None:
+        clearance = road.width / 2 - road.centerline.distance(pts)
+    else:
+        clearance = -road.polygon.signed_distance(pts)
+    obstacle = np.minimum(obstacles.distance(pts), NO_OBSTACLE_M) if len(obstacles) else (
+        np.full(pts.shape[:2], NO_OBSTACLE_M))
+    if reference is None:
+        lateral, heading = np.zeros(pts.shape[:2]), np.zeros(pts.shape[:2])
+    else:
+        proj = reference.project(pts)
+        lateral, heading = proj.offset, proj.heading
+    return Fields(np.array([xs[0], ys[0]]), float(step),
+                  np.stack([clearance, obstacle, lateral, np.cos(heading), np.sin(heading)]))

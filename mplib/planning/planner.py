@@ -1,0 +1,476 @@
+"""The runtime planner: follows a stored value function online (numpy + h5py only).
+
+From the current pose and trim it takes, stage by stage, the action of eq. 13 that
+minimises the exact stage cost plus the interpolated J at the exact successor (one-step
+look-ahead), placing every candidate by the SE(2) group action and checking its whole path
+with the footprint. All candidate actions of a trim are evaluated in one vectorised call.
+Where the best stage is a clothoid lane change, (a, L) is then optimised online over the
+library's full feasible grid (eq. 10 at the current speed; Fig. 10).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mplib.errors import LibraryError
+from mplib.library import Library, read_library
+from mplib.planning.actions import CLOTHOID_NAME, Action, build_actions, clothoid_alpha_max
+from mplib.planning.costs import CostModel, CostWeights
+from mplib.planning.dp import ValueProblem, interpolate, solve
+from mplib.planning.fields import Fields
+from mplib.planning.geometry import compose, place_path
+from mplib.primitives import clothoid as cl
+
+CANDIDATE_SAMPLES = 25
+"""Samples along each online clothoid candidate (at equal arc-length fractions)."""
+
+
+class PlanError(LibraryError):
+    """A value function that does not match what the planner is asked to use."""
+
+
+@dataclass
+class Segment:
+    """One stage of a plan (consecutive coasting stages in a trim are merged).
+
+    ``kind`` is ``trim`` (coasting), ``maneuver`` or ``clothoid``; ``params`` holds ``a``,
+    ``L`` [1/m, m] and ``mirror`` for clothoids.
+    """
+
+    kind: str
+    name: str
+    from_trim: str
+    to_trim: str
+    duration: float
+    start_pose: np.ndarray
+    end_pose: np.ndarray
+    cost: float
+    alpha_max: float
+    action: Action = field(repr=False)
+    params: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        """JSON form (the ``segments`` items of ``mplib plan --json``)."""
+        return {"kind": self.kind, "name": self.name, "from": self.from_trim,
+                "to": self.to_trim, "duration": self.duration,
+                "start_pose": [float(v) for v in self.start_pose],
+                "end_pose": [float(v) for v in self.end_pose], "cost": self.cost,
+                "alpha_max": self.alpha_max, **self.params}
+
+
+@dataclass
+class Plan:
+    """A plan from a start state, as a list of segments.
+
+    Attributes
+    ----------
+    feasible : bool
+        The segments reach the target set.
+    segments : list of Segment
+    start_pose, final_pose : ndarray (3,)
+    start_trim : str
+    cost : float
+        Σ of exact stage costs.
+    predicted_cost : float
+        Interpolated J at the start (the DP's estimate).
+    alpha_max : float
+        Largest front slip angle over the plan's maneuvers and clothoids [rad].
+    reason : str
+        Why no feasible plan exists ("" when feasible).
+    candidates : list
+        Online clothoid candidates considered: (world path (S, 3), feasible, total cost).
+    wall_time : float
+        Query time [s].
+    """
+
+    feasible: bool
+    segments: list[Segment]
+    start_pose: np.ndarray
+    start_trim: str
+    final_pose: np.ndarray
+    cost: float
+    predicted_cost: float
+    alpha_max: float
+    reason: str = ""
+    candidates: list = field(default_factory=list)
+    wall_time: float = 0.0
+
+    def to_json(self) -> dict:
+        """``{"feasible", "segments", "final_pose", "cost", "alpha_max", ...}``."""
+        return {"feasible": self.feasible, "segments": [s.to_json() for s in self.segments],
+                "final_pose": [float(v) for v in self.final_pose], "cost": self.cost,
+                "alpha_max": self.alpha_max, "predicted_cost": self.predicted_cost,
+                "start_pose": [float(v) for v in self.start_pose],
+                "start_trim": self.start_trim, "reason": self.reason,
+                "query_ms": 1e3 * self.wall_time}
+
+    def reference(self, dt: float) -> dict[str, np.ndarray]:
+        """The time-parameterised plan the tracker follows, sampled every ``dt`` [s].
+
+        Returns
+        -------
+        dict
+            ``t`` [s], ``X``, ``Y`` [m], ``psi`` [rad], ``vx``, ``vy`` [m/s], ``yaw_rate``
+            [rad/s], ``front_steer`` [rad], ``rear_slip_ratio`` [-] (feed-forward inputs),
+            ``segment`` (index); η_plan = [ẋ, ψ̇, ẏ, Y] of eq. 18 are the columns
+            vx, yaw_rate, vy, Y.
+        """
+        t0, ts, rows = 0.0, [], []
+        for k, seg in enumerate(self.segments):
+            a = seg.action
+            world = place_path(seg.start_pose, a.path)
+            data = np.c_[world, a.body, a.inputs, np.full(a.times.size, k)]
+            ts.append(t0 + a.times)
+            rows.append(data)
+            t0 += a.times[-1]
+        if not rows:
+            return {}
+        t_all = np.concatenate(ts)
+        data = np.concatenate(rows)
+        keep = np.r_[True, np.diff(t_all) > 1e-9]
+        t_all, data = t_all[keep], data[keep]
+        grid = np.arange(0.0, t_all[-1] + 1e-9, dt)
+        cols = [np.interp(grid, t_all, data[:, i]) for i in range(data.shape[1])]
+        cols[2] = np.interp(grid, t_all, np.unwrap(data[:, 2]))
+        seg = data[np.clip(np.searchsorted(t_all, grid, side="right") - 1, 0, None), -1]
+        names = ("X", "Y", "psi", "vx", "vy", "yaw_rate", "front_steer", "rear_slip_ratio")
+        out = {"t": grid, **dict(zip(names, cols, strict=False))}
+        out["segment"] = seg.astype(int)
+        return out
+
+
+class _Batch:
+    """All actions of one trim stacked to a common sample count (padded by repetition)."""
+
+    def __init__(self, actions: list[Action], trims: list[str]) -> None:
+        self.actions = actions
+        s = max(a.times.size for a in actions)
+
+        def pad(arr: np.ndarray) -> np.ndarray:
+            return np.concatenate([arr, np.repeat(arr[-1:], s - arr.shape[0], axis=0)])
+
+        self.path = np.stack([pad(a.path) for a in actions])
+        self.body = np.stack([pad(a.body) for a in actions])
+        self.times = np.stack([pad(a.times) for a in actions])
+        self.alpha = np.array([a.alpha_max for a in actions])
+        self.coast = np.array([a.kind == "coast" for a in actions])
+        self.to = np.array([trims.index(a.to_trim) for a in actions])
+
+
+class Planner:
+    """Plans with the value function of one scenario stored in a library.
+
+    Build it with :meth:`load`. ``plan(pose, trim)`` answers a query.
+    """
+
+    def __init__(self, lib: Library, scenario: str, exclude: list[str] | None = None,
+                 progress=None) -> None:
+        vf = _value_function(lib, scenario)
+        a, d = vf["attrs"], vf["datasets"]
+        self.lib, self.scenario, self.attrs = lib, scenario, a
+        self.trims = str(a["trims"]).split(",")
+        allowed = set(str(a["allowed_maneuvers"]).split(",")) - {""}
+        actions = build_actions(lib, lambda n: n in allowed, list(a["coast_times"]),
+                                list(np.atleast_1d(a["clothoid_offsets"])),
+                                list(np.atleast_1d(a["clothoid_lengths"])), trims=self.trims)
+        labels = json.loads(a["action_labels"])
+        if {q: [x.label for x in actions[q]] for q in self.trims} != labels:
+            raise PlanError(f"{lib.path}: value function {scenario!r} was solved for other "
+                            "maneuvers than the library now holds (re-run mplib solve-dp)")
+        weights = CostWeights(**json.loads(a["weights"]))
+        fields = Fields.from_datasets(d)
+        self.costs = CostModel(fields, weights, float(a["reference_speed"]),
+                               np.asarray(d["footprint_offsets"]), float(a["footprint_radius"]))
+        target = json.loads(a["target"])
+        self.target = target
+        self.start = json.loads(a["start"])
+        self.x, self.y, self.psi = (np.asarray(d[k], float) for k in ("x", "y", "psi"))
+        self.J = np.asarray(d["J"], float)
+        self.excluded: list[str] = []
+        self.resolve_time = 0.0
+        if exclude:
+            kept = {q: [x for x in actions[q] if not _matches(x.name, exclude)]
+                    for q in self.trims}
+            self.excluded = sorted({x.name for q in self.trims for x in actions[q]
+                                    if _matches(x.name, exclude)})
+            actions = kept
+            if self.excluded:
+                self._resolve(actions, progress)
+        self.actions = actions
+        self._batches = {q: _Batch(actions[q], self.trims) for q in self.trims if actions[q]}
+        self._grid = ValueProblem(self.x, self.y, self.psi, self.trims, actions, self.costs,
+                                  np.zeros(0, bool))
+
+    @classmethod
+    def load(cls, path: str | Path, scenario: str, *, scenario_hash: str | None = None,
+             mu: float | None = None, vehicle_hash: str | None = None,
+             exclude: list[str] | None = None, progress=None) -> Planner:
+        """Load a library and the value function of ``scenario``.
+
+        Parameters
+        ----------
+        path : path
+            Library file.
+        scenario : str
+            Scenario name (the ``/value_functions`` key).
+        scenario_hash, mu, vehicle_hash : optional
+            What the caller expects; a mismatch is refused naming both values.
+        exclude : list of str, optional
+            Names or globs of primitives not to use; the value function is then re-solved
+            for the remaining ones (numpy, seconds).
+
+        Raises
+        ------
+        LibraryError
+            Unreadable library, missing value function, or a mismatch.
+        """
+        lib = read_library(path)
+        attrs = _value_function(lib, scenario)["attrs"]
+        if scenario_hash is not None and attrs["scenario_hash"] != scenario_hash:
+            raise PlanError(f"{path}: value function {scenario!r} was solved for scenario hash "
+                            f"{attrs['scenario_hash'][:12]}, but the scenario now has hash "
+                            f"{scenario_hash[:12]} (re-run mplib solve-dp)")
+        if mu is not None and abs(float(attrs["mu"]) - mu) > 1e-12:
+            raise PlanError(f"{path}: value function {scenario!r} was solved for mu = "
+                            f"{attrs['mu']}, but mu = {mu} was asked for")
+        if vehicle_hash is not None and lib.vehicle_hash != vehicle_hash:
+            raise PlanError(f"{path}: built for vehicle hash {lib.vehicle_hash[:12]}, but "
+                            f"vehicle hash {vehicle_hash[:12]} was asked for")
+        return cls(lib, scenario, exclude, progress)
+
+    # ------------------------------------------------------------------ internals
+    def _resolve(self, actions: dict[str, list[Action]], progress) -> None:
+        t0 = time.perf_counter()
+        X, Y, PSI = np.meshgrid(self.x, self.y, self.psi, indexing="ij")
+        problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, self.costs,
+                               self.in_target(np.stack([X, Y, PSI], axis=-1)))
+        self.J = solve(problem, progress=progress).J.astype(float)
+        self.resolve_time = time.perf_counter() - t0
+
+    def in_target(self, poses: np.ndarray) -> np.ndarray:
+        """Whether poses (..., 3) are in the scenario's target set."""
+        p = np.asarray(poses, float)
+        t = self.target
+        inside = (t["x"][0] <= p[..., 0]) & (p[..., 0] <= t["x"][1])
+        inside &= (t["y"][0] <= p[..., 1]) & (p[..., 1] <= t["y"][1])
+        if t["psi"] is not None:
+            inside &= np.mod(p[..., 2] - t["psi"][0], 2 * np.pi) <= t["psi"][1] - t["psi"][0]
+        return inside
+
+    def value(self, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
+        """Interpolated J at poses (M, 3) in trims (M,) (indices); ∞ outside the grid."""
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        idx, w, inside = self._grid.interpolation(poses)
+        ncell = self.x.size * self.y.size * self.psi.size
+        vals = interpolate(self.J.ravel(), idx + np.asarray(trims)[:, None] * ncell, w)
+        vals = np.where(inside, vals, np.inf)
+        return np.where(self.in_target(poses), 0.0, vals)
+
+    def _refine_clothoid(self, pose: np.ndarray, action: Action, candidates: list
+                         ) -> tuple[Action, float, np.ndarray] | None:
+        """Online (a, L) search for the lane change of eq. 13 (Fig. 10)."""
+        d = self.lib.clothoid["datasets"]
+        k = float(self.lib.clothoid["attrs"]["k_lateral"])
+        speed = float(action.body[0, 0])
+        A, L = np.meshgrid(np.asarray(d["a_grid"]), np.asarray(d["L_grid"]), indexing="ij")
+        A, L = A.ravel(), L.ravel()
+        ok = cl.is_feasible(A, L, k, self.lib.mu, speed) & (A * L <= cl.T_MAX)
+        A, L = A[ok], L[ok]
+        sign = -1.0 if action.params.get("mirror") else 1.0
+        scored = score_clothoids(self.costs, self.lib, pose, A, L, speed, sign, action)
+        if scored is None:
+            return None
+        cost, feasible, end, paths, _ = scored
+        q = self.trims.index(action.to_trim)
+        total = np.where(feasible, cost + self.value(end, np.full(A.size, q)), np.inf)
+        candidates.extend(zip(paths, feasible, total, strict=True))
+        i = int(np.argmin(total))
+        if not math.isfinite(total[i]):
+            return None
+        from mplib.planning.actions import clothoid_action, mirrored
+
+        best = clothoid_action(self.lib, action.from_trim, float(A[i]), float(L[i]))
+        best = mirrored(best) if sign < 0 else best
+        return best, float(cost[i]), end[i]
+
+    # ------------------------------------------------------------------ query
+    def _expand(self, pose: np.ndarray, q: str):
+        """Every feasible action from (pose, q): actions, costs, end poses, J at the ends."""
+        b = self._batches.get(q)
+        if b is None:
+            return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0)
+        world = compose(pose, b.path, wrap=False)
+        cost, ok, end = self.costs.price(world, b.body, b.times, b.alpha, b.coast)
+        to_go = np.where(ok, self.value(end, b.to), np.inf)
+        keep = np.flatnonzero(np.isfinite(to_go))
+        return [b.actions[k] for k in keep], cost[keep], end[keep], to_go[keep]
+
+    def plan(self, pose, trim: str, *, max_expansions: int = 400, refine: bool = True) -> Plan:
+        """The plan from ``pose`` [X m, Y m, ψ rad] in ``trim``, following J.
+
+        Each stage takes the action minimising exact stage cost + J at its exact successor
+        (the one-step look-ahead of eq. 13). J is an interpolated estimate, so a look-ahead
+        can dead-end; the search then backtracks to the next-best stage (best-first search
+        on cost so far + J, states merged at 0.05 m / 0.5° resolution), at most
+        ``max_expansions`` states. When J is accurate only the plan's own states are
+        expanded.
+
+        Parameters
+        ----------
+        pose : array (3,)
+        trim : str
+        max_expansions : int
+            Bound on the states expanded before the query gives up.
+        refine : bool
+            Optimise a chosen clothoid lane change over the full (a, L) grid online.
+        """
+        t0 = time.perf_counter()
+        if trim not in self.trims:
+            raise PlanError(f"trim {trim!r} is not planned in scenario {self.scenario!r} "
+                            f"(planned trims: {', '.join(self.trims)})")
+        pose = np.asarray(pose, float)
+        predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
+        reason, goal = "", None
+        if not bool(self.costs.pose_free(pose)):
+            reason = "the start pose is off the road or in collision"
+        elif not math.isfinite(predicted):
+            reason = self._infeasible_reason()
+        else:
+            goal, reason = self._search(pose, trim, max_expansions)
+        segments: list[Segment] = []
+        candidates: list = []
+        if goal is not None:
+            for action, start, end, cost in goal:
+                if action.kind == "clothoid" and refine:
+                    better = self._refine_clothoid(start, action, candidates)
+                    if better is not None and better[1] <= cost + 1e-12:
+                        action, cost, end = better
+                _append(segments, action, start, end, cost)
+        final = segments[-1].end_pose if segments else pose
+        feasible = goal is not None and bool(self.in_target(final))
+        alpha = max((s.alpha_max for s in segments), default=0.0)
+        return Plan(feasible, segments, pose, trim, final, float(sum(s.cost for s in segments)),
+                    predicted, alpha, "" if feasible else reason, candidates,
+                    time.perf_counter() - t0)
+
+    def _search(self, pose: np.ndarray, trim: str, max_expansions: int):
+        """Best-first search on g + J; returns ([(action, start, end, cost)], reason)."""
+        import heapq
+
+        counter = 0
+        heap = [(float(self.value(pose, np.array([self.trims.index(trim)]))[0]), 0.0, counter,
+                 pose, trim, None)]
+        closed: set = set()
+        expansions = 0
+        while heap and expansions < max_expansions:
+            _, g, _, p, q, node = heapq.heappop(heap)
+            key = _key(p, q)
+            if key in closed:
+                continue
+            closed.add(key)
+            if bool(self.in_target(p)):
+                return _unwind(node), ""
+            expansions += 1
+            acts, costs, ends, to_go = self._expand(p, q)
+            for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
+                if _key(e, act.to_trim) in closed:
+                    continue
+                counter += 1
+                child = (act, p, e, float(c), node)
+                heapq.heappush(heap, (g + c + h, g + c, counter, e, act.to_trim, child))
+        if expansions >= max_expansions:
+            return None, f"no plan found within {max_expansions} expanded states"
+        return None, self._infeasible_reason()
+
+    def _infeasible_reason(self) -> str:
+        if self.excluded or int(self.attrs.get("obstacle_blocked", 0)) == 0:
+            return "every plan leaves the road"
+        return "every plan leaves the road or collides with an obstacle"
+
+
+def _value_function(lib: Library, scenario: str) -> dict:
+    if scenario not in lib.value_functions:
+        raise PlanError(f"{lib.path}: no value function for scenario {scenario!r} (it has: "
+                        f"{', '.join(lib.value_functions) or 'none'}; run mplib solve-dp)")
+    return lib.value_functions[scenario]
+
+
+def _key(pose: np.ndarray, trim: str) -> tuple:
+    return (round(pose[0] / 0.05), round(pose[1] / 0.05),
+            round(math.degrees(math.remainder(pose[2], 2 * math.pi)) / 0.5), trim)
+
+
+def _unwind(node) -> list:
+    out = []
+    while node is not None:
+        act, start, end, cost, node = node
+        out.append((act, start, end, cost))
+    return out[::-1]
+
+
+def _matches(name: str, patterns: list[str]) -> bool:
+    return any(fnmatch.fnmatchcase(name, p) for p in patterns)
+
+
+def _append(segments: list[Segment], action: Action, start: np.ndarray, end: np.ndarray,
+            cost: float) -> None:
+    last = segments[-1] if segments else None
+    if action.kind == "coast" and last is not None and last.kind == "trim" and (
+            last.from_trim == action.from_trim):
+        tau = last.params["tau"] + action.params["tau"]
+        merged = Action("coast", "coast", action.from_trim, action.to_trim, tau,
+                        np.r_[last.action.times, last.action.times[-1] + action.times[1:]],
+                        np.r_[last.action.path, compose(last.action.path[-1],
+                                                        action.path[1:], wrap=False)],
+                        np.r_[last.action.body, action.body[1:]],
+                        np.r_[last.action.inputs, action.inputs[1:]], 0.0, {"tau": tau})
+        segments[-1] = Segment("trim", action.from_trim, action.from_trim, action.to_trim, tau,
+                               last.start_pose, end.copy(), last.cost + cost, 0.0, merged,
+                               {"tau": tau})
+        return
+    kind = "trim" if action.kind == "coast" else action.kind
+    name = action.from_trim if kind == "trim" else action.name
+    segments.append(Segment(kind, name, action.from_trim, action.to_trim, action.duration,
+                            start.copy(), end.copy(), cost, float(action.alpha_max), action,
+                            dict(action.params)))
+
+
+def score_clothoids(costs: CostModel, lib: Library, pose: np.ndarray, a: np.ndarray,
+                    L: np.ndarray, speed: float, sign: float, template: Action):
+    """Cost, feasibility, end pose, world paths and α_max of many clothoid lane changes.
+
+    Each candidate (a_i, L_i) is sampled at :data:`CANDIDATE_SAMPLES` equal arc-length
+    fractions (closed form per piece), placed at ``pose``, checked and priced like any
+    action (eq. 12). ``sign`` = −1 mirrors them (lane change to the right).
+    """
+    if a.size == 0:
+        return None
+    frac = np.linspace(0.0, 1.0, CANDIDATE_SAMPLES)
+    s = 4 * L[:, None] * frac[None, :]
+    piece = np.minimum((s // L[:, None]).astype(int), 3) + 1
+    local = s - (piece - 1) * L[:, None]
+    X = np.empty_like(s)
+    Y, psi, kappa = np.empty_like(s), np.empty_like(s), np.empty_like(s)
+    for p in range(1, 5):
+        m = piece == p
+        aa = np.broadcast_to(a[:, None], s.shape)[m]
+        LL = np.broadcast_to(L[:, None], s.shape)[m]
+        X[m], Y[m], psi[m], kappa[m] = cl.piece_pose(aa, LL, p, local[m])
+    rel = np.stack([X, sign * Y, sign * psi], axis=-1)
+    world = compose(pose, rel, wrap=False)
+    times = s / speed
+    body = np.stack([np.full_like(s, speed), np.zeros_like(s), sign * speed * kappa], -1)
+    alpha = clothoid_alpha_max(lib, a, L, speed)
+    cost, feasible, end = costs.price(world, body, times, alpha, np.zeros(a.size, bool))
+    feasible &= np.isfinite(alpha)
+    return cost, feasible, end, world, alpha
+
+
+__all__ = ["CLOTHOID_NAME", "Plan", "PlanError", "Planner", "Segment", "score_clothoids"]
