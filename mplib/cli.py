@@ -305,6 +305,151 @@ def clothoid(
     out.print(t)
 
 
+@app.command("solve-dp")
+@_guard
+def solve_dp_cmd(
+    scenario: Annotated[Path, typer.Argument(help="scenario YAML")],
+    library: Annotated[Path | None, typer.Option(
+        "--library", help="library (default: the scenario's 'library')")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
+) -> None:
+    """Solve the DP of eq. 13 for a scenario and store its value function in the library."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from mplib.pipeline import solve_dp
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}"),
+                  TimeElapsedColumn(), console=err, transient=True) as bar:
+        tasks: dict[str, int] = {}
+
+        def sized(problem) -> None:
+            n = sum(len(problem.actions[q]) for q in problem.trims)
+            tasks["transitions"] = bar.add_task("placing and checking actions", total=n)
+            tasks["sweeps"] = bar.add_task("value iteration sweeps", total=None)
+
+        build = solve_dp(scenario, library, on_problem=sized,
+                         progress=lambda stage, k: bar.advance(tasks[stage], k))
+    v, p = build.value, build.problem
+    start = build.loaded.scenario.start
+    j_start = _start_value(build)
+    summary = {
+        "library": str(build.path), "scenario": build.loaded.scenario.name,
+        "scenario_hash": build.loaded.hash, "grid": list(v.J.shape),
+        "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
+                      "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
+                      "psi_step_deg": 360.0 / p.psi.size},
+        "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
+        "iterations": v.iterations, "residual": v.residual,
+        "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
+        "memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
+        "start": {"pose": start.pose, "trim": start.trim, "J": j_start},
+    }
+    if as_json:
+        print(json.dumps(summary, indent=2, allow_nan=True))
+        return
+    t = Table(title=f"value function {summary['scenario']} → {build.path}", show_header=False)
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    t.add_row("grid (trims × X × Y × ψ)", " × ".join(str(n) for n in v.J.shape)
+              + f" = {v.J.size:,} states")
+    t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
+    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
+    t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
+    t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
+    t.add_row("memory (transitions + values)", f"{summary['memory_mb']:.1f} MiB")
+    t.add_row("solve time", f"{v.wall_time:.2f} s")
+    t.add_row(f"J at the start {start.pose} in {start.trim}", f"{j_start:.3f}")
+    out.print(t)
+
+
+def _start_value(build) -> float:
+    import numpy as np
+
+    from mplib.planning.dp import interpolate
+
+    p, v = build.problem, build.value
+    start = build.loaded.scenario.start
+    idx, w, inside = p.interpolation(np.asarray([start.pose], float))
+    q = p.trims.index(start.trim)
+    ncell = p.x.size * p.y.size * p.psi.size
+    val = interpolate(v.J.astype(float).ravel(), idx + q * ncell, w)[0]
+    return float(val) if inside[0] else float("inf")
+
+
+@app.command()
+@_guard
+def plan(
+    scenario: Annotated[Path, typer.Argument(help="scenario YAML")],
+    library: Annotated[Path | None, typer.Option(
+        "--library", help="library (default: the scenario's 'library')")] = None,
+    start: Annotated[str | None, typer.Option(
+        "--from", help="start state X,Y,PSI,TRIM [m, m, rad, name] (default: the scenario's)")] = (
+        None),
+    exclude: Annotated[str | None, typer.Option(
+        "--exclude", help="primitives not to use: names or globs, comma-separated")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+    png: Annotated[Path | None, typer.Option("--png", help="draw the plan")] = None,
+) -> None:
+    """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does."""
+    from mplib.planning.planner import Planner
+    from mplib.planning.scenario import load_scenario
+    from mplib.vehicle.params import load_vehicle
+
+    loaded = load_scenario(scenario)
+    scen = loaded.scenario
+    path = library if library is not None else loaded.library_path
+    if path is None:
+        raise MplibError(f"{scenario}: no library given (use --library or the scenario's "
+                         "'library' key)")
+    pose, trim = list(scen.start.pose), scen.start.trim
+    if start is not None:
+        parts = start.split(",")
+        try:
+            pose, trim = [float(v) for v in parts[:3]], parts[3].strip()
+        except (ValueError, IndexError):
+            raise MplibError(f"--from: expected X,Y,PSI,TRIM (e.g. 10,0,0,straight), "
+                             f"found {start!r}") from None
+    patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
+    planner = Planner.load(path, scen.name, scenario_hash=loaded.hash, mu=scen.mu,
+                           vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
+                           exclude=patterns)
+    result = planner.plan(pose, trim)
+    if png is not None:
+        from mplib.plots.planning import plot_plan
+
+        plot_plan(planner, result, png, scen)
+    if as_json:
+        payload = result.to_json()
+        payload["excluded"] = planner.excluded
+        print(json.dumps(payload, indent=2))
+    else:
+        _plan_table(planner, result)
+    if not result.feasible:
+        err.print(f"[bold red]no feasible plan:[/] {result.reason}", highlight=False)
+        raise typer.Exit(3)
+
+
+def _plan_table(planner, result) -> None:
+    start = ", ".join(f"{v:.2f}" for v in result.start_pose)
+    t = Table(title=escape(f"plan for {planner.scenario} from ({start}) in {result.start_trim}"))
+    for col in ("#", "kind", "name", "from → to", "duration [s]", "end pose [m, m, rad]",
+                "cost", "α_max [deg]"):
+        t.add_column(escape(col))
+    for i, s in enumerate(result.segments):
+        name = s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
+                         if s.kind == "clothoid" else "")
+        t.add_row(str(i + 1), s.kind, name, f"{s.from_trim} → {s.to_trim}", f"{s.duration:.2f}",
+                  ", ".join(f"{v:.2f}" for v in s.end_pose), f"{s.cost:.3f}",
+                  _deg(s.alpha_max) if s.kind != "trim" else "")
+    out.print(t)
+    if planner.excluded:
+        out.print(f"excluded: {', '.join(planner.excluded)} (value function re-solved in "
+                  f"{planner.resolve_time:.1f} s)")
+    out.print(f"feasible: {'[green]yes[/]' if result.feasible else '[red]no[/]'}; cost "
+              f"{result.cost:.3f} (DP estimate at the start {result.predicted_cost:.3f}); "
+              f"α_max {_deg(result.alpha_max)}°; query {1e3 * result.wall_time:.2f} ms")
+
+
 @app.command()
 @_guard
 def inspect(

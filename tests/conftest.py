@@ -38,3 +38,18 @@ def built_library(tmp_path_factory):
     build_trims(CONFIGS / "trims" / "default.yaml", path)
     build = build_maneuvers(CONFIGS / "maneuvers" / "default.yaml", path)
     return path, build
+
+
+@pytest.fixture(scope="session")
+def planning_library(tmp_path_factory):
+    """A copy of the shipped library with the value functions of the planning scenarios."""
+    import shutil
+
+    from mplib.pipeline import solve_dp
+
+    path = tmp_path_factory.mktemp("planning") / "lib.h5"
+    shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", path)
+    builds = {}
+    for name in ("corner_drift", "lane_change_120", "lane_change_140", "lane_change_160"):
+        builds[name] = solve_dp(CONFIGS / "scenarios" / f"{name}.yaml", path)
+    return path, builds

@@ -75,21 +75,49 @@ class CostModel:
         return np.stack([poses[..., 0:1] + self.offsets * cos,
                          poses[..., 1:2] + self.offsets * sin], axis=-1)
 
-    def evaluate(self, starts: np.ndarray, action: Action
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, starts: np.ndarray, action: Action, chunk: int = 8
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Cost, feasibility and end pose of ``action`` from each start pose (M, 3).
+
+        For many starts (the DP): the footprint is checked sample chunk by sample chunk,
+        the end pose first, and placements drop out at their first collision, so only the
+        feasible ones are checked to the end and priced.
 
         Returns
         -------
         cost : ndarray (M,)
+            ∞ where infeasible.
         feasible : ndarray (M,) bool
         end : ndarray (M, 3)
             End poses (heading wrapped).
+        hit_obstacle : ndarray (M,) bool
+            Placements whose first blocked chunk touches an obstacle while on the road.
         """
         starts = np.asarray(starts, float).reshape(-1, 3)
         world = place_path(starts, action.path)  # (M, S, 3)
-        return self.price(world, action.body, action.times, np.float64(action.alpha_max),
-                          np.bool_(action.kind == "coast"))
+        n = world.shape[1]
+        alive = np.arange(starts.shape[0])
+        hit = np.zeros(starts.shape[0], bool)
+        for part in [np.array([n - 1]), *np.array_split(np.arange(n - 1), max(1, n // chunk))]:
+            if alive.size == 0 or part.size == 0:
+                continue
+            f = self.fields.sample(self.centres(world[alive][:, part]), slice(0, 2))
+            road_ok = np.all(f[0] >= self.radius, axis=(1, 2))
+            clear = np.all(f[1] >= self.radius, axis=(1, 2))
+            hit[alive[road_ok & ~clear]] = True
+            alive = alive[road_ok & clear]
+        feasible = np.zeros(starts.shape[0], bool)
+        feasible[alive] = True
+        cost = np.full(starts.shape[0], np.inf)
+        if alive.size:
+            w = world[alive]
+            ref = self.fields.sample(w[..., :2], slice(1, 5))
+            cost[alive] = self._stage_cost(w, action.body, action.times, ref,
+                                           np.float64(action.alpha_max),
+                                           np.bool_(action.kind == "coast"))
+        end = world[:, -1].copy()
+        end[:, 2] = wrap_angle(end[:, 2])
+        return cost, feasible, end, hit
 
     def price(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
               alpha_max: np.ndarray, coast: np.ndarray
@@ -105,19 +133,24 @@ class CostModel:
         circles = f[:2][..., :-1]
         feasible = np.all((circles[0] >= self.radius) & (circles[1] >= self.radius),
                           axis=(-2, -1))
-        integral = self.tracking_integral(world, body, times, f[2:, ..., -1])
+        cost = self._stage_cost(world, body, times, f[1:, ..., -1], alpha_max, coast)
+        end = world[..., -1, :].copy()
+        end[..., 2] = wrap_angle(end[..., 2])
+        return cost, feasible, end
+
+    def _stage_cost(self, world, body, times, ref, alpha_max, coast) -> np.ndarray:
+        """C_q or C_p of placed paths; ``ref`` = (obstacle distance, lateral offset, cos, sin)
+        at the CoG samples, shape (4, ..., S)."""
+        integral = self.tracking_integral(world, body, times, ref[1:])
         stage = self.w.K_r_m * integral + self.w.K_p_m * np.abs(alpha_max)
         if self.w.K_o > 0:
             start = world[..., 0, :]
             b0 = body[..., 0, :]
             speed_x = b0[..., 0] * np.cos(start[..., 2]) - b0[..., 1] * np.sin(start[..., 2])
-            d = f[1, ..., 0, -1]
+            d = ref[0, ..., 0]
             stage = stage + self.w.K_o * np.maximum(speed_x, 0) / (np.maximum(d, 0)
                                                                    + self.w.epsilon)
-        cost = np.where(coast, self.w.K_r * integral, stage)
-        end = world[..., -1, :].copy()
-        end[..., 2] = wrap_angle(end[..., 2])
-        return cost, feasible, end
+        return np.where(coast, self.w.K_r * integral, stage)
 
     def tracking_integral(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
                           ref: np.ndarray) -> np.ndarray:

@@ -112,7 +112,7 @@ class Transitions:
     corners: np.ndarray    # flat indices into J (destination trim included), (T, 8)
     weights: np.ndarray    # (T, 8)
     road_blocked: int      # placements dropped because they leave the road
-    obstacle_blocked: int  # ... because they hit an obstacle (on the road, in the grid)
+    obstacle_blocked: int  # ... because they first hit an obstacle (while on the road)
 
     @property
     def nbytes(self) -> int:
@@ -176,14 +176,11 @@ def build_transitions(problem: ValueProblem, progress=None) -> tuple[Transitions
     road_blocked = obstacle_blocked = 0
     for qi, q in enumerate(p.trims):
         for ai, action in enumerate(p.actions[q]):
-            cost, ok, end = p.costs.evaluate(starts, action)
+            cost, ok, end, hit = p.costs.evaluate(starts, action)
             to = p.trims.index(action.to_trim)
             idx, w, inside = p.interpolation(end)
-            if not np.all(ok):
-                blocked = ~ok
-                on_road = _stays_on_road(p.costs, starts[blocked], action)
-                road_blocked += int(np.sum(~on_road))
-                obstacle_blocked += int(np.sum(on_road & inside[blocked]))
+            obstacle_blocked += int(np.sum(hit))
+            road_blocked += int(np.sum(~ok & ~hit))
             ok &= inside
             parts["src"].append(qi * ncell + start_cells[ok])
             parts["act"].append(np.full(int(ok.sum()), ai, np.int16))
@@ -201,15 +198,6 @@ def build_transitions(problem: ValueProblem, progress=None) -> tuple[Transitions
         weights=np.concatenate(parts["w"])[order].astype(np.float64),
         road_blocked=road_blocked, obstacle_blocked=obstacle_blocked,
     ), free.reshape(nx, ny, npsi)
-
-
-def _stays_on_road(costs: CostModel, starts: np.ndarray, action: Action) -> np.ndarray:
-    """For blocked placements: True where the path stays on the road (so an obstacle blocked it)."""
-    from mplib.planning.geometry import place_path
-
-    world = place_path(starts, action.path)
-    clearance = costs.fields.sample(costs.centres(world), slice(0, 1))[0]
-    return np.all(clearance >= costs.radius, axis=(1, 2))
 
 
 def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray) -> np.ndarray:

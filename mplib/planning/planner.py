@@ -31,6 +31,9 @@ from mplib.primitives import clothoid as cl
 CANDIDATE_SAMPLES = 25
 """Samples along each online clothoid candidate (at equal arc-length fractions)."""
 
+OFFSET_TOLERANCE_M = 0.5
+"""Online (a, L) candidates keep the lateral offset of the DP's lane change within this [m]."""
+
 
 class PlanError(LibraryError):
     """A value function that does not match what the planner is asked to use."""
@@ -281,7 +284,9 @@ class Planner:
         speed = float(action.body[0, 0])
         A, L = np.meshgrid(np.asarray(d["a_grid"]), np.asarray(d["L_grid"]), indexing="ij")
         A, L = A.ravel(), L.ravel()
-        ok = cl.is_feasible(A, L, k, self.lib.mu, speed) & (A * L <= cl.T_MAX)
+        _, dy = cl.lane_change_displacement(A, L)
+        same_lane_change = np.abs(dy - abs(action.displacement[1])) <= OFFSET_TOLERANCE_M
+        ok = cl.is_feasible(A, L, k, self.lib.mu, speed) & (A * L <= cl.T_MAX) & same_lane_change
         A, L = A[ok], L[ok]
         sign = -1.0 if action.params.get("mirror") else 1.0
         scored = score_clothoids(self.costs, self.lib, pose, A, L, speed, sign, action)
@@ -346,13 +351,21 @@ class Planner:
             goal, reason = self._search(pose, trim, max_expansions)
         segments: list[Segment] = []
         candidates: list = []
-        if goal is not None:
-            for action, start, end, cost in goal:
-                if action.kind == "clothoid" and refine:
-                    better = self._refine_clothoid(start, action, candidates)
-                    if better is not None and better[1] <= cost + 1e-12:
-                        action, cost, end = better
-                _append(segments, action, start, end, cost)
+        stages = goal or []
+        i = 0
+        while refine and i < len(stages):
+            action, start, end, cost = stages[i]
+            if action.kind == "clothoid":
+                better = self._refine_clothoid(start, action, candidates)
+                q = np.array([self.trims.index(action.to_trim)])
+                if better is not None and (better[1] + self.value(better[2], q)[0]
+                                           <= cost + self.value(end, q)[0] + 1e-12):
+                    rest, _ = self._search(better[2], action.to_trim, max_expansions)
+                    if rest is not None:
+                        stages = [*stages[:i], (better[0], start, better[2], better[1]), *rest]
+            i += 1
+        for action, start, end, cost in stages:
+            _append(segments, action, start, end, cost)
         final = segments[-1].end_pose if segments else pose
         feasible = goal is not None and bool(self.in_target(final))
         alpha = max((s.alpha_max for s in segments), default=0.0)
@@ -455,14 +468,13 @@ def score_clothoids(costs: CostModel, lib: Library, pose: np.ndarray, a: np.ndar
     frac = np.linspace(0.0, 1.0, CANDIDATE_SAMPLES)
     s = 4 * L[:, None] * frac[None, :]
     piece = np.minimum((s // L[:, None]).astype(int), 3) + 1
-    local = s - (piece - 1) * L[:, None]
     X = np.empty_like(s)
     Y, psi, kappa = np.empty_like(s), np.empty_like(s), np.empty_like(s)
     for p in range(1, 5):
         m = piece == p
         aa = np.broadcast_to(a[:, None], s.shape)[m]
         LL = np.broadcast_to(L[:, None], s.shape)[m]
-        X[m], Y[m], psi[m], kappa[m] = cl.piece_pose(aa, LL, p, local[m])
+        X[m], Y[m], psi[m], kappa[m] = cl.piece_pose(aa, LL, p, s[m])
     rel = np.stack([X, sign * Y, sign * psi], axis=-1)
     world = compose(pose, rel, wrap=False)
     times = s / speed

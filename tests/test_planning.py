@@ -1,0 +1,249 @@
+"""Costs, DP and runtime planner: Bellman optimality, feasibility along paths, acceptance."""
+
+import itertools
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mplib.cli import app
+from mplib.library import read_library
+from mplib.planning.actions import coast_action, maneuver_action
+from mplib.planning.dp import interpolate
+from mplib.planning.geometry import Footprint, place_path
+from mplib.planning.planner import PlanError, Planner
+from mplib.planning.scenario import load_scenario
+
+from .conftest import CONFIGS
+
+SCEN = CONFIGS / "scenarios"
+
+
+def _planner(planning_library, name, **kw):
+    return Planner.load(planning_library[0], name, **kw)
+
+
+def _exact_checks(name, plan):
+    """Check a plan against the exact scenario geometry (not the raster the planner used)."""
+    scen = load_scenario(SCEN / f"{name}.yaml").scenario
+    lib = read_library(CONFIGS.parent / "libraries" / "paper_car_mu055.h5")
+    fp = Footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
+    ref = plan.reference(0.02)
+    poses = np.stack([ref["X"], ref["Y"], ref["psi"]], axis=1)
+    on_road = scen.build_road().footprint_on_road(poses, fp)
+    collide = scen.build_obstacles().footprint_collides(poses, fp)
+    return bool(np.all(on_road)), bool(np.any(collide)), bool(scen.target_contains(poses[-1]))
+
+
+def test_corner_plan_drifts_and_stays_on_the_road(planning_library):
+    plan = _planner(planning_library, "corner_drift").plan([10.0, 0.0, 0.0], "straight")
+    assert plan.feasible
+    kinds = [(s.kind, s.name) for s in plan.segments if s.kind != "trim" or "drift" in s.name]
+    assert kinds == [("maneuver", "straight_to_drift_left"), ("trim", "drift_left"),
+                     ("maneuver", "drift_left_to_straight")]
+    on_road, collide, in_target = _exact_checks("corner_drift", plan)
+    assert on_road and not collide and in_target
+
+
+def test_corner_without_drift_is_infeasible(planning_library):
+    plan = _planner(planning_library, "corner_drift", exclude=["drift*"]).plan(
+        [10.0, 0.0, 0.0], "straight")
+    assert not plan.feasible and "leaves the road" in plan.reason
+
+
+def test_sharpest_non_drifting_turn_leaves_the_road(planning_library):
+    """Every straight -> left turn -> straight sequence from the start leaves the road."""
+    p = _planner(planning_library, "corner_drift")
+    lib = p.lib
+    turn_in, turn_out = (maneuver_action(lib, n) for n in ("straight_to_left_turn",
+                                                            "left_turn_to_straight"))
+    for tau1 in np.arange(0.0, 2.01, 0.25):
+        start = np.array([10.0 + 11.0 * tau1, 0.0, 0.0])
+        _, ok, end, _ = p.costs.evaluate(start, turn_in)
+        reached = False
+        for tau2 in np.arange(0.25, 6.0, 0.25):
+            _, ok2, end2, _ = p.costs.evaluate(end, coast_action(lib, "left_turn", tau2))
+            _, ok3, end3, _ = p.costs.evaluate(end2, turn_out)
+            reached |= bool(ok and ok2 and ok3 and abs(end3[0, 2] - math.pi / 2) < 0.3)
+        assert not reached, tau1
+
+
+@pytest.mark.parametrize("x0", [120, 140, 160])
+def test_lane_change_plans_avoid_the_obstacle(planning_library, x0):
+    name = f"lane_change_{x0}"
+    plan = _planner(planning_library, name).plan([float(x0), 0.0, 0.0], "straight")
+    assert plan.feasible
+    on_road, collide, in_target = _exact_checks(name, plan)
+    assert on_road and not collide and in_target
+    assert any(s.kind == "clothoid" for s in plan.segments)
+
+
+def test_alpha_max_grows_as_the_vehicle_starts_closer(planning_library):
+    alpha = [_planner(planning_library, f"lane_change_{x0}").plan(
+        [float(x0), 0.0, 0.0], "straight").alpha_max for x0 in (120, 140, 160)]
+    assert alpha[0] < alpha[1] < alpha[2]
+
+
+def test_bellman_equation_holds_on_the_grid(planning_library):
+    """J(s) = min_a [c(s, a) + J(s')] for every reachable state, J = 0 on the target."""
+    build = planning_library[1]["corner_drift"]
+    from mplib.planning.dp import build_transitions
+
+    tr, free = build_transitions(build.problem)
+    J = build.value.J.astype(float).ravel()
+    best = np.full(J.size, np.inf)
+    np.minimum.at(best, tr.src, tr.cost + interpolate(J, tr.corners, tr.weights))
+    target = np.tile((build.problem.target & free).ravel(), len(build.problem.trims))
+    assert np.all(J[target] == 0)
+    check = np.isfinite(J) & ~target
+    np.testing.assert_allclose(J[check], best[check], rtol=1e-5, atol=1e-5)
+    assert np.all(J[np.isfinite(J)] >= 0)
+    assert np.all(~np.isfinite(best[~np.isfinite(J) & ~target]))
+
+
+def test_path_through_an_obstacle_is_infeasible_even_if_its_ends_are_free(planning_library):
+    """A transition is checked along its whole placed path, not only at its end points."""
+    p = _planner(planning_library, "lane_change_120")
+    coast = coast_action(p.lib, "straight", 2.0)  # 22 m straight
+    start = np.array([188.0, 0.0, 0.0])  # the car at 200..204.5 lies between start and end
+    _, ok, end, hit = p.costs.evaluate(start, coast)
+    assert bool(p.costs.pose_free(start)) and bool(p.costs.pose_free(end[0]))
+    assert not ok[0] and hit[0]
+
+
+def test_placement_is_the_group_action(planning_library):
+    """An action placed at heading ψ is the stored path rotated by ψ (not plain addition)."""
+    p = _planner(planning_library, "corner_drift")
+    m = maneuver_action(p.lib, "straight_to_drift_left")
+    pose = np.array([3.0, -2.0, 0.7])
+    world = place_path(pose, m.path)
+    c, s = math.cos(0.7), math.sin(0.7)
+    expect = pose[:2] + m.path[:, :2] @ np.array([[c, s], [-s, c]])
+    np.testing.assert_allclose(world[:, :2], expect, atol=1e-12)
+    np.testing.assert_allclose(world[:, 2], 0.7 + m.path[:, 2], atol=1e-12)
+
+
+def test_maneuver_cost_includes_aggressiveness(planning_library):
+    p = _planner(planning_library, "corner_drift")
+    m = maneuver_action(p.lib, "straight_to_drift_left")
+    start = np.array([15.0, 0.0, 0.0])
+    c1, *_ = p.costs.evaluate(start, m)
+    w = p.costs.w
+    integral = (c1[0] - w.K_p_m * m.alpha_max) / w.K_r_m
+    assert integral > 0 and c1[0] == pytest.approx(w.K_r_m * integral + w.K_p_m * m.alpha_max)
+
+
+def _oracle(planner, pose, trim, depth=2, taus=np.arange(0.0, 2.01, 0.25)):
+    """Exhaustive search: [coast τ] → maneuver → ... → [coast τ] into the target (exact costs)."""
+    lib, costs = planner.lib, planner.costs
+    best = math.inf
+    coast = {}
+
+    def coast_to(p, q, tau):
+        if tau == 0:
+            return 0.0, True, p
+        key = (q, tau)
+        if key not in coast:
+            coast[key] = coast_action(lib, q, tau)
+        c, ok, end, _ = costs.evaluate(p, coast[key])
+        return c[0], ok[0], end[0]
+
+    def go(p, q, g, d):
+        nonlocal best
+        for tau in taus:
+            c, ok, end = coast_to(p, q, tau)
+            if not ok or g + c >= best:
+                continue
+            if planner.in_target(end):
+                best = min(best, g + c)
+                continue
+            if d == depth:
+                continue
+            for a in planner.actions[q]:
+                if a.kind == "coast":
+                    continue
+                c2, ok2, end2, _ = costs.evaluate(end, a)
+                if ok2[0]:
+                    go(end2[0], a.to_trim, g + c + c2[0], d + 1)
+
+    go(np.asarray(pose, float), trim, 0.0, 0)
+    return best
+
+
+def test_dp_plan_is_within_grid_error_of_exhaustive_search(planning_library):
+    planner = _planner(planning_library, "corner_drift")
+    plan = planner.plan([10.0, 0.0, 0.0], "straight")
+    optimum = _oracle(planner, [10.0, 0.0, 0.0], "straight")
+    assert math.isfinite(optimum)
+    # the plan's coasting times lie on the oracle's grid, so it cannot beat the oracle
+    assert plan.cost >= optimum - 1e-9
+    assert plan.cost <= 1.05 * optimum  # grid error of the interpolated J: a few percent
+    assert abs(plan.predicted_cost - plan.cost) <= 0.1 * plan.cost
+
+
+def test_reference_is_time_parameterised(planning_library):
+    plan = _planner(planning_library, "corner_drift").plan([10.0, 0.0, 0.0], "straight")
+    ref = plan.reference(0.05)
+    assert ref["t"][0] == 0 and np.allclose(np.diff(ref["t"]), 0.05)
+    total = sum(s.duration for s in plan.segments)
+    assert ref["t"][-1] == pytest.approx(total, abs=0.05)
+    # the world speed along the reference matches the body velocities (kinematic consistency)
+    v = np.hypot(np.diff(ref["X"]), np.diff(ref["Y"])) / 0.05
+    speed = np.hypot(ref["vx"], ref["vy"])[:-1]
+    assert np.median(np.abs(v - speed)) < 0.2
+
+
+def test_value_function_refused_for_another_scenario_hash(planning_library):
+    with pytest.raises(PlanError, match=r"scenario hash \w+.*hash deadbeef"):
+        _planner(planning_library, "corner_drift", scenario_hash="deadbeef" * 8)
+    with pytest.raises(PlanError, match=r"mu = 0.55.*mu = 0.9"):
+        _planner(planning_library, "corner_drift", mu=0.9)
+    with pytest.raises(PlanError, match="no value function for scenario 'nowhere'"):
+        _planner(planning_library, "nowhere")
+
+
+runner = CliRunner()
+
+
+def test_plan_cli_exit_codes_and_json(planning_library, tmp_path):
+    lib = str(planning_library[0])
+    res = runner.invoke(app, ["plan", str(SCEN / "corner_drift.yaml"), "--library", lib,
+                              "--json"])
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.stdout)
+    assert payload["feasible"] is True
+    assert set(payload) >= {"feasible", "segments", "final_pose", "cost", "alpha_max"}
+    assert {"kind", "name", "duration"} <= set(payload["segments"][0])
+    res = runner.invoke(app, ["plan", str(SCEN / "corner_drift.yaml"), "--library", lib,
+                              "--exclude", "drift*"])
+    assert res.exit_code == 3 and "leaves the road" in res.output
+    res = runner.invoke(app, ["plan", str(SCEN / "corner_drift.yaml"), "--library", lib,
+                              "--from", "1,2"])
+    assert res.exit_code == 2 and "--from" in res.output
+    png = tmp_path / "plan.png"
+    res = runner.invoke(app, ["plan", str(SCEN / "corner_drift.yaml"), "--library", lib,
+                              "--png", str(png)])
+    assert res.exit_code == 0 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_changed_scenario_is_refused_by_plan(planning_library, tmp_path):
+    cfg = tmp_path / "corner_drift.yaml"
+    text = (SCEN / "corner_drift.yaml").read_text().replace("../", str(SCEN.parent) + "/")
+    cfg.write_text(text.replace("K_p_m: 10.0", "K_p_m: 11.0"))
+    res = runner.invoke(app, ["plan", str(cfg), "--library", str(planning_library[0])])
+    assert res.exit_code == 2 and "scenario hash" in res.output
+
+
+def test_solve_dp_writes_a_readable_value_function(planning_library, tmp_path):
+    path = tmp_path / "lib.h5"
+    shutil.copy(planning_library[0], path)
+    lib = read_library(path)
+    vf = lib.value_functions["corner_drift"]
+    build = planning_library[1]["corner_drift"]
+    np.testing.assert_array_equal(vf["datasets"]["J"], build.value.J)
+    assert vf["attrs"]["scenario_hash"] == build.loaded.hash
+    assert 0 < vf["attrs"]["reachable_fraction"] <= 1
+    assert set(itertools.chain(vf["attrs"]["trims"].split(","))) >= {"straight", "drift_left"}
