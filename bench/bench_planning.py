@@ -1,0 +1,84 @@
+"""Figures for planning: solve-dp, library load, planner query, clothoid candidate scoring.
+
+Run: .venv/bin/python bench/bench_planning.py [--runs N]
+Targets (issue 4): solve-dp corner_drift ≤ 30 s; library load ≤ 50 ms; planner query
+≤ 1 ms median after load; 10,000 clothoid candidates scored ≤ 10 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+MPLIB = str(Path(sys.executable).parent / "mplib")
+SCENARIO = ROOT / "configs" / "scenarios" / "corner_drift.yaml"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=3)
+    n = ap.parse_args().runs
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = Path(tmp) / "lib.h5"
+        shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
+        walls, summary = [], {}
+        for _ in range(n):
+            t0 = time.perf_counter()
+            res = subprocess.run([MPLIB, "solve-dp", str(SCENARIO), "--library", str(lib),
+                                  "--json"], check=True, capture_output=True, text=True)
+            walls.append(time.perf_counter() - t0)
+            summary = json.loads(res.stdout)
+        print(f"solve-dp corner_drift (whole process, {n} runs): median "
+              f"{statistics.median(walls):.2f} s, min {min(walls):.2f} s   [target ≤ 30 s]")
+        print(f"  grid {' x '.join(map(str, summary['grid']))} (trims x X x Y x psi), "
+              f"{summary['actions']} actions, {summary['iterations']} sweeps, residual "
+              f"{summary['residual']:.1e}, reachable {100 * summary['reachable_fraction']:.1f} % "
+              f"of free states, memory {summary['memory_mb']:.1f} MiB, in-process solve "
+              f"{summary['solve_s']:.2f} s")
+
+        from mplib.library import read_library
+        from mplib.planning.planner import Planner, score_clothoids
+
+        loads = [timeit.timeit(lambda: read_library(lib), number=1) for _ in range(15)]
+        print(f"library load (read_library, 15 runs): median {1e3 * statistics.median(loads):.1f}"
+              f" ms   [target ≤ 50 ms]")
+        p_loads = [timeit.timeit(lambda: Planner.load(lib, "corner_drift"), number=1)
+                   for _ in range(15)]
+        print(f"planner load (library + value function + actions): median "
+              f"{1e3 * statistics.median(p_loads):.1f} ms")
+        planner = Planner.load(lib, "corner_drift")
+        start = planner.start
+        queries = []
+        for _ in range(200):
+            plan = planner.plan(start["pose"], start["trim"])
+            queries.append(plan.wall_time)
+        print(f"planner query corner_drift (200 runs): median {1e3 * statistics.median(queries):.2f}"
+              f" ms, p90 {1e3 * np.percentile(queries, 90):.2f} ms   [target ≤ 1 ms]; "
+              f"{len(plan.segments)} segments, cost {plan.cost:.3f} "
+              f"(DP estimate {plan.predicted_cost:.3f})")
+
+        rng = np.random.default_rng(0)
+        a = rng.uniform(0.005, 0.06, 10_000)
+        L = rng.uniform(5.0, 30.0, 10_000)
+        action = next(x for q in planner.actions for x in planner.actions[q])
+        lc = Planner.load(lib, "corner_drift")  # same fields; scoring cost is geometry only
+        pose = np.array([10.0, 0.0, 0.0])
+        t = [timeit.timeit(lambda: score_clothoids(lc.costs, lc.lib, pose, a, L, 11.0, 1.0,
+                                                   action), number=1) for _ in range(15)]
+        print(f"10,000 clothoid candidates scored (placed, footprint-checked, priced; 15 runs): "
+              f"median {1e3 * statistics.median(t):.1f} ms   [target ≤ 10 ms]")
+
+
+if __name__ == "__main__":
+    main()
