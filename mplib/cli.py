@@ -334,7 +334,7 @@ def solve_dp_cmd(
     j_start = _start_value(build)
     summary = {
         "library": str(build.path), "scenario": build.loaded.scenario.name,
-        "scenario_hash": build.loaded.hash, "grid": list(v.J.shape),
+        "scenario_hash": build.loaded.planning_hash, "grid": list(v.J.shape),
         "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
                       "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
                       "psi_step_deg": 360.0 / p.psi.size},
@@ -410,7 +410,7 @@ def plan(
             raise MplibError(f"--from: expected X,Y,PSI,TRIM (e.g. 10,0,0,straight), "
                              f"found {start!r}") from None
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
-    planner = Planner.load(path, scen.name, scenario_hash=loaded.hash, mu=scen.mu,
+    planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
                            vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
                            exclude=patterns)
     result = planner.plan(pose, trim)

@@ -327,7 +327,8 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
     labels = {q: [a.label for a in problem.actions[q]] for q in problem.trims}
     c = problem.costs
     attrs = {
-        "scenario": scen.name, "scenario_hash": loaded.hash, "scenario_yaml": loaded.resolved_yaml,
+        "scenario": scen.name, "scenario_hash": loaded.planning_hash,
+        "scenario_yaml": loaded.resolved_yaml,
         "mu": scen.mu, "trims": ",".join(problem.trims),
         "action_labels": json.dumps(labels), "iterations": value.iterations,
         "residual": value.residual, "reachable_fraction": value.reachable_fraction,

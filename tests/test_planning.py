@@ -244,6 +244,6 @@ def test_solve_dp_writes_a_readable_value_function(planning_library, tmp_path):
     vf = lib.value_functions["corner_drift"]
     build = planning_library[1]["corner_drift"]
     np.testing.assert_array_equal(vf["datasets"]["J"], build.value.J)
-    assert vf["attrs"]["scenario_hash"] == build.loaded.hash
+    assert vf["attrs"]["scenario_hash"] == build.loaded.planning_hash
     assert 0 < vf["attrs"]["reachable_fraction"] <= 1
     assert set(itertools.chain(vf["attrs"]["trims"].split(","))) >= {"straight", "drift_left"}

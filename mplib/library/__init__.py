@@ -7,6 +7,7 @@ documented in ``docs/library-format.md``.
 from mplib.library.reader import Library, ManeuverRecord, TrimRecord, read_library
 from mplib.library.schema import SCHEMA_VERSION, config_hash
 from mplib.library.writer import (
+    atomic_hdf5,
     atomic_update,
     atomic_write,
     write_group_dict,
@@ -20,6 +21,7 @@ __all__ = [
     "Library",
     "ManeuverRecord",
     "TrimRecord",
+    "atomic_hdf5",
     "atomic_update",
     "atomic_write",
     "config_hash",

@@ -46,6 +46,13 @@ def atomic_write(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
 
 
 @contextlib.contextmanager
+def atomic_hdf5(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
+    """Like :func:`atomic_write` for any HDF5 file (e.g. a simulation run): no library check."""
+    with _replacing(Path(path), source=None, validate=False) as h5:
+        yield h5
+
+
+@contextlib.contextmanager
 def atomic_update(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
     """Like :func:`atomic_write`, but the yielded file starts as a copy of the library at ``path``.
 
@@ -333,7 +340,8 @@ def _display(f: h5py.File) -> str:
 
 
 @contextlib.contextmanager
-def _replacing(target: Path, source: Path | None) -> Iterator[h5py.File]:
+def _replacing(target: Path, source: Path | None, validate: bool = True
+               ) -> Iterator[h5py.File]:
     """Yield a temp HDF5 file (a copy of ``source`` if given) that replaces ``target`` at exit."""
     if target.is_dir():
         raise LibraryError(f"{target}: expected a library file path, found a folder")
@@ -357,7 +365,8 @@ def _replacing(target: Path, source: Path | None) -> Iterator[h5py.File]:
         raise
     try:
         h5.close()
-        _validate(temp, target)
+        if validate:
+            _validate(temp, target)
         _fsync(temp)
         os.replace(temp, target)
     except OSError as exc:

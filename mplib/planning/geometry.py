@@ -251,6 +251,20 @@ class Polyline:
         dist, _ = _closest_on_segments(flat, a, b, np.zeros(len(a)), np.ones(len(a)))
         return dist.min(axis=1).reshape(shape)
 
+    def point_at(self, stations: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Points (n, 2) [m] and headings (n,) [rad] at arc lengths ``stations`` [m].
+
+        Stations before the start or past the end follow the first or last segment.
+        """
+        st = np.atleast_1d(np.asarray(stations, float))
+        cum = self.stations
+        seg = np.clip(np.searchsorted(cum, st, side="right") - 1, 0, len(cum) - 2)
+        a, b = self.vertices[seg], self.vertices[seg + 1]
+        length = cum[seg + 1] - cum[seg]
+        t = (st - cum[seg]) / length
+        d = b - a
+        return a + t[:, None] * d, np.arctan2(d[:, 1], d[:, 0])
+
     def project(self, points: ArrayLike) -> Projection:
         """Project points (..., 2) onto the polyline, its first and last segments extended.
 

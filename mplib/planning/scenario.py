@@ -9,6 +9,7 @@ settings. :func:`load_scenario` validates it; the ``build_*`` helpers turn it in
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -318,6 +319,49 @@ class PlantConfig:
 
 
 @dataclass(frozen=True)
+class MPCSettings:
+    """The NMPC path follower (paper eq. 15–18); see :mod:`mplib.control.nmpc`.
+
+    Weights are per horizon step: ``Q`` on η = [ẋ, ψ̇, ẏ, e_lat, e_ψ], ``R`` on the deviation
+    of [δ_f, σ_r] from the plan's feed-forward, ``S`` on the increments Δu.
+    """
+
+    horizon: int = bounded(20, doc="prediction horizon H_p [steps]", ge=1)
+    control_horizon: int = bounded(10, doc="control horizon H_u [steps]", ge=1)
+    dt: float = bounded(0.05, doc="control period [s]", gt=0.0)
+    substeps: int = bounded(2, doc="RK4 steps per control period in the prediction", ge=1)
+    Q: list[float] = field(default_factory=lambda: [1.0, 5.0, 1.0, 4.0, 20.0])
+    R: list[float] = field(default_factory=lambda: [1.0, 10.0])
+    S: list[float] = field(default_factory=lambda: [50.0, 200.0])
+    solver: Literal["rti", "ipopt"] = "rti"
+    qp_solver: Literal["daqp", "qpoases", "qrqp", "osqp"] = "daqp"
+
+    def __post_init__(self) -> None:
+        if self.control_horizon > self.horizon:
+            raise ValueError("control_horizon: expected at most the horizon")
+        _check_length(self.Q, 5, "Q", "[vx, yaw_rate, vy, e_lat, e_psi]")
+        _check_length(self.R, 2, "R", "[front_steer, rear_slip_ratio]")
+        _check_length(self.S, 2, "S", "[front_steer, rear_slip_ratio]")
+        if min(self.Q + self.R + self.S) < 0:
+            raise ValueError("Q, R, S: expected weights >= 0")
+
+
+@dataclass(frozen=True)
+class DriverSettings:
+    """The human driver model of the semi-autonomous runs: a lane keeper.
+
+    δ_f = −k_lat·e_lat − k_psi·e_ψ (path-aligned errors to the reference lane), and
+    σ_r = σ_trim + k_speed·(ẋ_ref − ẋ). After a takeover the input blends from the driver's
+    to the controller's over ``blend_time``.
+    """
+
+    k_lat: float = bounded(0.05, doc="steer per lateral error [rad/m]", ge=0.0)
+    k_psi: float = bounded(0.8, doc="steer per heading error [rad/rad]", ge=0.0)
+    k_speed: float = bounded(0.02, doc="slip per speed error [1/(m/s)]", ge=0.0)
+    blend_time: float = bounded(0.2, doc="driver → controller blend [s]", ge=0.0)
+
+
+@dataclass(frozen=True)
 class SimConfig:
     """Closed-loop simulation settings (planner + MPC + plant)."""
 
@@ -330,6 +374,9 @@ class SimConfig:
     plant: PlantConfig = field(default_factory=PlantConfig)
     braking_recovery: bool = True
     brake_to_trim: str = "straight_slow"
+    brake_deceleration: float = bounded(2.0, doc="braking recovery deceleration [m/s²]", gt=0.0)
+    mpc: MPCSettings = field(default_factory=MPCSettings)
+    driver_model: DriverSettings = field(default_factory=DriverSettings)
 
     def __post_init__(self) -> None:
         for fine, coarse in (("plant_dt", "control_dt"), ("control_dt", "replan_dt")):
@@ -408,6 +455,10 @@ class LoadedScenario:
     path: Path
     resolved_yaml: str
     hash: str
+    """sha256 of the resolved YAML."""
+    planning_hash: str
+    """sha256 of the resolved YAML without ``description`` and ``sim``: what the DP's value
+    function depends on (changing the MPC or the plant does not invalidate it)."""
     vehicle_path: Path
     """The vehicle YAML, absolute."""
     library_path: Path | None
@@ -448,4 +499,6 @@ def load_scenario(path: str | Path) -> LoadedScenario:
         raise ConfigError(f"{path}: start.pose: the start position is off the road")
     library_path = None if scenario.library is None else _resolve(path, scenario.library)
     text = dump_yaml(scenario)
-    return LoadedScenario(scenario, path, text, text_hash(text), vehicle_path, library_path)
+    planning = dataclasses.replace(scenario, description="", sim=SimConfig())
+    return LoadedScenario(scenario, path, text, text_hash(text),
+                          text_hash(dump_yaml(planning)), vehicle_path, library_path)

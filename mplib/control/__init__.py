@@ -1,0 +1,1 @@
+"""Low-level control: the NMPC path follower (paper Sec. VI)."""

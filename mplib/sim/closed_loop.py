@@ -1,0 +1,334 @@
+"""The closed loop of paper Fig. 1: plan with primitives, track with NMPC, on a simulated car.
+
+Each control period (20 Hz by default) the controller sees the (noisy) plant state, the
+planner's reference over the MPC horizon, and returns an input; the plant integrates the
+four-wheel model at a fine step. Every ``replan_dt`` the planner is queried again from the
+measured pose — while the plan is coasting in a trim (a maneuver in progress is never cut).
+
+Modes (``sim.driver``):
+
+* ``autonomous`` — the controller drives from the start;
+* ``attentive`` — the lane-keeping driver drives; the controller takes over only once a
+  threat exists and the planned path's α_max exceeds ``takeover_alpha_max_deg``;
+* ``distracted`` — the controller takes over as soon as the planner detects a threat (an
+  obstacle is present), so it follows a gentler path.
+
+Braking recovery: when the planner finds no feasible plan, the controller brakes along the
+lane towards the ``brake_to_trim`` speed (eq. 10's curvature limit grows as 1/ẋ²) and keeps
+replanning — from the straight trim nearest the measured speed — until a plan appears.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from mplib.control.nmpc import NMPC
+from mplib.planning.actions import is_straight
+from mplib.planning.geometry import Footprint
+from mplib.planning.motion import trim_arc
+from mplib.planning.planner import Plan, Planner
+from mplib.planning.scenario import LoadedScenario
+from mplib.sim.drivers import LaneKeeper
+from mplib.sim.plant import Plant
+from mplib.vehicle.model import VehicleModel
+from mplib.vehicle.params import load_vehicle, vehicle_from_yaml_text
+
+MODES = {"driver": 0, "tracking": 1, "braking": 2}
+
+
+@dataclass
+class RunLog:
+    """Per-control-step log of a closed-loop run (all arrays have N rows).
+
+    ``state`` is the plant's true ξ, ``measured`` what the controller saw; ``reference``
+    the plan at the same time (rows ``REF_NAMES`` of the NMPC, NaN while no plan is
+    tracked); ``mode`` indexes :data:`MODES`.
+    """
+
+    t: list = field(default_factory=list)
+    state: list = field(default_factory=list)
+    measured: list = field(default_factory=list)
+    input: list = field(default_factory=list)
+    controller_input: list = field(default_factory=list)
+    driver_input: list = field(default_factory=list)
+    blend: list = field(default_factory=list)
+    reference: list = field(default_factory=list)
+    reference_input: list = field(default_factory=list)
+    segment: list = field(default_factory=list)
+    plan_id: list = field(default_factory=list)
+    takeover: list = field(default_factory=list)
+    mode: list = field(default_factory=list)
+    mpc_success: list = field(default_factory=list)
+    mpc_iterations: list = field(default_factory=list)
+    mpc_ms: list = field(default_factory=list)
+    slip_angles: list = field(default_factory=list)
+    rear_slip: list = field(default_factory=list)
+    plans: list = field(default_factory=list)
+    followed: list = field(default_factory=list)
+    events: list = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The per-step lists as numpy arrays."""
+        skip = {"plans", "followed", "events"}
+        return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in skip}
+
+
+@dataclass
+class SimResult:
+    """A finished run: its log, its summary, and what it ran on."""
+
+    log: RunLog
+    summary: dict
+    scenario: LoadedScenario
+    library: Path
+    planner: Planner
+
+
+class _Reference:
+    """A plan's reference, sampled at the control period and extended past its end."""
+
+    def __init__(self, plan: Plan, t0: float, dt: float, final_body: np.ndarray,
+                 final_input: np.ndarray) -> None:
+        ref = plan.reference(dt)
+        self.t0, self.dt = t0, dt
+        self.rows = np.stack([ref[k] for k in ("vx", "yaw_rate", "vy", "X", "Y", "psi")])
+        self.inputs = np.stack([ref["front_steer"], ref["rear_slip_ratio"]])
+        self.segment = ref["segment"]
+        self.final_body = np.asarray(final_body, float)
+        self.final_input = np.asarray(final_input, float)
+        self.plan = plan
+
+    def window(self, t: float, n: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """Rows at t + dt·(1..n), inputs at t + dt·(0..n−1), and the segment index at t."""
+        k0 = round((t - self.t0) / self.dt)
+        idx = k0 + np.arange(0, n + 1)
+        m = self.rows.shape[1]
+        rows = np.empty((6, n + 1))
+        inside = idx < m
+        rows[:, inside] = self.rows[:, idx[inside]]
+        if not np.all(inside):
+            extra = (idx[~inside] - (m - 1)) * self.dt
+            end = self.rows[3:6, -1]
+            poses = trim_arc(self.final_body, end, extra)
+            rows[:3, ~inside] = self.final_body[[0, 2, 1], None]
+            rows[3:, ~inside] = poses.T
+        inputs = np.where(idx < m, self.inputs[:, np.minimum(idx, m - 1)],
+                          self.final_input[:, None])
+        seg = int(self.segment[min(k0, m - 1)]) if k0 < m else len(self.plan.segments)
+        return rows[:, 1:], inputs[:, :n], seg
+
+    def coasting(self, seg: int) -> str | None:
+        """The trim being coasted in at segment ``seg`` (None inside a maneuver)."""
+        if seg >= len(self.plan.segments):
+            return self.plan.segments[-1].to_trim if self.plan.segments else None
+        s = self.plan.segments[seg]
+        return s.from_trim if s.kind == "trim" else None
+
+
+def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> SimResult:
+    """Run a scenario's closed loop.
+
+    Parameters
+    ----------
+    loaded : LoadedScenario
+    library : path
+        Library with the scenario's value function (``mplib solve-dp``).
+    progress : callable, optional
+        Called with the number of control steps done since the last call.
+
+    Raises
+    ------
+    LibraryError
+        The value function is missing or does not match the scenario.
+    """
+    scen, sim = loaded.scenario, loaded.scenario.sim
+    vehicle = load_vehicle(loaded.vehicle_path)
+    planner = Planner.load(library, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
+                           vehicle_hash=vehicle.hash)
+    lib = planner.lib
+    lib_params = vehicle_from_yaml_text(lib.configs["vehicle"], str(library))
+    mpc = NMPC(VehicleModel(lib_params, lib.mu), sim.mpc)
+    plant_mu = scen.mu if sim.plant.mu is None else sim.plant.mu
+    plant = Plant(vehicle.params, plant_mu, sim.plant, sim.control_dt, sim.plant_dt)
+    road, obstacles = scen.build_road(), scen.build_obstacles()
+    fp = Footprint(vehicle.params.length_m, vehicle.params.width_m, scen.footprint.n)
+    start_trim = lib.trims[scen.start.trim]
+    lane = scen.reference_path() or road.centerline
+    driver = LaneKeeper(lane, float(start_trim.body_state[0]), start_trim.input,
+                        sim.driver_model)
+    straight = sorted((t for t in planner.trims if is_straight(lib.trims[t].body_state)),
+                      key=lambda t: lib.trims[t].body_state[0])
+
+    dt, Hp = sim.control_dt, sim.mpc.horizon
+    n_steps = round(sim.duration / dt)
+    replan_every = max(1, round(sim.replan_dt / dt))
+    x = plant.initial_state(np.r_[scen.start.pose, start_trim.body_state], start_trim.input[1])
+    u = start_trim.input.copy()
+    mpc.reset(u)
+    log = RunLog()
+    autonomous = sim.driver == "autonomous"
+    takeover_t: float | None = 0.0 if autonomous else None
+    seen = np.zeros(len(obstacles), bool)
+    ref: _Reference | None = None
+    braking = False
+    plan_id = -1
+    wall0 = time.perf_counter()
+    reached = None
+    for k in range(n_steps):
+        t = k * dt
+        xi = plant.measure(x)
+        seen |= obstacles.active(t, xi[:2]) if len(obstacles) else seen
+        threat = bool(seen.any()) or (autonomous and not len(obstacles))
+        seg = None
+        if ref is not None:
+            _, _, seg = ref.window(t, 1)
+        coasting = ref.coasting(seg) if ref is not None else None
+        if k % replan_every == 0 and (ref is None or braking or coasting is not None):
+            trim = coasting if (coasting is not None and not braking) else _nearest(
+                straight, lib, xi[3])
+            plan = planner.plan(xi[:3], trim) if threat else None
+            log.plans.append({"t": t, "trim": trim, "plan": plan})
+            if plan is not None:
+                decided = _decide(sim, plan, takeover_t is not None)
+                if decided == "takeover":
+                    takeover_t = t
+                    log.events.append((t, f"takeover (α_max {math.degrees(plan.alpha_max):.2f}°)"))
+                if takeover_t is not None:
+                    if plan.feasible:
+                        if braking:
+                            log.events.append((t, "feasible plan found: braking released"))
+                        braking = False
+                        plan_id += 1
+                        log.followed.append((t, plan))
+                        last = plan.segments[-1].to_trim if plan.segments else trim
+                        ref = _Reference(plan, t, dt, lib.trims[last].body_state,
+                                         lib.trims[last].input)
+                    elif sim.braking_recovery and not braking:
+                        braking = True
+                        log.events.append((t, f"no feasible plan ({plan.reason}): braking"))
+                        ref = None
+        # the controller's reference
+        if braking or ref is None:
+            target_speed = lib.trims[sim.brake_to_trim].body_state[0] if braking else (
+                driver.speed)
+            rows = _braking_reference(driver, xi, Hp, dt, target_speed, sim.brake_deceleration)
+            uff = np.tile([0.0, 0.0 if braking else start_trim.input[1]], (Hp, 1)).T
+            seg_idx = -1
+        else:
+            rows, uff, seg_idx = ref.window(t, Hp)
+        step = mpc.step(xi, rows, uff)
+        u_driver = driver.input(xi)
+        blend = 1.0 if takeover_t is not None else 0.0
+        if takeover_t is not None and not autonomous and sim.driver_model.blend_time > 0:
+            blend = min(1.0, (t - takeover_t) / sim.driver_model.blend_time)
+        u = (1 - blend) * u_driver + blend * step.u
+        mpc.u_prev = u.copy()  # rate limits act on what was applied
+        log.t.append(t)
+        log.state.append(x[:6].copy())
+        log.measured.append(xi)
+        log.input.append(u.copy())
+        log.controller_input.append(step.u)
+        log.driver_input.append(u_driver)
+        log.blend.append(blend)
+        tracking = takeover_t is not None and not braking and ref is not None
+        log.reference.append(ref.window(t - dt, 1)[0][:, 0] if tracking else np.full(6, np.nan))
+        log.reference_input.append(uff[:, 0])
+        log.segment.append(seg_idx)
+        log.plan_id.append(plan_id if tracking else -1)
+        log.takeover.append(takeover_t is not None)
+        log.mode.append(MODES["braking"] if braking else MODES["tracking"] if tracking
+                        else MODES["driver"])
+        log.mpc_success.append(step.success)
+        log.mpc_iterations.append(step.iterations)
+        log.mpc_ms.append(1e3 * step.wall_time)
+        log.slip_angles.append(np.asarray(plant.model.tire_info(x[3:6], u)[0]).ravel())
+        log.rear_slip.append(plant.rear_slip(x, u))
+        x = plant.step(x, u)
+        if progress is not None:
+            progress(1)
+        if reached is None and bool(scen.target_contains(x[:3])):
+            reached = t + dt
+            log.events.append((reached, "target set reached"))
+            break
+    wall = time.perf_counter() - wall0
+    summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib)
+    return SimResult(log, summary, loaded, Path(library), planner)
+
+
+def _nearest(straight: list[str], lib, speed: float) -> str:
+    return min(straight, key=lambda q: abs(lib.trims[q].body_state[0] - speed))
+
+
+def _decide(sim, plan: Plan, taken_over: bool) -> str | None:
+    """Whether this plan triggers the takeover (semi-autonomous modes)."""
+    if taken_over:
+        return None
+    if sim.driver == "distracted":
+        return "takeover"
+    threshold = math.radians(sim.takeover_alpha_max_deg)
+    if not plan.feasible or plan.alpha_max > threshold:
+        return "takeover"
+    return None
+
+
+def _braking_reference(driver: LaneKeeper, xi, n: int, dt: float, target_speed: float,
+                       deceleration: float) -> np.ndarray:
+    """Along the lane, the speed falling at ``deceleration`` to ``target_speed``."""
+    rows = driver.reference(xi, n, dt)
+    speed = np.maximum(target_speed, xi[3] - deceleration * dt * np.arange(1, n + 1))
+    if xi[3] < target_speed:
+        speed = np.full(n, target_speed)
+    rows[0] = speed
+    stations = driver.lane.project(xi[:2]).station + np.cumsum(speed * dt)
+    pts, headings = driver.lane.point_at(stations)
+    rows[3], rows[4], rows[5] = pts[:, 0], pts[:, 1], headings
+    return rows
+
+
+def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: float,
+              lib) -> dict:
+    """The run's figures (``mplib simulate --json``)."""
+    a = log.arrays()
+    poses = a["state"][:, :3]
+    on_road = road.footprint_on_road(poses, fp)
+    collision, clearance = False, math.inf
+    if len(obstacles):
+        centres = fp.circle_centres(poses)
+        d = obstacles.distance(centres) - fp.radius
+        clearance = float(np.min(d))
+        collision = bool(clearance < 0)
+    tracked = a["mode"] == MODES["tracking"]
+    ref = a["reference"]
+    err = np.hypot(poses[:, 0] - ref[:, 3], poses[:, 1] - ref[:, 4])[tracked]
+    beta = np.degrees(np.arctan2(a["state"][:, 4], a["state"][:, 3]))
+    dt = scen.sim.control_dt
+    takeover = np.flatnonzero(a["takeover"])
+    first = log.followed[0][1] if log.followed else None
+    return {
+        "scenario": scen.name, "driver": scen.sim.driver,
+        "reached_target": reached is not None, "time_to_target": reached,
+        "left_road": bool(not np.all(on_road)),
+        "collision": collision,
+        "min_clearance": None if math.isinf(clearance) else clearance,
+        "max_tracking_error": float(err.max()) if err.size else None,
+        "rms_tracking_error": float(np.sqrt(np.mean(err**2))) if err.size else None,
+        "max_front_slip_deg": float(np.degrees(np.max(np.abs(a["slip_angles"][:, :2])))),
+        "max_sideslip_deg": float(np.max(np.abs(beta))),
+        "drift_time_s": float(dt * np.sum(np.abs(beta) >= 5.0)),
+        "takeover_time": float(a["t"][takeover[0]]) if takeover.size else None,
+        "plan_alpha_max_deg": None if first is None else math.degrees(first.alpha_max),
+        "braked": bool(np.any(a["mode"] == MODES["braking"])),
+        "mpc_ms_median": float(np.median(a["mpc_ms"])),
+        "mpc_ms_p99": float(np.percentile(a["mpc_ms"], 99)),
+        "mpc_ms_max": float(np.max(a["mpc_ms"])),
+        "mpc_failures": int(np.sum(~a["mpc_success"])),
+        "realtime_factor": float(a["t"][-1] + dt) / wall if wall > 0 else None,
+        "steps": int(a["t"].size), "wall_time_s": wall,
+        "events": [[float(t), text] for t, text in log.events],
+        "library_mu": lib.mu, "plant_mu": scen.sim.plant.mu or scen.mu,
+    }
