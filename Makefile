@@ -6,6 +6,7 @@ STAMP   = $(VENV)/.installed-stamp
 OUT    ?= out
 
 LIBRARY = libraries/paper_car_mu055.h5
+LIBRARY_DRY = libraries/paper_car_mu090.h5
 
 .PHONY: demo test test-fast lint bench library clean
 
@@ -21,10 +22,12 @@ demo: $(STAMP)
 	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(OUT)/paper_car_mu055.h5 --png $(OUT)/maneuvers
 	$(BIN)/mplib inspect $(OUT)/paper_car_mu055.h5
 
-## library: rebuild the shipped default library in libraries/ (a test checks it is reproducible)
+## library: rebuild the shipped libraries in libraries/, ice (default) and dry road (tests check they are reproducible)
 library: $(STAMP)
 	$(BIN)/mplib trims configs/trims/default.yaml --out $(LIBRARY)
 	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(LIBRARY)
+	$(BIN)/mplib trims configs/trims/dry.yaml --out $(LIBRARY_DRY)
+	$(BIN)/mplib maneuvers configs/maneuvers/dry.yaml --library $(LIBRARY_DRY)
 
 ## test: the whole test suite, slow end-to-end cases included (what CI runs)
 test: $(STAMP)

@@ -322,8 +322,8 @@ def solve_dp_cmd(
                   TimeElapsedColumn(), console=err, transient=True) as bar:
         tasks: dict[str, int] = {}
 
-        def sized(problem) -> None:
-            n = sum(len(problem.actions[q]) for q in problem.trims)
+        def sized(problem, configurations: int) -> None:
+            n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
             tasks["transitions"] = bar.add_task("placing and checking actions", total=n)
             tasks["sweeps"] = bar.add_task("value iteration sweeps", total=None)
 
@@ -448,6 +448,76 @@ def _plan_table(planner, result) -> None:
     out.print(f"feasible: {'[green]yes[/]' if result.feasible else '[red]no[/]'}; cost "
               f"{result.cost:.3f} (DP estimate at the start {result.predicted_cost:.3f}); "
               f"α_max {_deg(result.alpha_max)}°; query {1e3 * result.wall_time:.2f} ms")
+
+
+@app.command()
+@_guard
+def simulate(
+    scenario: Annotated[Path, typer.Argument(help="scenario YAML")],
+    library: Annotated[Path | None, typer.Option(
+        "--library", help="library with the scenario's value function (default: the "
+        "scenario's 'library')")] = None,
+    out_path: Annotated[Path | None, typer.Option("--out", help="HDF5 run file to write")] = None,
+    png: Annotated[Path | None, typer.Option("--png", help="folder for the pictures")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+) -> None:
+    """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII)."""
+    from mplib.planning.scenario import load_scenario
+    from mplib.sim.closed_loop import simulate as run
+
+    loaded = load_scenario(scenario)
+    path = library if library is not None else loaded.library_path
+    if path is None:
+        raise MplibError(f"{scenario}: no library given (use --library or the scenario's "
+                         "'library' key)")
+    steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
+    with _progress() as bar:
+        task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
+        result = run(loaded, path, progress=lambda n: bar.advance(task, n))
+    if out_path is not None:
+        from mplib.sim.runfile import write_run
+
+        write_run(out_path, result)
+    if png is not None:
+        from mplib.plots.sim import plot_run
+
+        plot_run(result, png)
+    s = result.summary
+    if as_json:
+        print(json.dumps(s, indent=2))
+        return
+    t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+
+    def fmt(v, unit="", digits=3):
+        return "-" if v is None else f"{v:.{digits}f}{unit}"
+
+    yes = {True: "[green]yes[/]", False: "[red]no[/]"}
+    bad = {True: "[red]yes[/]", False: "[green]no[/]"}
+    t.add_row("reached target set", yes[s["reached_target"]] + (
+        f" at {s['time_to_target']:.2f} s" if s["reached_target"] else ""))
+    t.add_row("left the road", bad[s["left_road"]])
+    t.add_row("collided", bad[s["collision"]])
+    t.add_row("min obstacle clearance", fmt(s["min_clearance"], " m", 2))
+    t.add_row("tracking error max / RMS", f"{fmt(s['max_tracking_error'], ' m')} / "
+              f"{fmt(s['rms_tracking_error'], ' m')}")
+    t.add_row("max front slip angle / max sideslip", f"{s['max_front_slip_deg']:.2f}° / "
+              f"{s['max_sideslip_deg']:.2f}°")
+    t.add_row("time drifting (|β| ≥ 5°)", f"{s['drift_time_s']:.2f} s")
+    if s["driver"] != "autonomous":
+        t.add_row("takeover at", fmt(s["takeover_time"], " s", 2))
+    t.add_row("α_max of the followed plan", fmt(s["plan_alpha_max_deg"], "°", 2))
+    t.add_row("braking recovery", "yes" if s["braked"] else "no")
+    t.add_row("MPC step median / p99 / max", f"{s['mpc_ms_median']:.2f} / "
+              f"{s['mpc_ms_p99']:.2f} / {s['mpc_ms_max']:.2f} ms")
+    t.add_row("MPC failures", str(s["mpc_failures"]))
+    t.add_row("real-time factor", f"{s['realtime_factor']:.1f}×")
+    out.print(t)
+    for when, text in s["events"]:
+        out.print(f"  t = {when:6.2f} s  {escape(text)}")
+    if out_path is not None:
+        out.print(f"run log: [bold]{out_path}[/]")
 
 
 @app.command()

@@ -52,8 +52,12 @@ from mplib.primitives.trims import (
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedVehicle, load_vehicle
 
-RASTER_STEP_M = 0.25
+RASTER_STEP_M = 0.2
 """Step of the rasterised road/obstacle/reference fields [m]."""
+RASTER_MARGIN_M = RASTER_STEP_M * 2**0.5 / 2
+"""Added to the footprint radius in every check: bounds the error of bilinearly interpolated
+distance fields (1-Lipschitz functions sampled at step h err by at most h·√2/2), so a
+placement the raster calls free is free in the exact geometry [m]."""
 RASTER_PAD_M = 10.0
 """Margin of the raster around the DP grid [m] (paths may leave the grid and come back)."""
 
@@ -245,10 +249,17 @@ class DPBuild:
     problem: ValueProblem
     value: ValueFunction
     path: Path | None
+    static: tuple[ValueProblem, ValueFunction] | None = None
+    """The value function without the pop-up obstacles (if the scenario has any)."""
 
 
-def value_problem(lib: Library, loaded: LoadedScenario) -> ValueProblem:
-    """The grid, actions, fields and costs of eq. 13 for a scenario on a library."""
+def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False
+                  ) -> ValueProblem:
+    """The grid, actions, fields and costs of eq. 13 for a scenario on a library.
+
+    ``static_only`` leaves out the obstacles that appear later (pop-up obstacles): the
+    planner uses that value function until one of them has appeared.
+    """
     scen = loaded.scenario
     if scen.start.trim not in lib.trims:
         raise ConfigError(f"{loaded.path}: start.trim: trim {scen.start.trim!r} is not in "
@@ -263,15 +274,23 @@ def value_problem(lib: Library, loaded: LoadedScenario) -> ValueProblem:
                                 scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
                                 trims=list(actions))
     pad = RASTER_PAD_M
-    fields = rasterise(road, scen.build_obstacles(), scen.reference_path(),
+    obstacles = scen.build_obstacles()
+    if static_only:
+        obstacles = obstacles.select([_is_static(o) for o in obstacles.items])
+    fields = rasterise(road, obstacles, scen.reference_path(),
                        np.array([x[0] - pad, y[0] - pad]), np.array([x[-1] + pad, y[-1] + pad]),
                        RASTER_STEP_M)
     fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
     v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
-    costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets, fp.radius)
+    costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
+                      fp.radius + RASTER_MARGIN_M)
     X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
     target = scen.target_contains(np.stack([X, Y, PSI], axis=-1))
     return ValueProblem(x, y, psi, list(actions), actions, costs, target)
+
+
+def _is_static(obstacle) -> bool:
+    return obstacle.appear_time is None and obstacle.appear_distance is None
 
 
 def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: bool = True,
@@ -303,12 +322,17 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     vehicle = load_vehicle(loaded.vehicle_path)
     check_library_matches(lib, vehicle, loaded.scenario.mu, loaded.path)
     problem = value_problem(lib, loaded)
+    popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
     if on_problem is not None:
-        on_problem(problem)
+        on_problem(problem, 2 if popups else 1)
     value = dp_solve(problem, progress=progress)
+    static = None
+    if popups:
+        static_problem = value_problem(lib, loaded, static_only=True)
+        static = (static_problem, dp_solve(static_problem, progress=progress))
     if write:
-        store_value_function(path, loaded, problem, value)
-    return DPBuild(loaded, problem, value, path if write else None)
+        store_value_function(path, loaded, problem, value, static)
+    return DPBuild(loaded, problem, value, path if write else None, static)
 
 
 def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:
@@ -321,7 +345,8 @@ def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Pat
 
 
 def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProblem,
-                         value: ValueFunction) -> None:
+                         value: ValueFunction,
+                         static: tuple[ValueProblem, ValueFunction] | None = None) -> None:
     """Write ``/value_functions/<scenario>`` (see docs/library-format.md)."""
     scen = loaded.scenario
     labels = {q: [a.label for a in problem.actions[q]] for q in problem.trims}
@@ -346,5 +371,10 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
     datasets = {"x": problem.x, "y": problem.y, "psi": problem.psi, "J": value.J,
                 "best_action": value.best_action, "footprint_offsets": c.offsets,
                 **c.fields.to_datasets()}
+    if static is not None:
+        datasets["J_static"] = static[1].J
+        datasets["best_action_static"] = static[1].best_action
+        datasets["fields/obstacle_distance_static"] = (
+            static[0].costs.fields.data[1].astype(np.float32))
     with atomic_update(path) as f:
         write_group_dict(f, f"/value_functions/{scen.name}", attrs, datasets)

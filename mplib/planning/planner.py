@@ -189,13 +189,23 @@ class Planner:
                             "maneuvers than the library now holds (re-run mplib solve-dp)")
         weights = CostWeights(**json.loads(a["weights"]))
         fields = Fields.from_datasets(d)
-        self.costs = CostModel(fields, weights, float(a["reference_speed"]),
-                               np.asarray(d["footprint_offsets"]), float(a["footprint_radius"]))
+
+        def cost_model(f: Fields) -> CostModel:
+            return CostModel(f, weights, float(a["reference_speed"]),
+                             np.asarray(d["footprint_offsets"]), float(a["footprint_radius"]))
+
+        # "all": every obstacle known; "static": before any pop-up obstacle has appeared
+        self._contexts = {"all": [np.asarray(d["J"], float), cost_model(fields)]}
+        if "J_static" in d:
+            data = fields.data.copy()
+            data[1] = np.asarray(d["fields/obstacle_distance_static"], float)
+            self._contexts["static"] = [np.asarray(d["J_static"], float),
+                                        cost_model(Fields(fields.origin, fields.step, data))]
+        self.J, self.costs = self._contexts["all"]
         target = json.loads(a["target"])
         self.target = target
         self.start = json.loads(a["start"])
         self.x, self.y, self.psi = (np.asarray(d[k], float) for k in ("x", "y", "psi"))
-        self.J = np.asarray(d["J"], float)
         self.excluded: list[str] = []
         self.resolve_time = 0.0
         if exclude:
@@ -252,9 +262,12 @@ class Planner:
     def _resolve(self, actions: dict[str, list[Action]], progress) -> None:
         t0 = time.perf_counter()
         X, Y, PSI = np.meshgrid(self.x, self.y, self.psi, indexing="ij")
-        problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, self.costs,
-                               self.in_target(np.stack([X, Y, PSI], axis=-1)))
-        self.J = solve(problem, progress=progress).J.astype(float)
+        target = self.in_target(np.stack([X, Y, PSI], axis=-1))
+        for context in self._contexts.values():
+            problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, context[1],
+                                   target)
+            context[0] = solve(problem, progress=progress).J.astype(float)
+        self.J, self.costs = self._contexts["all"]
         self.resolve_time = time.perf_counter() - t0
 
     def in_target(self, poses: np.ndarray) -> np.ndarray:
@@ -317,7 +330,13 @@ class Planner:
         keep = np.flatnonzero(np.isfinite(to_go))
         return [b.actions[k] for k in keep], cost[keep], end[keep], to_go[keep]
 
-    def plan(self, pose, trim: str, *, max_expansions: int = 400, refine: bool = True) -> Plan:
+    @property
+    def has_popups(self) -> bool:
+        """The scenario has obstacles that appear later (a second value function exists)."""
+        return "static" in self._contexts
+
+    def plan(self, pose, trim: str, *, max_expansions: int = 400, refine: bool = True,
+             known: str = "all") -> Plan:
         """The plan from ``pose`` [X m, Y m, ψ rad] in ``trim``, following J.
 
         Each stage takes the action minimising exact stage cost + J at its exact successor
@@ -335,8 +354,12 @@ class Planner:
             Bound on the states expanded before the query gives up.
         refine : bool
             Optimise a chosen clothoid lane change over the full (a, L) grid online.
+        known : str
+            ``all`` (every obstacle, the default) or ``static`` (before any pop-up obstacle
+            has appeared: the value function solved without them).
         """
         t0 = time.perf_counter()
+        self.J, self.costs = self._contexts.get(known, self._contexts["all"])
         if trim not in self.trims:
             raise PlanError(f"trim {trim!r} is not planned in scenario {self.scenario!r} "
                             f"(planned trims: {', '.join(self.trims)})")

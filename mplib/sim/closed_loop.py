@@ -3,7 +3,9 @@
 Each control period (20 Hz by default) the controller sees the (noisy) plant state, the
 planner's reference over the MPC horizon, and returns an input; the plant integrates the
 four-wheel model at a fine step. Every ``replan_dt`` the planner is queried again from the
-measured pose — while the plan is coasting in a trim (a maneuver in progress is never cut).
+measured pose while the plan is coasting in a trim (a maneuver or lane change in progress
+is not cut), and at once when a pop-up obstacle appears (from the straight trim nearest the
+measured speed); the value function that knows the pop-up obstacles is used from then on.
 
 Modes (``sim.driver``):
 
@@ -174,6 +176,8 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
     autonomous = sim.driver == "autonomous"
     takeover_t: float | None = 0.0 if autonomous else None
     seen = np.zeros(len(obstacles), bool)
+    popup = np.array([o.appear_time is not None or o.appear_distance is not None
+                      for o in obstacles.items], bool)
     ref: _Reference | None = None
     braking = False
     plan_id = -1
@@ -182,16 +186,25 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
     for k in range(n_steps):
         t = k * dt
         xi = plant.measure(x)
-        seen |= obstacles.active(t, xi[:2]) if len(obstacles) else seen
-        threat = bool(seen.any()) or (autonomous and not len(obstacles))
+        appeared = False
+        if len(obstacles):
+            now = seen | obstacles.active(t, xi[:2])
+            appeared = bool(np.any(now & ~seen & popup))
+            seen = now
+        popup_seen = bool(np.any(seen & popup))
+        threat = bool(seen.any()) or autonomous
         seg = None
         if ref is not None:
             _, _, seg = ref.window(t, 1)
         coasting = ref.coasting(seg) if ref is not None else None
-        if k % replan_every == 0 and (ref is None or braking or coasting is not None):
+        if appeared:
+            log.events.append((t, "an obstacle appeared: replanning"))
+        if appeared or (k % replan_every == 0 and (ref is None or braking
+                                                    or coasting is not None)):
             trim = coasting if (coasting is not None and not braking) else _nearest(
                 straight, lib, xi[3])
-            plan = planner.plan(xi[:3], trim) if threat else None
+            known = "all" if popup_seen or not planner.has_popups else "static"
+            plan = planner.plan(xi[:3], trim, known=known) if threat else None
             log.plans.append({"t": t, "trim": trim, "plan": plan})
             if plan is not None:
                 decided = _decide(sim, plan, takeover_t is not None)
@@ -216,7 +229,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
         if braking or ref is None:
             target_speed = lib.trims[sim.brake_to_trim].body_state[0] if braking else (
                 driver.speed)
-            rows = _braking_reference(driver, xi, Hp, dt, target_speed, sim.brake_deceleration)
+            lane_now = _nearest_lane(road, xi) if braking else driver.lane
+            rows = _braking_reference(lane_now, xi, Hp, dt, target_speed,
+                                      sim.brake_deceleration)
             uff = np.tile([0.0, 0.0 if braking else start_trim.input[1]], (Hp, 1)).T
             seg_idx = -1
         else:
@@ -276,18 +291,21 @@ def _decide(sim, plan: Plan, taken_over: bool) -> str | None:
     return None
 
 
-def _braking_reference(driver: LaneKeeper, xi, n: int, dt: float, target_speed: float,
+def _nearest_lane(road, xi):
+    """The centre line of the lane the vehicle is in."""
+    offsets = [float(road.lane_center(i).project(xi[:2]).offset) for i in range(road.lanes)]
+    return road.lane_center(int(np.argmin(np.abs(offsets))))
+
+
+def _braking_reference(lane, xi, n: int, dt: float, target_speed: float,
                        deceleration: float) -> np.ndarray:
-    """Along the lane, the speed falling at ``deceleration`` to ``target_speed``."""
-    rows = driver.reference(xi, n, dt)
+    """Along ``lane``, the speed falling at ``deceleration`` to ``target_speed`` (6, n)."""
     speed = np.maximum(target_speed, xi[3] - deceleration * dt * np.arange(1, n + 1))
     if xi[3] < target_speed:
         speed = np.full(n, target_speed)
-    rows[0] = speed
-    stations = driver.lane.project(xi[:2]).station + np.cumsum(speed * dt)
-    pts, headings = driver.lane.point_at(stations)
-    rows[3], rows[4], rows[5] = pts[:, 0], pts[:, 1], headings
-    return rows
+    stations = lane.project(xi[:2]).station + np.cumsum(speed * dt)
+    pts, headings = lane.point_at(stations)
+    return np.stack([speed, np.zeros(n), np.zeros(n), pts[:, 0], pts[:, 1], headings])
 
 
 def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: float,

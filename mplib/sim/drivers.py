@@ -38,11 +38,3 @@ class LaneKeeper:
         steer = -s.k_lat * e_lat - s.k_psi * e_psi
         slip = self.trim_input[1] + s.k_speed * (self.speed - xi[3])
         return np.array([steer, slip])
-
-    def reference(self, xi: np.ndarray, n: int, dt: float) -> np.ndarray:
-        """The lane at the driver's speed over n steps: rows [ẋ, ψ̇, ẏ, X, Y, ψ] (6, n)."""
-        proj = self.lane.project(xi[:2])
-        stations = proj.station + self.speed * dt * np.arange(1, n + 1)
-        pts, headings = self.lane.point_at(stations)
-        return np.stack([np.full(n, self.speed), np.zeros(n), np.zeros(n), pts[:, 0],
-                         pts[:, 1], headings])
