@@ -63,7 +63,8 @@ def main() -> None:
         for _ in range(200):
             plan = planner.plan(start["pose"], start["trim"])
             queries.append(plan.wall_time)
-        print(f"planner query corner_drift (200 runs): median {1e3 * statistics.median(queries):.2f}"
+        med = 1e3 * statistics.median(queries)
+        print(f"planner query corner_drift (200 runs): median {med:.2f}"
               f" ms, p90 {1e3 * np.percentile(queries, 90):.2f} ms   [target ≤ 1 ms]; "
               f"{len(plan.segments)} segments, cost {plan.cost:.3f} "
               f"(DP estimate {plan.predicted_cost:.3f})")
