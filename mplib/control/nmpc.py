@@ -57,9 +57,9 @@ class MPCStep:
     wall_time : float
         [s].
     cost : float
-        Objective at the new solution (of the linearised model for ``rti``).
+        Objective at the last linearisation point (``rti``) or the solution (``ipopt``).
     predicted : ndarray (H_p + 1, 6)
-        Predicted states.
+        Predicted states at the last linearisation point.
     fallback : bool
         The solver failed and the shifted previous solution was applied.
     """
@@ -119,10 +119,15 @@ class NMPC:
         params = ca.vertcat(x0, u_prev, ca.vec(ref), ca.vec(uff))
         z = ca.vec(dU)
         Jr = ca.jacobian(res, z)
-        self._lin = ca.Function("mpc_lin", [z, params], [Jr.T @ Jr, Jr.T @ res,
-                                                          0.5 * ca.sumsqr(res)])
-        self._rollout = ca.Function("mpc_rollout", [z, params], [ca.horzcat(*xs).T,
-                                                                  0.5 * ca.sumsqr(res)])
+        lin = ca.Function("mpc_lin", [z, params], [Jr.T @ Jr, Jr.T @ res, 0.5 * ca.sumsqr(res),
+                                                   ca.horzcat(*xs).T])
+        cost = ca.Function("mpc_cost", [z, params], [0.5 * ca.sumsqr(res)])
+        # warm start: the shifted previous solution or the plan's feed-forward, whichever
+        # predicts the lower cost, then the Gauss-Newton data there — one call per iteration
+        z_shift, z_ff = ca.SX.sym("z_shift", z.shape[0]), ca.SX.sym("z_ff", z.shape[0])
+        z0 = ca.if_else(cost(z_shift, params) <= cost(z_ff, params), z_shift, z_ff)
+        self._prep = ca.Function("mpc_prep", [z_shift, z_ff, params], [z0, *lin(z0, params)])
+        self._lin = lin
         # input bounds on cumulated increments: A·(dU + d) within [u_min, u_max] − u_prev
         A = np.kron(np.tril(np.ones((Hu, Hu))), np.eye(2))
         self._A = A
@@ -151,19 +156,23 @@ class NMPC:
                                np.asarray(ref, float).ravel(order="F"),
                                np.asarray(uff, float).ravel(order="F")])
 
-    def _warm_start(self, p: np.ndarray, uff: np.ndarray) -> np.ndarray:
-        """The better of the shifted previous solution and the plan's feed-forward.
+    def _feed_forward(self, uff: np.ndarray) -> np.ndarray:
+        """Increments that follow the plan's feed-forward from the previous input (rate-clipped).
 
-        The feed-forward increments start from the previous input and follow u_ff (clipped
-        to the rate bounds); on the nominal model they are the optimum, while after a
-        disturbance the shifted solution carries the correction — the lower predicted cost
-        decides.
+        On the nominal model they are the optimum; after a disturbance the shifted previous
+        solution carries the correction. The prediction model picks the cheaper of the two
+        as the warm start (inside ``mpc_prep``).
         """
         Hu = self.cfg.control_horizon
         ff = np.diff(np.c_[self.u_prev, uff[:, :Hu]], axis=1)
-        ff = np.clip(ff, -self.du_max[:, None], self.du_max[:, None]).ravel(order="F")
-        costs = [float(self._rollout(z, p)[1]) for z in (self._z, ff)]
-        return self._z if costs[0] <= costs[1] else ff
+        return np.clip(ff, -self.du_max[:, None], self.du_max[:, None]).ravel(order="F")
+
+    def _bounds(self, z: np.ndarray):
+        Hu = self.cfg.control_horizon
+        cum = self._A @ z
+        du = np.tile(self.du_max, Hu)
+        return (np.tile(self.u_min - self.u_prev, Hu) - cum,
+                np.tile(self.u_max - self.u_prev, Hu) - cum, -du - z, du - z)
 
     def step(self, x0: np.ndarray, ref: np.ndarray, uff: np.ndarray) -> MPCStep:
         """One control step from the measured state.
@@ -182,28 +191,29 @@ class NMPC:
         if self.u_prev is None:
             self.reset(uff[:, 0])
         p = self._params(x0, ref, uff)
-        z = self._warm_start(p, uff)
-        cum = self._A @ z
-        lba = np.tile(self.u_min - self.u_prev, self.cfg.control_horizon) - cum
-        uba = np.tile(self.u_max - self.u_prev, self.cfg.control_horizon) - cum
-        lbx = -np.tile(self.du_max, self.cfg.control_horizon) - z
-        ubx = np.tile(self.du_max, self.cfg.control_horizon) - z
-        fallback = False
+        z, H, g, cost, X = self._prep(self._z, self._feed_forward(uff), p)
+        z = np.asarray(z).ravel()
+        fallback, iterations, status = False, 0, "unknown"
         if self.cfg.solver == "rti":
-            H, g, _ = self._lin(z, p)
-            sol = self._qp(h=H, g=g, a=self._A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
-            stats = self._qp.stats()
-            d = np.asarray(sol["x"]).ravel()
-            success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(d)))
-            status = str(stats.get("return_status", "unknown"))
-            iterations = int(stats.get("iter_count", stats.get("iterations", 0)) or 0)
-            z_new = z + d if success else None
+            success = True
+            for it in range(self.cfg.iterations):
+                if it:
+                    H, g, cost, X = self._lin(z, p)
+                lba, uba, lbx, ubx = self._bounds(z)
+                sol = self._qp(h=H, g=g, a=self._A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+                stats = self._qp.stats()
+                d = np.asarray(sol["x"]).ravel()
+                status = str(stats.get("return_status", "unknown"))
+                iterations += int(stats.get("iter_count", stats.get("iterations", 0)) or 0)
+                if not (stats.get("success", False) and np.all(np.isfinite(d))):
+                    success = False
+                    break
+                z = z + d
+            z_new = z if success else None
         else:
             kw = {} if self._lam is None else {"lam_x0": self._lam[0], "lam_g0": self._lam[1]}
-            cum_lo = np.tile(self.u_min - self.u_prev, self.cfg.control_horizon)
-            cum_hi = np.tile(self.u_max - self.u_prev, self.cfg.control_horizon)
-            du = np.tile(self.du_max, self.cfg.control_horizon)
-            sol = self._nlp(x0=z, p=p, lbx=-du, ubx=du, lbg=cum_lo, ubg=cum_hi, **kw)
+            lba, uba, lbx, ubx = self._bounds(np.zeros_like(z))
+            sol = self._nlp(x0=z, p=p, lbx=lbx, ubx=ubx, lbg=lba, ubg=uba, **kw)
             stats = self._nlp.stats()
             success = bool(stats["success"])
             status = str(stats["return_status"])
@@ -213,8 +223,7 @@ class NMPC:
                 self._lam = (np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel())
         if z_new is None:
             fallback = True
-            z_new = z  # the shifted previous solution
-        X, cost = self._rollout(z_new, p)
+            z_new = self._z  # the shifted previous solution
         u0 = self.u_prev + z_new[:2]
         u0 = np.clip(u0, self.u_min, self.u_max)
         # shift for the next step: the applied increment leaves, a zero increment enters

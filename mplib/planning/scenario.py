@@ -9,7 +9,6 @@ settings. :func:`load_scenario` validates it; the ``build_*`` helpers turn it in
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,7 +19,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
+from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash, to_mapping
 from mplib.errors import ConfigError
 from mplib.planning.geometry import (
     CircleObstacle,
@@ -31,6 +30,7 @@ from mplib.planning.geometry import (
     Polyline,
     Road,
 )
+from mplib.vehicle.params import load_vehicle
 
 
 def _check_length(values: list[Any], n: int, key: str, what: str) -> None:
@@ -329,11 +329,12 @@ class MPCSettings:
     horizon: int = bounded(20, doc="prediction horizon H_p [steps]", ge=1)
     control_horizon: int = bounded(10, doc="control horizon H_u [steps]", ge=1)
     dt: float = bounded(0.05, doc="control period [s]", gt=0.0)
-    substeps: int = bounded(2, doc="RK4 steps per control period in the prediction", ge=1)
+    substeps: int = bounded(1, doc="RK4 steps per control period in the prediction", ge=1)
     Q: list[float] = field(default_factory=lambda: [1.0, 5.0, 1.0, 4.0, 20.0])
     R: list[float] = field(default_factory=lambda: [1.0, 10.0])
     S: list[float] = field(default_factory=lambda: [50.0, 200.0])
     solver: Literal["rti", "ipopt"] = "rti"
+    iterations: int = bounded(1, doc="Gauss-Newton SQP iterations per step (rti)", ge=1)
     qp_solver: Literal["daqp", "qpoases", "qrqp", "osqp"] = "daqp"
 
     def __post_init__(self) -> None:
@@ -457,8 +458,9 @@ class LoadedScenario:
     hash: str
     """sha256 of the resolved YAML."""
     planning_hash: str
-    """sha256 of the resolved YAML without ``description`` and ``sim``: what the DP's value
-    function depends on (changing the MPC or the plant does not invalidate it)."""
+    """sha256 of what the DP's value function depends on: the resolved scenario without
+    ``description``, ``sim`` and ``library``, with the vehicle's own hash in place of its
+    path (changing the MPC or the plant, or moving a file, does not invalidate it)."""
     vehicle_path: Path
     """The vehicle YAML, absolute."""
     library_path: Path | None
@@ -499,6 +501,8 @@ def load_scenario(path: str | Path) -> LoadedScenario:
         raise ConfigError(f"{path}: start.pose: the start position is off the road")
     library_path = None if scenario.library is None else _resolve(path, scenario.library)
     text = dump_yaml(scenario)
-    planning = dataclasses.replace(scenario, description="", sim=SimConfig())
+    planning = {k: v for k, v in to_mapping(scenario).items()
+                if k not in ("description", "sim", "library")}
+    planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
     return LoadedScenario(scenario, path, text, text_hash(text),
                           text_hash(dump_yaml(planning)), vehicle_path, library_path)
