@@ -120,16 +120,17 @@ class CostModel:
         return cost, feasible, end, hit
 
     def price(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
-              alpha_max: np.ndarray, coast: np.ndarray
+              alpha_max: np.ndarray, coast: np.ndarray, nearest: bool = False
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Price placed paths ``world`` (..., S, 3); ``body``, ``times`` broadcast against them.
 
         ``alpha_max`` and ``coast`` (whether the stage is coasting) broadcast over the leading
         dimensions. Repeated trailing samples with zero time step (padding) add nothing.
+        ``nearest`` looks the raster up at its nearest node (see :meth:`Fields.sample`).
         """
         # one raster lookup for the footprint circles and the CoG of every sample
         points = np.concatenate([self.centres(world), world[..., None, :2]], axis=-2)
-        f = self.fields.sample(points)
+        f = self.fields.sample(points, nearest=nearest)
         circles = f[:2][..., :-1]
         feasible = np.all((circles[0] >= self.radius) & (circles[1] >= self.radius),
                           axis=(-2, -1))

@@ -39,25 +39,46 @@ class Fields:
     step: float
     data: np.ndarray
 
-    def sample(self, points: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
-        """Fields (default all) at points (..., 2) by bilinear interpolation → (k, ...).
+    def _rows(self, fields: slice) -> np.ndarray:
+        """The selected fields as a contiguous (nx·ny, k) array (cached): one gather per
+        corner fetches every field of a raster node at once."""
+        key = (fields.start, fields.stop)
+        cache = self.__dict__.setdefault("_row_cache", {})
+        if key not in cache:
+            sub = self.data[fields]
+            cache[key] = np.ascontiguousarray(sub.reshape(sub.shape[0], -1).T)
+        return cache[key]
 
-        Points outside the raster get road clearance −∞ (off the road).
+    def sample(self, points: np.ndarray, fields: slice = slice(None),
+               nearest: bool = False) -> np.ndarray:
+        """Fields (default all) at points (..., 2) → (k, ...).
+
+        Bilinear interpolation, or with ``nearest`` the nearest raster node (one gather,
+        for scoring thousands of candidates; for a distance field both err by at most
+        h·√2/2, the margin the planner adds to the footprint radius). Points outside the
+        raster get road clearance −∞ (off the road).
         """
         pts = np.asarray(points, float)
-        u = (pts[..., 0] - self.origin[0]) / self.step
-        v = (pts[..., 1] - self.origin[1]) / self.step
+        shape = pts.shape[:-1]
+        u = ((pts[..., 0] - self.origin[0]) / self.step).ravel()
+        v = ((pts[..., 1] - self.origin[1]) / self.step).ravel()
         nx, ny = self.data.shape[1:]
-        i = np.clip(np.floor(u).astype(np.int64), 0, nx - 2)
-        j = np.clip(np.floor(v).astype(np.int64), 0, ny - 2)
-        fu, fv = u - i, v - j
-        d = self.data[fields]
-        out = (d[:, i, j] * (1 - fu) * (1 - fv) + d[:, i + 1, j] * fu * (1 - fv)
-               + d[:, i, j + 1] * (1 - fu) * fv + d[:, i + 1, j + 1] * fu * fv)
+        rows = self._rows(fields)
+        if nearest:
+            i = np.clip(np.rint(u).astype(np.int64), 0, nx - 1)
+            j = np.clip(np.rint(v).astype(np.int64), 0, ny - 1)
+            out = rows[i * ny + j]
+        else:
+            i = np.clip(u.astype(np.int64), 0, nx - 2)
+            j = np.clip(v.astype(np.int64), 0, ny - 2)
+            fu, fv = (u - i)[:, None], (v - j)[:, None]
+            k = i * ny + j
+            out = ((rows[k] * (1 - fu) + rows[k + ny] * fu) * (1 - fv)
+                   + (rows[k + 1] * (1 - fu) + rows[k + ny + 1] * fu) * fv)
         if fields.start in (None, 0):
             outside = (u < 0) | (v < 0) | (u > nx - 1) | (v > ny - 1)
-            out[0] = np.where(outside, -np.inf, out[0])
-        return out
+            out[outside, 0] = -np.inf
+        return out.T.reshape(-1, *shape)
 
     def free(self, centres: np.ndarray, radius: float) -> np.ndarray:
         """Whether footprint circles at ``centres`` (..., 2) are on the road and clear."""

@@ -484,26 +484,24 @@ def score_clothoids(costs: CostModel, lib: Library, pose: np.ndarray, a: np.ndar
 
     Each candidate (a_i, L_i) is sampled at :data:`CANDIDATE_SAMPLES` equal arc-length
     fractions (closed form per piece), placed at ``pose``, checked and priced like any
-    action (eq. 12). ``sign`` = −1 mirrors them (lane change to the right).
+    action (eq. 12) with nearest-node raster lookups. ``sign`` = −1 mirrors them (lane
+    change to the right).
     """
     if a.size == 0:
         return None
     frac = np.linspace(0.0, 1.0, CANDIDATE_SAMPLES)
     s = 4 * L[:, None] * frac[None, :]
-    piece = np.minimum((s // L[:, None]).astype(int), 3) + 1
-    X = np.empty_like(s)
-    Y, psi, kappa = np.empty_like(s), np.empty_like(s), np.empty_like(s)
-    for p in range(1, 5):
-        m = piece == p
-        aa = np.broadcast_to(a[:, None], s.shape)[m]
-        LL = np.broadcast_to(L[:, None], s.shape)[m]
-        X[m], Y[m], psi[m], kappa[m] = cl.piece_pose(aa, LL, p, s[m])
+    # equal fractions: every candidate has its piece joins at the same sample columns
+    piece = np.minimum(np.floor(4 * frac + 1e-9).astype(int), 3) + 1
+    parts = [cl.piece_pose(a[:, None], L[:, None], p, s[:, piece == p]) for p in range(1, 5)]
+    X, Y, psi, kappa = (np.concatenate([part[i] for part in parts], axis=1) for i in range(4))
     rel = np.stack([X, sign * Y, sign * psi], axis=-1)
     world = compose(pose, rel, wrap=False)
     times = s / speed
     body = np.stack([np.full_like(s, speed), np.zeros_like(s), sign * speed * kappa], -1)
     alpha = clothoid_alpha_max(lib, a, L, speed)
-    cost, feasible, end = costs.price(world, body, times, alpha, np.zeros(a.size, bool))
+    cost, feasible, end = costs.price(world, body, times, alpha, np.zeros(a.size, bool),
+                                      nearest=True)
     feasible &= np.isfinite(alpha)
     return cost, feasible, end, world, alpha
 
