@@ -8,19 +8,40 @@ OUT    ?= out
 LIBRARY = libraries/paper_car_mu055.h5
 LIBRARY_DRY = libraries/paper_car_mu090.h5
 
-.PHONY: demo test test-fast lint bench library clean
+.PHONY: demo pipeline scenarios test test-fast lint bench library clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --disable-pip-version-check -e ".[dev]"
 	touch $(STAMP)
 
-## demo: the main job on the shipped defaults: build the default library (trims, maneuvers), print and draw it
+## demo: the main job on the shipped defaults: the prebuilt library, the DP of corner_drift,
+## its plan and its closed-loop simulation, with pictures, in $(OUT)/
 demo: $(STAMP)
 	mkdir -p $(OUT)
-	$(BIN)/mplib trims configs/trims/default.yaml --out $(OUT)/paper_car_mu055.h5 --png $(OUT)/trim_branches.png
-	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(OUT)/paper_car_mu055.h5 --png $(OUT)/maneuvers
+	cp $(LIBRARY) $(OUT)/paper_car_mu055.h5
 	$(BIN)/mplib inspect $(OUT)/paper_car_mu055.h5
+	$(BIN)/mplib solve-dp configs/scenarios/corner_drift.yaml --library $(OUT)/paper_car_mu055.h5
+	$(BIN)/mplib plan configs/scenarios/corner_drift.yaml --library $(OUT)/paper_car_mu055.h5 --png $(OUT)/corner_drift_plan.png
+	$(BIN)/mplib simulate configs/scenarios/corner_drift.yaml --library $(OUT)/paper_car_mu055.h5 --out $(OUT)/corner_drift_run.h5 --png $(OUT)/corner_drift
+
+## pipeline: the whole toolchain from the vehicle configs: trims, maneuvers, DP, simulation
+pipeline: $(STAMP)
+	mkdir -p $(OUT)
+	$(BIN)/mplib trims configs/trims/default.yaml --out $(OUT)/built_mu055.h5 --png $(OUT)/trim_branches.png
+	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(OUT)/built_mu055.h5 --png $(OUT)/maneuvers
+	$(BIN)/mplib solve-dp configs/scenarios/corner_drift.yaml --library $(OUT)/built_mu055.h5
+	$(BIN)/mplib simulate configs/scenarios/corner_drift.yaml --library $(OUT)/built_mu055.h5 --png $(OUT)/corner_drift_built
+
+## scenarios: solve and simulate every shipped scenario (ice and dry), pictures in $(OUT)/runs
+SCENARIOS_ICE = corner_drift lane_change_120 lane_change_140 lane_change_160 double_lane_change semi_attentive semi_distracted ice_mismatch_braking
+scenarios: $(STAMP)
+	mkdir -p $(OUT)/runs
+	cp $(LIBRARY) $(OUT)/runs/ice.h5
+	cp $(LIBRARY_DRY) $(OUT)/runs/dry.h5
+	for s in $(SCENARIOS_ICE); do $(BIN)/mplib solve-dp configs/scenarios/$$s.yaml --library $(OUT)/runs/ice.h5 && $(BIN)/mplib simulate configs/scenarios/$$s.yaml --library $(OUT)/runs/ice.h5 --png $(OUT)/runs || exit 1; done
+	$(BIN)/mplib solve-dp configs/scenarios/dry_road.yaml --library $(OUT)/runs/dry.h5
+	$(BIN)/mplib simulate configs/scenarios/dry_road.yaml --library $(OUT)/runs/dry.h5 --png $(OUT)/runs
 
 ## library: rebuild the shipped libraries in libraries/, ice (default) and dry road (tests check they are reproducible)
 library: $(STAMP)
@@ -44,6 +65,8 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_trims.py
 	$(BIN)/python bench/bench_clothoid.py
 	$(BIN)/python bench/bench_library.py
+	$(BIN)/python bench/bench_planning.py
+	$(BIN)/python bench/bench_mpc.py
 
 clean:
 	rm -rf $(OUT) .pytest_cache .ruff_cache
