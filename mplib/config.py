@@ -179,6 +179,16 @@ def from_mapping(cls: type[T], data: Any, where: str) -> T:
         raise ConfigError(_at(where, str(exc))) from None
 
 
+def check_unique_names(items: list[Any], what: str) -> None:
+    """Raise ValueError on an empty list or a repeated ``.name`` (for ``__post_init__``)."""
+    if not items:
+        raise ValueError(f"{what}s: expected at least one {what}")
+    names = [item.name for item in items]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"{what}s: duplicate {what} name {dup[0]!r}")
+
+
 def read_yaml(path: str | Path) -> tuple[Any, str]:
     """Read a YAML file, returning ``(data, text)``.
 

@@ -13,13 +13,11 @@ from mplib.pipeline import build_maneuvers, build_trims, solve_dp
 from mplib.vehicle.params import GRAVITY
 
 from .conftest import CONFIGS, ROOT
+from .helpers import assert_libraries_match
 
 SHIPPED_DRY = ROOT / "libraries" / "paper_car_mu090.h5"
 SHIPPED_ICE = ROOT / "libraries" / "paper_car_mu055.h5"
 SCENARIO = CONFIGS / "scenarios" / "dry_road.yaml"
-# As in test_shipped_library.py: trims are roots polished to 1e-10, maneuvers IPOPT solutions
-# at tol 1e-9 (within 1e-6 across BLAS builds).
-TRIM_TOL, MANEUVER_TOL = 1e-9, 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -54,23 +52,7 @@ def test_shipped_dry_library_has_the_pipeline(dry):
 
 
 def test_rebuild_equals_shipped_dry_library(dry, rebuilt):
-    assert dry.vehicle_hash == rebuilt.vehicle_hash
-    assert dry.config_hash == rebuilt.config_hash, "dry configs changed: run `make library`"
-    assert list(dry.trims) == list(rebuilt.trims)
-    for name, t in dry.trims.items():
-        r = rebuilt.trims[name]
-        np.testing.assert_allclose(t.body_state, r.body_state, atol=TRIM_TOL, err_msg=name)
-        np.testing.assert_allclose(t.input, r.input, atol=TRIM_TOL, err_msg=name)
-        assert t.stable == r.stable
-    assert list(dry.maneuvers) == list(rebuilt.maneuvers)
-    for name, m in dry.maneuvers.items():
-        r = rebuilt.maneuvers[name]
-        for field in ("t", "state", "input", "displacement"):
-            np.testing.assert_allclose(getattr(m, field), getattr(r, field), atol=MANEUVER_TOL,
-                                       err_msg=f"{name}.{field}")
-        assert m.alpha_max == pytest.approx(r.alpha_max, abs=MANEUVER_TOL)
-    assert dry.clothoid["attrs"]["k_lateral"] == pytest.approx(
-        rebuilt.clothoid["attrs"]["k_lateral"], abs=1e-12)
+    assert_libraries_match(dry, rebuilt)
 
 
 def test_dry_straight_trims_have_the_ice_speeds(dry, ice):

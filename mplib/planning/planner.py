@@ -330,6 +330,11 @@ class Planner:
         keep = np.flatnonzero(np.isfinite(to_go))
         return [b.actions[k] for k in keep], cost[keep], end[keep], to_go[keep]
 
+    def use(self, known: str) -> None:
+        """Plan with every obstacle (``all``) or only those present from the start
+        (``static``: before any pop-up obstacle has appeared)."""
+        self.J, self.costs = self._contexts.get(known, self._contexts["all"])
+
     @property
     def has_popups(self) -> bool:
         """The scenario has obstacles that appear later (a second value function exists)."""
@@ -359,7 +364,7 @@ class Planner:
             has appeared: the value function solved without them).
         """
         t0 = time.perf_counter()
-        self.J, self.costs = self._contexts.get(known, self._contexts["all"])
+        self.use(known)
         if trim not in self.trims:
             raise PlanError(f"trim {trim!r} is not planned in scenario {self.scenario!r} "
                             f"(planned trims: {', '.join(self.trims)})")

@@ -31,6 +31,17 @@ def draw_scene(ax, fields, target: dict) -> None:
     ax.add_patch(_rect(x0, x1, y0, y1, "#2ca02c"))
 
 
+def frame_road(ax, fields, margin: float = 2.0) -> None:
+    """Axis limits around the road; equal aspect unless the road is long and straight."""
+    on_road = np.argwhere(fields.data[0] >= 0)
+    lo = fields.origin + fields.step * on_road.min(axis=0) - margin
+    hi = fields.origin + fields.step * on_road.max(axis=0) + margin
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    if (hi[0] - lo[0]) < 4 * (hi[1] - lo[1]):  # long straight roads are drawn stretched
+        ax.set_aspect("equal")
+
+
 def _rect(x0, x1, y0, y1, colour):
     from matplotlib.patches import Rectangle
 
@@ -78,14 +89,7 @@ def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0
     ax.set(xlabel="X [m]", ylabel="Y [m]",
            title=f"{planner.scenario}: {status}; cost {plan.cost:.2f}, "
                  f"α_max {math.degrees(plan.alpha_max):.2f}°")
-    fields = planner.costs.fields
-    on_road = np.argwhere(fields.data[0] >= 0)
-    lo = fields.origin + fields.step * on_road.min(axis=0) - 2.0
-    hi = fields.origin + fields.step * on_road.max(axis=0) + 2.0
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    if (hi[0] - lo[0]) < 4 * (hi[1] - lo[1]):  # long straight roads are drawn stretched
-        ax.set_aspect("equal")
+    frame_road(ax, planner.costs.fields)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     path = Path(path)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mplib.plots.planning import draw_footprint, draw_scene
+from mplib.plots.planning import draw_footprint, draw_scene, frame_road
 
 
 def _plt():
@@ -30,7 +30,7 @@ def plot_run(result, folder: str | Path) -> list[Path]:
     out = []
 
     fig, ax = plt.subplots(figsize=(10, 7))
-    planner.plan(a["state"][0, :3], planner.trims[0], known="all", max_expansions=1)
+    planner.use("all")
     draw_scene(ax, planner.costs.fields, planner.target)  # every obstacle, pop-ups included
     for t, plan in log.followed:
         ref = plan.reference(0.05)
@@ -53,14 +53,7 @@ def plot_run(result, folder: str | Path) -> list[Path]:
     ax.set(xlabel="X [m]", ylabel="Y [m]",
            title=f"{name}: target {'reached' if s['reached_target'] else 'NOT reached'}, "
                  f"left road {s['left_road']}, collision {s['collision']}")
-    fields = planner.costs.fields
-    on_road = np.argwhere(fields.data[0] >= 0)
-    lo = fields.origin + fields.step * on_road.min(axis=0) - 2
-    hi = fields.origin + fields.step * on_road.max(axis=0) + 2
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    if (hi[0] - lo[0]) < 4 * (hi[1] - lo[1]):
-        ax.set_aspect("equal")
+    frame_road(ax, planner.costs.fields)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     out.append(_save(fig, folder / f"{name}_trajectory.png", plt))

@@ -36,7 +36,14 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
+from mplib.config import (
+    bounded,
+    check_unique_names,
+    dump_yaml,
+    from_mapping,
+    read_yaml,
+    text_hash,
+)
 from mplib.errors import ConfigError
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedVehicle, load_vehicle
@@ -119,12 +126,7 @@ class ManeuversConfig:
     clothoid: ClothoidBounds = field(default_factory=ClothoidBounds)
 
     def __post_init__(self) -> None:
-        names = [m.name for m in self.maneuvers]
-        dup = sorted({n for n in names if names.count(n) > 1})
-        if dup:
-            raise ValueError(f"maneuvers: duplicate maneuver name {dup[0]!r}")
-        if not self.maneuvers:
-            raise ValueError("maneuvers: expected at least one maneuver")
+        check_unique_names(self.maneuvers, "maneuver")
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,14 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares
 
-from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
+from mplib.config import (
+    bounded,
+    check_unique_names,
+    dump_yaml,
+    from_mapping,
+    read_yaml,
+    text_hash,
+)
 from mplib.errors import SolveError
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedVehicle, load_vehicle
@@ -80,12 +87,7 @@ class TrimsConfig:
     trims: list[TrimSpec] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        names = [t.name for t in self.trims]
-        dup = sorted({n for n in names if names.count(n) > 1})
-        if dup:
-            raise ValueError(f"trims: duplicate trim name {dup[0]!r}")
-        if not self.trims:
-            raise ValueError("trims: expected at least one trim spec")
+        check_unique_names(self.trims, "trim")
 
 
 @dataclass(frozen=True)
