@@ -372,7 +372,7 @@ def _start_value(build) -> float:
     idx, w, inside = p.interpolation(np.asarray([start.pose], float))
     q = p.trims.index(start.trim)
     ncell = p.x.size * p.y.size * p.psi.size
-    val = interpolate(v.J.astype(float).ravel(), idx + q * ncell, w)[0]
+    val = interpolate(v.J.astype(float).ravel(), idx + q * ncell, w, p.min_reachable_weight)[0]
     return float(val) if inside[0] else float("inf")
 
 

@@ -286,7 +286,8 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                       fp.radius + RASTER_MARGIN_M)
     X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
     target = scen.target_contains(np.stack([X, Y, PSI], axis=-1))
-    return ValueProblem(x, y, psi, list(actions), actions, costs, target)
+    return ValueProblem(x, y, psi, list(actions), actions, costs, target,
+                        scen.grid.min_reachable_weight)
 
 
 def _is_static(obstacle) -> bool:
@@ -360,6 +361,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "free_fraction": value.free_fraction, "memory_bytes": value.memory_bytes,
         "solve_time_s": round(value.wall_time, 3), "reference_speed": c.v_ref,
         "footprint_radius": c.radius, "coast_times": list(scen.grid.coast_times),
+        "min_reachable_weight": problem.min_reachable_weight,
         "clothoid_offsets": scen.clothoid.resolved_offsets(scen.build_road()),
         "clothoid_lengths": list(scen.clothoid.lengths),
         "allowed_maneuvers": ",".join(n for n in problem.actions_names()),

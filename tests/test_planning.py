@@ -95,7 +95,8 @@ def test_bellman_equation_holds_on_the_grid(planning_library):
     tr, free = build_transitions(build.problem)
     J = build.value.J.astype(float).ravel()
     best = np.full(J.size, np.inf)
-    np.minimum.at(best, tr.src, tr.cost + interpolate(J, tr.corners, tr.weights))
+    np.minimum.at(best, tr.src, tr.cost + interpolate(J, tr.corners, tr.weights,
+                                                    build.problem.min_reachable_weight))
     target = np.tile((build.problem.target & free).ravel(), len(build.problem.trims))
     assert np.all(J[target] == 0)
     check = np.isfinite(J) & ~target

@@ -27,7 +27,9 @@ primitives:
   exclude: ["*drift*", "brake_*"]
 costs: {K_r: 1.0, K_o: 20.0, K_r_m: 1.0, K_p_m: 1000.0, epsilon: 0.5,
         tracking_weights: [1.0, 10.0, 1.0, 0.2]}
-grid: {x: [100.0, 280.0, 1.0], y: [-3.0, 7.0, 1.0], psi_step_deg: 10.0,
+# min_reachable_weight 0.5: the return between the two cars at 7 m/s is a thin reachable set
+# that the default (0.75) erases on this 1 m grid (docs/planning.md, grid error).
+grid: {x: [100.0, 280.0, 1.0], y: [-3.0, 7.0, 1.0], psi_step_deg: 10.0, min_reachable_weight: 0.5,
        coast_times: [0.25, 0.5, 1.0, 2.0]}
 clothoid:
   lengths: [6.0, 7.0, 8.0, 9.0, 10.0, 12.0, 15.0, 20.0, 25.0, 30.0]

@@ -38,13 +38,9 @@ import numpy as np
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
 
-MIN_FINITE_WEIGHT = 0.5
-"""Interpolation weight that must lie on reachable corners for a successor to count as
-reachable. Requiring all 8 corners (0.999) shrinks the reachable set by a cell at every
-stage, which erases the thin reachable sets of multi-stage plans such as the drifting
-corner; any finite corner (the default) can leak values a cell past the edge of the
-reachable set, which the runtime planner's exact checks and backtracking absorb."""
-
+_CORNERS = tuple(np.array(c) for c in zip(*[(a, b, c) for a in (0, 1) for b in (0, 1)
+                                              for c in (0, 1)], strict=True))
+"""(di, dj, dk) of the 8 corners of a grid cell."""
 
 @dataclass
 class ValueProblem:
@@ -60,6 +56,15 @@ class ValueProblem:
     costs : CostModel
     target : ndarray (nx, ny, npsi) bool
         Cells in the target set.
+    min_reachable_weight : float
+        Share of a successor's interpolation weight that must lie on reachable corners for
+        it to count as reachable. All 8 corners (1.0) shrinks the reachable set by a cell
+        at every stage, which erases the thin reachable sets of multi-stage plans such as
+        the drifting corner; any finite corner (→ 0) leaks values a cell past the edge of
+        the reachable set (on corner_drift J at the start then underestimates the cost by
+        85 % and the planner's look-ahead walks into dead ends). The default 0.75 keeps J
+        within 2 % of the plan's cost there; the planner's exact checks and backtracking
+        absorb the rest.
     """
 
     x: np.ndarray
@@ -69,6 +74,7 @@ class ValueProblem:
     actions: dict[str, list[Action]]
     costs: CostModel
     target: np.ndarray
+    min_reachable_weight: float = 0.75
 
     def actions_names(self) -> list[str]:
         """Names of the maneuvers (and the clothoid) the actions use, each once."""
@@ -91,15 +97,12 @@ class ValueProblem:
         i = np.clip(np.floor(u).astype(np.int64), 0, x.size - 2)
         j = np.clip(np.floor(v).astype(np.int64), 0, y.size - 2)
         k = np.floor(w).astype(np.int64) % psi.size
-        fu, fv, fw = u - i, v - j, w - np.floor(w)
-        k1 = (k + 1) % psi.size
-        idx, wts = [], []
-        for di, wi in ((i, 1 - fu), (i + 1, fu)):
-            for dj, wj in ((j, 1 - fv), (j + 1, fv)):
-                for dk, wk in ((k, 1 - fw), (k1, fw)):
-                    idx.append((di * y.size + dj) * psi.size + dk)
-                    wts.append(wi * wj * wk)
-        return np.stack(idx, 1), np.stack(wts, 1), inside
+        fu, fv, fw = (u - i)[:, None], (v - j)[:, None], (w - np.floor(w))[:, None]
+        ks = np.stack([k, (k + 1) % psi.size], axis=1)
+        di, dj, dk = _CORNERS
+        idx = ((i[:, None] + di) * y.size + (j[:, None] + dj)) * psi.size + ks[:, dk]
+        wu, wv, ww = (np.concatenate([1 - f, f], axis=1) for f in (fu, fv, fw))
+        return idx, wu[:, di] * wv[:, dj] * ww[:, dk], inside
 
 
 @dataclass
@@ -200,14 +203,17 @@ def build_transitions(problem: ValueProblem, progress=None) -> tuple[Transitions
     ), free.reshape(nx, ny, npsi)
 
 
-def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Trilinear J at successors, renormalised over finite corners (∞ if none is finite)."""
+def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
+                min_weight: float) -> np.ndarray:
+    """Trilinear J at successors, renormalised over the finite corners; ∞ unless at least
+    ``min_weight`` of the interpolation weight is on finite corners (see
+    :attr:`ValueProblem.min_reachable_weight`)."""
     Jc = J_flat[corners]
     finite = np.isfinite(Jc)
     wsum = np.sum(weights * finite, axis=1)
     val = np.sum(weights * np.where(finite, Jc, 0.0), axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(wsum > MIN_FINITE_WEIGHT, val / wsum, np.inf)
+        return np.where(wsum >= min_weight, val / wsum, np.inf)
 
 
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
@@ -245,7 +251,7 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     residual, iterations = np.inf, 0
     while iterations < max_iterations:
         iterations += 1
-        total = tr.cost + interpolate(J, tr.corners, tr.weights)
+        total = tr.cost + interpolate(J, tr.corners, tr.weights, problem.min_reachable_weight)
         best = np.minimum.reduceat(total, starts_of) if tr.src.size else np.zeros(0)
         new = J.copy()
         new[cells] = np.minimum(best, np.inf)
@@ -258,7 +264,7 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
             progress("sweeps", 1)
         if residual <= tol and grew == 0:
             break
-    total = tr.cost + interpolate(J, tr.corners, tr.weights)
+    total = tr.cost + interpolate(J, tr.corners, tr.weights, problem.min_reachable_weight)
     best_action = np.full(nq * ncell, -1, np.int16)
     order = np.lexsort((total, tr.src))
     first = order[np.r_[True, tr.src[order][1:] != tr.src[order][:-1]]] if tr.src.size else order

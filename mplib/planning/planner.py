@@ -219,7 +219,7 @@ class Planner:
         self.actions = actions
         self._batches = {q: _Batch(actions[q], self.trims) for q in self.trims if actions[q]}
         self._grid = ValueProblem(self.x, self.y, self.psi, self.trims, actions, self.costs,
-                                  np.zeros(0, bool))
+                                  np.zeros(0, bool), float(a["min_reachable_weight"]))
 
     @classmethod
     def load(cls, path: str | Path, scenario: str, *, scenario_hash: str | None = None,
@@ -265,7 +265,7 @@ class Planner:
         target = self.in_target(np.stack([X, Y, PSI], axis=-1))
         for context in self._contexts.values():
             problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, context[1],
-                                   target)
+                                   target, float(self.attrs["min_reachable_weight"]))
             context[0] = solve(problem, progress=progress).J.astype(float)
         self.J, self.costs = self._contexts["all"]
         self.resolve_time = time.perf_counter() - t0
@@ -285,7 +285,8 @@ class Planner:
         poses = np.asarray(poses, float).reshape(-1, 3)
         idx, w, inside = self._grid.interpolation(poses)
         ncell = self.x.size * self.y.size * self.psi.size
-        vals = interpolate(self.J.ravel(), idx + np.asarray(trims)[:, None] * ncell, w)
+        vals = interpolate(self.J.ravel(), idx + np.asarray(trims)[:, None] * ncell, w,
+                           self._grid.min_reachable_weight)
         vals = np.where(inside, vals, np.inf)
         return np.where(self.in_target(poses), 0.0, vals)
 
@@ -346,10 +347,9 @@ class Planner:
 
         Each stage takes the action minimising exact stage cost + J at its exact successor
         (the one-step look-ahead of eq. 13). J is an interpolated estimate, so a look-ahead
-        can dead-end; the search then backtracks to the next-best stage (best-first search
-        on cost so far + J, states merged at 0.05 m / 0.5° resolution), at most
-        ``max_expansions`` states. When J is accurate only the plan's own states are
-        expanded.
+        can dead-end; the planner then searches again with backtracking (best-first on cost
+        so far + J, states merged at 0.05 m / 0.5° resolution), at most ``max_expansions``
+        states.
 
         Parameters
         ----------
@@ -376,7 +376,9 @@ class Planner:
         elif not math.isfinite(predicted):
             reason = self._infeasible_reason()
         else:
-            goal, reason = self._search(pose, trim, max_expansions)
+            goal = self._greedy(pose, trim, max_expansions)
+            if goal is None:
+                goal, reason = self._search(pose, trim, max_expansions)
         segments: list[Segment] = []
         candidates: list = []
         stages = goal or []
@@ -400,6 +402,20 @@ class Planner:
         return Plan(feasible, segments, pose, trim, final, float(sum(s.cost for s in segments)),
                     predicted, alpha, "" if feasible else reason, candidates,
                     time.perf_counter() - t0)
+
+    def _greedy(self, pose: np.ndarray, trim: str, max_stages: int):
+        """Follow J by one-step look-ahead; the stages if they reach the target, else None."""
+        stages, q = [], trim
+        for _ in range(max_stages):
+            if bool(self.in_target(pose)):
+                return stages
+            acts, costs, ends, to_go = self._expand(pose, q)
+            if not acts:
+                return None
+            k = int(np.argmin(costs + to_go))
+            stages.append((acts[k], pose, ends[k], float(costs[k])))
+            pose, q = ends[k], acts[k].to_trim
+        return None
 
     def _search(self, pose: np.ndarray, trim: str, max_expansions: int):
         """Best-first search on g + J; returns ([(action, start, end, cost)], reason)."""

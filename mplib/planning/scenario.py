@@ -233,6 +233,9 @@ class GridConfig:
     y: list[float]
     psi_step_deg: float = bounded(10.0, doc="heading step [deg]", gt=0.0, le=360.0)
     coast_times: list[float] = field(default_factory=lambda: [0.0, 0.5, 1.0, 2.0])
+    min_reachable_weight: float = bounded(
+        0.75, doc="share of a successor's interpolation weight on reachable grid corners "
+        "for it to count as reachable (see mplib.planning.dp.ValueProblem)", gt=0.0, le=1.0)
 
     def __post_init__(self) -> None:
         for key in ("x", "y"):

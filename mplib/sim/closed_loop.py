@@ -16,8 +16,9 @@ Modes (``sim.driver``):
   obstacle is present), so it follows a gentler path.
 
 Braking recovery: when the planner finds no feasible plan, the controller brakes along the
-lane towards the ``brake_to_trim`` speed (eq. 10's curvature limit grows as 1/ẋ²) and keeps
-replanning — from the straight trim nearest the measured speed — until a plan appears.
+lane the car is in towards the ``brake_to_trim`` speed (and on to a stop if there is still
+no plan there), replanning every period from the straight trim nearest the measured speed —
+eq. 10's curvature limit grows as 1/ẋ² — until a plan appears.
 """
 
 from __future__ import annotations
@@ -227,8 +228,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
                         ref = None
         # the controller's reference
         if braking or ref is None:
-            target_speed = lib.trims[sim.brake_to_trim].body_state[0] if braking else (
-                driver.speed)
+            slow = float(lib.trims[sim.brake_to_trim].body_state[0])
+            # brake to the slow trim; if there is still no plan there, on to a stop
+            target_speed = (slow if xi[3] > slow + 0.5 else 0.0) if braking else driver.speed
             lane_now = _nearest_lane(road, xi) if braking else driver.lane
             rows = _braking_reference(lane_now, xi, Hp, dt, target_speed,
                                       sim.brake_deceleration)
