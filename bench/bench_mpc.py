@@ -343,14 +343,20 @@ def dompc(prob: Problem, do_mpc):
 
 
 # ----------------------------------------------------------------------------- closed loop
-def closed_loop(lib: Path, runs: int) -> list[dict]:
+def closed_loop(lib: Path, runs: int, solver: str = "rti") -> list[dict]:
+    """The real corner_drift closed loop (replanning, plant), with our MPC's ``solver``."""
+    import dataclasses
+
     from mplib.planning.scenario import load_scenario
     from mplib.sim.closed_loop import simulate
 
-    out = []
-    for _ in range(runs):
-        out.append(simulate(load_scenario(SCENARIO), lib).summary)
-    return out
+    loaded = load_scenario(SCENARIO)
+    if solver != loaded.scenario.sim.mpc.solver:
+        sim = loaded.scenario.sim
+        scenario = dataclasses.replace(loaded.scenario, sim=dataclasses.replace(
+            sim, mpc=dataclasses.replace(sim.mpc, solver=solver)))
+        loaded = dataclasses.replace(loaded, scenario=scenario)
+    return [simulate(loaded, lib).summary for _ in range(runs)]
 
 
 # ----------------------------------------------------------------------------- output
@@ -417,7 +423,8 @@ def main() -> None:
                 print(f"  NOTE: {name} failed — {why}", flush=True)
 
         summaries = closed_loop(lib, args.runs)
-        print(f"  closed loop: {args.runs} runs done", flush=True)
+        reference = closed_loop(lib, 1, solver="ipopt")[0]
+        print(f"  closed loop: {args.runs} runs done, and one with solver: ipopt", flush=True)
 
     # ------------------------------------------------------------------ the table
     base, ref_run = runs[0], runs[1]
@@ -474,6 +481,11 @@ def main() -> None:
         v = med[f"mpc_ms_{what}"]
         print(f"  MPC step {what}: {v:.2f} ms   [target ≤ {TARGETS_MS[what]:g} ms: "
               f"{_verdict(v, TARGETS_MS[what])}]")
+    rel = med["rms_tracking_error"] / reference["rms_tracking_error"] - 1
+    print(f"  same closed loop with solver: ipopt (converged, reference): RMS "
+          f"{reference['rms_tracking_error']:.4f} m, max {reference['max_tracking_error']:.4f} m, "
+          f"MPC median {reference['mpc_ms_median']:.1f} ms; ours RMS {100 * rel:+.1f} %   "
+          f"[target within {100 * RMS_TOLERANCE:.0f} %: {_verdict(abs(rel), RMS_TOLERANCE)}]")
     print()
     print(f"command: {command}   (total {time.perf_counter() - wall0:.0f} s)")
 
