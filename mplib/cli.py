@@ -342,10 +342,11 @@ def solve_dp_cmd(
         "iterations": v.iterations, "residual": v.residual,
         "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
         "memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
-        "start": {"pose": start.pose, "trim": start.trim, "J": j_start},
+        "start": {"pose": start.pose, "trim": start.trim,
+                  "J": j_start if math.isfinite(j_start) else None},
     }
     if as_json:
-        print(json.dumps(summary, indent=2, allow_nan=True))
+        print(json.dumps(summary, indent=2))
         return
     t = Table(title=f"value function {summary['scenario']} → {build.path}", show_header=False)
     t.add_column("quantity")
@@ -383,7 +384,8 @@ def plan(
     library: Annotated[Path | None, typer.Option(
         "--library", help="library (default: the scenario's 'library')")] = None,
     start: Annotated[str | None, typer.Option(
-        "--from", help="start state X,Y,PSI,TRIM [m, m, rad, name] (default: the scenario's)")] = (
+        "--from", help="start state X,Y,PSI,TRIM in m, m, rad and a trim name (default: the "
+        "scenario's)")] = (
         None),
     exclude: Annotated[str | None, typer.Option(
         "--exclude", help="primitives not to use: names or globs, comma-separated")] = None,

@@ -118,7 +118,7 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
         with atomic_write(path) as f:
             write_root(
                 f, mu=loaded.config.mu, vehicle_hash=loaded.vehicle.hash,
-                config_hash=config_hash([configs["vehicle"], configs["trims"]]),
+                config_hash=config_hash([configs[k] for k in sorted(configs)]),
                 configs=configs, vehicle=loaded.vehicle.params.flat(),
             )
             for r in results:

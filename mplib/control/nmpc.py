@@ -53,7 +53,7 @@ class MPCStep:
     status : str
     message : str
     iterations : int
-        QP (``rti``) or NLP (``ipopt``) iterations.
+        SQP iterations, one QP each (``rti``), or IPOPT iterations (``ipopt``).
     wall_time : float
         [s].
     cost : float
@@ -204,7 +204,7 @@ class NMPC:
                 stats = self._qp.stats()
                 d = np.asarray(sol["x"]).ravel()
                 status = str(stats.get("return_status", "unknown"))
-                iterations += int(stats.get("iter_count", stats.get("iterations", 0)) or 0)
+                iterations += 1
                 if not (stats.get("success", False) and np.all(np.isfinite(d))):
                     success = False
                     break

@@ -75,7 +75,8 @@ class Action:
         if self.kind == "coast":
             return f"coast {self.params['tau']:g} s in {self.from_trim}"
         if self.kind == "clothoid":
-            return f"clothoid a={self.params['a']:.4f} L={self.params['L']:.1f}"
+            side = "right" if self.params.get("mirror") else "left"
+            return f"clothoid {side} a={self.params['a']:.4f} L={self.params['L']:.1f}"
         return self.name
 
 

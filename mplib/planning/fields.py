@@ -11,7 +11,7 @@ scenario geometry is sampled once on a fine grid and looked up by bilinear inter
 
 A footprint circle of radius ρ at p is free iff both distance fields at p are ≥ ρ. The
 interpolation error of a distance field is at most ≈ h/2 near a corner of the geometry and
-O(h²·κ) elsewhere (h the raster step; 0.25 m by default); outside the raster everything is
+O(h²·κ) elsewhere (h the raster step; 0.2 m by default); outside the raster everything is
 off the road. The runtime planner loads these arrays from the library: it never needs the
 geometry code or the YAML.
 """

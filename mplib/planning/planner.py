@@ -109,7 +109,9 @@ class Plan:
         """``{"feasible", "segments", "final_pose", "cost", "alpha_max", ...}``."""
         return {"feasible": self.feasible, "segments": [s.to_json() for s in self.segments],
                 "final_pose": [float(v) for v in self.final_pose], "cost": self.cost,
-                "alpha_max": self.alpha_max, "predicted_cost": self.predicted_cost,
+                "alpha_max": self.alpha_max,
+                "predicted_cost": self.predicted_cost if math.isfinite(self.predicted_cost)
+                else None,
                 "start_pose": [float(v) for v in self.start_pose],
                 "start_trim": self.start_trim, "reason": self.reason,
                 "query_ms": 1e3 * self.wall_time}
@@ -209,10 +211,12 @@ class Planner:
         self.excluded: list[str] = []
         self.resolve_time = 0.0
         if exclude:
-            kept = {q: [x for x in actions[q] if not _matches(x.name, exclude)]
-                    for q in self.trims}
-            self.excluded = sorted({x.name for q in self.trims for x in actions[q]
-                                    if _matches(x.name, exclude)})
+            def dropped(x: Action) -> bool:  # by its name, or by a trim it starts or ends in
+                return any(_matches(n, exclude) for n in (x.name, x.from_trim, x.to_trim))
+
+            kept = {q: [x for x in actions[q] if not dropped(x)] for q in self.trims}
+            self.excluded = sorted({x.name if x.kind != "coast" else f"coast in {x.from_trim}"
+                                    for q in self.trims for x in actions[q] if dropped(x)})
             actions = kept
             if self.excluded:
                 self._resolve(actions, progress)
@@ -236,8 +240,9 @@ class Planner:
         scenario_hash, mu, vehicle_hash : optional
             What the caller expects; a mismatch is refused naming both values.
         exclude : list of str, optional
-            Names or globs of primitives not to use; the value function is then re-solved
-            for the remaining ones (numpy, seconds).
+            Names or globs of primitives not to use — maneuvers, ``clothoid_lane_change``, or
+            trims (which removes every action in, into or out of them); the value function
+            is then re-solved for the remaining ones (numpy, seconds).
 
         Raises
         ------
@@ -366,8 +371,8 @@ class Planner:
         t0 = time.perf_counter()
         self.use(known)
         if trim not in self.trims:
-            raise PlanError(f"trim {trim!r} is not planned in scenario {self.scenario!r} "
-                            f"(planned trims: {', '.join(self.trims)})")
+            raise PlanError(f"{self.lib.path}: trim {trim!r} is not planned in scenario "
+                            f"{self.scenario!r} (planned trims: {', '.join(self.trims)})")
         pose = np.asarray(pose, float)
         predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
         reason, goal = "", None

@@ -390,6 +390,9 @@ class SimConfig:
                     f"{coarse}: expected a whole multiple of {fine} ({getattr(self, fine)!r} s), "
                     f"found {getattr(self, coarse)!r} s"
                 )
+        if abs(self.mpc.dt - self.control_dt) > 1e-12:
+            raise ValueError(f"mpc.dt: expected the control period control_dt = "
+                             f"{self.control_dt!r} s, found {self.mpc.dt!r} s")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -462,8 +465,9 @@ class LoadedScenario:
     """sha256 of the resolved YAML."""
     planning_hash: str
     """sha256 of what the DP's value function depends on: the resolved scenario without
-    ``description``, ``sim`` and ``library``, with the vehicle's own hash in place of its
-    path (changing the MPC or the plant, or moving a file, does not invalidate it)."""
+    ``description``, ``start``, ``sim`` and ``library``, with the vehicle's own hash in place
+    of its path (changing the start, the MPC or the plant, or moving a file, does not
+    invalidate it)."""
     vehicle_path: Path
     """The vehicle YAML, absolute."""
     library_path: Path | None
@@ -505,7 +509,7 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     library_path = None if scenario.library is None else _resolve(path, scenario.library)
     text = dump_yaml(scenario)
     planning = {k: v for k, v in to_mapping(scenario).items()
-                if k not in ("description", "sim", "library")}
+                if k not in ("description", "sim", "library", "start")}
     planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
     return LoadedScenario(scenario, path, text, text_hash(text),
                           text_hash(dump_yaml(planning)), vehicle_path, library_path)

@@ -17,7 +17,7 @@ Modes (``sim.driver``):
 
 Braking recovery: when the planner finds no feasible plan, the controller brakes along the
 lane the car is in towards the ``brake_to_trim`` speed (and on to a stop if there is still
-no plan there), replanning every period from the straight trim nearest the measured speed —
+no plan there), replanning every ``replan_dt`` from the straight trim nearest the measured speed —
 eq. 10's curvature limit grows as 1/ẋ² — until a plan appears.
 """
 
@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from mplib.control.nmpc import NMPC
+from mplib.errors import ConfigError
 from mplib.planning.actions import is_straight
 from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
@@ -106,8 +107,14 @@ class _Reference:
         self.final_input = np.asarray(final_input, float)
         self.plan = plan
 
-    def window(self, t: float, n: int) -> tuple[np.ndarray, np.ndarray, int]:
-        """Rows at t + dt·(1..n), inputs at t + dt·(0..n−1), and the segment index at t."""
+    def segment_at(self, t: float) -> int:
+        """Index of the plan segment at time t (len(segments) past the plan's end)."""
+        k0 = round((t - self.t0) / self.dt)
+        m = self.rows.shape[1]
+        return int(self.segment[min(k0, m - 1)]) if k0 < m else len(self.plan.segments)
+
+    def window(self, t: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows at t + dt·(0..n) (6, n + 1) and inputs at t + dt·(0..n−1) (2, n)."""
         k0 = round((t - self.t0) / self.dt)
         idx = k0 + np.arange(0, n + 1)
         m = self.rows.shape[1]
@@ -122,8 +129,7 @@ class _Reference:
             rows[3:, ~inside] = poses.T
         inputs = np.where(idx < m, self.inputs[:, np.minimum(idx, m - 1)],
                           self.final_input[:, None])
-        seg = int(self.segment[min(k0, m - 1)]) if k0 < m else len(self.plan.segments)
-        return rows[:, 1:], inputs[:, :n], seg
+        return rows, inputs[:, :n]
 
     def coasting(self, seg: int) -> str | None:
         """The trim being coasted in at segment ``seg`` (None inside a maneuver)."""
@@ -154,6 +160,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
     planner = Planner.load(library, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
                            vehicle_hash=vehicle.hash)
     lib = planner.lib
+    if sim.brake_to_trim not in lib.trims:
+        raise ConfigError(f"{loaded.path}: sim.brake_to_trim: trim {sim.brake_to_trim!r} is not "
+                          f"in {library} (it has: {', '.join(lib.trims)})")
     lib_params = vehicle_from_yaml_text(lib.configs["vehicle"], str(library))
     mpc = NMPC(VehicleModel(lib_params, lib.mu), sim.mpc)
     plant_mu = scen.mu if sim.plant.mu is None else sim.plant.mu
@@ -194,9 +203,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
             seen = now
         popup_seen = bool(np.any(seen & popup))
         threat = bool(seen.any()) or autonomous
-        seg = None
-        if ref is not None:
-            _, _, seg = ref.window(t, 1)
+        seg = ref.segment_at(t) if ref is not None else -1
         coasting = ref.coasting(seg) if ref is not None else None
         if appeared:
             log.events.append((t, "an obstacle appeared: replanning"))
@@ -235,9 +242,10 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
             rows = _braking_reference(lane_now, xi, Hp, dt, target_speed,
                                       sim.brake_deceleration)
             uff = np.tile([0.0, 0.0 if braking else start_trim.input[1]], (Hp, 1)).T
-            seg_idx = -1
+            now = np.full(6, np.nan)
         else:
-            rows, uff, seg_idx = ref.window(t, Hp)
+            rows, uff = ref.window(t, Hp)
+            rows, now = rows[:, 1:], rows[:, 0]
         step = mpc.step(xi, rows, uff)
         u_driver = driver.input(xi)
         blend = 1.0 if takeover_t is not None else 0.0
@@ -253,9 +261,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
         log.driver_input.append(u_driver)
         log.blend.append(blend)
         tracking = takeover_t is not None and not braking and ref is not None
-        log.reference.append(ref.window(t - dt, 1)[0][:, 0] if tracking else np.full(6, np.nan))
+        log.reference.append(now if tracking else np.full(6, np.nan))
         log.reference_input.append(uff[:, 0])
-        log.segment.append(seg_idx)
+        log.segment.append(seg if tracking else -1)
         log.plan_id.append(plan_id if tracking else -1)
         log.takeover.append(takeover_t is not None)
         log.mode.append(MODES["braking"] if braking else MODES["tracking"] if tracking

@@ -43,11 +43,14 @@ def write_run(path: str | Path, result) -> Path:
             ds = log.create_dataset(key, data=np.asarray(value))
             ds.attrs["units"] = UNITS.get(key, "")
         plans = f.create_group("plans")
+        followed = [id(p) for _, p in result.log.followed]
         for i, entry in enumerate(result.log.plans):
             g = plans.create_group(f"{i:04d}")
             g.attrs["t"] = entry["t"]
             g.attrs["trim"] = entry["trim"]
             plan = entry["plan"]
+            g.attrs["followed"] = plan is not None and id(plan) in followed
+            g.attrs["plan_id"] = followed.index(id(plan)) if g.attrs["followed"] else -1
             if plan is None:
                 continue
             g.attrs["feasible"] = plan.feasible
