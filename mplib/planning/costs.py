@@ -62,6 +62,7 @@ class CostModel:
         self.w = weights
         self.v_ref = float(reference_speed)
         self.offsets = np.asarray(circle_offsets, float)
+        self._offsets_and_cog = np.r_[self.offsets, 0.0]
         self.radius = float(circle_radius)
 
     def pose_free(self, poses: np.ndarray) -> np.ndarray:
@@ -69,11 +70,15 @@ class CostModel:
         c = self.centres(np.asarray(poses, float))
         return np.all(self.fields.free(c, self.radius), axis=-1)
 
-    def centres(self, poses: np.ndarray) -> np.ndarray:
-        """Footprint circle centres (..., n, 2) at poses (..., 3)."""
+    def centres(self, poses: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
+        """Footprint circle centres (..., n, 2) at poses (..., 3) (or points at ``offsets``
+        [m] along the body x axis)."""
+        offsets = self.offsets if offsets is None else offsets
         cos, sin = np.cos(poses[..., 2:3]), np.sin(poses[..., 2:3])
-        return np.stack([poses[..., 0:1] + self.offsets * cos,
-                         poses[..., 1:2] + self.offsets * sin], axis=-1)
+        out = np.empty((*poses.shape[:-1], offsets.size, 2))
+        out[..., 0] = poses[..., 0:1] + offsets * cos
+        out[..., 1] = poses[..., 1:2] + offsets * sin
+        return out
 
     def evaluate(self, starts: np.ndarray, action: Action, chunk: int = 8
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -128,8 +133,8 @@ class CostModel:
         dimensions. Repeated trailing samples with zero time step (padding) add nothing.
         ``nearest`` looks the raster up at its nearest node (see :meth:`Fields.sample`).
         """
-        # one raster lookup for the footprint circles and the CoG of every sample
-        points = np.concatenate([self.centres(world), world[..., None, :2]], axis=-2)
+        # one raster lookup for the footprint circles and the CoG (offset 0) of every sample
+        points = self.centres(world, self._offsets_and_cog)
         f = self.fields.sample(points, nearest=nearest)
         circles = f[:2][..., :-1]
         feasible = np.all((circles[0] >= self.radius) & (circles[1] >= self.radius),

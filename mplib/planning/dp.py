@@ -94,8 +94,8 @@ class ValueProblem:
         dpsi = 2 * np.pi / psi.size
         w = np.mod(poses[:, 2] - psi[0], 2 * np.pi) / dpsi
         inside = (u >= 0) & (u <= x.size - 1) & (v >= 0) & (v <= y.size - 1)
-        i = np.clip(np.floor(u).astype(np.int64), 0, x.size - 2)
-        j = np.clip(np.floor(v).astype(np.int64), 0, y.size - 2)
+        i = np.minimum(np.maximum(np.floor(u).astype(np.int64), 0), x.size - 2)
+        j = np.minimum(np.maximum(np.floor(v).astype(np.int64), 0), y.size - 2)
         k = np.floor(w).astype(np.int64) % psi.size
         fu, fv, fw = (u - i)[:, None], (v - j)[:, None], (w - np.floor(w))[:, None]
         ks = np.stack([k, (k + 1) % psi.size], axis=1)

@@ -65,12 +65,12 @@ class Fields:
         nx, ny = self.data.shape[1:]
         rows = self._rows(fields)
         if nearest:
-            i = np.clip(np.rint(u).astype(np.int64), 0, nx - 1)
-            j = np.clip(np.rint(v).astype(np.int64), 0, ny - 1)
+            i = np.minimum(np.maximum(np.rint(u).astype(np.int64), 0), nx - 1)
+            j = np.minimum(np.maximum(np.rint(v).astype(np.int64), 0), ny - 1)
             out = rows[i * ny + j]
         else:
-            i = np.clip(u.astype(np.int64), 0, nx - 2)
-            j = np.clip(v.astype(np.int64), 0, ny - 2)
+            i = np.minimum(np.maximum(u.astype(np.int64), 0), nx - 2)
+            j = np.minimum(np.maximum(v.astype(np.int64), 0), ny - 2)
             fu, fv = (u - i)[:, None], (v - j)[:, None]
             k = i * ny + j
             out = ((rows[k] * (1 - fu) + rows[k + ny] * fu) * (1 - fv)
