@@ -84,3 +84,18 @@ def test_simulate_cli_writes_run_file_and_pictures(runs, tmp_path):
         assert f["log/state"].shape == (n, 6) and f["log/mpc_ms"].shape == (n,)
         assert np.all(np.diff(f["log/t"][()]) > 0)
     assert len(list((tmp_path / "png").glob("*.png"))) == 4
+
+
+def test_corner_on_the_wheel_spin_plant_with_noise(runs):
+    """The higher-fidelity plant (rear wheel spin + sliding-mode slip control) and sensor
+    noise: the same plan is still tracked through the drift into the target set."""
+    import dataclasses
+
+    loaded = load_scenario(SCEN / "corner_drift.yaml")
+    sim = loaded.scenario.sim
+    plant = dataclasses.replace(sim.plant, wheel_spin=True, seed=3,
+                                noise_std=[0.01, 0.01, 0.002, 0.02, 0.02, 0.005])
+    scenario = dataclasses.replace(loaded.scenario, sim=dataclasses.replace(sim, plant=plant))
+    s = simulate(dataclasses.replace(loaded, scenario=scenario), runs[0]).summary
+    assert s["reached_target"] and not s["left_road"]
+    assert s["drift_time_s"] >= 1.0 and s["max_tracking_error"] <= 0.5
