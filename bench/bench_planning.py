@@ -72,11 +72,12 @@ def main() -> None:
         rng = np.random.default_rng(0)
         a = rng.uniform(0.005, 0.06, 10_000)
         L = rng.uniform(5.0, 30.0, 10_000)
-        action = next(x for q in planner.actions for x in planner.actions[q])
-        lc = Planner.load(lib, "corner_drift")  # same fields; scoring cost is geometry only
         pose = np.array([10.0, 0.0, 0.0])
-        t = [timeit.timeit(lambda: score_clothoids(lc.costs, lc.lib, pose, a, L, 11.0, 1.0,
-                                                   action), number=1) for _ in range(15)]
+
+        def score():
+            return score_clothoids(planner.costs, planner.lib, pose, a, L, 11.0, 1.0)
+
+        t = [timeit.timeit(score, number=1) for _ in range(15)]
         print(f"10,000 clothoid candidates scored (placed, footprint-checked, priced; 15 runs): "
               f"median {1e3 * statistics.median(t):.1f} ms   [target ≤ 10 ms]")
 

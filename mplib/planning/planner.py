@@ -21,7 +21,14 @@ import numpy as np
 
 from mplib.errors import LibraryError
 from mplib.library import Library, read_library
-from mplib.planning.actions import CLOTHOID_NAME, Action, build_actions, clothoid_alpha_max
+from mplib.planning.actions import (
+    CLOTHOID_NAME,
+    Action,
+    build_actions,
+    clothoid_action,
+    clothoid_alpha_max,
+    mirrored,
+)
 from mplib.planning.costs import CostModel, CostWeights
 from mplib.planning.dp import ValueProblem, interpolate, solve
 from mplib.planning.fields import Fields
@@ -33,6 +40,9 @@ CANDIDATE_SAMPLES = 25
 
 OFFSET_TOLERANCE_M = 0.5
 """Online (a, L) candidates keep the lateral offset of the DP's lane change within this [m]."""
+
+REFINE_CHECKS = 20
+"""Best online candidates re-checked at full resolution before one is accepted."""
 
 
 class PlanError(LibraryError):
@@ -308,21 +318,24 @@ class Planner:
         ok = cl.is_feasible(A, L, k, self.lib.mu, speed) & (A * L <= cl.T_MAX) & same_lane_change
         A, L = A[ok], L[ok]
         sign = -1.0 if action.params.get("mirror") else 1.0
-        scored = score_clothoids(self.costs, self.lib, pose, A, L, speed, sign, action)
+        scored = score_clothoids(self.costs, self.lib, pose, A, L, speed, sign)
         if scored is None:
             return None
         cost, feasible, end, paths, _ = scored
         q = self.trims.index(action.to_trim)
         total = np.where(feasible, cost + self.value(end, np.full(A.size, q)), np.inf)
         candidates.extend(zip(paths, feasible, total, strict=True))
-        i = int(np.argmin(total))
-        if not math.isfinite(total[i]):
-            return None
-        from mplib.planning.actions import clothoid_action, mirrored
-
-        best = clothoid_action(self.lib, action.from_trim, float(A[i]), float(L[i]))
-        best = mirrored(best) if sign < 0 else best
-        return best, float(cost[i]), end[i]
+        # the screen used a few samples per candidate: re-check the best ones as a normal
+        # action (about one sample per metre) and take the first that passes
+        for i in np.argsort(total)[:REFINE_CHECKS]:
+            if not math.isfinite(total[i]):
+                return None
+            best = clothoid_action(self.lib, action.from_trim, float(A[i]), float(L[i]))
+            best = mirrored(best) if sign < 0 else best
+            c, ok, e, _ = self.costs.evaluate(pose, best)
+            if ok[0]:
+                return best, float(c[0]), e[0]
+        return None
 
     # ------------------------------------------------------------------ query
     def _expand(self, pose: np.ndarray, q: str):
@@ -505,7 +518,7 @@ def _append(segments: list[Segment], action: Action, start: np.ndarray, end: np.
 
 
 def score_clothoids(costs: CostModel, lib: Library, pose: np.ndarray, a: np.ndarray,
-                    L: np.ndarray, speed: float, sign: float, template: Action):
+                    L: np.ndarray, speed: float, sign: float):
     """Cost, feasibility, end pose, world paths and α_max of many clothoid lane changes.
 
     Each candidate (a_i, L_i) is sampled at :data:`CANDIDATE_SAMPLES` equal arc-length
