@@ -50,7 +50,7 @@ from mplib.primitives.trims import (
     steady_front_slip_table,
 )
 from mplib.vehicle.model import VehicleModel
-from mplib.vehicle.params import LoadedVehicle, load_vehicle
+from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
 
 RASTER_STEP_M = 0.2
 """Step of the rasterised road/obstacle/reference fields [m]."""
@@ -108,7 +108,7 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
     ------
     ConfigError, SolveError, LibraryError
     """
-    loaded = config if isinstance(config, LoadedTrimsConfig) else load_trims_config(config)
+    loaded = config if isinstance(config, LoadedConfig) else load_trims_config(config)
     model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
     results = solve_trims(loaded, model, progress=progress)
     path = None

@@ -39,14 +39,10 @@ import scipy.linalg
 from mplib.config import (
     bounded,
     check_unique_names,
-    dump_yaml,
-    from_mapping,
-    read_yaml,
-    text_hash,
 )
 from mplib.errors import ConfigError
 from mplib.vehicle.model import VehicleModel
-from mplib.vehicle.params import LoadedVehicle, load_vehicle
+from mplib.vehicle.params import LoadedConfig, load_with_vehicle
 
 
 @dataclass(frozen=True)
@@ -129,15 +125,7 @@ class ManeuversConfig:
         check_unique_names(self.maneuvers, "maneuver")
 
 
-@dataclass(frozen=True)
-class LoadedManeuversConfig:
-    """A validated maneuvers config with its vehicle, resolved YAML and hash."""
-
-    config: ManeuversConfig
-    vehicle: LoadedVehicle
-    path: Path
-    resolved_yaml: str
-    hash: str
+LoadedManeuversConfig = LoadedConfig[ManeuversConfig]
 
 
 def load_maneuvers_config(path: str | Path) -> LoadedManeuversConfig:
@@ -147,19 +135,15 @@ def load_maneuvers_config(path: str | Path) -> LoadedManeuversConfig:
     ------
     ConfigError
     """
-    path = Path(path)
-    data, _ = read_yaml(path)
+    return load_with_vehicle(path, ManeuversConfig, _rename_all_endpoints)
+
+
+def _rename_all_endpoints(data: object) -> object:
+    # YAML keys `from`/`to` read better than from_trim/to_trim; `from` is a Python keyword.
     if isinstance(data, dict) and isinstance(data.get("maneuvers"), list):
-        # YAML keys `from`/`to` read better than from_trim/to_trim; `from` is a Python keyword.
         data = dict(data)
         data["maneuvers"] = [_rename_endpoints(m) for m in data["maneuvers"]]
-    config = from_mapping(ManeuversConfig, data, f"{path}:")
-    vehicle_path = Path(config.vehicle)
-    if not vehicle_path.is_absolute():
-        vehicle_path = path.parent / vehicle_path
-    vehicle = load_vehicle(vehicle_path)
-    text = dump_yaml(config)
-    return LoadedManeuversConfig(config, vehicle, path, text, text_hash(text))
+    return data
 
 
 def _rename_endpoints(m: object) -> object:

@@ -24,14 +24,10 @@ from scipy.optimize import least_squares
 from mplib.config import (
     bounded,
     check_unique_names,
-    dump_yaml,
-    from_mapping,
-    read_yaml,
-    text_hash,
 )
 from mplib.errors import SolveError
 from mplib.vehicle.model import VehicleModel
-from mplib.vehicle.params import LoadedVehicle, load_vehicle
+from mplib.vehicle.params import LoadedConfig, load_with_vehicle
 
 QUANTITIES = ("vx", "vy", "yaw_rate", "front_steer", "rear_slip_ratio")
 """Trim quantities in solver order: ẋ [m/s], ẏ [m/s], ψ̇ [rad/s], δ_f [rad], σ_r [-]."""
@@ -90,15 +86,7 @@ class TrimsConfig:
         check_unique_names(self.trims, "trim")
 
 
-@dataclass(frozen=True)
-class LoadedTrimsConfig:
-    """A validated trims config with its vehicle, resolved YAML text and hash."""
-
-    config: TrimsConfig
-    vehicle: LoadedVehicle
-    path: Path
-    resolved_yaml: str
-    hash: str
+LoadedTrimsConfig = LoadedConfig[TrimsConfig]
 
 
 def load_trims_config(path: str | Path) -> LoadedTrimsConfig:
@@ -109,15 +97,7 @@ def load_trims_config(path: str | Path) -> LoadedTrimsConfig:
     ConfigError
         On any invalid file, key or value, in the trims config or in its vehicle.
     """
-    path = Path(path)
-    data, _ = read_yaml(path)
-    config = from_mapping(TrimsConfig, data, f"{path}:")
-    vehicle_path = Path(config.vehicle)
-    if not vehicle_path.is_absolute():
-        vehicle_path = path.parent / vehicle_path
-    vehicle = load_vehicle(vehicle_path)
-    text = dump_yaml(config)
-    return LoadedTrimsConfig(config, vehicle, path, text, text_hash(text))
+    return load_with_vehicle(path, TrimsConfig)
 
 
 @dataclass

@@ -8,12 +8,15 @@ estimates); :func:`load_vehicle` refuses a file with an unsourced number.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Generic, Literal, TypeVar
 
 from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
 from mplib.errors import ConfigError
+
+C = TypeVar("C")
 
 GRAVITY = 9.81
 """Gravitational acceleration g [m/s²]."""
@@ -237,6 +240,47 @@ def load_vehicle(path: str | Path) -> LoadedVehicle:
         )
     text = dump_yaml(params)
     return LoadedVehicle(params=params, path=path, resolved_yaml=text, hash=text_hash(text))
+
+
+@dataclass(frozen=True)
+class LoadedConfig(Generic[C]):
+    """A validated config that names a vehicle (a trims or maneuvers config), with that
+    vehicle, the config's resolved YAML text and its hash."""
+
+    config: C
+    vehicle: LoadedVehicle
+    path: Path
+    resolved_yaml: str
+    hash: str
+
+
+def load_with_vehicle(path: str | Path, cls: type[C],
+                      prepare: Callable[[object], object] | None = None) -> LoadedConfig[C]:
+    """Load a config of dataclass ``cls`` whose ``vehicle`` key names a vehicle file.
+
+    Parameters
+    ----------
+    path : path
+        The YAML file.
+    cls : type
+        The config dataclass; it has a ``vehicle: str`` field, a path relative to the file.
+    prepare : callable, optional
+        Applied to the parsed YAML before validation (e.g. to rename keys).
+
+    Raises
+    ------
+    ConfigError
+        On any invalid file, key or value, in the config or in its vehicle.
+    """
+    path = Path(path)
+    data, _ = read_yaml(path)
+    config = from_mapping(cls, data if prepare is None else prepare(data), f"{path}:")
+    vehicle_path = Path(config.vehicle)
+    if not vehicle_path.is_absolute():
+        vehicle_path = path.parent / vehicle_path
+    vehicle = load_vehicle(vehicle_path)
+    text = dump_yaml(config)
+    return LoadedConfig(config, vehicle, path, text, text_hash(text))
 
 
 def vehicle_from_yaml_text(text: str, where: str = "<library>") -> VehicleParams:
