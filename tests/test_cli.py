@@ -116,3 +116,47 @@ def test_console_script_has_no_traceback(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().startswith("error:")
+
+
+def test_clothoid_command_reports_eq10(tmp_path):
+    res = runner.invoke(app, ["clothoid", "--a", "0.03", "--L", "12", "--speed", "11",
+                              "--json", "--png", str(tmp_path / "fig4.png")])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["peak_curvature"] == pytest.approx(2 * 0.03**2 * 12)
+    assert d["curvature_limit"] == pytest.approx(0.46 * 0.55 * 9.81 / 11**2)
+    assert d["feasible"] is (d["peak_curvature"] <= d["curvature_limit"])
+    assert (tmp_path / "fig4.png").read_bytes()[:4] == b"\x89PNG"
+    _one_line_error(runner.invoke(app, ["clothoid", "--a", "-1", "--L", "12", "--speed", "11"]),
+                    2)
+
+
+def test_maneuvers_command_json_and_refusal(tmp_path, library):
+    target = tmp_path / "lib.h5"
+    target.write_bytes(library.read_bytes())
+    cfg = tmp_path / "m.yaml"
+    cfg.write_text(f"vehicle: {VEHICLE}\nmu: 0.55\nmaneuvers:\n"
+                   "  - {name: p1, paper_id: p1, from: straight, to: left_turn, duration: 1.5}\n")
+    res = runner.invoke(app, ["maneuvers", str(cfg), "--library", str(target), "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout[res.stdout.index("{"):])
+    assert d["maneuvers"][0]["success"] and d["maneuvers"][0]["paper"]["duration"] == 1.5
+    wrong = tmp_path / "w.yaml"
+    wrong.write_text(cfg.read_text().replace("mu: 0.55", "mu: 0.7"))
+    line = _one_line_error(runner.invoke(app, ["maneuvers", str(wrong), "--library",
+                                               str(target)]), 2)
+    assert "mu = 0.55" in line and "mu = 0.7" in line
+
+
+@pytest.mark.parametrize("command", ["solve-dp", "plan", "simulate"])
+def test_scenario_commands_refuse_bad_input(tmp_path, library, command):
+    bad = tmp_path / "s.yaml"
+    bad.write_text("name: x\n")
+    line = _one_line_error(runner.invoke(app, [command, str(bad), "--library", str(library)]),
+                           2)
+    assert str(bad) in line
+    scenario = CONFIGS / "scenarios" / "corner_drift.yaml"
+    if command != "solve-dp":  # no value function in a trims-only library
+        line = _one_line_error(runner.invoke(app, [command, str(scenario), "--library",
+                                                   str(library)]), 2)
+        assert "no value function" in line or "maneuver" in line
