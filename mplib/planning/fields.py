@@ -67,14 +67,18 @@ class Fields:
         if nearest:
             i = np.minimum(np.maximum(np.rint(u).astype(np.int64), 0), nx - 1)
             j = np.minimum(np.maximum(np.rint(v).astype(np.int64), 0), ny - 1)
-            out = rows[i * ny + j]
+            out = np.take(rows, i * ny + j, axis=0)
         else:
             i = np.minimum(np.maximum(u.astype(np.int64), 0), nx - 2)
             j = np.minimum(np.maximum(v.astype(np.int64), 0), ny - 2)
             fu, fv = (u - i)[:, None], (v - j)[:, None]
             k = i * ny + j
-            out = ((rows[k] * (1 - fu) + rows[k + ny] * fu) * (1 - fv)
-                   + (rows[k + 1] * (1 - fu) + rows[k + ny + 1] * fu) * fv)
+
+            def at(offset: int) -> np.ndarray:  # np.take: far cheaper than fancy indexing
+                return np.take(rows, k + offset, axis=0)
+
+            out = ((at(0) * (1 - fu) + at(ny) * fu) * (1 - fv)
+                   + (at(1) * (1 - fu) + at(ny + 1) * fu) * fv)
         if fields.start in (None, 0):
             outside = (u < 0) | (v < 0) | (u > nx - 1) | (v > ny - 1)
             out[outside, 0] = -np.inf
