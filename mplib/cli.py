@@ -364,17 +364,9 @@ def solve_dp_cmd(
 
 
 def _start_value(build) -> float:
-    import numpy as np
-
-    from mplib.planning.dp import interpolate
-
-    p, v = build.problem, build.value
-    start = build.loaded.scenario.start
-    idx, w, inside = p.interpolation(np.asarray([start.pose], float))
-    q = p.trims.index(start.trim)
-    ncell = p.x.size * p.y.size * p.psi.size
-    val = interpolate(v.J.astype(float).ravel(), idx + q * ncell, w, p.min_reachable_weight)[0]
-    return float(val) if inside[0] else float("inf")
+    p, start = build.problem, build.loaded.scenario.start
+    value = p.value_at(build.value.J.astype(float), [start.pose], [p.trims.index(start.trim)])
+    return float(value[0])
 
 
 @app.command()

@@ -428,8 +428,8 @@ def _trim_summary(record: TrimRecord) -> dict[str, Any]:
     }
 
 
-def _maneuver_summary(record: ManeuverRecord) -> dict[str, Any]:
-    """A maneuver's scalars and displacement for :meth:`Library.summary`."""
+def maneuver_attrs(record: ManeuverRecord) -> dict[str, Any]:
+    """The HDF5 attributes of ``/maneuvers/<name>`` for a record (schema key -> value)."""
     return {
         schema.MAN_FROM: record.from_trim,
         schema.MAN_TO: record.to_trim,
@@ -439,6 +439,13 @@ def _maneuver_summary(record: ManeuverRecord) -> dict[str, Any]:
         schema.MAN_LANDING_ERROR: record.landing_error,
         schema.MAN_STATUS: record.status,
         schema.MAN_ITERATIONS: record.iterations,
+    }
+
+
+def _maneuver_summary(record: ManeuverRecord) -> dict[str, Any]:
+    """A maneuver's scalars and displacement for :meth:`Library.summary`."""
+    return {
+        **maneuver_attrs(record),
         schema.MAN_DISPLACEMENT: record.displacement,
         "n_samples": len(record.t),
         "extra": _described_values(record.extra),

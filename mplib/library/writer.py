@@ -20,7 +20,7 @@ import numpy as np
 from mplib import __version__
 from mplib.errors import LibraryError
 from mplib.library import schema
-from mplib.library.reader import ManeuverRecord, TrimRecord, read_library
+from mplib.library.reader import ManeuverRecord, TrimRecord, maneuver_attrs, read_library
 
 _TEMP_NAME = re.compile(r"\.(?P<name>.+)\.[0-9a-f]{16}\.tmp")
 _CONFIG_KIND = re.compile(r"[a-z][a-z0-9_]*")
@@ -177,16 +177,7 @@ def write_maneuver(f: h5py.File, record: ManeuverRecord) -> None:
         schema.MAN_DISPLACEMENT: record.displacement,
         schema.MAN_FEEDBACK_GAIN: record.feedback_gain,
     }
-    attrs = {
-        schema.MAN_FROM: record.from_trim,
-        schema.MAN_TO: record.to_trim,
-        schema.MAN_DURATION: record.duration,
-        schema.MAN_ALPHA_MAX: record.alpha_max,
-        schema.MAN_PAPER_ID: record.paper_id,
-        schema.MAN_LANDING_ERROR: record.landing_error,
-        schema.MAN_STATUS: record.status,
-        schema.MAN_ITERATIONS: record.iterations,
-    }
+    attrs = maneuver_attrs(record)
     t = np.asarray(record.t)
     _write_record(
         f,

@@ -86,6 +86,16 @@ class ValueProblem:
         """(n_trims, nx, ny, npsi)."""
         return (len(self.trims), self.x.size, self.y.size, self.psi.size)
 
+    def value_at(self, J: np.ndarray, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
+        """Interpolated J (n_trims, nx, ny, npsi) at poses (M, 3) in trims (M,) (indices);
+        ∞ outside the grid or where the successor counts as unreachable."""
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        idx, w, inside = self.interpolation(poses)
+        ncell = self.x.size * self.y.size * self.psi.size
+        vals = interpolate(J.ravel(), idx + np.asarray(trims)[:, None] * ncell, w,
+                           self.min_reachable_weight)
+        return np.where(inside, vals, np.inf)
+
     def interpolation(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Corner cell indices (M, 8), weights (M, 8) and an in-domain mask for poses (M, 3)."""
         x, y, psi = self.x, self.y, self.psi

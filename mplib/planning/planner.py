@@ -30,7 +30,7 @@ from mplib.planning.actions import (
     mirrored,
 )
 from mplib.planning.costs import CostModel, CostWeights
-from mplib.planning.dp import ValueProblem, interpolate, solve
+from mplib.planning.dp import ValueProblem, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path
 from mplib.primitives import clothoid as cl
@@ -298,11 +298,7 @@ class Planner:
     def value(self, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
         """Interpolated J at poses (M, 3) in trims (M,) (indices); ∞ outside the grid."""
         poses = np.asarray(poses, float).reshape(-1, 3)
-        idx, w, inside = self._grid.interpolation(poses)
-        ncell = self.x.size * self.y.size * self.psi.size
-        vals = interpolate(self.J.ravel(), idx + np.asarray(trims)[:, None] * ncell, w,
-                           self._grid.min_reachable_weight)
-        vals = np.where(inside, vals, np.inf)
+        vals = self._grid.value_at(self.J, poses, trims)
         return np.where(self.in_target(poses), 0.0, vals)
 
     def _refine_clothoid(self, pose: np.ndarray, action: Action, candidates: list
