@@ -49,6 +49,7 @@ def main() -> None:
 
         from mplib.library import read_library
         from mplib.planning.planner import Planner, score_clothoids
+        from mplib.primitives.clothoid import T_MAX
 
         loads = [timeit.timeit(lambda: read_library(lib), number=1) for _ in range(15)]
         print(f"library load (read_library, 15 runs): median {1e3 * statistics.median(loads):.1f}"
@@ -70,8 +71,8 @@ def main() -> None:
               f"(DP estimate {plan.predicted_cost:.3f})")
 
         rng = np.random.default_rng(0)
-        a = rng.uniform(0.005, 0.06, 10_000)
         L = rng.uniform(5.0, 30.0, 10_000)
+        a = rng.uniform(0.005, 1.0, 10_000) * T_MAX / L  # lane changes: aL <= T_MAX
         pose = np.array([10.0, 0.0, 0.0])
 
         def score():

@@ -324,3 +324,27 @@ def test_plot_lane_changes_writes_png(tmp_path: Path) -> None:
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(ConfigError):
         plot_lane_changes([], speed=12.0, mu=0.3, k=0.46, path=tmp_path / "none.png")
+
+
+def test_lane_change_samples_match_the_closed_form() -> None:
+    """The tabulated unit path, scaled by 1/a, reproduces the closed form of each (a, L)."""
+    rng = np.random.default_rng(3)
+    L = rng.uniform(2.0, 60.0, 400)
+    a = rng.uniform(0.01, 1.0, L.size) * cl.T_MAX / L
+    X, Y, psi, kappa = cl.lane_change_samples(a, L, 25)
+    assert X.shape == (25, L.size) and X.dtype == np.float32
+    for i in range(L.size):
+        p = cl.lane_change_path(a[i], L[i], 25)
+        assert np.max(np.abs(X[:, i] - p.X)) <= 2e-6 * 4 * L[i]
+        assert np.max(np.abs(Y[:, i] - p.Y)) <= 2e-6 * 4 * L[i]
+        assert np.max(np.abs(psi[:, i] - p.psi)) <= 1e-6
+        assert np.max(np.abs(kappa[:, i] - p.kappa)) <= 1e-6 * float(cl.peak_curvature(a[i], L[i]))
+
+
+def test_lane_change_samples_refuse_curled_paths_and_bad_counts() -> None:
+    with pytest.raises(ConfigError, match="aL must be"):
+        cl.lane_change_samples([0.1], [10.0], 25)  # aL = 1 > sqrt(pi)/2
+    with pytest.raises(ConfigError, match="integer >= 2"):
+        cl.lane_change_samples([0.01], [10.0], 1)
+    with pytest.raises(ConfigError, match="sharpness"):
+        cl.lane_change_samples([-0.01], [10.0], 25)

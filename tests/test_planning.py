@@ -14,8 +14,9 @@ from mplib.library import read_library
 from mplib.planning.actions import coast_action, maneuver_action
 from mplib.planning.dp import interpolate
 from mplib.planning.geometry import Footprint, place_path
-from mplib.planning.planner import PlanError, Planner
+from mplib.planning.planner import CANDIDATE_SAMPLES, PlanError, Planner, score_clothoids
 from mplib.planning.scenario import load_scenario
+from mplib.primitives import clothoid as cl
 
 from .conftest import CONFIGS
 
@@ -248,3 +249,49 @@ def test_solve_dp_writes_a_readable_value_function(planning_library, tmp_path):
     assert vf["attrs"]["scenario_hash"] == build.loaded.planning_hash
     assert 0 < vf["attrs"]["reachable_fraction"] <= 1
     assert set(itertools.chain(vf["attrs"]["trims"].split(","))) >= {"straight", "drift_left"}
+
+
+@pytest.mark.parametrize(("pose", "sign"), [((140.0, 0.0, 0.0), 1.0), ((150.0, 1.0, 0.05), -1.0)])
+def test_clothoid_screen_agrees_with_exact_pricing(planning_library, pose, sign):
+    """The fast screen (float32, nearest raster node) against the bilinear float64 pricing of
+    the same samples: same verdict wherever the footprint's margin exceeds the lookup error
+    h·√2, the same end pose, and costs within 2 %."""
+    p = _planner(planning_library, "lane_change_140")
+    d = p.lib.clothoid["datasets"]
+    A, L = (g.ravel() for g in np.meshgrid(d["a_grid"], d["L_grid"], indexing="ij"))
+    keep = A * L <= cl.T_MAX
+    A, L = A[keep], L[keep]
+    pose, speed = np.array(pose), 11.0
+    screened = score_clothoids(p.costs, p.lib, pose, A, L, speed, sign)
+    tol = p.costs.fields.step * math.sqrt(2)
+    verdicts = set()
+    for i in range(0, A.size, 7):
+        q = cl.lane_change_path(A[i], L[i], CANDIDATE_SAMPLES)
+        world = place_path(pose, np.stack([q.X, sign * q.Y, sign * q.psi], axis=-1))
+        body = np.stack([np.full(q.s.size, speed), np.zeros(q.s.size), sign * speed * q.kappa],
+                        axis=-1)
+        cost, ok, end = p.costs.price(world, body, q.s / speed, screened.alpha_max[i], False)
+        assert np.allclose(end, screened.end[i], atol=1e-3)
+        if not math.isfinite(screened.alpha_max[i]):  # beyond the tires: refused either way
+            assert not screened.feasible[i]
+            continue
+        f = p.costs.fields.sample(p.costs.centres(world), slice(0, 2))
+        margin = float(np.min(np.minimum(f[0], f[1]))) - p.costs.radius
+        if abs(margin) > tol:
+            assert bool(screened.feasible[i]) == bool(ok) == (margin > 0), (i, margin)
+            verdicts.add(bool(ok))
+        if ok and screened.feasible[i]:
+            assert screened.cost[i] == pytest.approx(float(cost), rel=0.02)
+    assert verdicts == {True, False}  # both verdicts were exercised
+
+
+def test_nearest_node_and_off_raster_points(planning_library):
+    fields = _planner(planning_library, "lane_change_140").costs.fields
+    nx, ny = fields.data.shape[1:]
+    u = np.array([3.4, 3.6, -50.0, nx + 50.0, 10.0])
+    v = np.array([7.6, 7.4, 10.0, 10.0, ny + 3.0])
+    node = fields.nearest_node(u, v)
+    assert node[:2].tolist() == [3 * ny + 8, 4 * ny + 7]
+    free = fields.screen_rasters().free
+    assert np.all(np.isneginf(free[node[2:]]))  # clipped onto the off-road border
+    assert free[node[0]] == pytest.approx(min(fields.data[0, 3, 8], fields.data[1, 3, 8]))

@@ -120,14 +120,17 @@ def clothoid_alpha_max(lib: Library, a: np.ndarray, L: np.ndarray, speed: float)
     d = lib.clothoid["datasets"]
     speeds, accels, table = d["k_sample_speeds"], d["alpha_lateral_accels"], d["alpha_front"]
     ay = cl.peak_lateral_acceleration(a, L, speed)
-    row = np.array([np.interp(ay, accels, table[i], right=np.nan) for i in range(len(speeds))])
+
+    def row(i: int) -> np.ndarray:
+        return np.interp(ay, accels, table[i], right=np.nan)
+
     if speed <= speeds[0]:
-        return row[0]
+        return row(0)
     if speed >= speeds[-1]:
-        return row[-1]
+        return row(len(speeds) - 1)
     j = int(np.searchsorted(speeds, speed)) - 1
     w = (speed - speeds[j]) / (speeds[j + 1] - speeds[j])
-    return (1 - w) * row[j] + w * row[j + 1]
+    return (1 - w) * row(j) + w * row(j + 1)
 
 
 def clothoid_action(lib: Library, trim: str, a: float, L: float) -> Action:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from mplib.planning.actions import Action
 from mplib.planning.fields import Fields
-from mplib.planning.geometry import place_path, wrap_angle
+from mplib.planning.geometry import compose, place_path, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -125,17 +126,15 @@ class CostModel:
         return cost, feasible, end, hit
 
     def price(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
-              alpha_max: np.ndarray, coast: np.ndarray, nearest: bool = False
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              alpha_max: np.ndarray, coast: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Price placed paths ``world`` (..., S, 3); ``body``, ``times`` broadcast against them.
 
         ``alpha_max`` and ``coast`` (whether the stage is coasting) broadcast over the leading
         dimensions. Repeated trailing samples with zero time step (padding) add nothing.
-        ``nearest`` looks the raster up at its nearest node (see :meth:`Fields.sample`).
         """
         # one raster lookup for the footprint circles and the CoG (offset 0) of every sample
         points = self.centres(world, self._offsets_and_cog)
-        f = self.fields.sample(points, nearest=nearest)
+        f = self.fields.sample(points)
         circles = f[:2][..., :-1]
         feasible = np.all((circles[0] >= self.radius) & (circles[1] >= self.radius),
                           axis=(-2, -1))
@@ -144,19 +143,96 @@ class CostModel:
         end[..., 2] = wrap_angle(end[..., 2])
         return cost, feasible, end
 
+    def screen(self, pose: np.ndarray, rel: tuple, body: tuple, times: np.ndarray,
+               alpha_max: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Check and price many maneuver paths from one start pose, fast.
+
+        For scoring thousands of online candidates (the clothoid lane change): single
+        precision and nearest-node lookups (:meth:`Fields.screen_rasters`), which err by up
+        to h·√2/2 in a distance (h the raster step) and round the reference fields to the
+        nearest node. The planner re-checks a candidate with :meth:`evaluate` before it
+        accepts it. Priced as a maneuver (C_p).
+
+        Parameters
+        ----------
+        pose : array (3,)
+            Start pose [X m, Y m, ψ rad].
+        rel : tuple of 3 arrays (S, M)
+            Paths X, Y [m], ψ [rad] in the frame of ``pose``; sample j of path i at [j, i].
+        body : tuple of 3 arrays
+            ẋ, ẏ [m/s] and ψ̇ [rad/s] along the paths, each broadcasting against (S, M).
+        times : array
+            Sample times [s], broadcasting against (S, M).
+        alpha_max : array (M,)
+            [rad].
+
+        Returns
+        -------
+        cost : ndarray (M,)
+            C_p (finite also where infeasible).
+        feasible : ndarray (M,) bool
+        end : ndarray (M, 3)
+            End poses (heading wrapped).
+        """
+        f = self.fields
+        rasters = f.screen_rasters()
+        x0, y0, p0 = (float(v) for v in pose)
+        c, s, inv_h = math.cos(p0), math.sin(p0), 1.0 / f.step
+        x, y, psi = rel
+        # the CoG in raster coordinates (X − X₀)/h, (Y − Y₀)/h
+        u = x * np.float32(c * inv_h)
+        u -= y * np.float32(s * inv_h)
+        u += np.float32((x0 - f.origin[0]) * inv_h)
+        v = x * np.float32(s * inv_h)
+        v += y * np.float32(c * inv_h)
+        v += np.float32((y0 - f.origin[1]) * inv_h)
+        heading = psi + np.float32(p0)
+        cos_h, sin_h = np.cos(heading), np.sin(heading)
+        cog = f.nearest_node(u, v)
+        clearance = None
+        for o in self.offsets:
+            k = cog if o == 0 else f.nearest_node(u + np.float32(o * inv_h) * cos_h,
+                                                  v + np.float32(o * inv_h) * sin_h)
+            free = np.take(rasters.free, k)
+            clearance = free if clearance is None else np.minimum(clearance, free,
+                                                                   out=clearance)
+        feasible = clearance.min(axis=0) >= self.radius
+        heading_err = heading - np.take(rasters.ref_heading, cog)
+        heading_err -= np.float32(2 * np.pi) * np.rint(heading_err * np.float32(0.5 / np.pi))
+        vx, vy, yaw_rate = body
+        integrand = self._integrand(vx, heading_err, yaw_rate,
+                                    np.take(rasters.lateral_offset, cog))
+        integral = _trapezoid(integrand, np.broadcast_to(times, integrand.shape), axis=0)
+        vx0 = np.broadcast_to(vx, integrand.shape)[0]
+        vy0 = np.broadcast_to(vy, integrand.shape)[0]
+        d = f.sample(np.asarray(pose[:2], float), slice(1, 2))[0]
+        cost = self._maneuver_cost(integral, alpha_max, vx0 * c - vy0 * s, d)
+        end = compose(np.asarray(pose, float), np.stack([x[-1], y[-1], psi[-1]], axis=-1))
+        return cost.astype(float), feasible, end
+
     def _stage_cost(self, world, body, times, ref, alpha_max, coast) -> np.ndarray:
         """C_q or C_p of placed paths; ``ref`` = (obstacle distance, lateral offset, cos, sin)
         at the CoG samples, shape (4, ..., S)."""
         integral = self.tracking_integral(world, body, times, ref[1:])
+        start, b0 = world[..., 0, :], body[..., 0, :]
+        speed_x = b0[..., 0] * np.cos(start[..., 2]) - b0[..., 1] * np.sin(start[..., 2])
+        stage = self._maneuver_cost(integral, alpha_max, speed_x, ref[0, ..., 0])
+        return np.where(coast, self.w.K_r * integral, stage)
+
+    def _maneuver_cost(self, integral, alpha_max, speed_x, distance):
+        """C_p = K_r^m·∫ + K_p^m·|α_max| + K_o·max(Ẋ, 0)/(max(d, 0) + ε) (eq. 11–12), with the
+        inertial X speed Ẋ [m/s] and the obstacle distance d [m] at the start."""
         stage = self.w.K_r_m * integral + self.w.K_p_m * np.abs(alpha_max)
         if self.w.K_o > 0:
-            start = world[..., 0, :]
-            b0 = body[..., 0, :]
-            speed_x = b0[..., 0] * np.cos(start[..., 2]) - b0[..., 1] * np.sin(start[..., 2])
-            d = ref[0, ..., 0]
-            stage = stage + self.w.K_o * np.maximum(speed_x, 0) / (np.maximum(d, 0)
+            stage = stage + self.w.K_o * np.maximum(speed_x, 0) / (np.maximum(distance, 0)
                                                                    + self.w.epsilon)
-        return np.where(coast, self.w.K_r * integral, stage)
+        return stage
+
+    def _integrand(self, vx, heading_err, yaw_rate, lateral):
+        """(η − η_ref)ᵀW(η − η_ref) with η = [ẋ, ψ, ψ̇, Y] (reference [ẋ_ref, ψ_ref, 0, 0])."""
+        w = self.w.tracking
+        return (w[0] * (vx - self.v_ref) ** 2 + w[1] * heading_err**2 + w[2] * yaw_rate**2
+                + w[3] * lateral**2)
 
     def tracking_integral(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
                           ref: np.ndarray) -> np.ndarray:
@@ -165,10 +241,16 @@ class CostModel:
         ``ref`` holds the reference fields (lateral offset, cos, sin of the heading) at the
         samples, shape (3, ..., S).
         """
-        w = self.w.tracking
         lat, c, s = ref
         heading_err = wrap_angle(world[..., 2] - np.arctan2(s, c))
-        integrand = (w[0] * (body[..., 0] - self.v_ref) ** 2 + w[2] * body[..., 2] ** 2
-                     + w[1] * heading_err**2 + w[3] * lat**2)
-        dt = np.diff(times, axis=-1)
-        return np.sum(0.5 * (integrand[..., 1:] + integrand[..., :-1]) * dt, axis=-1)
+        integrand = self._integrand(body[..., 0], heading_err, body[..., 2], lat)
+        return _trapezoid(integrand, times, axis=-1)
+
+
+def _trapezoid(values: np.ndarray, times: np.ndarray, axis: int) -> np.ndarray:
+    """Trapezoid rule along ``axis`` (samples with equal times add nothing)."""
+    head = [slice(None)] * values.ndim
+    tail = list(head)
+    head[axis], tail[axis] = slice(None, -1), slice(1, None)
+    return np.sum(0.5 * (values[tuple(head)] + values[tuple(tail)]) * np.diff(times, axis=axis),
+                  axis=axis)

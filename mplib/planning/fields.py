@@ -19,11 +19,25 @@ geometry code or the YAML.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 NO_OBSTACLE_M = 1e3
 """Obstacle distance stored where there is no obstacle [m]."""
+
+class ScreenRasters(NamedTuple):
+    """Flat float32 rasters for nearest-node screening (index with :meth:`Fields.nearest_node`).
+
+    ``free`` [m] is min(road clearance, obstacle distance), −∞ on the raster's border nodes
+    (so that points off the raster, clipped onto the border, are off the road);
+    ``lateral_offset`` [m] and ``ref_heading`` [rad] describe the reference path.
+    """
+
+    free: np.ndarray
+    lateral_offset: np.ndarray
+    ref_heading: np.ndarray
+
 
 NAMES = ("road_clearance", "obstacle_distance", "lateral_offset", "ref_cos", "ref_sin")
 
@@ -49,14 +63,10 @@ class Fields:
             cache[key] = np.ascontiguousarray(sub.reshape(sub.shape[0], -1).T)
         return cache[key]
 
-    def sample(self, points: np.ndarray, fields: slice = slice(None),
-               nearest: bool = False) -> np.ndarray:
-        """Fields (default all) at points (..., 2) → (k, ...).
+    def sample(self, points: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
+        """Fields (default all) at points (..., 2) → (k, ...), by bilinear interpolation.
 
-        Bilinear interpolation, or with ``nearest`` the nearest raster node (one gather,
-        for scoring thousands of candidates; for a distance field both err by at most
-        h·√2/2, the margin the planner adds to the footprint radius). Points outside the
-        raster get road clearance −∞ (off the road).
+        Points outside the raster get road clearance −∞ (off the road).
         """
         pts = np.asarray(points, float)
         shape = pts.shape[:-1]
@@ -64,25 +74,42 @@ class Fields:
         v = ((pts[..., 1] - self.origin[1]) / self.step).ravel()
         nx, ny = self.data.shape[1:]
         rows = self._rows(fields)
-        if nearest:
-            i = np.minimum(np.maximum(np.rint(u).astype(np.int64), 0), nx - 1)
-            j = np.minimum(np.maximum(np.rint(v).astype(np.int64), 0), ny - 1)
-            out = np.take(rows, i * ny + j, axis=0)
-        else:
-            i = np.minimum(np.maximum(u.astype(np.int64), 0), nx - 2)
-            j = np.minimum(np.maximum(v.astype(np.int64), 0), ny - 2)
-            fu, fv = (u - i)[:, None], (v - j)[:, None]
-            k = i * ny + j
+        i = np.minimum(np.maximum(u.astype(np.int64), 0), nx - 2)
+        j = np.minimum(np.maximum(v.astype(np.int64), 0), ny - 2)
+        fu, fv = (u - i)[:, None], (v - j)[:, None]
+        k = i * ny + j
 
-            def at(offset: int) -> np.ndarray:  # np.take: far cheaper than fancy indexing
-                return np.take(rows, k + offset, axis=0)
+        def at(offset: int) -> np.ndarray:  # np.take: far cheaper than fancy indexing
+            return np.take(rows, k + offset, axis=0)
 
-            out = ((at(0) * (1 - fu) + at(ny) * fu) * (1 - fv)
-                   + (at(1) * (1 - fu) + at(ny + 1) * fu) * fv)
+        out = ((at(0) * (1 - fu) + at(ny) * fu) * (1 - fv)
+               + (at(1) * (1 - fu) + at(ny + 1) * fu) * fv)
         if fields.start in (None, 0):
             outside = (u < 0) | (v < 0) | (u > nx - 1) | (v > ny - 1)
             out[outside, 0] = -np.inf
         return out.T.reshape(-1, *shape)
+
+    def screen_rasters(self) -> ScreenRasters:
+        """The rasters :meth:`mplib.planning.costs.CostModel.screen` looks up (cached)."""
+        cache = self.__dict__.setdefault("_row_cache", {})
+        if "screen" not in cache:
+            free = np.minimum(self.data[0], self.data[1])
+            free[[0, -1], :] = -np.inf
+            free[:, [0, -1]] = -np.inf
+            cache["screen"] = ScreenRasters(
+                free.astype(np.float32).ravel(), self.data[2].astype(np.float32).ravel(),
+                np.arctan2(self.data[4], self.data[3]).astype(np.float32).ravel())
+        return cache["screen"]
+
+    def nearest_node(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Flat index into :meth:`screen_rasters` of the node nearest to raster coordinates
+        u = (X − X₀)/h, v = (Y − Y₀)/h; points off the raster get a border node."""
+        nx, ny = self.data.shape[1:]
+        # flat index computed in floating point (exact: nx·ny < 2²⁴), one integer conversion
+        flat = np.rint(np.clip(u, 0, nx - 1))
+        flat *= ny
+        flat += np.rint(np.clip(v, 0, ny - 1))
+        return flat.astype(np.int64)
 
     def free(self, centres: np.ndarray, radius: float) -> np.ndarray:
         """Whether footprint circles at ``centres`` (..., 2) are on the road and clear."""

@@ -41,6 +41,11 @@ CANDIDATE_SAMPLES = 25
 OFFSET_TOLERANCE_M = 0.5
 """Online (a, L) candidates keep the lateral offset of the DP's lane change within this [m]."""
 
+SCREEN_CHUNK = 2048
+"""Candidates screened at a time: every temporary array (samples × chunk) then stays under
+~400 kB, small enough to be reused by the allocator instead of freshly mapped (4× faster on
+our 2-core machine than one pass over 10,000)."""
+
 REFINE_CHECKS = 20
 """Best online candidates re-checked at full resolution before one is accepted."""
 
@@ -97,8 +102,8 @@ class Plan:
         Largest front slip angle over the plan's maneuvers and clothoids [rad].
     reason : str
         Why no feasible plan exists ("" when feasible).
-    candidates : list
-        Online clothoid candidates considered: (world path (S, 3), feasible, total cost).
+    candidates : list of Candidates
+        Online clothoid candidates considered, one set per refined lane change.
     wall_time : float
         Query time [s].
     """
@@ -317,10 +322,11 @@ class Planner:
         scored = score_clothoids(self.costs, self.lib, pose, A, L, speed, sign)
         if scored is None:
             return None
-        cost, feasible, end, paths, _ = scored
         q = self.trims.index(action.to_trim)
-        total = np.where(feasible, cost + self.value(end, np.full(A.size, q)), np.inf)
-        candidates.extend(zip(paths, feasible, total, strict=True))
+        total = np.where(scored.feasible, scored.cost + self.value(scored.end,
+                                                                   np.full(A.size, q)), np.inf)
+        scored.total = total
+        candidates.append(scored)
         # the screen used a few samples per candidate: re-check the best ones as a normal
         # action (about one sample per metre) and take the first that passes
         for i in np.argsort(total)[:REFINE_CHECKS]:
@@ -514,31 +520,57 @@ def _append(segments: list[Segment], action: Action, start: np.ndarray, end: np.
 
 
 def score_clothoids(costs: CostModel, lib: Library, pose: np.ndarray, a: np.ndarray,
-                    L: np.ndarray, speed: float, sign: float):
-    """Cost, feasibility, end pose, world paths and α_max of many clothoid lane changes.
+                    L: np.ndarray, speed: float, sign: float) -> Candidates | None:
+    """Cost, feasibility, end pose and α_max of many clothoid lane changes from ``pose``.
 
-    Each candidate (a_i, L_i) is sampled at :data:`CANDIDATE_SAMPLES` equal arc-length
-    fractions (closed form per piece), placed at ``pose``, checked and priced like any
-    action (eq. 12) with nearest-node raster lookups. ``sign`` = −1 mirrors them (lane
-    change to the right).
+    Each candidate (a_i, L_i), with a_i·L_i ≤ T_MAX, is sampled at
+    :data:`CANDIDATE_SAMPLES` equal arc-length fractions (:func:`cl.lane_change_samples`),
+    then checked and priced like a maneuver (eq. 12) at ``speed`` [m/s] by
+    :meth:`CostModel.screen` (single precision, nearest raster node), :data:`SCREEN_CHUNK`
+    candidates at a time. ``sign`` = −1 mirrors them (lane change to the right). ``None``
+    when there are no candidates.
     """
     if a.size == 0:
         return None
-    frac = np.linspace(0.0, 1.0, CANDIDATE_SAMPLES)
-    s = 4 * L[:, None] * frac[None, :]
-    # equal fractions: every candidate has its piece joins at the same sample columns
-    piece = np.minimum(np.floor(4 * frac + 1e-9).astype(int), 3) + 1
-    parts = [cl.piece_pose(a[:, None], L[:, None], p, s[:, piece == p]) for p in range(1, 5)]
-    X, Y, psi, kappa = (np.concatenate([part[i] for part in parts], axis=1) for i in range(4))
-    rel = np.stack([X, sign * Y, sign * psi], axis=-1)
-    world = compose(pose, rel, wrap=False)
-    times = s / speed
-    body = np.stack([np.full_like(s, speed), np.zeros_like(s), sign * speed * kappa], -1)
     alpha = clothoid_alpha_max(lib, a, L, speed)
-    cost, feasible, end = costs.price(world, body, times, alpha, np.zeros(a.size, bool),
-                                      nearest=True)
-    feasible &= np.isfinite(alpha)
-    return cost, feasible, end, world, alpha
+    cost, feasible, end = np.empty(a.size), np.empty(a.size, bool), np.empty((a.size, 3))
+    frac = np.linspace(0.0, 1.0, CANDIDATE_SAMPLES, dtype=np.float32)[:, None]
+    for start in range(0, a.size, SCREEN_CHUNK):
+        part = slice(start, start + SCREEN_CHUNK)
+        x, y, psi, kappa = cl.lane_change_samples(a[part], L[part], CANDIDATE_SAMPLES)
+        if sign < 0:
+            y, psi, kappa = -y, -psi, -kappa
+        times = frac * (4.0 * L[part] / speed).astype(np.float32)
+        cost[part], feasible[part], end[part] = costs.screen(
+            pose, (x, y, psi), (speed, 0.0, speed * kappa), times, alpha[part])
+    return Candidates(np.asarray(pose, float), a, L, sign, cost, feasible & np.isfinite(alpha),
+                      end, alpha)
 
 
-__all__ = ["CLOTHOID_NAME", "Plan", "PlanError", "Planner", "Segment", "score_clothoids"]
+@dataclass
+class Candidates:
+    """Online clothoid candidates (a, L) scored from one pose (the Fig. 10 picture).
+
+    ``sign`` = −1 for lane changes to the right; ``cost`` is the stage cost, ``total``
+    (set by the planner) adds J at the end, ∞ where infeasible.
+    """
+
+    pose: np.ndarray
+    a: np.ndarray
+    L: np.ndarray
+    sign: float
+    cost: np.ndarray
+    feasible: np.ndarray
+    end: np.ndarray
+    alpha_max: np.ndarray
+    total: np.ndarray | None = None
+
+    def paths(self, every: int = 1) -> np.ndarray:
+        """World paths (M / every, S, 3) of every ``every``-th candidate."""
+        x, y, psi, _ = cl.lane_change_samples(self.a[::every], self.L[::every],
+                                              CANDIDATE_SAMPLES)
+        rel = np.stack([x.T, self.sign * y.T, self.sign * psi.T], axis=-1).astype(float)
+        return compose(self.pose, rel, wrap=False)
+
+
+__all__ = ["CLOTHOID_NAME", "Candidates", "Plan", "PlanError", "Planner", "Segment", "score_clothoids"]

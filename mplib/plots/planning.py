@@ -65,9 +65,11 @@ def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 7))
     draw_scene(ax, planner.costs.fields, planner.target)
-    for world, feasible, _ in plan.candidates[:: max(1, len(plan.candidates) // 150)]:
-        ax.plot(world[:, 0], world[:, 1], color="0.55" if feasible else "#f4a6a6", lw=0.4,
-                zorder=1)
+    for cand in plan.candidates:
+        every = max(1, cand.feasible.size // 150)
+        for world, feasible in zip(cand.paths(every), cand.feasible[::every], strict=True):
+            ax.plot(world[:, 0], world[:, 1], color="0.55" if feasible else "#f4a6a6",
+                    lw=0.4, zorder=1)
     length = float(planner.lib.vehicle["length_m"])
     width = float(planner.lib.vehicle["width_m"])
     ref = plan.reference(0.05)

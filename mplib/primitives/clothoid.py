@@ -46,6 +46,7 @@ maneuver is feasible iff 2a²L ≤ k·μ·g/ẋ².
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -81,6 +82,10 @@ _COEF_S = _SIGN / ((4 * _K + 3) * _FACT_ODD)
 _SQRT_PI_8 = math.sqrt(math.pi / 8.0)
 _ROT_M45 = np.exp(-0.25j * math.pi)
 _ROT_P45 = np.exp(0.25j * math.pi)
+
+SHAPE_TABLE_SIZE = 1025
+"""Values of T = aL on [0, T_MAX] tabulated by :func:`lane_change_samples`; interpolating
+linearly between them errs by < 1e-6·4L in position."""
 
 _NEWTON_MAX_ITER = 60
 _NEWTON_RTOL = 1e-14
@@ -410,6 +415,77 @@ def lane_change_path(a: float, L: float, n: int = 401) -> ClothoidPath:
         mask = index == piece - 1
         out[:, mask] = _piece_pose(np.asarray(a_), np.asarray(L_), piece, s[mask])
     return ClothoidPath(a=a_, L=L_, s=s, X=out[0], Y=out[1], psi=out[2], kappa=out[3])
+
+
+@functools.lru_cache(maxsize=4)
+def _shape_table(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position of the unit-sharpness lane change, tabulated in T, at n equal fractions.
+
+    Returns the table (2, n, SHAPE_TABLE_SIZE) of a·[X, Y] (float32) on the T axis
+    linspace(0, T_MAX, SHAPE_TABLE_SIZE), and the heading ψ/T² and curvature κ/(aT) at the
+    n fractions (they do not depend on T).
+    """
+    frac = np.linspace(0.0, 1.0, n)
+    piece = np.minimum(np.floor(4.0 * frac + 1e-9).astype(int), 3) + 1
+    t = np.linspace(0.0, T_MAX, SHAPE_TABLE_SIZE)
+    table = np.empty((2, n, t.size))
+    one = np.ones(1)
+    psi, kappa = np.empty(n), np.empty(n)
+    for p in (1, 2, 3, 4):
+        cols = piece == p
+        x, y, _, _ = _piece_pose(np.ones_like(t), t, p, 4.0 * frac[cols, None] * t)
+        table[0, cols], table[1, cols] = x, y
+        _, _, psi[cols], kappa[cols] = _piece_pose(one, one, p, 4.0 * frac[cols])
+    return table.astype(np.float32), psi, kappa
+
+
+def lane_change_samples(
+    a: ArrayLike, L: ArrayLike, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Many lane changes at n equal arc-length fractions of each, in single precision.
+
+    For scoring thousands of candidates: the path of (a, L) is that of unit sharpness and
+    piece length T = aL scaled by 1/a, so positions are interpolated linearly in T from a
+    table of the unit path (built once per n; error < 1e-6·4L), while heading
+    ψ = T²·ψ₁(s/L) and curvature κ = aT·κ₁(s/L) are exact.
+
+    Parameters
+    ----------
+    a : array_like, shape (M,)
+        Clothoid sharpness, > 0 [1/m].
+    L : array_like, shape (M,)
+        Arc length of each piece, > 0 [m], with aL ≤ T_MAX (maximum heading ≤ π/2).
+    n : int
+        Samples per path, ≥ 2, at s = 4L·j/(n − 1).
+
+    Returns
+    -------
+    X, Y, psi, kappa : ndarray, shape (n, M), float32
+        Position [m], heading [rad] in the start frame and curvature [1/m]: sample j of
+        candidate i at [j, i] (candidates last, so per-candidate factors broadcast fast).
+    """
+    a = np.atleast_1d(_positive("clothoid sharpness a", a, "1/m"))
+    L = np.atleast_1d(_positive("clothoid piece length L", L, "m"))
+    if int(n) != n or n < 2:
+        raise ConfigError(f"number of path samples n must be an integer >= 2, got {n!r}")
+    t = a * L
+    if np.any(t > T_MAX * (1 + 1e-12)):
+        raise ConfigError(f"clothoid aL must be <= {T_MAX:.4f} (maximum heading pi/2), "
+                          f"got {t.max():.4f}")
+    table, psi1, kappa1 = _shape_table(int(n))
+    u = t * ((SHAPE_TABLE_SIZE - 1) / T_MAX)
+    i = np.minimum(u.astype(np.int64), SHAPE_TABLE_SIZE - 2)
+    w = (u - i).astype(np.float32)
+    lo = np.take(table, i, axis=2)
+    xy = np.take(table, i + 1, axis=2)
+    xy -= lo
+    xy *= w
+    xy += lo
+    xy *= (1.0 / a).astype(np.float32)
+    t32 = t.astype(np.float32)
+    psi = psi1.astype(np.float32)[:, None] * (t32 * t32)
+    kappa = kappa1.astype(np.float32)[:, None] * (a.astype(np.float32) * t32)
+    return xy[0], xy[1], psi, kappa
 
 
 def duration(L: ArrayLike, speed: ArrayLike) -> np.ndarray:
