@@ -126,7 +126,8 @@ class CostModel:
         return cost, feasible, end, hit
 
     def price(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
-              alpha_max: np.ndarray, coast: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              alpha_max: np.ndarray, coast: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Price placed paths ``world`` (..., S, 3); ``body``, ``times`` broadcast against them.
 
         ``alpha_max`` and ``coast`` (whether the stage is coasting) broadcast over the leading

@@ -573,4 +573,5 @@ class Candidates:
         return compose(self.pose, rel, wrap=False)
 
 
-__all__ = ["CLOTHOID_NAME", "Candidates", "Plan", "PlanError", "Planner", "Segment", "score_clothoids"]
+__all__ = ["CLOTHOID_NAME", "Candidates", "Plan", "PlanError", "Planner", "Segment",
+           "score_clothoids"]
