@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from mplib.cli import app
 from mplib.library import read_library
-from mplib.planning.actions import coast_action, maneuver_action
+from mplib.planning.actions import Action, coast_action, maneuver_action
 from mplib.planning.dp import interpolate
 from mplib.planning.geometry import Footprint, place_path
 from mplib.planning.planner import CANDIDATE_SAMPLES, PlanError, Planner, score_clothoids
@@ -267,10 +267,14 @@ def test_clothoid_screen_agrees_with_exact_pricing(planning_library, pose, sign)
     verdicts = set()
     for i in range(0, A.size, 7):
         q = cl.lane_change_path(A[i], L[i], CANDIDATE_SAMPLES)
-        world = place_path(pose, np.stack([q.X, sign * q.Y, sign * q.psi], axis=-1))
+        rel = np.stack([q.X, sign * q.Y, sign * q.psi], axis=-1)
         body = np.stack([np.full(q.s.size, speed), np.zeros(q.s.size), sign * speed * q.kappa],
                         axis=-1)
-        cost, ok, end = p.costs.price(world, body, q.s / speed, screened.alpha_max[i], False)
+        same = Action("clothoid", "clothoid_lane_change", "straight", "straight",
+                      float(q.s[-1] / speed), q.s / speed, rel, body, np.zeros((q.s.size, 2)),
+                      float(screened.alpha_max[i]))
+        cost, ok, end = (v[0] for v in p.costs.price(p.costs.batch([same]), pose))
+        world = place_path(pose, rel)
         assert np.allclose(end, screened.end[i], atol=1e-3)
         if not math.isfinite(screened.alpha_max[i]):  # beyond the tires: refused either way
             assert not screened.feasible[i]

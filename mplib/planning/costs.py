@@ -63,7 +63,11 @@ class CostModel:
         self.w = weights
         self.v_ref = float(reference_speed)
         self.offsets = np.asarray(circle_offsets, float)
-        self._offsets_and_cog = np.r_[self.offsets, 0.0]
+        # the points looked up along a path: the circle centres, then the CoG unless the
+        # centre of a circle is at the CoG
+        has_cog = bool(np.any(self.offsets == 0))
+        self._points = self.offsets if has_cog else np.r_[self.offsets, 0.0]
+        self._cog = int(np.flatnonzero(self._points == 0)[0])
         self.radius = float(circle_radius)
 
     def pose_free(self, poses: np.ndarray) -> np.ndarray:
@@ -125,23 +129,61 @@ class CostModel:
         end[:, 2] = wrap_angle(end[:, 2])
         return cost, feasible, end, hit
 
-    def price(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
-              alpha_max: np.ndarray, coast: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Price placed paths ``world`` (..., S, 3); ``body``, ``times`` broadcast against them.
+    def batch(self, actions: list[Action]) -> StageBatch:
+        """Prepare ``actions`` for :meth:`price` (valid for any cost model with the same
+        weights and footprint, e.g. with and without pop-up obstacles)."""
+        path = np.concatenate([a.path for a in actions])  # every action's samples in a row
+        points = self.centres(path, self._points)  # (N, P, 2)
+        weights = np.concatenate([_trapezoid_weights(a.times, axis=0) for a in actions])
+        starts = np.cumsum([0] + [a.times.size for a in actions[:-1]])
+        body_integrand = np.concatenate([self._body_integrand(a.body[:, 0], a.body[:, 2])
+                                         for a in actions])
+        return StageBatch(
+            actions=list(actions), starts=starts, last=np.r_[starts[1:], path.shape[0]] - 1,
+            points=np.ascontiguousarray(np.transpose(points, (2, 1, 0))),
+            heading=path[:, 2], weights=weights,
+            body_integral=np.add.reduceat(body_integrand * weights, starts),
+            start_velocity=np.array([a.body[0, :2] for a in actions]),
+            end_heading=np.array([a.path[-1, 2] for a in actions]),
+            alpha_max=np.array([a.alpha_max for a in actions], float),
+            coast=np.array([a.kind == "coast" for a in actions]))
 
-        ``alpha_max`` and ``coast`` (whether the stage is coasting) broadcast over the leading
-        dimensions. Repeated trailing samples with zero time step (padding) add nothing.
+    def price(self, batch: StageBatch, pose: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cost, feasibility and end pose of every action of ``batch`` from one start pose.
+
+        The exact check and price of eq. 11–12 (bilinear lookups, float64), for the runtime
+        planner's look-ahead: one call places all the actions by the SE(2) group action
+        and looks the raster up once for every footprint circle and the CoG of every sample.
+
+        Returns
+        -------
+        cost : ndarray (A,)
+            Finite also where infeasible.
+        feasible : ndarray (A,) bool
+        end : ndarray (A, 3)
+            End poses (heading wrapped).
         """
-        # one raster lookup for the footprint circles and the CoG (offset 0) of every sample
-        points = self.centres(world, self._offsets_and_cog)
-        f = self.fields.sample(points)
-        circles = f[:2][..., :-1]
-        feasible = np.all((circles[0] >= self.radius) & (circles[1] >= self.radius),
-                          axis=(-2, -1))
-        cost = self._stage_cost(world, body, times, f[1:, ..., -1], alpha_max, coast)
-        end = world[..., -1, :].copy()
-        end[..., 2] = wrap_angle(end[..., 2])
+        pose = np.asarray(pose, float)
+        p0 = float(pose[2])
+        c, s = math.cos(p0), math.sin(p0)
+        xy = np.array([[c, -s], [s, c]]) @ batch.points.reshape(2, -1)
+        xy += pose[:2, None]
+        f = self.fields.sample_coords(xy.reshape(batch.points.shape))  # (5, P, N)
+        n = self.offsets.size
+        free = np.minimum(f[0, :n], f[1, :n]).min(axis=0)
+        feasible = np.minimum.reduceat(free, batch.starts) >= self.radius
+        lat, cos_ref, sin_ref = f[2:, self._cog]
+        heading_err = wrap_angle(batch.heading + (p0 - np.arctan2(sin_ref, cos_ref)))
+        integral = batch.body_integral + np.add.reduceat(
+            self._pose_integrand(heading_err, lat) * batch.weights, batch.starts)
+        speed_x = batch.start_velocity @ np.array([c, -s])
+        stage = self._maneuver_cost(integral, batch.alpha_max, speed_x,
+                                    f[1, self._cog, batch.starts])
+        cost = np.where(batch.coast, self.w.K_r * integral, stage)
+        end = np.empty((batch.starts.size, 3))
+        end[:, :2] = xy.reshape(batch.points.shape)[:, self._cog, batch.last].T  # the CoG
+        end[:, 2] = wrap_angle(p0 + batch.end_heading)
         return cost, feasible, end
 
     def screen(self, pose: np.ndarray, rel: tuple, body: tuple, times: np.ndarray,
@@ -201,8 +243,8 @@ class CostModel:
         heading_err = heading - np.take(rasters.ref_heading, cog)
         heading_err -= np.float32(2 * np.pi) * np.rint(heading_err * np.float32(0.5 / np.pi))
         vx, vy, yaw_rate = body
-        integrand = self._integrand(vx, heading_err, yaw_rate,
-                                    np.take(rasters.lateral_offset, cog))
+        integrand = (self._body_integrand(vx, yaw_rate)
+                     + self._pose_integrand(heading_err, np.take(rasters.lateral_offset, cog)))
         integral = _trapezoid(integrand, np.broadcast_to(times, integrand.shape), axis=0)
         vx0 = np.broadcast_to(vx, integrand.shape)[0]
         vy0 = np.broadcast_to(vy, integrand.shape)[0]
@@ -229,11 +271,16 @@ class CostModel:
                                                                    + self.w.epsilon)
         return stage
 
-    def _integrand(self, vx, heading_err, yaw_rate, lateral):
-        """(η − η_ref)ᵀW(η − η_ref) with η = [ẋ, ψ, ψ̇, Y] (reference [ẋ_ref, ψ_ref, 0, 0])."""
+    def _body_integrand(self, vx, yaw_rate):
+        """The part of (η − η_ref)ᵀW(η − η_ref) in the body velocities: speed error to
+        ẋ_ref and yaw rate (reference 0)."""
         w = self.w.tracking
-        return (w[0] * (vx - self.v_ref) ** 2 + w[1] * heading_err**2 + w[2] * yaw_rate**2
-                + w[3] * lateral**2)
+        return w[0] * (vx - self.v_ref) ** 2 + w[2] * yaw_rate**2
+
+    def _pose_integrand(self, heading_err, lateral):
+        """The part in the pose: heading error to ψ_ref and lateral offset (reference 0)."""
+        w = self.w.tracking
+        return w[1] * heading_err**2 + w[3] * lateral**2
 
     def tracking_integral(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
                           ref: np.ndarray) -> np.ndarray:
@@ -244,14 +291,65 @@ class CostModel:
         """
         lat, c, s = ref
         heading_err = wrap_angle(world[..., 2] - np.arctan2(s, c))
-        integrand = self._integrand(body[..., 0], heading_err, body[..., 2], lat)
+        integrand = (self._body_integrand(body[..., 0], body[..., 2])
+                     + self._pose_integrand(heading_err, lat))
         return _trapezoid(integrand, times, axis=-1)
 
 
+def _trapezoid_weights(times: np.ndarray, axis: int) -> np.ndarray:
+    """Weights [s] of the trapezoid rule at samples ``times`` along ``axis``: half the
+    interval on each side (samples with equal times get none)."""
+    dt = np.diff(times, axis=axis)
+    pad = [(0, 0)] * dt.ndim
+    pad[axis] = (1, 0)
+    before = np.pad(dt, pad)
+    pad[axis] = (0, 1)
+    return 0.5 * (before + np.pad(dt, pad))
+
+
 def _trapezoid(values: np.ndarray, times: np.ndarray, axis: int) -> np.ndarray:
-    """Trapezoid rule along ``axis`` (samples with equal times add nothing)."""
-    head = [slice(None)] * values.ndim
-    tail = list(head)
-    head[axis], tail[axis] = slice(None, -1), slice(1, None)
-    return np.sum(0.5 * (values[tuple(head)] + values[tuple(tail)]) * np.diff(times, axis=axis),
-                  axis=axis)
+    """Trapezoid rule along ``axis``."""
+    return np.sum(values * _trapezoid_weights(times, axis), axis=axis)
+
+
+@dataclass(frozen=True)
+class StageBatch:
+    """Actions prepared by :meth:`CostModel.batch` for pricing from any start pose.
+
+    What does not depend on the start pose is computed once. The samples of all the actions
+    are stored one after another (N in all); action i's start at ``starts[i]``.
+
+    Attributes
+    ----------
+    actions : list of Action
+    starts, last : ndarray (A,) int
+        Index of each action's first and last sample.
+    points : ndarray (2, P, N)
+        X, Y of the footprint circle centres (and of the CoG, if no circle is centred
+        there) at every sample, in the start frame [m].
+    heading : ndarray (N,)
+        Heading relative to the start [rad].
+    weights : ndarray (N,)
+        Trapezoid weights of the samples within their action [s].
+    body_integral : ndarray (A,)
+        The body-velocity part of each action's tracking integral.
+    start_velocity : ndarray (A, 2)
+        ẋ, ẏ at the first sample [m/s].
+    end_heading : ndarray (A,)
+        Heading at the end relative to the start [rad].
+    alpha_max : ndarray (A,)
+        [rad].
+    coast : ndarray (A,) bool
+    """
+
+    actions: list
+    starts: np.ndarray
+    last: np.ndarray
+    points: np.ndarray
+    heading: np.ndarray
+    weights: np.ndarray
+    body_integral: np.ndarray
+    start_velocity: np.ndarray
+    end_heading: np.ndarray
+    alpha_max: np.ndarray
+    coast: np.ndarray

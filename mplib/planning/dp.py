@@ -30,6 +30,7 @@ Solution
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -38,9 +39,10 @@ import numpy as np
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
 
-_CORNERS = tuple(np.array(c) for c in zip(*[(a, b, c) for a in (0, 1) for b in (0, 1)
-                                              for c in (0, 1)], strict=True))
-"""(di, dj, dk) of the 8 corners of a grid cell."""
+_CORNERS = tuple(np.array(c, bool) for c in zip(*[(a, b, c) for a in (0, 1)
+                                                    for b in (0, 1) for c in (0, 1)],
+                                                  strict=True))
+"""Whether each of the 8 corners of a grid cell is at i + 1, j + 1, k + 1."""
 
 @dataclass
 class ValueProblem:
@@ -98,21 +100,33 @@ class ValueProblem:
 
     def interpolation(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Corner cell indices (M, 8), weights (M, 8) and an in-domain mask for poses (M, 3)."""
-        x, y, psi = self.x, self.y, self.psi
-        u = (poses[:, 0] - x[0]) / (x[1] - x[0])
-        v = (poses[:, 1] - y[0]) / (y[1] - y[0])
-        dpsi = 2 * np.pi / psi.size
-        w = np.mod(poses[:, 2] - psi[0], 2 * np.pi) / dpsi
-        inside = (u >= 0) & (u <= x.size - 1) & (v >= 0) & (v <= y.size - 1)
-        i = np.minimum(np.maximum(np.floor(u).astype(np.int64), 0), x.size - 2)
-        j = np.minimum(np.maximum(np.floor(v).astype(np.int64), 0), y.size - 2)
-        k = np.floor(w).astype(np.int64) % psi.size
-        fu, fv, fw = (u - i)[:, None], (v - j)[:, None], (w - np.floor(w))[:, None]
-        ks = np.stack([k, (k + 1) % psi.size], axis=1)
+        origin, inv_step, last_cell, corner_offsets = self._grid_constants
+        npsi = self.psi.size
+        g = np.subtract(poses.T, origin, order="C")  # grid coordinates (3, M)
+        g *= inv_step
+        g[2] %= npsi
+        cell = np.minimum(np.maximum(np.floor(g), 0), last_cell)  # ψ: np.mod may round up
+        frac = g - cell
+        inside = np.all(np.abs(frac[:2] - 0.5) <= 0.5, axis=0)  # in [0, 1] on the grid
+        i, j, k = cell.astype(np.int64)
         di, dj, dk = _CORNERS
-        idx = ((i[:, None] + di) * y.size + (j[:, None] + dj)) * psi.size + ks[:, dk]
-        wu, wv, ww = (np.concatenate([1 - f, f], axis=1) for f in (fu, fv, fw))
-        return idx, wu[:, di] * wv[:, dj] * ww[:, dk], inside
+        idx = (((i * self.y.size + j) * npsi)[:, None] + corner_offsets
+               + (k[:, None] + dk) % npsi)
+        fu, fv, fw = frac[:, :, None]
+        weights = (np.where(di, fu, 1 - fu) * np.where(dj, fv, 1 - fv)
+                   * np.where(dk, fw, 1 - fw))
+        return idx, weights, inside
+
+    @functools.cached_property
+    def _grid_constants(self) -> tuple[np.ndarray, ...]:
+        """Grid origin and inverse steps (3, 1), the last cell (3, 1), and the flat offsets of
+        a cell's 8 corners in X and Y (ψ wraps, so it is added apart)."""
+        x, y, psi = self.x, self.y, self.psi
+        origin = np.array([[x[0]], [y[0]], [psi[0]]])
+        inv_step = np.array([[1 / (x[1] - x[0])], [1 / (y[1] - y[0])], [psi.size / (2 * np.pi)]])
+        last_cell = np.array([[x.size - 2], [y.size - 2], [psi.size - 1]])
+        di, dj, _ = _CORNERS
+        return origin, inv_step, last_cell, (di * y.size + dj) * psi.size
 
 
 @dataclass
@@ -218,12 +232,11 @@ def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
     """Trilinear J at successors, renormalised over the finite corners; ∞ unless at least
     ``min_weight`` of the interpolation weight is on finite corners (see
     :attr:`ValueProblem.min_reachable_weight`)."""
-    Jc = J_flat[corners]
+    Jc = np.take(J_flat, corners)
     finite = np.isfinite(Jc)
     wsum = np.sum(weights * finite, axis=1)
     val = np.sum(weights * np.where(finite, Jc, 0.0), axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(wsum >= min_weight, val / wsum, np.inf)
+    return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
 
 
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,

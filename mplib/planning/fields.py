@@ -53,45 +53,48 @@ class Fields:
     step: float
     data: np.ndarray
 
-    def _rows(self, fields: slice) -> np.ndarray:
-        """The selected fields as a contiguous (nx·ny, k) array (cached): one gather per
-        corner fetches every field of a raster node at once."""
-        key = (fields.start, fields.stop)
-        cache = self.__dict__.setdefault("_row_cache", {})
-        if key not in cache:
-            sub = self.data[fields]
-            cache[key] = np.ascontiguousarray(sub.reshape(sub.shape[0], -1).T)
-        return cache[key]
+    def __post_init__(self) -> None:
+        nx, ny = self.data.shape[1:]
+        constants = {
+            "_origin_column": np.asarray(self.origin, float).reshape(2, 1),
+            "_last_cell": np.array([[nx - 2], [ny - 2]]),
+            # flat offsets of a cell's nodes (i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1)
+            "_node_offsets": np.array([[0], [1], [ny], [ny + 1]]),
+            "_cache": {},
+        }
+        for name, value in constants.items():
+            object.__setattr__(self, name, value)
 
     def sample(self, points: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
         """Fields (default all) at points (..., 2) → (k, ...), by bilinear interpolation.
 
         Points outside the raster get road clearance −∞ (off the road).
         """
-        pts = np.asarray(points, float)
-        shape = pts.shape[:-1]
-        u = ((pts[..., 0] - self.origin[0]) / self.step).ravel()
-        v = ((pts[..., 1] - self.origin[1]) / self.step).ravel()
+        return self.sample_coords(np.moveaxis(np.asarray(points, float), -1, 0), fields)
+
+    def sample_coords(self, xy: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
+        """:meth:`sample` at points given coordinates first: ``xy`` (2, ...) = X, Y [m]."""
         nx, ny = self.data.shape[1:]
-        rows = self._rows(fields)
-        i = np.minimum(np.maximum(u.astype(np.int64), 0), nx - 2)
-        j = np.minimum(np.maximum(v.astype(np.int64), 0), ny - 2)
-        fu, fv = (u - i)[:, None], (v - j)[:, None]
-        k = i * ny + j
-
-        def at(offset: int) -> np.ndarray:  # np.take: far cheaper than fancy indexing
-            return np.take(rows, k + offset, axis=0)
-
-        out = ((at(0) * (1 - fu) + at(ny) * fu) * (1 - fv)
-               + (at(1) * (1 - fu) + at(ny + 1) * fu) * fv)
-        if fields.start in (None, 0):
-            outside = (u < 0) | (v < 0) | (u > nx - 1) | (v > ny - 1)
-            out[outside, 0] = -np.inf
-        return out.T.reshape(-1, *shape)
+        shape = xy.shape[1:]
+        g = (xy.reshape(2, -1) - self._origin_column) * (1.0 / self.step)  # raster coords
+        cell = np.minimum(np.maximum(np.floor(g), 0), self._last_cell)
+        frac = g - cell  # in [0, 1] on the raster
+        k = (cell[0] * ny + cell[1]).astype(np.int64)
+        # the 4 nodes of each cell in one gather along the node axis: (fields, 4, points),
+        # points innermost so that numpy's inner loops run over the long axis
+        nodes = np.take(self.data[fields].reshape(-1, nx * ny), k + self._node_offsets, axis=1)
+        fu, fv = frac
+        lo = nodes[:, ::2]  # (i, j), (i + 1, j)
+        along_v = lo + fv * (nodes[:, 1::2] - lo)  # at v, on the lines i and i + 1
+        out = along_v[:, 0] + fu * (along_v[:, 1] - along_v[:, 0])
+        off_raster = np.abs(frac - 0.5) > 0.5
+        if fields.start in (None, 0) and off_raster.any():
+            out[0, off_raster.any(axis=0)] = -np.inf
+        return out.reshape(-1, *shape)
 
     def screen_rasters(self) -> ScreenRasters:
         """The rasters :meth:`mplib.planning.costs.CostModel.screen` looks up (cached)."""
-        cache = self.__dict__.setdefault("_row_cache", {})
+        cache = self._cache
         if "screen" not in cache:
             free = np.minimum(self.data[0], self.data[1])
             free[[0, -1], :] = -np.inf

@@ -24,7 +24,12 @@ def wrap_angle(angle: ArrayLike) -> np.ndarray:
     """Wrap angles to (−π, π] [rad]."""
     wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
     # np.mod can round up to exactly 2π for tiny negative arguments.
-    return np.where(wrapped <= -np.pi, wrapped + 2.0 * np.pi, wrapped)
+    low = wrapped <= -np.pi
+    if np.ndim(wrapped) == 0:
+        return wrapped + 2.0 * np.pi if low else wrapped
+    if low.any():
+        wrapped[low] += 2.0 * np.pi
+    return wrapped
 
 
 def compose(pose: ArrayLike, rel: ArrayLike, *, wrap: bool = True) -> np.ndarray:
@@ -55,11 +60,12 @@ def compose(pose: ArrayLike, rel: ArrayLike, *, wrap: bool = True) -> np.ndarray
     pose = np.asarray(pose, dtype=float)
     rel = np.asarray(rel, dtype=float)
     c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
-    x = pose[..., 0] + c * rel[..., 0] - s * rel[..., 1]
-    y = pose[..., 1] + s * rel[..., 0] + c * rel[..., 1]
     psi = pose[..., 2] + rel[..., 2]
-    x, y, psi = np.broadcast_arrays(x, y, wrap_angle(psi) if wrap else psi)
-    return np.stack([x, y, psi], axis=-1)
+    out = np.empty((*psi.shape, 3))
+    out[..., 0] = pose[..., 0] + c * rel[..., 0] - s * rel[..., 1]
+    out[..., 1] = pose[..., 1] + s * rel[..., 0] + c * rel[..., 1]
+    out[..., 2] = wrap_angle(psi) if wrap else psi
+    return out
 
 
 def relative(pose_a: ArrayLike, pose_b: ArrayLike) -> np.ndarray:

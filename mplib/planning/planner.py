@@ -166,24 +166,6 @@ class Plan:
         return out
 
 
-class _Batch:
-    """All actions of one trim stacked to a common sample count (padded by repetition)."""
-
-    def __init__(self, actions: list[Action], trims: list[str]) -> None:
-        self.actions = actions
-        s = max(a.times.size for a in actions)
-
-        def pad(arr: np.ndarray) -> np.ndarray:
-            return np.concatenate([arr, np.repeat(arr[-1:], s - arr.shape[0], axis=0)])
-
-        self.path = np.stack([pad(a.path) for a in actions])
-        self.body = np.stack([pad(a.body) for a in actions])
-        self.times = np.stack([pad(a.times) for a in actions])
-        self.alpha = np.array([a.alpha_max for a in actions])
-        self.coast = np.array([a.kind == "coast" for a in actions])
-        self.to = np.array([trims.index(a.to_trim) for a in actions])
-
-
 class Planner:
     """Plans with the value function of one scenario stored in a library.
 
@@ -236,7 +218,10 @@ class Planner:
             if self.excluded:
                 self._resolve(actions, progress)
         self.actions = actions
-        self._batches = {q: _Batch(actions[q], self.trims) for q in self.trims if actions[q]}
+        # every trim's actions, prepared for pricing, and the trims they lead to
+        self._batches = {q: (self.costs.batch(actions[q]),
+                             np.array([self.trims.index(x.to_trim) for x in actions[q]]))
+                         for q in self.trims if actions[q]}
         self._grid = ValueProblem(self.x, self.y, self.psi, self.trims, actions, self.costs,
                                   np.zeros(0, bool), float(a["min_reachable_weight"]))
 
@@ -302,9 +287,13 @@ class Planner:
 
     def value(self, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
         """Interpolated J at poses (M, 3) in trims (M,) (indices); ∞ outside the grid."""
-        poses = np.asarray(poses, float).reshape(-1, 3)
-        vals = self._grid.value_at(self.J, poses, trims)
-        return np.where(self.in_target(poses), 0.0, vals)
+        return self._value_and_arrival(np.asarray(poses, float).reshape(-1, 3), trims)[0]
+
+    def _value_and_arrival(self, poses: np.ndarray, trims: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """J at poses (M, 3) in trims (M,), and whether they are in the target set."""
+        arrived = self.in_target(poses)
+        return np.where(arrived, 0.0, self._grid.value_at(self.J, poses, trims)), arrived
 
     def _refine_clothoid(self, pose: np.ndarray, action: Action, candidates: list
                          ) -> tuple[Action, float, np.ndarray] | None:
@@ -341,15 +330,20 @@ class Planner:
 
     # ------------------------------------------------------------------ query
     def _expand(self, pose: np.ndarray, q: str):
-        """Every feasible action from (pose, q): actions, costs, end poses, J at the ends."""
-        b = self._batches.get(q)
-        if b is None:
-            return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0)
-        world = compose(pose, b.path, wrap=False)
-        cost, ok, end = self.costs.price(world, b.body, b.times, b.alpha, b.coast)
-        to_go = np.where(ok, self.value(end, b.to), np.inf)
-        keep = np.flatnonzero(np.isfinite(to_go))
-        return [b.actions[k] for k in keep], cost[keep], end[keep], to_go[keep]
+        """Every feasible action from (pose, q): actions, costs, end poses, J at the ends
+        and whether the ends are in the target set; and J at (pose, q) itself (looked up
+        in the same call)."""
+        qi = self.trims.index(q)
+        if q not in self._batches:
+            here = float(self.value(pose, np.array([qi]))[0])
+            return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), here
+        batch, to = self._batches[q]
+        cost, ok, end = self.costs.price(batch, pose)
+        to_go, arrived = self._value_and_arrival(np.vstack([end, pose]), np.append(to, qi))
+        here, to_go = float(to_go[-1]), to_go[:-1]
+        keep = np.flatnonzero(ok & np.isfinite(to_go))
+        return ([batch.actions[k] for k in keep], cost[keep], end[keep], to_go[keep],
+                arrived[keep], here)
 
     def use(self, known: str) -> None:
         """Plan with every obstacle (``all``) or only those present from the start
@@ -389,16 +383,16 @@ class Planner:
             raise PlanError(f"{self.lib.path}: trim {trim!r} is not planned in scenario "
                             f"{self.scenario!r} (planned trims: {', '.join(self.trims)})")
         pose = np.asarray(pose, float)
-        predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
-        reason, goal = "", None
-        if not bool(self.costs.pose_free(pose)):
-            reason = "the start pose is off the road or in collision"
-        elif not math.isfinite(predicted):
+        reason = ""
+        goal, predicted = self._greedy(pose, trim, max_expansions)
+        # a first stage checked the footprint at the start (every action's first sample);
+        # without one, check it here
+        if not goal and not bool(self.costs.pose_free(pose)):
+            goal, reason = None, "the start pose is off the road or in collision"
+        elif goal is None and not math.isfinite(predicted):
             reason = self._infeasible_reason()
-        else:
-            goal = self._greedy(pose, trim, max_expansions)
-            if goal is None:
-                goal, reason = self._search(pose, trim, max_expansions)
+        elif goal is None:
+            goal, reason = self._search(pose, trim, max_expansions)
         segments: list[Segment] = []
         candidates: list = []
         stages = goal or []
@@ -424,18 +418,22 @@ class Planner:
                     time.perf_counter() - t0)
 
     def _greedy(self, pose: np.ndarray, trim: str, max_stages: int):
-        """Follow J by one-step look-ahead; the stages if they reach the target, else None."""
-        stages, q = [], trim
+        """Follow J by one-step look-ahead: the stages if they reach the target (else None),
+        and J at the start (0 in the target set; where it is ∞ the DP found no plan and
+        none is tried)."""
+        stages, q, arrived, start_value = [], trim, bool(self.in_target(pose)), 0.0
         for _ in range(max_stages):
-            if bool(self.in_target(pose)):
-                return stages
-            acts, costs, ends, to_go = self._expand(pose, q)
-            if not acts:
-                return None
+            if arrived:
+                return stages, start_value
+            acts, costs, ends, to_go, arrivals, here = self._expand(pose, q)
+            if not stages:
+                start_value = here
+            if not acts or not math.isfinite(start_value):
+                return None, start_value
             k = int(np.argmin(costs + to_go))
             stages.append((acts[k], pose, ends[k], float(costs[k])))
-            pose, q = ends[k], acts[k].to_trim
-        return None
+            pose, q, arrived = ends[k], acts[k].to_trim, bool(arrivals[k])
+        return None, start_value
 
     def _search(self, pose: np.ndarray, trim: str, max_expansions: int):
         """Best-first search on g + J; returns ([(action, start, end, cost)], reason)."""
@@ -455,7 +453,7 @@ class Planner:
             if bool(self.in_target(p)):
                 return _unwind(node), ""
             expansions += 1
-            acts, costs, ends, to_go = self._expand(p, q)
+            acts, costs, ends, to_go, _, _ = self._expand(p, q)
             for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
                 if _key(e, act.to_trim) in closed:
                     continue
@@ -502,12 +500,13 @@ def _append(segments: list[Segment], action: Action, start: np.ndarray, end: np.
     if action.kind == "coast" and last is not None and last.kind == "trim" and (
             last.from_trim == action.from_trim):
         tau = last.params["tau"] + action.params["tau"]
+        prev = last.action
         merged = Action("coast", "coast", action.from_trim, action.to_trim, tau,
-                        np.r_[last.action.times, last.action.times[-1] + action.times[1:]],
-                        np.r_[last.action.path, compose(last.action.path[-1],
-                                                        action.path[1:], wrap=False)],
-                        np.r_[last.action.body, action.body[1:]],
-                        np.r_[last.action.inputs, action.inputs[1:]], 0.0, {"tau": tau})
+                        np.concatenate([prev.times, prev.times[-1] + action.times[1:]]),
+                        np.concatenate([prev.path, compose(prev.path[-1], action.path[1:],
+                                                           wrap=False)]),
+                        np.concatenate([prev.body, action.body[1:]]),
+                        np.concatenate([prev.inputs, action.inputs[1:]]), 0.0, {"tau": tau})
         segments[-1] = Segment("trim", action.from_trim, action.from_trim, action.to_trim, tau,
                                last.start_pose, end.copy(), last.cost + cost, 0.0, merged,
                                {"tau": tau})
