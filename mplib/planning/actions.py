@@ -120,17 +120,15 @@ def clothoid_alpha_max(lib: Library, a: np.ndarray, L: np.ndarray, speed: float)
     d = lib.clothoid["datasets"]
     speeds, accels, table = d["k_sample_speeds"], d["alpha_lateral_accels"], d["alpha_front"]
     ay = cl.peak_lateral_acceleration(a, L, speed)
-
-    def row(i: int) -> np.ndarray:
-        return np.interp(ay, accels, table[i], right=np.nan)
-
     if speed <= speeds[0]:
-        return row(0)
-    if speed >= speeds[-1]:
-        return row(len(speeds) - 1)
-    j = int(np.searchsorted(speeds, speed)) - 1
-    w = (speed - speeds[j]) / (speeds[j + 1] - speeds[j])
-    return (1 - w) * row(j) + w * row(j + 1)
+        row = table[0]
+    elif speed >= speeds[-1]:
+        row = table[-1]
+    else:  # linear in the table, so blending the two speeds' rows first is exact
+        j = int(np.searchsorted(speeds, speed)) - 1
+        w = (speed - speeds[j]) / (speeds[j + 1] - speeds[j])
+        row = (1 - w) * table[j] + w * table[j + 1]
+    return np.interp(ay, accels, row, right=np.nan)
 
 
 def clothoid_action(lib: Library, trim: str, a: float, L: float) -> Action:

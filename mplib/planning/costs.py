@@ -134,9 +134,9 @@ class CostModel:
         weights and footprint, e.g. with and without pop-up obstacles)."""
         path = np.concatenate([a.path for a in actions])  # every action's samples in a row
         points = self.centres(path, self._points)  # (N, P, 2)
-        weights = np.concatenate([_trapezoid_weights(a.times, axis=0) for a in actions])
+        weights = np.concatenate([trapezoid_weights(a.times, axis=0) for a in actions])
         starts = np.cumsum([0] + [a.times.size for a in actions[:-1]])
-        body_integrand = np.concatenate([self._body_integrand(a.body[:, 0], a.body[:, 2])
+        body_integrand = np.concatenate([self.body_integrand(a.body[:, 0], a.body[:, 2])
                                          for a in actions])
         return StageBatch(
             actions=list(actions), starts=starts, last=np.r_[starts[1:], path.shape[0]] - 1,
@@ -186,8 +186,9 @@ class CostModel:
         end[:, 2] = wrap_angle(p0 + batch.end_heading)
         return cost, feasible, end
 
-    def screen(self, pose: np.ndarray, rel: tuple, body: tuple, times: np.ndarray,
-               alpha_max: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def screen(self, pose: np.ndarray, rel: tuple, weights: np.ndarray,
+               body_integral: np.ndarray, start_velocity: tuple, alpha_max: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
         """Check and price many maneuver paths from one start pose, fast.
 
         For scoring thousands of online candidates (the clothoid lane change): single
@@ -202,10 +203,14 @@ class CostModel:
             Start pose [X m, Y m, ψ rad].
         rel : tuple of 3 arrays (S, M)
             Paths X, Y [m], ψ [rad] in the frame of ``pose``; sample j of path i at [j, i].
-        body : tuple of 3 arrays
-            ẋ, ẏ [m/s] and ψ̇ [rad/s] along the paths, each broadcasting against (S, M).
-        times : array
-            Sample times [s], broadcasting against (S, M).
+        weights : array
+            Trapezoid weights of the samples [s] (:func:`trapezoid_weights`), broadcasting
+            against (S, M).
+        body_integral : array (M,)
+            The body-velocity part of each path's tracking integral
+            (∫ :meth:`body_integrand` dt).
+        start_velocity : tuple
+            ẋ, ẏ [m/s] at the first sample, scalars or (M,).
         alpha_max : array (M,)
             [rad].
 
@@ -214,8 +219,6 @@ class CostModel:
         cost : ndarray (M,)
             C_p (finite also where infeasible).
         feasible : ndarray (M,) bool
-        end : ndarray (M, 3)
-            End poses (heading wrapped).
         """
         f = self.fields
         rasters = f.screen_rasters()
@@ -232,26 +235,22 @@ class CostModel:
         heading = psi + np.float32(p0)
         cos_h, sin_h = np.cos(heading), np.sin(heading)
         cog = f.nearest_node(u, v)
-        clearance = None
-        for o in self.offsets:
-            k = cog if o == 0 else f.nearest_node(u + np.float32(o * inv_h) * cos_h,
-                                                  v + np.float32(o * inv_h) * sin_h)
-            free = np.take(rasters.free, k)
+        clearance = rasters.free.take(cog) if 0.0 in self.offsets else None
+        for o in self.offsets[self.offsets != 0]:
+            k = f.nearest_node(u + np.float32(o * inv_h) * cos_h,
+                               v + np.float32(o * inv_h) * sin_h)
+            free = rasters.free.take(k)
             clearance = free if clearance is None else np.minimum(clearance, free,
                                                                    out=clearance)
         feasible = clearance.min(axis=0) >= self.radius
-        heading_err = heading - np.take(rasters.ref_heading, cog)
+        heading_err = heading - rasters.ref_heading.take(cog)
         heading_err -= np.float32(2 * np.pi) * np.rint(heading_err * np.float32(0.5 / np.pi))
-        vx, vy, yaw_rate = body
-        integrand = (self._body_integrand(vx, yaw_rate)
-                     + self._pose_integrand(heading_err, np.take(rasters.lateral_offset, cog)))
-        integral = _trapezoid(integrand, np.broadcast_to(times, integrand.shape), axis=0)
-        vx0 = np.broadcast_to(vx, integrand.shape)[0]
-        vy0 = np.broadcast_to(vy, integrand.shape)[0]
+        integrand = self._pose_integrand(heading_err, rasters.lateral_offset.take(cog))
+        integral = body_integral + (integrand * weights).sum(axis=0)
+        vx0, vy0 = start_velocity
         d = f.sample(np.asarray(pose[:2], float), slice(1, 2))[0]
         cost = self._maneuver_cost(integral, alpha_max, vx0 * c - vy0 * s, d)
-        end = compose(np.asarray(pose, float), np.stack([x[-1], y[-1], psi[-1]], axis=-1))
-        return cost.astype(float), feasible, end
+        return cost.astype(float), feasible
 
     def _stage_cost(self, world, body, times, ref, alpha_max, coast) -> np.ndarray:
         """C_q or C_p of placed paths; ``ref`` = (obstacle distance, lateral offset, cos, sin)
@@ -271,7 +270,7 @@ class CostModel:
                                                                    + self.w.epsilon)
         return stage
 
-    def _body_integrand(self, vx, yaw_rate):
+    def body_integrand(self, vx, yaw_rate):
         """The part of (η − η_ref)ᵀW(η − η_ref) in the body velocities: speed error to
         ẋ_ref and yaw rate (reference 0)."""
         w = self.w.tracking
@@ -291,25 +290,28 @@ class CostModel:
         """
         lat, c, s = ref
         heading_err = wrap_angle(world[..., 2] - np.arctan2(s, c))
-        integrand = (self._body_integrand(body[..., 0], body[..., 2])
+        integrand = (self.body_integrand(body[..., 0], body[..., 2])
                      + self._pose_integrand(heading_err, lat))
         return _trapezoid(integrand, times, axis=-1)
 
 
-def _trapezoid_weights(times: np.ndarray, axis: int) -> np.ndarray:
+def trapezoid_weights(times: np.ndarray, axis: int = -1) -> np.ndarray:
     """Weights [s] of the trapezoid rule at samples ``times`` along ``axis``: half the
     interval on each side (samples with equal times get none)."""
-    dt = np.diff(times, axis=axis)
-    pad = [(0, 0)] * dt.ndim
-    pad[axis] = (1, 0)
-    before = np.pad(dt, pad)
-    pad[axis] = (0, 1)
-    return 0.5 * (before + np.pad(dt, pad))
+    times = np.asarray(times, float)
+    dt = 0.5 * np.diff(times, axis=axis)
+    head = [slice(None)] * times.ndim
+    tail = list(head)
+    head[axis], tail[axis] = slice(None, -1), slice(1, None)
+    weights = np.zeros_like(times)
+    weights[tuple(head)] += dt
+    weights[tuple(tail)] += dt
+    return weights
 
 
 def _trapezoid(values: np.ndarray, times: np.ndarray, axis: int) -> np.ndarray:
     """Trapezoid rule along ``axis``."""
-    return np.sum(values * _trapezoid_weights(times, axis), axis=axis)
+    return np.sum(values * trapezoid_weights(times, axis), axis=axis)
 
 
 @dataclass(frozen=True)

@@ -107,7 +107,7 @@ class ValueProblem:
         g[2] %= npsi
         cell = np.minimum(np.maximum(np.floor(g), 0), last_cell)  # ψ: np.mod may round up
         frac = g - cell
-        inside = np.all(np.abs(frac[:2] - 0.5) <= 0.5, axis=0)  # in [0, 1] on the grid
+        inside = (np.abs(frac[:2] - 0.5) <= 0.5).all(axis=0)  # in [0, 1] on the grid
         i, j, k = cell.astype(np.int64)
         di, dj, dk = _CORNERS
         idx = (((i * self.y.size + j) * npsi)[:, None] + corner_offsets
@@ -232,10 +232,11 @@ def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
     """Trilinear J at successors, renormalised over the finite corners; ∞ unless at least
     ``min_weight`` of the interpolation weight is on finite corners (see
     :attr:`ValueProblem.min_reachable_weight`)."""
-    Jc = np.take(J_flat, corners)
+    # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
+    Jc = J_flat.take(corners)
     finite = np.isfinite(Jc)
-    wsum = np.sum(weights * finite, axis=1)
-    val = np.sum(weights * np.where(finite, Jc, 0.0), axis=1)
+    wsum = (weights * finite).sum(axis=1)
+    val = (weights * np.where(finite, Jc, 0.0)).sum(axis=1)
     return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
 
 

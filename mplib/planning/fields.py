@@ -82,7 +82,7 @@ class Fields:
         k = (cell[0] * ny + cell[1]).astype(np.int64)
         # the 4 nodes of each cell in one gather along the node axis: (fields, 4, points),
         # points innermost so that numpy's inner loops run over the long axis
-        nodes = np.take(self.data[fields].reshape(-1, nx * ny), k + self._node_offsets, axis=1)
+        nodes = self.data[fields].reshape(-1, nx * ny).take(k + self._node_offsets, axis=1)
         fu, fv = frac
         lo = nodes[:, ::2]  # (i, j), (i + 1, j)
         along_v = lo + fv * (nodes[:, 1::2] - lo)  # at v, on the lines i and i + 1
@@ -109,9 +109,11 @@ class Fields:
         u = (X − X₀)/h, v = (Y − Y₀)/h; points off the raster get a border node."""
         nx, ny = self.data.shape[1:]
         # flat index computed in floating point (exact: nx·ny < 2²⁴), one integer conversion
-        flat = np.rint(np.clip(u, 0, nx - 1))
+        flat = np.clip(u, 0, nx - 1)
+        np.rint(flat, out=flat)
         flat *= ny
-        flat += np.rint(np.clip(v, 0, ny - 1))
+        j = np.clip(v, 0, ny - 1)
+        flat += np.rint(j, out=j)
         return flat.astype(np.int64)
 
     def free(self, centres: np.ndarray, radius: float) -> np.ndarray:

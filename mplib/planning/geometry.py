@@ -25,7 +25,7 @@ def wrap_angle(angle: ArrayLike) -> np.ndarray:
     wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
     # np.mod can round up to exactly 2π for tiny negative arguments.
     low = wrapped <= -np.pi
-    if np.ndim(wrapped) == 0:
+    if wrapped.ndim == 0:
         return wrapped + 2.0 * np.pi if low else wrapped
     if low.any():
         wrapped[low] += 2.0 * np.pi

@@ -29,7 +29,7 @@ from mplib.planning.actions import (
     clothoid_alpha_max,
     mirrored,
 )
-from mplib.planning.costs import CostModel, CostWeights
+from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
 from mplib.planning.dp import ValueProblem, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path
@@ -220,7 +220,8 @@ class Planner:
         self.actions = actions
         # every trim's actions, prepared for pricing, and the trims they lead to
         self._batches = {q: (self.costs.batch(actions[q]),
-                             np.array([self.trims.index(x.to_trim) for x in actions[q]]))
+                             np.array([self.trims.index(x.to_trim) for x in actions[q]]
+                                      + [self.trims.index(q)]))
                          for q in self.trims if actions[q]}
         self._grid = ValueProblem(self.x, self.y, self.psi, self.trims, actions, self.costs,
                                   np.zeros(0, bool), float(a["min_reachable_weight"]))
@@ -337,11 +338,13 @@ class Planner:
         if q not in self._batches:
             here = float(self.value(pose, np.array([qi]))[0])
             return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), here
-        batch, to = self._batches[q]
+        batch, to = self._batches[q]  # ``to`` ends with q itself, for J at ``pose``
         cost, ok, end = self.costs.price(batch, pose)
-        to_go, arrived = self._value_and_arrival(np.vstack([end, pose]), np.append(to, qi))
+        poses = np.empty((end.shape[0] + 1, 3))
+        poses[:-1], poses[-1] = end, pose
+        to_go, arrived = self._value_and_arrival(poses, to)
         here, to_go = float(to_go[-1]), to_go[:-1]
-        keep = np.flatnonzero(ok & np.isfinite(to_go))
+        keep = (ok & np.isfinite(to_go)).nonzero()[0]
         return ([batch.actions[k] for k in keep], cost[keep], end[keep], to_go[keep],
                 arrived[keep], here)
 
@@ -531,19 +534,22 @@ def score_clothoids(costs: CostModel, lib: Library, pose: np.ndarray, a: np.ndar
     """
     if a.size == 0:
         return None
+    pose = np.asarray(pose, float)
     alpha = clothoid_alpha_max(lib, a, L, speed)
+    duration = (4.0 * L / speed).astype(np.float32)
     cost, feasible, end = np.empty(a.size), np.empty(a.size, bool), np.empty((a.size, 3))
-    frac = np.linspace(0.0, 1.0, CANDIDATE_SAMPLES, dtype=np.float32)[:, None]
+    unit = trapezoid_weights(np.linspace(0.0, 1.0, CANDIDATE_SAMPLES)).astype(np.float32)
     for start in range(0, a.size, SCREEN_CHUNK):
         part = slice(start, start + SCREEN_CHUNK)
         x, y, psi, kappa = cl.lane_change_samples(a[part], L[part], CANDIDATE_SAMPLES)
         if sign < 0:
-            y, psi, kappa = -y, -psi, -kappa
-        times = frac * (4.0 * L[part] / speed).astype(np.float32)
-        cost[part], feasible[part], end[part] = costs.screen(
-            pose, (x, y, psi), (speed, 0.0, speed * kappa), times, alpha[part])
-    return Candidates(np.asarray(pose, float), a, L, sign, cost, feasible & np.isfinite(alpha),
-                      end, alpha)
+            y, psi = -y, -psi
+        weights = unit[:, None] * duration[part]
+        body = (costs.body_integrand(speed, speed * kappa) * weights).sum(axis=0)
+        cost[part], feasible[part] = costs.screen(pose, (x, y, psi), weights, body,
+                                                  (speed, 0.0), alpha[part])
+        end[part] = compose(pose, np.stack([x[-1], y[-1], psi[-1]], axis=-1))
+    return Candidates(pose, a, L, sign, cost, feasible & np.isfinite(alpha), end, alpha)
 
 
 @dataclass
