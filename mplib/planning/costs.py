@@ -9,7 +9,7 @@ import numpy as np
 
 from mplib.planning.actions import Action
 from mplib.planning.fields import Fields
-from mplib.planning.geometry import compose, place_path, wrap_angle
+from mplib.planning.geometry import place_path, wrap_angle
 
 
 @dataclass(frozen=True)
