@@ -25,10 +25,27 @@ MPLIB = str(Path(sys.executable).parent / "mplib")
 SCENARIO = ROOT / "configs" / "scenarios" / "corner_drift.yaml"
 
 
+def machine_check() -> float:
+    """Median time [ms] of a fixed numpy workload (many small and a few large array
+    operations), printed so that runs on a busy machine can be told apart: the planning
+    figures scale with it (our 2-core machine: 28 ms with the corner query at 0.76 ms;
+    twice both when the host is busy)."""
+    small, large = np.ones(16), np.ones(1_000_000)
+
+    def work() -> None:
+        for _ in range(5_000):
+            np.minimum(small * 2.0 + 1.0, 3.0)
+        for _ in range(5):
+            np.sqrt(large * 1.5 + 2.0)
+
+    return 1e3 * statistics.median(timeit.repeat(work, number=1, repeat=9))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
     n = ap.parse_args().runs
+    print(f"machine check (fixed numpy workload): {machine_check():.1f} ms")
     with tempfile.TemporaryDirectory() as tmp:
         lib = Path(tmp) / "lib.h5"
         shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
@@ -70,6 +87,18 @@ def main() -> None:
               f"{len(plan.segments)} segments, cost {plan.cost:.3f} "
               f"(DP estimate {plan.predicted_cost:.3f})")
 
+        lc = "lane_change_140"
+        subprocess.run([MPLIB, "solve-dp", str(SCENARIO.with_name(f"{lc}.yaml")), "--library",
+                        str(lib)], check=True, capture_output=True)
+        lane = Planner.load(lib, lc)
+        lstart = lane.start
+        lq = [lane.plan(lstart["pose"], lstart["trim"]).wall_time for _ in range(50)]
+        lplan = lane.plan(lstart["pose"], lstart["trim"])
+        n_cand = sum(c.feasible.size for c in lplan.candidates)
+        print(f"planner query {lc} (50 runs, with the online clothoid search over {n_cand} "
+              f"candidates): median {1e3 * statistics.median(lq):.2f} ms; "
+              f"alpha_max {np.degrees(lplan.alpha_max):.2f} deg")
+
         rng = np.random.default_rng(0)
         L = rng.uniform(5.0, 30.0, 10_000)
         a = rng.uniform(0.005, 1.0, 10_000) * T_MAX / L  # lane changes: aL <= T_MAX
@@ -81,6 +110,7 @@ def main() -> None:
         t = [timeit.timeit(score, number=1) for _ in range(15)]
         print(f"10,000 clothoid candidates scored (placed, footprint-checked, priced; 15 runs): "
               f"median {1e3 * statistics.median(t):.1f} ms   [target ≤ 10 ms]")
+        print(f"machine check again: {machine_check():.1f} ms")
 
 
 if __name__ == "__main__":
