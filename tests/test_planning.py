@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 from mplib.cli import app
 from mplib.library import read_library
 from mplib.planning.actions import Action, coast_action, maneuver_action
+from mplib.planning.costs import trapezoid_weights
 from mplib.planning.dp import interpolate
 from mplib.planning.geometry import Footprint, place_path
 from mplib.planning.planner import CANDIDATE_SAMPLES, PlanError, Planner, score_clothoids
@@ -299,3 +300,31 @@ def test_nearest_node_and_off_raster_points(planning_library):
     free = fields.screen_rasters().free
     assert np.all(np.isneginf(free[node[2:]]))  # clipped onto the off-road border
     assert free[node[0]] == pytest.approx(min(fields.data[0, 3, 8], fields.data[1, 3, 8]))
+
+
+def test_batched_pricing_matches_the_dp_evaluation(planning_library):
+    """The planner's look-ahead (StageBatch + price) checks and prices every action exactly
+    as the DP's per-action evaluation does: same verdicts, costs and end poses."""
+    p = _planner(planning_library, "corner_drift")
+    verdicts = set()
+    for pose in [(10.0, 0.0, 0.0), (14.0, 1.5, 0.3), (30.0, 20.0, 1.4), (33.0, 5.0, -2.9),
+                 (20.0, -1.0, 0.1)]:
+        for q, actions in p.actions.items():
+            cost, ok, end = p.costs.price(p.costs.batch(actions), np.array(pose))
+            for i, action in enumerate(actions):
+                c, f, e, _ = p.costs.evaluate(np.array(pose), action)
+                assert bool(ok[i]) == bool(f[0]), (pose, q, action.label)
+                np.testing.assert_allclose(end[i], e[0], atol=1e-9)
+                if f[0]:
+                    assert cost[i] == pytest.approx(float(c[0]), rel=1e-9)
+                verdicts.add(bool(f[0]))
+    assert verdicts == {True, False}  # both verdicts were exercised
+
+
+def test_trapezoid_weights_integrate_linear_functions_exactly():
+    t = np.array([0.0, 0.1, 0.35, 0.35, 0.9, 1.6])  # uneven, with a repeated sample
+    w = trapezoid_weights(t)
+    assert w.sum() == pytest.approx(t[-1] - t[0])
+    assert np.sum(w * (2.0 * t + 1.0)) == pytest.approx(t[-1] ** 2 + t[-1])
+    tt = np.stack([t, 2 * t])
+    assert np.allclose(trapezoid_weights(tt.T, axis=0).T, trapezoid_weights(tt))
