@@ -13,7 +13,8 @@ A footprint circle of radius ρ at p is free iff both distance fields at p are �
 interpolation error of a distance field is at most ≈ h/2 near a corner of the geometry and
 O(h²·κ) elsewhere (h the raster step; 0.2 m by default); outside the raster everything is
 off the road. The runtime planner loads these arrays from the library: it never needs the
-geometry code or the YAML.
+geometry code or the YAML. For screening thousands of online candidates it also derives
+float32 rasters looked up at the nearest node (:meth:`Fields.screen_rasters`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 
 NO_OBSTACLE_M = 1e3
 """Obstacle distance stored where there is no obstacle [m]."""
+
 
 class ScreenRasters(NamedTuple):
     """Flat float32 rasters for nearest-node screening (index with :meth:`Fields.nearest_node`).
@@ -73,7 +75,8 @@ class Fields:
         return self.sample_coords(np.moveaxis(np.asarray(points, float), -1, 0), fields)
 
     def sample_coords(self, xy: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
-        """:meth:`sample` at points given coordinates first: ``xy`` (2, ...) = X, Y [m]."""
+        """:meth:`sample` at points given coordinates first: ``xy`` (2, ...) = X, Y [m]
+        → (k, ...)."""
         nx, ny = self.data.shape[1:]
         shape = xy.shape[1:]
         g = (xy.reshape(2, -1) - self._origin_column) * (1.0 / self.step)  # raster coords
@@ -87,9 +90,10 @@ class Fields:
         lo = nodes[:, ::2]  # (i, j), (i + 1, j)
         along_v = lo + fv * (nodes[:, 1::2] - lo)  # at v, on the lines i and i + 1
         out = along_v[:, 0] + fu * (along_v[:, 1] - along_v[:, 0])
-        off_raster = np.abs(frac - 0.5) > 0.5
-        if fields.start in (None, 0) and off_raster.any():
-            out[0, off_raster.any(axis=0)] = -np.inf
+        if fields.start in (None, 0):
+            off_raster = np.abs(frac - 0.5) > 0.5
+            if off_raster.any():
+                out[0, off_raster.any(axis=0)] = -np.inf
         return out.reshape(-1, *shape)
 
     def screen_rasters(self) -> ScreenRasters:

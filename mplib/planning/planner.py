@@ -43,8 +43,7 @@ OFFSET_TOLERANCE_M = 0.5
 
 SCREEN_CHUNK = 2048
 """Candidates screened at a time: every temporary array (samples × chunk) then stays under
-~400 kB, small enough to be reused by the allocator instead of freshly mapped (4× faster on
-our 2-core machine than one pass over 10,000)."""
+~400 kB and in cache (about 2× faster on our 2-core machine than one pass over 10,000)."""
 
 REFINE_CHECKS = 20
 """Best online candidates re-checked at full resolution before one is accepted."""
