@@ -217,6 +217,11 @@ class Planner:
             if self.excluded:
                 self._resolve(actions, progress)
         self.actions = actions
+        if any(x.kind == "clothoid" for q in self.trims for x in actions[q]):
+            # what the online clothoid search looks up, built now rather than in a query
+            cl.prepare_samples(CANDIDATE_SAMPLES)
+            for _, model in self._contexts.values():
+                model.fields.screen_rasters()
         # every trim's actions, prepared for pricing, and the trims they lead to
         self._batches = {q: (self.costs.batch(actions[q]),
                              np.array([self.trims.index(x.to_trim) for x in actions[q]]

@@ -439,6 +439,12 @@ def _shape_table(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return table.astype(np.float32), psi, kappa
 
 
+def prepare_samples(n: int) -> None:
+    """Build the table :func:`lane_change_samples` uses for n samples (≈ 5 ms; otherwise
+    built on first use)."""
+    _shape_table(int(n))
+
+
 def lane_change_samples(
     a: ArrayLike, L: ArrayLike, n: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
