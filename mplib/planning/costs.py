@@ -174,9 +174,9 @@ class CostModel:
         free = np.minimum(f[0, :n], f[1, :n]).min(axis=0)
         feasible = np.minimum.reduceat(free, batch.starts) >= self.radius
         lat, cos_ref, sin_ref = f[2:, self._cog]
-        heading_err = wrap_angle(batch.heading + (p0 - np.arctan2(sin_ref, cos_ref)))
+        heading_diff = batch.heading + (p0 - np.arctan2(sin_ref, cos_ref))
         integral = batch.body_integral + np.add.reduceat(
-            self._pose_integrand(heading_err, lat) * batch.weights, batch.starts)
+            self._pose_integrand(heading_diff, lat) * batch.weights, batch.starts)
         speed_x = batch.start_velocity @ np.array([c, -s])
         stage = self._maneuver_cost(integral, batch.alpha_max, speed_x,
                                     f[1, self._cog, batch.starts])
@@ -243,9 +243,8 @@ class CostModel:
             clearance = free if clearance is None else np.minimum(clearance, free,
                                                                    out=clearance)
         feasible = clearance.min(axis=0) >= self.radius
-        heading_err = heading - rasters.ref_heading.take(cog)
-        heading_err -= np.float32(2 * np.pi) * np.rint(heading_err * np.float32(0.5 / np.pi))
-        integrand = self._pose_integrand(heading_err, rasters.lateral_offset.take(cog))
+        integrand = self._pose_integrand(heading - rasters.ref_heading.take(cog),
+                                         rasters.lateral_offset.take(cog))
         integral = body_integral + (integrand * weights).sum(axis=0)
         vx0, vy0 = start_velocity
         d = f.sample(np.asarray(pose[:2], float), slice(1, 2))[0]
@@ -276,10 +275,14 @@ class CostModel:
         w = self.w.tracking
         return w[0] * (vx - self.v_ref) ** 2 + w[2] * yaw_rate**2
 
-    def _pose_integrand(self, heading_err, lateral):
-        """The part in the pose: heading error to ψ_ref and lateral offset (reference 0)."""
+    def _pose_integrand(self, heading_diff, lateral):
+        """The part in the pose: heading error to ψ_ref and lateral offset (reference 0).
+
+        ``heading_diff`` = ψ − ψ_ref [rad], any multiple of 2π off (reduced here to
+        [−π, π]; the dtype of the arguments is kept)."""
         w = self.w.tracking
-        return w[1] * heading_err**2 + w[3] * lateral**2
+        err = heading_diff - (2 * np.pi) * np.rint(heading_diff * (0.5 / np.pi))
+        return w[1] * err**2 + w[3] * lateral**2
 
     def tracking_integral(self, world: np.ndarray, body: np.ndarray, times: np.ndarray,
                           ref: np.ndarray) -> np.ndarray:
@@ -289,9 +292,8 @@ class CostModel:
         samples, shape (3, ..., S).
         """
         lat, c, s = ref
-        heading_err = wrap_angle(world[..., 2] - np.arctan2(s, c))
         integrand = (self.body_integrand(body[..., 0], body[..., 2])
-                     + self._pose_integrand(heading_err, lat))
+                     + self._pose_integrand(world[..., 2] - np.arctan2(s, c), lat))
         return _trapezoid(integrand, times, axis=-1)
 
 
