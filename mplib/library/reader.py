@@ -348,17 +348,23 @@ def _dataset(
 
 def _attr(file: Path, obj: h5py.HLObject, key: str, kind: type) -> Any:
     """Read the required attribute ``key`` of ``obj`` as the Python type ``kind``."""
-    if key not in obj.attrs:
-        raise LibraryError(f"{file}: missing attribute {key!r} of {obj.name}")
-    where = f"{file}: attribute {key!r} of {obj.name}"
-    return schema.conform_scalar(where, _to_python(obj.attrs[key]), kind)
+    try:
+        value = obj.attrs[key]
+    except KeyError:
+        raise LibraryError(f"{file}: missing attribute {key!r} of {obj.name}") from None
+    return schema.conform_scalar(f"{file}: attribute {key!r} of {obj.name}",
+                                 _to_python(value), kind)
 
 
 def _extra(file: Path, group: h5py.Group, known: set[str]) -> dict[str, Any]:
     """Attributes (as Python values) and datasets (as arrays) of ``group`` not in ``known``."""
-    extra = {key: _to_python(value) for key, value in group.attrs.items() if key not in known}
-    for key, obj in group.items():
-        if key in known or not isinstance(obj, h5py.Dataset):
+    # names first, values of the unknown ones only: every h5py access costs ~30 µs
+    extra = {key: _to_python(group.attrs[key]) for key in group.attrs if key not in known}
+    for key in group:
+        if key in known:
+            continue
+        obj = group[key]
+        if not isinstance(obj, h5py.Dataset):
             continue
         if key in extra:
             raise LibraryError(
