@@ -66,6 +66,7 @@ def main() -> None:
 
         from mplib.library import read_library
         from mplib.planning.planner import Planner, score_clothoids
+        from mplib.primitives import clothoid as cl
         from mplib.primitives.clothoid import T_MAX
 
         loads = [timeit.timeit(lambda: read_library(lib), number=1) for _ in range(15)]
@@ -108,8 +109,23 @@ def main() -> None:
             return score_clothoids(planner.costs, planner.lib, pose, a, L, 11.0, 1.0)
 
         t = [timeit.timeit(score, number=1) for _ in range(15)]
+        share = float(np.mean(score().feasible))
         print(f"10,000 clothoid candidates scored (placed, footprint-checked, priced; 15 runs): "
-              f"median {1e3 * statistics.median(t):.1f} ms   [target ≤ 10 ms]")
+              f"median {1e3 * statistics.median(t):.1f} ms   [target ≤ 10 ms]; corner_drift "
+              f"from X = 10 m, {100 * share:.0f} % feasible")
+        # the worst case: every candidate feasible, so every one is priced
+        L2 = rng.uniform(8.0, 22.0, 10_000)
+        a2 = cl.solve_a_for_offset(L2, rng.uniform(0.5, 3.5, 10_000))
+        pose2 = np.array([100.0, 0.0, 0.0])
+
+        def score_open():
+            return score_clothoids(lane.costs, lane.lib, pose2, a2, L2, 11.0, 1.0)
+
+        t2 = [timeit.timeit(score_open, number=1) for _ in range(15)]
+        share = float(np.mean(score_open().feasible))
+        print(f"10,000 clothoid candidates scored on an open road ({lc} from X = 100 m, "
+              f"{100 * share:.0f} % feasible): median {1e3 * statistics.median(t2):.1f} ms"
+              f"   [target ≤ 10 ms]")
         print(f"machine check again: {machine_check():.1f} ms")
 
 

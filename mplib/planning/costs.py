@@ -217,7 +217,7 @@ class CostModel:
         Returns
         -------
         cost : ndarray (M,)
-            C_p (finite also where infeasible).
+            C_p; ∞ where infeasible.
         feasible : ndarray (M,) bool
         """
         f = self.fields
@@ -243,13 +243,19 @@ class CostModel:
             clearance = free if clearance is None else np.minimum(clearance, free,
                                                                    out=clearance)
         feasible = clearance.min(axis=0) >= self.radius
-        integrand = self._pose_integrand(heading - rasters.ref_heading.take(cog),
+        # price the feasible paths only (as evaluate does)
+        ok = feasible.nonzero()[0]
+        cog = cog[:, ok]
+        integrand = self._pose_integrand(heading[:, ok] - rasters.ref_heading.take(cog),
                                          rasters.lateral_offset.take(cog))
-        integral = body_integral + (integrand * weights).sum(axis=0)
-        vx0, vy0 = start_velocity
+        weights = np.broadcast_to(weights, heading.shape)[:, ok]
+        integral = np.asarray(body_integral)[ok] + (integrand * weights).sum(axis=0)
+        vx0, vy0 = (np.broadcast_to(v, feasible.shape)[ok] for v in start_velocity)
         d = f.sample(np.asarray(pose[:2], float), slice(1, 2))[0]
-        cost = self._maneuver_cost(integral, alpha_max, vx0 * c - vy0 * s, d)
-        return cost.astype(float), feasible
+        cost = np.full(feasible.shape, np.inf)
+        cost[ok] = self._maneuver_cost(integral, np.asarray(alpha_max)[ok],
+                                       vx0 * c - vy0 * s, d)
+        return cost, feasible
 
     def _stage_cost(self, world, body, times, ref, alpha_max, coast) -> np.ndarray:
         """C_q or C_p of placed paths; ``ref`` = (obstacle distance, lateral offset, cos, sin)

@@ -118,7 +118,8 @@ class Fields:
         flat *= ny
         j = np.clip(v, 0, ny - 1)
         flat += np.rint(j, out=j)
-        return flat.astype(np.int64)
+        # through int32: numpy converts float32 -> int32 -> int64 faster than directly
+        return flat.astype(np.int32).astype(np.int64)
 
     def free(self, centres: np.ndarray, radius: float) -> np.ndarray:
         """Whether footprint circles at ``centres`` (..., 2) are on the road and clear."""
