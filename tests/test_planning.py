@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 from mplib.cli import app
 from mplib.library import read_library
 from mplib.planning.actions import Action, coast_action, maneuver_action
-from mplib.planning.costs import trapezoid_weights
+from mplib.planning.costs import CostModel, trapezoid_weights
 from mplib.planning.dp import interpolate
 from mplib.planning.geometry import Footprint, place_path
 from mplib.planning.planner import CANDIDATE_SAMPLES, PlanError, Planner, score_clothoids
@@ -252,19 +252,24 @@ def test_solve_dp_writes_a_readable_value_function(planning_library, tmp_path):
     assert set(itertools.chain(vf["attrs"]["trims"].split(","))) >= {"straight", "drift_left"}
 
 
-@pytest.mark.parametrize(("pose", "sign"), [((140.0, 0.0, 0.0), 1.0), ((150.0, 1.0, 0.05), -1.0)])
-def test_clothoid_screen_agrees_with_exact_pricing(planning_library, pose, sign):
+@pytest.mark.parametrize(("pose", "sign", "circles"),
+                         [((140.0, 0.0, 0.0), 1.0, None), ((150.0, 1.0, 0.05), -1.0, None),
+                          ((140.0, 0.0, 0.0), 1.0, (-1.2, 1.2))])
+def test_clothoid_screen_agrees_with_exact_pricing(planning_library, pose, sign, circles):
     """The fast screen (float32, nearest raster node) against the bilinear float64 pricing of
     the same samples: same verdict wherever the footprint's margin exceeds the lookup error
-    h·√2, the same end pose, and costs within 2 %."""
+    h·√2, the same end pose, and costs within 2 % (for the car's footprint, and for one
+    without a circle at the CoG)."""
     p = _planner(planning_library, "lane_change_140")
+    model = p.costs if circles is None else CostModel(p.costs.fields, p.costs.w,
+                                                      p.costs.v_ref, np.array(circles), 1.1)
     d = p.lib.clothoid["datasets"]
     A, L = (g.ravel() for g in np.meshgrid(d["a_grid"], d["L_grid"], indexing="ij"))
     keep = A * L <= cl.T_MAX
     A, L = A[keep], L[keep]
     pose, speed = np.array(pose), 11.0
-    screened = score_clothoids(p.costs, p.lib, pose, A, L, speed, sign)
-    tol = p.costs.fields.step * math.sqrt(2)
+    screened = score_clothoids(model, p.lib, pose, A, L, speed, sign)
+    tol = model.fields.step * math.sqrt(2)
     verdicts = set()
     for i in range(0, A.size, 7):
         q = cl.lane_change_path(A[i], L[i], CANDIDATE_SAMPLES)
@@ -274,14 +279,14 @@ def test_clothoid_screen_agrees_with_exact_pricing(planning_library, pose, sign)
         same = Action("clothoid", "clothoid_lane_change", "straight", "straight",
                       float(q.s[-1] / speed), q.s / speed, rel, body, np.zeros((q.s.size, 2)),
                       float(screened.alpha_max[i]))
-        cost, ok, end = (v[0] for v in p.costs.price(p.costs.batch([same]), pose))
+        cost, ok, end = (v[0] for v in model.price(model.batch([same]), pose))
         world = place_path(pose, rel)
         assert np.allclose(end, screened.end[i], atol=1e-3)
         if not math.isfinite(screened.alpha_max[i]):  # beyond the tires: refused either way
             assert not screened.feasible[i]
             continue
-        f = p.costs.fields.sample(p.costs.centres(world), slice(0, 2))
-        margin = float(np.min(np.minimum(f[0], f[1]))) - p.costs.radius
+        f = model.fields.sample(model.centres(world), slice(0, 2))
+        margin = float(np.min(np.minimum(f[0], f[1]))) - model.radius
         if abs(margin) > tol:
             assert bool(screened.feasible[i]) == bool(ok) == (margin > 0), (i, margin)
             verdicts.add(bool(ok))
@@ -306,13 +311,17 @@ def test_batched_pricing_matches_the_dp_evaluation(planning_library):
     """The planner's look-ahead (StageBatch + price) checks and prices every action exactly
     as the DP's per-action evaluation does: same verdicts, costs and end poses."""
     p = _planner(planning_library, "corner_drift")
+    # the car's footprint has a circle at the CoG; one without has the CoG looked up apart
+    two_circles = CostModel(p.costs.fields, p.costs.w, p.costs.v_ref, np.array([-1.2, 1.2]),
+                            1.1)
     verdicts = set()
-    for pose in [(10.0, 0.0, 0.0), (14.0, 1.5, 0.3), (30.0, 20.0, 1.4), (33.0, 5.0, -2.9),
-                 (20.0, -1.0, 0.1)]:
+    for model, pose in itertools.product(
+            (p.costs, two_circles), [(10.0, 0.0, 0.0), (14.0, 1.5, 0.3), (30.0, 20.0, 1.4),
+                                     (33.0, 5.0, -2.9), (20.0, -1.0, 0.1)]):
         for q, actions in p.actions.items():
-            cost, ok, end = p.costs.price(p.costs.batch(actions), np.array(pose))
+            cost, ok, end = model.price(model.batch(actions), np.array(pose))
             for i, action in enumerate(actions):
-                c, f, e, _ = p.costs.evaluate(np.array(pose), action)
+                c, f, e, _ = model.evaluate(np.array(pose), action)
                 assert bool(ok[i]) == bool(f[0]), (pose, q, action.label)
                 np.testing.assert_allclose(end[i], e[0], atol=1e-9)
                 if f[0]:
