@@ -41,6 +41,20 @@ def machine_check() -> float:
     return 1e3 * statistics.median(timeit.repeat(work, number=1, repeat=9))
 
 
+def time_scoring(planner, pose: np.ndarray, a: np.ndarray, L: np.ndarray, where: str) -> None:
+    """Time ``score_clothoids`` on the candidates (a, L) from ``pose`` at 11 m/s (15 runs)."""
+    from mplib.planning.planner import score_clothoids
+
+    def score():
+        return score_clothoids(planner.costs, planner.lib, pose, a, L, 11.0, 1.0)
+
+    t = [timeit.timeit(score, number=1) for _ in range(15)]
+    share = float(np.mean(score().feasible))
+    print(f"{a.size:,} clothoid candidates scored (placed, footprint-checked, priced; 15 runs): "
+          f"median {1e3 * statistics.median(t):.1f} ms   [target ≤ 10 ms]; {where}, "
+          f"{100 * share:.0f} % feasible")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
@@ -65,7 +79,7 @@ def main() -> None:
               f"{summary['solve_s']:.2f} s")
 
         from mplib.library import read_library
-        from mplib.planning.planner import Planner, score_clothoids
+        from mplib.planning.planner import Planner
         from mplib.primitives import clothoid as cl
         from mplib.primitives.clothoid import T_MAX
 
@@ -103,29 +117,11 @@ def main() -> None:
         rng = np.random.default_rng(0)
         L = rng.uniform(5.0, 30.0, 10_000)
         a = rng.uniform(0.005, 1.0, 10_000) * T_MAX / L  # lane changes: aL <= T_MAX
-        pose = np.array([10.0, 0.0, 0.0])
-
-        def score():
-            return score_clothoids(planner.costs, planner.lib, pose, a, L, 11.0, 1.0)
-
-        t = [timeit.timeit(score, number=1) for _ in range(15)]
-        share = float(np.mean(score().feasible))
-        print(f"10,000 clothoid candidates scored (placed, footprint-checked, priced; 15 runs): "
-              f"median {1e3 * statistics.median(t):.1f} ms   [target ≤ 10 ms]; corner_drift "
-              f"from X = 10 m, {100 * share:.0f} % feasible")
+        time_scoring(planner, np.array([10.0, 0.0, 0.0]), a, L, "corner_drift from X = 10 m")
         # the worst case: every candidate feasible, so every one is priced
-        L2 = rng.uniform(8.0, 22.0, 10_000)
-        a2 = cl.solve_a_for_offset(L2, rng.uniform(0.5, 3.5, 10_000))
-        pose2 = np.array([100.0, 0.0, 0.0])
-
-        def score_open():
-            return score_clothoids(lane.costs, lane.lib, pose2, a2, L2, 11.0, 1.0)
-
-        t2 = [timeit.timeit(score_open, number=1) for _ in range(15)]
-        share = float(np.mean(score_open().feasible))
-        print(f"10,000 clothoid candidates scored on an open road ({lc} from X = 100 m, "
-              f"{100 * share:.0f} % feasible): median {1e3 * statistics.median(t2):.1f} ms"
-              f"   [target ≤ 10 ms]")
+        L = rng.uniform(8.0, 22.0, 10_000)
+        a = cl.solve_a_for_offset(L, rng.uniform(0.5, 3.5, 10_000))
+        time_scoring(lane, np.array([100.0, 0.0, 0.0]), a, L, f"open road of {lc} from X = 100 m")
         print(f"machine check again: {machine_check():.1f} ms")
 
 
