@@ -30,6 +30,7 @@ from mplib.planning.geometry import (
     Polyline,
     Road,
 )
+from mplib.resources import resolve
 from mplib.vehicle.params import load_vehicle
 
 
@@ -474,15 +475,11 @@ class LoadedScenario:
     """The default library, absolute (None if the scenario names none; may not exist yet)."""
 
 
-def _resolve(base: Path, relative_to_base: str) -> Path:
-    p = Path(relative_to_base)
-    return (p if p.is_absolute() else base.parent / p).resolve()
-
-
 def load_scenario(path: str | Path) -> LoadedScenario:
     """Load and validate a scenario file.
 
-    ``vehicle`` and ``library`` are paths relative to the scenario file; the resolved YAML
+    ``vehicle`` and ``library`` are paths relative to the scenario file, or the names of a
+    shipped vehicle or library (:mod:`mplib.resources`); the resolved YAML
     (all defaults filled in) keeps them as written, the returned object holds them absolute.
 
     Raises
@@ -495,7 +492,7 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     path = Path(path)
     data, _ = read_yaml(path)
     scenario = from_mapping(Scenario, data, f"{path}:")
-    vehicle_path = _resolve(path, scenario.vehicle)
+    vehicle_path = resolve(path, scenario.vehicle, "vehicle")
     if not vehicle_path.is_file():
         raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
     road = scenario.build_road()
@@ -506,7 +503,7 @@ def load_scenario(path: str | Path) -> LoadedScenario:
         )
     if not road.inside(scenario.start.pose[:2]):
         raise ConfigError(f"{path}: start.pose: the start position is off the road")
-    library_path = None if scenario.library is None else _resolve(path, scenario.library)
+    library_path = None if scenario.library is None else resolve(path, scenario.library, "library")
     text = dump_yaml(scenario)
     planning = {k: v for k, v in to_mapping(scenario).items()
                 if k not in ("description", "sim", "library", "start")}

@@ -15,6 +15,7 @@ from typing import Generic, Literal, TypeVar
 
 from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
 from mplib.errors import ConfigError
+from mplib.resources import resolve
 
 C = TypeVar("C")
 
@@ -275,10 +276,7 @@ def load_with_vehicle(path: str | Path, cls: type[C],
     path = Path(path)
     data, _ = read_yaml(path)
     config = from_mapping(cls, data if prepare is None else prepare(data), f"{path}:")
-    vehicle_path = Path(config.vehicle)
-    if not vehicle_path.is_absolute():
-        vehicle_path = path.parent / vehicle_path
-    vehicle = load_vehicle(vehicle_path)
+    vehicle = load_vehicle(resolve(path, config.vehicle, "vehicle"))
     text = dump_yaml(config)
     return LoadedConfig(config, vehicle, path, text, text_hash(text))
 

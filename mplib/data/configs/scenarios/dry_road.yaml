@@ -11,7 +11,7 @@ name: dry_road
 description: Late obstacle lane change on a dry road (μ = 0.9), stopped car 20 m ahead
 vehicle: ../vehicles/paper_car.yaml
 mu: 0.9
-library: ../../libraries/paper_car_mu090.h5
+library: paper_car_mu090
 road:
   centerline: [[80.0, 1.75], [300.0, 1.75]]
   width: 7.5

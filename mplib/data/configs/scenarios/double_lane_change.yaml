@@ -4,7 +4,7 @@ name: double_lane_change
 description: Double lane change around two stopped cars (two-lane road, μ = 0.55)
 vehicle: ../vehicles/paper_car.yaml
 mu: 0.55
-library: ../../libraries/paper_car_mu055.h5
+library: paper_car_mu055
 road:
   centerline: [[80.0, 1.75], [340.0, 1.75]]
   width: 7.5

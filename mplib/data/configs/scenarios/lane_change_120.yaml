@@ -1,18 +1,18 @@
 # Sec. VII-B / Fig. 8: a stopped car in the right lane of a two-lane road on ice (μ = 0.55);
-# the vehicle approaches in the straight trim (11 m/s) from X0 = 140 m. The obstacle's rear
+# the vehicle approaches in the straight trim (11 m/s) from X0 = 120 m. The obstacle's rear
 # is at X = 200 m. The planner uses the parameterised clothoid lane change (p10) and the
 # stored maneuvers; drift primitives are not offered (a road, not a test track).
-name: lane_change_140
-description: Obstacle lane change from X0 = 140 m (paper Fig. 8)
+name: lane_change_120
+description: Obstacle lane change from X0 = 120 m (paper Fig. 8)
 vehicle: ../vehicles/paper_car.yaml
 mu: 0.55
-library: ../../libraries/paper_car_mu055.h5
+library: paper_car_mu055
 road:
   centerline: [[80.0, 1.75], [300.0, 1.75]]
   width: 7.5
   lanes: 2
   lane_width: 3.5
-start: {pose: [140.0, 0.0, 0.0], trim: straight}
+start: {pose: [120.0, 0.0, 0.0], trim: straight}
 reference: {kind: lane_center, lane: 0}
 obstacles:
   - {kind: polygon, vertices: [[200.0, -0.9], [204.5, -0.9], [204.5, 0.9], [200.0, 0.9]]}

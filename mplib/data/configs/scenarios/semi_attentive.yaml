@@ -9,7 +9,7 @@ name: semi_attentive
 description: Semi-autonomous obstacle avoidance, attentive driver (paper Fig. 9)
 vehicle: ../vehicles/paper_car.yaml
 mu: 0.55
-library: ../../libraries/paper_car_mu055.h5
+library: paper_car_mu055
 road:
   centerline: [[40.0, 1.75], [300.0, 1.75]]
   width: 7.5

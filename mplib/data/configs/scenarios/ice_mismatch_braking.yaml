@@ -10,7 +10,7 @@ name: ice_mismatch_braking
 description: A second car appears in the passing lane; braking recovers a feasible plan (Fig. 12)
 vehicle: ../vehicles/paper_car.yaml
 mu: 0.55
-library: ../../libraries/paper_car_mu055.h5
+library: paper_car_mu055
 road:
   centerline: [[80.0, 1.75], [300.0, 1.75]]
   width: 7.5

@@ -6,7 +6,7 @@ name: lane_change_160
 description: Obstacle lane change from X0 = 160 m (paper Fig. 8)
 vehicle: ../vehicles/paper_car.yaml
 mu: 0.55
-library: ../../libraries/paper_car_mu055.h5
+library: paper_car_mu055
 road:
   centerline: [[80.0, 1.75], [300.0, 1.75]]
   width: 7.5

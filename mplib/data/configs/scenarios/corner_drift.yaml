@@ -7,7 +7,7 @@ name: corner_drift
 description: Agile corner on ice with drift primitives (paper Sec. VII-A, Fig. 7)
 vehicle: ../vehicles/paper_car.yaml
 mu: 0.55
-library: ../../libraries/paper_car_mu055.h5
+library: paper_car_mu055
 road:
   left:  [[-20.0, 6.0], [30.0, 6.0], [30.0, 60.0]]
   right: [[-20.0, -6.0], [42.0, -6.0], [42.0, 60.0]]

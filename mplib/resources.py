@@ -1,0 +1,52 @@
+"""The example configs and libraries shipped inside the package, read through importlib.resources.
+
+A config may name a shipped vehicle or library by its bare name (``vehicle: paper_car``,
+``library: paper_car_mu055``) instead of a path, so a file copied alone into any folder still
+runs. Shipped files are inputs only: :func:`is_shipped` tells the writers to refuse them.
+"""
+
+from __future__ import annotations
+
+import re
+from importlib.resources import files
+from pathlib import Path
+
+NAME = re.compile(r"[A-Za-z0-9_-]+")
+"""A shipped resource name, and every name mplib accepts (trims, maneuvers, scenarios)."""
+
+KINDS = {"vehicle": ("configs/vehicles", ".yaml"), "library": ("libraries", ".h5"),
+         "scenario": ("configs/scenarios", ".yaml")}
+
+
+def data_root() -> Path:
+    """The folder of the package data (``configs/`` and ``libraries/``)."""
+    return Path(str(files("mplib.data"))).resolve()
+
+
+def shipped(kind: str) -> dict[str, Path]:
+    """The shipped resources of a kind ('vehicle', 'library', 'scenario'): name -> file."""
+    folder, suffix = KINDS[kind]
+    return {p.stem: p for p in sorted((data_root() / folder).glob(f"*{suffix}"))}
+
+
+def resolve(base: Path, value: str, kind: str) -> Path:
+    """The file a config key names: a shipped resource by bare name, else a path.
+
+    A relative path is taken relative to the folder of ``base`` (the config file). A bare
+    name (no folder, no suffix) that is not shipped is also taken as a path, so the error
+    names the file that was looked for.
+    """
+    if NAME.fullmatch(value):
+        found = shipped(kind).get(value)
+        if found is not None:
+            return found
+    p = Path(value).expanduser()
+    return (p if p.is_absolute() else base.parent / p).resolve()
+
+
+def is_shipped(path: str | Path) -> bool:
+    """Whether ``path`` (after following links) lies inside the package's own data."""
+    try:
+        return Path(path).resolve().is_relative_to(data_root())
+    except OSError:
+        return False
