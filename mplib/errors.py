@@ -15,6 +15,14 @@ class LibraryError(MplibError):
     """A library file is unreadable, malformed, or of an unsupported schema."""
 
 
+class WriteRefused(MplibError):
+    """Writing would replace a file that holds data the command does not write (or an input)."""
+
+
+class MemoryBudgetError(MplibError):
+    """A computation would need more memory than its budget (checked before allocating)."""
+
+
 class SolveError(MplibError):
     """A numerical problem (trim, maneuver, ...) has no acceptable solution."""
 

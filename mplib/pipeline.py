@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from mplib.library import (
     TrimRecord,
     atomic_update,
     atomic_write,
+    check_replaceable,
     config_hash,
     read_library,
     write_group_dict,
@@ -27,6 +29,7 @@ from mplib.library import (
     write_root,
     write_trim,
 )
+from mplib.library.content import primitives_hash
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
 from mplib.planning.dp import ValueFunction, ValueProblem
@@ -49,6 +52,7 @@ from mplib.primitives.trims import (
     solve_trims,
     steady_front_slip_table,
 )
+from mplib.resources import working_library
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
 
@@ -92,7 +96,8 @@ class TrimsBuild:
 
 
 def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
-                progress: Callable[[str], None] | None = None) -> TrimsBuild:
+                progress: Callable[[str], None] | None = None, *,
+                overwrite: bool = False) -> TrimsBuild:
     """Solve a trims config and (if ``out`` is given) write a new library file.
 
     Parameters
@@ -103,19 +108,27 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
         Library file to write (atomically); ``None`` solves without writing.
     progress : callable, optional
         Called with each trim name once it is solved.
+    overwrite : bool
+        Replace ``out`` even if it holds more than trims (maneuvers, value functions), is a
+        file of another kind, or is one of the configs (see
+        :func:`~mplib.library.writer.atomic_write`). Shipped files are never replaced.
 
     Raises
     ------
-    ConfigError, SolveError, LibraryError
+    ConfigError, SolveError, LibraryError, WriteRefused
     """
     loaded = config if isinstance(config, LoadedConfig) else load_trims_config(config)
-    model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
-    results = solve_trims(loaded, model, progress=progress)
     path = None
     if out is not None:
         path = Path(out)
+        check_replaceable(path, kind="library", overwrite=overwrite,
+                          inputs=[loaded.path, loaded.vehicle.path])
+    model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
+    results = solve_trims(loaded, model, progress=progress)
+    if path is not None:
         configs = {"vehicle": loaded.vehicle.resolved_yaml, "trims": loaded.resolved_yaml}
-        with atomic_write(path) as f:
+        with atomic_write(path, overwrite=overwrite,
+                          inputs=[loaded.path, loaded.vehicle.path]) as f:
             write_root(
                 f, mu=loaded.config.mu, vehicle_hash=loaded.vehicle.hash,
                 config_hash=config_hash([configs[k] for k in sorted(configs)]),
@@ -135,6 +148,8 @@ class ManeuversBuild:
     results: list[ManeuverResult]
     lateral_coefficient: float
     path: Path
+    note: str | None = None
+    """Why ``path`` is not the library that was named (a shipped library's working copy)."""
 
     @property
     def failed(self) -> list[ManeuverResult]:
@@ -181,7 +196,9 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
     config : path
         A ``configs/maneuvers/*.yaml`` file.
     library : path
-        A library written by :func:`build_trims` for the same vehicle and μ.
+        A library written by :func:`build_trims` for the same vehicle and μ. A shipped
+        library is not written: its working copy in the current folder is (see
+        :func:`mplib.resources.working_library`).
     keep_going : bool
         Store the maneuvers that succeeded even when some fail; otherwise the first
         failure raises and nothing is written.
@@ -196,6 +213,7 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         A maneuver failed and ``keep_going`` is false.
     """
     loaded = load_maneuvers_config(config)
+    library, note = working_library(library, write=True)
     lib = read_library(library)
     check_library_matches(lib, loaded.vehicle, loaded.config.mu, loaded.path)
     trims = {n: Trim(n, t.body_state, t.input) for n, t in lib.trims.items()}
@@ -238,7 +256,7 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         )
         f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
         f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
-    return ManeuversBuild(loaded, model, results, k, Path(library))
+    return ManeuversBuild(loaded, model, results, k, Path(library), note)
 
 
 @dataclass
@@ -251,6 +269,8 @@ class DPBuild:
     path: Path | None
     static: tuple[ValueProblem, ValueFunction] | None = None
     """The value function without the pop-up obstacles (if the scenario has any)."""
+    note: str | None = None
+    """Why ``path`` is not the library that was named (a shipped library's working copy)."""
 
 
 def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False
@@ -266,6 +286,7 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                           f"{lib.path} (it has: {', '.join(lib.trims)})")
     road = scen.build_road()
     x, y, psi = scen.grid.axes()
+    _check_useful(loaded, lib, road, x, y, psi)
     actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
                             scen.clothoid.resolved_offsets(road), scen.clothoid.lengths)
     if scen.start.trim not in actions:
@@ -290,13 +311,41 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                         scen.grid.min_reachable_weight)
 
 
+def _check_useful(loaded: LoadedScenario, lib: Library, road, x: np.ndarray, y: np.ndarray,
+                  psi: np.ndarray) -> None:
+    """Refuse a scenario whose value function could only be useless."""
+    scen, where = loaded.scenario, loaded.path
+    names = [*lib.maneuvers, *lib.trims, "clothoid_lane_change"]
+    for pattern in scen.primitives.allow:
+        if not any(fnmatchcase(n, pattern) for n in names):
+            raise ConfigError(f"{where}: primitives.allow: {pattern!r} matches no maneuver or "
+                              f"trim of {lib.path}")
+    sx, sy = scen.start.pose[:2]
+    if not (x[0] <= sx <= x[-1] and y[0] <= sy <= y[-1]):
+        raise ConfigError(f"{where}: start.pose: ({sx}, {sy}) is off the DP grid "
+                          f"(x {x[0]}..{x[-1]} m, y {y[0]}..{y[-1]} m)")
+    X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
+    nodes = np.stack([X, Y, PSI], axis=-1)
+    target = scen.target_contains(nodes)
+    if not target.any():
+        raise ConfigError(f"{where}: target: no node of the DP grid lies in the target set "
+                          "(it is off the grid, or narrower than a grid step)")
+    if not road.inside(nodes[target][:, :2]).any():
+        raise ConfigError(f"{where}: target: the target set lies off the road")
+
+
 def _is_static(obstacle) -> bool:
     return obstacle.appear_time is None and obstacle.appear_distance is None
 
 
+DEFAULT_DP_MEMORY_MB = 4096.0
+"""Default memory budget of one DP solve [MiB] (``solve-dp --max-memory-mb``)."""
+
+
 def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: bool = True,
              progress: Callable[[str, int], None] | None = None,
-             on_problem: Callable[[ValueProblem], None] | None = None) -> DPBuild:
+             on_problem: Callable[[ValueProblem], None] | None = None,
+             max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB) -> DPBuild:
     """Solve eq. 13 for a scenario and store ``/value_functions/<scenario name>``.
 
     Parameters
@@ -304,36 +353,47 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     scenario : path
         A ``configs/scenarios/*.yaml`` file.
     library : path, optional
-        Default: the scenario's ``library``.
+        Default: the scenario's ``library``. A shipped library is not written: its working
+        copy in the current folder is (:func:`mplib.resources.working_library`).
     write : bool
-        Store the value function in the library (atomically).
+        Store the value function in the library (atomically, under the library's lock;
+        refused if the library's trims or maneuvers changed while solving).
     progress : callable, optional
         ``progress(stage, amount)``, see :func:`mplib.planning.dp.solve`.
     on_problem : callable, optional
         Called with the problem before solving (e.g. to size a progress bar).
+    max_memory_mb : float or None
+        Refuse, before allocating, a grid whose DP needs more [MiB]; None: no limit.
 
     Raises
     ------
     ConfigError
-        Scenario invalid, or its μ or vehicle differ from the library's.
+        Scenario invalid, its μ or vehicle differ from the library's, or it cannot give a
+        useful value function (an ``allow`` pattern that matches nothing, a target set off
+        the road or off the grid, a start off the grid).
+    MemoryBudgetError
+        The grid is beyond ``max_memory_mb``.
     """
     loaded = load_scenario(scenario)
-    path = _scenario_library(loaded, library)
+    path, note = working_library(_scenario_library(loaded, library), write=write)
     lib = read_library(path)
+    solved_from = primitives_hash(lib)
     vehicle = load_vehicle(loaded.vehicle_path)
     check_library_matches(lib, vehicle, loaded.scenario.mu, loaded.path)
     problem = value_problem(lib, loaded)
     popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
-    value = dp_solve(problem, progress=progress)
+    budget = None if max_memory_mb is None else max_memory_mb * 2**20
+    value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
     static = None
     if popups:
         static_problem = value_problem(lib, loaded, static_only=True)
-        static = (static_problem, dp_solve(static_problem, progress=progress))
+        static = (static_problem, dp_solve(static_problem, progress=progress,
+                                           max_memory_bytes=budget))
     if write:
-        store_value_function(path, loaded, problem, value, static)
-    return DPBuild(loaded, problem, value, path if write else None, static)
+        store_value_function(path, loaded, problem, value, static, solved_from)
+    return DPBuild(loaded, problem, value, path if write else None, static, note)
 
 
 def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:
@@ -347,13 +407,19 @@ def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Pat
 
 def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProblem,
                          value: ValueFunction,
-                         static: tuple[ValueProblem, ValueFunction] | None = None) -> None:
-    """Write ``/value_functions/<scenario>`` (see docs/library-format.md)."""
+                         static: tuple[ValueProblem, ValueFunction] | None,
+                         solved_from: str) -> None:
+    """Write ``/value_functions/<scenario>`` (see docs/library-format.md).
+
+    ``solved_from`` is the :func:`~mplib.library.content.primitives_hash` of the library the
+    value function was solved from; nothing is written if the library's primitives differ.
+    """
     scen = loaded.scenario
     labels = {q: [a.label for a in problem.actions[q]] for q in problem.trims}
     c = problem.costs
     attrs = {
         "scenario": scen.name, "scenario_hash": loaded.planning_hash,
+        "primitives_hash": solved_from,
         "scenario_yaml": loaded.resolved_yaml,
         "mu": scen.mu, "trims": ",".join(problem.trims),
         "action_labels": json.dumps(labels), "iterations": value.iterations,
@@ -378,5 +444,5 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         datasets["best_action_static"] = static[1].best_action
         datasets["fields/obstacle_distance_static"] = (
             static[0].costs.fields.data[1].astype(np.float32))
-    with atomic_update(path) as f:
+    with atomic_update(path, expect_primitives=solved_from) as f:
         write_group_dict(f, f"/value_functions/{scen.name}", attrs, datasets)

@@ -7,7 +7,9 @@ runs. Shipped files are inputs only: :func:`is_shipped` tells the writers to ref
 
 from __future__ import annotations
 
+import os
 import re
+import shutil
 from importlib.resources import files
 from pathlib import Path
 
@@ -50,3 +52,26 @@ def is_shipped(path: str | Path) -> bool:
         return Path(path).resolve().is_relative_to(data_root())
     except OSError:
         return False
+
+
+def working_library(path: str | Path, *, write: bool) -> tuple[Path, str | None]:
+    """The library file a command should use for ``path``, and a note saying why if not it.
+
+    A shipped library is never written: a command that writes gets the copy of the same
+    name in the current folder (made now if missing), and a command that only reads gets
+    that copy if it exists (it holds what earlier commands wrote), else the shipped file.
+    """
+    path = Path(path)
+    if not is_shipped(path):
+        return path, None
+    local = Path.cwd() / path.name
+    if local.exists():
+        return local, (f"{path.name} is shipped with mplib and never written; using the "
+                       f"working copy {local}")
+    if not write:
+        return path, None
+    temp = local.with_name(f".{local.name}.copying")
+    shutil.copyfile(path, temp)
+    os.replace(temp, local)
+    return local, (f"{path.name} is shipped with mplib and never written; working on a new "
+                   f"copy, {local}")

@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 from datetime import datetime
+from functools import partial
 from pathlib import Path
 
 import h5py
@@ -281,7 +282,7 @@ def test_writer_refuses_wrong_shape_naming_target(lib_path: Path) -> None:
     assert lib_path.read_bytes() == before
 
 
-@pytest.mark.parametrize("context", [atomic_write, atomic_update])
+@pytest.mark.parametrize("context", [partial(atomic_write, overwrite=True), atomic_update])
 def test_exception_mid_write_keeps_previous_file(lib_path: Path, context: object) -> None:
     before = lib_path.read_bytes()
     with pytest.raises(RuntimeError, match="boom"):
@@ -296,7 +297,7 @@ def test_exception_mid_write_keeps_previous_file(lib_path: Path, context: object
 def test_invalid_content_not_installed(lib_path: Path) -> None:
     before = lib_path.read_bytes()
     with pytest.raises(LibraryError, match=r"lib\.h5: missing root attribute schema_version"):
-        with atomic_write(lib_path):
+        with atomic_write(lib_path, overwrite=True):
             pass
     assert lib_path.read_bytes() == before
     assert os.listdir(lib_path.parent) == [lib_path.name]

@@ -2,14 +2,22 @@
 
 A library on disk is therefore always either the previous complete file or the new one,
 and the new one is only installed if :func:`~mplib.library.reader.read_library` accepts it.
+Writers of one file take turns through an advisory lock next to it, never replace a file
+that holds more than they write unless told to (``overwrite``), and follow symbolic links
+to the file they name.
 """
 
 import contextlib
+import fcntl
+import glob
+import logging
 import os
 import re
 import secrets
 import shutil
-from collections.abc import Iterator, Mapping
+import stat
+import time
+from collections.abc import Iterable, Iterator, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -17,54 +25,158 @@ from typing import Any
 import h5py
 import numpy as np
 
-from mplib import __version__
-from mplib.errors import LibraryError
+from mplib import __version__, interrupts
+from mplib.errors import LibraryError, WriteRefused
 from mplib.library import schema
+from mplib.library.content import primitives_hash
 from mplib.library.reader import ManeuverRecord, TrimRecord, maneuver_attrs, read_library
+from mplib.resources import is_shipped
 
 _TEMP_NAME = re.compile(r"\.(?P<name>.+)\.[0-9a-f]{16}\.tmp")
 _CONFIG_KIND = re.compile(r"[a-z][a-z0-9_]*")
 
 
+LOCK_TIMEOUT_S = float(os.environ.get("MPLIB_LOCK_TIMEOUT_S", "600"))
+"""How long a writer waits for another writer's lock on the same library [s]."""
+
+log = logging.getLogger("mplib")
+
+_GROUPS_BEYOND_TRIMS = (schema.GROUP_MANEUVERS, schema.GROUP_CLOTHOID,
+                        schema.GROUP_VALUE_FUNCTIONS)
+
+
 @contextlib.contextmanager
-def atomic_write(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
+def atomic_write(path: str | os.PathLike[str], *, overwrite: bool = False,
+                 inputs: Iterable[str | os.PathLike[str]] = ()) -> Iterator[h5py.File]:
     """Yield a new, empty writable HDF5 file that replaces ``path`` on normal exit.
 
-    The file is a temp file ``.<name>.<random>.tmp`` in the folder of ``path``. On normal
-    exit it is closed, validated with ``read_library``, fsync'ed and moved over ``path``
-    with ``os.replace``. On any exception it is closed and deleted and the exception
-    propagates, leaving a previous file at ``path`` untouched.
+    The file is a temp file ``.<name>.<random>.tmp`` in the folder of ``path`` (of its
+    target, if ``path`` is a symbolic link). On normal exit it is closed, validated with
+    ``read_library``, fsync'ed and moved over the target with ``os.replace``, under an
+    advisory lock ``.<name>.lock``. On any exception, Ctrl-C included, the temp file is
+    deleted and the exception propagates, leaving a previous file untouched.
+
+    Unless ``overwrite`` is true, an existing file is only replaced if it is a library that
+    holds nothing but trims (which is what a new library holds); a library with maneuvers,
+    clothoid data or value functions, a run log, any other file, and any of ``inputs`` are
+    refused. Anything that is not a regular file is always refused.
 
     Raises
     ------
+    WriteRefused
+        If the existing file may not be replaced (see above).
     LibraryError
-        If the folder of ``path`` does not exist or is not writable, or if the written
-        content is not a valid library.
+        If the folder does not exist or is not writable, or if the written content is not
+        a valid library.
     """
-    with _replacing(Path(path), source=None) as h5:
+    with _replacing(Path(path), source=None, kind="library", overwrite=overwrite,
+                    inputs=inputs) as h5:
         yield h5
 
 
 @contextlib.contextmanager
-def atomic_hdf5(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
-    """Like :func:`atomic_write` for any HDF5 file (e.g. a simulation run): no library check."""
-    with _replacing(Path(path), source=None, validate=False) as h5:
+def atomic_hdf5(path: str | os.PathLike[str], *, kind: str = "run", overwrite: bool = False,
+                inputs: Iterable[str | os.PathLike[str]] = ()) -> Iterator[h5py.File]:
+    """Like :func:`atomic_write` for another HDF5 file kind (``"run"``: a simulation run log).
+
+    An existing file is replaced only if it is of the same ``kind`` (or empty) and not one
+    of ``inputs``, unless ``overwrite`` is true; no library check is made.
+    """
+    with _replacing(Path(path), source=None, kind=kind, overwrite=overwrite,
+                    inputs=inputs) as h5:
         yield h5
 
 
 @contextlib.contextmanager
-def atomic_update(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
+def atomic_update(path: str | os.PathLike[str], *,
+                  expect_primitives: str | None = None) -> Iterator[h5py.File]:
     """Like :func:`atomic_write`, but the yielded file starts as a copy of the library at ``path``.
 
+    The copy is taken under the library's lock, so two updates of one library (two
+    ``solve-dp`` runs, say) never lose each other's writes. ``expect_primitives`` is the
+    :func:`~mplib.library.content.primitives_hash` the new content was computed from: if
+    the library's primitives changed in the meantime, nothing is written.
+
     Raises
     ------
     LibraryError
-        If the existing library is refused by ``read_library``, or as :func:`atomic_write`.
+        If the existing library is refused by ``read_library``, has changed primitives, or
+        as :func:`atomic_write`.
     """
-    target = Path(path)
-    read_library(target)
-    with _replacing(target, source=target) as h5:
+    with _replacing(Path(path), source=Path(path), kind="library", overwrite=True,
+                    expect_primitives=expect_primitives) as h5:
         yield h5
+
+
+def file_kind(path: Path) -> str:
+    """What an existing file holds: ``library``, ``run``, ``hdf5`` (other), ``empty``, ``other``."""
+    if path.stat().st_size == 0:
+        return "empty"
+    try:
+        if not h5py.is_hdf5(path):
+            return "other"
+        with h5py.File(path, "r") as h5:
+            if h5.attrs.get("format") == "mplib-run":
+                return "run"
+            return "library" if schema.ATTR_SCHEMA_VERSION in h5.attrs else "hdf5"
+    except OSError:
+        return "other"
+
+
+def _library_groups(path: Path) -> list[str]:
+    """The non-empty groups beyond /trims of the library at ``path``."""
+    try:
+        with h5py.File(path, "r") as h5:
+            return [g for g in _GROUPS_BEYOND_TRIMS
+                    if g in h5 and (not isinstance(h5[g], h5py.Group) or len(h5[g]))]
+    except OSError:
+        return []
+
+
+_KIND_TEXT = {"library": "an mplib library", "run": "an mplib run log", "empty": "empty",
+              "hdf5": "an HDF5 file that is not an mplib library", "other": "not an HDF5 file"}
+
+
+def check_replaceable(path: Path, *, kind: str, overwrite: bool = False,
+                      inputs: Iterable[str | os.PathLike[str]] = ()) -> None:
+    """Refuse to replace ``path`` with a new file of ``kind`` where that could lose data.
+
+    See :func:`atomic_write` for the rules; a missing file is always fine.
+
+    Raises
+    ------
+    WriteRefused
+    """
+    if is_shipped(path):
+        raise WriteRefused(f"{path}: is shipped with mplib and never written; write to a "
+                           "file of your own (mplib init DIR makes editable copies)")
+    if not path.exists():
+        return
+    st = path.stat()
+    if stat.S_ISDIR(st.st_mode):
+        raise WriteRefused(f"{path}: expected a file path, found a folder")
+    if not stat.S_ISREG(st.st_mode):
+        raise WriteRefused(f"{path}: not a regular file (a device, pipe or socket); "
+                           "refusing to replace it")
+    force = " (use --force to replace it)"
+    for item in inputs:
+        with contextlib.suppress(OSError):
+            if os.path.samefile(path, item):
+                if not overwrite:
+                    raise WriteRefused(f"{path}: is an input of this command; refusing to "
+                                       f"write over it{force}")
+    if overwrite:
+        return
+    found = file_kind(path)
+    if found not in ("empty", kind):
+        raise WriteRefused(f"{path}: exists and is {_KIND_TEXT[found]}, not "
+                           f"{_KIND_TEXT[kind]}; refusing to replace it{force}")
+    if found == "library":
+        more = _library_groups(path)
+        if more:
+            raise WriteRefused(f"{path}: the library holds {', '.join('/' + g for g in more)}, "
+                               f"which a new library would not keep; refusing to replace "
+                               f"it{force}")
 
 
 def write_root(
@@ -331,76 +443,162 @@ def _display(f: h5py.File) -> str:
 
 
 @contextlib.contextmanager
-def _replacing(target: Path, source: Path | None, validate: bool = True
-               ) -> Iterator[h5py.File]:
-    """Yield a temp HDF5 file (a copy of ``source`` if given) that replaces ``target`` at exit."""
-    if target.is_dir():
-        raise LibraryError(f"{target}: expected a library file path, found a folder")
-    temp = _create_temp(target)
-    try:
-        if source is None:
-            h5 = h5py.File(temp, "w", track_order=True)
-        else:
-            shutil.copyfile(source, temp)
-            shutil.copymode(source, temp)
-            h5 = h5py.File(temp, "r+")
-    except OSError as exc:
-        temp.unlink(missing_ok=True)
-        raise LibraryError(
-            f"{target}: cannot prepare temp file {temp.name} ({_one_line(exc)})"
-        ) from exc
-    try:
-        yield h5
-    except BaseException:
-        _discard(h5, temp)
-        raise
-    try:
-        h5.close()
-        if validate:
-            _validate(temp, target)
-        _fsync(temp)
-        os.replace(temp, target)
-    except OSError as exc:
-        _discard(h5, temp)
-        raise LibraryError(f"{target}: cannot install the library ({_one_line(exc)})") from exc
-    except LibraryError:
-        _discard(h5, temp)
-        raise
+def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
+               inputs: Iterable[str | os.PathLike[str]] = (),
+               expect_primitives: str | None = None) -> Iterator[h5py.File]:
+    """Yield a temp HDF5 file (a copy of ``source`` if given) that replaces ``path`` at exit."""
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
+    check_replaceable(target, kind=kind, overwrite=overwrite, inputs=inputs)
+    with _locked(target):
+        _remove_stale_temps(target)
+        if source is not None:
+            read_library(target)
+        temp = _create_temp(target)
+        h5 = None
+        try:
+            try:
+                if source is None:
+                    h5 = h5py.File(temp, "w", track_order=True)
+                else:
+                    shutil.copyfile(target, temp)
+                    shutil.copymode(target, temp)
+                    h5 = h5py.File(temp, "r+")
+            except OSError as exc:
+                raise LibraryError(
+                    f"{target}: cannot prepare temp file {temp.name} ({_one_line(exc)}); "
+                    "nothing was written") from None
+            try:
+                yield h5
+                h5.close()
+            except OSError as exc:  # e.g. the disk is full
+                raise LibraryError(f"{target}: cannot write ({_one_line(exc)}); nothing was "
+                                   "written") from None
+            if kind == "library":
+                _validate(temp, target, expect_primitives)
+            interrupts.check()
+            _fsync(temp)
+            with interrupts.deferred():
+                # re-checked under the lock: a file created meanwhile is not replaced blindly
+                check_replaceable(target, kind=kind, overwrite=overwrite or source is not None)
+                os.replace(temp, target)
+                interrupts.record_written(target)
+        except OSError as exc:
+            raise LibraryError(f"{target}: cannot install the new file ({_one_line(exc)}); "
+                               "nothing was written") from None
+        finally:
+            _discard(h5, temp)
     with contextlib.suppress(OSError):
         _fsync(target.parent)
 
 
-def _discard(h5: h5py.File, temp: Path) -> None:
-    """Close ``h5`` whatever its state and delete its temp file."""
-    with contextlib.suppress(Exception):
-        h5.close()
-    temp.unlink(missing_ok=True)
+@contextlib.contextmanager
+def _locked(target: Path) -> Iterator[None]:
+    """Hold the advisory lock ``.<name>.lock`` next to ``target``, waiting for other writers.
+
+    The holder deletes the lock file when it is done; a waiter that then holds the lock of
+    a deleted file tries again, so two writers never both believe they hold it.
+    """
+    lock = target.parent / f".{target.name}.lock"
+    deadline = time.monotonic() + LOCK_TIMEOUT_S
+    announced = False
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise _folder_error(target, exc) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            if not announced:
+                log.warning("%s: another mplib process (pid %s) is writing it; waiting up to "
+                            "%.0f s for its lock", target, _lock_owner(lock), LOCK_TIMEOUT_S)
+                announced = True
+            if time.monotonic() > deadline:
+                raise LibraryError(
+                    f"{target}: timed out after {LOCK_TIMEOUT_S:.0f} s waiting for the lock "
+                    f"{lock.name} (held by pid {_lock_owner(lock)}); nothing was written"
+                ) from None
+            time.sleep(0.1)
+            continue
+        try:
+            same = os.path.samestat(os.fstat(fd), os.stat(lock))
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the previous holder deleted this lock file: lock the new one
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            lock.unlink()
+        os.close(fd)
+
+
+def _lock_owner(lock: Path) -> str:
+    try:
+        return lock.read_text().strip() or "?"
+    except OSError:
+        return "?"
+
+
+def _remove_stale_temps(target: Path) -> None:
+    """Delete temp files of ``target`` left by a killed writer (we hold the lock, so no live
+    writer owns one)."""
+    for temp in target.parent.glob(f".{glob.escape(target.name)}.*.tmp"):
+        match = _TEMP_NAME.fullmatch(temp.name)
+        if match is None or match["name"] != target.name:
+            continue
+        with contextlib.suppress(OSError):
+            temp.unlink()
+            log.warning("%s: removed the stale temp file %s left by an interrupted run",
+                        target, temp.name)
+
+
+def _discard(h5: h5py.File | None, temp: Path) -> None:
+    """Close ``h5`` whatever its state and delete its temp file (if it is still there)."""
+    if h5 is not None:
+        with contextlib.suppress(Exception):
+            h5.close()
+    with contextlib.suppress(OSError):
+        temp.unlink(missing_ok=True)
+
+
+def _folder_error(target: Path, exc: OSError) -> LibraryError:
+    folder = target.parent
+    if isinstance(exc, FileNotFoundError):
+        return LibraryError(f"{target}: cannot write, folder {folder} does not exist")
+    if isinstance(exc, NotADirectoryError):
+        return LibraryError(f"{target}: cannot write, {folder} is not a folder")
+    if isinstance(exc, PermissionError):
+        return LibraryError(f"{target}: cannot write, folder {folder} is not writable")
+    return LibraryError(f"{target}: cannot write in {folder} ({_one_line(exc)})")
 
 
 def _create_temp(target: Path) -> Path:
     """Create an empty ``.<name>.<random>.tmp`` next to ``target`` (mode 0o666 minus umask)."""
-    folder = target.parent
-    temp = folder / f".{target.name}.{secrets.token_hex(8)}.tmp"
+    temp = target.parent / f".{target.name}.{secrets.token_hex(8)}.tmp"
     try:
         os.close(os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-    except FileNotFoundError:
-        raise LibraryError(f"{target}: cannot write, folder {folder} does not exist") from None
-    except NotADirectoryError:
-        raise LibraryError(f"{target}: cannot write, {folder} is not a folder") from None
-    except PermissionError:
-        raise LibraryError(f"{target}: cannot write, folder {folder} is not writable") from None
     except OSError as exc:
-        raise LibraryError(f"{target}: cannot write in {folder} ({_one_line(exc)})") from None
+        raise _folder_error(target, exc) from None
     return temp
 
 
-def _validate(temp: Path, target: Path) -> None:
-    """Refuse to install ``temp`` unless ``read_library`` accepts it."""
+def _validate(temp: Path, target: Path, expect_primitives: str | None) -> None:
+    """Refuse to install ``temp`` unless ``read_library`` accepts it (and, if given, its
+    primitives are still those the new content was computed from)."""
     try:
-        read_library(temp)
+        lib = read_library(temp)
     except LibraryError as exc:
         message = str(exc).replace(str(temp), str(target))
         raise LibraryError(f"{message} (not installed)") from None
+    if expect_primitives is not None and primitives_hash(lib) != expect_primitives:
+        raise LibraryError(f"{target}: its trims or maneuvers changed while this command ran "
+                           "(another process rewrote them); nothing was written, run it again")
 
 
 def _fsync(path: Path) -> None:

@@ -32,10 +32,12 @@ from __future__ import annotations
 
 import functools
 import time
+import tracemalloc
 from dataclasses import dataclass
 
 import numpy as np
 
+from mplib.errors import MemoryBudgetError
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
 
@@ -167,7 +169,7 @@ class ValueFunction:
     free_fraction : float
         Share of all grid states that are free.
     memory_bytes : int
-        Peak memory of the transition list and the value arrays.
+        Peak memory the solve allocated, measured (tracemalloc) [bytes].
     wall_time : float
         [s].
     road_blocked, obstacle_blocked : int
@@ -186,18 +188,65 @@ class ValueFunction:
     obstacle_blocked: int
 
 
-def build_transitions(problem: ValueProblem, progress=None) -> tuple[Transitions, np.ndarray]:
+TRANSITION_BYTES = 2 * (8 + 2 + 8 + 8 * 8 + 8 * 8)
+"""Peak bytes per stored transition: source, action, cost, 8 corners and 8 weights, twice
+(the parts are concatenated, then sorted into a copy)."""
+CELL_BYTES = 3 * 8 + 1 + 1
+"""Bytes per (X, Y, ψ) cell before any transition: its pose, free and target masks."""
+STATE_BYTES = 4 * 8 + 4 + 2
+"""Bytes per (trim, cell) state: J, its update, the interpolated totals' reductions, the
+float32 copy and the best action."""
+
+
+def memory_estimate(problem: ValueProblem, n_starts: int | None = None) -> int:
+    """Bytes the solve needs at its peak, an upper bound (every action from every start
+    state feasible) [bytes].
+
+    ``n_starts`` is the number of free, non-target cells; by default every cell, which is
+    what can be said before the footprint checks have run.
+    """
+    nq, nx, ny, npsi = problem.shape
+    ncell = nx * ny * npsi
+    starts = ncell if n_starts is None else n_starts
+    n_actions = sum(len(problem.actions[q]) for q in problem.trims)
+    return ncell * CELL_BYTES + nq * ncell * STATE_BYTES + starts * n_actions * TRANSITION_BYTES
+
+
+def _check_budget(problem: ValueProblem, max_bytes: float | None,
+                  n_starts: int | None = None) -> None:
+    if max_bytes is None:
+        return
+    need = memory_estimate(problem, n_starts)
+    if need > max_bytes:
+        states = int(np.prod(problem.shape))
+        counted = "every cell" if n_starts is None else f"{n_starts:,} free cells"
+        raise MemoryBudgetError(
+            f"the DP grid needs up to {need / 2**20:,.0f} MiB ({states:,} states, "
+            f"{sum(len(problem.actions[q]) for q in problem.trims)} actions from {counted}), "
+            f"more than the budget of {max_bytes / 2**20:,.0f} MiB: coarsen the grid or raise "
+            "the budget (--max-memory-mb)")
+
+
+def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | None = None
+                      ) -> tuple[Transitions, np.ndarray]:
     """Place, check and price every action from every free, non-target grid state.
 
     Returns the transitions and the free mask (nx, ny, npsi).
+
+    Raises
+    ------
+    MemoryBudgetError
+        If :func:`memory_estimate` exceeds ``max_bytes`` (checked before allocating).
     """
     p = problem
     _, nx, ny, npsi = p.shape
     ncell = nx * ny * npsi
+    _check_budget(p, max_bytes)
     X, Y, PSI = np.meshgrid(p.x, p.y, p.psi, indexing="ij")
     poses = np.stack([X, Y, PSI], axis=-1).reshape(-1, 3)
     free = p.costs.pose_free(poses)
     start_cells = np.flatnonzero(free & ~p.target.ravel())
+    _check_budget(p, max_bytes, start_cells.size)
     starts = poses[start_cells]
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
     road_blocked = obstacle_blocked = 0
@@ -241,7 +290,8 @@ def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
 
 
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
-          progress=None, transitions: Transitions | None = None) -> ValueFunction:
+          progress=None, transitions: Transitions | None = None,
+          max_memory_bytes: float | None = None) -> ValueFunction:
     """Value iteration for eq. 13.
 
     Parameters
@@ -255,13 +305,33 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
         ``"sweeps"`` (one per value-iteration sweep).
     transitions : Transitions, optional
         Reuse a transition list (e.g. to re-solve with fewer actions).
+    max_memory_bytes : float, optional
+        Refuse (:class:`~mplib.errors.MemoryBudgetError`, before allocating) a grid whose
+        :func:`memory_estimate` exceeds this.
     """
+    tracing = not tracemalloc.is_tracing()
+    if tracing:
+        tracemalloc.start()
+    tracemalloc.reset_peak()
+    base = tracemalloc.get_traced_memory()[0]
+    try:
+        value = _solve(problem, tol, max_iterations, progress, transitions, max_memory_bytes)
+        value.memory_bytes = tracemalloc.get_traced_memory()[1] - base
+        return value
+    finally:
+        if tracing:
+            tracemalloc.stop()
+
+
+def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
+           transitions: Transitions | None, max_memory_bytes: float | None) -> ValueFunction:
     t0 = time.perf_counter()
     nq, nx, ny, npsi = problem.shape
     ncell = nx * ny * npsi
     if transitions is None:
         transitions, free = build_transitions(
-            problem, None if progress is None else (lambda n: progress("transitions", n)))
+            problem, None if progress is None else (lambda n: progress("transitions", n)),
+            max_memory_bytes)
     else:
         X, Y, PSI = np.meshgrid(problem.x, problem.y, problem.psi, indexing="ij")
         free = problem.costs.pose_free(np.stack([X, Y, PSI], -1)).reshape(nx, ny, npsi)
@@ -301,7 +371,7 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     return ValueFunction(
         J=Jf, best_action=best_action.reshape(nq, nx, ny, npsi), iterations=iterations,
         residual=residual, reachable_fraction=reachable,
-        free_fraction=float(free.mean()), memory_bytes=int(tr.nbytes + 3 * J.nbytes),
+        free_fraction=float(free.mean()), memory_bytes=0,
         wall_time=time.perf_counter() - t0, road_blocked=tr.road_blocked,
         obstacle_blocked=tr.obstacle_blocked,
     )

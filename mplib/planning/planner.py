@@ -21,6 +21,7 @@ import numpy as np
 
 from mplib.errors import LibraryError
 from mplib.library import Library, read_library
+from mplib.library.content import primitives_hash
 from mplib.planning.actions import (
     CLOTHOID_NAME,
     Action,
@@ -256,6 +257,12 @@ class Planner:
         """
         lib = read_library(path)
         attrs = _value_function(lib, scenario)["attrs"]
+        solved_from = attrs.get("primitives_hash")
+        if solved_from != primitives_hash(lib):
+            why = ("records no primitives hash (solved by an older mplib)" if solved_from is None
+                   else "was solved from other trims or maneuvers than the library now holds")
+            raise PlanError(f"{path}: value function {scenario!r} {why} (re-run mplib "
+                            "solve-dp)")
         if scenario_hash is not None and attrs["scenario_hash"] != scenario_hash:
             raise PlanError(f"{path}: value function {scenario!r} was solved for scenario hash "
                             f"{attrs['scenario_hash'][:12]}, but the scenario now has hash "
