@@ -6,49 +6,59 @@ It parses arguments, calls the Python API, and prints rich tables or JSON. Every
 
 from __future__ import annotations
 
-import functools
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from mplib import __version__
 from mplib.errors import MplibError
-
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_TRIMS = ROOT / "configs" / "trims" / "default.yaml"
-DEFAULT_MANEUVERS = ROOT / "configs" / "maneuvers" / "default.yaml"
-DEFAULT_LIBRARY = ROOT / "libraries" / "paper_car_mu055.h5"
+from mplib.resources import scenario_file, shipped, working_library
+from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
+from mplib.shell import progress as _progress
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     help="Motion-primitive planning for agile ground vehicles (Gray et al., ACC 2012).",
 )
-# Piped output gets a wide page instead of rich's 80-column default, so tables stay whole.
-out = Console(width=None if sys.stdout.isatty() else 160)
-err = Console(stderr=True)
+
+SHIPPED_CONFIGS = "the shipped example"
+ScenarioArg = Annotated[str, typer.Argument(
+    help="scenario YAML, or the name of a shipped scenario (see mplib scenarios)")]
+Force = Annotated[bool, typer.Option(
+    "--force", help="replace the output file even if it holds more than this command "
+    "writes, is of another kind, or is one of its inputs")]
 
 
-def _guard(fn):
-    """Turn user-facing errors into one line on stderr and a non-zero exit."""
+def _version(value: bool) -> None:
+    if value:
+        print(f"mplib {__version__}")
+        raise typer.Exit(0)
 
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        try:
-            return fn(*args, **kwargs)
-        except MplibError as exc:
-            err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-            raise typer.Exit(exc.exit_code) from None
-        except KeyboardInterrupt:
-            err.print("[bold red]interrupted[/]: nothing was written")
-            raise typer.Exit(130) from None
 
-    return wrapper
+@app.callback()
+def _root(version: Annotated[bool, typer.Option(
+        "--version", callback=_version, is_eager=True, help="print the version and exit")] = (
+        False)) -> None:
+    """Motion-primitive planning for agile ground vehicles (Gray et al., ACC 2012)."""
+
+
+def _shipped_config(kind: str) -> Path:
+    from mplib.resources import data_root
+
+    return data_root() / "configs" / kind / "default.yaml"
+
+
+def _positive(**values: float | None) -> None:
+    """Refuse a numeric option that is not a finite number > 0 (None: not given)."""
+    for name, v in values.items():
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise MplibError(f"{name}: expected a finite number > 0, found {v}")
 
 
 def _num(x: float, digits: int = 3) -> str:
@@ -60,31 +70,28 @@ def _deg(x: float) -> str:
     return _num(math.degrees(x), 2)
 
 
-def _progress():
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-    return Progress(TextColumn("{task.description}"), BarColumn(),
-                    TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                    console=err, transient=True)
-
-
 @app.command()
-@_guard
+@guard
 def trims(
-    config: Annotated[Path, typer.Argument(help="trims config YAML")] = DEFAULT_TRIMS,
+    config: Annotated[Path | None, typer.Argument(
+        help=f"trims config YAML (default: {SHIPPED_CONFIGS} trims/default.yaml)")] = None,
     out_path: Annotated[Path | None, typer.Option("--out", help="library file to write")] = None,
+    force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
-    png: Annotated[Path | None, typer.Option("--png", help="draw the equilibrium branches")] = None,
+    png: Annotated[Path | None, typer.Option(
+        "--png", help="picture file (.png) of the equilibrium branches")] = None,
 ) -> None:
     """Solve the trim equilibria of a trims config (Table I) and write a library."""
     from mplib.pipeline import build_trims
     from mplib.primitives.paper import TABLE_I
     from mplib.primitives.trims import load_trims_config
 
-    loaded = load_trims_config(config)
+    picture_file(png)
+    loaded = load_trims_config(config or _shipped_config("trims"))
     with _progress() as bar:
         task = bar.add_task("trims", total=len(loaded.config.trims))
-        build = build_trims(loaded, out_path, progress=lambda name: bar.advance(task))
+        build = build_trims(loaded, out_path, progress=lambda name: bar.advance(task),
+                            overwrite=force)
     if png is not None:
         from mplib.plots.trims import plot_branches
 
@@ -97,10 +104,10 @@ def trims(
             "vehicle": build.loaded.vehicle.params.name,
             "trims": [_trim_json(r, TABLE_I.get(r.paper_id)) for r in results],
         }
-        print(json.dumps(payload, indent=2))
+        print_json(json.dumps(payload, indent=2))
         return
     vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
-    table = Table(title=f"Trims of {vehicle} at μ = {mu}")
+    table = Table(title=escape(f"Trims of {vehicle} at μ = {mu}"))
     for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
                 "β [deg]", "α_f [deg]", "α_r [deg]", "util", "residual", "max Re λ [1/s]", "stable",
                 "ms"):
@@ -130,7 +137,7 @@ def trims(
     out.print("Differences come from the model, not from tuning: see docs/trims.md. "
               "Quantities a spec fixes agree by construction.")
     if build.path:
-        out.print(f"wrote [bold]{build.path}[/]")
+        out.print(f"wrote [bold]{escape(str(build.path))}[/]")
 
 
 def _trim_json(r, ref) -> dict:
@@ -150,11 +157,14 @@ def _trim_json(r, ref) -> dict:
 
 
 @app.command()
-@_guard
+@guard
 def maneuvers(
-    config: Annotated[Path, typer.Argument(help="maneuvers config YAML")] = DEFAULT_MANEUVERS,
-    library: Annotated[Path, typer.Option("--library", help="library to add the maneuvers to")] = (
-        DEFAULT_LIBRARY),
+    config: Annotated[Path | None, typer.Argument(
+        help=f"maneuvers config YAML (default: {SHIPPED_CONFIGS} maneuvers/default.yaml)")] = (
+        None),
+    library: Annotated[Path | None, typer.Option(
+        "--library", help="library to add the maneuvers to (default: a working copy of the "
+        "shipped paper_car_mu055 in the current folder)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
     keep_going: Annotated[bool, typer.Option(
         "--keep-going", help="store the maneuvers that succeed even if some fail")] = False,
@@ -165,6 +175,8 @@ def maneuvers(
     from mplib.primitives.maneuvers import load_maneuvers_config
     from mplib.primitives.paper import TABLE_II
 
+    picture_folder(png)
+    config = config or _shipped_config("maneuvers")
     total = len(load_maneuvers_config(config).config.maneuvers)
     with _progress() as bar:
         task = bar.add_task("maneuvers", total=total)
@@ -174,11 +186,13 @@ def maneuvers(
             err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
             bar.advance(task)
 
-        build = build_maneuvers(config, library, keep_going=keep_going, progress=advance)
+        build = build_maneuvers(config, library or shipped("library")["paper_car_mu055"],
+                                keep_going=keep_going, progress=advance)
+    note(build.note)
     if png is not None:
         _maneuver_pictures(build, png)
     if as_json:
-        print(json.dumps({
+        print_json(json.dumps({
             "library": str(build.path), "k_lateral": build.lateral_coefficient,
             "maneuvers": [_maneuver_json(r, TABLE_II.get(r.paper_id)) for r in build.results],
         }, indent=2))
@@ -186,9 +200,7 @@ def maneuvers(
         _maneuver_tables(build, TABLE_II)
     if build.failed:
         names = ", ".join(f"{r.name} ({r.status}: {r.message})" for r in build.failed)
-        err.print(f"[bold red]error:[/] {len(build.failed)} maneuver(s) failed and were not "
-                  f"stored: {names}", highlight=False, soft_wrap=True)
-        raise typer.Exit(1)
+        raise fail(f"{len(build.failed)} maneuver(s) failed and were not stored: {names}", 1)
 
 
 def _maneuver_json(r, ref) -> dict:
@@ -204,7 +216,7 @@ def _maneuver_json(r, ref) -> dict:
 
 
 def _maneuver_tables(build, table_ii) -> None:
-    t = Table(title=f"Maneuvers in {build.path} (ours / paper Table II, difference)")
+    t = Table(title=escape(f"Maneuvers in {build.path} (ours / paper Table II, difference)"))
     for col in ("maneuver", "paper", "from → to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
                 "α_max [deg]", "it", "solve [s]", "landing err", "status"):
         t.add_column(escape(col), justify="left" if col in ("maneuver", "from → to") else "right")
@@ -228,7 +240,6 @@ def _maneuver_pictures(build, folder: Path) -> None:
     from mplib.library import read_library
     from mplib.plots.maneuvers import plot_drift_vs_turn, plot_maneuver
 
-    folder.mkdir(parents=True, exist_ok=True)
     lib = read_library(build.path)
     alpha = build.model.tire_info.map(1)
     for name, m in lib.maneuvers.items():
@@ -242,11 +253,11 @@ def _maneuver_pictures(build, folder: Path) -> None:
     if drifts and turns:
         sharpest = max(turns, key=lambda m: abs(m.displacement[2]))
         plot_drift_vs_turn(drifts[0], sharpest, lib.trims, folder / "drift_vs_turn.png")
-    out.print(f"pictures in [bold]{folder}[/]")
+    out.print(f"pictures in [bold]{escape(str(folder))}[/]")
 
 
 @app.command()
-@_guard
+@guard
 def clothoid(
     a: Annotated[float, typer.Option("--a", help="clothoid sharpness a [1/m]")],
     L: Annotated[float, typer.Option("--L", help="length of each of the 4 pieces [m]")],
@@ -263,6 +274,8 @@ def clothoid(
     """The four-clothoid lane change p10: displacement, curvature and eq. 10 feasibility."""
     from mplib.primitives import clothoid as cl
 
+    _positive(**{"--a": a, "--L": L, "--speed": speed, "--mu": mu, "--k": k})
+    picture_file(png)
     if k is None:
         if library is not None:
             from mplib.library import read_library
@@ -273,7 +286,10 @@ def clothoid(
             k = float(lib.clothoid["attrs"]["k_lateral"])
         else:
             k = 0.46
-    dX, dY = cl.lane_change_displacement(a, L)
+    try:
+        dX, dY = cl.lane_change_displacement(a, L)
+    except ValueError as exc:
+        raise MplibError(f"--a {a} --L {L}: {exc}") from None
     kappa = float(cl.peak_curvature(a, L))
     limit = float(cl.curvature_limit(k, mu, speed))
     result = {
@@ -290,7 +306,7 @@ def clothoid(
         offsets = [(a, L), (a, 0.75 * L), (a, 1.25 * L), (0.8 * a, L), (1.2 * a, L)]
         plot_lane_changes(offsets, speed, mu, k, png)
     if as_json:
-        print(json.dumps(result, indent=2))
+        print_json(json.dumps(result, indent=2))
         return
     t = Table(title="four-clothoid lane change (p10)", show_header=False)
     t.add_column("quantity")
@@ -306,20 +322,21 @@ def clothoid(
 
 
 @app.command("solve-dp")
-@_guard
+@guard
 def solve_dp_cmd(
-    scenario: Annotated[Path, typer.Argument(help="scenario YAML")],
+    scenario: ScenarioArg,
     library: Annotated[Path | None, typer.Option(
-        "--library", help="library (default: the scenario's 'library')")] = None,
+        "--library", help="library (default: the scenario's 'library'; a shipped library is "
+        "never written, its working copy in the current folder is)")] = None,
+    max_memory_mb: Annotated[float, typer.Option(
+        "--max-memory-mb", help="refuse a grid whose DP needs more memory [MiB]")] = 4096.0,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
     """Solve the DP of eq. 13 for a scenario and store its value function in the library."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
     from mplib.pipeline import solve_dp
 
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}"),
-                  TimeElapsedColumn(), console=err, transient=True) as bar:
+    _positive(**{"--max-memory-mb": max_memory_mb})
+    with _progress(counted=False) as bar:
         tasks: dict[str, int] = {}
 
         def sized(problem, configurations: int) -> None:
@@ -327,8 +344,10 @@ def solve_dp_cmd(
             tasks["transitions"] = bar.add_task("placing and checking actions", total=n)
             tasks["sweeps"] = bar.add_task("value iteration sweeps", total=None)
 
-        build = solve_dp(scenario, library, on_problem=sized,
-                         progress=lambda stage, k: bar.advance(tasks[stage], k))
+        build = solve_dp(scenario_file(scenario), library, on_problem=sized,
+                         progress=lambda stage, k: bar.advance(tasks[stage], k),
+                         max_memory_mb=max_memory_mb)
+    note(build.note)
     v, p = build.value, build.problem
     start = build.loaded.scenario.start
     j_start = _start_value(build)
@@ -341,14 +360,15 @@ def solve_dp_cmd(
         "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
         "iterations": v.iterations, "residual": v.residual,
         "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
-        "memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
+        "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
         "start": {"pose": start.pose, "trim": start.trim,
                   "J": j_start if math.isfinite(j_start) else None},
     }
     if as_json:
-        print(json.dumps(summary, indent=2))
+        print_json(json.dumps(summary, indent=2))
         return
-    t = Table(title=f"value function {summary['scenario']} → {build.path}", show_header=False)
+    t = Table(title=escape(f"value function {summary['scenario']} → {build.path}"),
+              show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
     t.add_row("grid (trims × X × Y × ψ)", " × ".join(str(n) for n in v.J.shape)
@@ -357,9 +377,9 @@ def solve_dp_cmd(
     t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
-    t.add_row("memory (transitions + values)", f"{summary['memory_mb']:.1f} MiB")
+    t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
     t.add_row("solve time", f"{v.wall_time:.2f} s")
-    t.add_row(f"J at the start {start.pose} in {start.trim}", f"{j_start:.3f}")
+    t.add_row(escape(f"J at the start {start.pose} in {start.trim}"), f"{j_start:.3f}")
     out.print(t)
 
 
@@ -370,9 +390,9 @@ def _start_value(build) -> float:
 
 
 @app.command()
-@_guard
+@guard
 def plan(
-    scenario: Annotated[Path, typer.Argument(help="scenario YAML")],
+    scenario: ScenarioArg,
     library: Annotated[Path | None, typer.Option(
         "--library", help="library (default: the scenario's 'library')")] = None,
     start: Annotated[str | None, typer.Option(
@@ -382,27 +402,21 @@ def plan(
     exclude: Annotated[str | None, typer.Option(
         "--exclude", help="primitives not to use: names or globs, comma-separated")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
-    png: Annotated[Path | None, typer.Option("--png", help="draw the plan")] = None,
+    png: Annotated[Path | None, typer.Option("--png", help="picture file (.png) of the plan")] = (
+        None),
 ) -> None:
     """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does."""
     from mplib.planning.planner import Planner
     from mplib.planning.scenario import load_scenario
     from mplib.vehicle.params import load_vehicle
 
-    loaded = load_scenario(scenario)
+    picture_file(png)
+    loaded = load_scenario(scenario_file(scenario))
     scen = loaded.scenario
-    path = library if library is not None else loaded.library_path
-    if path is None:
-        raise MplibError(f"{scenario}: no library given (use --library or the scenario's "
-                         "'library' key)")
+    path = _read_library_path(loaded, library)
     pose, trim = list(scen.start.pose), scen.start.trim
     if start is not None:
-        parts = start.split(",")
-        try:
-            pose, trim = [float(v) for v in parts[:3]], parts[3].strip()
-        except (ValueError, IndexError):
-            raise MplibError(f"--from: expected X,Y,PSI,TRIM (e.g. 10,0,0,straight), "
-                             f"found {start!r}") from None
+        pose, trim = _parse_start(start)
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
     planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
                            vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
@@ -415,12 +429,39 @@ def plan(
     if as_json:
         payload = result.to_json()
         payload["excluded"] = planner.excluded
-        print(json.dumps(payload, indent=2))
+        print_json(json.dumps(payload, indent=2))
     else:
         _plan_table(planner, result)
     if not result.feasible:
-        err.print(f"[bold red]no feasible plan:[/] {result.reason}", highlight=False)
+        err.print(f"[bold red]no feasible plan:[/] {escape(result.reason)}", soft_wrap=True)
         raise typer.Exit(3)
+
+
+def _read_library_path(loaded, library: Path | None) -> Path:
+    """The library a reading command uses: --library, else the scenario's (its working
+    copy in the current folder if there is one, see mplib.resources.working_library)."""
+    path = library if library is not None else loaded.library_path
+    if path is None:
+        raise MplibError(f"{loaded.path}: no library given (use --library or the scenario's "
+                         "'library' key)")
+    path, why = working_library(path, write=False)
+    note(why)
+    return path
+
+
+def _parse_start(text: str) -> tuple[list[float], str]:
+    """``--from X,Y,PSI,TRIM`` as a finite pose [m, m, rad] and a trim name."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        if len(parts) != 4:
+            raise ValueError
+        pose = [float(v) for v in parts[:3]]
+    except ValueError:
+        raise MplibError(f"--from: expected X,Y,PSI,TRIM (e.g. 10,0,0,straight), found "
+                         f"{text[:80]!r}") from None
+    if not all(math.isfinite(v) for v in pose):
+        raise MplibError(f"--from: X, Y and PSI must be finite numbers, found {text[:80]!r}")
+    return pose, parts[3]
 
 
 def _plan_table(planner, result) -> None:
@@ -437,33 +478,36 @@ def _plan_table(planner, result) -> None:
                   _deg(s.alpha_max) if s.kind != "trim" else "")
     out.print(t)
     if planner.excluded:
-        out.print(f"excluded: {', '.join(planner.excluded)} (value function re-solved in "
-                  f"{planner.resolve_time:.1f} s)")
+        out.print(escape(f"excluded: {', '.join(planner.excluded)} (value function re-solved "
+                         f"in {planner.resolve_time:.1f} s)"))
     out.print(f"feasible: {'[green]yes[/]' if result.feasible else '[red]no[/]'}; cost "
               f"{result.cost:.3f} (DP estimate at the start {result.predicted_cost:.3f}); "
               f"α_max {_deg(result.alpha_max)}°; query {1e3 * result.wall_time:.2f} ms")
 
 
 @app.command()
-@_guard
+@guard
 def simulate(
-    scenario: Annotated[Path, typer.Argument(help="scenario YAML")],
+    scenario: ScenarioArg,
     library: Annotated[Path | None, typer.Option(
         "--library", help="library with the scenario's value function (default: the "
         "scenario's 'library')")] = None,
     out_path: Annotated[Path | None, typer.Option("--out", help="HDF5 run file to write")] = None,
+    force: Force = False,
     png: Annotated[Path | None, typer.Option("--png", help="folder for the pictures")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
 ) -> None:
     """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII)."""
+    from mplib.library import check_replaceable
     from mplib.planning.scenario import load_scenario
     from mplib.sim.closed_loop import simulate as run
 
-    loaded = load_scenario(scenario)
-    path = library if library is not None else loaded.library_path
-    if path is None:
-        raise MplibError(f"{scenario}: no library given (use --library or the scenario's "
-                         "'library' key)")
+    picture_folder(png)
+    loaded = load_scenario(scenario_file(scenario))
+    path = _read_library_path(loaded, library)
+    inputs = [loaded.path, path, loaded.vehicle_path]
+    if out_path is not None:
+        check_replaceable(out_path, kind="run", overwrite=force, inputs=inputs)
     steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
     with _progress() as bar:
         task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
@@ -471,14 +515,14 @@ def simulate(
     if out_path is not None:
         from mplib.sim.runfile import write_run
 
-        write_run(out_path, result)
+        write_run(out_path, result, overwrite=force, inputs=inputs)
     if png is not None:
         from mplib.plots.sim import plot_run
 
         plot_run(result, png)
     s = result.summary
     if as_json:
-        print(json.dumps(s, indent=2))
+        print_json(json.dumps(s, indent=2))
         return
     t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)
     t.add_column("quantity")
@@ -511,34 +555,38 @@ def simulate(
     for when, text in s["events"]:
         out.print(f"  t = {when:6.2f} s  {escape(text)}")
     if out_path is not None:
-        out.print(f"run log: [bold]{out_path}[/]")
+        out.print(f"run log: [bold]{escape(str(out_path))}[/]")
 
 
 @app.command()
-@_guard
+@guard
 def inspect(
-    file: Annotated[Path, typer.Argument(help="library file (.h5)")] = DEFAULT_LIBRARY,
+    file: Annotated[str, typer.Argument(
+        help="library file (.h5), or the name of a shipped library")] = "paper_car_mu055",
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
     """Show a library file: provenance, vehicle, trims (and maneuvers, value functions)."""
     from mplib.library import read_library
 
-    lib = read_library(file)
+    found = Path(file)
+    if not found.exists():
+        found = shipped("library").get(file, found)
+    lib = read_library(found)
     if as_json:
         from mplib.planning.automaton import Automaton
 
         summary = lib.summary()
         summary["automaton"] = Automaton.from_library(lib).summary()
-        print(json.dumps(summary, indent=2))
+        print_json(json.dumps(summary, indent=2))
         return
-    prov = Table(title=f"{file}", show_header=False)
+    prov = Table(title=escape(str(found)), show_header=False)
     prov.add_column("key")
     prov.add_column("value")
     for key in ("schema_version", "mplib_version", "created_utc", "mu", "vehicle_hash",
                 "config_hash"):
-        prov.add_row(key, str(getattr(lib, key)))
-    prov.add_row("vehicle", str(lib.vehicle.get("name", "?")))
-    prov.add_row("configs", ", ".join(sorted(lib.configs)))
+        prov.add_row(key, escape(str(getattr(lib, key))))
+    prov.add_row("vehicle", escape(str(lib.vehicle.get("name", "?"))))
+    prov.add_row("configs", escape(", ".join(sorted(lib.configs))))
     out.print(prov)
     t = Table(title="trims")
     for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
@@ -566,7 +614,7 @@ def inspect(
         out.print(f"clothoid p10: k = {attrs['k_lateral']:.3f}, a ∈ [{attrs['a_min']}, "
                   f"{attrs['a_max']}] 1/m, L ∈ [{attrs['L_min']}, {attrs['L_max']}] m")
     if lib.value_functions:
-        out.print("value functions: " + ", ".join(lib.value_functions))
+        out.print("value functions: " + escape(", ".join(lib.value_functions)))
 
 
 def _automaton_table(lib) -> None:
@@ -586,8 +634,54 @@ def _automaton_table(lib) -> None:
         out.print(f"[yellow]trims that cannot be reached:[/] {', '.join(auto.cannot_reach)}")
 
 
+@app.command()
+@guard
+def init(
+    folder: Annotated[Path, typer.Argument(help="folder for the copy (created if missing)")],
+) -> None:
+    """Write an editable copy of the example configs and libraries into FOLDER."""
+    from mplib.workspace import init_workspace
+
+    ws = init_workspace(folder)
+    out.print(f"wrote {len(ws.files)} files into [bold]{escape(str(ws.folder))}[/]: "
+              "configs/{vehicles,trims,maneuvers,scenarios}/ and libraries/")
+    out.print("next, the main job (plan and drive the drifting corner on ice):")
+    for step in ws.next_steps:
+        out.print(f"  {escape(step)}")
+    out.print("every shipped scenario: mplib scenarios")
+
+
+@app.command()
+@guard
+def scenarios(
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """List the shipped scenarios (each runs by name: mplib simulate NAME)."""
+    from mplib.config import read_yaml
+
+    rows = []
+    for name, path in shipped("scenario").items():
+        data, _ = read_yaml(path)
+        rows.append({"name": name, "description": str(data.get("description", "")),
+                     "mu": data.get("mu"), "library": data.get("library"), "path": str(path)})
+    if as_json:
+        print_json(json.dumps(rows, indent=2))
+        return
+    t = Table(title="shipped scenarios")
+    for col in ("name", "μ", "library", "description"):
+        t.add_column(col)
+    for r in rows:
+        t.add_row(r["name"], str(r["mu"]), escape(str(r["library"])), escape(r["description"]))
+    out.print(t)
+
+
 def main() -> None:
     """Console-script entry point."""
+    import sys
+
+    from mplib.shell import setup
+
+    setup()
     try:
         app()
     except SystemExit as exc:

@@ -75,3 +75,12 @@ def working_library(path: str | Path, *, write: bool) -> tuple[Path, str | None]
     os.replace(temp, local)
     return local, (f"{path.name} is shipped with mplib and never written; working on a new "
                    f"copy, {local}")
+
+
+def scenario_file(value: str | Path) -> Path:
+    """A scenario argument: an existing path, else the name of a shipped scenario, else the
+    path as given (so that the error names it)."""
+    path = Path(value)
+    if path.exists() or not NAME.fullmatch(str(value)):
+        return path
+    return shipped("scenario").get(str(value), path)

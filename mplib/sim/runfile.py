@@ -25,11 +25,15 @@ UNITS = {
 }
 
 
-def write_run(path: str | Path, result) -> Path:
-    """Write a :class:`~mplib.sim.closed_loop.SimResult` atomically."""
+def write_run(path: str | Path, result, *, overwrite: bool = False, inputs=()) -> Path:
+    """Write a :class:`~mplib.sim.closed_loop.SimResult` atomically.
+
+    An existing file is replaced only if it is a run log and not one of ``inputs``, unless
+    ``overwrite`` (see :func:`mplib.library.writer.atomic_hdf5`).
+    """
     path = Path(path)
     arrays = result.log.arrays()
-    with atomic_hdf5(path) as f:
+    with atomic_hdf5(path, kind="run", overwrite=overwrite, inputs=inputs) as f:
         f.attrs["format"] = "mplib-run"
         f.attrs["format_version"] = RUN_FORMAT_VERSION
         f.attrs["mplib_version"] = __version__

@@ -5,7 +5,7 @@
 # turns the corner within 20 m (see docs/planning.md; `mplib plan ... --exclude 'drift*'`).
 name: corner_drift
 description: Agile corner on ice with drift primitives (paper Sec. VII-A, Fig. 7)
-vehicle: ../vehicles/paper_car.yaml
+vehicle: paper_car
 mu: 0.55
 library: paper_car_mu055
 road:

@@ -2,7 +2,7 @@
 # in the left lane at X = 250 m: the planner must change to the left lane and back.
 name: double_lane_change
 description: Double lane change around two stopped cars (two-lane road, μ = 0.55)
-vehicle: ../vehicles/paper_car.yaml
+vehicle: paper_car
 mu: 0.55
 library: paper_car_mu055
 road:

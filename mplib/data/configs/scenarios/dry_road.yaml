@@ -9,7 +9,7 @@
 # Drift primitives are not offered (a road, not a test track).
 name: dry_road
 description: Late obstacle lane change on a dry road (μ = 0.9), stopped car 20 m ahead
-vehicle: ../vehicles/paper_car.yaml
+vehicle: paper_car
 mu: 0.9
 library: paper_car_mu090
 road:

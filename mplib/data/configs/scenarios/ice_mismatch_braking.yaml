@@ -8,7 +8,7 @@
 # mismatched model throughout.
 name: ice_mismatch_braking
 description: A second car appears in the passing lane; braking recovers a feasible plan (Fig. 12)
-vehicle: ../vehicles/paper_car.yaml
+vehicle: paper_car
 mu: 0.55
 library: paper_car_mu055
 road:

@@ -4,7 +4,7 @@
 # stored maneuvers; drift primitives are not offered (a road, not a test track).
 name: lane_change_160
 description: Obstacle lane change from X0 = 160 m (paper Fig. 8)
-vehicle: ../vehicles/paper_car.yaml
+vehicle: paper_car
 mu: 0.55
 library: paper_car_mu055
 road:

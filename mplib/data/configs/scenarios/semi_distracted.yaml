@@ -7,7 +7,7 @@
 # slip angles than the paper's 3.7° (see docs/planning.md).
 name: semi_distracted
 description: Semi-autonomous obstacle avoidance, distracted driver (paper Fig. 9)
-vehicle: ../vehicles/paper_car.yaml
+vehicle: paper_car
 mu: 0.55
 library: paper_car_mu055
 road:

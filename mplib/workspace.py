@@ -1,0 +1,76 @@
+"""``mplib init DIR``: an editable copy of the shipped example configs and libraries.
+
+The copy has the layout of the package data (``configs/{vehicles,trims,maneuvers,scenarios}``
+and ``libraries/``), so every example command in the docs runs in it unchanged. Scenarios
+ship naming their vehicle and library by name (which always means the shipped file); in
+the copy those keys are rewritten to the copied files, so editing the copy takes effect.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from mplib.errors import WriteRefused
+from mplib.resources import data_root, shipped
+
+_NAMED = re.compile(r"^(?P<key>vehicle|library):(?P<space>\s*)(?P<name>[A-Za-z0-9_-]+)\s*$",
+                    re.MULTILINE)
+_FOLDER = {"vehicle": "../vehicles/{}.yaml", "library": "../../libraries/{}.h5"}
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """What :func:`init_workspace` wrote."""
+
+    folder: Path
+    files: list[Path]
+    next_steps: list[str]
+
+
+def _rewrite_names(text: str) -> str:
+    known = {"vehicle": shipped("vehicle"), "library": shipped("library")}
+
+    def local(m: re.Match) -> str:
+        if m["name"] not in known[m["key"]]:
+            return m[0]
+        return f"{m['key']}:{m['space']}{_FOLDER[m['key']].format(m['name'])}"
+
+    return _NAMED.sub(local, text)
+
+
+def init_workspace(folder: str | Path) -> Workspace:
+    """Copy the example configs and libraries into ``folder`` (created if missing).
+
+    Raises
+    ------
+    WriteRefused
+        If any of the files exists already, or ``folder`` is a file; nothing is written.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise WriteRefused(f"{folder}: exists and is not a folder")
+    root = data_root()
+    sources = sorted(p for pattern in ("configs/*/*.yaml", "libraries/*.h5")
+                     for p in root.glob(pattern))
+    targets = [folder / p.relative_to(root) for p in sources]
+    existing = [t for t in targets if t.exists() or t.is_symlink()]
+    if existing:
+        more = f" and {len(existing) - 1} more" if len(existing) > 1 else ""
+        raise WriteRefused(f"{existing[0]}: exists{more}; mplib init never overwrites, so "
+                           "nothing was written (choose an empty folder)")
+    for source, target in zip(sources, targets, strict=True):
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if source.parent.name == "scenarios":
+            target.write_text(_rewrite_names(source.read_text(encoding="utf-8")),
+                              encoding="utf-8")
+        else:
+            shutil.copyfile(source, target)
+    scenario = "configs/scenarios/corner_drift.yaml"
+    steps = [f"cd {folder}",
+             f"mplib solve-dp {scenario}",
+             f"mplib plan {scenario} --png corner_drift_plan.png",
+             f"mplib simulate {scenario} --out corner_drift_run.h5 --png corner_drift"]
+    return Workspace(folder, targets, steps)
