@@ -15,20 +15,22 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet --disable-pip-version-check -e ".[dev]"
 	touch $(STAMP)
 
-## demo: the main job on the shipped defaults: the prebuilt library, the DP of corner_drift,
-## its plan and its closed-loop simulation, with pictures, in $(OUT)/
+## demo: the main job on the shipped defaults, as a user runs it: an editable copy of the
+## examples (mplib init), then the DP of corner_drift, its plan and its closed-loop run,
+## with pictures, all in $(OUT)/demo
+DEMO = $(OUT)/demo
+MPLIB = $(abspath $(BIN))/mplib
 demo: $(STAMP)
-	mkdir -p $(OUT)
-	cp $(LIBRARY) $(OUT)/paper_car_mu055.h5
-	$(BIN)/mplib inspect $(OUT)/paper_car_mu055.h5
-	$(BIN)/mplib solve-dp configs/scenarios/corner_drift.yaml --library $(OUT)/paper_car_mu055.h5
-	$(BIN)/mplib plan configs/scenarios/corner_drift.yaml --library $(OUT)/paper_car_mu055.h5 --png $(OUT)/corner_drift_plan.png
-	$(BIN)/mplib simulate configs/scenarios/corner_drift.yaml --library $(OUT)/paper_car_mu055.h5 --out $(OUT)/corner_drift_run.h5 --png $(OUT)/corner_drift
+	rm -rf $(DEMO)
+	$(MPLIB) init $(DEMO)
+	cd $(DEMO) && $(MPLIB) solve-dp configs/scenarios/corner_drift.yaml
+	cd $(DEMO) && $(MPLIB) plan configs/scenarios/corner_drift.yaml --png corner_drift_plan.png
+	cd $(DEMO) && $(MPLIB) simulate configs/scenarios/corner_drift.yaml --out corner_drift_run.h5 --png corner_drift
 
 ## pipeline: the whole toolchain from the vehicle configs: trims, maneuvers, DP, simulation
 pipeline: $(STAMP)
 	mkdir -p $(OUT)
-	$(BIN)/mplib trims configs/trims/default.yaml --out $(OUT)/built_mu055.h5 --png $(OUT)/trim_branches.png
+	$(BIN)/mplib trims configs/trims/default.yaml --out $(OUT)/built_mu055.h5 --force --png $(OUT)/trim_branches.png
 	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(OUT)/built_mu055.h5 --png $(OUT)/maneuvers
 	$(BIN)/mplib solve-dp configs/scenarios/corner_drift.yaml --library $(OUT)/built_mu055.h5
 	$(BIN)/mplib simulate configs/scenarios/corner_drift.yaml --library $(OUT)/built_mu055.h5 --png $(OUT)/corner_drift_built
@@ -43,12 +45,16 @@ scenarios: $(STAMP)
 	$(BIN)/mplib solve-dp configs/scenarios/dry_road.yaml --library $(OUT)/runs/dry.h5
 	$(BIN)/mplib simulate configs/scenarios/dry_road.yaml --library $(OUT)/runs/dry.h5 --png $(OUT)/runs
 
-## library: rebuild the shipped libraries in libraries/, ice (default) and dry road (tests check they are reproducible)
+## library: rebuild the shipped libraries (built in $(OUT)/library, then copied over the
+## package data: mplib itself never writes shipped files; tests check they are reproducible)
 library: $(STAMP)
-	$(BIN)/mplib trims configs/trims/default.yaml --out $(LIBRARY)
-	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(LIBRARY)
-	$(BIN)/mplib trims configs/trims/dry.yaml --out $(LIBRARY_DRY)
-	$(BIN)/mplib maneuvers configs/maneuvers/dry.yaml --library $(LIBRARY_DRY)
+	mkdir -p $(OUT)/library
+	$(BIN)/mplib trims configs/trims/default.yaml --out $(OUT)/library/paper_car_mu055.h5 --force
+	$(BIN)/mplib maneuvers configs/maneuvers/default.yaml --library $(OUT)/library/paper_car_mu055.h5
+	$(BIN)/mplib trims configs/trims/dry.yaml --out $(OUT)/library/paper_car_mu090.h5 --force
+	$(BIN)/mplib maneuvers configs/maneuvers/dry.yaml --library $(OUT)/library/paper_car_mu090.h5
+	cp $(OUT)/library/paper_car_mu055.h5 $(LIBRARY)
+	cp $(OUT)/library/paper_car_mu090.h5 $(LIBRARY_DRY)
 
 ## test: the whole test suite, slow end-to-end cases included (what CI runs)
 test: $(STAMP)

@@ -679,10 +679,17 @@ def main() -> None:
     """Console-script entry point."""
     import sys
 
-    from mplib.shell import setup
+    from mplib.interrupts import held_back
+    from mplib.shell import interrupt_message, setup
 
     setup()
     try:
         app()
     except SystemExit as exc:
-        sys.exit(exc.code)
+        code = exc.code
+    except KeyboardInterrupt:  # between the commands' own handling and the exit
+        code = 130
+    if held_back() and code != 130:
+        err.print(f"[bold red]{escape(interrupt_message())}[/]", soft_wrap=True)
+        code = 130
+    sys.exit(code)

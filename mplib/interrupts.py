@@ -55,6 +55,16 @@ def deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
+def held_back() -> bool:
+    """At exit: hold SIGINT back from now on (so that it cannot kill the process while it
+    exits) and say whether one arrived, is pending, or was swallowed."""
+    if threading.current_thread() is threading.main_thread():
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        if signal.SIGINT in signal.sigpending():
+            _state["interrupted"] = True
+    return _state["interrupted"]
+
+
 def record_written(path: Path) -> None:
     """Note that ``path`` now holds a complete new file."""
     _written.append(path)

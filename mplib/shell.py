@@ -45,7 +45,8 @@ def fail(text: str, code: int) -> typer.Exit:
     return typer.Exit(code)
 
 
-def _interrupt_message() -> str:
+def interrupt_message() -> str:
+    """What an interrupt left on disk, in words."""
     written = interrupts.written()
     if not written:
         return "interrupted: nothing was written"
@@ -57,8 +58,8 @@ def guard(fn: Callable) -> Callable:
     """Every way a command can end, as an exit status and at most one line on stderr.
 
     MplibError -> its exit code; Ctrl-C -> 130 with what is on disk (also when a native
-    solver swallowed it); OSError -> 2; anything else is a bug -> 70 (set MPLIB_DEBUG=1 for
-    the traceback).
+    solver swallowed it, or a library turned it into another exception); OSError -> 2;
+    anything else is a bug -> 70 (set MPLIB_DEBUG=1 for the traceback).
     """
 
     @functools.wraps(fn)
@@ -69,25 +70,32 @@ def guard(fn: Callable) -> Callable:
             return result
         except typer.Exit:
             if interrupts.interrupted():
-                raise fail(_interrupt_message(), 130) from None
+                raise fail(interrupt_message(), 130) from None
             raise
-        except MplibError as exc:
-            raise fail(str(exc), exc.exit_code) from None
-        except KeyboardInterrupt:
-            err.print(f"[bold red]{escape(_interrupt_message())}[/]", soft_wrap=True)
-            raise typer.Exit(130) from None
-        except OSError as exc:
-            where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-            raise fail(f"{where}{exc.strerror or exc}", 2) from None
-        except MemoryError:
-            raise fail("out of memory (a smaller grid or fewer primitives may help)", 2) from None
-        except Exception as exc:  # a bug: one line, and the traceback on request
-            if os.environ.get("MPLIB_DEBUG"):
-                traceback.print_exc()
-            raise fail(f"internal error {type(exc).__name__}: {exc} (please report it; "
-                       "MPLIB_DEBUG=1 shows the traceback)", INTERNAL_ERROR) from None
+        except BaseException as exc:
+            raise _exit_for(exc) from None
 
     return wrapper
+
+
+def _exit_for(exc: BaseException) -> typer.Exit:
+    """The exit (message printed) that the exception ``exc`` of a command stands for."""
+    if interrupts.interrupted() or isinstance(exc, KeyboardInterrupt):
+        err.print(f"[bold red]{escape(interrupt_message())}[/]", soft_wrap=True)
+        return typer.Exit(130)
+    if isinstance(exc, MplibError):
+        return fail(str(exc), exc.exit_code)
+    if isinstance(exc, OSError):
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return fail(f"{where}{exc.strerror or exc}", 2)
+    if isinstance(exc, MemoryError):
+        return fail("out of memory (a smaller grid or fewer primitives may help)", 2)
+    if not isinstance(exc, Exception):  # SystemExit and the like pass through
+        raise exc
+    if os.environ.get("MPLIB_DEBUG"):
+        traceback.print_exception(exc)
+    return fail(f"internal error {type(exc).__name__}: {exc} (please report it; MPLIB_DEBUG=1 "
+                "shows the traceback)", INTERNAL_ERROR)
 
 
 class _LogHandler(logging.Handler):

@@ -611,5 +611,12 @@ def _fsync(path: Path) -> None:
 
 
 def _one_line(exc: BaseException) -> str:
-    """``str(exc)`` with all whitespace runs collapsed to single spaces."""
+    """The system's words for an OSError's errno (HDF5 buries it in a long message), else
+    ``str(exc)`` with all whitespace runs collapsed to single spaces."""
+    code = getattr(exc, "errno", None)
+    if code is None:
+        found = re.search(r"errno = (\d+)", str(exc))
+        code = int(found[1]) if found else None
+    if code:
+        return f"[Errno {code}] {os.strerror(code)}"
     return " ".join(str(exc).split())

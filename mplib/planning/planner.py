@@ -211,7 +211,16 @@ class Planner:
             def dropped(x: Action) -> bool:  # by its name, or by a trim it starts or ends in
                 return any(_matches(n, exclude) for n in (x.name, x.from_trim, x.to_trim))
 
+            names = {n for q in self.trims for x in actions[q]
+                     for n in (x.name, x.from_trim, x.to_trim)}
+            unmatched = [p for p in exclude if not any(_matches(n, [p]) for n in names)]
+            if unmatched:
+                raise PlanError(f"exclude: {unmatched[0]!r} matches no primitive or trim of "
+                                f"value function {scenario!r}")
             kept = {q: [x for x in actions[q] if not dropped(x)] for q in self.trims}
+            if not any(kept.values()):
+                raise PlanError(f"exclude: {', '.join(exclude)} leaves no primitive to plan "
+                                "with")
             self.excluded = sorted({x.name if x.kind != "coast" else f"coast in {x.from_trim}"
                                     for q in self.trims for x in actions[q] if dropped(x)})
             actions = kept

@@ -36,6 +36,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
+from mplib import interrupts
 from mplib.config import (
     bounded,
     check_unique_names,
@@ -316,6 +317,10 @@ class ManeuverOptimizer:
             lbg, ubg = (lbg_exact, lbg_exact) if exact else (lbg_soft, ubg_soft)
             r = solver(x0=x_init, p=weight, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             stats = solver.stats()
+            # IPOPT may catch Ctrl-C and return a failed solve: never fall back past it
+            if stats["return_status"] == "User_Requested_Stop":
+                raise KeyboardInterrupt
+            interrupts.check()
             return np.asarray(r["x"]).ravel(), stats
 
         sol, stats = run(guess, 0.0, True)
