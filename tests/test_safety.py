@@ -1,0 +1,300 @@
+"""No command damages or loses a file (issue 9, section 2).
+
+Shipped files are inputs only; nothing silently replaces a fuller file, a file of another
+kind or an input; only regular files are replaced, through symbolic links; concurrent
+writers of one library never lose an update; value functions know the primitives they
+were solved from; and an interrupt says truthfully what is on disk.
+"""
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mplib import interrupts
+from mplib.cli import app
+from mplib.errors import LibraryError, WriteRefused
+from mplib.library import atomic_update, read_library, write_group_dict
+from mplib.library.content import primitives_hash
+from mplib.library.writer import _locked, check_replaceable, file_kind
+from mplib.pipeline import build_trims, solve_dp
+from mplib.planning.planner import PlanError, Planner
+from mplib.resources import data_root, is_shipped, shipped
+
+from .conftest import CONFIGS, ROOT
+
+runner = CliRunner()
+SHIPPED = shipped("library")["paper_car_mu055"]
+PYTHON = sys.executable
+
+
+def digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def shipped_digests() -> dict[str, str]:
+    return {p.name: digest(p) for p in sorted(data_root().rglob("*")) if p.is_file()
+            and "__pycache__" not in p.parts}
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory) -> Path:
+    """A library (copy of the shipped one) with the corner_drift value function."""
+    path = tmp_path_factory.mktemp("solved") / "lib.h5"
+    shutil.copy(SHIPPED, path)
+    solve_dp(CONFIGS / "scenarios" / "corner_drift.yaml", path)
+    return path
+
+
+@pytest.fixture()
+def lib(tmp_path, solved) -> Path:
+    path = tmp_path / "lib.h5"
+    shutil.copy(solved, path)
+    return path
+
+
+def refused(args: list[str], path: Path, code: int = 2) -> str:
+    """Run the CLI, assert it exits ``code`` with one error line and leaves ``path`` as is."""
+    before = digest(path) if path.is_file() else None
+    res = runner.invoke(app, args)
+    assert res.exit_code == code, res.output
+    assert "Traceback" not in res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1, res.output
+    if before is not None:
+        assert digest(path) == before
+    return lines[0]
+
+
+# ---------------------------------------------------------------- shipped files are inputs only
+def test_package_data_is_recognised():
+    assert is_shipped(SHIPPED) and is_shipped(ROOT / "libraries" / "paper_car_mu055.h5")
+    assert not is_shipped(ROOT / "README.md")
+    assert set(shipped("scenario")) >= {"corner_drift", "lane_change_140", "dry_road"}
+
+
+def test_no_command_writes_a_shipped_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    before = shipped_digests()
+    line = refused(["trims", "--out", str(SHIPPED), "--force"], SHIPPED)
+    assert "shipped with mplib" in line
+    with pytest.raises(WriteRefused, match="shipped"):
+        build_trims(CONFIGS / "trims" / "default.yaml", SHIPPED, overwrite=True)
+    # without --library a scenario's shipped library is worked on as a copy in the cwd
+    res = runner.invoke(app, ["solve-dp", "corner_drift"])
+    assert res.exit_code == 0, res.output
+    assert "working on a new copy" in res.output
+    copy = tmp_path / SHIPPED.name
+    assert "corner_drift" in read_library(copy).value_functions
+    res = runner.invoke(app, ["plan", "corner_drift", "--json"])
+    assert res.exit_code == 0 and "using the working copy" in res.output
+    res = runner.invoke(app, ["maneuvers", "--keep-going"])
+    assert "working copy" in res.output
+    assert shipped_digests() == before
+
+
+# ---------------------------------------------------------------- no silent replacement
+def test_trims_refuses_a_fuller_library_unless_forced(lib):
+    line = refused(["trims", "--out", str(lib)], lib)
+    assert "/maneuvers" in line and "/value_functions" in line and "--force" in line
+    with pytest.raises(WriteRefused):
+        build_trims(CONFIGS / "trims" / "default.yaml", lib)
+    res = runner.invoke(app, ["trims", "--out", str(lib), "--force"])
+    assert res.exit_code == 0, res.output
+    assert not read_library(lib).maneuvers
+    # a library of trims only is what trims writes: replaced without --force
+    res = runner.invoke(app, ["trims", "--out", str(lib)])
+    assert res.exit_code == 0, res.output
+
+
+def test_simulate_refuses_to_write_its_run_over_an_input_or_a_library(lib, tmp_path):
+    line = refused(["simulate", "corner_drift", "--library", str(lib), "--out", str(lib)], lib)
+    assert "input of this command" in line
+    other = tmp_path / "other.h5"
+    shutil.copy(lib, other)
+    line = refused(["simulate", "corner_drift", "--library", str(lib), "--out", str(other)],
+                   other)
+    assert "is an mplib library, not an mplib run log" in line
+    scenario = tmp_path / "s.yaml"
+    shutil.copy(CONFIGS / "scenarios" / "corner_drift.yaml", scenario)
+    line = refused(["simulate", str(scenario), "--library", str(lib), "--out", str(scenario)],
+                   scenario)
+    assert "input of this command" in line
+
+
+def test_a_library_never_replaces_a_run_log_or_another_file(tmp_path):
+    run = tmp_path / "run.h5"
+    with h5py.File(run, "w") as f:
+        f.attrs["format"] = "mplib-run"
+    assert file_kind(run) == "run"
+    assert "run log" in refused(["trims", "--out", str(run)], run)
+    text = tmp_path / "notes.h5"
+    text.write_text("my notes")
+    assert "not an HDF5 file" in refused(["trims", "--out", str(text)], text)
+    config = tmp_path / "trims.yaml"
+    config.write_text((CONFIGS / "trims" / "default.yaml").read_text().replace(
+        "../vehicles/paper_car.yaml", "paper_car"))
+    assert "input of this command" in refused(
+        ["trims", str(config), "--out", str(config)], config)
+
+
+def test_only_regular_files_are_replaced(tmp_path):
+    fifo = tmp_path / "pipe.h5"
+    os.mkfifo(fifo)
+    assert "not a regular file" in refused(["trims", "--out", str(fifo), "--force"], fifo)
+    assert fifo.is_fifo()
+    if Path("/dev/null").exists():
+        with pytest.raises(WriteRefused, match="not a regular file"):
+            check_replaceable(Path("/dev/null"), kind="library", overwrite=True)
+
+
+def test_a_symlinked_library_is_updated_through_the_link(lib, tmp_path):
+    link = tmp_path / "link.h5"
+    link.symlink_to(lib)
+    res = runner.invoke(app, ["solve-dp", "lane_change_140", "--library", str(link)])
+    assert res.exit_code == 0, res.output
+    assert link.is_symlink() and os.readlink(link) == str(lib)
+    assert {"corner_drift", "lane_change_140"} <= set(read_library(lib).value_functions)
+
+
+# ---------------------------------------------------------------- no lost updates
+def test_a_writer_waits_for_the_lock_of_another(lib):
+    code = textwrap.dedent(f"""
+        from mplib.pipeline import solve_dp
+        solve_dp({str(CONFIGS / "scenarios" / "lane_change_140.yaml")!r}, {str(lib)!r})
+    """)
+    with _locked(lib):
+        proc = subprocess.Popen([PYTHON, "-c", code], stderr=subprocess.PIPE, text=True)
+        with pytest.raises(subprocess.TimeoutExpired):
+            proc.wait(timeout=8)  # solved, and now waiting for our lock
+        # meanwhile another update lands; the waiting writer must copy the library after it
+        with h5py.File(lib, "r+") as f:
+            f["value_functions/corner_drift"].attrs["marker"] = "kept"
+    assert proc.wait(timeout=120) == 0
+    assert "is writing it; waiting" in proc.stderr.read()  # logging's last-resort handler
+    vfs = read_library(lib).value_functions
+    assert vfs["corner_drift"]["attrs"]["marker"] == "kept"
+    assert "lane_change_140" in vfs
+    assert not [p for p in lib.parent.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.slow
+def test_two_solve_dp_runs_on_one_library_keep_both(lib):
+    mplib = Path(PYTHON).with_name("mplib")
+    lib_before = read_library(lib)
+    for _ in range(2):
+        procs = [subprocess.Popen([mplib, "solve-dp", s, "--library", str(lib)],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                 for s in ("lane_change_120", "lane_change_160")]
+        assert [p.wait(timeout=300) for p in procs] == [0, 0]
+        assert {"corner_drift", "lane_change_120", "lane_change_160"} <= set(
+            read_library(lib).value_functions)
+    assert primitives_hash(read_library(lib)) == primitives_hash(lib_before)
+
+
+def test_value_function_refused_when_the_primitives_changed(lib):
+    Planner.load(lib, "corner_drift")  # fine as solved
+    with atomic_update(lib) as f:  # a maneuver rewritten under the same name
+        f["maneuvers/straight_to_drift_left/state"][0, 3] += 0.1
+    with pytest.raises(PlanError, match="other trims or maneuvers"):
+        Planner.load(lib, "corner_drift")
+    with atomic_update(lib) as f:
+        del f["value_functions/corner_drift"].attrs["primitives_hash"]
+    with pytest.raises(PlanError, match="records no primitives hash"):
+        Planner.load(lib, "corner_drift")
+
+
+def test_update_refused_if_primitives_changed_meanwhile(lib):
+    before = digest(lib)
+    with pytest.raises(LibraryError, match="changed while this command ran"):
+        with atomic_update(lib, expect_primitives="0" * 64) as f:
+            write_group_dict(f, "/value_functions/x", {"a": 1.0}, {"J": np.zeros(3)})
+    assert digest(lib) == before
+
+
+def test_stale_temp_file_is_removed_by_the_next_write(lib, caplog):
+    stale = lib.parent / f".{lib.name}.0123456789abcdef.tmp"
+    stale.write_bytes(b"half a library")
+    with atomic_update(lib) as f:
+        f.attrs["touched"] = 1
+    assert not stale.exists()
+    assert "stale temp file" in caplog.text
+
+
+# ---------------------------------------------------------------- interrupts tell the truth
+def _cli_with_sigint(tmp_path: Path, where: str, args: list[str]) -> subprocess.CompletedProcess:
+    """Run the CLI in a subprocess that sends itself SIGINT at a chosen point."""
+    hooks = {
+        # during the DP solve: nothing may be written
+        "solve": "import mplib.planning.dp as m; o = m._solve\n"
+                 "def hook(*a, **k):\n    os.kill(os.getpid(), signal.SIGINT); return o(*a, **k)\n"
+                 "m._solve = hook",
+        # right after the new library is installed: it is complete, and the message says so
+        "installed": "import mplib.library.writer as m; o = m.os.replace\n"
+                     "def hook(a, b):\n    o(a, b); os.kill(os.getpid(), signal.SIGINT)\n"
+                     "m.os.replace = hook",
+        # a native solver that swallows the KeyboardInterrupt (as IPOPT may)
+        "swallowed": "import mplib.planning.dp as m; o = m._solve\n"
+                     "def hook(*a, **k):\n    try:\n        os.kill(os.getpid(), signal.SIGINT)\n"
+                     "    except KeyboardInterrupt:\n        pass\n    return o(*a, **k)\n"
+                     "m._solve = hook",
+    }
+    code = (f"import os, signal, sys\n{hooks[where]}\nfrom mplib.cli import main\n"
+            f"sys.argv = ['mplib', *{args!r}]\nmain()\n")
+    return subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                          timeout=300)
+
+
+@pytest.mark.parametrize("where", ["solve", "swallowed"])
+def test_interrupt_before_the_write_leaves_the_library_untouched(lib, tmp_path, where):
+    before = digest(lib)
+    res = _cli_with_sigint(tmp_path, where, ["solve-dp", "lane_change_140", "--library",
+                                             str(lib)])
+    assert res.returncode == 130, res.stderr
+    assert res.stderr.strip().splitlines()[-1] == "interrupted: nothing was written"
+    assert "Traceback" not in res.stderr
+    assert digest(lib) == before
+    assert [p.name for p in lib.parent.iterdir()] == [lib.name]
+
+
+def test_interrupt_after_the_write_says_the_file_is_complete(lib, tmp_path):
+    res = _cli_with_sigint(tmp_path, "installed", ["solve-dp", "lane_change_140", "--library",
+                                                   str(lib)])
+    assert res.returncode == 130, res.stderr
+    assert "had been written completely" in res.stderr.strip().splitlines()[-1]
+    assert "lane_change_140" in read_library(lib).value_functions
+
+
+def test_interrupt_inside_a_write_removes_the_temp_file(lib):
+    before = digest(lib)
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_update(lib) as f:
+            f.attrs["x"] = 1
+            raise KeyboardInterrupt
+    assert digest(lib) == before
+    assert [p.name for p in lib.parent.iterdir()] == [lib.name]
+    assert lib not in interrupts.written()
+
+
+def test_full_disk_is_one_line_and_loses_nothing(lib, tmp_path):
+    disk = tmp_path / "tiny"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=700k", "tmpfs", str(disk)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here")
+    try:
+        small = disk / "lib.h5"
+        shutil.copy(SHIPPED, small)
+        line = refused(["solve-dp", "corner_drift", "--library", str(small)], small)
+        assert "No space left on device" in line and "nothing was written" in line
+        assert [p.name for p in disk.iterdir()] == ["lib.h5"]
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
