@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 
 from mplib.planning.scenario import PlantConfig
-from mplib.vehicle.model import VehicleModel
+from mplib.vehicle.model import VehicleModel, input_slip_ratio
 from mplib.vehicle.params import VehicleParams
 
 
@@ -59,9 +59,11 @@ class Plant:
         return xi
 
     def rear_slip(self, x: np.ndarray, u: np.ndarray) -> float:
-        """Achieved rear slip ratio (the command itself under ideal slip control)."""
+        """Achieved rear slip ratio, in the vehicle's ``slip_ratio_definition`` (the command
+        itself under ideal slip control)."""
         if not self.wheel_spin:
             return float(u[1])
         p = self.model.params
         v = x[3] - p.half_track_m * x[5]
-        return float((x[6] * p.wheel_radius_m - v) / np.hypot(v, p.speed_eps_mps))
+        kappa = (x[6] * p.wheel_radius_m - v) / np.hypot(v, p.speed_eps_mps)
+        return float(input_slip_ratio(kappa, p.slip_ratio_definition))

@@ -15,6 +15,8 @@ Two dynamics derive from one symbolic core :func:`_forces`:
 Front wheels roll freely (κ = 0). Slip angles and slip ratios are regularised at
 low speed by ``speed_eps_mps`` (ε): α = atan(−v_c / √(v_l² + ε²)) and
 κ = (ωR − v_l) / √(v_l² + ε²), so the model and its derivatives are finite at ẋ → 0.
+The input σ_r is read in the vehicle's ``slip_ratio_definition`` and converted to the
+tire's κ by :func:`tire_slip_ratio` in every dynamics (see docs/model.md).
 """
 
 from __future__ import annotations
@@ -33,6 +35,24 @@ STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
 INPUT_NAMES = ("front_steer", "rear_slip_ratio")
 INPUT_UNITS = ("rad", "-")
 WHEELS = ("fl", "fr", "rl", "rr")
+
+
+def tire_slip_ratio(rear_slip_ratio, definition: str):
+    """The tire's κ = (ωR − v)/v from an input σ_r in ``definition`` (``drive`` or ``falcone``).
+
+    Falcone's σ = (ωR − v)/max(ωR, v) is 1 − v/(ωR) when driving and κ itself when
+    braking, so κ = σ/(1 − max(σ, 0)) (C¹ at σ = 0). Works on floats, arrays and CasADi.
+    """
+    if definition == "drive":
+        return rear_slip_ratio
+    return rear_slip_ratio / (1 - (rear_slip_ratio + abs(rear_slip_ratio)) / 2)
+
+
+def input_slip_ratio(kappa, definition: str):
+    """Inverse of :func:`tire_slip_ratio`: σ_r in ``definition`` from the tire's κ."""
+    if definition == "drive":
+        return kappa
+    return kappa / (1 + (kappa + abs(kappa)) / 2)
 
 
 @dataclass(frozen=True)
@@ -94,6 +114,11 @@ class VehicleModel:
         fyb = fx * ca.sin(steer) + fy * ca.cos(steer)
         return alpha, fx, fy, fxb, fyb
 
+    def _rear_kappa(self, rear_slip_ratio):
+        """Both rear wheels' κ under ideal slip control at input σ_r."""
+        kappa = tire_slip_ratio(rear_slip_ratio, self.params.slip_ratio_definition)
+        return ca.vertcat(kappa, kappa)
+
     def _forces(self, xb, delta, kappa_rear) -> _Forces:
         """Tire forces at body state ``xb`` = [ẋ, ẏ, ψ̇] with rear slip ratios ``kappa_rear``."""
         p = self.params
@@ -153,7 +178,7 @@ class VehicleModel:
         """eq. 3: ξ̇ = f(ξ, u) with ideal rear slip control (6 states, 2 inputs)."""
         x, u = self._x, self._u
         xb = x[3:6]
-        F = self._forces(xb, u[0], ca.vertcat(u[1], u[1]))
+        F = self._forces(xb, u[0], self._rear_kappa(u[1]))
         xdot = ca.vertcat(self._pose_rate(x), self._body_accel(xb, F))
         return ca.Function("f", [x, u], [xdot], ["xi", "u"], ["xi_dot"])
 
@@ -192,7 +217,7 @@ class VehicleModel:
         """
         xb = ca.SX.sym("xi_b", 3)
         u = self._u
-        F = self._forces(xb, u[0], ca.vertcat(u[1], u[1]))
+        F = self._forces(xb, u[0], self._rear_kappa(u[1]))
         lat = self.params.tire.lateral
         fz = F.Fz / 1000.0
         peak = self.mu * (lat.a[0] * fz**2 + lat.a[1] * fz)
@@ -235,7 +260,7 @@ class VehicleModel:
 
         State (8): ξ followed by the rear wheel speeds [ω_rl, ω_rr] [rad/s]. Input:
         u = [δ_f, σ_r,des]. Each rear wheel obeys I_w·ω̇ = T − R_w·F_x; the torque T
-        makes the sliding variable s = κ − σ_r,des obey ṡ = −k·sat(s/φ) (equivalent
+        makes the sliding variable s = κ − κ(σ_r,des) obey ṡ = −k·sat(s/φ) (equivalent
         control from the model's own acceleration), clipped to ±T_max.
         """
         p = self.params
@@ -253,7 +278,7 @@ class VehicleModel:
         c = p.half_track_m
         dv_rear = ca.vertcat(acc[0] - c * acc[2], acc[0] + c * acc[2])
         sc = p.slip_controller
-        s = kappa - u[1]
+        s = kappa - tire_slip_ratio(u[1], p.slip_ratio_definition)
         sat = ca.fmin(ca.fmax(s / sc.boundary_layer, -1), 1)
         omega_dot_des = (dv_rear * (1 + kappa) - v_norm * sc.gain_ps * sat) / R
         Fx_rear = F.Fx_wheel[2:4]
@@ -269,7 +294,8 @@ class VehicleModel:
         vx, _vy, r = xi[3], xi[4], xi[5]
         c, eps = p.half_track_m, p.speed_eps_mps
         v_rear = np.array([vx - c * r, vx + c * r])
-        omega = (v_rear + rear_slip_ratio * np.sqrt(v_rear**2 + eps**2)) / p.wheel_radius_m
+        kappa = tire_slip_ratio(rear_slip_ratio, p.slip_ratio_definition)
+        omega = (v_rear + kappa * np.sqrt(v_rear**2 + eps**2)) / p.wheel_radius_m
         return np.concatenate([np.asarray(xi, float), omega])
 
 

@@ -60,17 +60,27 @@ class MagicFormulaLongitudinal:
 
 @dataclass(frozen=True)
 class TireParams:
-    """Tire model: BNP87 pure-slip curves combined by the theoretical-slip method.
+    """Tire model: BNP87 pure-slip curves, the force along the slip direction.
 
     ``mu_scaling`` chooses how the road friction μ scales the nominal (dry, μ = 1)
     curve F0: ``similarity`` gives F = μ·F0(slip/μ) (peak scales with μ, cornering
     stiffness unchanged, the peak moves to a smaller slip); ``vertical`` gives
-    F = μ·F0(slip) (stiffness scales with μ too).
+    F = μ·F0(slip) (stiffness scales with μ too). ``stiffness_mu_exponent`` e further
+    multiplies the slip read on the curve by μ^e, so both stiffnesses scale by μ^e.
     """
 
     lateral: MagicFormulaLateral
     longitudinal: MagicFormulaLongitudinal
     mu_scaling: Literal["similarity", "vertical"] = "similarity"
+    combined_slip: Literal["norm", "bnp87"] = "norm"
+    """Magnitude at which the pure curves are read under combined slip (docs/model.md):
+    ``norm`` s = ‖(κ, tan α)‖; ``bnp87`` BNP87's theoretical slip σ = ‖(κ, tan α)‖/(1+κ)."""
+    similarity_form: Literal["magnitude", "slip_vector", "curve"] = "magnitude"
+    """Where ``similarity`` divides by μ: ``magnitude`` the combined-slip magnitude,
+    Fy0(atan(σ/μ)); ``slip_vector`` the slips (κ/μ, tan α/μ) before σ is formed (same as
+    ``magnitude`` under ``norm``); ``curve`` each curve's own argument, Fy0(atan(σ)/μ)."""
+    stiffness_mu_exponent: float = bounded(
+        0.0, doc="e: cornering and slip stiffness scaled by μ^e [-]", ge=0.0, le=1.0)
 
 
 @dataclass(frozen=True)
@@ -143,6 +153,9 @@ class VehicleParams:
     speed_eps_mps: float = bounded(
         0.1, doc="regularisation ε of slip definitions at low speed [m/s]", gt=0.0
     )
+    slip_ratio_definition: Literal["drive", "falcone"] = "drive"
+    """Meaning of the input σ_r: ``drive`` σ_r = κ = (ωR − v)/v, the tire curves' own slip;
+    ``falcone`` σ_r = (ωR − v)/max(ωR, v), i.e. 1 − v/(ωR) when driving (docs/model.md)."""
     sources: dict[str, str] = field(default_factory=dict)
 
     @property

@@ -4,13 +4,29 @@ All functions take and return CasADi expressions (SX or MX) so that the one mode
 definition in :mod:`mplib.vehicle.model` yields every numeric function, Jacobian and
 integrator. Forces are in N, loads in N, angles in rad, slip ratios dimensionless.
 
-Combined slip uses the theoretical-slip (slip-direction) method of BNP87: the force
-vector points along the slip vector and its magnitude follows the pure-slip curve
-evaluated at the combined slip. We take the slip vector as (κ, tan α), which has
-the direction of BNP87's theoretical slip (κ/(1+κ), tan α/(1+κ)), and evaluate the
-pure curves at its norm s = √(κ² + tan² α), so that each pure-slip case is exact:
+Combined slip: the force vector points along the slip vector (κ, tan α) — which is
+also the direction of BNP87's theoretical slip (κ, tan α)/(1+κ) — and its magnitude
+follows the pure-slip curves read at one combined-slip magnitude x
+(``TireParams.combined_slip``):
 
-    Fx = κ/s · Fx0(κ = s),    Fy = tan α / s · Fy0(α = atan s).
+* ``norm`` (default): x = s = √(κ² + tan² α), read as κ on Fx0 and as tan α on Fy0,
+  Fx = κ/s · Fx0(κ = x),  Fy = tan α / s · Fy0(α = atan x).
+  A variant of BNP87's method: exact in pure slip, not BNP87's σ under combined slip.
+* ``bnp87``: x = σ = s/(1+κ), BNP87's theoretical slip. The pure curves are BNP87's
+  curves *of σ*: Fy0 at α = atan σ (σ_y = tan α when κ = 0) and Fx0 at the slip ratio
+  whose theoretical slip is σ, κ = σ/(1 − σ) driving or σ/(1 + σ) braking (the branch
+  follows sign κ). Both pure-slip cases are exact too.
+
+On a road of friction μ (``mu_scaling: similarity``, F = μ·F0(slip/μ)) the division by μ
+happens at one of three places (``similarity_form``):
+
+* ``magnitude`` (default): on the combined magnitude, Fy0 at atan(x/μ), Fx0 at κ(x/μ);
+* ``slip_vector``: on the slips κ/μ, tan α/μ before BNP87's σ is formed (same as
+  ``magnitude`` under ``norm``);
+* ``curve``: on each curve's own argument after the magnitude, Fy0 at atan(x)/μ [rad],
+  Fx0 at κ(x)/μ — the textbook F = μ·F0(α/μ).
+
+``stiffness_mu_exponent`` e replaces that 1/μ by 1/μ^(1−e): both stiffnesses scale by μ^e.
 
 A longitudinal-priority friction ellipse is deliberately not used: with it a rear
 slip ratio of 0.1 saturates the rear tire longitudinally and no drift trim exists.
@@ -29,6 +45,15 @@ SLIP_NORM_EPS = 1e-6
 
 LOAD_FLOOR_N = 10.0
 """Smooth floor on the normal load [N]; a lifted wheel keeps a finite magic formula."""
+
+SLIP_SIGN_EPS = 1e-3
+"""Width of the smooth sign of κ that picks BNP87's driving or braking branch [-]
+(tanh(κ/ε) is 1 to double precision for |κ| ≥ 0.02)."""
+
+THEORETICAL_SLIP_FLOOR = 0.2
+"""Below this, the denominators 1 + κ of BNP87's σ and 1 − σ of its inverse κ = σ/(1 − σ)
+follow a C¹ exponential floor that stays > 0, so a locked wheel (κ → −1) or σ ≥ 1 (slip
+angles near 90°) stays finite. Exact for κ ≥ −0.8 and σ ≤ 0.8 [-]."""
 
 
 def _magic(x, C: float, D, B, E):
@@ -63,6 +88,17 @@ def longitudinal_pure(kappa, Fz, p: MagicFormulaLongitudinal):
     return _magic(kappa * 100.0, p.C, D, B, E)
 
 
+def _positive(d):
+    """d itself above THEORETICAL_SLIP_FLOOR d0, below it d0·exp(d/d0 − 1) (C¹, always > 0)."""
+    d0 = THEORETICAL_SLIP_FLOOR
+    return ca.if_else(d > d0, d, d0 * ca.exp(ca.fmin(d / d0 - 1, 0)))
+
+
+def _kappa_of_theoretical_slip(sigma, kappa):
+    """BNP87: the slip ratio magnitude whose theoretical slip is ``sigma``, on sign κ's branch."""
+    return sigma / _positive(1 - ca.tanh(kappa / SLIP_SIGN_EPS) * sigma)
+
+
 def combined_forces(alpha, kappa, Fz, mu, p: TireParams):
     """Tire forces (Fx, Fy) [N] in the wheel frame under combined slip on road friction μ.
 
@@ -71,13 +107,13 @@ def combined_forces(alpha, kappa, Fz, mu, p: TireParams):
     alpha : casadi expression
         Slip angle α [rad]; positive α gives positive (leftward) Fy.
     kappa : casadi expression
-        Slip ratio κ [-]; positive is driving (wheel faster than ground).
+        Slip ratio κ = (ωR − v)/v [-]; positive is driving (wheel faster than ground).
     Fz : casadi expression
         Normal load [N].
-    mu : casadi expression or float
+    mu : float
         Road friction coefficient μ [-] relative to the nominal (dry) fit.
     p : TireParams
-        Magic-formula coefficients and the μ-scaling rule.
+        Magic-formula coefficients, the combined-slip magnitude and the μ-scaling rule.
 
     Returns
     -------
@@ -86,7 +122,22 @@ def combined_forces(alpha, kappa, Fz, mu, p: TireParams):
     """
     tan_a = ca.tan(alpha)
     s = ca.sqrt(kappa**2 + tan_a**2 + SLIP_NORM_EPS**2)
-    s_eval = s / mu if p.mu_scaling == "similarity" else s
-    fx0 = mu * longitudinal_pure(s_eval, Fz, p.longitudinal)
-    fy0 = mu * lateral_pure(ca.atan(s_eval), Fz, p.lateral)
+    e = p.stiffness_mu_exponent
+    # The slip read on the curve is the slip over mu_div (μ^(1−e) similarity, μ^−e vertical).
+    mu_div = mu ** (1 - e) if p.mu_scaling == "similarity" else mu ** (-e)
+    on_curve = p.similarity_form == "curve"
+    x_div = 1.0 if on_curve else mu_div
+    if p.combined_slip == "norm":
+        x = s / x_div
+        kappa_eval = x
+    else:
+        # slip_vector: the scaling acts on κ before the (1+κ) of the theoretical slip.
+        k_eff = kappa / mu_div if p.similarity_form == "slip_vector" else kappa
+        x = s / x_div / _positive(1 + k_eff)
+        kappa_eval = _kappa_of_theoretical_slip(x, kappa)
+    alpha_eval = ca.atan(x)
+    if on_curve:  # F = μ·F0(slip/μ) in each curve's own variable, κ and α [rad]
+        kappa_eval, alpha_eval = kappa_eval / mu_div, alpha_eval / mu_div
+    fx0 = mu * longitudinal_pure(kappa_eval, Fz, p.longitudinal)
+    fy0 = mu * lateral_pure(alpha_eval, Fz, p.lateral)
     return kappa / s * fx0, tan_a / s * fy0
