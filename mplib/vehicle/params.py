@@ -182,6 +182,24 @@ class VehicleParams:
         )
         return dataclasses.replace(self, resistance=res, load_transfer=lt)
 
+    def with_tire_options(self, **options: str | float) -> VehicleParams:
+        """A copy with the model options changed: ``combined_slip``, ``similarity_form``,
+        ``stiffness_mu_exponent`` (of ``tire``) and ``slip_ratio_definition``.
+
+        Raises
+        ------
+        ValueError
+            On an unknown option name.
+        """
+        tire_keys = {"combined_slip", "similarity_form", "stiffness_mu_exponent"}
+        unknown = set(options) - tire_keys - {"slip_ratio_definition"}
+        if unknown:
+            raise ValueError(f"unknown model option {sorted(unknown)[0]!r}")
+        tire = dataclasses.replace(self.tire, **{k: v for k, v in options.items()
+                                                if k in tire_keys})
+        top = {k: v for k, v in options.items() if k not in tire_keys}
+        return dataclasses.replace(self, tire=tire, **top)
+
     def flat(self) -> dict[str, float | str | bool | list[float]]:
         """Parameters as a flat dict (``tire.lateral.C`` style keys) for HDF5 attributes."""
         out: dict[str, float | str | bool | list[float]] = {}

@@ -11,8 +11,12 @@ wheel_inertia_kgm2: 1.2
 length_m: 4.8
 width_m: 1.9
 speed_eps_mps: 0.1
+slip_ratio_definition: drive
 tire:
   mu_scaling: similarity
+  combined_slip: norm
+  similarity_form: magnitude
+  stiffness_mu_exponent: 0.0
   lateral:
     C: 1.30
     a: [-22.1, 1011.0, 1078.0, 1.82, 0.208, 0.0, -0.354, 0.707]
@@ -52,6 +56,7 @@ sources:
   speed_eps_mps: "estimate: regularisation, small against every speed the planner uses"
   tire.lateral: "BNP87 (SAE 870421) magic-formula set, as commonly reproduced for a Michelin MXV8 tyre (e.g. public MPC code n-jokic/Vehicle_MPC_control, pacajeka_init.m); load kN, angle deg"
   tire.longitudinal: "same BNP87 MXV8 set; slip in percent"
+  tire.stiffness_mu_exponent: "estimate: 0 keeps the similarity method's μ-independent stiffness; see docs/model.md for the published lower stiffness on ice and snow (e ≈ 0.25)"
   resistance.rolling_coefficient: "estimate: typical passenger-car tyre on a smooth surface (0.010-0.015)"
   resistance.drag_area_m2: "estimate: C_d ≈ 0.32 times frontal area ≈ 2.3 m² for a mid-size car"
   resistance.air_density_kgm3: "ISA sea-level air density, rounded (1.225 kg/m³)"
