@@ -8,7 +8,10 @@ Four studies, printed as Markdown tables:
    and the steady front slip angle at the eq. 10 limit;
 3. the paper's Table I trims as residuals of our body dynamics, per tyre option;
 4. the front-tyre force and slip angle each paper trim needs (lateral and yaw balance), and
-   what our tyre gives at that slip.
+   what our tyre gives at that slip;
+5. the α_max cases of a clothoid lane change at 11 m/s: the steady-turn table (what the
+   planner uses) against a transient simulation of the model, at the chosen
+   ``lane_change_160`` candidate and at the eq. 10 bound, and a tyre fitted to q2.
 
 Run: .venv/bin/python bench/table1_switches.py
 """
@@ -21,6 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from mplib.library import read_library
+from mplib.planning.actions import clothoid_alpha_max
+from mplib.primitives import clothoid as cl
 from mplib.primitives.maneuvers import front_lateral_coefficient
 from mplib.primitives.paper import TABLE_I
 from mplib.primitives.trims import TrimSolver, load_trims_config, steady_front_slip_table
@@ -32,6 +38,9 @@ K_SPEEDS = [5.0, 8.0, 11.0, 15.0, 20.0]
 """Speeds k of eq. 10 is taken over (configs/maneuvers/default.yaml, clothoid.sample_speeds)."""
 LIMIT_SPEED = 11.0
 """Speed of the steady turn at the eq. 10 limit a_y = k·μ·g [m/s] (the straight trim's)."""
+CHOSEN = (0.014915254237288136, 15.542372881355933)
+"""(a [1/m], L [m]) of the clothoid `mplib plan configs/scenarios/lane_change_160.yaml --json`
+picks (the library's /clothoid a_grid[3], L_grid[20])."""
 E_084 = math.log(0.84) / math.log(0.5)
 """Stiffness exponent giving 0.84× the dry stiffness at μ = 0.5 (issue 13), ≈ 0.2515."""
 
@@ -166,6 +175,89 @@ def front_tyre_needs(base: VehicleParams, mu: float) -> None:
               + " | ".join(f"{v:.0f}" for v in ours) + " |")
 
 
+def transient_front_slip(model: VehicleModel, a: float, L: float, speed: float) -> float:
+    """Largest |front slip angle| [rad] driving the clothoid (a, L) open loop from the straight
+    trim at ``speed``: kinematic feed-forward steer (a+b)·K(s), s = speed·t, σ_r = 0 (as the
+    planner's clothoid action), RK4 at 1 ms, 2 s past the end."""
+    p = model.params
+    path = cl.lane_change_path(a, L, 2001)
+    dt = 0.01
+    step = model.rk4(dt, 10)
+    x = np.array([0.0, 0.0, 0.0, speed, 0.0, 0.0])
+    worst = 0.0
+    for t in np.arange(0.0, 4 * L / speed + 2.0, dt):
+        delta = p.wheelbase_m * float(np.interp(speed * t, path.s, path.kappa, right=0.0))
+        u = np.array([delta, 0.0])
+        alpha = np.asarray(model.tire_info(x[3:6], u)[0]).ravel()[:2]
+        worst = max(worst, float(np.abs(alpha).max()))
+        x = np.asarray(step(x, u)).ravel()
+    return worst
+
+
+def alpha_max_cases(base: VehicleParams, mu: float) -> None:
+    lib = read_library(ROOT / "libraries" / "paper_car_mu055.h5")
+    model = VehicleModel(base, mu)
+    k = float(lib.clothoid["attrs"]["k_lateral"])
+    limit = k * mu * GRAVITY
+    v = LIMIT_SPEED
+    print(f"\n## 5. α_max of clothoid lane changes at {v} m/s (shipped library, k = {k:.3f}, "
+          f"k·μ·g = {limit:.3f} m/s²)\n")
+    print("Table: the library's steady-turn table (`clothoid_alpha_max`, what the planner "
+          "stores); steady: the steady turn solved at that a_y; transient: the model driven "
+          "open loop with the kinematic feed-forward steer (largest |α| of the two front "
+          "wheels).\n")
+    print("| case | a [1/m] | L [m] | peak a_y [m/s²] | table [°] | steady [°] | transient [°] "
+          "| transient / table |")
+    print("|---|---|---|---|---|---|---|---|")
+    cases = [("chosen lane_change_160 clothoid", *CHOSEN)]
+    for L in (8.0, CHOSEN[1], 30.0):
+        cases.append((f"eq. 10 bound, L = {L:.1f} m", math.sqrt(limit / (2 * v**2 * L)), L))
+    for name, a, L in cases:
+        ay = float(cl.peak_lateral_acceleration(a, L, v))
+        table = float(clothoid_alpha_max(lib, np.float64(a), np.float64(L), v))
+        steady = steady_front_slip_table(model, np.array([v]), np.linspace(0, ay, 21))[0, -1]
+        trans = transient_front_slip(model, a, L, v)
+        print(f"| {name} | {a:.4f} | {L:.2f} | {ay:.3f} | {math.degrees(table):.2f} | "
+              f"{math.degrees(steady):.2f} | {math.degrees(trans):.2f} | {trans / table:.3f} |")
+    accels = np.linspace(0.0, mu * GRAVITY, 201)
+    alpha = steady_front_slip_table(model, np.array([v]), accels)[0]
+    ok = np.isfinite(alpha)
+    ay37 = float(np.interp(math.radians(3.7), alpha[ok], accels[ok], right=np.nan))
+    print(f"\nSteady front slip 3.7° (the paper's α_max) needs a_y = {ay37:.2f} m/s² = "
+          f"{ay37 / (mu * GRAVITY):.2f}·μg (eq. 10 allows k = {k:.3f}·μg); the steady turn "
+          f"exists up to {accels[ok][-1]:.2f} m/s² (α_f {math.degrees(alpha[ok][-1]):.2f}°).")
+    # A tyre fitted to q2: the stiffness exponent at which the front tyre gives q2's need.
+    _, xb, u = TABLE_I["q2"]
+    need = base.mass_kg * xb[0] * xb[2] * base.cg_to_rear_m / base.wheelbase_m / 2 / math.cos(
+        u[0])
+
+    def front_fy(e: float) -> float:
+        m = VehicleModel(base.with_tire_options(stiffness_mu_exponent=e), mu)
+        return float(np.asarray(m.tire_info(xb, u)[4]).ravel()[:2].mean())
+
+    lo, hi = 0.0, 3.0  # beyond the config's e ≤ 1: a fit, not a physical tyre
+    if front_fy(hi) > need:
+        print(f"\nq2-fitted tyre: not reachable with e ≤ {hi} (Fy = {front_fy(hi):.0f} N)")
+        return
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if front_fy(mid) > need else (lo, mid)
+    e = 0.5 * (lo + hi)
+    fitted = VehicleModel(base.with_tire_options(stiffness_mu_exponent=e), mu)
+    k_fit = front_lateral_coefficient(fitted, K_SPEEDS)
+    lim_fit = k_fit * mu * GRAVITY
+    steady = steady_front_slip_table(fitted, np.array([v]), np.linspace(0, lim_fit, 21))[0, -1]
+    solver = TrimSolver(fitted)
+    specs = {s.paper_id: s for s in load_trims_config(
+        ROOT / "configs" / "trims" / "default.yaml").config.trims if s.paper_id}
+    q2, q4 = solver.solve(specs["q2"]), _solve(solver, specs["q4"])
+    c4 = "no drift trim" if q4 is None else ", ".join(f"{x:.3f}" for x in q4.body_state)
+    print(f"\nq2-fitted tyre (front Fy = {need:.0f} N at q2's slip): e = {e:.3f} "
+          f"(stiffness ×{mu**e:.3f}); k = {k_fit:.3f}; steady α_f at its eq. 10 limit "
+          f"{math.degrees(steady):.2f}°; its q2 ẏ, ψ̇ = {q2.body_state[1]:.3f}, "
+          f"{q2.body_state[2]:.3f}; its q4 ẋ, ẏ, ψ̇ = {c4}.")
+
+
 def main() -> None:
     loaded = load_trims_config(ROOT / "configs" / "trims" / "default.yaml")
     base, mu = loaded.vehicle.params, loaded.config.mu
@@ -179,6 +271,7 @@ def main() -> None:
     tyre_options(base, mu, specs)
     paper_residuals(base, mu)
     front_tyre_needs(base, mu)
+    alpha_max_cases(base, mu)
 
 
 if __name__ == "__main__":
