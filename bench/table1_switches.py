@@ -11,7 +11,9 @@ Four studies, printed as Markdown tables:
    what our tyre gives at that slip;
 5. the α_max cases of a clothoid lane change at 11 m/s: the steady-turn table (what the
    planner uses) against a transient simulation of the model, at the chosen
-   ``lane_change_160`` candidate and at the eq. 10 bound, and a tyre fitted to q2.
+   ``lane_change_160`` candidate and at the eq. 10 bound, and a tyre fitted to q2;
+6. Table II's p6: the largest and smallest heading change a 2 s drift exit (drift_left →
+   straight, the library's OCP with Δψ as the objective) can reach, and p5's.
 
 Run: .venv/bin/python bench/table1_switches.py
 """
@@ -22,13 +24,19 @@ import itertools
 import math
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from mplib.library import read_library
 from mplib.planning.actions import clothoid_alpha_max
 from mplib.primitives import clothoid as cl
-from mplib.primitives.maneuvers import front_lateral_coefficient
-from mplib.primitives.paper import TABLE_I
+from mplib.primitives.maneuvers import (
+    ManeuverOptimizer,
+    Trim,
+    front_lateral_coefficient,
+    load_maneuvers_config,
+)
+from mplib.primitives.paper import TABLE_I, TABLE_II
 from mplib.primitives.trims import TrimSolver, load_trims_config, steady_front_slip_table
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import GRAVITY, VehicleParams
@@ -258,6 +266,56 @@ def alpha_max_cases(base: VehicleParams, mu: float) -> None:
           f"{q2.body_state[2]:.3f}; its q4 ẋ, ẏ, ψ̇ = {c4}.")
 
 
+def heading_reach(opt: ManeuverOptimizer, a, b, duration: float, sign: float) -> tuple:
+    """Extreme Δψ [rad] of a maneuver a → b in ``duration`` [s]: the library's multiple-shooting
+    OCP (same RK4 step, bounds and exact end trims) with −sign·ψ(T) as the objective."""
+    cfg, lim = opt.config, opt.model.params.limits
+    n = max(2, round(duration / cfg.solver.dt))
+    h = duration / n
+    X, W = ca.MX.sym("X", 8, n + 1), ca.MX.sym("W", 2, n)
+    x0 = np.r_[0.0, 0.0, 0.0, a.body_state, a.input]
+    g = ca.vertcat(ca.vec(X[:, 1:] - opt._rk4_aug(h).map(n)(X[:, :-1], W)), X[:, 0] - x0,
+                   X[3:8, -1] - np.r_[b.body_state, b.input])
+    z = ca.vertcat(ca.vec(X), ca.vec(W))
+    solver = ca.nlpsol("reach", "ipopt", {"x": z, "f": -sign * X[2, -1], "g": g},
+                       {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                        "ipopt.tol": 1e-8, "ipopt.max_iter": 3000})
+    big = np.inf
+    lbx = np.r_[np.tile([-big] * 6 + [-lim.max_steer_rad, lim.min_rear_slip], n + 1),
+                np.tile([-lim.max_steer_rate_radps, -lim.max_rear_slip_rate_ps], n)]
+    ubx = np.r_[np.tile([big] * 6 + [lim.max_steer_rad, lim.max_rear_slip], n + 1),
+                np.tile([lim.max_steer_rate_radps, lim.max_rear_slip_rate_ps], n)]
+    guess = np.clip(opt._initial_guess(a, b, n, h), lbx, ubx)
+    r = solver(x0=guess, lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+    sol = np.asarray(r["x"]).ravel()
+    states = sol[: 8 * (n + 1)].reshape(n + 1, 8)
+    return solver.stats()["success"], states[-1, :3]
+
+
+def p6_reach() -> None:
+    loaded = load_maneuvers_config(ROOT / "configs" / "maneuvers" / "default.yaml")
+    lib = read_library(ROOT / "libraries" / "paper_car_mu055.h5")
+    opt = ManeuverOptimizer(VehicleModel(loaded.vehicle.params, loaded.config.mu),
+                            loaded.config)
+    trims = {n: Trim(n, t.body_state, t.input) for n, t in lib.trims.items()}
+    print("\n## 6. Heading change a 2 s drift entry / exit can reach (library OCP, "
+          "exact end trims)\n")
+    print("| maneuver | library ΔX, ΔY, Δψ | max Δψ [rad] (ΔX, ΔY) | min Δψ [rad] (ΔX, ΔY) | "
+          "paper Δψ |")
+    print("|---|---|---|---|---|")
+    for pid in ("p5", "p6"):
+        spec = next(m for m in loaded.config.maneuvers if m.paper_id == pid)
+        a, b = trims[spec.from_trim], trims[spec.to_trim]
+        cells = []
+        for sign in (1.0, -1.0):
+            ok, pose = heading_reach(opt, a, b, spec.duration, sign)
+            cells.append(f"{pose[2]:.3f} ({pose[0]:.2f}, {pose[1]:.2f})"
+                         + ("" if ok else " not converged"))
+        d = lib.maneuvers[spec.name].displacement
+        print(f"| {pid} {spec.name} | {d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f} | "
+              + " | ".join(cells) + f" | {TABLE_II[pid][3][2]} |")
+
+
 def main() -> None:
     loaded = load_trims_config(ROOT / "configs" / "trims" / "default.yaml")
     base, mu = loaded.vehicle.params, loaded.config.mu
@@ -272,6 +330,7 @@ def main() -> None:
     paper_residuals(base, mu)
     front_tyre_needs(base, mu)
     alpha_max_cases(base, mu)
+    p6_reach()
 
 
 if __name__ == "__main__":
