@@ -269,3 +269,35 @@ def test_shipped_library_records_the_options():
     assert lib.vehicle["tire.similarity_form"] == "magnitude"
     assert lib.vehicle["tire.stiffness_mu_exponent"] == 0.0
     assert lib.vehicle["slip_ratio_definition"] == "drive"
+
+
+@pytest.mark.slow
+def test_library_builds_under_non_default_options(tmp_path):
+    """trims → maneuvers with bnp87, the μ^0.25 stiffness and Falcone's σ_r: every maneuver
+    converges and lands, and the library's /vehicle records the options."""
+    from mplib.library import read_library
+    from mplib.pipeline import build_maneuvers, build_trims
+
+    (tmp_path / "vehicles").mkdir()
+    (tmp_path / "trims").mkdir()
+    (tmp_path / "maneuvers").mkdir()
+    car = (CONFIGS / "vehicles" / "paper_car.yaml").read_text()
+    for a, b in (("combined_slip: norm", "combined_slip: bnp87"),
+                 ("stiffness_mu_exponent: 0.0", "stiffness_mu_exponent: 0.25"),
+                 ("slip_ratio_definition: drive", "slip_ratio_definition: falcone")):
+        assert a in car
+        car = car.replace(a, b)
+    (tmp_path / "vehicles" / "paper_car.yaml").write_text(car)
+    for kind in ("trims", "maneuvers"):
+        text = (CONFIGS / kind / "default.yaml").read_text()
+        (tmp_path / kind / "default.yaml").write_text(text)
+    lib_path = tmp_path / "lib.h5"
+    trims = build_trims(tmp_path / "trims" / "default.yaml", lib_path)
+    assert all(r.residual < 1e-9 for r in trims.results)
+    build = build_maneuvers(tmp_path / "maneuvers" / "default.yaml", lib_path)
+    assert not build.failed
+    lib = read_library(lib_path)
+    assert lib.vehicle["tire.combined_slip"] == "bnp87"
+    assert lib.vehicle["tire.stiffness_mu_exponent"] == 0.25
+    assert lib.vehicle["slip_ratio_definition"] == "falcone"
+    assert lib.trims["drift_left"].input[1] == 0.1  # σ_r in Falcone's definition
