@@ -52,21 +52,21 @@ picks (the library's /clothoid a_grid[3], L_grid[20])."""
 E_084 = math.log(0.84) / math.log(0.5)
 """Stiffness exponent giving 0.84× the dry stiffness at μ = 0.5 (issue 13), ≈ 0.2515."""
 
-TYRE_OPTIONS = [
-    {},  # the default: norm, magnitude, e = 0, drive
-    {"similarity_form": "curve"},
-    {"combined_slip": "bnp87"},
-    {"combined_slip": "bnp87", "similarity_form": "slip_vector"},
-    {"combined_slip": "bnp87", "similarity_form": "curve"},
-    {"stiffness_mu_exponent": E_084},
-    {"combined_slip": "bnp87", "stiffness_mu_exponent": E_084},
-    {"slip_ratio_definition": "falcone"},
-    {"combined_slip": "bnp87", "slip_ratio_definition": "falcone"},
-    {"combined_slip": "bnp87", "stiffness_mu_exponent": E_084,
-     "slip_ratio_definition": "falcone"},
-    {"combined_slip": "bnp87", "similarity_form": "curve", "stiffness_mu_exponent": E_084,
-     "slip_ratio_definition": "falcone"},
+TYRE_FORMS = [("norm", "magnitude"), ("norm", "curve"), ("bnp87", "magnitude"),
+              ("bnp87", "slip_vector"), ("bnp87", "curve")]
+"""(combined_slip, similarity_form) pairs; norm with slip_vector is norm with magnitude."""
+ALL_OPTIONS = [
+    {k: v for k, v, default in (("combined_slip", c, "norm"), ("similarity_form", f, "magnitude"),
+                                ("stiffness_mu_exponent", e, 0.0),
+                                ("slip_ratio_definition", d, "drive")) if v != default}
+    for d, e, (c, f) in itertools.product(("drive", "falcone"), (0.0, E_084), TYRE_FORMS)
 ]
+"""Every combination of the tyre options (20), the default first."""
+RESIDUAL_OPTIONS = [{}, {"similarity_form": "curve"}, {"combined_slip": "bnp87"},
+                    {"combined_slip": "bnp87", "similarity_form": "slip_vector"},
+                    {"combined_slip": "bnp87", "similarity_form": "curve"},
+                    {"stiffness_mu_exponent": E_084}, {"slip_ratio_definition": "falcone"}]
+"""The options section 3 evaluates the paper's trims under (one change at a time)."""
 
 
 def _label(opts: dict) -> str:
@@ -120,7 +120,7 @@ def tyre_options(base: VehicleParams, mu: float, specs) -> None:
     print("| options | q2 ẏ, ψ̇, σ_r | q4 ẋ, ẏ, ψ̇ | q4 β [°] | q4 eigenvalues [1/s] | k | "
           "α_f lim [°] |")
     print("|---|---|---|---|---|---|---|")
-    for opts in TYRE_OPTIONS:
+    for opts in ALL_OPTIONS:
         model = VehicleModel(base.with_tire_options(**opts), mu)
         solver = TrimSolver(model)
         q2, q4 = _solve(solver, specs["q2"]), _solve(solver, specs["q4"])
@@ -146,7 +146,7 @@ def paper_residuals(base: VehicleParams, mu: float) -> None:
     ids = list(TABLE_I)
     print("| options | " + " | ".join(f"{i} {TABLE_I[i][0]}" for i in ids) + " |")
     print("|---|" + "---|" * len(ids))
-    for opts in TYRE_OPTIONS:
+    for opts in RESIDUAL_OPTIONS:
         model = VehicleModel(base.with_tire_options(**opts), mu)
         cells = []
         for i in ids:
