@@ -110,7 +110,7 @@ def combined_forces(alpha, kappa, Fz, mu, p: TireParams):
         Slip ratio κ = (ωR − v)/v [-]; positive is driving (wheel faster than ground).
     Fz : casadi expression
         Normal load [N].
-    mu : float
+    mu : casadi expression or float
         Road friction coefficient μ [-] relative to the nominal (dry) fit.
     p : TireParams
         Magic-formula coefficients, the combined-slip magnitude and the μ-scaling rule.
