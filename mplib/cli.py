@@ -332,7 +332,7 @@ def solve_dp_cmd(
         "--max-memory-mb", help="refuse a grid whose DP needs more memory [MiB]")] = 4096.0,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
-    """Solve the DP of eq. 13 for a scenario and store its value function in the library."""
+    """Solve the dynamic program (eq. 13) of a scenario; store its value function in the library."""
     from mplib.pipeline import solve_dp
 
     _positive(**{"--max-memory-mb": max_memory_mb})
@@ -676,7 +676,9 @@ def scenarios(
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point: every ending is an exit status and at most one line on
+    stderr (usage errors included)."""
+    import os
     import sys
 
     from mplib.interrupts import held_back
@@ -684,12 +686,37 @@ def main() -> None:
 
     setup()
     try:
-        app()
-    except SystemExit as exc:
-        code = exc.code
-    except KeyboardInterrupt:  # between the commands' own handling and the exit
-        code = 130
+        code = _run(app)
+    except BrokenPipeError:  # stdout closed early (`mplib ... | head`): end quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 141
     if held_back() and code != 130:
         err.print(f"[bold red]{escape(interrupt_message())}[/]", soft_wrap=True)
         code = 130
     sys.exit(code)
+
+
+def _run(app: typer.Typer) -> int:
+    """Run the app; the exit status of whatever ending it comes to."""
+    import sys
+
+    from typer.exceptions import TyperException
+
+    try:
+        code = app(standalone_mode=False)
+        code = code if isinstance(code, int) else 0
+    except TyperException as exc:  # a usage error: one line, not click's four
+        message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        if type(exc).__name__ == "NoArgsIsHelpError":  # bare `mplib`: the help, on stdout
+            print(message)
+            return 0
+        commands = {c.name or c.callback.__name__ for c in app.registered_commands}
+        named = [a for a in sys.argv[1:2] if a in commands]
+        hint = f" (see mplib {named[0]} --help)" if named else " (see mplib --help)"
+        code = getattr(exc, "exit_code", 2)
+        fail(f"{message}{hint}", code)
+    except SystemExit as exc:
+        code = exc.code
+    except KeyboardInterrupt:  # between the commands' own handling and the exit
+        code = 130
+    return code
