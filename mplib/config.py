@@ -1,24 +1,64 @@
 """Typed, validated configuration loading (YAML -> frozen dataclasses).
 
-Every config class is a frozen dataclass whose fields carry their type; bounds are
-given in the field metadata (``ge``, ``gt``, ``le``, ``lt``, ``choices``). A bad
-file fails at load with one line naming the file, the key and what was expected.
+Every config class is a frozen dataclass whose fields carry their type; bounds are given in
+the field metadata by :func:`bounded` (``ge``, ``gt``, ``le``, ``lt``, ``pattern``,
+``allow_inf_nan``). :func:`from_mapping` validates with pydantic: each dataclass becomes a
+strict ``TypedDict`` (no ``"1"`` -> 1, no bool as a number, no unknown key, every float
+finite unless the field says ``allow_inf_nan=True``), and the dataclass is then built, so its
+``__post_init__`` cross-field checks run too. Every error of a file is collected and reported
+on one line that names the file and each key. pydantic is imported on the first validation
+only: importing this module stays cheap.
+
+:func:`read_yaml` refuses what is not a small UTF-8 YAML text: binary files, files over
+:data:`MAX_BYTES`, duplicate keys, alias expansion beyond :data:`MAX_NODES` nodes and nesting
+deeper than :data:`MAX_DEPTH`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import types
 import typing
 from pathlib import Path
-from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
+from typing import (
+    Any,
+    Literal,
+    NotRequired,
+    Required,
+    TypeVar,
+    get_args,
+    get_origin,
+    get_type_hints,
+)
 
 import yaml
 
-from mplib.errors import ConfigError
+from mplib.errors import ConfigError, clip, short_repr
+from mplib.resources import NAME
 
 T = TypeVar("T")
+
+NAME_PATTERN = f"^{NAME.pattern}$"
+"""``bounded(pattern=NAME_PATTERN)``: a name of letters, digits, ``_`` and ``-`` (it becomes an
+HDF5 group name or a file name, so no ``/``, ``.`` or space)."""
+
+MAX_BYTES = 1 << 20
+"""Largest config file read [bytes] (1 MiB; the shipped ones are below 10 KiB)."""
+
+MAX_NODES = 100_000
+"""Most YAML nodes in a file, counting each alias as the whole subtree it repeats."""
+
+MAX_DEPTH = 64
+"""Deepest nesting of YAML lists and mappings (aliases included)."""
+
+MAX_LISTED = 10
+"""Most errors listed in one message (the count gives the rest)."""
+
+_ITEM_LIMIT = 200  # characters of one error in a message
+
+_LIMITS = ("ge", "gt", "le", "lt", "pattern", "allow_inf_nan")
 
 
 def bounded(default: Any = dataclasses.MISSING, *, doc: str = "", **limits: Any) -> Any:
@@ -29,106 +69,22 @@ def bounded(default: Any = dataclasses.MISSING, *, doc: str = "", **limits: Any)
     default : Any
         Default value; omit for a required field.
     doc : str
-        One-line description with the unit, shown in error messages.
+        One-line description with the unit, shown in error messages and the JSON Schema.
     **limits
-        Any of ``ge``, ``gt``, ``le``, ``lt`` (numeric bounds).
+        Any of ``ge``, ``gt``, ``le``, ``lt`` (numeric bounds), ``pattern`` (a regular
+        expression a string must match, e.g. :data:`NAME_PATTERN`) and ``allow_inf_nan``
+        (``True`` to accept ``.inf`` and ``.nan``; document why in ``doc``).
     """
+    unknown = sorted(set(limits) - set(_LIMITS))
+    if unknown:
+        raise TypeError(f"bounded(): unknown limit {unknown[0]!r}")  # a programming error
     meta = {"doc": doc, **limits}
     if isinstance(default, list | dict):
         return dataclasses.field(default_factory=lambda: type(default)(default), metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
 
 
-def _describe(tp: Any) -> str:
-    origin = get_origin(tp)
-    if origin is Literal:
-        return " or ".join(repr(a) for a in get_args(tp))
-    if origin in (list, tuple):
-        args = get_args(tp)
-        return f"a list of {_describe(args[0])}" if args else "a list"
-    if origin in (types.UnionType, typing.Union):
-        return " or ".join(_describe(a) for a in get_args(tp))
-    if dataclasses.is_dataclass(tp):
-        return "a mapping"
-    if tp is type(None):
-        return "null"
-    return getattr(tp, "__name__", str(tp))
-
-
-def _convert(value: Any, tp: Any, where: str) -> Any:
-    origin = get_origin(tp)
-    if origin in (types.UnionType, typing.Union):
-        options = [a for a in get_args(tp) if a is not type(None)]
-        if value is None and len(options) < len(get_args(tp)):
-            return None
-        if len(options) == 1:  # Optional[X]: report X's own, more precise error
-            return _convert(value, options[0], where)
-        for arg in options:
-            try:
-                return _convert(value, arg, where)
-            except ConfigError:
-                continue
-        raise ConfigError(f"{where}: expected {_describe(tp)}, found {value!r}")
-    if tp is type(None):
-        if value is None:
-            return None
-        raise ConfigError(f"{where}: expected null, found {value!r}")
-    if origin is Literal:
-        if value in get_args(tp):
-            return value
-        raise ConfigError(f"{where}: expected {_describe(tp)}, found {value!r}")
-    if origin in (list, tuple):
-        if not isinstance(value, list | tuple):
-            raise ConfigError(f"{where}: expected {_describe(tp)}, found {value!r}")
-        (item_tp, *_rest) = get_args(tp) or (Any,)
-        items = [_convert(v, item_tp, f"{where}[{i}]") for i, v in enumerate(value)]
-        return tuple(items) if origin is tuple else items
-    if origin is dict:
-        if not isinstance(value, dict):
-            raise ConfigError(f"{where}: expected a mapping, found {value!r}")
-        _, val_tp = get_args(tp)
-        return {str(k): _convert(v, val_tp, f"{where}.{k}") for k, v in value.items()}
-    if dataclasses.is_dataclass(tp):
-        return from_mapping(tp, value, where)
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{where}: expected a number, found {value!r}")
-        return float(value)
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}: expected an integer, found {value!r}")
-        return value
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true or false, found {value!r}")
-        return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{where}: expected a string, found {value!r}")
-        return value
-    if tp is Any:
-        return value
-    raise TypeError(f"unsupported config type {tp!r}")  # a programming error, not user input
-
-
-def _check_bounds(value: Any, meta: typing.Mapping[str, Any], where: str) -> None:
-    if not isinstance(value, int | float) or isinstance(value, bool):
-        return
-    doc = f" ({meta['doc']})" if meta.get("doc") else ""
-    checks = {
-        "gt": (lambda v, b: v > b, ">"),
-        "ge": (lambda v, b: v >= b, ">="),
-        "lt": (lambda v, b: v < b, "<"),
-        "le": (lambda v, b: v <= b, "<="),
-    }
-    for key, (ok, sym) in checks.items():
-        if key in meta and not ok(value, meta[key]):
-            raise ConfigError(f"{where}: expected a value {sym} {meta[key]}{doc}, found {value!r}")
-
-
-def _at(where: str, message: str) -> str:
-    """``where`` and ``message`` joined by one colon (``where`` may already end in one)."""
-    return f"{where} {message}" if where.endswith(":") else f"{where}: {message}"
+# --- validation ---------------------------------------------------------------------------------
 
 
 def from_mapping(cls: type[T], data: Any, where: str) -> T:
@@ -139,44 +95,211 @@ def from_mapping(cls: type[T], data: Any, where: str) -> T:
     cls : type
         A dataclass type.
     data : Any
-        The parsed YAML value (must be a mapping).
+        The parsed YAML value (must be a mapping; ``None`` is an empty one).
     where : str
-        Location prefix for error messages, e.g. ``"configs/vehicles/car.yaml: tire"``.
+        Location prefix for error messages, e.g. ``"configs/vehicles/car.yaml:"``.
 
     Raises
     ------
     ConfigError
-        On an unknown or missing key, a wrong type, or a value out of bounds.
+        On unknown or missing keys, wrong types, values out of bounds or not finite, and
+        failed ``__post_init__`` checks: all of them, in one line.
     """
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ConfigError(_at(where, f"expected a mapping, found {data!r}"))
-    hints = get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(data) - set(fields))
-    if unknown:
-        raise ConfigError(
-            _at(where, f"unknown key {unknown[0]!r} (expected one of: {', '.join(fields)})")
-        )
-    kwargs = {}
-    for name, field in fields.items():
-        key_where = f"{where}.{name}" if not where.endswith(":") else f"{where} {name}"
-        if name not in data:
-            no_default = (
-                field.default is dataclasses.MISSING
-                and field.default_factory is dataclasses.MISSING
-            )
-            if no_default:
-                raise ConfigError(f"{key_where}: missing required key")
-            continue
-        value = _convert(data[name], hints[name], key_where)
-        _check_bounds(value, field.metadata, key_where)
-        kwargs[name] = value
+    from pydantic import ValidationError
+
     try:
-        return cls(**kwargs)
-    except ValueError as exc:  # __post_init__ cross-field checks
-        raise ConfigError(_at(where, str(exc))) from None
+        return _adapter(cls).validate_python({} if data is None else data)
+    except ValidationError as exc:
+        raise ConfigError(_report(cls, exc.errors(include_url=False), where)) from None
+
+
+def json_schema(cls: type) -> dict[str, Any]:
+    """The JSON Schema of config dataclass ``cls`` (for editors: completion and checks)."""
+    schema = _adapter(cls).json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    return schema
+
+
+@functools.cache
+def _adapter(cls: type) -> Any:
+    from pydantic import TypeAdapter
+
+    return TypeAdapter(_pydantic_type(cls))
+
+
+def _pydantic_type(tp: Any, limits: typing.Mapping[str, Any] | None = None) -> Any:
+    """The pydantic type validating values of the annotation ``tp`` (bounds on its scalars)."""
+    from pydantic import AfterValidator, Field
+
+    origin, args = get_origin(tp), get_args(tp)
+    if dataclasses.is_dataclass(tp):
+        return typing.Annotated[_typed_dict(tp), AfterValidator(lambda kw: tp(**kw))]
+    if origin in (types.UnionType, typing.Union):
+        return typing.Union[tuple(_pydantic_type(a, limits) for a in args)]  # noqa: UP007
+    if origin is list:  # bounds apply to each item
+        return list[_pydantic_type(args[0], limits)] if args else list
+    if origin is tuple:  # YAML has lists only
+        item = _pydantic_type(args[0]) if args else Any
+        return typing.Annotated[list[item], AfterValidator(tuple)]
+    if origin is dict:
+        return dict[_pydantic_type(args[0]), _pydantic_type(args[1])] if args else dict
+    constraints = {k: v for k, v in (limits or {}).items() if k in _LIMITS}
+    if constraints and tp is not type(None):
+        return typing.Annotated[tp, Field(**constraints)]
+    return tp
+
+
+@functools.cache
+def _typed_dict(cls: type) -> Any:
+    """A strict TypedDict with the fields of dataclass ``cls`` (validated input -> kwargs)."""
+    from pydantic import ConfigDict, Field
+    from typing_extensions import TypedDict  # pydantic needs it before Python 3.12
+
+    hints = get_type_hints(cls)
+    members = {}
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        info: dict[str, Any] = {"description": f.metadata.get("doc") or None}
+        default = _default(f)
+        if default is not dataclasses.MISSING:
+            info["json_schema_extra"] = {"default": default}
+        annotated = typing.Annotated[_pydantic_type(hints[f.name], f.metadata), Field(**info)]
+        required = default is dataclasses.MISSING
+        members[f.name] = Required[annotated] if required else NotRequired[annotated]
+    td = TypedDict(cls.__name__, members)
+    td.__doc__ = cls.__doc__
+    td.__pydantic_config__ = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+    return td
+
+
+def _default(f: dataclasses.Field) -> Any:
+    """The YAML form of a field's default, or MISSING for a required field."""
+    if f.default is not dataclasses.MISSING:
+        return to_mapping(f.default)
+    if f.default_factory is not dataclasses.MISSING:
+        return to_mapping(f.default_factory())
+    return dataclasses.MISSING
+
+
+def _report(cls: type, errors: list[dict[str, Any]], where: str) -> str:
+    """One line for pydantic's ``errors``: ``where`` then every ``key: problem``."""
+    items = list(dict.fromkeys(_error_text(cls, e) for e in errors))  # unions repeat a key
+    if len(items) == 1:
+        return _at(where, items[0])
+    listed = "; ".join(items[:MAX_LISTED])
+    more = f"; and {len(items) - MAX_LISTED} more" if len(items) > MAX_LISTED else ""
+    return _at(where, f"{len(items)} errors: {listed}{more}")
+
+
+def _error_text(cls: type, error: dict[str, Any]) -> str:
+    """``key.path: problem`` for one pydantic error."""
+    kind, loc = error["type"], tuple(error["loc"])
+    if kind in ("extra_forbidden", "invalid_key") and loc:
+        parent, _, _ = _locate(cls, loc[:-1])
+        known = [f.name for f in dataclasses.fields(parent)] if dataclasses.is_dataclass(
+            parent) else []
+        expected = f" (expected one of: {', '.join(known)})" if known else ""
+        text = f"unknown key {short_repr(loc[-1])}{expected}"
+        return clip(_at(_path_text(loc[:-1]), text) if len(loc) > 1 else text, _ITEM_LIMIT)
+    tp, meta, path = _locate(cls, loc)
+    return clip(_at(path, _problem(kind, error, tp, meta)) if path else
+                _problem(kind, error, tp, meta), _ITEM_LIMIT)
+
+
+_BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="),
+           "less_than": ("lt", "<"), "less_than_equal": ("le", "<=")}
+
+
+def _problem(kind: str, error: dict[str, Any], tp: Any, meta: typing.Mapping[str, Any]) -> str:
+    """What is wrong, for one pydantic error of type ``kind`` on a value of type ``tp``."""
+    found = short_repr(error.get("input"))
+    doc = f" ({meta['doc']})" if meta.get("doc") else ""
+    if kind == "missing":
+        return "missing required key"
+    if kind == "value_error":  # a __post_init__ check
+        return str(error["ctx"]["error"])
+    if kind in _BOUNDS:
+        key, sym = _BOUNDS[kind]
+        return f"expected a value {sym} {error['ctx'][key]}{doc}, found {found}"
+    if kind == "finite_number":
+        return f"expected a finite number{doc}, found {found}"
+    if kind == "string_pattern_mismatch":
+        pattern = error["ctx"]["pattern"]
+        what = ("a name of letters, digits, '_' and '-'" if pattern == NAME_PATTERN
+                else f"text matching {pattern}")
+        return f"expected {what}{doc}, found {found}"
+    if tp is not None:
+        return f"expected {_describe(tp)}, found {found}"
+    return f"{error['msg']}, found {found}"
+
+
+def _locate(cls: type, loc: tuple[Any, ...]) -> tuple[Any, typing.Mapping[str, Any], str]:
+    """Follow a pydantic error location through the annotations of ``cls``.
+
+    Returns the annotation at ``loc`` (None if it leaves them), the field metadata of the
+    last field on the way and the location as text (``obstacles[0].radius``).
+    """
+    tp: Any = cls
+    meta: typing.Mapping[str, Any] = {}
+    text = ""
+    for item in loc:
+        tp = _non_null(tp)
+        origin = get_origin(tp)
+        if dataclasses.is_dataclass(tp) and item in {f.name for f in dataclasses.fields(tp)}:
+            meta = next(f.metadata for f in dataclasses.fields(tp) if f.name == item)
+            tp = get_type_hints(tp)[item]
+            text = f"{text}.{item}" if text else str(item)
+        elif origin in (list, tuple) and isinstance(item, int):
+            tp, meta, text = (get_args(tp) or (None,))[0], {}, f"{text}[{item}]"
+        elif origin is dict and item == "[key]":
+            tp, meta, text = str, {}, f"{text} (a key)"
+        elif origin is dict:
+            tp, meta, text = get_args(tp)[1] if get_args(tp) else None, {}, f"{text}.{item}"
+        elif origin in (types.UnionType, typing.Union):
+            continue  # pydantic names the union member tried; the key stays the same
+        else:
+            tp, text = None, f"{text}.{item}" if text else str(item)
+    return _non_null(tp), meta, text
+
+
+def _non_null(tp: Any) -> Any:
+    """``X`` for ``X | None``, else ``tp``."""
+    if get_origin(tp) in (types.UnionType, typing.Union):
+        options = [a for a in get_args(tp) if a is not type(None)]
+        if len(options) == 1:
+            return options[0]
+    return tp
+
+
+_SCALARS = {float: "a number", int: "an integer", bool: "true or false", str: "a string",
+            type(None): "null"}
+
+
+def _describe(tp: Any) -> str:
+    """What a value of annotation ``tp`` looks like in YAML, for messages."""
+    origin = get_origin(tp)
+    if origin is Literal:
+        return " or ".join(repr(a) for a in get_args(tp))
+    if origin in (list, tuple):
+        args = get_args(tp)
+        return f"a list of {_describe(args[0])}" if args else "a list"
+    if origin in (types.UnionType, typing.Union):
+        return " or ".join(_describe(a) for a in get_args(tp))
+    if dataclasses.is_dataclass(tp) or origin is dict:
+        return "a mapping"
+    return _SCALARS.get(tp, getattr(tp, "__name__", str(tp)))
+
+
+def _path_text(loc: tuple[Any, ...]) -> str:
+    return "".join(f"[{i}]" if isinstance(i, int) else f".{i}" for i in loc).lstrip(".")
+
+
+def _at(where: str, message: str) -> str:
+    """``where`` and ``message`` joined by one colon (``where`` may already end in one)."""
+    if not where:
+        return message
+    return f"{where} {message}" if where.endswith(":") else f"{where}: {message}"
 
 
 def check_unique_names(items: list[Any], what: str) -> None:
@@ -189,29 +312,129 @@ def check_unique_names(items: list[Any], what: str) -> None:
         raise ValueError(f"{what}s: duplicate {what} name {dup[0]!r}")
 
 
+# --- YAML ---------------------------------------------------------------------------------------
+
+
+class _LimitError(yaml.YAMLError):
+    """A YAML text beyond what a config may hold (one line, without a parser mark)."""
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader refusing duplicate keys, deep nesting and alias bombs."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            line = self.peek_event().start_mark.line + 1
+            raise _LimitError(f"nested deeper than {MAX_DEPTH} levels at line {line}")
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def compose_mapping_node(self, anchor: Any) -> Any:
+        node = super().compose_mapping_node(anchor)
+        seen: set[tuple[str, str]] = set()
+        for key, _ in node.value:
+            if isinstance(key, yaml.ScalarNode) and key.tag != "tag:yaml.org,2002:merge":
+                if (key.tag, key.value) in seen:
+                    raise _LimitError(f"duplicate key {short_repr(key.value)} at line "
+                                      f"{key.start_mark.line + 1}")
+                seen.add((key.tag, key.value))
+        return node
+
+    def compose_document(self) -> Any:
+        node = super().compose_document()
+        nodes, depth = _expanded_size(node, {}, set())
+        if nodes > MAX_NODES:
+            raise _LimitError(f"expands to more than {MAX_NODES} nodes (through aliases)")
+        if depth > MAX_DEPTH:
+            raise _LimitError(f"nested deeper than {MAX_DEPTH} levels (through aliases)")
+        return node
+
+
+def _expanded_size(node: yaml.Node, memo: dict[int, tuple[int, int]], open_: set[int]
+                   ) -> tuple[int, int]:
+    """(nodes, depth) of ``node`` with every alias expanded; a node seen twice costs its size
+    twice but is counted once (``memo``), so an alias bomb is measured without expanding it."""
+    key = id(node)
+    if key in memo:
+        return memo[key]
+    if key in open_:
+        raise _LimitError("an alias refers to a node that contains it (a recursive structure)")
+    open_.add(key)
+    if isinstance(node, yaml.SequenceNode):
+        children = node.value
+    elif isinstance(node, yaml.MappingNode):
+        children = [n for pair in node.value for n in pair]
+    else:
+        children = []
+    nodes, depth = 1, 0
+    for child in children:
+        n, d = _expanded_size(child, memo, open_)
+        nodes, depth = nodes + n, max(depth, d)
+        if nodes > MAX_NODES:
+            break
+    open_.discard(key)
+    memo[key] = (nodes, depth + 1)
+    return memo[key]
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """Parse a YAML text (with the limits of :func:`read_yaml`).
+
+    Raises
+    ------
+    ConfigError
+        If ``text`` is not valid YAML or beyond a limit; the message starts with ``where``.
+    """
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except _LimitError as exc:
+        raise ConfigError(_at(where, f"refused YAML: {exc}")) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise ConfigError(_at(where, clip(f"malformed YAML{line}: {problem}", _ITEM_LIMIT))
+                          ) from None
+
+
 def read_yaml(path: str | Path) -> tuple[Any, str]:
     """Read a YAML file, returning ``(data, text)``.
 
     Raises
     ------
     ConfigError
-        If the file is missing, unreadable or not valid YAML.
+        If the file is missing or unreadable, larger than :data:`MAX_BYTES`, binary, not
+        UTF-8, or not valid YAML within the limits (duplicate keys, aliases, nesting).
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as stream:
+            raw = stream.read(MAX_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: expected a YAML file, found a folder") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    if len(raw) > MAX_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_BYTES // 1024} KiB, the limit of a "
+                          "config file")
+    if b"\0" in raw:
+        hint = " (an HDF5 file: a library?)" if raw.startswith(b"\x89HDF") else ""
+        raise ConfigError(f"{path}: not a YAML text file: binary content{hint}")
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f" at line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise ConfigError(f"{path}: malformed YAML{line}: {problem}") from None
-    return data, text
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text: byte 0x{raw[exc.start]:02x} at offset "
+                          f"{exc.start}") from None
+    return parse_yaml(text, f"{path}:"), text
 
 
 def to_mapping(obj: Any) -> Any:

@@ -1,5 +1,8 @@
 """Exceptions that the CLI turns into a one-line message and a non-zero exit."""
 
+REPR_LIMIT = 80
+"""Longest echo of a user value in an error message [characters]."""
+
 
 class MplibError(Exception):
     """Base class: a user-facing error whose ``str`` is one complete line."""
@@ -19,3 +22,14 @@ class SolveError(MplibError):
     """A numerical problem (trim, maneuver, ...) has no acceptable solution."""
 
     exit_code = 1
+
+
+def clip(text: str, limit: int) -> str:
+    """``text`` on one line (whitespace runs collapsed), cut to ``limit`` characters."""
+    line = " ".join(text.split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def short_repr(value: object, limit: int = REPR_LIMIT) -> str:
+    """A one-line ``repr`` of at most ``limit`` characters, for error messages."""
+    return clip(repr(value), limit)

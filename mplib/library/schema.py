@@ -10,7 +10,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from mplib.errors import LibraryError
+from mplib.errors import LibraryError, short_repr
 
 SCHEMA_VERSION = "1.0.0"
 """Semantic version of the layout described in this module (MAJOR.MINOR.PATCH)."""
@@ -234,9 +234,3 @@ def conform_scalar(where: str, value: object, kind: type) -> object:
         f"{where} must be {article} {kind.__name__}, "
         f"found {type(value).__name__} {short_repr(value)}"
     )
-
-
-def short_repr(value: object) -> str:
-    """A one-line ``repr`` of at most 60 characters, for error messages."""
-    text = " ".join(repr(value).split())
-    return text if len(text) <= 60 else text[:57] + "..."

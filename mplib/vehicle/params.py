@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Generic, Literal, TypeVar
 
-from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
+from mplib.config import bounded, dump_yaml, from_mapping, parse_yaml, read_yaml, text_hash
 from mplib.errors import ConfigError
 from mplib.resources import resolve
 
@@ -283,6 +283,4 @@ def load_with_vehicle(path: str | Path, cls: type[C],
 
 def vehicle_from_yaml_text(text: str, where: str = "<library>") -> VehicleParams:
     """Rebuild parameters from a resolved YAML text stored in a library."""
-    import yaml
-
-    return from_mapping(VehicleParams, yaml.safe_load(text), f"{where}:")
+    return from_mapping(VehicleParams, parse_yaml(text, f"{where}:"), f"{where}:")
