@@ -194,6 +194,7 @@ def test_target_contains(corner, tmp_path, corner_data):
 def test_defaults_and_grid_axes(tmp_path, corner_data):
     data = {k: corner_data[k] for k in ("name", "vehicle", "mu", "road", "start", "target")}
     data["grid"] = {"x": [0.0, 10.0, 2.5], "y": [-1.0, 1.0, 0.5]}
+    data["start"]["pose"], data["target"] = [0.0, 0.0, 0.0], {"x": [8.0, 10.0], "y": [-1.0, 1.0]}
     s = load_scenario(_write(tmp_path, data)).scenario
     assert s.description == "" and s.library is None and s.obstacles == []
     assert s.reference.kind == "lane_center" and s.reference.speed is None

@@ -19,8 +19,16 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash, to_mapping
-from mplib.errors import ConfigError
+from mplib.config import (
+    NAME_PATTERN,
+    bounded,
+    dump_yaml,
+    from_mapping,
+    read_yaml,
+    text_hash,
+    to_mapping,
+)
+from mplib.errors import ConfigError, short_repr
 from mplib.planning.geometry import (
     CircleObstacle,
     Footprint,
@@ -100,7 +108,7 @@ class StartConfig:
     """The initial state: a world pose and the trim the vehicle is in."""
 
     pose: list[float]
-    trim: str
+    trim: str = bounded(doc="the start trim's name", pattern=NAME_PATTERN)
 
     def __post_init__(self) -> None:
         _check_length(self.pose, 3, "pose", "[X, Y, psi] (m, m, rad)")
@@ -245,6 +253,9 @@ class GridConfig:
             _check_interval(values[:2], key)
             if not values[2] > 0:
                 raise ValueError(f"{key}: expected step > 0, found {values[2]!r}")
+            if values[2] > values[1] - values[0]:
+                raise ValueError(f"{key}: expected a step of at most the range hi - lo = "
+                                 f"{values[1] - values[0]!r} m, found {values[2]!r}")
         cells = 360.0 / self.psi_step_deg
         if abs(cells - round(cells)) > 1e-9 * cells:
             raise ValueError(
@@ -286,7 +297,10 @@ class ClothoidConfig:
 
     def __post_init__(self) -> None:
         if any(v <= 0 for v in self.lengths):
-            raise ValueError(f"lengths: expected lengths > 0 m, found {self.lengths!r}")
+            raise ValueError(f"lengths: expected lengths > 0 m, found {short_repr(self.lengths)}")
+        if self.offsets is not None and 0.0 in self.offsets:
+            raise ValueError(f"offsets: expected non-zero lateral offsets (a lane change moves "
+                             f"the car), found {short_repr(self.offsets)}")
 
     def resolved_offsets(self, road: Road) -> list[float]:
         """The DP's lateral offsets [m] on ``road``."""
@@ -378,7 +392,8 @@ class SimConfig:
     takeover_alpha_max_deg: float = bounded(3.7, doc="takeover threshold on α_max [deg]", gt=0.0)
     plant: PlantConfig = field(default_factory=PlantConfig)
     braking_recovery: bool = True
-    brake_to_trim: str = "straight_slow"
+    brake_to_trim: str = bounded("straight_slow", doc="trim of the braking recovery",
+                                 pattern=NAME_PATTERN)
     brake_deceleration: float = bounded(2.0, doc="braking recovery deceleration [m/s²]", gt=0.0)
     mpc: MPCSettings = field(default_factory=MPCSettings)
     driver_model: DriverSettings = field(default_factory=DriverSettings)
@@ -400,7 +415,7 @@ class SimConfig:
 class Scenario:
     """A planning and simulation scenario (``docs/scenarios.md``)."""
 
-    name: str
+    name: str = bounded(doc="scenario name (the /value_functions group)", pattern=NAME_PATTERN)
     description: str = ""
     vehicle: str
     mu: float = bounded(doc="road friction coefficient μ [-]", gt=0.0, le=2.0)
@@ -416,6 +431,20 @@ class Scenario:
     clothoid: ClothoidConfig = field(default_factory=ClothoidConfig)
     footprint: FootprintConfig = field(default_factory=FootprintConfig)
     sim: SimConfig = field(default_factory=SimConfig)
+
+    def __post_init__(self) -> None:
+        g, (x, y, _) = self.grid, self.start.pose
+        if not (g.x[0] <= x <= g.x[1] and g.y[0] <= y <= g.y[1]):
+            raise ValueError(f"start.pose: expected a start on the DP grid (x {g.x[:2]!r}, "
+                             f"y {g.y[:2]!r}), found X = {x!r}, Y = {y!r}")
+        t = self.target
+        if t.x[1] < g.x[0] or t.x[0] > g.x[1] or t.y[1] < g.y[0] or t.y[0] > g.y[1]:
+            raise ValueError(f"target: expected a box overlapping the DP grid (x {g.x[:2]!r}, "
+                             f"y {g.y[:2]!r}), found x {t.x!r}, y {t.y!r}")
+        for i, obstacle in enumerate(self.obstacles):
+            present = obstacle.appear_time is None and obstacle.appear_distance is None
+            if present and obstacle.build().signed_distance([x, y]) < 0:
+                raise ValueError(f"obstacles[{i}]: the start position lies inside this obstacle")
 
     def build_road(self) -> Road:
         """The road geometry."""

@@ -37,6 +37,7 @@ import numpy as np
 import scipy.linalg
 
 from mplib.config import (
+    NAME_PATTERN,
     bounded,
     check_unique_names,
 )
@@ -52,9 +53,9 @@ class ManeuverSpec:
     ``lateral_offset`` [m] (lane changes only) fixes the final ΔY and Δψ = 0.
     """
 
-    name: str
-    from_trim: str
-    to_trim: str
+    name: str = bounded(doc="maneuver name (an HDF5 group name)", pattern=NAME_PATTERN)
+    from_trim: str = bounded(doc="trim the maneuver starts in", pattern=NAME_PATTERN)
+    to_trim: str = bounded(doc="trim the maneuver ends in", pattern=NAME_PATTERN)
     duration: float = bounded(doc="maneuver duration τ_p [s]", gt=0.0, le=60.0)
     paper_id: str = ""
     lateral_offset: float | None = None

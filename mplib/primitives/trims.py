@@ -22,6 +22,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from mplib.config import (
+    NAME_PATTERN,
     bounded,
     check_unique_names,
 )
@@ -53,7 +54,7 @@ class TrimSpec:
     ``turn`` optionally requires the sign of the yaw rate.
     """
 
-    name: str
+    name: str = bounded(doc="trim name (an HDF5 group name)", pattern=NAME_PATTERN)
     fix: dict[str, float]
     branch: Literal["normal", "drift", "any"] = "normal"
     turn: Literal["left", "right", "straight", "either"] = "either"

@@ -13,7 +13,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Generic, Literal, TypeVar
 
-from mplib.config import bounded, dump_yaml, from_mapping, parse_yaml, read_yaml, text_hash
+from mplib.config import (
+    NAME_PATTERN,
+    bounded,
+    dump_yaml,
+    from_mapping,
+    parse_yaml,
+    read_yaml,
+    text_hash,
+)
 from mplib.errors import ConfigError
 from mplib.resources import resolve
 
@@ -125,7 +133,7 @@ class SlipController:
 class VehicleParams:
     """Four-wheel vehicle (paper Sec. II, Fig. 2). SI units throughout."""
 
-    name: str
+    name: str = bounded(doc="vehicle name", pattern=NAME_PATTERN)
     mass_kg: float = bounded(doc="vehicle mass m [kg]", gt=0.0)
     yaw_inertia_kgm2: float = bounded(doc="yaw moment of inertia I_z [kg·m²]", gt=0.0)
     cg_to_front_m: float = bounded(doc="CoG to front axle a [m]", gt=0.0)
