@@ -128,23 +128,172 @@ def test_round_trip(lib_path: Path) -> None:
         lib.trims["q1"].body_state[0] = 0.0
 
 
+def clothoid_group() -> tuple[dict, dict]:
+    """A complete /clothoid group (attributes, datasets) with S = 2 speeds, A = 3 accelerations."""
+    attrs = {"k_lateral": 0.4, "a_min": 0.01, "a_max": 0.2, "L_min": 3.0, "L_max": 40.0,
+             "bounds": [0.0, 2.0]}
+    datasets = {"a_grid": np.linspace(0.01, 0.2, 4), "L_grid": np.linspace(3.0, 40.0, 5),
+                "k_sample_speeds": np.array([5.0, 10.0]),
+                "alpha_lateral_accels": np.array([0.0, 1.0, 2.0]),
+                "alpha_front": np.arange(6.0).reshape(2, 3)}
+    return attrs, datasets
+
+
+def value_function_group() -> tuple[dict, dict]:
+    """A complete /value_functions/<name> group: 2 trims, a 3 × 4 × 2 grid, a 5 × 6 raster."""
+    attrs = {"scenario_hash": "cd" * 32, "mu": 0.8, "trims": "q1,q2", "reference_speed": 11.0,
+             "footprint_radius": 1.2, "min_reachable_weight": 0.75, "coast_times": [0.5, 1.0],
+             "clothoid_offsets": [3.5, -3.5], "clothoid_lengths": [10.0],
+             "action_labels": json.dumps({"q1": [], "q2": []}), "weights": json.dumps({}),
+             "target": json.dumps({"x": [0, 1], "y": [0, 1], "psi": None}),
+             "start": json.dumps({"pose": [0, 0, 0], "trim": "q1"}), "goal": "exit"}
+    grid = np.arange(48.0).reshape(2, 3, 4, 2)
+    raster = np.zeros((5, 6), np.float32)
+    datasets = {"x": np.arange(3.0), "y": np.arange(4.0), "psi": np.array([0.0, np.pi]),
+                "J": grid, "best_action": grid.astype(np.int16),
+                "footprint_offsets": np.array([-1.0, 1.0]), "fields/origin": np.zeros(2),
+                "fields/step": np.array([0.2]), "names": np.array(["a", "bc"]),
+                **{f"fields/{n}": raster for n in ("road_clearance", "obstacle_distance",
+                                                  "lateral_offset", "ref_cos", "ref_sin")}}
+    return attrs, datasets
+
+
+def write_generic_groups(path: Path, clothoid=None, value_function=None) -> None:
+    with atomic_update(path) as f:
+        write_group_dict(f, "/clothoid", *(clothoid or clothoid_group()))
+        write_group_dict(f, "/value_functions/corridor", *(value_function
+                                                           or value_function_group()))
+
+
 def test_generic_groups_round_trip(lib_path: Path) -> None:
-    grid = np.arange(12.0).reshape(3, 4)
-    with atomic_update(lib_path) as f:
-        write_group_dict(f, "/clothoid", {"k_lateral": 0.4, "bounds": [0.0, 2.0]}, {})
-        write_group_dict(
-            f,
-            "/value_functions/corridor",
-            {"goal": "exit", "n_iter": 7},
-            {"V": grid, "axes/x": np.array([0.0, 1.0, 2.0]), "names": np.array(["a", "bc"])},
-        )
+    write_generic_groups(lib_path)
     lib = read_library(lib_path)
-    assert lib.clothoid == {"attrs": {"k_lateral": 0.4, "bounds": [0.0, 2.0]}, "datasets": {}}
+    attrs, datasets = clothoid_group()
+    assert lib.clothoid["attrs"] == attrs and lib.clothoid["datasets"].keys() == datasets.keys()
     vf = lib.value_functions["corridor"]
-    assert vf["attrs"] == {"goal": "exit", "n_iter": 7}
-    assert np.array_equal(vf["datasets"]["V"], grid)
-    assert np.array_equal(vf["datasets"]["axes/x"], [0.0, 1.0, 2.0])
+    attrs, datasets = value_function_group()
+    assert vf["attrs"] == attrs
+    assert np.array_equal(vf["datasets"]["J"], datasets["J"])
+    assert vf["datasets"]["best_action"].dtype == np.int16
+    assert np.array_equal(vf["datasets"]["fields/origin"], [0.0, 0.0])
     assert vf["datasets"]["names"].tolist() == ["a", "bc"]
+
+
+def _without(group: tuple[dict, dict], key: str) -> tuple[dict, dict]:
+    attrs, datasets = group
+    return ({k: v for k, v in attrs.items() if k != key},
+            {k: v for k, v in datasets.items() if k != key})
+
+
+def _with(group: tuple[dict, dict], key: str, value: object) -> tuple[dict, dict]:
+    attrs, datasets = group
+    if isinstance(value, np.ndarray):
+        return attrs, {**datasets, key: value}
+    return {**attrs, key: value}, datasets
+
+
+GROUP_REFUSALS = [
+    # (which group, change, text the message must contain)
+    ("clothoid", ("drop", "k_lateral"), "missing attribute 'k_lateral' of /clothoid"),
+    ("clothoid", ("drop", "alpha_front"), "missing dataset /clothoid/alpha_front"),
+    ("clothoid", ("set", "k_lateral", "big"), "attribute 'k_lateral' of /clothoid must be a float"),
+    ("clothoid", ("set", "alpha_front", np.zeros((3, 3))),
+     "/clothoid/alpha_front has shape (3, 3), expected (S, A) with S = 2, A = 3"),
+    ("clothoid", ("set", "a_grid", np.zeros((2, 2))), "/clothoid/a_grid has shape (2, 2)"),
+    ("vf", ("drop", "scenario_hash"), "missing attribute 'scenario_hash' of /value_functions/c"),
+    ("vf", ("drop", "coast_times"), "missing attribute 'coast_times'"),
+    ("vf", ("set", "coast_times", "often"), "'coast_times' of /value_functions/corridor must be"
+     " a list of numbers"),
+    ("vf", ("set", "weights", "{not json"), "'weights' of /value_functions/corridor must be a "
+     "JSON object"),
+    ("vf", ("drop", "J"), "missing dataset /value_functions/corridor/J"),
+    ("vf", ("drop", "fields/ref_sin"), "missing dataset /value_functions/corridor/fields/ref_sin"),
+    ("vf", ("set", "J", np.zeros((3, 3, 4, 2))),
+     "/value_functions/corridor/J has shape (3, 3, 4, 2), expected (n_trims, nx, ny, npsi) "
+     "with n_trims = 2, nx = 3, ny = 4, npsi = 2"),
+    ("vf", ("set", "best_action", np.zeros((2, 3, 4, 3), np.int16)),
+     "best_action has shape (2, 3, 4, 3)"),
+    ("vf", ("set", "fields/lateral_offset", np.zeros((5, 5))),
+     "fields/lateral_offset has shape (5, 5), expected (Nx, Ny) with Nx = 5, Ny = 6"),
+    ("vf", ("set", "J", np.array(["a", "b"])), "/value_functions/corridor/J must hold numbers"),
+    ("vf", ("set", "J_static", np.zeros((2, 3, 4, 2))),
+     "missing dataset /value_functions/corridor/best_action_static (stored with J_static)"),
+]
+
+
+@pytest.mark.parametrize(("group", "change", "expected"), GROUP_REFUSALS,
+                         ids=[f"{g}-{c[0]}-{c[1]}" for g, c, _ in GROUP_REFUSALS])
+def test_incomplete_generic_group_refused_at_read(lib_path: Path, group, change, expected):
+    """What the planner, the simulator and `mplib inspect` read must be there, well shaped."""
+    make = clothoid_group if group == "clothoid" else value_function_group
+    bad = _without(make(), change[1]) if change[0] == "drop" else _with(make(), *change[1:])
+    with h5py.File(lib_path, "r+") as f:  # behind the writer's back: it validates too
+        for path, (attrs, datasets) in (("clothoid", clothoid_group()),
+                                        ("value_functions/corridor", value_function_group())):
+            attrs, datasets = bad if path.startswith(group[0]) else (attrs, datasets)
+            g = f.create_group(path)
+            g.attrs.update(attrs)
+            for key, value in datasets.items():
+                text = value.dtype.kind == "U"
+                g.create_dataset(key, data=value.astype(object) if text else value,
+                                 dtype=h5py.string_dtype() if text else None)
+    with pytest.raises(LibraryError) as info:
+        read_library(lib_path)
+    message = str(info.value)
+    assert message.startswith(f"{lib_path}: ") and "\n" not in message
+    assert expected in message, message
+
+
+def test_writer_refuses_incomplete_value_function(lib_path: Path) -> None:
+    before = lib_path.read_bytes()
+    with pytest.raises(LibraryError, match="missing dataset /value_functions/corridor/psi"):
+        write_generic_groups(lib_path, value_function=_without(value_function_group(), "psi"))
+    assert lib_path.read_bytes() == before
+
+
+@pytest.mark.parametrize("where", ["/", "/trims", "/trims/q1", "/maneuvers/q1_to_q2",
+                                   "/vehicle", "/clothoid", "/value_functions/corridor/fields"])
+def test_soft_link_loop_refused(lib_path: Path, where: str) -> None:
+    """A soft link to an ancestor once made the reader grow a file past 6 GB."""
+    write_generic_groups(lib_path)
+    with h5py.File(lib_path, "r+") as f:
+        f[where]["loop"] = h5py.SoftLink("/")
+    with pytest.raises(LibraryError) as info:
+        read_library(lib_path)
+    assert str(info.value) == (f"{lib_path}: {where.rstrip('/')}/loop is a soft link to '/'; "
+                               "a library holds no links (rewrite it without them)")
+
+
+def test_external_link_refused(lib_path: Path, tmp_path: Path) -> None:
+    other = tmp_path / "other.h5"
+    write_library(other)
+    with h5py.File(lib_path, "r+") as f:
+        f["trims"]["q9"] = h5py.ExternalLink(str(other), "/trims/q1")
+    with pytest.raises(LibraryError, match=r"/trims/q9 is an external link to '.*other\.h5:"
+                       r"/trims/q1'; a library holds no links"):
+        read_library(lib_path)
+
+
+def test_hard_link_loop_refused(lib_path: Path) -> None:
+    write_generic_groups(lib_path)
+    with h5py.File(lib_path, "r+") as f:
+        fields = f["value_functions/corridor/fields"]
+        fields["again"] = fields  # a hard link to itself: an endless tree
+    with pytest.raises(LibraryError, match="fields/again/ is a group linked twice"):
+        read_library(lib_path)
+
+
+def test_read_library_stays_fast() -> None:
+    """The link and group checks add no walk of the file: the shipped library reads in well
+    under 0.2 s (≈ 25 ms on the development machine; the budget allows a loaded CI host)."""
+    import time
+
+    path = Path(__file__).resolve().parents[1] / "libraries" / "paper_car_mu055.h5"
+    read_library(path)
+    t0 = time.perf_counter()
+    for _ in range(5):
+        read_library(path)
+    assert (time.perf_counter() - t0) / 5 < 0.2
 
 
 def test_atomic_update_adds_maneuver_and_keeps_trims(tmp_path: Path) -> None:
@@ -375,3 +524,10 @@ def test_output_is_deterministic_and_keeps_creation_order(
     lib = read_library(tmp_path / "a.h5")
     assert lib.created_utc == "2024-01-02T03:04:05+00:00"
     assert list(lib.trims) == ["q1", "q2", "a_last"]
+
+
+def test_schema_names_the_planner_rasters() -> None:
+    from mplib.library import schema
+    from mplib.planning.fields import NAMES
+
+    assert schema.VF_FIELDS == NAMES

@@ -1,5 +1,6 @@
 """Load and validate a library file (numpy and h5py only: this is the light runtime's loader)."""
 
+import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -214,6 +215,7 @@ def _read(file: Path, h5: h5py.File) -> Library:
         raise LibraryError(f"{file}: missing root attribute schema_version (not an mplib library?)")
     version = _attr(file, h5, schema.ATTR_SCHEMA_VERSION, str)
     schema.check_schema_version(str(file), version)
+    _check_links(file, h5)
     root = {key: _attr(file, h5, key, kind) for key, kind in schema.ROOT_ATTRS.items()}
     configs = {
         key.removesuffix(schema.YAML_SUFFIX): _attr(file, h5, key, str)
@@ -221,6 +223,7 @@ def _read(file: Path, h5: h5py.File) -> Library:
         if key.endswith(schema.YAML_SUFFIX) and key != schema.YAML_SUFFIX
     }
     vehicle = _group(file, h5, schema.GROUP_VEHICLE, required=True)
+    _check_links(file, vehicle)
     trims = {
         name: _read_trim(file, group)
         for name, group in _subgroups(file, _group(file, h5, schema.GROUP_TRIMS, required=True))
@@ -230,8 +233,10 @@ def _read(file: Path, h5: h5py.File) -> Library:
         for name, group in _subgroups(file, _group(file, h5, schema.GROUP_MANEUVERS))
     }
     clothoid = _group(file, h5, schema.GROUP_CLOTHOID)
+    if clothoid is not None:
+        clothoid = _read_checked(file, clothoid, schema.CLOTHOID)
     value_functions = {
-        name: _read_group_dict(group)
+        name: _read_checked(file, group, schema.VALUE_FUNCTION)
         for name, group in _subgroups(file, _group(file, h5, schema.GROUP_VALUE_FUNCTIONS))
     }
     return Library(
@@ -246,13 +251,14 @@ def _read(file: Path, h5: h5py.File) -> Library:
         vehicle={key: _to_python(value) for key, value in vehicle.attrs.items()},
         trims=trims,
         maneuvers=maneuvers,
-        clothoid=None if clothoid is None else _read_group_dict(clothoid),
+        clothoid=clothoid,
         value_functions=value_functions,
     )
 
 
 def _read_trim(file: Path, group: h5py.Group) -> TrimRecord:
     """Build a :class:`TrimRecord` from ``/trims/<name>``."""
+    _check_links(file, group)
     arrays = {
         key: _dataset(file, group, key, shape, dtype, None)
         for key, (shape, dtype) in schema.TRIM_DATASETS.items()
@@ -273,6 +279,7 @@ def _read_trim(file: Path, group: h5py.Group) -> TrimRecord:
 
 def _read_maneuver(file: Path, group: h5py.Group, trims: dict[str, TrimRecord]) -> ManeuverRecord:
     """Build a :class:`ManeuverRecord` from ``/maneuvers/<name>``; its trims must exist."""
+    _check_links(file, group)
     t = group.get(schema.MAN_T)
     n = t.shape[0] if isinstance(t, h5py.Dataset) and t.ndim == 1 else None
     arrays = {
@@ -321,6 +328,7 @@ def _subgroups(file: Path, parent: h5py.Group | None) -> list[tuple[str, h5py.Gr
     """The ``(name, group)`` children of ``parent`` (all must be groups), in stored order."""
     if parent is None:
         return []
+    _check_links(file, parent)
     children = list(parent.items())
     for _, child in children:
         if not isinstance(child, h5py.Group):
@@ -374,11 +382,95 @@ def _extra(file: Path, group: h5py.Group, known: set[str]) -> dict[str, Any]:
     return extra
 
 
-def _read_group_dict(group: h5py.Group) -> dict[str, dict[str, Any]]:
+_MAX_NESTING = 16  # subgroups below /clothoid or a value function (which use 1)
+
+
+def _check_links(file: Path, group: h5py.Group) -> None:
+    """Refuse a soft or external link among the members of ``group``.
+
+    A library holds hard links only: a soft link can loop (a reader following it never
+    ends) and an external one reads another file. One low-level pass (~10 µs a group).
+    """
+    found: list[bytes] = []
+
+    def visit(name: bytes, info: Any) -> bool | None:
+        if info.type != h5py.h5l.TYPE_HARD:
+            found.append(name)
+            return True  # stops the iteration
+        return None
+
+    group.id.links.iterate(visit, info=True)
+    if found:
+        name = found[0].decode("utf-8", errors="replace")
+        link = group.get(name, getlink=True)
+        if isinstance(link, h5py.ExternalLink):
+            what = f"an external link to {schema.short_repr(f'{link.filename}:{link.path}')}"
+        elif isinstance(link, h5py.SoftLink):
+            what = f"a soft link to {schema.short_repr(link.path)}"
+        else:
+            what = "a user-defined link"
+        raise LibraryError(f"{file}: {group.name.rstrip('/')}/{name} is {what}; a library "
+                           "holds no links (rewrite it without them)")
+
+
+def _read_checked(file: Path, group: h5py.Group, spec: schema.GroupSpec
+                  ) -> dict[str, dict[str, Any]]:
+    """Read a generic group and check that it holds what ``spec`` requires."""
+    content = _read_group_dict(file, group)
+    attrs, datasets = content[schema.KEY_ATTRS], content[schema.KEY_DATASETS]
+
+    def attr(key: str) -> Any:
+        if key not in attrs:
+            raise LibraryError(f"{file}: missing attribute {key!r} of {group.name}")
+        return attrs[key]
+
+    for key, kind in spec.attrs.items():
+        schema.conform_scalar(f"{file}: attribute {key!r} of {group.name}", attr(key), kind)
+    for key in spec.list_attrs:
+        value = attr(key)
+        if not isinstance(value, list) or any(
+                isinstance(v, bool) or not isinstance(v, int | float) for v in value):
+            raise LibraryError(f"{file}: attribute {key!r} of {group.name} must be a list of "
+                               f"numbers, found {schema.short_repr(value)}")
+    for key in spec.json_attrs:
+        try:
+            ok = isinstance(json.loads(attr(key)), dict)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise LibraryError(f"{file}: attribute {key!r} of {group.name} must be a JSON "
+                               f"object, found {schema.short_repr(attrs[key])}")
+    sizes = {}
+    if schema.VF_TRIMS in spec.attrs:
+        sizes["n_trims"] = len(str(attrs[schema.VF_TRIMS]).split(","))
+    together = [key for key in spec.together if key in datasets]
+    required = {**spec.datasets, **(spec.together if together else {})}
+    for key, shape in required.items():
+        if key not in datasets:
+            extra = f" (stored with {together[0]})" if key in spec.together else ""
+            raise LibraryError(f"{file}: missing dataset {group.name}/{key}{extra}")
+        array = datasets[key]
+        if array.dtype.kind not in "iuf":
+            raise LibraryError(f"{file}: {group.name}/{key} must hold numbers, found dtype "
+                               f"{array.dtype}")
+        schema.check_shape(f"{file}: {group.name}/{key}", array.shape, shape, sizes)
+    return content
+
+
+def _read_group_dict(file: Path, group: h5py.Group) -> dict[str, dict[str, Any]]:
     """``{"attrs": ..., "datasets": ...}`` of ``group``; nested datasets keyed ``"sub/name"``."""
     datasets: dict[str, np.ndarray] = {}
+    seen: set[Any] = set()
 
     def collect(node: h5py.Group, prefix: str) -> None:
+        if node.id in seen:  # a hard link back up the tree would never end
+            raise LibraryError(f"{file}: {group.name}/{prefix} is a group linked twice "
+                               "(a hard-link loop?); a library holds each group once")
+        seen.add(node.id)
+        if prefix.count("/") >= _MAX_NESTING:
+            raise LibraryError(f"{file}: {group.name}/{prefix} is nested deeper than "
+                               f"{_MAX_NESTING} groups")
+        _check_links(file, node)
         for key, obj in node.items():
             if isinstance(obj, h5py.Dataset):
                 datasets[prefix + key] = _read_array(obj)

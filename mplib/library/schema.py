@@ -7,6 +7,7 @@ constant changes the file format and requires a new :data:`SCHEMA_VERSION`.
 import hashlib
 import re
 from collections.abc import Iterable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -111,6 +112,54 @@ MANEUVER_ATTRS: dict[str, type] = {
 KEY_ATTRS = "attrs"
 KEY_DATASETS = "datasets"
 
+
+@dataclass(frozen=True)
+class GroupSpec:
+    """What a generic group must hold for the planner, the simulator and the CLI.
+
+    Shapes name their sizes by symbols (``"nx"``): every dataset using a symbol must agree.
+    Members not listed are kept as they are.
+    """
+
+    attrs: dict[str, type]
+    """Scalar attributes and their Python type."""
+    list_attrs: tuple[str, ...] = ()
+    """Attributes holding a (possibly empty) list of numbers."""
+    json_attrs: tuple[str, ...] = ()
+    """String attributes holding a JSON object."""
+    datasets: dict[str, tuple[int | str, ...]] = field(default_factory=dict)
+    """Numeric datasets (path in the group) and their shapes."""
+    together: dict[str, tuple[int | str, ...]] = field(default_factory=dict)
+    """Optional numeric datasets that are present all together or not at all."""
+
+
+CLOTHOID = GroupSpec(
+    attrs={"k_lateral": float, "a_min": float, "a_max": float, "L_min": float, "L_max": float},
+    datasets={"a_grid": ("n_a",), "L_grid": ("n_L",), "k_sample_speeds": ("S",),
+              "alpha_lateral_accels": ("A",), "alpha_front": ("S", "A")},
+)
+"""``/clothoid`` (see docs/library-format.md)."""
+
+VF_TRIMS = "trims"
+"""Attribute of a value function: its trims, comma-separated; ``n_trims`` counts them."""
+
+VF_FIELDS = ("road_clearance", "obstacle_distance", "lateral_offset", "ref_cos", "ref_sin")
+"""The rasters ``fields/<name>`` of a value function (``mplib.planning.fields.NAMES``)."""
+
+_J = ("n_trims", "nx", "ny", "npsi")
+VALUE_FUNCTION = GroupSpec(
+    attrs={"scenario_hash": str, "mu": float, VF_TRIMS: str, "reference_speed": float,
+           "footprint_radius": float, "min_reachable_weight": float},
+    list_attrs=("coast_times", "clothoid_offsets", "clothoid_lengths"),
+    json_attrs=("action_labels", "weights", "target", "start"),
+    datasets={"x": ("nx",), "y": ("ny",), "psi": ("npsi",), "J": _J, "best_action": _J,
+              "footprint_offsets": ("n",), "fields/origin": (2,), "fields/step": (1,),
+              **{f"fields/{name}": ("Nx", "Ny") for name in VF_FIELDS}},
+    together={"J_static": _J, "best_action_static": _J,
+              "fields/obstacle_distance_static": ("Nx", "Ny")},
+)
+"""``/value_functions/<scenario>`` (see docs/library-format.md)."""
+
 _VERSION_RE = re.compile(r"(\d+)\.(\d+)\.(\d+)(?:[-+][0-9A-Za-z.+-]*)?")
 
 
@@ -182,13 +231,35 @@ def conform_array(
         raise LibraryError(
             f"{where} must hold {np.dtype(dtype).name} numbers, found dtype {array.dtype}"
         )
-    expected = tuple(n if dim == N else dim for dim in shape)
-    if array.shape != expected:
-        symbolic = "" if n is None or N not in shape else f" with N = len(t) = {n}"
-        raise LibraryError(
-            f"{where} has shape {array.shape}, expected {_shape_text(shape)}{symbolic}"
-        )
+    check_shape(where, array.shape, shape, {} if n is None else {N: n}, {N: "len(t)"})
     return np.ascontiguousarray(array, dtype=dtype)
+
+
+def check_shape(where: str, found: tuple[int, ...], shape: tuple[int | str, ...],
+                sizes: dict[str, int], meaning: dict[str, str] | None = None) -> None:
+    """Check the shape ``found`` against ``shape``, whose str entries are symbolic sizes.
+
+    A symbol in ``sizes`` must have that size; one not yet in it takes the size found and is
+    added to ``sizes`` (so the next shape using it must agree).
+
+    Raises
+    ------
+    LibraryError
+        On a mismatch, naming ``where``, both shapes and the sizes of the symbols (with their
+        ``meaning``, e.g. ``N = len(t) = 11``).
+    """
+    bound = dict(sizes)
+    ok = len(found) == len(shape)
+    for dim, want in zip(found, shape, strict=False):
+        ok = ok and (bound.setdefault(want, dim) if isinstance(want, str) else want) == dim
+    if not ok:
+        meaning = meaning or {}
+        known = [s for s in dict.fromkeys(shape) if isinstance(s, str) and s in sizes]
+        given = ", ".join(" = ".join([s, *([meaning[s]] if s in meaning else []), str(sizes[s])])
+                          for s in known)
+        raise LibraryError(f"{where} has shape {tuple(found)}, expected {_shape_text(shape)}"
+                           + (f" with {given}" if given else ""))
+    sizes.update(bound)
 
 
 def _shape_text(shape: tuple[int | str, ...]) -> str:
