@@ -283,12 +283,21 @@ def _describe(tp: Any) -> str:
         return " or ".join(repr(a) for a in get_args(tp))
     if origin in (list, tuple):
         args = get_args(tp)
-        return f"a list of {_describe(args[0])}" if args else "a list"
+        return f"a list of {_plural(args[0])}" if args else "a list"
     if origin in (types.UnionType, typing.Union):
         return " or ".join(_describe(a) for a in get_args(tp))
     if dataclasses.is_dataclass(tp) or origin is dict:
         return "a mapping"
     return _SCALARS.get(tp, getattr(tp, "__name__", str(tp)))
+
+
+def _plural(tp: Any) -> str:
+    """``_describe`` for several: "numbers", "lists of numbers", "'a' or 'b'"."""
+    text = _describe(tp)
+    if text.startswith(("a ", "an ")):
+        head, _, rest = text.partition(" ")[2].partition(" ")
+        return f"{head}s {rest}".rstrip() if rest else f"{head}s"
+    return text
 
 
 def _path_text(loc: tuple[Any, ...]) -> str:
@@ -402,6 +411,9 @@ def parse_yaml(text: str, where: str) -> Any:
         problem = getattr(exc, "problem", None) or "invalid YAML"
         raise ConfigError(_at(where, clip(f"malformed YAML{line}: {problem}", _ITEM_LIMIT))
                           ) from None
+    except (ValueError, OverflowError) as exc:  # a scalar PyYAML cannot build: 2001-13-45
+        raise ConfigError(_at(where, clip(f"malformed YAML: a value cannot be read ({exc})",
+                                          _ITEM_LIMIT))) from None
 
 
 def read_yaml(path: str | Path) -> tuple[Any, str]:

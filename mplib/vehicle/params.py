@@ -284,7 +284,10 @@ def load_with_vehicle(path: str | Path, cls: type[C],
     path = Path(path)
     data, _ = read_yaml(path)
     config = from_mapping(cls, data if prepare is None else prepare(data), f"{path}:")
-    vehicle = load_vehicle(resolve(path, config.vehicle, "vehicle"))
+    vehicle_path = resolve(path, config.vehicle, "vehicle")
+    if not vehicle_path.is_file():
+        raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
+    vehicle = load_vehicle(vehicle_path)
     text = dump_yaml(config)
     return LoadedConfig(config, vehicle, path, text, text_hash(text))
 
