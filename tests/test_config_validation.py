@@ -476,3 +476,26 @@ def test_corrupted_yaml_text_loads_or_raises_config_error(config, data):
             KINDS[kind](file)
         except ConfigError as exc:
             assert "\n" not in str(exc) and str(exc).startswith(f"{file}: ")
+
+
+def test_pydantic_stays_off_the_import_and_runtime_paths():
+    """Importing the config modules is cheap (pydantic loads at the first validation), and the
+    runtime planner needs numpy and h5py only."""
+    import os
+    import subprocess
+
+    code = (
+        "import sys, mplib.config, mplib.planning.scenario; "
+        "assert 'pydantic' not in sys.modules; "
+        "import mplib.planning.planner, mplib.library; "
+        "bad = [m for m in ('pydantic', 'casadi') if m in sys.modules]; sys.exit(bool(bad))"
+    )
+    planner = (
+        "import sys, mplib.planning.planner, mplib.library; "
+        "bad = [m for m in ('yaml', 'pydantic', 'casadi', 'mplib.config') if m in sys.modules]; "
+        "sys.exit(bool(bad))"
+    )
+    root = str(Path(__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": root}
+    for source in (code, planner):
+        assert subprocess.run([sys.executable, "-c", source], env=env, check=False).returncode == 0
