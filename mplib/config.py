@@ -196,15 +196,13 @@ def _error_text(cls: type, error: dict[str, Any]) -> str:
     """``key.path: problem`` for one pydantic error."""
     kind, loc = error["type"], tuple(error["loc"])
     if kind in ("extra_forbidden", "invalid_key") and loc:
-        parent, _, _ = _locate(cls, loc[:-1])
+        parent, _, path = _locate(cls, loc[:-1])
         known = [f.name for f in dataclasses.fields(parent)] if dataclasses.is_dataclass(
             parent) else []
         expected = f" (expected one of: {', '.join(known)})" if known else ""
-        text = f"unknown key {short_repr(loc[-1])}{expected}"
-        return clip(_at(_path_text(loc[:-1]), text) if len(loc) > 1 else text, _ITEM_LIMIT)
+        return clip(_at(path, f"unknown key {short_repr(loc[-1])}{expected}"), _ITEM_LIMIT)
     tp, meta, path = _locate(cls, loc)
-    return clip(_at(path, _problem(kind, error, tp, meta)) if path else
-                _problem(kind, error, tp, meta), _ITEM_LIMIT)
+    return clip(_at(path, _problem(kind, error, tp, meta)), _ITEM_LIMIT)
 
 
 _BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="),
@@ -298,10 +296,6 @@ def _plural(tp: Any) -> str:
         head, _, rest = text.partition(" ")[2].partition(" ")
         return f"{head}s {rest}".rstrip() if rest else f"{head}s"
     return text
-
-
-def _path_text(loc: tuple[Any, ...]) -> str:
-    return "".join(f"[{i}]" if isinstance(i, int) else f".{i}" for i in loc).lstrip(".")
 
 
 def _at(where: str, message: str) -> str:
@@ -436,7 +430,7 @@ def read_yaml(path: str | Path) -> tuple[Any, str]:
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
     if len(raw) > MAX_BYTES:
-        raise ConfigError(f"{path}: larger than {MAX_BYTES // 1024} KiB, the limit of a "
+        raise ConfigError(f"{path}: larger than {MAX_BYTES / 2**20:g} MiB, the limit of a "
                           "config file")
     if b"\0" in raw:
         hint = " (an HDF5 file: a library?)" if raw.startswith(b"\x89HDF") else ""

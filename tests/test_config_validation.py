@@ -232,7 +232,7 @@ def test_library_passed_as_a_scenario_refused(tmp_path):
 def test_oversized_file_refused_without_reading_it_all(tmp_path):
     path = write(tmp_path, "# padding\n" * (MAX_BYTES // 10 + 1))
     assert refusal(load_scenario, path) == (
-        f"{path}: larger than {MAX_BYTES // 1024} KiB, the limit of a config file")
+        f"{path}: larger than {MAX_BYTES / 2**20:g} MiB, the limit of a config file")
 
 
 def test_folder_refused(tmp_path):

@@ -415,7 +415,8 @@ class SimConfig:
 class Scenario:
     """A planning and simulation scenario (``docs/scenarios.md``)."""
 
-    name: str = bounded(doc="scenario name (the /value_functions group)", pattern=NAME_PATTERN)
+    name: str = bounded(doc="scenario name: the group /value_functions/<name>",
+                        pattern=NAME_PATTERN)
     description: str = ""
     vehicle: str
     mu: float = bounded(doc="road friction coefficient μ [-]", gt=0.0, le=2.0)

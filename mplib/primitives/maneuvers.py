@@ -53,7 +53,7 @@ class ManeuverSpec:
     ``lateral_offset`` [m] (lane changes only) fixes the final ΔY and Δψ = 0.
     """
 
-    name: str = bounded(doc="maneuver name (an HDF5 group name)", pattern=NAME_PATTERN)
+    name: str = bounded(doc="maneuver name: the group /maneuvers/<name>", pattern=NAME_PATTERN)
     from_trim: str = bounded(doc="trim the maneuver starts in", pattern=NAME_PATTERN)
     to_trim: str = bounded(doc="trim the maneuver ends in", pattern=NAME_PATTERN)
     duration: float = bounded(doc="maneuver duration τ_p [s]", gt=0.0, le=60.0)

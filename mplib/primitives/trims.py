@@ -54,7 +54,7 @@ class TrimSpec:
     ``turn`` optionally requires the sign of the yaw rate.
     """
 
-    name: str = bounded(doc="trim name (an HDF5 group name)", pattern=NAME_PATTERN)
+    name: str = bounded(doc="trim name: the group /trims/<name>", pattern=NAME_PATTERN)
     fix: dict[str, float]
     branch: Literal["normal", "drift", "any"] = "normal"
     turn: Literal["left", "right", "straight", "either"] = "either"
