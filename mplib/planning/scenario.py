@@ -433,20 +433,6 @@ class Scenario:
     footprint: FootprintConfig = field(default_factory=FootprintConfig)
     sim: SimConfig = field(default_factory=SimConfig)
 
-    def __post_init__(self) -> None:
-        g, (x, y, _) = self.grid, self.start.pose
-        if not (g.x[0] <= x <= g.x[1] and g.y[0] <= y <= g.y[1]):
-            raise ValueError(f"start.pose: expected a start on the DP grid (x {g.x[:2]!r}, "
-                             f"y {g.y[:2]!r}), found X = {x!r}, Y = {y!r}")
-        t = self.target
-        if t.x[1] < g.x[0] or t.x[0] > g.x[1] or t.y[1] < g.y[0] or t.y[0] > g.y[1]:
-            raise ValueError(f"target: expected a box overlapping the DP grid (x {g.x[:2]!r}, "
-                             f"y {g.y[:2]!r}), found x {t.x!r}, y {t.y!r}")
-        for i, obstacle in enumerate(self.obstacles):
-            present = obstacle.appear_time is None and obstacle.appear_distance is None
-            if present and obstacle.build().signed_distance([x, y]) < 0:
-                raise ValueError(f"obstacles[{i}]: the start position lies inside this obstacle")
-
     def build_road(self) -> Road:
         """The road geometry."""
         return self.road.build()
@@ -483,6 +469,20 @@ class Scenario:
         if t.psi is not None:
             inside &= np.mod(p[..., 2] - t.psi[0], 2 * np.pi) <= t.psi[1] - t.psi[0]
         return inside
+
+    def __post_init__(self) -> None:
+        g, (x, y, _) = self.grid, self.start.pose
+        if not (g.x[0] <= x <= g.x[1] and g.y[0] <= y <= g.y[1]):
+            raise ValueError(f"start.pose: expected a start on the DP grid (x {g.x[:2]!r}, "
+                             f"y {g.y[:2]!r}), found X = {x!r}, Y = {y!r}")
+        t = self.target
+        if t.x[1] < g.x[0] or t.x[0] > g.x[1] or t.y[1] < g.y[0] or t.y[0] > g.y[1]:
+            raise ValueError(f"target: expected a box overlapping the DP grid (x {g.x[:2]!r}, "
+                             f"y {g.y[:2]!r}), found x {t.x!r}, y {t.y!r}")
+        for i, obstacle in enumerate(self.obstacles):
+            present = obstacle.appear_time is None and obstacle.appear_distance is None
+            if present and obstacle.build().signed_distance([x, y]) < 0:
+                raise ValueError(f"obstacles[{i}]: the start position lies inside this obstacle")
 
 
 @dataclass(frozen=True)
