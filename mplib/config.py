@@ -87,7 +87,7 @@ def bounded(default: Any = dataclasses.MISSING, *, doc: str = "", **limits: Any)
 # --- validation ---------------------------------------------------------------------------------
 
 
-def from_mapping(cls: type[T], data: Any, where: str) -> T:
+def from_mapping(cls: type[T], data: Any, where: str, *, also: list[str] | None = None) -> T:
     """Build the dataclass ``cls`` from a mapping, rejecting unknown keys.
 
     Parameters
@@ -98,19 +98,26 @@ def from_mapping(cls: type[T], data: Any, where: str) -> T:
         The parsed YAML value (must be a mapping; ``None`` is an empty one).
     where : str
         Location prefix for error messages, e.g. ``"configs/vehicles/car.yaml:"``.
+    also : list of str, optional
+        Problems the caller found in ``data`` itself (``"key: problem"``), reported with the
+        others.
 
     Raises
     ------
     ConfigError
-        On unknown or missing keys, wrong types, values out of bounds or not finite, and
-        failed ``__post_init__`` checks: all of them, in one line.
+        On unknown or missing keys, wrong types, values out of bounds or not finite, failed
+        ``__post_init__`` checks and ``also``: all of them, in one line.
     """
     from pydantic import ValidationError
 
     try:
-        return _adapter(cls).validate_python({} if data is None else data)
+        result = _adapter(cls).validate_python({} if data is None else data)
     except ValidationError as exc:
-        raise ConfigError(_report(cls, exc.errors(include_url=False), where)) from None
+        items = [_error_text(cls, e) for e in exc.errors(include_url=False)]
+        raise ConfigError(_report([*items, *(also or [])], where)) from None
+    if also:
+        raise ConfigError(_report(also, where))
+    return result
 
 
 def json_schema(cls: type) -> dict[str, Any]:
@@ -182,9 +189,9 @@ def _default(f: dataclasses.Field) -> Any:
     return dataclasses.MISSING
 
 
-def _report(cls: type, errors: list[dict[str, Any]], where: str) -> str:
-    """One line for pydantic's ``errors``: ``where`` then every ``key: problem``."""
-    items = list(dict.fromkeys(_error_text(cls, e) for e in errors))  # unions repeat a key
+def _report(problems: list[str], where: str) -> str:
+    """One line: ``where`` then every ``key: problem`` (each once: unions repeat a key)."""
+    items = list(dict.fromkeys(clip(p, _ITEM_LIMIT) for p in problems))
     if len(items) == 1:
         return _at(where, items[0])
     listed = "; ".join(items[:MAX_LISTED])
@@ -200,9 +207,9 @@ def _error_text(cls: type, error: dict[str, Any]) -> str:
         known = [f.name for f in dataclasses.fields(parent)] if dataclasses.is_dataclass(
             parent) else []
         expected = f" (expected one of: {', '.join(known)})" if known else ""
-        return clip(_at(path, f"unknown key {short_repr(loc[-1])}{expected}"), _ITEM_LIMIT)
+        return _at(path, f"unknown key {short_repr(loc[-1])}{expected}")
     tp, meta, path = _locate(cls, loc)
-    return clip(_at(path, _problem(kind, error, tp, meta)), _ITEM_LIMIT)
+    return _at(path, _problem(kind, error, tp, meta))
 
 
 _BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="),

@@ -499,3 +499,12 @@ def test_pydantic_stays_off_the_import_and_runtime_paths():
     env = {**os.environ, "PYTHONPATH": root}
     for source in (code, planner):
         assert subprocess.run([sys.executable, "-c", source], env=env, check=False).returncode == 0
+
+
+def test_unsourced_number_reported_with_the_other_errors(tmp_path):
+    data = shipped("vehicles")
+    data["mass_kg"] = math.inf
+    del data["sources"]["width_m"]
+    message = refusal(load_vehicle, write(tmp_path, data))
+    assert ": 2 errors: mass_kg: expected a finite number" in message
+    assert "sources: no source given for 'width_m'" in message

@@ -240,13 +240,12 @@ def load_vehicle(path: str | Path) -> LoadedVehicle:
     """
     path = Path(path)
     data, _ = read_yaml(path)
-    params = from_mapping(VehicleParams, data, f"{path}:")
-    unsourced = [k for k in _numeric_keys(data) if not _is_sourced(k, params.sources)]
-    if unsourced:
-        raise ConfigError(
-            f"{path}: sources: no source given for {unsourced[0]!r} "
-            "(add it to 'sources', or mark it 'estimate: <why>')"
-        )
+    sources = data.get("sources") if isinstance(data, dict) else None
+    sources = sources if isinstance(sources, dict) else {}
+    unsourced = [k for k in _numeric_keys(data) if not _is_sourced(k, sources)]
+    also = [f"sources: no source given for {unsourced[0]!r} (add it to 'sources', or mark "
+            "it 'estimate: <why>')"] if unsourced else []
+    params = from_mapping(VehicleParams, data, f"{path}:", also=also)
     text = dump_yaml(params)
     return LoadedVehicle(params=params, path=path, resolved_yaml=text, hash=text_hash(text))
 
