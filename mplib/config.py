@@ -73,7 +73,8 @@ def bounded(default: Any = dataclasses.MISSING, *, doc: str = "", **limits: Any)
     **limits
         Any of ``ge``, ``gt``, ``le``, ``lt`` (numeric bounds), ``pattern`` (a regular
         expression a string must match, e.g. :data:`NAME_PATTERN`) and ``allow_inf_nan``
-        (``True`` to accept ``.inf`` and ``.nan``; document why in ``doc``).
+        (``True`` to accept ``.inf`` and ``.nan``; document why in ``doc``). On a list
+        field the limits hold for each item.
     """
     unknown = sorted(set(limits) - set(_LIMITS))
     if unknown:
@@ -255,8 +256,8 @@ def _locate(cls: type, loc: tuple[Any, ...]) -> tuple[Any, typing.Mapping[str, A
             meta = next(f.metadata for f in dataclasses.fields(tp) if f.name == item)
             tp = get_type_hints(tp)[item]
             text = f"{text}.{item}" if text else str(item)
-        elif origin in (list, tuple) and isinstance(item, int):
-            tp, meta, text = (get_args(tp) or (None,))[0], {}, f"{text}[{item}]"
+        elif origin in (list, tuple) and isinstance(item, int):  # the field's bounds hold
+            tp, text = (get_args(tp) or (None,))[0], f"{text}[{item}]"
         elif origin is dict and item == "[key]":
             tp, meta, text = str, {}, f"{text} (a key)"
         elif origin is dict:

@@ -508,3 +508,48 @@ def test_unsourced_number_reported_with_the_other_errors(tmp_path):
     message = refusal(load_vehicle, write(tmp_path, data))
     assert ": 2 errors: mass_kg: expected a finite number" in message
     assert "sources: no source given for 'width_m'" in message
+
+
+def test_a_new_config_class_in_the_plain_dataclass_style():
+    """What other modules write: frozen dataclasses, bounded() fields, __post_init__ checks."""
+    from dataclasses import dataclass, field
+    from typing import Literal
+
+    from mplib.config import NAME_PATTERN, bounded
+
+    @dataclass(frozen=True)
+    class Part:
+        name: str = bounded(doc="part name", pattern=NAME_PATTERN)
+        size_m: float | None = bounded(None, doc="size [m]", gt=0.0)
+        horizon_s: float = bounded(1.0, doc="look-ahead, .inf: unlimited [s]", gt=0.0,
+                                   allow_inf_nan=True)
+        gains: list[float] = bounded([1.0], doc="gains [-]", ge=0.0)  # noqa: RUF009 (a factory)
+
+    @dataclass(frozen=True)
+    class Assembly:
+        mode: Literal["fast", "slow"] = "fast"
+        parts: list[Part] = field(default_factory=list)
+        spare: Part | None = None
+
+        def __post_init__(self) -> None:
+            if self.mode == "slow" and not self.parts:
+                raise ValueError("parts: a slow assembly needs parts")
+
+    ok = from_mapping(Assembly, {"parts": [{"name": "a", "horizon_s": math.inf}],
+                                 "spare": {"name": "b", "size_m": 2}}, "f.yaml:")
+    assert ok.parts[0] == Part(name="a", horizon_s=math.inf) and ok.spare.size_m == 2.0
+    assert Assembly() == from_mapping(Assembly, None, "f.yaml:")  # defaults as the dataclass's
+    with pytest.raises(ConfigError) as info:
+        from_mapping(Assembly, {"mode": "slow", "spare": {"name": "b/c", "gains": [-1.0]}},
+                     "f.yaml:")
+    assert str(info.value) == (
+        "f.yaml: 2 errors: spare.name: expected a name of letters, digits, '_' and '-' (part "
+        "name), found 'b/c'; spare.gains[0]: expected a value >= 0.0 (gains [-]), found -1.0")
+    with pytest.raises(ConfigError) as info:
+        from_mapping(Assembly, {"mode": "slow", "parts": [], "spare": {"name": "b"}}, "f.yaml:")
+    assert str(info.value) == "f.yaml: parts: a slow assembly needs parts"
+    with pytest.raises(ConfigError) as info:
+        from_mapping(Assembly, {"parts": [{"name": "p", "size_m": math.nan, "wheels": 3}]}, "f:")
+    assert str(info.value) == (
+        "f: 2 errors: parts[0].size_m: expected a finite number (size [m]), found nan; "
+        "parts[0]: unknown key 'wheels' (expected one of: name, size_m, horizon_s, gains)")
