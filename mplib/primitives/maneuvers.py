@@ -38,6 +38,7 @@ import scipy.linalg
 
 from mplib import interrupts
 from mplib.config import (
+    NAME_PATTERN,
     bounded,
     check_unique_names,
 )
@@ -53,9 +54,9 @@ class ManeuverSpec:
     ``lateral_offset`` [m] (lane changes only) fixes the final ΔY and Δψ = 0.
     """
 
-    name: str
-    from_trim: str
-    to_trim: str
+    name: str = bounded(doc="maneuver name: the group /maneuvers/<name>", pattern=NAME_PATTERN)
+    from_trim: str = bounded(doc="trim the maneuver starts in", pattern=NAME_PATTERN)
+    to_trim: str = bounded(doc="trim the maneuver ends in", pattern=NAME_PATTERN)
     duration: float = bounded(doc="maneuver duration τ_p [s]", gt=0.0, le=60.0)
     paper_id: str = ""
     lateral_offset: float | None = None

@@ -13,7 +13,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Generic, Literal, TypeVar
 
-from mplib.config import bounded, dump_yaml, from_mapping, read_yaml, text_hash
+from mplib.config import (
+    NAME_PATTERN,
+    bounded,
+    dump_yaml,
+    from_mapping,
+    parse_yaml,
+    read_yaml,
+    text_hash,
+)
 from mplib.errors import ConfigError
 from mplib.resources import resolve
 
@@ -135,7 +143,7 @@ class SlipController:
 class VehicleParams:
     """Four-wheel vehicle (paper Sec. II, Fig. 2). SI units throughout."""
 
-    name: str
+    name: str = bounded(doc="vehicle name", pattern=NAME_PATTERN)
     mass_kg: float = bounded(doc="vehicle mass m [kg]", gt=0.0)
     yaw_inertia_kgm2: float = bounded(doc="yaw moment of inertia I_z [kg·m²]", gt=0.0)
     cg_to_front_m: float = bounded(doc="CoG to front axle a [m]", gt=0.0)
@@ -263,13 +271,12 @@ def load_vehicle(path: str | Path) -> LoadedVehicle:
     """
     path = Path(path)
     data, _ = read_yaml(path)
-    params = from_mapping(VehicleParams, data, f"{path}:")
-    unsourced = [k for k in _numeric_keys(data) if not _is_sourced(k, params.sources)]
-    if unsourced:
-        raise ConfigError(
-            f"{path}: sources: no source given for {unsourced[0]!r} "
-            "(add it to 'sources', or mark it 'estimate: <why>')"
-        )
+    sources = data.get("sources") if isinstance(data, dict) else None
+    sources = sources if isinstance(sources, dict) else {}
+    unsourced = [k for k in _numeric_keys(data) if not _is_sourced(k, sources)]
+    also = [f"sources: no source given for {unsourced[0]!r} (add it to 'sources', or mark "
+            "it 'estimate: <why>')"] if unsourced else []
+    params = from_mapping(VehicleParams, data, f"{path}:", also=also)
     text = dump_yaml(params)
     return LoadedVehicle(params=params, path=path, resolved_yaml=text, hash=text_hash(text))
 
@@ -307,13 +314,14 @@ def load_with_vehicle(path: str | Path, cls: type[C],
     path = Path(path)
     data, _ = read_yaml(path)
     config = from_mapping(cls, data if prepare is None else prepare(data), f"{path}:")
-    vehicle = load_vehicle(resolve(path, config.vehicle, "vehicle"))
+    vehicle_path = resolve(path, config.vehicle, "vehicle")
+    if not vehicle_path.is_file():
+        raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
+    vehicle = load_vehicle(vehicle_path)
     text = dump_yaml(config)
     return LoadedConfig(config, vehicle, path, text, text_hash(text))
 
 
 def vehicle_from_yaml_text(text: str, where: str = "<library>") -> VehicleParams:
     """Rebuild parameters from a resolved YAML text stored in a library."""
-    import yaml
-
-    return from_mapping(VehicleParams, yaml.safe_load(text), f"{where}:")
+    return from_mapping(VehicleParams, parse_yaml(text, f"{where}:"), f"{where}:")
