@@ -15,14 +15,13 @@ import textwrap
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from mplib import interrupts
 from mplib.cli import app
 from mplib.errors import LibraryError, WriteRefused
-from mplib.library import atomic_update, read_library, write_group_dict
+from mplib.library import atomic_update, read_library
 from mplib.library.content import primitives_hash
 from mplib.library.writer import _locked, check_replaceable, file_kind
 from mplib.pipeline import build_trims, solve_dp
@@ -216,7 +215,7 @@ def test_update_refused_if_primitives_changed_meanwhile(lib):
     before = digest(lib)
     with pytest.raises(LibraryError, match="changed while this command ran"):
         with atomic_update(lib, expect_primitives="0" * 64) as f:
-            write_group_dict(f, "/value_functions/x", {"a": 1.0}, {"J": np.zeros(3)})
+            f["value_functions/corner_drift"].attrs["marker"] = 1.0
     assert digest(lib) == before
 
 
