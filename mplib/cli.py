@@ -675,6 +675,17 @@ def scenarios(
     out.print(t)
 
 
+@app.command()
+@guard
+def schema(
+    kind: Annotated[str, typer.Argument(help="vehicle, trims, maneuvers or scenario")],
+) -> None:
+    """Print the JSON Schema of a config file kind, for editors (completion and checks)."""
+    from mplib.pipeline import config_schema
+
+    print_json(json.dumps(config_schema(kind), indent=2))
+
+
 def main() -> None:
     """Console-script entry point: every ending is an exit status and at most one line on
     stderr (usage errors included)."""
@@ -686,7 +697,7 @@ def main() -> None:
 
     setup()
     try:
-        code = _run(app)
+        code = run(sys.argv[1:])
     except BrokenPipeError:  # stdout closed early (`mplib ... | head`): end quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 141
@@ -696,14 +707,13 @@ def main() -> None:
     sys.exit(code)
 
 
-def _run(app: typer.Typer) -> int:
-    """Run the app; the exit status of whatever ending it comes to."""
-    import sys
-
+def run(args: list[str]) -> int:
+    """Run the command line on ``args``; the exit status of whatever ending it comes to
+    (what :func:`main` exits with, usage errors printed in one line)."""
     from typer.exceptions import TyperException
 
     try:
-        code = app(standalone_mode=False)
+        code = app(args=args, standalone_mode=False, prog_name="mplib")
         code = code if isinstance(code, int) else 0
     except TyperException as exc:  # a usage error: one line, not click's four
         message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
@@ -711,7 +721,7 @@ def _run(app: typer.Typer) -> int:
             print(message)
             return 0
         commands = {c.name or c.callback.__name__ for c in app.registered_commands}
-        named = [a for a in sys.argv[1:2] if a in commands]
+        named = [a for a in args[:1] if a in commands]
         hint = f" (see mplib {named[0]} --help)" if named else " (see mplib --help)"
         code = getattr(exc, "exit_code", 2)
         fail(f"{message}{hint}", code)

@@ -320,16 +320,12 @@ def _check_useful(loaded: LoadedScenario, lib: Library, road, x: np.ndarray, y: 
         if not any(fnmatchcase(n, pattern) for n in names):
             raise ConfigError(f"{where}: primitives.allow: {pattern!r} matches no maneuver or "
                               f"trim of {lib.path}")
-    sx, sy = scen.start.pose[:2]
-    if not (x[0] <= sx <= x[-1] and y[0] <= sy <= y[-1]):
-        raise ConfigError(f"{where}: start.pose: ({sx}, {sy}) is off the DP grid "
-                          f"(x {x[0]}..{x[-1]} m, y {y[0]}..{y[-1]} m)")
     X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
     nodes = np.stack([X, Y, PSI], axis=-1)
     target = scen.target_contains(nodes)
-    if not target.any():
+    if not target.any():  # the box overlaps the grid (checked at load) but holds no node
         raise ConfigError(f"{where}: target: no node of the DP grid lies in the target set "
-                          "(it is off the grid, or narrower than a grid step)")
+                          "(it is narrower than a grid step)")
     if not road.inside(nodes[target][:, :2]).any():
         raise ConfigError(f"{where}: target: the target set lies off the road")
 
@@ -446,3 +442,34 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
             static[0].costs.fields.data[1].astype(np.float32))
     with atomic_update(path, expect_primitives=solved_from) as f:
         write_group_dict(f, f"/value_functions/{scen.name}", attrs, datasets)
+
+
+CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario")
+"""The config files whose JSON Schema :func:`config_schema` gives."""
+
+
+def config_schema(kind: str) -> dict:
+    """The JSON Schema of a config file kind (one of :data:`CONFIG_KINDS`), for editors.
+
+    The maneuvers schema names the YAML keys ``from``/``to`` that the loader renames.
+    """
+    from mplib.config import json_schema
+    from mplib.planning.scenario import Scenario
+    from mplib.primitives.maneuvers import ManeuversConfig
+    from mplib.primitives.trims import TrimsConfig
+    from mplib.vehicle.params import VehicleParams
+
+    classes = {"vehicle": VehicleParams, "trims": TrimsConfig, "maneuvers": ManeuversConfig,
+               "scenario": Scenario}
+    if kind not in classes:
+        raise ConfigError(f"schema: expected one of {', '.join(CONFIG_KINDS)}, found {kind!r}")
+    schema = json_schema(classes[kind])
+    spec = schema.get("$defs", {}).get("ManeuverSpec")
+    if spec is not None:
+        spec["properties"] = {k.removesuffix("_trim") if k in ("from_trim", "to_trim") else k: v
+                              for k, v in spec["properties"].items()}
+        spec["required"] = [k.removesuffix("_trim") if k in ("from_trim", "to_trim") else k
+                            for k in spec.get("required", [])]
+    schema["title"] = f"mplib {kind} config"
+    return schema
+
