@@ -444,9 +444,10 @@ def _read_library_path(loaded, library: Path | None) -> Path:
     if path is None:
         raise MplibError(f"{loaded.path}: no library given (use --library or the scenario's "
                          "'library' key)")
-    path, why = working_library(path, write=False)
-    note(why)
-    return path
+    files = working_library(path)
+    if files.read != Path(path):
+        note(files.note)
+    return files.read
 
 
 def _parse_start(text: str) -> tuple[list[float], str]:

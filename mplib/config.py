@@ -437,12 +437,12 @@ def read_yaml(path: str | Path) -> tuple[Any, str]:
         raise ConfigError(f"{path}: expected a YAML file, found a folder") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
-    if len(raw) > MAX_BYTES:
-        raise ConfigError(f"{path}: larger than {MAX_BYTES / 2**20:g} MiB, the limit of a "
-                          "config file")
     if b"\0" in raw:
         hint = " (an HDF5 file: a library?)" if raw.startswith(b"\x89HDF") else ""
         raise ConfigError(f"{path}: not a YAML text file: binary content{hint}")
+    if len(raw) > MAX_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_BYTES / 2**20:g} MiB, the limit of a "
+                          "config file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -32,7 +32,7 @@ from mplib.library import (
 from mplib.library.content import primitives_hash
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
-from mplib.planning.dp import ValueFunction, ValueProblem
+from mplib.planning.dp import ValueFunction, ValueProblem, check_memory
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.fields import rasterise
 from mplib.planning.scenario import LoadedScenario, load_scenario
@@ -213,8 +213,8 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         A maneuver failed and ``keep_going`` is false.
     """
     loaded = load_maneuvers_config(config)
-    library, note = working_library(library, write=True)
-    lib = read_library(library)
+    files = working_library(library)
+    lib = read_library(files.read)
     check_library_matches(lib, loaded.vehicle, loaded.config.mu, loaded.path)
     trims = {n: Trim(n, t.body_state, t.input) for n, t in lib.trims.items()}
     for spec in loaded.config.maneuvers:
@@ -236,6 +236,7 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
     alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
     durations = {s.name: s.duration for s in loaded.config.maneuvers}
     configs = dict(lib.configs, maneuvers=loaded.resolved_yaml)
+    library = files.for_writing()
     with atomic_update(library) as f:
         for group in ("maneuvers", "value_functions"):
             if group in f:
@@ -256,7 +257,7 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         )
         f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
         f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
-    return ManeuversBuild(loaded, model, results, k, Path(library), note)
+    return ManeuversBuild(loaded, model, results, k, Path(library), files.note)
 
 
 @dataclass
@@ -273,12 +274,13 @@ class DPBuild:
     """Why ``path`` is not the library that was named (a shipped library's working copy)."""
 
 
-def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False
-                  ) -> ValueProblem:
+def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False,
+                  max_memory_bytes: float | None = None) -> ValueProblem:
     """The grid, actions, fields and costs of eq. 13 for a scenario on a library.
 
     ``static_only`` leaves out the obstacles that appear later (pop-up obstacles): the
-    planner uses that value function until one of them has appeared.
+    planner uses that value function until one of them has appeared. A grid whose DP needs
+    more than ``max_memory_bytes`` is refused before anything grid-sized is allocated.
     """
     scen = loaded.scenario
     if scen.start.trim not in lib.trims:
@@ -286,7 +288,7 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                           f"{lib.path} (it has: {', '.join(lib.trims)})")
     road = scen.build_road()
     x, y, psi = scen.grid.axes()
-    _check_useful(loaded, lib, road, x, y, psi)
+    _check_allowed(loaded, lib)
     actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
                             scen.clothoid.resolved_offsets(road), scen.clothoid.lengths)
     if scen.start.trim not in actions:
@@ -294,6 +296,9 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
         actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
                                 scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
                                 trims=list(actions))
+    check_memory((len(actions), x.size, y.size, psi.size),
+                 sum(len(a) for a in actions.values()), max_memory_bytes)
+    _check_target(loaded, road, x, y, psi)
     pad = RASTER_PAD_M
     obstacles = scen.build_obstacles()
     if static_only:
@@ -311,23 +316,26 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                         scen.grid.min_reachable_weight)
 
 
-def _check_useful(loaded: LoadedScenario, lib: Library, road, x: np.ndarray, y: np.ndarray,
-                  psi: np.ndarray) -> None:
-    """Refuse a scenario whose value function could only be useless."""
-    scen, where = loaded.scenario, loaded.path
+def _check_allowed(loaded: LoadedScenario, lib: Library) -> None:
+    """Refuse an ``allow`` pattern that matches nothing (its value function would be useless)."""
     names = [*lib.maneuvers, *lib.trims, "clothoid_lane_change"]
-    for pattern in scen.primitives.allow:
+    for pattern in loaded.scenario.primitives.allow:
         if not any(fnmatchcase(n, pattern) for n in names):
-            raise ConfigError(f"{where}: primitives.allow: {pattern!r} matches no maneuver or "
-                              f"trim of {lib.path}")
+            raise ConfigError(f"{loaded.path}: primitives.allow: {pattern!r} matches no "
+                              f"maneuver or trim of {lib.path}")
+
+
+def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
+                  psi: np.ndarray) -> None:
+    """Refuse a target set with no grid node on the road (nothing could ever reach it)."""
     X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
     nodes = np.stack([X, Y, PSI], axis=-1)
-    target = scen.target_contains(nodes)
+    target = loaded.scenario.target_contains(nodes)
     if not target.any():  # the box overlaps the grid (checked at load) but holds no node
-        raise ConfigError(f"{where}: target: no node of the DP grid lies in the target set "
-                          "(it is narrower than a grid step)")
+        raise ConfigError(f"{loaded.path}: target: no node of the DP grid lies in the target "
+                          "set (it is narrower than a grid step)")
     if not road.inside(nodes[target][:, :2]).any():
-        raise ConfigError(f"{where}: target: the target set lies off the road")
+        raise ConfigError(f"{loaded.path}: target: the target set lies off the road")
 
 
 def _is_static(obstacle) -> bool:
@@ -371,25 +379,27 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
         The grid is beyond ``max_memory_mb``.
     """
     loaded = load_scenario(scenario)
-    path, note = working_library(_scenario_library(loaded, library), write=write)
-    lib = read_library(path)
+    files = working_library(_scenario_library(loaded, library))
+    lib = read_library(files.read)
     solved_from = primitives_hash(lib)
     vehicle = load_vehicle(loaded.vehicle_path)
     check_library_matches(lib, vehicle, loaded.scenario.mu, loaded.path)
-    problem = value_problem(lib, loaded)
+    budget = None if max_memory_mb is None else max_memory_mb * 2**20
+    problem = value_problem(lib, loaded, max_memory_bytes=budget)
     popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
-    budget = None if max_memory_mb is None else max_memory_mb * 2**20
     value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
     static = None
     if popups:
-        static_problem = value_problem(lib, loaded, static_only=True)
+        static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget)
         static = (static_problem, dp_solve(static_problem, progress=progress,
                                            max_memory_bytes=budget))
+    path = None
     if write:
+        path = files.for_writing()
         store_value_function(path, loaded, problem, value, static, solved_from)
-    return DPBuild(loaded, problem, value, path if write else None, static, note)
+    return DPBuild(loaded, problem, value, path, static, files.note if write else None)
 
 
 def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:

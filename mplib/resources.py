@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
 
@@ -54,27 +55,44 @@ def is_shipped(path: str | Path) -> bool:
         return False
 
 
-def working_library(path: str | Path, *, write: bool) -> tuple[Path, str | None]:
-    """The library file a command should use for ``path``, and a note saying why if not it.
+@dataclass(frozen=True)
+class WorkingLibrary:
+    """The files a command uses for a library it was given (see :func:`working_library`)."""
 
-    A shipped library is never written: a command that writes gets the copy of the same
-    name in the current folder (made now if missing), and a command that only reads gets
-    that copy if it exists (it holds what earlier commands wrote), else the shipped file.
+    read: Path
+    """The file to read: the library itself, or the working copy of a shipped one."""
+    write: Path
+    """The file to write: the library itself, or the working copy of a shipped one."""
+    note: str | None
+    """Why these are not the file that was named (None if they are)."""
+
+    def for_writing(self) -> Path:
+        """:attr:`write`, made now as a copy of :attr:`read` if it does not exist yet (so a
+        command that fails before writing leaves no copy behind)."""
+        if not self.write.exists():
+            temp = self.write.with_name(f".{self.write.name}.copying")
+            shutil.copyfile(self.read, temp)
+            os.replace(temp, self.write)
+        return self.write
+
+
+def working_library(path: str | Path) -> WorkingLibrary:
+    """The library files a command should use for ``path``.
+
+    A shipped library is never written: a command that writes works on the copy of the
+    same name in the current folder (made when it first writes), and a command that reads
+    gets that copy if it exists (it holds what earlier commands wrote), else the shipped
+    file.
     """
     path = Path(path)
     if not is_shipped(path):
-        return path, None
+        return WorkingLibrary(path, path, None)
     local = Path.cwd() / path.name
     if local.exists():
-        return local, (f"{path.name} is shipped with mplib and never written; using the "
-                       f"working copy {local}")
-    if not write:
-        return path, None
-    temp = local.with_name(f".{local.name}.copying")
-    shutil.copyfile(path, temp)
-    os.replace(temp, local)
-    return local, (f"{path.name} is shipped with mplib and never written; working on a new "
-                   f"copy, {local}")
+        return WorkingLibrary(local, local, f"{path.name} is shipped with mplib and never "
+                              f"written; using the working copy {local}")
+    return WorkingLibrary(path, local, f"{path.name} is shipped with mplib and never written; "
+                          f"a command that adds to it works on a copy, {local}")
 
 
 def scenario_file(value: str | Path) -> Path:

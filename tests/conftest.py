@@ -53,3 +53,22 @@ def planning_library(tmp_path_factory):
     for name in ("corner_drift", "lane_change_120", "lane_change_140", "lane_change_160"):
         builds[name] = solve_dp(CONFIGS / "scenarios" / f"{name}.yaml", path)
     return path, builds
+
+
+def _package_data_digests() -> dict[str, str]:
+    import hashlib
+
+    data = ROOT / "mplib" / "data"
+    return {str(p.relative_to(data)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(data.rglob("*")) if p.is_file() and p.suffix != ".pyc"}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def shipped_files_stay_inputs():
+    """Across the whole suite: no test (and no command it runs) changes the package data or
+    leaves a library in the checkout."""
+    before = _package_data_digests()
+    stray = set(ROOT.glob("*.h5"))
+    yield
+    assert _package_data_digests() == before, "the package data changed during the tests"
+    assert set(ROOT.glob("*.h5")) == stray, "a test left a library in the checkout"

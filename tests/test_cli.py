@@ -160,3 +160,55 @@ def test_scenario_commands_refuse_bad_input(tmp_path, library, command):
         line = _one_line_error(runner.invoke(app, [command, str(scenario), "--library",
                                                    str(library)]), 2)
         assert "no value function" in line or "maneuver" in line
+
+
+def _scenario_copy(tmp_path, **changes):
+    import yaml
+
+    data = yaml.safe_load((CONFIGS / "scenarios" / "corner_drift.yaml").read_text())
+    for key, value in changes.items():
+        section, _, field = key.partition("__")
+        if field:
+            data.setdefault(section, {})[field] = value
+        else:
+            data[section] = value
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_json_stdout_holds_only_json_even_with_a_chatty_qp_solver(tmp_path):
+    """osqp and qpOASES print banners from C; with --json they must not reach stdout."""
+    import shutil
+
+    lib = tmp_path / "lib.h5"
+    shutil.copy(CONFIGS.parent / "libraries" / "paper_car_mu055.h5", lib)
+    scenario = _scenario_copy(tmp_path, sim={"duration": 0.5, "mpc": {"qp_solver": "osqp"}})
+    mplib = [sys.executable, "-c", "from mplib.cli import main; main()"]
+    subprocess.run([*mplib, "solve-dp", str(scenario), "--library", str(lib)], check=True,
+                   capture_output=True)
+    res = subprocess.run([*mplib, "simulate", str(scenario), "--library", str(lib), "--json"],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["scenario"] == "corner_drift"
+    # progress without a terminal: log lines, not a silent wait
+    assert "simulating corner_drift:" in res.stderr
+
+
+def test_grid_beyond_the_memory_budget_is_refused_before_allocating(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    scenario = _scenario_copy(tmp_path, grid={"x": [-5.0, 45.0, 0.01], "y": [-6.0, 50.0, 0.01],
+                                              "psi_step_deg": 1.0})
+    lib = CONFIGS.parent / "libraries" / "paper_car_mu055.h5"
+    res = runner.invoke(app, ["solve-dp", str(scenario), "--library", str(lib)])
+    line = _one_line_error(res, 2)
+    assert "needs at least" in line and "budget of 4,096 MiB" in line
+    res = runner.invoke(app, ["solve-dp", "corner_drift", "--library", str(lib),
+                              "--max-memory-mb", "50"])
+    line = _one_line_error(res, 2)
+    assert "up to" in line and "free cells" in line
+
+
+def test_help_keeps_units_in_brackets():
+    res = runner.invoke(app, ["clothoid", "--help"])
+    assert "[1/m]" in res.stdout and "pieces [m]" in res.stdout

@@ -83,6 +83,9 @@ def test_package_data_is_recognised():
 def test_no_command_writes_a_shipped_file(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     before = shipped_digests()
+    # a command that fails before it writes leaves no working copy behind
+    res = runner.invoke(app, ["solve-dp", "corner_drift", "--max-memory-mb", "1"])
+    assert res.exit_code == 2 and not (tmp_path / SHIPPED.name).exists()
     line = refused(["trims", "--out", str(SHIPPED), "--force"], SHIPPED)
     assert "shipped with mplib" in line
     with pytest.raises(WriteRefused, match="shipped"):
@@ -90,13 +93,13 @@ def test_no_command_writes_a_shipped_file(tmp_path, monkeypatch):
     # without --library a scenario's shipped library is worked on as a copy in the cwd
     res = runner.invoke(app, ["solve-dp", "corner_drift"])
     assert res.exit_code == 0, res.output
-    assert "working on a new copy" in res.output
+    assert "works on a copy" in res.output
     copy = tmp_path / SHIPPED.name
     assert "corner_drift" in read_library(copy).value_functions
     res = runner.invoke(app, ["plan", "corner_drift", "--json"])
     assert res.exit_code == 0 and "using the working copy" in res.output
     res = runner.invoke(app, ["maneuvers", "--keep-going"])
-    assert "working copy" in res.output
+    assert "using the working copy" in res.output
     assert shipped_digests() == before
 
 

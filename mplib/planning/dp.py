@@ -198,33 +198,38 @@ STATE_BYTES = 4 * 8 + 4 + 2
 float32 copy and the best action."""
 
 
-def memory_estimate(problem: ValueProblem, n_starts: int | None = None) -> int:
-    """Bytes the solve needs at its peak, an upper bound (every action from every start
-    state feasible) [bytes].
+def memory_estimate(shape: tuple[int, int, int, int], n_actions: int, n_starts: int = 0
+                    ) -> int:
+    """Bytes a solve on a (trims, nx, ny, npsi) grid needs at its peak [bytes].
 
-    ``n_starts`` is the number of free, non-target cells; by default every cell, which is
-    what can be said before the footprint checks have run.
+    With ``n_starts = 0`` only the cells and states: a lower bound, known before anything
+    is placed. With the number of free, non-target cells it adds every one of the
+    ``n_actions`` actions (summed over trims) from each: an upper bound.
     """
-    nq, nx, ny, npsi = problem.shape
+    nq, nx, ny, npsi = shape
     ncell = nx * ny * npsi
-    starts = ncell if n_starts is None else n_starts
-    n_actions = sum(len(problem.actions[q]) for q in problem.trims)
-    return ncell * CELL_BYTES + nq * ncell * STATE_BYTES + starts * n_actions * TRANSITION_BYTES
+    return ncell * CELL_BYTES + nq * ncell * STATE_BYTES + n_starts * n_actions * TRANSITION_BYTES
 
 
-def _check_budget(problem: ValueProblem, max_bytes: float | None,
-                  n_starts: int | None = None) -> None:
+def check_memory(shape: tuple[int, int, int, int], n_actions: int, max_bytes: float | None,
+                 n_starts: int = 0) -> None:
+    """Refuse a grid whose :func:`memory_estimate` exceeds ``max_bytes`` (None: no limit).
+
+    Raises
+    ------
+    MemoryBudgetError
+    """
     if max_bytes is None:
         return
-    need = memory_estimate(problem, n_starts)
+    need = memory_estimate(shape, n_actions, n_starts)
     if need > max_bytes:
-        states = int(np.prod(problem.shape))
-        counted = "every cell" if n_starts is None else f"{n_starts:,} free cells"
+        states = int(np.prod(shape, dtype=float))
+        what = (f"at least {need / 2**20:,.0f} MiB for its {states:,.0f} states" if not n_starts
+                else f"up to {need / 2**20:,.0f} MiB ({states:,.0f} states, {n_actions} actions "
+                f"from {n_starts:,} free cells)")
         raise MemoryBudgetError(
-            f"the DP grid needs up to {need / 2**20:,.0f} MiB ({states:,} states, "
-            f"{sum(len(problem.actions[q]) for q in problem.trims)} actions from {counted}), "
-            f"more than the budget of {max_bytes / 2**20:,.0f} MiB: coarsen the grid or raise "
-            "the budget (--max-memory-mb)")
+            f"the DP grid needs {what}, more than the budget of {max_bytes / 2**20:,.0f} MiB: "
+            "coarsen the grid or raise the budget (--max-memory-mb)")
 
 
 def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | None = None
@@ -236,17 +241,19 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
     Raises
     ------
     MemoryBudgetError
-        If :func:`memory_estimate` exceeds ``max_bytes`` (checked before allocating).
+        If :func:`memory_estimate` exceeds ``max_bytes`` (checked before allocating, and
+        again once the free cells are known).
     """
     p = problem
     _, nx, ny, npsi = p.shape
     ncell = nx * ny * npsi
-    _check_budget(p, max_bytes)
+    n_actions = sum(len(p.actions[q]) for q in p.trims)
+    check_memory(p.shape, n_actions, max_bytes)
     X, Y, PSI = np.meshgrid(p.x, p.y, p.psi, indexing="ij")
     poses = np.stack([X, Y, PSI], axis=-1).reshape(-1, 3)
     free = p.costs.pose_free(poses)
     start_cells = np.flatnonzero(free & ~p.target.ravel())
-    _check_budget(p, max_bytes, start_cells.size)
+    check_memory(p.shape, n_actions, max_bytes, start_cells.size)
     starts = poses[start_cells]
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
     road_blocked = obstacle_blocked = 0
