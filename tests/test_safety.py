@@ -300,3 +300,28 @@ def test_full_disk_is_one_line_and_loses_nothing(lib, tmp_path):
         assert [p.name for p in disk.iterdir()] == ["lib.h5"]
     finally:
         subprocess.run(["umount", str(disk)], check=False)
+
+
+@pytest.mark.slow
+def test_ctrl_c_inside_ipopt_stops_maneuvers_without_a_rewrite(tmp_path):
+    """IPOPT may catch SIGINT and return a failed solve; the homotopy fallback must not run
+    on and rewrite the library with exit 0 (as it did)."""
+    lib = tmp_path / "lib.h5"
+    build_trims(CONFIGS / "trims" / "default.yaml", lib)
+    before = digest(lib)
+    code = (
+        "import os, signal, sys, threading\n"
+        "import mplib.primitives.maneuvers as m\n"
+        "solve = m.ManeuverOptimizer.solve\n"
+        "def first(self, *a, **k):\n"  # SIGINT 0.3 s into the first maneuver's solve
+        "    threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()\n"
+        "    m.ManeuverOptimizer.solve = solve\n"
+        "    return solve(self, *a, **k)\n"
+        "m.ManeuverOptimizer.solve = first\n"
+        "from mplib.cli import main\n"
+        f"sys.argv = ['mplib', 'maneuvers', '--library', {str(lib)!r}]\n"
+        "main()\n")
+    res = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 130, res.stderr[-1500:]
+    assert res.stderr.strip().splitlines()[-1] == "interrupted: nothing was written"
+    assert digest(lib) == before
