@@ -33,15 +33,21 @@ pipeline: $(STAMP)
 	$(BIN)/mplib solve-dp configs/scenarios/corner_drift.yaml --library $(OUT)/built_mu055.h5
 	$(BIN)/mplib simulate configs/scenarios/corner_drift.yaml --library $(OUT)/built_mu055.h5 --png $(OUT)/corner_drift_built
 
-## scenarios: solve and simulate every shipped scenario (ice and dry), pictures in $(OUT)/runs
+## scenarios: solve and simulate every shipped scenario (ice and dry) on copies of the shipped
+## libraries, pictures and run files in $(OUT)/runs; fails on the first scenario that misses its
+## `expect:` (mplib simulate exit 4) or whose start cannot reach the target (solve-dp exit 3)
 SCENARIOS_ICE = corner_drift lane_change_120 lane_change_140 lane_change_160 double_lane_change semi_attentive semi_distracted ice_mismatch_braking
+SCENARIOS_DRY = dry_road
 scenarios: $(STAMP)
 	mkdir -p $(OUT)/runs
 	cp $(LIBRARY) $(OUT)/runs/ice.h5
 	cp $(LIBRARY_DRY) $(OUT)/runs/dry.h5
-	for s in $(SCENARIOS_ICE); do $(BIN)/mplib solve-dp configs/scenarios/$$s.yaml --library $(OUT)/runs/ice.h5 && $(BIN)/mplib simulate configs/scenarios/$$s.yaml --library $(OUT)/runs/ice.h5 --png $(OUT)/runs || exit 1; done
-	$(BIN)/mplib solve-dp configs/scenarios/dry_road.yaml --library $(OUT)/runs/dry.h5
-	$(BIN)/mplib simulate configs/scenarios/dry_road.yaml --library $(OUT)/runs/dry.h5 --png $(OUT)/runs
+	set -e; for s in $(SCENARIOS_ICE:%=ice/%) $(SCENARIOS_DRY:%=dry/%); do \
+	  lib=$(OUT)/runs/$${s%%/*}.h5; name=$${s#*/}; \
+	  $(BIN)/mplib solve-dp configs/scenarios/$$name.yaml --library $$lib; \
+	  $(BIN)/mplib simulate configs/scenarios/$$name.yaml --library $$lib \
+	    --out $(OUT)/runs/$$name.h5 --png $(OUT)/runs; \
+	done
 
 ## library: rebuild the shipped libraries in libraries/, ice (default) and dry road (tests check they are reproducible)
 library: $(STAMP)

@@ -466,8 +466,8 @@ def main() -> None:
     print()
     print(f"Ours inside the closed loop (mplib.sim.closed_loop.simulate, corner_drift, "
           f"{len(summaries)} runs; median over runs):")
-    keys = ["mpc_ms_median", "mpc_ms_p99", "mpc_ms_max", "rms_tracking_error",
-            "max_tracking_error", "realtime_factor"]
+    keys = ["mpc_ms_median", "mpc_ms_p99", "mpc_ms_max", "rms_tracking_error_m",
+            "max_tracking_error_m", "realtime_factor"]
     head = "  ".join(f"{k:>18}" for k in keys)
     print(f"{'':<8}{head}")
     for i, s in enumerate(summaries):
@@ -481,9 +481,10 @@ def main() -> None:
         v = med[f"mpc_ms_{what}"]
         print(f"  MPC step {what}: {v:.2f} ms   [target ≤ {TARGETS_MS[what]:g} ms: "
               f"{_verdict(v, TARGETS_MS[what])}]")
-    rel = med["rms_tracking_error"] / reference["rms_tracking_error"] - 1
+    rel = med["rms_tracking_error_m"] / reference["rms_tracking_error_m"] - 1
     print(f"  same closed loop with solver: ipopt (converged, reference): RMS "
-          f"{reference['rms_tracking_error']:.4f} m, max {reference['max_tracking_error']:.4f} m, "
+          f"{reference['rms_tracking_error_m']:.4f} m, "
+          f"max {reference['max_tracking_error_m']:.4f} m, "
           f"MPC median {reference['mpc_ms_median']:.1f} ms; ours RMS {100 * rel:+.1f} %   "
           f"[target within {100 * RMS_TOLERANCE:.0f} %: {_verdict(abs(rel), RMS_TOLERANCE)}]")
     print()

@@ -313,10 +313,11 @@ def solve_dp_cmd(
         "--library", help="library (default: the scenario's 'library')")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
-    """Solve the DP of eq. 13 for a scenario and store its value function in the library."""
+    """Solve the DP of eq. 13 for a scenario and store its value function in the library;
+    exit 3 (after storing it) if the target cannot be reached from the scenario's start."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from mplib.pipeline import solve_dp
+    from mplib.pipeline import solve_dp, start_value
 
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}"),
                   TimeElapsedColumn(), console=err, transient=True) as bar:
@@ -331,7 +332,7 @@ def solve_dp_cmd(
                          progress=lambda stage, k: bar.advance(tasks[stage], k))
     v, p = build.value, build.problem
     start = build.loaded.scenario.start
-    j_start = _start_value(build)
+    j_start, why = start_value(build)
     summary = {
         "library": str(build.path), "scenario": build.loaded.scenario.name,
         "scenario_hash": build.loaded.planning_hash, "grid": list(v.J.shape),
@@ -343,11 +344,21 @@ def solve_dp_cmd(
         "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
         "memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
         "start": {"pose": start.pose, "trim": start.trim,
-                  "J": j_start if math.isfinite(j_start) else None},
+                  "J": j_start if math.isfinite(j_start) else None,
+                  "unreachable_reason": why or None},
     }
     if as_json:
         print(json.dumps(summary, indent=2))
-        return
+    else:
+        _value_table(summary, build, j_start)
+    if why:
+        err.print(f"[bold red]error:[/] {escape(why)} (value function stored)", highlight=False,
+                  soft_wrap=True)
+        raise typer.Exit(3)
+
+
+def _value_table(summary: dict, build, j_start: float) -> None:
+    v, p, start = build.value, build.problem, build.loaded.scenario.start
     t = Table(title=f"value function {summary['scenario']} → {build.path}", show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
@@ -361,12 +372,6 @@ def solve_dp_cmd(
     t.add_row("solve time", f"{v.wall_time:.2f} s")
     t.add_row(f"J at the start {start.pose} in {start.trim}", f"{j_start:.3f}")
     out.print(t)
-
-
-def _start_value(build) -> float:
-    p, start = build.problem, build.loaded.scenario.start
-    value = p.value_at(build.value.J.astype(float), [start.pose], [p.trims.index(start.trim)])
-    return float(value[0])
 
 
 @app.command()
@@ -455,7 +460,8 @@ def simulate(
     png: Annotated[Path | None, typer.Option("--png", help="folder for the pictures")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
 ) -> None:
-    """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII)."""
+    """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII); exit 4 if
+    the run misses its scenario's ``expect:``."""
     from mplib.planning.scenario import load_scenario
     from mplib.sim.closed_loop import simulate as run
 
@@ -479,6 +485,7 @@ def simulate(
     s = result.summary
     if as_json:
         print(json.dumps(s, indent=2))
+        _expect_exit(s)
         return
     t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)
     t.add_column("quantity")
@@ -490,28 +497,39 @@ def simulate(
     yes = {True: "[green]yes[/]", False: "[red]no[/]"}
     bad = {True: "[red]yes[/]", False: "[green]no[/]"}
     t.add_row("reached target set", yes[s["reached_target"]] + (
-        f" at {s['time_to_target']:.2f} s" if s["reached_target"] else ""))
+        f" at {s['time_to_target_s']:.2f} s" if s["reached_target"] else ""))
     t.add_row("left the road", bad[s["left_road"]])
     t.add_row("collided", bad[s["collision"]])
-    t.add_row("min obstacle clearance", fmt(s["min_clearance"], " m", 2))
-    t.add_row("tracking error max / RMS", f"{fmt(s['max_tracking_error'], ' m')} / "
-              f"{fmt(s['rms_tracking_error'], ' m')}")
-    t.add_row("max front slip angle / max sideslip", f"{s['max_front_slip_deg']:.2f}° / "
-              f"{s['max_sideslip_deg']:.2f}°")
+    t.add_row("min obstacle clearance", fmt(s["min_clearance_m"], " m", 2))
+    t.add_row("tracking error max / RMS", f"{fmt(s['max_tracking_error_m'], ' m')} / "
+              f"{fmt(s['rms_tracking_error_m'], ' m')}")
+    t.add_row("max front slip angle / max sideslip", f"{fmt(s['max_front_slip_deg'], '°', 2)} / "
+              f"{fmt(s['max_sideslip_deg'], '°', 2)}")
     t.add_row("time drifting (|β| ≥ 5°)", f"{s['drift_time_s']:.2f} s")
     if s["driver"] != "autonomous":
-        t.add_row("takeover at", fmt(s["takeover_time"], " s", 2))
+        t.add_row("takeover at", fmt(s["takeover_time_s"], " s", 2))
     t.add_row("α_max of the followed plan", fmt(s["plan_alpha_max_deg"], "°", 2))
     t.add_row("braking recovery", "yes" if s["braked"] else "no")
     t.add_row("MPC step median / p99 / max", f"{s['mpc_ms_median']:.2f} / "
               f"{s['mpc_ms_p99']:.2f} / {s['mpc_ms_max']:.2f} ms")
     t.add_row("MPC failures", str(s["mpc_failures"]))
     t.add_row("real-time factor", f"{s['realtime_factor']:.1f}×")
+    t.add_row("plant", escape(json.dumps(s["plant"])))
     out.print(t)
     for when, text in s["events"]:
         out.print(f"  t = {when:6.2f} s  {escape(text)}")
     if out_path is not None:
         out.print(f"run log: [bold]{out_path}[/]")
+    _expect_exit(s)
+
+
+def _expect_exit(summary: dict) -> None:
+    """Exit 4 when the run missed its scenario's ``expect:`` (one stderr line per miss)."""
+    for miss in summary["expect_misses"]:
+        err.print(f"[bold red]expect missed:[/] {miss['key']}: expected {miss['expected']}, "
+                  f"got {miss['got']}", highlight=False)
+    if not summary["expect_met"]:
+        raise typer.Exit(4)
 
 
 @app.command()

@@ -336,6 +336,34 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     return DPBuild(loaded, problem, value, path if write else None, static)
 
 
+def start_value(build: DPBuild) -> tuple[float, str]:
+    """J at the scenario's start, and why it is ∞ ("" when finite).
+
+    The reasons, in the order checked: the start is outside the grid, its footprint is off
+    the road or on an obstacle, or too little of its interpolation weight lies on grid
+    corners from which the target is reachable (``grid.min_reachable_weight``).
+    """
+    p, start = build.problem, build.loaded.scenario.start
+    q = p.trims.index(start.trim)
+    J = build.value.J.astype(float)
+    value = float(p.value_at(J, [start.pose], [q])[0])
+    if np.isfinite(value):
+        return value, ""
+    where = f"the start {start.pose} in {start.trim}"
+    idx, w, inside = p.interpolation(np.asarray([start.pose], float))
+    if not inside[0]:
+        return value, f"{where} is outside the DP grid (grid.x, grid.y)"
+    if not p.costs.pose_free(np.asarray([start.pose], float))[0]:
+        return value, f"{where}: the footprint leaves the road or touches an obstacle"
+    reachable = np.isfinite(J[q].ravel()[idx[0]])
+    share = float(w[0][reachable].sum())
+    return value, (
+        f"{where} is unreachable: {int(reachable.sum())} of its 8 grid corners reach the "
+        f"target, {100 * share:.0f} % of its interpolation weight (grid.min_reachable_weight "
+        f"{100 * p.min_reachable_weight:.0f} %); {100 * build.value.reachable_fraction:.1f} % "
+        "of the free grid states reach the target")
+
+
 def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:
     if library is not None:
         return Path(library)

@@ -9,46 +9,69 @@ from typer.testing import CliRunner
 
 from mplib.cli import app
 from mplib.pipeline import solve_dp
-from mplib.planning.scenario import load_scenario
+from mplib.planning.scenario import ExpectConfig, load_scenario
 from mplib.sim.closed_loop import simulate
 
-from .conftest import CONFIGS, ROOT
+from .conftest import CONFIGS
 
 pytestmark = pytest.mark.slow
 SCEN = CONFIGS / "scenarios"
-RUNS = ("corner_drift", "lane_change_120", "lane_change_140", "lane_change_160",
-        "semi_attentive", "semi_distracted", "ice_mismatch_braking")
+SHIPPED = sorted(p.stem for p in SCEN.glob("*.yaml"))
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    lib = tmp_path_factory.mktemp("sim") / "lib.h5"
-    shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
-    out = {}
-    for name in RUNS:
+    """Every shipped scenario: solve-dp and simulate (default plant) on copies of the shipped
+    libraries; returns the ice library's copy and the results by name."""
+    folder = tmp_path_factory.mktemp("sim")
+    libs, out = {}, {}
+    for name in SHIPPED:
+        loaded = load_scenario(SCEN / f"{name}.yaml")
+        lib = libs.get(loaded.library_path)
+        if lib is None:
+            lib = libs[loaded.library_path] = folder / loaded.library_path.name
+            shutil.copy(loaded.library_path, lib)
         solve_dp(SCEN / f"{name}.yaml", lib)
-        out[name] = simulate(load_scenario(SCEN / f"{name}.yaml"), lib)
-    return lib, out
+        out[name] = simulate(loaded, lib)
+    return folder / "paper_car_mu055.h5", out
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_scenario_meets_its_expect(runs, name):
+    s = runs[1][name].summary
+    assert load_scenario(SCEN / f"{name}.yaml").scenario.expect != ExpectConfig()
+    assert s["plant"]["model"] == "high_fidelity" and s["plant"]["wheel_spin"]
+    assert s["expect_met"], s["expect_misses"]
+
+
+def test_double_lane_change_passes_both_cars_with_two_lane_changes(runs):
+    """Regression: on a 1 m Y grid from −3 m the left-lane centre (3.5 m) fell between
+    nodes and J at the start was ∞ (see the scenario's grid comment)."""
+    r = runs[1]["double_lane_change"]
+    plan = r.log.followed[0][1]
+    assert [seg.kind for seg in plan.segments].count("clothoid") == 2
+    Y = r.log.arrays()["state"][:, 1]
+    assert Y.max() > 2.5 and abs(Y[-1]) < 1.0  # out into the left lane and back
 
 
 def test_corner_drift_reaches_the_target_drifting(runs):
     s = runs[1]["corner_drift"].summary
     assert s["reached_target"] and not s["left_road"] and not s["collision"]
     assert s["drift_time_s"] >= 1.0  # |β| ≥ 5° for at least 1 s
-    assert s["max_tracking_error"] <= 0.5
+    assert s["max_tracking_error_m"] <= 0.5
     assert s["mpc_failures"] == 0
 
 
-@pytest.mark.parametrize("name", [n for n in RUNS if n != "corner_drift"])
+@pytest.mark.parametrize("name", [n for n in SHIPPED if n != "corner_drift"])
 def test_obstacle_is_avoided(runs, name):
     s = runs[1][name].summary
     assert s["reached_target"] and not s["collision"] and not s["left_road"]
-    assert s["min_clearance"] > 0
+    assert s["min_clearance_m"] > 0
 
 
 def test_distracted_driver_takeover_is_earlier_and_gentler(runs):
     att, dis = (runs[1][f"semi_{d}"].summary for d in ("attentive", "distracted"))
-    assert dis["takeover_time"] < att["takeover_time"]
+    assert dis["takeover_time_s"] < att["takeover_time_s"]
     assert dis["plan_alpha_max_deg"] < att["plan_alpha_max_deg"]
     assert att["plan_alpha_max_deg"] > 0.3  # the attentive takeover waited for the threshold
 
@@ -74,10 +97,13 @@ def test_simulate_cli_writes_run_file_and_pictures(runs, tmp_path):
     import json
 
     summary = json.loads(res.stdout)
-    for key in ("reached_target", "left_road", "collision", "min_clearance",
-                "max_tracking_error", "rms_tracking_error", "mpc_ms_median", "mpc_ms_p99",
-                "mpc_failures", "realtime_factor"):
+    for key in ("reached_target", "left_road", "collision", "min_clearance_m",
+                "max_tracking_error_m", "rms_tracking_error_m", "mpc_ms_median", "mpc_ms_p99",
+                "mpc_failures", "realtime_factor", "expect_met", "expect_misses"):
         assert key in summary
+    assert summary["takeover_time_s"] is None and summary["takeover"] is False  # autonomous
+    assert set(summary["plant"]) >= {"model", "wheel_spin", "load_transfer", "actuator_lag_s",
+                                      "noise", "mu"}
     with h5py.File(out) as f:
         assert f.attrs["format"] == "mplib-run"
         n = f["log/t"].shape[0]
@@ -86,16 +112,21 @@ def test_simulate_cli_writes_run_file_and_pictures(runs, tmp_path):
     assert len(list((tmp_path / "png").glob("*.png"))) == 4
 
 
-def test_corner_on_the_wheel_spin_plant_with_noise(runs):
-    """The higher-fidelity plant (rear wheel spin + sliding-mode slip control) and sensor
-    noise: the same plan is still tracked through the drift into the target set."""
+def test_ideal_plant_is_the_controllers_model(runs):
+    """``plant: {model: ideal}``: eq. 3 with ideal slip, exact measurement (the paper's
+    nominal setting); the drift is tracked more closely than on the default plant."""
     import dataclasses
 
     loaded = load_scenario(SCEN / "corner_drift.yaml")
     sim = loaded.scenario.sim
-    plant = dataclasses.replace(sim.plant, wheel_spin=True, seed=3,
-                                noise_std=[0.01, 0.01, 0.002, 0.02, 0.02, 0.005])
+    plant = dataclasses.replace(sim.plant, model="ideal")
     scenario = dataclasses.replace(loaded.scenario, sim=dataclasses.replace(sim, plant=plant))
-    s = simulate(dataclasses.replace(loaded, scenario=scenario), runs[0]).summary
-    assert s["reached_target"] and not s["left_road"]
-    assert s["drift_time_s"] >= 1.0 and s["max_tracking_error"] <= 0.5
+    r = simulate(dataclasses.replace(loaded, scenario=scenario), runs[0])
+    a = r.log.arrays()
+    assert np.array_equal(a["state"], a["measured"])
+    assert np.array_equal(a["rear_slip"], a["input"][:, 1])
+    s = r.summary
+    assert s["plant"]["model"] == "ideal" and not s["plant"]["wheel_spin"]
+    assert s["plant"]["noise"] is None and not s["plant"]["load_transfer"]
+    assert s["expect_met"]
+    assert s["rms_tracking_error_m"] < runs[1]["corner_drift"].summary["rms_tracking_error_m"]

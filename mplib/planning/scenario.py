@@ -303,14 +303,36 @@ class FootprintConfig:
     n: int | None = bounded(None, doc="number of circles", ge=1)
 
 
+PLANT_MODELS = {
+    # model: (wheel_spin, load_transfer, actuator_lag_s [steer s, slip s], noise_std)
+    "high_fidelity": (True, True, [0.05, 0.05], [0.01, 0.01, 0.002, 0.02, 0.02, 0.005]),
+    "ideal": (False, False, [0.0, 0.0], None),
+}
+"""Defaults of each plant model; a key set in ``sim.plant`` overrides its model's default."""
+
+
 @dataclass(frozen=True)
 class PlantConfig:
-    """Plant mismatch for the closed-loop simulation."""
+    """The simulated car (docs/simulation.md#the-plant).
 
+    ``model: high_fidelity`` (default): rear wheel-spin dynamics with the sliding-mode slip
+    controller acting through the wheel torque, longitudinal and lateral load transfer,
+    first-order lags on the steer and slip actuators, seeded sensor noise. ``model: ideal``:
+    the controller's own model, eq. 3 with ideal slip control, measured exactly (the paper's
+    nominal setting). ``wheel_spin``, ``load_transfer``, ``actuator_lag_s`` and ``noise_std``
+    left null take the model's default (:data:`PLANT_MODELS`).
+    """
+
+    model: Literal["high_fidelity", "ideal"] = "high_fidelity"
     mu: float | None = bounded(None, doc="plant road friction μ [-]", gt=0.0, le=2.0)
     mass_scale: float = bounded(1.0, doc="plant mass / nominal mass [-]", gt=0.0)
-    wheel_spin: bool = False
+    wheel_spin: bool | None = None
+    load_transfer: bool | None = None
+    actuator_lag_s: list[float] | None = None
+    """First-order time constants of the steer and slip actuators [s, s]; 0 = no lag."""
     noise_std: list[float] | None = None
+    """Standard deviations of the measurement noise on [X m, Y m, ψ rad, ẋ m/s, ẏ m/s,
+    ψ̇ rad/s]."""
     seed: int = bounded(0, doc="random seed", ge=0)
 
     def __post_init__(self) -> None:
@@ -320,6 +342,19 @@ class PlantConfig:
             )
             if any(s < 0 for s in self.noise_std):
                 raise ValueError(f"noise_std: expected values >= 0, found {self.noise_std!r}")
+        if self.actuator_lag_s is not None:
+            _check_length(self.actuator_lag_s, 2, "actuator_lag_s", "[steer s, slip s]")
+            if any(s < 0 for s in self.actuator_lag_s):
+                raise ValueError(
+                    f"actuator_lag_s: expected values >= 0, found {self.actuator_lag_s!r}")
+
+    def resolved(self) -> dict[str, Any]:
+        """``wheel_spin``, ``load_transfer``, ``actuator_lag_s``, ``noise_std`` with the
+        model's defaults filled in."""
+        defaults = dict(zip(("wheel_spin", "load_transfer", "actuator_lag_s", "noise_std"),
+                            PLANT_MODELS[self.model], strict=True))
+        return {k: v if getattr(self, k) is None else getattr(self, k)
+                for k, v in defaults.items()}
 
 
 @dataclass(frozen=True)
@@ -396,6 +431,33 @@ class SimConfig:
                              f"{self.control_dt!r} s, found {self.mpc.dt!r} s")
 
 
+@dataclass(frozen=True)
+class ExpectConfig:
+    """The outcome a scenario's closed loop must have (``mplib simulate`` exits 4 otherwise).
+
+    Every key is optional; an absent (null) key is not checked. The booleans compare with the
+    run summary's key of the same name; ``*_min`` and ``*_max`` bound a summary figure;
+    ``plan_alpha_max_deg`` is an interval [lo, hi] for the α_max of the first followed plan.
+    """
+
+    reached_target: bool | None = None
+    collision: bool | None = None
+    left_road: bool | None = None
+    takeover: bool | None = None
+    braked: bool | None = None
+    drift_time_s_min: float | None = bounded(
+        None, doc="least time with |β| ≥ 5° (summary drift_time_s) [s]", ge=0.0)
+    plan_alpha_max_deg: list[float] | None = None
+    max_tracking_error_m_max: float | None = bounded(
+        None, doc="largest allowed summary max_tracking_error_m [m]", gt=0.0)
+    mpc_failures_max: int | None = bounded(
+        None, doc="largest allowed number of failed MPC steps", ge=0)
+
+    def __post_init__(self) -> None:
+        if self.plan_alpha_max_deg is not None:
+            _check_interval(self.plan_alpha_max_deg, "plan_alpha_max_deg")
+
+
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
     """A planning and simulation scenario (``docs/scenarios.md``)."""
@@ -416,6 +478,7 @@ class Scenario:
     clothoid: ClothoidConfig = field(default_factory=ClothoidConfig)
     footprint: FootprintConfig = field(default_factory=FootprintConfig)
     sim: SimConfig = field(default_factory=SimConfig)
+    expect: ExpectConfig = field(default_factory=ExpectConfig)
 
     def build_road(self) -> Road:
         """The road geometry."""
@@ -466,9 +529,9 @@ class LoadedScenario:
     """sha256 of the resolved YAML."""
     planning_hash: str
     """sha256 of what the DP's value function depends on: the resolved scenario without
-    ``description``, ``start``, ``sim`` and ``library``, with the vehicle's own hash in place
-    of its path (changing the start, the MPC or the plant, or moving a file, does not
-    invalidate it)."""
+    ``description``, ``start``, ``sim``, ``expect`` and ``library``, with the vehicle's own
+    hash in place of its path (changing the start, the MPC, the plant or the expected outcome,
+    or moving a file, does not invalidate it)."""
     vehicle_path: Path
     """The vehicle YAML, absolute."""
     library_path: Path | None
@@ -506,7 +569,7 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     library_path = None if scenario.library is None else resolve(path, scenario.library, "library")
     text = dump_yaml(scenario)
     planning = {k: v for k, v in to_mapping(scenario).items()
-                if k not in ("description", "sim", "library", "start")}
+                if k not in ("description", "sim", "library", "start", "expect")}
     planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
     return LoadedScenario(scenario, path, text, text_hash(text),
                           text_hash(dump_yaml(planning)), vehicle_path, library_path)

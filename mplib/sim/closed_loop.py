@@ -38,11 +38,17 @@ from mplib.planning.motion import trim_arc
 from mplib.planning.planner import Plan, Planner
 from mplib.planning.scenario import LoadedScenario
 from mplib.sim.drivers import LaneKeeper
+from mplib.sim.expect import check_expect
 from mplib.sim.plant import Plant
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import load_vehicle, vehicle_from_yaml_text
 
 MODES = {"driver": 0, "tracking": 1, "braking": 2}
+MIN_SLIP_SPEED_MPS = 1.0
+"""Below this speed ‖(ẋ, ẏ)‖ [m/s] the sideslip β and the tyre slip angles are undefined
+(atan2 of two near-zero velocities swings to ±180°): logged summaries and plots mask them."""
+DRIFT_SIDESLIP_RAD = math.radians(5.0)
+"""A step counts as drifting when |β| reaches this [rad] (summary ``drift_time_s``)."""
 
 
 @dataclass
@@ -179,12 +185,12 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
     dt, Hp = sim.control_dt, sim.mpc.horizon
     n_steps = round(sim.duration / dt)
     replan_every = max(1, round(sim.replan_dt / dt))
-    x = plant.initial_state(np.r_[scen.start.pose, start_trim.body_state], start_trim.input[1])
+    x = plant.initial_state(np.r_[scen.start.pose, start_trim.body_state], start_trim.input)
     u = start_trim.input.copy()
     mpc.reset(u)
     log = RunLog()
     autonomous = sim.driver == "autonomous"
-    takeover_t: float | None = 0.0 if autonomous else None
+    takeover_t: float | None = 0.0 if autonomous else None  # autonomous: in control at t = 0
     seen = np.zeros(len(obstacles), bool)
     popup = np.array([o.appear_time is not None or o.appear_distance is not None
                       for o in obstacles.items], bool)
@@ -271,8 +277,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
         log.mpc_success.append(step.success)
         log.mpc_iterations.append(step.iterations)
         log.mpc_ms.append(1e3 * step.wall_time)
-        log.slip_angles.append(np.asarray(plant.model.tire_info(x[3:6], u)[0]).ravel())
-        log.rear_slip.append(plant.rear_slip(x, u))
+        acting = plant.applied(x, u)
+        log.slip_angles.append(np.asarray(plant.model.tire_info(x[3:6], acting)[0]).ravel())
+        log.rear_slip.append(acting[1])
         x = plant.step(x, u)
         if progress is not None:
             progress(1)
@@ -281,7 +288,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
             log.events.append((reached, "target set reached"))
             break
     wall = time.perf_counter() - wall0
-    summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib)
+    summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib, plant.describe())
     return SimResult(log, summary, loaded, Path(library), planner)
 
 
@@ -318,9 +325,27 @@ def _braking_reference(lane, xi, n: int, dt: float, target_speed: float,
     return np.stack([speed, np.zeros(n), np.zeros(n), pts[:, 0], pts[:, 1], headings])
 
 
+def sideslip(state: np.ndarray) -> np.ndarray:
+    """β = atan2(ẏ, ẋ) [rad] of states (N, 6); NaN below :data:`MIN_SLIP_SPEED_MPS`."""
+    state = np.asarray(state, float)
+    beta = np.arctan2(state[:, 4], state[:, 3])
+    return np.where(np.hypot(state[:, 3], state[:, 4]) >= MIN_SLIP_SPEED_MPS, beta, np.nan)
+
+
+def masked_slip_angles(state: np.ndarray, slip_angles: np.ndarray) -> np.ndarray:
+    """Tyre slip angles (N, 4) [rad] with NaN where the speed is below MIN_SLIP_SPEED_MPS."""
+    slow = np.hypot(state[:, 3], state[:, 4]) < MIN_SLIP_SPEED_MPS
+    return np.where(slow[:, None], np.nan, slip_angles)
+
+
+def _max_abs_deg(values: np.ndarray) -> float | None:
+    finite = np.abs(values[np.isfinite(values)])
+    return float(np.degrees(finite.max())) if finite.size else None
+
+
 def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: float,
-              lib) -> dict:
-    """The run's figures (``mplib simulate --json``)."""
+              lib, plant: dict) -> dict:
+    """The run's figures (``mplib simulate --json``; keys in docs/run-format.md#summary)."""
     a = log.arrays()
     poses = a["state"][:, :3]
     on_road = road.footprint_on_road(poses, fp)
@@ -333,22 +358,26 @@ def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: 
     tracked = a["mode"] == MODES["tracking"]
     ref = a["reference"]
     err = np.hypot(poses[:, 0] - ref[:, 3], poses[:, 1] - ref[:, 4])[tracked]
-    beta = np.degrees(np.arctan2(a["state"][:, 4], a["state"][:, 3]))
+    beta = sideslip(a["state"])
     dt = scen.sim.control_dt
+    autonomous = scen.sim.driver == "autonomous"
     takeover = np.flatnonzero(a["takeover"])
     first = log.followed[0][1] if log.followed else None
-    return {
+    summary = {
         "scenario": scen.name, "driver": scen.sim.driver,
-        "reached_target": reached is not None, "time_to_target": reached,
+        "reached_target": reached is not None, "time_to_target_s": reached,
         "left_road": bool(not np.all(on_road)),
         "collision": collision,
-        "min_clearance": None if math.isinf(clearance) else clearance,
-        "max_tracking_error": float(err.max()) if err.size else None,
-        "rms_tracking_error": float(np.sqrt(np.mean(err**2))) if err.size else None,
-        "max_front_slip_deg": float(np.degrees(np.max(np.abs(a["slip_angles"][:, :2])))),
-        "max_sideslip_deg": float(np.max(np.abs(beta))),
-        "drift_time_s": float(dt * np.sum(np.abs(beta) >= 5.0)),
-        "takeover_time": float(a["t"][takeover[0]]) if takeover.size else None,
+        "min_clearance_m": None if math.isinf(clearance) else clearance,
+        "max_tracking_error_m": float(err.max()) if err.size else None,
+        "rms_tracking_error_m": float(np.sqrt(np.mean(err**2))) if err.size else None,
+        "max_front_slip_deg": _max_abs_deg(masked_slip_angles(a["state"],
+                                                              a["slip_angles"])[:, :2]),
+        "max_sideslip_deg": _max_abs_deg(beta),
+        "drift_time_s": float(dt * np.sum(np.abs(np.nan_to_num(beta)) >= DRIFT_SIDESLIP_RAD)),
+        "takeover": bool(takeover.size) and not autonomous,
+        "takeover_time_s": (float(a["t"][takeover[0]]) if takeover.size and not autonomous
+                            else None),
         "plan_alpha_max_deg": None if first is None else math.degrees(first.alpha_max),
         "braked": bool(np.any(a["mode"] == MODES["braking"])),
         "mpc_ms_median": float(np.median(a["mpc_ms"])),
@@ -358,5 +387,9 @@ def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: 
         "realtime_factor": float(a["t"][-1] + dt) / wall if wall > 0 else None,
         "steps": int(a["t"].size), "wall_time_s": wall,
         "events": [[float(t), text] for t, text in log.events],
-        "library_mu": lib.mu, "plant_mu": scen.sim.plant.mu or scen.mu,
+        "library_mu": lib.mu, "plant": plant,
     }
+    misses = check_expect(scen.expect, summary)
+    summary["expect_met"] = not misses
+    summary["expect_misses"] = misses
+    return summary

@@ -4,51 +4,113 @@ from __future__ import annotations
 
 import dataclasses
 
+import casadi as ca
 import numpy as np
 
+from mplib.errors import ConfigError
 from mplib.planning.scenario import PlantConfig
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import VehicleParams
 
+MAX_STEP_RATE = 1.0
+"""Largest h·|λ| allowed for the plant's fastest designed mode (the sliding-mode layer,
+λ = −k, and the actuator lags, λ = −1/τ): RK4 is stable for h·λ ≥ −2.79 on the real axis
+and accurate to ≈ 1e-3 per step at h·λ = −1."""
+
 
 class Plant:
-    """The four-wheel model (optionally with rear wheel-spin and sliding-mode slip control).
+    """The simulated car of ``sim.plant`` (see :class:`PlantConfig`).
+
+    State: ξ (6), then the rear wheel speeds [ω_rl, ω_rr] [rad/s] with ``wheel_spin``,
+    then the actuators' outputs [δ_f rad, σ_r -] with an actuator lag. Every dynamics is
+    :class:`~mplib.vehicle.model.VehicleModel`'s ``f`` or ``f_spin``; the lags are
+    τ·u̇ = u_cmd − u on top.
 
     Parameters
     ----------
     params : VehicleParams
         The planner's vehicle; ``config.mass_scale`` scales its mass and yaw inertia
-        (model mismatch).
+        (model mismatch), ``load_transfer`` switches on both load transfers.
     mu : float
         The road's friction (may differ from the library's: model mismatch) [-].
     config : PlantConfig
     control_dt, plant_dt : float
         Control period and integration step [s]; RK4 with control_dt/plant_dt steps per
         control period, fused into one CasADi call.
+
+    Raises
+    ------
+    ConfigError
+        ``plant_dt`` too long for the fastest mode (:data:`MAX_STEP_RATE`).
     """
 
     def __init__(self, params: VehicleParams, mu: float, config: PlantConfig,
                  control_dt: float, plant_dt: float) -> None:
+        settings = config.resolved()
         if config.mass_scale != 1.0:
             params = dataclasses.replace(params, mass_kg=params.mass_kg * config.mass_scale,
                                          yaw_inertia_kgm2=params.yaw_inertia_kgm2
                                          * config.mass_scale)
+        if settings["load_transfer"]:
+            params = params.with_switches(longitudinal=True, lateral=True)
         self.model = VehicleModel(params, mu)
         self.config = config
-        steps = round(control_dt / plant_dt)
-        self.wheel_spin = config.wheel_spin
-        f = self.model.f_spin if config.wheel_spin else self.model.f
-        self._step = self.model.rk4(control_dt, steps, f=f)
+        self.wheel_spin = bool(settings["wheel_spin"])
+        self.lag_s = np.asarray(settings["actuator_lag_s"], float)
+        self.load_transfer = bool(settings["load_transfer"])
+        rates = [params.slip_controller.gain_ps] if self.wheel_spin else []
+        rates += [1.0 / tau for tau in self.lag_s if tau > 0]
+        if rates and plant_dt * max(rates) > MAX_STEP_RATE:
+            raise ConfigError(
+                f"sim.plant_dt: expected at most {MAX_STEP_RATE / max(rates):.3g} s (h·|λ| ≤ "
+                f"{MAX_STEP_RATE} for the plant's fastest mode, |λ| = {max(rates):.3g} 1/s), "
+                f"found {plant_dt!r} s")
+        self.plant_dt = plant_dt
+        f = self.model.f_spin if self.wheel_spin else self.model.f
+        self._n_core = f.size1_in(0)
+        if np.any(self.lag_s > 0):
+            f = self._lagged(f)
+        self._step = self.model.rk4(control_dt, round(control_dt / plant_dt), f=f)
         self._rng = np.random.default_rng(config.seed)
-        self._noise = None if config.noise_std is None else np.asarray(config.noise_std, float)
+        noise = settings["noise_std"]
+        self._noise = None if noise is None else np.asarray(noise, float)
 
-    def initial_state(self, xi: np.ndarray, rear_slip_ratio: float) -> np.ndarray:
-        """The plant state for body/pose state ξ (wheel speeds realising the slip if spinning)."""
+    def _lagged(self, f: ca.Function) -> ca.Function:
+        """``f`` driven through first-order actuators (a zero time constant passes through)."""
+        n = self._n_core
+        z, u_cmd = ca.SX.sym("z", n + 2), ca.SX.sym("u", 2)
+        u_act = z[n:]
+        lagged = self.lag_s > 0
+        u_in = ca.vertcat(*[u_act[i] if lagged[i] else u_cmd[i] for i in range(2)])
+        rate = ca.vertcat(*[(u_cmd[i] - u_act[i]) / self.lag_s[i] if lagged[i] else 0
+                            for i in range(2)])
+        return ca.Function("f_lagged", [z, u_cmd], [ca.vertcat(f(z[:n], u_in), rate)],
+                           ["x", "u"], ["x_dot"])
+
+    def describe(self) -> dict:
+        """The plant's settings (summary and run file key ``plant``)."""
+        return {
+            "model": self.config.model, "wheel_spin": self.wheel_spin,
+            "load_transfer": self.load_transfer,
+            "actuator_lag_s": {"front_steer": float(self.lag_s[0]),
+                               "rear_slip_ratio": float(self.lag_s[1])},
+            "noise": None if self._noise is None else {
+                "std": dict(zip(("X_m", "Y_m", "psi_rad", "vx_mps", "vy_mps",
+                                 "yaw_rate_radps"), self._noise.tolist(), strict=True)),
+                "seed": self.config.seed},
+            "mu": self.model.mu, "mass_scale": self.config.mass_scale,
+            "step_s": self.plant_dt,
+        }
+
+    def initial_state(self, xi: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The plant state for ξ in steady state under input u = [δ_f, σ_r] (wheel speeds
+        realising σ_r, actuators at u)."""
         xi = np.asarray(xi, float)
-        return self.model.spin_state(xi, rear_slip_ratio) if self.wheel_spin else xi.copy()
+        x = self.model.spin_state(xi, float(u[1])) if self.wheel_spin else xi.copy()
+        return np.r_[x, u] if np.any(self.lag_s > 0) else x
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Advance one control period with the input held."""
+        """Advance one control period with the command u held."""
         return np.asarray(self._step(x, u)).ravel()
 
     def measure(self, x: np.ndarray) -> np.ndarray:
@@ -57,6 +119,14 @@ class Plant:
         if self._noise is not None:
             xi += self._rng.normal(0.0, self._noise)
         return xi
+
+    def applied(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """What acts on the tyres under command u: [δ_f rad, σ_r -] (the actuators' outputs,
+        σ_r as the rear wheel speed realises it with wheel spin)."""
+        lagged = self.lag_s > 0
+        a = np.where(lagged, x[self._n_core:self._n_core + 2] if lagged.any() else 0.0, u)
+        a[1] = self.rear_slip(x, a)
+        return a
 
     def rear_slip(self, x: np.ndarray, u: np.ndarray) -> float:
         """Achieved rear slip ratio (the command itself under ideal slip control)."""

@@ -38,6 +38,7 @@ def write_run(path: str | Path, result) -> Path:
         f.attrs["scenario_yaml"] = result.scenario.resolved_yaml
         f.attrs["library"] = str(result.library)
         f.attrs["summary_json"] = json.dumps(result.summary)
+        f.attrs["plant_json"] = json.dumps(result.summary["plant"])
         log = f.create_group("log")
         for key, value in arrays.items():
             ds = log.create_dataset(key, data=np.asarray(value))

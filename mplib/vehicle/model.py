@@ -235,8 +235,10 @@ class VehicleModel:
 
         State (8): ξ followed by the rear wheel speeds [ω_rl, ω_rr] [rad/s]. Input:
         u = [δ_f, σ_r,des]. Each rear wheel obeys I_w·ω̇ = T − R_w·F_x; the torque T
-        makes the sliding variable s = κ − σ_r,des obey ṡ = −k·sat(s/φ) (equivalent
-        control from the model's own acceleration), clipped to ±T_max.
+        makes the sliding variable s = κ − σ_r,des obey ṡ = −k·φ·sat(s/φ) (equivalent
+        control from the model's own acceleration), clipped to ±T_max: inside the boundary
+        layer |s| ≤ φ the slip error decays with the time constant 1/k, outside it at the
+        rate k·φ.
         """
         p = self.params
         x8 = ca.SX.sym("x_spin", 8)
@@ -255,7 +257,8 @@ class VehicleModel:
         sc = p.slip_controller
         s = kappa - u[1]
         sat = ca.fmin(ca.fmax(s / sc.boundary_layer, -1), 1)
-        omega_dot_des = (dv_rear * (1 + kappa) - v_norm * sc.gain_ps * sat) / R
+        reach = sc.gain_ps * sc.boundary_layer  # ṡ = −k·s inside the layer, −k·φ outside
+        omega_dot_des = (dv_rear * (1 + kappa) - v_norm * reach * sat) / R
         Fx_rear = F.Fx_wheel[2:4]
         t_max = p.limits.max_wheel_torque_Nm
         torque = ca.fmin(ca.fmax(Iw * omega_dot_des + R * Fx_rear, -t_max), t_max)

@@ -117,7 +117,9 @@ class Limits:
 class SlipController:
     """Sliding-mode rear slip-ratio controller (paper Sec. II) for the wheel-spin plant."""
 
-    gain_ps: float = bounded(40.0, doc="sliding gain k in ds/dt = -k·sat(s/φ) [1/s]", gt=0.0)
+    gain_ps: float = bounded(
+        40.0, doc="sliding gain k in ds/dt = -k·φ·sat(s/φ); 1/k is the time constant in the "
+        "boundary layer [1/s]", gt=0.0)
     boundary_layer: float = bounded(0.01, doc="boundary-layer width φ [-]", gt=0.0)
 
 

@@ -24,3 +24,6 @@ grid: {x: [-5.0, 45.0, 1.0], y: [-6.0, 50.0, 1.0], psi_step_deg: 10.0,
        coast_times: [0.25, 0.5, 1.0]}
 sim:
   duration: 7.0
+# The outcome `mplib simulate` checks (exit 4 on a miss; docs/scenarios.md#expect).
+expect: {reached_target: true, left_road: false, collision: false, drift_time_s_min: 1.0,
+         plan_alpha_max_deg: [4.0, 8.0], max_tracking_error_m_max: 0.5, mpc_failures_max: 0}

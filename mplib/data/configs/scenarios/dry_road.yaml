@@ -34,3 +34,6 @@ clothoid:
 # leaves time for the tracking controller to settle in the left lane before X = 186 m.
 sim:
   duration: 6.0
+# The outcome `mplib simulate` checks (exit 4 on a miss; docs/scenarios.md#expect).
+expect: {reached_target: true, collision: false, left_road: false, braked: false,
+         plan_alpha_max_deg: [1.0, 2.5], max_tracking_error_m_max: 0.2}

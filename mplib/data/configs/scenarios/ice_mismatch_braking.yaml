@@ -40,3 +40,5 @@ sim:
   braking_recovery: true
   brake_to_trim: straight_slow
   brake_deceleration: 3.0
+# The outcome `mplib simulate` checks (exit 4 on a miss; docs/scenarios.md#expect).
+expect: {reached_target: true, collision: false, left_road: false, braked: true}

@@ -27,3 +27,6 @@ clothoid:
   lengths: [8.0, 9.0, 10.0, 12.0, 15.0, 20.0, 25.0, 30.0]
 sim:
   duration: 12.0
+# The outcome `mplib simulate` checks (exit 4 on a miss; docs/scenarios.md#expect).
+expect: {reached_target: true, collision: false, left_road: false, braked: false,
+         plan_alpha_max_deg: [0.3, 0.6], max_tracking_error_m_max: 0.2}

@@ -34,3 +34,6 @@ sim:
   replan_dt: 0.25
   driver: attentive
   takeover_alpha_max_deg: 0.3
+# The outcome `mplib simulate` checks (exit 4 on a miss; docs/scenarios.md#expect).
+expect: {reached_target: true, collision: false, left_road: false, takeover: true,
+         plan_alpha_max_deg: [0.3, 1.0]}

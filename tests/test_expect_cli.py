@@ -1,0 +1,51 @@
+"""The exit codes of a scenario's outcome: solve-dp 3 for an unreachable start, simulate 4
+for a missed ``expect:``."""
+
+import json
+import shutil
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from mplib.cli import app
+
+from .conftest import CONFIGS, ROOT
+
+
+@pytest.fixture
+def scenario(tmp_path):
+    """lane_change_160 on a copy of the ice library, with a smaller grid (quick to solve)."""
+    data = yaml.safe_load((CONFIGS / "scenarios" / "lane_change_160.yaml").read_text())
+    data["vehicle"] = "paper_car"
+    data["grid"]["x"] = [150.0, 250.0, 1.0]
+    data["target"]["x"] = [215.0, 245.0]
+    lib = tmp_path / "lib.h5"
+    shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
+
+    def write(**changes):
+        path = tmp_path / "scenario.yaml"
+        path.write_text(yaml.safe_dump({**data, **changes}))
+        return path, lib
+
+    return write
+
+
+def test_unreachable_start_is_exit_3_with_the_reason(scenario):
+    path, lib = scenario(start={"pose": [140.0, 0.0, 0.0], "trim": "straight"})
+    res = CliRunner().invoke(app, ["solve-dp", str(path), "--library", str(lib), "--json"])
+    assert res.exit_code == 3
+    assert "outside the DP grid" in res.stderr
+    assert json.loads(res.stdout)["start"]["J"] is None
+
+
+def test_missed_expect_is_exit_4_and_listed(scenario):
+    path, lib = scenario(expect={"reached_target": True, "braked": True})
+    runner = CliRunner()
+    assert runner.invoke(app, ["solve-dp", str(path), "--library", str(lib)]).exit_code == 0
+    res = runner.invoke(app, ["simulate", str(path), "--library", str(lib), "--json"])
+    assert res.exit_code == 4, res.output
+    s = json.loads(res.stdout)
+    assert s["reached_target"] and not s["expect_met"]
+    assert s["expect_misses"] == [{"key": "braked", "expected": True, "got": False}]
+    assert "expect missed: braked" in res.stderr
