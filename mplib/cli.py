@@ -480,8 +480,9 @@ def simulate(
         write_run(out_path, result)
     if png is not None:
         from mplib.plots.sim import plot_run
+        from mplib.sim.runfile import run_view
 
-        plot_run(result, png)
+        plot_run(run_view(result), png)
     s = result.summary
     if as_json:
         print(json.dumps(s, indent=2))
@@ -602,6 +603,25 @@ def _automaton_table(lib) -> None:
         out.print(f"[yellow]trims that cannot be left:[/] {', '.join(auto.cannot_leave)}")
     if auto.cannot_reach:
         out.print(f"[yellow]trims that cannot be reached:[/] {', '.join(auto.cannot_reach)}")
+
+
+@app.command("plot")
+@_guard
+def plot_cmd(
+    runs: Annotated[list[Path], typer.Argument(help="run files of mplib simulate --out")],
+    png: Annotated[Path, typer.Option("--png", help="folder for the pictures")] = Path("."),
+) -> None:
+    """Redraw the pictures of saved runs; with several runs, also one overlay of their
+    trajectories and tracking errors (e.g. default against ideal plant)."""
+    from mplib.plots.sim import plot_run, plot_runs
+    from mplib.sim.runfile import read_run
+
+    views = [read_run(p) for p in runs]
+    written = [p for v in views for p in plot_run(v, png)]
+    if len(views) > 1:
+        written.append(plot_runs(views, png / "overlay.png"))
+    for p in written:
+        out.print(str(p))
 
 
 def main() -> None:

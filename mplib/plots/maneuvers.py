@@ -20,6 +20,14 @@ def _plt():
     return plt
 
 
+def front_slip_angle(slip_angles: np.ndarray) -> np.ndarray:
+    """Per row, the slip angle of the wheel with the larger |α| among the first two columns
+    (fl, fr: the front axle) — the quantity whose maximum |·| is α_max."""
+    a = np.asarray(slip_angles, float)[..., :2]
+    pick = np.nanargmax(np.where(np.isnan(a), -np.inf, np.abs(a)), axis=-1)
+    return np.take_along_axis(a, pick[..., None], axis=-1)[..., 0]
+
+
 def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) -> Path:
     """Path, inputs and slip angles of one maneuver.
 
@@ -47,8 +55,8 @@ def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) 
     ax[1].legend()
     ax[1].grid(alpha=0.3)
     deg = np.degrees(slip_angles)
-    ax[2].plot(m.t, deg[:, :2].mean(axis=1), label="front α")
-    ax[2].plot(m.t, deg[:, 2:].mean(axis=1), label="rear α")
+    ax[2].plot(m.t, front_slip_angle(deg), label="front α (wheel with the larger |α|)")
+    ax[2].plot(m.t, front_slip_angle(deg[:, 2:]), label="rear α (wheel with the larger |α|)")
     ax[2].plot(m.t, np.degrees(np.arctan2(m.state[:, 4], m.state[:, 3])), "k--", label="β")
     title = f"slip angles (α_max {math.degrees(m.alpha_max):.2f}°)"
     ax[2].set(xlabel="t [s]", ylabel="[deg]", title=title)

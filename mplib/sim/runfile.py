@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
+import h5py
 import numpy as np
+import yaml
 
 from mplib import __version__
+from mplib.config import from_mapping
+from mplib.errors import LibraryError
 from mplib.library import atomic_hdf5
+from mplib.planning.scenario import Scenario
 
-RUN_FORMAT_VERSION = "1.0.0"
+RUN_FORMAT_VERSION = "1.1.0"
 
 UNITS = {
     "t": "s", "state": "[X m, Y m, psi rad, vx m/s, vy m/s, yaw_rate rad/s]",
@@ -23,6 +29,10 @@ UNITS = {
     "mpc_success": "bool", "mpc_iterations": "-", "mpc_ms": "ms",
     "slip_angles": "[fl, fr, rl, rr] rad", "rear_slip": "-",
 }
+
+
+PLAN_UNITS = json.dumps({"t": "s", "alpha_max": "rad", "path": "[X m, Y m, psi rad]"})
+"""The ``units`` attribute of every ``/plans/<i>`` group (its attributes cannot carry one)."""
 
 
 def write_run(path: str | Path, result) -> Path:
@@ -39,6 +49,10 @@ def write_run(path: str | Path, result) -> Path:
         f.attrs["library"] = str(result.library)
         f.attrs["summary_json"] = json.dumps(result.summary)
         f.attrs["plant_json"] = json.dumps(result.summary["plant"])
+        vehicle = result.planner.lib.vehicle
+        f.attrs["vehicle_length_m"] = float(vehicle["length_m"])
+        f.attrs["vehicle_width_m"] = float(vehicle["width_m"])
+        f.attrs["front_slip_linear_limit_rad"] = linear_slip_limit(result.planner.lib)
         log = f.create_group("log")
         for key, value in arrays.items():
             ds = log.create_dataset(key, data=np.asarray(value))
@@ -47,6 +61,7 @@ def write_run(path: str | Path, result) -> Path:
         followed = [id(p) for _, p in result.log.followed]
         for i, entry in enumerate(result.log.plans):
             g = plans.create_group(f"{i:04d}")
+            g.attrs["units"] = PLAN_UNITS
             g.attrs["t"] = entry["t"]
             g.attrs["trim"] = entry["trim"]
             plan = entry["plan"]
@@ -58,7 +73,84 @@ def write_run(path: str | Path, result) -> Path:
             g.attrs["alpha_max"] = plan.alpha_max
             g.attrs["reason"] = plan.reason
             g.attrs["segments"] = json.dumps([s.to_json() for s in plan.segments])
-            ref = plan.reference(0.05)
-            if ref:
-                g.create_dataset("path", data=np.stack([ref["X"], ref["Y"], ref["psi"]], 1))
+            path_xy = _plan_path(plan)
+            if path_xy is not None:
+                g.create_dataset("path", data=path_xy)
     return path
+
+
+@dataclass
+class RunFile:
+    """A run file read back (``mplib plot``): what the pictures need."""
+
+    path: Path
+    scenario: Scenario
+    log: dict[str, np.ndarray]
+    summary: dict
+    followed: list[tuple[float, np.ndarray]]
+    """(t [s], planned [X, Y, ψ] path (S, 3)) of every followed plan, in order."""
+    vehicle_length_m: float
+    vehicle_width_m: float
+    front_slip_linear_limit_rad: float
+    """Where the front tyre leaves its linear region (:func:`linear_slip_limit`)."""
+
+
+def read_run(path: str | Path) -> RunFile:
+    """Read a run file of format 1.1 (or a later minor version).
+
+    Raises
+    ------
+    LibraryError
+        Not a run file, or of another major format version.
+    """
+    path = Path(path)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise LibraryError(f"{path}: not a readable HDF5 run file ({exc})") from None
+    with f:
+        version = str(f.attrs.get("format_version", ""))
+        major_minor = tuple(int(v) for v in version.split(".")[:2] if v.isdigit())
+        if f.attrs.get("format") != "mplib-run" or not (1, 1) <= major_minor < (2,):
+            raise LibraryError(f"{path}: expected an mplib run file of format 1.1 or a later "
+                               f"1.x, found format {f.attrs.get('format')!r} {version!r}")
+        data = yaml.safe_load(f.attrs["scenario_yaml"])
+        scenario = from_mapping(Scenario, data, f"{path}: scenario_yaml:")
+        log = {k: ds[()] for k, ds in f["log"].items()}
+        followed = sorted((float(g.attrs["t"]), g["path"][()]) for g in f["plans"].values()
+                          if g.attrs["followed"] and "path" in g)
+        return RunFile(path, scenario, log, json.loads(f.attrs["summary_json"]), followed,
+                       float(f.attrs["vehicle_length_m"]), float(f.attrs["vehicle_width_m"]),
+                       float(f.attrs["front_slip_linear_limit_rad"]))
+
+
+def run_view(result) -> RunFile:
+    """A :class:`~mplib.sim.closed_loop.SimResult` as :func:`read_run` would return it."""
+    vehicle = result.planner.lib.vehicle
+    followed = [(t, _plan_path(plan)) for t, plan in result.log.followed]
+    return RunFile(result.library, result.scenario.scenario, result.log.arrays(),
+                   result.summary, [(t, p) for t, p in followed if p is not None],
+                   float(vehicle["length_m"]), float(vehicle["width_m"]),
+                   linear_slip_limit(result.planner.lib))
+
+
+def _plan_path(plan) -> np.ndarray | None:
+    """The plan's [X, Y, ψ] path (S, 3) every 0.05 s; None for a plan without segments."""
+    ref = plan.reference(0.05)
+    return np.stack([ref["X"], ref["Y"], ref["psi"]], 1) if ref else None
+
+
+def linear_slip_limit(lib) -> float:
+    """Slip angle [rad] where the front tire's force falls 10 % below its linear growth.
+
+    From the library's steady-turn table at the reference speed: the lateral acceleration
+    is proportional to α in the linear region; the limit is the first α where a_y/α drops
+    below 90 % of its initial slope.
+    """
+    d = lib.clothoid["datasets"]
+    alpha = np.asarray(d["alpha_front"])[len(d["k_sample_speeds"]) // 2]
+    ay = np.asarray(d["alpha_lateral_accels"])
+    ok = np.isfinite(alpha) & (alpha > 0)
+    slope = ay[ok] / alpha[ok]
+    below = np.flatnonzero(slope < 0.9 * slope[0])
+    return float(alpha[ok][below[0]] if below.size else alpha[ok][-1])
