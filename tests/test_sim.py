@@ -1,5 +1,6 @@
 """End-to-end closed loops (paper Sec. VII acceptance): slow, still run in CI."""
 
+import json
 import shutil
 
 import h5py
@@ -94,8 +95,6 @@ def test_simulate_cli_writes_run_file_and_pictures(runs, tmp_path):
                                    str(lib), "--out", str(out), "--png", str(tmp_path / "png"),
                                    "--json"])
     assert res.exit_code == 0, res.output
-    import json
-
     summary = json.loads(res.stdout)
     for key in ("reached_target", "left_road", "collision", "min_clearance_m",
                 "max_tracking_error_m", "rms_tracking_error_m", "mpc_ms_median", "mpc_ms_p99",
@@ -130,3 +129,22 @@ def test_ideal_plant_is_the_controllers_model(runs):
     assert s["plant"]["noise"] is None and not s["plant"]["load_transfer"]
     assert s["expect_met"]
     assert s["rms_tracking_error_m"] < runs[1]["corner_drift"].summary["rms_tracking_error_m"]
+
+
+def test_plot_redraws_saved_runs_and_overlays_them(runs, tmp_path):
+    """mplib plot: a run file read back holds what was simulated; one run gives its four
+    pictures, two runs also an overlay."""
+    from mplib.sim.runfile import read_run, write_run
+
+    files = []
+    for name in ("semi_attentive", "semi_distracted"):
+        files.append(write_run(tmp_path / f"{name}.h5", runs[1][name]))
+    back = read_run(files[0])
+    sim = runs[1]["semi_attentive"]
+    assert np.array_equal(back.log["state"], sim.log.arrays()["state"])
+    assert back.summary == json.loads(json.dumps(sim.summary))
+    assert back.scenario == sim.scenario.scenario
+    assert len(back.followed) == len(sim.log.followed)
+    res = CliRunner().invoke(app, ["plot", *map(str, files), "--png", str(tmp_path / "png")])
+    assert res.exit_code == 0, res.output
+    assert len(list((tmp_path / "png").glob("*.png"))) == 9

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mplib.planning.geometry import place_path
+
 
 def _plt():
     import matplotlib
@@ -61,15 +63,15 @@ def draw_footprint(ax, pose, length: float, width: float, colour: str) -> None:
 
 
 def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0.5) -> Path:
-    """Draw a plan over its scenario (and the clothoid candidates considered, Fig. 10)."""
+    """Draw a plan over its scenario, the clothoid candidates considered coloured by cost
+    (Fig. 10), and for an infeasible plan why: the best partial plans tried, where each one
+    fails, and the grid states from which the target is reachable."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 7))
     draw_scene(ax, planner.costs.fields, planner.target)
-    for cand in plan.candidates:
-        every = max(1, cand.feasible.size // 150)
-        for world, feasible in zip(cand.paths(every), cand.feasible[::every], strict=True):
-            ax.plot(world[:, 0], world[:, 1], color="0.55" if feasible else "#f4a6a6",
-                    lw=0.4, zorder=1)
+    _draw_candidates(ax, plt, plan.candidates)
+    if not plan.feasible:
+        draw_infeasible(ax, planner, plan)
     length = float(planner.lib.vehicle["length_m"])
     width = float(planner.lib.vehicle["width_m"])
     ref = plan.reference(0.05)
@@ -86,15 +88,116 @@ def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0
         for i in range(0, ref["t"].size, step):
             pose = np.array([ref["X"][i], ref["Y"][i], ref["psi"][i]])
             draw_footprint(ax, pose, length, width, colours[ref["segment"][i] % 10])
-    ax.plot(*plan.start_pose[:2], "ko", ms=5)
+    ax.plot(*plan.start_pose[:2], "ko", ms=5, label="start")
     status = "feasible" if plan.feasible else f"infeasible: {plan.reason}"
     ax.set(xlabel="X [m]", ylabel="Y [m]",
            title=f"{planner.scenario}: {status}; cost {plan.cost:.2f}, "
                  f"α_max {math.degrees(plan.alpha_max):.2f}°")
     frame_road(ax, planner.costs.fields)
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     path = Path(path)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def _draw_candidates(ax, plt, candidates) -> None:
+    """Fig. 10: every online clothoid candidate, feasible ones coloured by their cost (stage
+    cost + J at the end), infeasible ones light red."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
+
+    feasible, costs, infeasible = [], [], []
+    for cand in candidates:
+        every = max(1, cand.feasible.size // 150)
+        total = cand.cost if cand.total is None else cand.total
+        for world, ok, c in zip(cand.paths(every), cand.feasible[::every], total[::every],
+                                strict=True):
+            if ok and np.isfinite(c):
+                feasible.append(world[:, :2])
+                costs.append(c)
+            else:
+                infeasible.append(world[:, :2])
+    if infeasible:
+        ax.add_collection(LineCollection(infeasible, colors="#f4a6a6", lw=0.4, zorder=1,
+                                         label="infeasible candidate (off road, collision "
+                                               "or beyond eq. 10)"))
+    if feasible:
+        norm = Normalize(float(np.min(costs)), float(np.max(costs)))
+        lines = LineCollection(feasible, array=np.asarray(costs), cmap="viridis_r", norm=norm,
+                               lw=0.5, zorder=1, label="feasible candidate (colour: cost)")
+        ax.add_collection(lines)
+        plt.colorbar(lines, ax=ax, orientation="horizontal", pad=0.1, fraction=0.04,
+                     label="clothoid candidate cost: stage cost + J at its end [-]")
+
+
+PARTIAL_DEPTH = 3
+"""Stages of the partial plans drawn for an infeasible plan."""
+PARTIAL_BEAM = 6
+"""Partial plans kept per stage (those ending nearest the target set)."""
+
+
+def draw_infeasible(ax, planner, plan) -> None:
+    """Why no plan exists: the grid (X, Y) cells from which the target is reachable (in some
+    trim and heading), and the best partial plans from the start — the action sequences that
+    get nearest the target set, up to :data:`PARTIAL_DEPTH` stages, kept
+    :data:`PARTIAL_BEAM` per stage — each drawn up to where its footprint first leaves the
+    road (orange ×) or hits an obstacle (red ×). Sequences that end free in the target set
+    (green) show a plan the grid's interpolation misses (``grid`` in docs/scenarios.md)."""
+    from matplotlib.colors import ListedColormap
+
+    reach = np.isfinite(planner.J).any(axis=(0, 3))
+    if reach.any():
+        ax.pcolormesh(planner.x, planner.y, np.ma.masked_where(~reach.T, reach.T),
+                      cmap=ListedColormap(["#9ecae1"]), shading="nearest", alpha=0.6,
+                      zorder=1.5)
+        ax.fill([], [], color="#9ecae1", alpha=0.6,
+                label="grid states that reach the target (some trim, heading)")
+    t = planner.target
+    goal = np.array([np.mean(t["x"]), np.mean(t["y"])])
+    beam = [(np.asarray(plan.start_pose, float), plan.start_trim, [])]
+    failed, arrived = [], []
+    for _ in range(PARTIAL_DEPTH):
+        grown = []
+        for pose, trim, pieces in beam:
+            for action in planner.actions.get(trim, []):
+                world = place_path(pose, action.path)
+                k, why = first_failure(planner.costs, world)
+                if why is None and bool(planner.in_target(world[-1])):
+                    arrived.append([*pieces, world])
+                elif why is None:
+                    grown.append((world[-1], action.to_trim, [*pieces, world]))
+                else:
+                    failed.append(([*pieces, world[:k + 1]], why))
+        grown.sort(key=lambda g: float(np.linalg.norm(g[0][:2] - goal)))
+        beam = grown[:PARTIAL_BEAM]
+    for i, pieces in enumerate(arrived[:PARTIAL_BEAM]):
+        xy = np.concatenate(pieces)[:, :2]
+        ax.plot(xy[:, 0], xy[:, 1], color="#2ca02c", lw=1.5, zorder=3, label=None if i else
+                "free and in the target (between grid nodes the DP does not count)")
+    failed.sort(key=lambda f: float(np.linalg.norm(f[0][-1][-1, :2] - goal)))
+    marks = {"off road": ("orange", "fails: off the road"),
+             "collision": ("#d62728", "fails: collision")}
+    shown = set()
+    for pieces, why in failed[:2 * PARTIAL_BEAM]:
+        xy = np.concatenate(pieces)[:, :2]
+        ax.plot(xy[:, 0], xy[:, 1], color="0.2", lw=1, zorder=3,
+                label=None if shown else "best partial plans tried")
+        colour, label = marks[why]
+        ax.plot(*xy[-1], "x", color=colour, ms=9, mew=2.5, zorder=4,
+                label=None if why in shown else label)
+        shown |= {why, None}
+
+
+def first_failure(costs, world: np.ndarray) -> tuple[int, str | None]:
+    """First sample of a placed path (S, 3) whose footprint is not free, and why (``off road``
+    or ``collision``); (S, None) if the whole path is free."""
+    f = costs.fields.sample(costs.centres(world), slice(0, 2))
+    on_road = (f[0] >= costs.radius).all(axis=-1)
+    clear = (f[1] >= costs.radius).all(axis=-1)
+    bad = np.flatnonzero(~(on_road & clear))
+    if not bad.size:
+        return world.shape[0], None
+    k = int(bad[0])
+    return k, "off road" if not on_road[k] else "collision"
