@@ -373,6 +373,24 @@ def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Pat
     return loaded.library_path
 
 
+VALUE_FUNCTION_ATTR_UNITS = {
+    "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
+    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s",
+    "memory_bytes": "bytes", "residual": "cost", "min_reachable_weight": "-",
+}
+"""The ``units`` attribute (JSON) of a ``/value_functions/<scenario>`` group: its
+attributes' units."""
+VALUE_FUNCTION_DATASET_UNITS = {
+    "x": "m", "y": "m", "psi": "rad", "J": "cost (eq. 11-12, dimensionless)",
+    "J_static": "cost (eq. 11-12, dimensionless)", "best_action": "index",
+    "best_action_static": "index", "footprint_offsets": "m",
+    "fields/road_clearance": "m", "fields/obstacle_distance": "m",
+    "fields/obstacle_distance_static": "m", "fields/lateral_offset": "m",
+    "fields/ref_cos": "-", "fields/ref_sin": "-", "fields/origin": "m", "fields/step": "m",
+}
+"""The ``units`` attribute of the value function's datasets."""
+
+
 def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProblem,
                          value: ValueFunction,
                          static: tuple[ValueProblem, ValueFunction] | None = None) -> None:
@@ -406,5 +424,10 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         datasets["best_action_static"] = static[1].best_action
         datasets["fields/obstacle_distance_static"] = (
             static[0].costs.fields.data[1].astype(np.float32))
+    attrs["units"] = json.dumps(VALUE_FUNCTION_ATTR_UNITS)
     with atomic_update(path) as f:
-        write_group_dict(f, f"/value_functions/{scen.name}", attrs, datasets)
+        group = f"/value_functions/{scen.name}"
+        write_group_dict(f, group, attrs, datasets)
+        for name, units in VALUE_FUNCTION_DATASET_UNITS.items():
+            if name in f[group]:
+                f[group][name].attrs["units"] = units
