@@ -35,7 +35,8 @@ pipeline: $(STAMP)
 
 ## scenarios: solve and simulate every shipped scenario (ice and dry) on copies of the shipped
 ## libraries, pictures and run files in $(OUT)/runs; fails on the first scenario that misses its
-## `expect:` (mplib simulate exit 4) or whose start cannot reach the target (solve-dp exit 3)
+## `expect:` (mplib simulate exit 4) or whose start cannot reach the target (solve-dp exit 3);
+## then the overlays of Fig. 8 (the three lane changes) and Fig. 9 (attentive and distracted)
 SCENARIOS_ICE = corner_drift lane_change_120 lane_change_140 lane_change_160 double_lane_change semi_attentive semi_distracted ice_mismatch_braking
 SCENARIOS_DRY = dry_road
 scenarios: $(STAMP)
@@ -48,6 +49,9 @@ scenarios: $(STAMP)
 	  $(BIN)/mplib simulate configs/scenarios/$$name.yaml --library $$lib \
 	    --out $(OUT)/runs/$$name.h5 --png $(OUT)/runs; \
 	done
+	$(BIN)/mplib plot $(OUT)/runs/lane_change_120.h5 $(OUT)/runs/lane_change_140.h5 \
+	  $(OUT)/runs/lane_change_160.h5 --png $(OUT)/runs
+	$(BIN)/mplib plot $(OUT)/runs/semi_attentive.h5 $(OUT)/runs/semi_distracted.h5 --png $(OUT)/runs
 
 ## library: rebuild the shipped libraries in libraries/, ice (default) and dry road (tests check they are reproducible)
 library: $(STAMP)

@@ -611,15 +611,18 @@ def plot_cmd(
     runs: Annotated[list[Path], typer.Argument(help="run files of mplib simulate --out")],
     png: Annotated[Path, typer.Option("--png", help="folder for the pictures")] = Path("."),
 ) -> None:
-    """Redraw the pictures of saved runs; with several runs, also one overlay of their
-    trajectories and tracking errors (e.g. default against ideal plant)."""
+    """Redraw every picture of a saved run; several runs: one overlay of their trajectories
+    and tracking errors (e.g. default against ideal plant, attentive against distracted)."""
     from mplib.plots.sim import plot_run, plot_runs
     from mplib.sim.runfile import read_run
 
     views = [read_run(p) for p in runs]
-    written = [p for v in views for p in plot_run(v, png)]
-    if len(views) > 1:
-        written.append(plot_runs(views, png / "overlay.png"))
+    if len(views) == 1:
+        written = plot_run(views[0], png)
+    else:
+        names = "_".join(dict.fromkeys(v.scenario.name for v in views))
+        png.mkdir(parents=True, exist_ok=True)
+        written = [plot_runs(views, png / f"overlay_{names}.png")]
     for p in written:
         out.print(str(p))
 

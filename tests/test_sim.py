@@ -133,7 +133,7 @@ def test_ideal_plant_is_the_controllers_model(runs):
 
 def test_plot_redraws_saved_runs_and_overlays_them(runs, tmp_path):
     """mplib plot: a run file read back holds what was simulated; one run gives its four
-    pictures, two runs also an overlay."""
+    pictures, two runs one overlay."""
     from mplib.sim.runfile import read_run, write_run
 
     files = []
@@ -145,6 +145,11 @@ def test_plot_redraws_saved_runs_and_overlays_them(runs, tmp_path):
     assert back.summary == json.loads(json.dumps(sim.summary))
     assert back.scenario == sim.scenario.scenario
     assert len(back.followed) == len(sim.log.followed)
-    res = CliRunner().invoke(app, ["plot", *map(str, files), "--png", str(tmp_path / "png")])
+    runner = CliRunner()
+    res = runner.invoke(app, ["plot", str(files[0]), "--png", str(tmp_path / "one")])
     assert res.exit_code == 0, res.output
-    assert len(list((tmp_path / "png").glob("*.png"))) == 9
+    assert len(list((tmp_path / "one").glob("*.png"))) == 4
+    res = runner.invoke(app, ["plot", *map(str, files), "--png", str(tmp_path / "two")])
+    assert res.exit_code == 0, res.output
+    assert [p.name for p in (tmp_path / "two").glob("*.png")] == [
+        "overlay_semi_attentive_semi_distracted.png"]

@@ -68,20 +68,16 @@ def draw_road(ax, scenario, events: list | None = None) -> None:
     appeared = [t for t, text in events or () if "appeared" in text]
     for o, cfg in zip(scenario.build_obstacles().items, scenario.obstacles, strict=True):
         popup = cfg.appear_time is not None or cfg.appear_distance is not None
+        label = None
+        if popup and events is not None:
+            label = (f"pop-up obstacle, appeared at t = {appeared.pop(0):.2f} s" if appeared
+                     else "pop-up obstacle, never appeared")
         style = {"facecolor": "#d62728", "alpha": 0.5 if popup else 0.85, "zorder": 2,
-                 "hatch": "//" if popup else None, "edgecolor": "#7f0000"}
+                 "hatch": "//" if popup else None, "edgecolor": "#7f0000", "label": label}
         if isinstance(o, CircleObstacle):
             ax.add_patch(Circle(o.centre, o.radius, **style))
-            anchor = o.centre + np.array([o.radius, -o.radius])
         else:
             ax.add_patch(Polygon(o.polygon.vertices, closed=True, **style))
-            v = o.polygon.vertices
-            anchor = np.array([v[:, 0].max(), v[:, 1].min()])
-        if popup and events is not None:
-            when = f"appeared at t = {appeared.pop(0):.2f} s" if appeared else "never appeared"
-            ax.annotate(f"pop-up obstacle, {when}", anchor, xytext=(0, -10),
-                        textcoords="offset points", fontsize=7, color="#7f0000", ha="right",
-                        va="top")
     t = scenario.target
     ax.add_patch(Rectangle((t.x[0], t.y[0]), t.x[1] - t.x[0], t.y[1] - t.y[0], color="#2ca02c",
                            alpha=0.25, label="target set", zorder=0.6))
