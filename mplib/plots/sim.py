@@ -261,8 +261,13 @@ def plot_runs(runs: list[RunFile], path: str | Path) -> Path:
     """Several runs of one road overlaid: trajectories and tracking errors (Fig. 8, Fig. 9;
     default against ideal plant)."""
     plt = _plt()
-    fig = plt.figure(figsize=(14, 7))
-    top, bottom = fig.add_gridspec(2, 1, height_ratios=[1, 1.2]).subplots()
+    extent = np.ptp(np.concatenate([r.log["state"][:, :2] for r in runs]), axis=0)
+    if extent[0] > 1.5 * extent[1]:  # a long road: the trajectories above the errors
+        fig = plt.figure(figsize=(14, 7))
+        top, bottom = fig.add_gridspec(2, 1, height_ratios=[1, 1.2]).subplots()
+    else:
+        fig = plt.figure(figsize=(15, 6.5))
+        top, bottom = fig.add_gridspec(1, 2, width_ratios=[1, 1.3]).subplots()
     draw_road(top, runs[0].scenario)
     colours = plt.cm.tab10(np.arange(10))
     labels = _run_labels(runs)
