@@ -385,7 +385,8 @@ def equilibrium_sweep(model: VehicleModel, vx: float, steer_grid_rad: np.ndarray
 
 def steady_front_slip_table(model: VehicleModel, speeds: np.ndarray, lateral_accels: np.ndarray
                             ) -> np.ndarray:
-    """Front slip angle [rad] of the steady turn at each (speed, lateral acceleration).
+    """Front slip angle [rad] of the steady turn at each (speed, lateral acceleration): the
+    larger |α| of the two front wheels, the definition of α_max (as a maneuver's).
 
     For speed ẋ and lateral acceleration a_y the turn trim has ψ̇ = a_y/ẋ; the normal branch
     is solved for (ẏ, δ_f, σ_r) by batched Newton (all speeds at once), continued in a_y
@@ -409,5 +410,5 @@ def steady_front_slip_table(model: VehicleModel, speeds: np.ndarray, lateral_acc
         alpha = np.asarray(model.tire_info.map(z.shape[0])(z[:, :3].T, z[:, 3:].T)[0])
         steer_ok = np.abs(z[:, 3]) <= model.params.limits.max_steer_rad
         alive &= (np.linalg.norm(res, axis=1) < 1e-8) & steer_ok
-        out[alive, j] = alpha[:2].mean(axis=0)[alive]
+        out[alive, j] = np.abs(alpha[:2]).max(axis=0)[alive]  # α_max: the larger front |α|
     return out
