@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.special import fresnel
@@ -257,6 +257,7 @@ def test_evaluate_candidates_broadcasts_a_grid() -> None:
     L=st.floats(min_value=0.2, max_value=500.0),
     frac=st.floats(min_value=1e-6, max_value=1.0),
 )
+@example(L=1.9, frac=1.0)  # regression: max_lane_offset(1.9) / (4·1.9) was 1 ulp past F(T_MAX)
 def test_solve_a_for_offset_round_trips(L: float, frac: float) -> None:
     dY = frac * float(cl.max_lane_offset(L))
     a = float(cl.solve_a_for_offset(L, dY))

@@ -748,8 +748,9 @@ def solve_a_for_offset(L: ArrayLike, dY: ArrayLike) -> np.ndarray:
     L = _positive("clothoid piece length L", L, "m")
     dY = _positive("lane offset dY", dY, "m")
     L, target = np.broadcast_arrays(L, dY / (4.0 * L))
-    reachable = target <= _F_AT_T_MAX
-    target = np.where(reachable, target, _F_AT_T_MAX)
+    # dY = max_lane_offset(L) divided back by 4L may exceed F(T_MAX) by round-off
+    reachable = target <= _F_AT_T_MAX * (1 + 4 * np.finfo(float).eps)
+    target = np.minimum(target, _F_AT_T_MAX)
     lo = np.zeros_like(target)
     hi = np.full_like(target, T_MAX)
     t = np.minimum(np.sqrt(target), T_MAX)  # F(T) ≈ T² for small T
