@@ -190,7 +190,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
     mpc.reset(u)
     log = RunLog()
     autonomous = sim.driver == "autonomous"
-    takeover_t: float | None = 0.0 if autonomous else None  # autonomous: in control at t = 0
+    takeover_t: float | None = 0.0 if autonomous else None
     seen = np.zeros(len(obstacles), bool)
     popup = np.array([o.appear_time is not None or o.appear_distance is not None
                       for o in obstacles.items], bool)
@@ -325,17 +325,21 @@ def _braking_reference(lane, xi, n: int, dt: float, target_speed: float,
     return np.stack([speed, np.zeros(n), np.zeros(n), pts[:, 0], pts[:, 1], headings])
 
 
+def _too_slow(state: np.ndarray) -> np.ndarray:
+    """Rows of states (N, 6) whose speed ‖(ẋ, ẏ)‖ is below :data:`MIN_SLIP_SPEED_MPS`."""
+    state = np.asarray(state, float)
+    return np.hypot(state[:, 3], state[:, 4]) < MIN_SLIP_SPEED_MPS
+
+
 def sideslip(state: np.ndarray) -> np.ndarray:
     """β = atan2(ẏ, ẋ) [rad] of states (N, 6); NaN below :data:`MIN_SLIP_SPEED_MPS`."""
     state = np.asarray(state, float)
-    beta = np.arctan2(state[:, 4], state[:, 3])
-    return np.where(np.hypot(state[:, 3], state[:, 4]) >= MIN_SLIP_SPEED_MPS, beta, np.nan)
+    return np.where(_too_slow(state), np.nan, np.arctan2(state[:, 4], state[:, 3]))
 
 
 def masked_slip_angles(state: np.ndarray, slip_angles: np.ndarray) -> np.ndarray:
     """Tyre slip angles (N, 4) [rad] with NaN where the speed is below MIN_SLIP_SPEED_MPS."""
-    slow = np.hypot(state[:, 3], state[:, 4]) < MIN_SLIP_SPEED_MPS
-    return np.where(slow[:, None], np.nan, slip_angles)
+    return np.where(_too_slow(state)[:, None], np.nan, slip_angles)
 
 
 def _max_abs_deg(values: np.ndarray) -> float | None:
