@@ -87,7 +87,8 @@ def cases(tmp: Path) -> list[tuple[str, list[str]]]:
     lib_ = ["--library", s(lib)]
     return [
         ("non-UTF-8 YAML", ["plan", s(tmp / "latin.yaml")]),
-        ("inf mass", ["trims", s(vehicle(tmp, "inf_mass", lambda d: d.update(mass_kg=float("inf"))))]),
+        ("inf mass", ["trims", s(vehicle(
+            tmp, "inf_mass", lambda d: d.update(mass_kg=float("inf"))))]),
         ("inf yaw inertia", ["trims", s(vehicle(
             tmp, "inf_iz", lambda d: d.update(yaw_inertia_kgm2=float("inf"))))]),
         ("NaN tyre coefficient", ["trims", s(vehicle(

@@ -402,6 +402,34 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     return DPBuild(loaded, problem, value, path, static, files.note if write else None)
 
 
+def start_value(build: DPBuild) -> tuple[float, str]:
+    """J at the scenario's start, and why it is ∞ ("" when finite).
+
+    The reasons, in the order checked: the start is outside the grid, its footprint is off
+    the road or on an obstacle, or too little of its interpolation weight lies on grid
+    corners from which the target is reachable (``grid.min_reachable_weight``).
+    """
+    p, start = build.problem, build.loaded.scenario.start
+    q = p.trims.index(start.trim)
+    J = build.value.J.astype(float)
+    value = float(p.value_at(J, [start.pose], [q])[0])
+    if np.isfinite(value):
+        return value, ""
+    where = f"the start {start.pose} in {start.trim}"
+    idx, w, inside = p.interpolation(np.asarray([start.pose], float))
+    if not inside[0]:
+        return value, f"{where} is outside the DP grid (grid.x, grid.y)"
+    if not p.costs.pose_free(np.asarray([start.pose], float))[0]:
+        return value, f"{where}: the footprint leaves the road or touches an obstacle"
+    reachable = np.isfinite(J[q].ravel()[idx[0]])
+    share = float(w[0][reachable].sum())
+    return value, (
+        f"{where} is unreachable: {int(reachable.sum())} of its 8 grid corners reach the "
+        f"target, {100 * share:.0f} % of its interpolation weight (grid.min_reachable_weight "
+        f"{100 * p.min_reachable_weight:.0f} %); {100 * build.value.reachable_fraction:.1f} % "
+        "of the free grid states reach the target")
+
+
 def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:
     if library is not None:
         return Path(library)
@@ -409,6 +437,24 @@ def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Pat
         raise ConfigError(f"{loaded.path}: no library given (use --library or the scenario's "
                           "'library' key)")
     return loaded.library_path
+
+
+VALUE_FUNCTION_ATTR_UNITS = {
+    "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
+    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s",
+    "memory_bytes": "bytes", "residual": "cost", "min_reachable_weight": "-",
+}
+"""The ``units`` attribute (JSON) of a ``/value_functions/<scenario>`` group: its
+attributes' units."""
+VALUE_FUNCTION_DATASET_UNITS = {
+    "x": "m", "y": "m", "psi": "rad", "J": "cost (eq. 11-12, dimensionless)",
+    "J_static": "cost (eq. 11-12, dimensionless)", "best_action": "index",
+    "best_action_static": "index", "footprint_offsets": "m",
+    "fields/road_clearance": "m", "fields/obstacle_distance": "m",
+    "fields/obstacle_distance_static": "m", "fields/lateral_offset": "m",
+    "fields/ref_cos": "-", "fields/ref_sin": "-", "fields/origin": "m", "fields/step": "m",
+}
+"""The ``units`` attribute of the value function's datasets."""
 
 
 def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProblem,
@@ -450,8 +496,13 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         datasets["best_action_static"] = static[1].best_action
         datasets["fields/obstacle_distance_static"] = (
             static[0].costs.fields.data[1].astype(np.float32))
+    attrs["units"] = json.dumps(VALUE_FUNCTION_ATTR_UNITS)
     with atomic_update(path, expect_primitives=solved_from) as f:
-        write_group_dict(f, f"/value_functions/{scen.name}", attrs, datasets)
+        group = f"/value_functions/{scen.name}"
+        write_group_dict(f, group, attrs, datasets)
+        for name, units in VALUE_FUNCTION_DATASET_UNITS.items():
+            if name in f[group]:
+                f[group][name].attrs["units"] = units
 
 
 CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario")

@@ -1,6 +1,6 @@
 """Fuzzed command lines, scenarios and library files through the CLI (issue 9, section 3).
 
-Whatever the input, a command ends with an exit status in {0, 1, 2, 3}, prints no
+Whatever the input, a command ends with an exit status in {0, 1, 2, 3, 4}, prints no
 traceback, and says what went wrong in at most one line (progress lines and notes aside).
 The command line is run in-process through :func:`mplib.cli.run`, the same function the
 console script calls, so usage errors are covered too.
@@ -49,7 +49,7 @@ def check(capsys, args: list[str]) -> int:
     code = run(args)
     captured = capsys.readouterr()
     text = captured.out + captured.err
-    assert code in (0, 1, 2, 3), (args, code, captured.err)
+    assert code in (0, 1, 2, 3, 4), (args, code, captured.err)
     assert "Traceback" not in text, (args, text)
     said = [ln for ln in captured.err.splitlines() if ln.strip() and not PROGRESS.match(ln)]
     assert len(said) <= 1, (args, captured.err)
