@@ -3,7 +3,7 @@
 Native solvers (CasADi's IPOPT) may catch SIGINT and return a failed solve, after which a
 fallback would carry on as if nothing happened. The handler installed by :func:`install`
 therefore also sets a flag that :func:`check` turns back into a ``KeyboardInterrupt``; the
-writers call it before installing a file and mask SIGINT while they install it
+writers call it before installing a file and hold SIGINT back while they install it
 (:func:`deferred`), and record each installed file (:func:`written`) so that the message
 after an interrupt can say what is on disk.
 """
@@ -44,24 +44,31 @@ def check() -> None:
 
 @contextlib.contextmanager
 def deferred() -> Iterator[None]:
-    """Hold SIGINT back for the duration (it is delivered on exit)."""
+    """Hold SIGINT back for the duration: one that arrives meanwhile is raised on exit.
+
+    The Python-level handler is swapped (a signal mask would only hold the calling thread,
+    and the kernel may deliver a process's SIGINT to any of numpy's or HDF5's threads).
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    pending: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.signal(signal.SIGINT, previous)
+    if pending:
+        _state["interrupted"] = True
+        raise KeyboardInterrupt
 
 
 def held_back() -> bool:
-    """At exit: hold SIGINT back from now on (so that it cannot kill the process while it
-    exits) and say whether one arrived, is pending, or was swallowed."""
-    if threading.current_thread() is threading.main_thread():
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        if signal.SIGINT in signal.sigpending():
-            _state["interrupted"] = True
+    """At exit: ignore SIGINT from now on (so that it cannot kill the process while it
+    exits) and say whether one arrived or was swallowed."""
+    if (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is _handler):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     return _state["interrupted"]
 
 

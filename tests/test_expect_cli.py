@@ -34,18 +34,25 @@ def scenario(tmp_path):
 
 def test_unreachable_start_is_exit_3_with_the_reason(scenario):
     """The value function is stored all the same, every dataset with its units."""
-    path, lib = scenario(start={"pose": [140.0, 0.0, 0.0], "trim": "straight"})
+    # 7 m before the stopped car at 11 m/s: no lane change is short enough
+    path, lib = scenario(start={"pose": [190.0, 0.0, 0.0], "trim": "straight"})
     res = CliRunner().invoke(app, ["solve-dp", str(path), "--library", str(lib), "--json"])
-    assert res.exit_code == 3
-    assert "outside the DP grid" in res.stderr
+    assert res.exit_code == 3, res.output
+    assert "is unreachable" in res.stderr
     start = json.loads(res.stdout)["start"]
-    assert start["J"] is None and "outside the DP grid" in start["unreachable_reason"]
+    assert start["J"] is None and "is unreachable" in start["unreachable_reason"]
     with h5py.File(lib) as f:
         g = f["value_functions/lane_change_160"]
         assert json.loads(g.attrs["units"])["reference_speed"] == "m/s"
         assert (g["x"].attrs["units"], g["psi"].attrs["units"]) == ("m", "rad")
         assert all("units" in g[k].attrs for k in g if isinstance(g[k], h5py.Dataset))
         assert all("units" in ds.attrs for ds in g["fields"].values())
+
+
+def test_start_off_the_grid_is_bad_input(scenario):
+    path, lib = scenario(start={"pose": [140.0, 0.0, 0.0], "trim": "straight"})
+    res = CliRunner().invoke(app, ["solve-dp", str(path), "--library", str(lib)])
+    assert res.exit_code == 2 and "expected a start on the DP grid" in res.stderr
 
 
 def test_missed_expect_is_exit_4_and_listed(scenario):

@@ -240,8 +240,10 @@ def _cli_with_sigint(tmp_path: Path, where: str, args: list[str]) -> subprocess.
                  "def hook(*a, **k):\n    os.kill(os.getpid(), signal.SIGINT); return o(*a, **k)\n"
                  "m._solve = hook",
         # right after the new library is installed: it is complete, and the message says so
+        # (only the library's own install: other code may call os.replace too)
         "installed": "import mplib.library.writer as m; o = m.os.replace\n"
-                     "def hook(a, b):\n    o(a, b); os.kill(os.getpid(), signal.SIGINT)\n"
+                     "def hook(a, b):\n    o(a, b)\n"
+                     "    if str(b).endswith('lib.h5'): os.kill(os.getpid(), signal.SIGINT)\n"
                      "m.os.replace = hook",
         # a native solver that swallows the KeyboardInterrupt (as IPOPT may)
         "swallowed": "import mplib.planning.dp as m; o = m._solve\n"

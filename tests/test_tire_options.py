@@ -168,7 +168,7 @@ def test_spin_plant_tracks_the_falcone_slip(paper_vehicle):
 
     p = paper_vehicle.params.with_tire_options(slip_ratio_definition="falcone")
     plant = Plant(p, 0.55, PlantConfig(wheel_spin=True), control_dt=0.01, plant_dt=0.001)
-    x = plant.initial_state(np.array([0, 0, 0, 10.0, 0, 0]), 0.1)
+    x = plant.initial_state(np.array([0, 0, 0, 10.0, 0, 0]), np.array([0.0, 0.1]))
     # κ = (ωR − v)/√(v² + ε²) = 1/9 exactly; 1 − v/(ωR) = 0.1 up to the ε regularisation.
     assert x[6] * p.wheel_radius_m == pytest.approx(10.0 + math.hypot(10.0, 0.1) / 9, rel=1e-14)
     assert 1 - 10.0 / (x[6] * p.wheel_radius_m) == pytest.approx(0.1, abs=1e-5)
