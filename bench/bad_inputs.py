@@ -139,7 +139,8 @@ def cases(tmp: Path) -> list[tuple[str, list[str]]]:
         ("trims --out over a full library", ["trims", "--out", s(lib)]),
         ("trims --out /dev/null", ["trims", "--out", "/dev/null"]),
         ("--json with qp_solver: osqp (stdout JSON only)", ["simulate", s(scenario(
-            tmp, "osqp", lambda d: d["sim"].update(duration=1.0, mpc={"qp_solver": "osqp"}))),
+            tmp, "osqp", lambda d: (d["sim"].update(duration=1.0, mpc={"qp_solver": "osqp"}),
+                                    d.update(expect={})))),
             *lib_, "--json"]),
     ]
 
