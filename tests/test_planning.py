@@ -337,3 +337,36 @@ def test_trapezoid_weights_integrate_linear_functions_exactly():
     assert np.sum(w * (2.0 * t + 1.0)) == pytest.approx(t[-1] ** 2 + t[-1])
     tt = np.stack([t, 2 * t])
     assert np.allclose(trapezoid_weights(tt.T, axis=0).T, trapezoid_weights(tt))
+
+
+@pytest.mark.parametrize("name", ["corner_drift", "lane_change_140"])
+def test_compact_value_iteration_matches_the_reference_jacobi_solve(planning_library, name):
+    """The default solve (int32 corners, float32 weights, only changed transitions swept)
+    gives the J of the reference (int64/float64, every transition every sweep) to within the
+    float32 J is stored in, the same reachable set and the same minimisers but for ties."""
+    from mplib.planning.dp import build_transitions, solve
+
+    build = planning_library[1][name]
+    wide, _ = build_transitions(build.problem, compact=False)
+    ref = solve(build.problem, method="jacobi", transitions=wide)
+    new = build.value
+    assert new.iterations == ref.iterations
+    assert np.array_equal(np.isfinite(new.J), np.isfinite(ref.J))
+    finite = np.isfinite(ref.J)
+    np.testing.assert_allclose(new.J[finite], ref.J[finite], rtol=1e-6, atol=1e-6)
+    assert np.mean(new.best_action == ref.best_action) > 0.9999
+
+
+def test_sweeping_changed_transitions_is_jacobi(planning_library):
+    """Re-evaluating only the transitions with a changed corner repeats Jacobi exactly."""
+    from mplib.planning.dp import build_transitions, solve
+
+    problem = planning_library[1]["corner_drift"].problem
+    tr, _ = build_transitions(problem)
+    jacobi = solve(problem, method="jacobi", transitions=tr)
+    changed = solve(problem, method="changed", transitions=tr)
+    assert changed.iterations == jacobi.iterations
+    assert np.array_equal(changed.J, jacobi.J)
+    assert np.array_equal(changed.best_action, jacobi.best_action)
+    with pytest.raises(ValueError, match="method"):
+        solve(problem, method="gauss", transitions=tr)

@@ -25,7 +25,15 @@ Solution
     elsewhere, then J ← min over transitions of cost + J(successor), all cells at once with
     numpy, until no value changes by more than ``tol`` and no cell becomes reachable.
     Costs are positive, so it converges in at most as many sweeps as the longest optimal
-    plan has stages.
+    plan has stages. A sweep re-interpolates only the transitions with a corner whose value
+    changed in the previous one (the others would repeat their numbers), so it is Jacobi
+    exactly at a fraction of the work; ``method="jacobi"`` re-evaluates everything.
+
+Memory
+    The transitions are stored once, grouped by (trim, action) so that the minimum over a
+    state's actions needs no sort, with int32 corner indices and float32 weights; starts
+    are placed and cells checked in chunks, so no temporary is grid-sized. On corner_drift
+    (1 m, 10°) that is about 90 B per state at the peak, against 190 B before.
 """
 
 from __future__ import annotations
@@ -90,6 +98,11 @@ class ValueProblem:
         """(n_trims, nx, ny, npsi)."""
         return (len(self.trims), self.x.size, self.y.size, self.psi.size)
 
+    def cell_poses(self, cells: np.ndarray) -> np.ndarray:
+        """Poses (M, 3) [m, m, rad] of flat (X, Y, ψ) cell indices (M,)."""
+        i, j, k = np.unravel_index(cells, (self.x.size, self.y.size, self.psi.size))
+        return np.stack([self.x[i], self.y[j], self.psi[k]], axis=1)
+
     def value_at(self, J: np.ndarray, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
         """Interpolated J (n_trims, nx, ny, npsi) at poses (M, 3) in trims (M,) (indices);
         ∞ outside the grid or where the successor counts as unreachable."""
@@ -133,13 +146,20 @@ class ValueProblem:
 
 @dataclass
 class Transitions:
-    """All feasible (cell, action) pairs, sorted by source cell."""
+    """All feasible (cell, action) pairs, in groups of one trim and action each.
+
+    Within a group every source appears once, so a group's minimum needs no sort.
+    ``compact`` layouts store corners as int32 and weights as float32 (the interpolation
+    divides by the sum of the finite corners' weights, so their rounding moves a successor by
+    about 1e-7 of a cell); the wide layout (int64, float64) is the reference.
+    """
 
     src: np.ndarray        # flat index into (n_trims, nx, ny, npsi)
     action: np.ndarray     # index into the source trim's action list
     cost: np.ndarray
     corners: np.ndarray    # flat indices into J (destination trim included), (T, 8)
     weights: np.ndarray    # (T, 8)
+    groups: np.ndarray     # offsets of the (trim, action) groups, (n_groups + 1,)
     road_blocked: int      # placements dropped because they leave the road
     obstacle_blocked: int  # ... because they first hit an obstacle (while on the road)
 
@@ -148,6 +168,11 @@ class Transitions:
         """Memory held [bytes]."""
         return sum(a.nbytes for a in (self.src, self.action, self.cost, self.corners,
                                       self.weights))
+
+    def group_slices(self) -> list[slice]:
+        """One slice per non-empty (trim, action) group."""
+        return [slice(int(a), int(b)) for a, b in zip(self.groups[:-1], self.groups[1:],
+                                                       strict=True) if b > a]
 
 
 @dataclass
@@ -188,14 +213,14 @@ class ValueFunction:
     obstacle_blocked: int
 
 
-TRANSITION_BYTES = 2 * (8 + 2 + 8 + 8 * 8 + 8 * 8)
-"""Peak bytes per stored transition: source, action, cost, 8 corners and 8 weights, twice
-(the parts are concatenated, then sorted into a copy)."""
+TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 8 * 4 + 8 * 4
+"""Peak bytes per stored transition: source (int32), action, cost, 8 corners (int32) and 8
+weights (float32), plus the corners once more while the groups are concatenated."""
 CELL_BYTES = 3 * 8 + 1 + 1
 """Bytes per (X, Y, ψ) cell before any transition: its pose, free and target masks."""
-STATE_BYTES = 4 * 8 + 4 + 2
-"""Bytes per (trim, cell) state: J, its update, the interpolated totals' reductions, the
-float32 copy and the best action."""
+STATE_BYTES = 3 * 8 + 4 + 2 + 2
+"""Bytes per (trim, cell) state: J, its update, the group minima, the float32 copy, the best
+action and the changed / target masks."""
 
 
 def memory_estimate(shape: tuple[int, int, int, int], n_actions: int, n_starts: int = 0
@@ -232,11 +257,30 @@ def check_memory(shape: tuple[int, int, int, int], n_actions: int, max_bytes: fl
             "coarsen the grid or raise the budget (--max-memory-mb)")
 
 
-def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | None = None
-                      ) -> tuple[Transitions, np.ndarray]:
+START_CHUNK = 4096
+"""Start poses placed at once by :func:`build_transitions`."""
+
+
+def free_cells(problem: ValueProblem, chunk: int = 16384) -> np.ndarray:
+    """Whether the footprint at each grid cell's pose is on the road and clear (nx, ny, npsi),
+    checked ``chunk`` cells at a time (the footprint samples of all cells at once would be
+    the solve's largest array)."""
+    _, nx, ny, npsi = problem.shape
+    ncell = nx * ny * npsi
+    free = np.empty(ncell, bool)
+    for lo in range(0, ncell, chunk):
+        cells = np.arange(lo, min(lo + chunk, ncell))
+        free[cells] = problem.costs.pose_free(problem.cell_poses(cells))
+    return free.reshape(nx, ny, npsi)
+
+
+def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | None = None,
+                      compact: bool = True) -> tuple[Transitions, np.ndarray]:
     """Place, check and price every action from every free, non-target grid state.
 
-    Returns the transitions and the free mask (nx, ny, npsi).
+    Returns the transitions (grouped by trim and action, see :class:`Transitions`; int32
+    corners and float32 weights unless ``compact`` is False) and the free mask
+    (nx, ny, npsi).
 
     Raises
     ------
@@ -249,37 +293,45 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
     ncell = nx * ny * npsi
     n_actions = sum(len(p.actions[q]) for q in p.trims)
     check_memory(p.shape, n_actions, max_bytes)
-    X, Y, PSI = np.meshgrid(p.x, p.y, p.psi, indexing="ij")
-    poses = np.stack([X, Y, PSI], axis=-1).reshape(-1, 3)
-    free = p.costs.pose_free(poses)
+    index_dtype, weight_dtype = (np.int32, np.float32) if compact else (np.int64, np.float64)
+    if compact and len(p.trims) * ncell >= 2**31:
+        index_dtype = np.int64
+    free = free_cells(p).ravel()
     start_cells = np.flatnonzero(free & ~p.target.ravel())
     check_memory(p.shape, n_actions, max_bytes, start_cells.size)
-    starts = poses[start_cells]
+    starts = p.cell_poses(start_cells)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
     road_blocked = obstacle_blocked = 0
     for qi, q in enumerate(p.trims):
         for ai, action in enumerate(p.actions[q]):
-            cost, ok, end, hit = p.costs.evaluate(starts, action)
             to = p.trims.index(action.to_trim)
-            idx, w, inside = p.interpolation(end)
-            obstacle_blocked += int(np.sum(hit))
-            road_blocked += int(np.sum(~ok & ~hit))
-            ok &= inside
-            parts["src"].append(qi * ncell + start_cells[ok])
-            parts["act"].append(np.full(int(ok.sum()), ai, np.int16))
-            parts["cost"].append(cost[ok])
-            parts["idx"].append((to * ncell + idx[ok]).astype(np.int64))
-            parts["w"].append(w[ok])
+            # the starts in chunks: evaluate's footprint samples of all starts at once
+            # would be the solve's largest arrays
+            chunks = []
+            for lo in range(0, starts.shape[0], START_CHUNK):
+                cost, ok, end, hit = p.costs.evaluate(starts[lo:lo + START_CHUNK], action)
+                obstacle_blocked += int(np.sum(hit))
+                road_blocked += int(np.sum(~ok & ~hit))
+                keep = np.flatnonzero(ok)
+                idx, w, inside = p.interpolation(end[keep])
+                chunks.append((keep[inside] + lo, cost[keep[inside]], idx[inside],
+                               w[inside]))
+            keep, cost, idx, w = (np.concatenate(c) for c in zip(*chunks, strict=True))
+            parts["src"].append((qi * ncell + start_cells[keep]).astype(index_dtype))
+            parts["act"].append(np.full(keep.size, ai, np.int16))
+            parts["cost"].append(cost)
+            idx += to * ncell
+            parts["idx"].append(idx.astype(index_dtype))
+            parts["w"].append(w.astype(weight_dtype))
             if progress is not None:
                 progress(1)
-    src = np.concatenate(parts["src"])
-    order = np.argsort(src, kind="stable")
+    groups = np.r_[0, np.cumsum([a.size for a in parts["src"]])]
+    # one field at a time, each group's pieces freed once joined: no second full copy
+    joined = {k: np.concatenate(parts.pop(k)) for k in list(parts)}
     return Transitions(
-        src=src[order], action=np.concatenate(parts["act"])[order],
-        cost=np.concatenate(parts["cost"])[order],
-        corners=np.concatenate(parts["idx"])[order],
-        weights=np.concatenate(parts["w"])[order].astype(np.float64),
-        road_blocked=road_blocked, obstacle_blocked=obstacle_blocked,
+        src=joined["src"], action=joined["act"], cost=joined["cost"], corners=joined["idx"],
+        weights=joined["w"], groups=groups, road_blocked=road_blocked,
+        obstacle_blocked=obstacle_blocked,
     ), free.reshape(nx, ny, npsi)
 
 
@@ -291,14 +343,19 @@ def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
     # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
     Jc = J_flat.take(corners)
     finite = np.isfinite(Jc)
-    wsum = (weights * finite).sum(axis=1)
+    wsum = (weights * finite).sum(axis=1, dtype=np.float64)  # float32 weights: sum in float64
     val = (weights * np.where(finite, Jc, 0.0)).sum(axis=1)
     return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
 
 
+METHODS = ("changed", "jacobi")
+"""Value-iteration variants of :func:`solve`."""
+
+
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
           progress=None, transitions: Transitions | None = None,
-          max_memory_bytes: float | None = None) -> ValueFunction:
+          max_memory_bytes: float | None = None, method: str = "changed",
+          compact: bool = True) -> ValueFunction:
     """Value iteration for eq. 13.
 
     Parameters
@@ -315,14 +372,30 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     max_memory_bytes : float, optional
         Refuse (:class:`~mplib.errors.MemoryBudgetError`, before allocating) a grid whose
         :func:`memory_estimate` exceeds this.
+    method : {"changed", "jacobi"}
+        ``jacobi`` re-evaluates every transition in every sweep (the reference).
+        ``changed`` gives the same sweeps but re-evaluates only the transitions with a
+        corner whose value changed in the previous sweep: the others would give the same
+        numbers again.
+    compact : bool
+        Build the transitions with int32 corners and float32 weights (see
+        :class:`Transitions`); False: int64 and float64, the reference layout.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``method``.
     """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
     tracing = not tracemalloc.is_tracing()
     if tracing:
         tracemalloc.start()
     tracemalloc.reset_peak()
     base = tracemalloc.get_traced_memory()[0]
     try:
-        value = _solve(problem, tol, max_iterations, progress, transitions, max_memory_bytes)
+        value = _solve(problem, tol, max_iterations, progress, transitions, max_memory_bytes,
+                       method, compact)
         value.memory_bytes = tracemalloc.get_traced_memory()[1] - base
         return value
     finally:
@@ -330,48 +403,79 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
             tracemalloc.stop()
 
 
+def _group_minimum(tr: Transitions, total: np.ndarray, src: np.ndarray, size: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest total per source (``src`` indexes the ``size`` sources) and the action
+    that gives it, the first in list order on a tie (∞ and −1 where no total is finite)."""
+    best = np.full(size, np.inf)
+    action = np.full(size, -1, np.int16)
+    for part in tr.group_slices():
+        s, t = src[part], total[part]
+        better = t < best[s]
+        s = s[better]
+        best[s] = t[better]
+        action[s] = tr.action[part][better]
+    return best, action
+
+
+CHUNK = 16384
+"""Transitions interpolated at once: bounds the (chunk, 8) temporaries."""
+
+
+def _update_totals(total: np.ndarray, tr: Transitions, J: np.ndarray, which: np.ndarray,
+                   min_weight: float) -> None:
+    """total[which] = cost + J at the successor, chunk by chunk."""
+    for lo in range(0, which.size, CHUNK):
+        t = which[lo:lo + CHUNK]
+        total[t] = tr.cost[t] + interpolate(J, tr.corners[t], tr.weights[t], min_weight)
+
+
 def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
-           transitions: Transitions | None, max_memory_bytes: float | None) -> ValueFunction:
+           transitions: Transitions | None, max_memory_bytes: float | None,
+           method: str, compact: bool) -> ValueFunction:
     t0 = time.perf_counter()
     nq, nx, ny, npsi = problem.shape
     ncell = nx * ny * npsi
     if transitions is None:
         transitions, free = build_transitions(
             problem, None if progress is None else (lambda n: progress("transitions", n)),
-            max_memory_bytes)
+            max_memory_bytes, compact)
     else:
-        X, Y, PSI = np.meshgrid(problem.x, problem.y, problem.psi, indexing="ij")
-        free = problem.costs.pose_free(np.stack([X, Y, PSI], -1)).reshape(nx, ny, npsi)
+        free = free_cells(problem)
     tr = transitions
+    mw = problem.min_reachable_weight
     J = np.full(nq * ncell, np.inf)
     target = np.tile((problem.target & free).ravel(), nq)
     J[target] = 0.0
-    starts_of = np.flatnonzero(np.r_[True, tr.src[1:] != tr.src[:-1]]) if tr.src.size else (
-        np.zeros(0, np.int64))
-    cells = tr.src[starts_of]
+    # only the sources' values change (targets have no transitions): sweep over them alone
+    sources, src = np.unique(tr.src, return_inverse=True)
+    src = src.astype(np.int32)
+    changed = np.zeros(J.size, bool)
+    total = np.full(tr.src.size, np.inf)
     residual, iterations = np.inf, 0
+    everything = np.arange(tr.src.size)
     while iterations < max_iterations:
+        if iterations == 0 or method == "jacobi":
+            _update_totals(total, tr, J, everything, mw)
+        else:
+            _update_totals(total, tr, J, np.flatnonzero(changed.take(tr.corners).any(axis=1)),
+                           mw)
         iterations += 1
-        total = tr.cost + interpolate(J, tr.corners, tr.weights, problem.min_reachable_weight)
-        best = np.minimum.reduceat(total, starts_of) if tr.src.size else np.zeros(0)
-        new = J.copy()
-        new[cells] = np.minimum(best, np.inf)
-        new[target] = 0.0
-        both = np.isfinite(new) & np.isfinite(J)
-        residual = float(np.max(np.abs(new[both] - J[both]), initial=0.0))
-        grew = int(np.sum(np.isfinite(new) & ~np.isfinite(J)))
-        J = new
+        new, _ = _group_minimum(tr, total, src, sources.size)
+        old = J[sources]
+        new_finite, old_finite = np.isfinite(new), np.isfinite(old)
+        both = new_finite & old_finite
+        residual = float(np.max(np.abs(new[both] - old[both]), initial=0.0))
+        grew = int(np.count_nonzero(new_finite & ~old_finite))
+        changed[sources] = new != old
+        J[sources] = new
         if progress is not None:
             progress("sweeps", 1)
         if residual <= tol and grew == 0:
             break
-    total = tr.cost + interpolate(J, tr.corners, tr.weights, problem.min_reachable_weight)
-    best_action = np.full(nq * ncell, -1, np.int16)
-    order = np.lexsort((total, tr.src))
-    first = order[np.r_[True, tr.src[order][1:] != tr.src[order][:-1]]] if tr.src.size else order
-    finite = np.isfinite(total[first])
-    best_action[tr.src[first][finite]] = tr.action[first][finite]
-    best_action[target] = -1
+    _update_totals(total, tr, J, everything, mw)
+    best_action = np.full(J.size, -1, np.int16)
+    best_action[sources] = _group_minimum(tr, total, src, sources.size)[1]
     free_all = np.tile(free.ravel(), nq)
     reachable = float(np.sum(np.isfinite(J) & free_all) / max(1, np.sum(free_all)))
     Jf = J.astype(np.float32).reshape(nq, nx, ny, npsi)
