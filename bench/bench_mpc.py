@@ -1,9 +1,10 @@
 """Figures for the tracking stage: NMPC step time and tracking error, beside IPOPT-based solvers.
 
 Run: .venv/bin/python bench/bench_mpc.py [--runs N] [--no-dompc]
-Targets (tracking issue), measured inside the ``corner_drift`` closed loop on the 2-core
-machine: MPC step median ≤ 2 ms, p99 ≤ 5 ms, max ≤ 10 ms; tracking RMS within 10 % of the
-converged IPOPT solution of the same NLP.
+Targets (issue 12), measured inside the ``corner_drift`` closed loop on the 2-core machine:
+MPC step median ≤ 0.5 ms, p99 ≤ 1 ms, max ≤ 10 ms; do-mpc ÷ ours ≥ 40× and Opti + IPOPT ÷
+ours ≥ 70× in the tracking loop of the same run; tracking RMS within 10 % of the converged
+IPOPT solution of the same NLP.
 
 Two parts:
 
@@ -12,7 +13,9 @@ Two parts:
    model itself as the plant (eq. 3, RK4 with 50 substeps per control period), starting in
    the straight trim. Controllers:
 
-   a. ours, ``NMPC(model, MPCSettings())`` (real-time iteration, the default);
+   a. ours, ``NMPC(model, MPCSettings(codegen=True))`` (real-time iteration as generated C),
+      then the same in the CasADi VM (the default) and with ``linearisation="horizon"`` (the
+      single-shooting Jacobian of before issue 12);
    b. ours with ``MPCSettings(solver="ipopt")``: the same NLP converged by IPOPT, warm-started
       — the reference;
    c. CasADi ``Opti`` + IPOPT: the same NLP written with ``casadi.Opti`` (input increments
@@ -54,7 +57,7 @@ MPLIB = str(Path(sys.executable).parent / "mplib")
 SCENARIO = ROOT / "configs" / "scenarios" / "corner_drift.yaml"
 LIBRARY = ROOT / "libraries" / "paper_car_mu055.h5"
 PLANT_SUBSTEPS = 50
-TARGETS_MS = {"median": 2.0, "p99": 5.0, "max": 10.0}
+TARGETS_MS = {"median": 0.5, "p99": 1.0, "max": 10.0}
 RMS_TOLERANCE = 0.10
 
 
@@ -160,17 +163,19 @@ def track(prob: Problem, name: str, controller) -> Run:
 
 
 # ----------------------------------------------------------------------------- controllers
-def ours(prob: Problem, solver: str):
+def ours(prob: Problem, **settings):
+    """Our NMPC with ``MPCSettings(**settings)``; ``step.note`` says VM or compiled C."""
     from mplib.control.nmpc import NMPC
     from mplib.planning.scenario import MPCSettings
 
-    mpc = NMPC(prob.model, MPCSettings(solver=solver))
+    mpc = NMPC(prob.model, MPCSettings(**settings))
     mpc.reset(prob.u_start)
 
     def step(k, x, ref, uff):
         st = mpc.step(x, ref, uff)
         return st.u, st.success
 
+    step.note = mpc.codegen_note
     return step
 
 
@@ -343,19 +348,19 @@ def dompc(prob: Problem, do_mpc):
 
 
 # ----------------------------------------------------------------------------- closed loop
-def closed_loop(lib: Path, runs: int, solver: str = "rti") -> list[dict]:
-    """The real corner_drift closed loop (replanning, plant), with our MPC's ``solver``."""
+def closed_loop(lib: Path, runs: int, **mpc_settings) -> list[dict]:
+    """The real corner_drift closed loop (replanning, plant), our MPC's settings changed by
+    ``mpc_settings`` (e.g. ``solver="ipopt"``, ``codegen=True``)."""
     import dataclasses
 
     from mplib.planning.scenario import load_scenario
     from mplib.sim.closed_loop import simulate
 
     loaded = load_scenario(SCENARIO)
-    if solver != loaded.scenario.sim.mpc.solver:
-        sim = loaded.scenario.sim
-        scenario = dataclasses.replace(loaded.scenario, sim=dataclasses.replace(
-            sim, mpc=dataclasses.replace(sim.mpc, solver=solver)))
-        loaded = dataclasses.replace(loaded, scenario=scenario)
+    sim = loaded.scenario.sim
+    scenario = dataclasses.replace(loaded.scenario, sim=dataclasses.replace(
+        sim, mpc=dataclasses.replace(sim.mpc, **mpc_settings)))
+    loaded = dataclasses.replace(loaded, scenario=scenario)
     return [simulate(loaded, lib).summary for _ in range(runs)]
 
 
@@ -391,14 +396,17 @@ def main() -> None:
               f"S = {cfg.S}", flush=True)
 
         runs: list[Run] = []
-        specs = [("ours (rti)", lambda: ours(prob, "rti")),
-                 ("ours (ipopt, reference)", lambda: ours(prob, "ipopt")),
+        specs = [("ours (rti, C code)", lambda: ours(prob, codegen=True)),
+                 ("ours (rti, VM, default)", lambda: ours(prob)),
+                 ("ours (rti, horizon Jacobian)", lambda: ours(prob, linearisation="horizon")),
+                 ("ours (ipopt, reference)", lambda: ours(prob, solver="ipopt")),
                  ("CasADi Opti + IPOPT", lambda: opti(prob))]
         for name, build in specs:
             t0 = time.perf_counter()
             ctrl = build()
             run = track(prob, name, ctrl)
-            run.note = f"setup {time.perf_counter() - t0 - sum(run.times):.1f} s"
+            run.note = (f"setup {time.perf_counter() - t0 - sum(run.times):.1f} s"
+                        + (f"; {ctrl.note}" if hasattr(ctrl, "note") else ""))
             runs.append(run)
             print(f"  {name}: done ({sum(run.times):.1f} s of solves)", flush=True)
         name = "do-mpc (collocation) + IPOPT"
@@ -422,12 +430,15 @@ def main() -> None:
                 runs.append(Run(name, skipped=why))
                 print(f"  NOTE: {name} failed — {why}", flush=True)
 
-        summaries = closed_loop(lib, args.runs)
+        loops = {"C code (codegen: true)": closed_loop(lib, args.runs, codegen=True),
+                 "VM (default)": closed_loop(lib, args.runs)}
         reference = closed_loop(lib, 1, solver="ipopt")[0]
-        print(f"  closed loop: {args.runs} runs done, and one with solver: ipopt", flush=True)
+        print(f"  closed loop: {args.runs} runs each done, and one with solver: ipopt",
+              flush=True)
 
     # ------------------------------------------------------------------ the table
-    base, ref_run = runs[0], runs[1]
+    base = runs[0]
+    ref_run = next(r for r in runs if r.name == "ours (ipopt, reference)")
     print()
     print(f"Tracking loop (same plan, model as plant, {prob.n - 1} steps; step time = wall "
           "time of one controller call: parameters in, solve, input out):")
@@ -446,11 +457,12 @@ def main() -> None:
     print()
     for r in runs[1:]:
         if not r.skipped:
-            print(f"  {r.name} is {r.ms('median') / base.ms('median'):.1f}× slower than ours "
+            print(f"  {r.name} is {r.ms('median') / base.ms('median'):.1f}× slower than "
+                  f"{base.name} "
                   f"(median; p99 {r.ms('p99') / base.ms('p99'):.1f}×, "
                   f"max {r.ms('max') / base.ms('max'):.1f}×)   [{r.note}]")
     rel = base.rms / ref_run.rms - 1
-    print(f"  tracking RMS, ours vs the converged IPOPT solution: {base.rms:.4f} m vs "
+    print(f"  tracking RMS, ours (rti) vs the converged IPOPT solution: {base.rms:.4f} m vs "
           f"{ref_run.rms:.4f} m ({100 * rel:+.0f} %)   [target within "
           f"{100 * RMS_TOLERANCE:.0f} %: {_verdict(abs(rel), RMS_TOLERANCE)}]")
     print("  'target' = time the pose first entered the corner's target set (no = never).")
@@ -463,8 +475,22 @@ def main() -> None:
           "previous solution and multipliers; step time includes its Python bookkeeping "
           "(make_step).")
 
+    for label, summaries in loops.items():
+        med = _closed_loop_table(label, summaries)
+    rel = med["rms_tracking_error_m"] / reference["rms_tracking_error_m"] - 1
+    print(f"  same closed loop with solver: ipopt (converged, reference): RMS "
+          f"{reference['rms_tracking_error_m']:.4f} m, "
+          f"max {reference['max_tracking_error_m']:.4f} m, "
+          f"MPC median {reference['mpc_ms_median']:.1f} ms; ours (VM) RMS {100 * rel:+.1f} %   "
+          f"[target within {100 * RMS_TOLERANCE:.0f} %: {_verdict(abs(rel), RMS_TOLERANCE)}]")
     print()
-    print(f"Ours inside the closed loop (mplib.sim.closed_loop.simulate, corner_drift, "
+    print(f"command: {command}   (total {time.perf_counter() - wall0:.0f} s)")
+
+
+def _closed_loop_table(label: str, summaries: list[dict]) -> dict:
+    """Print one path's closed-loop runs and their median; returns the medians."""
+    print()
+    print(f"Ours, {label}, inside the closed loop (mplib.sim.closed_loop.simulate, corner_drift, "
           f"{len(summaries)} runs; median over runs):")
     keys = ["mpc_ms_median", "mpc_ms_p99", "mpc_ms_max", "rms_tracking_error_m",
             "max_tracking_error_m", "realtime_factor"]
@@ -481,14 +507,7 @@ def main() -> None:
         v = med[f"mpc_ms_{what}"]
         print(f"  MPC step {what}: {v:.2f} ms   [target ≤ {TARGETS_MS[what]:g} ms: "
               f"{_verdict(v, TARGETS_MS[what])}]")
-    rel = med["rms_tracking_error_m"] / reference["rms_tracking_error_m"] - 1
-    print(f"  same closed loop with solver: ipopt (converged, reference): RMS "
-          f"{reference['rms_tracking_error_m']:.4f} m, "
-          f"max {reference['max_tracking_error_m']:.4f} m, "
-          f"MPC median {reference['mpc_ms_median']:.1f} ms; ours RMS {100 * rel:+.1f} %   "
-          f"[target within {100 * RMS_TOLERANCE:.0f} %: {_verdict(abs(rel), RMS_TOLERANCE)}]")
-    print()
-    print(f"command: {command}   (total {time.perf_counter() - wall0:.0f} s)")
+    return med
 
 
 if __name__ == "__main__":

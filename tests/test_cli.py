@@ -183,7 +183,8 @@ def test_json_stdout_holds_only_json_even_with_a_chatty_qp_solver(tmp_path):
 
     lib = tmp_path / "lib.h5"
     shutil.copy(CONFIGS.parent / "libraries" / "paper_car_mu055.h5", lib)
-    scenario = _scenario_copy(tmp_path, sim={"duration": 0.5, "mpc": {"qp_solver": "osqp"}})
+    scenario = _scenario_copy(tmp_path, sim={"duration": 0.5, "mpc": {"qp_solver": "osqp"}},
+                              expect={})  # 0.5 s cannot reach the target: no expect (exit 4)
     mplib = [sys.executable, "-c", "from mplib.cli import main; main()"]
     subprocess.run([*mplib, "solve-dp", str(scenario), "--library", str(lib)], check=True,
                    capture_output=True)

@@ -81,3 +81,49 @@ def test_failure_falls_back_and_is_flagged(mpc_setup):
     step = mpc.step(x, bad, uff)
     assert step.fallback and not step.success
     assert np.all(np.isfinite(step.u))
+
+
+def _recorded_loop(mpc, trim, steps=25):
+    """A short closed loop on the prediction model from a lateral offset; the inputs."""
+    plant = mpc.model.rk4(0.05, 10)
+    mpc.reset(trim.input)
+    x = np.r_[0.0, 0.4, 0.03, trim.body_state]
+    us = []
+    for k in range(steps):
+        ref, uff = _trim_reference(trim, np.array([trim.body_state[0] * 0.05 * k, 0.0, 0.0]),
+                                   20, 0.05)
+        step = mpc.step(x, ref, uff)
+        assert step.success
+        us.append(step.u)
+        x = np.asarray(plant(x, step.u)).ravel()
+    return np.array(us)
+
+
+def test_stagewise_linearisation_gives_the_reference_inputs(mpc_setup):
+    """Per-stage sensitivities condensed give the QP of the exact horizon Jacobian: the same
+    inputs to 1e-8 along a recorded closed loop."""
+    model, trims = mpc_setup
+    loops = [_recorded_loop(NMPC(model, MPCSettings(linearisation=lin)), trims["left_turn"])
+             for lin in ("horizon", "stages")]
+    np.testing.assert_allclose(loops[1], loops[0], rtol=0, atol=1e-8)
+
+
+@pytest.mark.slow
+def test_generated_code_and_its_fallback_give_the_vm_inputs(mpc_setup, tmp_path, monkeypatch):
+    """codegen: compiled C (cached: the second build loads it) and, with no compiler, the
+    CasADi VM; both give the VM's inputs to 1e-8."""
+    model, trims = mpc_setup
+    monkeypatch.setenv("MPLIB_CACHE", str(tmp_path))
+    vm = _recorded_loop(NMPC(model, MPCSettings()), trims["left_turn"])
+    compiled = NMPC(model, MPCSettings(codegen=True))
+    assert compiled.codegen_note.startswith("compiled C")
+    again = NMPC(model, MPCSettings(codegen=True))
+    assert again.codegen_note == compiled.codegen_note
+    np.testing.assert_allclose(_recorded_loop(again, trims["left_turn"]), vm, rtol=0, atol=1e-8)
+    monkeypatch.setenv("MPLIB_CACHE", str(tmp_path / "empty"))
+    monkeypatch.setenv("CC", "no-such-compiler")
+    monkeypatch.setenv("PATH", str(tmp_path / "no-bin"))
+    fallback = NMPC(model, MPCSettings(codegen=True))
+    assert fallback.codegen_note.startswith("CasADi VM")
+    np.testing.assert_allclose(_recorded_loop(fallback, trims["left_turn"]), vm, rtol=0,
+                               atol=1e-8)

@@ -388,7 +388,17 @@ class MPCSettings:
     S: list[float] = field(default_factory=lambda: [50.0, 200.0])
     solver: Literal["rti", "ipopt"] = "rti"
     iterations: int = bounded(1, doc="Gauss-Newton SQP iterations per step (rti)", ge=1)
+    extra_iteration_above: float = bounded(
+        1e9, doc="one more Gauss-Newton iteration when an increment of the last step "
+        "exceeds this share of its rate bound (rti; default: never)", gt=0.0)
     qp_solver: Literal["daqp", "qpoases", "qrqp", "osqp"] = "daqp"
+    linearisation: Literal["stages", "horizon"] = "stages"
+    """How ``rti`` builds its Gauss–Newton QP: ``stages`` (per-stage RK4 sensitivities,
+    condensed) or ``horizon`` (the exact Jacobian through the horizon, the reference); see
+    :func:`mplib.control.nmpc._linearisations`."""
+    codegen: bool = False
+    """Generate C for the step's functions, compiled once into a cache folder keyed by their
+    hash (``MPLIB_CACHE`` or ``~/.cache/mplib``); the CasADi VM when no compiler works."""
 
     def __post_init__(self) -> None:
         if self.control_horizon > self.horizon:
