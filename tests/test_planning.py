@@ -341,9 +341,10 @@ def test_trapezoid_weights_integrate_linear_functions_exactly():
 
 @pytest.mark.parametrize("name", ["corner_drift", "lane_change_140"])
 def test_compact_value_iteration_matches_the_reference_jacobi_solve(planning_library, name):
-    """The default solve (int32 corners, float32 weights, only changed transitions swept)
-    gives the J of the reference (int64/float64, every transition every sweep) to within the
-    float32 J is stored in, the same reachable set and the same minimisers but for ties."""
+    """The default solve (int32 indices, successors' positions in their cells, only changed
+    transitions swept) gives the reference's J (int64, every transition every sweep) and
+    best actions bit for bit: the weights are recomputed exactly, so no successor crosses
+    the min_reachable_weight threshold it sits on when it is grid-aligned."""
     from mplib.planning.dp import build_transitions, solve
 
     build = planning_library[1][name]
@@ -351,10 +352,8 @@ def test_compact_value_iteration_matches_the_reference_jacobi_solve(planning_lib
     ref = solve(build.problem, method="jacobi", transitions=wide)
     new = build.value
     assert new.iterations == ref.iterations
-    assert np.array_equal(np.isfinite(new.J), np.isfinite(ref.J))
-    finite = np.isfinite(ref.J)
-    np.testing.assert_allclose(new.J[finite], ref.J[finite], rtol=1e-6, atol=1e-6)
-    assert np.mean(new.best_action == ref.best_action) > 0.9999
+    assert np.array_equal(new.J, ref.J)
+    assert np.array_equal(new.best_action, ref.best_action)
 
 
 def test_sweeping_changed_transitions_is_jacobi(planning_library):
@@ -370,3 +369,19 @@ def test_sweeping_changed_transitions_is_jacobi(planning_library):
     assert np.array_equal(changed.best_action, jacobi.best_action)
     with pytest.raises(ValueError, match="method"):
         solve(problem, method="gauss", transitions=tr)
+
+
+def test_grid_aligned_successors_keep_their_reachability():
+    """Regression: float32 interpolation weights moved grid-aligned successors of
+    ice_mismatch_braking across min_reachable_weight (141 states changed their best action,
+    some their reachability, and the closed loop then collided); the default solve must give
+    the reference's J there bit for bit."""
+    from mplib.pipeline import value_problem
+    from mplib.planning.dp import solve
+
+    lib = read_library(CONFIGS.parent / "libraries" / "paper_car_mu055.h5")
+    problem = value_problem(lib, load_scenario(SCEN / "ice_mismatch_braking.yaml"))
+    ref = solve(problem, method="jacobi", compact=False)
+    new = solve(problem)
+    assert np.array_equal(new.J, ref.J)
+    assert np.array_equal(new.best_action, ref.best_action)

@@ -31,7 +31,8 @@ Solution
 
 Memory
     The transitions are stored once, grouped by (trim, action) so that the minimum over a
-    state's actions needs no sort, with int32 corner indices and float32 weights; starts
+    state's actions needs no sort, with int32 corner indices and the successor's position in
+    its cell (3 numbers, not 8 weights); starts
     are placed and cells checked in chunks, so no temporary is grid-sized. On corner_drift
     (1 m, 10°) that is about 90 B per state at the peak, against 190 B before.
 """
@@ -115,6 +116,13 @@ class ValueProblem:
 
     def interpolation(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Corner cell indices (M, 8), weights (M, 8) and an in-domain mask for poses (M, 3)."""
+        idx, frac, inside = self.corners_and_fractions(poses)
+        return idx, corner_weights(frac), inside
+
+    def corners_and_fractions(self, poses: np.ndarray
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Corner cell indices (M, 8), the position in the cell (M, 3) (X, Y, ψ, each in
+        [0, 1] inside the grid) and an in-domain mask for poses (M, 3)."""
         origin, inv_step, last_cell, corner_offsets = self._grid_constants
         npsi = self.psi.size
         g = np.subtract(poses.T, origin, order="C")  # grid coordinates (3, M)
@@ -124,13 +132,10 @@ class ValueProblem:
         frac = g - cell
         inside = (np.abs(frac[:2] - 0.5) <= 0.5).all(axis=0)  # in [0, 1] on the grid
         i, j, k = cell.astype(np.int64)
-        di, dj, dk = _CORNERS
+        dk = _CORNERS[2]
         idx = (((i * self.y.size + j) * npsi)[:, None] + corner_offsets
                + (k[:, None] + dk) % npsi)
-        fu, fv, fw = frac[:, :, None]
-        weights = (np.where(di, fu, 1 - fu) * np.where(dj, fv, 1 - fv)
-                   * np.where(dk, fw, 1 - fw))
-        return idx, weights, inside
+        return idx, frac.T, inside
 
     @functools.cached_property
     def _grid_constants(self) -> tuple[np.ndarray, ...]:
@@ -144,21 +149,30 @@ class ValueProblem:
         return origin, inv_step, last_cell, (di * y.size + dj) * psi.size
 
 
+def corner_weights(frac: np.ndarray) -> np.ndarray:
+    """Trilinear weights (M, 8) of the 8 corners from positions in the cell (M, 3)."""
+    di, dj, dk = _CORNERS
+    fu, fv, fw = frac[:, 0:1], frac[:, 1:2], frac[:, 2:3]
+    return (np.where(di, fu, 1 - fu) * np.where(dj, fv, 1 - fv)
+            * np.where(dk, fw, 1 - fw))
+
+
 @dataclass
 class Transitions:
     """All feasible (cell, action) pairs, in groups of one trim and action each.
 
     Within a group every source appears once, so a group's minimum needs no sort.
-    ``compact`` layouts store corners as int32 and weights as float32 (the interpolation
-    divides by the sum of the finite corners' weights, so their rounding moves a successor by
-    about 1e-7 of a cell); the wide layout (int64, float64) is the reference.
+    A successor is stored as its 8 corner indices (int32 in the ``compact`` layout, int64
+    in the wide one) and its position in the cell (3 float64 rather than 8 weights: the
+    weights are recomputed bit for bit, and rounded weights would move successors across the
+    ``min_reachable_weight`` threshold, which grid-aligned successors sit on exactly).
     """
 
     src: np.ndarray        # flat index into (n_trims, nx, ny, npsi)
     action: np.ndarray     # index into the source trim's action list
     cost: np.ndarray
     corners: np.ndarray    # flat indices into J (destination trim included), (T, 8)
-    weights: np.ndarray    # (T, 8)
+    fractions: np.ndarray  # position of the successor in its cell, (T, 3)
     groups: np.ndarray     # offsets of the (trim, action) groups, (n_groups + 1,)
     road_blocked: int      # placements dropped because they leave the road
     obstacle_blocked: int  # ... because they first hit an obstacle (while on the road)
@@ -167,7 +181,12 @@ class Transitions:
     def nbytes(self) -> int:
         """Memory held [bytes]."""
         return sum(a.nbytes for a in (self.src, self.action, self.cost, self.corners,
-                                      self.weights))
+                                      self.fractions))
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Interpolation weights of the corners (T, 8)."""
+        return corner_weights(self.fractions)
 
     def group_slices(self) -> list[slice]:
         """One slice per non-empty (trim, action) group."""
@@ -213,9 +232,10 @@ class ValueFunction:
     obstacle_blocked: int
 
 
-TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 8 * 4 + 8 * 4
-"""Peak bytes per stored transition: source (int32), action, cost, 8 corners (int32) and 8
-weights (float32), plus the corners once more while the groups are concatenated."""
+TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 * 4
+"""Peak bytes per stored transition: source (int32), action, cost, 8 corners (int32) and the
+position in the cell (3 float64), plus the corners once more while the groups are
+concatenated."""
 CELL_BYTES = 3 * 8 + 1 + 1
 """Bytes per (X, Y, ψ) cell before any transition: its pose, free and target masks."""
 STATE_BYTES = 3 * 8 + 4 + 2 + 2
@@ -279,7 +299,7 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
     """Place, check and price every action from every free, non-target grid state.
 
     Returns the transitions (grouped by trim and action, see :class:`Transitions`; int32
-    corners and float32 weights unless ``compact`` is False) and the free mask
+    indices unless ``compact`` is False) and the free mask
     (nx, ny, npsi).
 
     Raises
@@ -293,7 +313,7 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
     ncell = nx * ny * npsi
     n_actions = sum(len(p.actions[q]) for q in p.trims)
     check_memory(p.shape, n_actions, max_bytes)
-    index_dtype, weight_dtype = (np.int32, np.float32) if compact else (np.int64, np.float64)
+    index_dtype = np.int32 if compact else np.int64
     if compact and len(p.trims) * ncell >= 2**31:
         index_dtype = np.int64
     free = free_cells(p).ravel()
@@ -313,7 +333,7 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
                 obstacle_blocked += int(np.sum(hit))
                 road_blocked += int(np.sum(~ok & ~hit))
                 keep = np.flatnonzero(ok)
-                idx, w, inside = p.interpolation(end[keep])
+                idx, w, inside = p.corners_and_fractions(end[keep])
                 chunks.append((keep[inside] + lo, cost[keep[inside]], idx[inside],
                                w[inside]))
             keep, cost, idx, w = (np.concatenate(c) for c in zip(*chunks, strict=True))
@@ -322,7 +342,7 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
             parts["cost"].append(cost)
             idx += to * ncell
             parts["idx"].append(idx.astype(index_dtype))
-            parts["w"].append(w.astype(weight_dtype))
+            parts["w"].append(w)
             if progress is not None:
                 progress(1)
     groups = np.r_[0, np.cumsum([a.size for a in parts["src"]])]
@@ -330,7 +350,7 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
     joined = {k: np.concatenate(parts.pop(k)) for k in list(parts)}
     return Transitions(
         src=joined["src"], action=joined["act"], cost=joined["cost"], corners=joined["idx"],
-        weights=joined["w"], groups=groups, road_blocked=road_blocked,
+        fractions=joined["w"], groups=groups, road_blocked=road_blocked,
         obstacle_blocked=obstacle_blocked,
     ), free.reshape(nx, ny, npsi)
 
@@ -343,7 +363,7 @@ def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
     # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
     Jc = J_flat.take(corners)
     finite = np.isfinite(Jc)
-    wsum = (weights * finite).sum(axis=1, dtype=np.float64)  # float32 weights: sum in float64
+    wsum = (weights * finite).sum(axis=1)
     val = (weights * np.where(finite, Jc, 0.0)).sum(axis=1)
     return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
 
@@ -378,8 +398,8 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
         corner whose value changed in the previous sweep: the others would give the same
         numbers again.
     compact : bool
-        Build the transitions with int32 corners and float32 weights (see
-        :class:`Transitions`); False: int64 and float64, the reference layout.
+        Build the transitions with int32 indices (see :class:`Transitions`); False: int64,
+        the reference layout.
 
     Raises
     ------
@@ -427,7 +447,8 @@ def _update_totals(total: np.ndarray, tr: Transitions, J: np.ndarray, which: np.
     """total[which] = cost + J at the successor, chunk by chunk."""
     for lo in range(0, which.size, CHUNK):
         t = which[lo:lo + CHUNK]
-        total[t] = tr.cost[t] + interpolate(J, tr.corners[t], tr.weights[t], min_weight)
+        total[t] = tr.cost[t] + interpolate(J, tr.corners[t], corner_weights(tr.fractions[t]),
+                                            min_weight)
 
 
 def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
