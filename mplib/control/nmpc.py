@@ -162,15 +162,17 @@ class NMPC:
         as the warm start (inside ``mpc_prep``).
         """
         Hu = self.cfg.control_horizon
-        ff = np.diff(np.c_[self.u_prev, uff[:, :Hu]], axis=1)
-        return np.clip(ff, -self.du_max[:, None], self.du_max[:, None]).ravel(order="F")
+        ff = np.asarray(uff, float)[:, :Hu].copy()
+        ff[:, 1:] -= uff[:, :Hu - 1]
+        ff[:, 0] -= self.u_prev
+        return np.clip(ff.T.ravel(), -self._du_all, self._du_all)
 
     def _bounds(self, z: np.ndarray):
         Hu = self.cfg.control_horizon
-        cum = self._A @ z
-        du = np.tile(self.du_max, Hu)
-        return (np.tile(self.u_min - self.u_prev, Hu) - cum,
-                np.tile(self.u_max - self.u_prev, Hu) - cum, -du - z, du - z)
+        cum = (self._A @ z).reshape(Hu, 2)  # no np.tile: it costs more than the QP's maths
+        du = self._du_all
+        return (((self.u_min - self.u_prev) - cum).ravel(),
+                ((self.u_max - self.u_prev) - cum).ravel(), -du - z, du - z)
 
     def _qp_step(self, H: np.ndarray, g: np.ndarray, z: np.ndarray
                  ) -> tuple[np.ndarray | None, str]:
@@ -187,9 +189,9 @@ class NMPC:
         d = qp()[0].copy()
         lba, uba, lbx, ubx = bounds
         # garbage, not rounding: the first-order solvers (osqp) stop 1e-3 off their bounds
-        Ad, tol = self._A @ d, QP_BOUND_TOLERANCE
-        if not (np.isfinite(d).all() and np.all(d >= lbx - tol) and np.all(d <= ubx + tol)
-                and np.all(Ad >= lba - tol) and np.all(Ad <= uba + tol)):
+        Ad = self._A @ d
+        worst = max((lbx - d).max(), (d - ubx).max(), (lba - Ad).max(), (Ad - uba).max())
+        if not worst <= QP_BOUND_TOLERANCE:  # also when NaN
             return None, "QP solution off its bounds"
         return d, "solved"
 
@@ -253,7 +255,7 @@ class NMPC:
         u0 = self.u_prev + z_new[:2]
         u0 = np.clip(u0, self.u_min, self.u_max)
         # shift for the next step: the applied increment leaves, a zero increment enters
-        self._z = np.r_[z_new[2:], 0.0, 0.0]
+        self._z = np.concatenate([z_new[2:], (0.0, 0.0)])
         self.u_prev = u0.copy()
         return MPCStep(u=u0, success=not fallback, status=status,
                        message="fallback: applied the shifted previous solution" if fallback
