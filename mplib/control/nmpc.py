@@ -134,6 +134,7 @@ class NMPC:
         self._prep_call, self._lin_call = _Buffered(self._prep), _Buffered(self._lin)
         self._qp_call = _Buffered(self._qp)
         self._qp_call.inputs[2][:] = A.ravel(order="F")
+        self._step_call = _Buffered(self._first_iteration())
         self._z = np.zeros(self._nd)
         self._lam = None
         self.u_prev: np.ndarray | None = None
@@ -166,6 +167,30 @@ class NMPC:
         ff[:, 1:] -= uff[:, :Hu - 1]
         ff[:, 0] -= self.u_prev
         return np.clip(ff.T.ravel(), -self._du_all, self._du_all)
+
+    def _first_iteration(self) -> ca.Function:
+        """``mpc_step(z_shift, x0, u_prev, vec(ref), vec(uff)) -> (z, d, worst, data, cost,
+        X)``: the feed-forward increments, the better warm start z and its Gauss–Newton data
+        (``mpc_prep``), the bounds and the QP's step d — the whole first iteration in one
+        call. ``worst`` is d's largest bound violation, ``data`` the sum of the QP's H and g
+        (not finite when they are not)."""
+        Hp, Hu = self.cfg.horizon, self.cfg.control_horizon
+        zs, x0, up = ca.MX.sym("z_shift", self._nd), ca.MX.sym("x0", 6), ca.MX.sym("u_prev", 2)
+        ref, uff = ca.MX.sym("ref", 6 * Hp), ca.MX.sym("uff", 2 * Hp)
+        U = ca.reshape(uff, 2, Hp)[:, :Hu]
+        du = ca.DM(self._du_all)
+        z_ff = ca.fmin(ca.fmax(ca.vec(U - ca.horzcat(up, U[:, :Hu - 1])), -du), du)
+        z, H, g, cost, X = self._prep(zs, z_ff, ca.vertcat(x0, up, ref, uff))
+        A = ca.DM(self._A)
+        cum = ca.mtimes(A, z)
+        lba = ca.repmat(ca.DM(self.u_min) - up, Hu, 1) - cum
+        uba = ca.repmat(ca.DM(self.u_max) - up, Hu, 1) - cum
+        lbx, ubx = -du - z, du - z
+        d = self._qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)["x"]
+        Ad = ca.mtimes(A, d)
+        worst = ca.mmax(ca.vertcat(lbx - d, d - ubx, lba - Ad, Ad - uba))
+        data = ca.sum1(ca.sum2(H)) + ca.sum1(g)
+        return ca.Function("mpc_step", [zs, x0, up, ref, uff], [z, d, worst, data, cost, X])
 
     def _bounds(self, z: np.ndarray):
         Hu = self.cfg.control_horizon
@@ -211,22 +236,30 @@ class NMPC:
         t0 = time.perf_counter()
         if self.u_prev is None:
             self.reset(uff[:, 0])
-        prep = self._prep_call
-        prep.inputs[0][:] = self._z
-        prep.inputs[1][:] = self._feed_forward(uff)
-        p = self._params(x0, ref, uff, out=prep.inputs[2])
-        z, H, g, cost, X = prep()
-        z = z.copy()
         fallback, iterations, status = False, 0, "unknown"
         if self.cfg.solver == "rti":
+            first = self._step_call
+            for buffer, value in zip(first.inputs, (self._z, x0, self.u_prev, ref, uff),
+                                     strict=True):
+                buffer[:] = np.asarray(value, float).ravel(order="F")
+            z, d, worst, data, cost, X = first()
+            z = z.copy()
+            p = None
             success, planned = True, self.cfg.iterations
             while iterations < planned:
                 if iterations:
                     lin = self._lin_call
                     lin.inputs[0][:] = z
-                    lin.inputs[1][:] = p
+                    if p is None:
+                        p = self._params(x0, ref, uff, out=lin.inputs[1])
                     H, g, cost, X = lin()
-                d, status = self._qp_step(H, g, z)
+                    d, status = self._qp_step(H, g, z)
+                elif not np.isfinite(data[0]):
+                    d, status = None, "non-finite QP data"
+                elif not worst[0] <= QP_BOUND_TOLERANCE:  # also when NaN
+                    d, status = None, "QP solution off its bounds"
+                else:
+                    d, status = d.copy(), "solved"
                 iterations += 1
                 if d is None:
                     success = False
@@ -239,6 +272,12 @@ class NMPC:
                     planned += 1
             z_new = z if success else None
         else:
+            prep = self._prep_call
+            prep.inputs[0][:] = self._z
+            prep.inputs[1][:] = self._feed_forward(uff)
+            p = self._params(x0, ref, uff, out=prep.inputs[2])
+            z, _, _, cost, X = prep()
+            z = z.copy()
             kw = {} if self._lam is None else {"lam_x0": self._lam[0], "lam_g0": self._lam[1]}
             lba, uba, lbx, ubx = self._bounds(np.zeros_like(z))
             sol = self._nlp(x0=z, p=p, lbx=lbx, ubx=ubx, lbg=lba, ubg=uba, **kw)
