@@ -24,11 +24,11 @@ Solvers (``MPCConfig.solver``):
   condensed in one small function; ``linearisation: horizon`` differentiates the whole
   single-shooting residual (one large expression), the reference — both give the same QP to
   rounding. The condensed QP (2·H_u variables) is solved by a dense active-set solver
-  shipped in the CasADi wheel (DAQP by default). Each step is two compiled calls (the
-  linearisation at the better warm start, the QP) through fixed numpy buffers, so a call
-  costs 0.1 µs of Python instead of ≈ 30 µs. ``codegen: true`` runs them as generated C,
-  compiled once per vehicle and configuration into a cache folder
-  (:func:`compiled`), with the CasADi VM as the fallback.
+  shipped in the CasADi wheel (DAQP by default). The first iteration of a step (feed-forward
+  increments, the better warm start, its linearisation, bounds and QP) is one CasADi call
+  through fixed numpy buffers, so it costs 0.1 µs of Python instead of ≈ 30 µs a call.
+  ``codegen: true`` runs the linearisation as generated C, compiled once per vehicle and
+  configuration into a cache folder (:func:`compiled`), with the CasADi VM as the fallback.
 * ``ipopt``: the same NLP iterated to convergence by IPOPT, warm-started — the reference
   for side-by-side checks.
 """
