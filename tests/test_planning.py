@@ -337,3 +337,51 @@ def test_trapezoid_weights_integrate_linear_functions_exactly():
     assert np.sum(w * (2.0 * t + 1.0)) == pytest.approx(t[-1] ** 2 + t[-1])
     tt = np.stack([t, 2 * t])
     assert np.allclose(trapezoid_weights(tt.T, axis=0).T, trapezoid_weights(tt))
+
+
+@pytest.mark.parametrize("name", ["corner_drift", "lane_change_140"])
+def test_compact_value_iteration_matches_the_reference_jacobi_solve(planning_library, name):
+    """The default solve (int32 indices, successors' positions in their cells, only changed
+    transitions swept) gives the reference's J (int64, every transition every sweep) and
+    best actions bit for bit: the weights are recomputed exactly, so no successor crosses
+    the min_reachable_weight threshold it sits on when it is grid-aligned."""
+    from mplib.planning.dp import build_transitions, solve
+
+    build = planning_library[1][name]
+    wide, _ = build_transitions(build.problem, compact=False)
+    ref = solve(build.problem, method="jacobi", transitions=wide)
+    new = build.value
+    assert new.iterations == ref.iterations
+    assert np.array_equal(new.J, ref.J)
+    assert np.array_equal(new.best_action, ref.best_action)
+
+
+def test_sweeping_changed_transitions_is_jacobi(planning_library):
+    """Re-evaluating only the transitions with a changed corner repeats Jacobi exactly."""
+    from mplib.planning.dp import build_transitions, solve
+
+    problem = planning_library[1]["corner_drift"].problem
+    tr, _ = build_transitions(problem)
+    jacobi = solve(problem, method="jacobi", transitions=tr)
+    changed = solve(problem, method="changed", transitions=tr)
+    assert changed.iterations == jacobi.iterations
+    assert np.array_equal(changed.J, jacobi.J)
+    assert np.array_equal(changed.best_action, jacobi.best_action)
+    with pytest.raises(ValueError, match="method"):
+        solve(problem, method="gauss", transitions=tr)
+
+
+def test_grid_aligned_successors_keep_their_reachability():
+    """Regression: float32 interpolation weights moved grid-aligned successors of
+    ice_mismatch_braking across min_reachable_weight (141 states changed their best action,
+    some their reachability, and the closed loop then collided); the default solve must give
+    the reference's J there bit for bit."""
+    from mplib.pipeline import value_problem
+    from mplib.planning.dp import solve
+
+    lib = read_library(CONFIGS.parent / "libraries" / "paper_car_mu055.h5")
+    problem = value_problem(lib, load_scenario(SCEN / "ice_mismatch_braking.yaml"))
+    ref = solve(problem, method="jacobi", compact=False)
+    new = solve(problem)
+    assert np.array_equal(new.J, ref.J)
+    assert np.array_equal(new.best_action, ref.best_action)
