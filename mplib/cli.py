@@ -771,3 +771,89 @@ def run(args: list[str]) -> int:
     except KeyboardInterrupt:  # between the commands' own handling and the exit
         code = 130
     return code
+
+
+# --------------------------------------------------------------------------- CommonRoad
+# The adapter (mplib.adapters.commonroad) needs the optional extra mplib[commonroad]; it is
+# imported inside the commands only, so the rest of the command line never needs it.
+
+commonroad_app = typer.Typer(
+    no_args_is_help=True, rich_markup_mode=None,
+    help="CommonRoad scenarios (needs pip install 'mplib[commonroad]').")
+app.add_typer(commonroad_app, name="commonroad")
+
+
+def _library_option(library: str | None, out_path: Path) -> tuple[str | None, Path | None]:
+    """``--library``: a file, or a shipped library's name; the scenario's ``library`` key
+    (a name, or the path relative to the scenario's folder) and the file."""
+    import os
+
+    if library is None:
+        return None, None
+    if Path(library).is_file():
+        found = Path(library).resolve()
+        return os.path.relpath(found, out_path.parent.resolve()), found
+    if library in shipped("library"):
+        return library, shipped("library")[library]
+    raise MplibError(f"--library {library}: no such file, nor a shipped library "
+                     f"({', '.join(shipped('library'))})")
+
+
+@commonroad_app.command("import")
+@guard
+def commonroad_import(
+    file: Annotated[Path, typer.Argument(help="CommonRoad scenario (.xml)")],
+    out_path: Annotated[Path, typer.Option("--out", help="mplib scenario YAML to write")],
+    mu: Annotated[float, typer.Option("--mu", help="road friction μ [-] (CommonRoad has "
+                                      "none; default dry)")] = 0.9,
+    library: Annotated[str | None, typer.Option(
+        "--library", help="library (file or shipped name) the scenario will use: its trims "
+        "must cover the speeds needed; the start trim is taken from it")] = None,
+    planning_problem: Annotated[int | None, typer.Option(
+        "--planning-problem", help="planning-problem id (default: the only one)")] = None,
+    force: Force = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """Write an mplib scenario from a CommonRoad file: the lanelets' drivable area, the
+    planning problem's start and goal, static and moving obstacles."""
+    from mplib.adapters.commonroad import import_scenario, is_imported_scenario
+    from mplib.library.writer import atomic_text
+
+    _positive(**{"--mu": mu})
+    if out_path.suffix.lower() not in (".yaml", ".yml"):
+        raise MplibError(f"--out {out_path}: expected a file name ending in .yaml or .yml")
+    key, lib_file = _library_option(library, out_path)
+    result = import_scenario(file, mu=mu, library=key, library_path=lib_file,
+                             planning_problem=planning_problem, out=out_path)
+    inputs = [file, *([lib_file] if lib_file else [])]
+    atomic_text(out_path, result.text, kind="an mplib scenario imported from CommonRoad",
+                replaceable=is_imported_scenario, overwrite=force, inputs=inputs)
+    m = result.mapping
+    moving = sum(1 for o in m["obstacles"] if "trajectory" in o)
+    summary = {
+        "scenario": str(out_path), "name": m["name"], "source": str(file),
+        "planning_problem": result.planning_problem_id, "mu": m["mu"],
+        "library": m["library"], "start": m["start"],
+        "road_rings": len(m["road"]["area"]),
+        "static_obstacles": len(m["obstacles"]) - moving, "moving_obstacles": moving,
+        "target": {k: v for k, v in m["target"].items() if k != "polygons"},
+        "target_polygons": len(m["target"].get("polygons") or []),
+        "speeds_needed": list(result.speeds_needed), "notes": result.notes,
+    }
+    if as_json:
+        print_json(json.dumps(summary, indent=2))
+        return
+    t = Table(title=escape(f"CommonRoad {file.name} → {out_path}"), show_header=False)
+    t.add_column("quantity")
+    t.add_column("value")
+    for k, v in summary.items():
+        if k != "notes":
+            t.add_row(k, escape(json.dumps(v) if not isinstance(v, str) else v))
+    out.print(t)
+    for text in result.notes:
+        note(text)
+    if moving or {"time", "speed"} & set(m["target"]):
+        note("the planner and the simulator do not use the moving obstacles nor the target's "
+             "time and speed today (recorded in the scenario; mplib commonroad check tests "
+             "them)")
+    out.print(f"wrote [bold]{escape(str(out_path))}[/]")

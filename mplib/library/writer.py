@@ -17,7 +17,7 @@ import secrets
 import shutil
 import stat
 import time
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -106,6 +106,64 @@ def atomic_update(path: str | os.PathLike[str], *,
     with _replacing(Path(path), source=Path(path), kind="library", overwrite=True,
                     expect_primitives=expect_primitives) as h5:
         yield h5
+
+
+def atomic_text(path: str | os.PathLike[str], text: str, *, kind: str,
+                replaceable: Callable[[Path], bool], overwrite: bool = False,
+                inputs: Iterable[str | os.PathLike[str]] = ()) -> Path:
+    """Write the UTF-8 ``text`` to ``path`` atomically (temp file, fsync, ``os.replace``)
+    under the advisory lock ``.<name>.lock``; returns the file written.
+
+    An existing file is replaced only if ``replaceable(path)`` says it is a file of this
+    ``kind`` (e.g. an earlier output of the same command) and it is none of ``inputs``,
+    unless ``overwrite``; shipped files and what is not a regular file are always refused.
+
+    Raises
+    ------
+    WriteRefused, LibraryError
+    """
+    path = Path(path)
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
+
+    def check(force: bool) -> None:
+        if is_shipped(target):
+            raise WriteRefused(f"{path}: is shipped with mplib and never written; write to a "
+                               "file of your own")
+        if not target.exists():
+            return
+        if not stat.S_ISREG(target.stat().st_mode):
+            raise WriteRefused(f"{path}: not a regular file; refusing to replace it")
+        for item in inputs:
+            with contextlib.suppress(OSError):
+                if os.path.samefile(target, item) and not force:
+                    raise WriteRefused(f"{path}: is an input of this command; refusing to "
+                                       "write over it (use --force to replace it)")
+        if not force and target.stat().st_size and not replaceable(target):
+            raise WriteRefused(f"{path}: exists and is not {kind}; refusing to replace it "
+                               "(use --force to replace it)")
+
+    check(overwrite)
+    with _locked(target):
+        _remove_stale_temps(target)
+        temp = _create_temp(target)
+        try:
+            try:
+                temp.write_text(text, encoding="utf-8")
+                _fsync(temp)
+            except OSError as exc:
+                raise LibraryError(f"{target}: cannot write ({_one_line(exc)}); nothing was "
+                                   "written") from None
+            interrupts.check()
+            with interrupts.deferred():
+                check(overwrite)
+                os.replace(temp, target)
+                interrupts.record_written(target)
+        finally:
+            with contextlib.suppress(OSError):
+                temp.unlink(missing_ok=True)
+    with contextlib.suppress(OSError):
+        _fsync(target.parent)
+    return target
 
 
 def file_kind(path: Path) -> str:

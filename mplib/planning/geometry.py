@@ -375,6 +375,78 @@ class Polygon:
         return np.where(self.contains(points), -dist, dist)
 
 
+class Region:
+    """A planar region bounded by simple rings under the even-odd rule: several disjoint
+    areas, each possibly with holes (e.g. the union of a lanelet network's lanelets).
+
+    Parameters
+    ----------
+    rings : sequence of array_like, each shape (K, 2)
+        The boundary rings [m] (outer boundaries and holes alike, either orientation); a
+        point is inside if it is inside an odd number of them.
+
+    Attributes
+    ----------
+    rings : tuple of Polygon
+    area : float
+        Enclosed area [m²] (holes subtracted; exact for rings that do not cross).
+    vertices : numpy.ndarray, shape (K, 2)
+        The corners of the ring of largest area (the outline a picture draws).
+    """
+
+    def __init__(self, rings: Sequence[ArrayLike]) -> None:
+        if len(rings) < 1:
+            raise ValueError("region: expected at least one ring")
+        polygons = []
+        for i, ring in enumerate(rings):
+            try:
+                polygons.append(Polygon(ring))
+            except ValueError as exc:
+                raise ValueError(f"ring {i}: {exc}") from None
+        self.rings = tuple(polygons)
+        self.area = float(np.sum(np.where(self._depths() % 2 == 0, 1.0, -1.0)
+                                 * [abs(r.area) for r in self.rings]))
+        self.vertices = max(self.rings, key=lambda r: abs(r.area)).vertices
+        if not self.area > 0:
+            raise ValueError("region: the rings enclose no area")
+
+    def _depths(self) -> np.ndarray:
+        """How many other rings contain each ring's first corner (even: an outer ring)."""
+        return np.array([sum(bool(o.contains(r.vertices[0])) for o in self.rings if o is not r)
+                         for r in self.rings])
+
+    def contains(self, points: ArrayLike) -> np.ndarray:
+        """Whether points (..., 2) are inside (even-odd rule; boundary undefined)."""
+        inside = self.rings[0].contains(points)
+        for ring in self.rings[1:]:
+            inside ^= ring.contains(points)
+        return inside
+
+    def boundary_distance(self, points: ArrayLike) -> np.ndarray:
+        """Distance [m] from points (..., 2) to the nearest edge of any ring."""
+        return np.min([r.boundary_distance(points) for r in self.rings], axis=0)
+
+    def signed_distance(self, points: ArrayLike) -> np.ndarray:
+        """Signed distance [m] to the boundary: negative inside, positive outside."""
+        dist = self.boundary_distance(points)
+        return np.where(self.contains(points), -dist, dist)
+
+
+def target_set_contains(x: Sequence[float], y: Sequence[float], psi: Sequence[float] | None,
+                        polygons: Sequence[ArrayLike] | None, poses: ArrayLike) -> np.ndarray:
+    """Whether poses (..., 3) [m, m, rad] lie in a target set: the box x × y [m], the heading
+    interval ψ [rad] modulo 2π if given ((ψ − lo) mod 2π ≤ hi − lo), and, if ``polygons``
+    are given, inside one of them. Returns a bool array (...)."""
+    p = np.asarray(poses, dtype=float)
+    inside = (x[0] <= p[..., 0]) & (p[..., 0] <= x[1])
+    inside &= (y[0] <= p[..., 1]) & (p[..., 1] <= y[1])
+    if psi is not None:
+        inside &= np.mod(p[..., 2] - psi[0], 2 * np.pi) <= psi[1] - psi[0]
+    if polygons:
+        inside &= np.any([Polygon(v).contains(p[..., :2]) for v in polygons], axis=0)
+    return inside
+
+
 # --------------------------------------------------------------------------- road
 
 
@@ -392,8 +464,9 @@ class Road:
         The given centre line, or for a boundary road the midline between the boundaries.
     width : float
         Corridor width; for a boundary road the mean width, area / centre-line length [m].
-    polygon : Polygon or None
-        The road polygon of a boundary road (None for a corridor).
+    polygon : Polygon or Region or None
+        The road polygon of a boundary road, the region of an area road (None for a
+        corridor).
     lanes : int
         Number of lanes.
     lane_width : float
@@ -404,7 +477,7 @@ class Road:
         self,
         centerline: Polyline,
         width: float,
-        polygon: Polygon | None,
+        polygon: Polygon | Region | None,
         lanes: int,
         lane_width: float | None,
     ) -> None:
@@ -462,6 +535,26 @@ class Road:
             raise ValueError("the left boundary lies to the right of the right boundary")
         centerline = Polyline(_midline(left_line, right_line))
         return cls(centerline, -polygon.area / centerline.length, polygon, lanes, lane_width)
+
+    @classmethod
+    def from_area(
+        cls,
+        rings: Sequence[ArrayLike],
+        centerline: ArrayLike,
+        lanes: int = 1,
+        lane_width: float | None = None,
+    ) -> Road:
+        """The drivable area given as a :class:`Region` (``rings`` [m]), with the centre line
+        (K, 2) [m] that lanes and the reference are measured from.
+
+        The width is the mean width area / centre-line length, but at least
+        lanes × lane_width (a centre line shorter than the area is long).
+        """
+        region, line = Region(rings), Polyline(centerline)
+        width = region.area / line.length
+        if lane_width is not None:
+            width = max(width, lanes * lane_width)
+        return cls(line, width, region, lanes, lane_width)
 
     def lane_center(self, lane: int) -> Polyline:
         """The centre line of lane ``lane`` (0 = rightmost)."""

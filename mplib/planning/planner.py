@@ -33,7 +33,7 @@ from mplib.planning.actions import (
 from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
 from mplib.planning.dp import ValueProblem, solve
 from mplib.planning.fields import Fields
-from mplib.planning.geometry import compose, place_path
+from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.primitives import clothoid as cl
 
 CANDIDATE_SAMPLES = 25
@@ -298,13 +298,8 @@ class Planner:
 
     def in_target(self, poses: np.ndarray) -> np.ndarray:
         """Whether poses (..., 3) are in the scenario's target set."""
-        p = np.asarray(poses, float)
         t = self.target
-        inside = (t["x"][0] <= p[..., 0]) & (p[..., 0] <= t["x"][1])
-        inside &= (t["y"][0] <= p[..., 1]) & (p[..., 1] <= t["y"][1])
-        if t["psi"] is not None:
-            inside &= np.mod(p[..., 2] - t["psi"][0], 2 * np.pi) <= t["psi"][1] - t["psi"][0]
-        return inside
+        return target_set_contains(t["x"], t["y"], t["psi"], t.get("polygons"), poses)
 
     def value(self, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
         """Interpolated J at poses (M, 3) in trims (M,) (indices); ∞ outside the grid."""

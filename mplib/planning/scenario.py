@@ -34,9 +34,13 @@ from mplib.planning.geometry import (
     Footprint,
     Obstacle,
     Obstacles,
+    Polygon,
     PolygonObstacle,
     Polyline,
+    Region,
     Road,
+    place_path,
+    target_set_contains,
 )
 from mplib.resources import resolve
 from mplib.vehicle.params import load_vehicle
@@ -70,34 +74,50 @@ def _check_interval(values: list[float], key: str) -> None:
 
 @dataclass(frozen=True)
 class RoadConfig:
-    """The road: ``centerline`` + ``width`` (a corridor) or ``left`` + ``right`` boundaries."""
+    """The road: ``centerline`` + ``width`` (a corridor), ``left`` + ``right`` boundaries, or
+    ``area`` rings (a region, even-odd rule) + the ``centerline`` lanes are measured from."""
 
     centerline: list[list[float]] | None = None
     width: float | None = bounded(None, doc="corridor width [m]", gt=0.0)
     left: list[list[float]] | None = None
     right: list[list[float]] | None = None
+    area: list[list[list[float]]] | None = None
+    """Rings [m] bounding the drivable area (even-odd rule: outer boundaries and holes)."""
     lanes: int = bounded(1, doc="number of lanes", ge=1)
     lane_width: float | None = bounded(None, doc="lane width [m]", gt=0.0)
 
     def __post_init__(self) -> None:
-        corridor = self.centerline is not None or self.width is not None
-        bounded_road = self.left is not None or self.right is not None
-        if corridor == bounded_road:
-            raise ValueError(
-                "expected exactly one road form: {centerline, width} or {left, right}, found "
-                + ("both" if corridor else "neither")
-            )
-        for key in ("centerline", "width") if corridor else ("left", "right"):
+        if self.area is not None:
+            if self.width is not None or self.left is not None or self.right is not None:
+                raise ValueError("expected exactly one road form: {centerline, width}, "
+                                 "{left, right} or {area, centerline}, found more than one")
+            required = ("centerline",)
+            for i, ring in enumerate(self.area):
+                _check_points(ring, f"area[{i}]", 3)
+        else:
+            corridor = self.centerline is not None or self.width is not None
+            bounded_road = self.left is not None or self.right is not None
+            if corridor == bounded_road:
+                raise ValueError(
+                    "expected exactly one road form: {centerline, width}, {left, right} or "
+                    "{area, centerline}, found " + ("more than one" if corridor else "none")
+                )
+            required = ("centerline", "width") if corridor else ("left", "right")
+        for key in required:
             if getattr(self, key) is None:
                 raise ValueError(f"{key}: missing required key")
         for key in ("centerline", "left", "right"):
             if getattr(self, key) is not None:
                 _check_points(getattr(self, key), key, 2)
                 _check_geometry(key, Polyline, getattr(self, key))
+        if self.area is not None:
+            _check_geometry("area", Region, self.area)
         self.build()  # swapped boundaries, lanes that do not fit
 
     def build(self) -> Road:
         """The :class:`~mplib.planning.geometry.Road`."""
+        if self.area is not None:
+            return Road.from_area(self.area, self.centerline, self.lanes, self.lane_width)
         if self.centerline is not None:
             return Road.corridor(self.centerline, self.width, self.lanes, self.lane_width)
         return Road.from_boundaries(self.left, self.right, self.lanes, self.lane_width)
@@ -136,9 +156,40 @@ class ReferenceConfig:
 
 
 @dataclass(frozen=True)
+class TrajectoryConfig:
+    """Where a moving obstacle is: poses [X, Y, ψ] (m, m, rad) at times t0, t0 + dt, …"""
+
+    t0: float = bounded(doc="time of the first pose [s]", ge=0.0)
+    dt: float = bounded(doc="time between poses [s]", gt=0.0)
+    poses: list[list[float]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.poses:
+            raise ValueError("poses: expected at least one [X, Y, psi] pose")
+        for i, pose in enumerate(self.poses):
+            _check_length(pose, 3, f"poses[{i}]", "[X, Y, psi] (m, m, rad)")
+
+    @property
+    def t_end(self) -> float:
+        """Time of the last pose [s]."""
+        return self.t0 + self.dt * (len(self.poses) - 1)
+
+    def pose_at(self, t: float) -> np.ndarray | None:
+        """The pose at time t [s], linear between poses (ψ unwrapped); None outside
+        [t0, t_end]."""
+        if not self.t0 - 1e-9 <= t <= self.t_end + 1e-9:
+            return None
+        poses = np.asarray(self.poses, dtype=float)
+        poses[:, 2] = np.unwrap(poses[:, 2])
+        times = self.t0 + self.dt * np.arange(len(poses))
+        return np.array([np.interp(t, times, poses[:, k]) for k in range(3)])
+
+
+@dataclass(frozen=True)
 class ObstacleConfig:
     """One obstacle: ``kind: circle`` with ``center`` and ``radius``, or ``kind: polygon``
-    with ``vertices``; optionally appearing late."""
+    with ``vertices``; optionally appearing late, or moving along a ``trajectory`` (then the
+    shape is given in the obstacle's own frame, its pose being [0, 0, 0])."""
 
     kind: Literal["circle", "polygon"]
     center: list[float] | None = None
@@ -148,6 +199,8 @@ class ObstacleConfig:
     appear_distance: float | None = bounded(
         None, doc="appears when the ego is this close [m]", ge=0.0
     )
+    trajectory: TrajectoryConfig | None = None
+    """Poses over time of a moving obstacle; it exists only from t0 to t_end."""
 
     def __post_init__(self) -> None:
         needed, refused = {
@@ -160,32 +213,70 @@ class ObstacleConfig:
         for key in refused:
             if getattr(self, key) is not None:
                 raise ValueError(f"{key}: not a key of a {self.kind} obstacle")
+        if self.trajectory is not None and (
+                self.appear_time is not None or self.appear_distance is not None):
+            raise ValueError("trajectory: a moving obstacle takes no appear_time or "
+                             "appear_distance (it exists from trajectory.t0 on)")
         if self.center is not None:
             _check_length(self.center, 2, "center", "an [x, y] pair")
         if self.vertices is not None:
             _check_points(self.vertices, "vertices", 3)
             _check_geometry("vertices", PolygonObstacle, self.vertices)
 
+    @property
+    def moving(self) -> bool:
+        """Whether the obstacle moves (has a trajectory)."""
+        return self.trajectory is not None
+
     def build(self) -> Obstacle:
-        """The :mod:`~mplib.planning.geometry` obstacle."""
+        """The :mod:`~mplib.planning.geometry` obstacle (of a moving one: its shape at the
+        pose [0, 0, 0])."""
         if self.kind == "circle":
             return CircleObstacle(self.center, self.radius, self.appear_time, self.appear_distance)
         return PolygonObstacle(self.vertices, self.appear_time, self.appear_distance)
 
+    def occupancy(self, t: float) -> Obstacle | None:
+        """What the obstacle occupies at time t [s]: a static one itself, a moving one its
+        shape placed at its pose then (None outside its trajectory's times)."""
+        if self.trajectory is None:
+            return self.build()
+        pose = self.trajectory.pose_at(t)
+        if pose is None:
+            return None
+        if self.kind == "circle":
+            return CircleObstacle(place_path(pose, [[*self.center, 0.0]])[0, :2], self.radius)
+        return PolygonObstacle(place_path(pose, [[x, y, 0.0] for x, y in self.vertices])[:, :2])
+
 
 @dataclass(frozen=True)
 class TargetConfig:
-    """The target set: a box in X [m] × Y [m] and optionally an interval of ψ [rad]."""
+    """The target set: a box in X [m] × Y [m], optionally an interval of ψ [rad] and polygons
+    the position must lie in; a time and a speed interval may be recorded (not planned for)."""
 
     x: list[float]
     y: list[float]
     psi: list[float] | None = None
+    polygons: list[list[list[float]]] | None = None
+    """Polygons [m]: the position must also lie in one of them."""
+    time: list[float] | None = None
+    """Time interval [s] to arrive in (recorded; the planner has no time today)."""
+    speed: list[float] | None = None
+    """Speed interval [m/s] to arrive with (recorded; not planned for today)."""
 
     def __post_init__(self) -> None:
         _check_interval(self.x, "x")
         _check_interval(self.y, "y")
         if self.psi is not None:
             _check_interval(self.psi, "psi")
+        for key in ("time", "speed"):
+            values = getattr(self, key)
+            if values is not None:
+                _check_length(values, 2, key, "an interval [lo, hi]")
+                if not 0 <= values[0] <= values[1]:
+                    raise ValueError(f"{key}: expected 0 <= lo <= hi, found {values!r}")
+        for i, vertices in enumerate(self.polygons or ()):
+            _check_points(vertices, f"polygons[{i}]", 3)
+            _check_geometry(f"polygons[{i}]", Polygon, vertices)
 
 
 @dataclass(frozen=True)
@@ -501,8 +592,9 @@ class Scenario:
         return self.road.build()
 
     def build_obstacles(self) -> Obstacles:
-        """All obstacles, with their appearance triggers."""
-        return Obstacles(o.build() for o in self.obstacles)
+        """The obstacles that do not move, with their appearance triggers (the planner and
+        the simulator take no moving obstacle into account today)."""
+        return Obstacles(o.build() for o in self.obstacles if not o.moving)
 
     def build_footprint(self, length_m: float, width_m: float) -> Footprint:
         """The covering-circle footprint of a body length_m × width_m [m] (the vehicle's)."""
@@ -523,15 +615,12 @@ class Scenario:
     def target_contains(self, poses: ArrayLike) -> np.ndarray:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
-        The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo.
+        The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
+        with ``polygons`` the position must lie in one of them too. ``time`` and ``speed``
+        are not tested.
         """
-        p = np.asarray(poses, dtype=float)
         t = self.target
-        inside = (t.x[0] <= p[..., 0]) & (p[..., 0] <= t.x[1])
-        inside &= (t.y[0] <= p[..., 1]) & (p[..., 1] <= t.y[1])
-        if t.psi is not None:
-            inside &= np.mod(p[..., 2] - t.psi[0], 2 * np.pi) <= t.psi[1] - t.psi[0]
-        return inside
+        return target_set_contains(t.x, t.y, t.psi, t.polygons, poses)
 
     def __post_init__(self) -> None:
         g, (x, y, _) = self.grid, self.start.pose
@@ -544,7 +633,8 @@ class Scenario:
                              f"y {g.y[:2]!r}), found x {t.x!r}, y {t.y!r}")
         for i, obstacle in enumerate(self.obstacles):
             present = obstacle.appear_time is None and obstacle.appear_distance is None
-            if present and obstacle.build().signed_distance([x, y]) < 0:
+            there = obstacle.occupancy(0.0)
+            if present and there is not None and there.signed_distance([x, y]) < 0:
                 raise ValueError(f"obstacles[{i}]: the start position lies inside this obstacle")
 
 

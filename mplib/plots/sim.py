@@ -66,7 +66,8 @@ def draw_road(ax, scenario, events: list | None = None) -> None:
         mark = road.lane_center(i).offset(road.lane_width / 2).vertices
         ax.plot(mark[:, 0], mark[:, 1], color="white", ls=(0, (6, 6)), lw=1.5, zorder=0.5)
     appeared = [t for t, text in events or () if "appeared" in text]
-    for o, cfg in zip(scenario.build_obstacles().items, scenario.obstacles, strict=True):
+    static = [cfg for cfg in scenario.obstacles if not cfg.moving]
+    for o, cfg in zip(scenario.build_obstacles().items, static, strict=True):
         popup = cfg.appear_time is not None or cfg.appear_distance is not None
         label = None
         if popup and events is not None:

@@ -1,0 +1,528 @@
+"""CommonRoad scenarios (commonroad-io) as mplib scenarios (docs/commonroad.md).
+
+:func:`read_commonroad` reads a CommonRoad XML file safely: the bytes are parsed once with
+``defusedxml`` (a DTD, entity declarations and external references are refused, so entity
+expansion and external entities never happen) and only then handed to commonroad-io's
+reader. :func:`import_scenario` converts one planning problem into the mapping of an mplib
+scenario file ([scenarios.md](scenarios.md)) and says, in :attr:`ImportResult.notes`, what
+it converted only approximately or left out.
+
+Needs the optional extra ``mplib[commonroad]`` (commonroad-io, defusedxml, shapely).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from mplib.errors import MplibError, clip
+
+MAX_XML_BYTES = 64 << 20
+"""Largest CommonRoad file read [bytes] (the A9 motorway scenario is 0.5 MiB)."""
+
+DEFAULT_MU = 0.9
+"""Road friction when none is given: CommonRoad has no μ; 0.9 is a dry road."""
+
+SPEED_TOLERANCE = 1.0
+"""How far [m/s] a needed speed may lie outside the library's trim speeds."""
+
+GAP_CLOSING_M = 0.05
+"""Gaps narrower than twice this [m] between adjacent lanelets are closed in the union."""
+
+GRID_MARGIN_M = 20.0
+"""Margin [m] of the DP grid around the start and the target box (within the road)."""
+
+SUPPORTED_GOAL = ("position", "orientation", "time_step", "velocity")
+"""Goal-state attributes the import converts; any other is refused, by name."""
+
+HEADER = "# mplib scenario imported from CommonRoad by mplib commonroad import"
+"""First line of an imported scenario file (an earlier import may be replaced)."""
+
+_NAME_BAD = re.compile(r"[^A-Za-z0-9_-]")
+
+
+class CommonRoadError(MplibError):
+    """A CommonRoad file that mplib refuses, or a missing ``mplib[commonroad]`` extra."""
+
+
+def require() -> None:
+    """Refuse in one line when the ``mplib[commonroad]`` extra is not installed."""
+    missing = []
+    for module, package in (("commonroad", "commonroad-io"), ("defusedxml", "defusedxml"),
+                            ("shapely", "shapely")):
+        try:
+            __import__(module)
+        except ImportError:
+            missing.append(package)
+    if missing:
+        raise CommonRoadError(f"the CommonRoad adapter needs {', '.join(missing)}: "
+                              "pip install 'mplib[commonroad]'")
+
+
+@dataclass
+class CommonRoadFile:
+    """A CommonRoad file as commonroad-io read it."""
+
+    path: Path
+    scenario: Any
+    """``commonroad.scenario.scenario.Scenario``."""
+    planning_problems: Any
+    """``commonroad.planning.planning_problem.PlanningProblemSet``."""
+
+
+def read_commonroad(path: str | os.PathLike[str]) -> CommonRoadFile:
+    """Read a CommonRoad XML file, refusing hostile or malformed XML in one line.
+
+    Raises
+    ------
+    CommonRoadError
+        On a file too large, XML with a DTD, entity declarations or external references,
+        malformed XML, or a file commonroad-io cannot read.
+    """
+    require()
+    from defusedxml import DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden
+    from defusedxml.ElementTree import ParseError, fromstring
+
+    path = Path(path)
+    with open(path, "rb") as f:
+        data = f.read(MAX_XML_BYTES + 1)
+    if len(data) > MAX_XML_BYTES:
+        raise CommonRoadError(f"{path}: larger than {MAX_XML_BYTES >> 20} MiB; not read")
+    try:
+        root = fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    except (DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden) as exc:
+        raise CommonRoadError(f"{path}: refused XML with a DTD, entity declarations or "
+                              f"external references ({type(exc).__name__}); a CommonRoad "
+                              "file has none") from None
+    except (ParseError, ValueError) as exc:
+        raise CommonRoadError(f"{path}: malformed XML: {clip(str(exc), 120)}") from None
+    if root.tag != "commonRoad":
+        raise CommonRoadError(f"{path}: not a CommonRoad scenario (root element "
+                              f"<{clip(root.tag, 40)}>, expected <commonRoad>)")
+    from commonroad.common.file_reader import CommonRoadFileReader, FileFormat
+
+    try:  # the bytes checked above, never the file again (it may have changed)
+        scenario, problems = CommonRoadFileReader(data, file_format=FileFormat.XML).open()
+    except Exception as exc:  # commonroad-io validates with assert and lets anything escape
+        raise CommonRoadError(f"{path}: commonroad-io cannot read it ({type(exc).__name__}: "
+                              f"{clip(str(exc), 240)})") from None
+    return CommonRoadFile(path, scenario, problems)
+
+
+@dataclass
+class ImportResult:
+    """An imported scenario: the mapping of the scenario file, its text, and what the
+    import could express only approximately or not at all."""
+
+    mapping: dict[str, Any]
+    text: str
+    planning_problem_id: int
+    speeds_needed: tuple[float, float]
+    """Speeds [m/s] the scenario needs: the initial one and the goal's interval."""
+    notes: list[str] = field(default_factory=list)
+
+
+def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
+                    library: str | None = None, library_path: Path | None = None,
+                    planning_problem: int | None = None,
+                    out: Path | None = None) -> ImportResult:
+    """Convert a planning problem of a CommonRoad file into an mplib scenario mapping.
+
+    Parameters
+    ----------
+    path : path
+        The CommonRoad XML file.
+    mu : float
+        Road friction μ [-] (CommonRoad has none; default 0.9, dry).
+    library : str or None
+        The ``library`` key to write: a shipped library's name or a path relative to the
+        scenario file (``out``).
+    library_path : Path or None
+        The library file itself: its μ must be ``mu`` and its trims must cover the speeds
+        needed (±:data:`SPEED_TOLERANCE`); the start trim is its straight trim nearest the
+        initial speed. Without it the start trim is ``straight`` and no speed is checked.
+    planning_problem : int or None
+        Planning-problem id (default: the only one; refused if there are several).
+    out : Path or None
+        Where the scenario will be written (only used to name the library relative to it).
+
+    Raises
+    ------
+    CommonRoadError
+        On every refusal, in one line (nothing is written by this function).
+    """
+    if not (math.isfinite(mu) and 0 < mu <= 2):
+        raise CommonRoadError(f"--mu: expected 0 < mu <= 2, found {mu}")
+    cr = read_commonroad(path)
+    scen, notes = cr.scenario, []
+    problems = cr.planning_problems.planning_problem_dict
+    if not problems:
+        raise CommonRoadError(f"{cr.path}: has no planning problem")
+    if planning_problem is None:
+        if len(problems) > 1:
+            raise CommonRoadError(f"{cr.path}: has {len(problems)} planning problems "
+                                  f"({_ids(problems)}); choose one with --planning-problem")
+        planning_problem = next(iter(problems))
+    if planning_problem not in problems:
+        raise CommonRoadError(f"{cr.path}: no planning problem {planning_problem} (it has "
+                              f"{_ids(problems)})")
+    problem = problems[planning_problem]
+    dt = float(scen.dt)
+    init = problem.initial_state
+    k0 = int(init.time_step)
+    start = [float(init.position[0]), float(init.position[1]), float(init.orientation)]
+    v0 = float(getattr(init, "velocity", 0.0) or 0.0)
+
+    net = scen.lanelet_network
+    rings, bounds = _drivable_area(net, notes)
+    start_lanelet = _lanelet_at(net, start[:2])
+    if start_lanelet is None:
+        raise CommonRoadError(f"{cr.path}: the initial state ({start[0]:.2f}, {start[1]:.2f}) "
+                              "lies on no lanelet")
+    target, goal_centre = _target(cr.path, problem, dt, k0, bounds)
+    chain = _lanelet_chain(net, start_lanelet, goal_centre, problem)
+    centerline = _chain_centerline(net, chain, start)
+    lane_width = _mean_width(net.find_lanelet_by_id(start_lanelet))
+    offsets = _lane_change_offsets(net, start_lanelet, lane_width)
+
+    goal_speed = target.get("speed")
+    needed = (min(v0, goal_speed[0]) if goal_speed else v0,
+              max(v0, goal_speed[1]) if goal_speed else v0)
+    trim = "straight"
+    if library_path is not None:
+        trim = _check_library(library_path, mu, v0, goal_speed, needed)
+    else:
+        notes.append("no --library: start trim 'straight' assumed and the speeds needed "
+                     f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
+
+    obstacles = _obstacles(cr.path, scen, k0, dt, notes)
+    duration = target["time"][1] if "time" in target else max(
+        [10.0, *(o["trajectory"]["t0"] + o["trajectory"]["dt"] * (len(
+            o["trajectory"]["poses"]) - 1) for o in obstacles if "trajectory" in o)])
+    name = _NAME_BAD.sub("_", str(scen.scenario_id)) or "commonroad"
+    grid = _grid(start, target, bounds)
+    mapping: dict[str, Any] = {
+        "name": name,
+        "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
+                       f"dt {dt:g} s, imported by mplib commonroad import",
+        "vehicle": "paper_car",
+        "mu": float(mu),
+        "library": library,
+        "road": {"area": rings, "centerline": centerline, "lanes": 1,
+                 "lane_width": round(lane_width, 3)},
+        "start": {"pose": _rounded(start, 6), "trim": trim},
+        "reference": {"kind": "lane_center", "lane": 0},
+        "obstacles": obstacles,
+        "target": target,
+        "grid": grid,
+        "clothoid": {"offsets": offsets} if offsets else {},
+        "sim": {"duration": _sim_duration(duration)},
+    }
+    if not offsets:
+        mapping.pop("clothoid")
+    _validate(cr.path, mapping)
+    text = f"{HEADER}\n# source: {cr.path.name}\n" + "".join(f"# note: {n}\n" for n in notes) + (
+        yaml.safe_dump(mapping, sort_keys=False, default_flow_style=None, width=100,
+                       allow_unicode=True))
+    return ImportResult(mapping, text, planning_problem, needed, notes)
+
+
+def is_imported_scenario(path: Path) -> bool:
+    """Whether ``path`` is an earlier output of :func:`import_scenario` (may be replaced)."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(HEADER)) == HEADER.encode()
+    except OSError:
+        return False
+
+
+# --------------------------------------------------------------------------- pieces
+
+
+def _ids(problems: dict) -> str:
+    return ", ".join(str(i) for i in problems)
+
+
+def _rounded(values, digits: int = 4) -> list:
+    return [round(float(v), digits) for v in values]
+
+
+def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, float, float]]:
+    """The union of the lanelet polygons as rings (even-odd rule) and its bounds."""
+    from shapely.geometry import Polygon as ShapelyPolygon
+    from shapely.ops import unary_union
+
+    polygons = [ShapelyPolygon(lanelet.polygon.vertices).buffer(0) for lanelet in net.lanelets]
+    if not polygons:
+        raise CommonRoadError("the lanelet network has no lanelets (no road)")
+    union = unary_union(polygons)
+    # close the slivers between lanelets whose borders do not quite meet
+    closed = union.buffer(GAP_CLOSING_M, join_style="mitre").buffer(
+        -GAP_CLOSING_M, join_style="mitre")
+    parts = list(getattr(closed, "geoms", [closed]))
+    holes_before = sum(len(p.interiors) for p in getattr(union, "geoms", [union]))
+    holes_after = sum(len(p.interiors) for p in parts)
+    if holes_before != holes_after:
+        notes.append(f"{holes_before - holes_after} gap(s) narrower than "
+                     f"{2 * GAP_CLOSING_M:g} m between lanelets closed in the drivable area")
+    rings = []
+    for part in parts:
+        for ring in [part.exterior, *part.interiors]:
+            rings.append(_ring(np.asarray(ring.coords)))
+    if len(parts) > 1:
+        notes.append(f"the drivable area has {len(parts)} separate parts")
+    return rings, tuple(float(b) for b in closed.bounds)
+
+
+def _ring(points: np.ndarray) -> list:
+    """The corners rounded to 0.1 mm, without repeats (nor a repeated first corner)."""
+    out: list = []
+    for p in points:
+        q = _rounded(p)
+        if not out or q != out[-1]:
+            out.append(q)
+    while len(out) > 1 and out[-1] == out[0]:
+        out.pop()
+    return out
+
+
+def _lanelet_at(net, xy) -> int | None:
+    found = net.find_lanelet_by_position([np.asarray(xy, dtype=float)])[0]
+    return int(found[0]) if found else None
+
+
+def _lanelet_chain(net, start: int, goal_centre, problem) -> list[int]:
+    """Lanelet ids from the start's lanelet along successors: the shortest chain to a goal
+    lanelet (or one containing the goal's centre) if there is one, else first successors."""
+    goals = set()
+    lanelets_of_goal = problem.goal.lanelets_of_goal_position or {}
+    for ids in lanelets_of_goal.values():
+        goals.update(int(i) for i in ids)
+    if goal_centre is not None:
+        found = _lanelet_at(net, goal_centre)
+        if found is not None:
+            goals.add(found)
+    parent, queue = {start: None}, deque([start])
+    while queue:
+        lid = queue.popleft()
+        if lid in goals:
+            chain = [lid]
+            while parent[chain[-1]] is not None:
+                chain.append(parent[chain[-1]])
+            return chain[::-1]
+        for nxt in net.find_lanelet_by_id(lid).successor:
+            if nxt not in parent:
+                parent[nxt] = lid
+                queue.append(nxt)
+    chain = [start]
+    while len(chain) < 100:
+        successors = [s for s in net.find_lanelet_by_id(chain[-1]).successor if s not in chain]
+        if not successors:
+            break
+        chain.append(successors[0])
+    return chain
+
+
+def _chain_centerline(net, chain: list[int], start) -> list:
+    """The centre line of the chain, from the point nearest the start on (≥ 2 points)."""
+    points = np.concatenate([net.find_lanelet_by_id(i).center_vertices for i in chain])
+    keep = np.r_[True, np.hypot(*np.diff(points, axis=0).T) > 1e-6]
+    points = points[keep]
+    return [_rounded(p) for p in points]
+
+
+def _mean_width(lanelet) -> float:
+    return float(np.mean(np.hypot(*(lanelet.left_vertices - lanelet.right_vertices).T)))
+
+
+def _lane_change_offsets(net, lid: int, width: float) -> list[float]:
+    """±lane width [m] towards each adjacent lanelet driven in the same direction."""
+    lanelet = net.find_lanelet_by_id(lid)
+    offsets = []
+    if lanelet.adj_left is not None and lanelet.adj_left_same_direction:
+        offsets.append(round(width, 3))
+    if lanelet.adj_right is not None and lanelet.adj_right_same_direction:
+        offsets.append(-round(width, 3))
+    return offsets
+
+
+def _shape_polygons(shape, where: str) -> list[np.ndarray]:
+    """The polygons (K, 2) of a commonroad-io shape; a circle as its inscribed 32-gon."""
+    kind = type(shape).__name__
+    if kind == "ShapeGroup":
+        return [p for s in shape.shapes for p in _shape_polygons(s, where)]
+    if kind in ("Rectangle", "Polygon"):
+        v = np.asarray(shape.vertices, dtype=float)
+        return [v[:-1] if np.allclose(v[0], v[-1]) else v]
+    if kind == "Circle":
+        a = np.linspace(0.0, 2 * np.pi, 32, endpoint=False)
+        return [np.asarray(shape.center) + shape.radius * np.c_[np.cos(a), np.sin(a)]]
+    raise CommonRoadError(f"{where}: shape {kind} is not supported (rectangle, polygon, circle "
+                          "and groups of them are)")
+
+
+def _target(path: Path, problem, dt: float, k0: int, bounds) -> tuple[dict, Any]:
+    """The mplib target of the planning problem's goal, and the goal's centre (or None)."""
+    states = problem.goal.state_list
+    if len(states) != 1:
+        raise CommonRoadError(f"{path}: goal type not supported: {len(states)} alternative "
+                              f"goal states in planning problem {problem.planning_problem_id} "
+                              "(mplib's target is one set)")
+    goal = states[0]
+    given = [a for a in goal.attributes if getattr(goal, a, None) is not None]
+    unsupported = [a for a in given if a not in SUPPORTED_GOAL]
+    if unsupported:
+        raise CommonRoadError(f"{path}: goal type not supported: {', '.join(unsupported)} "
+                              f"(mplib converts {', '.join(SUPPORTED_GOAL)})")
+    target: dict[str, Any] = {}
+    centre = None
+    if "position" in given:
+        polygons = _shape_polygons(goal.position, f"{path}: goal position")
+        allv = np.concatenate(polygons)
+        lo, hi = allv.min(axis=0), allv.max(axis=0)
+        target["x"], target["y"] = _rounded([lo[0], hi[0]]), _rounded([lo[1], hi[1]])
+        target["polygons"] = [_ring(poly) for poly in polygons]
+        centre = 0.5 * (lo + hi)
+    else:  # anywhere on the road
+        target["x"], target["y"] = _rounded(bounds[0::2]), _rounded(bounds[1::2])
+    if "orientation" in given:
+        lo, hi = float(goal.orientation.start), float(goal.orientation.end)
+        if hi - lo < 2 * np.pi - 1e-9:
+            if not lo < hi:
+                raise CommonRoadError(f"{path}: goal orientation interval [{lo}, {hi}] is "
+                                      "empty or a single angle; mplib needs lo < hi")
+            target["psi"] = _rounded([lo, hi], 6)
+    if "time_step" in given:
+        ts = goal.time_step
+        target["time"] = _rounded([max(0.0, (ts.start - k0) * dt), (ts.end - k0) * dt], 6)
+    if "velocity" in given:
+        target["speed"] = _rounded([max(0.0, goal.velocity.start), goal.velocity.end], 6)
+    return target, centre
+
+
+def _obstacles(path: Path, scen, k0: int, dt: float, notes: list[str]) -> list[dict]:
+    """Static obstacles as polygons and circles; dynamic ones with their trajectories."""
+    items: list[dict] = []
+    for o in scen.static_obstacles:
+        shape = o.occupancy_at_time(o.initial_state.time_step).shape
+        items += [_shape_item(p) for p in _shape_polygons(shape, f"{path}: obstacle "
+                                                                f"{o.obstacle_id}")]
+    skipped = uncertain = 0
+    for o in scen.dynamic_obstacles:
+        prediction = o.prediction
+        if prediction is None or type(prediction).__name__ != "TrajectoryPrediction":
+            raise CommonRoadError(f"{path}: dynamic obstacle {o.obstacle_id}: prediction "
+                                  f"{type(prediction).__name__} is not supported (a trajectory "
+                                  "is)")
+        states = [o.initial_state, *prediction.trajectory.state_list]
+        states = [s for s in states if s.time_step >= k0]
+        if not states:
+            skipped += 1
+            continue
+        steps = [int(s.time_step) for s in states]
+        if steps != list(range(steps[0], steps[0] + len(steps))):
+            raise CommonRoadError(f"{path}: dynamic obstacle {o.obstacle_id}: its trajectory "
+                                  "skips time steps")
+        poses = [_pose(s) for s in states]
+        if any(not isinstance(s.position, np.ndarray) or not isinstance(
+                s.orientation, int | float) for s in states):
+            uncertain += 1
+        for poly in _shape_polygons(o.obstacle_shape, f"{path}: obstacle {o.obstacle_id}"):
+            item = _shape_item(poly)
+            item["trajectory"] = {"t0": round((steps[0] - k0) * dt, 6), "dt": dt,
+                                  "poses": poses}
+            items.append(item)
+    if uncertain:
+        notes.append(f"{uncertain} dynamic obstacle(s) with uncertain states (a position "
+                     "shape, an orientation interval) taken at the shape's centre and the "
+                     "interval's middle")
+    if skipped:
+        notes.append(f"{skipped} dynamic obstacle(s) gone before the initial time left out")
+    others = len(scen.obstacles) - len(scen.static_obstacles) - len(scen.dynamic_obstacles)
+    if others:
+        notes.append(f"{others} environment or phantom obstacle(s) left out")
+    return items
+
+
+def _pose(state) -> list[float]:
+    """[X, Y, ψ] of an obstacle state; an uncertain position (a shape) at its centre, an
+    orientation interval at its middle."""
+    position, orientation = state.position, state.orientation
+    if not isinstance(position, np.ndarray):
+        position = np.asarray(position.center, dtype=float)
+    if not isinstance(orientation, int | float):
+        orientation = 0.5 * (float(orientation.start) + float(orientation.end))
+    return [*_rounded(position), round(float(orientation), 6)]
+
+
+def _shape_item(polygon: np.ndarray) -> dict:
+    return {"kind": "polygon", "vertices": _ring(polygon)}
+
+
+def _grid(start, target: dict, bounds) -> dict:
+    """The DP grid: the box around the start and the target box, with a margin, within the
+    road's bounds; 1 m and 10°."""
+    lo_x = max(bounds[0], min(start[0], target["x"][0]) - GRID_MARGIN_M)
+    hi_x = min(bounds[2], max(start[0], target["x"][1]) + GRID_MARGIN_M)
+    lo_y = max(bounds[1], min(start[1], target["y"][0]) - GRID_MARGIN_M)
+    hi_y = min(bounds[3], max(start[1], target["y"][1]) + GRID_MARGIN_M)
+    return {"x": [math.floor(lo_x), math.ceil(hi_x), 1.0],
+            "y": [math.floor(lo_y), math.ceil(hi_y), 1.0], "psi_step_deg": 10.0}
+
+
+def _sim_duration(duration: float) -> float:
+    """A simulated time that is a whole number of replanning periods (0.5 s)."""
+    return max(0.5, math.ceil(duration / 0.5 - 1e-9) * 0.5)
+
+
+def _check_library(path: Path, mu: float, v0: float, goal_speed, needed) -> str:
+    """Refuse a library of another μ or without trims near the speeds needed; the straight
+    trim nearest the initial speed."""
+    from mplib.library import read_library
+
+    lib = read_library(path)
+    if abs(lib.mu - mu) > 1e-9:
+        raise CommonRoadError(f"{path}: the library is built for mu = {lib.mu:g}, the scenario "
+                              f"has mu = {mu:g} (use --mu {lib.mu:g} or another library)")
+    speeds = {name: float(np.hypot(*t.body_state[:2])) for name, t in lib.trims.items()}
+    if not speeds:
+        raise CommonRoadError(f"{path}: the library has no trims")
+    lo, hi = min(speeds.values()), max(speeds.values())
+    tol = SPEED_TOLERANCE
+    near = lo - tol <= v0 <= hi + tol and (
+        goal_speed is None or (goal_speed[0] <= hi + tol and goal_speed[1] >= lo - tol))
+    if not near:
+        goal = "" if goal_speed is None else (f", goal {goal_speed[0]:.1f}-{goal_speed[1]:.1f}"
+                                              " m/s")
+        raise CommonRoadError(
+            f"{path}: no trims near the speeds the scenario needs: needed {needed[0]:.1f}-"
+            f"{needed[1]:.1f} m/s (initial state {v0:.1f} m/s{goal}), the library's trims span "
+            f"{lo:.1f}-{hi:.1f} m/s (±{tol:g} m/s accepted); a library built for these "
+            "speeds is needed")
+    straight = [n for n, t in lib.trims.items()
+                if abs(t.body_state[1]) < 1e-6 and abs(t.body_state[2]) < 1e-6]
+    if not straight:
+        raise CommonRoadError(f"{path}: the library has no straight trim (ẏ = ψ̇ = 0) to start in")
+    return min(straight, key=lambda n: abs(speeds[n] - v0))
+
+
+def _validate(path: Path, mapping: dict) -> None:
+    """The mapping as ``load_scenario`` would check it (minus files), else a refusal."""
+    from mplib.config import from_mapping
+    from mplib.errors import ConfigError
+    from mplib.planning.scenario import Scenario
+
+    try:
+        scenario = from_mapping(Scenario, mapping, f"{path}: imported scenario:")
+    except ConfigError as exc:
+        raise CommonRoadError(str(exc)) from None
+    if not scenario.build_road().inside(scenario.start.pose[:2]):
+        raise CommonRoadError(f"{path}: the initial state lies outside the drivable area")

@@ -1,0 +1,211 @@
+"""CommonRoad import (mplib commonroad import): the five public scenarios, and refusals of bad
+or hostile input in one line with nothing written."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mplib.cli import app
+
+pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
+pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
+
+DATA = Path(__file__).parent / "data" / "commonroad"
+SCENARIOS = sorted(p.stem for p in DATA.glob("*.xml"))
+TUTORIAL = DATA / "ZAM_Tutorial-1_2_T-1.xml"
+runner = CliRunner()
+
+
+def _one_line_error(res, code=2):
+    assert res.exit_code == code, res.output
+    assert "Traceback" not in res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
+    return lines[0]
+
+
+def _import(tmp_path, xml, *extra):
+    out = tmp_path / f"{Path(xml).stem}.yaml"
+    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(out), "--json",
+                              *extra])
+    return res, out
+
+
+def test_the_five_scenarios_are_there_with_their_licence():
+    assert len(SCENARIOS) == 5
+    assert "BSD 3-Clause" in (DATA / "LICENSE-commonroad-io.txt").read_text()
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from mplib.planning.scenario import load_scenario
+
+    res, out = _import(tmp_path, DATA / f"{name}.xml")
+    assert res.exit_code == 0, res.output
+    loaded = load_scenario(out)
+    scen = loaded.scenario
+    cr, problems = CommonRoadFileReader(DATA / f"{name}.xml").open()
+    problem = next(iter(problems.planning_problem_dict.values()))
+    # the start is the initial state, on the drivable area
+    init = problem.initial_state
+    assert scen.start.pose == pytest.approx([*init.position, init.orientation], abs=1e-4)
+    road = scen.build_road()
+    assert road.inside(scen.start.pose[:2])
+    # the drivable area is the union of the lanelets: every lanelet's centre is inside
+    for lanelet in cr.lanelet_network.lanelets:
+        mid = lanelet.center_vertices[len(lanelet.center_vertices) // 2]
+        assert road.inside(mid), lanelet.lanelet_id
+    # every obstacle, static as a shape, dynamic with one pose per time step
+    assert len(scen.obstacles) == len(cr.static_obstacles) + len(cr.dynamic_obstacles)
+    moving = [o for o in scen.obstacles if o.moving]
+    assert len(moving) == len(cr.dynamic_obstacles)
+    for cfg, obstacle in zip(moving, cr.dynamic_obstacles, strict=True):
+        assert cfg.trajectory.dt == pytest.approx(cr.dt)
+        assert len(cfg.trajectory.poses) == 1 + len(obstacle.prediction.trajectory.state_list)
+    # the goal: its time interval in seconds, its shapes as the target polygons
+    goal = problem.goal.state_list[0]
+    if getattr(goal, "time_step", None) is not None:
+        assert scen.target.time == pytest.approx([goal.time_step.start * cr.dt,
+                                                  goal.time_step.end * cr.dt])
+    if getattr(goal, "position", None) is not None:
+        centre = np.mean(scen.target.polygons[0], axis=0)
+        assert goal.position.contains_point(centre)
+        psi = np.mean(scen.target.psi) if scen.target.psi else 0.0
+        assert scen.target_contains([*centre, psi])
+    summary = json.loads(res.stdout)
+    assert summary["moving_obstacles"] == len(cr.dynamic_obstacles)
+
+
+def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
+    from mplib.planning.scenario import load_scenario
+
+    res, out = _import(tmp_path, TUTORIAL)
+    assert res.exit_code == 0, res.output
+    scen = load_scenario(out).scenario
+    moving = next(o for o in scen.obstacles if o.moving)
+    traj = moving.trajectory
+    for k in (0, 5, len(traj.poses) - 1):
+        shape = moving.occupancy(traj.t0 + k * traj.dt)
+        centre = shape.polygon.vertices.mean(axis=0)
+        assert centre == pytest.approx(traj.poses[k][:2], abs=1e-6)
+    assert moving.occupancy(traj.t_end + 1.0) is None
+    assert len(scen.build_obstacles()) == sum(not o.moving for o in scen.obstacles)
+
+
+def test_a_library_without_trims_near_the_speeds_is_refused_naming_both(tmp_path):
+    res, out = _import(tmp_path, TUTORIAL, "--library", "paper_car_mu090")
+    line = _one_line_error(res)
+    assert "needed 22.0-22.0 m/s" in line and "7.0-11.0 m/s" in line
+    assert not out.exists()
+
+
+def test_a_library_of_the_right_speeds_gives_the_start_trim(tmp_path):
+    res, _ = _import(tmp_path, DATA / "USA_Lanker-1_1_T-1.xml", "--library",
+                       "paper_car_mu090")
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["start"]["trim"] == "straight_slow"  # 7.0 m/s, nearest the 7.1 m/s start
+    assert summary["library"] == "paper_car_mu090"
+
+
+def test_a_library_of_another_mu_is_refused(tmp_path):
+    res, _ = _import(tmp_path, DATA / "USA_Lanker-1_1_T-1.xml", "--library",
+                     "paper_car_mu055")
+    assert "mu = 0.55" in _one_line_error(res)
+
+
+BILLION_LAUGHS = """<?xml version="1.0"?>
+<!DOCTYPE lolz [<!ENTITY lol "lol"><!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+<!ENTITY lol3 "&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;">]>
+<commonRoad>&lol3;</commonRoad>
+"""
+EXTERNAL = """<?xml version="1.0"?>
+<!DOCTYPE foo [<!ENTITY xxe SYSTEM "file:///etc/passwd">]>
+<commonRoad>&xxe;</commonRoad>
+"""
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    (BILLION_LAUGHS, "DTD"), (EXTERNAL, "DTD"), ("<commonRoad><unclosed>", "malformed XML"),
+    ("not xml at all", "malformed XML"), ("<osm/>", "not a CommonRoad scenario"),
+    ('<commonRoad commonRoadVersion="2020a" timeStepSize="x"/>', "commonroad-io cannot read"),
+])
+def test_bad_or_hostile_xml_is_refused_in_one_line_and_nothing_written(tmp_path, text, words):
+    bad = tmp_path / "bad.xml"
+    bad.write_text(text)
+    res, out = _import(tmp_path, bad)
+    assert words in _one_line_error(res)
+    assert not out.exists()
+
+
+def _edited(tmp_path, old, new, count=1):
+    text = TUTORIAL.read_text()
+    assert old in text
+    path = tmp_path / "edited.xml"
+    path.write_text(text.replace(old, new, count))
+    return path
+
+
+def test_no_planning_problem_is_refused(tmp_path):
+    text = TUTORIAL.read_text()
+    start, end = text.index("<planningProblem"), text.index("</planningProblem>")
+    path = tmp_path / "none.xml"
+    path.write_text(text[:start] + text[end + len("</planningProblem>"):])
+    res, out = _import(tmp_path, path)
+    assert "no planning problem" in _one_line_error(res)
+    assert not out.exists()
+
+
+def test_unknown_planning_problem_id_is_refused_naming_the_ids(tmp_path):
+    res, out = _import(tmp_path, TUTORIAL, "--planning-problem", "7")
+    line = _one_line_error(res)
+    assert "no planning problem 7" in line and "100" in line
+    assert not out.exists()
+
+
+def test_a_goal_field_commonroad_io_does_not_know_is_refused_in_one_line(tmp_path):
+    goal = "<goalState>"
+    path = _edited(tmp_path, goal, goal + "<acceleration><intervalStart>0.0</intervalStart>"
+                   "<intervalEnd>1.0</intervalEnd></acceleration>")
+    res, out = _import(tmp_path, path)
+    line = _one_line_error(res)
+    assert "commonroad-io cannot read it" in line and "acceleration" in line
+    assert not out.exists()
+
+
+def test_a_goal_with_alternative_states_is_refused_saying_so(tmp_path):
+    text = TUTORIAL.read_text()
+    start, end = text.index("<goalState>"), text.index("</goalState>") + len("</goalState>")
+    path = tmp_path / "two_goals.xml"
+    path.write_text(text[:end] + text[start:end] + text[end:])
+    res, out = _import(tmp_path, path)
+    assert "goal type not supported: 2 alternative goal states" in _one_line_error(res)
+    assert not out.exists()
+
+
+def test_an_earlier_import_is_replaced_other_files_only_with_force(tmp_path):
+    res, out = _import(tmp_path, TUTORIAL)
+    assert res.exit_code == 0
+    res, _ = _import(tmp_path, TUTORIAL)
+    assert res.exit_code == 0, res.output
+    out.write_text("name: mine\n")
+    res, _ = _import(tmp_path, TUTORIAL)
+    assert "refusing to replace" in _one_line_error(res)
+    assert out.read_text() == "name: mine\n"
+    res, _ = _import(tmp_path, TUTORIAL, "--force")
+    assert res.exit_code == 0
+
+
+def test_the_core_does_not_import_the_adapter():
+    import subprocess
+    import sys
+
+    code = ("import sys, mplib.cli, mplib.planning.planner, mplib.pipeline, mplib.sim.closed_loop;"
+            "bad = [m for m in sys.modules if m.startswith(('commonroad', 'defusedxml', "
+            "'mplib.adapters'))]; assert not bad, bad")
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
