@@ -407,6 +407,9 @@ def plan(
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
     png: Annotated[Path | None, typer.Option("--png", help="picture file (.png) of the plan")] = (
         None),
+    solution: Annotated[Path | None, typer.Option(
+        "--solution", help="CommonRoad solution file (.xml) of a feasible plan (a scenario "
+        "imported with mplib commonroad import; needs mplib[commonroad])")] = None,
 ) -> None:
     """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does."""
     from mplib.planning.planner import Planner
@@ -417,6 +420,7 @@ def plan(
     loaded = load_scenario(scenario_file(scenario))
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
+    _solution_file(solution, loaded)
     pose, trim = list(scen.start.pose), scen.start.trim
     if start is not None:
         pose, trim = _parse_start(start)
@@ -437,7 +441,11 @@ def plan(
         _plan_table(planner, result)
     if not result.feasible:
         err.print(f"[bold red]no feasible plan:[/] {escape(result.reason)}", soft_wrap=True)
+        if solution is not None:
+            note(f"no solution written to {solution}")
         raise typer.Exit(3)
+    if solution is not None:
+        _write_solution(solution, loaded, result, planner.lib, inputs=[loaded.path, path])
 
 
 def _read_library_path(loaded, library: Path | None) -> Path:
@@ -857,3 +865,88 @@ def commonroad_import(
              "time and speed today (recorded in the scenario; mplib commonroad check tests "
              "them)")
     out.print(f"wrote [bold]{escape(str(out_path))}[/]")
+
+
+def _solution_file(solution: Path | None, loaded) -> None:
+    """Check ``--solution`` before planning: an .xml name, a scenario with a CommonRoad
+    source, the extra installed."""
+    if solution is None:
+        return
+    if solution.suffix.lower() != ".xml":
+        raise MplibError(f"--solution {solution}: expected a file name ending in .xml")
+    if loaded.scenario.source is None or loaded.scenario.source.format != "commonroad":
+        raise MplibError(f"--solution: {loaded.path} names no CommonRoad source (import the "
+                         "scenario with mplib commonroad import)")
+    from mplib.adapters.commonroad import require
+
+    require()
+
+
+def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
+    from mplib.adapters.commonroad_solution import (
+        VEHICLE_MODEL,
+        VEHICLE_TYPE,
+        coast_until,
+        is_solution_file,
+        solution_text,
+    )
+    from mplib.library.writer import atomic_text
+
+    source, target = loaded.scenario.source, loaded.scenario.target
+    reference = result.reference(source.time_step)
+    if target.time is not None:
+        last = result.segments[-1].to_trim if result.segments else result.start_trim
+        reference = coast_until(reference, result.start_pose, lib.trims[last],
+                                source.time_step, target.time[0])
+        note(f"the plan ({reference['t'][-1] if reference else 0:.1f} s with coasting) is "
+             f"continued in trim {last} until the goal's time interval begins at "
+             f"{target.time[0]:g} s (the planner has no time today)")
+    text = solution_text(reference, source, computation_time=result.wall_time)
+    atomic_text(solution, text, kind="a CommonRoad solution", replaceable=is_solution_file,
+                inputs=inputs)
+    note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "
+         f"{VEHICLE_TYPE}, dt {source.time_step:g} s)")
+
+
+@commonroad_app.command("check")
+@guard
+def commonroad_check(
+    file: Annotated[Path, typer.Argument(help="CommonRoad scenario (.xml)")],
+    solution: Annotated[Path, typer.Argument(help="CommonRoad solution (.xml)")],
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """Check a solution with commonroad-drivability-checker: collisions over time, the road
+    boundary and enclosure in the lanelets, the goal; kinematic feasibility reported. Exit 0
+    if it passes, 3 if not."""
+    from mplib.adapters.commonroad_solution import check_solution
+
+    results = check_solution(file, solution)
+    if as_json:
+        print_json(json.dumps([r.to_json() for r in results], indent=2))
+    else:
+        yes = {True: "[green]yes[/]", False: "[red]no[/]", None: "-"}
+        for r in results:
+            t = Table(title=escape(f"{solution.name} on {file.name}, planning problem "
+                                   f"{r.planning_problem} ({r.vehicle_model}, {r.vehicle_type})"),
+                      show_header=False)
+            t.add_column("check")
+            t.add_column("result")
+            t.add_row("collision-free (every obstacle, every step)", yes[r.collision_free] + (
+                "" if r.first_collision_step is None else f" (first at step "
+                f"{r.first_collision_step})"))
+            t.add_row("road boundary not touched (checker)", yes[r.boundary_free])
+            t.add_row("inside the lanelets (enclosure)", yes[r.enclosed] + (
+                f" ({len(r.steps_outside)} steps outside)" if r.steps_outside else ""))
+            t.add_row("goal reached", yes[r.goal_reached])
+            t.add_row("kinematically feasible (reported only)", yes[r.feasible] + (
+                f" ({escape(r.feasibility_message)})" if r.feasibility_message else ""))
+            t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
+                      f"{r.length_m:.1f} m")
+            t.add_row("smallest clearance", "-" if r.min_clearance_m is None
+                      else f"{r.min_clearance_m:.2f} m")
+            t.add_row("passed", yes[r.passed])
+            out.print(t)
+            for text in r.notes:
+                note(text)
+    if not all(r.passed for r in results):
+        raise typer.Exit(3)

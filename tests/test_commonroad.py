@@ -209,3 +209,105 @@ def test_the_core_does_not_import_the_adapter():
             "bad = [m for m in sys.modules if m.startswith(('commonroad', 'defusedxml', "
             "'mplib.adapters'))]; assert not bad, bad")
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+# --------------------------------------------------------------------------- solutions
+
+
+def _straight(y, speed=22.0, steps=41, x0=15.0):
+    """A hand-made plan sample: constant speed along Y = y from (x0, y), every 0.1 s."""
+    t = 0.1 * np.arange(steps)
+    zeros = np.zeros(steps)
+    return {"t": t, "X": x0 + speed * t, "Y": np.full(steps, y), "psi": zeros,
+            "vx": np.full(steps, speed), "vy": zeros, "yaw_rate": zeros, "front_steer": zeros}
+
+
+def _check(tmp_path, reference, scenario=TUTORIAL):
+    from mplib.adapters.commonroad_solution import check_solution, solution_text
+    from mplib.planning.scenario import SourceConfig
+
+    source = SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1)  # the file's id
+    path = tmp_path / "solution.xml"
+    path.write_text(solution_text(reference, source))
+    (result,) = check_solution(scenario, path)
+    return result
+
+
+def test_the_checker_passes_a_clear_lane_and_finds_a_collision(tmp_path):
+    clear = _check(tmp_path, _straight(0.0))
+    assert clear.passed and clear.min_clearance_m > 1.0 and clear.feasible
+    assert (clear.vehicle_model, clear.vehicle_type, clear.states) == ("ST", "BMW_320i", 41)
+    blocked = _check(tmp_path, _straight(3.5))  # through the parked car in lane 1
+    assert not blocked.collision_free and blocked.first_collision_step is not None
+    assert not blocked.passed
+
+
+def test_a_path_wholly_beside_the_road_passes_the_boundary_test_but_not_enclosure(tmp_path):
+    """The known gap of the checker's boundary test (it sees only a footprint touching the
+    edge): the enclosure test in the lanelet union catches it."""
+    beside = _check(tmp_path, _straight(-30.0))
+    assert beside.boundary_free  # the checker alone would let it pass
+    assert not beside.enclosed and len(beside.steps_outside) == beside.states
+    on_edge = _check(tmp_path, _straight(-1.75))
+    assert not on_edge.boundary_free and not on_edge.enclosed
+
+
+def test_coasting_continues_the_plan_in_its_trim_until_the_goal_time(tmp_path):
+    from types import SimpleNamespace
+
+    from mplib.adapters.commonroad_solution import coast_until
+
+    turn = SimpleNamespace(body_state=np.array([10.0, 0.0, 0.5]), input=np.array([0.1, 0.0]))
+    ref = coast_until({}, [0.0, 0.0, 0.0], turn, 0.1, 2.0)
+    assert ref["t"][-1] == pytest.approx(2.0) and len(ref["t"]) == 21
+    # on the circle of radius v / r = 20 m about (0, 20): exact, not stepped
+    radius = np.hypot(ref["X"], ref["Y"] - 20.0)
+    assert radius == pytest.approx(np.full(21, 20.0))
+    assert ref["psi"][-1] == pytest.approx(1.0)
+    more = coast_until(_straight(0.0, steps=11), None, turn, 0.1, 2.0)
+    assert np.all(np.diff(more["t"]) == pytest.approx(0.1)) and more["t"][-1] == pytest.approx(2)
+
+
+def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
+    bad = tmp_path / "solution.xml"
+    bad.write_text(EXTERNAL.replace("commonRoad", "CommonRoadSolution"))
+    res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])
+    assert "DTD" in _one_line_error(res)
+
+
+@pytest.mark.slow
+def test_mplib_plans_a_retimed_tutorial_and_the_checker_judges_its_solution(tmp_path):
+    """ZAM_Tutorial-1_2 at 22 m/s needs a library at that speed (none is shipped): re-timed
+    to the shipped dry library's 11 m/s, mplib plans it (the start lies in the goal lanelet;
+    the solution coasts until the goal's time interval), writes the solution, and the
+    checker finds the goal reached on the road, and the collision with a moving car that
+    today's planner does not see."""
+    xml = tmp_path / "tutorial_11.xml"
+    xml.write_text(TUTORIAL.read_text().replace("<exact>22.0</exact>", "<exact>11.0</exact>"))
+    scenario, solution = tmp_path / "tutorial_11.yaml", tmp_path / "solution.xml"
+    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(scenario),
+                              "--library", "paper_car_mu090"])
+    assert res.exit_code == 0, res.output
+    library = tmp_path / "lib.h5"
+    import shutil
+
+    from mplib.resources import shipped
+
+    shutil.copy(shipped("library")["paper_car_mu090"], library)
+    res = runner.invoke(app, ["solve-dp", str(scenario), "--library", str(library)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
+                              str(solution)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(solution), "--json"])
+    assert res.exit_code == 3, res.output
+    (result,) = json.loads(res.stdout)
+    assert result["goal_reached"] and result["boundary_free"] and result["enclosed"]
+    assert not result["collision_free"]  # the moving car: not planned around yet
+
+
+def test_plan_solution_needs_an_imported_scenario_and_says_so_before_planning(tmp_path):
+    out = tmp_path / "solution.xml"
+    res = runner.invoke(app, ["plan", "corner_drift", "--solution", str(out)])
+    assert "names no CommonRoad source" in _one_line_error(res)
+    assert not out.exists()

@@ -87,11 +87,30 @@ def read_commonroad(path: str | os.PathLike[str]) -> CommonRoadFile:
         On a file too large, XML with a DTD, entity declarations or external references,
         malformed XML, or a file commonroad-io cannot read.
     """
+    path = Path(path)
+    data = checked_xml(path, "commonRoad", "a CommonRoad scenario")
+    from commonroad.common.file_reader import CommonRoadFileReader, FileFormat
+
+    try:  # the bytes checked above, never the file again (it may have changed)
+        scenario, problems = CommonRoadFileReader(data, file_format=FileFormat.XML).open()
+    except Exception as exc:  # commonroad-io validates with assert and lets anything escape
+        raise CommonRoadError(f"{path}: commonroad-io cannot read it ({type(exc).__name__}: "
+                              f"{clip(str(exc), 240)})") from None
+    return CommonRoadFile(path, scenario, problems)
+
+
+def checked_xml(path: Path, root_tag: str, what: str) -> bytes:
+    """The bytes of an XML file whose root is ``<root_tag>``, parsed once with defusedxml
+    (no DTD, no entities, no external references), for the reader to parse again.
+
+    Raises
+    ------
+    CommonRoadError
+    """
     require()
     from defusedxml import DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden
     from defusedxml.ElementTree import ParseError, fromstring
 
-    path = Path(path)
     with open(path, "rb") as f:
         data = f.read(MAX_XML_BYTES + 1)
     if len(data) > MAX_XML_BYTES:
@@ -104,17 +123,10 @@ def read_commonroad(path: str | os.PathLike[str]) -> CommonRoadFile:
                               "file has none") from None
     except (ParseError, ValueError) as exc:
         raise CommonRoadError(f"{path}: malformed XML: {clip(str(exc), 120)}") from None
-    if root.tag != "commonRoad":
-        raise CommonRoadError(f"{path}: not a CommonRoad scenario (root element "
-                              f"<{clip(root.tag, 40)}>, expected <commonRoad>)")
-    from commonroad.common.file_reader import CommonRoadFileReader, FileFormat
-
-    try:  # the bytes checked above, never the file again (it may have changed)
-        scenario, problems = CommonRoadFileReader(data, file_format=FileFormat.XML).open()
-    except Exception as exc:  # commonroad-io validates with assert and lets anything escape
-        raise CommonRoadError(f"{path}: commonroad-io cannot read it ({type(exc).__name__}: "
-                              f"{clip(str(exc), 240)})") from None
-    return CommonRoadFile(path, scenario, problems)
+    if root.tag != root_tag:
+        raise CommonRoadError(f"{path}: not {what} (root element <{clip(root.tag, 40)}>, "
+                              f"expected <{root_tag}>)")
+    return data
 
 
 @dataclass
@@ -225,6 +237,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "grid": grid,
         "clothoid": {"offsets": offsets} if offsets else {},
         "sim": {"duration": _sim_duration(duration)},
+        "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
+                   "planning_problem": int(planning_problem), "time_step": dt},
     }
     if not offsets:
         mapping.pop("clothoid")
@@ -255,8 +269,9 @@ def _rounded(values, digits: int = 4) -> list:
     return [round(float(v), digits) for v in values]
 
 
-def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, float, float]]:
-    """The union of the lanelet polygons as rings (even-odd rule) and its bounds."""
+def drivable_area(net) -> tuple[Any, Any]:
+    """The union of the lanelet polygons (shapely), as is and with the gaps narrower than
+    2 × :data:`GAP_CLOSING_M` between adjacent lanelets closed."""
     from shapely.geometry import Polygon as ShapelyPolygon
     from shapely.ops import unary_union
 
@@ -264,9 +279,14 @@ def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, flo
     if not polygons:
         raise CommonRoadError("the lanelet network has no lanelets (no road)")
     union = unary_union(polygons)
-    # close the slivers between lanelets whose borders do not quite meet
     closed = union.buffer(GAP_CLOSING_M, join_style="mitre").buffer(
         -GAP_CLOSING_M, join_style="mitre")
+    return union, closed
+
+
+def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, float, float]]:
+    """The union of the lanelet polygons as rings (even-odd rule) and its bounds."""
+    union, closed = drivable_area(net)
     parts = list(getattr(closed, "geoms", [closed]))
     holes_before = sum(len(p.interiors) for p in getattr(union, "geoms", [union]))
     holes_after = sum(len(p.interiors) for p in parts)

@@ -564,6 +564,17 @@ class ExpectConfig:
             _check_interval(self.plan_alpha_max_deg, "plan_alpha_max_deg")
 
 
+@dataclass(frozen=True)
+class SourceConfig:
+    """Where an imported scenario came from (``mplib commonroad import`` writes it): what a
+    CommonRoad solution file must name."""
+
+    format: Literal["commonroad"]
+    benchmark_id: str = bounded(doc="the CommonRoad benchmark (scenario) id")
+    planning_problem: int = bounded(doc="the planning-problem id", ge=0)
+    time_step: float = bounded(doc="the scenario's time step dt [s]", gt=0.0)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
     """A planning and simulation scenario (``docs/scenarios.md``)."""
@@ -586,6 +597,7 @@ class Scenario:
     footprint: FootprintConfig = field(default_factory=FootprintConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     expect: ExpectConfig = field(default_factory=ExpectConfig)
+    source: SourceConfig | None = None
 
     def build_road(self) -> Road:
         """The road geometry."""
@@ -689,7 +701,7 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     library_path = None if scenario.library is None else resolve(path, scenario.library, "library")
     text = dump_yaml(scenario)
     planning = {k: v for k, v in to_mapping(scenario).items()
-                if k not in ("description", "sim", "library", "start", "expect")}
+                if k not in ("description", "sim", "library", "start", "expect", "source")}
     planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
     return LoadedScenario(scenario, path, text, text_hash(text),
                           text_hash(dump_yaml(planning)), vehicle_path, library_path)

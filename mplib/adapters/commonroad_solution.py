@@ -1,0 +1,252 @@
+"""CommonRoad solution files: mplib's planned trajectory written with commonroad-io's solution
+writer, and any solution checked with commonroad-drivability-checker (docs/commonroad.md).
+
+Needs the optional extra ``mplib[commonroad]``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mplib.adapters.commonroad import CommonRoadError, checked_xml, drivable_area, read_commonroad
+from mplib.errors import clip
+
+VEHICLE_MODEL = "ST"
+"""The declared CommonRoad vehicle model: single track, whose state (CoG position, steer,
+speed, heading, yaw rate, sideslip) holds what an mplib plan has, drift included."""
+
+VEHICLE_TYPE = "BMW_320i"
+"""The declared CommonRoad vehicle type: the passenger car nearest the paper's car."""
+
+COST_FUNCTION = "JB1"
+"""A cost function the solution must name; mplib's own costs are not CommonRoad's."""
+
+
+def solution_text(reference: dict[str, np.ndarray], source: Any, *,
+                  computation_time: float | None = None) -> str:
+    """The CommonRoad solution XML of a plan sampled at the scenario's time step.
+
+    Parameters
+    ----------
+    reference : dict
+        ``Plan.reference(dt)`` at dt = ``source.time_step``: ``X``, ``Y`` [m], ``psi`` [rad],
+        ``vx``, ``vy`` [m/s], ``yaw_rate`` [rad/s], ``front_steer`` [rad].
+    source : mplib.planning.scenario.SourceConfig
+        The benchmark id, planning problem and time step of the imported scenario.
+    """
+    from commonroad.common.solution import (
+        CommonRoadSolutionWriter,
+        CostFunction,
+        PlanningProblemSolution,
+        Solution,
+        VehicleModel,
+        VehicleType,
+    )
+    from commonroad.scenario.scenario import ScenarioID
+    from commonroad.scenario.state import STState
+    from commonroad.scenario.trajectory import Trajectory
+
+    if not reference or len(reference["t"]) < 2:
+        raise CommonRoadError("the plan has no motion to write (its start is already in the "
+                              "target set); a CommonRoad solution is a trajectory")
+    psi = np.unwrap(reference["psi"])
+    states = [STState(time_step=k, position=np.array([x, y]), steering_angle=float(d),
+                      velocity=float(math.hypot(vx, vy)), orientation=float(p),
+                      yaw_rate=float(r), slip_angle=float(math.atan2(vy, vx)))
+              for k, (x, y, p, vx, vy, r, d) in enumerate(zip(
+                  reference["X"], reference["Y"], psi, reference["vx"], reference["vy"],
+                  reference["yaw_rate"], reference["front_steer"], strict=True))]
+    solution = Solution(
+        ScenarioID.from_benchmark_id(source.benchmark_id, "2020a"),
+        [PlanningProblemSolution(source.planning_problem, VehicleModel[VEHICLE_MODEL],
+                                 VehicleType[VEHICLE_TYPE], CostFunction[COST_FUNCTION],
+                                 Trajectory(0, states))],
+        computation_time=computation_time)
+    return CommonRoadSolutionWriter(solution).dump()
+
+
+def coast_until(reference: dict[str, np.ndarray], start_pose, trim, dt: float,
+                until: float) -> dict[str, np.ndarray]:
+    """The plan's samples continued by coasting in its last trim up to time ``until`` [s].
+
+    The planner has no time today; a CommonRoad goal has a time interval, so the solution
+    goes on in the trim the plan ends in (or, for a plan without segments, the start trim at
+    ``start_pose``) until the interval begins. ``trim`` is a library trim record (body state
+    [ẋ, ẏ, ψ̇], input [δ_f, σ_r]); the pose integrates exactly: X + iY grows by
+    (ẋ + iẏ)·(e^{iψ(t)} − e^{iψ0}) / (iψ̇), ψ(t) = ψ0 + ψ̇·t.
+    """
+    ref = {k: np.asarray(v, dtype=float) for k, v in reference.items()} if reference else {}
+    t_end = float(ref["t"][-1]) if ref else 0.0
+    steps = math.floor((until - t_end) / dt + 1e-9)
+    if steps <= 0:
+        return reference
+    vx, vy, r = (float(v) for v in trim.body_state)
+    x0, y0, psi0 = ((ref["X"][-1], ref["Y"][-1], ref["psi"][-1]) if ref else start_pose)
+    tau = dt * np.arange(0 if not ref else 1, steps + 1)
+    psi = psi0 + r * tau
+    v = complex(vx, vy)
+    if abs(r) < 1e-9:
+        z = complex(x0, y0) + v * tau * np.exp(1j * psi0)
+    else:
+        z = complex(x0, y0) + v * (np.exp(1j * psi) - np.exp(1j * psi0)) / (1j * r)
+    more = {"t": t_end + tau, "X": z.real, "Y": z.imag, "psi": psi,
+            "vx": np.full(tau.size, vx), "vy": np.full(tau.size, vy),
+            "yaw_rate": np.full(tau.size, r), "front_steer": np.full(tau.size,
+                                                                     float(trim.input[0]))}
+    if not ref:
+        return more
+    return {k: np.concatenate([ref[k], more[k]]) for k in more}
+
+
+def is_solution_file(path: Path) -> bool:
+    """Whether ``path`` looks like a CommonRoad solution file (may be replaced)."""
+    try:
+        with open(path, "rb") as f:
+            return b"<CommonRoadSolution" in f.read(4096)
+    except OSError:
+        return False
+
+
+@dataclass
+class CheckResult:
+    """What commonroad-drivability-checker and the enclosure test found for one planning
+    problem's solution."""
+
+    planning_problem: int
+    vehicle_model: str
+    vehicle_type: str
+    states: int
+    duration_s: float
+    length_m: float
+    collision_free: bool
+    first_collision_step: int | None
+    boundary_free: bool
+    """The checker's road-boundary test (obb_rectangles): no footprint touches the edge."""
+    enclosed: bool
+    """Every footprint lies inside the union of the lanelets (the boundary test misses a
+    path wholly beside the road)."""
+    steps_outside: list[int]
+    goal_reached: bool
+    min_clearance_m: float | None
+    feasible: bool | None
+    """Kinematic feasibility against the declared model (reported, not required)."""
+    feasibility_message: str
+    check_s: float
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        """Collision-free, on the road (both tests) and at the goal."""
+        return self.collision_free and self.boundary_free and self.enclosed and self.goal_reached
+
+    def to_json(self) -> dict:
+        d = dict(self.__dict__)
+        d["passed"] = self.passed
+        return d
+
+
+def read_solution(path: str | os.PathLike[str]) -> Any:
+    """A CommonRoad solution file, read by commonroad-io after the defusedxml check."""
+    from commonroad.common.solution import CommonRoadSolutionReader
+
+    path = Path(path)
+    data = checked_xml(path, "CommonRoadSolution", "a CommonRoad solution")
+    try:
+        return CommonRoadSolutionReader.fromstring(data.decode("utf-8"))
+    except Exception as exc:  # the reader lets anything escape
+        raise CommonRoadError(f"{path}: commonroad-io cannot read the solution "
+                              f"({type(exc).__name__}: {clip(str(exc), 200)})") from None
+
+
+def check_solution(scenario_path: str | os.PathLike[str],
+                   solution_path: str | os.PathLike[str]) -> list[CheckResult]:
+    """Check every planning-problem solution of a solution file against its scenario.
+
+    Raises
+    ------
+    CommonRoadError
+        On unreadable files, a solution for another scenario or an unknown planning problem.
+    """
+    cr = read_commonroad(scenario_path)
+    solution = read_solution(solution_path)
+    if str(solution.scenario_id) != str(cr.scenario.scenario_id):
+        raise CommonRoadError(f"{solution_path}: a solution for {solution.scenario_id}, not for "
+                              f"{cr.scenario.scenario_id}")
+    problems = cr.planning_problems.planning_problem_dict
+    results = []
+    for pps in solution.planning_problem_solutions:
+        if pps.planning_problem_id not in problems:
+            raise CommonRoadError(f"{solution_path}: no planning problem "
+                                  f"{pps.planning_problem_id} in {cr.path}")
+        results.append(_check_one(cr, problems[pps.planning_problem_id], pps))
+    return results
+
+
+def _check_one(cr, problem, pps) -> CheckResult:
+    from commonroad.geometry.shape import Rectangle
+    from commonroad.prediction.prediction import TrajectoryPrediction
+    from commonroad_dc.boundary.boundary import create_road_boundary_obstacle
+    from commonroad_dc.collision.collision_detection.pycrcc_collision_dispatch import (
+        create_collision_checker,
+        create_collision_object,
+    )
+    from commonroad_dc.feasibility.feasibility_checker import trajectory_feasibility
+    from commonroad_dc.feasibility.vehicle_dynamics import VehicleDynamics
+    from shapely.geometry import Polygon as ShapelyPolygon
+
+    t0 = time.perf_counter()
+    notes: list[str] = []
+    traj, dt = pps.trajectory, float(cr.scenario.dt)
+    dynamics = VehicleDynamics.from_model(pps.vehicle_model, pps.vehicle_type)
+    length, width = float(dynamics.parameters.l), float(dynamics.parameters.w)
+    if pps.vehicle_model.name == "KS":
+        notes.append("KS states sit on the rear axle; the footprint is centred on them")
+    shape = Rectangle(length, width)
+    ego = create_collision_object(TrajectoryPrediction(traj, shape))
+    checker = create_collision_checker(cr.scenario)
+    collision_free = not checker.collide(ego)
+    first = None
+    footprints = []
+    for state in traj.state_list:
+        footprints.append(shape.rotate_translate_local(state.position, state.orientation))
+        if first is None and not collision_free:
+            one = create_collision_object(footprints[-1])
+            if checker.time_slice(state.time_step).collide(one):
+                first = int(state.time_step)
+    _, boundary = create_road_boundary_obstacle(cr.scenario, method="obb_rectangles")
+    boundary_free = not boundary.collide(ego)
+    _, area = drivable_area(cr.scenario.lanelet_network)
+    area = area.buffer(1e-6)
+    polygons = [ShapelyPolygon(f.vertices) for f in footprints]
+    outside = [int(s.time_step) for s, p in zip(traj.state_list, polygons, strict=True)
+               if not area.covers(p)]
+    goal, _ = problem.goal_reached(traj)
+    clearance = None
+    for state, poly in zip(traj.state_list, polygons, strict=True):
+        for obstacle in cr.scenario.obstacles:
+            occ = obstacle.occupancy_at_time(state.time_step)
+            if occ is not None:
+                d = poly.distance(occ.shape.shapely_object)
+                clearance = d if clearance is None else min(clearance, d)
+    try:
+        feasible, _ = trajectory_feasibility(traj, dynamics, dt)
+        message = "" if feasible else "a state transition is not reachable with the model"
+    except Exception as exc:  # the checker raises for states outside the model's bounds
+        feasible, message = False, f"{type(exc).__name__}: {clip(str(exc), 160)}"
+    xy = np.array([s.position for s in traj.state_list])
+    return CheckResult(
+        planning_problem=int(pps.planning_problem_id), vehicle_model=pps.vehicle_model.name,
+        vehicle_type=pps.vehicle_type.name, states=len(traj.state_list),
+        duration_s=dt * (len(traj.state_list) - 1),
+        length_m=float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0,
+        collision_free=collision_free, first_collision_step=first,
+        boundary_free=boundary_free, enclosed=not outside, steps_outside=outside,
+        goal_reached=bool(goal), min_clearance_m=clearance, feasible=bool(feasible),
+        feasibility_message=message, check_s=time.perf_counter() - t0, notes=notes)
