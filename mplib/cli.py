@@ -950,3 +950,84 @@ def commonroad_check(
                 note(text)
     if not all(r.passed for r in results):
         raise typer.Exit(3)
+
+
+# --------------------------------------------------------------------------- exports
+
+export_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
+                         help="Write a library's primitives for other tools.")
+app.add_typer(export_app, name="export")
+LibraryArg = Annotated[str, typer.Argument(
+    help="library file (.h5), or the name of a shipped library")]
+
+
+def _export_library(file: str):
+    from mplib.library import read_library
+
+    found = Path(file)
+    if not found.exists():
+        found = shipped("library").get(file, found)
+    return read_library(found)
+
+
+def _export_write(out_path: Path | None, payload: dict, marker: str, kind: str, force: bool,
+                  inputs: list[Path]) -> None:
+    """The JSON document to --out (atomically; replacing only an earlier export of the same
+    kind unless --force), or to stdout."""
+    text = json.dumps(payload, indent=1, allow_nan=False)
+    if out_path is None:
+        print_json(text)
+        return
+    from mplib.library.writer import atomic_text
+
+    def replaceable(path: Path) -> bool:
+        with open(path, "rb") as f:
+            return marker.encode() in f.read(4096)
+
+    if out_path.suffix.lower() != ".json":
+        raise MplibError(f"--out {out_path}: expected a file name ending in .json")
+    atomic_text(out_path, text + "\n", kind=kind, replaceable=replaceable, overwrite=force,
+                inputs=inputs)
+    out.print(f"wrote [bold]{escape(str(out_path))}[/]")
+
+
+@export_app.command("nav2")
+@guard
+def export_nav2(
+    library: LibraryArg,
+    out_path: Annotated[Path | None, typer.Option("--out", help="lattice file (.json) to write "
+                                                  "(default: stdout)")] = None,
+    headings: Annotated[int, typer.Option("--headings", help="number of lattice headings")] = 16,
+    grid_resolution: Annotated[float, typer.Option(
+        "--grid-resolution", help="costmap resolution Nav2 will use [m]")] = 0.05,
+    coast_time: Annotated[float, typer.Option(
+        "--coast-time", help="length of each trim's coasting primitive [s]")] = 1.0,
+    force: Force = False,
+) -> None:
+    """The library's trims and maneuvers as Nav2 state-lattice primitives (JSON)."""
+    from mplib.adapters.nav2 import nav2_lattice
+
+    _positive(**{"--grid-resolution": grid_resolution, "--coast-time": coast_time})
+    if not 1 <= headings <= 360:
+        raise MplibError(f"--headings: expected 1 to 360, found {headings}")
+    lib = _export_library(library)
+    payload = nav2_lattice(lib, num_of_headings=headings, grid_resolution=grid_resolution,
+                           coast_time=coast_time, source=str(lib.path))
+    _export_write(out_path, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
+                  [lib.path])
+
+
+@export_app.command("json")
+@guard
+def export_json(
+    library: LibraryArg,
+    out_path: Annotated[Path | None, typer.Option("--out", help="JSON file to write (default: "
+                                                  "stdout)")] = None,
+    force: Force = False,
+) -> None:
+    """Every trim and maneuver of a library as JSON, arrays included."""
+    from mplib.adapters.nav2 import library_json
+
+    lib = _export_library(library)
+    _export_write(out_path, library_json(lib), '"mplib-library-json"',
+                  "an mplib library JSON export", force, [lib.path])
