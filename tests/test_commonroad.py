@@ -311,3 +311,20 @@ def test_plan_solution_needs_an_imported_scenario_and_says_so_before_planning(tm
     res = runner.invoke(app, ["plan", "corner_drift", "--solution", str(out)])
     assert "names no CommonRoad source" in _one_line_error(res)
     assert not out.exists()
+
+
+def test_several_planning_problems_need_an_id_and_the_id_picks_one(tmp_path):
+    text = TUTORIAL.read_text()
+    start = text.index('<planningProblem id="100">')
+    end = text.index("</planningProblem>") + len("</planningProblem>")
+    second = text[start:end].replace('id="100"', 'id="101"').replace(
+        "<x>15.0</x>", "<x>20.0</x>", 1)
+    path = tmp_path / "two.xml"
+    path.write_text(text[:end] + second + text[end:])
+    res, out = _import(tmp_path, path)
+    assert "2 planning problems (100, 101)" in _one_line_error(res)
+    assert not out.exists()
+    res, out = _import(tmp_path, path, "--planning-problem", "101")
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["planning_problem"] == 101 and summary["start"]["pose"][0] == 20.0
