@@ -12,8 +12,10 @@ A skeleton (issue 14, part 4): what cannot run yet is
   at 28 m/s) until `mplib build` makes libraries over many speeds;
 * the time-aware planning with moving obstacles (the planner ignores them today, so a
   solution may collide with a moving car, and the checker says so);
-* the peer, commonroad-reactive-planner: reported as installed or not; its run harness is
-  not written yet.
+* the peer, commonroad-reactive-planner, runs through bench/peer_reactive_planner.py in an
+  environment of its own (``--peer-python``); its solutions are not yet put through
+  `mplib commonroad check`, and its result is what its own loop reports (goal reached, no
+  trajectory, a crash with where it happened, or a timeout).
 """
 
 from __future__ import annotations
@@ -89,23 +91,41 @@ def bench_mplib(xml: Path, library: str, plan: bool, work: Path) -> dict:
     return row
 
 
-def peer_status() -> str:
-    if importlib.util.find_spec("commonroad_rp") is None:
-        return ("commonroad-reactive-planner not installed in this environment "
-                "(pip install commonroad-reactive-planner); no run")
-    return "commonroad-reactive-planner installed; its run harness is not written yet"
+def run_peer(python: str | None, xml: Path, timeout_s: float) -> dict:
+    """The peer on one scenario, through bench/peer_reactive_planner.py in its own Python."""
+    if python is None:
+        if importlib.util.find_spec("commonroad_rp") is None:
+            return {"result": "commonroad-reactive-planner not installed here; give the Python "
+                              "of an environment that has it with --peer-python"}
+        python = sys.executable
+    script = Path(__file__).with_name("peer_reactive_planner.py")
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run([python, str(script), str(xml)], capture_output=True, text=True,
+                              timeout=timeout_s, check=False)
+    except subprocess.TimeoutExpired:
+        return {"result": f"no result within {timeout_s:.0f} s (killed)"}
+    lines = proc.stdout.strip().splitlines()
+    row = json.loads(lines[-1]) if lines else {"result": f"exit {proc.returncode}, no output"}
+    row["wall_s"] = round(time.perf_counter() - t0, 1)
+    return row
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--library", default="paper_car_mu090")
     parser.add_argument("--no-plan", action="store_true", help="import only")
+    parser.add_argument("--peer-python", help="Python of an environment with "
+                        "commonroad-reactive-planner (it pins its own commonroad packages)")
+    parser.add_argument("--peer-timeout", type=float, default=300.0, help="[s] per scenario")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         for xml in sorted(DATA.glob("*.xml")):
             row = bench_mplib(xml, args.library, not args.no_plan, Path(tmp))
-            print(json.dumps(row))
-    print(json.dumps({"peer": peer_status()}))
+            print(json.dumps({"planner": "mplib", **row}))
+            peer = run_peer(args.peer_python, xml, args.peer_timeout)
+            print(json.dumps({"planner": "commonroad-reactive-planner", "scenario": xml.stem,
+                              **peer}))
 
 
 if __name__ == "__main__":
