@@ -54,7 +54,7 @@ def main(path: str) -> dict:
         state = last[0].state_list[k]
         planner.record_state_and_input(state)
         planner.reset(initial_state_cart=planner.record_state_list[-1],
-                      initial_state_curv=(last[2][k], last[3][k]),
+                      initial_state_curv=(last[1][k], last[2][k]),
                       collision_checker=planner.collision_checker,
                       coordinate_system=planner.coordinate_system)
         steps += 1
