@@ -407,6 +407,9 @@ def plan(
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
     png: Annotated[Path | None, typer.Option("--png", help="picture file (.png) of the plan")] = (
         None),
+    solution: Annotated[Path | None, typer.Option(
+        "--solution", help="CommonRoad solution file (.xml) of a feasible plan (a scenario "
+        "imported with mplib commonroad import; needs mplib[commonroad])")] = None,
 ) -> None:
     """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does."""
     from mplib.planning.planner import Planner
@@ -417,6 +420,7 @@ def plan(
     loaded = load_scenario(scenario_file(scenario))
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
+    _solution_file(solution, loaded)
     pose, trim = list(scen.start.pose), scen.start.trim
     if start is not None:
         pose, trim = _parse_start(start)
@@ -437,7 +441,11 @@ def plan(
         _plan_table(planner, result)
     if not result.feasible:
         err.print(f"[bold red]no feasible plan:[/] {escape(result.reason)}", soft_wrap=True)
+        if solution is not None:
+            note(f"no solution written to {solution}")
         raise typer.Exit(3)
+    if solution is not None:
+        _write_solution(solution, loaded, result, planner.lib, inputs=[loaded.path, path])
 
 
 def _read_library_path(loaded, library: Path | None) -> Path:
@@ -771,3 +779,255 @@ def run(args: list[str]) -> int:
     except KeyboardInterrupt:  # between the commands' own handling and the exit
         code = 130
     return code
+
+
+# --------------------------------------------------------------------------- CommonRoad
+# The adapter (mplib.adapters.commonroad) needs the optional extra mplib[commonroad]; it is
+# imported inside the commands only, so the rest of the command line never needs it.
+
+commonroad_app = typer.Typer(
+    no_args_is_help=True, rich_markup_mode=None,
+    help="CommonRoad scenarios (needs pip install 'mplib[commonroad]').")
+app.add_typer(commonroad_app, name="commonroad")
+
+
+def _library_option(library: str | None, out_path: Path) -> tuple[str | None, Path | None]:
+    """``--library``: a file, or a shipped library's name; the scenario's ``library`` key
+    (a name, or the path relative to the scenario's folder) and the file."""
+    import os
+
+    if library is None:
+        return None, None
+    if Path(library).is_file():
+        found = Path(library).resolve()
+        return os.path.relpath(found, out_path.parent.resolve()), found
+    if library in shipped("library"):
+        return library, shipped("library")[library]
+    raise MplibError(f"--library {library}: no such file, nor a shipped library "
+                     f"({', '.join(shipped('library'))})")
+
+
+@commonroad_app.command("import")
+@guard
+def commonroad_import(
+    file: Annotated[Path, typer.Argument(help="CommonRoad scenario (.xml)")],
+    out_path: Annotated[Path, typer.Option("--out", help="mplib scenario YAML to write")],
+    mu: Annotated[float, typer.Option("--mu", help="road friction μ [-] (CommonRoad has "
+                                      "none; default dry)")] = 0.9,
+    library: Annotated[str | None, typer.Option(
+        "--library", help="library (file or shipped name) the scenario will use: its trims "
+        "must cover the speeds needed; the start trim is taken from it")] = None,
+    planning_problem: Annotated[int | None, typer.Option(
+        "--planning-problem", help="planning-problem id (default: the only one)")] = None,
+    force: Force = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """Write an mplib scenario from a CommonRoad file: the lanelets' drivable area, the
+    planning problem's start and goal, static and moving obstacles."""
+    from mplib.adapters.commonroad import import_scenario, is_imported_scenario
+    from mplib.library.writer import atomic_text
+
+    _positive(**{"--mu": mu})
+    if out_path.suffix.lower() not in (".yaml", ".yml"):
+        raise MplibError(f"--out {out_path}: expected a file name ending in .yaml or .yml")
+    key, lib_file = _library_option(library, out_path)
+    result = import_scenario(file, mu=mu, library=key, library_path=lib_file,
+                             planning_problem=planning_problem, out=out_path)
+    inputs = [file, *([lib_file] if lib_file else [])]
+    atomic_text(out_path, result.text, kind="an mplib scenario imported from CommonRoad",
+                replaceable=is_imported_scenario, overwrite=force, inputs=inputs)
+    m = result.mapping
+    moving = sum(1 for o in m["obstacles"] if "trajectory" in o)
+    summary = {
+        "scenario": str(out_path), "name": m["name"], "source": str(file),
+        "planning_problem": result.planning_problem_id, "mu": m["mu"],
+        "library": m["library"], "start": m["start"],
+        "road_rings": len(m["road"]["area"]),
+        "static_obstacles": len(m["obstacles"]) - moving, "moving_obstacles": moving,
+        "target": {k: v for k, v in m["target"].items() if k != "polygons"},
+        "target_polygons": len(m["target"].get("polygons") or []),
+        "speeds_needed": list(result.speeds_needed), "notes": result.notes,
+    }
+    if as_json:
+        print_json(json.dumps(summary, indent=2))
+        return
+    t = Table(title=escape(f"CommonRoad {file.name} → {out_path}"), show_header=False)
+    t.add_column("quantity")
+    t.add_column("value")
+    for k, v in summary.items():
+        if k != "notes":
+            t.add_row(k, escape(json.dumps(v) if not isinstance(v, str) else v))
+    out.print(t)
+    for text in result.notes:
+        note(text)
+    if moving or {"time", "speed"} & set(m["target"]):
+        note("the planner and the simulator do not use the moving obstacles nor the target's "
+             "time and speed today (recorded in the scenario; mplib commonroad check tests "
+             "them)")
+    out.print(f"wrote [bold]{escape(str(out_path))}[/]")
+
+
+def _solution_file(solution: Path | None, loaded) -> None:
+    """Check ``--solution`` before planning: an .xml name, a scenario with a CommonRoad
+    source, the extra installed."""
+    if solution is None:
+        return
+    if solution.suffix.lower() != ".xml":
+        raise MplibError(f"--solution {solution}: expected a file name ending in .xml")
+    if loaded.scenario.source is None or loaded.scenario.source.format != "commonroad":
+        raise MplibError(f"--solution: {loaded.path} names no CommonRoad source (import the "
+                         "scenario with mplib commonroad import)")
+    from mplib.adapters.commonroad import require
+
+    require()
+
+
+def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
+    from mplib.adapters.commonroad_solution import (
+        VEHICLE_MODEL,
+        VEHICLE_TYPE,
+        coast_until,
+        is_solution_file,
+        solution_text,
+    )
+    from mplib.library.writer import atomic_text
+
+    source, target = loaded.scenario.source, loaded.scenario.target
+    reference = result.reference(source.time_step)
+    if target.time is not None:
+        last = result.segments[-1].to_trim if result.segments else result.start_trim
+        reference = coast_until(reference, result.start_pose, lib.trims[last],
+                                source.time_step, target.time[0])
+        note(f"the plan ({reference['t'][-1] if reference else 0:.1f} s with coasting) is "
+             f"continued in trim {last} until the goal's time interval begins at "
+             f"{target.time[0]:g} s (the planner has no time today)")
+    text = solution_text(reference, source, computation_time=result.wall_time)
+    atomic_text(solution, text, kind="a CommonRoad solution", replaceable=is_solution_file,
+                inputs=inputs)
+    note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "
+         f"{VEHICLE_TYPE}, dt {source.time_step:g} s)")
+
+
+@commonroad_app.command("check")
+@guard
+def commonroad_check(
+    file: Annotated[Path, typer.Argument(help="CommonRoad scenario (.xml)")],
+    solution: Annotated[Path, typer.Argument(help="CommonRoad solution (.xml)")],
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """Check a solution with commonroad-drivability-checker: collisions over time, the road
+    boundary and enclosure in the lanelets, the goal; kinematic feasibility reported. Exit 0
+    if it passes, 3 if not."""
+    from mplib.adapters.commonroad_solution import check_solution
+
+    results = check_solution(file, solution)
+    if as_json:
+        print_json(json.dumps([r.to_json() for r in results], indent=2))
+    else:
+        yes = {True: "[green]yes[/]", False: "[red]no[/]", None: "-"}
+        for r in results:
+            t = Table(title=escape(f"{solution.name} on {file.name}, planning problem "
+                                   f"{r.planning_problem} ({r.vehicle_model}, {r.vehicle_type})"),
+                      show_header=False)
+            t.add_column("check")
+            t.add_column("result")
+            t.add_row("collision-free (every obstacle, every step)", yes[r.collision_free] + (
+                "" if r.first_collision_step is None else f" (first at step "
+                f"{r.first_collision_step})"))
+            t.add_row("road boundary not touched (checker)", yes[r.boundary_free])
+            t.add_row("inside the lanelets (enclosure)", yes[r.enclosed] + (
+                f" ({len(r.steps_outside)} steps outside)" if r.steps_outside else ""))
+            t.add_row("goal reached", yes[r.goal_reached])
+            t.add_row("kinematically feasible (reported only)", yes[r.feasible] + (
+                f" ({escape(r.feasibility_message)})" if r.feasibility_message else ""))
+            t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
+                      f"{r.length_m:.1f} m")
+            t.add_row("smallest clearance", "-" if r.min_clearance_m is None
+                      else f"{r.min_clearance_m:.2f} m")
+            t.add_row("passed", yes[r.passed])
+            out.print(t)
+            for text in r.notes:
+                note(text)
+    if not all(r.passed for r in results):
+        raise typer.Exit(3)
+
+
+# --------------------------------------------------------------------------- exports
+
+export_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
+                         help="Write a library's primitives for other tools.")
+app.add_typer(export_app, name="export")
+LibraryArg = Annotated[str, typer.Argument(
+    help="library file (.h5), or the name of a shipped library")]
+
+
+def _export_library(file: str):
+    from mplib.library import read_library
+
+    found = Path(file)
+    if not found.exists():
+        found = shipped("library").get(file, found)
+    return read_library(found)
+
+
+def _export_write(out_path: Path | None, payload: dict, marker: str, kind: str, force: bool,
+                  inputs: list[Path]) -> None:
+    """The JSON document to --out (atomically; replacing only an earlier export of the same
+    kind unless --force), or to stdout."""
+    text = json.dumps(payload, indent=1, allow_nan=False)
+    if out_path is None:
+        print_json(text)
+        return
+    from mplib.library.writer import atomic_text
+
+    def replaceable(path: Path) -> bool:
+        with open(path, "rb") as f:
+            return marker.encode() in f.read(4096)
+
+    if out_path.suffix.lower() != ".json":
+        raise MplibError(f"--out {out_path}: expected a file name ending in .json")
+    atomic_text(out_path, text + "\n", kind=kind, replaceable=replaceable, overwrite=force,
+                inputs=inputs)
+    out.print(f"wrote [bold]{escape(str(out_path))}[/]")
+
+
+@export_app.command("nav2")
+@guard
+def export_nav2(
+    library: LibraryArg,
+    out_path: Annotated[Path | None, typer.Option("--out", help="lattice file (.json) to write "
+                                                  "(default: stdout)")] = None,
+    headings: Annotated[int, typer.Option("--headings", help="number of lattice headings")] = 16,
+    grid_resolution: Annotated[float, typer.Option(
+        "--grid-resolution", help="costmap resolution Nav2 will use [m]")] = 0.05,
+    coast_time: Annotated[float, typer.Option(
+        "--coast-time", help="length of each trim's coasting primitive [s]")] = 1.0,
+    force: Force = False,
+) -> None:
+    """The library's trims and maneuvers as Nav2 state-lattice primitives (JSON)."""
+    from mplib.adapters.nav2 import nav2_lattice
+
+    _positive(**{"--grid-resolution": grid_resolution, "--coast-time": coast_time})
+    if not 1 <= headings <= 360:
+        raise MplibError(f"--headings: expected 1 to 360, found {headings}")
+    lib = _export_library(library)
+    payload = nav2_lattice(lib, num_of_headings=headings, grid_resolution=grid_resolution,
+                           coast_time=coast_time, source=str(lib.path))
+    _export_write(out_path, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
+                  [lib.path])
+
+
+@export_app.command("json")
+@guard
+def export_json(
+    library: LibraryArg,
+    out_path: Annotated[Path | None, typer.Option("--out", help="JSON file to write (default: "
+                                                  "stdout)")] = None,
+    force: Force = False,
+) -> None:
+    """Every trim and maneuver of a library as JSON, arrays included."""
+    from mplib.adapters.nav2 import library_json
+
+    lib = _export_library(library)
+    _export_write(out_path, library_json(lib), '"mplib-library-json"',
+                  "an mplib library JSON export", force, [lib.path])

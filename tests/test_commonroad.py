@@ -1,0 +1,330 @@
+"""CommonRoad import (mplib commonroad import): the five public scenarios, and refusals of bad
+or hostile input in one line with nothing written."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mplib.cli import app
+
+pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
+pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
+
+DATA = Path(__file__).parent / "data" / "commonroad"
+SCENARIOS = sorted(p.stem for p in DATA.glob("*.xml"))
+TUTORIAL = DATA / "ZAM_Tutorial-1_2_T-1.xml"
+runner = CliRunner()
+
+
+def _one_line_error(res, code=2):
+    assert res.exit_code == code, res.output
+    assert "Traceback" not in res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
+    return lines[0]
+
+
+def _import(tmp_path, xml, *extra):
+    out = tmp_path / f"{Path(xml).stem}.yaml"
+    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(out), "--json",
+                              *extra])
+    return res, out
+
+
+def test_the_five_scenarios_are_there_with_their_licence():
+    assert len(SCENARIOS) == 5
+    assert "BSD 3-Clause" in (DATA / "LICENSE-commonroad-io.txt").read_text()
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from mplib.planning.scenario import load_scenario
+
+    res, out = _import(tmp_path, DATA / f"{name}.xml")
+    assert res.exit_code == 0, res.output
+    loaded = load_scenario(out)
+    scen = loaded.scenario
+    cr, problems = CommonRoadFileReader(DATA / f"{name}.xml").open()
+    problem = next(iter(problems.planning_problem_dict.values()))
+    # the start is the initial state, on the drivable area
+    init = problem.initial_state
+    assert scen.start.pose == pytest.approx([*init.position, init.orientation], abs=1e-4)
+    road = scen.build_road()
+    assert road.inside(scen.start.pose[:2])
+    # the drivable area is the union of the lanelets: every lanelet's centre is inside
+    for lanelet in cr.lanelet_network.lanelets:
+        mid = lanelet.center_vertices[len(lanelet.center_vertices) // 2]
+        assert road.inside(mid), lanelet.lanelet_id
+    # every obstacle, static as a shape, dynamic with one pose per time step
+    assert len(scen.obstacles) == len(cr.static_obstacles) + len(cr.dynamic_obstacles)
+    moving = [o for o in scen.obstacles if o.moving]
+    assert len(moving) == len(cr.dynamic_obstacles)
+    for cfg, obstacle in zip(moving, cr.dynamic_obstacles, strict=True):
+        assert cfg.trajectory.dt == pytest.approx(cr.dt)
+        assert len(cfg.trajectory.poses) == 1 + len(obstacle.prediction.trajectory.state_list)
+    # the goal: its time interval in seconds, its shapes as the target polygons
+    goal = problem.goal.state_list[0]
+    if getattr(goal, "time_step", None) is not None:
+        assert scen.target.time == pytest.approx([goal.time_step.start * cr.dt,
+                                                  goal.time_step.end * cr.dt])
+    if getattr(goal, "position", None) is not None:
+        centre = np.mean(scen.target.polygons[0], axis=0)
+        assert goal.position.contains_point(centre)
+        psi = np.mean(scen.target.psi) if scen.target.psi else 0.0
+        assert scen.target_contains([*centre, psi])
+    summary = json.loads(res.stdout)
+    assert summary["moving_obstacles"] == len(cr.dynamic_obstacles)
+
+
+def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
+    from mplib.planning.scenario import load_scenario
+
+    res, out = _import(tmp_path, TUTORIAL)
+    assert res.exit_code == 0, res.output
+    scen = load_scenario(out).scenario
+    moving = next(o for o in scen.obstacles if o.moving)
+    traj = moving.trajectory
+    for k in (0, 5, len(traj.poses) - 1):
+        shape = moving.occupancy(traj.t0 + k * traj.dt)
+        centre = shape.polygon.vertices.mean(axis=0)
+        assert centre == pytest.approx(traj.poses[k][:2], abs=1e-6)
+    assert moving.occupancy(traj.t_end + 1.0) is None
+    assert len(scen.build_obstacles()) == sum(not o.moving for o in scen.obstacles)
+
+
+def test_a_library_without_trims_near_the_speeds_is_refused_naming_both(tmp_path):
+    res, out = _import(tmp_path, TUTORIAL, "--library", "paper_car_mu090")
+    line = _one_line_error(res)
+    assert "needed 22.0-22.0 m/s" in line and "7.0-11.0 m/s" in line
+    assert not out.exists()
+
+
+def test_a_library_of_the_right_speeds_gives_the_start_trim(tmp_path):
+    res, _ = _import(tmp_path, DATA / "USA_Lanker-1_1_T-1.xml", "--library",
+                       "paper_car_mu090")
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["start"]["trim"] == "straight_slow"  # 7.0 m/s, nearest the 7.1 m/s start
+    assert summary["library"] == "paper_car_mu090"
+
+
+def test_a_library_of_another_mu_is_refused(tmp_path):
+    res, _ = _import(tmp_path, DATA / "USA_Lanker-1_1_T-1.xml", "--library",
+                     "paper_car_mu055")
+    assert "mu = 0.55" in _one_line_error(res)
+
+
+BILLION_LAUGHS = """<?xml version="1.0"?>
+<!DOCTYPE lolz [<!ENTITY lol "lol"><!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+<!ENTITY lol3 "&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;">]>
+<commonRoad>&lol3;</commonRoad>
+"""
+EXTERNAL = """<?xml version="1.0"?>
+<!DOCTYPE foo [<!ENTITY xxe SYSTEM "file:///etc/passwd">]>
+<commonRoad>&xxe;</commonRoad>
+"""
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    (BILLION_LAUGHS, "DTD"), (EXTERNAL, "DTD"), ("<commonRoad><unclosed>", "malformed XML"),
+    ("not xml at all", "malformed XML"), ("<osm/>", "not a CommonRoad scenario"),
+    ('<commonRoad commonRoadVersion="2020a" timeStepSize="x"/>', "commonroad-io cannot read"),
+])
+def test_bad_or_hostile_xml_is_refused_in_one_line_and_nothing_written(tmp_path, text, words):
+    bad = tmp_path / "bad.xml"
+    bad.write_text(text)
+    res, out = _import(tmp_path, bad)
+    assert words in _one_line_error(res)
+    assert not out.exists()
+
+
+def _edited(tmp_path, old, new, count=1):
+    text = TUTORIAL.read_text()
+    assert old in text
+    path = tmp_path / "edited.xml"
+    path.write_text(text.replace(old, new, count))
+    return path
+
+
+def test_no_planning_problem_is_refused(tmp_path):
+    text = TUTORIAL.read_text()
+    start, end = text.index("<planningProblem"), text.index("</planningProblem>")
+    path = tmp_path / "none.xml"
+    path.write_text(text[:start] + text[end + len("</planningProblem>"):])
+    res, out = _import(tmp_path, path)
+    assert "no planning problem" in _one_line_error(res)
+    assert not out.exists()
+
+
+def test_unknown_planning_problem_id_is_refused_naming_the_ids(tmp_path):
+    res, out = _import(tmp_path, TUTORIAL, "--planning-problem", "7")
+    line = _one_line_error(res)
+    assert "no planning problem 7" in line and "100" in line
+    assert not out.exists()
+
+
+def test_a_goal_field_commonroad_io_does_not_know_is_refused_in_one_line(tmp_path):
+    goal = "<goalState>"
+    path = _edited(tmp_path, goal, goal + "<acceleration><intervalStart>0.0</intervalStart>"
+                   "<intervalEnd>1.0</intervalEnd></acceleration>")
+    res, out = _import(tmp_path, path)
+    line = _one_line_error(res)
+    assert "commonroad-io cannot read it" in line and "acceleration" in line
+    assert not out.exists()
+
+
+def test_a_goal_with_alternative_states_is_refused_saying_so(tmp_path):
+    text = TUTORIAL.read_text()
+    start, end = text.index("<goalState>"), text.index("</goalState>") + len("</goalState>")
+    path = tmp_path / "two_goals.xml"
+    path.write_text(text[:end] + text[start:end] + text[end:])
+    res, out = _import(tmp_path, path)
+    assert "goal type not supported: 2 alternative goal states" in _one_line_error(res)
+    assert not out.exists()
+
+
+def test_an_earlier_import_is_replaced_other_files_only_with_force(tmp_path):
+    res, out = _import(tmp_path, TUTORIAL)
+    assert res.exit_code == 0
+    res, _ = _import(tmp_path, TUTORIAL)
+    assert res.exit_code == 0, res.output
+    out.write_text("name: mine\n")
+    res, _ = _import(tmp_path, TUTORIAL)
+    assert "refusing to replace" in _one_line_error(res)
+    assert out.read_text() == "name: mine\n"
+    res, _ = _import(tmp_path, TUTORIAL, "--force")
+    assert res.exit_code == 0
+
+
+def test_the_core_does_not_import_the_adapter():
+    import subprocess
+    import sys
+
+    code = ("import sys, mplib.cli, mplib.planning.planner, mplib.pipeline, mplib.sim.closed_loop;"
+            "bad = [m for m in sys.modules if m.startswith(('commonroad', 'defusedxml', "
+            "'mplib.adapters'))]; assert not bad, bad")
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+# --------------------------------------------------------------------------- solutions
+
+
+def _straight(y, speed=22.0, steps=41, x0=15.0):
+    """A hand-made plan sample: constant speed along Y = y from (x0, y), every 0.1 s."""
+    t = 0.1 * np.arange(steps)
+    zeros = np.zeros(steps)
+    return {"t": t, "X": x0 + speed * t, "Y": np.full(steps, y), "psi": zeros,
+            "vx": np.full(steps, speed), "vy": zeros, "yaw_rate": zeros, "front_steer": zeros}
+
+
+def _check(tmp_path, reference, scenario=TUTORIAL):
+    from mplib.adapters.commonroad_solution import check_solution, solution_text
+    from mplib.planning.scenario import SourceConfig
+
+    source = SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1)  # the file's id
+    path = tmp_path / "solution.xml"
+    path.write_text(solution_text(reference, source))
+    (result,) = check_solution(scenario, path)
+    return result
+
+
+def test_the_checker_passes_a_clear_lane_and_finds_a_collision(tmp_path):
+    clear = _check(tmp_path, _straight(0.0))
+    assert clear.passed and clear.min_clearance_m > 1.0 and clear.feasible
+    assert (clear.vehicle_model, clear.vehicle_type, clear.states) == ("ST", "BMW_320i", 41)
+    blocked = _check(tmp_path, _straight(3.5))  # through the parked car in lane 1
+    assert not blocked.collision_free and blocked.first_collision_step is not None
+    assert not blocked.passed
+
+
+def test_a_path_wholly_beside_the_road_passes_the_boundary_test_but_not_enclosure(tmp_path):
+    """The known gap of the checker's boundary test (it sees only a footprint touching the
+    edge): the enclosure test in the lanelet union catches it."""
+    beside = _check(tmp_path, _straight(-30.0))
+    assert beside.boundary_free  # the checker alone would let it pass
+    assert not beside.enclosed and len(beside.steps_outside) == beside.states
+    on_edge = _check(tmp_path, _straight(-1.75))
+    assert not on_edge.boundary_free and not on_edge.enclosed
+
+
+def test_coasting_continues_the_plan_in_its_trim_until_the_goal_time(tmp_path):
+    from types import SimpleNamespace
+
+    from mplib.adapters.commonroad_solution import coast_until
+
+    turn = SimpleNamespace(body_state=np.array([10.0, 0.0, 0.5]), input=np.array([0.1, 0.0]))
+    ref = coast_until({}, [0.0, 0.0, 0.0], turn, 0.1, 2.0)
+    assert ref["t"][-1] == pytest.approx(2.0) and len(ref["t"]) == 21
+    # on the circle of radius v / r = 20 m about (0, 20): exact, not stepped
+    radius = np.hypot(ref["X"], ref["Y"] - 20.0)
+    assert radius == pytest.approx(np.full(21, 20.0))
+    assert ref["psi"][-1] == pytest.approx(1.0)
+    more = coast_until(_straight(0.0, steps=11), None, turn, 0.1, 2.0)
+    assert np.all(np.diff(more["t"]) == pytest.approx(0.1)) and more["t"][-1] == pytest.approx(2)
+
+
+def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
+    bad = tmp_path / "solution.xml"
+    bad.write_text(EXTERNAL.replace("commonRoad", "CommonRoadSolution"))
+    res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])
+    assert "DTD" in _one_line_error(res)
+
+
+@pytest.mark.slow
+def test_mplib_plans_a_retimed_tutorial_and_the_checker_judges_its_solution(tmp_path):
+    """ZAM_Tutorial-1_2 at 22 m/s needs a library at that speed (none is shipped): re-timed
+    to the shipped dry library's 11 m/s, mplib plans it (the start lies in the goal lanelet;
+    the solution coasts until the goal's time interval), writes the solution, and the
+    checker finds the goal reached on the road, and the collision with a moving car that
+    today's planner does not see."""
+    xml = tmp_path / "tutorial_11.xml"
+    xml.write_text(TUTORIAL.read_text().replace("<exact>22.0</exact>", "<exact>11.0</exact>"))
+    scenario, solution = tmp_path / "tutorial_11.yaml", tmp_path / "solution.xml"
+    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(scenario),
+                              "--library", "paper_car_mu090"])
+    assert res.exit_code == 0, res.output
+    library = tmp_path / "lib.h5"
+    import shutil
+
+    from mplib.resources import shipped
+
+    shutil.copy(shipped("library")["paper_car_mu090"], library)
+    res = runner.invoke(app, ["solve-dp", str(scenario), "--library", str(library)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
+                              str(solution)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(solution), "--json"])
+    assert res.exit_code == 3, res.output
+    (result,) = json.loads(res.stdout)
+    assert result["goal_reached"] and result["boundary_free"] and result["enclosed"]
+    assert not result["collision_free"]  # the moving car: not planned around yet
+
+
+def test_plan_solution_needs_an_imported_scenario_and_says_so_before_planning(tmp_path):
+    out = tmp_path / "solution.xml"
+    res = runner.invoke(app, ["plan", "corner_drift", "--solution", str(out)])
+    assert "names no CommonRoad source" in _one_line_error(res)
+    assert not out.exists()
+
+
+def test_several_planning_problems_need_an_id_and_the_id_picks_one(tmp_path):
+    text = TUTORIAL.read_text()
+    start = text.index('<planningProblem id="100">')
+    end = text.index("</planningProblem>") + len("</planningProblem>")
+    second = text[start:end].replace('id="100"', 'id="101"').replace(
+        "<x>15.0</x>", "<x>20.0</x>", 1)
+    path = tmp_path / "two.xml"
+    path.write_text(text[:end] + second + text[end:])
+    res, out = _import(tmp_path, path)
+    assert "2 planning problems (100, 101)" in _one_line_error(res)
+    assert not out.exists()
+    res, out = _import(tmp_path, path, "--planning-problem", "101")
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["planning_problem"] == 101 and summary["start"]["pose"][0] == 20.0
