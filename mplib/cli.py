@@ -258,6 +258,97 @@ def _maneuver_pictures(build, folder: Path) -> None:
 
 @app.command()
 @guard
+def build(
+    spec: Annotated[Path, typer.Argument(help="build spec YAML (see docs/build.md)")],
+    out_dir: Annotated[Path, typer.Option("--out", help="folder for the libraries and "
+                                          "index.json (created if missing)")],
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="local worker processes (default: the number of cores)")] = None,
+    cache: Annotated[Path | None, typer.Option(
+        "--cache", help="task cache folder (default: OUT/.cache)")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
+        "(needs mplib[cluster])")] = None,
+    force: Force = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
+) -> None:
+    """Build a library per road friction from a build spec, with no hand-set durations."""
+    from mplib.build.family import build_family
+    from mplib.build.spec import load_spec
+
+    if workers is not None and workers < 1:
+        raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
+    loaded = load_spec(spec)
+    executor = None
+    if scheduler is not None:
+        from mplib.build.dask_cluster import DaskExecutor
+
+        executor = DaskExecutor.connect(scheduler)
+    try:
+        with _progress() as bar:
+            task = bar.add_task("tasks", total=None)
+
+            def show(outcome, counts):
+                bar.update(task, total=counts["total"], completed=counts["done"]
+                           + counts["cached"] + counts["failed"],
+                           description=f"tasks: {counts['running']} running, "
+                           f"{counts['cached']} cached, {counts['failed']} failed")
+                if outcome is not None and outcome.status == "failed":
+                    err.print(f"  {escape(outcome.name)} [red]failed[/]: "
+                              f"{escape(outcome.message)}", soft_wrap=True)
+
+            result = build_family(loaded, out_dir, executor=executor, workers=workers,
+                                  cache=cache, force=force, progress=show)
+    finally:
+        if executor is not None:
+            executor.close()
+    if as_json:
+        print_json(json.dumps(_build_json(result), indent=2))
+    else:
+        _build_tables(result)
+    if result.failed:
+        names = "; ".join(f"{o.name}: {o.message}" for o in result.failed)
+        raise fail(f"{len(result.failed)} task(s) failed (the others landed): {names}", 1)
+
+
+def _build_json(result) -> dict:
+    return {
+        "index": str(result.index), "wall_time_s": round(result.wall_time, 3),
+        "workers": result.workers, "counts": result.counts(),
+        "libraries": [{"path": str(m.path), "mu": m.mu, "trims": m.trims,
+                       "maneuvers": m.maneuvers, "cannot_leave": m.cannot_leave,
+                       "cannot_reach": m.cannot_reach} for m in result.members],
+        "left_out": [{"mu": x.mu, "kind": x.kind, "name": x.name, "reason": x.reason}
+                     for x in result.left_out],
+        "tasks": [{"name": o.name, "kind": o.kind, "status": o.status, "message": o.message,
+                   "wall_time_s": round(o.wall_time, 3)} for o in result.outcomes],
+    }
+
+
+def _build_tables(result) -> None:
+    t = Table(title=escape(f"libraries in {result.index}"))
+    for col in ("library", "μ", "trims", "maneuvers", "dead ends"):
+        t.add_column(escape(col))
+    for m in result.members:
+        gaps = ", ".join([*(f"{n} (cannot leave)" for n in m.cannot_leave),
+                          *(f"{n} (cannot reach)" for n in m.cannot_reach)]) or "none"
+        t.add_row(escape(m.path.name), f"{m.mu:g}", str(len(m.trims)), str(len(m.maneuvers)),
+                  escape(gaps))
+    out.print(t)
+    if result.left_out:
+        lo = Table(title="left out")
+        for col in ("μ", "kind", "name", "reason"):
+            lo.add_column(col)
+        for x in result.left_out:
+            lo.add_row(f"{x.mu:g}", x.kind, escape(x.name), escape(x.reason))
+        out.print(lo)
+    c = result.counts()
+    out.print(f"tasks: {c['done']} done, {c['cached']} cached, {c['failed']} failed; "
+              f"{result.wall_time:.1f} s with {result.workers} worker(s)")
+
+
+@app.command()
+@guard
 def clothoid(
     a: Annotated[float, typer.Option("--a", help="clothoid sharpness a [1/m]")],
     L: Annotated[float, typer.Option("--L", help="length of each of the 4 pieces [m]")],

@@ -37,6 +37,7 @@ from mplib.planning.dp import solve as dp_solve
 from mplib.planning.fields import rasterise
 from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import (
+    ClothoidBounds,
     LoadedManeuversConfig,
     ManeuverOptimizer,
     ManeuverResult,
@@ -171,6 +172,24 @@ def maneuver_record(result: ManeuverResult, duration: float) -> ManeuverRecord:
     )
 
 
+def clothoid_data(model: VehicleModel, cb: ClothoidBounds) -> dict:
+    """``{"attrs", "datasets"}`` of a library's ``/clothoid`` group: the eq. 10 coefficient k,
+    the (a, L) grid and the steady-turn front slip table (see docs/library-format.md)."""
+    k = front_lateral_coefficient(model, cb.sample_speeds)
+    lateral_accels = np.linspace(0.0, model.mu * 9.81, 41)
+    alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
+    return {
+        "attrs": {"k_lateral": k, "a_min": cb.a_min, "a_max": cb.a_max, "L_min": cb.L_min,
+                  "L_max": cb.L_max, "symbol": "k of eq. 10: 2a²L ≤ k·μ·g/ẋ²",
+                  "units": "a: 1/m; L: m; k: -"},
+        "datasets": {"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
+                     "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
+                     "k_sample_speeds": np.asarray(cb.sample_speeds, float),
+                     "alpha_lateral_accels": lateral_accels,
+                     "alpha_front": alpha_table},
+    }
+
+
 def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, config: Path) -> None:
     """Refuse a library built for another vehicle or μ than ``config`` asks for (naming both)."""
     if lib.vehicle_hash != vehicle.hash:
@@ -230,10 +249,7 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         if not result.success and not keep_going:
             raise SolveError(f"maneuver {spec.name!r} failed (status {result.status}): "
                              f"{result.message}; nothing was written")
-    cb = loaded.config.clothoid
-    k = front_lateral_coefficient(model, cb.sample_speeds)
-    lateral_accels = np.linspace(0.0, loaded.config.mu * 9.81, 41)
-    alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
+    clothoid = clothoid_data(model, loaded.config.clothoid)
     durations = {s.name: s.duration for s in loaded.config.maneuvers}
     configs = dict(lib.configs, maneuvers=loaded.resolved_yaml)
     library = files.for_writing()
@@ -244,20 +260,11 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         for r in results:
             if r.success:
                 write_maneuver(f, maneuver_record(r, durations[r.name]))
-        write_group_dict(
-            f, "/clothoid",
-            attrs={"k_lateral": k, "a_min": cb.a_min, "a_max": cb.a_max, "L_min": cb.L_min,
-                   "L_max": cb.L_max, "symbol": "k of eq. 10: 2a²L ≤ k·μ·g/ẋ²",
-                   "units": "a: 1/m; L: m; k: -"},
-            datasets={"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
-                      "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
-                      "k_sample_speeds": np.asarray(cb.sample_speeds, float),
-                      "alpha_lateral_accels": lateral_accels,
-                      "alpha_front": alpha_table},
-        )
+        write_group_dict(f, "/clothoid", **clothoid)
         f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
         f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
-    return ManeuversBuild(loaded, model, results, k, Path(library), files.note)
+    return ManeuversBuild(loaded, model, results, clothoid["attrs"]["k_lateral"],
+                          Path(library), files.note)
 
 
 @dataclass

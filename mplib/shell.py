@@ -155,7 +155,11 @@ class _LogProgress:
         return len(self.tasks) - 1
 
     def advance(self, task: int, amount: float = 1) -> None:
-        self.tasks[task]["completed"] += amount
+        self.update(task, completed=self.tasks[task]["completed"] + amount)
+
+    def update(self, task: int, **fields) -> None:
+        """Set ``completed``, ``total`` or ``description`` (as rich's Progress.update)."""
+        self.tasks[task].update(fields)
         now = time.monotonic()
         if now - self.last >= self.interval:
             self.last = now

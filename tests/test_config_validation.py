@@ -523,7 +523,7 @@ def test_a_new_config_class_in_the_plain_dataclass_style():
         size_m: float | None = bounded(None, doc="size [m]", gt=0.0)
         horizon_s: float = bounded(1.0, doc="look-ahead, .inf: unlimited [s]", gt=0.0,
                                    allow_inf_nan=True)
-        gains: list[float] = bounded([1.0], doc="gains [-]", ge=0.0)  # noqa: RUF009 (a factory)
+        gains: list[float] = bounded([1.0], doc="gains [-]", ge=0.0)
 
     @dataclass(frozen=True)
     class Assembly:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -270,8 +271,15 @@ class ManeuverOptimizer:
         rates = np.tile((b.input - a.input) / (n * h), (n, 1))
         return np.concatenate([np.c_[pose, body].ravel(), rates.ravel()])
 
-    def solve(self, spec: ManeuverSpec, a: Trim, b: Trim) -> ManeuverResult:
-        """Solve one maneuver from trim ``a`` to trim ``b``; never raises on solver failure."""
+    def solve(self, spec: ManeuverSpec, a: Trim, b: Trim, *,
+              max_utilisation: float | Sequence[float] | None = None) -> ManeuverResult:
+        """Solve one maneuver from trim ``a`` to trim ``b``; never raises on solver failure.
+
+        ``max_utilisation`` [-], if given (one bound, or one per wheel in :data:`WHEELS`
+        order; ``inf`` leaves a wheel free), constrains the tires' utilisation ‖F‖/(μ·D(Fz))
+        (:attr:`~mplib.vehicle.model.VehicleModel.tire_info`) at every sample (as its
+        square, which is smooth where a tire makes no force).
+        """
         t0 = time.perf_counter()
         cfg, lim = self.config, self.model.params.limits
         n = max(2, round(spec.duration / cfg.solver.dt))
@@ -294,6 +302,11 @@ class ManeuverOptimizer:
                  + ob.speed * ca.sumsqr(X[3, :] - vx_ref[None, :]))
         J += soft * ca.sumsqr(terminal)
         g = ca.vertcat(dyn, X[:, 0] - x0, terminal)
+        n_util = 0
+        if max_utilisation is not None:
+            util_sq = ca.vec(self.model.utilisation_squared.map(n + 1)(X[3:6, :], X[6:8, :]))
+            n_util = util_sq.shape[0]
+            g = ca.vertcat(g, util_sq)
         z = ca.vertcat(ca.vec(X), ca.vec(W))
         nlp = {"x": z, "f": J, "g": g, "p": soft}
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -308,14 +321,18 @@ class ManeuverOptimizer:
             np.tile([big] * 6 + [lim.max_steer_rad, lim.max_rear_slip], n + 1),
             np.tile([lim.max_steer_rate_radps, lim.max_rear_slip_rate_ps], n)])
         n_term = terminal.shape[0]
-        lbg_exact = np.zeros(g.shape[0])
+        n_eq = g.shape[0] - n_util - n_term
+        util_lo = -big * np.ones(n_util)
+        util_hi = np.tile(np.broadcast_to(np.square(max_utilisation or 0.0), 4), n_util // 4)
+        lbg_exact = np.r_[np.zeros(n_eq + n_term), util_lo]
+        ubg_exact = np.r_[np.zeros(n_eq + n_term), util_hi]
         # penalised solves leave the terminal rows free
-        lbg_soft = np.r_[np.zeros(g.shape[0] - n_term), -big * np.ones(n_term)]
-        ubg_soft = np.r_[np.zeros(g.shape[0] - n_term), big * np.ones(n_term)]
+        lbg_soft = np.r_[np.zeros(n_eq), -big * np.ones(n_term), util_lo]
+        ubg_soft = np.r_[np.zeros(n_eq), big * np.ones(n_term), util_hi]
         guess = np.clip(self._initial_guess(a, b, n, h), lbx, ubx)
 
         def run(x_init, weight, exact):
-            lbg, ubg = (lbg_exact, lbg_exact) if exact else (lbg_soft, ubg_soft)
+            lbg, ubg = (lbg_exact, ubg_exact) if exact else (lbg_soft, ubg_soft)
             r = solver(x0=x_init, p=weight, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             stats = solver.stats()
             # IPOPT may catch Ctrl-C and return a failed solve: never fall back past it
@@ -335,7 +352,7 @@ class ManeuverOptimizer:
             sol, stats = run(warm, 0.0, True)
             iterations += stats["iter_count"]
         g_val = np.asarray(ca.Function("g", [z], [g])(sol)).ravel()
-        violation = np.abs(g_val)
+        violation = np.maximum(np.maximum(lbg_exact - g_val, g_val - ubg_exact), 0.0)
         bound_violation = np.maximum(np.maximum(lbx - sol, sol - ubx), 0.0)
         max_violation = float(max(violation.max(), bound_violation.max()))
         states = sol[: 8 * (n + 1)].reshape(n + 1, 8)
@@ -416,8 +433,13 @@ class ManeuverOptimizer:
         return np.array(out)
 
 
+WHEELS = ("fl", "fr", "rl", "rr")
+"""Wheel order of the per-wheel quantities (``tire_info``)."""
+
+
 def _violation_report(violation: np.ndarray, n: int, n_term: int, duration: float) -> str:
-    """The three worst constraint rows, named (dynamics at t, initial, terminal)."""
+    """The three worst constraint rows, named (dynamics at t, initial, terminal, the
+    utilisation of a wheel at t)."""
     names = []
     for idx in np.argsort(violation)[::-1][:3]:
         if idx < 8 * n:
@@ -425,8 +447,11 @@ def _violation_report(violation: np.ndarray, n: int, n_term: int, duration: floa
             label = f"dynamics[{comp}] at t={k * duration / n:.2f}s"
         elif idx < 8 * n + 8:
             label = f"initial[{idx - 8 * n}]"
-        else:
+        elif idx < 8 * n + 8 + n_term:
             label = f"terminal[{idx - 8 * n - 8}]"
+        else:
+            k, wheel = divmod(int(idx) - 8 * n - 8 - n_term, 4)
+            label = f"utilisation[{WHEELS[wheel]}] at t={k * duration / n:.2f}s"
         names.append(f"{label}={violation[idx]:.2g}")
     return "worst constraint violations: " + ", ".join(names)
 

@@ -217,15 +217,31 @@ class VehicleModel:
         """
         xb = ca.SX.sym("xi_b", 3)
         u = self._u
-        F = self._forces(xb, u[0], self._rear_kappa(u[1]))
-        lat = self.params.tire.lateral
-        fz = F.Fz / 1000.0
-        peak = self.mu * (lat.a[0] * fz**2 + lat.a[1] * fz)
+        F, peak = self._forces_and_peak(xb, u)
         util = ca.sqrt(F.Fx_wheel**2 + F.Fy_wheel**2) / peak
         return ca.Function(
             "tire_info", [xb, u], [F.alpha, F.kappa, F.Fz, F.Fx_wheel, F.Fy_wheel, util],
             ["xi_b", "u"], ["alpha", "kappa", "Fz", "Fx", "Fy", "utilisation"],
         )
+
+    @cached_property
+    def utilisation_squared(self) -> ca.Function:
+        """(‖F‖/(μ·D(Fz)))² per wheel at (ξ_b, u): the square of ``tire_info``'s utilisation,
+        smooth where a tire makes no force (the norm's derivative is singular there), for
+        constraints in an NLP."""
+        xb = ca.SX.sym("xi_b", 3)
+        u = self._u
+        F, peak = self._forces_and_peak(xb, u)
+        return ca.Function("utilisation_squared", [xb, u],
+                           [(F.Fx_wheel**2 + F.Fy_wheel**2) / peak**2], ["xi_b", "u"],
+                           ["utilisation_squared"])
+
+    def _forces_and_peak(self, xb, u):
+        """Wheel forces and the friction-limited lateral peak μ·D(Fz) [N] of each wheel."""
+        F = self._forces(xb, u[0], self._rear_kappa(u[1]))
+        lat = self.params.tire.lateral
+        fz = F.Fz / 1000.0
+        return F, self.mu * (lat.a[0] * fz**2 + lat.a[1] * fz)
 
     def rk4(self, dt: float, substeps: int = 1, f: ca.Function | None = None) -> ca.Function:
         """Fixed-step RK4 map x⁺ = Φ(x, u) over ``dt`` [s] with ``substeps`` inner steps.

@@ -1,0 +1,242 @@
+"""mplib build: the spec, automatic trims and durations, the family index, the task cache."""
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mplib.build import family
+from mplib.build.executor import SerialExecutor
+from mplib.build.family import build_family
+from mplib.build.spec import auto_pairs, load_spec, trim_specs
+from mplib.build.tasks import (
+    maneuver_task,
+    record_to_json,
+    trim_from_json,
+    trim_set_task,
+)
+from mplib.cli import app
+from mplib.config import to_mapping
+from mplib.errors import ConfigError
+from mplib.library import read_library
+from mplib.vehicle.params import GRAVITY
+
+from .conftest import CONFIGS
+from .helpers import MANEUVER_TOL, TRIM_TOL
+
+SMALL = """\
+vehicle: {vehicle}
+mu: [0.55]
+speeds: [11.0]
+turns: {{lateral_acceleration: [0.5]}}
+"""
+
+
+@pytest.fixture
+def small_spec(tmp_path):
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL.format(vehicle=CONFIGS / "vehicles" / "paper_car.yaml"))
+    return load_spec(path)
+
+
+def test_spec_names_a_shipped_vehicle_and_asks_for_the_trims(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0, 8.5]\n"
+                    "turns: {lateral_acceleration: [0.3]}\ndrift: {}\nslow: {speed: 5.0}\n")
+    loaded = load_spec(path)
+    assert loaded.vehicle.params.name == "paper_car"
+    specs = {s.name: s for s in trim_specs(loaded.spec, 0.3)}
+    assert list(specs) == ["straight_8ms", "left_turn_8ms_a30", "right_turn_8ms_a30",
+                           "straight_8p5ms", "left_turn_8p5ms_a30", "right_turn_8p5ms_a30",
+                           "drift_left", "drift_right", "straight_slow"]
+    # ψ̇ = a_y/ẋ with a_y = 0.3·μ·g
+    assert specs["left_turn_8ms_a30"].fix["yaw_rate"] == pytest.approx(0.3 * 0.3 * GRAVITY / 8)
+    assert specs["right_turn_8ms_a30"].fix["yaw_rate"] < 0
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("vehicle: paper_car\nmu: [0.3]\nspeeds: []\n", "speeds"),
+    ("vehicle: paper_car\nmu: [0.3, 0.3]\nspeeds: [8.0]\n", "mu: values repeat"),
+    ("vehicle: paper_car\nmu: [-1]\nspeeds: [8.0]\n", "mu"),
+    ("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0]\nturns: {lateral_acceleration: [1.2]}\n",
+     "lateral_acceleration"),
+    ("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0]\nmaneuvers: some\n", "maneuvers"),
+    ("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0]\ncolour: red\n", "colour"),
+])
+def test_bad_spec_is_refused_naming_the_key(tmp_path, text, fragment):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=fragment):
+        load_spec(path)
+
+
+def test_trim_set_solves_turns_at_the_asked_lateral_acceleration(paper_vehicle):
+    mu = 0.3
+    out = trim_set_task(paper_vehicle.resolved_yaml, mu, [
+        {"name": "t", "fix": {"vx": 8.0, "yaw_rate": 0.6 * mu * GRAVITY / 8.0},
+         "branch": "normal", "turn": "left"},
+        {"name": "beyond", "fix": {"vx": 8.0, "yaw_rate": 1.3 * mu * GRAVITY / 8.0},
+         "branch": "normal", "turn": "left"},
+        {"name": "drift_left", "fix": {"front_steer": 0.0, "rear_slip_ratio": 0.1},
+         "branch": "drift", "turn": "left"}])
+    trims = {t["name"]: trim_from_json(t) for t in out["trims"]}
+    t = trims["t"]
+    assert t.residual < 1e-8
+    assert t.body_state[0] * t.body_state[2] == pytest.approx(0.6 * mu * GRAVITY)
+    # beyond the friction limit: reported and left out, not an error of the set
+    assert [x["name"] for x in out["left_out"]] == ["beyond"]
+    assert "beyond" in out["left_out"][0]["reason"]
+    # both drift roots (left and right) are found; the left one kept
+    assert trims["drift_left"].extra["roots_found"] == 2
+    assert trims["drift_left"].body_state[2] > 0
+
+
+def test_records_round_trip_through_json_exactly(paper_vehicle):
+    out = trim_set_task(paper_vehicle.resolved_yaml, 0.55, [
+        {"name": "s", "fix": {"vx": 11.0, "front_steer": 0.0}, "turn": "straight"}])
+    record = trim_from_json(json.loads(json.dumps(out["trims"][0])))
+    again = record_to_json(record)
+    assert again == out["trims"][0]
+    assert record.eigenvalues.dtype.kind == "c"
+
+
+def _settings(loaded):
+    return {k: to_mapping(getattr(loaded.spec, k))
+            for k in ("search", "objective", "feedback", "solver")}
+
+
+def _ends(paper_vehicle, mu, specs):
+    out = trim_set_task(paper_vehicle.resolved_yaml, mu, [to_mapping(s) for s in specs])
+    return {t["name"]: family._end(t) for t in out["trims"]}
+
+
+def test_duration_is_the_shortest_that_converges_within_the_margin(paper_vehicle, small_spec):
+    ends = _ends(paper_vehicle, 0.55, trim_specs(small_spec.spec, 0.55))
+    a, b = ends["straight_11ms"], ends["left_turn_11ms_a50"]
+    out = maneuver_task(paper_vehicle.resolved_yaml, 0.55, "m", a, b, _settings(small_spec))
+    search = small_spec.spec.search
+    record = out["record"]
+    duration = record["duration"]
+    tries = {d: ok for d, ok, _ in out["tries"]}
+    assert tries[duration]
+    shorter = round(duration - search.resolution, 6)
+    assert duration <= search.min_duration + 1e-9 or tries.get(shorter) is False
+    assert out["utilisation_reached"] <= search.margin + 1e-6
+    assert record["extra"]["utilisation_margin"] == pytest.approx(search.margin)
+
+
+def test_a_pair_with_no_feasible_duration_is_left_out(paper_vehicle, small_spec, tmp_path):
+    # 8 → 14 m/s within 0.5 s would need ~12 m/s²: beyond any road
+    from dataclasses import replace
+
+    from mplib.build.spec import Search
+
+    specs = [s for s in trim_specs(load_spec(_write(tmp_path, "vehicle: paper_car\nmu: [0.55]\n"
+                                                    "speeds: [8.0, 14.0]\n")).spec, 0.55)]
+    ends = _ends(paper_vehicle, 0.55, specs)
+    settings = _settings(small_spec)
+    settings["search"] = to_mapping(replace(Search(), min_duration=0.25, max_duration=0.5))
+    out = maneuver_task(paper_vehicle.resolved_yaml, 0.55, "m", ends["straight_8ms"],
+                        ends["straight_14ms"], settings)
+    assert out["record"] is None
+    assert "no feasible maneuver up to 0.5 s" in out["reason"]
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "spec.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_auto_pairs_connect_every_trim_both_ways(tmp_path):
+    loaded = load_spec(_write(tmp_path, "vehicle: paper_car\nmu: [0.55]\nspeeds: [8.0, 11.0]\n"
+                              "turns: {}\ndrift: {}\nslow: {speed: 5.0}\n"))
+    speeds = {s.name: s.fix.get("vx", 10.0) for s in trim_specs(loaded.spec, 0.55)}
+    pairs = auto_pairs(loaded.spec, speeds)
+    assert ("straight_8ms", "straight_11ms") in pairs and ("straight_11ms", "straight_8ms") in pairs
+    assert ("straight_8ms", "straight_slow") in pairs
+    assert ("straight_11ms", "drift_left") in pairs  # the straight nearest the drift's speed
+    for trim in speeds:
+        assert any(a == trim for a, _ in pairs) and any(b == trim for _, b in pairs), trim
+    # a trim that does not exist takes its pairs with it
+    del speeds["drift_left"]
+    assert not any("drift_left" in p for p in auto_pairs(loaded.spec, speeds))
+
+
+def test_build_writes_libraries_and_the_index_and_a_rerun_is_cached(small_spec, tmp_path):
+    out = tmp_path / "family"
+    first = build_family(small_spec, out, executor=SerialExecutor())
+    assert first.counts() == {"done": 1 + 4, "cached": 0, "failed": 0}
+    index = json.loads((out / "index.json").read_text())
+    assert set(index) == {"spec_hash", "schema_version", "libraries"}
+    assert index["spec_hash"] == small_spec.hash
+    (member,) = index["libraries"]
+    assert set(member) == {"path", "mu", "vehicle", "vehicle_hash", "speeds", "trims",
+                           "maneuvers"}
+    assert member["path"] == "paper_car_mu055.h5" and member["speeds"] == [11.0]
+    lib = read_library(out / member["path"])
+    assert lib.mu == 0.55 and lib.vehicle_hash == small_spec.vehicle.hash
+    assert set(lib.trims) == set(member["trims"]) and set(lib.maneuvers) == set(member["maneuvers"])
+    assert {"build", "trims", "maneuvers", "vehicle"} <= set(lib.configs)
+    assert first.members[0].cannot_leave == [] and first.members[0].cannot_reach == []
+    for name, m in lib.maneuvers.items():
+        assert m.duration == member["maneuvers"][name]["duration"] > 0
+        assert m.extra["front_utilisation_max"] <= m.extra["utilisation_margin"] + 1e-6
+    t0 = time.perf_counter()
+    again = build_family(small_spec, out, executor=SerialExecutor())
+    assert time.perf_counter() - t0 < 2.0
+    assert again.counts() == {"done": 0, "cached": 5, "failed": 0}
+    rebuilt = read_library(out / member["path"])
+    for name, t in lib.trims.items():
+        np.testing.assert_allclose(rebuilt.trims[name].body_state, t.body_state, atol=TRIM_TOL)
+    for name, m in lib.maneuvers.items():
+        np.testing.assert_allclose(rebuilt.maneuvers[name].state, m.state, atol=MANEUVER_TOL)
+
+
+def test_a_failed_task_is_reported_and_the_others_land(small_spec, tmp_path, monkeypatch):
+    real = family.maneuver_task
+
+    def flaky(vehicle_yaml, mu, name, a, b, settings):
+        if name == "straight_11ms_to_left_turn_11ms_a50":
+            raise RuntimeError("worker lost")
+        return real(vehicle_yaml, mu, name, a, b, settings)
+
+    monkeypatch.setattr(family, "maneuver_task", flaky)
+    out = tmp_path / "family"
+    result = build_family(small_spec, out, executor=SerialExecutor())
+    (failed,) = result.failed
+    assert failed.name.startswith("straight_11ms_to_left_turn_11ms_a50")
+    assert failed.status == "failed" and "worker lost" in failed.message
+    lib = read_library(out / "paper_car_mu055.h5")
+    assert len(lib.maneuvers) == 3
+    # the automaton check names the trim that can no longer be reached
+    assert result.members[0].cannot_reach == ["left_turn_11ms_a50"]
+    # the rerun solves only the failed task
+    monkeypatch.setattr(family, "maneuver_task", real)
+    again = build_family(small_spec, out, executor=SerialExecutor())
+    assert again.counts() == {"done": 1, "cached": 4, "failed": 0}
+
+
+def test_build_refuses_a_library_it_did_not_write(small_spec, tmp_path):
+    out = tmp_path / "family"
+    out.mkdir()
+    (out / "paper_car_mu055.h5").write_text("mine")
+    res = CliRunner().invoke(app, ["build", str(small_spec.path), "--out", str(out)])
+    assert res.exit_code == 2
+    assert "refusing to replace it" in res.stderr
+    assert (out / "paper_car_mu055.h5").read_text() == "mine"
+
+
+def test_cli_build_json_with_a_process_pool(small_spec, tmp_path):
+    out = tmp_path / "family"
+    res = CliRunner().invoke(app, ["build", str(small_spec.path), "--out", str(out),
+                                   "--workers", "2", "--json"])
+    assert res.exit_code == 0, res.stderr
+    data = json.loads(res.stdout)
+    assert data["workers"] == 2 and data["counts"]["done"] == 5
+    assert data["left_out"] == []
+    (member,) = data["libraries"]
+    assert all(math.isfinite(m["duration"]) for m in member["maneuvers"].values())
