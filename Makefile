@@ -12,7 +12,7 @@ LIBRARY_DRY = libraries/paper_car_mu090.h5
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --disable-pip-version-check -e ".[dev]"
+	$(BIN)/pip install --quiet --disable-pip-version-check -e ".[dev,cluster]"
 	touch $(STAMP)
 
 ## demo: the main job on the shipped defaults, as a user runs it: an editable copy of the
