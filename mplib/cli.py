@@ -534,10 +534,14 @@ def plan(
 def _read_library_path(loaded, library: Path | None) -> Path:
     """The library a reading command uses: --library, else the scenario's (its working
     copy in the current folder if there is one, see mplib.resources.working_library)."""
+    from mplib.library.family import family_member
+
     path = library if library is not None else loaded.library_path
     if path is None:
         raise MplibError(f"{loaded.path}: no library given (use --library or the scenario's "
                          "'library' key)")
+    path, member_note = family_member(path, loaded.scenario.mu)
+    note(member_note)
     files = working_library(path)
     if files.read != Path(path):
         note(files.note)
@@ -677,10 +681,14 @@ def inspect(
 ) -> None:
     """Show a library file: provenance, vehicle, trims (and maneuvers, value functions)."""
     from mplib.library import read_library
+    from mplib.library.family import is_family_index
 
     found = Path(file)
     if not found.exists():
         found = shipped("library").get(file, found)
+    if is_family_index(found):
+        _inspect_family(found, as_json)
+        return
     lib = read_library(found)
     if as_json:
         from mplib.planning.automaton import Automaton
@@ -725,6 +733,37 @@ def inspect(
                   f"{attrs['a_max']}] 1/m, L ∈ [{attrs['L_min']}, {attrs['L_max']}] m")
     if lib.value_functions:
         out.print("value functions: " + escape(", ".join(lib.value_functions)))
+
+
+def _inspect_family(path: Path, as_json: bool) -> None:
+    """A family's index: its members, trims per speed, maneuvers with their durations."""
+    from mplib.library.family import read_index
+
+    index = read_index(path)
+    if as_json:
+        print_json(json.dumps(json.loads(path.read_text(encoding="utf-8")), indent=2))
+        return
+    t = Table(title=escape(f"family {path} (spec {index.spec_hash[:12]}, schema "
+                           f"{index.schema_version})"))
+    for col in ("library", "μ", "vehicle", "speeds [m/s]", "trims", "maneuvers"):
+        t.add_column(escape(col))
+    for m in index.libraries:
+        t.add_row(escape(m["path"].name), f"{m['mu']:g}", escape(str(m.get("vehicle", "?"))),
+                  ", ".join(f"{v:g}" for v in m.get("speeds", [])),
+                  escape(", ".join(m.get("trims", []))), str(len(m.get("maneuvers", {}))))
+    out.print(t)
+    for m in index.libraries:
+        mt = Table(title=escape(f"maneuvers of {m['path'].name} (μ = {m['mu']:g})"))
+        for col in ("maneuver", "τ [s]", "margin", "front util reached", "build [s]"):
+            mt.add_column(escape(col))
+        for name, x in m.get("maneuvers", {}).items():
+            mt.add_row(escape(name), f"{x['duration']:.2f}", _opt(x.get("margin")),
+                       _opt(x.get("utilisation_reached")), _opt(x.get("search_time_s"), 1))
+        out.print(mt)
+
+
+def _opt(value, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
 
 
 def _automaton_table(lib) -> None:

@@ -7,6 +7,7 @@ library atomically, so a failed run leaves the previous file untouched.
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from fnmatch import fnmatchcase
@@ -30,6 +31,7 @@ from mplib.library import (
     write_trim,
 )
 from mplib.library.content import primitives_hash
+from mplib.library.family import family_member
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
 from mplib.planning.dp import ValueFunction, ValueProblem, check_memory
@@ -56,6 +58,8 @@ from mplib.primitives.trims import (
 from mplib.resources import working_library
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
+
+log = logging.getLogger("mplib")
 
 RASTER_STEP_M = 0.2
 """Step of the rasterised road/obstacle/reference fields [m]."""
@@ -386,11 +390,14 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
         The grid is beyond ``max_memory_mb``.
     """
     loaded = load_scenario(scenario)
-    files = working_library(_scenario_library(loaded, library))
+    path, from_family = _scenario_library(loaded, library)
+    files = working_library(path)
     lib = read_library(files.read)
     solved_from = primitives_hash(lib)
     vehicle = load_vehicle(loaded.vehicle_path)
-    check_library_matches(lib, vehicle, loaded.scenario.mu, loaded.path)
+    # a family's member has the highest μ not above the scenario's, by its choice
+    check_library_matches(lib, vehicle, lib.mu if from_family else loaded.scenario.mu,
+                          loaded.path)
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
     problem = value_problem(lib, loaded, max_memory_bytes=budget)
     popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
@@ -437,13 +444,19 @@ def start_value(build: DPBuild) -> tuple[float, str]:
         "of the free grid states reach the target")
 
 
-def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:
-    if library is not None:
-        return Path(library)
-    if loaded.library_path is None:
+def _scenario_library(loaded: LoadedScenario, library: str | Path | None
+                      ) -> tuple[Path, bool]:
+    """The library of a scenario: ``library``, else its ``library`` key; a family's
+    ``index.json`` gives its member for the scenario's μ (logged as a note, and True)."""
+    if library is None:
+        library = loaded.library_path
+    if library is None:
         raise ConfigError(f"{loaded.path}: no library given (use --library or the scenario's "
                           "'library' key)")
-    return loaded.library_path
+    path, note = family_member(library, loaded.scenario.mu)
+    if note:
+        log.info(note)
+    return path, note is not None
 
 
 VALUE_FUNCTION_ATTR_UNITS = {

@@ -240,3 +240,60 @@ def test_cli_build_json_with_a_process_pool(small_spec, tmp_path):
     assert data["left_out"] == []
     (member,) = data["libraries"]
     assert all(math.isfinite(m["duration"]) for m in member["maneuvers"].values())
+
+
+def _index(tmp_path, mus):
+    folder = tmp_path / "fam"
+    folder.mkdir()
+    (folder / "index.json").write_text(json.dumps({
+        "spec_hash": "x", "schema_version": "1.0.0",
+        "libraries": [{"path": f"car_{i}.h5", "mu": mu} for i, mu in enumerate(mus)]}))
+    return folder / "index.json"
+
+
+def test_a_family_gives_the_member_with_the_highest_mu_not_above_the_scenarios(tmp_path):
+    from mplib.errors import LibraryError
+    from mplib.library.family import family_member
+
+    index = _index(tmp_path, [0.3, 0.9, 0.55])
+    path, note = family_member(index, 0.6)
+    assert path.name == "car_2.h5" and "mu = 0.55" in note
+    assert family_member(index, 0.9)[0].name == "car_1.h5"
+    with pytest.raises(LibraryError, match=r"mu = 0.2 is below .*lowest mu = 0.3"):
+        family_member(index, 0.2)
+    lib = tmp_path / "lib.h5"
+    assert family_member(lib, 0.2) == (lib, None)
+
+
+@pytest.mark.parametrize("text", ["[]", "{\"libraries\": []}", "not json"])
+def test_a_malformed_index_is_refused(tmp_path, text):
+    from mplib.errors import LibraryError
+    from mplib.library.family import read_index
+
+    path = tmp_path / "index.json"
+    path.write_text(text)
+    with pytest.raises(LibraryError, match="index"):
+        read_index(path)
+
+
+@pytest.mark.slow
+def test_corner_drift_on_a_built_member(tmp_path):
+    """The corner of the paper solved, planned and simulated on an automatically built
+    library, picked from its family for a scenario μ above the member's."""
+    import yaml
+
+    spec = _write(tmp_path, "vehicle: paper_car\nmu: [0.55]\nspeeds: [11.0]\n"
+                            "drift: {}\nslow: {speed: 7.0}\n")
+    build_family(load_spec(spec), tmp_path / "fam", workers=2)
+    data = yaml.safe_load((CONFIGS / "scenarios" / "corner_drift.yaml").read_text())
+    data.update(library=str(tmp_path / "fam" / "index.json"), mu=0.6)
+    data["start"]["trim"] = "straight_11ms"
+    data["primitives"]["exclude"] = ["straight_slow*", "*_to_straight_slow"]
+    data["expect"] = {"reached_target": True, "left_road": False, "collision": False}
+    scenario = tmp_path / "corner.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    runner = CliRunner()
+    for command in ("solve-dp", "plan", "simulate"):
+        res = runner.invoke(app, [command, str(scenario)])
+        assert res.exit_code == 0, (command, res.stderr)
+        assert "using the family member paper_car_mu055.h5" in res.stderr

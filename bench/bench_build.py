@@ -1,0 +1,91 @@
+"""Figures for `mplib build` (issue 11): a family from scratch, its tasks, the cache, speed-up.
+
+Run: .venv/bin/python bench/bench_build.py [--spec SPEC] [--speedup-spec SPEC] [--out DIR]
+
+1. SPEC (default: the shipped configs/families/paper_car.yaml) built from scratch with 2
+   workers: wall time, number of tasks, time per maneuver task (one OCP with its duration
+   search: every solve it tried) and per trim set, what was left out and why.
+2. The same build again, every task cached: wall time of the whole command (target ≤ 2 s).
+3. Speed-up from 1 to 2 workers, measured in this one run on --speedup-spec (default: the
+   μ = 0.55 member of SPEC only, to keep the bench short): each from scratch (own cache).
+Every build runs as the user runs it: `mplib build ... --json` in a subprocess.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+MPLIB = str(Path(sys.executable).parent / "mplib")
+
+
+def build(spec: Path, out: Path, workers: int) -> tuple[float, dict]:
+    t0 = time.perf_counter()
+    res = subprocess.run([MPLIB, "build", str(spec), "--out", str(out), "--workers",
+                          str(workers), "--json"], capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if res.returncode not in (0, 1):
+        sys.exit(f"mplib build failed ({res.returncode}): {res.stderr.strip()[-400:]}")
+    return wall, json.loads(res.stdout)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--spec", type=Path, default=ROOT / "configs/families/paper_car.yaml")
+    ap.add_argument("--speedup-spec", type=Path, default=None)
+    ap.add_argument("--out", type=Path, default=None, help="keep the family here")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        out = args.out or tmp / "family"
+        if out.exists():
+            shutil.rmtree(out)
+        wall, data = build(args.spec, out, 2)
+        tasks = data["tasks"]
+        man = [t["wall_time_s"] for t in tasks if t["kind"] == "maneuver"]
+        trims = [t["wall_time_s"] for t in tasks if t["kind"] == "trims"]
+        print(f"{args.spec.name} from scratch, 2 workers: {wall:.1f} s wall, {len(tasks)} tasks "
+              f"({len(trims)} trim sets, {len(man)} maneuvers), {data['counts']}")
+        print(f"  trim set per condition: median {statistics.median(trims):.2f} s, "
+              f"max {max(trims):.2f} s")
+        print(f"  maneuver task (OCP + duration search): median {statistics.median(man):.2f} s, "
+              f"mean {statistics.mean(man):.2f} s, max {max(man):.2f} s, "
+              f"sum {sum(man):.1f} s")
+        for lib in data["libraries"]:
+            durations = [m["duration"] for m in lib["maneuvers"].values()]
+            print(f"  mu={lib['mu']}: {len(lib['trims'])} trims, {len(durations)} maneuvers, "
+                  f"durations {min(durations):.2f}-{max(durations):.2f} s, cannot leave "
+                  f"{lib['cannot_leave'] or 'none'}, cannot reach {lib['cannot_reach'] or 'none'}")
+        for x in data["left_out"]:
+            print(f"  left out (mu={x['mu']}) {x['kind']} {x['name']}: {x['reason'][:160]}")
+        for t in tasks:
+            if t["status"] == "failed":
+                print(f"  FAILED {t['name']}: {t['message']}")
+        wall_cached, again = build(args.spec, out, 2)
+        print(f"cached rerun: {wall_cached:.2f} s wall (whole command), {again['counts']}")
+
+        small = args.speedup_spec
+        if small is None:
+            spec = yaml.safe_load(args.spec.read_text())
+            spec["mu"] = [0.55]
+            spec["vehicle"] = str((args.spec.parent / spec["vehicle"]).resolve())
+            small = tmp / "speedup.yaml"
+            small.write_text(yaml.safe_dump(spec))
+        w1, d1 = build(small, tmp / "w1", 1)
+        w2, _ = build(small, tmp / "w2", 2)
+        print(f"speed-up on {len(d1['tasks'])} tasks ({small.name}): 1 worker {w1:.1f} s, "
+              f"2 workers {w2:.1f} s: {w1 / w2:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
