@@ -285,7 +285,7 @@ def build(
 
         executor = DaskExecutor.connect(scheduler)
     try:
-        with _progress() as bar:
+        with _progress(eta=True) as bar:
             task = bar.add_task("tasks", total=None)
 
             def show(outcome, counts):

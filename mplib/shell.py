@@ -171,15 +171,25 @@ class _LogProgress:
             f"({time.monotonic() - self.t0:.0f} s){' ' + suffix if suffix else ''}")
 
 
-def progress(counted: bool = True):
-    """A rich progress bar on a terminal, log lines every 5 s otherwise."""
+def progress(counted: bool = True, eta: bool = False):
+    """A rich progress bar on a terminal (with the estimated time left if ``eta``), log
+    lines every 5 s otherwise."""
     if not err.is_terminal:
         return _LogProgress()
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     count = "{task.completed}/{task.total}" if counted else "{task.completed}"
-    return Progress(TextColumn("{task.description}"), BarColumn(), TextColumn(count),
-                    TimeElapsedColumn(), console=err, transient=True)
+    columns = [TextColumn("{task.description}"), BarColumn(), TextColumn(count),
+               TimeElapsedColumn()]
+    if eta:
+        columns.append(TimeRemainingColumn())
+    return Progress(*columns, console=err, transient=True)
 
 
 def picture_file(path: Path | None) -> Path | None:
