@@ -183,9 +183,7 @@ def test_json_stdout_holds_only_json_even_with_a_chatty_qp_solver(tmp_path):
 
     lib = tmp_path / "lib.h5"
     shutil.copy(CONFIGS.parent / "libraries" / "paper_car_mu055.h5", lib)
-    # 0.5 s cannot meet the scenario's expect: (exit 4); this test is about stdout only
-    scenario = _scenario_copy(tmp_path, sim={"duration": 0.5, "mpc": {"qp_solver": "osqp"}},
-                              expect={})
+    scenario = _scenario_copy(tmp_path, sim={"duration": 0.5, "mpc": {"qp_solver": "osqp"}})
     mplib = [sys.executable, "-c", "from mplib.cli import main; main()"]
     subprocess.run([*mplib, "solve-dp", str(scenario), "--library", str(lib)], check=True,
                    capture_output=True)
