@@ -1,0 +1,65 @@
+"""The on-disk cache of task results: one JSON file per task, named by the hash of its inputs.
+
+A finished task's result is stored atomically (a temp file moved into place), so a build
+killed at any moment leaves only whole entries, and a rerun skips every task whose entry
+exists: an interrupted build resumes where it stopped. Failed tasks are never stored.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from mplib import __version__
+from mplib.build.tasks import TASK_VERSION
+
+
+def task_key(kind: str, args: tuple) -> str:
+    """sha256 of a task's kind, its JSON-able inputs, the task version and mplib's version."""
+    text = json.dumps([kind, TASK_VERSION, __version__, list(args)], sort_keys=True,
+                      allow_nan=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+class Cache:
+    """Task results in a folder (created when first written)."""
+
+    def __init__(self, folder: str | Path) -> None:
+        self.folder = Path(folder)
+
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key}.json"
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        """The stored result of a task, or None (missing or unreadable: solved again)."""
+        try:
+            with open(self.path(key), encoding="utf-8") as f:
+                return json.load(f)["result"]
+        except (OSError, ValueError, KeyError):
+            return None
+
+    def put(self, key: str, name: str, result: dict[str, Any]) -> None:
+        """Store a finished task's result atomically."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(self.path(key), json.dumps({"name": name, "key": key,
+                                                      "result": result}))
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write a text file through a temp file next to it and ``os.replace`` (never half)."""
+    fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(temp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temp)
+        raise

@@ -1,0 +1,228 @@
+"""The build spec of ``mplib build``: the physics of a library family, nothing hand-tuned.
+
+A spec names the vehicle, the road frictions (one library per μ), the straight speeds, the
+steady turns as fractions of μ·g, the drift and the slow trim; the trims and every maneuver
+duration are then chosen by the tool (:mod:`mplib.build.tasks`). See docs/build.md.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from mplib.config import (
+    NAME_PATTERN,
+    bounded,
+    dump_yaml,
+    from_mapping,
+    read_yaml,
+    text_hash,
+)
+from mplib.errors import ConfigError
+from mplib.primitives.maneuvers import ClothoidBounds, Feedback, Objective, SolverOptions
+from mplib.primitives.trims import TrimSpec
+from mplib.resources import resolve
+from mplib.vehicle.params import GRAVITY, LoadedVehicle, load_vehicle
+
+
+@dataclass(frozen=True)
+class Turns:
+    """Steady turns, left and right, at every straight speed."""
+
+    lateral_acceleration: list[float] = bounded(
+        [0.3, 0.6], doc="lateral acceleration a_y of each turn as a fraction of μ·g [-]",
+        gt=0.0, lt=1.0)
+
+
+@dataclass(frozen=True)
+class Drift:
+    """Drift trims left and right: δ_f and σ_r fixed, the speed solved for."""
+
+    rear_slip_ratio: float = bounded(0.1, doc="rear slip ratio σ_r of the drift [-]",
+                                     gt=0.0, le=0.3)
+    front_steer: float = bounded(0.0, doc="front steer δ_f of the drift [rad]", ge=-0.5,
+                                 le=0.5)
+
+
+@dataclass(frozen=True)
+class Slow:
+    """A slow straight trim (the braking recovery's target)."""
+
+    speed: float = bounded(doc="speed ẋ of the slow straight trim [m/s]", gt=0.5, le=60.0)
+
+
+@dataclass(frozen=True)
+class Pair:
+    """A maneuver the spec asks for by its end trims (YAML keys ``from``/``to``)."""
+
+    from_trim: str = bounded(doc="trim the maneuver starts in", pattern=NAME_PATTERN)
+    to_trim: str = bounded(doc="trim the maneuver ends in", pattern=NAME_PATTERN)
+
+
+@dataclass(frozen=True)
+class Search:
+    """How a maneuver's duration is chosen: the shortest converging one, bracketed."""
+
+    margin: float = bounded(
+        0.95, doc="largest front-tire utilisation ‖F‖/(μ·D) along a maneuver [-] (raised "
+        "to an end trim's own, if higher)", gt=0.0, le=1.5)
+    min_duration: float = bounded(0.5, doc="shortest duration tried [s]", gt=0.0, le=60.0)
+    max_duration: float = bounded(6.0, doc="longest duration tried [s]; a pair with no "
+                                  "feasible maneuver up to it is left out", gt=0.0, le=60.0)
+    resolution: float = bounded(0.25, doc="the duration is found to this step [s]", gt=0.0,
+                                le=10.0)
+
+    def __post_init__(self) -> None:
+        if self.max_duration < self.min_duration:
+            raise ValueError("search: max_duration must be at least min_duration")
+
+
+@dataclass(frozen=True)
+class BuildSpec:
+    """A ``configs/families/*.yaml`` file (see docs/build.md)."""
+
+    vehicle: str
+    mu: list[float] = bounded(doc="road friction μ of each library [-]", gt=0.0, le=2.0)
+    speeds: list[float] = bounded(doc="speeds of the straight trims [m/s]", gt=0.5, le=60.0)
+    turns: Turns | None = None
+    drift: Drift | None = None
+    slow: Slow | None = None
+    maneuvers: Literal["auto"] | list[Pair] = "auto"
+    search: Search = field(default_factory=Search)
+    objective: Objective = field(default_factory=Objective)
+    feedback: Feedback = field(default_factory=Feedback)
+    solver: SolverOptions = field(default_factory=lambda: SolverOptions(time_limit=15.0))
+    clothoid: ClothoidBounds = field(default_factory=ClothoidBounds)
+
+    def __post_init__(self) -> None:
+        for key in ("mu", "speeds"):
+            values = getattr(self, key)
+            if not values:
+                raise ValueError(f"{key}: expected at least one value")
+            if len(set(values)) != len(values):
+                raise ValueError(f"{key}: values repeat")
+        if len({speed_tag(v) for v in self.speeds}) != len(self.speeds):
+            raise ValueError("speeds: two speeds round to the same name (0.1 m/s apart)")
+        if len({mu_tag(v) for v in self.mu}) != len(self.mu):
+            raise ValueError("mu: two values round to the same library name (0.01 apart)")
+
+
+@dataclass(frozen=True)
+class LoadedSpec:
+    """A validated build spec with its vehicle, resolved YAML and hash."""
+
+    spec: BuildSpec
+    vehicle: LoadedVehicle
+    path: Path
+    resolved_yaml: str
+    hash: str
+    """sha256 of the resolved spec and the resolved vehicle: what the build depends on."""
+
+
+def load_spec(path: str | Path) -> LoadedSpec:
+    """Load a build spec and its vehicle (a path relative to the spec, or a shipped name).
+
+    Raises
+    ------
+    ConfigError
+    """
+    path = Path(path)
+    data, _ = read_yaml(path)
+    if isinstance(data, dict) and isinstance(data.get("maneuvers"), list):
+        data = dict(data, maneuvers=[_rename_pair(m) for m in data["maneuvers"]])
+    spec = from_mapping(BuildSpec, data, f"{path}:")
+    vehicle_path = resolve(path, spec.vehicle, "vehicle")
+    if not vehicle_path.is_file():
+        raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
+    vehicle = load_vehicle(vehicle_path)
+    text = dump_yaml(spec)
+    return LoadedSpec(spec, vehicle, path, text, text_hash(text + vehicle.resolved_yaml))
+
+
+def _rename_pair(m: object) -> object:
+    if not isinstance(m, dict):
+        return m
+    return {f"{k}_trim" if k in ("from", "to") else k: v for k, v in m.items()}
+
+
+def speed_tag(speed: float) -> str:
+    """``8`` -> ``8ms``, ``8.5`` -> ``8p5ms``: a speed in a trim name (0.1 m/s steps)."""
+    text = f"{round(speed, 1):g}".replace(".", "p")
+    return f"{text}ms"
+
+
+def mu_tag(mu: float) -> str:
+    """``0.55`` -> ``mu055``: μ in a library file name (as the shipped libraries)."""
+    return f"mu{round(mu * 100):03d}"
+
+
+def trim_specs(spec: BuildSpec, mu: float) -> list[TrimSpec]:
+    """The trims a spec asks for at road friction ``mu``, in library order.
+
+    Straight at each speed; for each speed and turn fraction c a left and a right turn with
+    ψ̇ = ±c·μ·g/ẋ at ẋ (δ_f, σ_r and ẏ solved for); drifts left and right with the drift's
+    δ_f and σ_r (ẋ, ẏ, ψ̇ solved for); the slow straight trim.
+    """
+    out = []
+    for v in spec.speeds:
+        tag = speed_tag(v)
+        out.append(TrimSpec(name=f"straight_{tag}", fix={"vx": v, "front_steer": 0.0},
+                            branch="normal", turn="straight"))
+        for c in (spec.turns.lateral_acceleration if spec.turns else []):
+            yaw_rate = c * mu * GRAVITY / v
+            pct = f"a{round(c * 100):02d}"
+            for side, sign in (("left", 1.0), ("right", -1.0)):
+                out.append(TrimSpec(name=f"{side}_turn_{tag}_{pct}",
+                                    fix={"vx": v, "yaw_rate": sign * yaw_rate},
+                                    branch="normal", turn=side))
+    if spec.drift is not None:
+        for side in ("left", "right"):
+            out.append(TrimSpec(name=f"drift_{side}",
+                                fix={"front_steer": spec.drift.front_steer,
+                                     "rear_slip_ratio": spec.drift.rear_slip_ratio},
+                                branch="drift", turn=side))
+    if spec.slow is not None:
+        out.append(TrimSpec(name="straight_slow", fix={"vx": spec.slow.speed,
+                                                       "front_steer": 0.0},
+                            branch="normal", turn="straight"))
+    return out
+
+
+def auto_pairs(spec: BuildSpec, speeds_of: dict[str, float]) -> list[tuple[str, str]]:
+    """The maneuvers ``maneuvers: auto`` asks for, among the trims that exist.
+
+    ``speeds_of`` maps each solved trim to its ẋ [m/s]. At each speed: straight ↔ every
+    turn. Straight at the speed nearest each drift's ↔ that drift. Straight ↔ straight at
+    the neighbouring speeds (accelerate, brake). Straight at the lowest speed ↔ slow.
+    """
+    pairs: list[tuple[str, str]] = []
+
+    def both(a: str, b: str) -> None:
+        if a in speeds_of and b in speeds_of:
+            pairs.extend([(a, b), (b, a)])
+
+    straights = [f"straight_{speed_tag(v)}" for v in sorted(spec.speeds)]
+    for v in spec.speeds:
+        tag = speed_tag(v)
+        for name in speeds_of:
+            if name.startswith(("left_turn_", "right_turn_")) and f"_{tag}_" in name:
+                both(f"straight_{tag}", name)
+    present = [s for s in straights if s in speeds_of]
+    for side in ("left", "right"):
+        drift = f"drift_{side}"
+        if drift in speeds_of and present:
+            nearest = min(present, key=lambda s: abs(speeds_of[s] - speeds_of[drift]))
+            both(nearest, drift)
+    for a, b in itertools.pairwise(present):
+        both(a, b)
+    if present:
+        both(present[0], "straight_slow")
+    return pairs
+
+
+def maneuver_name(a: str, b: str) -> str:
+    """The name of the maneuver from trim ``a`` to trim ``b``."""
+    return f"{a}_to_{b}"
+
