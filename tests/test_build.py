@@ -20,7 +20,7 @@ from mplib.build.tasks import (
 )
 from mplib.cli import app
 from mplib.config import to_mapping
-from mplib.errors import ConfigError
+from mplib.errors import ConfigError, WriteRefused
 from mplib.library import read_library
 from mplib.vehicle.params import GRAVITY
 
@@ -297,3 +297,27 @@ def test_corner_drift_on_a_built_member(tmp_path):
         res = runner.invoke(app, [command, str(scenario)])
         assert res.exit_code == 0, (command, res.stderr)
         assert "using the family member paper_car_mu055.h5" in res.stderr
+
+
+@pytest.mark.slow
+def test_a_rebuild_keeps_a_member_with_value_functions(small_spec, tmp_path,
+                                                       planning_library):
+    """A value function stored into a member, then a rerun: all cached, the value function
+    is kept; a rebuild that would drop it is refused without --force."""
+    import h5py
+
+    out = tmp_path / "family"
+    build_family(small_spec, out, executor=SerialExecutor())
+    lib = out / "paper_car_mu055.h5"
+    with h5py.File(planning_library[0]) as src, h5py.File(lib, "a") as f:
+        src.copy("value_functions/corner_drift", f, "value_functions/corner")
+    again = build_family(small_spec, out, executor=SerialExecutor())
+    assert again.counts()["cached"] == 5
+    assert "corner" in read_library(lib).value_functions
+    from mplib.build import family as fam
+
+    (out / ".cache" / fam._Written.NAME).unlink()  # forget what was written: must rewrite
+    with pytest.raises(WriteRefused, match="value functions corner"):
+        build_family(small_spec, out, executor=SerialExecutor())
+    build_family(small_spec, out, executor=SerialExecutor(), force=True)
+    assert read_library(lib).value_functions == {}

@@ -29,7 +29,7 @@ from mplib.build.spec import (
 )
 from mplib.build.tasks import maneuver_from_json, maneuver_task, trim_from_json, trim_set_task
 from mplib.config import dump_yaml, to_mapping
-from mplib.errors import ConfigError, WriteRefused
+from mplib.errors import ConfigError, LibraryError, WriteRefused
 from mplib.library import (
     atomic_write,
     config_hash,
@@ -39,6 +39,7 @@ from mplib.library import (
     write_root,
     write_trim,
 )
+from mplib.library.content import primitives_hash
 from mplib.library.schema import SCHEMA_VERSION
 from mplib.planning.automaton import Automaton
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
@@ -199,6 +200,8 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
         key = task_key("member", (loaded.hash, sorted(inputs_of[mu])))
         member = written.unchanged(paths[mu], key)
         if member is None:
+            if paths[mu].name in own and not force:
+                _refuse_losing_value_functions(paths[mu])
             member = _write_member(loaded, paths[mu], mu, trims_of[mu], maneuvers_of[mu],
                                    force or paths[mu].name in own)
             written.record(member, key)
@@ -271,11 +274,18 @@ class _Written:
             self.entries = {}
 
     def unchanged(self, path: Path, key: str) -> Member | None:
+        """The member if ``path`` still holds what the tasks of ``key`` made: the same file,
+        or the same primitives (a value function added since by ``solve-dp`` is kept)."""
         entry = self.entries.get(str(path.resolve()))
         if not isinstance(entry, dict) or entry.get("key") != key or not path.is_file():
             return None
         if _file_sha256(path) != entry.get("sha256"):
-            return None
+            try:
+                same = primitives_hash(read_library(path)) == entry.get("primitives")
+            except LibraryError:
+                same = False
+            if not same:
+                return None
         fields = dict(entry["member"], path=path)
         return Member(**fields)
 
@@ -283,7 +293,8 @@ class _Written:
         fields = dataclasses.asdict(member)
         fields.pop("path")
         self.entries[str(member.path.resolve())] = {
-            "key": key, "sha256": _file_sha256(member.path), "member": fields}
+            "key": key, "sha256": _file_sha256(member.path),
+            "primitives": primitives_hash(read_library(member.path)), "member": fields}
         self.path.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(self.path, json.dumps(self.entries))
 
@@ -361,6 +372,19 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
                             "search_time_s": m.extra.get("search_time_s")}
                    for m in maneuver_records},
                   automaton.cannot_leave, automaton.cannot_reach)
+
+
+def _refuse_losing_value_functions(path: Path) -> None:
+    """A library of an earlier build that has value functions since (``solve-dp``) is not
+    replaced by one without them, unless ``--force``."""
+    try:
+        held = read_library(path).value_functions
+    except LibraryError:
+        return
+    if held:
+        raise WriteRefused(f"{path}: holds the value functions {', '.join(held)}, which the "
+                           "rebuilt library would not keep; refusing to replace it (use "
+                           "--force to replace it)")
 
 
 def family_index(loaded: LoadedSpec, folder: Path, members: list[Member]) -> dict:
