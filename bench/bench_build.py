@@ -44,9 +44,13 @@ def main() -> None:
     ap.add_argument("--spec", type=Path, default=ROOT / "configs/families/paper_car.yaml")
     ap.add_argument("--speedup-spec", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=None, help="keep the family here")
+    ap.add_argument("--speedup-only", action="store_true", help="only step 3")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        if args.speedup_only:
+            speedup(args, tmp)
+            return
         out = args.out or tmp / "family"
         if out.exists():
             shutil.rmtree(out)
@@ -73,18 +77,21 @@ def main() -> None:
                 print(f"  FAILED {t['name']}: {t['message']}")
         wall_cached, again = build(args.spec, out, 2)
         print(f"cached rerun: {wall_cached:.2f} s wall (whole command), {again['counts']}")
+        speedup(args, tmp)
 
-        small = args.speedup_spec
-        if small is None:
-            spec = yaml.safe_load(args.spec.read_text())
-            spec["mu"] = [0.55]
-            spec["vehicle"] = str((args.spec.parent / spec["vehicle"]).resolve())
-            small = tmp / "speedup.yaml"
-            small.write_text(yaml.safe_dump(spec))
-        w1, d1 = build(small, tmp / "w1", 1)
-        w2, _ = build(small, tmp / "w2", 2)
-        print(f"speed-up on {len(d1['tasks'])} tasks ({small.name}): 1 worker {w1:.1f} s, "
-              f"2 workers {w2:.1f} s: {w1 / w2:.2f}x")
+
+def speedup(args, tmp: Path) -> None:
+    small = args.speedup_spec
+    if small is None:
+        spec = yaml.safe_load(args.spec.read_text())
+        spec["mu"] = [0.55]
+        spec["vehicle"] = str((args.spec.parent / spec["vehicle"]).resolve())
+        small = tmp / "speedup.yaml"
+        small.write_text(yaml.safe_dump(spec))
+    w1, d1 = build(small, tmp / "w1", 1)
+    w2, _ = build(small, tmp / "w2", 2)
+    print(f"speed-up on {len(d1['tasks'])} tasks ({small.name}): 1 worker {w1:.1f} s, "
+          f"2 workers {w2:.1f} s: {w1 / w2:.2f}x")
 
 
 if __name__ == "__main__":

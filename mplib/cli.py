@@ -827,7 +827,8 @@ def scenarios(
 @app.command()
 @guard
 def schema(
-    kind: Annotated[str, typer.Argument(help="vehicle, trims, maneuvers or scenario")],
+    kind: Annotated[str, typer.Argument(
+        help="vehicle, trims, maneuvers, scenario or build")],
 ) -> None:
     """Print the JSON Schema of a config file kind, for editors (completion and checks)."""
     from mplib.pipeline import config_schema

@@ -525,7 +525,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
                 f[group][name].attrs["units"] = units
 
 
-CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario")
+CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario", "build")
 """The config files whose JSON Schema :func:`config_schema` gives."""
 
 
@@ -534,6 +534,7 @@ def config_schema(kind: str) -> dict:
 
     The maneuvers schema names the YAML keys ``from``/``to`` that the loader renames.
     """
+    from mplib.build.spec import BuildSpec
     from mplib.config import json_schema
     from mplib.planning.scenario import Scenario
     from mplib.primitives.maneuvers import ManeuversConfig
@@ -541,16 +542,18 @@ def config_schema(kind: str) -> dict:
     from mplib.vehicle.params import VehicleParams
 
     classes = {"vehicle": VehicleParams, "trims": TrimsConfig, "maneuvers": ManeuversConfig,
-               "scenario": Scenario}
+               "scenario": Scenario, "build": BuildSpec}
     if kind not in classes:
         raise ConfigError(f"schema: expected one of {', '.join(CONFIG_KINDS)}, found {kind!r}")
     schema = json_schema(classes[kind])
-    spec = schema.get("$defs", {}).get("ManeuverSpec")
-    if spec is not None:
-        spec["properties"] = {k.removesuffix("_trim") if k in ("from_trim", "to_trim") else k: v
-                              for k, v in spec["properties"].items()}
-        spec["required"] = [k.removesuffix("_trim") if k in ("from_trim", "to_trim") else k
-                            for k in spec.get("required", [])]
+    for name in ("ManeuverSpec", "Pair"):
+        spec = schema.get("$defs", {}).get(name)
+        if spec is not None:
+            spec["properties"] = {_yaml_key(k): v for k, v in spec["properties"].items()}
+            spec["required"] = [_yaml_key(k) for k in spec.get("required", [])]
     schema["title"] = f"mplib {kind} config"
     return schema
 
+
+def _yaml_key(key: str) -> str:
+    return key.removesuffix("_trim") if key in ("from_trim", "to_trim") else key

@@ -321,3 +321,18 @@ def test_a_rebuild_keeps_a_member_with_value_functions(small_spec, tmp_path,
         build_family(small_spec, out, executor=SerialExecutor())
     build_family(small_spec, out, executor=SerialExecutor(), force=True)
     assert read_library(lib).value_functions == {}
+
+
+def test_the_shipped_family_spec_loads_without_a_duration(tmp_path):
+    loaded = load_spec(CONFIGS / "families" / "paper_car.yaml")
+    assert loaded.spec.mu == [0.3, 0.55, 0.9] and loaded.spec.speeds == [8.0, 11.0, 14.0]
+    assert loaded.spec.maneuvers == "auto"
+    assert "duration:" not in (CONFIGS / "families" / "paper_car.yaml").read_text()
+
+
+def test_schema_of_a_build_spec_names_from_and_to():
+    from mplib.pipeline import config_schema
+
+    schema = config_schema("build")
+    assert {"vehicle", "mu", "speeds", "maneuvers"} <= set(schema["properties"])
+    assert schema["$defs"]["Pair"]["required"] == ["from", "to"]

@@ -182,6 +182,10 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
                              (vehicle_yaml, mu, name, _end(trims[a]), _end(trims[b]),
                               settings)))
                 where.append((mu, name))
+        # longest first (a drift's or a speed change's search takes ~10x a turn's), so the
+        # last tasks to finish are short ones and no worker idles behind a long one
+        order = sorted(range(len(jobs)), key=lambda i: -_expected_cost(jobs[i][3]))
+        jobs, where = [jobs[i] for i in order], [where[i] for i in order]
         maneuvers_of: dict[float, list[dict]] = {mu: [] for mu in trims_of}
         for (mu, name), outcome in zip(where, runner.run(jobs), strict=True):
             inputs_of[mu].append(outcome.key if outcome.result is not None else "failed")
@@ -302,6 +306,14 @@ class _Written:
 def _file_sha256(path: Path) -> str:
     with open(path, "rb") as f:
         return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def _expected_cost(args: tuple) -> float:
+    """A rough rank of a maneuver task's run time: the change of speed and of sideslip."""
+    a, b = args[3], args[4]
+    speed = abs(a["body_state"][0] - b["body_state"][0])
+    slip = abs(a["body_state"][1] / a["body_state"][0] - b["body_state"][1] / b["body_state"][0])
+    return speed + 20.0 * slip
 
 
 def _end(trim: dict) -> dict:
