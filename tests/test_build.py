@@ -327,7 +327,8 @@ def test_the_shipped_family_spec_loads_without_a_duration(tmp_path):
     loaded = load_spec(CONFIGS / "families" / "paper_car.yaml")
     assert loaded.spec.mu == [0.3, 0.55, 0.9] and loaded.spec.speeds == [8.0, 11.0, 14.0]
     assert loaded.spec.maneuvers == "auto"
-    assert "duration:" not in (CONFIGS / "families" / "paper_car.yaml").read_text()
+    text = (CONFIGS / "families" / "paper_car.yaml").read_text()
+    assert " duration:" not in text and "{duration:" not in text  # search bounds only
 
 
 def test_schema_of_a_build_spec_names_from_and_to():
