@@ -7,7 +7,6 @@ library atomically, so a failed run leaves the previous file untouched.
 from __future__ import annotations
 
 import json
-import logging
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from fnmatch import fnmatchcase
@@ -58,8 +57,6 @@ from mplib.primitives.trims import (
 from mplib.resources import working_library
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
-
-log = logging.getLogger("mplib")
 
 RASTER_STEP_M = 0.2
 """Step of the rasterised road/obstacle/reference fields [m]."""
@@ -282,7 +279,8 @@ class DPBuild:
     static: tuple[ValueProblem, ValueFunction] | None = None
     """The value function without the pop-up obstacles (if the scenario has any)."""
     note: str | None = None
-    """Why ``path`` is not the library that was named (a shipped library's working copy)."""
+    """Why ``path`` is not the library that was named (a family's member, a shipped
+    library's working copy)."""
 
 
 def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False,
@@ -390,13 +388,13 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
         The grid is beyond ``max_memory_mb``.
     """
     loaded = load_scenario(scenario)
-    path, from_family = _scenario_library(loaded, library)
+    path, member_note = _scenario_library(loaded, library)
     files = working_library(path)
     lib = read_library(files.read)
     solved_from = primitives_hash(lib)
     vehicle = load_vehicle(loaded.vehicle_path)
     # a family's member has the highest μ not above the scenario's, by its choice
-    check_library_matches(lib, vehicle, lib.mu if from_family else loaded.scenario.mu,
+    check_library_matches(lib, vehicle, loaded.scenario.mu if member_note is None else lib.mu,
                           loaded.path)
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
     problem = value_problem(lib, loaded, max_memory_bytes=budget)
@@ -413,7 +411,9 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     if write:
         path = files.for_writing()
         store_value_function(path, loaded, problem, value, static, solved_from)
-    return DPBuild(loaded, problem, value, path, static, files.note if write else None)
+    notes = [member_note, files.note if write else None]
+    return DPBuild(loaded, problem, value, path, static,
+                   "; ".join(n for n in notes if n) or None)
 
 
 def start_value(build: DPBuild) -> tuple[float, str]:
@@ -445,18 +445,15 @@ def start_value(build: DPBuild) -> tuple[float, str]:
 
 
 def _scenario_library(loaded: LoadedScenario, library: str | Path | None
-                      ) -> tuple[Path, bool]:
+                      ) -> tuple[Path, str | None]:
     """The library of a scenario: ``library``, else its ``library`` key; a family's
-    ``index.json`` gives its member for the scenario's μ (logged as a note, and True)."""
+    ``index.json`` gives its member for the scenario's μ, and a note saying so."""
     if library is None:
         library = loaded.library_path
     if library is None:
         raise ConfigError(f"{loaded.path}: no library given (use --library or the scenario's "
                           "'library' key)")
-    path, note = family_member(library, loaded.scenario.mu)
-    if note:
-        log.info(note)
-    return path, note is not None
+    return family_member(library, loaded.scenario.mu)
 
 
 VALUE_FUNCTION_ATTR_UNITS = {
