@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from mplib import __version__
+from mplib import __version__, interrupts
 from mplib.build.tasks import TASK_VERSION
 
 
@@ -48,6 +48,8 @@ class Cache:
         self.folder.mkdir(parents=True, exist_ok=True)
         write_text_atomic(self.path(key), json.dumps({"name": name, "key": key,
                                                       "result": result}))
+        if self.folder not in interrupts.written():  # Ctrl-C says the finished tasks are kept
+            interrupts.record_written(self.folder)
 
 
 def write_text_atomic(path: Path, text: str) -> None:

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mplib import interrupts
 from mplib.build.cache import Cache, task_key, write_text_atomic
 from mplib.build.executor import Executor, LocalExecutor
 from mplib.build.spec import (
@@ -212,6 +213,7 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
         members.append(member)
     index = folder / INDEX_NAME
     write_text_atomic(index, json.dumps(family_index(loaded, folder, members), indent=2))
+    interrupts.record_written(index)
     return FamilyBuild(index, members, runner.outcomes, left_out, time.perf_counter() - t0,
                        executor.workers)
 
@@ -242,6 +244,7 @@ class _Runner:
         calls = [(jobs[i][2], jobs[i][3]) for i in todo]
         left = len(todo)
         for j, result, error in self.executor.run(calls):
+            interrupts.check()
             i = todo[j]
             name, kind = jobs[i][0], jobs[i][1]
             left -= 1
