@@ -30,6 +30,7 @@ from mplib.library import (
     write_trim,
 )
 from mplib.library.content import primitives_hash
+from mplib.library.family import family_member
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
 from mplib.planning.dp import ValueFunction, ValueProblem, check_memory
@@ -37,6 +38,7 @@ from mplib.planning.dp import solve as dp_solve
 from mplib.planning.fields import rasterise
 from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import (
+    ClothoidBounds,
     LoadedManeuversConfig,
     ManeuverOptimizer,
     ManeuverResult,
@@ -171,6 +173,24 @@ def maneuver_record(result: ManeuverResult, duration: float) -> ManeuverRecord:
     )
 
 
+def clothoid_data(model: VehicleModel, cb: ClothoidBounds) -> dict:
+    """``{"attrs", "datasets"}`` of a library's ``/clothoid`` group: the eq. 10 coefficient k,
+    the (a, L) grid and the steady-turn front slip table (see docs/library-format.md)."""
+    k = front_lateral_coefficient(model, cb.sample_speeds)
+    lateral_accels = np.linspace(0.0, model.mu * 9.81, 41)
+    alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
+    return {
+        "attrs": {"k_lateral": k, "a_min": cb.a_min, "a_max": cb.a_max, "L_min": cb.L_min,
+                  "L_max": cb.L_max, "symbol": "k of eq. 10: 2a²L ≤ k·μ·g/ẋ²",
+                  "units": "a: 1/m; L: m; k: -"},
+        "datasets": {"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
+                     "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
+                     "k_sample_speeds": np.asarray(cb.sample_speeds, float),
+                     "alpha_lateral_accels": lateral_accels,
+                     "alpha_front": alpha_table},
+    }
+
+
 def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, config: Path) -> None:
     """Refuse a library built for another vehicle or μ than ``config`` asks for (naming both)."""
     if lib.vehicle_hash != vehicle.hash:
@@ -230,10 +250,7 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         if not result.success and not keep_going:
             raise SolveError(f"maneuver {spec.name!r} failed (status {result.status}): "
                              f"{result.message}; nothing was written")
-    cb = loaded.config.clothoid
-    k = front_lateral_coefficient(model, cb.sample_speeds)
-    lateral_accels = np.linspace(0.0, loaded.config.mu * 9.81, 41)
-    alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
+    clothoid = clothoid_data(model, loaded.config.clothoid)
     durations = {s.name: s.duration for s in loaded.config.maneuvers}
     configs = dict(lib.configs, maneuvers=loaded.resolved_yaml)
     library = files.for_writing()
@@ -244,20 +261,11 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         for r in results:
             if r.success:
                 write_maneuver(f, maneuver_record(r, durations[r.name]))
-        write_group_dict(
-            f, "/clothoid",
-            attrs={"k_lateral": k, "a_min": cb.a_min, "a_max": cb.a_max, "L_min": cb.L_min,
-                   "L_max": cb.L_max, "symbol": "k of eq. 10: 2a²L ≤ k·μ·g/ẋ²",
-                   "units": "a: 1/m; L: m; k: -"},
-            datasets={"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
-                      "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
-                      "k_sample_speeds": np.asarray(cb.sample_speeds, float),
-                      "alpha_lateral_accels": lateral_accels,
-                      "alpha_front": alpha_table},
-        )
+        write_group_dict(f, "/clothoid", **clothoid)
         f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
         f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
-    return ManeuversBuild(loaded, model, results, k, Path(library), files.note)
+    return ManeuversBuild(loaded, model, results, clothoid["attrs"]["k_lateral"],
+                          Path(library), files.note)
 
 
 @dataclass
@@ -271,7 +279,8 @@ class DPBuild:
     static: tuple[ValueProblem, ValueFunction] | None = None
     """The value function without the pop-up obstacles (if the scenario has any)."""
     note: str | None = None
-    """Why ``path`` is not the library that was named (a shipped library's working copy)."""
+    """Why ``path`` is not the library that was named (a family's member, a shipped
+    library's working copy)."""
 
 
 def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False,
@@ -379,11 +388,14 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
         The grid is beyond ``max_memory_mb``.
     """
     loaded = load_scenario(scenario)
-    files = working_library(_scenario_library(loaded, library))
+    path, member_note = _scenario_library(loaded, library)
+    files = working_library(path)
     lib = read_library(files.read)
     solved_from = primitives_hash(lib)
     vehicle = load_vehicle(loaded.vehicle_path)
-    check_library_matches(lib, vehicle, loaded.scenario.mu, loaded.path)
+    # a family's member has the highest μ not above the scenario's, by its choice
+    check_library_matches(lib, vehicle, loaded.scenario.mu if member_note is None else lib.mu,
+                          loaded.path)
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
     problem = value_problem(lib, loaded, max_memory_bytes=budget)
     popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
@@ -399,7 +411,9 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     if write:
         path = files.for_writing()
         store_value_function(path, loaded, problem, value, static, solved_from)
-    return DPBuild(loaded, problem, value, path, static, files.note if write else None)
+    notes = [member_note, files.note if write else None]
+    return DPBuild(loaded, problem, value, path, static,
+                   "; ".join(n for n in notes if n) or None)
 
 
 def start_value(build: DPBuild) -> tuple[float, str]:
@@ -430,13 +444,16 @@ def start_value(build: DPBuild) -> tuple[float, str]:
         "of the free grid states reach the target")
 
 
-def _scenario_library(loaded: LoadedScenario, library: str | Path | None) -> Path:
-    if library is not None:
-        return Path(library)
-    if loaded.library_path is None:
+def _scenario_library(loaded: LoadedScenario, library: str | Path | None
+                      ) -> tuple[Path, str | None]:
+    """The library of a scenario: ``library``, else its ``library`` key; a family's
+    ``index.json`` gives its member for the scenario's μ, and a note saying so."""
+    if library is None:
+        library = loaded.library_path
+    if library is None:
         raise ConfigError(f"{loaded.path}: no library given (use --library or the scenario's "
                           "'library' key)")
-    return loaded.library_path
+    return family_member(library, loaded.scenario.mu)
 
 
 VALUE_FUNCTION_ATTR_UNITS = {
@@ -506,7 +523,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
                 f[group][name].attrs["units"] = units
 
 
-CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario")
+CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario", "build")
 """The config files whose JSON Schema :func:`config_schema` gives."""
 
 
@@ -515,6 +532,7 @@ def config_schema(kind: str) -> dict:
 
     The maneuvers schema names the YAML keys ``from``/``to`` that the loader renames.
     """
+    from mplib.build.spec import BuildSpec
     from mplib.config import json_schema
     from mplib.planning.scenario import Scenario
     from mplib.primitives.maneuvers import ManeuversConfig
@@ -522,16 +540,18 @@ def config_schema(kind: str) -> dict:
     from mplib.vehicle.params import VehicleParams
 
     classes = {"vehicle": VehicleParams, "trims": TrimsConfig, "maneuvers": ManeuversConfig,
-               "scenario": Scenario}
+               "scenario": Scenario, "build": BuildSpec}
     if kind not in classes:
         raise ConfigError(f"schema: expected one of {', '.join(CONFIG_KINDS)}, found {kind!r}")
     schema = json_schema(classes[kind])
-    spec = schema.get("$defs", {}).get("ManeuverSpec")
-    if spec is not None:
-        spec["properties"] = {k.removesuffix("_trim") if k in ("from_trim", "to_trim") else k: v
-                              for k, v in spec["properties"].items()}
-        spec["required"] = [k.removesuffix("_trim") if k in ("from_trim", "to_trim") else k
-                            for k in spec.get("required", [])]
+    for name in ("ManeuverSpec", "Pair"):
+        spec = schema.get("$defs", {}).get(name)
+        if spec is not None:
+            spec["properties"] = {_yaml_key(k): v for k, v in spec["properties"].items()}
+            spec["required"] = [_yaml_key(k) for k in spec.get("required", [])]
     schema["title"] = f"mplib {kind} config"
     return schema
 
+
+def _yaml_key(key: str) -> str:
+    return key.removesuffix("_trim") if key in ("from_trim", "to_trim") else key
