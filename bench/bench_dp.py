@@ -4,7 +4,7 @@ Run: .venv/bin/python bench/bench_dp.py [--runs N] [--no-refine] [--src DIR]
 Targets (issue 12), corner_drift at 1 m and 10°: ≤ 3 µs per state, ≤ 100 B per state.
 
 Each run solves corner_drift in-process twice, interleaved: the default solve and the
-reference (``method="jacobi"`` on the wide int64/float64 transitions, the solver before
+reference (``method="jacobi"`` on the wide int64-index transitions, the solver before
 issue 12 — it gives the same J bit for bit). A solve is the placement, check and pricing of
 every transition plus value iteration (``ValueFunction.wall_time``); the scenario's fields
 and actions are built once, outside the timing. Peak memory is tracemalloc's
