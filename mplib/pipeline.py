@@ -169,6 +169,8 @@ def maneuver_record(result: ManeuverResult, duration: float) -> ManeuverRecord:
         landing_error=result.landing_error, status=result.status,
         iterations=result.iterations,
         extra={"input_rate": result.input_rate, "homotopy_steps": result.homotopy_steps,
+               "perturbed_landing_errors": np.asarray(result.perturbed_landing_errors, float),
+               "tolerated_speed_error_mps": float(result.tolerated_speed_error_mps),
                "solve_time_s": round(result.wall_time, 3), "max_violation": result.max_violation},
     )
 

@@ -183,3 +183,31 @@ def lib_trims(data: bytes):
 
     with h5py.File(io.BytesIO(data), "r") as f:
         return list(f["trims"])
+
+
+def test_gain_check_is_stored_and_consistent(built_library):
+    """Each maneuver stores what its TVLQR gains do from the perturbed starts: they beat the
+    open loop on the turn, and the tolerated ẋ perturbation agrees with the errors."""
+    from mplib.library import read_library
+    from mplib.primitives.maneuvers import GAIN_CHECK_PERTURBATIONS
+
+    path, build = built_library
+    lib = read_library(path)
+    tolerance = build.loaded.config.solver.landing_tolerance
+    speeds = np.array([abs(d) if w == "vx" else np.nan for w, _, d in GAIN_CHECK_PERTURBATIONS])
+    for name, m in lib.maneuvers.items():
+        errors = np.asarray(m.extra["perturbed_landing_errors"])
+        tolerated = m.extra["tolerated_speed_error_mps"]
+        assert errors.shape == (len(GAIN_CHECK_PERTURBATIONS),) and np.all(errors >= 0), name
+        within = speeds <= tolerated + 1e-12
+        assert np.all(errors[within] <= tolerance), name
+        larger = speeds[speeds > tolerated + 1e-12]
+        if larger.size:  # the next larger |Δẋ| of the set misses, on one side at least
+            nxt = larger.min()
+            assert np.any(errors[np.isclose(speeds, nxt)] > tolerance), name
+    turn = lib.maneuvers["straight_to_left_turn"]
+    r = {x.name: x for x in build.results}["straight_to_left_turn"]
+    opt_errors = np.asarray(turn.extra["perturbed_landing_errors"])
+    assert np.allclose(opt_errors, r.perturbed_landing_errors)
+    # without feedback a ±0.1 m/s start error lands ≈ 0.1 off; the gains cut that ≥ 10×
+    assert np.all(opt_errors[[2, 3]] < 0.01)

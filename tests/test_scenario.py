@@ -205,3 +205,22 @@ def test_defaults_and_grid_axes(tmp_path, corner_data):
     xs, ys, psis = s.grid.axes()
     assert np.allclose(xs, [0.0, 2.5, 5.0, 7.5, 10.0]) and len(ys) == 5
     assert len(psis) == 36 and psis[-1] == pytest.approx(math.pi) and psis[0] > -math.pi
+
+
+def test_plant_shorthand_names_the_model(tmp_path):
+    """`sim: {plant: ideal}` is `sim: {plant: {model: ideal}}`; a bad name is still refused."""
+    import yaml
+
+    from mplib.errors import ConfigError
+    from mplib.planning.scenario import load_scenario
+
+    data = yaml.safe_load((CONFIGS / "scenarios" / "corner_drift.yaml").read_text())
+    for plant, model in (("ideal", "ideal"), ("high_fidelity", "high_fidelity")):
+        data["sim"]["plant"] = plant
+        path = tmp_path / "s.yaml"
+        path.write_text(yaml.safe_dump(data))
+        assert load_scenario(path).scenario.sim.plant.model == model
+    data["sim"]["plant"] = "perfect"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match="sim.plant.model"):
+        load_scenario(path)

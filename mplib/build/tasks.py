@@ -36,7 +36,7 @@ from mplib.primitives.trims import TrimSolver, TrimSpec
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import vehicle_from_yaml_text
 
-TASK_VERSION = "1"
+TASK_VERSION = "2"
 """Part of every task's cache key: bump it when a task's result for the same inputs changes."""
 
 FRONT = slice(0, 2)

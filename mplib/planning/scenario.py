@@ -680,6 +680,14 @@ class LoadedScenario:
     """The default library, absolute (None if the scenario names none; may not exist yet)."""
 
 
+def _plant_shorthand(data: Any) -> Any:
+    """``sim: {plant: ideal}`` is short for ``sim: {plant: {model: ideal}}``."""
+    sim = data.get("sim") if isinstance(data, dict) else None
+    if isinstance(sim, dict) and isinstance(sim.get("plant"), str):
+        data = {**data, "sim": {**sim, "plant": {"model": sim["plant"]}}}
+    return data
+
+
 def load_scenario(path: str | Path) -> LoadedScenario:
     """Load and validate a scenario file.
 
@@ -696,7 +704,7 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     """
     path = Path(path)
     data, _ = read_yaml(path)
-    scenario = from_mapping(Scenario, data, f"{path}:")
+    scenario = from_mapping(Scenario, _plant_shorthand(data), f"{path}:")
     vehicle_path = resolve(path, scenario.vehicle, "vehicle")
     if not vehicle_path.is_file():
         raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")

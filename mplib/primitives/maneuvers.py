@@ -42,6 +42,8 @@ from mplib.config import (
     NAME_PATTERN,
     bounded,
     check_unique_names,
+    from_mapping,
+    parse_yaml,
 )
 from mplib.errors import ConfigError
 from mplib.vehicle.model import VehicleModel
@@ -141,6 +143,17 @@ def load_maneuvers_config(path: str | Path) -> LoadedManeuversConfig:
     return load_with_vehicle(path, ManeuversConfig, _rename_all_endpoints)
 
 
+def maneuvers_config_from_yaml_text(text: str, where: str) -> ManeuversConfig:
+    """A maneuvers config from its YAML text (e.g. a library's ``maneuvers_yaml``).
+
+    Raises
+    ------
+    ConfigError
+    """
+    return from_mapping(ManeuversConfig, _rename_all_endpoints(parse_yaml(text, f"{where}:")),
+                        f"{where}:")
+
+
 def _rename_all_endpoints(data: object) -> object:
     # YAML keys `from`/`to` read better than from_trim/to_trim; `from` is a Python keyword.
     if isinstance(data, dict) and isinstance(data.get("maneuvers"), list):
@@ -205,6 +218,12 @@ class ManeuverResult:
         ‖ξ_b(T) − ξ_b^to‖ after the closed-loop replay [SI].
     max_violation : float
         Largest constraint violation of the returned solution.
+    perturbed_landing_errors : ndarray (10,)
+        Landing errors of the gains from the perturbed starts of
+        :data:`GAIN_CHECK_PERTURBATIONS`, inputs clipped [SI].
+    tolerated_speed_error_mps : float
+        Largest ẋ perturbation of that set from which the gains still land within the
+        landing tolerance, both signs [m/s].
     """
 
     name: str
@@ -226,6 +245,8 @@ class ManeuverResult:
     feedback_gain: np.ndarray
     landing_error: float
     max_violation: float
+    perturbed_landing_errors: np.ndarray
+    tolerated_speed_error_mps: float
 
 
 class ManeuverOptimizer:
@@ -363,6 +384,7 @@ class ManeuverOptimizer:
         gain = self.tvlqr(state, inp, h)
         landing = self.replay(state, inp, gain, h, cfg.solver.replay_substeps)
         landing_error = float(np.linalg.norm(landing[-1, 3:6] - b.body_state))
+        perturbed, tolerated = self.gain_check(state, inp, gain, h, b.body_state)
         converged = bool(stats["success"])
         ok = converged and landing_error <= cfg.solver.landing_tolerance
         if ok:
@@ -379,6 +401,7 @@ class ManeuverOptimizer:
             wall_time=time.perf_counter() - t0, t=t, state=state, input=inp, input_rate=rates,
             displacement=state[-1, :3].copy(), alpha_max=float(np.max(np.abs(alpha[:2]))),
             feedback_gain=gain, landing_error=landing_error, max_violation=max_violation,
+            perturbed_landing_errors=perturbed, tolerated_speed_error_mps=tolerated,
         )
 
     def tvlqr(self, state: np.ndarray, inp: np.ndarray, h: float) -> np.ndarray:
@@ -412,25 +435,62 @@ class ManeuverOptimizer:
         return K
 
     def replay(self, state: np.ndarray, inp: np.ndarray, gain: np.ndarray, h: float,
-               substeps: int) -> np.ndarray:
+               substeps: int, starts: np.ndarray | None = None,
+               bounds: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Closed-loop forward simulation of a stored maneuver on the model.
 
-        Starts exactly at ``state[0]``; on each interval the input is the stored input
-        (linear in time) plus the feedback −K_k·(ξ − ξ_ref,k) computed at the start of the
-        interval and held; RK4 with ``substeps`` steps per interval. Returns the simulated
-        states at the sample times, (N, 6).
+        On each interval the input is the stored input (linear in time) plus the feedback
+        −K_k·(ξ − ξ_ref,k) computed at the start of the interval and held, clipped to
+        ``bounds`` = (lower, upper) if given; RK4 with ``substeps`` steps per interval.
+        Starts exactly at ``state[0]`` and returns the states at the sample times, (N, 6);
+        with ``starts`` (M, 6), from each of them at once, (N, M, 6).
         """
-        step = self.model.rk4(h / substeps)
-        x = state[0].copy()
-        out = [x.copy()]
+        x = (state[:1] if starts is None else np.asarray(starts, float)).T.copy()  # (6, M)
+        step = self.model.rk4(h / substeps).map(x.shape[1])
+        out = [x.T.copy()]
         for k in range(state.shape[0] - 1):
-            du = -gain[k] @ (x - state[k])
+            du = -gain[k] @ (x - state[k][:, None])  # (2, M)
             for j in range(substeps):
                 s = (j + 0.5) / substeps
-                u = (1 - s) * inp[k] + s * inp[k + 1] + du
-                x = np.asarray(step(x, u)).ravel()
-            out.append(x.copy())
-        return np.array(out)
+                u = ((1 - s) * inp[k] + s * inp[k + 1])[:, None] + du
+                if bounds is not None:
+                    u = np.clip(u, bounds[0][:, None], bounds[1][:, None])
+                x = np.asarray(step(x, u))
+            out.append(x.T.copy())
+        sim = np.array(out)
+        return sim[:, 0] if starts is None else sim
+
+    def gain_check(self, state: np.ndarray, inp: np.ndarray, gain: np.ndarray, h: float,
+                   target: np.ndarray) -> tuple[np.ndarray, float]:
+        """What the TVLQR gains do from perturbed starts (:data:`GAIN_CHECK_PERTURBATIONS`),
+        with the inputs clipped to the vehicle's bounds on δ_f and σ_r.
+
+        Returns the landing errors ‖ξ_b(T) − ξ_b^to‖, one per perturbation [SI], and the
+        largest ẋ perturbation of the set up to which every one (both signs) lands within
+        the landing tolerance [m/s] (0 if not even the smallest does).
+        """
+        lim = self.model.params.limits
+        bounds = (np.array([-lim.max_steer_rad, lim.min_rear_slip]),
+                  np.array([lim.max_steer_rad, lim.max_rear_slip]))
+        starts = np.tile(state[0], (len(GAIN_CHECK_PERTURBATIONS), 1))
+        for row, (_, index, delta) in enumerate(GAIN_CHECK_PERTURBATIONS):
+            starts[row, index] += delta
+        final = self.replay(state, inp, gain, h, self.config.solver.replay_substeps, starts,
+                            bounds)[-1]
+        errors = np.linalg.norm(final[:, 3:6] - target, axis=1)
+        tolerance = self.config.solver.landing_tolerance
+        speeds = [(abs(d), e) for (what, _, d), e in zip(GAIN_CHECK_PERTURBATIONS, errors,
+                                                          strict=True) if what == "vx"]
+        missed = min((d for d, e in speeds if e > tolerance), default=np.inf)
+        return errors, max((d for d, _ in speeds if d < missed), default=0.0)
+
+
+GAIN_CHECK_PERTURBATIONS = tuple([("vx", 3, d) for d in (-0.5, -0.3, -0.1, 0.1, 0.3, 0.5)]
+                                 + [("vy", 4, d) for d in (-0.2, 0.2)]
+                                 + [("yaw_rate", 5, d) for d in (-0.05, 0.05)])
+"""The perturbation set of :meth:`ManeuverOptimizer.gain_check`: (state, index into ξ_b of
+[X, Y, ψ, ẋ, ẏ, ψ̇], perturbation added to the start [m/s or rad/s]); stored with each
+maneuver's results (docs/library-format.md)."""
 
 
 WHEELS = ("fl", "fr", "rl", "rr")
