@@ -222,5 +222,5 @@ def test_plant_shorthand_names_the_model(tmp_path):
         assert load_scenario(path).scenario.sim.plant.model == model
     data["sim"]["plant"] = "perfect"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError, match="sim.plant.model"):
+    with pytest.raises(ConfigError, match=r"sim\.plant\.model"):
         load_scenario(path)
