@@ -322,6 +322,7 @@ def _build_json(result) -> dict:
                      for x in result.left_out],
         "tasks": [{"name": o.name, "kind": o.kind, "status": o.status, "message": o.message,
                    "wall_time_s": round(o.wall_time, 3)} for o in result.outcomes],
+        "value_functions": result.value_functions,
     }
 
 
@@ -342,6 +343,17 @@ def _build_tables(result) -> None:
         for x in result.left_out:
             lo.add_row(f"{x.mu:g}", x.kind, escape(x.name), escape(x.reason))
         out.print(lo)
+    if result.value_functions:
+        vf = Table(title="value functions (DP of the spec's scenarios)")
+        for col in ("scenario", "library", "status", "J at the start", "reason"):
+            vf.add_column(col)
+        for v in result.value_functions:
+            status = {"solved": "[green]solved[/]", "unreachable": "[yellow]unreachable[/]"
+                      }.get(v["status"], "[red]failed[/]")
+            j = "-" if v["J_start"] is None else f"{v['J_start']:.3f}"
+            vf.add_row(escape(v["scenario"]), escape(v["library"] or "-"), status, j,
+                       escape(v["reason"]))
+        out.print(vf)
     c = result.counts()
     out.print(f"tasks: {c['done']} done, {c['cached']} cached, {c['failed']} failed; "
               f"{result.wall_time:.1f} s with {result.workers} worker(s)")

@@ -361,3 +361,126 @@ def test_ctrl_c_mid_build_is_130_and_the_rerun_resumes(small_spec, tmp_path):
     assert not (out / "index.json").exists()
     again = build_family(small_spec, out, executor=SerialExecutor())
     assert again.counts()["cached"] >= 1 and again.counts()["failed"] == 0
+
+
+STRAIGHT_RUN = """\
+name: straight_run
+vehicle: {vehicle}
+mu: {mu}
+road:
+  left:  [[-10.0, 6.0], [80.0, 6.0]]
+  right: [[-10.0, -6.0], [80.0, -6.0]]
+start: {{pose: [0.0, 0.0, 0.0], trim: straight_11ms}}
+reference: {{kind: lane_center}}
+target: {{x: [45.0, 55.0], y: [-3.0, 3.0]}}
+grid: {{x: [-5.0, 60.0, 1.0], y: [-6.0, 6.0, 1.0], psi_step_deg: 10.0,
+       coast_times: [0.25, 0.5, 1.0]}}
+"""
+
+
+def _dp_spec(tmp_path, scenarios):
+    """The small spec with ``scenarios`` (name -> scenario μ, or the file's text) next to it."""
+    vehicle = CONFIGS / "vehicles" / "paper_car.yaml"
+    for name, mu in scenarios.items():
+        text = STRAIGHT_RUN.format(vehicle=vehicle, mu=mu).replace("straight_run", name)
+        (tmp_path / f"{name}.yaml").write_text(text)
+    path = tmp_path / "small_dp.yaml"
+    path.write_text(SMALL.format(vehicle=vehicle)
+                    + f"scenarios: [{', '.join(f'{n}.yaml' for n in scenarios)}]\n")
+    return load_spec(path)
+
+
+def test_a_scenario_of_the_spec_is_solved_on_its_member_and_plans(tmp_path):
+    loaded = _dp_spec(tmp_path, {"straight_run": 0.6})
+    out = tmp_path / "family"
+    first = build_family(loaded, out, executor=SerialExecutor())
+    assert first.counts() == {"done": 1 + 4 + 1, "cached": 0, "failed": 0}
+    (vf,) = first.value_functions
+    assert vf == {"scenario": "straight_run", "library": "paper_car_mu055.h5", "mu": 0.55,
+                  "status": "solved", "J_start": vf["J_start"], "reason": ""}
+    assert math.isfinite(vf["J_start"])
+    lib = read_library(out / "paper_car_mu055.h5")
+    assert "straight_run" in lib.value_functions
+    # the index keeps its documented keys
+    index = json.loads((out / "index.json").read_text())
+    assert set(index) == {"spec_hash", "schema_version", "libraries"}
+    assert set(index["libraries"][0]) == {"path", "mu", "vehicle", "vehicle_hash", "speeds",
+                                          "trims", "maneuvers"}
+    res = CliRunner().invoke(app, ["plan", str(tmp_path / "straight_run.yaml"), "--library",
+                                   str(out / "index.json"), "--json"])
+    assert res.exit_code == 0, res.stderr
+    assert json.loads(res.stdout)["feasible"] is True
+    assert "using the family member paper_car_mu055.h5" in res.stderr
+    # a rerun is all cached: the DP is not solved again, the library is left as it is
+    before = (out / "paper_car_mu055.h5").stat().st_mtime_ns
+    again = build_family(loaded, out, executor=SerialExecutor())
+    assert again.counts() == {"done": 0, "cached": 6, "failed": 0}
+    assert again.value_functions == first.value_functions
+    assert (out / "paper_car_mu055.h5").stat().st_mtime_ns == before
+
+
+def test_listing_a_scenario_does_not_rewrite_the_libraries(small_spec, tmp_path):
+    out = tmp_path / "family"
+    build_family(small_spec, out, executor=SerialExecutor())
+    lib = out / "paper_car_mu055.h5"
+    before = lib.stat().st_mtime_ns
+    loaded = _dp_spec(tmp_path, {"straight_run": 0.55})
+    assert loaded.library_hash == small_spec.library_hash == small_spec.hash
+    result = build_family(loaded, out, executor=SerialExecutor())
+    assert result.counts() == {"done": 1, "cached": 5, "failed": 0}
+    assert "straight_run" in read_library(lib).value_functions
+    assert read_library(lib).configs["build"] == small_spec.resolved_yaml
+    assert before != lib.stat().st_mtime_ns  # written only by the DP's store
+
+
+def test_a_scenario_below_every_member_is_a_failed_task_and_the_others_land(tmp_path):
+    loaded = _dp_spec(tmp_path, {"too_slippery": 0.3, "straight_run": 0.55})
+    out = tmp_path / "family"
+    result = build_family(loaded, out, executor=SerialExecutor())
+    (failed,) = result.failed
+    assert failed.name == "dp too_slippery" and failed.kind == "dp"
+    assert "mu = 0.3 is below every member" in failed.message and "\n" not in failed.message
+    assert {v["scenario"]: v["status"] for v in result.value_functions} == {
+        "too_slippery": "failed", "straight_run": "solved"}
+    assert set(read_library(out / "paper_car_mu055.h5").value_functions) == {"straight_run"}
+    res = CliRunner().invoke(app, ["build", str(loaded.path), "--out", str(out), "--json"])
+    assert res.exit_code == 1
+    data = json.loads(res.stdout)
+    assert data["counts"] == {"done": 0, "cached": 6, "failed": 1}
+    assert "dp too_slippery" in res.stderr
+
+
+def test_a_scenario_of_another_vehicle_is_a_failed_task(tmp_path):
+    loaded = _dp_spec(tmp_path, {"straight_run": 0.55})
+    other = tmp_path / "other_car.yaml"
+    other.write_text((CONFIGS / "vehicles" / "paper_car.yaml").read_text().replace(
+        "name: paper_car", "name: other_car"))
+    text = (tmp_path / "straight_run.yaml").read_text()
+    (tmp_path / "straight_run.yaml").write_text(
+        text.replace(str(CONFIGS / "vehicles" / "paper_car.yaml"), str(other)))
+    result = build_family(loaded, tmp_path / "family", executor=SerialExecutor())
+    (failed,) = result.failed
+    assert failed.name == "dp straight_run" and "not the family's vehicle" in failed.message
+    assert read_library(tmp_path / "family" / "paper_car_mu055.h5").value_functions == {}
+
+
+def test_an_unreachable_start_is_reported_without_failing(tmp_path):
+    loaded = _dp_spec(tmp_path, {"straight_run": 0.55})
+    path = tmp_path / "straight_run.yaml"
+    # facing away from the target, with no maneuver that turns it around within the road
+    path.write_text(path.read_text().replace("pose: [0.0, 0.0, 0.0]",
+                                             "pose: [0.0, 0.0, 3.14159]"))
+    result = build_family(loaded, tmp_path / "family", executor=SerialExecutor())
+    assert result.failed == []
+    (vf,) = result.value_functions
+    assert vf["status"] == "unreachable" and vf["J_start"] is None
+    assert "unreachable" in vf["reason"] or "outside" in vf["reason"]
+    (dp,) = [o for o in result.outcomes if o.kind == "dp"]
+    assert dp.status == "done" and dp.message == vf["reason"]
+
+
+def test_a_missing_scenario_file_is_refused_at_load(tmp_path):
+    path = _write(tmp_path, "vehicle: paper_car\nmu: [0.55]\nspeeds: [11.0]\n"
+                            "scenarios: [nowhere.yaml]\n")
+    with pytest.raises(ConfigError, match=r"scenarios\[0\]: file not found"):
+        load_spec(path)

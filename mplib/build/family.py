@@ -28,9 +28,15 @@ from mplib.build.spec import (
     mu_tag,
     trim_specs,
 )
-from mplib.build.tasks import maneuver_from_json, maneuver_task, trim_from_json, trim_set_task
+from mplib.build.tasks import (
+    dp_task,
+    maneuver_from_json,
+    maneuver_task,
+    trim_from_json,
+    trim_set_task,
+)
 from mplib.config import dump_yaml, to_mapping
-from mplib.errors import ConfigError, LibraryError, WriteRefused
+from mplib.errors import ConfigError, LibraryError, MplibError, WriteRefused
 from mplib.library import (
     atomic_write,
     config_hash,
@@ -41,12 +47,15 @@ from mplib.library import (
     write_trim,
 )
 from mplib.library.content import primitives_hash
+from mplib.library.family import read_index
 from mplib.library.schema import SCHEMA_VERSION
 from mplib.planning.automaton import Automaton
+from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
 from mplib.primitives.trims import TrimsConfig
 from mplib.resources import is_shipped
 from mplib.vehicle.model import VehicleModel
+from mplib.vehicle.params import load_vehicle
 
 INDEX_NAME = "index.json"
 """The family index in the output folder."""
@@ -103,6 +112,9 @@ class FamilyBuild:
     wall_time: float
     workers: int
     notes: list[str] = field(default_factory=list)
+    value_functions: list[dict] = field(default_factory=list)
+    """Per scenario of the spec: ``{"scenario", "library", "mu", "status" (solved,
+    unreachable, failed), "J_start", "reason"}``."""
 
     @property
     def failed(self) -> list[TaskOutcome]:
@@ -196,26 +208,120 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
                 left_out.append(LeftOut(mu, "maneuver", name, outcome.result["reason"]))
             else:
                 maneuvers_of[mu].append(outcome.result["record"])
+        scenarios, unloaded = _load_scenarios(loaded, runner)
+        own_scenarios = {sc.scenario.name for sc in scenarios}
+        written = _Written(store.folder)
+        members = []
+        for mu in trims_of:
+            key = task_key("member", (loaded.library_hash, sorted(inputs_of[mu])))
+            member = written.unchanged(paths[mu], key)
+            if member is None:
+                if paths[mu].name in own and not force:
+                    _refuse_losing_value_functions(paths[mu], own_scenarios)
+                member = _write_member(loaded, paths[mu], mu, trims_of[mu], maneuvers_of[mu],
+                                       force or paths[mu].name in own)
+                written.record(member, key)
+            members.append(member)
+        index = folder / INDEX_NAME
+        write_text_atomic(index, json.dumps(family_index(loaded, folder, members), indent=2))
+        interrupts.record_written(index)
+        value_functions = unloaded + _solve_scenarios(scenarios, index, members, runner)
     finally:
         if owned:
             executor.close()
-    written = _Written(store.folder)
-    members = []
-    for mu in trims_of:
-        key = task_key("member", (loaded.hash, sorted(inputs_of[mu])))
-        member = written.unchanged(paths[mu], key)
-        if member is None:
-            if paths[mu].name in own and not force:
-                _refuse_losing_value_functions(paths[mu])
-            member = _write_member(loaded, paths[mu], mu, trims_of[mu], maneuvers_of[mu],
-                                   force or paths[mu].name in own)
-            written.record(member, key)
-        members.append(member)
-    index = folder / INDEX_NAME
-    write_text_atomic(index, json.dumps(family_index(loaded, folder, members), indent=2))
-    interrupts.record_written(index)
     return FamilyBuild(index, members, runner.outcomes, left_out, time.perf_counter() - t0,
-                       executor.workers)
+                       executor.workers, value_functions=value_functions)
+
+
+def _load_scenarios(loaded: LoadedSpec, runner: _Runner
+                    ) -> tuple[list[LoadedScenario], list[dict]]:
+    """The spec's scenarios; one that does not load, or is of another vehicle, is a failed
+    DP task (its report entry is the second list)."""
+    out, failed = [], []
+    for path in loaded.scenarios:
+        try:
+            sc = load_scenario(path)
+            if load_vehicle(sc.vehicle_path).hash != loaded.vehicle.hash:
+                raise ConfigError(f"{path}: vehicle: {sc.scenario.vehicle!r} is not the "
+                                  f"family's vehicle ({loaded.vehicle.params.name}, "
+                                  f"{loaded.vehicle.path})")
+        except MplibError as exc:
+            runner.fail(f"dp {path.stem}", "dp", str(exc))
+            failed.append({"scenario": path.stem, "library": None, "mu": None,
+                           "status": "failed", "J_start": None, "reason": str(exc)})
+            continue
+        out.append(sc)
+    return out, failed
+
+
+def _solve_scenarios(scenarios: list[LoadedScenario], index: Path, members: list[Member],
+                     runner: _Runner) -> list[dict]:
+    """One DP task per scenario, on the member the family gives for its μ (as at run time),
+    after that member is written; cached by the scenario's planning hash, its start and the
+    member's primitives hash (a hit counts only if the member still holds that value
+    function). Returns the ``value_functions`` of the report."""
+    family = read_index(index)
+    by_path = {m.path.resolve(): m for m in members}
+    report, jobs, where = [], [], []
+    for sc in scenarios:
+        name = sc.scenario.name
+        try:
+            chosen = family.member_for(sc.scenario.mu)
+        except LibraryError as exc:
+            runner.fail(f"dp {name}", "dp", str(exc))
+            report.append({"scenario": name, "library": None, "mu": None,
+                           "status": "failed", "J_start": None, "reason": str(exc)})
+            continue
+        member = by_path[Path(chosen["path"]).resolve()]
+        primitives = primitives_hash(read_library(member.path))
+        jobs.append((f"dp {name} mu={member.mu:g}", "dp", dp_task,
+                     (str(sc.path.resolve()), str(index.resolve()))))
+        where.append((sc, member, task_key("dp", (sc.planning_hash, primitives,
+                                                   to_mapping(sc.scenario.start)))))
+
+    def fresh(i: int) -> bool:
+        sc, member, _ = where[i]
+        return _holds_value_function(member.path, sc.scenario.name, sc.planning_hash)
+
+    outcomes = runner.run(jobs, keys=[w[2] for w in where], fresh=fresh)
+    for (sc, member, _), outcome in zip(where, outcomes, strict=True):
+        entry = {"scenario": sc.scenario.name, "library": member.path.name, "mu": member.mu}
+        if outcome.result is None:
+            entry.update(status="failed", J_start=None, reason=outcome.message)
+        else:
+            reason = outcome.result["reason"]
+            entry.update(status="unreachable" if reason else "solved",
+                         J_start=outcome.result["J_start"], reason=reason)
+            outcome.message = reason
+        report.append(entry)
+    return report
+
+
+def _holds_value_function(path: Path, scenario: str, planning_hash: str) -> bool:
+    """Whether library ``path`` holds the value function of ``scenario`` solved for this
+    planning hash from its current primitives."""
+    try:
+        lib = read_library(path)
+    except LibraryError:
+        return False
+    attrs = _value_function_attrs(path, scenario)
+    return (attrs is not None and attrs.get("scenario_hash") == planning_hash
+            and attrs.get("primitives_hash") == primitives_hash(lib))
+
+
+def _value_function_attrs(path: Path, scenario: str) -> dict | None:
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            group = f.get(f"value_functions/{scenario}")
+            if group is None:
+                return None
+            return {k: (v.decode() if isinstance(v, bytes) else v)
+                    for k, v in group.attrs.items() if k in ("scenario_hash",
+                                                             "primitives_hash")}
+    except OSError:
+        return None
 
 
 class _Runner:
@@ -226,14 +332,18 @@ class _Runner:
         self.outcomes: list[TaskOutcome] = []
         self.counts = {"total": 0, "done": 0, "cached": 0, "failed": 0, "running": 0}
 
-    def run(self, jobs: list[tuple[str, str, Callable, tuple]]) -> list[TaskOutcome]:
+    def run(self, jobs: list[tuple[str, str, Callable, tuple]], keys: list[str] | None = None,
+            fresh: Callable[[int], bool] | None = None) -> list[TaskOutcome]:
+        """Run ``(name, kind, fn, args)`` jobs; ``keys`` are their cache keys (default: the
+        hash of kind and args); a cache hit counts only if ``fresh(i)`` (default: always)."""
         results: list[TaskOutcome | None] = [None] * len(jobs)
-        keys = [task_key(kind, args) for _, kind, _, args in jobs]
+        if keys is None:
+            keys = [task_key(kind, args) for _, kind, _, args in jobs]
         self.counts["total"] += len(jobs)
         todo = []
         for i, ((name, kind, _, _), key) in enumerate(zip(jobs, keys, strict=True)):
             hit = self.cache.get(key)
-            if hit is not None:
+            if hit is not None and (fresh is None or fresh(i)):
                 results[i] = self._finish(TaskOutcome(name, kind, "cached", "", 0.0, hit,
                                                       key))
             else:
@@ -257,6 +367,11 @@ class _Runner:
                                       result, keys[i])
             results[i] = self._finish(outcome)
         return results
+
+    def fail(self, name: str, kind: str, message: str) -> TaskOutcome:
+        """Report a task that failed before it could run."""
+        self.counts["total"] += 1
+        return self._finish(TaskOutcome(name, kind, "failed", message))
 
     def _finish(self, outcome: TaskOutcome) -> TaskOutcome:
         self.outcomes.append(outcome)
@@ -359,7 +474,7 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
     kept = set(trims)
     trims_config = TrimsConfig(vehicle=str(vehicle.path), mu=mu, trims=[
         s for s in trim_specs(spec, mu) if s.name in kept])
-    configs = {"vehicle": vehicle.resolved_yaml, "build": loaded.resolved_yaml,
+    configs = {"vehicle": vehicle.resolved_yaml, "build": loaded.library_yaml,
                "trims": dump_yaml(trims_config)}
     if maneuver_records:
         configs["maneuvers"] = dump_yaml(ManeuversConfig(
@@ -389,11 +504,12 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
                   automaton.cannot_leave, automaton.cannot_reach)
 
 
-def _refuse_losing_value_functions(path: Path) -> None:
+def _refuse_losing_value_functions(path: Path, own: set[str]) -> None:
     """A library of an earlier build that has value functions since (``solve-dp``) is not
-    replaced by one without them, unless ``--force``."""
+    replaced by one without them, unless ``--force``; those of the spec's own scenarios
+    (``own``) are solved again after it is written."""
     try:
-        held = read_library(path).value_functions
+        held = [n for n in read_library(path).value_functions if n not in own]
     except LibraryError:
         return
     if held:

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+import yaml
+
 from mplib.config import (
     NAME_PATTERN,
     bounded,
@@ -19,6 +21,7 @@ from mplib.config import (
     from_mapping,
     read_yaml,
     text_hash,
+    to_mapping,
 )
 from mplib.errors import ConfigError
 from mplib.primitives.maneuvers import ClothoidBounds, Feedback, Objective, SolverOptions
@@ -95,8 +98,14 @@ class BuildSpec:
     feedback: Feedback = field(default_factory=Feedback)
     solver: SolverOptions = field(default_factory=lambda: SolverOptions(time_limit=15.0))
     clothoid: ClothoidBounds = field(default_factory=ClothoidBounds)
+    scenarios: list[str] = bounded(
+        [], doc="scenarios whose DP is solved on the family's members (names of shipped "
+        "scenarios, or paths relative to the spec): each on the member with the highest μ "
+        "not above the scenario's, its value function stored in that member")
 
     def __post_init__(self) -> None:
+        if len(set(self.scenarios)) != len(self.scenarios):
+            raise ValueError("scenarios: values repeat")
         for key in ("mu", "speeds"):
             values = getattr(self, key)
             if not values:
@@ -119,6 +128,14 @@ class LoadedSpec:
     resolved_yaml: str
     hash: str
     """sha256 of the resolved spec and the resolved vehicle: what the build depends on."""
+    scenarios: list[Path] = field(default_factory=list)
+    """The files of ``spec.scenarios``, absolute."""
+    library_yaml: str = ""
+    """The resolved spec without ``scenarios``: what each library is made of (stored in its
+    configs as ``build``)."""
+    library_hash: str = ""
+    """sha256 of :attr:`library_yaml` and the resolved vehicle (listing another scenario
+    does not make the libraries stale)."""
 
 
 def load_spec(path: str | Path) -> LoadedSpec:
@@ -137,8 +154,18 @@ def load_spec(path: str | Path) -> LoadedSpec:
     if not vehicle_path.is_file():
         raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
     vehicle = load_vehicle(vehicle_path)
-    text = dump_yaml(spec)
-    return LoadedSpec(spec, vehicle, path, text, text_hash(text + vehicle.resolved_yaml))
+    scenarios = []
+    for i, name in enumerate(spec.scenarios):
+        found = resolve(path, name, "scenario")
+        if not found.is_file():
+            raise ConfigError(f"{path}: scenarios[{i}]: file not found: {found}")
+        scenarios.append(found)
+    mapping = to_mapping(spec)
+    del mapping["scenarios"]
+    library_text = yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
+    text = dump_yaml(spec) if spec.scenarios else library_text
+    return LoadedSpec(spec, vehicle, path, text, text_hash(text + vehicle.resolved_yaml),
+                      scenarios, library_text, text_hash(library_text + vehicle.resolved_yaml))
 
 
 def _rename_pair(m: object) -> object:

@@ -12,6 +12,10 @@ Dask worker, and its result can be cached on disk by the hash of its inputs
   (on a grid of ``search.resolution``) at which the OCP converges with the front tires'
   utilisation at most the margin; a pair with none up to ``search.max_duration`` is
   reported and left out.
+* :func:`dp_task`: the DP (eq. 13) of one scenario on one member of the family, solved and
+  stored in that member as ``mplib solve-dp`` does (:func:`mplib.pipeline.solve_dp`). It
+  takes the paths of the scenario and of the family's ``index.json``, so its workers must
+  see the output folder (the other tasks need no file).
 """
 
 from __future__ import annotations
@@ -167,6 +171,38 @@ def maneuver_task(vehicle_yaml: str, mu: float, name: str, a: dict, b: dict,
     return {"record": record_to_json(record), "tries": tries, "reason": "",
             "wall_time": time.perf_counter() - t0, "margin": float(front_limit),
             "utilisation_reached": float(util[FRONT].max())}
+
+
+def dp_task(scenario: str, index: str) -> dict:
+    """Solve the DP of a scenario on the family member for its μ and store its value function.
+
+    Parameters
+    ----------
+    scenario : str
+        The scenario file.
+    index : str
+        The family's ``index.json``: the member is chosen from it as at run time (the
+        highest μ not above the scenario's), and written as ``solve-dp`` writes (atomically,
+        under its lock, refused if its primitives changed while solving).
+
+    Returns
+    -------
+    dict
+        ``{"scenario", "library" (the member's file), "J_start" (None if ∞), "reason" (""
+        if the start reaches the target, else :func:`mplib.pipeline.start_value`'s),
+        "iterations", "reachable_fraction", "solve_time_s", "wall_time"}``.
+    """
+    from mplib.pipeline import solve_dp, start_value
+
+    t0 = time.perf_counter()
+    build = solve_dp(scenario, index)
+    j, reason = start_value(build)
+    return {"scenario": build.loaded.scenario.name, "library": str(build.path),
+            "J_start": j if math.isfinite(j) else None, "reason": reason,
+            "iterations": int(build.value.iterations),
+            "reachable_fraction": float(build.value.reachable_fraction),
+            "solve_time_s": round(float(build.value.wall_time), 3),
+            "wall_time": time.perf_counter() - t0}
 
 
 def _bracket(attempt, on_grid, search) -> tuple[float | None, float | None]:
