@@ -262,7 +262,7 @@ def _solve_scenarios(scenarios: list[LoadedScenario], index: Path, members: list
     function). Returns the ``value_functions`` of the report."""
     family = read_index(index)
     by_path = {m.path.resolve(): m for m in members}
-    report, jobs, where = [], [], []
+    report, jobs, where, hashes = [], [], [], {}
     for sc in scenarios:
         name = sc.scenario.name
         try:
@@ -273,18 +273,21 @@ def _solve_scenarios(scenarios: list[LoadedScenario], index: Path, members: list
                            "status": "failed", "J_start": None, "reason": str(exc)})
             continue
         member = by_path[Path(chosen["path"]).resolve()]
-        primitives = primitives_hash(read_library(member.path))
+        if member.path not in hashes:
+            hashes[member.path] = primitives_hash(read_library(member.path))
+        primitives = hashes[member.path]
         jobs.append((f"dp {name} mu={member.mu:g}", "dp", dp_task,
                      (str(sc.path.resolve()), str(index.resolve()))))
-        where.append((sc, member, task_key("dp", (sc.planning_hash, primitives,
-                                                   to_mapping(sc.scenario.start)))))
+        where.append((sc, member, primitives, task_key("dp", (
+            sc.planning_hash, primitives, to_mapping(sc.scenario.start)))))
 
     def fresh(i: int) -> bool:
-        sc, member, _ = where[i]
-        return _holds_value_function(member.path, sc.scenario.name, sc.planning_hash)
+        sc, member, primitives, _ = where[i]
+        return _value_function_attrs(member.path, sc.scenario.name) == {
+            "scenario_hash": sc.planning_hash, "primitives_hash": primitives}
 
-    outcomes = runner.run(jobs, keys=[w[2] for w in where], fresh=fresh)
-    for (sc, member, _), outcome in zip(where, outcomes, strict=True):
+    outcomes = runner.run(jobs, keys=[w[3] for w in where], fresh=fresh)
+    for (sc, member, _, _), outcome in zip(where, outcomes, strict=True):
         entry = {"scenario": sc.scenario.name, "library": member.path.name, "mu": member.mu}
         if outcome.result is None:
             entry.update(status="failed", J_start=None, reason=outcome.message)
@@ -297,19 +300,9 @@ def _solve_scenarios(scenarios: list[LoadedScenario], index: Path, members: list
     return report
 
 
-def _holds_value_function(path: Path, scenario: str, planning_hash: str) -> bool:
-    """Whether library ``path`` holds the value function of ``scenario`` solved for this
-    planning hash from its current primitives."""
-    try:
-        lib = read_library(path)
-    except LibraryError:
-        return False
-    attrs = _value_function_attrs(path, scenario)
-    return (attrs is not None and attrs.get("scenario_hash") == planning_hash
-            and attrs.get("primitives_hash") == primitives_hash(lib))
-
-
 def _value_function_attrs(path: Path, scenario: str) -> dict | None:
+    """The ``scenario_hash`` and ``primitives_hash`` a library's value function of
+    ``scenario`` was solved for (None if it holds none)."""
     import h5py
 
     try:

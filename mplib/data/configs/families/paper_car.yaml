@@ -10,3 +10,7 @@ drift: {rear_slip_ratio: 0.1}              # the paper's drift input (front stee
 slow: {speed: 5.0}                         # braking recovery target [m/s]
 maneuvers: auto
 search: {margin: 0.95, min_duration: 0.5, max_duration: 6.0, resolution: 0.25}
+# The DP of these scenarios (the corner and a lane change at mu = 0.55 and 0.9) is
+# solved on the member for each one's mu and stored in it (about 5-8 s each on a 1 m grid).
+scenarios: [scenarios/family_corner_mu055.yaml, scenarios/family_corner_mu090.yaml,
+            scenarios/family_lane_change_mu055.yaml, scenarios/family_lane_change_mu090.yaml]
