@@ -70,6 +70,12 @@ def main() -> None:
             print(f"  mu={lib['mu']}: {len(lib['trims'])} trims, {len(durations)} maneuvers, "
                   f"durations {min(durations):.2f}-{max(durations):.2f} s, cannot leave "
                   f"{lib['cannot_leave'] or 'none'}, cannot reach {lib['cannot_reach'] or 'none'}")
+        dps = [t["wall_time_s"] for t in tasks if t["kind"] == "dp"]
+        if dps:
+            print(f"  DP tasks: {len(dps)}, {min(dps):.2f}-{max(dps):.2f} s, sum {sum(dps):.1f} s")
+        for v in data.get("value_functions", []):
+            print(f"  value function {v['scenario']} on {v['library']}: {v['status']}, "
+                  f"J at the start {v['J_start']} {v['reason'][:120]}")
         for x in data["left_out"]:
             print(f"  left out (mu={x['mu']}) {x['kind']} {x['name']}: {x['reason'][:160]}")
         for t in tasks:

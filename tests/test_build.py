@@ -490,3 +490,19 @@ def test_a_missing_scenario_file_is_refused_at_load(tmp_path):
                             "scenarios: [nowhere.yaml]\n")
     with pytest.raises(ConfigError, match=r"scenarios\[0\]: file not found"):
         load_spec(path)
+
+
+def test_a_rebuild_solves_its_own_scenarios_again_without_force(tmp_path):
+    """A member rewritten because its tasks changed drops the value functions of the spec's
+    own scenarios without refusing (they are solved again after it is written)."""
+    loaded = _dp_spec(tmp_path, {"straight_run": 0.55})
+    out = tmp_path / "family"
+    build_family(loaded, out, executor=SerialExecutor())
+    loaded.path.write_text(loaded.path.read_text() + "search: {margin: 0.9}\n")
+    changed = load_spec(loaded.path)
+    assert changed.library_hash != loaded.library_hash
+    again = build_family(changed, out, executor=SerialExecutor())
+    assert again.failed == []
+    (dp,) = [o for o in again.outcomes if o.kind == "dp"]
+    assert dp.status == "done"
+    assert "straight_run" in read_library(out / "paper_car_mu055.h5").value_functions
