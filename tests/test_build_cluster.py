@@ -80,3 +80,21 @@ def test_a_worker_killed_mid_build_does_not_stop_it(small_spec, tmp_path, cluste
     assert result.failed == []
     assert result.counts()["done"] == 5
     assert len(read_library(result.members[0].path).maneuvers) == 4
+
+
+def test_dp_tasks_through_a_scheduler_store_the_local_value_function(tmp_path, cluster):
+    """A DP task on a Dask worker (on this machine: it sees the files) stores the value
+    function the local build stores."""
+    import h5py
+
+    from .test_build import _dp_spec
+
+    loaded = _dp_spec(tmp_path, {"straight_run": 0.6})
+    local = build_family(loaded, tmp_path / "local", executor=SerialExecutor())
+    res = CliRunner().invoke(app, ["build", str(loaded.path), "--out", str(tmp_path / "dask"),
+                                   "--scheduler", cluster.scheduler_address])
+    assert res.exit_code == 0, res.stderr
+    name = local.members[0].path.name
+    with h5py.File(local.members[0].path) as a, h5py.File(tmp_path / "dask" / name) as b:
+        np.testing.assert_allclose(b["value_functions/straight_run/J"][()],
+                                   a["value_functions/straight_run/J"][()], rtol=1e-6)
