@@ -813,7 +813,7 @@ def init(
 
     ws = init_workspace(folder)
     out.print(f"wrote {len(ws.files)} files into [bold]{escape(str(ws.folder))}[/]: "
-              "configs/{vehicles,trims,maneuvers,scenarios}/ and libraries/")
+              "configs/{vehicles,trims,maneuvers,scenarios,families}/ and libraries/")
     out.print("next, the main job (plan and drive the drifting corner on ice):")
     for step in ws.next_steps:
         out.print(f"  {escape(step)}")

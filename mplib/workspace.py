@@ -8,6 +8,7 @@ the copy those keys are rewritten to the copied files, so editing the copy takes
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from mplib.resources import data_root, shipped
 
 _NAMED = re.compile(r"^(?P<key>vehicle|library):(?P<space>\s*)(?P<name>[A-Za-z0-9_-]+)\s*$",
                     re.MULTILINE)
-_FOLDER = {"vehicle": "../vehicles/{}.yaml", "library": "../../libraries/{}.h5"}
+_FOLDER = {"vehicle": "configs/vehicles/{}.yaml", "library": "libraries/{}.h5"}
 
 
 @dataclass(frozen=True)
@@ -30,13 +31,16 @@ class Workspace:
     next_steps: list[str]
 
 
-def _rewrite_names(text: str) -> str:
+def _rewrite_names(text: str, folder: Path, root: Path) -> str:
+    """``vehicle:``/``library:`` names of shipped files as paths to their copies under
+    ``root``, relative to ``folder`` (the copied file's own folder)."""
     known = {"vehicle": shipped("vehicle"), "library": shipped("library")}
 
     def local(m: re.Match) -> str:
         if m["name"] not in known[m["key"]]:
             return m[0]
-        return f"{m['key']}:{m['space']}{_FOLDER[m['key']].format(m['name'])}"
+        copy = root / _FOLDER[m["key"]].format(m["name"])
+        return f"{m['key']}:{m['space']}{Path(os.path.relpath(copy, folder)).as_posix()}"
 
     return _NAMED.sub(local, text)
 
@@ -53,7 +57,7 @@ def init_workspace(folder: str | Path) -> Workspace:
     if folder.exists() and not folder.is_dir():
         raise WriteRefused(f"{folder}: exists and is not a folder")
     root = data_root()
-    sources = sorted(p for pattern in ("configs/*/*.yaml", "libraries/*.h5")
+    sources = sorted(p for pattern in ("configs/**/*.yaml", "libraries/*.h5")
                      for p in root.glob(pattern))
     targets = [folder / p.relative_to(root) for p in sources]
     existing = [t for t in targets if t.exists() or t.is_symlink()]
@@ -64,8 +68,8 @@ def init_workspace(folder: str | Path) -> Workspace:
     for source, target in zip(sources, targets, strict=True):
         target.parent.mkdir(parents=True, exist_ok=True)
         if source.parent.name == "scenarios":
-            target.write_text(_rewrite_names(source.read_text(encoding="utf-8")),
-                              encoding="utf-8")
+            text = _rewrite_names(source.read_text(encoding="utf-8"), target.parent, folder)
+            target.write_text(text, encoding="utf-8")
         else:
             shutil.copyfile(source, target)
     scenario = "configs/scenarios/corner_drift.yaml"

@@ -137,3 +137,20 @@ def test_installed_wheel_runs_from_an_empty_folder(tmp_path):
     assert "target set reached" in ok("mplib simulate corner_drift")
     again = run("mplib init demo", empty, env)
     assert again.returncode == 2 and "never overwrites" in again.stderr
+
+
+def test_init_copies_every_example_and_points_it_at_the_copies(tmp_path):
+    """Nested example folders (the family spec's scenarios) are copied too, and each copied
+    scenario's vehicle and library resolve inside the copy."""
+    from mplib.planning.scenario import load_scenario
+    from mplib.workspace import init_workspace
+
+    ws = init_workspace(tmp_path / "ws")
+    shipped = sorted(p.relative_to(data_root()) for p in data_root().rglob("*")
+                     if p.suffix in (".yaml", ".h5"))
+    assert sorted(p.relative_to(ws.folder) for p in ws.files) == shipped
+    for scenario in ws.folder.rglob("scenarios/*.yaml"):
+        loaded = load_scenario(scenario)
+        assert loaded.vehicle_path.is_relative_to(ws.folder), scenario
+        if loaded.library_path is not None:
+            assert loaded.library_path.is_relative_to(ws.folder), scenario
