@@ -25,6 +25,8 @@ from pathlib import Path
 
 import yaml
 
+from mplib.resources import resolve
+
 ROOT = Path(__file__).resolve().parents[1]
 MPLIB = str(Path(sys.executable).parent / "mplib")
 
@@ -91,7 +93,11 @@ def speedup(args, tmp: Path) -> None:
     if small is None:
         spec = yaml.safe_load(args.spec.read_text())
         spec["mu"] = [0.55]
-        spec["vehicle"] = str((args.spec.parent / spec["vehicle"]).resolve())
+        # the copy lives elsewhere: name its files absolutely (shipped names stay names)
+        spec["vehicle"] = str(resolve(args.spec, spec["vehicle"], "vehicle"))
+        spec["scenarios"] = [str(resolve(args.spec, s, "scenario"))
+                             for s in spec.get("scenarios", [])
+                             if "mu055" in s or "mu090" not in s]
         small = tmp / "speedup.yaml"
         small.write_text(yaml.safe_dump(spec))
     w1, d1 = build(small, tmp / "w1", 1)
