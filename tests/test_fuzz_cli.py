@@ -74,11 +74,13 @@ options = st.sampled_from(["--library", "--from", "--exclude", "--png", "--out",
 
 @FUZZ
 @given(command=st.sampled_from(["plan", "solve-dp", "clothoid", "inspect", "trims", "schema",
-                                "init", "scenarios", "nosuch", ""]),
+                                "init", "scenarios", "plot", "build", "export json",
+                                "export nav2", "commonroad import", "commonroad check",
+                                "nosuch", ""]),
        words=st.lists(st.one_of(options, values), max_size=6))
 def test_fuzzed_command_lines(capsys, place, monkeypatch, command, words):
     monkeypatch.chdir(place)
-    args = [command, *words] if command else words
+    args = [*command.split(), *words]
     if command in ("solve-dp", "trims") and "--help" not in args:
         # a valid call would solve for seconds: the fuzz is for the refusals
         args += ["--max-memory-mb", "0.001"] if command == "solve-dp" else ["--out", "run.h5"]

@@ -108,10 +108,13 @@ def read_run(path: str | Path) -> RunFile:
         Not a run file, or of another major format version.
     """
     path = Path(path)
+    if not path.is_file():
+        raise LibraryError(f"{path}: run file not found" if not path.exists()
+                           else f"{path}: expected a run file, found a folder")
     try:
         f = h5py.File(path, "r")
-    except OSError as exc:
-        raise LibraryError(f"{path}: not a readable HDF5 run file ({exc})") from None
+    except OSError:
+        raise LibraryError(f"{path}: not a readable HDF5 run file") from None
     with f:
         version = str(f.attrs.get("format_version", ""))
         major_minor = tuple(int(v) for v in version.split(".")[:2] if v.isdigit())
