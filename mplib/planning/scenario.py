@@ -39,9 +39,9 @@ from mplib.planning.geometry import (
     Polyline,
     Region,
     Road,
-    place_path,
     target_set_contains,
 )
+from mplib.planning.moving import MovingObstacle, MovingObstacles
 from mplib.resources import resolve
 from mplib.vehicle.params import load_vehicle
 
@@ -174,16 +174,6 @@ class TrajectoryConfig:
         """Time of the last pose [s]."""
         return self.t0 + self.dt * (len(self.poses) - 1)
 
-    def pose_at(self, t: float) -> np.ndarray | None:
-        """The pose at time t [s], linear between poses (ψ unwrapped); None outside
-        [t0, t_end]."""
-        if not self.t0 - 1e-9 <= t <= self.t_end + 1e-9:
-            return None
-        poses = np.asarray(self.poses, dtype=float)
-        poses[:, 2] = np.unwrap(poses[:, 2])
-        times = self.t0 + self.dt * np.arange(len(poses))
-        return np.array([np.interp(t, times, poses[:, k]) for k in range(3)])
-
 
 @dataclass(frozen=True)
 class ObstacleConfig:
@@ -235,17 +225,22 @@ class ObstacleConfig:
             return CircleObstacle(self.center, self.radius, self.appear_time, self.appear_distance)
         return PolygonObstacle(self.vertices, self.appear_time, self.appear_distance)
 
+    def build_moving(self) -> MovingObstacle:
+        """A moving obstacle on its trajectory (ψ unwrapped between poses)."""
+        tr = self.trajectory
+        poses = np.asarray(tr.poses, dtype=float)
+        poses[:, 2] = np.unwrap(poses[:, 2])
+        if self.kind == "circle":
+            return MovingObstacle(np.array([self.center], float), float(self.radius), tr.t0,
+                                  tr.dt, poses)
+        return MovingObstacle(np.asarray(self.vertices, float), 0.0, tr.t0, tr.dt, poses)
+
     def occupancy(self, t: float) -> Obstacle | None:
         """What the obstacle occupies at time t [s]: a static one itself, a moving one its
         shape placed at its pose then (None outside its trajectory's times)."""
         if self.trajectory is None:
             return self.build()
-        pose = self.trajectory.pose_at(t)
-        if pose is None:
-            return None
-        if self.kind == "circle":
-            return CircleObstacle(place_path(pose, [[*self.center, 0.0]])[0, :2], self.radius)
-        return PolygonObstacle(place_path(pose, [[x, y, 0.0] for x, y in self.vertices])[:, :2])
+        return self.build_moving().at(t)
 
 
 @dataclass(frozen=True)
@@ -617,6 +612,10 @@ class Scenario:
         """The obstacles that do not move, with their appearance triggers (the planner and
         the simulator take no moving obstacle into account today)."""
         return Obstacles(o.build() for o in self.obstacles if not o.moving)
+
+    def build_moving(self) -> MovingObstacles:
+        """The obstacles that move, on their trajectories."""
+        return MovingObstacles(o.build_moving() for o in self.obstacles if o.moving)
 
     def build_footprint(self, length_m: float, width_m: float) -> Footprint:
         """The covering-circle footprint of a body length_m × width_m [m] (the vehicle's)."""
