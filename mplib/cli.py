@@ -29,7 +29,15 @@ app = typer.Typer(
 
 SHIPPED_CONFIGS = "the shipped example"
 ScenarioArg = Annotated[str, typer.Argument(
-    help="scenario YAML, or the name of a shipped scenario (see mplib scenarios)")]
+    help="scenario YAML, the name of a shipped scenario (see mplib scenarios), or a "
+    "CommonRoad .xml (imported in memory, as mplib commonroad import would; needs --library "
+    "and mplib[commonroad])")]
+CommonRoadMu = Annotated[float | None, typer.Option(
+    "--mu", help="road friction μ [-] of a CommonRoad .xml (CommonRoad has none; default "
+    "0.9, dry)")]
+PlanningProblem = Annotated[int | None, typer.Option(
+    "--planning-problem", help="planning-problem id of a CommonRoad .xml (default: the "
+    "only one)")]
 Force = Annotated[bool, typer.Option(
     "--force", help="replace the output file even if it holds more than this command "
     "writes, is of another kind, or is one of its inputs")]
@@ -433,6 +441,8 @@ def solve_dp_cmd(
         "never written, its working copy in the current folder is)")] = None,
     max_memory_mb: Annotated[float, typer.Option(
         "--max-memory-mb", help="refuse a grid whose DP needs more memory [MiB]")] = 4096.0,
+    mu: CommonRoadMu = None,
+    planning_problem: PlanningProblem = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
     """Solve the dynamic program (eq. 13) of a scenario; store its value function in the
@@ -440,6 +450,7 @@ def solve_dp_cmd(
     from mplib.pipeline import solve_dp, start_value
 
     _positive(**{"--max-memory-mb": max_memory_mb})
+    loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     with _progress(counted=False) as bar:
         tasks: dict[str, int] = {}
 
@@ -448,7 +459,7 @@ def solve_dp_cmd(
             tasks["transitions"] = bar.add_task("placing and checking actions", total=n)
             tasks["sweeps"] = bar.add_task("value iteration sweeps", total=None)
 
-        build = solve_dp(scenario_file(scenario), library, on_problem=sized,
+        build = solve_dp(loaded, library, on_problem=sized,
                          progress=lambda stage, k: bar.advance(tasks[stage], k),
                          max_memory_mb=max_memory_mb)
     note(build.note)
@@ -512,15 +523,17 @@ def plan(
         None),
     solution: Annotated[Path | None, typer.Option(
         "--solution", help="CommonRoad solution file (.xml) of a feasible plan (a scenario "
-        "imported with mplib commonroad import; needs mplib[commonroad])")] = None,
+        "imported with mplib commonroad import, or a CommonRoad .xml; needs "
+        "mplib[commonroad])")] = None,
+    mu: CommonRoadMu = None,
+    planning_problem: PlanningProblem = None,
 ) -> None:
     """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does."""
     from mplib.planning.planner import Planner
-    from mplib.planning.scenario import load_scenario
     from mplib.vehicle.params import load_vehicle
 
     picture_file(png)
-    loaded = load_scenario(scenario_file(scenario))
+    loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
     _solution_file(solution, loaded)
@@ -549,6 +562,36 @@ def plan(
         raise typer.Exit(3)
     if solution is not None:
         _write_solution(solution, loaded, result, planner.lib, inputs=[loaded.path, path])
+
+
+def _load_scenario(scenario: str, library: Path | None, mu: float | None,
+                   planning_problem: int | None):
+    """The scenario of solve-dp, plan and simulate, and their library: a scenario YAML (or a
+    shipped name) as it is; a CommonRoad .xml imported in memory against ``--library`` (a
+    file or a shipped name, resolved to the file), as ``mplib commonroad import`` would
+    write it."""
+    if Path(scenario).suffix.lower() != ".xml":
+        from mplib.planning.scenario import load_scenario
+
+        given = [name for name, v in (("--mu", mu), ("--planning-problem", planning_problem))
+                 if v is not None]
+        if given:
+            raise MplibError(f"{' and '.join(given)}: only for a CommonRoad .xml ({scenario} "
+                             "is an mplib scenario, which sets its own)")
+        return load_scenario(scenario_file(scenario)), library
+    if library is None:
+        raise MplibError(f"{scenario}: a CommonRoad file needs --library (a library file, a "
+                         "shipped library's name or a family's index.json)")
+    from mplib.adapters.commonroad import DEFAULT_MU, load_commonroad
+
+    _positive(**{"--mu": mu})
+    library = _library_file(str(library))
+    loaded, result = load_commonroad(Path(scenario), library_path=library,
+                                     mu=DEFAULT_MU if mu is None else mu,
+                                     planning_problem=planning_problem)
+    for text in result.notes:
+        note(f"import: {text}")
+    return loaded, library
 
 
 def _read_library_path(loaded, library: Path | None) -> Path:
@@ -615,15 +658,16 @@ def simulate(
     force: Force = False,
     png: Annotated[Path | None, typer.Option("--png", help="folder for the pictures")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+    mu: CommonRoadMu = None,
+    planning_problem: PlanningProblem = None,
 ) -> None:
     """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII); exit 4 if
     the run misses its scenario's ``expect:``."""
     from mplib.library import check_replaceable
-    from mplib.planning.scenario import load_scenario
     from mplib.sim.closed_loop import simulate as run
 
     picture_folder(png)
-    loaded = load_scenario(scenario_file(scenario))
+    loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     path = _read_library_path(loaded, library)
     inputs = [loaded.path, path, loaded.vehicle_path]
     if out_path is not None:
@@ -941,11 +985,19 @@ def _library_option(library: str | None, out_path: Path) -> tuple[str | None, Pa
 
     if library is None:
         return None, None
+    found = _library_file(library)
     if Path(library).is_file():
-        found = Path(library).resolve()
         return os.path.relpath(found, out_path.parent.resolve()), found
+    return library, found
+
+
+def _library_file(library: str) -> Path:
+    """A library argument's file: an existing file (a library or a family's index.json),
+    absolute, or a shipped library's name."""
+    if Path(library).is_file():
+        return Path(library).resolve()
     if library in shipped("library"):
-        return library, shipped("library")[library]
+        return shipped("library")[library]
     raise MplibError(f"--library {library}: no such file, nor a shipped library "
                      f"({', '.join(shipped('library'))})")
 
@@ -955,22 +1007,22 @@ def _library_option(library: str | None, out_path: Path) -> tuple[str | None, Pa
 def commonroad_import(
     file: Annotated[Path, typer.Argument(help="CommonRoad scenario (.xml)")],
     out_path: Annotated[Path, typer.Option("--out", help="mplib scenario YAML to write")],
-    mu: Annotated[float, typer.Option("--mu", help="road friction μ [-] (CommonRoad has "
-                                      "none; default dry)")] = 0.9,
+    mu: CommonRoadMu = None,
     library: Annotated[str | None, typer.Option(
-        "--library", help="library (file or shipped name) the scenario will use: its trims "
-        "must cover the speeds needed; the start trim is taken from it")] = None,
-    planning_problem: Annotated[int | None, typer.Option(
-        "--planning-problem", help="planning-problem id (default: the only one)")] = None,
+        "--library", help="library (file, shipped name, or a family's index.json: its member "
+        "for μ) the scenario will use: its trims must cover the speeds needed; the start "
+        "trim is taken from it")] = None,
+    planning_problem: PlanningProblem = None,
     force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
 ) -> None:
     """Write an mplib scenario from a CommonRoad file: the lanelets' drivable area, the
     planning problem's start and goal, static and moving obstacles."""
-    from mplib.adapters.commonroad import import_scenario, is_imported_scenario
+    from mplib.adapters.commonroad import DEFAULT_MU, import_scenario, is_imported_scenario
     from mplib.library.writer import atomic_text
 
     _positive(**{"--mu": mu})
+    mu = DEFAULT_MU if mu is None else mu
     if out_path.suffix.lower() not in (".yaml", ".yml"):
         raise MplibError(f"--out {out_path}: expected a file name ending in .yaml or .yml")
     key, lib_file = _library_option(library, out_path)

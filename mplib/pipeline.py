@@ -357,7 +357,8 @@ DEFAULT_DP_MEMORY_MB = 4096.0
 """Default memory budget of one DP solve [MiB] (``solve-dp --max-memory-mb``)."""
 
 
-def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: bool = True,
+def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None = None, *,
+             write: bool = True,
              progress: Callable[[str, int], None] | None = None,
              on_problem: Callable[[ValueProblem], None] | None = None,
              max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB) -> DPBuild:
@@ -365,8 +366,9 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
 
     Parameters
     ----------
-    scenario : path
-        A ``configs/scenarios/*.yaml`` file.
+    scenario : path or LoadedScenario
+        A ``configs/scenarios/*.yaml`` file, or a scenario already loaded (e.g. a
+        CommonRoad file imported in memory).
     library : path, optional
         Default: the scenario's ``library``. A shipped library is not written: its working
         copy in the current folder is (:func:`mplib.resources.working_library`).
@@ -389,7 +391,7 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     MemoryBudgetError
         The grid is beyond ``max_memory_mb``.
     """
-    loaded = load_scenario(scenario)
+    loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)
     path, member_note = _scenario_library(loaded, library)
     files = working_library(path)
     lib = read_library(files.read)

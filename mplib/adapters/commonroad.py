@@ -18,12 +18,15 @@ import re
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 
 from mplib.errors import MplibError, clip
+
+if TYPE_CHECKING:
+    from mplib.planning.scenario import LoadedScenario
 
 MAX_XML_BYTES = 64 << 20
 """Largest CommonRoad file read [bytes] (the A9 motorway scenario is 0.5 MiB)."""
@@ -158,9 +161,11 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         The ``library`` key to write: a shipped library's name or a path relative to the
         scenario file (``out``).
     library_path : Path or None
-        The library file itself: its μ must be ``mu`` and its trims must cover the speeds
-        needed (±:data:`SPEED_TOLERANCE`); the start trim is its straight trim nearest the
-        initial speed. Without it the start trim is ``straight`` and no speed is checked.
+        The library file itself, or a family's ``index.json`` (then its member for ``mu``,
+        the highest μ not above it, as ``plan`` and ``simulate`` pick it): a library file's
+        μ must be ``mu``; the trims must cover the speeds needed (±:data:`SPEED_TOLERANCE`);
+        the start trim is the straight trim nearest the initial speed. Without it the start
+        trim is ``straight`` and no speed is checked.
     planning_problem : int or None
         Planning-problem id (default: the only one; refused if there are several).
     out : Path or None
@@ -210,7 +215,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
               max(v0, goal_speed[1]) if goal_speed else v0)
     trim = "straight"
     if library_path is not None:
-        trim = _check_library(library_path, mu, v0, goal_speed, needed)
+        trim = _check_library(library_path, mu, v0, goal_speed, needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
@@ -247,6 +252,37 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         yaml.safe_dump(mapping, sort_keys=False, default_flow_style=None, width=100,
                        allow_unicode=True))
     return ImportResult(mapping, text, planning_problem, needed, notes)
+
+
+def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
+                    mu: float = DEFAULT_MU, planning_problem: int | None = None
+                    ) -> tuple[LoadedScenario, ImportResult]:
+    """Import a planning problem in memory, as ``plan``, ``solve-dp`` and ``simulate`` do
+    for a ``.xml``: the scenario :func:`import_scenario` makes (``library`` left unset),
+    loaded as :func:`~mplib.planning.scenario.load_scenario` loads the file that import
+    writes, so its name and planning hash are that file's. Nothing is written.
+
+    Parameters
+    ----------
+    path : path
+        The CommonRoad XML file.
+    library_path : Path
+        The library file or family ``index.json`` the scenario will use (the speeds are
+        checked against it and the start trim taken from it).
+    mu : float
+        Road friction μ [-].
+    planning_problem : int or None
+        Planning-problem id (default: the only one).
+
+    Raises
+    ------
+    CommonRoadError, MplibError
+    """
+    from mplib.planning.scenario import scenario_from_mapping
+
+    result = import_scenario(path, mu=mu, library_path=library_path,
+                             planning_problem=planning_problem)
+    return scenario_from_mapping(result.mapping, Path(path)), result
 
 
 def is_imported_scenario(path: Path) -> bool:
@@ -503,13 +539,19 @@ def _sim_duration(duration: float) -> float:
     return max(0.5, math.ceil(duration / 0.5 - 1e-9) * 0.5)
 
 
-def _check_library(path: Path, mu: float, v0: float, goal_speed, needed) -> str:
-    """Refuse a library of another μ or without trims near the speeds needed; the straight
-    trim nearest the initial speed."""
+def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
+                   notes: list[str]) -> str:
+    """Refuse a library of another μ (a family: with no member for μ) or without trims near
+    the speeds needed; the straight trim nearest the initial speed."""
     from mplib.library import read_library
+    from mplib.library.family import family_member
 
-    lib = read_library(path)
-    if abs(lib.mu - mu) > 1e-9:
+    member, member_note = family_member(path, mu)
+    lib = read_library(member)
+    if member_note is not None:
+        notes.append(member_note)
+        path = f"{path} (member {member.name})"
+    elif abs(lib.mu - mu) > 1e-9:
         raise CommonRoadError(f"{path}: the library is built for mu = {lib.mu:g}, the scenario "
                               f"has mu = {mu:g} (use --mu {lib.mu:g} or another library)")
     speeds = {name: float(np.hypot(*t.body_state[:2])) for name, t in lib.trims.items()}

@@ -704,6 +704,20 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     """
     path = Path(path)
     data, _ = read_yaml(path)
+    return scenario_from_mapping(data, path)
+
+
+def scenario_from_mapping(data: Any, path: str | Path) -> LoadedScenario:
+    """Validate the mapping of a scenario file as :func:`load_scenario` does; ``path`` is
+    the file it came from (errors name it; ``vehicle`` and ``library`` paths are relative
+    to its folder). A scenario made in memory (a CommonRoad import) gets the same hashes
+    as the file that holds the same mapping.
+
+    Raises
+    ------
+    ConfigError
+    """
+    path = Path(path)
     scenario = from_mapping(Scenario, _plant_shorthand(data), f"{path}:")
     vehicle_path = resolve(path, scenario.vehicle, "vehicle")
     if not vehicle_path.is_file():
