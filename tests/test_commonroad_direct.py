@@ -125,6 +125,16 @@ def test_mu_and_planning_problem_are_refused_for_a_scenario_yaml(command):
     assert "only for a CommonRoad .xml" in _one_line_error(res)
 
 
+@pytest.mark.parametrize("command", ["plan", "simulate"])
+def test_plan_and_simulate_on_an_xml_look_up_the_imports_value_function(command):
+    """The direct route reaches the planner with the import's scenario name (the shipped
+    library holds no value function for it)."""
+    res = runner.invoke(app, [command, str(LANKER), "--library", "paper_car_mu090"])
+    assert res.exit_code == 2, res.output
+    assert "no value function for scenario 'USA_Lanker-1_1_T-1'" in res.output
+    assert "Traceback" not in res.output
+
+
 def test_an_xml_against_a_library_without_its_speeds_is_refused_before_solving(tmp_path):
     res = runner.invoke(app, ["solve-dp", str(TUTORIAL), "--library", "paper_car_mu090"])
     assert "no trims near the speeds" in _one_line_error(res)
@@ -148,7 +158,6 @@ def test_solve_dp_on_the_xml_is_found_by_plan_on_the_xml_and_on_the_yaml(tmp_pat
     res = runner.invoke(app, ["solve-dp", str(xml), "--library", str(library), "--json"])
     assert res.exit_code == 0, res.output
     stored = json.loads(res.stdout)
-    assert stored["scenario"] == "ZAM_Tutorial-1_2_T-1"
     solution = tmp_path / "solution.xml"
     res = runner.invoke(app, ["plan", str(xml), "--library", str(library), "--json",
                               "--solution", str(solution)])
@@ -162,7 +171,9 @@ def test_solve_dp_on_the_xml_is_found_by_plan_on_the_xml_and_on_the_yaml(tmp_pat
     assert res.exit_code == 0, res.output
     from mplib.planning.scenario import load_scenario
 
-    assert load_scenario(out).planning_hash == stored["scenario_hash"]
+    written = load_scenario(out)
+    assert written.scenario.name == stored["scenario"]
+    assert written.planning_hash == stored["scenario_hash"]
 
 
 @pytest.mark.slow
