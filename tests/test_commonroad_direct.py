@@ -197,3 +197,27 @@ def test_a_tiny_highway_family_is_built_and_the_tutorial_imports_against_it(tmp_
     res, _ = _import(tmp_path, TUTORIAL, "--library", str(index))
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["start"]["trim"] == "straight_22ms"
+
+
+@pytest.mark.parametrize(("xml", "family"), [
+    ("ZAM_Tutorial-1_1_T-1", "commonroad_highway"), ("ZAM_Tutorial-1_2_T-1", "commonroad_highway"),
+    ("DEU_A9-3_1_T-1", "commonroad_highway"), ("USA_US101-3_3_T-1", "commonroad_urban"),
+    ("USA_Lanker-1_1_T-1", "commonroad_urban")])
+def test_the_shipped_commonroad_specs_have_a_straight_trim_near_each_initial_speed(xml, family):
+    """At the import's μ, each scenario's spec has a straight speed within the import's
+    tolerance of the initial speed (the start trim), and trims reaching into the goal's
+    velocity interval."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from mplib.adapters.commonroad import DEFAULT_MU, SPEED_TOLERANCE, import_scenario
+    from mplib.build.spec import load_spec
+    from mplib.resources import data_root
+
+    spec = load_spec(data_root() / "configs" / "families" / f"{family}.yaml").spec
+    assert DEFAULT_MU in spec.mu
+    _, problems = CommonRoadFileReader(DATA / f"{xml}.xml").open()
+    v0 = float(next(iter(problems.planning_problem_dict.values())).initial_state.velocity)
+    assert min(abs(v - v0) for v in spec.speeds) <= SPEED_TOLERANCE
+    speeds = [*spec.speeds, *([spec.slow.speed] if spec.slow else [])]
+    lo, hi = import_scenario(DATA / f"{xml}.xml").speeds_needed
+    assert lo <= max(speeds) + SPEED_TOLERANCE and hi >= min(speeds) - SPEED_TOLERANCE
