@@ -504,7 +504,8 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "allowed_maneuvers": ",".join(n for n in problem.actions_names()),
         "weights": json.dumps(asdict(c.w)),
         "target": json.dumps({"x": scen.target.x, "y": scen.target.y, "psi": scen.target.psi,
-                              "polygons": scen.target.polygons}),
+                              "polygons": scen.target.polygons, "time": scen.target.time,
+                              "speed": scen.target.speed}),
         "start": json.dumps({"pose": scen.start.pose, "trim": scen.start.trim}),
         "road_blocked": value.road_blocked, "obstacle_blocked": value.obstacle_blocked,
     }

@@ -10,6 +10,7 @@ import numpy as np
 from mplib.planning.actions import Action
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import place_path, wrap_angle
+from mplib.planning.moving import MovingObstacles
 
 
 @dataclass(frozen=True)
@@ -142,19 +143,25 @@ class CostModel:
             actions=list(actions), starts=starts, last=np.r_[starts[1:], path.shape[0]] - 1,
             points=np.ascontiguousarray(np.transpose(points, (2, 1, 0))),
             heading=path[:, 2], weights=weights,
+            times=np.concatenate([a.times for a in actions]),
             body_integral=np.add.reduceat(body_integrand * weights, starts),
             start_velocity=np.array([a.body[0, :2] for a in actions]),
             end_heading=np.array([a.path[-1, 2] for a in actions]),
             alpha_max=np.array([a.alpha_max for a in actions], float),
             coast=np.array([a.kind == "coast" for a in actions]))
 
-    def price(self, batch: StageBatch, pose: np.ndarray
+    def price(self, batch: StageBatch, pose: np.ndarray, moving: MovingObstacles | None = None,
+              t_start: float = 0.0, margin: float = 0.0
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cost, feasibility and end pose of every action of ``batch`` from one start pose.
 
         The exact check and price of eq. 11–12 (bilinear lookups, float64), for the runtime
         planner's look-ahead: one call places all the actions by the SE(2) group action
         and looks the raster up once for every footprint circle and the CoG of every sample.
+        With ``moving`` obstacles, an action is feasible only if moreover every footprint
+        circle centre of every sample, at its own time ``t_start`` + the sample's time [s],
+        is at least the footprint radius + ``margin`` [m] from every moving obstacle present
+        then (checked only for the actions that pass the static check).
 
         Returns
         -------
@@ -173,6 +180,9 @@ class CostModel:
         n = self.offsets.size
         free = np.minimum(f[0, :n], f[1, :n]).min(axis=0)
         feasible = np.minimum.reduceat(free, batch.starts) >= self.radius
+        if moving is not None and len(moving) and feasible.any():
+            feasible &= self._clear_of(moving, batch, xy.reshape(batch.points.shape)[:, :n],
+                                       feasible, t_start, self.radius + margin)
         lat, cos_ref, sin_ref = f[2:, self._cog]
         heading_diff = batch.heading + (p0 - np.arctan2(sin_ref, cos_ref))
         integral = batch.body_integral + np.add.reduceat(
@@ -185,6 +195,21 @@ class CostModel:
         end[:, :2] = xy.reshape(batch.points.shape)[:, self._cog, batch.last].T  # the CoG
         end[:, 2] = wrap_angle(p0 + batch.end_heading)
         return cost, feasible, end
+
+    @staticmethod
+    def _clear_of(moving: MovingObstacles, batch: StageBatch, centres: np.ndarray,
+                  candidates: np.ndarray, t_start: float, clearance: float) -> np.ndarray:
+        """Of the actions ``candidates`` (A,) bool, those whose circle centres (2, n, N)
+        are ≥ ``clearance`` [m] from the moving obstacles at their sample times."""
+        counts = np.diff(np.r_[batch.starts, batch.times.size])
+        samples = np.flatnonzero(np.repeat(candidates, counts))
+        pts = np.moveaxis(centres[:, :, samples], 0, -1)  # (n, M, 2)
+        d = moving.distance(pts, t_start + batch.times[samples], near=clearance).min(axis=0)
+        # the checked samples of each candidate are contiguous: reduce per action
+        first = np.r_[0, np.cumsum(counts[candidates])[:-1]]
+        out = np.zeros(candidates.size, bool)
+        out[candidates] = np.minimum.reduceat(d, first) >= clearance
+        return out
 
     def screen(self, pose: np.ndarray, rel: tuple, weights: np.ndarray,
                body_integral: np.ndarray, start_velocity: tuple, alpha_max: np.ndarray
@@ -341,6 +366,8 @@ class StageBatch:
         Heading relative to the start [rad].
     weights : ndarray (N,)
         Trapezoid weights of the samples within their action [s].
+    times : ndarray (N,)
+        Time of each sample from its action's start [s].
     body_integral : ndarray (A,)
         The body-velocity part of each action's tracking integral.
     start_velocity : ndarray (A, 2)
@@ -358,6 +385,7 @@ class StageBatch:
     points: np.ndarray
     heading: np.ndarray
     weights: np.ndarray
+    times: np.ndarray
     body_integral: np.ndarray
     start_velocity: np.ndarray
     end_heading: np.ndarray

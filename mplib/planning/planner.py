@@ -34,6 +34,8 @@ from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
 from mplib.planning.dp import ValueProblem, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
+from mplib.planning.moving import MovingObstacles
+from mplib.planning.timed import state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
 
 CANDIDATE_SAMPLES = 25
@@ -106,6 +108,15 @@ class Plan:
         Online clothoid candidates considered, one set per refined lane change.
     wall_time : float
         Query time [s].
+    start_time : float
+        Scenario time of the query t0 [s]; the plan's own times (:meth:`reference`) count
+        from it.
+    arrival_time : float or None
+        Scenario time at the plan's end [s] (None without a feasible plan).
+    search : dict
+        ``method``, ``expansions`` (nodes expanded), ``time_s`` [s], ``weight`` (the w of the
+        last completed weighted-A* pass: the bound reached; None for the look-ahead, which
+        has none) and ``passes``.
     """
 
     feasible: bool
@@ -119,6 +130,9 @@ class Plan:
     reason: str = ""
     candidates: list = field(default_factory=list)
     wall_time: float = 0.0
+    start_time: float = 0.0
+    arrival_time: float | None = None
+    search: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
         """``{"feasible", "segments", "final_pose", "cost", "alpha_max", ...}``."""
@@ -129,7 +143,8 @@ class Plan:
                 else None,
                 "start_pose": [float(v) for v in self.start_pose],
                 "start_trim": self.start_trim, "reason": self.reason,
-                "query_ms": 1e3 * self.wall_time}
+                "query_ms": 1e3 * self.wall_time, "start_time": self.start_time,
+                "arrival_time": self.arrival_time, "search": self.search}
 
     def reference(self, dt: float) -> dict[str, np.ndarray]:
         """The time-parameterised plan the tracker follows, sampled every ``dt`` [s].
@@ -203,10 +218,14 @@ class Planner:
         self.J, self.costs = self._contexts["all"]
         target = json.loads(a["target"])
         self.target = target
+        # the goal's time [s, scenario time] and speed ẋ [m/s] intervals (None: any)
+        self.target_time = target.get("time")
+        self.target_speed = target.get("speed")
         self.start = json.loads(a["start"])
         self.x, self.y, self.psi = (np.asarray(d[k], float) for k in ("x", "y", "psi"))
         self.excluded: list[str] = []
         self.resolve_time = 0.0
+        self._expanded = 0  # actions sets priced in the current query
         if exclude:
             def dropped(x: Action) -> bool:  # by its name, or by a trim it starts or ends in
                 return any(_matches(n, exclude) for n in (x.name, x.from_trim, x.to_trim))
@@ -345,16 +364,19 @@ class Planner:
         return None
 
     # ------------------------------------------------------------------ query
-    def _expand(self, pose: np.ndarray, q: str):
+    def _expand(self, pose: np.ndarray, q: str, moving: MovingObstacles | None = None,
+                t: float = 0.0, margin: float = 0.0):
         """Every feasible action from (pose, q): actions, costs, end poses, J at the ends
         and whether the ends are in the target set; and J at (pose, q) itself (looked up
-        in the same call)."""
+        in the same call). With ``moving`` obstacles, the actions start at scenario time
+        ``t`` [s] and must clear them by the footprint radius + ``margin`` [m]."""
+        self._expanded += 1
         qi = self.trims.index(q)
         if q not in self._batches:
             here = float(self.value(pose, np.array([qi]))[0])
             return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), here
         batch, to = self._batches[q]  # ``to`` ends with q itself, for J at ``pose``
-        cost, ok, end = self.costs.price(batch, pose)
+        cost, ok, end = self.costs.price(batch, pose, moving, t, margin)
         poses = np.empty((end.shape[0] + 1, 3))
         poses[:-1], poses[-1] = end, pose
         to_go, arrived = self._value_and_arrival(poses, to)
@@ -374,7 +396,8 @@ class Planner:
         return "static" in self._contexts
 
     def plan(self, pose, trim: str, *, max_expansions: int = 400, refine: bool = True,
-             known: str = "all") -> Plan:
+             known: str = "all", t0: float = 0.0, moving: MovingObstacles | None = None,
+             time_limit_s: float | None = None) -> Plan:
         """The plan from ``pose`` [X m, Y m, ψ rad] in ``trim``, following J.
 
         Each stage takes the action minimising exact stage cost + J at its exact successor
@@ -394,13 +417,28 @@ class Planner:
         known : str
             ``all`` (every obstacle, the default) or ``static`` (before any pop-up obstacle
             has appeared: the value function solved without them).
+        t0 : float
+            Scenario time of the query [s] (the target's time interval is in scenario time).
+        moving : MovingObstacles, optional
+            Obstacles on their trajectories. With any, or with a target time or speed
+            interval, the plan comes from the search in (X, Y, ψ, q, t) of
+            :mod:`mplib.planning.timed` (no online clothoid refinement: the DP's lane
+            changes are used as they are); otherwise as described above.
+        time_limit_s : float, optional
+            Wall-time budget of that search [s] (None: only ``max_expansions`` bounds it).
         """
-        t0 = time.perf_counter()
+        clock = time.perf_counter()
         self.use(known)
+        self._expanded = 0
         if trim not in self.trims:
             raise PlanError(f"{self.lib.path}: trim {trim!r} is not planned in scenario "
                             f"{self.scenario!r} (planned trims: {', '.join(self.trims)})")
         pose = np.asarray(pose, float)
+        t0 = float(t0)
+        if (moving is not None and len(moving)) or self.target_time is not None or (
+                self.target_speed is not None):
+            return self._plan_timed(pose, trim, t0, moving, max_expansions, time_limit_s,
+                                    clock)
         reason = ""
         goal, predicted = self._greedy(pose, trim, max_expansions)
         # a first stage checked the footprint at the start (every action's first sample);
@@ -411,7 +449,6 @@ class Planner:
             reason = self._infeasible_reason()
         elif goal is None:
             goal, reason = self._search(pose, trim, max_expansions)
-        segments: list[Segment] = []
         candidates: list = []
         stages = goal or []
         i = 0
@@ -426,14 +463,39 @@ class Planner:
                     if rest is not None:
                         stages = [*stages[:i], (better[0], start, better[2], better[1]), *rest]
             i += 1
+        feasible = goal is not None and bool(self.in_target(stages[-1][2] if stages else pose))
+        search = {"method": "look-ahead, then best-first", "expansions": self._expanded,
+                  "time_s": time.perf_counter() - clock, "weight": None, "passes": 1}
+        return self._assemble(pose, trim, stages, feasible, predicted, reason, candidates,
+                              clock, t0, search)
+
+    def _plan_timed(self, pose: np.ndarray, trim: str, t0: float,
+                    moving: MovingObstacles | None, max_expansions: int,
+                    time_limit_s: float | None, clock: float) -> Plan:
+        """The plan of the search in (X, Y, ψ, q, t) (:func:`timed_search`)."""
+        predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
+        if not bool(self.costs.pose_free(pose)):
+            found = None
+            reason, search = "the start pose is off the road or in collision", {}
+        else:
+            found = timed_search(self, pose, trim, t0, moving, max_expansions, time_limit_s)
+            reason, search = found.reason, found.search()
+        stages = found.stages if found is not None and found.stages is not None else []
+        return self._assemble(pose, trim, stages, found is not None and found.stages is not None,
+                              predicted, reason, [], clock, t0, search)
+
+    def _assemble(self, pose, trim, stages, feasible, predicted, reason, candidates, clock,
+                  t0, search) -> Plan:
+        """The :class:`Plan` of stages [(action, start, end, cost)]."""
+        segments: list[Segment] = []
         for action, start, end, cost in stages:
             _append(segments, action, start, end, cost)
         final = segments[-1].end_pose if segments else pose
-        feasible = goal is not None and bool(self.in_target(final))
         alpha = max((s.alpha_max for s in segments), default=0.0)
+        arrival = t0 + sum(s.duration for s in segments) if feasible else None
         return Plan(feasible, segments, pose, trim, final, float(sum(s.cost for s in segments)),
                     predicted, alpha, "" if feasible else reason, candidates,
-                    time.perf_counter() - t0)
+                    time.perf_counter() - clock, t0, arrival, search)
 
     def _greedy(self, pose: np.ndarray, trim: str, max_stages: int):
         """Follow J by one-step look-ahead: the stages if they reach the target (else None),
@@ -464,16 +526,16 @@ class Planner:
         expansions = 0
         while heap and expansions < max_expansions:
             _, g, _, p, q, node = heapq.heappop(heap)
-            key = _key(p, q)
+            key = state_key(p, q)
             if key in closed:
                 continue
             closed.add(key)
             if bool(self.in_target(p)):
-                return _unwind(node), ""
+                return unwind(node), ""
             expansions += 1
             acts, costs, ends, to_go, _, _ = self._expand(p, q)
             for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
-                if _key(e, act.to_trim) in closed:
+                if state_key(e, act.to_trim) in closed:
                     continue
                 counter += 1
                 child = (act, p, e, float(c), node)
@@ -493,19 +555,6 @@ def _value_function(lib: Library, scenario: str) -> dict:
         raise PlanError(f"{lib.path}: no value function for scenario {scenario!r} (it has: "
                         f"{', '.join(lib.value_functions) or 'none'}; run mplib solve-dp)")
     return lib.value_functions[scenario]
-
-
-def _key(pose: np.ndarray, trim: str) -> tuple:
-    return (round(pose[0] / 0.05), round(pose[1] / 0.05),
-            round(math.degrees(math.remainder(pose[2], 2 * math.pi)) / 0.5), trim)
-
-
-def _unwind(node) -> list:
-    out = []
-    while node is not None:
-        act, start, end, cost, node = node
-        out.append((act, start, end, cost))
-    return out[::-1]
 
 
 def _matches(name: str, patterns: list[str]) -> bool:

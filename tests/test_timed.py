@@ -1,0 +1,161 @@
+"""Planning in (X, Y, ψ, q, t): moving obstacles and time goals, checked against the exact
+obstacle polygons at a fine time step (not the clearance the search used)."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mplib.library import read_library
+from mplib.planning.costs import CostModel
+from mplib.planning.moving import MovingObstacles
+from mplib.planning.planner import Planner
+from mplib.planning.scenario import load_scenario
+from mplib.planning.timed import moving_margin
+
+from .conftest import ROOT
+
+DATA = Path(__file__).parent / "data" / "timed"
+NAMES = ("overtake", "overtake_window", "overtake_too_soon", "overtake_slow")
+
+
+@pytest.fixture(scope="module")
+def timed_library(tmp_path_factory):
+    """A copy of the shipped library with the value functions of the synthetic scenarios."""
+    from mplib.pipeline import solve_dp
+
+    path = tmp_path_factory.mktemp("timed") / "lib.h5"
+    shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", path)
+    for name in NAMES:
+        solve_dp(DATA / f"{name}.yaml", path)
+    return path
+
+
+def _setup(timed_library, name):
+    loaded = load_scenario(DATA / f"{name}.yaml")
+    planner = Planner.load(timed_library, name, scenario_hash=loaded.planning_hash)
+    return loaded.scenario, planner, loaded.scenario.build_moving()
+
+
+def _clearance(scen, plan, dt=0.02):
+    """The least signed distance [m] from the covering circles of the vehicle's footprint
+    to the moving obstacles' exact polygons, over the plan's reference every dt [s], minus
+    the circles' radius (negative: they overlap)."""
+    lib = read_library(ROOT / "libraries" / "paper_car_mu055.h5")
+    fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
+    ref = plan.reference(dt)
+    worst = np.inf
+    for t, x, y, psi in zip(ref["t"], ref["X"], ref["Y"], ref["psi"], strict=True):
+        centres = np.array([[x + o * np.cos(psi), y + o * np.sin(psi)] for o in fp.offsets])
+        for obstacle in scen.obstacles:
+            shape = obstacle.occupancy(plan.start_time + t)
+            if shape is not None and obstacle.moving:
+                worst = min(worst, float(shape.signed_distance(centres).min()) - fp.radius)
+    return worst
+
+
+def _in_target(scen, plan):
+    ref = plan.reference(0.02)
+    return bool(scen.target_contains([ref["X"][-1], ref["Y"][-1], ref["psi"][-1]]))
+
+
+def test_timed_plan_clears_the_car_the_static_plan_hits(timed_library):
+    scen, planner, moving = _setup(timed_library, "overtake")
+    static = planner.plan(scen.start.pose, "straight")
+    assert static.feasible and _clearance(scen, static) < 0  # it drives into the car
+    plan = planner.plan(scen.start.pose, "straight", moving=moving)
+    assert plan.feasible and _in_target(scen, plan)
+    assert _clearance(scen, plan) >= 0
+    assert any(s.kind == "clothoid" for s in plan.segments)
+    s = plan.search
+    assert s["expansions"] > 0 and s["passes"] >= 1 and s["weight"] in (3.0, 2.0, 1.5, 1.0)
+    assert plan.arrival_time == pytest.approx(plan.reference(0.02)["t"][-1], abs=0.02)
+    assert set(plan.to_json()) >= {"start_time", "arrival_time", "search"}
+
+
+def test_replan_later_counts_time_from_t0(timed_library):
+    scen, planner, moving = _setup(timed_library, "overtake")
+    # where the ego is at t = 3 s if it drives on: the car is then 26 m ahead, not 38 m
+    plan = planner.plan([153.0, 0.0, 0.0], "straight", t0=3.0, moving=moving)
+    assert plan.feasible and plan.start_time == 3.0
+    assert _clearance(scen, plan) >= 0
+    assert plan.reference(0.1)["t"][0] == 0.0
+    assert plan.arrival_time == pytest.approx(3.0 + sum(s.duration for s in plan.segments))
+
+
+def test_time_window_is_met(timed_library):
+    scen, planner, moving = _setup(timed_library, "overtake_window")
+    assert planner.target_time == [9.0, 12.0]
+    plan = planner.plan(scen.start.pose, "straight", moving=moving)
+    assert plan.feasible and _in_target(scen, plan) and _clearance(scen, plan) >= 0
+    assert 9.0 <= plan.arrival_time <= 12.0
+    # without the car the first arrival in the target (X = 215 m) is at 95 / 11 = 8.6 s:
+    # the plan coasts on in the target set until the window opens
+    alone = planner.plan(scen.start.pose, "straight")
+    assert alone.feasible and 9.0 <= alone.arrival_time <= 12.0
+
+
+def test_impossible_time_window_and_speed_are_refused_with_the_reason(timed_library):
+    scen, planner, moving = _setup(timed_library, "overtake_too_soon")
+    plan = planner.plan(scen.start.pose, "straight", moving=moving)
+    assert not plan.feasible and plan.arrival_time is None
+    assert "time window [0, 5] s cannot be met (earliest arrival 8.64 s)" in plan.reason
+    scen, planner, moving = _setup(timed_library, "overtake_slow")
+    plan = planner.plan(scen.start.pose, "straight", moving=moving)
+    assert not plan.feasible and "speed interval [0, 5] m/s" in plan.reason
+
+
+def test_small_budget_is_an_honest_refusal(timed_library):
+    scen, planner, moving = _setup(timed_library, "overtake")
+    plan = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=3)
+    assert not plan.feasible
+    assert plan.reason == "no plan clear of the moving obstacles within 3 expansions"
+
+
+def test_moving_check_of_a_batch_matches_a_sample_by_sample_loop(timed_library):
+    _, planner, moving = _setup(timed_library, "overtake")
+    costs: CostModel = planner.costs
+    batch, _ = planner._batches["straight"]
+    margin = moving_margin([batch], moving)
+    assert 0.0 < margin < 1.0
+    # from a pose behind the car, at a time when some actions reach it and some do not
+    pose, t = np.array([148.0, 0.3, 0.05]), 1.0
+    _, static_ok, _ = costs.price(batch, pose)
+    _, ok, _ = costs.price(batch, pose, moving, t, margin)
+    want = []
+    for a, free in zip(batch.actions, static_ok, strict=True):
+        world = np.array([pose[:2] + [[np.cos(pose[2]), -np.sin(pose[2])],
+                                      [np.sin(pose[2]), np.cos(pose[2])]] @ p[:2]
+                          for p in a.path])
+        psi = pose[2] + a.path[:, 2]
+        clear = all(
+            float(moving.at(t + ts).items[0].signed_distance(
+                np.c_[x + costs.offsets * np.cos(h), y + costs.offsets * np.sin(h)]).min())
+            >= costs.radius + margin
+            for ts, (x, y), h in zip(a.times, world, psi, strict=True))
+        want.append(bool(free) and clear)
+    assert ok.tolist() == want and any(want) and not all(want)
+
+
+def test_without_moving_obstacles_or_time_goal_the_plan_is_todays(planning_library):
+    for name, pose in (("lane_change_140", [140.0, 0.0, 0.0]),
+                       ("corner_drift", [10.0, 0.0, 0.0])):
+        planner = Planner.load(planning_library[0], name)
+        assert planner.target_time is None and planner.target_speed is None
+        today = planner.plan(pose, "straight")
+        later = planner.plan(pose, "straight", t0=4.0, moving=MovingObstacles())
+        assert [s.to_json() for s in later.segments] == [s.to_json() for s in today.segments]
+        assert later.search["method"] == today.search["method"] == "look-ahead, then best-first"
+        assert later.arrival_time == pytest.approx(
+            4.0 + sum(s.duration for s in today.segments))
+
+
+def test_runtime_search_needs_numpy_only():
+    import ast
+
+    tree = ast.parse((ROOT / "mplib" / "planning" / "timed.py").read_text())
+    roots = {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    roots |= {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import)
+              for a in n.names}
+    assert roots <= {"__future__", "heapq", "math", "time", "dataclasses", "numpy", "mplib"}
