@@ -513,8 +513,15 @@ def plan(
     solution: Annotated[Path | None, typer.Option(
         "--solution", help="CommonRoad solution file (.xml) of a feasible plan (a scenario "
         "imported with mplib commonroad import; needs mplib[commonroad])")] = None,
+    max_expansions: Annotated[int, typer.Option(
+        "--max-expansions", help="states the search may expand")] = 400,
+    time_limit: Annotated[float | None, typer.Option(
+        "--time-limit", help="wall-time budget of the search in (X, Y, ψ, q, t) [s]")] = None,
 ) -> None:
-    """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does."""
+    """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does.
+
+    With moving obstacles, or a target time or speed interval, the plan comes from the
+    search in (X, Y, ψ, q, t) from scenario time 0 (docs/planning.md)."""
     from mplib.planning.planner import Planner
     from mplib.planning.scenario import load_scenario
     from mplib.vehicle.params import load_vehicle
@@ -528,10 +535,15 @@ def plan(
     if start is not None:
         pose, trim = _parse_start(start)
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
+    if max_expansions < 1:
+        raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
+    if time_limit is not None:
+        _positive(**{"--time-limit": time_limit})
     planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
                            vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
                            exclude=patterns)
-    result = planner.plan(pose, trim)
+    result = planner.plan(pose, trim, max_expansions=max_expansions, t0=0.0,
+                          moving=scen.build_moving(), time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan
 
@@ -602,6 +614,14 @@ def _plan_table(planner, result) -> None:
     out.print(f"feasible: {'[green]yes[/]' if result.feasible else '[red]no[/]'}; cost "
               f"{result.cost:.3f} (DP estimate at the start {result.predicted_cost:.3f}); "
               f"α_max {_deg(result.alpha_max)}°; query {1e3 * result.wall_time:.2f} ms")
+    s = result.search
+    if s:
+        bound = "none" if s["weight"] is None else f"w = {s['weight']:g}"
+        arrival = ("" if result.arrival_time is None
+                   else f"; arrival at {result.arrival_time:.2f} s")
+        out.print(escape(f"search: {s['method']}, {s['expansions']} expansions in "
+                         f"{1e3 * s['time_s']:.1f} ms, {s['passes']} pass(es), bound reached "
+                         f"{bound}{arrival}"))
 
 
 @app.command()
@@ -1004,9 +1024,8 @@ def commonroad_import(
     for text in result.notes:
         note(text)
     if moving or {"time", "speed"} & set(m["target"]):
-        note("the planner and the simulator do not use the moving obstacles nor the target's "
-             "time and speed today (recorded in the scenario; mplib commonroad check tests "
-             "them)")
+        note("mplib plan plans around the moving obstacles and for the target's time and "
+             "speed; the simulator does not use them yet (mplib commonroad check tests them)")
     out.print(f"wrote [bold]{escape(str(out_path))}[/]")
 
 
@@ -1037,13 +1056,18 @@ def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> 
 
     source, target = loaded.scenario.source, loaded.scenario.target
     reference = result.reference(source.time_step)
-    if target.time is not None:
+    if target.time is not None and result.arrival_time < target.time[0]:
+        # a value function solved before the target's time reached the planner
         last = result.segments[-1].to_trim if result.segments else result.start_trim
         reference = coast_until(reference, result.start_pose, lib.trims[last],
                                 source.time_step, target.time[0])
-        note(f"the plan ({reference['t'][-1] if reference else 0:.1f} s with coasting) is "
-             f"continued in trim {last} until the goal's time interval begins at "
-             f"{target.time[0]:g} s (the planner has no time today)")
+        note(f"the plan arrives at {result.arrival_time:.1f} s, before the goal's time "
+             f"interval [{target.time[0]:g}, {target.time[1]:g}] s (its value function does "
+             f"not record it: re-run mplib solve-dp); it is continued in trim {last} until "
+             f"{target.time[0]:g} s")
+    elif target.time is not None:
+        note(f"the plan arrives at {result.arrival_time:.1f} s, inside the goal's time "
+             f"interval [{target.time[0]:g}, {target.time[1]:g}] s; written as planned")
     text = solution_text(reference, source, computation_time=result.wall_time)
     atomic_text(solution, text, kind="a CommonRoad solution", replaceable=is_solution_file,
                 inputs=inputs)

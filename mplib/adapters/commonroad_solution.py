@@ -76,10 +76,11 @@ def coast_until(reference: dict[str, np.ndarray], start_pose, trim, dt: float,
                 until: float) -> dict[str, np.ndarray]:
     """The plan's samples continued by coasting in its last trim up to time ``until`` [s].
 
-    The planner has no time today; a CommonRoad goal has a time interval, so the solution
-    goes on in the trim the plan ends in (or, for a plan without segments, the start trim at
-    ``start_pose``) until the interval begins. ``trim`` is a library trim record (body state
-    [ẋ, ẏ, ψ̇], input [δ_f, σ_r]); the pose integrates exactly: X + iY grows by
+    For a plan that arrives before the goal's time interval (one from a value function that
+    does not record the interval, so planned without time), the solution goes on in the trim
+    the plan ends in (or, for a plan without segments, the start trim at ``start_pose``)
+    until the interval begins. ``trim`` is a library trim record (body state [ẋ, ẏ, ψ̇],
+    input [δ_f, σ_r]); the pose integrates exactly: X + iY grows by
     (ẋ + iẏ)·(e^{iψ(t)} − e^{iψ0}) / (iψ̇), ψ(t) = ψ0 + ψ̇·t.
     """
     ref = {k: np.asarray(v, dtype=float) for k, v in reference.items()} if reference else {}

@@ -246,7 +246,8 @@ class ObstacleConfig:
 @dataclass(frozen=True)
 class TargetConfig:
     """The target set: a box in X [m] × Y [m], optionally an interval of ψ [rad] and polygons
-    the position must lie in; a time and a speed interval may be recorded (not planned for)."""
+    the position must lie in; optionally a time and a speed interval to arrive in (the
+    planner's search in (X, Y, ψ, q, t) honours them, :mod:`mplib.planning.timed`)."""
 
     x: list[float]
     y: list[float]
@@ -254,9 +255,9 @@ class TargetConfig:
     polygons: list[list[list[float]]] | None = None
     """Polygons [m]: the position must also lie in one of them."""
     time: list[float] | None = None
-    """Time interval [s] to arrive in (recorded; the planner has no time today)."""
+    """Time interval [s, scenario time] to arrive in."""
     speed: list[float] | None = None
-    """Speed interval [m/s] to arrive with (recorded; not planned for today)."""
+    """Interval [m/s] of the arrival trim's speed ẋ."""
 
     def __post_init__(self) -> None:
         _check_interval(self.x, "x")
@@ -609,8 +610,8 @@ class Scenario:
         return self.road.build()
 
     def build_obstacles(self) -> Obstacles:
-        """The obstacles that do not move, with their appearance triggers (the planner and
-        the simulator take no moving obstacle into account today)."""
+        """The obstacles that do not move, with their appearance triggers (what the DP
+        solves for; the moving ones are :meth:`build_moving`)."""
         return Obstacles(o.build() for o in self.obstacles if not o.moving)
 
     def build_moving(self) -> MovingObstacles:
