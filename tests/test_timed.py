@@ -118,22 +118,23 @@ def test_moving_check_of_a_batch_matches_a_sample_by_sample_loop(timed_library):
     costs: CostModel = planner.costs
     batch, _ = planner._batches["straight"]
     margin = moving_margin([batch], moving)
-    assert 0.0 < margin < 1.0
+    assert 0.0 < margin < 0.5  # half of (0.22 m ego + 0.1 m car) per 0.02 s
     # from a pose behind the car, at a time when some actions reach it and some do not
     pose, t = np.array([148.0, 0.3, 0.05]), 1.0
     _, static_ok, _ = costs.price(batch, pose)
     _, ok, _ = costs.price(batch, pose, moving, t, margin)
     want = []
+    rot = np.array([[np.cos(pose[2]), -np.sin(pose[2])], [np.sin(pose[2]), np.cos(pose[2])]])
     for a, free in zip(batch.actions, static_ok, strict=True):
-        world = np.array([pose[:2] + [[np.cos(pose[2]), -np.sin(pose[2])],
-                                      [np.sin(pose[2]), np.cos(pose[2])]] @ p[:2]
-                          for p in a.path])
-        psi = pose[2] + a.path[:, 2]
+        ts = np.r_[np.arange(0.0, a.duration, 0.02), a.duration]  # the checked times
+        rel = np.stack([np.interp(ts, a.times, a.path[:, i]) for i in range(3)], axis=1)
+        world = pose[:2] + rel[:, :2] @ rot.T
+        psi = pose[2] + rel[:, 2]
         clear = all(
-            float(moving.at(t + ts).items[0].signed_distance(
+            float(moving.at(t + tk).items[0].signed_distance(
                 np.c_[x + costs.offsets * np.cos(h), y + costs.offsets * np.sin(h)]).min())
             >= costs.radius + margin
-            for ts, (x, y), h in zip(a.times, world, psi, strict=True))
+            for tk, (x, y), h in zip(ts, world, psi, strict=True))
         want.append(bool(free) and clear)
     assert ok.tolist() == want and any(want) and not all(want)
 

@@ -12,6 +12,10 @@ from mplib.planning.fields import Fields
 from mplib.planning.geometry import place_path, wrap_angle
 from mplib.planning.moving import MovingObstacles
 
+MOVING_CHECK_DT_S = 0.02
+"""Time step of the clearance check against moving obstacles [s] (the path samples, about
+1 m apart, are ~0.1 s apart at 11 m/s: too coarse against oncoming traffic)."""
+
 
 @dataclass(frozen=True)
 class CostWeights:
@@ -143,7 +147,7 @@ class CostModel:
             actions=list(actions), starts=starts, last=np.r_[starts[1:], path.shape[0]] - 1,
             points=np.ascontiguousarray(np.transpose(points, (2, 1, 0))),
             heading=path[:, 2], weights=weights,
-            times=np.concatenate([a.times for a in actions]),
+            timed=self._timed_points(actions),
             body_integral=np.add.reduceat(body_integrand * weights, starts),
             start_velocity=np.array([a.body[0, :2] for a in actions]),
             end_heading=np.array([a.path[-1, 2] for a in actions]),
@@ -181,8 +185,8 @@ class CostModel:
         free = np.minimum(f[0, :n], f[1, :n]).min(axis=0)
         feasible = np.minimum.reduceat(free, batch.starts) >= self.radius
         if moving is not None and len(moving) and feasible.any():
-            feasible &= self._clear_of(moving, batch, xy.reshape(batch.points.shape)[:, :n],
-                                       feasible, t_start, self.radius + margin)
+            feasible &= self._clear_of(moving, batch.timed, pose, feasible, t_start,
+                                       self.radius + margin)
         lat, cos_ref, sin_ref = f[2:, self._cog]
         heading_diff = batch.heading + (p0 - np.arctan2(sin_ref, cos_ref))
         integral = batch.body_integral + np.add.reduceat(
@@ -196,17 +200,39 @@ class CostModel:
         end[:, 2] = wrap_angle(p0 + batch.end_heading)
         return cost, feasible, end
 
+    def _timed_points(self, actions: list[Action]) -> TimedPoints:
+        """The footprint circle centres of ``actions`` every :data:`MOVING_CHECK_DT_S`
+        (and at each end), poses linear in time between the path samples."""
+        points, times, counts = [], [], []
+        for a in actions:
+            keep = np.r_[True, np.diff(a.times) > 1e-9]
+            t, path = a.times[keep], a.path[keep]
+            grid = np.r_[np.arange(0.0, t[-1], MOVING_CHECK_DT_S), t[-1]]
+            poses = np.stack([np.interp(grid, t, path[:, 0]), np.interp(grid, t, path[:, 1]),
+                              np.interp(grid, t, np.unwrap(path[:, 2]))], axis=-1)
+            points.append(self.centres(poses))
+            times.append(grid)
+            counts.append(grid.size)
+        xy = np.concatenate(points)  # (N, n, 2)
+        within = [np.hypot(*np.diff(p, axis=0).T).max() for p in points if len(p) > 1]
+        step = float(max(within, default=0.0))
+        return TimedPoints(np.ascontiguousarray(np.transpose(xy, (2, 1, 0))),
+                           np.concatenate(times), np.array(counts), step)
+
     @staticmethod
-    def _clear_of(moving: MovingObstacles, batch: StageBatch, centres: np.ndarray,
+    def _clear_of(moving: MovingObstacles, timed: TimedPoints, pose: np.ndarray,
                   candidates: np.ndarray, t_start: float, clearance: float) -> np.ndarray:
-        """Of the actions ``candidates`` (A,) bool, those whose circle centres (2, n, N)
-        are ≥ ``clearance`` [m] from the moving obstacles at their sample times."""
-        counts = np.diff(np.r_[batch.starts, batch.times.size])
-        samples = np.flatnonzero(np.repeat(candidates, counts))
-        pts = np.moveaxis(centres[:, :, samples], 0, -1)  # (n, M, 2)
-        d = moving.distance(pts, t_start + batch.times[samples], near=clearance).min(axis=0)
+        """Of the actions ``candidates`` (A,) bool placed at ``pose``, those whose circle
+        centres are ≥ ``clearance`` [m] from the moving obstacles at every checked time
+        (``t_start`` + the time from the action's start [s])."""
+        samples = np.flatnonzero(np.repeat(candidates, timed.counts))
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        local = timed.points[:, :, samples]  # (2, n, M)
+        pts = np.stack([pose[0] + c * local[0] - s * local[1],
+                        pose[1] + s * local[0] + c * local[1]], axis=-1)  # (n, M, 2)
+        d = moving.distance(pts, t_start + timed.times[samples], near=clearance).min(axis=0)
         # the checked samples of each candidate are contiguous: reduce per action
-        first = np.r_[0, np.cumsum(counts[candidates])[:-1]]
+        first = np.r_[0, np.cumsum(timed.counts[candidates])[:-1]]
         out = np.zeros(candidates.size, bool)
         out[candidates] = np.minimum.reduceat(d, first) >= clearance
         return out
@@ -348,6 +374,29 @@ def _trapezoid(values: np.ndarray, times: np.ndarray, axis: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class TimedPoints:
+    """Where the footprint circles of a batch's actions are over time, in the start frame.
+
+    Attributes
+    ----------
+    points : ndarray (2, n, N)
+        X, Y of the n circle centres at every checked time [m], action after action.
+    times : ndarray (N,)
+        Time of each from its action's start [s]: every :data:`MOVING_CHECK_DT_S` and the
+        action's end.
+    counts : ndarray (A,) int
+        Checked times of each action.
+    step : float
+        Largest distance a centre moves between two checked times of an action [m].
+    """
+
+    points: np.ndarray
+    times: np.ndarray
+    counts: np.ndarray
+    step: float
+
+
+@dataclass(frozen=True)
 class StageBatch:
     """Actions prepared by :meth:`CostModel.batch` for pricing from any start pose.
 
@@ -366,8 +415,8 @@ class StageBatch:
         Heading relative to the start [rad].
     weights : ndarray (N,)
         Trapezoid weights of the samples within their action [s].
-    times : ndarray (N,)
-        Time of each sample from its action's start [s].
+    timed : TimedPoints
+        The footprint circle centres at a fine time step, for the moving obstacles.
     body_integral : ndarray (A,)
         The body-velocity part of each action's tracking integral.
     start_velocity : ndarray (A, 2)
@@ -385,7 +434,7 @@ class StageBatch:
     points: np.ndarray
     heading: np.ndarray
     weights: np.ndarray
-    times: np.ndarray
+    timed: TimedPoints
     body_integral: np.ndarray
     start_velocity: np.ndarray
     end_heading: np.ndarray

@@ -4,7 +4,8 @@ An anytime weighted A* over the planner's actions. A node is a pose, a trim and 
 time t [s]; an action from it is feasible when its placed path is on the road and clear of
 the static obstacles (the value function's rasters) and every footprint circle centre of
 every sample, at the time t + the sample's time the path passes it, is at least the
-footprint radius + :func:`moving_margin` from every moving obstacle
+footprint radius + :func:`moving_margin` from every moving obstacle, checked every
+:data:`~mplib.planning.costs.MOVING_CHECK_DT_S`
 (:meth:`~mplib.planning.costs.CostModel.price`, all the actions of a trim at once).
 
 Passes are run with f = g + w·h for w in :data:`WEIGHTS`, h the static value function J
@@ -30,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mplib.planning.costs import MOVING_CHECK_DT_S
 from mplib.planning.moving import MovingObstacles
 
 WEIGHTS = (3.0, 2.0, 1.5, 1.0)
@@ -62,30 +64,22 @@ class TimedResult:
 
 
 def moving_margin(batches, moving: MovingObstacles) -> float:
-    """Extra clearance [m] from the moving obstacles that covers the time between samples.
+    """Extra clearance [m] from the moving obstacles that covers the time between checks.
 
-    The clearance is checked at the samples only. Between two samples Δt apart a footprint
-    centre moves at most s (the largest step of any centre between samples) and a point of
-    an obstacle at most v·Δt (v: its largest translational speed plus |ψ̇|·reach). Distance
-    is 1-Lipschitz in the relative position, so half of s + v·Δt (the largest over the
-    batches) bounds what a check at the nearer sample misses.
+    The clearance is checked every :data:`~mplib.planning.costs.MOVING_CHECK_DT_S` = δ.
+    Between two checks a footprint centre moves at most s (the batches' ``timed.step``) and
+    a point of an obstacle at most v·δ (v: its largest translational speed plus
+    |ψ̇|·reach). Distance is 1-Lipschitz in the relative position, so half of s + v·δ
+    bounds what a check at the nearer checked time misses.
     """
-    step, dt = 0.0, 0.0
-    for batch in batches:
-        within = np.ones(batch.times.size - 1, bool)
-        within[batch.starts[1:] - 1] = False  # no step from one action's end to the next
-        if within.any():
-            n = batch.points.shape[1]
-            moves = np.hypot(*np.diff(batch.points, axis=2))[:n].max(axis=0)
-            step = max(step, float(moves[within].max()))
-            dt = max(dt, float(np.diff(batch.times)[within].max()))
+    step = max((b.timed.step for b in batches), default=0.0)
     speed = 0.0
     for o in moving.items:
         if len(o.poses) > 1:
             d = np.diff(o.poses, axis=0)
             speed = max(speed, float((np.hypot(d[:, 0], d[:, 1])
                                       + np.abs(d[:, 2]) * o.reach).max()) / o.dt)
-    return 0.5 * (step + speed * dt)
+    return 0.5 * (step + speed * MOVING_CHECK_DT_S)
 
 
 def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
@@ -129,7 +123,9 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
         return result(None, None, _window_text(window, earliest(pose, t0)), None, 0)
     best: tuple[float, list, float] | None = None  # cost, stages, arrival time
     weight, passes, exhausted = None, 0, False
-    seen = {"in_target": math.inf, "late": math.inf}  # earliest arrivals seen, for reasons
+    # for the reasons: earliest time in the target, earliest (bound on a) late arrival,
+    # latest time any expanded node reached
+    seen = {"in_target": math.inf, "late": math.inf, "latest": t0}
     qi = {q: i for i, q in enumerate(planner.trims)}
     h0 = float(planner.value(pose, np.array([qi[trim]]))[0])
     for w in WEIGHTS:
@@ -157,6 +153,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                         best = (g, node, t)
                     break
             expansions += 1
+            seen["latest"] = max(seen["latest"], t)
             acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin)
             for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
                 g2, t2 = g + float(c), t + act.duration
@@ -191,6 +188,11 @@ def _reason(planner, window, speeds, moving, seen, exhausted, max_expansions,
     if speeds is not None and math.isfinite(seen["in_target"]) and not exhausted:
         return (f"the goal's speed interval [{speeds[0]:g}, {speeds[1]:g}] m/s cannot be met "
                 "in the target set")
+    if moving is not None and not exhausted:
+        until = (f"until the goal's time window [{window[0]:g}, {window[1]:g}] s"
+                 if window is not None else "to the target set")
+        return (f"no plan stays on the road and clear of the moving obstacles {until} (the "
+                f"longest clear plan reaches t = {seen['latest']:.2f} s)")
     if window is not None and math.isfinite(seen["in_target"]) and not exhausted:
         return (f"the goal's time window [{window[0]:g}, {window[1]:g}] s cannot be met "
                 f"(in the target at {seen['in_target']:.2f} s at the earliest)")
@@ -200,8 +202,7 @@ def _reason(planner, window, speeds, moving, seen, exhausted, max_expansions,
         limit = f"{max_expansions} expansions" if expansions >= max_expansions else (
             f"{time_limit_s:g} s")
         return f"no plan {what} within {limit}"
-    return planner._infeasible_reason() + (" or collides with a moving obstacle"
-                                           if moving is not None else "")
+    return planner._infeasible_reason()
 
 
 def _window_text(window, arrival: float) -> str:
