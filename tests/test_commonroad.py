@@ -275,35 +275,60 @@ def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
     assert "DTD" in _one_line_error(res)
 
 
-@pytest.mark.slow
-def test_mplib_plans_a_retimed_tutorial_and_the_checker_judges_its_solution(tmp_path):
-    """ZAM_Tutorial-1_2 at 22 m/s needs a library at that speed (none is shipped): re-timed
-    to the shipped dry library's 11 m/s, mplib plans it (the start lies in the goal lanelet;
-    the solution coasts until the goal's time interval), writes the solution, and the
-    checker finds the goal reached on the road, and the collision with a moving car that
-    today's planner does not see."""
-    xml = tmp_path / "tutorial_11.xml"
-    xml.write_text(TUTORIAL.read_text().replace("<exact>22.0</exact>", "<exact>11.0</exact>"))
-    scenario, solution = tmp_path / "tutorial_11.yaml", tmp_path / "solution.xml"
-    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(scenario),
-                              "--library", "paper_car_mu090"])
-    assert res.exit_code == 0, res.output
-    library = tmp_path / "lib.h5"
+def _solved(tmp_path, xml, library):
+    """The scenario imported from ``xml`` and a copy of the shipped ``library`` with its
+    value function."""
     import shutil
 
     from mplib.resources import shipped
 
-    shutil.copy(shipped("library")["paper_car_mu090"], library)
-    res = runner.invoke(app, ["solve-dp", str(scenario), "--library", str(library)])
+    scenario, lib = tmp_path / f"{Path(xml).stem}.yaml", tmp_path / "lib.h5"
+    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(scenario),
+                              "--library", library])
     assert res.exit_code == 0, res.output
+    shutil.copy(shipped("library")[library], lib)
+    res = runner.invoke(app, ["solve-dp", str(scenario), "--library", str(lib)])
+    assert res.exit_code == 0, res.output
+    return scenario, lib
+
+
+@pytest.mark.slow
+def test_retimed_tutorial_is_refused_for_the_car_that_cuts_in(tmp_path):
+    """ZAM_Tutorial-1_2 at 22 m/s needs a library at that speed (none is shipped): re-timed
+    to the shipped dry library's 11 m/s, the car overtaking on the left at 23 m/s cuts into
+    the ego's lane about 1 s in. The search in (X, Y, ψ, q, t) sees it (the static plan of
+    the previous mplib drove into it, as the checker found) and finds no plan clear of it
+    until the goal's time window: an honest refusal, nothing written."""
+    xml = tmp_path / "tutorial_11.xml"
+    xml.write_text(TUTORIAL.read_text().replace("<exact>22.0</exact>", "<exact>11.0</exact>"))
+    scenario, library = _solved(tmp_path, xml, "paper_car_mu090")
+    solution = tmp_path / "solution.xml"
+    res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
+                              str(solution)])
+    assert res.exit_code == 3, res.output
+    assert "clear of the moving obstacles until the goal's time window [3.5, 4] s" in (
+        " ".join(res.output.split()))
+    assert not solution.exists()
+
+
+@pytest.mark.slow
+def test_us101_timed_plan_passes_the_checker(tmp_path):
+    """USA_US101-3_3 (12 moving cars; goal: t in [3.0, 3.1] s, speed <= 8.6 m/s): the timed
+    plan (brake to the 7 m/s trim, coast) is written as planned, without coasting added,
+    and commonroad-drivability-checker finds it collision-free, on the road, at the goal."""
+    pytest.importorskip("commonroad_dc", reason="needs commonroad-drivability-checker")
+    xml = DATA / "USA_US101-3_3_T-1.xml"
+    scenario, library = _solved(tmp_path, xml, "paper_car_mu090")
+    solution = tmp_path / "solution.xml"
     res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
                               str(solution)])
     assert res.exit_code == 0, res.output
+    assert "inside the goal's time interval" in res.output
     res = runner.invoke(app, ["commonroad", "check", str(xml), str(solution), "--json"])
-    assert res.exit_code == 3, res.output
+    assert res.exit_code == 0, res.output
     (result,) = json.loads(res.stdout)
-    assert result["goal_reached"] and result["boundary_free"] and result["enclosed"]
-    assert not result["collision_free"]  # the moving car: not planned around yet
+    assert result["collision_free"] and result["goal_reached"] and result["enclosed"]
+    assert result["min_clearance_m"] > 0
 
 
 def test_plan_solution_needs_an_imported_scenario_and_says_so_before_planning(tmp_path):
