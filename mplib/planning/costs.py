@@ -219,18 +219,28 @@ class CostModel:
         return TimedPoints(np.ascontiguousarray(np.transpose(xy, (2, 1, 0))),
                            np.concatenate(times), np.array(counts), step)
 
-    @staticmethod
-    def _clear_of(moving: MovingObstacles, timed: TimedPoints, pose: np.ndarray,
+    def _clear_of(self, moving: MovingObstacles, timed: TimedPoints, pose: np.ndarray,
                   candidates: np.ndarray, t_start: float, clearance: float) -> np.ndarray:
         """Of the actions ``candidates`` (A,) bool placed at ``pose``, those whose circle
         centres are ≥ ``clearance`` [m] from the moving obstacles at every checked time
-        (``t_start`` + the time from the action's start [s])."""
+        (``t_start`` + the time from the action's start [s]).
+
+        First the middle of the centres (all within ``spread`` of it) at each time: where it
+        is ≥ clearance + spread away, every centre is clear (distance is 1-Lipschitz); the
+        centres themselves are looked up only at the other times."""
         samples = np.flatnonzero(np.repeat(candidates, timed.counts))
         c, s = math.cos(pose[2]), math.sin(pose[2])
         local = timed.points[:, :, samples]  # (2, n, M)
         pts = np.stack([pose[0] + c * local[0] - s * local[1],
                         pose[1] + s * local[0] + c * local[1]], axis=-1)  # (n, M, 2)
-        d = moving.distance(pts, t_start + timed.times[samples], near=clearance).min(axis=0)
+        times = t_start + timed.times[samples]
+        ends = np.argmin(self.offsets), np.argmax(self.offsets)  # every centre between
+        spread = 0.5 * float(self.offsets[ends[1]] - self.offsets[ends[0]])
+        middle = 0.5 * (pts[ends[0]] + pts[ends[1]])
+        d = moving.distance(middle, times, near=clearance + spread) - spread
+        close = np.flatnonzero(d < clearance)
+        if close.size:
+            d[close] = moving.distance(pts[:, close], times[close], near=clearance).min(axis=0)
         # the checked samples of each candidate are contiguous: reduce per action
         first = np.r_[0, np.cumsum(timed.counts[candidates])[:-1]]
         out = np.zeros(candidates.size, bool)
