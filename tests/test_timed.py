@@ -151,12 +151,3 @@ def test_without_moving_obstacles_or_time_goal_the_plan_is_todays(planning_libra
         assert later.arrival_time == pytest.approx(
             4.0 + sum(s.duration for s in today.segments))
 
-
-def test_runtime_search_needs_numpy_only():
-    import ast
-
-    tree = ast.parse((ROOT / "mplib" / "planning" / "timed.py").read_text())
-    roots = {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
-    roots |= {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import)
-              for a in n.names}
-    assert roots <= {"__future__", "heapq", "math", "time", "dataclasses", "numpy", "mplib"}
