@@ -151,3 +151,21 @@ def test_without_moving_obstacles_or_time_goal_the_plan_is_todays(planning_libra
         assert later.arrival_time == pytest.approx(
             4.0 + sum(s.duration for s in today.segments))
 
+
+
+def test_anytime_passes_keep_the_best_plan_and_report_their_bound(timed_library):
+    scen, planner, moving = _setup(timed_library, "overtake")
+    full = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=2000)
+    assert full.feasible and full.search["weight"] == 1.0 and full.search["passes"] == 4
+    # the smallest budget with a plan: the first pass (w = 3) has just finished
+    lo, hi = 0, full.search["expansions"]  # infeasible with lo, feasible with hi
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        feasible = planner.plan(scen.start.pose, "straight", moving=moving,
+                                max_expansions=mid).feasible
+        lo, hi = (lo, mid) if feasible else (mid, hi)
+    budget = hi
+    first = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=budget)
+    assert first.search["weight"] == 3.0 and first.search["expansions"] == budget
+    assert full.cost <= first.cost + 1e-9
+    assert _clearance(scen, first) >= 0
