@@ -476,7 +476,9 @@ class Planner:
         predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
         if not bool(self.costs.pose_free(pose)):
             found = None
-            reason, search = "the start pose is off the road or in collision", {}
+            reason = "the start pose is off the road or in collision"
+            search = {"method": "anytime weighted A*", "expansions": 0, "time_s": 0.0,
+                      "weight": None, "passes": 0}
         else:
             found = timed_search(self, pose, trim, t0, moving, max_expansions, time_limit_s)
             reason, search = found.reason, found.search()
