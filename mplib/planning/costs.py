@@ -10,6 +10,11 @@ import numpy as np
 from mplib.planning.actions import Action
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import place_path, wrap_angle
+from mplib.planning.moving import MovingObstacles
+
+MOVING_CHECK_DT_S = 0.02
+"""Time step of the clearance check against moving obstacles [s] (the path samples, about
+1 m apart, are ~0.1 s apart at 11 m/s: too coarse against oncoming traffic)."""
 
 
 @dataclass(frozen=True)
@@ -142,19 +147,25 @@ class CostModel:
             actions=list(actions), starts=starts, last=np.r_[starts[1:], path.shape[0]] - 1,
             points=np.ascontiguousarray(np.transpose(points, (2, 1, 0))),
             heading=path[:, 2], weights=weights,
+            timed=self._timed_points(actions),
             body_integral=np.add.reduceat(body_integrand * weights, starts),
             start_velocity=np.array([a.body[0, :2] for a in actions]),
             end_heading=np.array([a.path[-1, 2] for a in actions]),
             alpha_max=np.array([a.alpha_max for a in actions], float),
             coast=np.array([a.kind == "coast" for a in actions]))
 
-    def price(self, batch: StageBatch, pose: np.ndarray
+    def price(self, batch: StageBatch, pose: np.ndarray, moving: MovingObstacles | None = None,
+              t_start: float = 0.0, margin: float = 0.0
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cost, feasibility and end pose of every action of ``batch`` from one start pose.
 
         The exact check and price of eq. 11–12 (bilinear lookups, float64), for the runtime
         planner's look-ahead: one call places all the actions by the SE(2) group action
         and looks the raster up once for every footprint circle and the CoG of every sample.
+        With ``moving`` obstacles, an action is feasible only if moreover every footprint
+        circle centre of every sample, at its own time ``t_start`` + the sample's time [s],
+        is at least the footprint radius + ``margin`` [m] from every moving obstacle present
+        then (checked only for the actions that pass the static check).
 
         Returns
         -------
@@ -173,6 +184,9 @@ class CostModel:
         n = self.offsets.size
         free = np.minimum(f[0, :n], f[1, :n]).min(axis=0)
         feasible = np.minimum.reduceat(free, batch.starts) >= self.radius
+        if moving is not None and len(moving) and feasible.any():
+            feasible &= self._clear_of(moving, batch.timed, pose, feasible, t_start,
+                                       self.radius + margin)
         lat, cos_ref, sin_ref = f[2:, self._cog]
         heading_diff = batch.heading + (p0 - np.arctan2(sin_ref, cos_ref))
         integral = batch.body_integral + np.add.reduceat(
@@ -185,6 +199,53 @@ class CostModel:
         end[:, :2] = xy.reshape(batch.points.shape)[:, self._cog, batch.last].T  # the CoG
         end[:, 2] = wrap_angle(p0 + batch.end_heading)
         return cost, feasible, end
+
+    def _timed_points(self, actions: list[Action]) -> TimedPoints:
+        """The footprint circle centres of ``actions`` every :data:`MOVING_CHECK_DT_S`
+        (and at each end), poses linear in time between the path samples."""
+        points, times, counts = [], [], []
+        for a in actions:
+            keep = np.r_[True, np.diff(a.times) > 1e-9]
+            t, path = a.times[keep], a.path[keep]
+            grid = np.r_[np.arange(0.0, t[-1], MOVING_CHECK_DT_S), t[-1]]
+            poses = np.stack([np.interp(grid, t, path[:, 0]), np.interp(grid, t, path[:, 1]),
+                              np.interp(grid, t, np.unwrap(path[:, 2]))], axis=-1)
+            points.append(self.centres(poses))
+            times.append(grid)
+            counts.append(grid.size)
+        xy = np.concatenate(points)  # (N, n, 2)
+        within = [np.hypot(*np.diff(p, axis=0).T).max() for p in points if len(p) > 1]
+        step = float(max(within, default=0.0))
+        return TimedPoints(np.ascontiguousarray(np.transpose(xy, (2, 1, 0))),
+                           np.concatenate(times), np.array(counts), step)
+
+    def _clear_of(self, moving: MovingObstacles, timed: TimedPoints, pose: np.ndarray,
+                  candidates: np.ndarray, t_start: float, clearance: float) -> np.ndarray:
+        """Of the actions ``candidates`` (A,) bool placed at ``pose``, those whose circle
+        centres are ≥ ``clearance`` [m] from the moving obstacles at every checked time
+        (``t_start`` + the time from the action's start [s]).
+
+        First the middle of the centres (all within ``spread`` of it) at each time: where it
+        is ≥ clearance + spread away, every centre is clear (distance is 1-Lipschitz); the
+        centres themselves are looked up only at the other times."""
+        samples = np.flatnonzero(np.repeat(candidates, timed.counts))
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        local = timed.points[:, :, samples]  # (2, n, M)
+        pts = np.stack([pose[0] + c * local[0] - s * local[1],
+                        pose[1] + s * local[0] + c * local[1]], axis=-1)  # (n, M, 2)
+        times = t_start + timed.times[samples]
+        ends = np.argmin(self.offsets), np.argmax(self.offsets)  # every centre between
+        spread = 0.5 * float(self.offsets[ends[1]] - self.offsets[ends[0]])
+        middle = 0.5 * (pts[ends[0]] + pts[ends[1]])
+        d = moving.distance(middle, times, near=clearance + spread) - spread
+        close = np.flatnonzero(d < clearance)
+        if close.size:
+            d[close] = moving.distance(pts[:, close], times[close], near=clearance).min(axis=0)
+        # the checked samples of each candidate are contiguous: reduce per action
+        first = np.r_[0, np.cumsum(timed.counts[candidates])[:-1]]
+        out = np.zeros(candidates.size, bool)
+        out[candidates] = np.minimum.reduceat(d, first) >= clearance
+        return out
 
     def screen(self, pose: np.ndarray, rel: tuple, weights: np.ndarray,
                body_integral: np.ndarray, start_velocity: tuple, alpha_max: np.ndarray
@@ -323,6 +384,29 @@ def _trapezoid(values: np.ndarray, times: np.ndarray, axis: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class TimedPoints:
+    """Where the footprint circles of a batch's actions are over time, in the start frame.
+
+    Attributes
+    ----------
+    points : ndarray (2, n, N)
+        X, Y of the n circle centres at every checked time [m], action after action.
+    times : ndarray (N,)
+        Time of each from its action's start [s]: every :data:`MOVING_CHECK_DT_S` and the
+        action's end.
+    counts : ndarray (A,) int
+        Checked times of each action.
+    step : float
+        Largest distance a centre moves between two checked times of an action [m].
+    """
+
+    points: np.ndarray
+    times: np.ndarray
+    counts: np.ndarray
+    step: float
+
+
+@dataclass(frozen=True)
 class StageBatch:
     """Actions prepared by :meth:`CostModel.batch` for pricing from any start pose.
 
@@ -341,6 +425,8 @@ class StageBatch:
         Heading relative to the start [rad].
     weights : ndarray (N,)
         Trapezoid weights of the samples within their action [s].
+    timed : TimedPoints
+        The footprint circle centres at a fine time step, for the moving obstacles.
     body_integral : ndarray (A,)
         The body-velocity part of each action's tracking integral.
     start_velocity : ndarray (A, 2)
@@ -358,6 +444,7 @@ class StageBatch:
     points: np.ndarray
     heading: np.ndarray
     weights: np.ndarray
+    timed: TimedPoints
     body_integral: np.ndarray
     start_velocity: np.ndarray
     end_heading: np.ndarray
