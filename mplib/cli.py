@@ -615,12 +615,16 @@ def simulate(
     force: Force = False,
     png: Annotated[Path | None, typer.Option("--png", help="folder for the pictures")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+    solution: Annotated[Path | None, typer.Option(
+        "--solution", help="CommonRoad solution file (.xml) of the executed trajectory (a "
+        "scenario imported with mplib commonroad import; needs mplib[commonroad])")] = None,
 ) -> None:
     """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII); exit 4 if
     the run misses its scenario's ``expect:``."""
     from mplib.library import check_replaceable
     from mplib.planning.scenario import load_scenario
     from mplib.sim.closed_loop import simulate as run
+    from mplib.sim.closed_loop import steps_per
 
     picture_folder(png)
     loaded = load_scenario(scenario_file(scenario))
@@ -628,6 +632,12 @@ def simulate(
     inputs = [loaded.path, path, loaded.vehicle_path]
     if out_path is not None:
         check_replaceable(out_path, kind="run", overwrite=force, inputs=inputs)
+    _solution_file(solution, loaded)
+    if solution is not None:
+        try:
+            steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
+        except ValueError as exc:
+            raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
     steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
     with _progress() as bar:
         task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
@@ -641,6 +651,10 @@ def simulate(
         from mplib.sim.runfile import run_view
 
         plot_run(run_view(result), png)
+    if solution is not None:
+        source = loaded.scenario.source
+        _write_trajectory_solution(solution, result.sampled(source.time_step), source,
+                                   result.summary["wall_time_s"], inputs)
     s = result.summary
     if as_json:
         print_json(json.dumps(s, indent=2))
@@ -1026,14 +1040,7 @@ def _solution_file(solution: Path | None, loaded) -> None:
 
 
 def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
-    from mplib.adapters.commonroad_solution import (
-        VEHICLE_MODEL,
-        VEHICLE_TYPE,
-        coast_until,
-        is_solution_file,
-        solution_text,
-    )
-    from mplib.library.writer import atomic_text
+    from mplib.adapters.commonroad_solution import coast_until
 
     source, target = loaded.scenario.source, loaded.scenario.target
     reference = result.reference(source.time_step)
@@ -1044,7 +1051,21 @@ def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> 
         note(f"the plan ({reference['t'][-1] if reference else 0:.1f} s with coasting) is "
              f"continued in trim {last} until the goal's time interval begins at "
              f"{target.time[0]:g} s (the planner has no time today)")
-    text = solution_text(reference, source, computation_time=result.wall_time)
+    _write_trajectory_solution(solution, reference, source, result.wall_time, inputs)
+
+
+def _write_trajectory_solution(solution: Path, trajectory: dict, source,
+                               computation_time: float, inputs: list[Path]) -> None:
+    """Write a trajectory sampled at the scenario's time step as a CommonRoad solution."""
+    from mplib.adapters.commonroad_solution import (
+        VEHICLE_MODEL,
+        VEHICLE_TYPE,
+        is_solution_file,
+        solution_text,
+    )
+    from mplib.library.writer import atomic_text
+
+    text = solution_text(trajectory, source, computation_time=computation_time)
     atomic_text(solution, text, kind="a CommonRoad solution", replaceable=is_solution_file,
                 inputs=inputs)
     note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "

@@ -236,7 +236,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "target": target,
         "grid": grid,
         "clothoid": {"offsets": offsets} if offsets else {},
-        "sim": {"duration": _sim_duration(duration)},
+        "sim": _sim(duration, dt),
         "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
                    "planning_problem": int(planning_problem), "time_step": dt},
     }
@@ -498,9 +498,15 @@ def _grid(start, target: dict, bounds) -> dict:
             "y": [math.floor(lo_y), math.ceil(hi_y), 1.0], "psi_step_deg": 10.0}
 
 
-def _sim_duration(duration: float) -> float:
-    """A simulated time that is a whole number of replanning periods (0.5 s)."""
-    return max(0.5, math.ceil(duration / 0.5 - 1e-9) * 0.5)
+def _sim(duration: float, dt: float) -> dict[str, float]:
+    """``sim``: replanning at the scenario's time step ``dt`` [s] (rounded up to whole
+    control periods), for a simulated time ``duration`` [s] of whole replanning periods."""
+    from mplib.planning.scenario import SimConfig
+
+    control_dt = SimConfig().control_dt
+    replan = control_dt * max(1, math.ceil(dt / control_dt - 1e-9))
+    return {"duration": round(max(replan, math.ceil(duration / replan - 1e-9) * replan), 9),
+            "replan_dt": round(replan, 9)}
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed) -> str:

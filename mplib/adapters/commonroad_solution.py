@@ -1,5 +1,6 @@
-"""CommonRoad solution files: mplib's planned trajectory written with commonroad-io's solution
-writer, and any solution checked with commonroad-drivability-checker (docs/commonroad.md).
+"""CommonRoad solution files: a trajectory of mplib's (a plan's, or a closed-loop run's
+executed one) written with commonroad-io's solution writer, and any solution checked with
+commonroad-drivability-checker (docs/commonroad.md).
 
 Needs the optional extra ``mplib[commonroad]``.
 """
@@ -29,15 +30,17 @@ COST_FUNCTION = "JB1"
 """A cost function the solution must name; mplib's own costs are not CommonRoad's."""
 
 
-def solution_text(reference: dict[str, np.ndarray], source: Any, *,
+def solution_text(trajectory: dict[str, np.ndarray], source: Any, *,
                   computation_time: float | None = None) -> str:
-    """The CommonRoad solution XML of a plan sampled at the scenario's time step.
+    """The CommonRoad solution XML of a trajectory sampled at the scenario's time step.
 
     Parameters
     ----------
-    reference : dict
-        ``Plan.reference(dt)`` at dt = ``source.time_step``: ``X``, ``Y`` [m], ``psi`` [rad],
-        ``vx``, ``vy`` [m/s], ``yaw_rate`` [rad/s], ``front_steer`` [rad].
+    trajectory : dict
+        Samples every dt = ``source.time_step`` from time step 0: ``t`` [s], ``X``, ``Y``
+        [m], ``psi`` [rad], ``vx``, ``vy`` [m/s], ``yaw_rate`` [rad/s], ``front_steer``
+        [rad] — a plan's ``Plan.reference(dt)``, or a run's executed states
+        (``SimResult.sampled(dt)``).
     source : mplib.planning.scenario.SourceConfig
         The benchmark id, planning problem and time step of the imported scenario.
     """
@@ -53,16 +56,17 @@ def solution_text(reference: dict[str, np.ndarray], source: Any, *,
     from commonroad.scenario.state import STState
     from commonroad.scenario.trajectory import Trajectory
 
-    if not reference or len(reference["t"]) < 2:
-        raise CommonRoadError("the plan has no motion to write (its start is already in the "
-                              "target set); a CommonRoad solution is a trajectory")
-    psi = np.unwrap(reference["psi"])
+    if not trajectory or len(trajectory["t"]) < 2:
+        raise CommonRoadError("the trajectory has fewer than two time steps (a plan whose "
+                              "start is already in the target set, or a run shorter than one "
+                              "time step); a CommonRoad solution is a trajectory")
+    psi = np.unwrap(trajectory["psi"])
     states = [STState(time_step=k, position=np.array([x, y]), steering_angle=float(d),
                       velocity=float(math.hypot(vx, vy)), orientation=float(p),
                       yaw_rate=float(r), slip_angle=float(math.atan2(vy, vx)))
               for k, (x, y, p, vx, vy, r, d) in enumerate(zip(
-                  reference["X"], reference["Y"], psi, reference["vx"], reference["vy"],
-                  reference["yaw_rate"], reference["front_steer"], strict=True))]
+                  trajectory["X"], trajectory["Y"], psi, trajectory["vx"], trajectory["vy"],
+                  trajectory["yaw_rate"], trajectory["front_steer"], strict=True))]
     solution = Solution(
         ScenarioID.from_benchmark_id(source.benchmark_id, "2020a"),
         [PlanningProblemSolution(source.planning_problem, VehicleModel[VEHICLE_MODEL],

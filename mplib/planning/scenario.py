@@ -563,6 +563,9 @@ class ExpectConfig:
         None, doc="largest allowed summary max_tracking_error_m [m]", gt=0.0)
     mpc_failures_max: int | None = bounded(
         None, doc="largest allowed number of failed MPC steps", ge=0)
+    min_clearance_m_min: float | None = bounded(
+        None, doc="least allowed summary min_clearance_m (every obstacle, moving ones where "
+        "they are at the same time) [m]")
 
     def __post_init__(self) -> None:
         if self.plan_alpha_max_deg is not None:

@@ -51,15 +51,16 @@ def _rect(x0, x1, y0, y1, colour):
                      label="target set")
 
 
-def draw_footprint(ax, pose, length: float, width: float, colour: str) -> None:
-    """The body rectangle at a pose."""
+def draw_footprint(ax, pose, length: float, width: float, colour: str,
+                   lw: float = 0.8) -> None:
+    """The body rectangle at a pose [m, m, rad] (length, width [m]; outline width lw [pt])."""
     from matplotlib.patches import Polygon
 
     c, s = math.cos(pose[2]), math.sin(pose[2])
     corners = np.array([[length / 2, width / 2], [length / 2, -width / 2],
                         [-length / 2, -width / 2], [-length / 2, width / 2]])
     pts = pose[:2] + corners @ np.array([[c, s], [-s, c]])
-    ax.add_patch(Polygon(pts, closed=True, fill=False, edgecolor=colour, lw=0.8))
+    ax.add_patch(Polygon(pts, closed=True, fill=False, edgecolor=colour, lw=lw))
 
 
 def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0.5) -> Path:

@@ -57,7 +57,7 @@ def road_outline(road) -> np.ndarray:
 def draw_road(ax, scenario, events: list | None = None) -> None:
     """Road, lane markings, obstacles (pop-ups hatched; labelled with when they appeared
     if the run's ``events`` are given), target set."""
-    from matplotlib.patches import Circle, Polygon, Rectangle
+    from matplotlib.patches import Polygon, Rectangle
 
     road = scenario.build_road()
     ax.add_patch(Polygon(road_outline(road), closed=True, facecolor="0.82",
@@ -75,10 +75,7 @@ def draw_road(ax, scenario, events: list | None = None) -> None:
                      else "pop-up obstacle, never appeared")
         style = {"facecolor": "#d62728", "alpha": 0.5 if popup else 0.85, "zorder": 2,
                  "hatch": "//" if popup else None, "edgecolor": "#7f0000", "label": label}
-        if isinstance(o, CircleObstacle):
-            ax.add_patch(Circle(o.centre, o.radius, **style))
-        else:
-            ax.add_patch(Polygon(o.polygon.vertices, closed=True, **style))
+        ax.add_patch(_obstacle_patch(o, **style))
     t = scenario.target
     ax.add_patch(Rectangle((t.x[0], t.y[0]), t.x[1] - t.x[0], t.y[1] - t.y[0], color="#2ca02c",
                            alpha=0.25, label="target set", zorder=0.6))
@@ -133,6 +130,7 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
 
     fig, ax = _trajectory_figure(plt, [run])
     draw_road(ax, run.scenario, s["events"])
+    _draw_moving(ax, plt, run)
     for k in range(0, t.size, max(1, round(0.5 / (t[1] - t[0])))):
         draw_footprint(ax, a["state"][k, :3], run.vehicle_length_m, run.vehicle_width_m, "0.45")
     ax.plot(a["state"][:, 0], a["state"][:, 1], "k-", lw=2.5, label="vehicle", zorder=3)
@@ -183,6 +181,68 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
     ax.legend(fontsize=8)
     out.append(_save(fig, folder / f"{name}_mpc_time.png", plt))
     return out
+
+
+def _obstacle_patch(obstacle, **style):
+    """A matplotlib patch of a static :mod:`~mplib.planning.geometry` obstacle."""
+    from matplotlib.patches import Circle, Polygon
+
+    if isinstance(obstacle, CircleObstacle):
+        return Circle(obstacle.centre, obstacle.radius, **style)
+    return Polygon(obstacle.polygon.vertices, closed=True, **style)
+
+
+def snapshot_times(t_end: float, count: int = 6) -> np.ndarray:
+    """At most ``count`` + 1 times [s] from 0 to ``t_end``, a round step (0.5, 1, 2, 5 s, …)
+    apart, at which the moving obstacles are drawn."""
+    steps = [m * 10.0**e for e in range(-1, 4) for m in (1.0, 2.0, 5.0)]
+    step = next((h for h in steps if t_end / h <= count), steps[-1])
+    return step * np.arange(int(t_end / step + 1e-9) + 1)
+
+
+def _draw_moving(ax, plt, run: RunFile) -> None:
+    """The moving obstacles: their centres' paths over the run, and at a few labelled times
+    each obstacle and the vehicle together, in one colour per time."""
+    moving = run.scenario.build_moving()
+    if not len(moving):
+        return
+    t, state = run.log["t"], run.log["state"]
+    span = np.linspace(0.0, float(t[-1]), 200)
+    for i, o in enumerate(moving.items):
+        here = span[o.present(span)]
+        if here.size:
+            xy = o.poses_at(here)[:, :2]
+            ax.plot(xy[:, 0], xy[:, 1], ":", color="#7f0000", lw=1.2, zorder=1.5,
+                    label="moving obstacles' paths (centre, over the run)" if i == 0 else None)
+    times = snapshot_times(float(t[-1]))
+    colours = plt.cm.plasma(np.linspace(0.0, 0.85, len(times)))
+    for when, c in zip(times, colours, strict=True):
+        k = min(int(np.searchsorted(t, when - 1e-9)), t.size - 1)
+        drawn = False
+        for o in moving.items:
+            there = o.at(float(when))
+            if there is None:
+                continue
+            ax.add_patch(_obstacle_patch(there, facecolor=c, alpha=0.35, edgecolor=c, lw=1.2,
+                                         zorder=2.2))
+            centre = o.poses_at(np.array([when]))[0, :2]
+            ax.annotate(f"{when:g} s", centre, fontsize=7, ha="center", va="center",
+                        color="k", zorder=6)
+            drawn = True
+        if drawn:
+            draw_footprint(ax, state[k, :3], run.vehicle_length_m, run.vehicle_width_m, c,
+                           lw=2.0)
+            ax.plot([], [], "s", color=c, alpha=0.6,
+                    label=f"t = {when:g} s: moving obstacles (filled) and the vehicle (outline)")
+    nearest = (run.summary.get("moving_obstacles") or {}).get("nearest")
+    if nearest is not None:
+        j = [i for i, cfg in enumerate(run.scenario.obstacles) if cfg.moving].index(
+            nearest["obstacle"])
+        there = moving.items[j].at(nearest["t_s"])
+        clearance = run.summary["moving_obstacles"]["min_clearance_m"]
+        ax.add_patch(_obstacle_patch(there, fill=False, edgecolor="r", lw=2.0, ls="--",
+                                     zorder=5, label=f"closest moving obstacle: "
+                                     f"{clearance:.2f} m at t = {nearest['t_s']:.2f} s"))
 
 
 def _draw_intended(ax, lane: Polyline, start_xy: np.ndarray, length_m: float) -> None:

@@ -6,6 +6,9 @@ four-wheel model at a fine step. Every ``replan_dt`` the planner is queried agai
 measured pose while the plan is coasting in a trim (a maneuver or lane change in progress
 is not cut), and at once when a pop-up obstacle appears (from the straight trim nearest the
 measured speed); the value function that knows the pop-up obstacles is used from then on.
+Each query gives the planner the current time and the moving obstacles (on their known
+trajectories), and the summary measures the footprint against each moving obstacle where it
+is at the same time.
 
 Modes (``sim.driver``):
 
@@ -35,6 +38,7 @@ from mplib.errors import ConfigError
 from mplib.planning.actions import is_straight
 from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
+from mplib.planning.moving import MovingObstacles
 from mplib.planning.planner import Plan, Planner
 from mplib.planning.scenario import LoadedScenario
 from mplib.sim.drivers import LaneKeeper
@@ -77,6 +81,7 @@ class RunLog:
     mpc_iterations: list = field(default_factory=list)
     mpc_ms: list = field(default_factory=list)
     slip_angles: list = field(default_factory=list)
+    front_steer: list = field(default_factory=list)
     rear_slip: list = field(default_factory=list)
     plans: list = field(default_factory=list)
     followed: list = field(default_factory=list)
@@ -97,6 +102,35 @@ class SimResult:
     scenario: LoadedScenario
     library: Path
     planner: Planner
+
+    def sampled(self, dt: float) -> dict[str, np.ndarray]:
+        """The executed trajectory (the plant's true states) every ``dt`` [s] from t = 0.
+
+        Returns ``t`` [s], ``X``, ``Y`` [m], ``psi`` [rad], ``vx``, ``vy`` [m/s],
+        ``yaw_rate`` [rad/s] and ``front_steer`` [rad] (the steer acting at the wheels) at the
+        logged control steps that fall on multiples of ``dt``.
+
+        Raises
+        ------
+        ValueError
+            ``dt`` is not a whole multiple of the control period.
+        """
+        every = steps_per(dt, self.scenario.scenario.sim.control_dt)
+        a = self.log.arrays()
+        rows = slice(0, None, every)
+        state = a["state"][rows]
+        return {"t": a["t"][rows], "X": state[:, 0], "Y": state[:, 1], "psi": state[:, 2],
+                "vx": state[:, 3], "vy": state[:, 4], "yaw_rate": state[:, 5],
+                "front_steer": a["front_steer"][rows]}
+
+
+def steps_per(dt: float, control_dt: float) -> int:
+    """How many control periods make ``dt`` [s]; ValueError unless a whole number ≥ 1."""
+    n = round(dt / control_dt)
+    if n < 1 or abs(n * control_dt - dt) > 1e-9 * max(1.0, dt):
+        raise ValueError(f"a time step of {dt:g} s is not a whole multiple of the control "
+                         f"period sim.control_dt = {control_dt:g} s")
+    return n
 
 
 class _Reference:
@@ -145,7 +179,8 @@ class _Reference:
         return s.from_trim if s.kind == "trim" else None
 
 
-def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> SimResult:
+def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
+             planner_sees_moving: bool = True) -> SimResult:
     """Run a scenario's closed loop.
 
     Parameters
@@ -155,6 +190,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
         Library with the scenario's value function (``mplib solve-dp``).
     progress : callable, optional
         Called with the number of control steps done since the last call.
+    planner_sees_moving : bool
+        Give the planner the moving obstacles (default). False is the ablation of a planner
+        blind to them: they still move, and the summary still measures the clearance to them.
 
     Raises
     ------
@@ -173,7 +211,8 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
     mpc = NMPC(VehicleModel(lib_params, lib.mu), sim.mpc)
     plant_mu = scen.mu if sim.plant.mu is None else sim.plant.mu
     plant = Plant(vehicle.params, plant_mu, sim.plant, sim.control_dt, sim.plant_dt)
-    road, obstacles = scen.build_road(), scen.build_obstacles()
+    road, obstacles, moving = scen.build_road(), scen.build_obstacles(), scen.build_moving()
+    planned_moving = moving if len(moving) and planner_sees_moving else None
     fp = Footprint(vehicle.params.length_m, vehicle.params.width_m, scen.footprint.n)
     start_trim = lib.trims[scen.start.trim]
     lane = scen.reference_path() or road.centerline
@@ -208,7 +247,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
             appeared = bool(np.any(now & ~seen & popup))
             seen = now
         popup_seen = bool(np.any(seen & popup))
-        threat = bool(seen.any()) or autonomous
+        threat = bool(seen.any()) or autonomous or len(moving.at(t)) > 0
         seg = ref.segment_at(t) if ref is not None else -1
         coasting = ref.coasting(seg) if ref is not None else None
         if appeared:
@@ -218,7 +257,8 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
             trim = coasting if (coasting is not None and not braking) else _nearest(
                 straight, lib, xi[3])
             known = "all" if popup_seen or not planner.has_popups else "static"
-            plan = planner.plan(xi[:3], trim, known=known) if threat else None
+            plan = (planner.plan(xi[:3], trim, known=known, t0=t, moving=planned_moving)
+                    if threat else None)
             log.plans.append({"t": t, "trim": trim, "plan": plan})
             if plan is not None:
                 decided = _decide(sim, plan, takeover_t is not None)
@@ -279,17 +319,26 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None) -> S
         log.mpc_ms.append(1e3 * step.wall_time)
         acting = plant.applied(x, u)
         log.slip_angles.append(np.asarray(plant.model.tire_info(x[3:6], acting)[0]).ravel())
+        log.front_steer.append(acting[0])
         log.rear_slip.append(acting[1])
         x = plant.step(x, u)
         if progress is not None:
             progress(1)
-        if reached is None and bool(scen.target_contains(x[:3])):
+        if reached is None and _arrived(scen, x[:3], t + dt):
             reached = t + dt
             log.events.append((reached, "target set reached"))
             break
     wall = time.perf_counter() - wall0
-    summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib, plant.describe())
+    summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib, plant.describe(),
+                        moving)
     return SimResult(log, summary, loaded, Path(library), planner)
+
+
+def _arrived(scen, pose: np.ndarray, t: float) -> bool:
+    """The pose is in the target set, within the target's time interval if it has one."""
+    window = scen.target.time
+    in_time = window is None or window[0] - 1e-9 <= t <= window[1] + 1e-9
+    return in_time and bool(scen.target_contains(pose))
 
 
 def _nearest(straight: list[str], lib, speed: float) -> str:
@@ -347,18 +396,53 @@ def _max_abs_deg(values: np.ndarray) -> float | None:
     return float(np.degrees(finite.max())) if finite.size else None
 
 
+def moving_clearances(poses: np.ndarray, times: np.ndarray, moving: MovingObstacles,
+                      fp: Footprint) -> np.ndarray:
+    """Clearance [m] of the footprint at poses (N, 3) at times (N,) [s] to each moving
+    obstacle where it is then (N, M): the smallest distance of a covering circle to it,
+    negative when they overlap, ∞ while the obstacle does not exist."""
+    centres = fp.circle_centres(poses)
+    at = np.broadcast_to(np.asarray(times, float)[:, None], centres.shape[:-1])
+    columns = [MovingObstacles([o]).distance(centres, at).min(axis=1) - fp.radius
+               for o in moving.items]
+    return np.stack(columns, axis=1) if columns else np.empty((len(poses), 0))
+
+
+def _moving_summary(clear: np.ndarray, times: np.ndarray, indices: list[int]) -> dict | None:
+    """The summary's ``moving_obstacles``: nearest approach and first collision, naming the
+    obstacle by its index in the scenario's ``obstacles``."""
+    if clear.shape[1] == 0:
+        return None
+    out = {"count": clear.shape[1], "min_clearance_m": None, "nearest": None,
+           "collision": bool(np.any(clear < 0)), "first_collision": None}
+    if np.isfinite(clear).any():
+        k, j = np.unravel_index(int(np.argmin(clear)), clear.shape)
+        out["min_clearance_m"] = float(clear[k, j])
+        out["nearest"] = {"obstacle": indices[j], "t_s": float(times[k])}
+    hits = np.argwhere(clear < 0)
+    if hits.size:
+        k, j = hits[0]
+        out["first_collision"] = {"obstacle": indices[j], "t_s": float(times[k])}
+    return out
+
+
 def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: float,
-              lib, plant: dict) -> dict:
+              lib, plant: dict, moving: MovingObstacles) -> dict:
     """The run's figures (``mplib simulate --json``; keys in docs/run-format.md#summary)."""
     a = log.arrays()
     poses = a["state"][:, :3]
     on_road = road.footprint_on_road(poses, fp)
-    collision, clearance = False, math.inf
+    clearance = math.inf
     if len(obstacles):
         centres = fp.circle_centres(poses)
         d = obstacles.distance(centres) - fp.radius
         clearance = float(np.min(d))
-        collision = bool(clearance < 0)
+    clear = moving_clearances(poses, a["t"], moving, fp)
+    moving_summary = _moving_summary(
+        clear, a["t"], [i for i, o in enumerate(scen.obstacles) if o.moving])
+    if clear.size:
+        clearance = min(clearance, float(clear.min()))
+    collision = bool(clearance < 0)
     tracked = a["mode"] == MODES["tracking"]
     ref = a["reference"]
     err = np.hypot(poses[:, 0] - ref[:, 3], poses[:, 1] - ref[:, 4])[tracked]
@@ -373,6 +457,7 @@ def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: 
         "left_road": bool(not np.all(on_road)),
         "collision": collision,
         "min_clearance_m": None if math.isinf(clearance) else clearance,
+        "moving_obstacles": moving_summary,
         "max_tracking_error_m": float(err.max()) if err.size else None,
         "rms_tracking_error_m": float(np.sqrt(np.mean(err**2))) if err.size else None,
         "max_front_slip_deg": _max_abs_deg(masked_slip_angles(a["state"],

@@ -17,7 +17,7 @@ from mplib.errors import LibraryError
 from mplib.library import atomic_hdf5
 from mplib.planning.scenario import Scenario
 
-RUN_FORMAT_VERSION = "1.1.0"
+RUN_FORMAT_VERSION = "1.2.0"
 
 UNITS = {
     "t": "s", "state": "[X m, Y m, psi rad, vx m/s, vy m/s, yaw_rate rad/s]",
@@ -27,7 +27,7 @@ UNITS = {
     "reference_input": "as input", "segment": "index", "plan_id": "index",
     "takeover": "bool", "mode": "0 driver, 1 tracking, 2 braking",
     "mpc_success": "bool", "mpc_iterations": "-", "mpc_ms": "ms",
-    "slip_angles": "[fl, fr, rl, rr] rad", "rear_slip": "-",
+    "slip_angles": "[fl, fr, rl, rr] rad", "front_steer": "rad", "rear_slip": "-",
 }
 
 
