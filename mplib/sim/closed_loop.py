@@ -324,7 +324,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
         x = plant.step(x, u)
         if progress is not None:
             progress(1)
-        if reached is None and _arrived(scen, x[:3], t + dt):
+        if reached is None and _arrived(scen, x[:6], t + dt):
             reached = t + dt
             log.events.append((reached, "target set reached"))
             break
@@ -334,11 +334,15 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
     return SimResult(log, summary, loaded, Path(library), planner)
 
 
-def _arrived(scen, pose: np.ndarray, t: float) -> bool:
-    """The pose is in the target set, within the target's time interval if it has one."""
-    window = scen.target.time
+def _arrived(scen, state: np.ndarray, t: float) -> bool:
+    """The state ξ (6,) at time t [s] is in the target set: the pose in it, and t and the
+    speed ‖(ẋ, ẏ)‖ [m/s] in the target's time and speed intervals where it has them (a
+    CommonRoad goal's time and velocity)."""
+    window, speeds = scen.target.time, scen.target.speed
+    speed = math.hypot(state[3], state[4])
     in_time = window is None or window[0] - 1e-9 <= t <= window[1] + 1e-9
-    return in_time and bool(scen.target_contains(pose))
+    in_speed = speeds is None or speeds[0] - 1e-9 <= speed <= speeds[1] + 1e-9
+    return in_time and in_speed and bool(scen.target_contains(state[:3]))
 
 
 def _nearest(straight: list[str], lib, speed: float) -> str:

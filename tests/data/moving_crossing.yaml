@@ -34,5 +34,5 @@ grid: {x: [100.0, 240.0, 1.0], y: [-3.0, 7.0, 1.0], psi_step_deg: 10.0,
 clothoid:
   lengths: [8.0, 9.0, 10.0, 12.0, 15.0, 20.0, 25.0, 30.0]
 sim:
-  duration: 7.0
+  duration: 9.0
 expect: {reached_target: true, collision: false, left_road: false, min_clearance_m_min: 0.05}
