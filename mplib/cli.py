@@ -694,6 +694,14 @@ def simulate(
     t.add_row("left the road", bad[s["left_road"]])
     t.add_row("collided", bad[s["collision"]])
     t.add_row("min obstacle clearance", fmt(s["min_clearance_m"], " m", 2))
+    moving = s["moving_obstacles"]
+    if moving is not None:
+        near, hit = moving["nearest"], moving["first_collision"]
+        t.add_row("moving obstacles: closest", "-" if near is None else (
+            f"{moving['min_clearance_m']:.2f} m to obstacles[{near['obstacle']}] at "
+            f"{near['t_s']:.2f} s"))
+        t.add_row("moving obstacles: first collision", "[green]none[/]" if hit is None else (
+            f"[red]obstacles[{hit['obstacle']}] at {hit['t_s']:.2f} s[/]"))
     t.add_row("tracking error max / RMS", f"{fmt(s['max_tracking_error_m'], ' m')} / "
               f"{fmt(s['rms_tracking_error_m'], ' m')}")
     t.add_row("max front slip angle / max sideslip", f"{fmt(s['max_front_slip_deg'], '°', 2)} / "

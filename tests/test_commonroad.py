@@ -79,6 +79,10 @@ def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
         assert scen.target_contains([*centre, psi])
     summary = json.loads(res.stdout)
     assert summary["moving_obstacles"] == len(cr.dynamic_obstacles)
+    # the closed loop replans at the scenario's time step (0.1 or 0.2 s: whole control periods)
+    assert scen.sim.replan_dt == pytest.approx(cr.dt)
+    assert scen.sim.duration / scen.sim.replan_dt == pytest.approx(
+        round(scen.sim.duration / scen.sim.replan_dt))
 
 
 def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
@@ -304,6 +308,69 @@ def test_mplib_plans_a_retimed_tutorial_and_the_checker_judges_its_solution(tmp_
     (result,) = json.loads(res.stdout)
     assert result["goal_reached"] and result["boundary_free"] and result["enclosed"]
     assert not result["collision_free"]  # the moving car: not planned around yet
+
+
+@pytest.mark.slow
+def test_simulate_solution_writes_the_executed_trajectory_and_it_round_trips(tmp_path):
+    """The re-timed tutorial (as above) driven in the closed loop: the solution file holds the
+    plant's true states at the scenario's time step from t = 0 (every second control step),
+    read back equal; mplib commonroad check reads it and judges it (a collision may be
+    reported: the test asserts the round trip, not the outcome)."""
+    import shutil
+
+    import h5py
+
+    from mplib.adapters.commonroad_solution import read_solution
+    from mplib.resources import shipped
+
+    xml = tmp_path / "tutorial_11.xml"
+    xml.write_text(TUTORIAL.read_text().replace("<exact>22.0</exact>", "<exact>11.0</exact>"))
+    scenario, solution = tmp_path / "tutorial_11.yaml", tmp_path / "solution.xml"
+    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(scenario),
+                              "--library", "paper_car_mu090"])
+    assert res.exit_code == 0, res.output
+    library, run = tmp_path / "lib.h5", tmp_path / "run.h5"
+    shutil.copy(shipped("library")["paper_car_mu090"], library)
+    res = runner.invoke(app, ["solve-dp", str(scenario), "--library", str(library)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["simulate", str(scenario), "--library", str(library),
+                              "--solution", str(solution), "--out", str(run), "--json"])
+    assert res.exit_code in (0, 4), res.output
+    with h5py.File(run, "r") as f:
+        t, state = f["log/t"][()], f["log/state"][()]
+        steer = f["log/front_steer"][()]
+    (pps,) = read_solution(solution).planning_problem_solutions
+    states = pps.trajectory.state_list
+    rows = np.arange(0, len(t), 2)  # time step 0.1 s = 2 control periods of 0.05 s
+    assert len(states) == len(rows) > 10
+    assert [s.time_step for s in states] == list(range(len(rows)))
+    np.testing.assert_allclose(0.1 * np.array([s.time_step for s in states]), t[rows],
+                               atol=1e-9)
+    np.testing.assert_allclose([s.position for s in states], state[rows, :2], atol=1e-9)
+    np.testing.assert_allclose([s.orientation for s in states], np.unwrap(state[rows, 2]),
+                               atol=1e-9)
+    np.testing.assert_allclose([s.velocity for s in states],
+                               np.hypot(state[rows, 3], state[rows, 4]), atol=1e-9)
+    np.testing.assert_allclose([s.steering_angle for s in states], steer[rows], atol=1e-9)
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(solution), "--json"])
+    assert res.exit_code in (0, 3), res.output
+    (checked,) = json.loads(res.stdout)
+    assert checked["states"] == len(rows)
+
+
+def test_simulate_solution_is_refused_before_the_run(tmp_path):
+    out = tmp_path / "solution.xml"
+    res = runner.invoke(app, ["simulate", "corner_drift", "--solution", str(out)])
+    assert "names no CommonRoad source" in _one_line_error(res)
+    res = runner.invoke(app, ["simulate", "corner_drift", "--solution", str(tmp_path / "s.txt")])
+    assert "expected a file name ending in .xml" in _one_line_error(res)
+    res, scenario = _import(tmp_path, TUTORIAL)  # a time step the control period cannot meet:
+    assert res.exit_code == 0, res.output
+    scenario.write_text(scenario.read_text().replace("time_step: 0.1}", "time_step: 0.03}"))
+    res = runner.invoke(app, ["simulate", str(scenario), "--library", "paper_car_mu090",
+                              "--solution", str(out)])
+    assert "not a whole multiple of the control period" in _one_line_error(res)
+    assert not out.exists()
 
 
 def test_plan_solution_needs_an_imported_scenario_and_says_so_before_planning(tmp_path):
