@@ -364,6 +364,9 @@ def test_simulate_solution_writes_the_executed_trajectory_and_it_round_trips(tmp
     with h5py.File(run, "r") as f:
         t, state = f["log/t"][()], f["log/state"][()]
         steer = f["log/front_steer"][()]
+        if len(t) % 2 == 0:  # the state after the last step falls on a time step: it ends it
+            t, state = np.r_[t, 0.05 * len(t)], np.vstack([state, f.attrs["final_state"]])
+            steer = np.r_[steer, steer[-1]]
     (pps,) = read_solution(solution).planning_problem_solutions
     states = pps.trajectory.state_list
     rows = np.arange(0, len(t), 2)  # time step 0.1 s = 2 control periods of 0.05 s

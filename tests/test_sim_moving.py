@@ -66,18 +66,24 @@ def test_a_collision_with_a_moving_obstacle_misses_the_no_collision_expectation(
 
 
 def test_sampled_takes_the_states_at_the_time_steps_and_refuses_other_steps():
+    def row(k):
+        return np.r_[k, 2.0 * k, 0.1 * k, 11.0, 0.0, 0.01 * k]
+
     log = RunLog()
-    for k in range(7):
+    for k in range(6):  # steps at 0, 0.05, …, 0.25 s; the state after the last at 0.3 s
         log.t.append(0.05 * k)
-        log.state.append(np.r_[k, 2.0 * k, 0.1 * k, 11.0, 0.0, 0.01 * k])
+        log.state.append(row(k))
         log.front_steer.append(0.001 * k)
+    log.final_state = row(6)
     scenario = SimpleNamespace(scenario=SimpleNamespace(sim=SimpleNamespace(control_dt=0.05)))
     result = SimResult(log, {}, scenario, Path("lib.h5"), None)
     out = result.sampled(0.1)
     np.testing.assert_allclose(out["t"], [0.0, 0.1, 0.2, 0.3])
-    np.testing.assert_allclose(out["X"], [0, 2, 4, 6])
+    np.testing.assert_allclose(out["X"], [0, 2, 4, 6])  # the final state ends it
     np.testing.assert_allclose(out["Y"], [0, 4, 8, 12])
-    np.testing.assert_allclose(out["front_steer"], [0, 0.002, 0.004, 0.006])
+    np.testing.assert_allclose(out["front_steer"], [0, 0.002, 0.004, 0.005])
+    np.testing.assert_allclose(result.sampled(0.15)["X"], [0, 3, 6])
+    np.testing.assert_allclose(result.sampled(0.2)["X"], [0, 4])  # 0.3 s is no time step
     assert steps_per(0.2, 0.05) == 4
     for bad in (0.04, 0.125):
         with pytest.raises(ValueError, match="not a whole multiple"):

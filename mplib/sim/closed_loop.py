@@ -86,10 +86,13 @@ class RunLog:
     plans: list = field(default_factory=list)
     followed: list = field(default_factory=list)
     events: list = field(default_factory=list)
+    final_state: np.ndarray | None = None
+    """The plant's true ξ (6,) after the last step, at t = N·control_dt (not a logged row:
+    no input is applied from it)."""
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The per-step lists as numpy arrays."""
-        skip = {"plans", "followed", "events"}
+        skip = {"plans", "followed", "events", "final_state"}
         return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in skip}
 
 
@@ -108,7 +111,9 @@ class SimResult:
 
         Returns ``t`` [s], ``X``, ``Y`` [m], ``psi`` [rad], ``vx``, ``vy`` [m/s],
         ``yaw_rate`` [rad/s] and ``front_steer`` [rad] (the steer acting at the wheels) at the
-        logged control steps that fall on multiples of ``dt``.
+        logged control steps that fall on multiples of ``dt``, and at the state after the
+        last step if it does too (the state in which a run reaching the target ends; its
+        steer is the last step's).
 
         Raises
         ------
@@ -118,10 +123,15 @@ class SimResult:
         every = steps_per(dt, self.scenario.scenario.sim.control_dt)
         a = self.log.arrays()
         rows = slice(0, None, every)
-        state = a["state"][rows]
-        return {"t": a["t"][rows], "X": state[:, 0], "Y": state[:, 1], "psi": state[:, 2],
+        t, state, steer = a["t"][rows], a["state"][rows], a["front_steer"][rows]
+        n = len(a["t"])
+        if self.log.final_state is not None and n % every == 0:
+            t = np.r_[t, n * self.scenario.scenario.sim.control_dt]
+            state = np.vstack([state, self.log.final_state])
+            steer = np.r_[steer, a["front_steer"][-1]]
+        return {"t": t, "X": state[:, 0], "Y": state[:, 1], "psi": state[:, 2],
                 "vx": state[:, 3], "vy": state[:, 4], "yaw_rate": state[:, 5],
-                "front_steer": a["front_steer"][rows]}
+                "front_steer": steer}
 
 
 def steps_per(dt: float, control_dt: float) -> int:
@@ -329,6 +339,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
             log.events.append((reached, "target set reached"))
             break
     wall = time.perf_counter() - wall0
+    log.final_state = x[:6].copy()
     summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib, plant.describe(),
                         moving)
     return SimResult(log, summary, loaded, Path(library), planner)

@@ -57,6 +57,7 @@ def write_run(path: str | Path, result, *, overwrite: bool = False, inputs=()) -
         f.attrs["vehicle_length_m"] = float(vehicle["length_m"])
         f.attrs["vehicle_width_m"] = float(vehicle["width_m"])
         f.attrs["front_slip_linear_limit_rad"] = linear_slip_limit(result.planner.lib)
+        f.attrs["final_state"] = np.asarray(result.log.final_state, float)
         log = f.create_group("log")
         for key, value in arrays.items():
             ds = log.create_dataset(key, data=np.asarray(value))
