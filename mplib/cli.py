@@ -678,6 +678,10 @@ def simulate(
     force: Force = False,
     png: Annotated[Path | None, typer.Option("--png", help="folder for the pictures")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+    solution: Annotated[Path | None, typer.Option(
+        "--solution", help="CommonRoad solution file (.xml) of the executed trajectory (a "
+        "scenario imported with mplib commonroad import, or a CommonRoad .xml; needs "
+        "mplib[commonroad])")] = None,
     mu: CommonRoadMu = None,
     planning_problem: PlanningProblem = None,
 ) -> None:
@@ -685,6 +689,7 @@ def simulate(
     the run misses its scenario's ``expect:``."""
     from mplib.library import check_replaceable
     from mplib.sim.closed_loop import simulate as run
+    from mplib.sim.closed_loop import steps_per
 
     picture_folder(png)
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
@@ -692,6 +697,12 @@ def simulate(
     inputs = [loaded.path, path, loaded.vehicle_path]
     if out_path is not None:
         check_replaceable(out_path, kind="run", overwrite=force, inputs=inputs)
+    _solution_file(solution, loaded)
+    if solution is not None:
+        try:
+            steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
+        except ValueError as exc:
+            raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
     steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
     with _progress() as bar:
         task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
@@ -705,6 +716,10 @@ def simulate(
         from mplib.sim.runfile import run_view
 
         plot_run(run_view(result), png)
+    if solution is not None:
+        source = loaded.scenario.source
+        _write_trajectory_solution(solution, result.sampled(source.time_step), source,
+                                   result.summary["wall_time_s"], inputs)
     s = result.summary
     if as_json:
         print_json(json.dumps(s, indent=2))
@@ -724,6 +739,14 @@ def simulate(
     t.add_row("left the road", bad[s["left_road"]])
     t.add_row("collided", bad[s["collision"]])
     t.add_row("min obstacle clearance", fmt(s["min_clearance_m"], " m", 2))
+    moving = s["moving_obstacles"]
+    if moving is not None:
+        near, hit = moving["nearest"], moving["first_collision"]
+        t.add_row("moving obstacles: closest", "-" if near is None else (
+            f"{moving['min_clearance_m']:.2f} m to obstacles[{near['obstacle']}] at "
+            f"{near['t_s']:.2f} s"))
+        t.add_row("moving obstacles: first collision", "[green]none[/]" if hit is None else (
+            f"[red]obstacles[{hit['obstacle']}] at {hit['t_s']:.2f} s[/]"))
     t.add_row("tracking error max / RMS", f"{fmt(s['max_tracking_error_m'], ' m')} / "
               f"{fmt(s['rms_tracking_error_m'], ' m')}")
     t.add_row("max front slip angle / max sideslip", f"{fmt(s['max_front_slip_deg'], '°', 2)} / "
@@ -1076,8 +1099,8 @@ def commonroad_import(
     for text in result.notes:
         note(text)
     if moving or {"time", "speed"} & set(m["target"]):
-        note("mplib plan plans around the moving obstacles and for the target's time and "
-             "speed; the simulator does not use them yet (mplib commonroad check tests them)")
+        note("mplib plan and mplib simulate plan around the moving obstacles and for the "
+             "target's time and speed (mplib commonroad check tests them)")
     out.print(f"wrote [bold]{escape(str(out_path))}[/]")
 
 
@@ -1097,14 +1120,7 @@ def _solution_file(solution: Path | None, loaded) -> None:
 
 
 def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
-    from mplib.adapters.commonroad_solution import (
-        VEHICLE_MODEL,
-        VEHICLE_TYPE,
-        coast_until,
-        is_solution_file,
-        solution_text,
-    )
-    from mplib.library.writer import atomic_text
+    from mplib.adapters.commonroad_solution import coast_until
 
     source, target = loaded.scenario.source, loaded.scenario.target
     reference = result.reference(source.time_step)
@@ -1120,7 +1136,21 @@ def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> 
     elif target.time is not None:
         note(f"the plan arrives at {result.arrival_time:.1f} s, inside the goal's time "
              f"interval [{target.time[0]:g}, {target.time[1]:g}] s; written as planned")
-    text = solution_text(reference, source, computation_time=result.wall_time)
+    _write_trajectory_solution(solution, reference, source, result.wall_time, inputs)
+
+
+def _write_trajectory_solution(solution: Path, trajectory: dict, source,
+                               computation_time: float, inputs: list[Path]) -> None:
+    """Write a trajectory sampled at the scenario's time step as a CommonRoad solution."""
+    from mplib.adapters.commonroad_solution import (
+        VEHICLE_MODEL,
+        VEHICLE_TYPE,
+        is_solution_file,
+        solution_text,
+    )
+    from mplib.library.writer import atomic_text
+
+    text = solution_text(trajectory, source, computation_time=computation_time)
     atomic_text(solution, text, kind="a CommonRoad solution", replaceable=is_solution_file,
                 inputs=inputs)
     note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "

@@ -17,7 +17,7 @@ from mplib.errors import LibraryError
 from mplib.library import atomic_hdf5
 from mplib.planning.scenario import Scenario
 
-RUN_FORMAT_VERSION = "1.1.0"
+RUN_FORMAT_VERSION = "1.2.0"
 
 UNITS = {
     "t": "s", "state": "[X m, Y m, psi rad, vx m/s, vy m/s, yaw_rate rad/s]",
@@ -27,7 +27,7 @@ UNITS = {
     "reference_input": "as input", "segment": "index", "plan_id": "index",
     "takeover": "bool", "mode": "0 driver, 1 tracking, 2 braking",
     "mpc_success": "bool", "mpc_iterations": "-", "mpc_ms": "ms",
-    "slip_angles": "[fl, fr, rl, rr] rad", "rear_slip": "-",
+    "slip_angles": "[fl, fr, rl, rr] rad", "front_steer": "rad", "rear_slip": "-",
 }
 
 
@@ -57,6 +57,7 @@ def write_run(path: str | Path, result, *, overwrite: bool = False, inputs=()) -
         f.attrs["vehicle_length_m"] = float(vehicle["length_m"])
         f.attrs["vehicle_width_m"] = float(vehicle["width_m"])
         f.attrs["front_slip_linear_limit_rad"] = linear_slip_limit(result.planner.lib)
+        f.attrs["final_state"] = np.asarray(result.log.final_state, float)
         log = f.create_group("log")
         for key, value in arrays.items():
             ds = log.create_dataset(key, data=np.asarray(value))
