@@ -1,29 +1,32 @@
-"""mplib on the CommonRoad scenarios of tests/data/commonroad, and the peer planner beside it.
+"""mplib and commonroad-reactive-planner side by side on the CommonRoad scenarios of tests/data.
 
-Run: .venv/bin/python bench/bench_commonroad.py [--library paper_car_mu090] [--no-plan]
+Run: .venv/bin/python bench/bench_commonroad.py [--library LIB] [--json OUT] [--no-mplib]
+     [--no-peer] [--peer-venv DIR] [--peer-timeout S] [--scenario STEM ...]
 
-For each scenario: `mplib commonroad import` (with the library's speed check); where it
-imports with the library, `mplib solve-dp`, `mplib plan --solution` and `mplib commonroad
-check`, printing success (collision, road and goal checks passed), planning time, trajectory
-length and duration, and the smallest clearance. Where a step cannot run, the line says why.
+Both planners' solution files are judged by the same checker, `mplib commonroad check
+SCENARIO.xml SOLUTION.xml --json` (commonroad-drivability-checker: collision with every
+obstacle over time, the road boundary, enclosure in the lanelets, goal reached). Success is
+its verdict (``passed``). For each run: planning time, trajectory length [m] and duration
+[s], the smallest clearance to obstacles [m], or why it could not run.
 
-A skeleton (issue 14, part 4): what cannot run yet is
-* scenarios whose speeds the shipped libraries do not cover (the tutorials at 22 m/s, the A9
-  at 28 m/s) until `mplib build` makes libraries over many speeds;
-* the time-aware planning with moving obstacles (the planner ignores them today, so a
-  solution may collide with a moving car, and the checker says so);
-* the peer, commonroad-reactive-planner, runs through bench/peer_reactive_planner.py in an
-  environment of its own (``--peer-python``); its solutions are not yet put through
-  `mplib commonroad check`, and its result is what its own loop reports (goal reached, no
-  trajectory, a crash with where it happened, or a timeout).
+* mplib: a clean function of the CLI: `commonroad import --library`, `solve-dp`, `plan
+  --solution`, and where the CLI offers it `simulate --solution`, each solution checked.
+  ``--library`` is a shipped library's name, a library file or a family's ``index.json``;
+  a copy is used (solve-dp stores its value function in the library).
+* the peer: bench/peer_reactive_planner.py in its own environment (``--peer-venv``, made on
+  demand with commonroad-reactive-planner==2025.1: its commonroad pins clash with ours), as
+  released with its example settings; where that does not pass, again with the documented
+  setting changes of PEER_SETTINGS, each row labelled. Each run has a timeout (its worker
+  processes are killed with it).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -33,12 +36,37 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "commonroad"
 MPLIB = str(Path(sys.executable).parent / "mplib")
+PEER_PACKAGE = "commonroad-reactive-planner==2025.1"
+PEER_SCRIPT = Path(__file__).with_name("peer_reactive_planner.py")
+PEER_SETTINGS = {
+    "as released": [],
+    "multiproc off": ["--no-multiproc"],
+    "multiproc off, horizon 1 s": ["--no-multiproc", "--horizon-s", "1.0"],
+}
+"""The peer's runs: its example settings, then (only where those do not pass) the
+kinematics check in the main process, so that a worker's exception surfaces instead of the
+hang, and a horizon half the example's."""
+CHECK_KEYS = ("passed", "collision_free", "first_collision_step", "boundary_free", "enclosed",
+              "goal_reached", "feasible", "states", "length_m", "duration_s", "min_clearance_m")
 
 
-def run(*args: str, cwd: Path) -> tuple[int, str, str, float]:
+def run(cmd: list[str], cwd: Path, timeout_s: float | None = None
+        ) -> tuple[int | None, str, str, float]:
+    """Run a command in its own process group; on timeout kill the group (exit None)."""
     t0 = time.perf_counter()
-    proc = subprocess.run([MPLIB, *args], cwd=cwd, capture_output=True, text=True, check=False)
-    return proc.returncode, proc.stdout, proc.stderr, time.perf_counter() - t0
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+        return None, out, err, time.perf_counter() - t0
+    return proc.returncode, out, err, time.perf_counter() - t0
+
+
+def mplib(*args: str, cwd: Path) -> tuple[int | None, str, str, float]:
+    return run([MPLIB, *args], cwd)
 
 
 def last_error(stderr: str) -> str:
@@ -46,86 +74,166 @@ def last_error(stderr: str) -> str:
     return lines[-1] if lines else stderr.strip().splitlines()[-1] if stderr.strip() else "?"
 
 
-def bench_mplib(xml: Path, library: str, plan: bool, work: Path) -> dict:
-    row: dict = {"scenario": xml.stem}
-    scenario = work / f"{xml.stem}.yaml"
-    code, out, err, secs = run("commonroad", "import", str(xml), "--out", str(scenario),
-                               "--library", library, "--json", "--force", cwd=work)
-    row["import_s"] = round(secs, 2)
-    if code != 0:
-        row["result"] = f"import refused: {last_error(err)}"
-        code, out, err, _ = run("commonroad", "import", str(xml), "--out", str(scenario),
-                                "--json", "--force", cwd=work)
-        row["without_library"] = "imports" if code == 0 else last_error(err)
-        return row
-    row["speeds_needed"] = json.loads(out)["speeds_needed"]
-    if not plan:
-        row["result"] = "imported (planning skipped: --no-plan)"
-        return row
-    lib = work / f"{xml.stem}.h5"
+def check(xml: Path, solution: Path, work: Path) -> dict:
+    """The verdict of `mplib commonroad check` on a solution file."""
+    code, out, err, _ = mplib("commonroad", "check", str(xml), str(solution), "--json",
+                              cwd=work)
+    if code not in (0, 3):
+        return {"success": False, "result": f"check failed to run: {last_error(err)}"}
+    (verdict,) = json.loads(out)
+    row = {k: verdict[k] for k in CHECK_KEYS}
+    row["success"] = verdict["passed"]
+    return row
+
+
+def library_copy(library: str, work: Path, stem: str) -> Path:
+    """A copy of --library in ``work``: a shipped name or a file, or a family's folder."""
+    from mplib.library.family import is_family_index
     from mplib.resources import shipped
 
-    shutil.copy(shipped("library").get(library, Path(library)), lib)
-    code, out, err, secs = run("solve-dp", str(scenario), "--library", str(lib), "--json",
-                               cwd=work)
+    source = shipped("library").get(library, Path(library))
+    if is_family_index(source):
+        folder = shutil.copytree(Path(source).parent, work / f"{stem}-family")
+        return folder / Path(source).name
+    target = work / f"{stem}.h5"
+    shutil.copy(source, target)
+    return target
+
+
+def bench_mplib(xml: Path, library: str, work: Path, simulate: bool) -> list[dict]:
+    row: dict = {"planner": "mplib", "setting": f"--library {library}", "scenario": xml.stem}
+    lib = library_copy(library, work, xml.stem)
+    scenario = work / f"{xml.stem}.yaml"
+    code, out, err, _ = mplib("commonroad", "import", str(xml), "--out", str(scenario),
+                              "--library", str(lib), "--json", "--force", cwd=work)
+    if code != 0:
+        return [{**row, "success": False, "result": f"import refused: {last_error(err)}"}]
+    code, out, err, secs = mplib("solve-dp", str(scenario), "--library", str(lib), "--json",
+                                 cwd=work)
     row["solve_dp_s"] = round(secs, 1)
     if code not in (0, 3):
-        row["result"] = f"solve-dp failed: {last_error(err)}"
-        return row
-    solution = work / f"{xml.stem}_solution.xml"
-    code, out, err, secs = run("plan", str(scenario), "--library", str(lib), "--json",
-                               "--solution", str(solution), cwd=work)
+        return [{**row, "success": False, "result": f"solve-dp failed: {last_error(err)}"}]
+    solution = work / f"{xml.stem}_plan.xml"
+    code, out, err, _ = mplib("plan", str(scenario), "--library", str(lib), "--json",
+                              "--solution", str(solution), cwd=work)
     if code != 0:
-        row["result"] = f"no plan: {last_error(err)}"
-        return row
-    row["plan_ms"] = round(json.loads(out)["query_ms"], 2)
-    code, out, err, _ = run("commonroad", "check", str(xml), str(solution), "--json", cwd=work)
-    if code not in (0, 3):
-        row["result"] = f"check failed to run: {last_error(err)}"
-        return row
-    (check,) = json.loads(out)
-    row.update({k: check[k] for k in ("passed", "collision_free", "boundary_free", "enclosed",
-                                      "goal_reached", "feasible", "length_m", "duration_s",
-                                      "min_clearance_m")})
-    row["result"] = "passed" if check["passed"] else "checked: failed"
-    return row
+        return [{**row, "success": False, "result": f"no plan: {last_error(err)}"}]
+    row["query_ms"] = round(json.loads(out)["query_ms"], 2)
+    row["planning"] = f"solve-dp {row['solve_dp_s']} s + query {row['query_ms']} ms"
+    row.update(check(xml, solution, work))
+    rows = [row]
+    if simulate:
+        closed = {**row, "setting": f"{row['setting']}, simulate (closed loop)"}
+        sim = work / f"{xml.stem}_sim.xml"
+        code, out, err, secs = mplib("simulate", str(scenario), "--library", str(lib),
+                                     "--json", "--solution", str(sim), cwd=work)
+        closed["simulate_s"] = round(secs, 1)
+        if code not in (0, 4) or not sim.is_file():
+            rows.append({**closed, "success": False,
+                         "result": f"simulate failed: {last_error(err)}"})
+        else:
+            rows.append({**closed, **check(xml, sim, work)})
+    return rows
 
 
-def run_peer(python: str | None, xml: Path, timeout_s: float) -> dict:
-    """The peer on one scenario, through bench/peer_reactive_planner.py in its own Python."""
-    if python is None:
-        if importlib.util.find_spec("commonroad_rp") is None:
-            return {"result": "commonroad-reactive-planner not installed here; give the Python "
-                              "of an environment that has it with --peer-python"}
-        python = sys.executable
-    script = Path(__file__).with_name("peer_reactive_planner.py")
-    t0 = time.perf_counter()
-    try:
-        proc = subprocess.run([python, str(script), str(xml)], capture_output=True, text=True,
-                              timeout=timeout_s, check=False)
-    except subprocess.TimeoutExpired:
-        return {"result": f"no result within {timeout_s:.0f} s (killed)"}
-    lines = proc.stdout.strip().splitlines()
-    row = json.loads(lines[-1]) if lines else {"result": f"exit {proc.returncode}, no output"}
-    row["wall_s"] = round(time.perf_counter() - t0, 1)
-    return row
+def peer_python(venv: Path) -> str:
+    """The peer environment's Python, made with the peer's package if it is missing."""
+    python = venv / "bin" / "python"
+    if not python.is_file():
+        print(f"making {venv} with {PEER_PACKAGE} (about 2 min)", file=sys.stderr)
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+        subprocess.run([str(venv / "bin" / "pip"), "install", "--quiet", PEER_PACKAGE],
+                       check=True)
+    return str(python)
+
+
+def bench_peer(python: str, xml: Path, work: Path, timeout_s: float) -> list[dict]:
+    rows = []
+    for setting, extra in PEER_SETTINGS.items():
+        row: dict = {"planner": "commonroad-reactive-planner 2025.1", "setting": setting,
+                     "scenario": xml.stem}
+        solution = work / f"{xml.stem}_peer_{len(rows)}.xml"
+        code, out, err, secs = run([python, str(PEER_SCRIPT), str(xml), "--solution",
+                                    str(solution), *extra], work, timeout_s)
+        row["wall_s"] = round(secs, 1)
+        lines = out.strip().splitlines()
+        if code is None:
+            worker = [ln for ln in err.splitlines() if "Error" in ln and ":" in ln]
+            row.update(success=False, result=f"timeout: no result within {timeout_s:.0f} s "
+                       "(killed)" + (f"; a worker raised {worker[-1].strip()}" if worker else ""))
+        elif not lines:
+            row.update(success=False, result=f"exit {code}, no output: {last_error(err)}")
+        else:
+            row.update(json.loads(lines[-1]))
+            row["planning"] = f"{row.get('planning_s', '?')} s ({row.get('cycles', '?')} cycles)"
+            if solution.is_file():
+                row.update(check(xml, solution, work))
+            else:
+                row["success"] = False
+        rows.append(row)
+        if row["success"]:
+            break
+    return rows
+
+
+def fmt(value, unit: str = "", digits: int = 2) -> str:
+    if value is None:
+        return "—"
+    return f"{value:.{digits}f}{unit}" if isinstance(value, float) else f"{value}{unit}"
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| scenario | planner | setting | success | planning time | length | duration "
+             "| min clearance | result / why |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        why = r.get("result") or ""
+        if "passed" in r and not r["passed"]:
+            failed = [k for k in ("collision_free", "boundary_free", "enclosed", "goal_reached")
+                      if not r[k]]
+            why = "; ".join(filter(None, [why, "fails: " + ", ".join(failed)]))
+        lines.append(" | ".join([
+            f"| {r['scenario']}", r["planner"], r["setting"], "yes" if r["success"] else "no",
+            r.get("planning", "—"), fmt(r.get("length_m"), " m", 1),
+            fmt(r.get("duration_s"), " s", 1), fmt(r.get("min_clearance_m"), " m"),
+            why.replace("|", "/") + " |"]))
+    return "\n".join(lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--library", default="paper_car_mu090")
-    parser.add_argument("--no-plan", action="store_true", help="import only")
-    parser.add_argument("--peer-python", help="Python of an environment with "
-                        "commonroad-reactive-planner (it pins its own commonroad packages)")
-    parser.add_argument("--peer-timeout", type=float, default=300.0, help="[s] per scenario")
+    parser.add_argument("--library", default="paper_car_mu090",
+                        help="shipped library name, library file, or family index.json")
+    parser.add_argument("--json", type=Path, help="write every row to this JSON file")
+    parser.add_argument("--no-mplib", action="store_true", help="run the peer only")
+    parser.add_argument("--no-peer", action="store_true", help="run mplib only")
+    parser.add_argument("--peer-venv", type=Path, default=ROOT / "out" / "peer-venv",
+                        help="the peer's own environment (made if missing)")
+    parser.add_argument("--peer-timeout", type=float, default=180.0,
+                        help="[s] per peer run")
+    parser.add_argument("--scenario", nargs="+", help="only these scenario stems")
     args = parser.parse_args()
+    xmls = sorted(DATA.glob("*.xml"))
+    if args.scenario:
+        unknown = set(args.scenario) - {x.stem for x in xmls}
+        if unknown:
+            parser.error(f"no scenario {', '.join(sorted(unknown))} in {DATA}")
+        xmls = [x for x in xmls if x.stem in args.scenario]
+    _, sim_help, _, _ = mplib("simulate", "--help", cwd=ROOT)
+    simulate = "--solution" in sim_help
+    python = None if args.no_peer else peer_python(args.peer_venv)
+    rows: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp:
-        for xml in sorted(DATA.glob("*.xml")):
-            row = bench_mplib(xml, args.library, not args.no_plan, Path(tmp))
-            print(json.dumps({"planner": "mplib", **row}))
-            peer = run_peer(args.peer_python, xml, args.peer_timeout)
-            print(json.dumps({"planner": "commonroad-reactive-planner", "scenario": xml.stem,
-                              **peer}))
+        for xml in xmls:
+            if not args.no_mplib:
+                rows += bench_mplib(xml, args.library, Path(tmp), simulate)
+            if python is not None:
+                rows += bench_peer(python, xml, Path(tmp), args.peer_timeout)
+            print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    if not args.no_mplib and not simulate:
+        print("mplib simulate has no --solution in this CLI: the closed loop is not checked")
+    print(table(rows))
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
 
 
 if __name__ == "__main__":
