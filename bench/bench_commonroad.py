@@ -166,6 +166,7 @@ def bench_peer(python: str, xml: Path, work: Path, timeout_s: float) -> list[dic
         else:
             row.update(json.loads(lines[-1]))
             row["planning"] = f"{row.get('planning_s', '?')} s ({row.get('cycles', '?')} cycles)"
+            row["result"] = peer_result(row)
             if solution.is_file():
                 row.update(check(xml, solution, work))
             else:
@@ -174,6 +175,22 @@ def bench_peer(python: str, xml: Path, work: Path, timeout_s: float) -> list[dic
         if row["success"]:
             break
     return rows
+
+
+def peer_result(row: dict) -> str:
+    """The peer's own outcome, where it crashed, and the reference-path geometry behind it."""
+    text = f"{row['result']} after {row['steps']} steps" if "steps" in row else row["result"]
+    if row.get("steps") == 0 and row["result"] == "goal reached":
+        text += " (the initial state already meets the goal: a one-state solution)"
+    if "where" in row:
+        text += f" at {row['where']}"
+    g = row.get("diagnosis")
+    if g and "crashed" in row["result"]:
+        text += (f" (smoothed reference path {g['smoothed_path_m']} m; start s: centre "
+                 f"{g['start_centre_s_m']} m, rear axle {g['start_rear_axle_s_m']} m; last "
+                 f"rear-axle s {g['last_rear_axle_s_m']} m + horizon reach "
+                 f"{g['last_horizon_reach_m']} m)")
+    return text
 
 
 def fmt(value, unit: str = "", digits: int = 2) -> str:

@@ -142,6 +142,12 @@ def run(xml: Path, solution: Path, horizon_s: float, multiproc: bool) -> dict:
         row["result"] = f"crashed: {type(exc).__name__}: {str(exc)[:200]}"
         row["where"] = f"{frame.filename.split('site-packages/')[-1]}:{frame.lineno}"
     states = planner.record_state_list
+    # the driven states sit on the rear axle: where the last one lies on the path, and how far
+    # the horizon reaches from it at its speed
+    row["diagnosis"]["last_rear_axle_s_m"] = round(
+        along(coordinate_system.reference, states[-1].position), 2)
+    row["diagnosis"]["last_horizon_reach_m"] = round(
+        float(states[-1].velocity) * config.planning.planning_horizon, 2)
     row["steps"] = len(states) - 1
     row["planning_s"] = round(sum(planner.planning_times), 3)
     row["cycles"] = len(planner.planning_times)
