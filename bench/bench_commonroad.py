@@ -101,8 +101,17 @@ def library_copy(library: str, work: Path, stem: str) -> Path:
 
 
 def bench_mplib(xml: Path, library: str, work: Path, simulate: bool) -> list[dict]:
-    row: dict = {"planner": "mplib", "setting": f"--library {library}", "scenario": xml.stem}
+    """mplib's rows for one scenario; messages name --library, not its copy."""
     lib = library_copy(library, work, xml.stem)
+    rows = mplib_rows(xml, lib, library, work, simulate)
+    for row in rows:
+        if "result" in row:
+            row["result"] = row["result"].replace(str(lib), library)
+    return rows
+
+
+def mplib_rows(xml: Path, lib: Path, library: str, work: Path, simulate: bool) -> list[dict]:
+    row: dict = {"planner": "mplib", "setting": f"--library {library}", "scenario": xml.stem}
     scenario = work / f"{xml.stem}.yaml"
     code, out, err, _ = mplib("commonroad", "import", str(xml), "--out", str(scenario),
                               "--library", str(lib), "--json", "--force", cwd=work)
