@@ -150,9 +150,11 @@ def peer_python(venv: Path) -> str:
     python = venv / "bin" / "python"
     if not python.is_file():
         print(f"making {venv} with {PEER_PACKAGE} (about 2 min)", file=sys.stderr)
-        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-        subprocess.run([str(venv / "bin" / "pip"), "install", "--quiet", PEER_PACKAGE],
-                       check=True)
+        for cmd in ([sys.executable, "-m", "venv", str(venv)],
+                    [str(venv / "bin" / "pip"), "install", "--quiet", PEER_PACKAGE]):
+            if subprocess.run(cmd, check=False).returncode != 0:
+                raise SystemExit(f"error: could not make the peer's environment: "
+                                 f"{' '.join(cmd)} failed")
     return str(python)
 
 
