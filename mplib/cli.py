@@ -595,6 +595,7 @@ def _load_scenario(scenario: str, library: Path | None, mu: float | None,
         raise MplibError(f"{scenario}: a CommonRoad file needs --library (a library file, a "
                          "shipped library's name or a family's index.json)")
     from mplib.adapters.commonroad import DEFAULT_MU, load_commonroad
+    from mplib.library.family import family_member
 
     _positive(**{"--mu": mu})
     library = _library_file(str(library))
@@ -603,7 +604,9 @@ def _load_scenario(scenario: str, library: Path | None, mu: float | None,
                                      planning_problem=planning_problem)
     for text in result.notes:
         note(f"import: {text}")
-    return loaded, library
+    # the import chose the family member (and said so): the command reads that file
+    member, _ = family_member(library, loaded.scenario.mu)
+    return loaded, member
 
 
 def _read_library_path(loaded, library: Path | None) -> Path:

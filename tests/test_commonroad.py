@@ -79,6 +79,8 @@ def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
         assert scen.target_contains([*centre, psi])
     summary = json.loads(res.stdout)
     assert summary["moving_obstacles"] == len(cr.dynamic_obstacles)
+    # named after the file (ZAM_Tutorial-1_2's file declares 1_1's id), solutions the id
+    assert scen.name == name and scen.source.benchmark_id == str(cr.scenario_id)
     # the closed loop replans at the scenario's time step (0.1 or 0.2 s: whole control periods)
     assert scen.sim.replan_dt == pytest.approx(cr.dt)
     assert scen.sim.duration / scen.sim.replan_dt == pytest.approx(

@@ -225,6 +225,11 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         [10.0, *(o["trajectory"]["t0"] + o["trajectory"]["dt"] * (len(
             o["trajectory"]["poses"]) - 1) for o in obstacles if "trajectory" in o)])
     name = _NAME_BAD.sub("_", str(scen.scenario_id)) or "commonroad"
+    stem = _NAME_BAD.sub("_", Path(cr.path).stem)
+    if stem and stem != name:  # a value function per file, not one for two files
+        notes.append(f"the file declares benchmark id {scen.scenario_id}: the scenario is "
+                     f"named {stem} after the file (its solutions name {scen.scenario_id})")
+        name = stem
     grid = _grid(start, target, bounds)
     mapping: dict[str, Any] = {
         "name": name,
