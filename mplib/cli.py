@@ -457,7 +457,9 @@ def solve_dp_cmd(
     j_start, why = start_value(build)
     summary = {
         "library": str(build.path), "scenario": build.loaded.scenario.name,
-        "scenario_hash": build.loaded.planning_hash, "grid": list(v.J.shape),
+        "scenario_hash": build.loaded.planning_hash, "grid": list(p.shape),
+        "states_box": math.prod(p.shape), "states_indexed": v.J.size,
+        "columns_indexed": p.area.n_columns,
         "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
                       "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
                       "psi_step_deg": 360.0 / p.psi.size},
@@ -483,8 +485,10 @@ def _value_table(summary: dict, build, j_start: float) -> None:
               show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
-    t.add_row("grid (trims × X × Y × ψ)", " × ".join(str(n) for n in v.J.shape)
-              + f" = {v.J.size:,} states")
+    t.add_row("grid box (trims × X × Y × ψ)", " × ".join(str(n) for n in p.shape)
+              + f" = {summary['states_box']:,} states")
+    t.add_row("indexed (drivable area)", f"{p.area.n_columns:,} (X, Y) columns, "
+              f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
     t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")

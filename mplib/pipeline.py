@@ -31,9 +31,10 @@ from mplib.library import (
 )
 from mplib.library.content import primitives_hash
 from mplib.library.family import family_member
+from mplib.library.schema import VF_FORMAT, VF_FORMAT_VERSION
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
-from mplib.planning.dp import ValueFunction, ValueProblem, check_memory
+from mplib.planning.dp import GridArea, ValueFunction, ValueProblem, check_problem_memory
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.fields import rasterise
 from mplib.planning.scenario import LoadedScenario, load_scenario
@@ -286,12 +287,15 @@ class DPBuild:
 
 
 def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False,
-                  max_memory_bytes: float | None = None) -> ValueProblem:
+                  max_memory_bytes: float | None = None, area: GridArea | None = None
+                  ) -> ValueProblem:
     """The grid, actions, fields and costs of eq. 13 for a scenario on a library.
 
     ``static_only`` leaves out the obstacles that appear later (pop-up obstacles): the
-    planner uses that value function until one of them has appeared. A grid whose DP needs
-    more than ``max_memory_bytes`` is refused before anything grid-sized is allocated.
+    planner uses that value function until one of them has appeared. The DP indexes the
+    drivable area (:func:`mplib.planning.dp.drivable_area`); a grid whose DP needs more than
+    ``max_memory_bytes`` on it is refused before any per-state array is allocated.
+    ``area`` reuses the columns of another problem on the same road.
     """
     scen = loaded.scenario
     if scen.start.trim not in lib.trims:
@@ -307,8 +311,6 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
         actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
                                 scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
                                 trims=list(actions))
-    check_memory((len(actions), x.size, y.size, psi.size),
-                 sum(len(a) for a in actions.values()), max_memory_bytes)
     _check_target(loaded, road, x, y, psi)
     pad = RASTER_PAD_M
     obstacles = scen.build_obstacles()
@@ -321,10 +323,10 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
     v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
     costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
                       fp.radius + RASTER_MARGIN_M)
-    X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
-    target = scen.target_contains(np.stack([X, Y, PSI], axis=-1))
-    return ValueProblem(x, y, psi, list(actions), actions, costs, target,
-                        scen.grid.min_reachable_weight)
+    problem = ValueProblem(x, y, psi, list(actions), actions, costs, scen.target_contains,
+                           scen.grid.min_reachable_weight, area)
+    check_problem_memory(problem, max_memory_bytes)
+    return problem
 
 
 def _check_allowed(loaded: LoadedScenario, lib: Library) -> None:
@@ -338,14 +340,22 @@ def _check_allowed(loaded: LoadedScenario, lib: Library) -> None:
 
 def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
                   psi: np.ndarray) -> None:
-    """Refuse a target set with no grid node on the road (nothing could ever reach it)."""
-    X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
-    nodes = np.stack([X, Y, PSI], axis=-1)
-    target = loaded.scenario.target_contains(nodes)
-    if not target.any():  # the box overlaps the grid (checked at load) but holds no node
+    """Refuse a target set with no grid node on the road (nothing could ever reach it).
+
+    The nodes are tested a few X columns at a time: the whole box at once would be the
+    largest array of a long road's solve."""
+    in_target = on_road = False
+    step = max(1, 2**16 // (y.size * psi.size))
+    for lo in range(0, x.size, step):
+        X, Y, PSI = np.meshgrid(x[lo:lo + step], y, psi, indexing="ij")
+        nodes = np.stack([X, Y, PSI], axis=-1)
+        target = loaded.scenario.target_contains(nodes)
+        in_target |= bool(target.any())
+        on_road = on_road or bool(target.any() and road.inside(nodes[target][:, :2]).any())
+    if not in_target:  # the box overlaps the grid (checked at load) but holds no node
         raise ConfigError(f"{loaded.path}: target: no node of the DP grid lies in the target "
                           "set (it is narrower than a grid step)")
-    if not road.inside(nodes[target][:, :2]).any():
+    if not on_road:
         raise ConfigError(f"{loaded.path}: target: the target set lies off the road")
 
 
@@ -406,7 +416,8 @@ def solve_dp(scenario: str | Path, library: str | Path | None = None, *, write: 
     value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
     static = None
     if popups:
-        static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget)
+        static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget,
+                                       area=problem.area)
         static = (static_problem, dp_solve(static_problem, progress=progress,
                                            max_memory_bytes=budget))
     path = None
@@ -437,7 +448,7 @@ def start_value(build: DPBuild) -> tuple[float, str]:
         return value, f"{where} is outside the DP grid (grid.x, grid.y)"
     if not p.costs.pose_free(np.asarray([start.pose], float))[0]:
         return value, f"{where}: the footprint leaves the road or touches an obstacle"
-    reachable = np.isfinite(J[q].ravel()[idx[0]])
+    reachable = (idx[0] >= 0) & np.isfinite(J[q].ravel().take(idx[0]))
     share = float(w[0][reachable].sum())
     return value, (
         f"{where} is unreachable: {int(reachable.sum())} of its 8 grid corners reach the "
@@ -466,7 +477,8 @@ VALUE_FUNCTION_ATTR_UNITS = {
 """The ``units`` attribute (JSON) of a ``/value_functions/<scenario>`` group: its
 attributes' units."""
 VALUE_FUNCTION_DATASET_UNITS = {
-    "x": "m", "y": "m", "psi": "rad", "J": "cost (eq. 11-12, dimensionless)",
+    "x": "m", "y": "m", "psi": "rad", "columns": "index",
+    "J": "cost (eq. 11-12, dimensionless)",
     "J_static": "cost (eq. 11-12, dimensionless)", "best_action": "index",
     "best_action_static": "index", "footprint_offsets": "m",
     "fields/road_clearance": "m", "fields/obstacle_distance": "m",
@@ -490,7 +502,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
     c = problem.costs
     attrs = {
         "scenario": scen.name, "scenario_hash": loaded.planning_hash,
-        "primitives_hash": solved_from,
+        "primitives_hash": solved_from, VF_FORMAT: VF_FORMAT_VERSION,
         "scenario_yaml": loaded.resolved_yaml,
         "mu": scen.mu, "trims": ",".join(problem.trims),
         "action_labels": json.dumps(labels), "iterations": value.iterations,
@@ -508,7 +520,8 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "start": json.dumps({"pose": scen.start.pose, "trim": scen.start.trim}),
         "road_blocked": value.road_blocked, "obstacle_blocked": value.obstacle_blocked,
     }
-    datasets = {"x": problem.x, "y": problem.y, "psi": problem.psi, "J": value.J,
+    datasets = {"x": problem.x, "y": problem.y, "psi": problem.psi,
+                "columns": problem.area.columns, "J": value.J,
                 "best_action": value.best_action, "footprint_offsets": c.offsets,
                 **c.fields.to_datasets()}
     if static is not None:

@@ -99,7 +99,7 @@ def test_bellman_equation_holds_on_the_grid(planning_library):
     best = np.full(J.size, np.inf)
     np.minimum.at(best, tr.src, tr.cost + interpolate(J, tr.corners, tr.weights,
                                                     build.problem.min_reachable_weight))
-    target = np.tile((build.problem.target & free).ravel(), len(build.problem.trims))
+    target = np.tile(build.problem.target_cells() & free.ravel(), len(build.problem.trims))
     assert np.all(J[target] == 0)
     check = np.isfinite(J) & ~target
     np.testing.assert_allclose(J[check], best[check], rtol=1e-5, atol=1e-5)

@@ -48,7 +48,7 @@ from mplib.library import (
 )
 from mplib.library.content import primitives_hash
 from mplib.library.family import read_index
-from mplib.library.schema import SCHEMA_VERSION
+from mplib.library.schema import SCHEMA_VERSION, VF_FORMAT, VF_FORMAT_VERSION
 from mplib.planning.automaton import Automaton
 from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
@@ -284,7 +284,8 @@ def _solve_scenarios(scenarios: list[LoadedScenario], index: Path, members: list
     def fresh(i: int) -> bool:
         sc, member, primitives, _ = where[i]
         return _value_function_attrs(member.path, sc.scenario.name) == {
-            "scenario_hash": sc.planning_hash, "primitives_hash": primitives}
+            "scenario_hash": sc.planning_hash, "primitives_hash": primitives,
+            VF_FORMAT: VF_FORMAT_VERSION}
 
     outcomes = runner.run(jobs, keys=[w[3] for w in where], fresh=fresh)
     for (sc, member, _, _), outcome in zip(where, outcomes, strict=True):
@@ -302,7 +303,7 @@ def _solve_scenarios(scenarios: list[LoadedScenario], index: Path, members: list
 
 def _value_function_attrs(path: Path, scenario: str) -> dict | None:
     """The ``scenario_hash`` and ``primitives_hash`` a library's value function of
-    ``scenario`` was solved for (None if it holds none)."""
+    ``scenario`` was solved for, and its ``format_version`` (None if it holds none)."""
     import h5py
 
     try:
@@ -312,7 +313,7 @@ def _value_function_attrs(path: Path, scenario: str) -> dict | None:
                 return None
             return {k: (v.decode() if isinstance(v, bytes) else v)
                     for k, v in group.attrs.items() if k in ("scenario_hash",
-                                                             "primitives_hash")}
+                                                             "primitives_hash", VF_FORMAT)}
     except OSError:
         return None
 

@@ -236,7 +236,7 @@ def _read(file: Path, h5: h5py.File) -> Library:
     if clothoid is not None:
         clothoid = _read_checked(file, clothoid, schema.CLOTHOID)
     value_functions = {
-        name: _read_checked(file, group, schema.VALUE_FUNCTION)
+        name: _read_value_function(file, group)
         for name, group in _subgroups(file, _group(file, h5, schema.GROUP_VALUE_FUNCTIONS))
     }
     return Library(
@@ -454,6 +454,25 @@ def _read_checked(file: Path, group: h5py.Group, spec: schema.GroupSpec
             raise LibraryError(f"{file}: {group.name}/{key} must hold numbers, found dtype "
                                f"{array.dtype}")
         schema.check_shape(f"{file}: {group.name}/{key}", array.shape, shape, sizes)
+    return content
+
+
+def _read_value_function(file: Path, group: h5py.Group) -> dict[str, dict[str, Any]]:
+    """``/value_functions/<scenario>``, checked. One in another layout than
+    :data:`~mplib.library.schema.VF_FORMAT_VERSION` (format 1, over the grid's box, has no
+    ``format_version``) comes back with its attributes only: the planner refuses it with
+    "re-run mplib solve-dp", which replaces it."""
+    version = _to_python(group.attrs.get(schema.VF_FORMAT, 1))
+    if version != schema.VF_FORMAT_VERSION:
+        return {schema.KEY_ATTRS: {key: _to_python(value) for key, value in group.attrs.items()},
+                schema.KEY_DATASETS: {}}
+    content = _read_checked(file, group, schema.VALUE_FUNCTION)
+    datasets = content[schema.KEY_DATASETS]
+    columns, n = datasets["columns"], datasets["J"].shape[1]
+    if (columns.dtype.kind not in "iu" or np.any(columns < -1)
+            or not np.array_equal(columns[columns >= 0], np.arange(n))):
+        raise LibraryError(f"{file}: {group.name}/columns must number the {n} columns of J "
+                           "0, 1, … in row-major order and hold −1 elsewhere")
     return content
 
 

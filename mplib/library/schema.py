@@ -146,13 +146,21 @@ VF_TRIMS = "trims"
 VF_FIELDS = ("road_clearance", "obstacle_distance", "lateral_offset", "ref_cos", "ref_sin")
 """The rasters ``fields/<name>`` of a value function (``mplib.planning.fields.NAMES``)."""
 
-_J = ("n_trims", "nx", "ny", "npsi")
+VF_FORMAT = "format_version"
+"""Attribute of a value function: the layout of its arrays (absent: 1)."""
+VF_FORMAT_VERSION = 2
+"""The value-function layout this mplib reads: J and best_action on the indexed (drivable)
+columns, (n_trims, n_columns, npsi), with the (nx, ny) map ``columns``. Format 1 held them
+over the whole grid box, (n_trims, nx, ny, npsi)."""
+
+_J = ("n_trims", "n_columns", "npsi")
 VALUE_FUNCTION = GroupSpec(
     attrs={"scenario_hash": str, "mu": float, VF_TRIMS: str, "reference_speed": float,
-           "footprint_radius": float, "min_reachable_weight": float},
+           "footprint_radius": float, "min_reachable_weight": float, VF_FORMAT: int},
     list_attrs=("coast_times", "clothoid_offsets", "clothoid_lengths"),
     json_attrs=("action_labels", "weights", "target", "start"),
-    datasets={"x": ("nx",), "y": ("ny",), "psi": ("npsi",), "J": _J, "best_action": _J,
+    datasets={"x": ("nx",), "y": ("ny",), "psi": ("npsi",), "columns": ("nx", "ny"),
+              "J": _J, "best_action": _J,
               "footprint_offsets": ("n",), "fields/origin": (2,), "fields/step": (1,),
               **{f"fields/{name}": ("Nx", "Ny") for name in VF_FIELDS}},
     together={"J_static": _J, "best_action_static": _J,

@@ -75,6 +75,11 @@ class CostModel:
         c = self.centres(np.asarray(poses, float))
         return np.all(self.fields.free(c, self.radius), axis=-1)
 
+    def pose_on_road(self, poses: np.ndarray) -> np.ndarray:
+        """Whether the footprint at poses (..., 3) is on the road (obstacles aside)."""
+        c = self.centres(np.asarray(poses, float))
+        return np.all(self.fields.on_road(c, self.radius), axis=-1)
+
     def centres(self, poses: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
         """Footprint circle centres (..., n, 2) at poses (..., 3) (or points at ``offsets``
         [m] along the body x axis)."""

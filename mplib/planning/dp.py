@@ -29,6 +29,16 @@ Solution
     changed in the previous one (the others would repeat their numbers), so it is Jacobi
     exactly at a fraction of the work; ``method="jacobi"`` re-evaluates everything.
 
+Drivable area
+    Only the (X, Y) columns where the footprint is free at some heading are indexed
+    (:class:`GridArea`): J and every per-state array have the shape
+    (n_trims, n_columns, npsi), so cost and memory grow with the road's area, not its
+    bounding box. Columns are found from the road-clearance raster first (a conservative
+    bound, :func:`drivable_area`), then the footprint is checked on those alone. A corner
+    off the indexed area is exactly what it was in the box layout, an unreachable corner
+    (J = ∞ on a cell that is not free), so J and the best actions are those of the box
+    grid bit for bit (``GridArea.box`` indexes every column: the reference).
+
 Memory
     The transitions are stored once, grouped by (trim, action) so that the minimum over a
     state's actions needs no sort, with int32 corner indices and the successor's position in
@@ -42,6 +52,7 @@ from __future__ import annotations
 import functools
 import time
 import tracemalloc
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +66,48 @@ _CORNERS = tuple(np.array(c, bool) for c in zip(*[(a, b, c) for a in (0, 1)
                                                   strict=True))
 """Whether each of the 8 corners of a grid cell is at i + 1, j + 1, k + 1."""
 
+@dataclass(frozen=True)
+class GridArea:
+    """The (X, Y) columns of a grid that the DP indexes.
+
+    Attributes
+    ----------
+    columns : ndarray (nx, ny) int32
+        Compact index of each column, −1 off the indexed area; the indexed columns are
+        numbered 0, 1, … in (X, Y) row-major order.
+    """
+
+    columns: np.ndarray
+
+    @classmethod
+    def from_mask(cls, keep: np.ndarray) -> GridArea:
+        """The area of the columns where ``keep`` (nx, ny) is true."""
+        columns = np.full(keep.shape, -1, np.int32)
+        columns[keep] = np.arange(int(np.count_nonzero(keep)), dtype=np.int32)
+        return cls(columns)
+
+    @classmethod
+    def box(cls, nx: int, ny: int) -> GridArea:
+        """Every column of an (nx, ny) grid: the bounding-box layout (the reference)."""
+        return cls.from_mask(np.ones((nx, ny), bool))
+
+    @functools.cached_property
+    def n_columns(self) -> int:
+        return int(np.count_nonzero(self.columns >= 0))
+
+    @functools.cached_property
+    def ij(self) -> tuple[np.ndarray, np.ndarray]:
+        """Grid indices (i, j) of the indexed columns, each (n_columns,), in index order."""
+        return np.nonzero(self.columns >= 0)
+
+    def to_box(self, values: np.ndarray, fill) -> np.ndarray:
+        """Per-column ``values`` (n_columns, ...) spread on the grid (nx, ny, ...), ``fill``
+        off the area."""
+        out = np.full((*self.columns.shape, *values.shape[1:]), fill, values.dtype)
+        out[self.ij] = values
+        return out
+
+
 @dataclass
 class ValueProblem:
     """Everything eq. 13 needs on a grid.
@@ -67,8 +120,8 @@ class ValueProblem:
     actions : dict[str, list[Action]]
         Per trim (in ``trims`` order).
     costs : CostModel
-    target : ndarray (nx, ny, npsi) bool
-        Cells in the target set.
+    target : callable
+        ``target(poses)``: whether poses (M, 3) [m, m, rad] are in the target set (M,).
     min_reachable_weight : float
         Share of a successor's interpolation weight that must lie on reachable corners for
         it to count as reachable. All 8 corners (1.0) shrinks the reachable set by a cell
@@ -78,6 +131,8 @@ class ValueProblem:
         85 % and the planner's look-ahead walks into dead ends). The default 0.75 keeps J
         within 2 % of the plan's cost there; the planner's exact checks and backtracking
         absorb the rest.
+    area : GridArea, optional
+        The indexed columns; default :func:`drivable_area` (computed at construction).
     """
 
     x: np.ndarray
@@ -86,8 +141,13 @@ class ValueProblem:
     trims: list[str]
     actions: dict[str, list[Action]]
     costs: CostModel
-    target: np.ndarray
+    target: Callable[[np.ndarray], np.ndarray]
     min_reachable_weight: float = 0.75
+    area: GridArea | None = None
+
+    def __post_init__(self) -> None:
+        if self.area is None:
+            self.area = drivable_area(self)
 
     def actions_names(self) -> list[str]:
         """Names of the maneuvers (and the clothoid) the actions use, each once."""
@@ -96,34 +156,54 @@ class ValueProblem:
 
     @property
     def shape(self) -> tuple[int, int, int, int]:
-        """(n_trims, nx, ny, npsi)."""
+        """(n_trims, nx, ny, npsi): the bounding box."""
         return (len(self.trims), self.x.size, self.y.size, self.psi.size)
 
+    @property
+    def state_shape(self) -> tuple[int, int, int]:
+        """(n_trims, n_columns, npsi): the indexed states, the shape of J."""
+        return (len(self.trims), self.area.n_columns, self.psi.size)
+
+    @property
+    def n_cells(self) -> int:
+        """Indexed (X, Y, ψ) cells."""
+        return self.area.n_columns * self.psi.size
+
     def cell_poses(self, cells: np.ndarray) -> np.ndarray:
-        """Poses (M, 3) [m, m, rad] of flat (X, Y, ψ) cell indices (M,)."""
-        i, j, k = np.unravel_index(cells, (self.x.size, self.y.size, self.psi.size))
-        return np.stack([self.x[i], self.y[j], self.psi[k]], axis=1)
+        """Poses (M, 3) [m, m, rad] of flat (column, ψ) cell indices (M,)."""
+        return column_poses(self.x, self.y, self.psi, self.area, cells)
+
+    def target_cells(self, chunk: int = 16384) -> np.ndarray:
+        """Whether each indexed cell's pose is in the target set (n_cells,), ``chunk``
+        cells at a time."""
+        out = np.empty(self.n_cells, bool)
+        for lo in range(0, self.n_cells, chunk):
+            cells = np.arange(lo, min(lo + chunk, self.n_cells))
+            out[cells] = self.target(self.cell_poses(cells))
+        return out
 
     def value_at(self, J: np.ndarray, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
-        """Interpolated J (n_trims, nx, ny, npsi) at poses (M, 3) in trims (M,) (indices);
+        """Interpolated J (n_trims, n_columns, npsi) at poses (M, 3) in trims (M,) (indices);
         ∞ outside the grid or where the successor counts as unreachable."""
         poses = np.asarray(poses, float).reshape(-1, 3)
         idx, w, inside = self.interpolation(poses)
-        ncell = self.x.size * self.y.size * self.psi.size
-        vals = interpolate(J.ravel(), idx + np.asarray(trims)[:, None] * ncell, w,
+        vals = interpolate(J.ravel(), offset_corners(idx, np.asarray(trims)[:, None]
+                                                     * self.n_cells), w,
                            self.min_reachable_weight)
         return np.where(inside, vals, np.inf)
 
     def interpolation(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Corner cell indices (M, 8), weights (M, 8) and an in-domain mask for poses (M, 3)."""
+        """Corner cell indices (M, 8) (−1 off the area), weights (M, 8) and an in-domain
+        mask for poses (M, 3)."""
         idx, frac, inside = self.corners_and_fractions(poses)
         return idx, corner_weights(frac), inside
 
     def corners_and_fractions(self, poses: np.ndarray
                               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Corner cell indices (M, 8), the position in the cell (M, 3) (X, Y, ψ, each in
-        [0, 1] inside the grid) and an in-domain mask for poses (M, 3)."""
-        origin, inv_step, last_cell, corner_offsets = self._grid_constants
+        """Corner cell indices (M, 8) into the indexed cells (−1 for a corner off the area),
+        the position in the cell (M, 3) (X, Y, ψ, each in [0, 1] inside the grid) and an
+        in-domain mask for poses (M, 3)."""
+        origin, inv_step, last_cell, column_offsets = self._grid_constants
         npsi = self.psi.size
         g = np.subtract(poses.T, origin, order="C")  # grid coordinates (3, M)
         g *= inv_step
@@ -132,21 +212,53 @@ class ValueProblem:
         frac = g - cell
         inside = (np.abs(frac[:2] - 0.5) <= 0.5).all(axis=0)  # in [0, 1] on the grid
         i, j, k = cell.astype(np.int64)
-        dk = _CORNERS[2]
-        idx = (((i * self.y.size + j) * npsi)[:, None] + corner_offsets
-               + (k[:, None] + dk) % npsi)
-        return idx, frac.T, inside
+        column = self.area.columns.ravel().take((i * self.y.size + j)[:, None]
+                                                + column_offsets)
+        idx = column * npsi + (k[:, None] + _CORNERS[2]) % npsi
+        return np.where(column >= 0, idx, -1), frac.T, inside
 
     @functools.cached_property
     def _grid_constants(self) -> tuple[np.ndarray, ...]:
-        """Grid origin and inverse steps (3, 1), the last cell (3, 1), and the flat offsets of
-        a cell's 8 corners in X and Y (ψ wraps, so it is added apart)."""
+        """Grid origin and inverse steps (3, 1), the last cell (3, 1), and the flat offsets
+        of a cell's 8 corner columns in the (nx, ny) column map."""
         x, y, psi = self.x, self.y, self.psi
         origin = np.array([[x[0]], [y[0]], [psi[0]]])
         inv_step = np.array([[1 / (x[1] - x[0])], [1 / (y[1] - y[0])], [psi.size / (2 * np.pi)]])
         last_cell = np.array([[x.size - 2], [y.size - 2], [psi.size - 1]])
         di, dj, _ = _CORNERS
-        return origin, inv_step, last_cell, (di * y.size + dj) * psi.size
+        return origin, inv_step, last_cell, di * y.size + dj
+
+
+def column_poses(x: np.ndarray, y: np.ndarray, psi: np.ndarray, area: GridArea,
+                 cells: np.ndarray) -> np.ndarray:
+    """Poses (M, 3) [m, m, rad] of flat (column, ψ) indices (M,) of ``area``'s cells."""
+    column, k = np.divmod(cells, psi.size)
+    i, j = area.ij
+    return np.stack([x[i[column]], y[j[column]], psi[k]], axis=1)
+
+
+def offset_corners(corners: np.ndarray, offset: np.ndarray | int) -> np.ndarray:
+    """Corner indices moved by ``offset`` (a trim's first state), −1 kept."""
+    return np.where(corners >= 0, corners + offset, -1)
+
+
+def drivable_area(problem: ValueProblem, chunk: int = 16384) -> GridArea:
+    """The columns with at least one cell whose footprint is on the road (obstacles aside,
+    so that one area serves the value functions with and without pop-up obstacles).
+
+    A column is a candidate if the road clearance at its node is at least
+    ρ − √2·min|o| (ρ the footprint radius, o the circle offsets along the body axis): the
+    bilinear raster of a 1-Lipschitz distance has slope ≤ 1 along each axis, so ≤ √2, and
+    a footprint on the road has a circle at |o| from the node with clearance ≥ ρ. The
+    footprint is then checked only on the candidates' cells, ``chunk`` at a time.
+    """
+    c = problem.costs
+    X, Y = np.meshgrid(problem.x, problem.y, indexing="ij")
+    clearance = c.fields.sample_coords(np.stack([X, Y]), slice(0, 1))[0]
+    bound = c.radius - np.sqrt(2) * float(np.min(np.abs(c.offsets)))
+    candidates = GridArea.from_mask(clearance >= bound)
+    on_road = _cells_where(problem, candidates, c.pose_on_road, chunk)
+    return GridArea.from_mask(candidates.to_box(on_road.any(axis=1), False))
 
 
 def corner_weights(frac: np.ndarray) -> np.ndarray:
@@ -168,10 +280,11 @@ class Transitions:
     ``min_reachable_weight`` threshold, which grid-aligned successors sit on exactly).
     """
 
-    src: np.ndarray        # flat index into (n_trims, nx, ny, npsi)
+    src: np.ndarray        # flat index into (n_trims, n_columns, npsi)
     action: np.ndarray     # index into the source trim's action list
     cost: np.ndarray
-    corners: np.ndarray    # flat indices into J (destination trim included), (T, 8)
+    corners: np.ndarray    # flat indices into J (destination trim included; −1 off the
+    #                        area), (T, 8)
     fractions: np.ndarray  # position of the successor in its cell, (T, 3)
     groups: np.ndarray     # offsets of the (trim, action) groups, (n_groups + 1,)
     road_blocked: int      # placements dropped because they leave the road
@@ -200,9 +313,10 @@ class ValueFunction:
 
     Attributes
     ----------
-    J : ndarray (n_trims, nx, ny, npsi) float32
-        Cost to go; ∞ where the target cannot be reached.
-    best_action : ndarray (n_trims, nx, ny, npsi) int16
+    J : ndarray (n_trims, n_columns, npsi) float32
+        Cost to go on the indexed states (:class:`GridArea`); ∞ where the target cannot be
+        reached.
+    best_action : ndarray (n_trims, n_columns, npsi) int16
         Index into the trim's action list of the minimiser; −1 where none (and in the
         target set, where the plan ends).
     iterations : int
@@ -211,7 +325,7 @@ class ValueFunction:
     reachable_fraction : float
         Share of the free (footprint on the road and clear) grid states with finite J.
     free_fraction : float
-        Share of all grid states that are free.
+        Share of all grid states (of the bounding box) that are free.
     memory_bytes : int
         Peak memory the solve allocated, measured (tracemalloc) [bytes].
     wall_time : float
@@ -236,29 +350,34 @@ TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 * 4
 """Peak bytes per stored transition: source (int32), action, cost, 8 corners (int32) and the
 position in the cell (3 float64), plus the corners once more while the groups are
 concatenated."""
-CELL_BYTES = 3 * 8 + 1 + 1
-"""Bytes per (X, Y, ψ) cell before any transition: its pose, free and target masks."""
+CELL_BYTES = 1 + 1
+"""Bytes per indexed (X, Y, ψ) cell before any transition: its free and target masks."""
 STATE_BYTES = 3 * 8 + 4 + 2 + 2
 """Bytes per (trim, cell) state: J, its update, the group minima, the float32 copy, the best
 action and the changed / target masks."""
+COLUMN_BYTES = 4
+"""Bytes per (X, Y) column of the bounding box: its entry in the column map (int32)."""
 
 
-def memory_estimate(shape: tuple[int, int, int, int], n_actions: int, n_starts: int = 0
-                    ) -> int:
-    """Bytes a solve on a (trims, nx, ny, npsi) grid needs at its peak [bytes].
+def memory_estimate(shape: tuple[int, int, int], n_actions: int, n_starts: int = 0,
+                    box_columns: int = 0) -> int:
+    """Bytes a solve on (n_trims, n_columns, npsi) indexed states needs at its peak [bytes].
 
-    With ``n_starts = 0`` only the cells and states: a lower bound, known before anything
-    is placed. With the number of free, non-target cells it adds every one of the
-    ``n_actions`` actions (summed over trims) from each: an upper bound.
+    ``box_columns`` (nx·ny) adds the column map. With ``n_starts = 0`` only the cells and
+    states: a lower bound, known before anything is placed. With the number of free,
+    non-target cells it adds every one of the ``n_actions`` actions (summed over trims)
+    from each: an upper bound. The bounding-box layout is ``shape = (n_trims, nx·ny, npsi)``.
     """
-    nq, nx, ny, npsi = shape
-    ncell = nx * ny * npsi
-    return ncell * CELL_BYTES + nq * ncell * STATE_BYTES + n_starts * n_actions * TRANSITION_BYTES
+    nq, ncol, npsi = shape
+    ncell = ncol * npsi
+    return (box_columns * COLUMN_BYTES + ncell * CELL_BYTES + nq * ncell * STATE_BYTES
+            + n_starts * n_actions * TRANSITION_BYTES)
 
 
-def check_memory(shape: tuple[int, int, int, int], n_actions: int, max_bytes: float | None,
-                 n_starts: int = 0) -> None:
-    """Refuse a grid whose :func:`memory_estimate` exceeds ``max_bytes`` (None: no limit).
+def check_memory(shape: tuple[int, int, int], n_actions: int, max_bytes: float | None,
+                 n_starts: int = 0, box_columns: int = 0) -> None:
+    """Refuse indexed states whose :func:`memory_estimate` exceeds ``max_bytes`` (None: no
+    limit).
 
     Raises
     ------
@@ -266,7 +385,7 @@ def check_memory(shape: tuple[int, int, int, int], n_actions: int, max_bytes: fl
     """
     if max_bytes is None:
         return
-    need = memory_estimate(shape, n_actions, n_starts)
+    need = memory_estimate(shape, n_actions, n_starts, box_columns)
     if need > max_bytes:
         states = int(np.prod(shape, dtype=float))
         what = (f"at least {need / 2**20:,.0f} MiB for its {states:,.0f} states" if not n_starts
@@ -277,30 +396,40 @@ def check_memory(shape: tuple[int, int, int, int], n_actions: int, max_bytes: fl
             "coarsen the grid or raise the budget (--max-memory-mb)")
 
 
+def check_problem_memory(problem: ValueProblem, max_bytes: float | None, n_starts: int = 0) -> None:
+    """:func:`check_memory` for a problem's indexed states."""
+    check_memory(problem.state_shape, sum(len(problem.actions[q]) for q in problem.trims),
+                 max_bytes, n_starts, problem.x.size * problem.y.size)
+
+
 START_CHUNK = 4096
 """Start poses placed at once by :func:`build_transitions`."""
 
 
 def free_cells(problem: ValueProblem, chunk: int = 16384) -> np.ndarray:
-    """Whether the footprint at each grid cell's pose is on the road and clear (nx, ny, npsi),
-    checked ``chunk`` cells at a time (the footprint samples of all cells at once would be
-    the solve's largest array)."""
-    _, nx, ny, npsi = problem.shape
-    ncell = nx * ny * npsi
-    free = np.empty(ncell, bool)
+    """Whether the footprint at each indexed cell's pose is on the road and clear
+    (n_columns, npsi), checked ``chunk`` cells at a time (the footprint samples of all cells
+    at once would be the solve's largest array)."""
+    return _cells_where(problem, problem.area, problem.costs.pose_free, chunk)
+
+
+def _cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.ndarray:
+    """``test(poses)`` at the cells of ``area`` (n_columns, npsi), ``chunk`` at a time."""
+    npsi = problem.psi.size
+    ncell = area.n_columns * npsi
+    out = np.empty(ncell, bool)
     for lo in range(0, ncell, chunk):
         cells = np.arange(lo, min(lo + chunk, ncell))
-        free[cells] = problem.costs.pose_free(problem.cell_poses(cells))
-    return free.reshape(nx, ny, npsi)
+        out[cells] = test(column_poses(problem.x, problem.y, problem.psi, area, cells))
+    return out.reshape(area.n_columns, npsi)
 
 
 def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | None = None,
                       compact: bool = True) -> tuple[Transitions, np.ndarray]:
-    """Place, check and price every action from every free, non-target grid state.
+    """Place, check and price every action from every free, non-target indexed state.
 
     Returns the transitions (grouped by trim and action, see :class:`Transitions`; int32
-    indices unless ``compact`` is False) and the free mask
-    (nx, ny, npsi).
+    indices unless ``compact`` is False) and the free mask (n_columns, npsi).
 
     Raises
     ------
@@ -309,16 +438,14 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
         again once the free cells are known).
     """
     p = problem
-    _, nx, ny, npsi = p.shape
-    ncell = nx * ny * npsi
-    n_actions = sum(len(p.actions[q]) for q in p.trims)
-    check_memory(p.shape, n_actions, max_bytes)
+    ncell = p.n_cells
+    check_problem_memory(p, max_bytes)
     index_dtype = np.int32 if compact else np.int64
     if compact and len(p.trims) * ncell >= 2**31:
         index_dtype = np.int64
     free = free_cells(p).ravel()
-    start_cells = np.flatnonzero(free & ~p.target.ravel())
-    check_memory(p.shape, n_actions, max_bytes, start_cells.size)
+    start_cells = np.flatnonzero(free & ~p.target_cells())
+    check_problem_memory(p, max_bytes, start_cells.size)
     starts = p.cell_poses(start_cells)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
     road_blocked = obstacle_blocked = 0
@@ -340,8 +467,7 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
             parts["src"].append((qi * ncell + start_cells[keep]).astype(index_dtype))
             parts["act"].append(np.full(keep.size, ai, np.int16))
             parts["cost"].append(cost)
-            idx += to * ncell
-            parts["idx"].append(idx.astype(index_dtype))
+            parts["idx"].append(offset_corners(idx, to * ncell).astype(index_dtype))
             parts["w"].append(w)
             if progress is not None:
                 progress(1)
@@ -352,17 +478,18 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
         src=joined["src"], action=joined["act"], cost=joined["cost"], corners=joined["idx"],
         fractions=joined["w"], groups=groups, road_blocked=road_blocked,
         obstacle_blocked=obstacle_blocked,
-    ), free.reshape(nx, ny, npsi)
+    ), free.reshape(p.area.n_columns, p.psi.size)
 
 
 def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
                 min_weight: float) -> np.ndarray:
     """Trilinear J at successors, renormalised over the finite corners; ∞ unless at least
     ``min_weight`` of the interpolation weight is on finite corners (see
-    :attr:`ValueProblem.min_reachable_weight`)."""
+    :attr:`ValueProblem.min_reachable_weight`). A corner −1 (off the indexed area) counts
+    as ∞, as its cell is not free."""
     # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
     Jc = J_flat.take(corners)
-    finite = np.isfinite(Jc)
+    finite = np.isfinite(Jc) & (corners >= 0)
     wsum = (weights * finite).sum(axis=1)
     val = (weights * np.where(finite, Jc, 0.0)).sum(axis=1)
     return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
@@ -391,7 +518,7 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
         Reuse a transition list (e.g. to re-solve with fewer actions).
     max_memory_bytes : float, optional
         Refuse (:class:`~mplib.errors.MemoryBudgetError`, before allocating) a grid whose
-        :func:`memory_estimate` exceeds this.
+        :func:`memory_estimate` of the indexed states exceeds this.
     method : {"changed", "jacobi"}
         ``jacobi`` re-evaluates every transition in every sweep (the reference).
         ``changed`` gives the same sweeps but re-evaluates only the transitions with a
@@ -455,8 +582,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
            transitions: Transitions | None, max_memory_bytes: float | None,
            method: str, compact: bool) -> ValueFunction:
     t0 = time.perf_counter()
-    nq, nx, ny, npsi = problem.shape
-    ncell = nx * ny * npsi
+    nq, _, npsi = problem.state_shape
     if transitions is None:
         transitions, free = build_transitions(
             problem, None if progress is None else (lambda n: progress("transitions", n)),
@@ -465,13 +591,14 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
         free = free_cells(problem)
     tr = transitions
     mw = problem.min_reachable_weight
-    J = np.full(nq * ncell, np.inf)
-    target = np.tile((problem.target & free).ravel(), nq)
+    J = np.full(nq * problem.n_cells, np.inf)
+    target = np.tile(problem.target_cells() & free.ravel(), nq)
     J[target] = 0.0
     # only the sources' values change (targets have no transitions): sweep over them alone
     sources, src = np.unique(tr.src, return_inverse=True)
     src = src.astype(np.int32)
-    changed = np.zeros(J.size, bool)
+    # one slot more: the corners −1 (off the area) read it, and it never changes
+    changed = np.zeros(J.size + 1, bool)
     total = np.full(tr.src.size, np.inf)
     residual, iterations = np.inf, 0
     everything = np.arange(tr.src.size)
@@ -497,13 +624,14 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
     _update_totals(total, tr, J, everything, mw)
     best_action = np.full(J.size, -1, np.int16)
     best_action[sources] = _group_minimum(tr, total, src, sources.size)[1]
-    free_all = np.tile(free.ravel(), nq)
-    reachable = float(np.sum(np.isfinite(J) & free_all) / max(1, np.sum(free_all)))
-    Jf = J.astype(np.float32).reshape(nq, nx, ny, npsi)
+    n_free = int(np.count_nonzero(free))
+    reachable = float(np.sum(np.isfinite(J).reshape(nq, -1) & free.ravel()) / max(1, nq * n_free))
+    box_cells = problem.x.size * problem.y.size * npsi
+    shape = problem.state_shape
     return ValueFunction(
-        J=Jf, best_action=best_action.reshape(nq, nx, ny, npsi), iterations=iterations,
-        residual=residual, reachable_fraction=reachable,
-        free_fraction=float(free.mean()), memory_bytes=0,
+        J=J.astype(np.float32).reshape(shape), best_action=best_action.reshape(shape),
+        iterations=iterations, residual=residual, reachable_fraction=reachable,
+        free_fraction=n_free / box_cells, memory_bytes=0,
         wall_time=time.perf_counter() - t0, road_blocked=tr.road_blocked,
         obstacle_blocked=tr.obstacle_blocked,
     )

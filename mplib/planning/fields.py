@@ -121,6 +121,10 @@ class Fields:
         # through int32: numpy converts float32 -> int32 -> int64 faster than directly
         return flat.astype(np.int32).astype(np.int64)
 
+    def on_road(self, centres: np.ndarray, radius: float) -> np.ndarray:
+        """Whether footprint circles at ``centres`` (..., 2) are on the road."""
+        return self.sample(centres, slice(0, 1))[0] >= radius
+
     def free(self, centres: np.ndarray, radius: float) -> np.ndarray:
         """Whether footprint circles at ``centres`` (..., 2) are on the road and clear."""
         f = self.sample(centres, slice(0, 2))

@@ -22,6 +22,7 @@ import numpy as np
 from mplib.errors import LibraryError
 from mplib.library import Library, read_library
 from mplib.library.content import primitives_hash
+from mplib.library.schema import VF_FORMAT, VF_FORMAT_VERSION
 from mplib.planning.actions import (
     CLOTHOID_NAME,
     Action,
@@ -31,7 +32,7 @@ from mplib.planning.actions import (
     mirrored,
 )
 from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
-from mplib.planning.dp import ValueProblem, solve
+from mplib.planning.dp import GridArea, ValueProblem, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.primitives import clothoid as cl
@@ -205,6 +206,7 @@ class Planner:
         self.target = target
         self.start = json.loads(a["start"])
         self.x, self.y, self.psi = (np.asarray(d[k], float) for k in ("x", "y", "psi"))
+        self.area = GridArea(np.asarray(d["columns"], np.int32))
         self.excluded: list[str] = []
         self.resolve_time = 0.0
         if exclude:
@@ -238,7 +240,7 @@ class Planner:
                                       + [self.trims.index(q)]))
                          for q in self.trims if actions[q]}
         self._grid = ValueProblem(self.x, self.y, self.psi, self.trims, actions, self.costs,
-                                  np.zeros(0, bool), float(a["min_reachable_weight"]))
+                                  self.in_target, float(a["min_reachable_weight"]), self.area)
 
     @classmethod
     def load(cls, path: str | Path, scenario: str, *, scenario_hash: str | None = None,
@@ -287,11 +289,10 @@ class Planner:
     # ------------------------------------------------------------------ internals
     def _resolve(self, actions: dict[str, list[Action]], progress) -> None:
         t0 = time.perf_counter()
-        X, Y, PSI = np.meshgrid(self.x, self.y, self.psi, indexing="ij")
-        target = self.in_target(np.stack([X, Y, PSI], axis=-1))
         for context in self._contexts.values():
             problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, context[1],
-                                   target, float(self.attrs["min_reachable_weight"]))
+                                   self.in_target, float(self.attrs["min_reachable_weight"]),
+                                   self.area)
             context[0] = solve(problem, progress=progress).J.astype(float)
         self.J, self.costs = self._contexts["all"]
         self.resolve_time = time.perf_counter() - t0
@@ -492,7 +493,13 @@ def _value_function(lib: Library, scenario: str) -> dict:
     if scenario not in lib.value_functions:
         raise PlanError(f"{lib.path}: no value function for scenario {scenario!r} (it has: "
                         f"{', '.join(lib.value_functions) or 'none'}; run mplib solve-dp)")
-    return lib.value_functions[scenario]
+    vf = lib.value_functions[scenario]
+    version = vf["attrs"].get(VF_FORMAT, 1)
+    if version != VF_FORMAT_VERSION:
+        raise PlanError(f"{lib.path}: value function {scenario!r} has the layout of format "
+                        f"{version} (this mplib reads format {VF_FORMAT_VERSION}, on the "
+                        "drivable area): re-run mplib solve-dp")
+    return vf
 
 
 def _key(pose: np.ndarray, trim: str) -> tuple:

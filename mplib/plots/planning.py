@@ -147,7 +147,7 @@ def draw_infeasible(ax, planner, plan) -> None:
     (green) show a plan the grid's interpolation misses (``grid`` in docs/scenarios.md)."""
     from matplotlib.colors import ListedColormap
 
-    reach = np.isfinite(planner.J).any(axis=(0, 3))
+    reach = planner.area.to_box(np.isfinite(planner.J).any(axis=(0, 2)), False)
     if reach.any():
         ax.pcolormesh(planner.x, planner.y, np.ma.masked_where(~reach.T, reach.T),
                       cmap=ListedColormap(["#9ecae1"]), shading="nearest", alpha=0.6,
