@@ -141,17 +141,20 @@ def clothoid_group() -> tuple[dict, dict]:
 
 
 def value_function_group() -> tuple[dict, dict]:
-    """A complete /value_functions/<name> group: 2 trims, a 3 × 4 × 2 grid, a 5 × 6 raster."""
+    """A complete /value_functions/<name> group: 2 trims, a 3 × 4 × 2 grid of which 10
+    columns are indexed, a 5 × 6 raster."""
     attrs = {"scenario_hash": "cd" * 32, "mu": 0.8, "trims": "q1,q2", "reference_speed": 11.0,
              "footprint_radius": 1.2, "min_reachable_weight": 0.75, "coast_times": [0.5, 1.0],
              "clothoid_offsets": [3.5, -3.5], "clothoid_lengths": [10.0],
              "action_labels": json.dumps({"q1": [], "q2": []}), "weights": json.dumps({}),
              "target": json.dumps({"x": [0, 1], "y": [0, 1], "psi": None}),
-             "start": json.dumps({"pose": [0, 0, 0], "trim": "q1"}), "goal": "exit"}
-    grid = np.arange(48.0).reshape(2, 3, 4, 2)
+             "start": json.dumps({"pose": [0, 0, 0], "trim": "q1"}), "goal": "exit",
+             "format_version": 2}
+    grid = np.arange(40.0).reshape(2, 10, 2)
+    columns = np.r_[-1, np.arange(5), -1, np.arange(5, 10)].astype(np.int32).reshape(3, 4)
     raster = np.zeros((5, 6), np.float32)
     datasets = {"x": np.arange(3.0), "y": np.arange(4.0), "psi": np.array([0.0, np.pi]),
-                "J": grid, "best_action": grid.astype(np.int16),
+                "columns": columns, "J": grid, "best_action": grid.astype(np.int16),
                 "footprint_offsets": np.array([-1.0, 1.0]), "fields/origin": np.zeros(2),
                 "fields/step": np.array([0.2]), "names": np.array(["a", "bc"]),
                 **{f"fields/{n}": raster for n in ("road_clearance", "obstacle_distance",
@@ -178,6 +181,23 @@ def test_generic_groups_round_trip(lib_path: Path) -> None:
     assert vf["datasets"]["best_action"].dtype == np.int16
     assert np.array_equal(vf["datasets"]["fields/origin"], [0.0, 0.0])
     assert vf["datasets"]["names"].tolist() == ["a", "bc"]
+
+
+def test_value_function_of_the_box_layout_is_refused_by_the_planner(lib_path: Path) -> None:
+    """A format-1 value function (J over the grid's box, no format_version) leaves the
+    library readable, so that solve-dp can replace it, and the planner refuses it in one
+    line."""
+    from mplib.planning.planner import PlanError, Planner
+
+    attrs, datasets = value_function_group()
+    del attrs["format_version"], datasets["columns"]
+    datasets["J"] = np.zeros((2, 3, 4, 2))
+    datasets["best_action"] = np.zeros((2, 3, 4, 2), np.int16)
+    write_generic_groups(lib_path, value_function=(attrs, datasets))
+    lib = read_library(lib_path)
+    assert lib.value_functions["corridor"]["datasets"] == {}
+    with pytest.raises(PlanError, match=r"layout of format 1 .*: re-run mplib solve-dp$"):
+        Planner(lib, "corridor")
 
 
 def _without(group: tuple[dict, dict], key: str) -> tuple[dict, dict]:
@@ -209,15 +229,19 @@ GROUP_REFUSALS = [
      "JSON object"),
     ("vf", ("drop", "J"), "missing dataset /value_functions/corridor/J"),
     ("vf", ("drop", "fields/ref_sin"), "missing dataset /value_functions/corridor/fields/ref_sin"),
-    ("vf", ("set", "J", np.zeros((3, 3, 4, 2))),
-     "/value_functions/corridor/J has shape (3, 3, 4, 2), expected (n_trims, nx, ny, npsi) "
-     "with n_trims = 2, nx = 3, ny = 4, npsi = 2"),
-    ("vf", ("set", "best_action", np.zeros((2, 3, 4, 3), np.int16)),
-     "best_action has shape (2, 3, 4, 3)"),
+    ("vf", ("set", "J", np.zeros((3, 10, 2))),
+     "/value_functions/corridor/J has shape (3, 10, 2), expected (n_trims, n_columns, npsi) "
+     "with n_trims = 2, npsi = 2"),
+    ("vf", ("set", "best_action", np.zeros((2, 10, 3), np.int16)),
+     "best_action has shape (2, 10, 3)"),
+    ("vf", ("set", "columns", np.zeros((3, 5), np.int32)), "columns has shape (3, 5)"),
+    ("vf", ("set", "columns", np.full((3, 4), -1, np.int32)),
+     "/value_functions/corridor/columns must number the 10 columns of J 0, 1, …"),
+    ("vf", ("set", "columns", np.arange(12.0).reshape(3, 4)), "columns must number"),
     ("vf", ("set", "fields/lateral_offset", np.zeros((5, 5))),
      "fields/lateral_offset has shape (5, 5), expected (Nx, Ny) with Nx = 5, Ny = 6"),
     ("vf", ("set", "J", np.array(["a", "b"])), "/value_functions/corridor/J must hold numbers"),
-    ("vf", ("set", "J_static", np.zeros((2, 3, 4, 2))),
+    ("vf", ("set", "J_static", np.zeros((2, 10, 2))),
      "missing dataset /value_functions/corridor/best_action_static (stored with J_static)"),
 ]
 

@@ -385,3 +385,56 @@ def test_grid_aligned_successors_keep_their_reachability():
     new = solve(problem)
     assert np.array_equal(new.J, ref.J)
     assert np.array_equal(new.best_action, ref.best_action)
+
+
+@pytest.mark.parametrize("name", ["corner_drift", "lane_change_140"])
+def test_drivable_area_dp_is_the_box_dp(planning_library, name):
+    """Indexing only the columns where the footprint can be on the road gives the DP over
+    the whole grid box bit for bit (J, best actions, sweeps): a corner off the area is what
+    it was in the box, a cell that is not free, whose J is ∞."""
+    from dataclasses import replace
+
+    from mplib.planning.dp import GridArea, cells_where, solve
+
+    build = planning_library[1][name]
+    p = build.problem
+    box = replace(p, area=GridArea.box(p.x.size, p.y.size))
+    ref = solve(box)
+    new = build.value
+    assert p.area.n_columns < box.area.n_columns
+    assert new.iterations == ref.iterations
+    grid = (p.x.size, p.y.size, p.psi.size)
+    for q in range(len(p.trims)):  # the box area numbers the columns as the box does
+        assert np.array_equal(p.area.to_box(new.J[q], np.inf), ref.J[q].reshape(grid))
+        assert np.array_equal(p.area.to_box(new.best_action[q], -1),
+                              ref.best_action[q].reshape(grid))
+    # the clearance bound drops no column with a footprint on the road at some heading
+    on_road = cells_where(box, box.area, p.costs.pose_on_road, 16384).any(axis=1)
+    assert np.array_equal(p.area.columns >= 0, on_road.reshape(p.x.size, p.y.size))
+    # and the planner's value is the same at successors anywhere on the grid, off-area too
+    rng = np.random.default_rng(0)
+    poses = np.column_stack([rng.uniform(p.x[0], p.x[-1], 500),
+                             rng.uniform(p.y[0], p.y[-1], 500), rng.uniform(-np.pi, np.pi, 500)])
+    trims = rng.integers(0, len(p.trims), 500)
+    assert np.array_equal(p.value_at(new.J.astype(float), poses, trims),
+                          box.value_at(ref.J.astype(float), poses, trims))
+
+
+def test_memory_budget_counts_the_indexed_states():
+    """A budget below the box's lower bound but above the drivable area's accepts the grid."""
+    from mplib.errors import MemoryBudgetError
+    from mplib.pipeline import value_problem
+    from mplib.planning.dp import check_memory, memory_estimate
+
+    lib = read_library(CONFIGS.parent / "libraries" / "paper_car_mu055.h5")
+    loaded = load_scenario(SCEN / "lane_change_140.yaml")
+    p = value_problem(lib, loaded)
+    n_actions = sum(len(p.actions[q]) for q in p.trims)
+    nq, nx, ny, npsi = p.shape
+    box = memory_estimate((nq, nx * ny, npsi), n_actions, box_columns=nx * ny)
+    indexed = memory_estimate(p.state_shape, n_actions, box_columns=nx * ny)
+    assert indexed < box
+    budget = (indexed + box) / 2
+    with pytest.raises(MemoryBudgetError):
+        check_memory((nq, nx * ny, npsi), n_actions, budget)
+    assert value_problem(lib, loaded, max_memory_bytes=budget).state_shape == p.state_shape

@@ -257,7 +257,7 @@ def drivable_area(problem: ValueProblem, chunk: int = 16384) -> GridArea:
     clearance = c.fields.sample_coords(np.stack([X, Y]), slice(0, 1))[0]
     bound = c.radius - np.sqrt(2) * float(np.min(np.abs(c.offsets)))
     candidates = GridArea.from_mask(clearance >= bound)
-    on_road = _cells_where(problem, candidates, c.pose_on_road, chunk)
+    on_road = cells_where(problem, candidates, c.pose_on_road, chunk)
     return GridArea.from_mask(candidates.to_box(on_road.any(axis=1), False))
 
 
@@ -410,10 +410,10 @@ def free_cells(problem: ValueProblem, chunk: int = 16384) -> np.ndarray:
     """Whether the footprint at each indexed cell's pose is on the road and clear
     (n_columns, npsi), checked ``chunk`` cells at a time (the footprint samples of all cells
     at once would be the solve's largest array)."""
-    return _cells_where(problem, problem.area, problem.costs.pose_free, chunk)
+    return cells_where(problem, problem.area, problem.costs.pose_free, chunk)
 
 
-def _cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.ndarray:
+def cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.ndarray:
     """``test(poses)`` at the cells of ``area`` (n_columns, npsi), ``chunk`` at a time."""
     npsi = problem.psi.size
     ncell = area.n_columns * npsi
