@@ -342,16 +342,16 @@ def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
                   psi: np.ndarray) -> None:
     """Refuse a target set with no grid node on the road (nothing could ever reach it).
 
-    The nodes are tested a few X columns at a time: the whole box at once would be the
-    largest array of a long road's solve."""
+    The nodes are tested a few X columns at a time (the whole box at once would be the
+    largest array of a long road's solve), and the road once per (X, Y) column."""
     in_target = on_road = False
-    step = max(1, 2**16 // (y.size * psi.size))
+    step = max(1, 4096 // (y.size * psi.size))
     for lo in range(0, x.size, step):
         X, Y, PSI = np.meshgrid(x[lo:lo + step], y, psi, indexing="ij")
         nodes = np.stack([X, Y, PSI], axis=-1)
-        target = loaded.scenario.target_contains(nodes)
+        target = loaded.scenario.target_contains(nodes).any(axis=2)
         in_target |= bool(target.any())
-        on_road = on_road or bool(target.any() and road.inside(nodes[target][:, :2]).any())
+        on_road = on_road or bool(target.any() and road.inside(nodes[target][:, 0, :2]).any())
     if not in_target:  # the box overlaps the grid (checked at load) but holds no node
         raise ConfigError(f"{loaded.path}: target: no node of the DP grid lies in the target "
                           "set (it is narrower than a grid step)")

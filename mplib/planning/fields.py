@@ -162,6 +162,21 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
     """
     xs = np.arange(lo[0], hi[0] + 0.5 * step, step)
     ys = np.arange(lo[1], hi[1] + 0.5 * step, step)
+    data = np.empty((len(NAMES), xs.size, ys.size))
+    # a few rows of nodes at a time: the distances to a polygon's or polyline's segments
+    # are (points × segments) temporaries, gigabytes for a lanelet network's whole box
+    rows = max(1, RASTER_CHUNK // ys.size)
+    for i in range(0, xs.size, rows):
+        data[:, i:i + rows] = _sample_geometry(road, obstacles, reference, xs[i:i + rows], ys)
+    return Fields(np.array([xs[0], ys[0]]), float(step), data)
+
+
+RASTER_CHUNK = 8192
+"""Raster nodes :func:`rasterise` samples at once."""
+
+
+def _sample_geometry(road, obstacles, reference, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """The fields (5, xs.size, ys.size) at the nodes xs × ys."""
     pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
     if road.polygon is None:
         clearance = road.width / 2 - road.centerline.distance(pts)
@@ -174,5 +189,4 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
     else:
         proj = reference.project(pts)
         lateral, heading = proj.offset, proj.heading
-    return Fields(np.array([xs[0], ys[0]]), float(step),
-                  np.stack([clearance, obstacle, lateral, np.cos(heading), np.sin(heading)]))
+    return np.stack([clearance, obstacle, lateral, np.cos(heading), np.sin(heading)])
