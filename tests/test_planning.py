@@ -438,3 +438,18 @@ def test_memory_budget_counts_the_indexed_states():
     with pytest.raises(MemoryBudgetError):
         check_memory((nq, nx * ny, npsi), n_actions, budget)
     assert value_problem(lib, loaded, max_memory_bytes=budget).state_shape == p.state_shape
+
+
+def test_a_target_over_the_whole_road_needs_no_transition(planning_library):
+    """Regression: a target set holding every free cell (A9's time-only goal) left no start
+    to place and the transitions could not be joined; J is then 0 on every free cell."""
+    from dataclasses import replace
+
+    from mplib.planning.dp import free_cells, solve
+
+    p = replace(planning_library[1]["lane_change_140"].problem,
+                target=lambda poses: np.ones(len(poses), bool))
+    v = solve(p)
+    free = free_cells(p)
+    assert np.all(v.J[:, free] == 0) and np.all(np.isinf(v.J[:, ~free]))
+    assert np.all(v.best_action == -1)

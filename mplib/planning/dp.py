@@ -454,7 +454,9 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
             to = p.trims.index(action.to_trim)
             # the starts in chunks: evaluate's footprint samples of all starts at once
             # would be the solve's largest arrays
-            chunks = []
+            # (an empty first chunk: with every free cell a target there is nothing to place)
+            chunks = [(np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 8), np.int64),
+                       np.zeros((0, 3)))]
             for lo in range(0, starts.shape[0], START_CHUNK):
                 cost, ok, end, hit = p.costs.evaluate(starts[lo:lo + START_CHUNK], action)
                 obstacle_blocked += int(np.sum(hit))
