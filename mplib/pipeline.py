@@ -34,7 +34,13 @@ from mplib.library.family import family_member
 from mplib.library.schema import VF_FORMAT, VF_FORMAT_VERSION
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
-from mplib.planning.dp import GridArea, ValueFunction, ValueProblem, check_problem_memory
+from mplib.planning.dp import (
+    GridArea,
+    ValueFunction,
+    ValueProblem,
+    cell_target,
+    check_problem_memory,
+)
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.fields import rasterise
 from mplib.planning.scenario import LoadedScenario, load_scenario
@@ -323,7 +329,7 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
     v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
     costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
                       fp.radius + RASTER_MARGIN_M)
-    problem = ValueProblem(x, y, psi, list(actions), actions, costs, scen.target_contains,
+    problem = ValueProblem(x, y, psi, list(actions), actions, costs, dp_target(scen, x, y, psi),
                            scen.grid.min_reachable_weight, area)
     check_problem_memory(problem, max_memory_bytes)
     return problem
@@ -349,7 +355,7 @@ def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
     for lo in range(0, x.size, step):
         X, Y, PSI = np.meshgrid(x[lo:lo + step], y, psi, indexing="ij")
         nodes = np.stack([X, Y, PSI], axis=-1)
-        target = loaded.scenario.target_contains(nodes).any(axis=2)
+        target = dp_target(loaded.scenario, x, y, psi)(nodes).any(axis=2)
         in_target |= bool(target.any())
         on_road = on_road or bool(target.any() and road.inside(nodes[target][:, 0, :2]).any())
     if not in_target:  # the box overlaps the grid (checked at load) but holds no node
@@ -357,6 +363,13 @@ def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
                           "set (it is narrower than a grid step)")
     if not on_road:
         raise ConfigError(f"{loaded.path}: target: the target set lies off the road")
+
+
+def dp_target(scen, x: np.ndarray, y: np.ndarray, psi: np.ndarray):
+    """The DP's target test on the grid x, y, psi (``grid.target``: node or cell)."""
+    if scen.grid.target == "node":
+        return scen.target_contains
+    return cell_target(scen.target_contains, x, y, psi)
 
 
 def _is_static(obstacle) -> bool:
@@ -513,6 +526,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "solve_time_s": round(value.wall_time, 3), "reference_speed": c.v_ref,
         "footprint_radius": c.radius, "coast_times": list(scen.grid.coast_times),
         "min_reachable_weight": problem.min_reachable_weight,
+        "target_test": scen.grid.target,
         "clothoid_offsets": scen.clothoid.resolved_offsets(scen.build_road()),
         "clothoid_lengths": list(scen.clothoid.lengths),
         "allowed_maneuvers": ",".join(n for n in problem.actions_names()),

@@ -528,15 +528,24 @@ def _shape_item(polygon: np.ndarray) -> dict:
     return {"kind": "polygon", "vertices": _ring(polygon)}
 
 
+PSI_STEP_DEG = 10.0
+"""Heading step of an imported scenario's DP grid [deg]."""
+
+
 def _grid(start, target: dict, bounds) -> dict:
     """The DP grid: the box around the start and the target box, with a margin, within the
-    road's bounds; 1 m and 10°."""
+    road's bounds; 1 m and 10°, with a heading node along the start's heading (an urban lane
+    leaves the footprint too little room to drive 5° off it); a goal region is often only a
+    few steps wide (a 2 × 2.5 m polygon, ±5°), so the DP's target states are the cells that
+    meet it (``target: cell``)."""
     lo_x = max(bounds[0], min(start[0], target["x"][0]) - GRID_MARGIN_M)
     hi_x = min(bounds[2], max(start[0], target["x"][1]) + GRID_MARGIN_M)
     lo_y = max(bounds[1], min(start[1], target["y"][0]) - GRID_MARGIN_M)
     hi_y = min(bounds[3], max(start[1], target["y"][1]) + GRID_MARGIN_M)
     return {"x": [math.floor(lo_x), math.ceil(hi_x), 1.0],
-            "y": [math.floor(lo_y), math.ceil(hi_y), 1.0], "psi_step_deg": 10.0}
+            "y": [math.floor(lo_y), math.ceil(hi_y), 1.0], "psi_step_deg": PSI_STEP_DEG,
+            "psi_offset_deg": round(math.degrees(start[2]) % PSI_STEP_DEG, 3),
+            "target": "cell"}
 
 
 def _sim(duration: float, dt: float) -> dict[str, float]:

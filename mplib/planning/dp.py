@@ -261,6 +261,33 @@ def drivable_area(problem: ValueProblem, chunk: int = 16384) -> GridArea:
     return GridArea.from_mask(candidates.to_box(on_road.any(axis=1), False))
 
 
+CELL_TARGET_POINTS = 3
+"""Points per axis at which :func:`cell_target` tests a cell (node − ½ step, node, + ½ step)."""
+
+
+def cell_target(contains: Callable[[np.ndarray], np.ndarray], x: np.ndarray, y: np.ndarray,
+                psi: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """The DP's target test ``cell`` on the grid nodes x, y, psi: a node is a target state
+    when any of the 3 × 3 × 3 points of its cell (the node ± half a step in X, Y and ψ) is
+    in the target set ``contains`` tests.
+
+    For a target set only a few grid steps wide (a CommonRoad goal polygon of 2 × 2.5 m with a
+    ±5° heading interval holds 4 nodes of a 1 m / 10° grid) the node test leaves too few
+    target nodes for any interpolated successor to count as reaching them; the cell test
+    makes J a slight underestimate next to the target instead. The planner still tests
+    arrival exactly.
+    """
+    u = np.linspace(-0.5, 0.5, CELL_TARGET_POINTS)
+    offsets = np.stack(np.meshgrid(u, u, u, indexing="ij"), axis=-1).reshape(-1, 3)
+    offsets = offsets * np.array([x[1] - x[0], y[1] - y[0], psi[1] - psi[0]])
+
+    def test(poses: np.ndarray) -> np.ndarray:
+        poses = np.asarray(poses, float)
+        return contains(poses[..., None, :] + offsets).any(axis=-1)
+
+    return test
+
+
 def corner_weights(frac: np.ndarray) -> np.ndarray:
     """Trilinear weights (M, 8) of the 8 corners from positions in the cell (M, 3)."""
     di, dj, dk = _CORNERS

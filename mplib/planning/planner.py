@@ -32,7 +32,7 @@ from mplib.planning.actions import (
     mirrored,
 )
 from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
-from mplib.planning.dp import GridArea, ValueProblem, solve
+from mplib.planning.dp import GridArea, ValueProblem, cell_target, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
@@ -310,11 +310,17 @@ class Planner:
         t0 = time.perf_counter()
         for context in self._contexts.values():
             problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, context[1],
-                                   self.in_target, float(self.attrs["min_reachable_weight"]),
+                                   self._dp_target(), float(self.attrs["min_reachable_weight"]),
                                    self.area)
             context[0] = solve(problem, progress=progress).J.astype(float)
         self.J, self.costs = self._contexts["all"]
         self.resolve_time = time.perf_counter() - t0
+
+    def _dp_target(self):
+        """The target test the value function was solved with (``target_test``)."""
+        if str(self.attrs.get("target_test", "node")) == "node":
+            return self.in_target
+        return cell_target(self.in_target, self.x, self.y, self.psi)
 
     def in_target(self, poses: np.ndarray) -> np.ndarray:
         """Whether poses (..., 3) are in the scenario's target set."""

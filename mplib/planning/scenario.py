@@ -328,10 +328,19 @@ class GridConfig:
     x: list[float]
     y: list[float]
     psi_step_deg: float = bounded(10.0, doc="heading step [deg]", gt=0.0, le=360.0)
+    psi_offset_deg: float = bounded(
+        0.0, doc="heading of one grid node [deg]: the nodes are psi_offset_deg + k * "
+        "psi_step_deg (align them with a road that is not along a multiple of the step)",
+        ge=-180.0, le=180.0)
     coast_times: list[float] = field(default_factory=lambda: [0.0, 0.5, 1.0, 2.0])
     min_reachable_weight: float = bounded(
         0.75, doc="share of a successor's interpolation weight on reachable grid corners "
         "for it to count as reachable (see mplib.planning.dp.ValueProblem)", gt=0.0, le=1.0)
+    target: Literal["node", "cell"] = "node"
+    """Which grid states the DP starts from (J = 0): ``node``, those whose pose is in the
+    target set; ``cell``, those with any point of their cell (± half a step) in it, for a
+    target only a few grid steps wide (mplib.planning.dp.cell_target). Arrival is always
+    tested exactly."""
 
     def __post_init__(self) -> None:
         for key in ("x", "y"):
@@ -357,13 +366,15 @@ class GridConfig:
             )
 
     def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Grid nodes: X [m] and Y [m] from lo by step up to hi, ψ [rad] on (−π, π]."""
+        """Grid nodes: X [m] and Y [m] from lo by step up to hi, ψ [rad] on (−π, π] shifted
+        by ``psi_offset_deg`` (modulo the step)."""
 
         def nodes(lo: float, hi: float, step: float) -> np.ndarray:
             return lo + step * np.arange(math.floor((hi - lo) / step + 1e-9) + 1)
 
         n_psi = round(360.0 / self.psi_step_deg)
-        psi = -np.pi + 2.0 * np.pi * np.arange(1, n_psi + 1) / n_psi
+        shift = math.radians(self.psi_offset_deg) % (2.0 * np.pi / n_psi)
+        psi = -np.pi + shift + 2.0 * np.pi * np.arange(1, n_psi + 1) / n_psi
         return nodes(*self.x), nodes(*self.y), psi
 
 

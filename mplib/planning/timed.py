@@ -17,7 +17,10 @@ the search's, not a guarantee).
 
 A node is a goal when its pose is in the target set, t is inside the target's time
 interval and the trim's speed ẋ inside its speed interval (where the target has them).
-A node in the target before the interval opens is expanded like any other (it coasts on);
+The start is not a goal, even where it meets the goal already (a time-only CommonRoad goal
+whose interval holds the initial time): a plan has at least one stage, so a solution is a
+trajectory. A node in the target before the interval opens is expanded like any other (it
+coasts on);
 one that can no longer arrive before the interval closes — t plus the distance to the
 target box over the fastest trim's speed — is dropped.
 """
@@ -146,7 +149,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             if key in closed:
                 continue
             closed.add(key)
-            if bool(planner.in_target(p)):
+            if node is not None and bool(planner.in_target(p)):  # a plan has a stage
                 seen["in_target"] = min(seen["in_target"], t)
                 if (window is None or window[0] <= t <= window[1]) and speed_ok[q]:
                     if best is None or g < best[0]:
