@@ -321,7 +321,8 @@ def _build_json(result) -> dict:
         "left_out": [{"mu": x.mu, "kind": x.kind, "name": x.name, "reason": x.reason}
                      for x in result.left_out],
         "tasks": [{"name": o.name, "kind": o.kind, "status": o.status, "message": o.message,
-                   "wall_time_s": round(o.wall_time, 3)} for o in result.outcomes],
+                   "wall_time_s": round(o.wall_time, 3), "started_s": round(o.started, 3),
+                   "finished_s": round(o.finished, 3)} for o in result.outcomes],
         "value_functions": result.value_functions,
     }
 

@@ -230,16 +230,45 @@ def test_build_refuses_a_library_it_did_not_write(small_spec, tmp_path):
     assert (out / "paper_car_mu055.h5").read_text() == "mine"
 
 
-def test_cli_build_json_with_a_process_pool(small_spec, tmp_path):
-    out = tmp_path / "family"
-    res = CliRunner().invoke(app, ["build", str(small_spec.path), "--out", str(out),
-                                   "--workers", "2", "--json"])
-    assert res.exit_code == 0, res.stderr
-    data = json.loads(res.stdout)
-    assert data["workers"] == 2 and data["counts"]["done"] == 5
-    assert data["left_out"] == []
-    (member,) = data["libraries"]
-    assert all(math.isfinite(m["duration"]) for m in member["maneuvers"].values())
+def test_one_and_two_workers_build_the_same_library_bit_for_bit(small_spec, tmp_path):
+    runs = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        res = CliRunner().invoke(app, ["build", str(small_spec.path), "--out", str(out),
+                                       "--workers", str(workers), "--json"])
+        assert res.exit_code == 0, res.stderr
+        data = runs[workers] = json.loads(res.stdout)
+        assert data["workers"] == workers and data["counts"]["done"] == 5
+        assert data["left_out"] == []
+        for task in data["tasks"]:
+            assert 0.0 <= task["started_s"] <= task["finished_s"], task
+    one, two = (read_library(tmp_path / f"w{w}" / "paper_car_mu055.h5") for w in (1, 2))
+    assert list(one.trims) == list(two.trims) and list(one.maneuvers) == list(two.maneuvers)
+    for name, t in one.trims.items():
+        assert np.array_equal(two.trims[name].body_state, t.body_state)
+        assert np.array_equal(two.trims[name].input, t.input)
+    for name, m in one.maneuvers.items():
+        r = two.maneuvers[name]
+        assert r.duration == m.duration and math.isfinite(m.duration)
+        for field in ("t", "state", "input", "displacement", "feedback_gain"):
+            assert np.array_equal(getattr(r, field), getattr(m, field)), (name, field)
+
+
+@pytest.mark.slow
+def test_a_members_dp_starts_before_the_other_members_maneuvers_end(tmp_path):
+    loaded = _dp_spec(tmp_path, {"run_low": 0.6, "run_high": 0.95})
+    text = loaded.path.read_text().replace("mu: [0.55]", "mu: [0.55, 0.9]")
+    loaded.path.write_text(text)
+    result = build_family(load_spec(loaded.path), tmp_path / "family",
+                          executor=SerialExecutor())
+    kinds = [o.kind for o in result.outcomes]
+    assert kinds.count("dp") == 2 and kinds.count("maneuver") == 8 and not result.failed
+    # the first member's DP does not wait for the whole family's maneuvers
+    last_maneuver = len(kinds) - 1 - kinds[::-1].index("maneuver")
+    assert kinds.index("dp") < last_maneuver
+    assert {v["scenario"]: v["library"] for v in result.value_functions} == {
+        "run_low": "paper_car_mu055.h5", "run_high": "paper_car_mu090.h5"}
+    assert not list((tmp_path / "family").glob(".*.index.json"))
 
 
 def _index(tmp_path, mus):

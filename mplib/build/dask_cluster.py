@@ -22,6 +22,8 @@ class DaskExecutor:
         self.client = client
         self.workers = max(1, sum(w.get("nthreads", 1) for w in
                                   client.scheduler_info()["workers"].values()))
+        self._tickets: dict[str, int] = {}
+        self._done = None  # a distributed.as_completed, made with the first future
 
     @classmethod
     def connect(cls, address: str) -> DaskExecutor:
@@ -46,17 +48,21 @@ class DaskExecutor:
                              ) from None
         return cls(client)
 
-    def run(self, calls):
+    def submit(self, fn, args) -> int:
         from distributed import as_completed
 
-        futures = [self.client.submit(fn, *args, pure=False) for fn, args in calls]
-        index = {f.key: i for i, f in enumerate(futures)}
-        try:
-            for future in as_completed(futures):
-                yield outcome_of(index[future.key], future)
-        except BaseException:
-            self.client.cancel(futures)
-            raise
+        future = self.client.submit(fn, *args, pure=False)
+        ticket = len(self._tickets)
+        self._tickets[future.key] = ticket
+        if self._done is None:
+            self._done = as_completed([future])
+        else:
+            self._done.add(future)
+        return ticket
+
+    def next_done(self):
+        future = next(self._done)
+        return outcome_of(self._tickets[future.key], future)
 
     def close(self) -> None:
         self.client.close()

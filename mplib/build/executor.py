@@ -1,16 +1,21 @@
 """Where tasks run: the local process pool (the default), behind a small interface that the
 Dask adapter (:mod:`mplib.build.dask_cluster`) implements too.
 
-An executor submits ``fn(*args)`` and yields ``(index, result, error)`` as calls finish, in
-any order; ``error`` is the exception text of a call that raised (the others still run).
+An executor takes calls one at a time (``submit(fn, args)`` returns a ticket) and hands back
+``(ticket, result, error)`` as they finish, in any order; ``error`` is the exception text of
+a call that raised (the others still run). The build decides what runs next as results come
+in (:mod:`mplib.build.family` keeps at most ``workers`` calls in flight), so a task can
+start the moment what it needs has landed.
 """
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
 import os
-from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Protocol
 
 
@@ -19,8 +24,11 @@ class Executor(Protocol):
 
     workers: int
 
-    def run(self, calls: list[tuple[Callable, tuple]]
-            ) -> Iterator[tuple[int, object, str | None]]: ...
+    def submit(self, fn: Callable, args: tuple) -> int:
+        """Start ``fn(*args)``; returns its ticket."""
+
+    def next_done(self) -> tuple[int, object, str | None]:
+        """Wait for one submitted call to finish: ``(ticket, result, error)``."""
 
     def close(self) -> None: ...
 
@@ -41,26 +49,28 @@ class LocalExecutor:
         self.workers = workers or default_workers()
         self._pool = ProcessPoolExecutor(self.workers,
                                          mp_context=multiprocessing.get_context("spawn"))
+        self._tickets = itertools.count()
+        self._running: dict = {}
 
-    def run(self, calls):
-        futures = {self._pool.submit(fn, *args): i for i, (fn, args) in enumerate(calls)}
-        try:
-            for future in as_completed(futures):
-                yield outcome_of(futures[future], future)
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
+    def submit(self, fn: Callable, args: tuple) -> int:
+        ticket = next(self._tickets)
+        self._running[self._pool.submit(fn, *args)] = ticket
+        return ticket
+
+    def next_done(self) -> tuple[int, object, str | None]:
+        done, _ = wait(self._running, return_when=FIRST_COMPLETED)
+        future = next(iter(done))
+        return outcome_of(self._running.pop(future), future)
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
-def outcome_of(index: int, future) -> tuple[int, object, str | None]:
+def outcome_of(ticket: int, future) -> tuple[int, object, str | None]:
     try:
-        return index, future.result(), None
+        return ticket, future.result(), None
     except Exception as exc:  # a failed task is reported, the others still land
-        return index, None, f"{type(exc).__name__}: {exc}"
+        return ticket, None, f"{type(exc).__name__}: {exc}"
 
 
 class SerialExecutor:
@@ -68,12 +78,21 @@ class SerialExecutor:
 
     workers = 1
 
-    def run(self, calls):
-        for i, (fn, args) in enumerate(calls):
-            try:
-                yield i, fn(*args), None
-            except Exception as exc:
-                yield i, None, f"{type(exc).__name__}: {exc}"
+    def __init__(self) -> None:
+        self._tickets = itertools.count()
+        self._queue: deque = deque()
+
+    def submit(self, fn: Callable, args: tuple) -> int:
+        ticket = next(self._tickets)
+        self._queue.append((ticket, fn, args))
+        return ticket
+
+    def next_done(self) -> tuple[int, object, str | None]:
+        ticket, fn, args = self._queue.popleft()
+        try:
+            return ticket, fn(*args), None
+        except Exception as exc:
+            return ticket, None, f"{type(exc).__name__}: {exc}"
 
     def close(self) -> None:
         pass

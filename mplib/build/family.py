@@ -1,17 +1,22 @@
 """``mplib build``: a library per road friction from a build spec, with an index.
 
-The build runs in two phases of tasks (:mod:`mplib.build.tasks`): the trim set of each μ,
-then each maneuver OCP with its duration search. Every task's result is cached by the hash
-of its inputs (:mod:`mplib.build.cache`), so a rerun skips finished tasks; a failed task is
-reported and the others still land. Then each library is written (atomically, with the
-existing writers), checked as a hybrid automaton, and ``DIR/index.json`` lists them.
+The build is a graph of tasks (:mod:`mplib.build.tasks`): the trim set of each μ, each
+maneuver OCP with its duration search, each scenario's DP. Each task starts the moment what
+it needs has landed (:class:`_Graph`): a μ's library is written (atomically, with the
+existing writers, and checked as a hybrid automaton) when its last maneuver lands, and its
+DPs start then, while the other μ's maneuvers still run. Every task's result is cached by
+the hash of its inputs (:mod:`mplib.build.cache`), so a rerun skips finished tasks; a
+failed task is reported and the others still land. ``DIR/index.json`` lists the libraries.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import hashlib
+import heapq
+import itertools
 import json
 import time
 from collections.abc import Callable
@@ -47,7 +52,7 @@ from mplib.library import (
     write_trim,
 )
 from mplib.library.content import primitives_hash
-from mplib.library.family import read_index
+from mplib.library.family import FamilyIndex
 from mplib.library.schema import SCHEMA_VERSION
 from mplib.planning.automaton import Automaton
 from mplib.planning.scenario import LoadedScenario, load_scenario
@@ -76,6 +81,10 @@ class TaskOutcome:
     result: dict | None = None
     key: str = ""
     """The cache key: the hash of the task's inputs."""
+    started: float = 0.0
+    """When it was handed to a worker [s since the build started]."""
+    finished: float = 0.0
+    """When its result came back [s since the build started]."""
 
 
 @dataclass
@@ -126,7 +135,7 @@ class FamilyBuild:
 
 
 Progress = Callable[[TaskOutcome | None, dict[str, int]], None]
-"""Called with each finished task (None when a phase starts) and the counts so far:
+"""Called with each finished task (None when tasks are handed to workers) and the counts so far:
 ``total``, ``done``, ``cached``, ``failed``, ``running``."""
 
 
@@ -169,68 +178,193 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
     store = Cache(cache if cache is not None else folder / CACHE_NAME)
     owned = executor is None
     executor = executor or LocalExecutor(workers)
-    runner = _Runner(executor, store, progress)
-    spec, vehicle_yaml = loaded.spec, loaded.vehicle.resolved_yaml
-    left_out: list[LeftOut] = []
+    runner = _Runner(executor, store, progress, t0)
     try:
-        trim_sets = runner.run([
-            (f"trims mu={mu:g}", "trims", trim_set_task,
-             (vehicle_yaml, mu, [to_mapping(s) for s in trim_specs(spec, mu)]))
-            for mu in spec.mu])
-        trims_of, inputs_of = {}, {}
-        for mu, outcome in zip(spec.mu, trim_sets, strict=True):
-            if outcome.result is None:
-                continue
-            inputs_of[mu] = [outcome.key]
-            trims_of[mu] = {t["name"]: t for t in outcome.result["trims"]}
-            left_out += [LeftOut(mu, "trim", x["name"], x["reason"])
-                         for x in outcome.result["left_out"]]
-        jobs, where = [], []
-        settings = {k: to_mapping(getattr(spec, k))
-                    for k in ("search", "objective", "feedback", "solver")}
-        for mu, trims in trims_of.items():
-            for a, b in _pairs(loaded, mu, trims, left_out):
-                name = maneuver_name(a, b)
-                jobs.append((f"{name} mu={mu:g}", "maneuver", maneuver_task,
-                             (vehicle_yaml, mu, name, _end(trims[a]), _end(trims[b]),
-                              settings)))
-                where.append((mu, name))
-        # longest first (a drift's or a speed change's search takes ~10x a turn's), so the
-        # last tasks to finish are short ones and no worker idles behind a long one
-        order = sorted(range(len(jobs)), key=lambda i: -_expected_cost(jobs[i][3]))
-        jobs, where = [jobs[i] for i in order], [where[i] for i in order]
-        maneuvers_of: dict[float, list[dict]] = {mu: [] for mu in trims_of}
-        for (mu, name), outcome in zip(where, runner.run(jobs), strict=True):
-            inputs_of[mu].append(outcome.key if outcome.result is not None else "failed")
-            if outcome.result is None:
-                continue
-            if outcome.result["record"] is None:
-                left_out.append(LeftOut(mu, "maneuver", name, outcome.result["reason"]))
-            else:
-                maneuvers_of[mu].append(outcome.result["record"])
-        scenarios, unloaded = _load_scenarios(loaded, runner)
-        own_scenarios = {sc.scenario.name for sc in scenarios}
-        written = _Written(store.folder)
-        members = []
-        for mu in trims_of:
-            key = task_key("member", (loaded.library_hash, sorted(inputs_of[mu])))
-            member = written.unchanged(paths[mu], key)
-            if member is None:
-                if paths[mu].name in own and not force:
-                    _refuse_losing_value_functions(paths[mu], own_scenarios)
-                member = _write_member(loaded, paths[mu], mu, trims_of[mu], maneuvers_of[mu],
-                                       force or paths[mu].name in own)
-                written.record(member, key)
-            members.append(member)
+        graph = _Graph(loaded, folder, paths, own, force, runner, _Written(store.folder))
+        graph.run()
+        members = [graph.members[mu] for mu in loaded.spec.mu if mu in graph.members]
         index = folder / INDEX_NAME
         write_text_atomic(index, json.dumps(family_index(loaded, folder, members), indent=2))
         interrupts.record_written(index)
-        value_functions = unloaded + _solve_scenarios(scenarios, index, members, runner)
+        graph.remove_member_indexes()
     finally:
         if owned:
             executor.close()
-    return FamilyBuild(index, members, runner.outcomes, left_out, time.perf_counter() - t0,
-                       executor.workers, value_functions=value_functions)
+    return FamilyBuild(index, members, runner.outcomes, graph.left_out,
+                       time.perf_counter() - t0, executor.workers,
+                       value_functions=graph.value_functions())
+
+
+class _Graph:
+    """The tasks of one build and what each waits for, each started the moment it can be:
+    every μ's trim set at once; a μ's maneuvers when its trim set lands; its library written
+    (here) when its last maneuver lands, not waiting for the other μ; the DP of a scenario
+    when its member is written and every trim set is in (which settles the member each
+    scenario gets: the highest μ not above its own, as at run time)."""
+
+    def __init__(self, loaded: LoadedSpec, folder: Path, paths: dict[float, Path],
+                 own: set[str], force: bool, runner: _Runner, written: _Written) -> None:
+        self.loaded, self.folder, self.paths, self.own, self.force = (loaded, folder, paths,
+                                                                      own, force)
+        self.runner, self.written = runner, written
+        spec = loaded.spec
+        self.settings = {k: to_mapping(getattr(spec, k))
+                         for k in ("search", "objective", "feedback", "solver")}
+        self.left_out: list[LeftOut] = []
+        self.trims_of: dict[float, dict[str, dict]] = {}
+        self.inputs_of: dict[float, list[str]] = {}
+        self.maneuvers_of: dict[float, list[dict]] = {}
+        self.waiting: dict[float, int] = {}
+        """Per μ: its maneuver tasks not landed yet."""
+        self.queued: dict[float, list[str]] = {}
+        self.members: dict[float, Member] = {}
+        self.trim_sets_left = len(spec.mu)
+        self.dps_added: set[float] = set()
+        self.member_indexes: list[Path] = []
+        self.scenarios, self.unloaded = _load_scenarios(loaded, runner)
+        self.own_scenarios = {sc.scenario.name for sc in self.scenarios}
+        self.reports: dict[int, dict] = {}
+
+    def run(self) -> None:
+        vehicle_yaml = self.loaded.vehicle.resolved_yaml
+        for mu in self.loaded.spec.mu:
+            self.runner.add(_Job(
+                f"trims mu={mu:g}", "trims", trim_set_task,
+                (vehicle_yaml, mu, [to_mapping(s) for s in trim_specs(self.loaded.spec, mu)]),
+                rank=(0, 0.0), then=functools.partial(self._trims_done, mu)))
+        self.runner.drain()
+
+    def value_functions(self) -> list[dict]:
+        return self.unloaded + [self.reports[i] for i in sorted(self.reports)]
+
+    def remove_member_indexes(self) -> None:
+        for path in self.member_indexes:
+            with contextlib.suppress(OSError):
+                path.unlink()
+
+    def _trims_done(self, mu: float, outcome: TaskOutcome) -> None:
+        self.trim_sets_left -= 1
+        if outcome.result is not None:
+            self.trims_of[mu] = {t["name"]: t for t in outcome.result["trims"]}
+        if self.trim_sets_left == 0:  # the members are settled
+            self._fail_scenarios_below_every_member()
+        if outcome.result is not None:
+            self._add_maneuvers(mu, outcome)
+        if self.trim_sets_left == 0:
+            for written_mu in list(self.members):
+                self._add_dps(written_mu)
+
+    def _add_maneuvers(self, mu: float, outcome: TaskOutcome) -> None:
+        """The maneuver tasks of ``mu`` (its library is written now if it has none)."""
+        trims = self.trims_of[mu]
+        self.inputs_of[mu] = [outcome.key]
+        self.maneuvers_of[mu] = []
+        self.left_out += [LeftOut(mu, "trim", x["name"], x["reason"])
+                          for x in outcome.result["left_out"]]
+        jobs = []
+        for a, b in _pairs(self.loaded, mu, trims, self.left_out):
+            name = maneuver_name(a, b)
+            args = (self.loaded.vehicle.resolved_yaml, mu, name, _end(trims[a]),
+                    _end(trims[b]), self.settings)
+            # longest first (a drift's or a speed change's search takes ~10x a turn's),
+            # so the last tasks to finish are short ones
+            jobs.append(_Job(f"{name} mu={mu:g}", "maneuver", maneuver_task, args,
+                             rank=(2, -_expected_cost(args)),
+                             then=functools.partial(self._maneuver_done, mu, name)))
+        jobs.sort(key=lambda job: job.rank)
+        self.queued[mu] = [job.args[2] for job in jobs]
+        self.waiting[mu] = len(jobs)
+        if not jobs:
+            self._write_member(mu)
+        for job in jobs:
+            self.runner.add(job)
+
+    def _maneuver_done(self, mu: float, name: str, outcome: TaskOutcome) -> None:
+        self.inputs_of[mu].append(outcome.key if outcome.result is not None else "failed")
+        if outcome.result is not None:
+            if outcome.result["record"] is None:
+                self.left_out.append(LeftOut(mu, "maneuver", name, outcome.result["reason"]))
+            else:
+                self.maneuvers_of[mu].append(outcome.result["record"])
+        self.waiting[mu] -= 1
+        if self.waiting[mu] == 0:
+            self._write_member(mu)
+
+    def _write_member(self, mu: float) -> None:
+        path = self.paths[mu]
+        key = task_key("member", (self.loaded.library_hash, sorted(self.inputs_of[mu])))
+        member = self.written.unchanged(path, key)
+        if member is None:
+            if path.name in self.own and not self.force:
+                _refuse_losing_value_functions(path, self.own_scenarios)
+            # in the order they were queued in, whatever order they finished in
+            order = {name: i for i, name in enumerate(self.queued[mu])}
+            records = sorted(self.maneuvers_of[mu], key=lambda m: order[m["name"]])
+            member = _write_member(self.loaded, path, mu, self.trims_of[mu], records,
+                                   self.force or path.name in self.own)
+            self.written.record(member, key)
+        self.members[mu] = member
+        if self.trim_sets_left == 0:
+            self._add_dps(mu)
+
+    def _family(self) -> FamilyIndex:
+        """The members this build makes (every μ whose trim set landed)."""
+        return FamilyIndex(self.folder / INDEX_NAME, self.loaded.hash, SCHEMA_VERSION,
+                           [{"path": self.paths[mu], "mu": mu} for mu in self.trims_of])
+
+    def _fail_scenarios_below_every_member(self) -> None:
+        for i, sc in enumerate(self.scenarios):
+            if not self.trims_of:
+                message = f"{self.folder / INDEX_NAME}: the family has no library"
+            else:
+                try:
+                    self._family().member_for(sc.scenario.mu)
+                    continue
+                except LibraryError as exc:
+                    message = str(exc)
+            self.runner.fail(f"dp {sc.scenario.name}", "dp", message)
+            self.reports[i] = {"scenario": sc.scenario.name, "library": None, "mu": None,
+                               "status": "failed", "J_start": None, "reason": message}
+
+    def _add_dps(self, mu: float) -> None:
+        """The DP tasks of the scenarios whose member is ``mu``'s; cached by the scenario's
+        planning hash, its start and the member's primitives hash (a hit counts only if the
+        member still holds that value function). The task reads a one-member index
+        (``DIR/.<member>.index.json``), written now: ``index.json`` waits for every member."""
+        if mu in self.dps_added:
+            return
+        self.dps_added.add(mu)
+        member = self.members[mu]
+        mine = [(i, sc) for i, sc in enumerate(self.scenarios) if i not in self.reports
+                and self._family().member_for(sc.scenario.mu)["mu"] == mu]
+        if not mine:
+            return
+        primitives = primitives_hash(read_library(member.path))
+        index = self.folder / f".{member.path.stem}.{INDEX_NAME}"
+        write_text_atomic(index, json.dumps(family_index(self.loaded, self.folder, [member])))
+        self.member_indexes.append(index)
+        for i, sc in mine:
+            attrs = {"scenario_hash": sc.planning_hash, "primitives_hash": primitives}
+            self.runner.add(_Job(
+                f"dp {sc.scenario.name} mu={mu:g}", "dp", dp_task,
+                (str(sc.path.resolve()), str(index.resolve())), rank=(1, float(i)),
+                then=functools.partial(self._dp_done, i, sc, member),
+                key=task_key("dp", (sc.planning_hash, primitives,
+                                    to_mapping(sc.scenario.start))),
+                fresh=functools.partial(_value_function_fresh, member.path,
+                                        sc.scenario.name, attrs)))
+
+    def _dp_done(self, i: int, sc: LoadedScenario, member: Member,
+                 outcome: TaskOutcome) -> None:
+        entry = {"scenario": sc.scenario.name, "library": member.path.name, "mu": member.mu}
+        if outcome.result is None:
+            entry.update(status="failed", J_start=None, reason=outcome.message)
+        else:
+            reason = outcome.result["reason"]
+            entry.update(status="unreachable" if reason else "solved",
+                         J_start=outcome.result["J_start"], reason=reason)
+            outcome.message = reason
+        self.reports[i] = entry
 
 
 def _load_scenarios(loaded: LoadedSpec, runner: _Runner
@@ -254,50 +388,8 @@ def _load_scenarios(loaded: LoadedSpec, runner: _Runner
     return out, failed
 
 
-def _solve_scenarios(scenarios: list[LoadedScenario], index: Path, members: list[Member],
-                     runner: _Runner) -> list[dict]:
-    """One DP task per scenario, on the member the family gives for its μ (as at run time),
-    after that member is written; cached by the scenario's planning hash, its start and the
-    member's primitives hash (a hit counts only if the member still holds that value
-    function). Returns the ``value_functions`` of the report."""
-    family = read_index(index)
-    by_path = {m.path.resolve(): m for m in members}
-    report, jobs, where, hashes = [], [], [], {}
-    for sc in scenarios:
-        name = sc.scenario.name
-        try:
-            chosen = family.member_for(sc.scenario.mu)
-        except LibraryError as exc:
-            runner.fail(f"dp {name}", "dp", str(exc))
-            report.append({"scenario": name, "library": None, "mu": None,
-                           "status": "failed", "J_start": None, "reason": str(exc)})
-            continue
-        member = by_path[Path(chosen["path"]).resolve()]
-        if member.path not in hashes:
-            hashes[member.path] = primitives_hash(read_library(member.path))
-        primitives = hashes[member.path]
-        jobs.append((f"dp {name} mu={member.mu:g}", "dp", dp_task,
-                     (str(sc.path.resolve()), str(index.resolve()))))
-        where.append((sc, member, primitives, task_key("dp", (
-            sc.planning_hash, primitives, to_mapping(sc.scenario.start)))))
-
-    def fresh(i: int) -> bool:
-        sc, member, primitives, _ = where[i]
-        return _value_function_attrs(member.path, sc.scenario.name) == {
-            "scenario_hash": sc.planning_hash, "primitives_hash": primitives}
-
-    outcomes = runner.run(jobs, keys=[w[3] for w in where], fresh=fresh)
-    for (sc, member, _, _), outcome in zip(where, outcomes, strict=True):
-        entry = {"scenario": sc.scenario.name, "library": member.path.name, "mu": member.mu}
-        if outcome.result is None:
-            entry.update(status="failed", J_start=None, reason=outcome.message)
-        else:
-            reason = outcome.result["reason"]
-            entry.update(status="unreachable" if reason else "solved",
-                         J_start=outcome.result["J_start"], reason=reason)
-            outcome.message = reason
-        report.append(entry)
-    return report
+def _value_function_fresh(path: Path, scenario: str, attrs: dict) -> bool:
+    return _value_function_attrs(path, scenario) == attrs
 
 
 def _value_function_attrs(path: Path, scenario: str) -> dict | None:
@@ -317,54 +409,82 @@ def _value_function_attrs(path: Path, scenario: str) -> dict | None:
         return None
 
 
-class _Runner:
-    """Runs a list of tasks through the cache and an executor, reporting progress."""
+@dataclass(eq=False)
+class _Job:
+    """A task waiting to run: ``then`` is called with its outcome (and may add the tasks
+    that waited for it)."""
 
-    def __init__(self, executor: Executor, cache: Cache, progress: Progress | None) -> None:
-        self.executor, self.cache, self.progress = executor, cache, progress
+    name: str
+    kind: str
+    fn: Callable
+    args: tuple
+    rank: tuple[int, float]
+    """Lower runs first: trim sets, then DPs, then maneuvers longest first."""
+    then: Callable[[TaskOutcome], None]
+    key: str = ""
+    """The cache key (default: the hash of kind and args)."""
+    fresh: Callable[[], bool] | None = None
+    """A cache hit counts only if this says so (default: always)."""
+
+
+class _Runner:
+    """Runs tasks through the cache and an executor as they become ready: at most
+    ``executor.workers`` in flight, so the most urgent ready task takes the next free
+    worker, and each task's start and finish are recorded (seconds since ``t0``)."""
+
+    def __init__(self, executor: Executor, cache: Cache, progress: Progress | None,
+                 t0: float) -> None:
+        self.executor, self.cache, self.progress, self.t0 = executor, cache, progress, t0
         self.outcomes: list[TaskOutcome] = []
         self.counts = {"total": 0, "done": 0, "cached": 0, "failed": 0, "running": 0}
+        self._ready: list[tuple[tuple[int, float], int, _Job]] = []
+        self._order = itertools.count()
+        self._running: dict[int, tuple[_Job, float]] = {}
 
-    def run(self, jobs: list[tuple[str, str, Callable, tuple]], keys: list[str] | None = None,
-            fresh: Callable[[int], bool] | None = None) -> list[TaskOutcome]:
-        """Run ``(name, kind, fn, args)`` jobs; ``keys`` are their cache keys (default: the
-        hash of kind and args); a cache hit counts only if ``fresh(i)`` (default: always)."""
-        results: list[TaskOutcome | None] = [None] * len(jobs)
-        if keys is None:
-            keys = [task_key(kind, args) for _, kind, _, args in jobs]
-        self.counts["total"] += len(jobs)
-        todo = []
-        for i, ((name, kind, _, _), key) in enumerate(zip(jobs, keys, strict=True)):
-            hit = self.cache.get(key)
-            if hit is not None and (fresh is None or fresh(i)):
-                results[i] = self._finish(TaskOutcome(name, kind, "cached", "", 0.0, hit,
-                                                      key))
-            else:
-                todo.append(i)
-        self.counts["running"] = min(len(todo), self.executor.workers)
-        if self.progress is not None:
-            self.progress(None, dict(self.counts))
-        calls = [(jobs[i][2], jobs[i][3]) for i in todo]
-        left = len(todo)
-        for j, result, error in self.executor.run(calls):
+    def add(self, job: _Job) -> None:
+        """Queue a task, or finish it at once from the cache."""
+        job.key = job.key or task_key(job.kind, job.args)
+        self.counts["total"] += 1
+        hit = self.cache.get(job.key)
+        if hit is not None and (job.fresh is None or job.fresh()):
+            now = self._now()
+            job.then(self._finish(TaskOutcome(job.name, job.kind, "cached", "", 0.0, hit,
+                                              job.key, now, now)))
+        else:
+            heapq.heappush(self._ready, (job.rank, next(self._order), job))
+
+    def drain(self) -> None:
+        """Run until no task is queued or running."""
+        while self._ready or self._running:
+            while self._ready and len(self._running) < self.executor.workers:
+                job = heapq.heappop(self._ready)[2]
+                self._running[self.executor.submit(job.fn, job.args)] = (job, self._now())
+            self.counts["running"] = len(self._running)
+            if self.progress is not None:
+                self.progress(None, dict(self.counts))
+            ticket, result, error = self.executor.next_done()
             interrupts.check()
-            i = todo[j]
-            name, kind = jobs[i][0], jobs[i][1]
-            left -= 1
-            self.counts["running"] = min(left, self.executor.workers)
+            job, started = self._running.pop(ticket)
+            self.counts["running"] = len(self._running)
             if error is not None:
-                outcome = TaskOutcome(name, kind, "failed", error, key=keys[i])
+                outcome = TaskOutcome(job.name, job.kind, "failed", error, key=job.key,
+                                      started=started, finished=self._now())
             else:
-                self.cache.put(keys[i], name, result)
-                outcome = TaskOutcome(name, kind, "done", "", result.get("wall_time", 0.0),
-                                      result, keys[i])
-            results[i] = self._finish(outcome)
-        return results
+                self.cache.put(job.key, job.name, result)
+                outcome = TaskOutcome(job.name, job.kind, "done", "",
+                                      result.get("wall_time", 0.0), result, job.key,
+                                      started, self._now())
+            job.then(self._finish(outcome))
 
     def fail(self, name: str, kind: str, message: str) -> TaskOutcome:
         """Report a task that failed before it could run."""
         self.counts["total"] += 1
-        return self._finish(TaskOutcome(name, kind, "failed", message))
+        now = self._now()
+        return self._finish(TaskOutcome(name, kind, "failed", message, started=now,
+                                        finished=now))
+
+    def _now(self) -> float:
+        return time.perf_counter() - self.t0
 
     def _finish(self, outcome: TaskOutcome) -> TaskOutcome:
         self.outcomes.append(outcome)
