@@ -1,13 +1,17 @@
 """Figures for `mplib build` (issue 11): a family from scratch, its tasks, the cache, speed-up.
 
 Run: .venv/bin/python bench/bench_build.py [--spec SPEC] [--speedup-spec SPEC] [--out DIR]
+     [--speedup-only] [--repeat N]
 
 1. SPEC (default: the shipped configs/families/paper_car.yaml) built from scratch with 2
    workers: wall time, number of tasks, time per maneuver task (one OCP with its duration
    search: every solve it tried) and per trim set, what was left out and why.
 2. The same build again, every task cached: wall time of the whole command (target ≤ 2 s).
 3. Speed-up from 1 to 2 workers, measured in this one run on --speedup-spec (default: the
-   μ = 0.55 member of SPEC only, to keep the bench short): each from scratch (own cache).
+   μ = 0.55 member of SPEC only, to keep the bench short): each from scratch (own cache),
+   both through the process pool, alternating, --repeat times each (the median is the
+   figure); then where the time goes: the 1-worker run's total work and critical path (the
+   ideal ratio), and how busy the 2-worker run's workers were.
 Every build runs as the user runs it: `mplib build ... --json` in a subprocess.
 """
 
@@ -15,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import statistics
 import subprocess
@@ -47,6 +52,8 @@ def main() -> None:
     ap.add_argument("--speedup-spec", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=None, help="keep the family here")
     ap.add_argument("--speedup-only", action="store_true", help="only step 3")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="builds per worker count in step 3 (the median is the figure)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -100,10 +107,48 @@ def speedup(args, tmp: Path) -> None:
                              if "mu055" in s or "mu090" not in s]
         small = tmp / "speedup.yaml"
         small.write_text(yaml.safe_dump(spec))
-    w1, d1 = build(small, tmp / "w1", 1)
-    w2, _ = build(small, tmp / "w2", 2)
-    print(f"speed-up on {len(d1['tasks'])} tasks ({small.name}): 1 worker {w1:.1f} s, "
-          f"2 workers {w2:.1f} s: {w1 / w2:.2f}x")
+    # 1 and 2 workers alternate (so a change of the machine's load hits both alike), each
+    # from scratch in its own folder (own cache), both through the process pool
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    runs: dict[int, list[dict]] = {1: [], 2: []}
+    for rep in range(args.repeat):
+        for workers in (1, 2):
+            before = os.getloadavg()[0]
+            wall, data = build(small, tmp / f"w{workers}_{rep}", workers)
+            walls[workers].append(wall)
+            runs[workers].append(data)
+            print(f"  {workers} worker(s), run {rep + 1}: {wall:.1f} s wall, "
+                  f"{sum(t['wall_time_s'] for t in data['tasks']):.1f} s of tasks, load "
+                  f"{before:.2f} -> {os.getloadavg()[0]:.2f} (1-min average)")
+    w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
+    print(f"speed-up on {len(runs[1][0]['tasks'])} tasks ({small.name}), median of "
+          f"{args.repeat}: 1 worker {w1:.1f} s, 2 workers {w2:.1f} s: {w1 / w2:.2f}x")
+    timeline(runs[1][0]["tasks"], runs[2][0]["tasks"], runs[2][0]["wall_time_s"])
+
+
+def timeline(serial: list[dict], parallel: list[dict], wall: float) -> None:
+    """Where the time goes: the work and critical path of the 1-worker run's tasks (so the
+    ideal ratio), and how busy the 2 workers of the 2-worker run were."""
+    def longest(tasks, kind, mu):
+        return max((t["wall_time_s"] for t in tasks if t["kind"] == kind
+                    and t["name"].endswith(f"mu={mu}")), default=0.0)
+
+    total = sum(t["wall_time_s"] for t in serial)
+    mus = {t["name"].rsplit("mu=", 1)[1] for t in serial if t["kind"] == "trims"}
+    # trim set -> one maneuver -> (the library) -> one DP, per member
+    path = max(sum(longest(serial, k, mu) for k in ("trims", "maneuver", "dp")) for mu in mus)
+    print(f"  1-worker tasks: total work {total:.1f} s, critical path {path:.1f} s "
+          f"(trims + longest maneuver + longest DP of a member): ideal ratio "
+          f"{total / max(total / 2, path):.2f}x")
+    busy = sum(t["finished_s"] - t["started_s"] for t in parallel)
+    first = min(t["started_s"] for t in parallel)
+    last_maneuver = max(t["finished_s"] for t in parallel if t["kind"] == "maneuver")
+    dps = [t for t in parallel if t["kind"] == "dp"]
+    print(f"  2-worker run: {wall:.1f} s in the build, workers busy {busy / (2 * wall):.0%}; "
+          f"first task handed out at {first:.2f} s, last maneuver landed at "
+          f"{last_maneuver:.1f} s" + (f", DPs from {min(t['started_s'] for t in dps):.1f} s "
+                                      f"to {max(t['finished_s'] for t in dps):.1f} s"
+                                      if dps else ""))
 
 
 if __name__ == "__main__":

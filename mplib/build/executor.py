@@ -43,14 +43,24 @@ def default_workers() -> int:
 
 class LocalExecutor:
     """A process pool of ``workers`` processes (started by spawning: no forked solver or
-    thread state)."""
+    thread state).
 
-    def __init__(self, workers: int | None = None) -> None:
+    ``warm_up``, if given, is run once per worker as the pool is made, so that every worker
+    starts (and imports what it needs) at once, while this process is still preparing the
+    first tasks, instead of one at a time as calls first queue up.
+    """
+
+    def __init__(self, workers: int | None = None, warm_up: Callable[[], object] | None = None
+                 ) -> None:
         self.workers = workers or default_workers()
         self._pool = ProcessPoolExecutor(self.workers,
                                          mp_context=multiprocessing.get_context("spawn"))
         self._tickets = itertools.count()
         self._running: dict = {}
+        if warm_up is not None:
+            # each submit finds no idle worker and starts one; the results are not needed
+            for _ in range(self.workers):
+                self._pool.submit(warm_up)
 
     def submit(self, fn: Callable, args: tuple) -> int:
         ticket = next(self._tickets)

@@ -39,6 +39,7 @@ from mplib.build.tasks import (
     maneuver_task,
     trim_from_json,
     trim_set_task,
+    warm_up,
 )
 from mplib.config import dump_yaml, to_mapping
 from mplib.errors import ConfigError, LibraryError, MplibError, WriteRefused
@@ -177,7 +178,7 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
                                "refusing to replace it (use --force to replace it)")
     store = Cache(cache if cache is not None else folder / CACHE_NAME)
     owned = executor is None
-    executor = executor or LocalExecutor(workers)
+    executor = executor or LocalExecutor(workers, warm_up=warm_up)
     runner = _Runner(executor, store, progress, t0)
     try:
         graph = _Graph(loaded, folder, paths, own, force, runner, _Written(store.folder))
@@ -218,6 +219,8 @@ class _Graph:
         """Per μ: its maneuver tasks not landed yet."""
         self.queued: dict[float, list[str]] = {}
         self.members: dict[float, Member] = {}
+        self.primitives: dict[float, str] = {}
+        """Per written member: the hash of its trims and maneuvers."""
         self.trim_sets_left = len(spec.mu)
         self.dps_added: set[float] = set()
         self.member_indexes: list[Path] = []
@@ -293,17 +296,19 @@ class _Graph:
     def _write_member(self, mu: float) -> None:
         path = self.paths[mu]
         key = task_key("member", (self.loaded.library_hash, sorted(self.inputs_of[mu])))
-        member = self.written.unchanged(path, key)
-        if member is None:
+        kept = self.written.unchanged(path, key)
+        if kept is not None:
+            member, primitives = kept
+        else:
             if path.name in self.own and not self.force:
                 _refuse_losing_value_functions(path, self.own_scenarios)
             # in the order they were queued in, whatever order they finished in
             order = {name: i for i, name in enumerate(self.queued[mu])}
             records = sorted(self.maneuvers_of[mu], key=lambda m: order[m["name"]])
-            member = _write_member(self.loaded, path, mu, self.trims_of[mu], records,
-                                   self.force or path.name in self.own)
-            self.written.record(member, key)
-        self.members[mu] = member
+            member, primitives = _write_member(self.loaded, path, mu, self.trims_of[mu],
+                                               records, self.force or path.name in self.own)
+            self.written.record(member, key, primitives)
+        self.members[mu], self.primitives[mu] = member, primitives
         if self.trim_sets_left == 0:
             self._add_dps(mu)
 
@@ -339,7 +344,7 @@ class _Graph:
                 and self._family().member_for(sc.scenario.mu)["mu"] == mu]
         if not mine:
             return
-        primitives = primitives_hash(read_library(member.path))
+        primitives = self.primitives[mu]
         index = self.folder / f".{member.path.stem}.{INDEX_NAME}"
         write_text_atomic(index, json.dumps(family_index(self.loaded, self.folder, [member])))
         self.member_indexes.append(index)
@@ -508,9 +513,10 @@ class _Written:
         except (OSError, ValueError):
             self.entries = {}
 
-    def unchanged(self, path: Path, key: str) -> Member | None:
-        """The member if ``path`` still holds what the tasks of ``key`` made: the same file,
-        or the same primitives (a value function added since by ``solve-dp`` is kept)."""
+    def unchanged(self, path: Path, key: str) -> tuple[Member, str] | None:
+        """The member and its primitives hash if ``path`` still holds what the tasks of
+        ``key`` made: the same file, or the same primitives (a value function added since by
+        ``solve-dp`` is kept)."""
         entry = self.entries.get(str(path.resolve()))
         if not isinstance(entry, dict) or entry.get("key") != key or not path.is_file():
             return None
@@ -522,14 +528,14 @@ class _Written:
             if not same:
                 return None
         fields = dict(entry["member"], path=path)
-        return Member(**fields)
+        return Member(**fields), entry["primitives"]
 
-    def record(self, member: Member, key: str) -> None:
+    def record(self, member: Member, key: str, primitives: str) -> None:
         fields = dataclasses.asdict(member)
         fields.pop("path")
         self.entries[str(member.path.resolve())] = {
-            "key": key, "sha256": _file_sha256(member.path),
-            "primitives": primitives_hash(read_library(member.path)), "member": fields}
+            "key": key, "sha256": _file_sha256(member.path), "primitives": primitives,
+            "member": fields}
         self.path.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(self.path, json.dumps(self.entries))
 
@@ -577,8 +583,9 @@ def _pairs(loaded: LoadedSpec, mu: float, trims: dict[str, dict],
 
 
 def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, dict],
-                  maneuvers: list[dict], overwrite: bool) -> Member:
-    """Write one library (as ``mplib trims`` + ``mplib maneuvers`` would) and check it."""
+                  maneuvers: list[dict], overwrite: bool) -> tuple[Member, str]:
+    """Write one library (as ``mplib trims`` + ``mplib maneuvers`` would) and check it;
+    returns it as a member and the hash of its primitives."""
     from mplib.pipeline import clothoid_data
 
     spec, vehicle = loaded.spec, loaded.vehicle
@@ -605,7 +612,8 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
         for m in maneuver_records:
             write_maneuver(f, m)
         write_group_dict(f, "/clothoid", **clothoid)
-    automaton = Automaton.from_library(read_library(path))
+    written = read_library(path)
+    automaton = Automaton.from_library(written)
     speeds = sorted({float(t.body_state[0]) for t in trim_records
                      if t.name.startswith("straight_") and t.name != "straight_slow"})
     return Member(path, mu, speeds, [t.name for t in trim_records],
@@ -614,7 +622,7 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
                             "utilisation_reached": m.extra.get("front_utilisation_max"),
                             "search_time_s": m.extra.get("search_time_s")}
                    for m in maneuver_records},
-                  automaton.cannot_leave, automaton.cannot_reach)
+                  automaton.cannot_leave, automaton.cannot_reach), primitives_hash(written)
 
 
 def _refuse_losing_value_functions(path: Path, own: set[str]) -> None:

@@ -47,6 +47,12 @@ FRONT = slice(0, 2)
 """The front wheels (fl, fr) in the per-wheel order of ``tire_info``."""
 
 
+def warm_up() -> None:
+    """Import everything the tasks use (run by each local worker as it starts, so that its
+    first task does not pay for the imports)."""
+    import mplib.pipeline  # noqa: F401 (the tasks import it when they run)
+
+
 def trim_set_task(vehicle_yaml: str, mu: float, specs: list[dict]) -> dict:
     """Solve every trim spec (``TrimSpec`` fields as a dict) at road friction ``mu``.
 
