@@ -119,7 +119,7 @@ def speedup(args, tmp: Path) -> None:
             runs[workers].append(data)
             print(f"  {workers} worker(s), run {rep + 1}: {wall:.1f} s wall, "
                   f"{sum(t['wall_time_s'] for t in data['tasks']):.1f} s of tasks, load "
-                  f"{before:.2f} -> {os.getloadavg()[0]:.2f} (1-min average)")
+                  f"{before:.2f} -> {os.getloadavg()[0]:.2f} (1-min average)", flush=True)
     w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
     print(f"speed-up on {len(runs[1][0]['tasks'])} tasks ({small.name}), median of "
           f"{args.repeat}: 1 worker {w1:.1f} s, 2 workers {w2:.1f} s: {w1 / w2:.2f}x")
