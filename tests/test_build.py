@@ -255,19 +255,18 @@ def test_one_and_two_workers_build_the_same_library_bit_for_bit(small_spec, tmp_
 
 
 @pytest.mark.slow
-def test_a_members_dp_starts_before_the_other_members_maneuvers_end(tmp_path):
-    loaded = _dp_spec(tmp_path, {"run_low": 0.6, "run_high": 0.95})
-    text = loaded.path.read_text().replace("mu: [0.55]", "mu: [0.55, 0.9]")
-    loaded.path.write_text(text)
+def test_a_members_dp_runs_while_the_other_members_maneuvers_wait(tmp_path):
+    loaded = _dp_spec(tmp_path, {"run_high": 0.95})
+    loaded.path.write_text(loaded.path.read_text().replace("mu: [0.55]", "mu: [0.55, 0.9]"))
     result = build_family(load_spec(loaded.path), tmp_path / "family",
                           executor=SerialExecutor())
-    kinds = [o.kind for o in result.outcomes]
-    assert kinds.count("dp") == 2 and kinds.count("maneuver") == 8 and not result.failed
-    # the first member's DP does not wait for the whole family's maneuvers
-    last_maneuver = len(kinds) - 1 - kinds[::-1].index("maneuver")
-    assert kinds.index("dp") < last_maneuver
-    assert {v["scenario"]: v["library"] for v in result.value_functions} == {
-        "run_low": "paper_car_mu055.h5", "run_high": "paper_car_mu090.h5"}
+    assert not result.failed
+    # the member with a DP first, its DP the moment it is written, then the other member
+    assert [(o.kind, o.name.rsplit(" ", 1)[1]) for o in result.outcomes] == [
+        ("trims", "mu=0.55"), ("trims", "mu=0.9"), *[("maneuver", "mu=0.9")] * 4,
+        ("dp", "mu=0.9"), *[("maneuver", "mu=0.55")] * 4]
+    (vf,) = result.value_functions
+    assert vf["library"] == "paper_car_mu090.h5" and vf["status"] == "solved"
     assert not list((tmp_path / "family").glob(".*.index.json"))
 
 

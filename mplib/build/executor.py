@@ -10,11 +10,12 @@ start the moment what it needs has landed.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import multiprocessing
 import os
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Protocol
 
@@ -41,24 +42,31 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+WORKER_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+"""Set for the local workers unless already set: each worker is one process for one core,
+and BLAS or OpenMP threads of its own (numpy's and IPOPT's OpenBLAS start one per core)
+would only compete with the other workers for the cores, and spin while they wait (as a
+Dask nanny does for its workers)."""
+
+
 class LocalExecutor:
     """A process pool of ``workers`` processes (started by spawning: no forked solver or
-    thread state).
+    thread state), each single-threaded (:data:`WORKER_ENVIRONMENT`).
 
-    ``warm_up``, if given, is run once per worker as the pool is made, so that every worker
-    starts (and imports what it needs) at once, while this process is still preparing the
-    first tasks, instead of one at a time as calls first queue up.
+    The workers start together as the pool is made, each running ``warm_up`` (import what
+    the tasks need) while this process still prepares the first tasks, instead of one at a
+    time as calls first queue up.
     """
 
-    def __init__(self, workers: int | None = None, warm_up: Callable[[], object] | None = None
-                 ) -> None:
+    def __init__(self, workers: int | None, warm_up: Callable[[], object]) -> None:
         self.workers = workers or default_workers()
         self._pool = ProcessPoolExecutor(self.workers,
                                          mp_context=multiprocessing.get_context("spawn"))
         self._tickets = itertools.count()
         self._running: dict = {}
-        if warm_up is not None:
-            # each submit finds no idle worker and starts one; the results are not needed
+        with _environment(WORKER_ENVIRONMENT):
+            # each submit finds no idle worker and spawns one now, with this environment;
+            # the results are not needed
             for _ in range(self.workers):
                 self._pool.submit(warm_up)
 
@@ -74,6 +82,18 @@ class LocalExecutor:
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def _environment(values: dict[str, str]) -> Iterator[None]:
+    """``os.environ`` with ``values`` where unset, restored after."""
+    added = {k: v for k, v in values.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
 
 
 def outcome_of(ticket: int, future) -> tuple[int, object, str | None]:

@@ -226,6 +226,10 @@ class _Graph:
         self.member_indexes: list[Path] = []
         self.scenarios, self.unloaded = _load_scenarios(loaded, runner)
         self.own_scenarios = {sc.scenario.name for sc in self.scenarios}
+        self.dp_mus = {max((mu for mu in spec.mu if mu <= sc.scenario.mu + 1e-12), default=None)
+                       for sc in self.scenarios}
+        """The μ whose members the scenarios will get if every trim set lands: their
+        maneuvers go first, so that their DPs run while the other μ's maneuvers do."""
         self.reports: dict[int, dict] = {}
 
     def run(self) -> None:
@@ -234,7 +238,7 @@ class _Graph:
             self.runner.add(_Job(
                 f"trims mu={mu:g}", "trims", trim_set_task,
                 (vehicle_yaml, mu, [to_mapping(s) for s in trim_specs(self.loaded.spec, mu)]),
-                rank=(0, 0.0), then=functools.partial(self._trims_done, mu)))
+                rank=(0,), then=functools.partial(self._trims_done, mu)))
         self.runner.drain()
 
     def value_functions(self) -> list[dict]:
@@ -269,10 +273,10 @@ class _Graph:
             name = maneuver_name(a, b)
             args = (self.loaded.vehicle.resolved_yaml, mu, name, _end(trims[a]),
                     _end(trims[b]), self.settings)
-            # longest first (a drift's or a speed change's search takes ~10x a turn's),
-            # so the last tasks to finish are short ones
+            # a member with DPs first; then longest first (a drift's or a speed change's
+            # search takes ~10x a turn's), so the last tasks to finish are short ones
             jobs.append(_Job(f"{name} mu={mu:g}", "maneuver", maneuver_task, args,
-                             rank=(2, -_expected_cost(args)),
+                             rank=(2, mu not in self.dp_mus, -_expected_cost(args)),
                              then=functools.partial(self._maneuver_done, mu, name)))
         jobs.sort(key=lambda job: job.rank)
         self.queued[mu] = [job.args[2] for job in jobs]
@@ -352,7 +356,7 @@ class _Graph:
             attrs = {"scenario_hash": sc.planning_hash, "primitives_hash": primitives}
             self.runner.add(_Job(
                 f"dp {sc.scenario.name} mu={mu:g}", "dp", dp_task,
-                (str(sc.path.resolve()), str(index.resolve())), rank=(1, float(i)),
+                (str(sc.path.resolve()), str(index.resolve())), rank=(1, i),
                 then=functools.partial(self._dp_done, i, sc, member),
                 key=task_key("dp", (sc.planning_hash, primitives,
                                     to_mapping(sc.scenario.start))),
@@ -423,8 +427,8 @@ class _Job:
     kind: str
     fn: Callable
     args: tuple
-    rank: tuple[int, float]
-    """Lower runs first: trim sets, then DPs, then maneuvers longest first."""
+    rank: tuple
+    """Lower runs first: trim sets, then DPs, then maneuvers (see :class:`_Graph`)."""
     then: Callable[[TaskOutcome], None]
     key: str = ""
     """The cache key (default: the hash of kind and args)."""
@@ -442,7 +446,7 @@ class _Runner:
         self.executor, self.cache, self.progress, self.t0 = executor, cache, progress, t0
         self.outcomes: list[TaskOutcome] = []
         self.counts = {"total": 0, "done": 0, "cached": 0, "failed": 0, "running": 0}
-        self._ready: list[tuple[tuple[int, float], int, _Job]] = []
+        self._ready: list[tuple[tuple, int, _Job]] = []
         self._order = itertools.count()
         self._running: dict[int, tuple[_Job, float]] = {}
 
