@@ -230,16 +230,44 @@ def test_build_refuses_a_library_it_did_not_write(small_spec, tmp_path):
     assert (out / "paper_car_mu055.h5").read_text() == "mine"
 
 
-def test_cli_build_json_with_a_process_pool(small_spec, tmp_path):
-    out = tmp_path / "family"
-    res = CliRunner().invoke(app, ["build", str(small_spec.path), "--out", str(out),
-                                   "--workers", "2", "--json"])
-    assert res.exit_code == 0, res.stderr
-    data = json.loads(res.stdout)
-    assert data["workers"] == 2 and data["counts"]["done"] == 5
-    assert data["left_out"] == []
-    (member,) = data["libraries"]
-    assert all(math.isfinite(m["duration"]) for m in member["maneuvers"].values())
+def test_one_and_two_workers_build_the_same_library_bit_for_bit(small_spec, tmp_path):
+    runs = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        res = CliRunner().invoke(app, ["build", str(small_spec.path), "--out", str(out),
+                                       "--workers", str(workers), "--json"])
+        assert res.exit_code == 0, res.stderr
+        data = runs[workers] = json.loads(res.stdout)
+        assert data["workers"] == workers and data["counts"]["done"] == 5
+        assert data["left_out"] == []
+        for task in data["tasks"]:
+            assert 0.0 <= task["started_s"] <= task["finished_s"], task
+    one, two = (read_library(tmp_path / f"w{w}" / "paper_car_mu055.h5") for w in (1, 2))
+    assert list(one.trims) == list(two.trims) and list(one.maneuvers) == list(two.maneuvers)
+    for name, t in one.trims.items():
+        assert np.array_equal(two.trims[name].body_state, t.body_state)
+        assert np.array_equal(two.trims[name].input, t.input)
+    for name, m in one.maneuvers.items():
+        r = two.maneuvers[name]
+        assert r.duration == m.duration and math.isfinite(m.duration)
+        for field in ("t", "state", "input", "displacement", "feedback_gain"):
+            assert np.array_equal(getattr(r, field), getattr(m, field)), (name, field)
+
+
+@pytest.mark.slow
+def test_a_members_dp_runs_while_the_other_members_maneuvers_wait(tmp_path):
+    loaded = _dp_spec(tmp_path, {"run_high": 0.95})
+    loaded.path.write_text(loaded.path.read_text().replace("mu: [0.55]", "mu: [0.55, 0.9]"))
+    result = build_family(load_spec(loaded.path), tmp_path / "family",
+                          executor=SerialExecutor())
+    assert not result.failed
+    # the member with a DP first, its DP the moment it is written, then the other member
+    assert [(o.kind, o.name.rsplit(" ", 1)[1]) for o in result.outcomes] == [
+        ("trims", "mu=0.55"), ("trims", "mu=0.9"), *[("maneuver", "mu=0.9")] * 4,
+        ("dp", "mu=0.9"), *[("maneuver", "mu=0.55")] * 4]
+    (vf,) = result.value_functions
+    assert vf["library"] == "paper_car_mu090.h5" and vf["status"] == "solved"
+    assert not list((tmp_path / "family").glob(".*.index.json"))
 
 
 def _index(tmp_path, mus):
