@@ -1,7 +1,7 @@
 """mplib and commonroad-reactive-planner side by side on the CommonRoad scenarios of tests/data.
 
-Run: .venv/bin/python bench/bench_commonroad.py [--library LIB] [--json OUT] [--no-mplib]
-     [--no-peer] [--peer-venv DIR] [--peer-timeout S] [--scenario STEM ...]
+Run: .venv/bin/python bench/bench_commonroad.py [--library LIB ...] [--out DIR] [--json OUT]
+     [--no-mplib] [--no-peer] [--peer-venv DIR] [--peer-timeout S] [--scenario STEM ...]
 
 Both planners' solution files are judged by the same checker, `mplib commonroad check
 SCENARIO.xml SOLUTION.xml --json` (commonroad-drivability-checker: collision with every
@@ -10,9 +10,12 @@ its verdict (``passed``). For each run: planning time, trajectory length [m] and
 [s], the smallest clearance to obstacles [m], or why it could not run.
 
 * mplib: a clean function of the CLI: `commonroad import --library`, `solve-dp`, `plan
-  --solution`, and where the CLI offers it `simulate --solution`, each solution checked.
-  ``--library`` is a shipped library's name, a library file or a family's ``index.json``;
-  a copy is used (solve-dp stores its value function in the library).
+  --solution` and `simulate --solution` (the closed loop), each solution checked. The
+  libraries: by default the shipped CommonRoad family specs built with `mplib build` (in
+  ``--out``, cached) and then the shipped `paper_car_mu090`; each scenario takes the first
+  whose trims its import accepts. ``--library`` (repeatable) is a shipped library's name, a
+  library file or a family's ``index.json``; a copy is used (solve-dp stores its value
+  function in the library).
 * the peer: bench/peer_reactive_planner.py in its own environment (``--peer-venv``, made on
   demand with commonroad-reactive-planner==2025.1: its commonroad pins clash with ours), as
   released with its example settings; where that does not pass, again with the documented
@@ -46,6 +49,8 @@ PEER_SETTINGS = {
 """The peer's runs: its example settings, then (only where those do not pass) the
 kinematics check in the main process, so that a worker's exception surfaces instead of the
 hang, and a horizon half the example's."""
+FAMILIES = ("commonroad_highway", "commonroad_urban")
+"""The shipped family specs the mplib side builds by default (mplib/data/configs/families)."""
 CHECK_KEYS = ("passed", "collision_free", "first_collision_step", "boundary_free", "enclosed",
               "goal_reached", "feasible", "states", "length_m", "duration_s", "min_clearance_m")
 
@@ -100,17 +105,24 @@ def library_copy(library: str, work: Path, stem: str) -> Path:
     return target
 
 
-def bench_mplib(xml: Path, library: str, work: Path, simulate: bool) -> list[dict]:
-    """mplib's rows for one scenario; messages name --library, not its copy."""
-    lib = library_copy(library, work, xml.stem)
-    rows = mplib_rows(xml, lib, library, work, simulate)
-    for row in rows:
-        if "result" in row:
-            row["result"] = row["result"].replace(str(lib), library)
-    return rows
+def bench_mplib(xml: Path, libraries: list[str], work: Path) -> list[dict]:
+    """mplib's rows for one scenario, on the first of ``libraries`` the import accepts (its
+    speed check); messages name the library as given, not its copy."""
+    refusals = []
+    for library in libraries:
+        lib = library_copy(library, work, xml.stem)
+        rows = mplib_rows(xml, lib, library, work)
+        for row in rows:
+            if "result" in row:
+                row["result"] = row["result"].replace(str(lib), library)
+        if not rows[0].get("result", "").startswith("import refused"):
+            return rows
+        refusals.append(rows[0]["result"])
+    return [{"planner": "mplib", "setting": "--library " + " | ".join(libraries),
+             "scenario": xml.stem, "success": False, "result": "; ".join(refusals)}]
 
 
-def mplib_rows(xml: Path, lib: Path, library: str, work: Path, simulate: bool) -> list[dict]:
+def mplib_rows(xml: Path, lib: Path, library: str, work: Path) -> list[dict]:
     row: dict = {"planner": "mplib", "setting": f"--library {library}", "scenario": xml.stem}
     scenario = work / f"{xml.stem}.yaml"
     code, out, err, _ = mplib("commonroad", "import", str(xml), "--out", str(scenario),
@@ -130,19 +142,26 @@ def mplib_rows(xml: Path, lib: Path, library: str, work: Path, simulate: bool) -
     row["query_ms"] = round(json.loads(out)["query_ms"], 2)
     row["planning"] = f"solve-dp {row['solve_dp_s']} s + query {row['query_ms']} ms"
     row.update(check(xml, solution, work))
-    rows = [row]
-    if simulate:
-        closed = {**row, "setting": f"{row['setting']}, simulate (closed loop)"}
-        sim = work / f"{xml.stem}_sim.xml"
-        code, out, err, secs = mplib("simulate", str(scenario), "--library", str(lib),
-                                     "--json", "--solution", str(sim), cwd=work)
-        closed["simulate_s"] = round(secs, 1)
-        if code not in (0, 4) or not sim.is_file():
-            rows.append({**closed, "success": False,
-                         "result": f"simulate failed: {last_error(err)}"})
-        else:
-            rows.append({**closed, **check(xml, sim, work)})
-    return rows
+    closed = {**row, "setting": f"{row['setting']}, simulate (closed loop)"}
+    sim = work / f"{xml.stem}_sim.xml"
+    code, out, err, secs = mplib("simulate", str(scenario), "--library", str(lib),
+                                 "--json", "--solution", str(sim), cwd=work)
+    closed["simulate_s"] = round(secs, 1)
+    if code not in (0, 4) or not sim.is_file():
+        return [row, {**closed, "success": False,
+                      "result": f"simulate failed: {last_error(err)}"}]
+    return [row, {**closed, **check(xml, sim, work)}]
+
+
+def build_family(spec: str, out: Path) -> Path:
+    """Build a shipped family spec with ``mplib build`` (cached in ``out``); its index."""
+    folder = out / spec
+    path = ROOT / "mplib" / "data" / "configs" / "families" / f"{spec}.yaml"
+    code, _, err, secs = mplib("build", str(path), "--out", str(folder), "--json", cwd=ROOT)
+    if code != 0:
+        sys.exit(f"mplib build {spec} failed: {last_error(err)}")
+    print(f"built {spec} in {secs:.1f} s -> {folder}", file=sys.stderr, flush=True)
+    return folder / "index.json"
 
 
 def peer_python(venv: Path) -> str:
@@ -229,8 +248,14 @@ def table(rows: list[dict]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--library", default="paper_car_mu090",
-                        help="shipped library name, library file, or family index.json")
+    parser.add_argument("--library", action="append",
+                        help="shipped library name, library file, or family index.json; "
+                        "repeated: each scenario uses the first its import accepts (default: "
+                        "the shipped CommonRoad families, built into --out with mplib build, "
+                        "then paper_car_mu090)")
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench_commonroad",
+                        help="where the default families are built (cached: a rerun is "
+                        "seconds)")
     parser.add_argument("--json", type=Path, help="write every row to this JSON file")
     parser.add_argument("--no-mplib", action="store_true", help="run the peer only")
     parser.add_argument("--no-peer", action="store_true", help="run mplib only")
@@ -246,19 +271,19 @@ def main() -> None:
         if unknown:
             parser.error(f"no scenario {', '.join(sorted(unknown))} in {DATA}")
         xmls = [x for x in xmls if x.stem in args.scenario]
-    _, sim_help, _, _ = mplib("simulate", "--help", cwd=ROOT)
-    simulate = "--solution" in sim_help
+    libraries = args.library
+    if libraries is None and not args.no_mplib:
+        libraries = [str(build_family(spec, args.out)) for spec in FAMILIES] + [
+            "paper_car_mu090"]
     python = None if args.no_peer else peer_python(args.peer_venv)
     rows: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp:
         for xml in xmls:
             if not args.no_mplib:
-                rows += bench_mplib(xml, args.library, Path(tmp), simulate)
+                rows += bench_mplib(xml, libraries, Path(tmp))
             if python is not None:
                 rows += bench_peer(python, xml, Path(tmp), args.peer_timeout)
             print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
-    if not args.no_mplib and not simulate:
-        print("mplib simulate has no --solution in this CLI: the closed loop is not checked")
     print(table(rows))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
