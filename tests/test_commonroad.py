@@ -79,6 +79,10 @@ def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
         assert scen.target_contains([*centre, psi])
     summary = json.loads(res.stdout)
     assert summary["moving_obstacles"] == len(cr.dynamic_obstacles)
+    # a heading node along the start's heading; the DP's target states are the cells that
+    # meet the goal region (a goal polygon is a few grid steps wide)
+    off = np.remainder(scen.grid.axes()[2] - scen.start.pose[2] + np.pi, 2 * np.pi) - np.pi
+    assert np.min(np.abs(off)) < np.radians(1e-3) and scen.grid.target == "cell"
     # named after the file (ZAM_Tutorial-1_2's file declares 1_1's id), solutions the id
     assert scen.name == name and scen.source.benchmark_id == str(cr.scenario_id)
     # the closed loop replans at the scenario's time step (0.1 or 0.2 s: whole control periods)

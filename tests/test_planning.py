@@ -453,3 +453,30 @@ def test_a_target_over_the_whole_road_needs_no_transition(planning_library):
     free = free_cells(p)
     assert np.all(v.J[:, free] == 0) and np.all(np.isinf(v.J[:, ~free]))
     assert np.all(v.best_action == -1)
+
+
+def test_cell_target_marks_exactly_the_nodes_whose_cell_meets_the_target():
+    """grid.target: cell — a node is a target state when a point of its cell (± half a step)
+    lies in the target set; a node test on a 1.2 m goal of a 1 m grid finds one node or none."""
+    from mplib.planning.dp import cell_target
+    from mplib.planning.geometry import target_set_contains
+
+    x, y = np.arange(0.0, 10.0 + 1e-9, 1.0), np.arange(0.0, 6.0 + 1e-9, 1.0)
+    psi = -np.pi + 2 * np.pi * np.arange(1, 37) / 36
+    box, heading = ([4.3, 5.5], [2.2, 3.4]), [0.05, 0.12]  # between two 10° nodes
+
+    def contains(poses):
+        return target_set_contains(*box, heading, None, poses)
+
+    X, Y, PSI = np.meshgrid(x, y, psi, indexing="ij")
+    nodes = np.stack([X, Y, PSI], axis=-1)
+    assert not contains(nodes).any()  # no node at all: the node test leaves no target
+    marked = cell_target(contains, x, y, psi)(nodes)
+    # the cells meeting [4.3, 5.5] x [2.2, 3.4] x [0.05, 0.12] rad: X nodes 4, 5, 6 (cells
+    # reach ±0.5 m), Y nodes 2, 3, and the two headings 0 and 10° around the interval
+    want = np.zeros_like(marked)
+    for i in (4, 5, 6):
+        for j in (2, 3):
+            for k in np.flatnonzero(np.abs(psi - 0.085) < np.radians(10.0)):
+                want[i, j, k] = True
+    np.testing.assert_array_equal(marked, want)

@@ -224,3 +224,19 @@ def test_plant_shorthand_names_the_model(tmp_path):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match=r"sim\.plant\.model"):
         load_scenario(path)
+
+
+def test_heading_offset_puts_a_grid_node_on_the_given_heading():
+    from mplib.planning.scenario import GridConfig
+
+    plain = GridConfig(x=[0.0, 10.0, 1.0], y=[0.0, 10.0, 1.0])
+    shifted = GridConfig(x=[0.0, 10.0, 1.0], y=[0.0, 10.0, 1.0], psi_offset_deg=63.47)
+    psi0, psi1 = plain.axes()[2], shifted.axes()[2]
+    assert psi1.size == psi0.size == 36
+    np.testing.assert_allclose(np.diff(psi1), np.diff(psi0))  # uniform, the same step
+    assert np.min(np.abs(np.remainder(psi1 - np.radians(63.47) + np.pi, 2 * np.pi) - np.pi)
+                  ) < 1e-12
+    assert np.all(psi1 > -np.pi) and np.all(psi1 <= np.pi + np.radians(10.0))
+    # an offset of a whole step is no offset
+    same = GridConfig(x=[0.0, 10.0, 1.0], y=[0.0, 10.0, 1.0], psi_offset_deg=-170.0)
+    np.testing.assert_allclose(same.axes()[2], psi0)

@@ -169,3 +169,15 @@ def test_anytime_passes_keep_the_best_plan_and_report_their_bound(timed_library)
     assert first.search["weight"] == 3.0 and first.search["expansions"] == budget
     assert full.cost <= first.cost + 1e-9
     assert _clearance(scen, first) >= 0
+
+
+def test_a_start_already_in_the_goal_still_gets_a_stage(timed_library):
+    """A time-only CommonRoad goal can hold the initial state (DEU_A9: [0, 6] s over the
+    whole road): the plan is still a trajectory, clear of the car, and ends in the goal."""
+    scen, planner, moving = _setup(timed_library, "overtake_window")
+    pose = [225.0, 0.0, 0.0]  # in the target box; the car is at X = 207.5 m at t = 9.5 s
+    assert planner.in_target(np.array(pose))
+    plan = planner.plan(pose, "straight", t0=9.5, moving=moving)
+    assert plan.feasible and len(plan.segments) >= 1
+    assert 9.5 < plan.arrival_time <= 12.0 and _in_target(scen, plan)
+    assert _clearance(scen, plan) >= 0

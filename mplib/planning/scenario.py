@@ -373,7 +373,8 @@ class GridConfig:
             return lo + step * np.arange(math.floor((hi - lo) / step + 1e-9) + 1)
 
         n_psi = round(360.0 / self.psi_step_deg)
-        shift = math.radians(self.psi_offset_deg) % (2.0 * np.pi / n_psi)
+        shift = self.psi_offset_deg % self.psi_step_deg  # [deg]; a whole step is none
+        shift = 0.0 if self.psi_step_deg - shift < 1e-9 else math.radians(shift)
         psi = -np.pi + shift + 2.0 * np.pi * np.arange(1, n_psi + 1) / n_psi
         return nodes(*self.x), nodes(*self.y), psi
 
