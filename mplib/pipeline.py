@@ -311,7 +311,6 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
         actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
                                 scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
                                 trims=list(actions))
-    _check_target(loaded, road, x, y, psi)
     pad = RASTER_PAD_M
     obstacles = scen.build_obstacles()
     if static_only:
@@ -324,8 +323,9 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
     costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
                       fp.radius + RASTER_MARGIN_M)
     problem = ValueProblem(x, y, psi, list(actions), actions, costs, scen.target_contains,
-                           scen.grid.min_reachable_weight, area)
+                           scen.grid.min_reachable_weight, area, max_memory_bytes)
     check_problem_memory(problem, max_memory_bytes)
+    _check_target(loaded, road, x, y, psi)  # after the budget: it visits every box node
     return problem
 
 

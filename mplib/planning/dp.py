@@ -133,6 +133,9 @@ class ValueProblem:
         absorb the rest.
     area : GridArea, optional
         The indexed columns; default :func:`drivable_area` (computed at construction).
+    max_memory_bytes : float, optional
+        Refuse (:class:`~mplib.errors.MemoryBudgetError`) a grid whose indexed states
+        surely need more, before the footprint is checked on its columns.
     """
 
     x: np.ndarray
@@ -144,6 +147,7 @@ class ValueProblem:
     target: Callable[[np.ndarray], np.ndarray]
     min_reachable_weight: float = 0.75
     area: GridArea | None = None
+    max_memory_bytes: float | None = None
 
     def __post_init__(self) -> None:
         if self.area is None:
@@ -250,13 +254,23 @@ def drivable_area(problem: ValueProblem, chunk: int = 16384) -> GridArea:
     ρ − √2·min|o| (ρ the footprint radius, o the circle offsets along the body axis): the
     bilinear raster of a 1-Lipschitz distance has slope ≤ 1 along each axis, so ≤ √2, and
     a footprint on the road has a circle at |o| from the node with clearance ≥ ρ. The
-    footprint is then checked only on the candidates' cells, ``chunk`` at a time.
+    footprint is then checked only on the candidates' cells, ``chunk`` at a time. Before
+    that, the columns with clearance ≥ ρ + √2·max|o| (on the road at every heading, so
+    surely kept) give a lower bound that :attr:`ValueProblem.max_memory_bytes` is checked
+    against (:class:`~mplib.errors.MemoryBudgetError`).
     """
-    c = problem.costs
-    X, Y = np.meshgrid(problem.x, problem.y, indexing="ij")
-    clearance = c.fields.sample_coords(np.stack([X, Y]), slice(0, 1))[0]
-    bound = c.radius - np.sqrt(2) * float(np.min(np.abs(c.offsets)))
-    candidates = GridArea.from_mask(clearance >= bound)
+    c, x, y = problem.costs, problem.x, problem.y
+    clearance = np.empty((x.size, y.size))
+    rows = max(1, chunk // y.size)
+    for i in range(0, x.size, rows):
+        X, Y = np.meshgrid(x[i:i + rows], y, indexing="ij")
+        clearance[i:i + rows] = c.fields.sample_coords(np.stack([X, Y]), slice(0, 1))[0]
+    offsets = np.abs(c.offsets)
+    sure = int(np.count_nonzero(clearance >= c.radius + np.sqrt(2) * float(offsets.max())))
+    check_memory((len(problem.trims), sure, problem.psi.size),
+                 sum(len(problem.actions[q]) for q in problem.trims),
+                 problem.max_memory_bytes, box_columns=x.size * y.size)
+    candidates = GridArea.from_mask(clearance >= c.radius - np.sqrt(2) * float(offsets.min()))
     on_road = cells_where(problem, candidates, c.pose_on_road, chunk)
     return GridArea.from_mask(candidates.to_box(on_road.any(axis=1), False))
 
