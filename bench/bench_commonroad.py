@@ -109,8 +109,8 @@ def bench_mplib(xml: Path, libraries: list[str], work: Path) -> list[dict]:
     """mplib's rows for one scenario, on the first of ``libraries`` the import accepts (its
     speed check); messages name the library as given, not its copy."""
     refusals = []
-    for library in libraries:
-        lib = library_copy(library, work, xml.stem)
+    for k, library in enumerate(libraries):
+        lib = library_copy(library, work, f"{xml.stem}-{k}")
         rows = mplib_rows(xml, lib, library, work)
         for row in rows:
             if "result" in row:
