@@ -149,8 +149,9 @@ def test_an_unknown_planning_problem_of_a_direct_xml_is_refused(tmp_path):
 @pytest.mark.slow
 def test_solve_dp_on_the_xml_is_found_by_plan_on_the_xml_and_on_the_yaml(tmp_path):
     """The tutorial re-timed to 11 m/s: solve-dp FILE.xml stores the value function; plan
-    FILE.xml --solution finds it and writes the solution; plan on the written import finds
-    the same value function (equal hashes), and nothing but the solution is written."""
+    FILE.xml finds it (and, honestly, no plan: the car overtaking at 23 m/s cuts in about
+    1 s in, and no 11 m/s primitive escapes it); plan on the written import finds the same
+    value function (equal hashes) with the same answer, and nothing else is written."""
     xml = tmp_path / "tutorial_11.xml"
     xml.write_text(TUTORIAL.read_text().replace("<exact>22.0</exact>", "<exact>11.0</exact>"))
     library = tmp_path / "lib.h5"
@@ -161,14 +162,15 @@ def test_solve_dp_on_the_xml_is_found_by_plan_on_the_xml_and_on_the_yaml(tmp_pat
     solution = tmp_path / "solution.xml"
     res = runner.invoke(app, ["plan", str(xml), "--library", str(library), "--json",
                               "--solution", str(solution)])
-    assert res.exit_code == 0, res.output
-    assert solution.read_text().lstrip().startswith("<?xml")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["lib.h5", "solution.xml",
-                                                           "tutorial_11.xml"]
+    assert res.exit_code == 3, res.output
+    direct = json.loads(res.stdout)
+    assert "moving obstacles" in direct["reason"] and direct["search"]["expansions"] > 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lib.h5", "tutorial_11.xml"]
     res, out = _import(tmp_path, xml, "--library", str(library))
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["plan", str(out), "--library", str(library), "--json"])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 3, res.output
+    assert json.loads(res.stdout)["reason"] == direct["reason"]
     from mplib.planning.scenario import load_scenario
 
     written = load_scenario(out)
@@ -197,6 +199,19 @@ def test_a_tiny_highway_family_is_built_and_the_tutorial_imports_against_it(tmp_
     res, _ = _import(tmp_path, TUTORIAL, "--library", str(index))
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["start"]["trim"] == "straight_22ms"
+    # and mplib's solution of it, from the .xml, passes the field's checker
+    res = runner.invoke(app, ["solve-dp", str(TUTORIAL), "--library", str(index), "--json"])
+    assert res.exit_code == 0, res.output
+    solution = tmp_path / "solution.xml"
+    res = runner.invoke(app, ["plan", str(TUTORIAL), "--library", str(index), "--json",
+                              "--solution", str(solution)])
+    assert res.exit_code == 0, res.output
+    plan = json.loads(res.stdout)
+    assert 3.5 <= plan["arrival_time"] <= 4.0  # the goal's time interval
+    res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(solution), "--json"])
+    assert res.exit_code == 0, res.output
+    (verdict,) = json.loads(res.stdout)  # one planning problem
+    assert verdict["passed"] and verdict["min_clearance_m"] > 0
 
 
 @pytest.mark.parametrize(("xml", "family"), [

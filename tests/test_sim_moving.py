@@ -193,3 +193,26 @@ def test_the_run_file_keeps_the_moving_car_and_the_picture_draws_it(crossing, tm
     np.testing.assert_array_equal(back.log["front_steer"], result.log.arrays()["front_steer"])
     pictures = plot_run(back, tmp_path / "png")
     assert all(p.stat().st_size > 0 for p in pictures)
+
+
+@pytest.mark.slow
+def test_a_run_that_starts_in_a_time_only_goal_still_drives_its_plan(tmp_path):
+    """A time-only goal whose interval holds t = 0 over the whole road (DEU_A9's): the
+    plan has a stage, and the run ends only when the plan it follows ends (not at its first
+    step), so its trajectory is a CommonRoad solution of several time steps."""
+    import yaml
+
+    data = yaml.safe_load(CROSSING.read_text())
+    data.update(name="start_in_goal", obstacles=[],
+                target={"x": [100.0, 300.0], "y": [-1.0, 4.5], "time": [0.0, 2.0]})
+    data["sim"] = {**data.get("sim", {}), "duration": 3.0}
+    scenario = tmp_path / "start_in_goal.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    lib = tmp_path / "lib.h5"
+    shutil.copy(shipped("library")["paper_car_mu090"], lib)
+    solve_dp(scenario, lib)
+    result = simulate(load_scenario(scenario), lib)
+    s = result.summary
+    shortest = min(t for t in data["grid"]["coast_times"] if t > 0)
+    assert s["reached_target"] and shortest - 1e-9 <= s["time_to_target_s"] <= 2.0
+    assert len(result.sampled(0.1)["t"]) >= 1 + round(shortest / 0.1)

@@ -248,6 +248,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
     plan_id = -1
     wall0 = time.perf_counter()
     reached = None
+    started_in = _arrived(scen, x[:6], 0.0)
     for k in range(n_steps):
         t = k * dt
         xi = plant.measure(x)
@@ -334,7 +335,12 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
         x = plant.step(x, u)
         if progress is not None:
             progress(1)
-        if reached is None and _arrived(scen, x[:6], t + dt):
+        # a run that starts in the goal (a time-only CommonRoad goal over the whole road)
+        # ends only at the end of the plan it follows (a plan has at least one stage; each
+        # replan moves that end, so the run drives on until no plan is left in the window)
+        if reached is None and _arrived(scen, x[:6], t + dt) and not (
+                started_in and ref is not None and ref.segment_at(t + dt) < len(
+                    ref.plan.segments)):
             reached = t + dt
             log.events.append((reached, "target set reached"))
             break
