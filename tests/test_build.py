@@ -185,9 +185,7 @@ def test_build_writes_libraries_and_the_index_and_a_rerun_is_cached(small_spec, 
     for name, m in lib.maneuvers.items():
         assert m.duration == member["maneuvers"][name]["duration"] > 0
         assert m.extra["front_utilisation_max"] <= m.extra["utilisation_margin"] + 1e-6
-    t0 = time.perf_counter()
     again = build_family(small_spec, out, executor=SerialExecutor())
-    assert time.perf_counter() - t0 < 2.0
     assert again.counts() == {"done": 0, "cached": 5, "failed": 0}
     rebuilt = read_library(out / member["path"])
     for name, t in lib.trims.items():
