@@ -19,10 +19,13 @@ A node is a goal when its pose is in the target set, t is inside the target's ti
 interval and the trim's speed ẋ inside its speed interval (where the target has them).
 The start is not a goal, even where it meets the goal already (a time-only CommonRoad goal
 whose interval holds the initial time): a plan has at least one stage, so a solution is a
-trajectory. A node in the target before the interval opens is expanded like any other (it
-coasts on);
-one that can no longer arrive before the interval closes — t plus the distance to the
-target box over the fastest trim's speed — is dropped.
+trajectory.
+
+Every expanded node in a trim whose speed meets the goal's also tries one final coast into
+the target set inside the time window (the shortest, on a 0.02 s grid), so a window narrower
+than the primitives' durations can be met. A node in the target before the interval opens is
+expanded like any other (it coasts on); one that can no longer arrive before the interval
+closes — t plus the distance to the target box over the fastest trim's speed — is dropped.
 """
 
 from __future__ import annotations
@@ -34,7 +37,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mplib.planning.actions import coast_action
 from mplib.planning.costs import MOVING_CHECK_DT_S
+from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
 
 WEIGHTS = (3.0, 2.0, 1.5, 1.0)
@@ -158,6 +163,13 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             expansions += 1
             seen["latest"] = max(seen["latest"], t)
             acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin)
+            if window is not None and speed_ok[q]:
+                final = _coast_into_goal(planner, p, q, t, window, moving, margin)
+                if final is not None and (best is None or g + final[2] < best[0]):
+                    act, e, c = final
+                    counter += 1  # h = 0: it ends in the goal
+                    heapq.heappush(heap, (g + c, g + c, counter, e, q, t + act.duration,
+                                          (act, p, e, c, node)))
             for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
                 g2, t2 = g + float(c), t + act.duration
                 if best is not None and g2 + h >= best[0]:
@@ -179,6 +191,32 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     return result(None, None, _reason(planner, window, speeds, moving, seen, exhausted,
                                       max_expansions, time_limit_s, expansions, h0), weight,
                   passes)
+
+
+GOAL_TIME_STEP_S = 0.02
+"""The final coast into the goal's time window is tried at these steps [s]."""
+MAX_FINAL_COAST_S = 10.0
+"""The longest final coast into the goal's time window tried [s]."""
+
+
+def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, window, moving, margin: float):
+    """The shortest coast in ``q`` from (p, t) that ends in the target set inside the goal's
+    time window, clear of the road edge and of the obstacles (static and moving): the last
+    stage of a plan whose primitives' fixed durations would step over a narrow window (a
+    CommonRoad goal's is often 0.1 s). Returns (action, end pose, cost), or None."""
+    lo, hi = max(window[0] - t, GOAL_TIME_STEP_S), min(window[1] - t, MAX_FINAL_COAST_S)
+    if hi < lo:
+        return None
+    taus = lo + GOAL_TIME_STEP_S * np.arange(int((hi - lo) / GOAL_TIME_STEP_S + 1e-9) + 1)
+    inside = np.flatnonzero(planner.in_target(trim_arc(planner.lib.trims[q].body_state, p,
+                                                       taus)))
+    if inside.size == 0:
+        return None
+    act = coast_action(planner.lib, q, float(taus[inside[0]]))
+    cost, ok, end = planner.costs.price(planner.costs.batch([act]), p, moving, t, margin)
+    if not (ok[0] and planner.in_target(end[0])):
+        return None
+    return act, end[0], float(cost[0])
 
 
 def _reason(planner, window, speeds, moving, seen, exhausted, max_expansions,
