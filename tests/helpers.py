@@ -27,3 +27,13 @@ def assert_libraries_match(shipped, rebuilt) -> None:
         assert m.alpha_max == pytest.approx(r.alpha_max, abs=MANEUVER_TOL)
     assert shipped.clothoid["attrs"]["k_lateral"] == pytest.approx(
         rebuilt.clothoid["attrs"]["k_lateral"], abs=1e-12)
+
+
+def one_line_error(res, code: int = 2) -> str:
+    """A CLI result that failed with ``code`` and printed exactly one line, ``error: …``, and
+    no traceback; returns that line."""
+    assert res.exit_code == code, res.output
+    assert "Traceback" not in res.output
+    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
+    return lines[0]

@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 from mplib.cli import app
 
 from .conftest import CONFIGS
+from .helpers import one_line_error
 
 runner = CliRunner()
 VEHICLE = CONFIGS / "vehicles" / "paper_car.yaml"
@@ -23,13 +24,6 @@ def library(tmp_path_factory):
     assert res.exit_code == 0, res.output
     return path
 
-
-def _one_line_error(res, code):
-    assert res.exit_code == code, res.output
-    assert "Traceback" not in res.output
-    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
-    return lines[0]
 
 
 def test_trims_json_contract(library):
@@ -73,12 +67,12 @@ def test_trims_png(tmp_path):
 def test_bad_config_is_one_line_exit_2(tmp_path, text, fragment):
     cfg = tmp_path / "t.yaml"
     cfg.write_text(text.replace("VEH", str(VEHICLE)))
-    line = _one_line_error(runner.invoke(app, ["trims", str(cfg)]), 2)
+    line = one_line_error(runner.invoke(app, ["trims", str(cfg)]), 2)
     assert fragment in line and (str(cfg) in line or "nowhere.yaml" in line)
 
 
 def test_missing_config_file(tmp_path):
-    _one_line_error(runner.invoke(app, ["trims", str(tmp_path / "none.yaml")]), 2)
+    one_line_error(runner.invoke(app, ["trims", str(tmp_path / "none.yaml")]), 2)
 
 
 def test_unsolvable_trim_names_it_and_keeps_old_library(tmp_path, library):
@@ -89,13 +83,13 @@ def test_unsolvable_trim_names_it_and_keeps_old_library(tmp_path, library):
     cfg.write_text(f"vehicle: {VEHICLE}\nmu: 0.55\ntrims:\n"
                    "  - {name: ok, fix: {vx: 11, front_steer: 0}}\n"
                    "  - {name: impossible, fix: {vx: 30, yaw_rate: 2.5}}\n")
-    line = _one_line_error(runner.invoke(app, ["trims", str(cfg), "--out", str(target)]), 1)
+    line = one_line_error(runner.invoke(app, ["trims", str(cfg), "--out", str(target)]), 1)
     assert "impossible" in line and "smallest residual" in line
     assert target.read_bytes() == before
 
 
 def test_unwritable_output(tmp_path):
-    line = _one_line_error(runner.invoke(app, ["trims", "--out",
+    line = one_line_error(runner.invoke(app, ["trims", "--out",
                                                str(tmp_path / "no" / "dir" / "x.h5")]), 2)
     assert "x.h5" in line
 
@@ -105,7 +99,7 @@ def test_future_schema_refused(tmp_path, library):
     path.write_bytes(library.read_bytes())
     with h5py.File(path, "r+") as f:
         f.attrs["schema_version"] = "2.0.0"
-    line = _one_line_error(runner.invoke(app, ["inspect", str(path)]), 2)
+    line = one_line_error(runner.invoke(app, ["inspect", str(path)]), 2)
     assert "2.0.0" in line
 
 
@@ -127,7 +121,7 @@ def test_clothoid_command_reports_eq10(tmp_path):
     assert d["curvature_limit"] == pytest.approx(0.46 * 0.55 * 9.81 / 11**2)
     assert d["feasible"] is (d["peak_curvature"] <= d["curvature_limit"])
     assert (tmp_path / "fig4.png").read_bytes()[:4] == b"\x89PNG"
-    _one_line_error(runner.invoke(app, ["clothoid", "--a", "-1", "--L", "12", "--speed", "11"]),
+    one_line_error(runner.invoke(app, ["clothoid", "--a", "-1", "--L", "12", "--speed", "11"]),
                     2)
 
 
@@ -143,7 +137,7 @@ def test_maneuvers_command_json_and_refusal(tmp_path, library):
     assert d["maneuvers"][0]["success"] and d["maneuvers"][0]["paper"]["duration"] == 1.5
     wrong = tmp_path / "w.yaml"
     wrong.write_text(cfg.read_text().replace("mu: 0.55", "mu: 0.7"))
-    line = _one_line_error(runner.invoke(app, ["maneuvers", str(wrong), "--library",
+    line = one_line_error(runner.invoke(app, ["maneuvers", str(wrong), "--library",
                                                str(target)]), 2)
     assert "mu = 0.55" in line and "mu = 0.7" in line
 
@@ -152,12 +146,12 @@ def test_maneuvers_command_json_and_refusal(tmp_path, library):
 def test_scenario_commands_refuse_bad_input(tmp_path, library, command):
     bad = tmp_path / "s.yaml"
     bad.write_text("name: x\n")
-    line = _one_line_error(runner.invoke(app, [command, str(bad), "--library", str(library)]),
+    line = one_line_error(runner.invoke(app, [command, str(bad), "--library", str(library)]),
                            2)
     assert str(bad) in line
     scenario = CONFIGS / "scenarios" / "corner_drift.yaml"
     if command != "solve-dp":  # no value function in a trims-only library
-        line = _one_line_error(runner.invoke(app, [command, str(scenario), "--library",
+        line = one_line_error(runner.invoke(app, [command, str(scenario), "--library",
                                                    str(library)]), 2)
         assert "no value function" in line or "maneuver" in line
 
@@ -202,11 +196,11 @@ def test_grid_beyond_the_memory_budget_is_refused_before_allocating(tmp_path, mo
                                               "psi_step_deg": 1.0})
     lib = CONFIGS.parent / "libraries" / "paper_car_mu055.h5"
     res = runner.invoke(app, ["solve-dp", str(scenario), "--library", str(lib)])
-    line = _one_line_error(res, 2)
+    line = one_line_error(res, 2)
     assert "needs at least" in line and "budget of 4,096 MiB" in line
     res = runner.invoke(app, ["solve-dp", "corner_drift", "--library", str(lib),
                               "--max-memory-mb", "50"])
-    line = _one_line_error(res, 2)
+    line = one_line_error(res, 2)
     assert "up to" in line and "free cells" in line
 
 

@@ -10,6 +10,8 @@ from typer.testing import CliRunner
 
 from mplib.cli import app
 
+from .helpers import one_line_error
+
 pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
 pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
 
@@ -18,13 +20,6 @@ SCENARIOS = sorted(p.stem for p in DATA.glob("*.xml"))
 TUTORIAL = DATA / "ZAM_Tutorial-1_2_T-1.xml"
 runner = CliRunner()
 
-
-def _one_line_error(res, code=2):
-    assert res.exit_code == code, res.output
-    assert "Traceback" not in res.output
-    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
-    return lines[0]
 
 
 def _import(tmp_path, xml, *extra):
@@ -109,7 +104,7 @@ def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
 
 def test_a_library_without_trims_near_the_speeds_is_refused_naming_both(tmp_path):
     res, out = _import(tmp_path, TUTORIAL, "--library", "paper_car_mu090")
-    line = _one_line_error(res)
+    line = one_line_error(res)
     assert "needed 22.0-22.0 m/s" in line and "7.0-11.0 m/s" in line
     assert not out.exists()
 
@@ -126,7 +121,7 @@ def test_a_library_of_the_right_speeds_gives_the_start_trim(tmp_path):
 def test_a_library_of_another_mu_is_refused(tmp_path):
     res, _ = _import(tmp_path, DATA / "USA_Lanker-1_1_T-1.xml", "--library",
                      "paper_car_mu055")
-    assert "mu = 0.55" in _one_line_error(res)
+    assert "mu = 0.55" in one_line_error(res)
 
 
 BILLION_LAUGHS = """<?xml version="1.0"?>
@@ -149,7 +144,7 @@ def test_bad_or_hostile_xml_is_refused_in_one_line_and_nothing_written(tmp_path,
     bad = tmp_path / "bad.xml"
     bad.write_text(text)
     res, out = _import(tmp_path, bad)
-    assert words in _one_line_error(res)
+    assert words in one_line_error(res)
     assert not out.exists()
 
 
@@ -167,13 +162,13 @@ def test_no_planning_problem_is_refused(tmp_path):
     path = tmp_path / "none.xml"
     path.write_text(text[:start] + text[end + len("</planningProblem>"):])
     res, out = _import(tmp_path, path)
-    assert "no planning problem" in _one_line_error(res)
+    assert "no planning problem" in one_line_error(res)
     assert not out.exists()
 
 
 def test_unknown_planning_problem_id_is_refused_naming_the_ids(tmp_path):
     res, out = _import(tmp_path, TUTORIAL, "--planning-problem", "7")
-    line = _one_line_error(res)
+    line = one_line_error(res)
     assert "no planning problem 7" in line and "100" in line
     assert not out.exists()
 
@@ -183,7 +178,7 @@ def test_a_goal_field_commonroad_io_does_not_know_is_refused_in_one_line(tmp_pat
     path = _edited(tmp_path, goal, goal + "<acceleration><intervalStart>0.0</intervalStart>"
                    "<intervalEnd>1.0</intervalEnd></acceleration>")
     res, out = _import(tmp_path, path)
-    line = _one_line_error(res)
+    line = one_line_error(res)
     assert "commonroad-io cannot read it" in line and "acceleration" in line
     assert not out.exists()
 
@@ -194,7 +189,7 @@ def test_a_goal_with_alternative_states_is_refused_saying_so(tmp_path):
     path = tmp_path / "two_goals.xml"
     path.write_text(text[:end] + text[start:end] + text[end:])
     res, out = _import(tmp_path, path)
-    assert "goal type not supported: 2 alternative goal states" in _one_line_error(res)
+    assert "goal type not supported: 2 alternative goal states" in one_line_error(res)
     assert not out.exists()
 
 
@@ -205,7 +200,7 @@ def test_an_earlier_import_is_replaced_other_files_only_with_force(tmp_path):
     assert res.exit_code == 0, res.output
     out.write_text("name: mine\n")
     res, _ = _import(tmp_path, TUTORIAL)
-    assert "refusing to replace" in _one_line_error(res)
+    assert "refusing to replace" in one_line_error(res)
     assert out.read_text() == "name: mine\n"
     res, _ = _import(tmp_path, TUTORIAL, "--force")
     assert res.exit_code == 0
@@ -282,7 +277,7 @@ def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
     bad = tmp_path / "solution.xml"
     bad.write_text(EXTERNAL.replace("commonRoad", "CommonRoadSolution"))
     res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])
-    assert "DTD" in _one_line_error(res)
+    assert "DTD" in one_line_error(res)
 
 
 def _solved(tmp_path, xml, library):
@@ -395,22 +390,22 @@ def test_simulate_solution_writes_the_executed_trajectory_and_it_round_trips(tmp
 def test_simulate_solution_is_refused_before_the_run(tmp_path):
     out = tmp_path / "solution.xml"
     res = runner.invoke(app, ["simulate", "corner_drift", "--solution", str(out)])
-    assert "names no CommonRoad source" in _one_line_error(res)
+    assert "names no CommonRoad source" in one_line_error(res)
     res = runner.invoke(app, ["simulate", "corner_drift", "--solution", str(tmp_path / "s.txt")])
-    assert "expected a file name ending in .xml" in _one_line_error(res)
+    assert "expected a file name ending in .xml" in one_line_error(res)
     res, scenario = _import(tmp_path, TUTORIAL)  # a time step the control period cannot meet:
     assert res.exit_code == 0, res.output
     scenario.write_text(scenario.read_text().replace("time_step: 0.1}", "time_step: 0.03}"))
     res = runner.invoke(app, ["simulate", str(scenario), "--library", "paper_car_mu090",
                               "--solution", str(out)])
-    assert "not a whole multiple of the control period" in _one_line_error(res)
+    assert "not a whole multiple of the control period" in one_line_error(res)
     assert not out.exists()
 
 
 def test_plan_solution_needs_an_imported_scenario_and_says_so_before_planning(tmp_path):
     out = tmp_path / "solution.xml"
     res = runner.invoke(app, ["plan", "corner_drift", "--solution", str(out)])
-    assert "names no CommonRoad source" in _one_line_error(res)
+    assert "names no CommonRoad source" in one_line_error(res)
     assert not out.exists()
 
 
@@ -423,7 +418,7 @@ def test_several_planning_problems_need_an_id_and_the_id_picks_one(tmp_path):
     path = tmp_path / "two.xml"
     path.write_text(text[:end] + second + text[end:])
     res, out = _import(tmp_path, path)
-    assert "2 planning problems (100, 101)" in _one_line_error(res)
+    assert "2 planning problems (100, 101)" in one_line_error(res)
     assert not out.exists()
     res, out = _import(tmp_path, path, "--planning-problem", "101")
     assert res.exit_code == 0, res.output

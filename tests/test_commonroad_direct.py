@@ -12,6 +12,8 @@ from mplib.cli import app
 from mplib.library.schema import SCHEMA_VERSION
 from mplib.resources import shipped
 
+from .helpers import one_line_error
+
 pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
 pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
 
@@ -21,13 +23,6 @@ LANKER = DATA / "USA_Lanker-1_1_T-1.xml"
 US101 = DATA / "USA_US101-3_3_T-1.xml"
 runner = CliRunner()
 
-
-def _one_line_error(res, code=2):
-    assert res.exit_code == code, res.output
-    assert "Traceback" not in res.output
-    lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
-    return lines[0]
 
 
 def _family(tmp_path, members):
@@ -75,7 +70,7 @@ def test_import_against_a_family_uses_the_member_for_mu_and_its_start_trim(tmp_p
 def test_a_family_without_the_speeds_is_refused_naming_both_ranges_and_the_member(tmp_path):
     index = _family(tmp_path, {"paper_car_mu090": 0.9})
     res, out = _import(tmp_path, TUTORIAL, "--library", str(index))
-    line = _one_line_error(res)
+    line = one_line_error(res)
     assert "member paper_car_mu090.h5" in line
     assert "needed 22.0-22.0 m/s" in line and "trims span 7.0-11.0 m/s" in line
     assert not out.exists()
@@ -84,7 +79,7 @@ def test_a_family_without_the_speeds_is_refused_naming_both_ranges_and_the_membe
 def test_a_family_with_no_member_at_or_below_the_mu_is_refused(tmp_path):
     index = _family(tmp_path, {"paper_car_mu090": 0.9})
     res, out = _import(tmp_path, LANKER, "--library", str(index), "--mu", "0.5")
-    assert "below every member" in _one_line_error(res)
+    assert "below every member" in one_line_error(res)
     assert not out.exists()
 
 
@@ -116,13 +111,13 @@ def test_the_direct_route_gives_the_scenario_the_written_import_gives(tmp_path, 
 @pytest.mark.parametrize("command", ["solve-dp", "plan", "simulate"])
 def test_an_xml_without_library_is_refused_in_one_line(tmp_path, command):
     res = runner.invoke(app, [command, str(LANKER)])
-    assert "needs --library" in _one_line_error(res)
+    assert "needs --library" in one_line_error(res)
 
 
 @pytest.mark.parametrize("command", ["solve-dp", "plan", "simulate"])
 def test_mu_and_planning_problem_are_refused_for_a_scenario_yaml(command):
     res = runner.invoke(app, [command, "dry_road", "--mu", "0.5", "--planning-problem", "1"])
-    assert "only for a CommonRoad .xml" in _one_line_error(res)
+    assert "only for a CommonRoad .xml" in one_line_error(res)
 
 
 @pytest.mark.parametrize("command", ["plan", "simulate"])
@@ -137,13 +132,13 @@ def test_plan_and_simulate_on_an_xml_look_up_the_imports_value_function(command)
 
 def test_an_xml_against_a_library_without_its_speeds_is_refused_before_solving(tmp_path):
     res = runner.invoke(app, ["solve-dp", str(TUTORIAL), "--library", "paper_car_mu090"])
-    assert "no trims near the speeds" in _one_line_error(res)
+    assert "no trims near the speeds" in one_line_error(res)
 
 
 def test_an_unknown_planning_problem_of_a_direct_xml_is_refused(tmp_path):
     res = runner.invoke(app, ["plan", str(LANKER), "--library", "paper_car_mu090",
                               "--planning-problem", "7"])
-    assert "no planning problem 7" in _one_line_error(res)
+    assert "no planning problem 7" in one_line_error(res)
 
 
 @pytest.mark.slow
