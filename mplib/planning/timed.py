@@ -163,7 +163,10 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             expansions += 1
             seen["latest"] = max(seen["latest"], t)
             acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin)
-            if window is not None and speed_ok[q]:
+            # (not from a start already in the target: its shortest coast into the window
+            # would be a trajectory of a few milliseconds)
+            if window is not None and speed_ok[q] and not (
+                    node is None and bool(planner.in_target(p))):
                 final = _coast_into_goal(planner, p, q, t, window, moving, margin)
                 if final is not None and (best is None or g + final[2] < best[0]):
                     act, e, c = final
