@@ -212,7 +212,9 @@ def _check_one(cr, problem, pps) -> CheckResult:
     dynamics = VehicleDynamics.from_model(pps.vehicle_model, pps.vehicle_type)
     length, width = float(dynamics.parameters.l), float(dynamics.parameters.w)
     if pps.vehicle_model.name == "KS":
-        notes.append("KS states sit on the rear axle; the footprint is centred on them")
+        notes.append("KS: the footprint is centred on each state's position, as the "
+                     "checker's collision check places it (a file holding rear-axle positions, "
+                     "the KS model's reference point, is checked that far behind the car)")
     shape = Rectangle(length, width)
     ego = create_collision_object(TrajectoryPrediction(traj, shape))
     checker = create_collision_checker(cr.scenario)
