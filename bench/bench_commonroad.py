@@ -93,7 +93,7 @@ def check(xml: Path, solution: Path, work: Path) -> dict:
 
 def library_copy(library: str, work: Path, stem: str) -> Path:
     """A copy of --library in ``work``: a shipped name or a file, or a family's folder."""
-    from mplib.library.family import is_family_index
+    from mplib.library.index import is_family_index
     from mplib.resources import shipped
 
     source = shipped("library").get(library, Path(library))

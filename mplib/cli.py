@@ -281,15 +281,15 @@ def build(
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
     """Build a library per road friction from a build spec, with no hand-set durations."""
-    from mplib.build.family import build_family
-    from mplib.build.spec import load_spec
+    from mplib.families.family import build_family
+    from mplib.families.spec import load_spec
 
     if workers is not None and workers < 1:
         raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
     loaded = load_spec(spec)
     executor = None
     if scheduler is not None:
-        from mplib.build.dask_cluster import DaskExecutor
+        from mplib.families.dask_cluster import DaskExecutor
 
         executor = DaskExecutor.connect(scheduler)
     try:
@@ -600,7 +600,7 @@ def _load_scenario(scenario: str, library: Path | None, mu: float | None,
         raise MplibError(f"{scenario}: a CommonRoad file needs --library (a library file, a "
                          "shipped library's name or a family's index.json)")
     from mplib.adapters.commonroad import DEFAULT_MU, load_commonroad
-    from mplib.library.family import family_member
+    from mplib.library.index import family_member
 
     _positive(**{"--mu": mu})
     library = _library_file(str(library))
@@ -617,7 +617,7 @@ def _load_scenario(scenario: str, library: Path | None, mu: float | None,
 def _read_library_path(loaded, library: Path | None) -> Path:
     """The library a reading command uses: --library, else the scenario's (its working
     copy in the current folder if there is one, see mplib.resources.working_library)."""
-    from mplib.library.family import family_member
+    from mplib.library.index import family_member
 
     path = library if library is not None else loaded.library_path
     if path is None:
@@ -796,7 +796,7 @@ def inspect(
 ) -> None:
     """Show a library file: provenance, vehicle, trims (and maneuvers, value functions)."""
     from mplib.library import read_library
-    from mplib.library.family import is_family_index
+    from mplib.library.index import is_family_index
 
     found = Path(file)
     if not found.exists():
@@ -852,7 +852,7 @@ def inspect(
 
 def _inspect_family(path: Path, as_json: bool) -> None:
     """A family's index: its members, trims per speed, maneuvers with their durations."""
-    from mplib.library.family import read_index
+    from mplib.library.index import read_index
 
     index = read_index(path)
     if as_json:

@@ -30,7 +30,7 @@ from mplib.library import (
     write_trim,
 )
 from mplib.library.content import primitives_hash
-from mplib.library.family import family_member
+from mplib.library.index import family_member
 from mplib.library.schema import VF_FORMAT, VF_FORMAT_VERSION
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
@@ -564,8 +564,8 @@ def config_schema(kind: str) -> dict:
 
     The maneuvers schema names the YAML keys ``from``/``to`` that the loader renames.
     """
-    from mplib.build.spec import BuildSpec
     from mplib.config import json_schema
+    from mplib.families.spec import BuildSpec
     from mplib.planning.scenario import Scenario
     from mplib.primitives.maneuvers import ManeuversConfig
     from mplib.primitives.trims import TrimsConfig

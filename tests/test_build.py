@@ -8,19 +8,19 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from mplib.build import family
-from mplib.build.executor import SerialExecutor
-from mplib.build.family import build_family
-from mplib.build.spec import auto_pairs, load_spec, trim_specs
-from mplib.build.tasks import (
+from mplib.cli import app
+from mplib.config import to_mapping
+from mplib.errors import ConfigError, WriteRefused
+from mplib.families import family
+from mplib.families.executor import SerialExecutor
+from mplib.families.family import build_family
+from mplib.families.spec import auto_pairs, load_spec, trim_specs
+from mplib.families.tasks import (
     maneuver_task,
     record_to_json,
     trim_from_json,
     trim_set_task,
 )
-from mplib.cli import app
-from mplib.config import to_mapping
-from mplib.errors import ConfigError, WriteRefused
 from mplib.library import read_library
 from mplib.vehicle.params import GRAVITY
 
@@ -132,7 +132,7 @@ def test_a_pair_with_no_feasible_duration_is_left_out(paper_vehicle, small_spec,
     # 8 → 14 m/s within 0.5 s would need ~12 m/s²: beyond any road
     from dataclasses import replace
 
-    from mplib.build.spec import Search
+    from mplib.families.spec import Search
 
     specs = [s for s in trim_specs(load_spec(_write(tmp_path, "vehicle: paper_car\nmu: [0.55]\n"
                                                     "speeds: [8.0, 14.0]\n")).spec, 0.55)]
@@ -279,7 +279,7 @@ def _index(tmp_path, mus):
 
 def test_a_family_gives_the_member_with_the_highest_mu_not_above_the_scenarios(tmp_path):
     from mplib.errors import LibraryError
-    from mplib.library.family import family_member
+    from mplib.library.index import family_member
 
     index = _index(tmp_path, [0.3, 0.9, 0.55])
     path, note = family_member(index, 0.6)
@@ -294,7 +294,7 @@ def test_a_family_gives_the_member_with_the_highest_mu_not_above_the_scenarios(t
 @pytest.mark.parametrize("text", ["[]", "{\"libraries\": []}", "not json"])
 def test_a_malformed_index_is_refused(tmp_path, text):
     from mplib.errors import LibraryError
-    from mplib.library.family import read_index
+    from mplib.library.index import read_index
 
     path = tmp_path / "index.json"
     path.write_text(text)
@@ -340,7 +340,7 @@ def test_a_rebuild_keeps_a_member_with_value_functions(small_spec, tmp_path,
     again = build_family(small_spec, out, executor=SerialExecutor())
     assert again.counts()["cached"] == 5
     assert "corner" in read_library(lib).value_functions
-    from mplib.build import family as fam
+    from mplib.families import family as fam
 
     (out / ".cache" / fam._Written.NAME).unlink()  # forget what was written: must rewrite
     with pytest.raises(WriteRefused, match="value functions corner"):

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from mplib.build.executor import SerialExecutor
-from mplib.build.family import build_family
 from mplib.cli import app
+from mplib.families.executor import SerialExecutor
+from mplib.families.family import build_family
 from mplib.library import read_library
 
 from .helpers import MANEUVER_TOL, TRIM_TOL
@@ -58,7 +58,7 @@ def test_an_unreachable_scheduler_is_one_line_exit_2(small_spec, tmp_path):  # n
 
 @pytest.mark.slow
 def test_a_worker_killed_mid_build_does_not_stop_it(small_spec, tmp_path, cluster):  # noqa: F811
-    from mplib.build.dask_cluster import DaskExecutor
+    from mplib.families.dask_cluster import DaskExecutor
 
     executor = DaskExecutor(distributed.Client(cluster.scheduler_address))
     killed = []

@@ -220,7 +220,7 @@ def test_the_shipped_commonroad_specs_have_a_straight_trim_near_each_initial_spe
     from commonroad.common.file_reader import CommonRoadFileReader
 
     from mplib.adapters.commonroad import DEFAULT_MU, SPEED_TOLERANCE, import_scenario
-    from mplib.build.spec import load_spec
+    from mplib.families.spec import load_spec
     from mplib.resources import data_root
 
     spec = load_spec(data_root() / "configs" / "families" / f"{family}.yaml").spec

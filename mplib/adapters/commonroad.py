@@ -564,7 +564,7 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
     the speeds needed; the straight trim nearest the initial speed."""
     from mplib.library import read_library
-    from mplib.library.family import family_member
+    from mplib.library.index import family_member
 
     member, member_note = family_member(path, mu)
     lib = read_library(member)

@@ -2,7 +2,7 @@
 
 A spec names the vehicle, the road frictions (one library per μ), the straight speeds, the
 steady turns as fractions of μ·g, the drift and the slow trim; the trims and every maneuver
-duration are then chosen by the tool (:mod:`mplib.build.tasks`). See docs/build.md.
+duration are then chosen by the tool (:mod:`mplib.families.tasks`). See docs/build.md.
 """
 
 from __future__ import annotations

@@ -8,8 +8,8 @@ on another worker. This is the only module that imports dask.
 
 from __future__ import annotations
 
-from mplib.build.executor import outcome_of
 from mplib.errors import MplibError
+from mplib.families.executor import outcome_of
 
 CONNECT_TIMEOUT_S = 10.0
 """How long to wait for the scheduler to answer [s]."""

@@ -1,11 +1,11 @@
 """``mplib build``: a library per road friction from a build spec, with an index.
 
-The build is a graph of tasks (:mod:`mplib.build.tasks`): the trim set of each μ, each
+The build is a graph of tasks (:mod:`mplib.families.tasks`): the trim set of each μ, each
 maneuver OCP with its duration search, each scenario's DP. Each task starts the moment what
 it needs has landed (:class:`_Graph`): a μ's library is written (atomically, with the
 existing writers, and checked as a hybrid automaton) when its last maneuver lands, and its
 DPs start then, while the other μ's maneuvers still run. Every task's result is cached by
-the hash of its inputs (:mod:`mplib.build.cache`), so a rerun skips finished tasks; a
+the hash of its inputs (:mod:`mplib.families.cache`), so a rerun skips finished tasks; a
 failed task is reported and the others still land. ``DIR/index.json`` lists the libraries.
 """
 
@@ -24,16 +24,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mplib import interrupts
-from mplib.build.cache import Cache, task_key, write_text_atomic
-from mplib.build.executor import Executor, LocalExecutor
-from mplib.build.spec import (
+from mplib.config import dump_yaml, to_mapping
+from mplib.errors import ConfigError, LibraryError, MplibError, WriteRefused
+from mplib.families.cache import Cache, task_key, write_text_atomic
+from mplib.families.executor import Executor, LocalExecutor
+from mplib.families.spec import (
     LoadedSpec,
     auto_pairs,
     maneuver_name,
     mu_tag,
     trim_specs,
 )
-from mplib.build.tasks import (
+from mplib.families.tasks import (
     dp_task,
     maneuver_from_json,
     maneuver_task,
@@ -41,8 +43,6 @@ from mplib.build.tasks import (
     trim_set_task,
     warm_up,
 )
-from mplib.config import dump_yaml, to_mapping
-from mplib.errors import ConfigError, LibraryError, MplibError, WriteRefused
 from mplib.library import (
     atomic_write,
     config_hash,
@@ -53,7 +53,7 @@ from mplib.library import (
     write_trim,
 )
 from mplib.library.content import primitives_hash
-from mplib.library.family import FamilyIndex
+from mplib.library.index import FamilyIndex
 from mplib.library.schema import SCHEMA_VERSION, VF_FORMAT, VF_FORMAT_VERSION
 from mplib.planning.automaton import Automaton
 from mplib.planning.scenario import LoadedScenario, load_scenario
@@ -148,11 +148,11 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
     Parameters
     ----------
     loaded : LoadedSpec
-        From :func:`mplib.build.spec.load_spec`.
+        From :func:`mplib.families.spec.load_spec`.
     out : path
         Output folder (created if missing).
     executor : Executor, optional
-        Where tasks run (default: a :class:`~mplib.build.executor.LocalExecutor` of
+        Where tasks run (default: a :class:`~mplib.families.executor.LocalExecutor` of
         ``workers`` processes, closed at the end).
     cache : path, optional
         Task cache folder (default ``out/.cache``).

@@ -3,7 +3,7 @@
 Each task takes plain data (the vehicle's resolved YAML text, μ, trim states, settings) and
 returns a JSON-able dict, so it runs the same in this process, in a process pool or on a
 Dask worker, and its result can be cached on disk by the hash of its inputs
-(:mod:`mplib.build.cache`).
+(:mod:`mplib.families.cache`).
 
 * :func:`trim_set_task`: every trim of one condition (vehicle, μ); a trim with no
   equilibrium on its branch (beyond the friction limit, a drift with no root) is reported
@@ -114,7 +114,7 @@ def maneuver_task(vehicle_yaml: str, mu: float, name: str, a: dict, b: dict,
         ``max_duration`` until one does; then it bisects between the longest failure and
         the shortest success down to ``resolution``.
     """
-    from mplib.build.spec import Search
+    from mplib.families.spec import Search
     from mplib.pipeline import maneuver_record
 
     t0 = time.perf_counter()

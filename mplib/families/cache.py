@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from mplib import __version__, interrupts
-from mplib.build.tasks import TASK_VERSION
+from mplib.families.tasks import TASK_VERSION
 
 
 def task_key(kind: str, args: tuple) -> str:

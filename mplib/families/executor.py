@@ -1,10 +1,10 @@
 """Where tasks run: the local process pool (the default), behind a small interface that the
-Dask adapter (:mod:`mplib.build.dask_cluster`) implements too.
+Dask adapter (:mod:`mplib.families.dask_cluster`) implements too.
 
 An executor takes calls one at a time (``submit(fn, args)`` returns a ticket) and hands back
 ``(ticket, result, error)`` as they finish, in any order; ``error`` is the exception text of
 a call that raised (the others still run). The build decides what runs next as results come
-in (:mod:`mplib.build.family` keeps at most ``workers`` calls in flight), so a task can
+in (:mod:`mplib.families.family` keeps at most ``workers`` calls in flight), so a task can
 start the moment what it needs has landed.
 """
 
@@ -21,7 +21,7 @@ from typing import Protocol
 
 
 class Executor(Protocol):
-    """What :func:`mplib.build.family.build_family` needs of a place to run tasks."""
+    """What :func:`mplib.families.family.build_family` needs of a place to run tasks."""
 
     workers: int
 
