@@ -454,7 +454,10 @@ def read_yaml(path: str | Path) -> tuple[Any, str]:
 def to_mapping(obj: Any) -> Any:
     """Inverse of :func:`from_mapping`: a dataclass tree as plain YAML-able data."""
     if dataclasses.is_dataclass(obj):
-        return {f.name: to_mapping(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        # A field marked ``omit_if_none`` (an option added later) is left out while unset,
+        # so the resolved text, its hash and the libraries made from it stay as they were.
+        return {f.name: to_mapping(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if not (f.metadata.get("omit_if_none") and getattr(obj, f.name) is None)}
     if isinstance(obj, list | tuple):
         return [to_mapping(v) for v in obj]
     if isinstance(obj, dict):

@@ -18,6 +18,7 @@ import hashlib
 import heapq
 import itertools
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -554,7 +555,9 @@ def _expected_cost(args: tuple) -> float:
     """A rough rank of a maneuver task's run time: the change of speed and of sideslip."""
     a, b = args[3], args[4]
     speed = abs(a["body_state"][0] - b["body_state"][0])
-    slip = abs(a["body_state"][1] / a["body_state"][0] - b["body_state"][1] / b["body_state"][0])
+    # The sideslip as an angle: finite for a trim at rest (ẋ = 0).
+    slip = abs(math.atan2(a["body_state"][1], a["body_state"][0])
+               - math.atan2(b["body_state"][1], b["body_state"][0]))
     return speed + 20.0 * slip
 
 

@@ -57,6 +57,34 @@ class Slow:
 
 
 @dataclass(frozen=True)
+class SpeedRange:
+    """``speeds: {from:, to:, step:}``: the speeds from, from + step, … up to and with to."""
+
+    from_speed: float = bounded(doc="lowest speed [m/s]", ge=0.0, le=60.0)
+    to_speed: float = bounded(doc="highest speed [m/s]", ge=0.0, le=60.0)
+    step: float = bounded(doc="spacing [m/s]", ge=0.1, le=60.0)
+
+    def __post_init__(self) -> None:
+        if self.to_speed <= self.from_speed:
+            raise ValueError(f"speeds: 'to' ({self.to_speed:g}) must exceed 'from' "
+                             f"({self.from_speed:g})")
+        steps = (self.to_speed - self.from_speed) / self.step
+        if abs(steps - round(steps)) > 1e-6:
+            raise ValueError(f"speeds: 'to' - 'from' ({self.to_speed - self.from_speed:g} "
+                             f"m/s) must be a whole number of steps of {self.step:g} m/s")
+
+    def values(self) -> list[float]:
+        """The speeds of the range [m/s], rounded to 1e-9 (so 0.1 steps stay exact)."""
+        n = round((self.to_speed - self.from_speed) / self.step)
+        return [round(self.from_speed + i * self.step, 9) for i in range(n + 1)]
+
+
+REST_SPEED_MPS = 0.5
+"""Straight trims at or below this speed need a vehicle with ``low_speed``: the four-wheel
+model's slip angles are singular at rest."""
+
+
+@dataclass(frozen=True)
 class Pair:
     """A maneuver the spec asks for by its end trims (YAML keys ``from``/``to``)."""
 
@@ -88,7 +116,9 @@ class BuildSpec:
 
     vehicle: str
     mu: list[float] = bounded(doc="road friction μ of each library [-]", gt=0.0, le=2.0)
-    speeds: list[float] = bounded(doc="speeds of the straight trims [m/s]", gt=0.5, le=60.0)
+    speeds: list[float] = bounded(
+        doc="speeds of the straight trims [m/s] (0 is the trim at rest), or a range "
+        "{from:, to:, step:}", ge=0.0, le=60.0)
     turns: Turns | None = None
     drift: Drift | None = None
     slow: Slow | None = None
@@ -149,11 +179,23 @@ def load_spec(path: str | Path) -> LoadedSpec:
     data, _ = read_yaml(path)
     if isinstance(data, dict) and isinstance(data.get("maneuvers"), list):
         data = dict(data, maneuvers=[_rename_pair(m) for m in data["maneuvers"]])
+    if isinstance(data, dict) and isinstance(data.get("speeds"), dict):
+        # A range is expanded before validation: its spec resolves (and hashes) as the list.
+        speeds = from_mapping(SpeedRange, {f"{k}_speed" if k in ("from", "to") else k: v
+                                           for k, v in data["speeds"].items()},
+                              f"{path}: speeds:")
+        data = dict(data, speeds=speeds.values())
     spec = from_mapping(BuildSpec, data, f"{path}:")
     vehicle_path = resolve(path, spec.vehicle, "vehicle")
     if not vehicle_path.is_file():
         raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
     vehicle = load_vehicle(vehicle_path)
+    slowest = min(spec.speeds)
+    if slowest <= REST_SPEED_MPS and vehicle.params.low_speed is None:
+        raise ConfigError(
+            f"{path}: speeds: {slowest:g} m/s needs a vehicle with 'low_speed' (the kinematic "
+            f"blend at low speed); {vehicle.params.name} has none, and its four-wheel model "
+            f"is singular at rest")
     scenarios = []
     for i, name in enumerate(spec.scenarios):
         found = resolve(path, name, "scenario")
@@ -197,7 +239,7 @@ def trim_specs(spec: BuildSpec, mu: float) -> list[TrimSpec]:
         tag = speed_tag(v)
         out.append(TrimSpec(name=f"straight_{tag}", fix={"vx": v, "front_steer": 0.0},
                             branch="normal", turn="straight"))
-        for c in (spec.turns.lateral_acceleration if spec.turns else []):
+        for c in (spec.turns.lateral_acceleration if spec.turns and v > 0 else []):
             yaw_rate = c * mu * GRAVITY / v
             pct = f"a{round(c * 100):02d}"
             for side, sign in (("left", 1.0), ("right", -1.0)):

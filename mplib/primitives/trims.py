@@ -212,8 +212,10 @@ class TrimSolver:
             step[ok] = np.linalg.solve(Jf[ok], -res[ok][:, :, None])[:, :, 0]
             scale = np.max(np.abs(step) / _STEP_LIMIT[free], axis=1, initial=1.0)
             zz = z[active]
-            zz[:, free] += step / scale[:, None]
-            z[active] = np.clip(zz, _BOUNDS_LO, _BOUNDS_HI)
+            # Only the free columns are bounded: a fixed ẋ = 0 (a trim at rest) stays.
+            zz[:, free] = np.clip(zz[:, free] + step / scale[:, None], _BOUNDS_LO[free],
+                                  _BOUNDS_HI[free])
+            z[active] = zz
             active = active[ok]
         return z, iters
 
@@ -231,7 +233,8 @@ class TrimSolver:
         z, iters = self._newton(z0, free, 40)
         res, _ = self._eval(z)
         good = np.linalg.norm(res, axis=1) < 1e-9
-        inside = np.all((z > _BOUNDS_LO + 1e-9) & (z < _BOUNDS_HI - 1e-9), axis=1)
+        inside = np.all((z[:, free] > _BOUNDS_LO[free] + 1e-9)
+                        & (z[:, free] < _BOUNDS_HI[free] - 1e-9), axis=1)
         roots = list(z[good & inside])
         unique: list[np.ndarray] = []
         for r in roots:

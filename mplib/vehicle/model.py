@@ -146,19 +146,55 @@ class VehicleModel:
             alpha, fx, fy, fxb, fyb = self._wheel_forces(v_long, v_lat, steer, kappa, Fz)
         return _Forces(alpha, kappa, Fz, fx, fy, fxb, fyb, v_long)
 
-    def _body_accel(self, xb, F: _Forces):
-        """eq. 2a–2c: [ẍ, ÿ, ψ̈] from the body state and the tire forces."""
+    def _body_accel(self, xb, F: _Forces, delta):
+        """[ẍ, ÿ, ψ̈] from the body state, the tire forces and the front steer δ_f: eq. 2a–2c,
+        blended into the kinematic single-track model at low speed if the vehicle has
+        ``low_speed`` (:meth:`_low_speed_blend`)."""
+        dynamic = self._four_wheel_accel(xb, F)
+        if self.params.low_speed is None:
+            return dynamic
+        return self._low_speed_blend(xb, F, delta, dynamic)
+
+    def _low_speed_blend(self, xb, F: _Forces, delta, dynamic):
+        """w·(four-wheel) + (1 − w)·(kinematic single-track), w a C¹ smoothstep of |ẋ|.
+
+        The kinematic part (reference point at the CoG, as CommonRoad's KS model for its
+        ST model's low speed) holds ẏ = ẋ·b·tan δ_f/(a+b) and ψ̇ = ẋ·tan δ_f/(a+b): their
+        rates follow ẍ and relax onto them with the time constant τ. ẍ is the rear tires'
+        longitudinal force (and the resistance) over m, which needs no slip angle.
+        """
+        p, low = self.params, self.params.low_speed
+        vx, vy, r = xb[0], xb[1], xb[2]
+        b, wheelbase, tau = p.cg_to_rear_m, p.wheelbase_m, low.relaxation_time_s
+        t = ca.fmin(ca.fmax((ca.fabs(vx) - low.kinematic_below_mps)
+                            / (low.dynamic_above_mps - low.kinematic_below_mps), 0), 1)
+        w = t**2 * (3 - 2 * t)
+        curvature = ca.tan(delta) / wheelbase
+        dvx = (F.Fx_wheel[2] + F.Fx_wheel[3] + self._resistance(vx)) / p.mass_kg
+        kinematic = ca.vertcat(
+            dvx,
+            b * curvature * dvx + (vx * b * curvature - vy) / tau,
+            curvature * dvx + (vx * curvature - r) / tau,
+        )
+        return w * dynamic + (1 - w) * kinematic
+
+    def _resistance(self, vx):
+        """Rolling resistance and drag along ẋ [N] (0 when ``resistance`` is off)."""
+        p = self.params
+        if not p.resistance.enabled:
+            return 0
+        res, eps = p.resistance, p.speed_eps_mps
+        # Smooth sign(ẋ) and |ẋ|ẋ keep the resistance differentiable at ẋ = 0.
+        return -res.rolling_coefficient * p.mass_kg * GRAVITY * ca.tanh(vx / eps) - (
+            0.5 * res.air_density_kgm3 * res.drag_area_m2 * vx * ca.sqrt(vx**2 + eps**2))
+
+    def _four_wheel_accel(self, xb, F: _Forces):
+        """eq. 2a–2c: [ẍ, ÿ, ψ̈] of the four-wheel model."""
         p = self.params
         m, Iz = p.mass_kg, p.yaw_inertia_kgm2
         a, b, c = p.cg_to_front_m, p.cg_to_rear_m, p.half_track_m
         vx, vy, r = xb[0], xb[1], xb[2]
-        fx_res = 0
-        if p.resistance.enabled:
-            res, eps = p.resistance, p.speed_eps_mps
-            # Smooth sign(ẋ) and |ẋ|ẋ keep the resistance differentiable at ẋ = 0.
-            fx_res = -res.rolling_coefficient * m * GRAVITY * ca.tanh(vx / eps) - (
-                0.5 * res.air_density_kgm3 * res.drag_area_m2 * vx * ca.sqrt(vx**2 + eps**2)
-            )
+        fx_res = self._resistance(vx)
         Fx, Fy = F.Fx_body, F.Fy_body
         dvx = vy * r + (ca.sum1(Fx) + fx_res) / m
         dvy = -vx * r + ca.sum1(Fy) / m
@@ -179,7 +215,7 @@ class VehicleModel:
         x, u = self._x, self._u
         xb = x[3:6]
         F = self._forces(xb, u[0], self._rear_kappa(u[1]))
-        xdot = ca.vertcat(self._pose_rate(x), self._body_accel(xb, F))
+        xdot = ca.vertcat(self._pose_rate(x), self._body_accel(xb, F, u[0]))
         return ca.Function("f", [x, u], [xdot], ["xi", "u"], ["xi_dot"])
 
     @cached_property
@@ -292,7 +328,7 @@ class VehicleModel:
         v_norm = ca.sqrt(v_rear**2 + eps**2)
         kappa = (omega * R - v_rear) / v_norm
         F = self._forces(xb, u[0], kappa)
-        acc = self._body_accel(xb, F)
+        acc = self._body_accel(xb, F, u[0])
         c = p.half_track_m
         dv_rear = ca.vertcat(acc[0] - c * acc[2], acc[0] + c * acc[2])
         sc = p.slip_controller

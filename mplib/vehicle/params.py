@@ -142,6 +142,34 @@ class SlipController:
 
 
 @dataclass(frozen=True)
+class LowSpeed:
+    """Blend into a kinematic single-track model at low speed (docs/model.md).
+
+    The slip angles of the four-wheel model are singular as ẋ → 0: its lateral and yaw
+    modes have |λ| ≈ ΣC_α/(m·ẋ), too fast for a fixed-step integrator near standstill.
+    With weight w(ẋ) — 0 below ``kinematic_below_mps``, 1 above ``dynamic_above_mps``, a C¹
+    smoothstep between — the body dynamics are w·(four-wheel) + (1 − w)·(kinematic), where
+    the kinematic part holds ẏ and ψ̇ on the kinematic single-track values
+    ẏ = ẋ·b·tan δ_f/(a+b), ψ̇ = ẋ·tan δ_f/(a+b) (relaxing to them with
+    ``relaxation_time_s``) and accelerates ẋ by the rear tires' force. CommonRoad's own
+    ST and MB models switch to the kinematic model below |v| = 0.1 m/s (Althoff &
+    Würsching, CommonRoad: Vehicle Models, 2020; commonroad-vehicle-models 3.0.2,
+    vehicle_dynamics_st.py and vehicle_dynamics_mb.py).
+    """
+
+    kinematic_below_mps: float = bounded(
+        doc="below this |ẋ| the body dynamics are the kinematic model's [m/s]", ge=0.0)
+    dynamic_above_mps: float = bounded(
+        doc="above this |ẋ| they are the four-wheel model's [m/s]", gt=0.0)
+    relaxation_time_s: float = bounded(
+        0.1, doc="time constant with which ẏ and ψ̇ follow the kinematic values [s]", gt=0.0)
+
+    def __post_init__(self) -> None:
+        if self.dynamic_above_mps <= self.kinematic_below_mps:
+            raise ValueError("low_speed: dynamic_above_mps must exceed kinematic_below_mps")
+
+
+@dataclass(frozen=True)
 class VehicleParams:
     """Four-wheel vehicle (paper Sec. II, Fig. 2). SI units throughout."""
 
@@ -166,6 +194,9 @@ class VehicleParams:
     slip_ratio_definition: Literal["drive", "falcone"] = "drive"
     """Meaning of the input σ_r: ``drive`` σ_r = κ = (ωR − v)/v, the tire curves' own slip;
     ``falcone`` σ_r = (ωR − v)/max(ωR, v), i.e. 1 − v/(ωR) when driving (docs/model.md)."""
+    low_speed: LowSpeed | None = field(default=None, metadata={"omit_if_none": True})
+    """The kinematic blend at low speed; None (the default, absent from the file): the
+    four-wheel model at every speed."""
     sources: dict[str, str] = field(default_factory=dict)
 
     @property
@@ -220,7 +251,8 @@ class VehicleParams:
                 key = f"{prefix}{f.name}"
                 if dataclasses.is_dataclass(value):
                     walk(key + ".", value)
-                elif f.name != "sources":
+                elif f.name != "sources" and not (f.metadata.get("omit_if_none")
+                                                  and value is None):
                     out[key] = value
 
         walk("", self)
