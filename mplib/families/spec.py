@@ -66,11 +66,11 @@ class SpeedRange:
 
     def __post_init__(self) -> None:
         if self.to_speed <= self.from_speed:
-            raise ValueError(f"speeds: 'to' ({self.to_speed:g}) must exceed 'from' "
+            raise ValueError(f"'to' ({self.to_speed:g}) must exceed 'from' "
                              f"({self.from_speed:g})")
         steps = (self.to_speed - self.from_speed) / self.step
         if abs(steps - round(steps)) > 1e-6:
-            raise ValueError(f"speeds: 'to' - 'from' ({self.to_speed - self.from_speed:g} "
+            raise ValueError(f"'to' - 'from' ({self.to_speed - self.from_speed:g} "
                              f"m/s) must be a whole number of steps of {self.step:g} m/s")
 
     def values(self) -> list[float]:
@@ -181,9 +181,13 @@ def load_spec(path: str | Path) -> LoadedSpec:
         data = dict(data, maneuvers=[_rename_pair(m) for m in data["maneuvers"]])
     if isinstance(data, dict) and isinstance(data.get("speeds"), dict):
         # A range is expanded before validation: its spec resolves (and hashes) as the list.
-        speeds = from_mapping(SpeedRange, {f"{k}_speed" if k in ("from", "to") else k: v
-                                           for k, v in data["speeds"].items()},
-                              f"{path}: speeds:")
+        try:
+            speeds = from_mapping(SpeedRange, {f"{k}_speed" if k in ("from", "to") else k: v
+                                               for k, v in data["speeds"].items()},
+                                  f"{path}: speeds:")
+        except ConfigError as exc:  # name the keys as the file spells them
+            raise ConfigError(str(exc).replace("from_speed", "from")
+                              .replace("to_speed", "to")) from None
         data = dict(data, speeds=speeds.values())
     spec = from_mapping(BuildSpec, data, f"{path}:")
     vehicle_path = resolve(path, spec.vehicle, "vehicle")

@@ -8,7 +8,7 @@
 vehicle: ../vehicles/bmw_320i.yaml
 mu: [0.9]
 speeds: {from: 0.0, to: 30.0, step: 2.0}   # straight trims [m/s]; 0 is the trim at rest
-turns: {lateral_acceleration: [0.3, 0.6, 0.85]} # steady turns, fractions of mu*g
+turns: {lateral_acceleration: [0.3, 0.6]}  # steady turns, fractions of mu*g (docs/build.md: why not 0.85)
 maneuvers: auto
 search: {margin: 0.95, min_duration: 0.5, max_duration: 6.0, resolution: 0.25}
 # eq. 10's k sampled across the family's speeds above the kinematic blend
