@@ -10,6 +10,7 @@ import pytest
 
 from mplib.planning.scenario import PlantConfig
 from mplib.primitives.trims import TrimSolver, TrimSpec
+from mplib.sim.closed_loop import MIN_SLIP_SPEED_MPS, sideslip
 from mplib.sim.plant import Plant
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import GRAVITY, LowSpeed, load_vehicle
@@ -106,7 +107,8 @@ def test_trim_at_rest_is_solved(bmw):
 @pytest.mark.parametrize("model", ["ideal", "high_fidelity"])
 def test_plant_brakes_through_standstill_without_nan_or_jump(bmw, model):
     """From 4 m/s the plant brakes through ẋ = 0 and drives off again: every state finite,
-    and no step changes the speeds by more than the tires' friction limit allows."""
+    no step changes the speed by more than the tires' friction limit allows, and the
+    sideslip is masked near standstill."""
     dt = 0.05
     plant = Plant(bmw.params, 0.9, PlantConfig(model=model, noise_std=[0.0] * 6), dt, 0.001)
     x = plant.initial_state(np.array([0, 0, 0, 4.0, 0, 0]), np.array([0.05, 0.0]))
@@ -121,6 +123,10 @@ def test_plant_brakes_through_standstill_without_nan_or_jump(bmw, model):
     peak = bmw.params.tire.longitudinal.b[1] / 1000  # D/Fz of the tire [-]
     max_accel = 0.9 * peak * GRAVITY
     assert np.abs(np.diff(states[:, 3])).max() <= max_accel * dt
+    # the sideslip metric stays masked where the car is slower than MIN_SLIP_SPEED_MPS
+    beta = sideslip(states[:, :6])
+    slow = np.hypot(states[:, 3], states[:, 4]) < MIN_SLIP_SPEED_MPS
+    assert slow.any() and np.all(np.isnan(beta[slow])) and np.all(np.isfinite(beta[~slow]))
 
 
 def test_bmw_is_commonroads_vehicle_2():
