@@ -9,7 +9,8 @@ finite unless the field says ``allow_inf_nan=True``), and the dataclass is then 
 on one line that names the file and each key. pydantic is imported on the first validation
 only: importing this module stays cheap.
 
-:func:`read_yaml` refuses what is not a small UTF-8 YAML text: binary files, files over
+:func:`read_yaml` refuses what is not a small UTF-8 YAML text: fifos and devices (without
+blocking on them), binary files, files over
 :data:`MAX_BYTES`, duplicate keys, alias expansion beyond :data:`MAX_NODES` nodes and nesting
 deeper than :data:`MAX_DEPTH`.
 """
@@ -36,6 +37,7 @@ from typing import (
 import yaml
 
 from mplib.errors import ConfigError, clip, short_repr
+from mplib.files import read_small_file
 from mplib.resources import NAME
 
 T = TypeVar("T")
@@ -424,25 +426,16 @@ def read_yaml(path: str | Path) -> tuple[Any, str]:
     Raises
     ------
     ConfigError
-        If the file is missing or unreadable, larger than :data:`MAX_BYTES`, binary, not
-        UTF-8, or not valid YAML within the limits (duplicate keys, aliases, nesting).
+        If the file is missing, unreadable or not a regular file (a fifo, a device),
+        larger than :data:`MAX_BYTES`, binary, not UTF-8, or not valid YAML within the
+        limits (duplicate keys, aliases, nesting).
     """
     path = Path(path)
-    try:
-        with path.open("rb") as stream:
-            raw = stream.read(MAX_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: file not found") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: expected a YAML file, found a folder") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    raw = read_small_file(path, MAX_BYTES, what="a YAML file", kind="a config file",
+                          error=ConfigError)
     if b"\0" in raw:
         hint = " (an HDF5 file: a library?)" if raw.startswith(b"\x89HDF") else ""
         raise ConfigError(f"{path}: not a YAML text file: binary content{hint}")
-    if len(raw) > MAX_BYTES:
-        raise ConfigError(f"{path}: larger than {MAX_BYTES / 2**20:g} MiB, the limit of a "
-                          "config file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -37,3 +37,41 @@ def one_line_error(res, code: int = 2) -> str:
     lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:"), res.output
     return lines[0]
+
+
+def write_index(folder, members: dict, spec: str = "spec: test\n"):
+    """A valid ``index.json`` in ``folder`` over its library files ``{file name: mu}``, as
+    ``mplib build`` writes one; returns its path."""
+    import json
+
+    from mplib.library import SCHEMA_VERSION, read_library
+    from mplib.library.index import INDEX_FORMAT, spec_hash
+
+    entries, vehicle_yaml = [], None
+    for name, mu in members.items():
+        lib = read_library(folder / name)
+        vehicle_yaml = lib.configs["vehicle"]
+        entries.append({"path": name, "mu": mu, "vehicle": lib.vehicle["name"],
+                        "vehicle_hash": lib.vehicle_hash})
+    index = folder / "index.json"
+    index.write_text(json.dumps({
+        "format": INDEX_FORMAT, "spec_hash": spec_hash(spec, vehicle_yaml),
+        "schema_version": SCHEMA_VERSION, "spec": spec, "libraries": entries}, indent=2))
+    return index
+
+
+def write_family(folder, members: dict):
+    """:func:`write_index` over copies of the shipped ``paper_car_mu055`` library, one per
+    ``{file name: mu}`` (its root ``mu`` set to it)."""
+    import shutil
+
+    import h5py
+
+    from mplib.resources import shipped
+
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, mu in members.items():
+        shutil.copy(shipped("library")["paper_car_mu055"], folder / name)
+        with h5py.File(folder / name, "r+") as f:
+            f.attrs["mu"] = float(mu)
+    return write_index(folder, members)

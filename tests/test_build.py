@@ -25,7 +25,7 @@ from mplib.library import read_library
 from mplib.vehicle.params import GRAVITY
 
 from .conftest import CONFIGS
-from .helpers import MANEUVER_TOL, TRIM_TOL
+from .helpers import MANEUVER_TOL, TRIM_TOL, write_family
 
 SMALL = """\
 vehicle: {vehicle}
@@ -171,7 +171,7 @@ def test_build_writes_libraries_and_the_index_and_a_rerun_is_cached(small_spec, 
     first = build_family(small_spec, out, executor=SerialExecutor())
     assert first.counts() == {"done": 1 + 4, "cached": 0, "failed": 0}
     index = json.loads((out / "index.json").read_text())
-    assert set(index) == {"spec_hash", "schema_version", "libraries"}
+    assert set(index) == {"format", "spec_hash", "schema_version", "spec", "libraries"}
     assert index["spec_hash"] == small_spec.hash
     (member,) = index["libraries"]
     assert set(member) == {"path", "mu", "vehicle", "vehicle_hash", "speeds", "trims",
@@ -269,12 +269,7 @@ def test_a_members_dp_runs_while_the_other_members_maneuvers_wait(tmp_path):
 
 
 def _index(tmp_path, mus):
-    folder = tmp_path / "fam"
-    folder.mkdir()
-    (folder / "index.json").write_text(json.dumps({
-        "spec_hash": "x", "schema_version": "1.0.0",
-        "libraries": [{"path": f"car_{i}.h5", "mu": mu} for i, mu in enumerate(mus)]}))
-    return folder / "index.json"
+    return write_family(tmp_path / "fam", {f"car_{i}.h5": mu for i, mu in enumerate(mus)})
 
 
 def test_a_family_gives_the_member_with_the_highest_mu_not_above_the_scenarios(tmp_path):
@@ -435,7 +430,7 @@ def test_a_scenario_of_the_spec_is_solved_on_its_member_and_plans(tmp_path):
     assert "straight_run" in lib.value_functions
     # the index keeps its documented keys
     index = json.loads((out / "index.json").read_text())
-    assert set(index) == {"spec_hash", "schema_version", "libraries"}
+    assert set(index) == {"format", "spec_hash", "schema_version", "spec", "libraries"}
     assert set(index["libraries"][0]) == {"path", "mu", "vehicle", "vehicle_hash", "speeds",
                                           "trims", "maneuvers"}
     res = CliRunner().invoke(app, ["plan", str(tmp_path / "straight_run.yaml"), "--library",

@@ -9,10 +9,9 @@ import pytest
 from typer.testing import CliRunner
 
 from mplib.cli import app
-from mplib.library.schema import SCHEMA_VERSION
 from mplib.resources import shipped
 
-from .helpers import one_line_error
+from .helpers import one_line_error, write_index
 
 pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
 pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
@@ -30,14 +29,9 @@ def _family(tmp_path, members):
     writes it."""
     folder = tmp_path / "family"
     folder.mkdir()
-    libraries = []
-    for name, mu in members.items():
+    for name in members:
         shutil.copy(shipped("library")[name], folder / f"{name}.h5")
-        libraries.append({"path": f"{name}.h5", "mu": mu, "vehicle": "paper_car"})
-    index = folder / "index.json"
-    index.write_text(json.dumps({"spec_hash": "test", "schema_version": SCHEMA_VERSION,
-                                 "libraries": libraries}))
-    return index
+    return write_index(folder, {f"{name}.h5": mu for name, mu in members.items()})
 
 
 def _import(tmp_path, xml, *extra):

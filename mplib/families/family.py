@@ -53,8 +53,9 @@ from mplib.library import (
     write_trim,
 )
 from mplib.library.content import primitives_hash
-from mplib.library.index import FamilyIndex
+from mplib.library.index import INDEX_FORMAT, FamilyIndex
 from mplib.library.schema import SCHEMA_VERSION, VF_FORMAT, VF_FORMAT_VERSION
+from mplib.library.writer import atomic_text, check_file_replaceable, is_index_file
 from mplib.planning.automaton import Automaton
 from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
@@ -169,24 +170,26 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
     """
     t0 = time.perf_counter()
     folder = _output_folder(Path(out))
-    own = _previous_members(folder)
+    index = folder / INDEX_NAME
+    check_file_replaceable(index, **_index_kind(force))  # before any work
+    store = Cache(cache if cache is not None else folder / CACHE_NAME)
+    written = _Written(store.folder)
+    own = _previous_members(folder) | written.names(folder)
     paths = {mu: folder / f"{loaded.vehicle.params.name}_{mu_tag(mu)}.h5"
              for mu in loaded.spec.mu}
     for p in paths.values():
         if p.exists() and p.name not in own and not force:
             raise WriteRefused(f"{p}: exists and was not written by a build into {folder}; "
                                "refusing to replace it (use --force to replace it)")
-    store = Cache(cache if cache is not None else folder / CACHE_NAME)
     owned = executor is None
     executor = executor or LocalExecutor(workers, warm_up=warm_up)
     runner = _Runner(executor, store, progress, t0)
     try:
-        graph = _Graph(loaded, folder, paths, own, force, runner, _Written(store.folder))
+        graph = _Graph(loaded, folder, paths, own, force, runner, written)
         graph.run()
         members = [graph.members[mu] for mu in loaded.spec.mu if mu in graph.members]
-        index = folder / INDEX_NAME
-        write_text_atomic(index, json.dumps(family_index(loaded, folder, members), indent=2))
-        interrupts.record_written(index)
+        atomic_text(index, json.dumps(family_index(loaded, folder, members), indent=2),
+                    **_index_kind(force))
         graph.remove_member_indexes()
     finally:
         if owned:
@@ -304,6 +307,11 @@ class _Graph:
         if kept is not None:
             member, primitives = kept
         else:
+            if path.exists() and path.name not in self.own and not self.force:
+                raise WriteRefused(
+                    f"{path}: was written by another process while this build ran (another "
+                    f"mplib build into {self.folder}?); refusing to replace it (run this "
+                    "build again when the other has ended: its finished tasks are cached)")
             if path.name in self.own and not self.force:
                 _refuse_losing_value_functions(path, self.own_scenarios)
             # in the order they were queued in, whatever order they finished in
@@ -535,6 +543,11 @@ class _Written:
         fields = dict(entry["member"], path=path)
         return Member(**fields), entry["primitives"]
 
+    def names(self, folder: Path) -> set[str]:
+        """File names of the libraries in ``folder`` that builds with this cache wrote."""
+        root = folder.resolve()
+        return {Path(p).name for p in self.entries if Path(p).parent == root}
+
     def record(self, member: Member, key: str, primitives: str) -> None:
         fields = dataclasses.asdict(member)
         fields.pop("path")
@@ -647,8 +660,10 @@ def _refuse_losing_value_functions(path: Path, own: set[str]) -> None:
 def family_index(loaded: LoadedSpec, folder: Path, members: list[Member]) -> dict:
     """The content of ``index.json`` (paths relative to the index)."""
     return {
+        "format": INDEX_FORMAT,
         "spec_hash": loaded.hash,
         "schema_version": SCHEMA_VERSION,
+        "spec": loaded.resolved_yaml,
         "libraries": [{
             "path": m.path.relative_to(folder).as_posix(), "mu": m.mu,
             "vehicle": loaded.vehicle.params.name, "vehicle_hash": loaded.vehicle.hash,
@@ -667,9 +682,20 @@ def _output_folder(folder: Path) -> Path:
 
 
 def _previous_members(folder: Path) -> set[str]:
-    """File names of the libraries an earlier build listed in ``folder/index.json``."""
+    """File names of the libraries an earlier build listed in ``folder/index.json`` (if
+    a build wrote it: a user's file of that name proves nothing)."""
+    index = folder / INDEX_NAME
+    if not is_index_file(index):
+        return set()
     with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
-        data = json.loads((folder / INDEX_NAME).read_text(encoding="utf-8"))
+        data = json.loads(index.read_text(encoding="utf-8"))
         return {Path(m["path"]).name for m in data["libraries"]}
     return set()
+
+
+def _index_kind(force: bool) -> dict:
+    """How ``index.json`` may be replaced: an index a build wrote, else only with
+    ``--force`` (and never a library, run log or picture)."""
+    return {"kind": "a family index written by mplib build", "replaceable": is_index_file,
+            "overwrite": force}
 

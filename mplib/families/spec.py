@@ -24,6 +24,7 @@ from mplib.config import (
     to_mapping,
 )
 from mplib.errors import ConfigError
+from mplib.library.index import spec_hash
 from mplib.primitives.maneuvers import ClothoidBounds, Feedback, Objective, SolverOptions
 from mplib.primitives.trims import TrimSpec
 from mplib.resources import resolve
@@ -164,7 +165,7 @@ def load_spec(path: str | Path) -> LoadedSpec:
     del mapping["scenarios"]
     library_text = yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
     text = dump_yaml(spec) if spec.scenarios else library_text
-    return LoadedSpec(spec, vehicle, path, text, text_hash(text + vehicle.resolved_yaml),
+    return LoadedSpec(spec, vehicle, path, text, spec_hash(text, vehicle.resolved_yaml),
                       scenarios, library_text, text_hash(library_text + vehicle.resolved_yaml))
 
 

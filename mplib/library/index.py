@@ -3,19 +3,39 @@
 ``--library`` (and a scenario's ``library:``) may name an index: the member used is the one
 with the highest μ not above the scenario's (conservative: its primitives ask less of the
 road than the road gives). A μ below every member's is refused, naming both.
+
+An index is a file a user receives and edits, so it is untrusted input: :func:`read_index`
+validates it fully against a schema (:class:`_IndexModel`) and against its members before
+any of them is used, and refuses, in one line, an index that is not a small regular file, a
+member path that leads outside the index's folder (``..``, absolute, through a symbolic
+link), a member that is missing or not an mplib library or whose μ or vehicle differ from
+its entry, two members of one μ or one file, and a ``spec_hash`` that is not the hash of the
+index's ``spec`` and the members' vehicle.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from mplib.errors import LibraryError
+import h5py
+
+from mplib.errors import LibraryError, clip
+from mplib.files import read_small_file
 from mplib.library import schema
 
 INDEX_SUFFIX = ".json"
 """A library argument ending in this names a family index, not a library file."""
+
+INDEX_FORMAT = "mplib-family-index"
+"""The ``format`` of an index: what marks it as written by ``mplib build``."""
+
+MAX_INDEX_BYTES = 1 << 20
+"""Largest index read [bytes] (1 MiB, the limit of a config file; an index of 10 members
+with 100 maneuvers each is about 200 KiB)."""
 
 
 @dataclass(frozen=True)
@@ -47,36 +67,148 @@ def is_family_index(path: str | Path) -> bool:
     return Path(path).suffix.lower() == INDEX_SUFFIX
 
 
+def spec_hash(spec_yaml: str, vehicle_yaml: str) -> str:
+    """The ``spec_hash`` of a family: hex sha256 of the resolved build spec and the resolved
+    vehicle YAML (what the build depends on)."""
+    return hashlib.sha256((spec_yaml + vehicle_yaml).encode("utf-8")).hexdigest()
+
+
+def _models():
+    """The pydantic models of an index (pydantic is imported on the first read only)."""
+    from typing import Annotated, Literal
+
+    from pydantic import BaseModel, ConfigDict, Field, StrictFloat, StrictInt, StrictStr
+
+    strict = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+    Number = StrictFloat | StrictInt
+    Name = Annotated[StrictStr, Field(min_length=1, max_length=256)]
+
+    class _ManeuverModel(BaseModel):
+        model_config = strict
+        from_: Name = Field(alias="from")
+        to: Name
+        duration: Annotated[Number, Field(gt=0)]
+        margin: Number | None = None
+        utilisation_reached: Number | None = None
+        search_time_s: Number | None = None
+
+    class _MemberModel(BaseModel):
+        model_config = strict
+        path: Annotated[StrictStr, Field(min_length=1, max_length=4096)]
+        mu: Annotated[Number, Field(gt=0, le=2)]
+        vehicle: Name
+        vehicle_hash: Annotated[StrictStr, Field(pattern=r"^[0-9a-f]{64}$")]
+        speeds: list[Annotated[Number, Field(gt=0)]] = []
+        trims: list[Name] = []
+        maneuvers: dict[Name, _ManeuverModel] = {}
+
+    class _IndexModel(BaseModel):
+        model_config = strict
+        format: Literal[INDEX_FORMAT]
+        spec_hash: Annotated[StrictStr, Field(pattern=r"^[0-9a-f]{64}$")]
+        schema_version: StrictStr
+        spec: StrictStr
+        libraries: Annotated[list[_MemberModel], Field(min_length=1)]
+
+    return _IndexModel
+
+
 def read_index(path: str | Path) -> FamilyIndex:
-    """Read and check an ``index.json``.
+    """Read and check an ``index.json`` and its members (see the module docstring).
 
     Raises
     ------
     LibraryError
-        Missing or malformed file, unsupported schema version, or a member without its keys.
+        Anything the module docstring lists, an unsupported schema version, or a file that
+        is not an index at all (exit 2).
     """
+    from pydantic import ValidationError
+
     path = Path(path)
+    raw = read_small_file(path, MAX_INDEX_BYTES, what="a family index.json",
+                          kind="a family index", error=LibraryError)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise LibraryError(f"{path}: not a family index (not UTF-8 text: byte "
+                           f"0x{raw[exc.start]:02x} at offset {exc.start})") from None
+    except (ValueError, RecursionError) as exc:
+        raise LibraryError(f"{path}: not a family index (invalid JSON: "
+                           f"{clip(str(exc), 120)})") from None
+    try:
+        model = _models().model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(k) for k in first["loc"]) or "the document"
+        more = f" (and {exc.error_count() - 1} more)" if exc.error_count() > 1 else ""
+        raise LibraryError(f"{path}: not a valid family index: {where}: "
+                           f"{clip(first['msg'], 120)}{more}") from None
+    schema.check_schema_version(str(path), model.schema_version)
+    folder = path.parent.resolve()
+    members, seen_mu, seen_file, vehicle_yaml = [], {}, {}, None
+    for i, m in enumerate(model.libraries):
+        where = f"{path}: libraries[{i}]"
+        file = _member_file(where, folder, m.path)
+        if file in seen_file:
+            raise LibraryError(f"{where}: {m.path!r} is also libraries[{seen_file[file]}]")
+        duplicate = [j for j, mu in seen_mu.items() if math.isclose(mu, m.mu, abs_tol=1e-12)]
+        if duplicate:
+            raise LibraryError(f"{where}: mu = {m.mu:g} is also the mu of "
+                               f"libraries[{duplicate[0]}]; a family has one member per mu")
+        seen_file[file], seen_mu[i] = i, float(m.mu)
+        yaml_text = _check_member(where, file, m)
+        if vehicle_yaml is not None and yaml_text != vehicle_yaml:
+            raise LibraryError(f"{where}: {m.path} is built for another vehicle than "
+                               "libraries[0]")
+        vehicle_yaml = yaml_text
+        entry = m.model_dump(by_alias=True)
+        entry.update(path=file, mu=float(m.mu))
+        members.append(entry)
+    if spec_hash(model.spec, vehicle_yaml) != model.spec_hash:
+        raise LibraryError(f"{path}: spec_hash does not match the index's spec and its "
+                           "members' vehicle (the index was edited); rebuild it with mplib "
+                           "build SPEC --out DIR (finished tasks are cached)")
+    return FamilyIndex(path, model.spec_hash, model.schema_version, members)
+
+
+def _member_file(where: str, folder: Path, text: str) -> Path:
+    """The file of a member path: relative, and inside ``folder`` once every ``..`` and
+    symbolic link is resolved."""
+    given = Path(text)
+    if given.is_absolute() or "\0" in text:
+        raise LibraryError(f"{where}: path {clip(repr(text), 80)} must be relative to the "
+                           "index's folder")
+    file = (folder / given).resolve()
+    if not file.is_relative_to(folder):
+        raise LibraryError(f"{where}: path {clip(repr(text), 80)} leads outside the index's "
+                           f"folder {folder}; refused")
+    return file
+
+
+def _check_member(where: str, file: Path, m) -> str:
+    """Refuse a member that is not an mplib library of its entry's μ and vehicle; returns
+    its vehicle YAML."""
+    if not file.is_file():
+        raise LibraryError(f"{where}: {m.path}: " + (
+            "library file not found" if not file.exists() else "not a regular file"))
+    try:
+        if not h5py.is_hdf5(file):
+            raise LibraryError(f"{where}: {m.path}: not an HDF5 file (not an mplib library)")
+        with h5py.File(file, "r") as h5:
+            attrs = dict(h5.attrs)
     except OSError as exc:
-        raise LibraryError(f"{path}: cannot read the family index ({exc.strerror})") from None
-    except ValueError as exc:
-        raise LibraryError(f"{path}: not a family index (invalid JSON: {exc})") from None
-    keys = {"spec_hash", "schema_version", "libraries"}
-    if not isinstance(data, dict) or set(data) != keys or not isinstance(data["libraries"],
-                                                                          list):
-        raise LibraryError(f"{path}: not a family index (expected the keys "
-                           f"{', '.join(sorted(keys))})")
-    schema.check_schema_version(str(path), str(data["schema_version"]))
-    members = []
-    for i, m in enumerate(data["libraries"]):
-        if not isinstance(m, dict) or not {"path", "mu"} <= set(m) or not isinstance(
-                m["mu"], int | float):
-            raise LibraryError(f"{path}: libraries[{i}]: expected a path and a mu")
-        members.append(dict(m, path=(path.parent / m["path"]).resolve()))
-    if not members:
-        raise LibraryError(f"{path}: the family has no library")
-    return FamilyIndex(path, str(data["spec_hash"]), str(data["schema_version"]), members)
+        raise LibraryError(f"{where}: {m.path}: cannot read ({clip(str(exc), 120)})") from None
+    text = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in attrs.items()}
+    yaml_key = "vehicle" + schema.YAML_SUFFIX
+    if schema.ATTR_SCHEMA_VERSION not in text or not isinstance(text.get(yaml_key), str):
+        raise LibraryError(f"{where}: {m.path}: an HDF5 file that is not an mplib library")
+    lib_mu = text.get(schema.ATTR_MU)
+    if not isinstance(lib_mu, float | int) or not math.isclose(float(lib_mu), m.mu,
+                                                               abs_tol=1e-12):
+        raise LibraryError(f"{where}: mu = {m.mu:g}, but {m.path} is built for mu = {lib_mu}")
+    if text.get(schema.ATTR_VEHICLE_HASH) != m.vehicle_hash:
+        raise LibraryError(f"{where}: vehicle_hash does not match that of {m.path}")
+    return text[yaml_key]
 
 
 def family_member(path: str | Path, mu: float) -> tuple[Path, str | None]:

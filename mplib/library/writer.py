@@ -10,6 +10,7 @@ to the file they name.
 import contextlib
 import fcntl
 import glob
+import json
 import logging
 import os
 import re
@@ -29,6 +30,7 @@ from mplib import __version__, interrupts
 from mplib.errors import LibraryError, WriteRefused
 from mplib.library import schema
 from mplib.library.content import primitives_hash
+from mplib.library.index import INDEX_FORMAT, MAX_INDEX_BYTES
 from mplib.library.reader import ManeuverRecord, TrimRecord, maneuver_attrs, read_library
 from mplib.resources import is_shipped
 
@@ -110,37 +112,35 @@ def atomic_update(path: str | os.PathLike[str], *,
 
 def atomic_text(path: str | os.PathLike[str], text: str, *, kind: str,
                 replaceable: Callable[[Path], bool], overwrite: bool = False,
-                inputs: Iterable[str | os.PathLike[str]] = ()) -> Path:
+                inputs: Iterable[str | os.PathLike[str]] = (), own: str | None = None) -> Path:
     """Write the UTF-8 ``text`` to ``path`` atomically (temp file, fsync, ``os.replace``)
     under the advisory lock ``.<name>.lock``; returns the file written.
 
     An existing file is replaced only if ``replaceable(path)`` says it is a file of this
-    ``kind`` (e.g. an earlier output of the same command) and it is none of ``inputs``,
-    unless ``overwrite``; shipped files and what is not a regular file are always refused.
+    ``kind`` (e.g. an earlier output of the same command). ``overwrite`` (``--force``) also
+    replaces another file of ``own``, the :func:`file_kind` written (``"picture"``, say);
+    with ``own`` None (a plain text), any file that is not of one of mplib's kinds (a
+    library, a run log, a family index, a picture). An input of the command, a shipped file
+    and what is not a regular file are always refused.
 
     Raises
     ------
     WriteRefused, LibraryError
     """
+    return atomic_bytes(path, text.encode("utf-8"), kind=kind, replaceable=replaceable,
+                        overwrite=overwrite, inputs=inputs, own=own)
+
+
+def atomic_bytes(path: str | os.PathLike[str], data: bytes, *, kind: str,
+                 replaceable: Callable[[Path], bool], overwrite: bool = False,
+                 inputs: Iterable[str | os.PathLike[str]] = (), own: str | None = None) -> Path:
+    """:func:`atomic_text` for any content (a picture, say)."""
     path = Path(path)
     target = Path(os.path.realpath(path)) if path.is_symlink() else path
 
     def check(force: bool) -> None:
-        if is_shipped(target):
-            raise WriteRefused(f"{path}: is shipped with mplib and never written; write to a "
-                               "file of your own")
-        if not target.exists():
-            return
-        if not stat.S_ISREG(target.stat().st_mode):
-            raise WriteRefused(f"{path}: not a regular file; refusing to replace it")
-        for item in inputs:
-            with contextlib.suppress(OSError):
-                if os.path.samefile(target, item) and not force:
-                    raise WriteRefused(f"{path}: is an input of this command; refusing to "
-                                       "write over it (use --force to replace it)")
-        if not force and target.stat().st_size and not replaceable(target):
-            raise WriteRefused(f"{path}: exists and is not {kind}; refusing to replace it "
-                               "(use --force to replace it)")
+        check_file_replaceable(path, kind=kind, replaceable=replaceable, overwrite=force,
+                               inputs=inputs, own=own)
 
     check(overwrite)
     with _locked(target):
@@ -148,7 +148,7 @@ def atomic_text(path: str | os.PathLike[str], text: str, *, kind: str,
         temp = _create_temp(target)
         try:
             try:
-                temp.write_text(text, encoding="utf-8")
+                temp.write_bytes(data)
                 _fsync(temp)
             except OSError as exc:
                 raise LibraryError(f"{target}: cannot write ({_one_line(exc)}); nothing was "
@@ -166,11 +166,51 @@ def atomic_text(path: str | os.PathLike[str], text: str, *, kind: str,
     return target
 
 
+def check_file_replaceable(path: str | os.PathLike[str], *, kind: str,
+                           replaceable: Callable[[Path], bool], overwrite: bool = False,
+                           inputs: Iterable[str | os.PathLike[str]] = (),
+                           own: str | None = None) -> None:
+    """Refuse to replace ``path`` where :func:`atomic_text` would (a missing file is fine).
+
+    Raises
+    ------
+    WriteRefused
+    """
+    path = Path(path)
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
+    if is_shipped(target):
+        raise WriteRefused(f"{path}: is shipped with mplib and never written; write to a "
+                           "file of your own")
+    if not target.exists():
+        return
+    if not stat.S_ISREG(target.stat().st_mode):
+        raise WriteRefused(f"{path}: not a regular file; refusing to replace it")
+    _refuse_an_input(path, inputs)
+    if not target.stat().st_size or replaceable(target):
+        return
+    found = file_kind(target)
+    if found != own and (own is not None or found in _MPLIB_KINDS):
+        what = _KIND_TEXT[found] if found in _MPLIB_KINDS else "a file of another kind"
+        raise WriteRefused(f"{path}: exists and is {what}, not {kind}; refusing to replace "
+                           f"it (--force replaces only a file of the same kind; "
+                           f"{ANOTHER_OUT})")
+    if not overwrite:
+        raise WriteRefused(f"{path}: exists and is not {kind}; refusing to replace it "
+                           "(use --force to replace it)")
+
+
 def file_kind(path: Path) -> str:
-    """What an existing file holds: ``library``, ``run``, ``hdf5`` (other), ``empty``, ``other``."""
+    """What an existing file holds: ``library``, ``run``, ``hdf5`` (another HDF5 file),
+    ``index`` (a family's index.json), ``picture`` (a PNG), ``empty`` or ``other``."""
     if path.stat().st_size == 0:
         return "empty"
     try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+        if head.startswith(_PNG_SIGNATURE):
+            return "picture"
+        if head.lstrip().startswith(b"{") and is_index_file(path):
+            return "index"
         if not h5py.is_hdf5(path):
             return "other"
         with h5py.File(path, "r") as h5:
@@ -179,6 +219,17 @@ def file_kind(path: Path) -> str:
             return "library" if schema.ATTR_SCHEMA_VERSION in h5.attrs else "hdf5"
     except OSError:
         return "other"
+
+
+def is_index_file(path: Path) -> bool:
+    """Whether ``path`` is a family index written by ``mplib build`` (its ``format`` key)."""
+    try:
+        if path.stat().st_size > MAX_INDEX_BYTES:
+            return False
+        data = json.loads(path.read_bytes())
+    except (OSError, ValueError, RecursionError):
+        return False
+    return isinstance(data, dict) and data.get("format") == INDEX_FORMAT
 
 
 def _library_groups(path: Path) -> list[str]:
@@ -191,8 +242,18 @@ def _library_groups(path: Path) -> list[str]:
         return []
 
 
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
 _KIND_TEXT = {"library": "an mplib library", "run": "an mplib run log", "empty": "empty",
-              "hdf5": "an HDF5 file that is not an mplib library", "other": "not an HDF5 file"}
+              "hdf5": "an HDF5 file that is not an mplib library", "other": "not an HDF5 file",
+              "index": "a family index", "picture": "a PNG picture"}
+
+_MPLIB_KINDS = ("library", "run", "hdf5", "index", "picture")
+"""Kinds that ``--force`` never replaces with a file of another kind (a text writer's
+``--force`` replaces other text files)."""
+
+ANOTHER_OUT = "choose another output file"
+"""The hint of a refusal that ``--force`` would not lift."""
 
 
 def check_replaceable(path: Path, *, kind: str, overwrite: bool = False,
@@ -216,25 +277,32 @@ def check_replaceable(path: Path, *, kind: str, overwrite: bool = False,
     if not stat.S_ISREG(st.st_mode):
         raise WriteRefused(f"{path}: not a regular file (a device, pipe or socket); "
                            "refusing to replace it")
-    force = " (use --force to replace it)"
-    for item in inputs:
-        with contextlib.suppress(OSError):
-            if os.path.samefile(path, item):
-                if not overwrite:
-                    raise WriteRefused(f"{path}: is an input of this command; refusing to "
-                                       f"write over it{force}")
-    if overwrite:
-        return
+    _refuse_an_input(path, inputs)
     found = file_kind(path)
     if found not in ("empty", kind):
         raise WriteRefused(f"{path}: exists and is {_KIND_TEXT[found]}, not "
-                           f"{_KIND_TEXT[kind]}; refusing to replace it{force}")
+                           f"{_KIND_TEXT[kind]}; refusing to replace it (--force replaces only "
+                           f"a file of the same kind; {ANOTHER_OUT})")
+    if overwrite:
+        return
+    force = " (use --force to replace it)"
     if found == "library":
         more = _library_groups(path)
         if more:
             raise WriteRefused(f"{path}: the library holds {', '.join('/' + g for g in more)}, "
                                f"which a new library would not keep; refusing to replace "
                                f"it{force}")
+
+
+def _refuse_an_input(path: Path, inputs: Iterable[str | os.PathLike[str]]) -> None:
+    """An input of the command is never its output, ``--force`` or not."""
+    for item in inputs:
+        same = False
+        with contextlib.suppress(OSError):
+            same = os.path.samefile(path, item)
+        if same:
+            raise WriteRefused(f"{path}: is an input of this command; refusing to write over "
+                               f"it ({ANOTHER_OUT})")
 
 
 def write_root(
