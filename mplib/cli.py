@@ -39,8 +39,8 @@ PlanningProblem = Annotated[int | None, typer.Option(
     "--planning-problem", help="planning-problem id of a CommonRoad .xml (default: the "
     "only one)")]
 Force = Annotated[bool, typer.Option(
-    "--force", help="replace the output file even if it holds more than this command "
-    "writes, is of another kind, or is one of its inputs")]
+    "--force", help="replace an output file of the same kind even if it holds more than "
+    "this command writes (never one of its inputs, nor a file of another kind)")]
 
 
 def _version(value: bool) -> None:
@@ -177,8 +177,11 @@ def maneuvers(
     keep_going: Annotated[bool, typer.Option(
         "--keep-going", help="store the maneuvers that succeed even if some fail")] = False,
     png: Annotated[Path | None, typer.Option("--png", help="folder for maneuver pictures")] = None,
+    force: Annotated[bool, typer.Option(
+        "--force", help="drop the value functions that the new maneuvers invalidate")] = False,
 ) -> None:
-    """Optimise the maneuvers of a config (Table II) and store them in a library."""
+    """Optimise the maneuvers of a config (Table II) and store them in a library; its value
+    functions stay if the primitives are unchanged (refused otherwise, unless --force)."""
     from mplib.pipeline import build_maneuvers
     from mplib.primitives.maneuvers import load_maneuvers_config
     from mplib.primitives.paper import TABLE_II
@@ -195,8 +198,11 @@ def maneuvers(
             bar.advance(task)
 
         build = build_maneuvers(config, library or shipped("library")["paper_car_mu055"],
-                                keep_going=keep_going, progress=advance)
+                                keep_going=keep_going, progress=advance, overwrite=force)
     note(build.note)
+    if build.dropped:
+        note(f"dropped the value functions {', '.join(build.dropped)} (solved from other "
+             "primitives; re-run mplib solve-dp)")
     if png is not None:
         _maneuver_pictures(build, png)
     if as_json:

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
 
-from mplib.errors import ConfigError, SolveError
+from mplib.errors import ConfigError, SolveError, WriteRefused
 from mplib.library import (
     Library,
     ManeuverRecord,
@@ -31,7 +31,8 @@ from mplib.library import (
 )
 from mplib.library.content import primitives_hash
 from mplib.library.index import family_member
-from mplib.library.schema import VF_FORMAT, VF_FORMAT_VERSION
+from mplib.library.reader import library_of
+from mplib.library.schema import GROUP_VALUE_FUNCTIONS, VF_FORMAT, VF_FORMAT_VERSION
 from mplib.planning.actions import build_actions
 from mplib.planning.costs import CostModel, CostWeights
 from mplib.planning.dp import (
@@ -159,6 +160,8 @@ class ManeuversBuild:
     path: Path
     note: str | None = None
     """Why ``path`` is not the library that was named (a shipped library's working copy)."""
+    dropped: list[str] = field(default_factory=list)
+    """The value functions dropped (solved from other primitives; ``overwrite`` only)."""
 
     @property
     def failed(self) -> list[ManeuverResult]:
@@ -213,12 +216,15 @@ def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, confi
 
 
 def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool = False,
-                    progress: Callable[[ManeuverResult], None] | None = None) -> ManeuversBuild:
+                    progress: Callable[[ManeuverResult], None] | None = None,
+                    overwrite: bool = False) -> ManeuversBuild:
     """Compute every maneuver of a maneuvers config and store them in an existing library.
 
     The library is rewritten atomically: its trims are kept, ``/maneuvers`` is replaced by
     the maneuvers of this config, ``/clothoid`` gets the eq. 10 coefficient and the (a, L)
-    bounds, and ``/value_functions`` (which depend on the maneuvers) are dropped.
+    bounds. A value function stays if the new primitives are those it was solved from (its
+    ``primitives_hash``); one solved from other primitives is refused, naming it, and
+    nothing is written, unless ``overwrite`` (then it is dropped).
 
     Parameters
     ----------
@@ -233,6 +239,8 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         failure raises and nothing is written.
     progress : callable, optional
         Called with each :class:`ManeuverResult` as it is finished.
+    overwrite : bool
+        Drop the value functions solved from other primitives (``--force``).
 
     Raises
     ------
@@ -240,6 +248,8 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         Vehicle or μ mismatch, or a maneuver whose trim is not in the library.
     SolveError
         A maneuver failed and ``keep_going`` is false.
+    WriteRefused
+        The new primitives would invalidate value functions and ``overwrite`` is false.
     """
     loaded = load_maneuvers_config(config)
     files = working_library(library)
@@ -264,17 +274,42 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
     configs = dict(lib.configs, maneuvers=loaded.resolved_yaml)
     library = files.for_writing()
     with atomic_update(library) as f:
-        for group in ("maneuvers", "value_functions"):
-            if group in f:
-                del f[group]
+        if "maneuvers" in f:
+            del f["maneuvers"]
         for r in results:
             if r.success:
                 write_maneuver(f, maneuver_record(r, durations[r.name]))
         write_group_dict(f, "/clothoid", **clothoid)
         f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
         f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
+        dropped = _stale_value_functions(f, library, loaded.path, overwrite)
     return ManeuversBuild(loaded, model, results, clothoid["attrs"]["k_lateral"],
-                          Path(library), files.note)
+                          Path(library), files.note, dropped)
+
+
+def _stale_value_functions(f, library: Path, config: Path, overwrite: bool) -> list[str]:
+    """Drop from the file being written the value functions solved from other primitives
+    than it now holds (only if ``overwrite``: else refuse, naming them); returns their
+    names."""
+    group = f.get(GROUP_VALUE_FUNCTIONS)
+    if group is None:
+        return []
+    now = primitives_hash(library_of(f))
+    stale = [name for name, vf in group.items() if _text(vf.attrs.get("primitives_hash")) != now]
+    if stale and not overwrite:
+        raise WriteRefused(
+            f"{library}: the maneuvers of {config} change the primitives the value functions "
+            f"{', '.join(stale)} were solved from; refusing to drop them, nothing was written "
+            "(use --force to drop them, or --library another copy)")
+    for name in stale:
+        del group[name]
+    if not len(group):
+        del f[GROUP_VALUE_FUNCTIONS]
+    return stale
+
+
+def _text(value) -> str | None:
+    return value.decode() if isinstance(value, bytes) else value
 
 
 @dataclass

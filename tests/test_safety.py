@@ -327,3 +327,41 @@ def test_ctrl_c_inside_ipopt_stops_maneuvers_without_a_rewrite(tmp_path):
     assert res.returncode == 130, res.stderr[-1500:]
     assert res.stderr.strip().splitlines()[-1] == "interrupted: nothing was written"
     assert digest(lib) == before
+
+
+# ---------------------------------------------------------------- issue 18: nothing lost
+def _maneuvers_config(tmp_path: Path, name: str, first_duration: float) -> Path:
+    """The shipped maneuvers config cut to its first two maneuvers (cheap to solve)."""
+    import yaml
+
+    data = yaml.safe_load((CONFIGS / "maneuvers" / "default.yaml").read_text())
+    data.update(vehicle="paper_car", maneuvers=data["maneuvers"][:2])
+    data["maneuvers"][0]["duration"] = first_duration
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_maneuvers_keeps_value_functions_of_unchanged_primitives_and_refuses_to_drop(
+        tmp_path):
+    lib = tmp_path / "lib.h5"
+    same = _maneuvers_config(tmp_path, "same.yaml", 1.5)
+    for args in (["trims", "--out", str(lib)], ["maneuvers", str(same), "--library", str(lib)]):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["solve-dp", "lane_change_140", "--library", str(lib)])
+    assert res.exit_code in (0, 3), res.output
+    assert list(read_library(lib).value_functions) == ["lane_change_140"]
+    # the same maneuvers again: the primitives are unchanged, the value function stays
+    res = runner.invoke(app, ["maneuvers", str(same), "--library", str(lib)])
+    assert res.exit_code == 0, res.output
+    assert list(read_library(lib).value_functions) == ["lane_change_140"]
+    # other maneuvers: refused, naming the value function, and the library is untouched
+    other = _maneuvers_config(tmp_path, "other.yaml", 1.6)
+    line = refused(["maneuvers", str(other), "--library", str(lib)], lib)
+    assert "lane_change_140" in line and "--force" in line
+    res = runner.invoke(app, ["maneuvers", str(other), "--library", str(lib), "--force"])
+    assert res.exit_code == 0, res.output
+    assert "dropped the value functions lane_change_140" in res.output
+    assert not read_library(lib).value_functions
+    assert read_library(lib).maneuvers["straight_to_left_turn"].duration == 1.6

@@ -209,6 +209,12 @@ def read_library(path: str | os.PathLike[str]) -> Library:
         raise LibraryError(f"{file}: corrupted or truncated HDF5 file ({message})") from exc
 
 
+def library_of(h5: h5py.File) -> Library:
+    """The :class:`Library` of an open file (one being written, say), validated as
+    :func:`read_library` validates a file."""
+    return _read(Path(h5.filename), h5)
+
+
 def _read(file: Path, h5: h5py.File) -> Library:
     """Validate the open file ``h5`` and build the :class:`Library`."""
     if schema.ATTR_SCHEMA_VERSION not in h5.attrs:
