@@ -178,7 +178,8 @@ def maneuvers(
         "--keep-going", help="store the maneuvers that succeed even if some fail")] = False,
     png: Annotated[Path | None, typer.Option("--png", help="folder for maneuver pictures")] = None,
     force: Annotated[bool, typer.Option(
-        "--force", help="drop the value functions that the new maneuvers invalidate")] = False,
+        "--force", help="drop the value functions that the new maneuvers invalidate, and "
+        "replace PNG pictures in --png that mplib did not draw")] = False,
 ) -> None:
     """Optimise the maneuvers of a config (Table II) and store them in a library; its value
     functions stay if the primitives are unchanged (refused otherwise, unless --force)."""
@@ -204,7 +205,7 @@ def maneuvers(
         note(f"dropped the value functions {', '.join(build.dropped)} (solved from other "
              "primitives; re-run mplib solve-dp)")
     if png is not None:
-        _maneuver_pictures(build, png)
+        _maneuver_pictures(build, png, force)
     if as_json:
         print_json(json.dumps({
             "library": str(build.path), "k_lateral": build.lateral_coefficient,
@@ -248,7 +249,7 @@ def _maneuver_tables(build, table_ii) -> None:
               "differences from Table II: see docs/maneuvers.md")
 
 
-def _maneuver_pictures(build, folder: Path) -> None:
+def _maneuver_pictures(build, folder: Path, force: bool) -> None:
     import numpy as np
 
     from mplib.library import read_library
@@ -259,14 +260,15 @@ def _maneuver_pictures(build, folder: Path) -> None:
     for name, m in lib.maneuvers.items():
         slips = np.array([np.asarray(alpha(x[3:6], u)[0]).ravel()
                           for x, u in zip(m.state, m.input, strict=True)])
-        plot_maneuver(m, slips, folder / f"{name}.png")
+        plot_maneuver(m, slips, folder / f"{name}.png", force=force)
     drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
               and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
     turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
              and m not in drifts and m.to_trim != "straight"]
     if drifts and turns:
         sharpest = max(turns, key=lambda m: abs(m.displacement[2]))
-        plot_drift_vs_turn(drifts[0], sharpest, lib.trims, folder / "drift_vs_turn.png")
+        plot_drift_vs_turn(drifts[0], sharpest, lib.trims, folder / "drift_vs_turn.png",
+                           force=force)
     out.print(f"pictures in [bold]{escape(str(folder))}[/]")
 
 
@@ -711,6 +713,12 @@ def simulate(
     inputs = [loaded.path, path, loaded.vehicle_path]
     if out_path is not None:
         check_replaceable(out_path, kind="run", overwrite=force, inputs=inputs)
+    if png is not None:  # before the run, not after it
+        from mplib.plots import check_pictures
+        from mplib.plots.sim import RUN_PICTURES
+
+        check_pictures([png / f"{loaded.scenario.name}_{k}.png" for k in RUN_PICTURES],
+                       force=force)
     _solution_file(solution, loaded)
     if solution is not None:
         try:
@@ -729,7 +737,7 @@ def simulate(
         from mplib.plots.sim import plot_run
         from mplib.sim.runfile import run_view
 
-        plot_run(run_view(result), png)
+        plot_run(run_view(result), png, force=force)
     if solution is not None:
         source = loaded.scenario.source
         _write_trajectory_solution(solution, result.sampled(source.time_step), source,
@@ -962,6 +970,8 @@ def schema(
 def plot_cmd(
     runs: Annotated[list[Path], typer.Argument(help="run files of mplib simulate --out")],
     png: Annotated[Path, typer.Option("--png", help="folder for the pictures")] = Path("."),
+    force: Annotated[bool, typer.Option(
+        "--force", help="replace PNG pictures that mplib did not draw")] = False,
 ) -> None:
     """Redraw every picture of a saved run; several runs: one overlay of their trajectories
     and tracking errors (e.g. default against ideal plant, attentive against distracted)."""
@@ -971,10 +981,10 @@ def plot_cmd(
     picture_folder(png)
     views = [read_run(p) for p in runs]
     if len(views) == 1:
-        written = plot_run(views[0], png)
+        written = plot_run(views[0], png, force=force)
     else:
         names = "_".join(dict.fromkeys(v.scenario.name for v in views))
-        written = [plot_runs(views, png / f"overlay_{names}.png")]
+        written = [plot_runs(views, png / f"overlay_{names}.png", force=force)]
     for p in written:
         out.print(str(p))
 

@@ -29,6 +29,7 @@ from mplib.planning.planner import PlanError, Planner
 from mplib.resources import data_root, is_shipped, shipped
 
 from .conftest import CONFIGS, ROOT
+from .helpers import write_family
 
 runner = CliRunner()
 SHIPPED = shipped("library")["paper_car_mu055"]
@@ -365,3 +366,118 @@ def test_maneuvers_keeps_value_functions_of_unchanged_primitives_and_refuses_to_
     assert "dropped the value functions lane_change_140" in res.output
     assert not read_library(lib).value_functions
     assert read_library(lib).maneuvers["straight_to_left_turn"].duration == 1.6
+
+
+def test_force_replaces_only_a_file_of_the_same_kind_and_never_an_input(lib, tmp_path):
+    # the hint of an input refusal is another output, never --force: --force changes nothing
+    for force in ([], ["--force"]):
+        line = refused(["simulate", "corner_drift", "--library", str(lib), "--out", str(lib),
+                        *force], lib)
+        assert "input of this command" in line and "choose another output file" in line
+        assert "use --force" not in line
+    assert read_library(lib).value_functions  # still the library, not a run log
+    other = tmp_path / "other.h5"
+    shutil.copy(lib, other)
+    line = refused(["simulate", "corner_drift", "--library", str(lib), "--out", str(other),
+                    "--force"], other)
+    assert "an mplib library, not an mplib run log" in line and "use --force" not in line
+    run = tmp_path / "run.h5"
+    with h5py.File(run, "w") as f:
+        f.attrs["format"] = "mplib-run"
+    assert "an mplib run log, not an mplib library" in refused(
+        ["trims", "--out", str(run), "--force"], run)
+    notes = tmp_path / "notes.h5"
+    notes.write_text("my notes")
+    assert "not an HDF5 file" in refused(["trims", "--out", str(notes), "--force"], notes)
+    config = tmp_path / "trims.yaml"
+    config.write_text((CONFIGS / "trims" / "default.yaml").read_text().replace(
+        "../vehicles/paper_car.yaml", "paper_car"))
+    assert "input of this command" in refused(
+        ["trims", str(config), "--out", str(config), "--force"], config)
+    # a text writer's --force never replaces a file of one of mplib's kinds either
+    index = write_family(tmp_path / "fam", {"car.h5": 0.55})
+    line = refused(["export", "json", "paper_car_mu055", "--out", str(index), "--force"], index)
+    assert "a family index, not an mplib library JSON export" in line
+
+
+def _short_corner(tmp_path: Path, lib: Path) -> Path:
+    """corner_drift on ``lib``, simulated for 1 s only (its pictures are what is tested)."""
+    import yaml
+
+    data = yaml.safe_load((CONFIGS / "scenarios" / "corner_drift.yaml").read_text())
+    data.update(library=str(lib))
+    data["sim"] = dict(data.get("sim", {}), duration=1.0)
+    data.pop("expect", None)
+    path = tmp_path / "corner_drift.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_pictures_replace_only_what_mplib_drew_unless_forced(lib, tmp_path):
+    from mplib.plots import is_mplib_picture
+
+    scenario, pictures = _short_corner(tmp_path, lib), tmp_path / "png"
+    pictures.mkdir()
+    mine = pictures / "corner_drift_trajectory.png"
+    mine.write_text("my notes, not a picture")
+    run = tmp_path / "run.h5"
+    simulate = ["simulate", str(scenario), "--out", str(run), "--png", str(pictures)]
+    # refused before the run (no run log written), --force or not: not a picture at all
+    for force in ([], ["--force"]):
+        assert "corner_drift_trajectory.png" in refused([*simulate, *force], mine)
+        assert not run.exists()
+    foreign = b"\x89PNG\r\n\x1a\n" + b"a picture of my own"
+    mine.write_bytes(foreign)
+    line = refused(simulate, mine)
+    assert "not a picture mplib drew" in line and "--force" in line
+    res = runner.invoke(app, [*simulate, "--force"])
+    assert res.exit_code == 0, res.output
+    assert all(is_mplib_picture(p) for p in pictures.glob("*.png"))
+    assert len(list(pictures.glob("*.png"))) == 4
+    # plot replaces the pictures mplib drew; a foreign one is refused before any is drawn
+    res = runner.invoke(app, ["plot", str(run), "--png", str(pictures)])
+    assert res.exit_code == 0, res.output
+    slip = pictures / "corner_drift_slip.png"
+    slip.write_bytes(foreign)
+    before = {p.name: digest(p) for p in pictures.glob("*.png")}
+    assert "corner_drift_slip.png" in refused(["plot", str(run), "--png", str(pictures)], slip)
+    assert {p.name: digest(p) for p in pictures.glob("*.png")} == before
+    res = runner.invoke(app, ["plot", str(run), "--png", str(pictures), "--force"])
+    assert res.exit_code == 0, res.output
+    assert is_mplib_picture(slip)
+
+
+SMALL_SPEC = ("vehicle: paper_car\nmu: [0.55]\nspeeds: [11.0]\n"
+              "turns: {lateral_acceleration: [0.5]}\n")
+
+
+def test_build_never_replaces_an_index_json_it_did_not_write(tmp_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(SMALL_SPEC)
+    out = tmp_path / "fam"
+    out.mkdir()
+    mine = out / "index.json"
+    mine.write_text('{"my": "own index"}')
+    line = refused(["build", str(spec), "--out", str(out)], mine)
+    assert "index.json" in line and "not a family index written by mplib build" in line
+    assert not list(out.glob("*.h5"))  # refused before any work
+
+
+def test_a_build_refused_by_another_build_into_the_folder_says_so(tmp_path):
+    from mplib.families.executor import SerialExecutor
+    from mplib.families.family import build_family
+    from mplib.families.spec import load_spec
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(SMALL_SPEC)
+    out = tmp_path / "fam"
+    member = out / "paper_car_mu055.h5"
+
+    def other_build_lands(outcome, counts):  # another build writes the member meanwhile
+        if outcome is not None and outcome.kind == "trims" and not member.exists():
+            shutil.copy(SHIPPED, member)
+
+    with pytest.raises(WriteRefused, match="written by another process while this build ran"):
+        build_family(load_spec(spec), out, executor=SerialExecutor(),
+                     progress=other_build_lands)
+    assert digest(member) == digest(SHIPPED)  # the other build's library is kept

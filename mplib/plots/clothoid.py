@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from mplib.errors import ConfigError
+from mplib.plots import save_figure
 from mplib.primitives.clothoid import (
     STANDARD_GRAVITY,
     curvature_limit,
@@ -78,8 +79,8 @@ def plot_lane_changes(
         ax_kappa.legend(fontsize="small")
         ax_kappa.grid(True, alpha=0.3)
         fig.tight_layout()
-        out = Path(path)
-        fig.savefig(out, dpi=120)
-    finally:
+    except BaseException:
         plt.close(fig)
-    return out
+        raise
+    # the user named this file (--png FILE): any PNG there is replaced, nothing else
+    return save_figure(fig, path, force=True, dpi=120)

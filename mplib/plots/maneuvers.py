@@ -9,6 +9,7 @@ import numpy as np
 
 from mplib.library import ManeuverRecord, TrimRecord
 from mplib.planning.motion import trim_arc
+from mplib.plots import save_figure
 
 
 def _plt():
@@ -28,7 +29,8 @@ def front_slip_angle(slip_angles: np.ndarray) -> np.ndarray:
     return np.take_along_axis(a, pick[..., None], axis=-1)[..., 0]
 
 
-def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) -> Path:
+def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path, *,
+                  force: bool = False) -> Path:
     """Path, inputs and slip angles of one maneuver.
 
     Parameters
@@ -63,15 +65,12 @@ def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) 
     ax[2].legend()
     ax[2].grid(alpha=0.3)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, force=force, dpi=110)
 
 
 def plot_drift_vs_turn(drift: ManeuverRecord, turn: ManeuverRecord,
                        trims: dict[str, TrimRecord], path: str | Path,
-                       horizon: float = 4.0) -> Path:
+                       horizon: float = 4.0, *, force: bool = False) -> Path:
     """Fig. 5: the drift entry beside the sharpest non-drifting turn from the same start.
 
     Each maneuver is followed by coasting in its target trim until ``horizon`` [s].
@@ -91,7 +90,4 @@ def plot_drift_vs_turn(drift: ManeuverRecord, turn: ManeuverRecord,
     ax.axis("equal")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, force=force, dpi=110)

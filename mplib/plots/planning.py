@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from mplib.planning.geometry import place_path
+from mplib.plots import save_figure
 
 
 def _plt():
@@ -97,10 +98,8 @@ def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0
     frame_road(ax, planner.costs.fields)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    path = Path(path)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    # the user named this file (--png FILE): any PNG there is replaced, nothing else
+    return save_figure(fig, path, force=True, dpi=110, bbox_inches="tight")
 
 
 def _draw_candidates(ax, plt, candidates) -> None:

@@ -12,10 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from mplib.planning.geometry import CircleObstacle, Polyline
+from mplib.plots import check_pictures, save_figure
 from mplib.plots.maneuvers import front_slip_angle
 from mplib.plots.planning import draw_footprint
 from mplib.sim.closed_loop import MIN_SLIP_SPEED_MPS, MODES, masked_slip_angles, sideslip
 from mplib.sim.runfile import RunFile
+
+RUN_PICTURES = ("trajectory", "states", "slip", "mpc_time")
+"""The pictures of one run: ``<scenario>_<kind>.png``."""
 
 MIN_SPAN = {"vx": 0.5, "vy": 0.1, "yaw_rate": 0.05, "front_steer": 0.02, "rear_slip": 0.02,
             "beta_deg": 1.0, "error_m": 0.05}
@@ -117,13 +121,18 @@ def _outcome(summary: dict) -> str:
     return ", ".join(parts)
 
 
-def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
-    """Trajectory over the road, states and inputs, slip angles, MPC solve time."""
+def plot_run(run: RunFile, folder: str | Path, *, force: bool = False) -> list[Path]:
+    """Trajectory over the road, states and inputs, slip angles, MPC solve time.
+
+    No file in ``folder`` that mplib did not draw is replaced, unless ``force`` (and then
+    only a PNG): see :func:`mplib.plots.save_figure`; all four are checked before drawing.
+    """
     plt = _plt()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     a, s = run.log, run.summary
     name = run.scenario.name
+    check_pictures([folder / f"{name}_{kind}.png" for kind in RUN_PICTURES], force=force)
     driver = run.scenario.sim.driver != "autonomous"
     t = a["t"]
     out = []
@@ -147,9 +156,9 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
     _frame(ax, [run])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    out.append(_save(fig, folder / f"{name}_trajectory.png", plt))
+    out.append(_save(fig, folder / f"{name}_trajectory.png", force))
 
-    out.append(_states_figure(plt, run, folder / f"{name}_states.png"))
+    out.append(_states_figure(plt, run, folder / f"{name}_states.png", force))
 
     fig, ax = plt.subplots(figsize=(9, 4.5))
     alpha = np.degrees(masked_slip_angles(a["state"], a["slip_angles"]))
@@ -165,7 +174,7 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
     _y_span(ax, alpha, MIN_SPAN["beta_deg"])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    out.append(_save(fig, folder / f"{name}_slip.png", plt))
+    out.append(_save(fig, folder / f"{name}_slip.png", force))
 
     fig, ax = plt.subplots(figsize=(9, 4))
     ax.plot(t, a["mpc_ms"], ".-", ms=3, label="MPC step")
@@ -179,7 +188,7 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
                  f"{s['mpc_failures']} failures)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    out.append(_save(fig, folder / f"{name}_mpc_time.png", plt))
+    out.append(_save(fig, folder / f"{name}_mpc_time.png", force))
     return out
 
 
@@ -269,7 +278,7 @@ def _mark_events(ax, a: dict, events) -> None:
                 label="braking recovery")
 
 
-def _states_figure(plt, run: RunFile, path: Path) -> Path:
+def _states_figure(plt, run: RunFile, path: Path, force: bool) -> Path:
     a = run.log
     t = a["t"]
     driver = run.scenario.sim.driver != "autonomous"
@@ -315,10 +324,10 @@ def _states_figure(plt, run: RunFile, path: Path) -> Path:
         ax.set_xlabel("t [s]")
     fig.suptitle(f"{run.scenario.name}: states and inputs ({run.summary['plant']['model']} plant)")
     fig.tight_layout()
-    return _save(fig, path, plt)
+    return _save(fig, path, force)
 
 
-def plot_runs(runs: list[RunFile], path: str | Path) -> Path:
+def plot_runs(runs: list[RunFile], path: str | Path, *, force: bool = False) -> Path:
     """Several runs of one road overlaid: trajectories and tracking errors (Fig. 8, Fig. 9;
     default against ideal plant)."""
     plt = _plt()
@@ -357,7 +366,7 @@ def plot_runs(runs: list[RunFile], path: str | Path) -> Path:
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, Path(path), plt)
+    return _save(fig, Path(path), force)
 
 
 def _run_labels(runs: list[RunFile]) -> list[str]:
@@ -376,7 +385,5 @@ def _fmt(v) -> str:
     return "–" if v is None else f"{v:.3f}"
 
 
-def _save(fig, path: Path, plt) -> Path:
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+def _save(fig, path: Path, force: bool) -> Path:
+    return save_figure(fig, path, force=force, dpi=110, bbox_inches="tight")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mplib.plots import save_figure
 from mplib.primitives.trims import TrimResult, equilibrium_sweep
 from mplib.vehicle.model import VehicleModel
 
@@ -63,7 +64,5 @@ def plot_branches(model: VehicleModel, trims: list[TrimResult], path: str | Path
     axes[-1].set_xlabel("sideslip β [deg]")
     fig.suptitle(f"Equilibria at ẋ = {speed:.2f} m/s, μ = {model.mu} "
                  "(trims: ● at this speed, × at others)")
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    # the user named this file (--png FILE): any PNG there is replaced, nothing else
+    return save_figure(fig, path, force=True, dpi=120)
