@@ -17,7 +17,7 @@ from rich.table import Table
 
 from mplib import __version__
 from mplib.errors import MplibError
-from mplib.resources import scenario_file, shipped, working_library
+from mplib.resources import library_file, scenario_file, shipped, working_library
 from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
 from mplib.shell import progress as _progress
 
@@ -198,7 +198,7 @@ def maneuvers(
             err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
             bar.advance(task)
 
-        build = build_maneuvers(config, library or shipped("library")["paper_car_mu055"],
+        build = build_maneuvers(config, library_file(library or "paper_car_mu055"),
                                 keep_going=keep_going, progress=advance, overwrite=force)
     note(build.note)
     if build.dropped:
@@ -400,7 +400,7 @@ def clothoid(
         if library is not None:
             from mplib.library import read_library
 
-            lib = read_library(library)
+            lib = read_library(library_file(library))
             if lib.clothoid is None:
                 raise MplibError(f"{library}: no /clothoid group (run mplib maneuvers first)")
             k = float(lib.clothoid["attrs"]["k_lateral"])
@@ -812,9 +812,7 @@ def inspect(
     from mplib.library import read_library
     from mplib.library.index import is_family_index
 
-    found = Path(file)
-    if not found.exists():
-        found = shipped("library").get(file, found)
+    found = library_file(file)
     if is_family_index(found):
         _inspect_family(found, as_json)
         return
@@ -1059,14 +1057,13 @@ def _library_option(library: str | None, out_path: Path) -> tuple[str | None, Pa
 
 
 def _library_file(library: str) -> Path:
-    """A library argument's file: an existing file (a library or a family's index.json),
-    absolute, or a shipped library's name."""
-    if Path(library).is_file():
-        return Path(library).resolve()
-    if library in shipped("library"):
-        return shipped("library")[library]
-    raise MplibError(f"--library {library}: no such file, nor a shipped library "
-                     f"({', '.join(shipped('library'))})")
+    """A library argument's file (:func:`mplib.resources.library_file`), absolute; refused if
+    there is none."""
+    found = library_file(library)
+    if not found.is_file():
+        raise MplibError(f"--library {library}: no such file, nor a shipped library "
+                         f"({', '.join(shipped('library'))})")
+    return found.resolve()
 
 
 @commonroad_app.command("import")
@@ -1237,10 +1234,7 @@ LibraryArg = Annotated[str, typer.Argument(
 def _export_library(file: str):
     from mplib.library import read_library
 
-    found = Path(file)
-    if not found.exists():
-        found = shipped("library").get(file, found)
-    return read_library(found)
+    return read_library(library_file(file))
 
 
 def _export_write(out_path: Path | None, payload: dict, marker: str, kind: str, force: bool,

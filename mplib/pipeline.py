@@ -62,7 +62,7 @@ from mplib.primitives.trims import (
     solve_trims,
     steady_front_slip_table,
 )
-from mplib.resources import working_library
+from mplib.resources import library_file, working_library
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
 
@@ -231,9 +231,9 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
     config : path
         A ``configs/maneuvers/*.yaml`` file.
     library : path
-        A library written by :func:`build_trims` for the same vehicle and μ. A shipped
-        library is not written: its working copy in the current folder is (see
-        :func:`mplib.resources.working_library`).
+        A library written by :func:`build_trims` for the same vehicle and μ (or a shipped
+        library's name). A shipped library is not written: its working copy in the current
+        folder is (see :func:`mplib.resources.working_library`).
     keep_going : bool
         Store the maneuvers that succeeded even when some fail; otherwise the first
         failure raises and nothing is written.
@@ -252,7 +252,7 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         The new primitives would invalidate value functions and ``overwrite`` is false.
     """
     loaded = load_maneuvers_config(config)
-    files = working_library(library)
+    files = working_library(library_file(library))
     lib = read_library(files.read)
     check_library_matches(lib, loaded.vehicle, loaded.config.mu, loaded.path)
     trims = {n: Trim(n, t.body_state, t.input) for n, t in lib.trims.items()}

@@ -95,6 +95,16 @@ def working_library(path: str | Path) -> WorkingLibrary:
                           f"a command that adds to it works on a copy, {local}")
 
 
+def library_file(value: str | Path) -> Path:
+    """A library argument (``--library``, a library given to the Python API): an existing
+    path as it is, else the name of a shipped library (``paper_car_mu055``), else the path
+    as given (so that the error names it). The same for every command and scenario kind."""
+    path = Path(value)
+    if path.exists() or not NAME.fullmatch(str(value)):
+        return path
+    return shipped("library").get(str(value), path)
+
+
 def scenario_file(value: str | Path) -> Path:
     """A scenario argument: an existing path, else the name of a shipped scenario, else the
     path as given (so that the error names it)."""

@@ -481,3 +481,24 @@ def test_a_build_refused_by_another_build_into_the_folder_says_so(tmp_path):
         build_family(load_spec(spec), out, executor=SerialExecutor(),
                      progress=other_build_lands)
     assert digest(member) == digest(SHIPPED)  # the other build's library is kept
+
+
+def test_a_shipped_library_name_resolves_the_same_for_a_yaml_scenario(tmp_path, monkeypatch):
+    """``--library paper_car_mu055`` works with a YAML scenario as with a CommonRoad file."""
+    monkeypatch.chdir(tmp_path)
+    scenario = tmp_path / "corner.yaml"  # a copy naming no library of its own
+    scenario.write_text((CONFIGS / "scenarios" / "corner_drift.yaml").read_text().replace(
+        "library: paper_car_mu055", "library: missing.h5"))
+    res = runner.invoke(app, ["solve-dp", str(scenario), "--library", "paper_car_mu055"])
+    assert res.exit_code == 0, res.output
+    assert "works on a copy" in res.output
+    res = runner.invoke(app, ["plan", str(scenario), "--library", "paper_car_mu055", "--json"])
+    assert res.exit_code == 0, res.output
+    assert "using the working copy" in res.output
+    res = runner.invoke(app, ["clothoid", "--a", "0.05", "--L", "12", "--speed", "11",
+                              "--library", "paper_car_mu055", "--json"])
+    assert res.exit_code == 0, res.output
+    from mplib.pipeline import solve_dp
+
+    build = solve_dp(scenario, "paper_car_mu055", write=False)
+    assert build.path is None and build.problem.trims

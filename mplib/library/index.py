@@ -26,6 +26,7 @@ import h5py
 from mplib.errors import LibraryError, clip
 from mplib.files import read_small_file
 from mplib.library import schema
+from mplib.resources import library_file
 
 INDEX_SUFFIX = ".json"
 """A library argument ending in this names a family index, not a library file."""
@@ -214,10 +215,12 @@ def _check_member(where: str, file: Path, m) -> str:
 def family_member(path: str | Path, mu: float) -> tuple[Path, str | None]:
     """The library file for a library argument at road friction ``mu``, and a note.
 
-    A path that is not an index is returned as it is (note None).
+    A shipped library's name gives its file (:func:`mplib.resources.library_file`); a path
+    that is not an index is returned as it is (note None).
     """
+    path = library_file(path)
     if not is_family_index(path):
-        return Path(path), None
+        return path, None
     member = read_index(path).member_for(mu)
     return member["path"], (f"{path}: using the family member {member['path'].name} "
                             f"(mu = {member['mu']:g}, the highest not above the scenario's "
