@@ -110,3 +110,8 @@ def test_a_fifo_index_is_refused_without_blocking(tmp_path):
                          timeout=120)
     assert res.returncode == 2, res.stderr
     assert "pipe" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_an_index_without_its_format_says_how_to_rebuild_it(family):
+    _edit(family, lambda d: d.pop("format"))
+    assert "rebuild it with mplib build" in _inspect_refused(family)

@@ -136,6 +136,10 @@ def read_index(path: str | Path) -> FamilyIndex:
     except (ValueError, RecursionError) as exc:
         raise LibraryError(f"{path}: not a family index (invalid JSON: "
                            f"{clip(str(exc), 120)})") from None
+    if isinstance(data, dict) and "libraries" in data and "format" not in data:
+        raise LibraryError(f"{path}: a family index without its format key (written by hand "
+                           "or by an earlier mplib); rebuild it with mplib build SPEC --out "
+                           "DIR (finished tasks are cached)")
     try:
         model = _models().model_validate(data)
     except ValidationError as exc:
