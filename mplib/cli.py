@@ -1130,6 +1130,8 @@ def _solution_file(solution: Path | None, loaded) -> None:
     source, the extra installed."""
     if solution is None:
         return
+    from mplib.library.writer import check_file_replaceable
+
     if solution.suffix.lower() != ".xml":
         raise MplibError(f"--solution {solution}: expected a file name ending in .xml")
     if loaded.scenario.source is None or loaded.scenario.source.format != "commonroad":
@@ -1138,6 +1140,15 @@ def _solution_file(solution: Path | None, loaded) -> None:
     from mplib.adapters.commonroad import require
 
     require()
+    check_file_replaceable(solution, **_solution_kind([]))  # before the work, not after
+
+
+def _solution_kind(inputs: list[Path]) -> dict:
+    """How ``--solution`` may be replaced: an earlier solution only (no --force for it)."""
+    from mplib.adapters.commonroad_solution import is_solution_file
+
+    return {"kind": "a CommonRoad solution", "replaceable": is_solution_file,
+            "inputs": inputs, "forceable": False}
 
 
 def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
@@ -1163,17 +1174,11 @@ def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> 
 def _write_trajectory_solution(solution: Path, trajectory: dict, source,
                                computation_time: float, inputs: list[Path]) -> None:
     """Write a trajectory sampled at the scenario's time step as a CommonRoad solution."""
-    from mplib.adapters.commonroad_solution import (
-        VEHICLE_MODEL,
-        VEHICLE_TYPE,
-        is_solution_file,
-        solution_text,
-    )
+    from mplib.adapters.commonroad_solution import VEHICLE_MODEL, VEHICLE_TYPE, solution_text
     from mplib.library.writer import atomic_text
 
     text = solution_text(trajectory, source, computation_time=computation_time)
-    atomic_text(solution, text, kind="a CommonRoad solution", replaceable=is_solution_file,
-                inputs=inputs)
+    atomic_text(solution, text, **_solution_kind(inputs))
     note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "
          f"{VEHICLE_TYPE}, dt {source.time_step:g} s)")
 

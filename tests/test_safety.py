@@ -502,3 +502,21 @@ def test_a_shipped_library_name_resolves_the_same_for_a_yaml_scenario(tmp_path, 
 
     build = solve_dp(scenario, "paper_car_mu055", write=False)
     assert build.path is None and build.problem.trims
+
+
+def test_a_solution_over_another_file_is_refused_before_the_work_without_a_force_hint(
+        tmp_path):
+    """plan and simulate have no --force for --solution: the refusal never suggests it,
+    and comes before the plan or the run."""
+    pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad]")
+    scenario = tmp_path / "tutorial.yaml"
+    xml = ROOT / "tests" / "data" / "commonroad" / "ZAM_Tutorial-1_2_T-1.xml"
+    res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(scenario)])
+    assert res.exit_code == 0, res.output
+    mine = tmp_path / "mine.xml"
+    mine.write_text("<my-notes/>")
+    for command in ("plan", "simulate"):
+        line = refused([command, str(scenario), "--library", "paper_car_mu090", "--solution",
+                        str(mine)], mine)
+        assert "not a CommonRoad solution" in line and "choose another output file" in line
+        assert "--force" not in line

@@ -112,7 +112,8 @@ def atomic_update(path: str | os.PathLike[str], *,
 
 def atomic_text(path: str | os.PathLike[str], text: str, *, kind: str,
                 replaceable: Callable[[Path], bool], overwrite: bool = False,
-                inputs: Iterable[str | os.PathLike[str]] = (), own: str | None = None) -> Path:
+                inputs: Iterable[str | os.PathLike[str]] = (), own: str | None = None,
+                forceable: bool = True) -> Path:
     """Write the UTF-8 ``text`` to ``path`` atomically (temp file, fsync, ``os.replace``)
     under the advisory lock ``.<name>.lock``; returns the file written.
 
@@ -121,26 +122,28 @@ def atomic_text(path: str | os.PathLike[str], text: str, *, kind: str,
     replaces another file of ``own``, the :func:`file_kind` written (``"picture"``, say);
     with ``own`` None (a plain text), any file that is not of one of mplib's kinds (a
     library, a run log, a family index, a picture). An input of the command, a shipped file
-    and what is not a regular file are always refused.
+    and what is not a regular file are always refused. ``forceable`` false: the command has
+    no ``--force`` for this file, so no refusal suggests it.
 
     Raises
     ------
     WriteRefused, LibraryError
     """
     return atomic_bytes(path, text.encode("utf-8"), kind=kind, replaceable=replaceable,
-                        overwrite=overwrite, inputs=inputs, own=own)
+                        overwrite=overwrite, inputs=inputs, own=own, forceable=forceable)
 
 
 def atomic_bytes(path: str | os.PathLike[str], data: bytes, *, kind: str,
                  replaceable: Callable[[Path], bool], overwrite: bool = False,
-                 inputs: Iterable[str | os.PathLike[str]] = (), own: str | None = None) -> Path:
+                 inputs: Iterable[str | os.PathLike[str]] = (), own: str | None = None,
+                 forceable: bool = True) -> Path:
     """:func:`atomic_text` for any content (a picture, say)."""
     path = Path(path)
     target = Path(os.path.realpath(path)) if path.is_symlink() else path
 
     def check(force: bool) -> None:
         check_file_replaceable(path, kind=kind, replaceable=replaceable, overwrite=force,
-                               inputs=inputs, own=own)
+                               inputs=inputs, own=own, forceable=forceable)
 
     check(overwrite)
     with _locked(target):
@@ -169,7 +172,7 @@ def atomic_bytes(path: str | os.PathLike[str], data: bytes, *, kind: str,
 def check_file_replaceable(path: str | os.PathLike[str], *, kind: str,
                            replaceable: Callable[[Path], bool], overwrite: bool = False,
                            inputs: Iterable[str | os.PathLike[str]] = (),
-                           own: str | None = None) -> None:
+                           own: str | None = None, forceable: bool = True) -> None:
     """Refuse to replace ``path`` where :func:`atomic_text` would (a missing file is fine).
 
     Raises
@@ -195,8 +198,9 @@ def check_file_replaceable(path: str | os.PathLike[str], *, kind: str,
                            f"it (--force replaces only a file of the same kind; "
                            f"{ANOTHER_OUT})")
     if not overwrite:
+        hint = "use --force to replace it" if forceable else ANOTHER_OUT
         raise WriteRefused(f"{path}: exists and is not {kind}; refusing to replace it "
-                           "(use --force to replace it)")
+                           f"({hint})")
 
 
 def file_kind(path: Path) -> str:
