@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import time
 
 import numpy as np
@@ -173,6 +174,10 @@ def test_build_writes_libraries_and_the_index_and_a_rerun_is_cached(small_spec, 
     index = json.loads((out / "index.json").read_text())
     assert set(index) == {"format", "spec_hash", "schema_version", "spec", "libraries"}
     assert index["spec_hash"] == small_spec.hash
+    # the index has the mode of any file the user writes (not a private temp file's 0600)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (out / "index.json").stat().st_mode & 0o777 == 0o666 & ~umask
     (member,) = index["libraries"]
     assert set(member) == {"path", "mu", "vehicle", "vehicle_hash", "speeds", "trims",
                            "maneuvers"}
