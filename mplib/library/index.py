@@ -155,7 +155,8 @@ def read_index(path: str | Path) -> FamilyIndex:
         where = f"{path}: libraries[{i}]"
         file = _member_file(where, folder, m.path)
         if file in seen_file:
-            raise LibraryError(f"{where}: {m.path!r} is also libraries[{seen_file[file]}]")
+            raise LibraryError(f"{where}: {clip(repr(m.path), 80)} is also "
+                               f"libraries[{seen_file[file]}]")
         duplicate = [j for j, mu in seen_mu.items() if math.isclose(mu, m.mu, abs_tol=1e-12)]
         if duplicate:
             raise LibraryError(f"{where}: mu = {m.mu:g} is also the mu of "
@@ -163,8 +164,8 @@ def read_index(path: str | Path) -> FamilyIndex:
         seen_file[file], seen_mu[i] = i, float(m.mu)
         yaml_text = _check_member(where, file, m)
         if vehicle_yaml is not None and yaml_text != vehicle_yaml:
-            raise LibraryError(f"{where}: {m.path} is built for another vehicle than "
-                               "libraries[0]")
+            raise LibraryError(f"{where}: {clip(m.path, 80)} is built for another vehicle "
+                               "than libraries[0]")
         vehicle_yaml = yaml_text
         entry = m.model_dump(by_alias=True)
         entry.update(path=file, mu=float(m.mu))
@@ -183,7 +184,11 @@ def _member_file(where: str, folder: Path, text: str) -> Path:
     if given.is_absolute() or "\0" in text:
         raise LibraryError(f"{where}: path {clip(repr(text), 80)} must be relative to the "
                            "index's folder")
-    file = (folder / given).resolve()
+    try:
+        file = (folder / given).resolve()
+    except (OSError, RuntimeError) as exc:  # a symbolic-link loop, a name too long
+        raise LibraryError(f"{where}: path {clip(repr(text), 80)} cannot be resolved "
+                           f"({clip(str(exc), 80)})") from None
     if not file.is_relative_to(folder):
         raise LibraryError(f"{where}: path {clip(repr(text), 80)} leads outside the index's "
                            f"folder {folder}; refused")
@@ -193,26 +198,27 @@ def _member_file(where: str, folder: Path, text: str) -> Path:
 def _check_member(where: str, file: Path, m) -> str:
     """Refuse a member that is not an mplib library of its entry's μ and vehicle; returns
     its vehicle YAML."""
+    name = clip(m.path, 80)
     if not file.is_file():
-        raise LibraryError(f"{where}: {m.path}: " + (
+        raise LibraryError(f"{where}: {name}: " + (
             "library file not found" if not file.exists() else "not a regular file"))
     try:
         if not h5py.is_hdf5(file):
-            raise LibraryError(f"{where}: {m.path}: not an HDF5 file (not an mplib library)")
+            raise LibraryError(f"{where}: {name}: not an HDF5 file (not an mplib library)")
         with h5py.File(file, "r") as h5:
             attrs = dict(h5.attrs)
     except OSError as exc:
-        raise LibraryError(f"{where}: {m.path}: cannot read ({clip(str(exc), 120)})") from None
+        raise LibraryError(f"{where}: {name}: cannot read ({clip(str(exc), 120)})") from None
     text = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in attrs.items()}
     yaml_key = "vehicle" + schema.YAML_SUFFIX
     if schema.ATTR_SCHEMA_VERSION not in text or not isinstance(text.get(yaml_key), str):
-        raise LibraryError(f"{where}: {m.path}: an HDF5 file that is not an mplib library")
+        raise LibraryError(f"{where}: {name}: an HDF5 file that is not an mplib library")
     lib_mu = text.get(schema.ATTR_MU)
     if not isinstance(lib_mu, float | int) or not math.isclose(float(lib_mu), m.mu,
                                                                abs_tol=1e-12):
-        raise LibraryError(f"{where}: mu = {m.mu:g}, but {m.path} is built for mu = {lib_mu}")
+        raise LibraryError(f"{where}: mu = {m.mu:g}, but {name} is built for mu = {lib_mu}")
     if text.get(schema.ATTR_VEHICLE_HASH) != m.vehicle_hash:
-        raise LibraryError(f"{where}: vehicle_hash does not match that of {m.path}")
+        raise LibraryError(f"{where}: vehicle_hash does not match that of {name}")
     return text[yaml_key]
 
 
