@@ -158,15 +158,17 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
     cache : path, optional
         Task cache folder (default ``out/.cache``).
     force : bool
-        Replace library files in ``out`` that an earlier build did not write.
+        Replace library files and an ``index.json`` in ``out`` that an earlier build did
+        not write (never a file of another kind).
     progress : callable, optional
         See :data:`Progress`.
 
     Raises
     ------
     WriteRefused
-        ``out`` is shipped, not a folder, or holds a library file of the same name that
-        no earlier build wrote (unless ``force``).
+        ``out`` is shipped, not a folder, or holds a library file of the same name or an
+        ``index.json`` that no earlier build wrote (unless ``force``; checked before any
+        work), or another process wrote a member while this build ran.
     """
     t0 = time.perf_counter()
     folder = _output_folder(Path(out))
