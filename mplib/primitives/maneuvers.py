@@ -293,8 +293,12 @@ class ManeuverOptimizer:
         return np.concatenate([np.c_[pose, body].ravel(), rates.ravel()])
 
     def solve(self, spec: ManeuverSpec, a: Trim, b: Trim, *,
-              max_utilisation: float | Sequence[float] | None = None) -> ManeuverResult:
+              max_utilisation: float | Sequence[float] | None = None,
+              end_pose: Sequence[float] | None = None) -> ManeuverResult:
         """Solve one maneuver from trim ``a`` to trim ``b``; never raises on solver failure.
+
+        ``end_pose`` = [X m, Y m, ψ rad], if given, adds the final pose (in the start pose's
+        frame) to the terminal constraints (e.g. to end on a planner's lattice).
 
         ``max_utilisation`` [-], if given (one bound, or one per wheel in :data:`WHEELS`
         order; ``inf`` leaves a wheel free), constrains the tires' utilisation ‖F‖/(μ·D(Fz))
@@ -313,6 +317,8 @@ class ManeuverOptimizer:
         terminal = X[3:8, -1] - np.r_[b.body_state, b.input]
         if spec.lateral_offset is not None:
             terminal = ca.vertcat(terminal, X[1, -1] - spec.lateral_offset, X[2, -1])
+        if end_pose is not None:
+            terminal = ca.vertcat(terminal, X[:3, -1] - np.asarray(end_pose, dtype=float))
         step = self._rk4_aug(h).map(n)
         dyn = ca.vec(X[:, 1:] - step(X[:, :-1], W))
         alpha_sq = ca.sum1(self._alpha.map(n + 1)(X[3:6, :], X[6:8, :]) ** 2)
