@@ -1251,27 +1251,69 @@ def _export_write(out_path: Path | None, payload: dict, marker: str, kind: str, 
 @export_app.command("nav2")
 @guard
 def export_nav2(
-    library: LibraryArg,
-    out_path: Annotated[Path | None, typer.Option("--out", help="lattice file (.json) to write "
-                                                  "(default: stdout)")] = None,
-    headings: Annotated[int, typer.Option("--headings", help="number of lattice headings")] = 16,
+    library: Annotated[str, typer.Argument(
+        help="library file (.h5), shipped library's name, or a family index (.json)")],
+    speed: Annotated[float, typer.Option("--speed", help="trim speed of the lattice [m/s]")],
     grid_resolution: Annotated[float, typer.Option(
-        "--grid-resolution", help="costmap resolution Nav2 will use [m]")] = 0.05,
+        "--grid-resolution", help="costmap resolution Nav2 will use [m]")],
+    headings: Annotated[int, typer.Option(
+        "--headings", help="number of lattice headings (a multiple of 8)")],
+    out_path: Annotated[Path, typer.Option(
+        "--out", help="lattice file (.json) to write; for an index, a folder")],
+    mu: Annotated[float | None, typer.Option(
+        "--mu", help="road friction of the library (checked; selects an index's members)")
+    ] = None,
+    drift: Annotated[bool, typer.Option(
+        "--drift", help="also the drift entry/hold/exit primitives")] = False,
     coast_time: Annotated[float, typer.Option(
-        "--coast-time", help="length of each trim's coasting primitive [s]")] = 1.0,
+        "--coast-time", help="about how long the straight primitive coasts [s]")] = 1.0,
+    png: Annotated[Path | None, typer.Option(
+        "--png", help="picture (.png) of the lattice: one heading's primitives and a "
+                      "chained sequence")] = None,
     force: Force = False,
 ) -> None:
-    """The library's trims and maneuvers as Nav2 state-lattice primitives (JSON)."""
-    from mplib.adapters.nav2 import nav2_lattice
+    """One Nav2 State Lattice file per library: its trims of one speed, every primitive on
+    Nav2's grid and heading bins."""
+    from mplib.adapters.nav2 import heading_offsets, nav2_lattice
+    from mplib.library.index import is_family_index, read_index
 
-    _positive(**{"--grid-resolution": grid_resolution, "--coast-time": coast_time})
-    if not 1 <= headings <= 360:
-        raise MplibError(f"--headings: expected 1 to 360, found {headings}")
-    lib = _export_library(library)
-    payload = nav2_lattice(lib, num_of_headings=headings, grid_resolution=grid_resolution,
-                           coast_time=coast_time, source=str(lib.path))
-    _export_write(out_path, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
-                  [lib.path])
+    _positive(**{"--speed": speed, "--grid-resolution": grid_resolution,
+                 "--coast-time": coast_time})
+    heading_offsets(headings)
+    picture_file(png)
+    if is_family_index(library):
+        members = read_index(library).libraries
+        if mu is not None:
+            members = [m for m in members if abs(m["mu"] - mu) <= 1e-9]
+            if not members:
+                raise MplibError(f"--mu {mu:g}: no member of {library} has that mu")
+        if out_path.suffix:
+            raise MplibError(f"--out {out_path}: an index exports one file per member; "
+                             "expected a folder")
+        if png is not None:
+            raise MplibError("--png draws one lattice: give one library, not an index")
+        out_path.mkdir(parents=True, exist_ok=True)
+        jobs = [(Path(m["path"]), out_path / f"{Path(m['path']).stem}.json") for m in members]
+    else:
+        jobs = [(None, out_path)]
+    for source, target in jobs:
+        lib = _export_library(library if source is None else str(source))
+        if mu is not None and abs(lib.mu - mu) > 1e-9:
+            raise MplibError(f"--mu {mu:g}: {library} is a library for mu = {lib.mu:g}")
+        with _progress() as bar:
+            task = bar.add_task(f"nav2 {lib.path.name}", total=None)
+            payload = nav2_lattice(
+                lib, speed=speed, grid_resolution=grid_resolution, num_of_headings=headings,
+                drift=drift, coast_time=coast_time, source=lib.path.name,
+                progress=lambda done, total, task=task: bar.update(task, completed=done,
+                                                                   total=total))
+        _export_write(target, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
+                      [lib.path])
+        if png is not None:
+            from mplib.plots.lattice import plot_lattice
+
+            plot_lattice(payload, png)
+            out.print(f"wrote [bold]{escape(str(png))}[/]")
 
 
 @export_app.command("json")

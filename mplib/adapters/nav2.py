@@ -337,7 +337,7 @@ def _primitive(solved: _Solved, quarters: int, record: dict,
 
 def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: int,
                  drift: bool = False, coast_time: float = 1.0, source: str = "",
-                 progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+                 progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """The Nav2 lattice-primitive document of a library at one trim speed (module doc).
 
     Parameters
@@ -355,7 +355,7 @@ def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: 
     source : str
         The library's name for the file's provenance (a file name, never a local path).
     progress : callable, optional
-        Called with each solved primitive's name.
+        Called with (solved, to solve) after each primitive solved at a start heading.
 
     Raises
     ------
@@ -369,13 +369,13 @@ def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: 
     lattice = _LatticeSolver(lib, grid_resolution, num_of_headings, coast_time)
     quarter = num_of_headings // 4
     primitives: list[dict] = []
-    for kind in kinds:
-        for k in range(quarter):
-            solved = lattice.solve(kind, k)
-            record = resample(solved.t, solved.state, grid_resolution)
-            primitives += [_primitive(solved, q, record, lattice) for q in range(4)]
-            if progress is not None:
-                progress(kind.name)
+    jobs = [(kind, k) for kind in kinds for k in range(quarter)]
+    for done, (kind, k) in enumerate(jobs, 1):
+        solved = lattice.solve(kind, k)
+        record = resample(solved.t, solved.state, grid_resolution)
+        primitives += [_primitive(solved, q, record, lattice) for q in range(4)]
+        if progress is not None:
+            progress(done, len(jobs))
     primitives.sort(key=lambda p: p["start_angle_index"])  # stable: kinds stay in order
     for i, p in enumerate(primitives):
         p["trajectory_id"] = i
@@ -411,6 +411,59 @@ def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: 
         },
         "primitives": primitives,
     }
+
+
+def _pick(doc: dict[str, Any], name: str, start_bin: int) -> dict[str, Any]:
+    for p in doc["primitives"]:
+        if p["mplib"]["name"] == name and p["start_angle_index"] == start_bin:
+            return p
+    raise ConfigError(f"the lattice has no primitive {name!r} from heading bin {start_bin}")
+
+
+def chain_nav2(doc: dict[str, Any], names: list[str], start_bin: int = 0) -> list[np.ndarray]:
+    """The world paths (n+1, 3) [m, m, rad] of primitives chained as Nav2 chains them, from
+    (0, 0) at ``heading_angles[start_bin]``: the next node is the node plus the last pose,
+    in the bin ``end_angle_index`` (node_lattice.cpp, getNeighbors lines 413-416; the path
+    as addNodeToPath lines 497-513 writes it)."""
+    angles = doc["lattice_metadata"]["heading_angles"]
+    node, b, paths = np.zeros(2), start_bin, []
+    for name in names:
+        p = _pick(doc, name, b)
+        poses = np.array(p["poses"])
+        paths.append(np.r_[[[*node, angles[b]]], np.c_[node + poses[:, :2], poses[:, 2]]])
+        node, b = node + poses[-1, :2], p["end_angle_index"]
+    return paths
+
+
+def chain_mplib(doc: dict[str, Any], names: list[str], start_bin: int = 0) -> list[np.ndarray]:
+    """The same primitives chained as mplib chains a plan: each path, taken relative to its
+    start, placed at the previous path's end pose (SE(2) composition, no snapping); the
+    primitive used is the one from the bin nearest the heading reached (Nav2's
+    getClosestAngularBin, node_lattice.cpp lines 164-177)."""
+    angles = np.array(doc["lattice_metadata"]["heading_angles"])
+    pose, paths = np.array([0.0, 0.0, angles[start_bin]]), []
+    for name in names:
+        b = int(np.argmin(np.abs(np.remainder(angles - pose[2] + math.pi, TWO_PI) - math.pi)))
+        poses = np.array(_pick(doc, name, b)["poses"])
+        rel = relative(np.array([0.0, 0.0, angles[b]]), np.r_[[[0.0, 0.0, angles[b]]], poses])
+        path = compose(pose, rel, wrap=False)
+        paths.append(path)
+        pose = path[-1]
+    return paths
+
+
+def default_chain(doc: dict[str, Any]) -> list[str]:
+    """A sequence of the lattice's primitives for the picture: two left turns, the
+    straight, a lane change, a right turn and the straight (those the file has)."""
+    first: dict[str, list[str]] = {}
+    for p in doc["primitives"]:
+        if p["start_angle_index"] == 0:
+            m = p["mplib"]
+            first.setdefault(f"{m['kind']}_{'left' if p['left_turn'] else 'right'}", []).append(
+                m["name"])
+    order = ["turn_left", "turn_left", "straight_left", "lane_change_left", "turn_right",
+             "straight_left", "drift_left"]
+    return [first[key][0] for key in order if key in first]
 
 
 def _jsonable(value: Any) -> Any:
