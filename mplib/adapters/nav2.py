@@ -198,8 +198,11 @@ class _LatticeSolver:
         end_pose[2] = target_heading - seg_start[2]
         spec = ManeuverSpec(name=kind.name, from_trim=last.from_trim, to_trim=last.to_trim,
                             duration=float(last.duration) + hold_time)
+        # a maneuver mplib build solved under a bound on the front tires' utilisation keeps it
+        margin = last.extra.get("utilisation_margin")
+        bound = None if margin is None else [float(margin)] * 2 + [math.inf] * 2
         r = self.optimizer.solve(spec, self.trims[last.from_trim], self.trims[last.to_trim],
-                                 end_pose=end_pose)
+                                 max_utilisation=bound, end_pose=end_pose)
         if not r.success:
             raise SolveError(f"{kind.name} from heading {k} ({self.angles[k]:.4f} rad) onto "
                              f"cell {cell}: {r.status}: {r.message}; nothing was written")
@@ -484,7 +487,7 @@ def _jsonable(value: Any) -> Any:
 
 def library_json(lib) -> dict[str, Any]:
     """Every trim and maneuver of a library with all its arrays (complex eigenvalues as
-    [re, im] pairs), plus the provenance."""
+    [re, im] pairs), plus the provenance (the library by its file name; docs/export.md)."""
     from dataclasses import fields
 
     def record(r) -> dict:
@@ -492,7 +495,7 @@ def library_json(lib) -> dict[str, Any]:
 
     return {
         "format": "mplib-library-json", "version": 1, "mplib_version": __version__,
-        "library": str(lib.path), "schema_version": lib.schema_version, "mu": lib.mu,
+        "library": lib.path.name, "schema_version": lib.schema_version, "mu": lib.mu,
         "vehicle_hash": lib.vehicle_hash, "config_hash": lib.config_hash,
         "vehicle": _jsonable(lib.vehicle),
         "trims": {name: record(t) for name, t in lib.trims.items()},
