@@ -18,6 +18,7 @@ def test_json_export_round_trips_every_array():
     assert res.exit_code == 0, res.output
     payload = json.loads(res.stdout)
     lib = read_library(shipped("library")["paper_car_mu055"])
+    assert payload["library"] == lib.path.name  # a file name, never a local path
     assert set(payload["trims"]) == set(lib.trims)
     assert set(payload["maneuvers"]) == set(lib.maneuvers)
     for name, m in lib.maneuvers.items():

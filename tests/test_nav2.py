@@ -206,4 +206,12 @@ def test_drift_lattice_keeps_the_trims_and_draws_its_picture(tmp_path):
     drifts = [p for p in doc["primitives"] if p["mplib"]["kind"] == "drift"]
     assert drifts and {tuple(p["mplib"]["trims"]) for p in drifts} == {
         ("straight", "drift_left", "straight"), ("straight", "drift_right", "straight")}
+    # yaw is the body heading: along a drift it leaves the course by the trim's sideslip
+    trims = doc["lattice_metadata"]["mplib"]["trims"]
+    for p in drifts:
+        vx, vy, _ = trims[p["mplib"]["trims"][1]]["body_state"]
+        poses = np.array(p["poses"])
+        course = np.arctan2(*np.diff(poses[:, :2], axis=0).T[::-1])
+        sideslip = np.abs(np.remainder(poses[1:, 2] - course + math.pi, 2 * math.pi) - math.pi)
+        assert sideslip.max() >= 0.9 * abs(math.atan2(vy, vx))
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

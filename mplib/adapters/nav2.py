@@ -112,7 +112,7 @@ def lattice_kinds(lib, speed: float, drift: bool = False) -> list[PrimitiveKind]
         raise ConfigError(f"--speed {speed:g}: the library has no straight trim at that "
                           f"speed (straight trims: {found})")
     s = base[0]
-    kinds = [PrimitiveKind(f"straight_{s}", "straight", s)]
+    kinds = [PrimitiveKind(f"coast_{s}", "straight", s)]
     by_ends = {(m.from_trim, m.to_trim): n for n, m in lib.maneuvers.items()}
     for name, t in lib.trims.items():
         if abs(t.body_state[2]) < 1e-9 or (s, name) not in by_ends or (name, s) not in by_ends:
@@ -120,7 +120,7 @@ def lattice_kinds(lib, speed: float, drift: bool = False) -> list[PrimitiveKind]
         kind = "turn" if at_speed(t) else "drift"
         if kind == "drift" and not drift:
             continue
-        kinds.append(PrimitiveKind(f"{kind}_{name}", kind, s, name, by_ends[(s, name)],
+        kinds.append(PrimitiveKind(f"through_{name}", kind, s, name, by_ends[(s, name)],
                                    by_ends[(name, s)]))
     for name, m in lib.maneuvers.items():
         if m.from_trim == s and m.to_trim == s and abs(m.displacement[1]) > 1e-6:
@@ -173,10 +173,9 @@ class _LatticeSolver:
         """
         from mplib.primitives.maneuvers import ManeuverSpec
 
-        start = np.array([0.0, 0.0, self.angles[k]])
         if kind.kind == "straight":
             return self._straight(kind, k)
-        lib = self.lib
+        lib, start = self.lib, np.array([0.0, 0.0, self.angles[k]])
         last = lib.maneuvers[kind.last]
         if kind.entry is None:
             t0, state0, offset = np.zeros(0), np.zeros((0, 6)), 0.0
@@ -457,7 +456,8 @@ def chain_mplib(doc: dict[str, Any], names: list[str], start_bin: int = 0) -> li
 
 def default_chain(doc: dict[str, Any]) -> list[str]:
     """A sequence of the lattice's primitives for the picture: two left turns, the
-    straight, a lane change, a right turn and the straight (those the file has)."""
+    straight, a left lane change, a right turn, the straight and a left drift (those the
+    file has)."""
     first: dict[str, list[str]] = {}
     for p in doc["primitives"]:
         if p["start_angle_index"] == 0:
