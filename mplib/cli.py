@@ -1278,7 +1278,7 @@ def export_nav2(
     from mplib.library.index import is_family_index, read_index
 
     _positive(**{"--speed": speed, "--grid-resolution": grid_resolution,
-                 "--coast-time": coast_time})
+                 "--coast-time": coast_time, "--mu": mu})
     heading_offsets(headings)
     picture_file(png)
     if is_family_index(library):
@@ -1295,6 +1295,8 @@ def export_nav2(
         out_path.mkdir(parents=True, exist_ok=True)
         jobs = [(Path(m["path"]), out_path / f"{Path(m['path']).stem}.json") for m in members]
     else:
+        if out_path.suffix.lower() != ".json":
+            raise MplibError(f"--out {out_path}: expected a file name ending in .json")
         jobs = [(None, out_path)]
     for source, target in jobs:
         lib = _export_library(library if source is None else str(source))

@@ -179,6 +179,8 @@ def test_file_holds_no_local_path(lattice, index_export):
     (["--speed", "9"], "no straight trim at that speed"),
     (["--mu", "0.5"], "mu = 0.9"),
     (["--grid-resolution", "0"], "--grid-resolution"),
+    (["--mu", "nan"], "--mu"),
+    (["--out", "lattice.txt"], ".json"),
 ])
 def test_export_refuses_what_nav2_would_misread(tmp_path, args, expected):
     base = {"--speed": "11", "--grid-resolution": "0.05", "--headings": "8",
