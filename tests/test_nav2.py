@@ -217,3 +217,30 @@ def test_drift_lattice_keeps_the_trims_and_draws_its_picture(tmp_path):
         sideslip = np.abs(np.remainder(poses[1:, 2] - course + math.pi, 2 * math.pi) - math.pi)
         assert sideslip.max() >= 0.9 * abs(math.atan2(vy, vx))
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_end_pose_constraint_puts_the_maneuver_end_on_the_asked_pose():
+    from mplib.primitives.maneuvers import (
+        ManeuverOptimizer,
+        ManeuverSpec,
+        Trim,
+        maneuvers_config_from_yaml_text,
+    )
+    from mplib.vehicle.model import VehicleModel
+    from mplib.vehicle.params import vehicle_from_yaml_text
+
+    lib = read_library(LIB)
+    model = VehicleModel(vehicle_from_yaml_text(lib.configs["vehicle"]), lib.mu)
+    opt = ManeuverOptimizer(model, maneuvers_config_from_yaml_text(lib.configs["maneuvers"],
+                                                                   "test"))
+    m = lib.maneuvers["left_turn_to_straight"]
+    a, b = (Trim(n, lib.trims[n].body_state, lib.trims[n].input) for n in (m.from_trim,
+                                                                            m.to_trim))
+    spec = ManeuverSpec(name="x", from_trim=a.name, to_trim=b.name, duration=m.duration)
+    target = m.displacement + np.array([0.02, -0.03, 0.001])
+    free = opt.solve(spec, a, b)
+    assert np.abs(free.displacement - target).max() > 0.01
+    r = opt.solve(spec, a, b, end_pose=target)
+    assert r.success, r.message
+    np.testing.assert_allclose(r.displacement, target, atol=1e-8)
+    np.testing.assert_allclose(r.state[-1, 3:6], b.body_state, atol=1e-8)
