@@ -233,11 +233,11 @@ def test_end_pose_constraint_puts_the_maneuver_end_on_the_asked_pose():
     model = VehicleModel(vehicle_from_yaml_text(lib.configs["vehicle"]), lib.mu)
     opt = ManeuverOptimizer(model, maneuvers_config_from_yaml_text(lib.configs["maneuvers"],
                                                                    "test"))
-    m = lib.maneuvers["left_turn_to_straight"]
+    m = lib.maneuvers["lane_change_right_1"]
     a, b = (Trim(n, lib.trims[n].body_state, lib.trims[n].input) for n in (m.from_trim,
                                                                             m.to_trim))
     spec = ManeuverSpec(name="x", from_trim=a.name, to_trim=b.name, duration=m.duration)
-    target = m.displacement + np.array([0.02, -0.03, 0.001])
+    target = m.displacement + np.array([0.03, -0.02, 0.001])
     free = opt.solve(spec, a, b)
     assert np.abs(free.displacement - target).max() > 0.01
     r = opt.solve(spec, a, b, end_pose=target)
