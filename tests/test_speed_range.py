@@ -9,6 +9,7 @@ from mplib.families.executor import SerialExecutor
 from mplib.families.family import build_family
 from mplib.families.spec import auto_pairs, load_spec, trim_specs
 from mplib.library import read_library
+from mplib.library.index import read_index
 
 from .conftest import CONFIGS
 from .helpers import one_line_error
@@ -68,6 +69,8 @@ def test_tiny_family_with_a_rest_trim_builds_a_launch_and_a_stop(tmp_path):
     out = tmp_path / "family"
     result = build_family(load_spec(path), out, executor=SerialExecutor())
     assert result.counts()["failed"] == 0
+    (member,) = read_index(out / "index.json").libraries  # an index with a speed of 0 reads
+    assert member["speeds"][0] == 0.0
     lib = read_library(out / "bmw_320i_mu090.h5")
     rest = lib.trims["straight_0ms"]
     np.testing.assert_allclose(rest.body_state, 0.0, atol=1e-12)

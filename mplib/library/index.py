@@ -99,7 +99,7 @@ def _models():
         mu: Annotated[Number, Field(gt=0, le=2)]
         vehicle: Name
         vehicle_hash: Annotated[StrictStr, Field(pattern=r"^[0-9a-f]{64}$")]
-        speeds: list[Annotated[Number, Field(gt=0)]] = []
+        speeds: list[Annotated[Number, Field(ge=0)]] = []  # 0: the trim at rest
         trims: list[Name] = []
         maneuvers: dict[Name, _ManeuverModel] = {}
 
