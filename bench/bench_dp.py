@@ -31,7 +31,7 @@ import numpy as np
 from mplib.library import read_library
 from mplib.pipeline import value_problem
 from mplib.planning import dp
-from mplib.planning.scenario import load_scenario
+from mplib.scenario.load import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "configs" / "scenarios" / "corner_drift.yaml"

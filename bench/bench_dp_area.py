@@ -34,7 +34,7 @@ import yaml
 from mplib.library import read_library
 from mplib.pipeline import value_problem
 from mplib.planning.dp import memory_estimate, solve
-from mplib.planning.scenario import load_scenario
+from mplib.scenario.load import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 A9 = ROOT / "tests" / "data" / "commonroad" / "DEU_A9-3_1_T-1.xml"

@@ -117,8 +117,8 @@ class Problem:
 
 def make_problem(lib: Path) -> Problem:
     from mplib.control.nmpc import REF_NAMES
+    from mplib.control.settings import MPCSettings
     from mplib.planning.planner import Planner
-    from mplib.planning.scenario import MPCSettings
     from mplib.vehicle.model import VehicleModel
     from mplib.vehicle.params import vehicle_from_yaml_text
 
@@ -166,7 +166,7 @@ def track(prob: Problem, name: str, controller) -> Run:
 def ours(prob: Problem, **settings):
     """Our NMPC with ``MPCSettings(**settings)``; ``step.note`` says VM or compiled C."""
     from mplib.control.nmpc import NMPC
-    from mplib.planning.scenario import MPCSettings
+    from mplib.control.settings import MPCSettings
 
     mpc = NMPC(prob.model, MPCSettings(**settings))
     mpc.reset(prob.u_start)
@@ -353,7 +353,7 @@ def closed_loop(lib: Path, runs: int, **mpc_settings) -> list[dict]:
     ``mpc_settings`` (e.g. ``solver="ipopt"``, ``codegen=True``)."""
     import dataclasses
 
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
     from mplib.sim.closed_loop import simulate
 
     loaded = load_scenario(SCENARIO)

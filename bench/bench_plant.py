@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from mplib.pipeline import solve_dp
-from mplib.planning.scenario import load_scenario
+from mplib.scenario.load import load_scenario
 from mplib.sim.closed_loop import simulate
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "configs" / "scenarios"

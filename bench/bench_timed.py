@@ -29,12 +29,12 @@ def _solve(scenario: Path, library: Path) -> None:
 
 def _measure(scenario: Path, library: Path, runs: int) -> dict:
     from mplib.planning.planner import Planner
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     loaded = load_scenario(scenario)
     scen = loaded.scenario
     planner = Planner.load(library, scen.name, scenario_hash=loaded.planning_hash)
-    moving = scen.build_moving()
+    moving = scen.world.moving
     plans = [planner.plan(scen.start.pose, scen.start.trim, moving=moving)
              for _ in range(runs)]
     last = plans[-1]

@@ -569,7 +569,7 @@ def plan(
                            vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
                            exclude=patterns)
     result = planner.plan(pose, trim, max_expansions=max_expansions, t0=0.0,
-                          moving=scen.build_moving(), time_limit_s=time_limit)
+                          moving=scen.world.moving, time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan
 
@@ -596,7 +596,7 @@ def _load_scenario(scenario: str, library: Path | None, mu: float | None,
     file or a shipped name, resolved to the file), as ``mplib commonroad import`` would
     write it."""
     if Path(scenario).suffix.lower() != ".xml":
-        from mplib.planning.scenario import load_scenario
+        from mplib.scenario.load import load_scenario
 
         given = [name for name, v in (("--mu", mu), ("--planning-problem", planning_problem))
                  if v is not None]
@@ -730,12 +730,12 @@ def simulate(
         task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
         result = run(loaded, path, progress=lambda n: bar.advance(task, n))
     if out_path is not None:
-        from mplib.sim.runfile import write_run
+        from mplib.scenario.runfile import write_run
 
         write_run(out_path, result, overwrite=force, inputs=inputs)
     if png is not None:
         from mplib.plots.sim import plot_run
-        from mplib.sim.runfile import run_view
+        from mplib.scenario.runfile import run_view
 
         plot_run(run_view(result), png, force=force)
     if solution is not None:
@@ -974,7 +974,7 @@ def plot_cmd(
     """Redraw every picture of a saved run; several runs: one overlay of their trajectories
     and tracking errors (e.g. default against ideal plant, attentive against distracted)."""
     from mplib.plots.sim import plot_run, plot_runs
-    from mplib.sim.runfile import read_run
+    from mplib.scenario.runfile import read_run
 
     picture_folder(png)
     views = [read_run(p) for p in runs]

@@ -325,6 +325,19 @@ def check_unique_names(items: list[Any], what: str) -> None:
         raise ValueError(f"{what}s: duplicate {what} name {dup[0]!r}")
 
 
+def check_length(values: list[Any], n: int, key: str, what: str) -> None:
+    """Raise ValueError unless ``values`` has ``n`` items (``what`` says what they are)."""
+    if len(values) != n:
+        raise ValueError(f"{key}: expected {what}, found {values!r}")
+
+
+def check_interval(values: list[float], key: str) -> None:
+    """Raise ValueError unless ``values`` is an interval [lo, hi] with lo < hi."""
+    check_length(values, 2, key, "an interval [lo, hi]")
+    if not values[0] < values[1]:
+        raise ValueError(f"{key}: expected lo < hi, found {values!r}")
+
+
 # --- YAML ---------------------------------------------------------------------------------------
 
 

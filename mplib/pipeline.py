@@ -44,7 +44,6 @@ from mplib.planning.dp import (
 )
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.fields import rasterise
-from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import (
     ClothoidBounds,
     LoadedManeuversConfig,
@@ -63,6 +62,7 @@ from mplib.primitives.trims import (
     steady_front_slip_table,
 )
 from mplib.resources import library_file, working_library
+from mplib.scenario.load import LoadedScenario, load_scenario
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
 
@@ -342,7 +342,7 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
     if scen.start.trim not in lib.trims:
         raise ConfigError(f"{loaded.path}: start.trim: trim {scen.start.trim!r} is not in "
                           f"{lib.path} (it has: {', '.join(lib.trims)})")
-    road = scen.build_road()
+    road = scen.world.road
     x, y, psi = scen.grid.axes()
     _check_allowed(loaded, lib)
     actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
@@ -353,10 +353,10 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                                 scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
                                 trims=list(actions))
     pad = RASTER_PAD_M
-    obstacles = scen.build_obstacles()
+    obstacles = scen.world.obstacles
     if static_only:
         obstacles = obstacles.select([_is_static(o) for o in obstacles.items])
-    fields = rasterise(road, obstacles, scen.reference_path(),
+    fields = rasterise(road, obstacles, scen.world.reference_path,
                        np.array([x[0] - pad, y[0] - pad]), np.array([x[-1] + pad, y[-1] + pad]),
                        RASTER_STEP_M)
     fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
@@ -403,8 +403,8 @@ def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
 def dp_target(scen, x: np.ndarray, y: np.ndarray, psi: np.ndarray):
     """The DP's target test on the grid x, y, psi (``grid.target``: node or cell)."""
     if scen.grid.target == "node":
-        return scen.target_contains
-    return cell_target(scen.target_contains, x, y, psi)
+        return scen.world.target_contains
+    return cell_target(scen.world.target_contains, x, y, psi)
 
 
 def _is_static(obstacle) -> bool:
@@ -460,7 +460,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
                           loaded.path)
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
     problem = value_problem(lib, loaded, max_memory_bytes=budget)
-    popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
+    popups = not all(_is_static(o) for o in loaded.scenario.world.obstacles.items)
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
     value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
@@ -562,7 +562,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "footprint_radius": c.radius, "coast_times": list(scen.grid.coast_times),
         "min_reachable_weight": problem.min_reachable_weight,
         "target_test": scen.grid.target,
-        "clothoid_offsets": scen.clothoid.resolved_offsets(scen.build_road()),
+        "clothoid_offsets": scen.clothoid.resolved_offsets(scen.world.road),
         "clothoid_lengths": list(scen.clothoid.lengths),
         "allowed_maneuvers": ",".join(n for n in problem.actions_names()),
         "weights": json.dumps(asdict(c.w)),
@@ -601,9 +601,9 @@ def config_schema(kind: str) -> dict:
     """
     from mplib.config import json_schema
     from mplib.families.spec import BuildSpec
-    from mplib.planning.scenario import Scenario
     from mplib.primitives.maneuvers import ManeuversConfig
     from mplib.primitives.trims import TrimsConfig
+    from mplib.scenario.schema import Scenario
     from mplib.vehicle.params import VehicleParams
 
     classes = {"vehicle": VehicleParams, "trims": TrimsConfig, "maneuvers": ManeuversConfig,

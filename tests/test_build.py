@@ -356,7 +356,7 @@ def test_the_shipped_family_spec_loads_without_a_duration(tmp_path):
     text = (CONFIGS / "families" / "paper_car.yaml").read_text()
     assert " duration:" not in text and "{duration:" not in text  # search bounds only
     # its scenarios: the corner and a lane change on the members for 0.55 and 0.9
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     mus = {load_scenario(p).scenario.mu for p in loaded.scenarios}
     assert len(loaded.scenarios) == 4 and mus == {0.55, 0.9}

@@ -38,7 +38,7 @@ def test_the_five_scenarios_are_there_with_their_licence():
 def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
     from commonroad.common.file_reader import CommonRoadFileReader
 
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     res, out = _import(tmp_path, DATA / f"{name}.xml")
     assert res.exit_code == 0, res.output
@@ -49,7 +49,7 @@ def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
     # the start is the initial state, on the drivable area
     init = problem.initial_state
     assert scen.start.pose == pytest.approx([*init.position, init.orientation], abs=1e-4)
-    road = scen.build_road()
+    road = scen.world.road
     assert road.inside(scen.start.pose[:2])
     # the drivable area is the union of the lanelets: every lanelet's centre is inside
     for lanelet in cr.lanelet_network.lanelets:
@@ -71,7 +71,7 @@ def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
         centre = np.mean(scen.target.polygons[0], axis=0)
         assert goal.position.contains_point(centre)
         psi = np.mean(scen.target.psi) if scen.target.psi else 0.0
-        assert scen.target_contains([*centre, psi])
+        assert scen.world.target_contains([*centre, psi])
     summary = json.loads(res.stdout)
     assert summary["moving_obstacles"] == len(cr.dynamic_obstacles)
     # a heading node along the start's heading; the DP's target states are the cells that
@@ -87,7 +87,7 @@ def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
 
 
 def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     res, out = _import(tmp_path, TUTORIAL)
     assert res.exit_code == 0, res.output
@@ -99,7 +99,7 @@ def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
         centre = shape.polygon.vertices.mean(axis=0)
         assert centre == pytest.approx(traj.poses[k][:2], abs=1e-6)
     assert moving.occupancy(traj.t_end + 1.0) is None
-    assert len(scen.build_obstacles()) == sum(not o.moving for o in scen.obstacles)
+    assert len(scen.world.obstacles) == sum(not o.moving for o in scen.obstacles)
 
 
 def test_a_library_without_trims_near_the_speeds_is_refused_naming_both(tmp_path):
@@ -229,7 +229,7 @@ def _straight(y, speed=22.0, steps=41, x0=15.0):
 
 def _check(tmp_path, reference, scenario=TUTORIAL):
     from mplib.adapters.commonroad_solution import check_solution, solution_text
-    from mplib.planning.scenario import SourceConfig
+    from mplib.scenario.schema import SourceConfig
 
     source = SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1)  # the file's id
     path = tmp_path / "solution.xml"

@@ -56,7 +56,7 @@ def test_import_against_a_family_uses_the_member_for_mu_and_its_start_trim(tmp_p
     assert res.exit_code == 0, res.output
     assert any("paper_car_mu055.h5 (mu = 0.55" in n for n in json.loads(res.stdout)["notes"])
     # the written scenario names the index, so plan and simulate pick the same member
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     assert load_scenario(out).library_path == index.resolve()
 
@@ -85,7 +85,7 @@ def test_the_direct_route_gives_the_scenario_the_written_import_gives(tmp_path, 
     """Same name, same planning hash (the value function's key), same start and target as
     the YAML that mplib commonroad import writes."""
     from mplib.adapters.commonroad import load_commonroad
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     library = shipped("library")["paper_car_mu090"]
     res, out = _import(tmp_path, xml, "--library", "paper_car_mu090")
@@ -160,7 +160,7 @@ def test_solve_dp_on_the_xml_is_found_by_plan_on_the_xml_and_on_the_yaml(tmp_pat
     res = runner.invoke(app, ["plan", str(out), "--library", str(library), "--json"])
     assert res.exit_code == 3, res.output
     assert json.loads(res.stdout)["reason"] == direct["reason"]
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     written = load_scenario(out)
     assert written.scenario.name == stored["scenario"]

@@ -17,9 +17,10 @@ from hypothesis import strategies as st
 
 from mplib.config import MAX_BYTES, MAX_DEPTH, MAX_NODES, from_mapping, json_schema
 from mplib.errors import ConfigError
-from mplib.planning.scenario import Scenario, load_scenario
 from mplib.primitives.maneuvers import ManeuversConfig, load_maneuvers_config
 from mplib.primitives.trims import TrimsConfig, load_trims_config
+from mplib.scenario.load import load_scenario
+from mplib.scenario.schema import Scenario
 from mplib.vehicle.params import VehicleParams, load_vehicle
 
 from .conftest import CONFIGS
@@ -485,7 +486,7 @@ def test_pydantic_stays_off_the_import_and_runtime_paths():
     import subprocess
 
     code = (
-        "import sys, mplib.config, mplib.planning.scenario; "
+        "import sys, mplib.config, mplib.scenario.load; "
         "assert 'pydantic' not in sys.modules; "
         "import mplib.planning.planner, mplib.library; "
         "bad = [m for m in ('pydantic', 'casadi') if m in sys.modules]; sys.exit(bool(bad))"

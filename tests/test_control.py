@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from mplib.control.nmpc import NMPC
+from mplib.control.settings import MPCSettings
 from mplib.planning.motion import trim_arc
-from mplib.planning.scenario import MPCSettings
 
 
 @pytest.fixture(scope="module")

@@ -142,7 +142,7 @@ def test_installed_wheel_runs_from_an_empty_folder(tmp_path):
 def test_init_copies_every_example_and_points_it_at_the_copies(tmp_path):
     """Nested example folders (the family spec's scenarios) are copied too, and each copied
     scenario's vehicle and library resolve inside the copy."""
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
     from mplib.workspace import init_workspace
 
     ws = init_workspace(tmp_path / "ws")

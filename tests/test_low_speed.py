@@ -8,10 +8,10 @@ import h5py
 import numpy as np
 import pytest
 
-from mplib.planning.scenario import PlantConfig
 from mplib.primitives.trims import TrimSolver, TrimSpec
 from mplib.sim.closed_loop import MIN_SLIP_SPEED_MPS, sideslip
 from mplib.sim.plant import Plant
+from mplib.sim.settings import PlantConfig
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import GRAVITY, LowSpeed, load_vehicle
 from mplib.vehicle.tire import lateral_pure, longitudinal_pure

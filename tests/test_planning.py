@@ -16,8 +16,8 @@ from mplib.planning.costs import CostModel, trapezoid_weights
 from mplib.planning.dp import interpolate
 from mplib.planning.geometry import Footprint, place_path
 from mplib.planning.planner import CANDIDATE_SAMPLES, PlanError, Planner, score_clothoids
-from mplib.planning.scenario import load_scenario
 from mplib.primitives import clothoid as cl
+from mplib.scenario.load import load_scenario
 
 from .conftest import CONFIGS
 
@@ -35,9 +35,9 @@ def _exact_checks(name, plan):
     fp = Footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
     ref = plan.reference(0.02)
     poses = np.stack([ref["X"], ref["Y"], ref["psi"]], axis=1)
-    on_road = scen.build_road().footprint_on_road(poses, fp)
-    collide = scen.build_obstacles().footprint_collides(poses, fp)
-    return bool(np.all(on_road)), bool(np.any(collide)), bool(scen.target_contains(poses[-1]))
+    on_road = scen.world.road.footprint_on_road(poses, fp)
+    collide = scen.world.obstacles.footprint_collides(poses, fp)
+    return bool(np.all(on_road)), bool(np.any(collide)), bool(scen.world.target_contains(poses[-1]))
 
 
 def test_corner_plan_drifts_and_stays_on_the_road(planning_library):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mplib.errors import ConfigError
-from mplib.planning.scenario import PLANT_MODELS, ExpectConfig, PlantConfig
 from mplib.sim.expect import check_expect
 from mplib.sim.plant import Plant
+from mplib.sim.settings import PLANT_MODELS, ExpectConfig, PlantConfig
 
 from .conftest import ROOT
 

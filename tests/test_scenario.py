@@ -11,7 +11,8 @@ import yaml
 
 from mplib.errors import ConfigError
 from mplib.planning.geometry import Road
-from mplib.planning.scenario import PrimitivesConfig, load_scenario
+from mplib.scenario.load import load_scenario
+from mplib.scenario.schema import PrimitivesConfig
 
 from .conftest import CONFIGS
 
@@ -141,7 +142,7 @@ def test_boundary_road_form(tmp_path, corner_data):
         "right": [[-50.0, -4.0], [38.5, -4.0], [38.5, 60.0]],
         "lanes": 2,
     }
-    road = load_scenario(_write(tmp_path, data)).scenario.build_road()
+    road = load_scenario(_write(tmp_path, data)).scenario.world.road
     assert road.polygon is not None and road.inside([(0.0, 0.0), (38.0, -3.5)]).all()
 
 
@@ -164,10 +165,10 @@ def test_fixture_primitives(corner):
 
 def test_build_helpers(corner):
     s = corner.scenario
-    road = s.build_road()
+    road = s.world.road
     assert isinstance(road, Road) and road.lanes == 2
-    assert np.allclose(s.reference_path().vertices, [(-50, -2), (36.5, -2), (36.5, 60)])
-    obstacles = s.build_obstacles()
+    assert np.allclose(s.world.reference_path.vertices, [(-50, -2), (36.5, -2), (36.5, 60)])
+    obstacles = s.world.obstacles
     assert len(obstacles) == 2
     assert obstacles.active(t=0.0, ego_xy=(0.0, -2.0)).tolist() == [False, False]
     assert obstacles.active(t=2.0, ego_xy=(30.0, 0.0)).tolist() == [True, True]
@@ -179,13 +180,13 @@ def test_build_helpers(corner):
 def test_target_contains(corner, tmp_path, corner_data):
     s = corner.scenario
     poses = np.array([[34.0, 40.0, 1.5], [31.0, 40.0, 1.5], [34.0, 43.0, 0.0], [32.0, 38.0, -3]])
-    assert s.target_contains(poses).tolist() == [True, False, False, True]
-    assert s.target_contains(poses[None].repeat(2, 0)).shape == (2, 4)
+    assert s.world.target_contains(poses).tolist() == [True, False, False, True]
+    assert s.world.target_contains(poses[None].repeat(2, 0)).shape == (2, 4)
     # A heading interval across ±π.
     data = copy.deepcopy(corner_data)
     data["target"]["psi"] = [3.0, 3.3]
     wrapped = load_scenario(_write(tmp_path, data)).scenario
-    inside = wrapped.target_contains(
+    inside = wrapped.world.target_contains(
         [[34.0, 40.0, 3.1], [34.0, 40.0, 3.3 - 2 * math.pi], [34.0, 40.0, 0.0], [34, 40, 2.9]]
     )
     assert inside.tolist() == [True, True, False, False]
@@ -212,7 +213,7 @@ def test_plant_shorthand_names_the_model(tmp_path):
     import yaml
 
     from mplib.errors import ConfigError
-    from mplib.planning.scenario import load_scenario
+    from mplib.scenario.load import load_scenario
 
     data = yaml.safe_load((CONFIGS / "scenarios" / "corner_drift.yaml").read_text())
     for plant, model in (("ideal", "ideal"), ("high_fidelity", "high_fidelity")):
@@ -227,7 +228,7 @@ def test_plant_shorthand_names_the_model(tmp_path):
 
 
 def test_heading_offset_puts_a_grid_node_on_the_given_heading():
-    from mplib.planning.scenario import GridConfig
+    from mplib.scenario.schema import GridConfig
 
     plain = GridConfig(x=[0.0, 10.0, 1.0], y=[0.0, 10.0, 1.0])
     shifted = GridConfig(x=[0.0, 10.0, 1.0], y=[0.0, 10.0, 1.0], psi_offset_deg=63.47)

@@ -7,7 +7,7 @@ import pytest
 from mplib.config import from_mapping
 from mplib.errors import ConfigError
 from mplib.planning.geometry import Region, Road, target_set_contains
-from mplib.planning.scenario import ObstacleConfig, RoadConfig, Scenario, TargetConfig
+from mplib.scenario.schema import ObstacleConfig, RoadConfig, Scenario, TargetConfig
 
 SQUARE = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
 HOLE = [[4.0, 4.0], [6.0, 4.0], [6.0, 6.0], [4.0, 6.0]]
@@ -85,5 +85,5 @@ def test_a_scenario_with_an_area_road_and_moving_obstacles_validates():
         "target": {"x": [7.0, 9.0], "y": [7.0, 9.0]},
         "grid": {"x": [0.0, 10.0, 1.0], "y": [0.0, 10.0, 1.0]},
     }, "s.yaml:")
-    assert len(scen.build_obstacles()) == 0  # the planner takes no moving obstacle today
+    assert len(scen.world.obstacles) == 0  # the planner takes no moving obstacle today
     assert scen.obstacles[0].occupancy(0.0).signed_distance([8.0, 8.0]) < 0

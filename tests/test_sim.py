@@ -10,8 +10,9 @@ from typer.testing import CliRunner
 
 from mplib.cli import app
 from mplib.pipeline import solve_dp
-from mplib.planning.scenario import ExpectConfig, load_scenario
+from mplib.scenario.load import load_scenario
 from mplib.sim.closed_loop import simulate
+from mplib.sim.settings import ExpectConfig
 
 from .conftest import CONFIGS
 
@@ -134,7 +135,7 @@ def test_ideal_plant_is_the_controllers_model(runs):
 def test_plot_redraws_saved_runs_and_overlays_them(runs, tmp_path):
     """mplib plot: a run file read back holds what was simulated; one run gives its four
     pictures, two runs one overlay."""
-    from mplib.sim.runfile import read_run, write_run
+    from mplib.scenario.runfile import read_run, write_run
 
     files = []
     for name in ("semi_attentive", "semi_distracted"):

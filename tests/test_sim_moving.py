@@ -13,9 +13,9 @@ import pytest
 from mplib.pipeline import solve_dp
 from mplib.planning.geometry import Footprint, Polygon
 from mplib.planning.moving import MovingObstacle, MovingObstacles
-from mplib.planning.scenario import ExpectConfig, load_scenario
 from mplib.plots.sim import snapshot_times
 from mplib.resources import shipped
+from mplib.scenario.load import load_scenario
 from mplib.sim.closed_loop import (
     RunLog,
     SimResult,
@@ -25,6 +25,7 @@ from mplib.sim.closed_loop import (
     steps_per,
 )
 from mplib.sim.expect import check_expect
+from mplib.sim.settings import ExpectConfig
 
 CROSSING = Path(__file__).parent / "data" / "moving_crossing.yaml"
 SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
@@ -116,7 +117,7 @@ def _exact_clearances(result) -> tuple[np.ndarray, np.ndarray]:
     (``MovingObstacle.at``, a static polygon) against (a) the covering circles and (b) the
     exact body rectangle of the logged true pose. Returns both (N,), ∞ while it is absent."""
     scen = result.scenario.scenario
-    (car,) = scen.build_moving().items
+    (car,) = scen.world.moving.items
     vehicle = result.planner.lib.vehicle
     length, width = float(vehicle["length_m"]), float(vehicle["width_m"])
     fp = scen.build_footprint(length, width)
@@ -180,13 +181,13 @@ def test_the_summary_clearance_agrees_with_an_independent_exact_check(crossing, 
 @pytest.mark.slow
 def test_the_run_file_keeps_the_moving_car_and_the_picture_draws_it(crossing, tmp_path):
     from mplib.plots.sim import plot_run
-    from mplib.sim.runfile import read_run, write_run
+    from mplib.scenario.runfile import read_run, write_run
 
     result = crossing["blind"]
     path = write_run(tmp_path / "run.h5", result)
     back = read_run(path)
-    (car,) = back.scenario.build_moving().items
-    (original,) = result.scenario.scenario.build_moving().items
+    (car,) = back.scenario.world.moving.items
+    (original,) = result.scenario.scenario.world.moving.items
     np.testing.assert_array_equal(car.poses, original.poses)
     assert (car.t0, car.dt) == (original.t0, original.dt)
     assert back.summary["moving_obstacles"] == result.summary["moving_obstacles"]

@@ -11,8 +11,8 @@ from mplib.library import read_library
 from mplib.planning.costs import CostModel
 from mplib.planning.moving import MovingObstacles
 from mplib.planning.planner import Planner
-from mplib.planning.scenario import load_scenario
 from mplib.planning.timed import moving_margin
+from mplib.scenario.load import load_scenario
 
 from .conftest import ROOT
 
@@ -35,7 +35,7 @@ def timed_library(tmp_path_factory):
 def _setup(timed_library, name):
     loaded = load_scenario(DATA / f"{name}.yaml")
     planner = Planner.load(timed_library, name, scenario_hash=loaded.planning_hash)
-    return loaded.scenario, planner, loaded.scenario.build_moving()
+    return loaded.scenario, planner, loaded.scenario.world.moving
 
 
 def _clearance(scen, plan, dt=0.02):
@@ -57,7 +57,7 @@ def _clearance(scen, plan, dt=0.02):
 
 def _in_target(scen, plan):
     ref = plan.reference(0.02)
-    return bool(scen.target_contains([ref["X"][-1], ref["Y"][-1], ref["psi"][-1]]))
+    return bool(scen.world.target_contains([ref["X"][-1], ref["Y"][-1], ref["psi"][-1]]))
 
 
 def test_timed_plan_clears_the_car_the_static_plan_hits(timed_library):

@@ -163,8 +163,8 @@ def test_falcone_model_at_sigma_is_the_drive_model_at_kappa(paper_vehicle):
 
 def test_spin_plant_tracks_the_falcone_slip(paper_vehicle):
     """Wheel-spin plant under falcone: starts on, and settles at, 1 − v/(ωR) = σ_r."""
-    from mplib.planning.scenario import PlantConfig
     from mplib.sim.plant import Plant
+    from mplib.sim.settings import PlantConfig
 
     p = paper_vehicle.params.with_tire_options(slip_ratio_definition="falcone")
     plant = Plant(p, 0.55, PlantConfig(wheel_spin=True), control_dt=0.01, plant_dt=0.001)

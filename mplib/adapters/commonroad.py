@@ -26,7 +26,7 @@ import yaml
 from mplib.errors import MplibError, clip
 
 if TYPE_CHECKING:
-    from mplib.planning.scenario import LoadedScenario
+    from mplib.scenario.load import LoadedScenario
 
 MAX_XML_BYTES = 64 << 20
 """Largest CommonRoad file read [bytes] (the A9 motorway scenario is 0.5 MiB)."""
@@ -264,7 +264,7 @@ def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
                     ) -> tuple[LoadedScenario, ImportResult]:
     """Import a planning problem in memory, as ``plan``, ``solve-dp`` and ``simulate`` do
     for a ``.xml``: the scenario :func:`import_scenario` makes (``library`` left unset),
-    loaded as :func:`~mplib.planning.scenario.load_scenario` loads the file that import
+    loaded as :func:`~mplib.scenario.load.load_scenario` loads the file that import
     writes, so its name and planning hash are that file's. Nothing is written.
 
     Parameters
@@ -283,7 +283,7 @@ def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
     ------
     CommonRoadError, MplibError
     """
-    from mplib.planning.scenario import scenario_from_mapping
+    from mplib.scenario.load import scenario_from_mapping
 
     result = import_scenario(path, mu=mu, library_path=library_path,
                              planning_problem=planning_problem)
@@ -551,7 +551,7 @@ def _grid(start, target: dict, bounds) -> dict:
 def _sim(duration: float, dt: float) -> dict[str, float]:
     """``sim``: replanning at the scenario's time step ``dt`` [s] (rounded up to whole
     control periods), for a simulated time ``duration`` [s] of whole replanning periods."""
-    from mplib.planning.scenario import SimConfig
+    from mplib.sim.settings import SimConfig
 
     control_dt = SimConfig().control_dt
     replan = control_dt * max(1, math.ceil(dt / control_dt - 1e-9))
@@ -600,11 +600,11 @@ def _validate(path: Path, mapping: dict) -> None:
     """The mapping as ``load_scenario`` would check it (minus files), else a refusal."""
     from mplib.config import from_mapping
     from mplib.errors import ConfigError
-    from mplib.planning.scenario import Scenario
+    from mplib.scenario.schema import Scenario
 
     try:
         scenario = from_mapping(Scenario, mapping, f"{path}: imported scenario:")
     except ConfigError as exc:
         raise CommonRoadError(str(exc)) from None
-    if not scenario.build_road().inside(scenario.start.pose[:2]):
+    if not scenario.world.road.inside(scenario.start.pose[:2]):
         raise CommonRoadError(f"{path}: the initial state lies outside the drivable area")

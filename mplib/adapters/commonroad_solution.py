@@ -41,7 +41,7 @@ def solution_text(trajectory: dict[str, np.ndarray], source: Any, *,
         [m], ``psi`` [rad], ``vx``, ``vy`` [m/s], ``yaw_rate`` [rad/s], ``front_steer``
         [rad] — a plan's ``Plan.reference(dt)``, or a run's executed states
         (``SimResult.sampled(dt)``).
-    source : mplib.planning.scenario.SourceConfig
+    source : mplib.scenario.schema.SourceConfig
         The benchmark id, planning problem and time step of the imported scenario.
     """
     from commonroad.common.solution import (

@@ -47,7 +47,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from mplib.planning.scenario import MPCSettings as MPCConfig
+from mplib.control.settings import MPCSettings as MPCConfig
 from mplib.vehicle.model import VehicleModel
 
 QP_BOUND_TOLERANCE = 2e-3

@@ -58,10 +58,10 @@ from mplib.library.index import INDEX_FORMAT, FamilyIndex
 from mplib.library.schema import SCHEMA_VERSION, VF_FORMAT, VF_FORMAT_VERSION
 from mplib.library.writer import atomic_text, check_file_replaceable, is_index_file
 from mplib.planning.automaton import Automaton
-from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
 from mplib.primitives.trims import TrimsConfig
 from mplib.resources import is_shipped
+from mplib.scenario.load import LoadedScenario, load_scenario
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import load_vehicle
 

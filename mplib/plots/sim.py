@@ -1,6 +1,6 @@
 """Pictures of closed-loop runs (paper Fig. 6–9, 11, 12), from a run or a run file.
 
-Every function takes :class:`~mplib.sim.runfile.RunFile` views (``read_run`` of a saved run,
+Every function takes :class:`~mplib.scenario.runfile.RunFile` views (``read_run`` of a saved run,
 ``run_view`` of a fresh one), so ``mplib simulate --png`` and ``mplib plot`` draw the same.
 """
 
@@ -15,8 +15,8 @@ from mplib.planning.geometry import CircleObstacle, Polyline
 from mplib.plots import check_pictures, save_figure
 from mplib.plots.maneuvers import front_slip_angle
 from mplib.plots.planning import draw_footprint
+from mplib.scenario.runfile import RunFile
 from mplib.sim.closed_loop import MIN_SLIP_SPEED_MPS, MODES, masked_slip_angles, sideslip
-from mplib.sim.runfile import RunFile
 
 RUN_PICTURES = ("trajectory", "states", "slip", "mpc_time")
 """The pictures of one run: ``<scenario>_<kind>.png``."""
@@ -63,7 +63,7 @@ def draw_road(ax, scenario, events: list | None = None) -> None:
     if the run's ``events`` are given), target set."""
     from matplotlib.patches import Polygon, Rectangle
 
-    road = scenario.build_road()
+    road = scenario.world.road
     ax.add_patch(Polygon(road_outline(road), closed=True, facecolor="0.82",
                          edgecolor="0.3", lw=1.2, zorder=0))
     for i in range(road.lanes - 1):
@@ -71,7 +71,7 @@ def draw_road(ax, scenario, events: list | None = None) -> None:
         ax.plot(mark[:, 0], mark[:, 1], color="white", ls=(0, (6, 6)), lw=1.5, zorder=0.5)
     appeared = [t for t, text in events or () if "appeared" in text]
     static = [cfg for cfg in scenario.obstacles if not cfg.moving]
-    for o, cfg in zip(scenario.build_obstacles().items, static, strict=True):
+    for o, cfg in zip(scenario.world.obstacles.items, static, strict=True):
         popup = cfg.appear_time is not None or cfg.appear_distance is not None
         label = None
         if popup and events is not None:
@@ -88,7 +88,7 @@ def draw_road(ax, scenario, events: list | None = None) -> None:
 def _frame(ax, runs: list[RunFile], margin_m: float = 6.0) -> None:
     """Equal aspect, framed on the driven paths and the road around them."""
     xy = np.concatenate([r.log["state"][:, :2] for r in runs])
-    road = road_outline(runs[0].scenario.build_road())
+    road = road_outline(runs[0].scenario.world.road)
     lo, hi = xy.min(axis=0) - margin_m, xy.max(axis=0) + margin_m
     near = (road[:, 0] >= lo[0] - 50) & (road[:, 0] <= hi[0] + 50)
     if near.any() and np.ptp(xy[:, 1]) < 20:  # a straight road: frame its width
@@ -144,7 +144,7 @@ def plot_run(run: RunFile, folder: str | Path, *, force: bool = False) -> list[P
         draw_footprint(ax, a["state"][k, :3], run.vehicle_length_m, run.vehicle_width_m, "0.45")
     ax.plot(a["state"][:, 0], a["state"][:, 1], "k-", lw=2.5, label="vehicle", zorder=3)
     if driver:
-        lane = run.scenario.reference_path()
+        lane = run.scenario.world.reference_path
         if lane is not None:
             _draw_intended(ax, lane, a["state"][0, :2], float(np.ptp(a["state"][:, 0])))
     colours = plt.cm.tab10(np.arange(10))
@@ -212,7 +212,7 @@ def snapshot_times(t_end: float, count: int = 6) -> np.ndarray:
 def _draw_moving(ax, plt, run: RunFile) -> None:
     """The moving obstacles: their centres' paths over the run, and at a few labelled times
     each obstacle and the vehicle together, in one colour per time."""
-    moving = run.scenario.build_moving()
+    moving = run.scenario.world.moving
     if not len(moving):
         return
     t, state = run.log["t"], run.log["state"]
@@ -352,7 +352,7 @@ def plot_runs(runs: list[RunFile], path: str | Path, *, force: bool = False) -> 
         bottom.plot(a["t"], err, color=c, label=f"{label}: max "
                     f"{_fmt(run.summary['max_tracking_error_m'])} m")
     if any(r.scenario.sim.driver != "autonomous" for r in runs):
-        lane = runs[0].scenario.reference_path()
+        lane = runs[0].scenario.world.reference_path
         if lane is not None:
             _draw_intended(top, lane, runs[0].log["state"][0, :2],
                            float(np.ptp(runs[0].log["state"][:, 0])))

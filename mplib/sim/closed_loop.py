@@ -30,6 +30,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -40,12 +41,14 @@ from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
 from mplib.planning.planner import Plan, Planner
-from mplib.planning.scenario import LoadedScenario
 from mplib.sim.drivers import LaneKeeper
 from mplib.sim.expect import check_expect
 from mplib.sim.plant import Plant
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import load_vehicle, vehicle_from_yaml_text
+
+if TYPE_CHECKING:
+    from mplib.scenario.load import LoadedScenario
 
 MODES = {"driver": 0, "tracking": 1, "braking": 2}
 MIN_SLIP_SPEED_MPS = 1.0
@@ -221,11 +224,11 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
     mpc = NMPC(VehicleModel(lib_params, lib.mu), sim.mpc)
     plant_mu = scen.mu if sim.plant.mu is None else sim.plant.mu
     plant = Plant(vehicle.params, plant_mu, sim.plant, sim.control_dt, sim.plant_dt)
-    road, obstacles, moving = scen.build_road(), scen.build_obstacles(), scen.build_moving()
+    road, obstacles, moving = scen.world.road, scen.world.obstacles, scen.world.moving
     planned_moving = moving if len(moving) and planner_sees_moving else None
     fp = Footprint(vehicle.params.length_m, vehicle.params.width_m, scen.footprint.n)
     start_trim = lib.trims[scen.start.trim]
-    lane = scen.reference_path() or road.centerline
+    lane = scen.world.reference_path or road.centerline
     driver = LaneKeeper(lane, float(start_trim.body_state[0]), start_trim.input,
                         sim.driver_model)
     straight = sorted((t for t in planner.trims if is_straight(lib.trims[t].body_state)),
@@ -359,7 +362,7 @@ def _arrived(scen, state: np.ndarray, t: float) -> bool:
     speed = math.hypot(state[3], state[4])
     in_time = window is None or window[0] - 1e-9 <= t <= window[1] + 1e-9
     in_speed = speeds is None or speeds[0] - 1e-9 <= speed <= speeds[1] + 1e-9
-    return in_time and in_speed and bool(scen.target_contains(state[:3]))
+    return in_time and in_speed and bool(scen.world.target_contains(state[:3]))
 
 
 def _nearest(straight: list[str], lib, speed: float) -> str:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from mplib.planning.geometry import Polyline
-from mplib.planning.scenario import DriverSettings
+from mplib.sim.settings import DriverSettings
 
 
 class LaneKeeper:

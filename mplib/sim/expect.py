@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from mplib.planning.scenario import ExpectConfig
+from mplib.sim.settings import ExpectConfig
 
 _BOUNDS = {"_min": ("≥", lambda got, bound: got >= bound),
            "_max": ("≤", lambda got, bound: got <= bound)}

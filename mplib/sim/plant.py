@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from mplib.errors import ConfigError
-from mplib.planning.scenario import PlantConfig
+from mplib.sim.settings import PlantConfig
 from mplib.vehicle.model import VehicleModel, input_slip_ratio
 from mplib.vehicle.params import VehicleParams
 

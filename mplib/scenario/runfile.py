@@ -15,7 +15,7 @@ from mplib import __version__
 from mplib.config import from_mapping
 from mplib.errors import LibraryError
 from mplib.library import atomic_hdf5
-from mplib.planning.scenario import Scenario
+from mplib.scenario.schema import Scenario
 
 RUN_FORMAT_VERSION = "1.2.0"
 

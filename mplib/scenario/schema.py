@@ -3,57 +3,43 @@
 A scenario (``docs/scenarios.md``) names the vehicle, the road friction μ, the road, the
 start pose and trim, the reference η_ref, the obstacles, the target set, the primitives
 allowed, the cost weights of eq. 11–12, the DP grid of eq. 13 and the closed-loop
-settings. :func:`load_scenario` validates it; the ``build_*`` helpers turn it into the
-:mod:`mplib.planning.geometry` objects the planners query.
+settings. :func:`mplib.scenario.load.load_scenario` validates it; its
+:class:`~mplib.scenario.world.World` holds the :mod:`mplib.planning.geometry` objects the
+planners query. The closed-loop settings live with their owners (:mod:`mplib.sim.settings`,
+:mod:`mplib.control.settings`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fnmatch import fnmatchcase
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from mplib.config import (
-    NAME_PATTERN,
-    bounded,
-    dump_yaml,
-    from_mapping,
-    read_yaml,
-    text_hash,
-    to_mapping,
-)
-from mplib.errors import ConfigError, short_repr
+from mplib.config import NAME_PATTERN, bounded, check_interval, check_length
+from mplib.errors import short_repr
 from mplib.planning.geometry import (
     CircleObstacle,
     Footprint,
     Obstacle,
-    Obstacles,
     Polygon,
     PolygonObstacle,
     Polyline,
     Region,
     Road,
-    target_set_contains,
 )
-from mplib.planning.moving import MovingObstacle, MovingObstacles
-from mplib.resources import resolve
-from mplib.vehicle.params import load_vehicle
-
-
-def _check_length(values: list[Any], n: int, key: str, what: str) -> None:
-    if len(values) != n:
-        raise ValueError(f"{key}: expected {what}, found {values!r}")
+from mplib.planning.moving import MovingObstacle
+from mplib.scenario.world import World
+from mplib.sim.settings import ExpectConfig, SimConfig
 
 
 def _check_points(points: list[list[float]], key: str, min_count: int) -> None:
     for i, point in enumerate(points):
-        _check_length(point, 2, f"{key}[{i}]", "an [x, y] pair")
+        check_length(point, 2, f"{key}[{i}]", "an [x, y] pair")
     if len(points) < min_count:
         raise ValueError(f"{key}: expected at least {min_count} [x, y] points, found {len(points)}")
 
@@ -64,12 +50,6 @@ def _check_geometry(key: str, build: Callable[..., object], *args: Any) -> None:
         build(*args)
     except ValueError as exc:
         raise ValueError(f"{key}: {exc}") from None
-
-
-def _check_interval(values: list[float], key: str) -> None:
-    _check_length(values, 2, key, "an interval [lo, hi]")
-    if not values[0] < values[1]:
-        raise ValueError(f"{key}: expected lo < hi, found {values!r}")
 
 
 @dataclass(frozen=True)
@@ -131,7 +111,7 @@ class StartConfig:
     trim: str = bounded(doc="the start trim's name", pattern=NAME_PATTERN)
 
     def __post_init__(self) -> None:
-        _check_length(self.pose, 3, "pose", "[X, Y, psi] (m, m, rad)")
+        check_length(self.pose, 3, "pose", "[X, Y, psi] (m, m, rad)")
         if not self.trim:
             raise ValueError("trim: expected a trim name, found ''")
 
@@ -167,7 +147,7 @@ class TrajectoryConfig:
         if not self.poses:
             raise ValueError("poses: expected at least one [X, Y, psi] pose")
         for i, pose in enumerate(self.poses):
-            _check_length(pose, 3, f"poses[{i}]", "[X, Y, psi] (m, m, rad)")
+            check_length(pose, 3, f"poses[{i}]", "[X, Y, psi] (m, m, rad)")
 
     @property
     def t_end(self) -> float:
@@ -208,7 +188,7 @@ class ObstacleConfig:
             raise ValueError("trajectory: a moving obstacle takes no appear_time or "
                              "appear_distance (it exists from trajectory.t0 on)")
         if self.center is not None:
-            _check_length(self.center, 2, "center", "an [x, y] pair")
+            check_length(self.center, 2, "center", "an [x, y] pair")
         if self.vertices is not None:
             _check_points(self.vertices, "vertices", 3)
             _check_geometry("vertices", PolygonObstacle, self.vertices)
@@ -260,14 +240,14 @@ class TargetConfig:
     """Interval [m/s] of the arrival trim's speed ẋ."""
 
     def __post_init__(self) -> None:
-        _check_interval(self.x, "x")
-        _check_interval(self.y, "y")
+        check_interval(self.x, "x")
+        check_interval(self.y, "y")
         if self.psi is not None:
-            _check_interval(self.psi, "psi")
+            check_interval(self.psi, "psi")
         for key in ("time", "speed"):
             values = getattr(self, key)
             if values is not None:
-                _check_length(values, 2, key, "an interval [lo, hi]")
+                check_length(values, 2, key, "an interval [lo, hi]")
                 if not 0 <= values[0] <= values[1]:
                     raise ValueError(f"{key}: expected 0 <= lo <= hi, found {values!r}")
         for i, vertices in enumerate(self.polygons or ()):
@@ -312,7 +292,7 @@ class CostsConfig:
     tracking_weights: list[float] = field(default_factory=lambda: [1.0, 10.0, 1.0, 1.0])
 
     def __post_init__(self) -> None:
-        _check_length(
+        check_length(
             self.tracking_weights, 4, "tracking_weights", "[w_vx, w_psi, w_yaw_rate, w_Y]"
         )
         if any(w < 0 for w in self.tracking_weights):
@@ -345,8 +325,8 @@ class GridConfig:
     def __post_init__(self) -> None:
         for key in ("x", "y"):
             values = getattr(self, key)
-            _check_length(values, 3, key, "[lo, hi, step] (m)")
-            _check_interval(values[:2], key)
+            check_length(values, 3, key, "[lo, hi, step] (m)")
+            check_interval(values[:2], key)
             if not values[2] > 0:
                 raise ValueError(f"{key}: expected step > 0, found {values[2]!r}")
             if values[2] > values[1] - values[0]:
@@ -416,175 +396,6 @@ class FootprintConfig:
     n: int | None = bounded(None, doc="number of circles", ge=1)
 
 
-PLANT_MODELS = {
-    # model: (wheel_spin, load_transfer, actuator_lag_s [steer s, slip s], noise_std)
-    "high_fidelity": (True, True, [0.05, 0.05], [0.01, 0.01, 0.002, 0.02, 0.02, 0.005]),
-    "ideal": (False, False, [0.0, 0.0], None),
-}
-"""Defaults of each plant model; a key set in ``sim.plant`` overrides its model's default."""
-
-
-@dataclass(frozen=True)
-class PlantConfig:
-    """The simulated car (docs/simulation.md#the-plant).
-
-    ``model: high_fidelity`` (default): rear wheel-spin dynamics with the sliding-mode slip
-    controller acting through the wheel torque, longitudinal and lateral load transfer,
-    first-order lags on the steer and slip actuators, seeded sensor noise. ``model: ideal``:
-    the controller's own model, eq. 3 with ideal slip control, measured exactly (the paper's
-    nominal setting). ``wheel_spin``, ``load_transfer``, ``actuator_lag_s`` and ``noise_std``
-    left null take the model's default (:data:`PLANT_MODELS`).
-    """
-
-    model: Literal["high_fidelity", "ideal"] = "high_fidelity"
-    mu: float | None = bounded(None, doc="plant road friction μ [-]", gt=0.0, le=2.0)
-    mass_scale: float = bounded(1.0, doc="plant mass / nominal mass [-]", gt=0.0)
-    wheel_spin: bool | None = None
-    load_transfer: bool | None = None
-    actuator_lag_s: list[float] | None = None
-    """First-order time constants of the steer and slip actuators [s, s]; 0 = no lag."""
-    noise_std: list[float] | None = None
-    """Standard deviations of the measurement noise on [X m, Y m, ψ rad, ẋ m/s, ẏ m/s,
-    ψ̇ rad/s]."""
-    seed: int = bounded(0, doc="random seed", ge=0)
-
-    def __post_init__(self) -> None:
-        if self.noise_std is not None:
-            _check_length(
-                self.noise_std, 6, "noise_std", "6 values for [X, Y, psi, vx, vy, yaw_rate]"
-            )
-            if any(s < 0 for s in self.noise_std):
-                raise ValueError(f"noise_std: expected values >= 0, found {self.noise_std!r}")
-        if self.actuator_lag_s is not None:
-            _check_length(self.actuator_lag_s, 2, "actuator_lag_s", "[steer s, slip s]")
-            if any(s < 0 for s in self.actuator_lag_s):
-                raise ValueError(
-                    f"actuator_lag_s: expected values >= 0, found {self.actuator_lag_s!r}")
-
-    def resolved(self) -> dict[str, Any]:
-        """``wheel_spin``, ``load_transfer``, ``actuator_lag_s``, ``noise_std`` with the
-        model's defaults filled in."""
-        defaults = dict(zip(("wheel_spin", "load_transfer", "actuator_lag_s", "noise_std"),
-                            PLANT_MODELS[self.model], strict=True))
-        return {k: v if getattr(self, k) is None else getattr(self, k)
-                for k, v in defaults.items()}
-
-
-@dataclass(frozen=True)
-class MPCSettings:
-    """The NMPC path follower (paper eq. 15–18); see :mod:`mplib.control.nmpc`.
-
-    Weights are per horizon step: ``Q`` on η = [ẋ, ψ̇, ẏ, e_lat, e_ψ], ``R`` on the deviation
-    of [δ_f, σ_r] from the plan's feed-forward, ``S`` on the increments Δu.
-    """
-
-    horizon: int = bounded(20, doc="prediction horizon H_p [steps]", ge=1)
-    control_horizon: int = bounded(10, doc="control horizon H_u [steps]", ge=1)
-    dt: float = bounded(0.05, doc="control period [s]", gt=0.0)
-    substeps: int = bounded(1, doc="RK4 steps per control period in the prediction", ge=1)
-    Q: list[float] = field(default_factory=lambda: [1.0, 5.0, 1.0, 4.0, 20.0])
-    R: list[float] = field(default_factory=lambda: [1.0, 10.0])
-    S: list[float] = field(default_factory=lambda: [50.0, 200.0])
-    solver: Literal["rti", "ipopt"] = "rti"
-    iterations: int = bounded(1, doc="Gauss-Newton SQP iterations per step (rti)", ge=1)
-    extra_iteration_above: float = bounded(
-        1e9, doc="one more Gauss-Newton iteration when an increment of the last step "
-        "exceeds this share of its rate bound (rti; default: never)", gt=0.0)
-    qp_solver: Literal["daqp", "qpoases", "qrqp", "osqp"] = "daqp"
-    linearisation: Literal["stages", "horizon"] = "stages"
-    """How ``rti`` builds its Gauss–Newton QP: ``stages`` (per-stage RK4 sensitivities,
-    condensed) or ``horizon`` (the exact Jacobian through the horizon, the reference); see
-    :func:`mplib.control.nmpc._linearisations`."""
-    codegen: bool = False
-    """Generate C for the step's functions, compiled once into a cache folder keyed by their
-    hash (``MPLIB_CACHE`` or ``~/.cache/mplib``); the CasADi VM when no compiler works."""
-
-    def __post_init__(self) -> None:
-        if self.control_horizon > self.horizon:
-            raise ValueError("control_horizon: expected at most the horizon")
-        _check_length(self.Q, 5, "Q", "[vx, yaw_rate, vy, e_lat, e_psi]")
-        _check_length(self.R, 2, "R", "[front_steer, rear_slip_ratio]")
-        _check_length(self.S, 2, "S", "[front_steer, rear_slip_ratio]")
-        if min(self.Q + self.R + self.S) < 0:
-            raise ValueError("Q, R, S: expected weights >= 0")
-
-
-@dataclass(frozen=True)
-class DriverSettings:
-    """The human driver model of the semi-autonomous runs: a lane keeper.
-
-    δ_f = −k_lat·e_lat − k_psi·e_ψ (path-aligned errors to the reference lane), and
-    σ_r = σ_trim + k_speed·(ẋ_ref − ẋ). After a takeover the input blends from the driver's
-    to the controller's over ``blend_time``.
-    """
-
-    k_lat: float = bounded(0.05, doc="steer per lateral error [rad/m]", ge=0.0)
-    k_psi: float = bounded(0.8, doc="steer per heading error [rad/rad]", ge=0.0)
-    k_speed: float = bounded(0.02, doc="slip per speed error [1/(m/s)]", ge=0.0)
-    blend_time: float = bounded(0.2, doc="driver → controller blend [s]", ge=0.0)
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """Closed-loop simulation settings (planner + MPC + plant)."""
-
-    duration: float = bounded(10.0, doc="simulated time [s]", gt=0.0)
-    control_dt: float = bounded(0.05, doc="MPC sample time [s]", gt=0.0)
-    plant_dt: float = bounded(0.001, doc="plant integration step [s]", gt=0.0)
-    replan_dt: float = bounded(0.5, doc="planner period [s]", gt=0.0)
-    driver: Literal["autonomous", "attentive", "distracted"] = "autonomous"
-    takeover_alpha_max_deg: float = bounded(3.7, doc="takeover threshold on α_max [deg]", gt=0.0)
-    plant: PlantConfig = field(default_factory=PlantConfig)
-    braking_recovery: bool = True
-    brake_to_trim: str = bounded("straight_slow", doc="trim of the braking recovery",
-                                 pattern=NAME_PATTERN)
-    brake_deceleration: float = bounded(2.0, doc="braking recovery deceleration [m/s²]", gt=0.0)
-    mpc: MPCSettings = field(default_factory=MPCSettings)
-    driver_model: DriverSettings = field(default_factory=DriverSettings)
-
-    def __post_init__(self) -> None:
-        for fine, coarse in (("plant_dt", "control_dt"), ("control_dt", "replan_dt")):
-            ratio = getattr(self, coarse) / getattr(self, fine)
-            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
-                raise ValueError(
-                    f"{coarse}: expected a whole multiple of {fine} ({getattr(self, fine)!r} s), "
-                    f"found {getattr(self, coarse)!r} s"
-                )
-        if abs(self.mpc.dt - self.control_dt) > 1e-12:
-            raise ValueError(f"mpc.dt: expected the control period control_dt = "
-                             f"{self.control_dt!r} s, found {self.mpc.dt!r} s")
-
-
-@dataclass(frozen=True)
-class ExpectConfig:
-    """The outcome a scenario's closed loop must have (``mplib simulate`` exits 4 otherwise).
-
-    Every key is optional; an absent (null) key is not checked. The booleans compare with the
-    run summary's key of the same name; ``*_min`` and ``*_max`` bound a summary figure;
-    ``plan_alpha_max_deg`` is an interval [lo, hi] for the α_max of the first followed plan.
-    """
-
-    reached_target: bool | None = None
-    collision: bool | None = None
-    left_road: bool | None = None
-    takeover: bool | None = None
-    braked: bool | None = None
-    drift_time_s_min: float | None = bounded(
-        None, doc="least time with |β| ≥ 5° (summary drift_time_s) [s]", ge=0.0)
-    plan_alpha_max_deg: list[float] | None = None
-    max_tracking_error_m_max: float | None = bounded(
-        None, doc="largest allowed summary max_tracking_error_m [m]", gt=0.0)
-    mpc_failures_max: int | None = bounded(
-        None, doc="largest allowed number of failed MPC steps", ge=0)
-    min_clearance_m_min: float | None = bounded(
-        None, doc="least allowed summary min_clearance_m (every obstacle, moving ones where "
-        "they are at the same time) [m]")
-
-    def __post_init__(self) -> None:
-        if self.plan_alpha_max_deg is not None:
-            _check_interval(self.plan_alpha_max_deg, "plan_alpha_max_deg")
-
-
 @dataclass(frozen=True)
 class SourceConfig:
     """Where an imported scenario came from (``mplib commonroad import`` writes it): what a
@@ -620,44 +431,18 @@ class Scenario:
     expect: ExpectConfig = field(default_factory=ExpectConfig)
     source: SourceConfig | None = None
 
-    def build_road(self) -> Road:
-        """The road geometry."""
-        return self.road.build()
-
-    def build_obstacles(self) -> Obstacles:
-        """The obstacles that do not move, with their appearance triggers (what the DP
-        solves for; the moving ones are :meth:`build_moving`)."""
-        return Obstacles(o.build() for o in self.obstacles if not o.moving)
-
-    def build_moving(self) -> MovingObstacles:
-        """The obstacles that move, on their trajectories."""
-        return MovingObstacles(o.build_moving() for o in self.obstacles if o.moving)
+    @functools.cached_property
+    def world(self) -> World:
+        """The road, obstacles, reference path and target set, built on first use."""
+        return World.build(self)
 
     def build_footprint(self, length_m: float, width_m: float) -> Footprint:
         """The covering-circle footprint of a body length_m × width_m [m] (the vehicle's)."""
         return Footprint(length_m, width_m, self.footprint.n)
 
-    def reference_path(self) -> Polyline | None:
-        """The path of η_ref: the lane centre, the given polyline, or None (kind ``none``)."""
-        if self.reference.kind == "lane_center":
-            return self.build_road().lane_center(self.reference.lane)
-        if self.reference.kind == "polyline":
-            return Polyline(self.reference.path)
-        return None
-
     def reference_speed(self, start_trim_speed: float) -> float:
         """ẋ_ref [m/s]: ``reference.speed``, or else the start trim's speed ẋ [m/s]."""
         return start_trim_speed if self.reference.speed is None else self.reference.speed
-
-    def target_contains(self, poses: ArrayLike) -> np.ndarray:
-        """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
-
-        The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
-        with ``polygons`` the position must lie in one of them too. ``time`` and ``speed``
-        are not tested.
-        """
-        t = self.target
-        return target_set_contains(t.x, t.y, t.psi, t.polygons, poses)
 
     def __post_init__(self) -> None:
         g, (x, y, _) = self.grid, self.start.pose
@@ -673,82 +458,3 @@ class Scenario:
             there = obstacle.occupancy(0.0)
             if present and there is not None and there.signed_distance([x, y]) < 0:
                 raise ValueError(f"obstacles[{i}]: the start position lies inside this obstacle")
-
-
-@dataclass(frozen=True)
-class LoadedScenario:
-    """A validated scenario with its resolved YAML text, hash and resolved file paths."""
-
-    scenario: Scenario
-    path: Path
-    resolved_yaml: str
-    hash: str
-    """sha256 of the resolved YAML."""
-    planning_hash: str
-    """sha256 of what the DP's value function depends on: the resolved scenario without
-    ``description``, ``start``, ``sim``, ``expect`` and ``library``, with the vehicle's own
-    hash in place of its path (changing the start, the MPC, the plant or the expected outcome,
-    or moving a file, does not invalidate it)."""
-    vehicle_path: Path
-    """The vehicle YAML, absolute."""
-    library_path: Path | None
-    """The default library, absolute (None if the scenario names none; may not exist yet)."""
-
-
-def _plant_shorthand(data: Any) -> Any:
-    """``sim: {plant: ideal}`` is short for ``sim: {plant: {model: ideal}}``."""
-    sim = data.get("sim") if isinstance(data, dict) else None
-    if isinstance(sim, dict) and isinstance(sim.get("plant"), str):
-        data = {**data, "sim": {**sim, "plant": {"model": sim["plant"]}}}
-    return data
-
-
-def load_scenario(path: str | Path) -> LoadedScenario:
-    """Load and validate a scenario file.
-
-    ``vehicle`` and ``library`` are paths relative to the scenario file, or the names of a
-    shipped vehicle or library (:mod:`mplib.resources`); the resolved YAML
-    (all defaults filled in) keeps them as written, the returned object holds them absolute.
-
-    Raises
-    ------
-    ConfigError
-        On a missing or malformed file, an unknown or missing key, a wrong type or an
-        out-of-range value, naming the file and the key; also if the vehicle file does not
-        exist, the reference lane is not a lane of the road, or the start is off the road.
-    """
-    path = Path(path)
-    data, _ = read_yaml(path)
-    return scenario_from_mapping(data, path)
-
-
-def scenario_from_mapping(data: Any, path: str | Path) -> LoadedScenario:
-    """Validate the mapping of a scenario file as :func:`load_scenario` does; ``path`` is
-    the file it came from (errors name it; ``vehicle`` and ``library`` paths are relative
-    to its folder). A scenario made in memory (a CommonRoad import) gets the same hashes
-    as the file that holds the same mapping.
-
-    Raises
-    ------
-    ConfigError
-    """
-    path = Path(path)
-    scenario = from_mapping(Scenario, _plant_shorthand(data), f"{path}:")
-    vehicle_path = resolve(path, scenario.vehicle, "vehicle")
-    if not vehicle_path.is_file():
-        raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
-    road = scenario.build_road()
-    if scenario.reference.kind == "lane_center" and scenario.reference.lane >= road.lanes:
-        raise ConfigError(
-            f"{path}: reference.lane: expected a lane of the road (0..{road.lanes - 1}), "
-            f"found {scenario.reference.lane}"
-        )
-    if not road.inside(scenario.start.pose[:2]):
-        raise ConfigError(f"{path}: start.pose: the start position is off the road")
-    library_path = None if scenario.library is None else resolve(path, scenario.library, "library")
-    text = dump_yaml(scenario)
-    planning = {k: v for k, v in to_mapping(scenario).items()
-                if k not in ("description", "sim", "library", "start", "expect", "source")}
-    planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
-    return LoadedScenario(scenario, path, text, text_hash(text),
-                          text_hash(dump_yaml(planning)), vehicle_path, library_path)
