@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from mplib.library import read_library
-from mplib.pipeline import value_problem
 from mplib.planning import dp
+from mplib.planning.problem import value_problem
 from mplib.scenario.load import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,11 +54,14 @@ def start_value(problem: dp.ValueProblem, value: dp.ValueFunction, start) -> flo
 
 def other_checkout(src: str) -> tuple[float, float]:
     """Wall time [s] and peak memory [B] of the default solve of ``src``'s mplib."""
-    code = ("import json, sys; from mplib.library import read_library; "
-            "from mplib.pipeline import value_problem; from mplib.planning import dp; "
-            "from mplib.planning.scenario import load_scenario; "
-            f"p = value_problem(read_library({str(LIBRARY)!r}), load_scenario({str(SCENARIO)!r}));"
-            " v = dp.solve(p); print(json.dumps([v.wall_time, v.memory_bytes]))")
+    code = ("import json\nfrom mplib.library import read_library\nfrom mplib.planning import dp\n"
+            "try:\n    from mplib.planning.problem import value_problem\n"
+            "    from mplib.scenario.load import load_scenario\n"
+            "except ImportError:  # a checkout before issue 19's layout\n"
+            "    from mplib.pipeline import value_problem\n"
+            "    from mplib.planning.scenario import load_scenario\n"
+            f"p = value_problem(read_library({str(LIBRARY)!r}), load_scenario({str(SCENARIO)!r}))\n"
+            "v = dp.solve(p)\nprint(json.dumps([v.wall_time, v.memory_bytes]))")
     env = os.environ | {"PYTHONPATH": src}
     out = subprocess.run([sys.executable, "-c", code], env=env, check=True, text=True,
                          capture_output=True, cwd=src).stdout

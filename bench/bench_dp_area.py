@@ -32,8 +32,8 @@ import numpy as np
 import yaml
 
 from mplib.library import read_library
-from mplib.pipeline import value_problem
 from mplib.planning.dp import memory_estimate, solve
+from mplib.planning.problem import value_problem
 from mplib.scenario.load import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
@@ -32,18 +31,11 @@ from mplib.library import (
 from mplib.library.content import primitives_hash
 from mplib.library.index import family_member
 from mplib.library.reader import library_of
-from mplib.library.schema import GROUP_VALUE_FUNCTIONS, VF_FORMAT, VF_FORMAT_VERSION
-from mplib.planning.actions import build_actions
-from mplib.planning.costs import CostModel, CostWeights
-from mplib.planning.dp import (
-    GridArea,
-    ValueFunction,
-    ValueProblem,
-    cell_target,
-    check_problem_memory,
-)
+from mplib.library.schema import GROUP_VALUE_FUNCTIONS
+from mplib.library.value_function import ValueFunctionRecord
+from mplib.planning.dp import ValueFunction, ValueProblem
 from mplib.planning.dp import solve as dp_solve
-from mplib.planning.fields import rasterise
+from mplib.planning.problem import is_static, value_problem
 from mplib.primitives.maneuvers import (
     ClothoidBounds,
     LoadedManeuversConfig,
@@ -65,15 +57,6 @@ from mplib.resources import library_file, working_library
 from mplib.scenario.load import LoadedScenario, load_scenario
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
-
-RASTER_STEP_M = 0.2
-"""Step of the rasterised road/obstacle/reference fields [m]."""
-RASTER_MARGIN_M = RASTER_STEP_M * 2**0.5 / 2
-"""Added to the footprint radius in every check: bounds the error of bilinearly interpolated
-distance fields (1-Lipschitz functions sampled at step h err by at most h·√2/2), so a
-placement the raster calls free is free in the exact geometry [m]."""
-RASTER_PAD_M = 10.0
-"""Margin of the raster around the DP grid [m] (paths may leave the grid and come back)."""
 
 
 def trim_record(result: TrimResult) -> TrimRecord:
@@ -327,90 +310,6 @@ class DPBuild:
     library's working copy)."""
 
 
-def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False,
-                  max_memory_bytes: float | None = None, area: GridArea | None = None
-                  ) -> ValueProblem:
-    """The grid, actions, fields and costs of eq. 13 for a scenario on a library.
-
-    ``static_only`` leaves out the obstacles that appear later (pop-up obstacles): the
-    planner uses that value function until one of them has appeared. The DP indexes the
-    drivable area (:func:`mplib.planning.dp.drivable_area`); a grid whose DP needs more than
-    ``max_memory_bytes`` on it is refused before any per-state array is allocated.
-    ``area`` reuses the columns of another problem on the same road.
-    """
-    scen = loaded.scenario
-    if scen.start.trim not in lib.trims:
-        raise ConfigError(f"{loaded.path}: start.trim: trim {scen.start.trim!r} is not in "
-                          f"{lib.path} (it has: {', '.join(lib.trims)})")
-    road = scen.world.road
-    x, y, psi = scen.grid.axes()
-    _check_allowed(loaded, lib)
-    actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
-                            scen.clothoid.resolved_offsets(road), scen.clothoid.lengths)
-    if scen.start.trim not in actions:
-        actions = {scen.start.trim: [], **actions}
-        actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
-                                scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
-                                trims=list(actions))
-    pad = RASTER_PAD_M
-    obstacles = scen.world.obstacles
-    if static_only:
-        obstacles = obstacles.select([_is_static(o) for o in obstacles.items])
-    fields = rasterise(road, obstacles, scen.world.reference_path,
-                       np.array([x[0] - pad, y[0] - pad]), np.array([x[-1] + pad, y[-1] + pad]),
-                       RASTER_STEP_M)
-    fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
-    v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
-    costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
-                      fp.radius + RASTER_MARGIN_M)
-    problem = ValueProblem(x, y, psi, list(actions), actions, costs, dp_target(scen, x, y, psi),
-                           scen.grid.min_reachable_weight, area, max_memory_bytes)
-    check_problem_memory(problem, max_memory_bytes)
-    _check_target(loaded, road, x, y, psi)  # after the budget: it visits every box node
-    return problem
-
-
-def _check_allowed(loaded: LoadedScenario, lib: Library) -> None:
-    """Refuse an ``allow`` pattern that matches nothing (its value function would be useless)."""
-    names = [*lib.maneuvers, *lib.trims, "clothoid_lane_change"]
-    for pattern in loaded.scenario.primitives.allow:
-        if not any(fnmatchcase(n, pattern) for n in names):
-            raise ConfigError(f"{loaded.path}: primitives.allow: {pattern!r} matches no "
-                              f"maneuver or trim of {lib.path}")
-
-
-def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
-                  psi: np.ndarray) -> None:
-    """Refuse a target set with no grid node on the road (nothing could ever reach it).
-
-    The nodes are tested a few X columns at a time (the whole box at once would be the
-    largest array of a long road's solve), and the road once per (X, Y) column."""
-    in_target = on_road = False
-    step = max(1, 4096 // (y.size * psi.size))
-    for lo in range(0, x.size, step):
-        X, Y, PSI = np.meshgrid(x[lo:lo + step], y, psi, indexing="ij")
-        nodes = np.stack([X, Y, PSI], axis=-1)
-        target = dp_target(loaded.scenario, x, y, psi)(nodes).any(axis=2)
-        in_target |= bool(target.any())
-        on_road = on_road or bool(target.any() and road.inside(nodes[target][:, 0, :2]).any())
-    if not in_target:  # the box overlaps the grid (checked at load) but holds no node
-        raise ConfigError(f"{loaded.path}: target: no node of the DP grid lies in the target "
-                          "set (it is narrower than a grid step)")
-    if not on_road:
-        raise ConfigError(f"{loaded.path}: target: the target set lies off the road")
-
-
-def dp_target(scen, x: np.ndarray, y: np.ndarray, psi: np.ndarray):
-    """The DP's target test on the grid x, y, psi (``grid.target``: node or cell)."""
-    if scen.grid.target == "node":
-        return scen.world.target_contains
-    return cell_target(scen.world.target_contains, x, y, psi)
-
-
-def _is_static(obstacle) -> bool:
-    return obstacle.appear_time is None and obstacle.appear_distance is None
-
-
 DEFAULT_DP_MEMORY_MB = 4096.0
 """Default memory budget of one DP solve [MiB] (``solve-dp --max-memory-mb``)."""
 
@@ -460,7 +359,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
                           loaded.path)
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
     problem = value_problem(lib, loaded, max_memory_bytes=budget)
-    popups = not all(_is_static(o) for o in loaded.scenario.world.obstacles.items)
+    popups = not all(is_static(o) for o in loaded.scenario.world.obstacles.items)
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
     value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
@@ -473,7 +372,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     path = None
     if write:
         path = files.for_writing()
-        store_value_function(path, loaded, problem, value, static, solved_from)
+        value_function_record(loaded, problem, value, static, solved_from).write(path)
     notes = [member_note, files.note if write else None]
     return DPBuild(loaded, problem, value, path, static,
                    "; ".join(n for n in notes if n) or None)
@@ -519,40 +418,22 @@ def _scenario_library(loaded: LoadedScenario, library: str | Path | None
     return family_member(library, loaded.scenario.mu)
 
 
-VALUE_FUNCTION_ATTR_UNITS = {
-    "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
-    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s",
-    "memory_bytes": "bytes", "residual": "cost", "min_reachable_weight": "-",
-}
-"""The ``units`` attribute (JSON) of a ``/value_functions/<scenario>`` group: its
-attributes' units."""
-VALUE_FUNCTION_DATASET_UNITS = {
-    "x": "m", "y": "m", "psi": "rad", "columns": "index",
-    "J": "cost (eq. 11-12, dimensionless)",
-    "J_static": "cost (eq. 11-12, dimensionless)", "best_action": "index",
-    "best_action_static": "index", "footprint_offsets": "m",
-    "fields/road_clearance": "m", "fields/obstacle_distance": "m",
-    "fields/obstacle_distance_static": "m", "fields/lateral_offset": "m",
-    "fields/ref_cos": "-", "fields/ref_sin": "-", "fields/origin": "m", "fields/step": "m",
-}
-"""The ``units`` attribute of the value function's datasets."""
-
-
-def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProblem,
-                         value: ValueFunction,
-                         static: tuple[ValueProblem, ValueFunction] | None,
-                         solved_from: str) -> None:
-    """Write ``/value_functions/<scenario>`` (see docs/library-format.md).
+def value_function_record(loaded: LoadedScenario, problem: ValueProblem,
+                          value: ValueFunction,
+                          static: tuple[ValueProblem, ValueFunction] | None,
+                          solved_from: str) -> ValueFunctionRecord:
+    """The ``/value_functions/<scenario>`` record of a solve (see docs/library-format.md).
 
     ``solved_from`` is the :func:`~mplib.library.content.primitives_hash` of the library the
-    value function was solved from; nothing is written if the library's primitives differ.
+    value function was solved from; the record is not written if the library's primitives
+    differ by then.
     """
     scen = loaded.scenario
     labels = {q: [a.label for a in problem.actions[q]] for q in problem.trims}
     c = problem.costs
     attrs = {
         "scenario": scen.name, "scenario_hash": loaded.planning_hash,
-        "primitives_hash": solved_from, VF_FORMAT: VF_FORMAT_VERSION,
+        "primitives_hash": solved_from,
         "scenario_yaml": loaded.resolved_yaml,
         "mu": scen.mu, "trims": ",".join(problem.trims),
         "action_labels": json.dumps(labels), "iterations": value.iterations,
@@ -581,13 +462,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         datasets["best_action_static"] = static[1].best_action
         datasets["fields/obstacle_distance_static"] = (
             static[0].costs.fields.data[1].astype(np.float32))
-    attrs["units"] = json.dumps(VALUE_FUNCTION_ATTR_UNITS)
-    with atomic_update(path, expect_primitives=solved_from) as f:
-        group = f"/value_functions/{scen.name}"
-        write_group_dict(f, group, attrs, datasets)
-        for name, units in VALUE_FUNCTION_DATASET_UNITS.items():
-            if name in f[group]:
-                f[group][name].attrs["units"] = units
+    return ValueFunctionRecord(scen.name, attrs, datasets)
 
 
 CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario", "build")

@@ -200,6 +200,54 @@ def test_value_function_of_the_box_layout_is_refused_by_the_planner(lib_path: Pa
         Planner(lib, "corridor")
 
 
+def test_value_function_record_round_trip(lib_path: Path) -> None:
+    """What ValueFunctionRecord.write stores, read() gives back: every attribute and
+    dataset, plus the format version and units it owns; the group replaces an older one."""
+    from mplib.library.content import primitives_hash
+    from mplib.library.value_function import ATTR_UNITS, DATASET_UNITS, ValueFunctionRecord
+
+    attrs, datasets = value_function_group()
+    del attrs["format_version"]
+    attrs["primitives_hash"] = primitives_hash(read_library(lib_path))
+    ValueFunctionRecord("corridor", {**attrs, "mu": 0.5}, datasets).write(lib_path)
+    ValueFunctionRecord("corridor", attrs, datasets).write(lib_path)
+    back = ValueFunctionRecord.read(read_library(lib_path), "corridor")
+    assert back.scenario == "corridor"
+    assert back.attrs.pop("format_version") == 2
+    assert json.loads(back.attrs.pop("units")) == ATTR_UNITS
+    assert back.attrs.keys() == attrs.keys()
+    for key, value in attrs.items():
+        assert np.array_equal(back.attrs[key], value), key
+    assert back.datasets.keys() == datasets.keys()
+    for key, value in datasets.items():
+        assert np.array_equal(back.datasets[key], value), key
+    with h5py.File(lib_path, "r") as f:
+        group = f["value_functions/corridor"]
+        assert {k: group[k].attrs["units"] for k in DATASET_UNITS if k in group} == {
+            k: u for k, u in DATASET_UNITS.items() if k in datasets}
+
+
+def test_value_function_record_refusals(lib_path: Path) -> None:
+    """read() refuses a missing scenario and another layout; write() refuses a record
+    solved from other primitives than the library holds, leaving the file as it was."""
+    from mplib.library.value_function import ValueFunctionRecord
+
+    with pytest.raises(LibraryError, match="no value function for scenario 'corridor' "
+                       r"\(it has: none; run mplib solve-dp\)"):
+        ValueFunctionRecord.read(read_library(lib_path), "corridor")
+    attrs, datasets = value_function_group()
+    attrs["format_version"] = 1
+    write_generic_groups(lib_path, value_function=(attrs, datasets))
+    with pytest.raises(LibraryError, match="layout of format 1"):
+        ValueFunctionRecord.read(read_library(lib_path), "corridor")
+    before = lib_path.read_bytes()
+    del attrs["format_version"]
+    with pytest.raises(LibraryError):
+        ValueFunctionRecord("corridor", {**attrs, "primitives_hash": "00" * 32},
+                            datasets).write(lib_path)
+    assert lib_path.read_bytes() == before
+
+
 def _without(group: tuple[dict, dict], key: str) -> tuple[dict, dict]:
     attrs, datasets = group
     return ({k: v for k, v in attrs.items() if k != key},

@@ -376,8 +376,8 @@ def test_grid_aligned_successors_keep_their_reachability():
     ice_mismatch_braking across min_reachable_weight (141 states changed their best action,
     some their reachability, and the closed loop then collided); the default solve must give
     the reference's J there bit for bit."""
-    from mplib.pipeline import value_problem
     from mplib.planning.dp import solve
+    from mplib.planning.problem import value_problem
 
     lib = read_library(CONFIGS.parent / "libraries" / "paper_car_mu055.h5")
     problem = value_problem(lib, load_scenario(SCEN / "ice_mismatch_braking.yaml"))
@@ -423,8 +423,8 @@ def test_drivable_area_dp_is_the_box_dp(planning_library, name):
 def test_memory_budget_counts_the_indexed_states():
     """A budget below the box's lower bound but above the drivable area's accepts the grid."""
     from mplib.errors import MemoryBudgetError
-    from mplib.pipeline import value_problem
     from mplib.planning.dp import check_memory, memory_estimate
+    from mplib.planning.problem import value_problem
 
     lib = read_library(CONFIGS.parent / "libraries" / "paper_car_mu055.h5")
     loaded = load_scenario(SCEN / "lane_change_140.yaml")

@@ -22,7 +22,7 @@ import numpy as np
 from mplib.errors import LibraryError
 from mplib.library import Library, read_library
 from mplib.library.content import primitives_hash
-from mplib.library.schema import VF_FORMAT, VF_FORMAT_VERSION
+from mplib.library.value_function import ValueFunctionRecord
 from mplib.planning.actions import (
     CLOTHOID_NAME,
     Action,
@@ -32,10 +32,11 @@ from mplib.planning.actions import (
     mirrored,
 )
 from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
-from mplib.planning.dp import GridArea, ValueProblem, cell_target, solve
+from mplib.planning.dp import GridArea, ValueProblem, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
+from mplib.planning.problem import dp_target
 from mplib.planning.timed import state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
 
@@ -191,7 +192,7 @@ class Planner:
     def __init__(self, lib: Library, scenario: str, exclude: list[str] | None = None,
                  progress=None) -> None:
         vf = _value_function(lib, scenario)
-        a, d = vf["attrs"], vf["datasets"]
+        a, d = vf.attrs, vf.datasets
         self.lib, self.scenario, self.attrs = lib, scenario, a
         self.trims = str(a["trims"]).split(",")
         allowed = set(str(a["allowed_maneuvers"]).split(",")) - {""}
@@ -286,7 +287,7 @@ class Planner:
             Unreadable library, missing value function, or a mismatch.
         """
         lib = read_library(path)
-        attrs = _value_function(lib, scenario)["attrs"]
+        attrs = _value_function(lib, scenario).attrs
         solved_from = attrs.get("primitives_hash")
         if solved_from != primitives_hash(lib):
             why = ("records no primitives hash (solved by an older mplib)" if solved_from is None
@@ -318,9 +319,8 @@ class Planner:
 
     def _dp_target(self):
         """The target test the value function was solved with (``target_test``)."""
-        if str(self.attrs.get("target_test", "node")) == "node":
-            return self.in_target
-        return cell_target(self.in_target, self.x, self.y, self.psi)
+        return dp_target(str(self.attrs.get("target_test", "node")), self.in_target, self.x,
+                         self.y, self.psi)
 
     def in_target(self, poses: np.ndarray) -> np.ndarray:
         """Whether poses (..., 3) are in the scenario's target set."""
@@ -559,17 +559,11 @@ class Planner:
         return "every plan leaves the road or collides with an obstacle"
 
 
-def _value_function(lib: Library, scenario: str) -> dict:
-    if scenario not in lib.value_functions:
-        raise PlanError(f"{lib.path}: no value function for scenario {scenario!r} (it has: "
-                        f"{', '.join(lib.value_functions) or 'none'}; run mplib solve-dp)")
-    vf = lib.value_functions[scenario]
-    version = vf["attrs"].get(VF_FORMAT, 1)
-    if version != VF_FORMAT_VERSION:
-        raise PlanError(f"{lib.path}: value function {scenario!r} has the layout of format "
-                        f"{version} (this mplib reads format {VF_FORMAT_VERSION}, on the "
-                        "drivable area): re-run mplib solve-dp")
-    return vf
+def _value_function(lib: Library, scenario: str) -> ValueFunctionRecord:
+    try:
+        return ValueFunctionRecord.read(lib, scenario)
+    except LibraryError as exc:
+        raise PlanError(str(exc)) from None
 
 
 def _matches(name: str, patterns: list[str]) -> bool:

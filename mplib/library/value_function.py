@@ -1,0 +1,101 @@
+"""``/value_functions/<scenario>``: the record of one scenario's DP solution, which owns its
+layout in the file (docs/library-format.md#value-functions).
+
+The pipeline writes it (``mplib solve-dp``), the runtime planner reads it back; both go
+through :class:`ValueFunctionRecord`, so the group's path, its format version and the
+``units`` of its attributes and datasets are written down once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mplib.errors import LibraryError
+from mplib.library.reader import Library
+from mplib.library.schema import GROUP_VALUE_FUNCTIONS, VF_FORMAT, VF_FORMAT_VERSION
+from mplib.library.writer import atomic_update, write_group_dict
+
+ATTR_UNITS = {
+    "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
+    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s",
+    "memory_bytes": "bytes", "residual": "cost", "min_reachable_weight": "-",
+}
+"""The ``units`` attribute (JSON) of a ``/value_functions/<scenario>`` group: its
+attributes' units."""
+DATASET_UNITS = {
+    "x": "m", "y": "m", "psi": "rad", "columns": "index",
+    "J": "cost (eq. 11-12, dimensionless)",
+    "J_static": "cost (eq. 11-12, dimensionless)", "best_action": "index",
+    "best_action_static": "index", "footprint_offsets": "m",
+    "fields/road_clearance": "m", "fields/obstacle_distance": "m",
+    "fields/obstacle_distance_static": "m", "fields/lateral_offset": "m",
+    "fields/ref_cos": "-", "fields/ref_sin": "-", "fields/origin": "m", "fields/step": "m",
+}
+"""The ``units`` attribute of the value function's datasets."""
+
+
+@dataclass(frozen=True)
+class ValueFunctionRecord:
+    """One scenario's value function as stored: attributes (what it was solved from and
+    for) and datasets (the grid, J, the best actions, the rasterised fields).
+
+    ``attrs`` holds everything but ``format_version`` and ``units``, which :meth:`write`
+    adds; ``attrs["primitives_hash"]`` is the
+    :func:`~mplib.library.content.primitives_hash` of the library it was solved from.
+    """
+
+    scenario: str
+    attrs: dict[str, Any]
+    datasets: dict[str, np.ndarray]
+
+    @property
+    def group(self) -> str:
+        """The group's path in the library file."""
+        return f"/{GROUP_VALUE_FUNCTIONS}/{self.scenario}"
+
+    def write(self, path: str | os.PathLike[str]) -> None:
+        """Store the record in the library at ``path`` (atomically, under its lock),
+        replacing the scenario's previous one; nothing is written if the library's
+        primitives are no longer those it was solved from.
+
+        Raises
+        ------
+        LibraryError
+            As :func:`~mplib.library.writer.atomic_update`.
+        """
+        solved_from = self.attrs["primitives_hash"]
+        attrs = {**self.attrs, VF_FORMAT: VF_FORMAT_VERSION, "units": json.dumps(ATTR_UNITS)}
+        with atomic_update(path, expect_primitives=solved_from) as f:
+            write_group_dict(f, self.group, attrs, self.datasets)
+            for name, units in DATASET_UNITS.items():
+                if name in f[self.group]:
+                    f[self.group][name].attrs["units"] = units
+
+    @classmethod
+    def read(cls, lib: Library, scenario: str) -> ValueFunctionRecord:
+        """The value function of ``scenario`` in a library read by
+        :func:`~mplib.library.reader.read_library`.
+
+        Raises
+        ------
+        LibraryError
+            The library holds none for ``scenario``, or one in another layout than this
+            mplib's (``format_version``).
+        """
+        if scenario not in lib.value_functions:
+            raise LibraryError(
+                f"{lib.path}: no value function for scenario {scenario!r} (it has: "
+                f"{', '.join(lib.value_functions) or 'none'}; run mplib solve-dp)")
+        vf = lib.value_functions[scenario]
+        version = vf["attrs"].get(VF_FORMAT, 1)
+        if version != VF_FORMAT_VERSION:
+            raise LibraryError(
+                f"{lib.path}: value function {scenario!r} has the layout of format "
+                f"{version} (this mplib reads format {VF_FORMAT_VERSION}, on the drivable "
+                "area): re-run mplib solve-dp")
+        return cls(scenario, dict(vf["attrs"]), dict(vf["datasets"]))

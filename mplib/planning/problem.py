@@ -1,0 +1,120 @@
+"""The DP problem of a scenario on a library: grid, actions, fields, costs and target
+(eq. 13), assembled and checked before anything is solved."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from fnmatch import fnmatchcase
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from mplib.errors import ConfigError
+from mplib.library import Library
+from mplib.planning.actions import build_actions
+from mplib.planning.costs import CostModel, CostWeights
+from mplib.planning.dp import GridArea, ValueProblem, cell_target, check_problem_memory
+from mplib.planning.fields import rasterise
+
+if TYPE_CHECKING:
+    from mplib.scenario.load import LoadedScenario
+
+RASTER_STEP_M = 0.2
+"""Step of the rasterised road/obstacle/reference fields [m]."""
+RASTER_MARGIN_M = RASTER_STEP_M * 2**0.5 / 2
+"""Added to the footprint radius in every check: bounds the error of bilinearly interpolated
+distance fields (1-Lipschitz functions sampled at step h err by at most h·√2/2), so a
+placement the raster calls free is free in the exact geometry [m]."""
+RASTER_PAD_M = 10.0
+"""Margin of the raster around the DP grid [m] (paths may leave the grid and come back)."""
+
+
+def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False,
+                  max_memory_bytes: float | None = None, area: GridArea | None = None
+                  ) -> ValueProblem:
+    """The grid, actions, fields and costs of eq. 13 for a scenario on a library.
+
+    ``static_only`` leaves out the obstacles that appear later (pop-up obstacles): the
+    planner uses that value function until one of them has appeared. The DP indexes the
+    drivable area (:func:`mplib.planning.dp.drivable_area`); a grid whose DP needs more than
+    ``max_memory_bytes`` on it is refused before any per-state array is allocated.
+    ``area`` reuses the columns of another problem on the same road.
+    """
+    scen = loaded.scenario
+    if scen.start.trim not in lib.trims:
+        raise ConfigError(f"{loaded.path}: start.trim: trim {scen.start.trim!r} is not in "
+                          f"{lib.path} (it has: {', '.join(lib.trims)})")
+    road = scen.world.road
+    x, y, psi = scen.grid.axes()
+    _check_allowed(loaded, lib)
+    actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
+                            scen.clothoid.resolved_offsets(road), scen.clothoid.lengths)
+    if scen.start.trim not in actions:
+        actions = {scen.start.trim: [], **actions}
+        actions = build_actions(lib, scen.primitives.allowed, scen.grid.coast_times,
+                                scen.clothoid.resolved_offsets(road), scen.clothoid.lengths,
+                                trims=list(actions))
+    pad = RASTER_PAD_M
+    obstacles = scen.world.obstacles
+    if static_only:
+        obstacles = obstacles.select([is_static(o) for o in obstacles.items])
+    fields = rasterise(road, obstacles, scen.world.reference_path,
+                       np.array([x[0] - pad, y[0] - pad]), np.array([x[-1] + pad, y[-1] + pad]),
+                       RASTER_STEP_M)
+    fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
+    v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
+    costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
+                      fp.radius + RASTER_MARGIN_M)
+    target = dp_target(scen.grid.target, scen.world.target_contains, x, y, psi)
+    problem = ValueProblem(x, y, psi, list(actions), actions, costs, target,
+                           scen.grid.min_reachable_weight, area, max_memory_bytes)
+    check_problem_memory(problem, max_memory_bytes)
+    _check_target(loaded, road, x, y, psi)  # after the budget: it visits every box node
+    return problem
+
+
+def _check_allowed(loaded: LoadedScenario, lib: Library) -> None:
+    """Refuse an ``allow`` pattern that matches nothing (its value function would be useless)."""
+    names = [*lib.maneuvers, *lib.trims, "clothoid_lane_change"]
+    for pattern in loaded.scenario.primitives.allow:
+        if not any(fnmatchcase(n, pattern) for n in names):
+            raise ConfigError(f"{loaded.path}: primitives.allow: {pattern!r} matches no "
+                              f"maneuver or trim of {lib.path}")
+
+
+def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
+                  psi: np.ndarray) -> None:
+    """Refuse a target set with no grid node on the road (nothing could ever reach it).
+
+    The nodes are tested a few X columns at a time (the whole box at once would be the
+    largest array of a long road's solve), and the road once per (X, Y) column."""
+    in_target = on_road = False
+    step = max(1, 4096 // (y.size * psi.size))
+    scen = loaded.scenario
+    test = dp_target(scen.grid.target, scen.world.target_contains, x, y, psi)
+    for lo in range(0, x.size, step):
+        X, Y, PSI = np.meshgrid(x[lo:lo + step], y, psi, indexing="ij")
+        nodes = np.stack([X, Y, PSI], axis=-1)
+        target = test(nodes).any(axis=2)
+        in_target |= bool(target.any())
+        on_road = on_road or bool(target.any() and road.inside(nodes[target][:, 0, :2]).any())
+    if not in_target:  # the box overlaps the grid (checked at load) but holds no node
+        raise ConfigError(f"{loaded.path}: target: no node of the DP grid lies in the target "
+                          "set (it is narrower than a grid step)")
+    if not on_road:
+        raise ConfigError(f"{loaded.path}: target: the target set lies off the road")
+
+
+def dp_target(test: str, contains: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
+              y: np.ndarray, psi: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """The DP's target test on the grid x, y, psi: ``contains`` itself (``test`` ``node``)
+    or any point of a state's cell in the set (``cell``, :func:`mplib.planning.dp.cell_target`).
+    """
+    if test == "node":
+        return contains
+    return cell_target(contains, x, y, psi)
+
+
+def is_static(obstacle) -> bool:
+    """Whether an obstacle is there from the start (it has no appearance trigger)."""
+    return obstacle.appear_time is None and obstacle.appear_distance is None
