@@ -19,14 +19,12 @@ from mplib.library import (
     ManeuverRecord,
     TrimRecord,
     atomic_update,
-    atomic_write,
     check_replaceable,
     config_hash,
     read_library,
     write_group_dict,
+    write_library,
     write_maneuver,
-    write_root,
-    write_trim,
 )
 from mplib.library.content import primitives_hash
 from mplib.library.index import family_member
@@ -37,13 +35,12 @@ from mplib.planning.dp import ValueFunction, ValueProblem
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.problem import is_static, value_problem
 from mplib.primitives.maneuvers import (
-    ClothoidBounds,
     LoadedManeuversConfig,
     ManeuverOptimizer,
     ManeuverResult,
     Trim,
     check_endpoints,
-    front_lateral_coefficient,
+    clothoid_data,
     load_maneuvers_config,
 )
 from mplib.primitives.trims import (
@@ -51,7 +48,6 @@ from mplib.primitives.trims import (
     TrimResult,
     load_trims_config,
     solve_trims,
-    steady_front_slip_table,
 )
 from mplib.resources import library_file, working_library
 from mplib.scenario.load import LoadedScenario, load_scenario
@@ -119,16 +115,12 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
     model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
     results = solve_trims(loaded, model, progress=progress)
     if path is not None:
-        configs = {"vehicle": loaded.vehicle.resolved_yaml, "trims": loaded.resolved_yaml}
-        with atomic_write(path, overwrite=overwrite,
-                          inputs=[loaded.path, loaded.vehicle.path]) as f:
-            write_root(
-                f, mu=loaded.config.mu, vehicle_hash=loaded.vehicle.hash,
-                config_hash=config_hash([configs[k] for k in sorted(configs)]),
-                configs=configs, vehicle=loaded.vehicle.params.flat(),
-            )
-            for r in results:
-                write_trim(f, trim_record(r))
+        write_library(path, mu=loaded.config.mu, vehicle_hash=loaded.vehicle.hash,
+                      configs={"vehicle": loaded.vehicle.resolved_yaml,
+                               "trims": loaded.resolved_yaml},
+                      vehicle=loaded.vehicle.params.flat(),
+                      trims=[trim_record(r) for r in results], overwrite=overwrite,
+                      inputs=[loaded.path, loaded.vehicle.path])
     return TrimsBuild(loaded, model, results, path)
 
 
@@ -166,24 +158,6 @@ def maneuver_record(result: ManeuverResult, duration: float) -> ManeuverRecord:
                "tolerated_speed_error_mps": float(result.tolerated_speed_error_mps),
                "solve_time_s": round(result.wall_time, 3), "max_violation": result.max_violation},
     )
-
-
-def clothoid_data(model: VehicleModel, cb: ClothoidBounds) -> dict:
-    """``{"attrs", "datasets"}`` of a library's ``/clothoid`` group: the eq. 10 coefficient k,
-    the (a, L) grid and the steady-turn front slip table (see docs/library-format.md)."""
-    k = front_lateral_coefficient(model, cb.sample_speeds)
-    lateral_accels = np.linspace(0.0, model.mu * 9.81, 41)
-    alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
-    return {
-        "attrs": {"k_lateral": k, "a_min": cb.a_min, "a_max": cb.a_max, "L_min": cb.L_min,
-                  "L_max": cb.L_max, "symbol": "k of eq. 10: 2a²L ≤ k·μ·g/ẋ²",
-                  "units": "a: 1/m; L: m; k: -"},
-        "datasets": {"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
-                     "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
-                     "k_sample_speeds": np.asarray(cb.sample_speeds, float),
-                     "alpha_lateral_accels": lateral_accels,
-                     "alpha_front": alpha_table},
-    }
 
 
 def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, config: Path) -> None:

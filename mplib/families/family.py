@@ -44,21 +44,13 @@ from mplib.families.tasks import (
     trim_set_task,
     warm_up,
 )
-from mplib.library import (
-    atomic_write,
-    config_hash,
-    read_library,
-    write_group_dict,
-    write_maneuver,
-    write_root,
-    write_trim,
-)
+from mplib.library import read_library, write_library
 from mplib.library.content import primitives_hash
 from mplib.library.index import INDEX_FORMAT, FamilyIndex
 from mplib.library.schema import SCHEMA_VERSION, VF_FORMAT, VF_FORMAT_VERSION
 from mplib.library.writer import atomic_text, check_file_replaceable, is_index_file
 from mplib.planning.automaton import Automaton
-from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
+from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec, clothoid_data
 from mplib.primitives.trims import TrimsConfig
 from mplib.resources import is_shipped
 from mplib.scenario.load import LoadedScenario, load_scenario
@@ -609,8 +601,6 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
                   maneuvers: list[dict], overwrite: bool) -> tuple[Member, str]:
     """Write one library (as ``mplib trims`` + ``mplib maneuvers`` would) and check it;
     returns it as a member and the hash of its primitives."""
-    from mplib.pipeline import clothoid_data
-
     spec, vehicle = loaded.spec, loaded.vehicle
     trim_records = [trim_from_json(t) for t in trims.values()]
     maneuver_records = [maneuver_from_json(m) for m in maneuvers]
@@ -625,16 +615,10 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
             feedback=spec.feedback, solver=spec.solver, clothoid=spec.clothoid,
             maneuvers=[ManeuverSpec(name=m.name, from_trim=m.from_trim, to_trim=m.to_trim,
                                     duration=m.duration) for m in maneuver_records]))
-    clothoid = clothoid_data(VehicleModel(vehicle.params, mu), spec.clothoid)
-    with atomic_write(path, overwrite=overwrite, inputs=[loaded.path, vehicle.path]) as f:
-        write_root(f, mu=mu, vehicle_hash=vehicle.hash,
-                   config_hash=config_hash([configs[k] for k in sorted(configs)]),
-                   configs=configs, vehicle=vehicle.params.flat())
-        for t in trim_records:
-            write_trim(f, t)
-        for m in maneuver_records:
-            write_maneuver(f, m)
-        write_group_dict(f, "/clothoid", **clothoid)
+    write_library(path, mu=mu, vehicle_hash=vehicle.hash, configs=configs,
+                  vehicle=vehicle.params.flat(), trims=trim_records, maneuvers=maneuver_records,
+                  clothoid=clothoid_data(VehicleModel(vehicle.params, mu), spec.clothoid),
+                  overwrite=overwrite, inputs=[loaded.path, vehicle.path])
     written = read_library(path)
     automaton = Automaton.from_library(written)
     speeds = sorted({float(t.body_state[0]) for t in trim_records

@@ -468,6 +468,43 @@ def write_group_dict(
         group.create_dataset(key, data=array)
 
 
+def write_library(
+    path: str | os.PathLike[str],
+    *,
+    mu: float,
+    vehicle_hash: str,
+    configs: Mapping[str, str],
+    vehicle: Mapping[str, Any],
+    trims: Iterable[TrimRecord],
+    maneuvers: Iterable[ManeuverRecord] = (),
+    clothoid: Mapping[str, Mapping[str, Any]] | None = None,
+    overwrite: bool = False,
+    inputs: Iterable[str | os.PathLike[str]] = (),
+) -> None:
+    """Write a new library file (atomically, see :func:`atomic_write`): the root (its
+    ``config_hash`` taken over ``configs`` in the order of their kinds), the trims, the
+    maneuvers and ``/clothoid`` (``{"attrs", "datasets"}``, if given).
+
+    ``mplib trims`` writes a library of trims only; ``mplib build`` a family's member with
+    all of it. ``overwrite`` and ``inputs`` are :func:`atomic_write`'s.
+
+    Raises
+    ------
+    LibraryError, WriteRefused
+        As :func:`atomic_write` and the ``write_*`` functions.
+    """
+    with atomic_write(path, overwrite=overwrite, inputs=inputs) as f:
+        write_root(f, mu=mu, vehicle_hash=vehicle_hash,
+                   config_hash=schema.config_hash([configs[k] for k in sorted(configs)]),
+                   configs=configs, vehicle=vehicle)
+        for trim in trims:
+            write_trim(f, trim)
+        for maneuver in maneuvers:
+            write_maneuver(f, maneuver)
+        if clothoid is not None:
+            write_group_dict(f, "/clothoid", **clothoid)
+
+
 def _write_record(
     f: h5py.File,
     parent_key: str,

@@ -46,6 +46,7 @@ from mplib.config import (
     parse_yaml,
 )
 from mplib.errors import ConfigError
+from mplib.primitives.trims import steady_front_slip_table
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, load_with_vehicle
 
@@ -543,6 +544,24 @@ def front_lateral_coefficient(model: VehicleModel, speeds: list[float],
         best.append(vals.max())
     p = model.params
     return float(min(best) / (model.mu * p.mass_kg * 9.81))
+
+
+def clothoid_data(model: VehicleModel, cb: ClothoidBounds) -> dict:
+    """``{"attrs", "datasets"}`` of a library's ``/clothoid`` group: the eq. 10 coefficient k,
+    the (a, L) grid and the steady-turn front slip table (see docs/library-format.md)."""
+    k = front_lateral_coefficient(model, cb.sample_speeds)
+    lateral_accels = np.linspace(0.0, model.mu * 9.81, 41)
+    alpha_table = steady_front_slip_table(model, np.asarray(cb.sample_speeds), lateral_accels)
+    return {
+        "attrs": {"k_lateral": k, "a_min": cb.a_min, "a_max": cb.a_max, "L_min": cb.L_min,
+                  "L_max": cb.L_max, "symbol": "k of eq. 10: 2a²L ≤ k·μ·g/ẋ²",
+                  "units": "a: 1/m; L: m; k: -"},
+        "datasets": {"a_grid": np.linspace(cb.a_min, cb.a_max, cb.n_a),
+                     "L_grid": np.linspace(cb.L_min, cb.L_max, cb.n_L),
+                     "k_sample_speeds": np.asarray(cb.sample_speeds, float),
+                     "alpha_lateral_accels": lateral_accels,
+                     "alpha_front": alpha_table},
+    }
 
 
 def check_endpoints(spec: ManeuverSpec, trims: dict[str, Trim]) -> None:
