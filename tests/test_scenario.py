@@ -177,6 +177,21 @@ def test_build_helpers(corner):
     assert s.reference_speed(7.3) == 11.0
 
 
+def test_the_world_is_built_once(monkeypatch):
+    """Loading a scenario and querying its world (road, obstacles, reference path, target)
+    again and again builds the road once (at validation) and the world once."""
+    built = []
+    corridor = Road.corridor.__func__
+    monkeypatch.setattr(Road, "corridor",
+                        classmethod(lambda cls, *a: built.append(a) or corridor(cls, *a)))
+    s = load_scenario(CORNER).scenario
+    worlds = {id(s.world) for _ in range(3)}
+    assert len(worlds) == 1 and s.world.road is s.road.geometry
+    assert s.world.reference_path is s.world.reference_path
+    assert s.world.target_contains([[34.0, 40.0, 1.5]]).tolist() == [True]
+    assert len(built) == 1
+
+
 def test_target_contains(corner, tmp_path, corner_data):
     s = corner.scenario
     poses = np.array([[34.0, 40.0, 1.5], [31.0, 40.0, 1.5], [34.0, 43.0, 0.0], [32.0, 38.0, -3]])

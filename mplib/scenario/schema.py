@@ -92,10 +92,11 @@ class RoadConfig:
                 _check_geometry(key, Polyline, getattr(self, key))
         if self.area is not None:
             _check_geometry("area", Region, self.area)
-        self.build()  # swapped boundaries, lanes that do not fit
+        _ = self.geometry  # built here, once: swapped boundaries, lanes that do not fit
 
-    def build(self) -> Road:
-        """The :class:`~mplib.planning.geometry.Road`."""
+    @functools.cached_property
+    def geometry(self) -> Road:
+        """The :class:`~mplib.planning.geometry.Road`, built once (at validation)."""
         if self.area is not None:
             return Road.from_area(self.area, self.centerline, self.lanes, self.lane_width)
         if self.centerline is not None:

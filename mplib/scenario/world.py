@@ -33,7 +33,7 @@ class World:
     @classmethod
     def build(cls, scenario: Scenario) -> World:
         """The world of a validated scenario."""
-        return cls(scenario.road.build(),
+        return cls(scenario.road.geometry,
                    Obstacles(o.build() for o in scenario.obstacles if not o.moving),
                    MovingObstacles(o.build_moving() for o in scenario.obstacles if o.moving),
                    scenario.reference, scenario.target)
