@@ -25,7 +25,7 @@ from mplib.library import read_library
 from mplib.vehicle.params import GRAVITY
 
 from .conftest import CONFIGS
-from .helpers import MANEUVER_TOL, TRIM_TOL
+from .helpers import MANEUVER_TOL, TRIM_TOL, one_line_error
 
 SMALL = """\
 vehicle: {vehicle}
@@ -65,6 +65,12 @@ def test_spec_names_a_shipped_vehicle_and_asks_for_the_trims(tmp_path):
      "lateral_acceleration"),
     ("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0]\nmaneuvers: some\n", "maneuvers"),
     ("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0]\ncolour: red\n", "colour"),
+    # issue 18 §8: two turns or two pairs of the same name were an internal error
+    ("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0]\n"
+     "turns: {lateral_acceleration: [0.3, 0.302]}\n", "same trim name"),
+    ("vehicle: paper_car\nmu: [0.3]\nspeeds: [8.0, 11.0]\nmaneuvers: [{from: straight_8ms, "
+     "to: straight_11ms}, {from: straight_8ms, to: straight_11ms}]\n",
+     "'straight_8ms_to_straight_11ms'"),
 ])
 def test_bad_spec_is_refused_naming_the_key(tmp_path, text, fragment):
     path = tmp_path / "bad.yaml"
@@ -482,18 +488,26 @@ def test_a_scenario_below_every_member_is_a_failed_task_and_the_others_land(tmp_
     assert "dp too_slippery" in res.stderr
 
 
-def test_a_scenario_of_another_vehicle_is_a_failed_task(tmp_path):
-    loaded = _dp_spec(tmp_path, {"straight_run": 0.55})
+def test_a_copied_spec_of_another_vehicle_is_refused_at_load_with_the_fix(tmp_path):
+    """Issue 18 §11: the shipped spec copied with a changed ``vehicle:`` fails before any
+    task, once, in one line that names the scenarios and the keys to change."""
     other = tmp_path / "other_car.yaml"
     other.write_text((CONFIGS / "vehicles" / "paper_car.yaml").read_text().replace(
         "name: paper_car", "name: other_car"))
-    text = (tmp_path / "straight_run.yaml").read_text()
-    (tmp_path / "straight_run.yaml").write_text(
-        text.replace(str(CONFIGS / "vehicles" / "paper_car.yaml"), str(other)))
-    result = build_family(loaded, tmp_path / "family", executor=SerialExecutor())
-    (failed,) = result.failed
-    assert failed.name == "dp straight_run" and "not the family's vehicle" in failed.message
-    assert read_library(tmp_path / "family" / "paper_car_mu055.h5").value_functions == {}
+    shipped = CONFIGS / "families"
+    spec = tmp_path / "mine.yaml"
+    spec.write_text((shipped / "paper_car.yaml").read_text()
+                    .replace("vehicle: ../vehicles/paper_car.yaml", "vehicle: other_car.yaml")
+                    .replace("scenarios/", f"{shipped}/scenarios/"))
+    with pytest.raises(ConfigError) as exc:
+        load_spec(spec)
+    for scenario in ("family_corner_mu055", "family_lane_change_mu090"):
+        assert scenario in str(exc.value)
+    res = CliRunner().invoke(app, ["build", str(spec), "--out", str(tmp_path / "out")])
+    line = one_line_error(res)
+    assert "'paper_car'" in line and "'other_car'" in line
+    assert f"vehicle: {other}" in line and "scenarios:" in line
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").glob("*.h5"))
 
 
 def test_an_unreachable_start_is_reported_without_failing(tmp_path):

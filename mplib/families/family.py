@@ -61,7 +61,6 @@ from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
 from mplib.primitives.trims import TrimsConfig
 from mplib.resources import is_shipped
 from mplib.vehicle.model import VehicleModel
-from mplib.vehicle.params import load_vehicle
 
 INDEX_NAME = "index.json"
 """The family index in the output folder."""
@@ -379,16 +378,12 @@ class _Graph:
 
 def _load_scenarios(loaded: LoadedSpec, runner: _Runner
                     ) -> tuple[list[LoadedScenario], list[dict]]:
-    """The spec's scenarios; one that does not load, or is of another vehicle, is a failed
-    DP task (its report entry is the second list)."""
+    """The spec's scenarios; one that does not load is a failed DP task (its report entry
+    is the second list). One of another vehicle was refused by :func:`load_spec`."""
     out, failed = [], []
     for path in loaded.scenarios:
         try:
             sc = load_scenario(path)
-            if load_vehicle(sc.vehicle_path).hash != loaded.vehicle.hash:
-                raise ConfigError(f"{path}: vehicle: {sc.scenario.vehicle!r} is not the "
-                                  f"family's vehicle ({loaded.vehicle.params.name}, "
-                                  f"{loaded.vehicle.path})")
         except MplibError as exc:
             runner.fail(f"dp {path.stem}", "dp", str(exc))
             failed.append({"scenario": path.stem, "library": None, "mu": None,

@@ -26,7 +26,7 @@ from mplib.config import (
 from mplib.errors import ConfigError
 from mplib.primitives.maneuvers import ClothoidBounds, Feedback, Objective, SolverOptions
 from mplib.primitives.trims import TrimSpec
-from mplib.resources import resolve
+from mplib.resources import is_shipped, resolve
 from mplib.vehicle.params import GRAVITY, LoadedVehicle, load_vehicle
 
 
@@ -116,6 +116,16 @@ class BuildSpec:
             raise ValueError("speeds: two speeds round to the same name (0.1 m/s apart)")
         if len({mu_tag(v) for v in self.mu}) != len(self.mu):
             raise ValueError("mu: two values round to the same library name (0.01 apart)")
+        if self.turns is not None:
+            fractions = self.turns.lateral_acceleration
+            if len({turn_tag(c) for c in fractions}) != len(fractions):
+                raise ValueError("turns: lateral_acceleration: two values give the same trim "
+                                 "name (they must be at least 0.01 apart)")
+        if self.maneuvers != "auto":
+            names = [maneuver_name(p.from_trim, p.to_trim) for p in self.maneuvers]
+            repeated = next((n for i, n in enumerate(names) if n in names[:i]), None)
+            if repeated is not None:
+                raise ValueError(f"maneuvers: two pairs give the maneuver {repeated!r}")
 
 
 @dataclass(frozen=True)
@@ -160,12 +170,41 @@ def load_spec(path: str | Path) -> LoadedSpec:
         if not found.is_file():
             raise ConfigError(f"{path}: scenarios[{i}]: file not found: {found}")
         scenarios.append(found)
+    _check_scenario_vehicles(path, spec, vehicle, scenarios)
     mapping = to_mapping(spec)
     del mapping["scenarios"]
     library_text = yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
     text = dump_yaml(spec) if spec.scenarios else library_text
     return LoadedSpec(spec, vehicle, path, text, text_hash(text + vehicle.resolved_yaml),
                       scenarios, library_text, text_hash(library_text + vehicle.resolved_yaml))
+
+
+def _check_scenario_vehicles(path: Path, spec: BuildSpec, vehicle: LoadedVehicle,
+                             scenarios: list[Path]) -> None:
+    """Refuse, in one line, a spec whose scenarios are of another vehicle (a copied spec with
+    a changed ``vehicle:``): known now, not after the members are built. A scenario that does
+    not load is left to the build, which reports it as a failed DP task."""
+    from mplib.planning.scenario import load_scenario
+
+    others: dict[str, list[str]] = {}
+    for found in scenarios:
+        try:
+            scenario_vehicle = load_vehicle(load_scenario(found).vehicle_path)
+        except ConfigError:
+            continue
+        if scenario_vehicle.hash != vehicle.hash:
+            name = scenario_vehicle.params.name
+            if name == vehicle.params.name:
+                name = f"{name} of {scenario_vehicle.path}"
+            others.setdefault(name, []).append(found.stem)
+    if others:
+        named = spec.vehicle if is_shipped(vehicle.path) else vehicle.path
+        (name, stems), *rest = others.items()
+        more = f" (and {sum(len(s) for _, s in rest)} of other vehicles)" if rest else ""
+        raise ConfigError(
+            f"{path}: scenarios: {', '.join(stems)} are for vehicle {name!r}{more}, not the "
+            f"spec's {vehicle.params.name!r}: set `vehicle: {named}` in copies of them, "
+            "or remove them from `scenarios:`")
 
 
 def _rename_pair(m: object) -> object:
@@ -185,6 +224,11 @@ def mu_tag(mu: float) -> str:
     return f"mu{round(mu * 100):03d}"
 
 
+def turn_tag(fraction: float) -> str:
+    """``0.3`` -> ``a30``: a turn's lateral acceleration (fraction of μ·g) in a trim name."""
+    return f"a{round(fraction * 100):02d}"
+
+
 def trim_specs(spec: BuildSpec, mu: float) -> list[TrimSpec]:
     """The trims a spec asks for at road friction ``mu``, in library order.
 
@@ -199,7 +243,7 @@ def trim_specs(spec: BuildSpec, mu: float) -> list[TrimSpec]:
                             branch="normal", turn="straight"))
         for c in (spec.turns.lateral_acceleration if spec.turns else []):
             yaw_rate = c * mu * GRAVITY / v
-            pct = f"a{round(c * 100):02d}"
+            pct = turn_tag(c)
             for side, sign in (("left", 1.0), ("right", -1.0)):
                 out.append(TrimSpec(name=f"{side}_turn_{tag}_{pct}",
                                     fix={"vx": v, "yaw_rate": sign * yaw_rate},
