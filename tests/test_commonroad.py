@@ -156,6 +156,37 @@ def _edited(tmp_path, old, new, count=1):
     return path
 
 
+@pytest.mark.parametrize(("old", "new", "words"), [
+    ('timeStepSize="0.1"', 'timeStepSize="nan"', "time step dt = nan"),
+    ("<x>0.0</x>", "<x>nan</x>", "left vertices is not finite"),
+    ("<x>15.0</x>\n          <y>0.0</y>", "<x>nan</x>\n          <y>0.0</y>",
+     "initial state is not finite"),
+])
+def test_a_nan_in_the_road_the_start_or_dt_is_refused_in_one_line(tmp_path, old, new, words):
+    """Issue 18 §8: these were internal errors (exit 70)."""
+    res, out = _import(tmp_path, _edited(tmp_path, old, new))
+    assert words in one_line_error(res)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("limit", "words"), [
+    ("MAX_LANELETS", "3 lanelets, more than the 2"),
+    ("MAX_LANELET_VERTICES", "more than 100 lanelet vertices"),
+    ("MAX_OBSTACLES", "3 obstacles, more than the 2"),
+])
+def test_an_import_beyond_a_bound_is_refused_naming_the_limit(tmp_path, monkeypatch, limit,
+                                                             words):
+    """Issue 18 §9: the tutorial (3 lanelets, 3 obstacles) against lowered bounds."""
+    from mplib.adapters import commonroad
+
+    monkeypatch.setattr(commonroad, limit, {"MAX_LANELETS": 2, "MAX_LANELET_VERTICES": 100,
+                                            "MAX_OBSTACLES": 2}[limit])
+    res, out = _import(tmp_path, TUTORIAL)
+    line = one_line_error(res)
+    assert words in line and limit in line
+    assert not out.exists()
+
+
 def test_no_planning_problem_is_refused(tmp_path):
     text = TUTORIAL.read_text()
     start, end = text.index("<planningProblem"), text.index("</planningProblem>")

@@ -34,6 +34,16 @@ MAX_XML_BYTES = 64 << 20
 DEFAULT_MU = 0.9
 """Road friction when none is given: CommonRoad has no μ; 0.9 is a dry road."""
 
+MAX_LANELETS = 2000
+"""Most lanelets an import reads (the largest shipped or dev scenario has 116)."""
+
+MAX_LANELET_VERTICES = 200_000
+"""Most lanelet vertices (left, right and centre lines together) an import reads (the
+largest dev scenario has about 8,500)."""
+
+MAX_OBSTACLES = 2000
+"""Most obstacles, static and dynamic, an import reads (US101-3_3 has 12)."""
+
 SPEED_TOLERANCE = 1.0
 """How far [m/s] a needed speed may lie outside the library's trim speeds."""
 
@@ -192,11 +202,16 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         raise CommonRoadError(f"{cr.path}: no planning problem {planning_problem} (it has "
                               f"{_ids(problems)})")
     problem = problems[planning_problem]
+    _check_inputs(cr.path, scen)
     dt = float(scen.dt)
     init = problem.initial_state
     k0 = int(init.time_step)
     start = [float(init.position[0]), float(init.position[1]), float(init.orientation)]
     v0 = float(getattr(init, "velocity", 0.0) or 0.0)
+    if not all(math.isfinite(x) for x in (*start, v0)):
+        raise CommonRoadError(f"{cr.path}: planning problem {planning_problem}: the initial "
+                              f"state is not finite (position, orientation, velocity: "
+                              f"{_rounded(start)}, {v0})")
 
     net = scen.lanelet_network
     rings, bounds = _drivable_area(net, notes)
@@ -257,6 +272,34 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         yaml.safe_dump(mapping, sort_keys=False, default_flow_style=None, width=100,
                        allow_unicode=True))
     return ImportResult(mapping, text, planning_problem, needed, notes)
+
+
+def _check_inputs(path: Path, scen) -> None:
+    """Refuse in one line what commonroad-io reads but the import cannot use: a time step
+    that is not finite and positive, a lanelet vertex that is not finite, more lanelets,
+    lanelet vertices or obstacles than the import bounds (each limit named)."""
+    dt = float(scen.dt)
+    if not (math.isfinite(dt) and dt > 0):
+        raise CommonRoadError(f"{path}: the time step dt = {dt} is not a positive number")
+    lanelets = scen.lanelet_network.lanelets
+    if len(lanelets) > MAX_LANELETS:
+        raise CommonRoadError(f"{path}: {len(lanelets)} lanelets, more than the "
+                              f"{MAX_LANELETS} an import reads (MAX_LANELETS); not imported")
+    vertices = 0
+    for lanelet in lanelets:
+        for side in ("left_vertices", "right_vertices", "center_vertices"):
+            points = np.asarray(getattr(lanelet, side), dtype=float)
+            vertices += len(points)
+            if vertices > MAX_LANELET_VERTICES:
+                raise CommonRoadError(
+                    f"{path}: more than {MAX_LANELET_VERTICES} lanelet vertices, the most an "
+                    "import reads (MAX_LANELET_VERTICES); not imported")
+            if not np.isfinite(points).all():
+                raise CommonRoadError(f"{path}: lanelet {lanelet.lanelet_id}: a vertex of "
+                                      f"its {side.replace('_', ' ')} is not finite")
+    if len(scen.obstacles) > MAX_OBSTACLES:
+        raise CommonRoadError(f"{path}: {len(scen.obstacles)} obstacles, more than the "
+                              f"{MAX_OBSTACLES} an import reads (MAX_OBSTACLES); not imported")
 
 
 def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
