@@ -2,6 +2,7 @@
 or hostile input in one line with nothing written."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -309,6 +310,25 @@ def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
     bad.write_text(EXTERNAL.replace("commonRoad", "CommonRoadSolution"))
     res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])
     assert "DTD" in one_line_error(res)
+
+
+@pytest.mark.parametrize(("edit", "words"), [
+    (lambda s: s.replace("<x>17.2</x>", "<x>nan</x>", 1), "time step 1: position is not finite"),
+    (lambda s: re.sub(r"<stState>.*?</stState>\s*", "", s, flags=re.S), "cannot read"),
+    (lambda s: re.sub(r"<stTrajectory.*?</stTrajectory>\s*", "", s, flags=re.S),
+     "holds no trajectory"),
+])
+def test_a_solution_with_nan_or_no_states_is_refused_in_one_line(tmp_path, edit, words):
+    """Issue 18 §8: NaN states were an internal error, no trajectory at all exited 0."""
+    from mplib.adapters.commonroad_solution import solution_text
+    from mplib.planning.scenario import SourceConfig
+
+    text = solution_text(_straight(0.0, steps=2),
+                         SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1))
+    bad = tmp_path / "solution.xml"
+    bad.write_text(edit(text))
+    res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])
+    assert words in one_line_error(res)
 
 
 def _solved(tmp_path, xml, library):

@@ -177,7 +177,8 @@ def check_solution(scenario_path: str | os.PathLike[str],
     Raises
     ------
     CommonRoadError
-        On unreadable files, a solution for another scenario or an unknown planning problem.
+        On unreadable files, a solution for another scenario or an unknown planning problem,
+        a solution with no trajectory, or a state that is not finite.
     """
     cr = read_commonroad(scenario_path)
     solution = read_solution(solution_path)
@@ -185,13 +186,28 @@ def check_solution(scenario_path: str | os.PathLike[str],
         raise CommonRoadError(f"{solution_path}: a solution for {solution.scenario_id}, not for "
                               f"{cr.scenario.scenario_id}")
     problems = cr.planning_problems.planning_problem_dict
-    results = []
+    if not solution.planning_problem_solutions:
+        raise CommonRoadError(f"{solution_path}: holds no trajectory; nothing to check")
     for pps in solution.planning_problem_solutions:
         if pps.planning_problem_id not in problems:
             raise CommonRoadError(f"{solution_path}: no planning problem "
                                   f"{pps.planning_problem_id} in {cr.path}")
-        results.append(_check_one(cr, problems[pps.planning_problem_id], pps))
-    return results
+        _check_states(Path(solution_path), pps)
+    return [_check_one(cr, problems[pps.planning_problem_id], pps)
+            for pps in solution.planning_problem_solutions]
+
+
+def _check_states(path: Path, pps) -> None:
+    """Refuse a state value that is not finite (shapely and the checker fail on it with no
+    useful message). A trajectory with no states commonroad-io's reader already refuses."""
+    for state in pps.trajectory.state_list:
+        for name in state.used_attributes:
+            value = getattr(state, name)
+            if isinstance(value, int | float | np.ndarray) and not np.isfinite(
+                    np.asarray(value, dtype=float)).all():
+                raise CommonRoadError(
+                    f"{path}: planning problem {pps.planning_problem_id}: time step "
+                    f"{state.time_step}: {name} is not finite ({value})")
 
 
 def _check_one(cr, problem, pps) -> CheckResult:
