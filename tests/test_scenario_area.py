@@ -23,6 +23,41 @@ def test_region_is_the_even_odd_union_of_its_rings():
     assert region.signed_distance([[5.0, 5.0]]) == pytest.approx([1.0])
 
 
+def _square(x, y, side):
+    return [[x, y], [x + side, y], [x + side, y + side], [x, y + side]]
+
+
+def test_region_depths_equal_the_all_pairs_count_with_one_test_per_ring(monkeypatch):
+    """Issue 18 §9: the ring depths were an all-pairs test (1,476 lanelets took 310 s). The
+    bounding-box prefilter gives the all-pairs answer with one vectorised test per ring: on
+    islands in holes in squares, random squares across them, and corners on other rings'
+    edges and boxes."""
+    from mplib.planning import geometry
+
+    rng = np.random.default_rng(18)
+    rings = []
+    for i in range(6):
+        for j in range(6):
+            x, y = 5.0 * i, 5.0 * j
+            rings += [_square(x, y, 4.0), _square(x + 1, y + 1, 2.0), _square(x + 1.5, y + 1.5,
+                                                                              1.0)]
+            rings.append(_square(x + 4.0, y + 1.0, 0.5))  # first corner on the right edge
+    for x, y, side in rng.uniform([0, 0, 0.3], [30, 30, 3.0], (60, 3)):
+        rings.append(_square(x, y, side))
+    region = Region(rings)
+    all_pairs = [sum(bool(o.contains(r.vertices[0])) for o in region.rings if o is not r)
+                 for r in region.rings]
+    calls = []
+    contains = geometry.Polygon.contains
+    monkeypatch.setattr(geometry.Polygon, "contains",
+                        lambda self, points: calls.append(len(points)) or contains(self, points))
+    depths = region._depths()
+    assert depths.tolist() == all_pairs
+    assert max(all_pairs) >= 3  # the test has depth to get right
+    assert len(calls) <= len(rings)  # all pairs: len(rings) * (len(rings) - 1)
+    assert sum(calls) < 10 * len(rings)  # corners tested: those in a box, not all
+
+
 def test_an_area_road_measures_the_margin_to_holes_and_outer_edges():
     road = Road.from_area([SQUARE, HOLE], [[0.0, 1.0], [10.0, 1.0]], lane_width=2.0)
     assert road.inside([[1.0, 1.0]], margin=0.5).tolist() == [True]

@@ -375,6 +375,11 @@ class Polygon:
         return np.where(self.contains(points), -dist, dist)
 
 
+_BOX_PAD_M = 1e-6
+"""Margin [m] of a ring's bounding box in :meth:`Region._depths`, far above the rounding of a
+crossing abscissa, so no corner the crossing test counts inside is left out of the box."""
+
+
 class Region:
     """A planar region bounded by simple rings under the even-odd rule: several disjoint
     areas, each possibly with holes (e.g. the union of a lanelet network's lanelets).
@@ -411,9 +416,25 @@ class Region:
             raise ValueError("region: the rings enclose no area")
 
     def _depths(self) -> np.ndarray:
-        """How many other rings contain each ring's first corner (even: an outer ring)."""
-        return np.array([sum(bool(o.contains(r.vertices[0])) for o in self.rings if o is not r)
-                         for r in self.rings])
+        """How many other rings contain each ring's first corner (even: an outer ring).
+
+        Each ring tests only the corners inside its bounding box (a corner outside it has
+        an even crossing count, so the answer is the same as testing every pair): one
+        vectorised test per ring on a strip found by bisection of the corners sorted by X,
+        instead of one per pair of rings (an import of thousands of lanelets).
+        """
+        firsts = np.array([r.vertices[0] for r in self.rings])
+        order = np.argsort(firsts[:, 0], kind="stable")
+        xs = firsts[order, 0]
+        depths = np.zeros(len(self.rings), dtype=int)
+        for i, ring in enumerate(self.rings):
+            lo, hi = ring.vertices.min(axis=0) - _BOX_PAD_M, ring.vertices.max(axis=0) + _BOX_PAD_M
+            strip = order[np.searchsorted(xs, lo[0], "left"):np.searchsorted(xs, hi[0], "right")]
+            y = firsts[strip, 1]
+            near = strip[(y >= lo[1]) & (y <= hi[1]) & (strip != i)]
+            if len(near):
+                depths[near] += ring.contains(firsts[near])
+        return depths
 
     def contains(self, points: ArrayLike) -> np.ndarray:
         """Whether points (..., 2) are inside (even-odd rule; boundary undefined)."""
