@@ -31,7 +31,7 @@ SHIPPED_CONFIGS = "the shipped example"
 ScenarioArg = Annotated[str, typer.Argument(
     help="scenario YAML, the name of a shipped scenario (see mplib scenarios), or a "
     "CommonRoad .xml (imported in memory, as mplib commonroad import would; needs --library "
-    "and mplib[commonroad])")]
+    "and mplib-agile[commonroad])")]
 CommonRoadMu = Annotated[float | None, typer.Option(
     "--mu", help="road friction μ [-] of a CommonRoad .xml (CommonRoad has none; default "
     "0.9, dry)")]
@@ -276,7 +276,7 @@ def build(
         "--cache", help="task cache folder (default: OUT/.cache)")] = None,
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
-        "(needs mplib[cluster])")] = None,
+        "(needs mplib-agile[cluster])")] = None,
     force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
@@ -529,7 +529,7 @@ def plan(
     solution: Annotated[Path | None, typer.Option(
         "--solution", help="CommonRoad solution file (.xml) of a feasible plan (a scenario "
         "imported with mplib commonroad import, or a CommonRoad .xml; needs "
-        "mplib[commonroad])")] = None,
+        "mplib-agile[commonroad])")] = None,
     mu: CommonRoadMu = None,
     planning_problem: PlanningProblem = None,
     max_expansions: Annotated[int, typer.Option(
@@ -689,7 +689,7 @@ def simulate(
     solution: Annotated[Path | None, typer.Option(
         "--solution", help="CommonRoad solution file (.xml) of the executed trajectory (a "
         "scenario imported with mplib commonroad import, or a CommonRoad .xml; needs "
-        "mplib[commonroad])")] = None,
+        "mplib-agile[commonroad])")] = None,
     mu: CommonRoadMu = None,
     planning_problem: PlanningProblem = None,
 ) -> None:
@@ -1020,12 +1020,12 @@ def run(args: list[str]) -> int:
 
 
 # --------------------------------------------------------------------------- CommonRoad
-# The adapter (mplib.adapters.commonroad) needs the optional extra mplib[commonroad]; it is
+# The adapter (mplib.adapters.commonroad) needs the optional extra mplib-agile[commonroad]; it is
 # imported inside the commands only, so the rest of the command line never needs it.
 
 commonroad_app = typer.Typer(
     no_args_is_help=True, rich_markup_mode=None,
-    help="CommonRoad scenarios (needs pip install 'mplib[commonroad]').")
+    help="CommonRoad scenarios (needs pip install 'mplib-agile[commonroad]').")
 app.add_typer(commonroad_app, name="commonroad")
 
 

@@ -1,4 +1,4 @@
-"""mplib build --scheduler: the same tasks on a Dask cluster on loopback (mplib[cluster])."""
+"""mplib build --scheduler: the same tasks on a Dask cluster on loopback (mplib-agile[cluster])."""
 
 import os
 import signal

@@ -13,8 +13,8 @@ from mplib.cli import app
 
 from .helpers import one_line_error
 
-pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
-pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
+pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad] (commonroad-io)")
+pytest.importorskip("defusedxml", reason="needs the extra mplib-agile[commonroad] (defusedxml)")
 
 DATA = Path(__file__).parent / "data" / "commonroad"
 SCENARIOS = sorted(p.stem for p in DATA.glob("*.xml"))

@@ -14,8 +14,8 @@ from mplib.resources import shipped
 
 from .helpers import one_line_error
 
-pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
-pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
+pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad] (commonroad-io)")
+pytest.importorskip("defusedxml", reason="needs the extra mplib-agile[commonroad] (defusedxml)")
 
 DATA = Path(__file__).parent / "data" / "commonroad"
 TUTORIAL = DATA / "ZAM_Tutorial-1_2_T-1.xml"

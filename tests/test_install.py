@@ -97,7 +97,7 @@ def test_installed_wheel_runs_from_an_empty_folder(tmp_path):
     res = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
                           str(dist), str(ROOT)], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stderr[-2000:]
-    (wheel,) = dist.glob("mplib-*.whl")
+    (wheel,) = dist.glob("mplib_agile-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert any(n.endswith("licenses/LICENSE") for n in names), names
     for resource in ("mplib/data/libraries/paper_car_mu055.h5",

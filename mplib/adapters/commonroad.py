@@ -7,7 +7,7 @@ reader. :func:`import_scenario` converts one planning problem into the mapping o
 scenario file ([scenarios.md](scenarios.md)) and says, in :attr:`ImportResult.notes`, what
 it converted only approximately or left out.
 
-Needs the optional extra ``mplib[commonroad]`` (commonroad-io, defusedxml, shapely).
+Needs the optional extra ``mplib-agile[commonroad]`` (commonroad-io, defusedxml, shapely).
 """
 
 from __future__ import annotations
@@ -63,11 +63,11 @@ _NAME_BAD = re.compile(r"[^A-Za-z0-9_-]")
 
 
 class CommonRoadError(MplibError):
-    """A CommonRoad file that mplib refuses, or a missing ``mplib[commonroad]`` extra."""
+    """A CommonRoad file that mplib refuses, or a missing ``mplib-agile[commonroad]`` extra."""
 
 
 def require() -> None:
-    """Refuse in one line when the ``mplib[commonroad]`` extra is not installed."""
+    """Refuse in one line when the ``mplib-agile[commonroad]`` extra is not installed."""
     missing = []
     for module, package in (("commonroad", "commonroad-io"), ("defusedxml", "defusedxml"),
                             ("shapely", "shapely")):
@@ -77,7 +77,7 @@ def require() -> None:
             missing.append(package)
     if missing:
         raise CommonRoadError(f"the CommonRoad adapter needs {', '.join(missing)}: "
-                              "pip install 'mplib[commonroad]'")
+                              "pip install 'mplib-agile[commonroad]'")
 
 
 @dataclass

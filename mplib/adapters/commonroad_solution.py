@@ -2,7 +2,7 @@
 executed one) written with commonroad-io's solution writer, and any solution checked with
 commonroad-drivability-checker (docs/commonroad.md).
 
-Needs the optional extra ``mplib[commonroad]``.
+Needs the optional extra ``mplib-agile[commonroad]``.
 """
 
 from __future__ import annotations

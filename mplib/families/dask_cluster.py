@@ -1,4 +1,4 @@
-"""The Dask adapter of ``mplib build --scheduler tcp://HOST:PORT`` (needs ``mplib[cluster]``).
+"""The Dask adapter of ``mplib build --scheduler tcp://HOST:PORT`` (needs ``mplib-agile[cluster]``).
 
 The same tasks as the local process pool go to an existing ``dask.distributed`` cluster
 (started by the user with ``dask scheduler`` and ``dask worker tcp://HOST:PORT``; mplib never
@@ -38,7 +38,7 @@ class DaskExecutor:
             from distributed import Client
         except ImportError:
             raise MplibError("--scheduler: needs dask and distributed: pip install "
-                             "'mplib[cluster]'") from None
+                             "'mplib-agile[cluster]'") from None
         if not address.startswith(("tcp://", "tls://", "inproc://")):
             raise MplibError(f"--scheduler: expected tcp://HOST:PORT, found {address!r}")
         try:
