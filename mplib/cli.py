@@ -697,7 +697,7 @@ def simulate(
     the run misses its scenario's ``expect:``."""
     from mplib.library import check_replaceable
     from mplib.sim.closed_loop import simulate as run
-    from mplib.sim.closed_loop import steps_per
+    from mplib.sim.closed_loop import steps_per, time_limit_text
 
     picture_folder(png)
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
@@ -743,7 +743,8 @@ def simulate(
     yes = {True: "[green]yes[/]", False: "[red]no[/]"}
     bad = {True: "[red]yes[/]", False: "[green]no[/]"}
     t.add_row("reached target set", yes[s["reached_target"]] + (
-        f" at {s['time_to_target_s']:.2f} s" if s["reached_target"] else ""))
+        f" at {s['time_to_target_s']:.2f} s" if s["reached_target"] else
+        f": {escape(time_limit_text(loaded.scenario.sim.duration, s['plan_arrival_time_s']))}"))
     t.add_row("left the road", bad[s["left_road"]])
     t.add_row("collided", bad[s["collision"]])
     t.add_row("min obstacle clearance", fmt(s["min_clearance_m"], " m", 2))

@@ -65,3 +65,27 @@ def test_missed_expect_is_exit_4_and_listed(scenario):
     assert s["reached_target"] and not s["expect_met"]
     assert s["expect_misses"] == [{"key": "braked", "expected": True, "got": False}]
     assert "expect missed: braked" in res.stderr
+
+
+def test_a_run_cut_off_by_the_time_limit_says_so_and_when_the_plan_would_arrive(scenario):
+    """Issue 18 §12: 2 s of a lane change that needs about 5 s. The summary, the events, the
+    table and the trajectory picture's title say that sim.duration ended the run, and when
+    the plan followed would have arrived."""
+    from mplib.plots.sim import _outcome
+
+    data = yaml.safe_load((CONFIGS / "scenarios" / "lane_change_160.yaml").read_text())
+    path, lib = scenario(sim={**data["sim"], "duration": 2.0})
+    runner = CliRunner()
+    assert runner.invoke(app, ["solve-dp", str(path), "--library", str(lib)]).exit_code == 0
+    res = runner.invoke(app, ["simulate", str(path), "--library", str(lib), "--json"])
+    s = json.loads(res.stdout)
+    assert not s["reached_target"] and s["time_limit_reached"]
+    arrival = s["plan_arrival_time_s"]
+    assert arrival > 2.0
+    when, text = s["events"][-1]
+    assert when == pytest.approx(2.0)
+    assert text == ("the time limit sim.duration = 2 s ended the run; the plan followed "
+                    f"would have arrived at {arrival:.2f} s")
+    assert text in _outcome(s, 2.0)
+    table = runner.invoke(app, ["simulate", str(path), "--library", str(lib)])
+    assert table.exit_code == 4 and "ended the run" in " ".join(table.stdout.split())

@@ -14,7 +14,13 @@ import numpy as np
 from mplib.planning.geometry import CircleObstacle, Polyline
 from mplib.plots.maneuvers import front_slip_angle
 from mplib.plots.planning import draw_footprint
-from mplib.sim.closed_loop import MIN_SLIP_SPEED_MPS, MODES, masked_slip_angles, sideslip
+from mplib.sim.closed_loop import (
+    MIN_SLIP_SPEED_MPS,
+    MODES,
+    masked_slip_angles,
+    sideslip,
+    time_limit_text,
+)
 from mplib.sim.runfile import RunFile
 
 MIN_SPAN = {"vx": 0.5, "vy": 0.1, "yaw_rate": 0.05, "front_steer": 0.02, "rear_slip": 0.02,
@@ -104,8 +110,10 @@ def _trajectory_figure(plt, runs: list[RunFile]):
     return plt.subplots(figsize=(width_in, height_in))
 
 
-def _outcome(summary: dict) -> str:
+def _outcome(summary: dict, duration: float) -> str:
     parts = ["reached the target" if summary["reached_target"] else "did NOT reach the target"]
+    if summary.get("time_limit_reached"):  # run files before 1.3.0 lack the key
+        parts[0] = time_limit_text(duration, summary["plan_arrival_time_s"])
     if summary["collision"]:
         parts.append("COLLIDED")
     if summary["left_road"]:
@@ -143,7 +151,8 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
         ax.plot(path[:, 0], path[:, 1], "--", color=colours[(i + 1) % 10], lw=1.6, zorder=4,
                 label=f"plan followed from t = {tp:.2f} s")
     _mark_events(ax, a, s["events"])
-    ax.set(xlabel="X [m]", ylabel="Y [m]", title=f"{name}: {_outcome(s)}")
+    ax.set(xlabel="X [m]", ylabel="Y [m]",
+           title=f"{name}: {_outcome(s, run.scenario.sim.duration)}")
     _frame(ax, [run])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))

@@ -346,9 +346,27 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
             break
     wall = time.perf_counter() - wall0
     log.final_state = x[:6].copy()
+    if reached is None:
+        log.events.append((n_steps * dt, time_limit_text(sim.duration, _plan_arrival(log))))
     summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib, plant.describe(),
                         moving)
     return SimResult(log, summary, loaded, Path(library), planner)
+
+
+def _plan_arrival(log: RunLog) -> float | None:
+    """Scenario time [s] at the end of the plan followed last (None if none was)."""
+    return log.followed[-1][1].arrival_time if log.followed else None
+
+
+def time_limit_text(duration: float, arrival: float | None) -> str:
+    """What ended a run that did not reach the target: ``sim.duration``, and when the plan
+    it followed would have arrived."""
+    text = f"the time limit sim.duration = {duration:g} s ended the run"
+    if arrival is None:
+        return f"{text} (no plan was followed)"
+    if arrival > duration:
+        return f"{text}; the plan followed would have arrived at {arrival:.2f} s"
+    return f"{text}; the plan followed arrived at {arrival:.2f} s, the car did not"
 
 
 def _arrived(scen, state: np.ndarray, t: float) -> bool:
@@ -475,6 +493,8 @@ def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: 
     summary = {
         "scenario": scen.name, "driver": scen.sim.driver,
         "reached_target": reached is not None, "time_to_target_s": reached,
+        "time_limit_reached": reached is None,
+        "plan_arrival_time_s": _plan_arrival(log),
         "left_road": bool(not np.all(on_road)),
         "collision": collision,
         "min_clearance_m": None if math.isinf(clearance) else clearance,

@@ -17,7 +17,7 @@ from mplib.errors import LibraryError
 from mplib.library import atomic_hdf5
 from mplib.planning.scenario import Scenario
 
-RUN_FORMAT_VERSION = "1.2.0"
+RUN_FORMAT_VERSION = "1.3.0"
 
 UNITS = {
     "t": "s", "state": "[X m, Y m, psi rad, vx m/s, vy m/s, yaw_rate rad/s]",
