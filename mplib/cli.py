@@ -74,6 +74,13 @@ def _num(x: float, digits: int = 3) -> str:
     return f"{x if abs(x) >= 0.5 * 10**-digits else 0.0:.{digits}f}"
 
 
+def _name_column(table: Table, header: str, names) -> None:
+    """A table column of names (trims, maneuvers) that a narrow terminal never cuts: the
+    other columns wrap instead."""
+    table.add_column(escape(header), no_wrap=True,
+                     min_width=max((len(str(n)) for n in names), default=0))
+
+
 def _deg(x: float) -> str:
     return _num(math.degrees(x), 2)
 
@@ -104,6 +111,8 @@ def trims(
         from mplib.plots.trims import plot_branches
 
         plot_branches(build.model, build.results, png)
+    if build.path is None:
+        note("no --out: the trims were solved and no library was written")
     results = build.results
     if as_json:
         payload = {
@@ -116,10 +125,11 @@ def trims(
         return
     vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
     table = Table(title=escape(f"Trims of {vehicle} at μ = {mu}"))
-    for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
+    _name_column(table, "trim", [r.name for r in results])
+    for col in ("paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
                 "β [deg]", "α_f [deg]", "α_r [deg]", "util", "residual", "max Re λ [1/s]", "stable",
                 "ms"):
-        table.add_column(escape(col), justify="right" if col not in ("trim", "paper") else "left")
+        table.add_column(escape(col), justify="right" if col != "paper" else "left")
     for r in results:
         table.add_row(
             r.name, r.paper_id or "-", *[_num(v) for v in r.body_state],
@@ -130,8 +140,9 @@ def trims(
         )
     out.print(table)
     cmp = Table(title="Ours vs the paper's Table I (ours / paper, difference)")
-    for col in ("trim", "ẋ", "ẏ", "ψ̇", "δ_f", "σ_r"):
-        cmp.add_column(col, justify="left" if col == "trim" else "right")
+    _name_column(cmp, "trim", [f"{r.name} ({r.paper_id})" for r in results if r.paper_id])
+    for col in ("ẋ", "ẏ", "ψ̇", "δ_f", "σ_r"):
+        cmp.add_column(col, justify="right")
     for r in results:
         ref = TABLE_I.get(r.paper_id)
         if ref is None:
@@ -225,9 +236,10 @@ def _maneuver_json(r, ref) -> dict:
 
 def _maneuver_tables(build, table_ii) -> None:
     t = Table(title=escape(f"Maneuvers in {build.path} (ours / paper Table II, difference)"))
-    for col in ("maneuver", "paper", "from → to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
+    _name_column(t, "maneuver", [r.name for r in build.results])
+    for col in ("paper", "from → to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
                 "α_max [deg]", "it", "solve [s]", "landing err", "status"):
-        t.add_column(escape(col), justify="left" if col in ("maneuver", "from → to") else "right")
+        t.add_column(escape(col), justify="left" if col == "from → to" else "right")
     for r in build.results:
         ref = table_ii.get(r.paper_id)
         disp = [f"{_num(o, 2)}" if ref is None else f"{_num(o, 2)} / {p:.2f} ({o - p:+.2f})"
@@ -457,8 +469,10 @@ def solve_dp_cmd(
 
         def sized(problem, configurations: int) -> None:
             n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
-            tasks["transitions"] = bar.add_task("placing and checking actions", total=n)
-            tasks["sweeps"] = bar.add_task("value iteration sweeps", total=None)
+            both = ("" if configurations == 1 else
+                    f" ({configurations} solves: every obstacle, static ones only)")
+            tasks["transitions"] = bar.add_task(f"placing and checking actions{both}", total=n)
+            tasks["sweeps"] = bar.add_task(f"value iteration sweeps{both}", total=None)
 
         build = solve_dp(loaded, library, on_problem=sized,
                          progress=lambda stage, k: bar.advance(tasks[stage], k),
@@ -503,6 +517,10 @@ def _value_table(summary: dict, build, j_start: float) -> None:
               f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
     t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
+    if build.static is not None:  # pop-up obstacles: a second solve without them
+        sv = build.static[1]
+        t.add_row("and without the pop-up obstacles", f"{summary['actions']} actions, "
+                  f"{sv.iterations} sweeps / {sv.residual:.1e}")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
@@ -649,12 +667,14 @@ def _parse_start(text: str) -> tuple[list[float], str]:
 def _plan_table(planner, result) -> None:
     start = ", ".join(f"{v:.2f}" for v in result.start_pose)
     t = Table(title=escape(f"plan for {planner.scenario} from ({start}) in {result.start_trim}"))
-    for col in ("#", "kind", "name", "from → to", "duration [s]", "end pose [m, m, rad]",
-                "cost", "α_max [deg]"):
+    names = [s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
+                       if s.kind == "clothoid" else "") for s in result.segments]
+    t.add_column("#")
+    t.add_column("kind")
+    _name_column(t, "name", names)
+    for col in ("from → to", "duration [s]", "end pose [m, m, rad]", "cost", "α_max [deg]"):
         t.add_column(escape(col))
-    for i, s in enumerate(result.segments):
-        name = s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
-                         if s.kind == "clothoid" else "")
+    for i, (s, name) in enumerate(zip(result.segments, names, strict=True)):
         t.add_row(str(i + 1), s.kind, name, f"{s.from_trim} → {s.to_trim}", f"{s.duration:.2f}",
                   ", ".join(f"{v:.2f}" for v in s.end_pose), f"{s.cost:.3f}",
                   _deg(s.alpha_max) if s.kind != "trim" else "")
@@ -823,7 +843,8 @@ def inspect(
     prov.add_row("configs", escape(", ".join(sorted(lib.configs))))
     out.print(prov)
     t = Table(title="trims")
-    for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
+    _name_column(t, "trim", lib.trims)
+    for col in ("paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
                 "residual", "stable"):
         t.add_column(escape(col))
     for name, tr in lib.trims.items():
@@ -833,7 +854,8 @@ def inspect(
     out.print(t)
     if lib.maneuvers:
         m = Table(title="maneuvers")
-        for col in ("maneuver", "paper", "from", "to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
+        _name_column(m, "maneuver", lib.maneuvers)
+        for col in ("paper", "from", "to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
                     "α_max [deg]", "landing err", "status"):
             m.add_column(escape(col))
         for name, mr in lib.maneuvers.items():
@@ -870,7 +892,8 @@ def _inspect_family(path: Path, as_json: bool) -> None:
     out.print(t)
     for m in index.libraries:
         mt = Table(title=escape(f"maneuvers of {m['path'].name} (μ = {m['mu']:g})"))
-        for col in ("maneuver", "τ [s]", "margin", "front util reached", "build [s]"):
+        _name_column(mt, "maneuver", m.get("maneuvers", {}))
+        for col in ("τ [s]", "margin", "front util reached", "build [s]"):
             mt.add_column(escape(col))
         for name, x in m.get("maneuvers", {}).items():
             mt.add_row(escape(name), f"{x['duration']:.2f}", _opt(x.get("margin")),
@@ -887,7 +910,8 @@ def _automaton_table(lib) -> None:
 
     auto = Automaton.from_library(lib)
     t = Table(title="hybrid automaton (paper Fig. 3): trims and the maneuvers between them")
-    for col in ("trim", "maneuvers out", "maneuvers in"):
+    _name_column(t, "trim", lib.trims)
+    for col in ("maneuvers out", "maneuvers in"):
         t.add_column(col)
     for trim in lib.trims:
         t.add_row(trim, ", ".join(auto.outgoing[trim]) or "[red]none[/]",
@@ -902,7 +926,9 @@ def _automaton_table(lib) -> None:
 @app.command()
 @guard
 def init(
-    folder: Annotated[Path, typer.Argument(help="folder for the copy (created if missing)")],
+    folder: Annotated[Path | None, typer.Argument(
+        help="folder for the copy (created if missing; default: the current folder, if it "
+        "is empty)")] = None,
 ) -> None:
     """Write an editable copy of the example configs and libraries into FOLDER."""
     from mplib.workspace import init_workspace

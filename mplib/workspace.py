@@ -45,14 +45,21 @@ def _rewrite_names(text: str, folder: Path, root: Path) -> str:
     return _NAMED.sub(local, text)
 
 
-def init_workspace(folder: str | Path) -> Workspace:
-    """Copy the example configs and libraries into ``folder`` (created if missing).
+def init_workspace(folder: str | Path | None = None) -> Workspace:
+    """Copy the example configs and libraries into ``folder`` (created if missing; default
+    the current folder, which must then be empty, as ``git init`` takes it).
 
     Raises
     ------
     WriteRefused
-        If any of the files exists already, or ``folder`` is a file; nothing is written.
+        If any of the files exists already, or ``folder`` is a file, or no folder is given
+        and the current one is not empty; nothing is written.
     """
+    if folder is None:
+        folder = Path(".")
+        if any(folder.iterdir()):
+            raise WriteRefused(f"{Path.cwd()}: the current folder is not empty; give a folder "
+                               "for the copy (mplib init DIR)")
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise WriteRefused(f"{folder}: exists and is not a folder")
@@ -73,7 +80,7 @@ def init_workspace(folder: str | Path) -> Workspace:
         else:
             shutil.copyfile(source, target)
     scenario = "configs/scenarios/corner_drift.yaml"
-    steps = [f"cd {folder}",
+    steps = [*([f"cd {folder}"] if folder.resolve() != Path.cwd() else []),
              f"mplib solve-dp {scenario}",
              f"mplib plan {scenario} --png corner_drift_plan.png",
              f"mplib simulate {scenario} --out corner_drift_run.h5 --png corner_drift"]

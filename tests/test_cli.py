@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from mplib.cli import app
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, ROOT
 from .helpers import one_line_error
 
 runner = CliRunner()
@@ -207,3 +207,61 @@ def test_grid_beyond_the_memory_budget_is_refused_before_allocating(tmp_path, mo
 def test_help_keeps_units_in_brackets():
     res = runner.invoke(app, ["clothoid", "--help"])
     assert "[1/m]" in res.stdout and "pieces [m]" in res.stdout
+
+
+def test_solve_dp_progress_counts_agree_with_its_table(tmp_path):
+    """Issue 18 §15: with pop-up obstacles the DP is solved twice (with and without them);
+    the progress counted both solves while the table showed one. Now the progress says so
+    and the table shows both: the totals agree."""
+    import re
+    import shutil
+
+    import yaml
+
+    data = yaml.safe_load((CONFIGS / "scenarios" / "semi_attentive.yaml").read_text())
+    data.update(vehicle="paper_car", grid={**data["grid"], "x": [150.0, 250.0, 1.0]},
+                start={"pose": [160.0, 0.0, 0.0], "trim": "straight"})
+    path = tmp_path / "popup.yaml"
+    path.write_text(yaml.safe_dump(data))
+    lib = tmp_path / "lib.h5"
+    shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
+    res = runner.invoke(app, ["solve-dp", str(path), "--library", str(lib)])
+    assert res.exit_code == 0, res.output
+    placed = re.search(r"placing and checking actions \(2 solves.*?\): (\d+)/(\d+) \(.*\) done",
+                       res.stderr)
+    sweeps = re.search(r"value iteration sweeps \(2 solves.*?\): (\d+) \(.*\) done", res.stderr)
+    text = " ".join(res.stdout.split())
+    actions = int(re.search(r"trims / actions │ \d+ / (\d+)", text)[1])
+    first = int(re.search(r"sweeps / residual │ (\d+) /", text)[1])
+    second = int(re.search(r"without the pop-up obstacles │ \d+ actions, (\d+) sweeps",
+                           text)[1])
+    assert int(placed[1]) == int(placed[2]) == 2 * actions
+    assert int(sweeps[1]) == first + second
+
+
+def test_init_without_a_folder_fills_an_empty_current_folder_only(tmp_path, monkeypatch):
+    """Issue 18 §15: `mplib init` alone was a usage error; now it takes the current folder
+    if that is empty (as git init does), and refuses one that is not."""
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    res = runner.invoke(app, ["init"])
+    assert res.exit_code == 0, res.output
+    assert (here / "configs" / "scenarios" / "corner_drift.yaml").is_file()
+    assert "cd " not in res.stdout and "mplib solve-dp" in res.stdout
+    res = runner.invoke(app, ["init"])
+    assert "not empty" in one_line_error(res)
+
+
+def test_trims_without_out_says_nothing_was_written_and_names_are_not_cut(tmp_path,
+                                                                        monkeypatch):
+    """Issue 18 §15: every trim name whole in the tables ("straight_s…" was cut at the 160
+    columns of a pipe)."""
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["trims"])
+    assert res.exit_code == 0, res.output
+    assert "no --out: the trims were solved and no library was written" in res.stderr
+    assert "…" not in res.stdout
+    for name in ("straight_slow", "drift_right", "left_turn"):
+        assert f"│ {name} " in res.stdout
+    assert list(tmp_path.iterdir()) == []
