@@ -220,6 +220,11 @@ def test_plan_cli_exit_codes_and_json(planning_library, tmp_path):
     assert payload["feasible"] is True
     assert set(payload) >= {"feasible", "segments", "final_pose", "cost", "alpha_max"}
     assert {"kind", "name", "duration"} <= set(payload["segments"][0])
+    # issue 18 §15: no 5e-26 m rounding noise in the poses (1 nm / 1 nrad grid, no -0.0)
+    poses = [payload["final_pose"], payload["start_pose"],
+             *(p for s in payload["segments"] for p in (s["start_pose"], s["end_pose"]))]
+    for v in (v for pose in poses for v in pose):
+        assert v == round(v, 9) and (v != 0 or math.copysign(1, v) > 0), poses
     res = runner.invoke(app, ["plan", str(SCEN / "corner_drift.yaml"), "--library", lib,
                               "--exclude", "drift*"])
     assert res.exit_code == 3 and "leaves the road" in res.output

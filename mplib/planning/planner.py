@@ -57,6 +57,16 @@ class PlanError(LibraryError):
     """A value function that does not match what the planner is asked to use."""
 
 
+POSE_DECIMALS = 9
+"""A pose in JSON is rounded to 1 nm and 1 nrad: composing primitives leaves rounding noise
+(5e-26 m) that is no position."""
+
+
+def pose_json(pose: np.ndarray) -> list[float]:
+    """[X, Y, ψ] for JSON, rounded to :data:`POSE_DECIMALS` (−0.0 written as 0.0)."""
+    return [round(float(v), POSE_DECIMALS) + 0.0 for v in pose]
+
+
 @dataclass
 class Segment:
     """One stage of a plan (consecutive coasting stages in a trim are merged).
@@ -81,8 +91,8 @@ class Segment:
         """JSON form (the ``segments`` items of ``mplib plan --json``)."""
         return {"kind": self.kind, "name": self.name, "from": self.from_trim,
                 "to": self.to_trim, "duration": self.duration,
-                "start_pose": [float(v) for v in self.start_pose],
-                "end_pose": [float(v) for v in self.end_pose], "cost": self.cost,
+                "start_pose": pose_json(self.start_pose),
+                "end_pose": pose_json(self.end_pose), "cost": self.cost,
                 "alpha_max": self.alpha_max, **self.params}
 
 
@@ -138,11 +148,11 @@ class Plan:
     def to_json(self) -> dict:
         """``{"feasible", "segments", "final_pose", "cost", "alpha_max", ...}``."""
         return {"feasible": self.feasible, "segments": [s.to_json() for s in self.segments],
-                "final_pose": [float(v) for v in self.final_pose], "cost": self.cost,
+                "final_pose": pose_json(self.final_pose), "cost": self.cost,
                 "alpha_max": self.alpha_max,
                 "predicted_cost": self.predicted_cost if math.isfinite(self.predicted_cost)
                 else None,
-                "start_pose": [float(v) for v in self.start_pose],
+                "start_pose": pose_json(self.start_pose),
                 "start_trim": self.start_trim, "reason": self.reason,
                 "query_ms": 1e3 * self.wall_time, "start_time": self.start_time,
                 "arrival_time": self.arrival_time, "search": self.search}
