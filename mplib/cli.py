@@ -445,7 +445,8 @@ def clothoid(
     out.print(t)
 
 
-@app.command("solve-dp")
+@app.command("solve-dp", short_help="Solve the dynamic program (eq. 13) of a scenario into "
+             "its library.")
 @guard
 def solve_dp_cmd(
     scenario: ScenarioArg,
@@ -714,7 +715,7 @@ def simulate(
     planning_problem: PlanningProblem = None,
 ) -> None:
     """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII); exit 4 if
-    the run misses its scenario's ``expect:``."""
+    the run misses its scenario's 'expect:'."""
     from mplib.library import check_replaceable
     from mplib.sim.closed_loop import simulate as run
     from mplib.sim.closed_loop import steps_per, time_limit_text
@@ -981,7 +982,9 @@ def schema(
 @app.command("plot")
 @guard
 def plot_cmd(
-    runs: Annotated[list[Path], typer.Argument(help="run files of mplib simulate --out")],
+    runs: Annotated[list[Path], typer.Argument(metavar="RUN_FILE",
+                                               help="one or more run files of mplib "
+                                               "simulate --out")],
     png: Annotated[Path, typer.Option("--png", help="folder for the pictures")] = Path("."),
 ) -> None:
     """Redraw every picture of a saved run; several runs: one overlay of their trajectories

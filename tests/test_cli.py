@@ -265,3 +265,24 @@ def test_trims_without_out_says_nothing_was_written_and_names_are_not_cut(tmp_pa
     for name in ("straight_slow", "drift_right", "left_turn"):
         assert f"│ {name} " in res.stdout
     assert list(tmp_path.iterdir()) == []
+
+
+def _command_paths(group, prefix=()):
+    for name, command in group.commands.items():
+        yield (*prefix, name)
+        if hasattr(command, "commands"):
+            yield from _command_paths(command, (*prefix, name))
+
+
+def test_help_reads_as_plain_text():
+    """Issue 18 §15: the solve-dp summary was cut at "eq.", RST ``backticks`` leaked into
+    simulate --help, and plot's argument read ``runs... <list[Path]>``."""
+    import typer
+
+    top = " ".join(runner.invoke(app, ["--help"]).stdout.split())
+    assert "solve-dp Solve the dynamic program (eq. 13) of a scenario into its library." in top
+    for path in _command_paths(typer.main.get_command(app)):
+        res = runner.invoke(app, [*path, "--help"])
+        assert res.exit_code == 0 and "``" not in res.stdout, path
+    plot = runner.invoke(app, ["plot", "--help"]).stdout
+    assert "{RUN_FILE}..." in plot and "runs..." not in plot
