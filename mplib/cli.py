@@ -435,12 +435,15 @@ def clothoid(
     t = Table(title="four-clothoid lane change (p10)", show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
-    t.add_row("ΔX, ΔY [m]", f"{dX:.3f}, {dY:.3f}")
-    t.add_row("length 4L [m] / duration [s]", f"{result['length']:.2f} / {result['duration']:.2f}")
-    t.add_row("peak curvature 2a²L [1/m]", f"{kappa:.5f}")
-    t.add_row("max heading 2a²L² [deg]", f"{math.degrees(result['max_heading']):.2f}")
-    t.add_row("peak lateral acceleration [m/s²]", f"{result['peak_lateral_acceleration']:.3f}")
-    t.add_row(f"eq. 10 limit k·μ·g/ẋ² [1/m] (k = {k:.3f})", f"{limit:.5f}")
+    rows = [("ΔX, ΔY [m]", f"{dX:.3f}, {dY:.3f}"),
+            ("length 4L [m] / duration [s]",
+             f"{result['length']:.2f} / {result['duration']:.2f}"),
+            ("peak curvature 2a²L [1/m]", f"{kappa:.5f}"),
+            ("max heading 2a²L² [deg]", f"{math.degrees(result['max_heading']):.2f}"),
+            ("peak lateral acceleration [m/s²]", f"{result['peak_lateral_acceleration']:.3f}"),
+            (f"eq. 10 limit k·μ·g/ẋ² [1/m] (k = {k:.3f})", f"{limit:.5f}")]
+    for quantity, value in rows:  # escaped: rich would take "[m]" for a style
+        t.add_row(escape(quantity), value)
     t.add_row("feasible", "[green]yes[/]" if result["feasible"] else "[red]no[/]")
     out.print(t)
 

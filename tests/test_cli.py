@@ -286,3 +286,20 @@ def test_help_reads_as_plain_text():
         assert res.exit_code == 0 and "``" not in res.stdout, path
     plot = runner.invoke(app, ["plot", "--help"]).stdout
     assert "{RUN_FILE}..." in plot and "runs..." not in plot
+
+
+def test_the_readme_clothoid_example_is_feasible_and_every_row_has_its_unit():
+    """Issue 18 §15: the README's example was infeasible (ΔY 16.3 m), and rich took "[m]",
+    "[s]", "[deg]" and "[m/s²]" for styles and dropped them."""
+    import shlex
+
+    readme = (ROOT / "README.md").read_text()
+    (line,) = [ln for ln in readme.splitlines() if ln.startswith("mplib clothoid ")]
+    args = shlex.split(line.split("#")[0])[1:]
+    res = runner.invoke(app, [*args, "--json"])
+    assert res.exit_code == 0 and json.loads(res.stdout)["feasible"], res.output
+    assert 3.0 < json.loads(res.stdout)["displacement"][1] < 4.0  # one lane
+    table = runner.invoke(app, args).stdout
+    for row in ("ΔX, ΔY [m]", "length 4L [m] / duration [s]", "max heading 2a²L² [deg]",
+                "peak lateral acceleration [m/s²]"):
+        assert row in table
