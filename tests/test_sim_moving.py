@@ -14,7 +14,7 @@ from mplib.pipeline import solve_dp
 from mplib.planning.geometry import Footprint, Polygon
 from mplib.planning.moving import MovingObstacle, MovingObstacles
 from mplib.planning.scenario import ExpectConfig, load_scenario
-from mplib.plots.sim import snapshot_times
+from mplib.plots.moving import snapshot_times
 from mplib.resources import shipped
 from mplib.sim.closed_loop import (
     RunLog,

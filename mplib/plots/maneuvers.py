@@ -9,6 +9,7 @@ import numpy as np
 
 from mplib.library import ManeuverRecord, TrimRecord
 from mplib.planning.motion import trim_arc
+from mplib.plots.axes import MIN_SPAN, y_span
 
 
 def _plt():
@@ -29,7 +30,9 @@ def front_slip_angle(slip_angles: np.ndarray) -> np.ndarray:
 
 
 def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) -> Path:
-    """Path, inputs and slip angles of one maneuver.
+    """Path, speeds, inputs and slip angles of one maneuver (a quantity that barely changes,
+    such as the steer of a straight braking, is drawn on a least span, not blown up onto its
+    rounding noise: :data:`~mplib.plots.axes.MIN_SPAN`).
 
     Parameters
     ----------
@@ -40,7 +43,7 @@ def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) 
         PNG to write.
     """
     plt = _plt()
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+    fig, ax = plt.subplots(1, 4, figsize=(20, 4.5))
     X, Y, psi = m.state[:, 0], m.state[:, 1], m.state[:, 2]
     ax[0].plot(X, Y, "b-")
     step = max(1, len(X) // 12)
@@ -49,19 +52,28 @@ def plot_maneuver(m: ManeuverRecord, slip_angles: np.ndarray, path: str | Path) 
     ax[0].set(xlabel="X [m]", ylabel="Y [m]", title=f"{m.name}: {m.from_trim} → {m.to_trim}")
     ax[0].axis("equal")
     ax[0].grid(alpha=0.3)
-    ax[1].plot(m.t, m.input[:, 0], label="δ_f [rad]")
-    ax[1].plot(m.t, m.input[:, 1], label="σ_r [-]")
-    ax[1].set(xlabel="t [s]", title="inputs")
+    ax[1].plot(m.t, m.state[:, 3], label="ẋ [m/s]")
+    ax[1].plot(m.t, m.state[:, 4], label="ẏ [m/s]")
+    ax[1].set(xlabel="t [s]", ylabel="[m/s]", title="speeds (body frame)")
+    y_span(ax[1], m.state[:, 3:5], MIN_SPAN["vx"])
     ax[1].legend()
     ax[1].grid(alpha=0.3)
-    deg = np.degrees(slip_angles)
-    ax[2].plot(m.t, front_slip_angle(deg), label="front α (wheel with the larger |α|)")
-    ax[2].plot(m.t, front_slip_angle(deg[:, 2:]), label="rear α (wheel with the larger |α|)")
-    ax[2].plot(m.t, np.degrees(np.arctan2(m.state[:, 4], m.state[:, 3])), "k--", label="β")
-    title = f"slip angles (α_max {math.degrees(m.alpha_max):.2f}°)"
-    ax[2].set(xlabel="t [s]", ylabel="[deg]", title=title)
+    ax[2].plot(m.t, m.input[:, 0], label="δ_f [rad]")
+    ax[2].plot(m.t, m.input[:, 1], label="σ_r [-]")
+    ax[2].set(xlabel="t [s]", title="inputs")
+    y_span(ax[2], m.input, MIN_SPAN["input"])
     ax[2].legend()
     ax[2].grid(alpha=0.3)
+    deg = np.degrees(slip_angles)
+    beta = np.degrees(np.arctan2(m.state[:, 4], m.state[:, 3]))
+    ax[3].plot(m.t, front_slip_angle(deg), label="front α (wheel with the larger |α|)")
+    ax[3].plot(m.t, front_slip_angle(deg[:, 2:]), label="rear α (wheel with the larger |α|)")
+    ax[3].plot(m.t, beta, "k--", label="β")
+    title = f"slip angles (α_max {math.degrees(m.alpha_max):.2f}°)"
+    ax[3].set(xlabel="t [s]", ylabel="[deg]", title=title)
+    y_span(ax[3], np.r_[deg.ravel(), beta], MIN_SPAN["beta_deg"])
+    ax[3].legend()
+    ax[3].grid(alpha=0.3)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

@@ -33,15 +33,39 @@ def draw_scene(ax, fields, target: dict) -> None:
     ax.add_patch(_rect(x0, x1, y0, y1, "#2ca02c"))
 
 
-def frame_road(ax, fields, margin: float = 2.0) -> None:
-    """Axis limits around the road; equal aspect unless the road is long and straight."""
+def road_extent(fields, margin: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """The corners (X, Y) [m] of the box around the road, ``margin`` [m] wide."""
     on_road = np.argwhere(fields.data[0] >= 0)
-    lo = fields.origin + fields.step * on_road.min(axis=0) - margin
-    hi = fields.origin + fields.step * on_road.max(axis=0) + margin
+    return (fields.origin + fields.step * on_road.min(axis=0) - margin,
+            fields.origin + fields.step * on_road.max(axis=0) + margin)
+
+
+def frame_road(ax, fields, margin: float = 2.0) -> None:
+    """Axis limits around the road, at equal aspect (a long road makes a wide picture:
+    :func:`plan_figure`)."""
+    lo, hi = road_extent(fields, margin)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
-    if (hi[0] - lo[0]) < 4 * (hi[1] - lo[1]):  # long straight roads are drawn stretched
-        ax.set_aspect("equal")
+    ax.set_aspect("equal")
+    ax.ticklabel_format(useOffset=False, style="plain")
+
+
+def plan_figure(plt, fields):
+    """A figure whose axes fit the road at equal aspect: 16 in wide for a long road, 9 in
+    otherwise, as high as the road's proportions ask (2.4-9 in)."""
+    lo, hi = road_extent(fields)
+    width_m, height_m = hi - lo
+    width_in = 16.0 if width_m > 1.5 * height_m else 9.0
+    height_in = min(9.0, max(2.4, width_in * height_m / width_m + 1.4))
+    return plt.subplots(figsize=(width_in, height_in))
+
+
+GROUP_SEGMENTS = 8
+"""Above this many segments, a plan's legend has one entry per kind of segment."""
+
+KIND_COLOURS = {"maneuver": "#1f77b4", "trim": "#ff7f0e", "clothoid": "#2ca02c"}
+KIND_LABELS = {"maneuver": "maneuvers", "trim": "coasting in a trim",
+               "clothoid": "clothoid lane changes"}
 
 
 def _rect(x0, x1, y0, y1, colour):
@@ -68,7 +92,7 @@ def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0
     (Fig. 10), and for an infeasible plan why: the best partial plans tried, where each one
     fails, and the grid states from which the target is reachable."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(9, 7))
+    fig, ax = plan_figure(plt, planner.costs.fields)
     draw_scene(ax, planner.costs.fields, planner.target)
     _draw_candidates(ax, plt, plan.candidates)
     if not plan.feasible:
@@ -76,19 +100,29 @@ def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0
     length = float(planner.lib.vehicle["length_m"])
     width = float(planner.lib.vehicle["width_m"])
     ref = plan.reference(0.05)
-    colours = plt.cm.tab10(np.arange(10))
+    grouped = len(plan.segments) > GROUP_SEGMENTS
+    tab10 = plt.cm.tab10(np.arange(10))
+    colours = [KIND_COLOURS[s.kind] if grouped else tab10[k % 10]
+               for k, s in enumerate(plan.segments)]
     if ref:
+        counts = {kind: sum(s.kind == kind for s in plan.segments) for kind in KIND_LABELS}
         for k, seg in enumerate(plan.segments):
             m = ref["segment"] == k
             idx = np.flatnonzero(m)
             if idx.size and idx[-1] + 1 < ref["t"].size:
                 idx = np.r_[idx, idx[-1] + 1]
-            label = seg.name if seg.kind != "trim" else f"{seg.name} {seg.duration:.2f} s"
-            ax.plot(ref["X"][idx], ref["Y"][idx], color=colours[k % 10], lw=2.5, label=label)
+            if grouped:
+                first = next(s for s in plan.segments if s.kind == seg.kind) is seg
+                label = f"{KIND_LABELS[seg.kind]} ({counts[seg.kind]})" if first else None
+            else:
+                label = seg.name if seg.kind != "trim" else f"{seg.name} {seg.duration:.2f} s"
+            ax.plot(ref["X"][idx], ref["Y"][idx], color=colours[k], lw=2.5, label=label)
         step = max(1, round(every_s / 0.05))
         for i in range(0, ref["t"].size, step):
             pose = np.array([ref["X"][i], ref["Y"][i], ref["psi"][i]])
-            draw_footprint(ax, pose, length, width, colours[ref["segment"][i] % 10])
+            draw_footprint(ax, pose, length, width, colours[ref["segment"][i]])
+        if scenario is not None:
+            _draw_plan_moving(ax, plt, scenario, plan, ref, length, width)
     ax.plot(*plan.start_pose[:2], "ko", ms=5, label="start")
     status = "feasible" if plan.feasible else f"infeasible: {plan.reason}"
     ax.set(xlabel="X [m]", ylabel="Y [m]",
@@ -101,6 +135,22 @@ def plot_plan(planner, plan, path: str | Path, scenario=None, every_s: float = 0
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def _draw_plan_moving(ax, plt, scenario, plan, ref: dict, length: float,
+                      width: float) -> None:
+    """The scenario's moving obstacles over the plan's time, with the planned vehicle at the
+    same labelled times (:func:`mplib.plots.moving.draw_moving`)."""
+    from mplib.plots.moving import draw_moving
+
+    t = plan.start_time + ref["t"]
+
+    def pose(when: float) -> np.ndarray:
+        k = min(int(np.searchsorted(t, when - 1e-9)), t.size - 1)
+        return np.array([ref["X"][k], ref["Y"][k], ref["psi"][k]])
+
+    draw_moving(ax, plt, scenario.build_moving(), float(t[0]), float(t[-1]), pose, length,
+                width)
 
 
 def _draw_candidates(ax, plt, candidates) -> None:

@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from mplib.planning.geometry import CircleObstacle, Polyline
+from mplib.planning.geometry import Polyline
+from mplib.plots.axes import MIN_SPAN, y_span
 from mplib.plots.maneuvers import front_slip_angle
+from mplib.plots.moving import draw_moving, obstacle_patch
 from mplib.plots.planning import draw_footprint
 from mplib.sim.closed_loop import (
     MIN_SLIP_SPEED_MPS,
@@ -23,11 +25,6 @@ from mplib.sim.closed_loop import (
 )
 from mplib.sim.runfile import RunFile
 
-MIN_SPAN = {"vx": 0.5, "vy": 0.1, "yaw_rate": 0.05, "front_steer": 0.02, "rear_slip": 0.02,
-            "beta_deg": 1.0, "error_m": 0.05}
-"""Smallest y-range drawn per quantity (in its unit): a nearly constant signal is not
-blown up onto its noise."""
-
 
 def _plt():
     import matplotlib
@@ -36,18 +33,6 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def _y_span(ax, values, span: float) -> None:
-    """Plain tick labels (no offset), and at least ``span`` of y-range around the data."""
-    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
-    v = np.asarray(values, float)
-    v = v[np.isfinite(v)]
-    if v.size:
-        lo, hi = float(v.min()), float(v.max())
-        if hi - lo < span:
-            mid = 0.5 * (lo + hi)
-            ax.set_ylim(mid - span / 2, mid + span / 2)
 
 
 def road_outline(road) -> np.ndarray:
@@ -81,7 +66,7 @@ def draw_road(ax, scenario, events: list | None = None) -> None:
                      else "pop-up obstacle, never appeared")
         style = {"facecolor": "#d62728", "alpha": 0.5 if popup else 0.85, "zorder": 2,
                  "hatch": "//" if popup else None, "edgecolor": "#7f0000", "label": label}
-        ax.add_patch(_obstacle_patch(o, **style))
+        ax.add_patch(obstacle_patch(o, **style))
     t = scenario.target
     ax.add_patch(Rectangle((t.x[0], t.y[0]), t.x[1] - t.x[0], t.y[1] - t.y[0], color="#2ca02c",
                            alpha=0.25, label="target set", zorder=0.6))
@@ -146,10 +131,7 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
         lane = run.scenario.reference_path()
         if lane is not None:
             _draw_intended(ax, lane, a["state"][0, :2], float(np.ptp(a["state"][:, 0])))
-    colours = plt.cm.tab10(np.arange(10))
-    for i, (tp, path) in enumerate(run.followed):
-        ax.plot(path[:, 0], path[:, 1], "--", color=colours[(i + 1) % 10], lw=1.6, zorder=4,
-                label=f"plan followed from t = {tp:.2f} s")
+    _draw_followed(ax, plt, run.followed)
     _mark_events(ax, a, s["events"])
     ax.set(xlabel="X [m]", ylabel="Y [m]",
            title=f"{name}: {_outcome(s, run.scenario.sim.duration)}")
@@ -171,7 +153,7 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
     ax.set(xlabel="t [s]", ylabel="slip angle [deg]",
            title=f"{name}: slip angles vs the tyre's linear region (Fig. 6); "
                  f"masked below {MIN_SLIP_SPEED_MPS:g} m/s")
-    _y_span(ax, alpha, MIN_SPAN["beta_deg"])
+    y_span(ax, alpha, MIN_SPAN["beta_deg"])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     out.append(_save(fig, folder / f"{name}_slip.png", plt))
@@ -192,66 +174,47 @@ def plot_run(run: RunFile, folder: str | Path) -> list[Path]:
     return out
 
 
-def _obstacle_patch(obstacle, **style):
-    """A matplotlib patch of a static :mod:`~mplib.planning.geometry` obstacle."""
-    from matplotlib.patches import Circle, Polygon
-
-    if isinstance(obstacle, CircleObstacle):
-        return Circle(obstacle.centre, obstacle.radius, **style)
-    return Polygon(obstacle.polygon.vertices, closed=True, **style)
+GROUP_PLANS = 4
+"""Above this many plans followed, the legend gets one entry for all of them."""
 
 
-def snapshot_times(t_end: float, count: int = 6) -> np.ndarray:
-    """At most ``count`` + 1 times [s] from 0 to ``t_end``, a round step (0.5, 1, 2, 5 s, …)
-    apart, at which the moving obstacles are drawn."""
-    steps = [m * 10.0**e for e in range(-1, 4) for m in (1.0, 2.0, 5.0)]
-    step = next((h for h in steps if t_end / h <= count), steps[-1])
-    return step * np.arange(int(t_end / step + 1e-9) + 1)
+def _draw_followed(ax, plt, followed: list) -> None:
+    """The plans the controller followed (dashed, one colour each): one legend entry each,
+    or one for all (with their count and first and last times) when there are more than
+    :data:`GROUP_PLANS`."""
+    colours = plt.cm.tab10(np.arange(10))
+    grouped = len(followed) > GROUP_PLANS
+    for i, (tp, path) in enumerate(followed):
+        label = f"plan followed from t = {tp:.2f} s"
+        if grouped:
+            label = None if i else (f"{len(followed)} plans followed, from t = {tp:.2f} s to "
+                                    f"{followed[-1][0]:.2f} s")
+        ax.plot(path[:, 0], path[:, 1], "--", color=colours[(i + 1) % 10], lw=1.6, zorder=4,
+                label=label)
 
 
 def _draw_moving(ax, plt, run: RunFile) -> None:
-    """The moving obstacles: their centres' paths over the run, and at a few labelled times
-    each obstacle and the vehicle together, in one colour per time."""
+    """The moving obstacles over the run (:func:`~mplib.plots.moving.draw_moving`, the
+    vehicle where it was), and the closest one where it came closest."""
     moving = run.scenario.build_moving()
     if not len(moving):
         return
     t, state = run.log["t"], run.log["state"]
-    span = np.linspace(0.0, float(t[-1]), 200)
-    for i, o in enumerate(moving.items):
-        here = span[o.present(span)]
-        if here.size:
-            xy = o.poses_at(here)[:, :2]
-            ax.plot(xy[:, 0], xy[:, 1], ":", color="#7f0000", lw=1.2, zorder=1.5,
-                    label="moving obstacles' paths (centre, over the run)" if i == 0 else None)
-    times = snapshot_times(float(t[-1]))
-    colours = plt.cm.plasma(np.linspace(0.0, 0.85, len(times)))
-    for when, c in zip(times, colours, strict=True):
-        k = min(int(np.searchsorted(t, when - 1e-9)), t.size - 1)
-        drawn = False
-        for o in moving.items:
-            there = o.at(float(when))
-            if there is None:
-                continue
-            ax.add_patch(_obstacle_patch(there, facecolor=c, alpha=0.35, edgecolor=c, lw=1.2,
-                                         zorder=2.2))
-            centre = o.poses_at(np.array([when]))[0, :2]
-            ax.annotate(f"{when:g} s", centre, fontsize=7, ha="center", va="center",
-                        color="k", zorder=6)
-            drawn = True
-        if drawn:
-            draw_footprint(ax, state[k, :3], run.vehicle_length_m, run.vehicle_width_m, c,
-                           lw=2.0)
-            ax.plot([], [], "s", color=c, alpha=0.6,
-                    label=f"t = {when:g} s: moving obstacles (filled) and the vehicle (outline)")
+
+    def pose(when: float) -> np.ndarray:
+        return state[min(int(np.searchsorted(t, when - 1e-9)), t.size - 1), :3]
+
+    draw_moving(ax, plt, moving, 0.0, float(t[-1]), pose, run.vehicle_length_m,
+                run.vehicle_width_m)
     nearest = (run.summary.get("moving_obstacles") or {}).get("nearest")
     if nearest is not None:
         j = [i for i, cfg in enumerate(run.scenario.obstacles) if cfg.moving].index(
             nearest["obstacle"])
         there = moving.items[j].at(nearest["t_s"])
         clearance = run.summary["moving_obstacles"]["min_clearance_m"]
-        ax.add_patch(_obstacle_patch(there, fill=False, edgecolor="r", lw=2.0, ls="--",
-                                     zorder=5, label=f"closest moving obstacle: "
-                                     f"{clearance:.2f} m at t = {nearest['t_s']:.2f} s"))
+        ax.add_patch(obstacle_patch(there, fill=False, edgecolor="r", lw=2.0, ls="--",
+                                    zorder=5, label=f"closest moving obstacle: "
+                                    f"{clearance:.2f} m at t = {nearest['t_s']:.2f} s"))
 
 
 def _draw_intended(ax, lane: Polyline, start_xy: np.ndarray, length_m: float) -> None:
@@ -288,14 +251,14 @@ def _states_figure(plt, run: RunFile, path: Path) -> Path:
         axes[i, 0].plot(t, a["state"][:, j], label="vehicle")
         axes[i, 0].plot(t, a["reference"][:, r], "--", label="plan")
         axes[i, 0].set_ylabel(label)
-        _y_span(axes[i, 0], np.r_[a["state"][:, j], a["reference"][:, r]], MIN_SPAN[key])
+        y_span(axes[i, 0], np.r_[a["state"][:, j], a["reference"][:, r]], MIN_SPAN[key])
     axes[0, 0].legend(fontsize=8)
     beta = np.degrees(sideslip(a["state"]))
     axes[3, 0].plot(t, beta, color="k")
     axes[3, 0].axhspan(-5, 5, color="0.9", zorder=0, label="|β| < 5°: not drifting")
     axes[3, 0].set_ylabel("sideslip β [deg]")
     axes[3, 0].legend(fontsize=8)
-    _y_span(axes[3, 0], beta, MIN_SPAN["beta_deg"])
+    y_span(axes[3, 0], beta, MIN_SPAN["beta_deg"])
     for i, (key, label) in enumerate((("front_steer", "δ_f [rad]"),
                                       ("rear_slip", "σ_r [-]"))):
         ax = axes[i, 1]
@@ -307,13 +270,13 @@ def _states_figure(plt, run: RunFile, path: Path) -> Path:
         if key == "rear_slip":
             ax.plot(t, a["rear_slip"], "-", lw=0.8, label="achieved at the wheels")
         ax.set_ylabel(label)
-        _y_span(ax, np.r_[a["input"][:, i], a["reference_input"][:, i]], MIN_SPAN[key])
+        y_span(ax, np.r_[a["input"][:, i], a["reference_input"][:, i]], MIN_SPAN[key])
         ax.legend(fontsize=7)
     ax = axes[2, 1]
     err = np.hypot(a["state"][:, 0] - a["reference"][:, 3], a["state"][:, 1] - a["reference"][:, 4])
     ax.plot(t, err)
     ax.set_ylabel("tracking error [m]")
-    _y_span(ax, err, MIN_SPAN["error_m"])
+    y_span(ax, err, MIN_SPAN["error_m"])
     ax = axes[3, 1]
     ax.plot(t, 100 * a["blend"], color="tab:purple")
     ax.set_ylabel("controller share of the input [%]")
