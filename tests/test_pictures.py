@@ -37,7 +37,7 @@ def test_a_straight_braking_shows_its_speed_and_no_rounding_noise(saved, tmp_pat
     assert np.abs(m.input[:, 0]).max() < 1e-12  # the steer is rounding noise
     plot_maneuver(m, np.full((m.t.size, 4), 1e-17), tmp_path / "m.png")
     (fig,) = saved
-    path, speeds, inputs, slips = fig.axes
+    _path, speeds, inputs, slips = fig.axes
     vx = next(line for line in speeds.lines if line.get_label() == "ẋ [m/s]")
     np.testing.assert_array_equal(vx.get_ydata(), m.state[:, 3])
     assert m.state[0, 3] - m.state[-1, 3] > 3.0  # it brakes: 11 -> 7 m/s
