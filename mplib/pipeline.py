@@ -200,13 +200,15 @@ def clothoid_data(model: VehicleModel, cb: ClothoidBounds) -> dict:
     }
 
 
-def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, config: Path) -> None:
-    """Refuse a library built for another vehicle or μ than ``config`` asks for (naming both)."""
+def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, config: Path,
+                          fix: str = "") -> None:
+    """Refuse a library built for another vehicle or μ than ``config`` asks for (naming both;
+    ``fix`` is appended to a vehicle mismatch: how to run ``config`` on the library)."""
     if lib.vehicle_hash != vehicle.hash:
         raise ConfigError(
             f"{lib.path}: built for vehicle {lib.vehicle.get('name', '?')!r} "
             f"(hash {lib.vehicle_hash[:12]}), but {config} asks for {vehicle.params.name!r} "
-            f"(hash {vehicle.hash[:12]})"
+            f"(hash {vehicle.hash[:12]}){fix}"
         )
     if abs(lib.mu - mu) > 1e-12:
         raise ConfigError(f"{lib.path}: built for mu = {lib.mu}, but {config} asks for mu = {mu}")
@@ -422,7 +424,9 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     vehicle = load_vehicle(loaded.vehicle_path)
     # a family's member has the highest μ not above the scenario's, by its choice
     check_library_matches(lib, vehicle, loaded.scenario.mu if member_note is None else lib.mu,
-                          loaded.path)
+                          loaded.path, fix=f"; to run the scenario on it, copy it (mplib init "
+                          f"copies the shipped ones) and set its `vehicle:` to the file of "
+                          f"{lib.vehicle.get('name', '?')!r} the library was built from")
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
     problem = value_problem(lib, loaded, max_memory_bytes=budget)
     popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)

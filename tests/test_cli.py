@@ -303,3 +303,19 @@ def test_the_readme_clothoid_example_is_feasible_and_every_row_has_its_unit():
     for row in ("ΔX, ΔY [m]", "length 4L [m] / duration [s]", "max heading 2a²L² [deg]",
                 "peak lateral acceleration [m/s²]"):
         assert row in table
+
+
+def test_a_scenario_of_another_vehicle_than_the_library_says_how_to_run_it(tmp_path):
+    """Issue 18 §11: a shipped scenario refused by a library (or a family's member) of
+    another vehicle says which key to change."""
+    other = tmp_path / "other_car.yaml"
+    other.write_text((CONFIGS / "vehicles" / "paper_car.yaml").read_text().replace(
+        "name: paper_car", "name: other_car"))
+    trims = tmp_path / "trims.yaml"
+    trims.write_text((CONFIGS / "trims" / "default.yaml").read_text().replace(
+        "../vehicles/paper_car.yaml", str(other)))
+    lib = tmp_path / "other.h5"
+    assert runner.invoke(app, ["trims", str(trims), "--out", str(lib)]).exit_code == 0
+    res = runner.invoke(app, ["solve-dp", "corner_drift", "--library", str(lib)])
+    line = one_line_error(res)
+    assert "built for vehicle 'other_car'" in line and "set its `vehicle:`" in line
