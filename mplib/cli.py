@@ -14,6 +14,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 from rich.table import Table
+from typer.core import TyperArgument, TyperCommand
 
 from mplib import __version__
 from mplib.errors import MplibError
@@ -982,7 +983,18 @@ def schema(
     print_json(json.dumps(config_schema(kind), indent=2))
 
 
-@app.command("plot")
+class _PathsCommand(TyperCommand):
+    """A command whose list-of-paths argument reads ``RUN_FILE <path>...`` in its help, not
+    typer's ``<list[Path]>``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            if isinstance(param, TyperArgument) and param.nargs == -1:
+                param.display_type = lambda ctx: "<path>..."
+
+
+@app.command("plot", cls=_PathsCommand)
 @guard
 def plot_cmd(
     runs: Annotated[list[Path], typer.Argument(metavar="RUN_FILE",

@@ -285,7 +285,8 @@ def test_help_reads_as_plain_text():
         res = runner.invoke(app, [*path, "--help"])
         assert res.exit_code == 0 and "``" not in res.stdout, path
     plot = runner.invoke(app, ["plot", "--help"]).stdout
-    assert "{RUN_FILE}..." in plot and "runs..." not in plot
+    assert "{RUN_FILE}..." in plot and "RUN_FILE <path>..." in plot
+    assert "runs..." not in plot and "list[" not in plot
 
 
 def test_the_readme_clothoid_example_is_feasible_and_every_row_has_its_unit():
