@@ -508,7 +508,7 @@ def test_a_solution_over_another_file_is_refused_before_the_work_without_a_force
         tmp_path):
     """plan and simulate have no --force for --solution: the refusal never suggests it,
     and comes before the plan or the run."""
-    pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad]")
+    pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad]")
     scenario = tmp_path / "tutorial.yaml"
     xml = ROOT / "tests" / "data" / "commonroad" / "ZAM_Tutorial-1_2_T-1.xml"
     res = runner.invoke(app, ["commonroad", "import", str(xml), "--out", str(scenario)])
