@@ -533,7 +533,9 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "weights": json.dumps(asdict(c.w)),
         "target": json.dumps({"x": scen.target.x, "y": scen.target.y, "psi": scen.target.psi,
                               "polygons": scen.target.polygons, "time": scen.target.time,
-                              "speed": scen.target.speed}),
+                              "speed": scen.target.speed,
+                              "time_step": None if scen.source is None
+                              else scen.source.time_step}),
         "start": json.dumps({"pose": scen.start.pose, "trim": scen.start.trim}),
         "road_blocked": value.road_blocked, "obstacle_blocked": value.obstacle_blocked,
     }

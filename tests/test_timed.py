@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from mplib.library import read_library
+from mplib.planning.actions import maneuver_action
 from mplib.planning.costs import CostModel
 from mplib.planning.moving import MovingObstacles
 from mplib.planning.planner import Planner
 from mplib.planning.scenario import load_scenario
-from mplib.planning.timed import moving_margin
+from mplib.planning.timed import GOAL_TIME_STEP_S, moving_margin, timed_search, truncated
 
 from .conftest import ROOT
 
@@ -192,3 +193,115 @@ def test_a_window_narrower_than_the_primitives_is_met_by_a_final_coast(timed_lib
     assert plan.feasible, plan.reason
     assert 10.03 - 1e-9 <= plan.arrival_time <= 10.07 + 1e-9 and _in_target(scen, plan)
     assert plan.segments[-1].kind == "trim" and _clearance(scen, plan) >= 0
+
+
+def _stages(result):
+    return [(a.label, start.tolist(), end.tolist(), c) for a, start, end, c in result.stages]
+
+
+@pytest.mark.parametrize("name", ["overtake", "overtake_window"])
+def test_cached_successors_give_the_uncached_plan(timed_library, name):
+    """The later passes look up what the first priced: same stages to the bit, fewer
+    nodes priced than expanded."""
+    scen, planner, moving = _setup(timed_library, name)
+    args = (planner, np.asarray(scen.start.pose, float), "straight", 0.0, moving, 2000, None)
+    cached, fresh = timed_search(*args), timed_search(*args, reuse=False)
+    assert cached.stages is not None and _stages(cached) == _stages(fresh)
+    assert (cached.expansions, cached.passes, cached.weight) == (
+        fresh.expansions, fresh.passes, fresh.weight)
+    assert fresh.priced == fresh.expansions > cached.priced > 0
+
+
+def test_the_time_limit_stops_the_search_within_one_expansion(timed_library):
+    """A clock that advances 1 s at every reading: a limit of L s allows at most L
+    expansions (the clock is read before each), and the result says the limit stopped it."""
+    scen, planner, moving = _setup(timed_library, "overtake")
+    ticks = iter(range(10**6))
+    for limit in (3, 7):
+        found = timed_search(planner, np.asarray(scen.start.pose, float), "straight", 0.0,
+                             moving, 2000, float(limit), clock=lambda: float(next(ticks)))
+        assert found.hit_limit and found.stages is None
+        assert limit - 1 <= found.expansions <= limit
+    free = timed_search(planner, np.asarray(scen.start.pose, float), "straight", 0.0, moving,
+                        2000, None)
+    assert not free.hit_limit and free.expansions > 7
+
+
+GOALS = {  # name: target; the ego drives at 11 m/s from X = 120 m (tests/data/goals)
+    "goal_mid_brake": {"x": [150.0, 153.0], "y": [-1.0, 1.0], "speed": [8.5, 9.5]},
+    "goal_exact_step": {"x": [140.0, 200.0], "y": [-1.0, 1.0], "time": [2.6, 2.6]},
+    "goal_heading": {"x": [140.0, 200.0], "y": [2.5, 4.5], "psi": [-0.02, 0.02],
+                     "time": [0.0, 20.0]},
+    "goal_position_time": {"x": [160.0, 165.0], "y": [-1.0, 1.0], "time": [4.0, 4.5]},
+    "goal_time_only": {"x": [100.0, 240.0], "y": [-3.0, 7.0], "time": [3.0, 3.3]},
+}
+
+
+@pytest.fixture(scope="module")
+def goal_library(tmp_path_factory):
+    """The value functions of the goal kinds' scenarios, each the template with its target."""
+    import json
+
+    from mplib.pipeline import solve_dp
+
+    tmp = tmp_path_factory.mktemp("goals")
+    path = tmp / "lib.h5"
+    shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", path)
+    template = (DATA.parent / "goals" / "template.yaml").read_text()
+    files = {}
+    for name, target in GOALS.items():
+        files[name] = tmp / f"{name}.yaml"
+        files[name].write_text(template.replace("NAME", name).replace(
+            "TARGET", json.dumps(target)))
+        solve_dp(files[name], path)
+    return path, files
+
+
+def _goal_plan(goal_library, name):
+    path, files = goal_library
+    loaded = load_scenario(files[name])
+    planner = Planner.load(path, name, scenario_hash=loaded.planning_hash)
+    return loaded.scenario, planner.plan(loaded.scenario.start.pose, "straight")
+
+
+def _end(plan):
+    ref = plan.reference(0.01)
+    return np.array([ref["X"][-1], ref["Y"][-1], ref["psi"][-1]]), float(ref["vx"][-1])
+
+
+@pytest.mark.parametrize("name", list(GOALS))
+def test_every_goal_kind_is_met(goal_library, name):
+    scen, plan = _goal_plan(goal_library, name)
+    assert plan.feasible, plan.reason
+    pose, vx = _end(plan)
+    assert scen.target_contains(pose)
+    window, speeds = scen.target.time, scen.target.speed
+    if window is not None:
+        assert window[0] - 1e-9 <= plan.arrival_time <= window[1] + 1e-9
+    if speeds is not None:
+        assert speeds[0] - 1e-6 <= vx <= speeds[1] + 1e-6
+
+
+def test_a_goal_met_mid_maneuver_is_found_and_ends_the_plan_there(goal_library):
+    """No trim drives at 8.5–9.5 m/s: only the brake from 11 to 7 m/s passes the goal's
+    speeds, inside the 3 m box; the plan ends there, the maneuver cut at a time step."""
+    _, plan = _goal_plan(goal_library, "goal_mid_brake")
+    last = plan.segments[-1]
+    assert plan.feasible and last.name == "brake_to_straight_slow"
+    cut = last.params["truncated_s"]
+    assert 0 < cut < read_library(ROOT / "libraries" / "paper_car_mu055.h5").maneuvers[
+        "brake_to_straight_slow"].duration
+    assert last.duration == cut
+    assert plan.arrival_time / GOAL_TIME_STEP_S == pytest.approx(
+        round(plan.arrival_time / GOAL_TIME_STEP_S), abs=1e-6)
+
+
+def test_truncated_action_keeps_the_path_up_to_the_cut(goal_library):
+    lib = read_library(ROOT / "libraries" / "paper_car_mu055.h5")
+    act = maneuver_action(lib, "brake_to_straight_slow")
+    cut = truncated(act, 0.5 * act.duration)
+    assert cut.duration == cut.times[-1] == 0.5 * act.duration
+    assert np.all(np.diff(cut.times) > 0)
+    np.testing.assert_allclose(cut.path[:-1], act.path[act.times < cut.duration])
+    np.testing.assert_allclose(cut.path[-1], [np.interp(cut.duration, act.times, act.path[:, i])
+                                              for i in range(3)])

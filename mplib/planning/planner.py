@@ -36,7 +36,7 @@ from mplib.planning.dp import GridArea, ValueProblem, cell_target, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
-from mplib.planning.timed import state_key, timed_search, unwind
+from mplib.planning.timed import GOAL_TIME_STEP_S, state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
 
 CANDIDATE_SAMPLES = 25
@@ -222,6 +222,8 @@ class Planner:
         # the goal's time [s, scenario time] and speed ẋ [m/s] intervals (None: any)
         self.target_time = target.get("time")
         self.target_speed = target.get("speed")
+        # the scenario times the goal is tested at inside a primitive [s] (a CommonRoad dt)
+        self.goal_step_s = float(target.get("time_step") or GOAL_TIME_STEP_S)
         self.start = json.loads(a["start"])
         self.x, self.y, self.psi = (np.asarray(d[k], float) for k in ("x", "y", "psi"))
         self.area = GridArea(np.asarray(d["columns"], np.int32))
@@ -372,11 +374,13 @@ class Planner:
 
     # ------------------------------------------------------------------ query
     def _expand(self, pose: np.ndarray, q: str, moving: MovingObstacles | None = None,
-                t: float = 0.0, margin: float = 0.0):
+                t: float = 0.0, margin: float = 0.0, dead_ends: bool = False):
         """Every feasible action from (pose, q): actions, costs, end poses, J at the ends
         and whether the ends are in the target set; and J at (pose, q) itself (looked up
         in the same call). With ``moving`` obstacles, the actions start at scenario time
-        ``t`` [s] and must clear them by the footprint radius + ``margin`` [m]."""
+        ``t`` [s] and must clear them by the footprint radius + ``margin`` [m]. Actions
+        whose end has J = ∞ (no way on to the target) are left out unless ``dead_ends``
+        (the timed search tests the goal inside them)."""
         self._expanded += 1
         qi = self.trims.index(q)
         if q not in self._batches:
@@ -388,7 +392,7 @@ class Planner:
         poses[:-1], poses[-1] = end, pose
         to_go, arrived = self._value_and_arrival(poses, to)
         here, to_go = float(to_go[-1]), to_go[:-1]
-        keep = (ok & np.isfinite(to_go)).nonzero()[0]
+        keep = (ok if dead_ends else ok & np.isfinite(to_go)).nonzero()[0]
         return ([batch.actions[k] for k in keep], cost[keep], end[keep], to_go[keep],
                 arrived[keep], here)
 

@@ -21,6 +21,20 @@ The start is not a goal, even where it meets the goal already (a time-only Commo
 whose interval holds the initial time): a plan has at least one stage, so a solution is a
 trajectory.
 
+The goal is also tested inside every priced action, at every scenario time step (the
+planner's ``goal_step_s``: the CommonRoad scenario's dt, else :data:`GOAL_TIME_STEP_S`) that
+falls strictly between the action's start and end: the pose, the time and the speed ẋ there.
+A goal reached mid-maneuver ends the plan there, with that primitive cut at the step
+(:func:`truncated`, its ``params["truncated_s"]``), priced again over the part driven.
+
+Work is reused within a query: the successors of a node, its final coast and its goals
+inside its actions are priced once per exact node (pose, trim, t), then looked up by the
+later passes, which re-expand the same nodes; the plans are those of pricing every time.
+
+The limit is hard: the clock is read before every expansion, so a query overruns its
+``time_limit_s`` by at most one expansion's time, and stops at ``max_expansions``
+expansions; it returns the best plan found so far (``hit_limit`` says a limit stopped it).
+
 Every expanded node in a trim whose speed meets the goal's also tries one final coast into
 the target set inside the time window (the shortest, on a 0.02 s grid), so a window narrower
 than the primitives' durations can be met. A node in the target before the interval opens is
@@ -37,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mplib.planning.actions import coast_action
+from mplib.planning.actions import Action, coast_action
 from mplib.planning.costs import MOVING_CHECK_DT_S
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
@@ -64,11 +78,16 @@ class TimedResult:
     time_s: float
     weight: float | None
     passes: int
+    hit_limit: bool = False
+    """The expansion or time limit stopped the search (the plan, if any, is the best so far)."""
+    priced: int = 0
+    """Nodes whose successors were priced (the others of ``expansions`` came from the cache)."""
 
     def search(self) -> dict:
         """The ``search`` item of :meth:`Plan.to_json`."""
         return {"method": "anytime weighted A*", "expansions": self.expansions,
-                "time_s": self.time_s, "weight": self.weight, "passes": self.passes}
+                "time_s": self.time_s, "weight": self.weight, "passes": self.passes,
+                "hit_limit": self.hit_limit, "priced": self.priced}
 
 
 def moving_margin(batches, moving: MovingObstacles) -> float:
@@ -92,14 +111,17 @@ def moving_margin(batches, moving: MovingObstacles) -> float:
 
 def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                  moving: MovingObstacles | None, max_expansions: int,
-                 time_limit_s: float | None) -> TimedResult:
+                 time_limit_s: float | None, *, reuse: bool = True,
+                 clock=time.perf_counter) -> TimedResult:
     """Plan from ``pose`` in ``trim`` at scenario time ``t0`` [s] (see the module notes).
 
     ``planner`` is the :class:`~mplib.planning.planner.Planner` (its actions, value
     function, target and cost model). The budget is ``max_expansions`` expanded nodes over
-    all the passes and ``time_limit_s`` [s] (None: no limit).
+    all the passes and ``time_limit_s`` [s] (None: no limit), read from ``clock`` (seconds)
+    before every expansion. ``reuse=False`` prices every expansion afresh (the reference the
+    cache is tested against).
     """
-    clock = time.perf_counter()
+    started = clock()
     moving = moving if moving is not None and len(moving) else None
     window, speeds = planner.target_time, planner.target_speed
     margin = (moving_margin([b for b, _ in planner._batches.values()], moving)
@@ -115,14 +137,18 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
         return t + float(np.hypot(*gap)) / fastest
 
     def result(stages, arrival, reason, weight, passes):
-        return TimedResult(stages, arrival, reason, expansions,
-                           time.perf_counter() - clock, weight, passes)
+        return TimedResult(stages, arrival, reason, expansions, clock() - started, weight,
+                           passes, exhausted, len(cache) if reuse else expansions)
 
-    expansions = 0
-    if not any(speed_ok.values()):
+    expansions, exhausted = 0, False
+    cache: dict = {}  # exact node (pose bytes, trim, t) -> what expanding it priced
+    if not any(speed_ok.values()) and not any(
+            speeds[0] <= act.body[:, 0].max() and act.body[:, 0].min() <= speeds[1]
+            for q in planner.trims for act in planner.actions[q]):
         found = ", ".join(f"{q} {planner.lib.trims[q].body_state[0]:.2f}" for q in planner.trims)
         return result(None, None, f"the goal's speed interval [{speeds[0]:g}, {speeds[1]:g}] "
-                      f"m/s holds the speed of no planned trim ({found} m/s)", None, 0)
+                      f"m/s holds the speed of no planned trim ({found} m/s) and is passed by no "
+                      "maneuver", None, 0)
     if moving is not None and np.min(moving.distance(planner.costs.centres(pose), t0)) < (
             planner.costs.radius):
         return result(None, None, f"the start pose collides with a moving obstacle at "
@@ -130,7 +156,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     if window is not None and earliest(pose, t0) > window[1]:
         return result(None, None, _window_text(window, earliest(pose, t0)), None, 0)
     best: tuple[float, list, float] | None = None  # cost, stages, arrival time
-    weight, passes, exhausted = None, 0, False
+    weight, passes = None, 0
     # for the reasons: earliest time in the target, earliest (bound on a) late arrival,
     # latest time any expanded node reached
     seen = {"in_target": math.inf, "late": math.inf, "latest": t0}
@@ -146,10 +172,14 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
         complete = True
         while heap:
             if expansions >= max_expansions or (
-                    time_limit_s is not None and time.perf_counter() - clock > time_limit_s):
+                    time_limit_s is not None and clock() - started > time_limit_s):
                 complete, exhausted = False, True
                 break
             _, g, _, p, q, t, node = heapq.heappop(heap)
+            if q is None:  # a stage into the goal, checked when it was priced
+                if best is None or g < best[0]:
+                    best = (g, node, t)
+                break
             key = state_key(p, q, t)
             if key in closed:
                 continue
@@ -162,16 +192,19 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                     break
             expansions += 1
             seen["latest"] = max(seen["latest"], t)
-            acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin)
-            # (not from a start already in the target: its shortest coast into the window
-            # would be a trajectory of a few milliseconds)
-            if window is not None and speed_ok[q] and not (
-                    node is None and bool(planner.in_target(p))):
-                final = _coast_into_goal(planner, p, q, t, window, moving, margin)
-                if final is not None and (best is None or g + final[2] < best[0]):
-                    act, e, c = final
-                    counter += 1  # h = 0: it ends in the goal
-                    heapq.heappush(heap, (g + c, g + c, counter, e, q, t + act.duration,
+            node_key = (p.tobytes(), q, t)
+            priced = cache.get(node_key) if reuse else None
+            if priced is None:
+                priced = _price_node(planner, p, q, t, moving, margin, window, speed_ok,
+                                     from_start_in_goal=node is None and bool(
+                                         planner.in_target(p)))
+                if reuse:
+                    cache[node_key] = priced
+            (acts, costs, ends, to_go), goals = priced
+            for act, e, c in goals:  # h = 0: they end in the goal
+                if best is None or g + c < best[0]:
+                    counter += 1
+                    heapq.heappush(heap, (g + c, g + c, counter, e, None, t + act.duration,
                                           (act, p, e, c, node)))
             for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
                 g2, t2 = g + float(c), t + act.duration
@@ -197,9 +230,84 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
 
 
 GOAL_TIME_STEP_S = 0.02
-"""The final coast into the goal's time window is tried at these steps [s]."""
+"""The final coast into the goal's time window is tried at these steps [s]; and the goal is
+tested inside the actions on this grid of scenario times where the scenario has no time step
+of its own (a CommonRoad scenario's dt)."""
 MAX_FINAL_COAST_S = 10.0
 """The longest final coast into the goal's time window tried [s]."""
+
+
+def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float, window,
+                speed_ok: dict, from_start_in_goal: bool):
+    """What expanding the node (p, q, t) prices: its feasible successors (actions, costs,
+    end poses, J at the ends) and its stages into the goal [(action, end pose, cost)]: the
+    final coast into the time window and the actions cut where they meet the goal. (Not
+    from a start already in the goal: a stage of a few milliseconds into it is no
+    trajectory.)"""
+    acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin, dead_ends=True)
+    goals = []
+    if not from_start_in_goal:
+        if window is not None and speed_ok[q]:
+            final = _coast_into_goal(planner, p, q, t, window, moving, margin)
+            if final is not None:
+                goals.append(final)
+        goals += _goals_inside(planner, p, t, acts, moving, margin, window)
+    on = np.isfinite(to_go).nonzero()[0]  # the successors: a way on to the target
+    return ([acts[k] for k in on], costs[on], ends[on], to_go[on]), goals
+
+
+def _goals_inside(planner, p: np.ndarray, t: float, acts: list, moving, margin: float,
+                  window) -> list:
+    """The actions from (p, t) that meet the goal at a scenario time step strictly inside
+    them, each cut at the first such step and priced over the part driven:
+    [(truncated action, end pose, cost)]."""
+    step, speeds = planner.goal_step_s, planner.target_speed
+    box_x, box_y = planner.target["x"], planner.target["y"]
+    c, s = math.cos(p[2]), math.sin(p[2])
+    out = []
+    for act in acts:
+        lo, hi = t, t + act.duration
+        if window is not None:
+            lo, hi = max(lo, window[0]), min(hi, window[1])
+        k = np.arange(math.ceil((lo - 1e-9) / step), math.floor((hi + 1e-9) / step) + 1)
+        taus = k * step - t
+        taus = taus[(taus > 1e-9) & (taus < act.duration - 1e-9)]
+        if taus.size == 0:
+            continue
+        rel = np.stack([np.interp(taus, act.times, act.path[:, i]) for i in range(3)], -1)
+        x = p[0] + c * rel[:, 0] - s * rel[:, 1]
+        y = p[1] + s * rel[:, 0] + c * rel[:, 1]
+        hit = (box_x[0] <= x) & (x <= box_x[1]) & (box_y[0] <= y) & (y <= box_y[1])
+        if speeds is not None:
+            vx = np.interp(taus, act.times, act.body[:, 0])
+            hit &= (speeds[0] - 1e-9 <= vx) & (vx <= speeds[1] + 1e-9)
+        if not hit.any():
+            continue
+        poses = np.stack([x, y, p[2] + rel[:, 2]], -1)
+        hit[hit] = planner.in_target(poses[hit])
+        if not hit.any():
+            continue
+        cut = truncated(act, float(taus[np.argmax(hit)]))
+        cost, ok, end = planner.costs.price(planner.costs.batch([cut]), p, moving, t, margin)
+        if ok[0] and planner.in_target(end[0]):
+            out.append((cut, end[0], float(cost[0])))
+    return out
+
+
+def truncated(action: Action, tau: float) -> Action:
+    """``action`` cut at time ``tau`` [s] (0 < tau < its duration): its samples before tau
+    and one at tau, interpolated; ``params["truncated_s"]`` = tau. The plan ends there (the
+    goal is met mid-primitive), so ``to_trim`` stays the one the whole action leads to."""
+    keep = action.times < tau
+    times = np.r_[action.times[keep], tau]
+
+    def cut(values: np.ndarray) -> np.ndarray:
+        return np.column_stack([np.interp(times, action.times, values[:, i])
+                                for i in range(values.shape[1])])
+
+    return Action(action.kind, action.name, action.from_trim, action.to_trim, float(tau),
+                  times, cut(action.path), cut(action.body), cut(action.inputs),
+                  action.alpha_max, {**action.params, "truncated_s": float(tau)})
 
 
 def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, window, moving, margin: float):
@@ -271,5 +379,5 @@ def unwind(node) -> list:
     return out[::-1]
 
 
-__all__ = ["TIME_KEY_S", "WEIGHTS", "TimedResult", "moving_margin", "state_key", "timed_search",
-           "unwind"]
+__all__ = ["GOAL_TIME_STEP_S", "TIME_KEY_S", "WEIGHTS", "TimedResult", "moving_margin",
+           "state_key", "timed_search", "truncated", "unwind"]
