@@ -524,6 +524,11 @@ class DriverSettings:
     blend_time: float = bounded(0.2, doc="driver → controller blend [s]", ge=0.0)
 
 
+MPC_STEP_BUDGET_S = 0.01
+"""The MPC's share of each control period [s] that a replanning query leaves it (our
+estimate: the rti step's median is a few ms, summary ``mpc_ms_median``)."""
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Closed-loop simulation settings (planner + MPC + plant)."""
@@ -532,6 +537,9 @@ class SimConfig:
     control_dt: float = bounded(0.05, doc="MPC sample time [s]", gt=0.0)
     plant_dt: float = bounded(0.001, doc="plant integration step [s]", gt=0.0)
     replan_dt: float = bounded(0.5, doc="planner period [s]", gt=0.0)
+    plan_time_limit_s: float | None = bounded(
+        None, doc="wall-time limit of a replanning query [s]; default: replan_dt minus the "
+        "MPC's share (MPC_STEP_BUDGET_S per control period)", gt=0.0)
     driver: Literal["autonomous", "attentive", "distracted"] = "autonomous"
     takeover_alpha_max_deg: float = bounded(3.7, doc="takeover threshold on α_max [deg]", gt=0.0)
     plant: PlantConfig = field(default_factory=PlantConfig)
@@ -550,9 +558,22 @@ class SimConfig:
                     f"{coarse}: expected a whole multiple of {fine} ({getattr(self, fine)!r} s), "
                     f"found {getattr(self, coarse)!r} s"
                 )
+        if self.plan_time_limit_s is None and self.control_dt <= MPC_STEP_BUDGET_S:
+            raise ValueError(f"plan_time_limit_s: expected a value: the default, replan_dt "
+                             f"minus {MPC_STEP_BUDGET_S:g} s per control period for the MPC, "
+                             f"leaves no time at control_dt = {self.control_dt!r} s")
         if abs(self.mpc.dt - self.control_dt) > 1e-12:
             raise ValueError(f"mpc.dt: expected the control period control_dt = "
                              f"{self.control_dt!r} s, found {self.mpc.dt!r} s")
+
+    @property
+    def query_time_limit_s(self) -> float:
+        """The wall-time limit of a replanning query [s]: ``plan_time_limit_s``, else
+        ``replan_dt`` minus :data:`MPC_STEP_BUDGET_S` for each control period in it."""
+        if self.plan_time_limit_s is not None:
+            return self.plan_time_limit_s
+        steps = round(self.replan_dt / self.control_dt)
+        return steps * (self.control_dt - MPC_STEP_BUDGET_S)
 
 
 @dataclass(frozen=True)

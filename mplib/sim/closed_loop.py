@@ -18,6 +18,14 @@ Modes (``sim.driver``):
 * ``distracted`` — the controller takes over as soon as the planner detects a threat (an
   obstacle is present), so it follows a gentler path.
 
+Each replanning query is anytime with a hard limit, ``sim.plan_time_limit_s`` (default
+:attr:`~mplib.planning.scenario.SimConfig.query_time_limit_s`: the replanning period minus
+the MPC's share): it returns the best plan found by then. The first query, at t = 0 before
+the car moves, is the offline plan and has no time limit (only the expansion budget). When
+a query hits its limit without a plan, the controller keeps following the previous plan
+while it has stages left, and brakes only once it has none. Each query's status, time,
+expansions, passes and whether it hit the limit are in the summary's ``queries``.
+
 Braking recovery: when the planner finds no feasible plan, the controller brakes along the
 lane the car is in towards the ``brake_to_trim`` speed (and on to a stop if there is still
 no plan there), replanning every ``replan_dt`` from the straight trim nearest the measured speed —
@@ -48,6 +56,10 @@ from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import load_vehicle, vehicle_from_yaml_text
 
 MODES = {"driver": 0, "tracking": 1, "braking": 2}
+QUERY_STATUSES = ("planned", "kept previous plan", "braking", "not followed")
+"""What a query led to: a new plan followed; no plan within the time limit, the previous one
+followed on; no feasible plan, braking (or braking on); a plan not followed (before a
+takeover, or infeasible without braking recovery)."""
 MIN_SLIP_SPEED_MPS = 1.0
 """Below this speed ‖(ẋ, ẏ)‖ [m/s] the sideslip β and the tyre slip angles are undefined
 (atan2 of two near-zero velocities swings to ±180°): logged summaries and plots mask them."""
@@ -85,6 +97,9 @@ class RunLog:
     rear_slip: list = field(default_factory=list)
     plans: list = field(default_factory=list)
     followed: list = field(default_factory=list)
+    queries: list = field(default_factory=list)
+    """One item per planner query: ``t_s``, ``status`` (:data:`QUERY_STATUSES`),
+    ``time_s``, ``expansions``, ``passes``, ``hit_limit`` (see docs/run-format.md)."""
     events: list = field(default_factory=list)
     final_state: np.ndarray | None = None
     """The plant's true ξ (6,) after the last step, at t = N·control_dt (not a logged row:
@@ -92,7 +107,7 @@ class RunLog:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The per-step lists as numpy arrays."""
-        skip = {"plans", "followed", "events", "final_state"}
+        skip = {"plans", "followed", "queries", "events", "final_state"}
         return {k: np.asarray(v) for k, v in self.__dict__.items() if k not in skip}
 
 
@@ -268,9 +283,12 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
             trim = coasting if (coasting is not None and not braking) else _nearest(
                 straight, lib, xi[3])
             known = "all" if popup_seen or not planner.has_popups else "static"
-            plan = (planner.plan(xi[:3], trim, known=known, t0=t, moving=planned_moving)
+            plan = (planner.plan(xi[:3], trim, known=known, t0=t, moving=planned_moving,
+                                 time_limit_s=None if not log.queries
+                                 else sim.query_time_limit_s)
                     if threat else None)
             log.plans.append({"t": t, "trim": trim, "plan": plan})
+            status = "not followed"
             if plan is not None:
                 decided = _decide(sim, plan, takeover_t is not None)
                 if decided == "takeover":
@@ -286,10 +304,18 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
                         last = plan.segments[-1].to_trim if plan.segments else trim
                         ref = _Reference(plan, t, dt, lib.trims[last].body_state,
                                          lib.trims[last].input)
-                    elif sim.braking_recovery and not braking:
-                        braking = True
-                        log.events.append((t, f"no feasible plan ({plan.reason}): braking"))
-                        ref = None
+                        status = "planned"
+                    elif plan.search.get("hit_limit") and not braking and ref is not None and (
+                            seg < len(ref.plan.segments)):
+                        status = "kept previous plan"
+                    elif sim.braking_recovery:
+                        status = "braking"
+                        if not braking:
+                            braking = True
+                            log.events.append((t, f"no feasible plan ({plan.reason}): "
+                                                  "braking"))
+                            ref = None
+                log.queries.append(_query_record(t, status, plan))
         # the controller's reference
         if braking or ref is None:
             slow = float(lib.trims[sim.brake_to_trim].body_state[0])
@@ -349,6 +375,30 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
     summary = summarise(log, road, obstacles, fp, scen, reached, wall, lib, plant.describe(),
                         moving)
     return SimResult(log, summary, loaded, Path(library), planner)
+
+
+def _query_record(t: float, status: str, plan: Plan) -> dict:
+    """The summary's record of one planner query (``queries.items``)."""
+    search = plan.search
+    return {"t_s": t, "status": status, "time_s": float(search["time_s"]),
+            "expansions": int(search["expansions"]), "passes": int(search["passes"]),
+            "hit_limit": bool(search.get("hit_limit", False))}
+
+
+def query_statistics(queries: list[dict], time_limit_s: float) -> dict:
+    """The summary's ``queries``: the limit [s], every query's record, and the median, 95th
+    percentile and maximum of their times [ms] (of the replanning queries: those after the
+    first, which has no time limit), with the counts of each status."""
+    times = np.array([1e3 * q["time_s"] for q in queries[1:]])
+    stats = {"time_limit_s": time_limit_s, "count": len(queries),
+             "hit_limit": sum(q["hit_limit"] for q in queries),
+             **{f"replan_ms_{name}": float(f(times)) if times.size else None
+                for name, f in (("median", np.median), ("p95", lambda v: np.percentile(v, 95)),
+                                ("max", np.max))},
+             "first_ms": 1e3 * queries[0]["time_s"] if queries else None,
+             "statuses": {s: sum(q["status"] == s for q in queries) for s in QUERY_STATUSES},
+             "items": queries}
+    return stats
 
 
 def _arrived(scen, state: np.ndarray, t: float) -> bool:
@@ -496,6 +546,7 @@ def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: 
         "mpc_failures": int(np.sum(~a["mpc_success"])),
         "realtime_factor": float(a["t"][-1] + dt) / wall if wall > 0 else None,
         "steps": int(a["t"].size), "wall_time_s": wall,
+        "queries": query_statistics(log.queries, scen.sim.query_time_limit_s),
         "events": [[float(t), text] for t, text in log.events],
         "library_mu": lib.mu, "plant": plant,
     }

@@ -17,7 +17,7 @@ from mplib.errors import LibraryError
 from mplib.library import atomic_hdf5
 from mplib.planning.scenario import Scenario
 
-RUN_FORMAT_VERSION = "1.2.0"
+RUN_FORMAT_VERSION = "1.3.0"
 
 UNITS = {
     "t": "s", "state": "[X m, Y m, psi rad, vx m/s, vy m/s, yaw_rate rad/s]",
@@ -77,6 +77,7 @@ def write_run(path: str | Path, result, *, overwrite: bool = False, inputs=()) -
             g.attrs["feasible"] = plan.feasible
             g.attrs["alpha_max"] = plan.alpha_max
             g.attrs["reason"] = plan.reason
+            g.attrs["search_json"] = json.dumps(plan.search)
             g.attrs["segments"] = json.dumps([s.to_json() for s in plan.segments])
             path_xy = _plan_path(plan)
             if path_xy is not None:
