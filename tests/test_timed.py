@@ -305,3 +305,30 @@ def test_truncated_action_keeps_the_path_up_to_the_cut(goal_library):
     np.testing.assert_allclose(cut.path[:-1], act.path[act.times < cut.duration])
     np.testing.assert_allclose(cut.path[-1], [np.interp(cut.duration, act.times, act.path[:, i])
                                               for i in range(3)])
+
+
+def test_closed_loop_queries_over_their_limit_keep_the_previous_plan(goal_library):
+    """Every replanning query is stopped at once (a limit of 1 ns ends it before its first
+    expansion): the first query, at the start, has no limit and plans; the later ones hit
+    the limit with no plan, so the car follows the first plan on into the goal, no braking;
+    the summary records every query."""
+    from mplib.config import read_yaml
+    from mplib.planning.scenario import scenario_from_mapping
+    from mplib.sim.closed_loop import QUERY_STATUSES, simulate
+
+    path, files = goal_library
+    data, _ = read_yaml(files["goal_time_only"])
+    data["sim"] = {"duration": 5.0, "replan_dt": 0.5, "plant": "ideal",
+                   "plan_time_limit_s": 1e-9}
+    loaded = scenario_from_mapping(data, files["goal_time_only"])
+    s = simulate(loaded, path).summary
+    q = s["queries"]
+    first, later = q["items"][0], q["items"][1:]
+    assert first["status"] == "planned" and not first["hit_limit"] and first["expansions"] > 0
+    assert later and all(i["hit_limit"] and i["expansions"] == 0 for i in later)
+    assert all(i["status"] == "kept previous plan" for i in later)
+    assert q["count"] == len(q["items"]) == sum(q["statuses"].values())
+    assert set(q["statuses"]) == set(QUERY_STATUSES) and q["hit_limit"] == len(later)
+    assert q["replan_ms_median"] <= q["replan_ms_p95"] <= q["replan_ms_max"]
+    assert q["time_limit_s"] == 1e-9
+    assert s["reached_target"] and not s["braked"]
