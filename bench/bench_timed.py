@@ -1,11 +1,15 @@
 """Figures for the search in (X, Y, ψ, q, t): expansions, time and the bound reached.
 
-Run: .venv/bin/python bench/bench_timed.py [--runs N] [--us101]
+Run: .venv/bin/python bench/bench_timed.py [--runs N] [--us101] [--closed-loop]
 On the synthetic overtaking scenarios of tests/data/timed (a car ahead at 5 m/s; without and
 with the goal time window [9, 12] s) and, with ``--us101``, on the CommonRoad scenario
 USA_US101-3_3_T-1 (12 moving cars; imported with paper_car_mu090, solve-dp about 100 s). The
 value functions are solved once into a temporary copy of the shipped library; each query is
-then run ``--runs`` times and the median printed.
+then run ``--runs`` times and the median printed, with the successors cached within the query
+(today's search) and priced afresh at every expansion (``reuse=False``, the peer in the same
+run), and whether both gave the same stages. ``--closed-loop`` also runs each scenario's
+closed loop once (``simulate``) and prints its replanning queries' median, p95 and max [ms]
+against their limit, and how many hit it.
 """
 
 from __future__ import annotations
@@ -28,8 +32,11 @@ def _solve(scenario: Path, library: Path) -> None:
 
 
 def _measure(scenario: Path, library: Path, runs: int) -> dict:
+    import numpy as np
+
     from mplib.planning.planner import Planner
     from mplib.planning.scenario import load_scenario
+    from mplib.planning.timed import timed_search
 
     loaded = load_scenario(scenario)
     scen = loaded.scenario
@@ -38,17 +45,35 @@ def _measure(scenario: Path, library: Path, runs: int) -> dict:
     plans = [planner.plan(scen.start.pose, scen.start.trim, moving=moving)
              for _ in range(runs)]
     last = plans[-1]
+    pose = np.asarray(scen.start.pose, float)
+    found = {reuse: [timed_search(planner, pose, scen.start.trim, 0.0, moving, 400, None,
+                                  reuse=reuse) for _ in range(runs)] for reuse in (True, False)}
+
+    def stages(r):
+        return None if r.stages is None else [(a.label, e.tobytes()) for a, _, e, _ in r.stages]
+
     return {"feasible": last.feasible, "arrival_s": last.arrival_time,
             "expansions": statistics.median(p.search["expansions"] for p in plans),
             "time_ms": 1e3 * statistics.median(p.search["time_s"] for p in plans),
+            "uncached_ms": 1e3 * statistics.median(r.time_s for r in found[False]),
+            "same": stages(found[True][-1]) == stages(found[False][-1]),
             "weight": last.search["weight"], "passes": last.search["passes"],
             "moving": len(moving), "reason": last.reason}
+
+
+def _closed_loop(scenario: Path, library: Path) -> dict:
+    from mplib.planning.scenario import load_scenario
+    from mplib.sim.closed_loop import simulate
+
+    return simulate(load_scenario(scenario), library).summary["queries"]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=7)
     parser.add_argument("--us101", action="store_true", help="also USA_US101-3_3_T-1")
+    parser.add_argument("--closed-loop", action="store_true",
+                        help="also each scenario's closed loop: its replanning queries")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -70,13 +95,26 @@ def main() -> None:
             _solve(scenario, lib90)
             cases.append(("USA_US101-3_3_T-1", scenario, lib90))
         print(f"{'scenario':<20} {'moving':>6} {'feasible':>8} {'arrival [s]':>11} "
-              f"{'expansions':>10} {'time [ms]':>9} {'bound w':>7} {'passes':>6}")
+              f"{'expansions':>10} {'time [ms]':>9} {'uncached':>9} {'ratio':>6} {'same':>5} "
+              f"{'bound w':>7} {'passes':>6}")
         for name, scenario, library in cases:
             r = _measure(scenario, library, args.runs)
             arrival = "-" if r["arrival_s"] is None else f"{r['arrival_s']:.2f}"
             print(f"{name:<20} {r['moving']:>6} {r['feasible']!s:>8} {arrival:>11} "
-                  f"{r['expansions']:>10g} {r['time_ms']:>9.1f} {r['weight']!s:>7} "
-                  f"{r['passes']:>6}" + (f"  ({r['reason']})" if r["reason"] else ""))
+                  f"{r['expansions']:>10g} {r['time_ms']:>9.1f} {r['uncached_ms']:>9.1f} "
+                  f"{r['uncached_ms'] / r['time_ms']:>6.2f} {r['same']!s:>5} "
+                  f"{r['weight']!s:>7} {r['passes']:>6}"
+                  + (f"  ({r['reason']})" if r["reason"] else ""))
+        if args.closed_loop:
+            print(f"\n{'closed loop':<20} {'limit [ms]':>10} {'queries':>7} {'median':>7} "
+                  f"{'p95':>7} {'max':>7} {'hit':>4}  statuses")
+            for name, scenario, library in cases:
+                q = _closed_loop(scenario, library)
+                ms = [q[f"replan_ms_{k}"] for k in ("median", "p95", "max")]
+                cells = " ".join("      -" if v is None else f"{v:>7.1f}" for v in ms)
+                print(f"{name:<20} {1e3 * q['time_limit_s']:>10.1f} {q['count']:>7} {cells} "
+                      f"{q['hit_limit']:>4}  "
+                      + ", ".join(f"{k} {v}" for k, v in q["statuses"].items() if v))
 
 
 if __name__ == "__main__":
