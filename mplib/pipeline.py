@@ -531,9 +531,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "clothoid_lengths": list(scen.clothoid.lengths),
         "allowed_maneuvers": ",".join(n for n in problem.actions_names()),
         "weights": json.dumps(asdict(c.w)),
-        "target": json.dumps({"x": scen.target.x, "y": scen.target.y, "psi": scen.target.psi,
-                              "polygons": scen.target.polygons, "time": scen.target.time,
-                              "speed": scen.target.speed,
+        "target": json.dumps({**asdict(scen.target),
                               "time_step": None if scen.source is None
                               else scen.source.time_step}),
         "start": json.dumps({"pose": scen.start.pose, "trim": scen.start.trim}),

@@ -183,14 +183,40 @@ def test_a_goal_field_commonroad_io_does_not_know_is_refused_in_one_line(tmp_pat
     assert not out.exists()
 
 
-def test_a_goal_with_alternative_states_is_refused_saying_so(tmp_path):
+def test_a_goal_of_alternative_states_imports_as_alternatives(tmp_path):
+    """Round trip: a second goal state (the first one's, at time steps 10-20) becomes a second
+    alternative, each the conversion of its own state; the target box holds both, and a pose
+    meets the target when it meets either."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from mplib.planning.scenario import load_scenario
+
     text = TUTORIAL.read_text()
     start, end = text.index("<goalState>"), text.index("</goalState>") + len("</goalState>")
+    second = text[start:end].replace("<intervalStart>35</intervalStart>",
+                                     "<intervalStart>10</intervalStart>").replace(
+        "<intervalEnd>40</intervalEnd>", "<intervalEnd>20</intervalEnd>")
     path = tmp_path / "two_goals.xml"
-    path.write_text(text[:end] + text[start:end] + text[end:])
+    path.write_text(text[:end] + second + text[end:])
     res, out = _import(tmp_path, path)
-    assert "goal type not supported: 2 alternative goal states" in one_line_error(res)
-    assert not out.exists()
+    assert res.exit_code == 0, res.output
+    loaded = load_scenario(out)
+    target = loaded.scenario.target
+    (tmp_path / "one").mkdir()
+    one = load_scenario(_import(tmp_path / "one", TUTORIAL)[1]).scenario.target
+    _, problems = CommonRoadFileReader(str(path)).open()
+    states = next(iter(problems.planning_problem_dict.values())).goal.state_list
+    assert [(g.time_step.start, g.time_step.end) for g in states] == [(35, 40), (10, 20)]
+    dt = loaded.scenario.source.time_step
+    assert len(target.alternatives) == 2 and target.alternatives[0].time == one.time
+    assert target.alternatives[1].time == pytest.approx([one.time[0] - 25 * dt,
+                                                         one.time[1] - 20 * dt])
+    for alt in target.alternatives:
+        assert (alt.x, alt.y, alt.psi, alt.polygons) == (one.x, one.y, one.psi, one.polygons)
+    assert target.time is None and target.x[0] <= one.x[0] and one.x[1] <= target.x[1]
+    inside = [0.5 * sum(one.x), 0.5 * sum(one.y), 0.5 * sum(one.psi)]
+    assert loaded.scenario.target_contains(inside) and target.alternatives[1].meets(1.5, 0.0)
+    assert not target.alternatives[0].meets(1.5, 0.0)
 
 
 def test_an_earlier_import_is_replaced_other_files_only_with_force(tmp_path):

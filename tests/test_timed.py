@@ -234,6 +234,10 @@ GOALS = {  # name: target; the ego drives at 11 m/s from X = 120 m (tests/data/g
                      "time": [0.0, 20.0]},
     "goal_position_time": {"x": [160.0, 165.0], "y": [-1.0, 1.0], "time": [4.0, 4.5]},
     "goal_time_only": {"x": [100.0, 240.0], "y": [-3.0, 7.0], "time": [3.0, 3.3]},
+    # the first alternative cannot be met (220 m at 1 s), the second can
+    "goal_alternatives": {"x": [155.0, 235.0], "y": [-1.0, 1.0], "alternatives": [
+        {"x": [220.0, 230.0], "y": [-1.0, 1.0], "time": [1.0, 1.0]},
+        {"x": [160.0, 165.0], "y": [-1.0, 1.0], "time": [4.0, 4.5]}]},
 }
 
 
@@ -274,12 +278,10 @@ def test_every_goal_kind_is_met(goal_library, name):
     scen, plan = _goal_plan(goal_library, name)
     assert plan.feasible, plan.reason
     pose, vx = _end(plan)
-    assert scen.target_contains(pose)
-    window, speeds = scen.target.time, scen.target.speed
-    if window is not None:
-        assert window[0] - 1e-9 <= plan.arrival_time <= window[1] + 1e-9
-    if speeds is not None:
-        assert speeds[0] - 1e-6 <= vx <= speeds[1] + 1e-6
+    met = [bool(g.contains(pose)) and g.meets(plan.arrival_time, vx) for g in scen.target.states]
+    assert any(met)
+    if name == "goal_alternatives":
+        assert met == [False, True]
 
 
 def test_a_goal_met_mid_maneuver_is_found_and_ends_the_plan_there(goal_library):

@@ -431,13 +431,21 @@ def _shape_polygons(shape, where: str) -> list[np.ndarray]:
 
 
 def _target(path: Path, problem, dt: float, k0: int, bounds) -> tuple[dict, Any]:
-    """The mplib target of the planning problem's goal, and the goal's centre (or None)."""
-    states = problem.goal.state_list
-    if len(states) != 1:
-        raise CommonRoadError(f"{path}: goal type not supported: {len(states)} alternative "
-                              f"goal states in planning problem {problem.planning_problem_id} "
-                              "(mplib's target is one set)")
-    goal = states[0]
+    """The mplib target of the planning problem's goal, and the goal's centre (or None): one
+    goal state as the target itself; several as its ``alternatives``, inside the box that
+    holds them all, the centre the first one's that has a position."""
+    states = [_goal_state(path, goal, dt, k0, bounds) for goal in problem.goal.state_list]
+    if len(states) == 1:
+        return states[0]
+    alternatives = [state for state, _ in states]
+    box = {k: _rounded([min(a[k][0] for a in alternatives), max(a[k][1] for a in alternatives)])
+           for k in ("x", "y")}
+    centre = next((c for _, c in states if c is not None), None)
+    return {**box, "alternatives": alternatives}, centre
+
+
+def _goal_state(path: Path, goal, dt: float, k0: int, bounds) -> tuple[dict, Any]:
+    """The mplib goal state of one CommonRoad goal state, and its centre (or None)."""
     given = [a for a in goal.attributes if getattr(goal, a, None) is not None]
     unsupported = [a for a in given if a not in SUPPORTED_GOAL]
     if unsupported:

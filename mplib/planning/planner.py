@@ -325,8 +325,12 @@ class Planner:
         return cell_target(self.in_target, self.x, self.y, self.psi)
 
     def in_target(self, poses: np.ndarray) -> np.ndarray:
-        """Whether poses (..., 3) are in the scenario's target set."""
+        """Whether poses (..., 3) are in the scenario's target set (in the pose set of any
+        of its alternative goal states, where it has several)."""
         t = self.target
+        if t.get("alternatives"):
+            return np.any([target_set_contains(a["x"], a["y"], a.get("psi"), a.get("polygons"),
+                                               poses) for a in t["alternatives"]], axis=0)
         return target_set_contains(t["x"], t["y"], t["psi"], t.get("polygons"), poses)
 
     def value(self, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
@@ -447,7 +451,7 @@ class Planner:
         pose = np.asarray(pose, float)
         t0 = float(t0)
         if (moving is not None and len(moving)) or self.target_time is not None or (
-                self.target_speed is not None):
+                self.target_speed is not None) or self.target.get("alternatives"):
             return self._plan_timed(pose, trim, t0, moving, max_expansions, time_limit_s,
                                     clock)
         reason = ""

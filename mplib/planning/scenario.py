@@ -244,8 +244,8 @@ class ObstacleConfig:
 
 
 @dataclass(frozen=True)
-class TargetConfig:
-    """The target set: a box in X [m] × Y [m], optionally an interval of ψ [rad] and polygons
+class GoalStateConfig:
+    """One goal state: a box in X [m] × Y [m], optionally an interval of ψ [rad] and polygons
     the position must lie in; optionally a time and a speed interval to arrive in (the
     planner's search in (X, Y, ψ, q, t) honours them, :mod:`mplib.planning.timed`)."""
 
@@ -273,6 +273,48 @@ class TargetConfig:
         for i, vertices in enumerate(self.polygons or ()):
             _check_points(vertices, f"polygons[{i}]", 3)
             _check_geometry(f"polygons[{i}]", Polygon, vertices)
+
+    def contains(self, poses: ArrayLike) -> np.ndarray:
+        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons)."""
+        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses)
+
+    def meets(self, t: float, speed: float) -> bool:
+        """Whether time t [s] and speed [m/s] lie in the time and speed intervals (±1e-9)."""
+        in_time = self.time is None or self.time[0] - 1e-9 <= t <= self.time[1] + 1e-9
+        return in_time and (self.speed is None
+                            or self.speed[0] - 1e-9 <= speed <= self.speed[1] + 1e-9)
+
+
+@dataclass(frozen=True)
+class TargetConfig(GoalStateConfig):
+    """The target set: one goal state (the keys of :class:`GoalStateConfig`), or several
+    alternative ones (``alternatives``: reached when any one is, as a CommonRoad goal of
+    several states), with x and y then the box that holds them all (the DP's grid check)."""
+
+    alternatives: list[GoalStateConfig] | None = None
+    """Alternative goal states; with them x and y only bound them, and psi, polygons, time
+    and speed stay unset."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.alternatives is None:
+            return
+        if not self.alternatives:
+            raise ValueError("alternatives: expected at least one goal state")
+        for key in ("psi", "polygons", "time", "speed"):
+            if getattr(self, key) is not None:
+                raise ValueError(f"{key}: expected it inside each of the alternatives, not "
+                                 "beside them")
+        for i, a in enumerate(self.alternatives):
+            if not (self.x[0] <= a.x[0] and a.x[1] <= self.x[1] and self.y[0] <= a.y[0]
+                    and a.y[1] <= self.y[1]):
+                raise ValueError(f"alternatives[{i}]: expected a box inside x {self.x!r}, "
+                                 f"y {self.y!r}, found x {a.x!r}, y {a.y!r}")
+
+    @property
+    def states(self) -> list[GoalStateConfig]:
+        """The goal states: the alternatives, else the target itself."""
+        return list(self.alternatives) if self.alternatives else [self]
 
 
 @dataclass(frozen=True)
@@ -674,11 +716,10 @@ class Scenario:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
         The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
-        with ``polygons`` the position must lie in one of them too. ``time`` and ``speed``
-        are not tested.
+        with ``polygons`` the position must lie in one of them too; with ``alternatives``,
+        in the pose set of any one of them. ``time`` and ``speed`` are not tested.
         """
-        t = self.target
-        return target_set_contains(t.x, t.y, t.psi, t.polygons, poses)
+        return np.any([g.contains(poses) for g in self.target.states], axis=0)
 
     def __post_init__(self) -> None:
         g, (x, y, _) = self.grid, self.start.pose

@@ -53,6 +53,7 @@ import numpy as np
 
 from mplib.planning.actions import Action, coast_action
 from mplib.planning.costs import MOVING_CHECK_DT_S
+from mplib.planning.geometry import target_set_contains
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
 
@@ -61,6 +62,54 @@ WEIGHTS = (3.0, 2.0, 1.5, 1.0)
 
 TIME_KEY_S = 0.1
 """Nodes are merged on their pose (0.05 m / 0.5°), trim and t rounded to this [s]."""
+
+
+@dataclass(frozen=True)
+class Goal:
+    """One goal state: the pose in the box x × y [m] (and ψ [rad], polygons where given), the
+    time [s, scenario time] and the speed ẋ [m/s] in their intervals where given. A target of
+    several alternative goal states is reached when any one is (:func:`goal_states`)."""
+
+    x: tuple
+    y: tuple
+    psi: tuple | None = None
+    polygons: list | None = None
+    time: tuple | None = None
+    speed: tuple | None = None
+
+    def contains(self, poses: np.ndarray) -> np.ndarray:
+        """Whether poses (..., 3) meet the goal's pose part."""
+        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses)
+
+    def in_window(self, t: float) -> bool:
+        return self.time is None or self.time[0] - 1e-9 <= t <= self.time[1] + 1e-9
+
+    def speed_ok(self, vx):
+        """Whether speeds ẋ [m/s] are in the speed interval (bool or bool array)."""
+        if self.speed is None:
+            return np.ones_like(vx, bool) if np.ndim(vx) else True
+        return (self.speed[0] - 1e-9 <= vx) & (vx <= self.speed[1] + 1e-9)
+
+    def earliest(self, p: np.ndarray, t: float, fastest: float) -> float:
+        """A lower bound on the arrival time in the goal's box [s] at speeds ≤ fastest [m/s]."""
+        gap = np.maximum(np.maximum(self.x[0] - p[0], p[0] - self.x[1]), 0.0), np.maximum(
+            np.maximum(self.y[0] - p[1], p[1] - self.y[1]), 0.0)
+        return t + float(np.hypot(*gap)) / fastest
+
+    def too_late(self, p: np.ndarray, t: float, fastest: float) -> bool:
+        return self.time is not None and self.earliest(p, t, fastest) > self.time[1] + 1e-9
+
+
+def goal_states(planner) -> list[Goal]:
+    """The planner's goal states: the target's ``alternatives``, else the target itself with
+    the planner's ``target_time`` and ``target_speed``."""
+    alternatives = planner.target.get("alternatives")
+    if alternatives:
+        return [Goal(a["x"], a["y"], a.get("psi"), a.get("polygons"), a.get("time"),
+                     a.get("speed")) for a in alternatives]
+    t = planner.target
+    return [Goal(t["x"], t["y"], t.get("psi"), t.get("polygons"), planner.target_time,
+                 planner.target_speed)]
 
 
 @dataclass
@@ -123,18 +172,25 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     """
     started = clock()
     moving = moving if moving is not None and len(moving) else None
-    window, speeds = planner.target_time, planner.target_speed
+    goals = goal_states(planner)
+    speeds = goals[0].speed if len(goals) == 1 else None  # the refusal names one goal's
     margin = (moving_margin([b for b, _ in planner._batches.values()], moving)
               if moving is not None else 0.0)
-    box = np.array([planner.target["x"], planner.target["y"]], float)
     fastest = max(math.hypot(*planner.lib.trims[q].body_state[:2]) for q in planner.trims)
-    speed_ok = {q: speeds is None or speeds[0] <= planner.lib.trims[q].body_state[0]
-                <= speeds[1] for q in planner.trims}
+    # per goal state, the trims whose speed meets it
+    speed_ok = [{q: bool(g.speed_ok(planner.lib.trims[q].body_state[0])) for q in planner.trims}
+                for g in goals]
+
+    def too_late(p: np.ndarray, t: float) -> bool:
+        return all(g.too_late(p, t, fastest) for g in goals)
 
     def earliest(p: np.ndarray, t: float) -> float:
-        """A lower bound on the arrival time in the target box [s]."""
-        gap = np.maximum(np.maximum(box[:, 0] - p[:2], p[:2] - box[:, 1]), 0.0)
-        return t + float(np.hypot(*gap)) / fastest
+        return min(g.earliest(p, t, fastest) for g in goals)
+
+    def passable(g: Goal, ok: dict) -> bool:  # a trim or a maneuver meets its speed
+        return g.speed is None or any(ok.values()) or any(
+            g.speed[0] <= act.body[:, 0].max() and act.body[:, 0].min() <= g.speed[1]
+            for q in planner.trims for act in planner.actions[q])
 
     def result(stages, arrival, reason, weight, passes):
         return TimedResult(stages, arrival, reason, expansions, clock() - started, weight,
@@ -142,19 +198,18 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
 
     expansions, exhausted = 0, False
     cache: dict = {}  # exact node (pose bytes, trim, t) -> what expanding it priced
-    if not any(speed_ok.values()) and not any(
-            speeds[0] <= act.body[:, 0].max() and act.body[:, 0].min() <= speeds[1]
-            for q in planner.trims for act in planner.actions[q]):
+    if not any(passable(g, ok) for g, ok in zip(goals, speed_ok, strict=True)):
         found = ", ".join(f"{q} {planner.lib.trims[q].body_state[0]:.2f}" for q in planner.trims)
-        return result(None, None, f"the goal's speed interval [{speeds[0]:g}, {speeds[1]:g}] "
-                      f"m/s holds the speed of no planned trim ({found} m/s) and is passed by no "
-                      "maneuver", None, 0)
+        what = (f"the goal's speed interval [{speeds[0]:g}, {speeds[1]:g}] m/s holds"
+                if speeds is not None else "no goal state's speed interval holds")
+        return result(None, None, f"{what} the speed of no planned trim ({found} m/s) and is "
+                      "passed by no maneuver", None, 0)
     if moving is not None and np.min(moving.distance(planner.costs.centres(pose), t0)) < (
             planner.costs.radius):
         return result(None, None, f"the start pose collides with a moving obstacle at "
                       f"t0 = {t0:g} s", None, 0)
-    if window is not None and earliest(pose, t0) > window[1]:
-        return result(None, None, _window_text(window, earliest(pose, t0)), None, 0)
+    if too_late(pose, t0):
+        return result(None, None, _window_text(goals, earliest(pose, t0)), None, 0)
     best: tuple[float, list, float] | None = None  # cost, stages, arrival time
     weight, passes = None, 0
     # for the reasons: earliest time in the target, earliest (bound on a) late arrival,
@@ -186,7 +241,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             closed.add(key)
             if node is not None and bool(planner.in_target(p)):  # a plan has a stage
                 seen["in_target"] = min(seen["in_target"], t)
-                if (window is None or window[0] <= t <= window[1]) and speed_ok[q]:
+                if any(gs.in_window(t) and ok[q] and bool(gs.contains(p))
+                       for gs, ok in zip(goals, speed_ok, strict=True)):
                     if best is None or g < best[0]:
                         best = (g, node, t)
                     break
@@ -195,13 +251,13 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             node_key = (p.tobytes(), q, t)
             priced = cache.get(node_key) if reuse else None
             if priced is None:
-                priced = _price_node(planner, p, q, t, moving, margin, window, speed_ok,
+                priced = _price_node(planner, p, q, t, moving, margin, goals, speed_ok,
                                      from_start_in_goal=node is None and bool(
                                          planner.in_target(p)))
                 if reuse:
                     cache[node_key] = priced
-            (acts, costs, ends, to_go), goals = priced
-            for act, e, c in goals:  # h = 0: they end in the goal
+            (acts, costs, ends, to_go), into = priced
+            for act, e, c in into:  # h = 0: they end in the goal
                 if best is None or g + c < best[0]:
                     counter += 1
                     heapq.heappush(heap, (g + c, g + c, counter, e, None, t + act.duration,
@@ -210,7 +266,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 g2, t2 = g + float(c), t + act.duration
                 if best is not None and g2 + h >= best[0]:
                     continue
-                if window is not None and earliest(e, t2) > window[1] + 1e-9:
+                if too_late(e, t2):
                     seen["late"] = min(seen["late"], earliest(e, t2))
                     continue
                 if state_key(e, act.to_trim, t2) in closed:
@@ -224,7 +280,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             break
     if best is not None:
         return result(unwind(best[1]), best[2], "", weight, passes)
-    return result(None, None, _reason(planner, window, speeds, moving, seen, exhausted,
+    return result(None, None, _reason(planner, goals, moving, seen, exhausted,
                                       max_expansions, time_limit_s, expansions, h0), weight,
                   passes)
 
@@ -237,59 +293,58 @@ MAX_FINAL_COAST_S = 10.0
 """The longest final coast into the goal's time window tried [s]."""
 
 
-def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float, window,
-                speed_ok: dict, from_start_in_goal: bool):
+def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float,
+                goals: list[Goal], speed_ok: list[dict], from_start_in_goal: bool):
     """What expanding the node (p, q, t) prices: its feasible successors (actions, costs,
     end poses, J at the ends) and its stages into the goal [(action, end pose, cost)]: the
     final coast into the time window and the actions cut where they meet the goal. (Not
     from a start already in the goal: a stage of a few milliseconds into it is no
     trajectory.)"""
     acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin, dead_ends=True)
-    goals = []
+    into = []
     if not from_start_in_goal:
-        if window is not None and speed_ok[q]:
-            final = _coast_into_goal(planner, p, q, t, window, moving, margin)
-            if final is not None:
-                goals.append(final)
-        goals += _goals_inside(planner, p, t, acts, moving, margin, window)
+        for goal, ok in zip(goals, speed_ok, strict=True):
+            if goal.time is not None and ok[q]:
+                final = _coast_into_goal(planner, p, q, t, goal, moving, margin)
+                if final is not None:
+                    into.append(final)
+        into += _goals_inside(planner, p, t, acts, moving, margin, goals)
     on = np.isfinite(to_go).nonzero()[0]  # the successors: a way on to the target
-    return ([acts[k] for k in on], costs[on], ends[on], to_go[on]), goals
+    return ([acts[k] for k in on], costs[on], ends[on], to_go[on]), into
 
 
 def _goals_inside(planner, p: np.ndarray, t: float, acts: list, moving, margin: float,
-                  window) -> list:
-    """The actions from (p, t) that meet the goal at a scenario time step strictly inside
-    them, each cut at the first such step and priced over the part driven:
+                  goals: list[Goal]) -> list:
+    """The actions from (p, t) that meet a goal state at a scenario time step strictly
+    inside them, each cut at the first such step and priced over the part driven:
     [(truncated action, end pose, cost)]."""
-    step, speeds = planner.goal_step_s, planner.target_speed
-    box_x, box_y = planner.target["x"], planner.target["y"]
+    step = planner.goal_step_s
     c, s = math.cos(p[2]), math.sin(p[2])
     out = []
     for act in acts:
-        lo, hi = t, t + act.duration
-        if window is not None:
-            lo, hi = max(lo, window[0]), min(hi, window[1])
-        k = np.arange(math.ceil((lo - 1e-9) / step), math.floor((hi + 1e-9) / step) + 1)
+        k = np.arange(math.ceil((t - 1e-9) / step), math.floor((t + act.duration) / step) + 1)
         taus = k * step - t
         taus = taus[(taus > 1e-9) & (taus < act.duration - 1e-9)]
         if taus.size == 0:
             continue
         rel = np.stack([np.interp(taus, act.times, act.path[:, i]) for i in range(3)], -1)
-        x = p[0] + c * rel[:, 0] - s * rel[:, 1]
-        y = p[1] + s * rel[:, 0] + c * rel[:, 1]
-        hit = (box_x[0] <= x) & (x <= box_x[1]) & (box_y[0] <= y) & (y <= box_y[1])
-        if speeds is not None:
-            vx = np.interp(taus, act.times, act.body[:, 0])
-            hit &= (speeds[0] - 1e-9 <= vx) & (vx <= speeds[1] + 1e-9)
-        if not hit.any():
-            continue
-        poses = np.stack([x, y, p[2] + rel[:, 2]], -1)
-        hit[hit] = planner.in_target(poses[hit])
+        poses = np.stack([p[0] + c * rel[:, 0] - s * rel[:, 1],
+                          p[1] + s * rel[:, 0] + c * rel[:, 1], p[2] + rel[:, 2]], -1)
+        vx = np.interp(taus, act.times, act.body[:, 0])
+        hit = np.zeros(taus.size, bool)
+        for goal in goals:
+            meets = goal.speed_ok(vx) & (poses[:, 0] >= goal.x[0]) & (
+                poses[:, 0] <= goal.x[1]) & (poses[:, 1] >= goal.y[0]) & (poses[:, 1] <= goal.y[1])
+            if goal.time is not None:
+                meets &= (t + taus >= goal.time[0] - 1e-9) & (t + taus <= goal.time[1] + 1e-9)
+            if meets.any():  # the box first: the polygons only where it holds
+                meets[meets] = goal.contains(poses[meets])
+            hit |= meets
         if not hit.any():
             continue
         cut = truncated(act, float(taus[np.argmax(hit)]))
         cost, ok, end = planner.costs.price(planner.costs.batch([cut]), p, moving, t, margin)
-        if ok[0] and planner.in_target(end[0]):
+        if ok[0] and any(bool(g.contains(end[0])) for g in goals):
             out.append((cut, end[0], float(cost[0])))
     return out
 
@@ -310,33 +365,36 @@ def truncated(action: Action, tau: float) -> Action:
                   action.alpha_max, {**action.params, "truncated_s": float(tau)})
 
 
-def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, window, moving, margin: float):
-    """The shortest coast in ``q`` from (p, t) that ends in the target set inside the goal's
-    time window, clear of the road edge and of the obstacles (static and moving): the last
+def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, goal: Goal, moving,
+                     margin: float):
+    """The shortest coast in ``q`` from (p, t) that ends in the goal state's pose set inside
+    its time window, clear of the road edge and of the obstacles (static and moving): the last
     stage of a plan whose primitives' fixed durations would step over a narrow window (a
     CommonRoad goal's is often 0.1 s). Returns (action, end pose, cost), or None."""
+    window = goal.time
     lo, hi = max(window[0] - t, GOAL_TIME_STEP_S), min(window[1] - t, MAX_FINAL_COAST_S)
     if hi < lo:
         return None
     taus = lo + GOAL_TIME_STEP_S * np.arange(int((hi - lo) / GOAL_TIME_STEP_S + 1e-9) + 1)
-    inside = np.flatnonzero(planner.in_target(trim_arc(planner.lib.trims[q].body_state, p,
-                                                       taus)))
+    inside = np.flatnonzero(goal.contains(trim_arc(planner.lib.trims[q].body_state, p, taus)))
     if inside.size == 0:
         return None
     act = coast_action(planner.lib, q, float(taus[inside[0]]))
     cost, ok, end = planner.costs.price(planner.costs.batch([act]), p, moving, t, margin)
-    if not (ok[0] and planner.in_target(end[0])):
+    if not (ok[0] and goal.contains(end[0])):
         return None
     return act, end[0], float(cost[0])
 
 
-def _reason(planner, window, speeds, moving, seen, exhausted, max_expansions,
+def _reason(planner, goals, moving, seen, exhausted, max_expansions,
             time_limit_s, expansions, h0) -> str:
+    window, speeds = (goals[0].time, goals[0].speed) if len(goals) == 1 else (None, None)
     if not math.isfinite(h0):
         return planner._infeasible_reason()
-    if window is not None and not exhausted and math.isfinite(seen["late"]) and (
+    if all(g.time is not None for g in goals) and not exhausted and math.isfinite(
+            seen["late"]) and (
             not math.isfinite(seen["in_target"])):
-        return _window_text(window, seen["late"])
+        return _window_text(goals, seen["late"])
     if speeds is not None and math.isfinite(seen["in_target"]) and not exhausted:
         return (f"the goal's speed interval [{speeds[0]:g}, {speeds[1]:g}] m/s cannot be met "
                 "in the target set")
@@ -357,7 +415,11 @@ def _reason(planner, window, speeds, moving, seen, exhausted, max_expansions,
     return planner._infeasible_reason()
 
 
-def _window_text(window, arrival: float) -> str:
+def _window_text(goals: list[Goal], arrival: float) -> str:
+    if len(goals) > 1:
+        return (f"the time windows of the goal's {len(goals)} alternative states cannot be "
+                f"met (earliest arrival {arrival:.2f} s)")
+    window = goals[0].time
     return (f"the goal's time window [{window[0]:g}, {window[1]:g}] s cannot be met "
             f"(earliest arrival {arrival:.2f} s)")
 
@@ -379,5 +441,5 @@ def unwind(node) -> list:
     return out[::-1]
 
 
-__all__ = ["GOAL_TIME_STEP_S", "TIME_KEY_S", "WEIGHTS", "TimedResult", "moving_margin",
-           "state_key", "timed_search", "truncated", "unwind"]
+__all__ = ["GOAL_TIME_STEP_S", "TIME_KEY_S", "WEIGHTS", "Goal", "TimedResult", "goal_states",
+           "moving_margin", "state_key", "timed_search", "truncated", "unwind"]

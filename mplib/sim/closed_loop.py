@@ -402,14 +402,11 @@ def query_statistics(queries: list[dict], time_limit_s: float) -> dict:
 
 
 def _arrived(scen, state: np.ndarray, t: float) -> bool:
-    """The state ξ (6,) at time t [s] is in the target set: the pose in it, and t and the
-    speed ‖(ẋ, ẏ)‖ [m/s] in the target's time and speed intervals where it has them (a
+    """The state ξ (6,) at time t [s] meets a goal state of the target: the pose in it, and
+    t and the speed ‖(ẋ, ẏ)‖ [m/s] in its time and speed intervals where it has them (a
     CommonRoad goal's time and velocity)."""
-    window, speeds = scen.target.time, scen.target.speed
     speed = math.hypot(state[3], state[4])
-    in_time = window is None or window[0] - 1e-9 <= t <= window[1] + 1e-9
-    in_speed = speeds is None or speeds[0] - 1e-9 <= speed <= speeds[1] + 1e-9
-    return in_time and in_speed and bool(scen.target_contains(state[:3]))
+    return any(g.meets(t, speed) and bool(g.contains(state[:3])) for g in scen.target.states)
 
 
 def _nearest(straight: list[str], lib, speed: float) -> str:
