@@ -812,5 +812,7 @@ def scenario_from_mapping(data: Any, path: str | Path) -> LoadedScenario:
     planning = {k: v for k, v in to_mapping(scenario).items()
                 if k not in ("description", "sim", "library", "start", "expect", "source")}
     planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
+    if scenario.target.alternatives is None:  # a target of one state hashes as before
+        del planning["target"]["alternatives"]
     return LoadedScenario(scenario, path, text, text_hash(text),
                           text_hash(dump_yaml(planning)), vehicle_path, library_path)
