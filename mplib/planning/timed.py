@@ -251,9 +251,9 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             node_key = (p.tobytes(), q, t)
             priced = cache.get(node_key) if reuse else None
             if priced is None:
-                priced = _price_node(planner, p, q, t, moving, margin, goals, speed_ok,
-                                     from_start_in_goal=node is None and bool(
-                                         planner.in_target(p)))
+                priced = (_price_start(planner, p, q, t, moving, margin, goals, speed_ok)
+                          if node is None else
+                          _price_node(planner, p, q, t, moving, margin, goals, speed_ok, False))
                 if reuse:
                     cache[node_key] = priced
             (acts, costs, ends, to_go), into = priced
@@ -291,6 +291,15 @@ tested inside the actions on this grid of scenario times where the scenario has 
 of its own (a CommonRoad scenario's dt)."""
 MAX_FINAL_COAST_S = 10.0
 """The longest final coast into the goal's time window tried [s]."""
+
+
+def _price_start(planner, pose: np.ndarray, trim: str, t0: float, moving, margin: float,
+                 goals: list[Goal], speed_ok: list[dict]):
+    """The expansion of the start node (the query's pose, trim and time): as any node's
+    (:func:`_price_node`), with no stage into a goal it already meets. The one place the
+    start is expanded."""
+    return _price_node(planner, pose, trim, t0, moving, margin, goals, speed_ok,
+                       from_start_in_goal=bool(planner.in_target(pose)))
 
 
 def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float,
