@@ -7,7 +7,6 @@ import math
 import re
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import pytest
@@ -15,6 +14,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from mplib import config
 from mplib.config import MAX_BYTES, MAX_DEPTH, MAX_NODES, from_mapping, json_schema
 from mplib.errors import ConfigError
 from mplib.planning.scenario import Scenario, load_scenario
@@ -254,15 +254,24 @@ def test_merge_keys_may_override(tmp_path):
     assert read_yaml(path)[0]["other"] == {"x": 3, "y": 2}
 
 
-def test_alias_bomb_refused_fast(tmp_path):
+def test_alias_bomb_refused_without_expanding_it(tmp_path, monkeypatch):
     """A 1.2 KB billion-laughs file ran 78 s and reached 3.2 GB before the limit."""
     lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
     lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 10)]
     path = write(tmp_path, "\n".join(lines) + "\n")
     assert path.stat().st_size < 1300
-    t0 = time.perf_counter()
+    calls = []
+    measure = config._expanded_size
+
+    def counted(node, memo, open_):
+        calls.append(node)
+        return measure(node, memo, open_)
+
+    monkeypatch.setattr(config, "_expanded_size", counted)
     message = refusal(load_scenario, path)
-    assert time.perf_counter() - t0 < 1.0
+    # measured without expanding: one visit per node and alias of the file (about 120), not
+    # one per expanded node (the limit is reached after MAX_NODES of those)
+    assert len(calls) < 1000
     assert message == (f"{path}: refused YAML: expands to more than {MAX_NODES} nodes "
                        "(through aliases)")
 

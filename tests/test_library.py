@@ -308,17 +308,30 @@ def test_hard_link_loop_refused(lib_path: Path) -> None:
         read_library(lib_path)
 
 
-def test_read_library_stays_fast() -> None:
-    """The link and group checks add no walk of the file: the shipped library reads in well
-    under 0.2 s (≈ 25 ms on the development machine; the budget allows a loaded CI host)."""
-    import time
+def test_read_library_checks_each_group_once(monkeypatch) -> None:
+    """The link and group checks add no walk of the file: each group of the shipped library
+    is checked once, and only groups of the file are (a count, not a time: the read's speed
+    is measured by bench/bench_read_library.py)."""
+    from collections import Counter
+
+    from mplib.library import reader
 
     path = Path(__file__).resolve().parents[1] / "libraries" / "paper_car_mu055.h5"
+    checked: Counter[str] = Counter()
+    check = reader._check_links
+
+    def counted(file, group):
+        checked[group.name] += 1
+        return check(file, group)
+
+    monkeypatch.setattr(reader, "_check_links", counted)
     read_library(path)
-    t0 = time.perf_counter()
-    for _ in range(5):
-        read_library(path)
-    assert (time.perf_counter() - t0) / 5 < 0.2
+    groups = {"/"}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda name, obj: groups.add(f"/{name}")
+                     if isinstance(obj, h5py.Group) else None)
+    assert set(checked) <= groups and len(checked) > 10
+    assert max(checked.values()) == 1, checked.most_common(3)
 
 
 def test_atomic_update_adds_maneuver_and_keeps_trims(tmp_path: Path) -> None:

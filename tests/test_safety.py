@@ -175,13 +175,17 @@ def test_a_writer_waits_for_the_lock_of_another(lib):
     """)
     with _locked(lib):
         proc = subprocess.Popen([PYTHON, "-c", code], stderr=subprocess.PIPE, text=True)
-        with pytest.raises(subprocess.TimeoutExpired):
-            proc.wait(timeout=8)  # solved, and now waiting for our lock
+        # the child says so once it has solved and found our lock (logging's last-resort
+        # handler): wait for that line, not for a time
+        lines = []
+        while not lines or "is writing it; waiting" not in lines[-1]:
+            lines.append(proc.stderr.readline())
+            assert lines[-1], f"the child ended without waiting for the lock: {lines}"
+        assert proc.poll() is None
         # meanwhile another update lands; the waiting writer must copy the library after it
         with h5py.File(lib, "r+") as f:
             f["value_functions/corner_drift"].attrs["marker"] = "kept"
     assert proc.wait(timeout=120) == 0
-    assert "is writing it; waiting" in proc.stderr.read()  # logging's last-resort handler
     vfs = read_library(lib).value_functions
     assert vfs["corner_drift"]["attrs"]["marker"] == "kept"
     assert "lane_change_140" in vfs
