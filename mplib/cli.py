@@ -18,7 +18,7 @@ from rich.table import Table
 from mplib import __version__
 from mplib.errors import MplibError
 from mplib.resources import scenario_file, shipped, working_library
-from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
+from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json, say
 from mplib.shell import progress as _progress
 
 app = typer.Typer(
@@ -277,6 +277,9 @@ def build(
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
         "(needs mplib[cluster])")] = None,
+    scheduler_timeout: Annotated[float | None, typer.Option(
+        "--scheduler-timeout", help="with --scheduler: seconds to wait for a first worker "
+        "at a scheduler that has none (default 60)")] = None,
     force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
@@ -286,12 +289,18 @@ def build(
 
     if workers is not None and workers < 1:
         raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
+    if scheduler_timeout is not None:
+        if scheduler is None:
+            raise MplibError("--scheduler-timeout: applies to --scheduler only")
+        if not math.isfinite(scheduler_timeout) or scheduler_timeout <= 0:
+            raise MplibError("--scheduler-timeout: expected a number of seconds > 0, found "
+                             f"{scheduler_timeout:g}")
     loaded = load_spec(spec)
     executor = None
     if scheduler is not None:
-        from mplib.families.dask_cluster import DaskExecutor
+        from mplib.families.dask_cluster import WORKER_TIMEOUT_S, DaskExecutor
 
-        executor = DaskExecutor.connect(scheduler)
+        executor = DaskExecutor.connect(scheduler, scheduler_timeout or WORKER_TIMEOUT_S)
     try:
         with _progress(eta=True) as bar:
             task = bar.add_task("tasks", total=None)
@@ -304,6 +313,9 @@ def build(
                 if outcome is not None and outcome.status == "failed":
                     err.print(f"  {escape(outcome.name)} [red]failed[/]: "
                               f"{escape(outcome.message)}", soft_wrap=True)
+                elif outcome is not None and not err.is_terminal:  # a log: every task
+                    say(f"  {outcome.name}: {outcome.status} ({counts['done']} done, "
+                        f"{counts['cached']} cached of {counts['total']} so far)")
 
             result = build_family(loaded, out_dir, executor=executor, workers=workers,
                                   cache=cache, force=force, progress=show)

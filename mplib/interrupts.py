@@ -1,9 +1,11 @@
 """Ctrl-C that tells the truth: an interrupt is never swallowed, and a write is all or nothing.
 
-Native solvers (CasADi's IPOPT) may catch SIGINT and return a failed solve, after which a
-fallback would carry on as if nothing happened. The handler installed by :func:`install`
-therefore also sets a flag that :func:`check` turns back into a ``KeyboardInterrupt``; the
-writers call it before installing a file and hold SIGINT back while they install it
+SIGINT (Ctrl-C) and SIGTERM (``kill``, a job scheduler's stop) end a command the same way:
+as a ``KeyboardInterrupt``, exit 130 and a line saying what is on disk. Native solvers
+(CasADi's IPOPT) may catch SIGINT and return a failed solve, after which a fallback would
+carry on as if nothing happened. The handler installed by :func:`install` therefore also
+sets a flag that :func:`check` turns back into a ``KeyboardInterrupt``; the writers call it
+before installing a file and hold both signals back while they install it
 (:func:`deferred`), and record each installed file (:func:`written`) so that the message
 after an interrupt can say what is on disk.
 """
@@ -16,8 +18,16 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+"""The signals that interrupt a command."""
+
 _state = {"interrupted": False}
 _written: list[Path] = []
+
+
+class Interrupted(KeyboardInterrupt):
+    """An interrupt whose text says what is on disk (e.g. a build's finished members and
+    cached tasks), for the message after it."""
 
 
 def _handler(signum, frame) -> None:
@@ -26,9 +36,10 @@ def _handler(signum, frame) -> None:
 
 
 def install() -> None:
-    """Route SIGINT through the flag (the CLI calls this once at start)."""
+    """Route SIGINT and SIGTERM through the flag (the CLI calls this once at start)."""
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, _handler)
+        for signum in SIGNALS:
+            signal.signal(signum, _handler)
 
 
 def interrupted() -> bool:
@@ -44,31 +55,36 @@ def check() -> None:
 
 @contextlib.contextmanager
 def deferred() -> Iterator[None]:
-    """Hold SIGINT back for the duration: one that arrives meanwhile is raised on exit.
+    """Hold SIGINT and SIGTERM back for the duration: one that arrives meanwhile is raised
+    on exit.
 
-    The Python-level handler is swapped (a signal mask would only hold the calling thread,
-    and the kernel may deliver a process's SIGINT to any of numpy's or HDF5's threads).
+    The Python-level handlers are swapped (a signal mask would only hold the calling
+    thread, and the kernel may deliver a process's signal to any of numpy's or HDF5's
+    threads).
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     pending: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: pending.append(signum))
+    previous = {signum: signal.signal(signum, lambda signum, frame: pending.append(signum))
+                for signum in SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     if pending:
         _state["interrupted"] = True
         raise KeyboardInterrupt
 
 
 def held_back() -> bool:
-    """At exit: ignore SIGINT from now on (so that it cannot kill the process while it
-    exits) and say whether one arrived or was swallowed."""
-    if (threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is _handler):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """At exit: ignore SIGINT and SIGTERM from now on (so that they cannot kill the process
+    while it exits) and say whether one arrived or was swallowed."""
+    if threading.current_thread() is threading.main_thread():
+        for signum in SIGNALS:
+            if signal.getsignal(signum) is _handler:
+                signal.signal(signum, signal.SIG_IGN)
     return _state["interrupted"]
 
 

@@ -45,8 +45,11 @@ def fail(text: str, code: int) -> typer.Exit:
     return typer.Exit(code)
 
 
-def interrupt_message() -> str:
-    """What an interrupt left on disk, in words."""
+def interrupt_message(exc: BaseException | None = None) -> str:
+    """What an interrupt left on disk, in words (said by ``exc`` if it is an
+    :class:`~mplib.interrupts.Interrupted` that knows)."""
+    if isinstance(exc, interrupts.Interrupted) and exc.args:
+        return f"interrupted: {exc.args[0]}"
     written = interrupts.written()
     if not written:
         return "interrupted: nothing was written"
@@ -81,7 +84,7 @@ def guard(fn: Callable) -> Callable:
 def _exit_for(exc: BaseException) -> typer.Exit:
     """The exit (message printed) that the exception ``exc`` of a command stands for."""
     if interrupts.interrupted() or isinstance(exc, KeyboardInterrupt):
-        err.print(f"[bold red]{escape(interrupt_message())}[/]", soft_wrap=True)
+        err.print(f"[bold red]{escape(interrupt_message(exc))}[/]", soft_wrap=True)
         return typer.Exit(130)
     if isinstance(exc, MplibError):
         return fail(str(exc), exc.exit_code)
@@ -104,8 +107,8 @@ class _LogHandler(logging.Handler):
 
 
 def setup() -> None:
-    """Once per process: SIGINT through :mod:`mplib.interrupts`, mplib's log on stderr, and
-    (with ``--json``) native solvers' prints moved off stdout."""
+    """Once per process: SIGINT and SIGTERM through :mod:`mplib.interrupts`, mplib's log on
+    stderr, and (with ``--json``) native solvers' prints moved off stdout."""
     interrupts.install()
     logger = logging.getLogger("mplib")
     if not logger.handlers:

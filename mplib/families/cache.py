@@ -46,10 +46,11 @@ class Cache:
     def put(self, key: str, name: str, result: dict[str, Any]) -> None:
         """Store a finished task's result atomically."""
         self.folder.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(self.path(key), json.dumps({"name": name, "key": key,
-                                                      "result": result}))
-        if self.folder not in interrupts.written():  # Ctrl-C says the finished tasks are kept
-            interrupts.record_written(self.folder)
+        with interrupts.deferred():  # an interrupt's line counts the entries on disk
+            write_text_atomic(self.path(key), json.dumps({"name": name, "key": key,
+                                                          "result": result}))
+            if self.folder not in interrupts.written():  # Ctrl-C says finished tasks are kept
+                interrupts.record_written(self.folder)
 
 
 def write_text_atomic(path: Path, text: str) -> None:

@@ -178,22 +178,49 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
                                "refusing to replace it (use --force to replace it)")
     store = Cache(cache if cache is not None else folder / CACHE_NAME)
     owned = executor is None
-    executor = executor or LocalExecutor(workers, warm_up=warm_up)
-    runner = _Runner(executor, store, progress, t0)
+    runner = graph = None
+    index = folder / INDEX_NAME
     try:
+        if owned:
+            executor = LocalExecutor(workers, warm_up=warm_up)
+        runner = _Runner(executor, store, progress, t0)
         graph = _Graph(loaded, folder, paths, own, force, runner, _Written(store.folder))
         graph.run()
         members = [graph.members[mu] for mu in loaded.spec.mu if mu in graph.members]
-        index = folder / INDEX_NAME
-        write_text_atomic(index, json.dumps(family_index(loaded, folder, members), indent=2))
-        interrupts.record_written(index)
+        with interrupts.deferred():
+            write_text_atomic(index, json.dumps(family_index(loaded, folder, members),
+                                                indent=2))
+            interrupts.record_written(index)
         graph.remove_member_indexes()
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: stop the workers now, say what is kept
+        if owned and executor is not None:
+            with contextlib.suppress(KeyboardInterrupt), interrupts.deferred():
+                executor.close(cancel=True)
+        raise interrupts.Interrupted(_kept(loaded, index, store, runner, graph)) from None
     finally:
-        if owned:
+        if owned and executor is not None:
             executor.close()
     return FamilyBuild(index, members, runner.outcomes, graph.left_out,
                        time.perf_counter() - t0, executor.workers,
                        value_functions=graph.value_functions())
+
+
+def _kept(loaded: LoadedSpec, index: Path, store: Cache, runner: _Runner | None,
+          graph: _Graph | None) -> str:
+    """What an interrupted build leaves, in words: the complete libraries, the finished
+    tasks in the cache (a rerun resumes from them), the stopped ones, and the index."""
+    members = sorted(m.path.name for m in graph.members.values()) if graph else []
+    outcomes = runner.outcomes if runner else []
+    done, cached = (sum(o.status == s for o in outcomes) for s in ("done", "cached"))
+    stopped = len(runner.running) if runner else 0
+    libraries = (f"the libraries {', '.join(members)} are complete" if members else
+                 "no library was complete")
+    tasks = (f"{done + cached} finished task(s) are in the cache {store.folder} ({done} "
+             f"solved in this run, {cached} before) and a rerun resumes from them"
+             if done + cached else "no task had finished")
+    listed = "written" if index in interrupts.written() else "not written"
+    return (f"{libraries} ({len(members)} of {len(loaded.spec.mu)}); {tasks}; {stopped} "
+            f"running task(s) were stopped; {index} was {listed}")
 
 
 class _Graph:
@@ -449,7 +476,8 @@ class _Runner:
         self.counts = {"total": 0, "done": 0, "cached": 0, "failed": 0, "running": 0}
         self._ready: list[tuple[tuple, int, _Job]] = []
         self._order = itertools.count()
-        self._running: dict[int, tuple[_Job, float]] = {}
+        self.running: dict[int, tuple[_Job, float]] = {}
+        """The tasks handed to workers, by ticket, with when they started."""
 
     def add(self, job: _Job) -> None:
         """Queue a task, or finish it at once from the cache."""
@@ -465,17 +493,17 @@ class _Runner:
 
     def drain(self) -> None:
         """Run until no task is queued or running."""
-        while self._ready or self._running:
-            while self._ready and len(self._running) < self.executor.workers:
+        while self._ready or self.running:
+            while self._ready and len(self.running) < self.executor.workers:
                 job = heapq.heappop(self._ready)[2]
-                self._running[self.executor.submit(job.fn, job.args)] = (job, self._now())
-            self.counts["running"] = len(self._running)
+                self.running[self.executor.submit(job.fn, job.args)] = (job, self._now())
+            self.counts["running"] = len(self.running)
             if self.progress is not None:
                 self.progress(None, dict(self.counts))
             ticket, result, error = self.executor.next_done()
             interrupts.check()
-            job, started = self._running.pop(ticket)
-            self.counts["running"] = len(self._running)
+            job, started = self.running.pop(ticket)
+            self.counts["running"] = len(self.running)
             if error is not None:
                 outcome = TaskOutcome(job.name, job.kind, "failed", error, key=job.key,
                                       started=started, finished=self._now())
