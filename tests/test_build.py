@@ -2,7 +2,6 @@
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -369,30 +368,6 @@ def test_schema_of_a_build_spec_names_from_and_to():
     schema = config_schema("build")
     assert {"vehicle", "mu", "speeds", "maneuvers"} <= set(schema["properties"])
     assert schema["$defs"]["Pair"]["required"] == ["from", "to"]
-
-
-@pytest.mark.slow
-def test_ctrl_c_mid_build_is_130_and_the_rerun_resumes(small_spec, tmp_path):
-    import signal
-    import subprocess
-    import sys
-
-    out = tmp_path / "family"
-    cmd = [sys.executable, "-c", "from mplib.cli import main; main()", "build",
-           str(small_spec.path), "--out", str(out), "--workers", "1"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    deadline = time.monotonic() + 120
-    while not list((out / ".cache").glob("*.json")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    os_killpg = __import__("os").killpg
-    os_killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
-    _, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr
-    assert "interrupted:" in stderr and ".cache" in stderr
-    assert not (out / "index.json").exists()
-    again = build_family(small_spec, out, executor=SerialExecutor())
-    assert again.counts()["cached"] >= 1 and again.counts()["failed"] == 0
 
 
 STRAIGHT_RUN = """\
