@@ -68,6 +68,9 @@ where the kernel cannot signal a worker whose parent died)."""
 STOP_GRACE_S = 0.5
 """How long a stopped worker gets to exit after SIGTERM before SIGKILL [s]."""
 
+_PR_SET_PDEATHSIG = 1
+"""prctl(2) option: the signal this process gets when its parent dies (<linux/prctl.h>)."""
+
 
 class LocalExecutor:
     """A process pool of ``workers`` processes (started by spawning: no forked solver or
@@ -148,8 +151,7 @@ def _worker_start(parent: int) -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending one is dropped
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
-            pr_set_pdeathsig = 1
-            ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGKILL))
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
     if os.getppid() != parent:  # it died before the line above
         os._exit(1)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
