@@ -101,7 +101,7 @@ def _trajectory_figure(plt, runs: list[RunFile]):
 
 def _outcome(summary: dict, duration: float) -> str:
     parts = ["reached the target" if summary["reached_target"] else "did NOT reach the target"]
-    if summary.get("time_limit_reached"):  # run files before 1.3.0 lack the key
+    if summary.get("time_limit_reached"):  # run files before 1.4.0 lack the key
         parts[0] = time_limit_text(duration, summary["plan_arrival_time_s"])
     if summary["collision"]:
         parts.append("COLLIDED")
