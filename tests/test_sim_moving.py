@@ -13,7 +13,7 @@ import pytest
 from mplib.pipeline import solve_dp
 from mplib.planning.geometry import Footprint, Polygon
 from mplib.planning.moving import MovingObstacle, MovingObstacles
-from mplib.plots.sim import snapshot_times
+from mplib.plots.moving import snapshot_times
 from mplib.resources import shipped
 from mplib.scenario.load import load_scenario
 from mplib.sim.closed_loop import (

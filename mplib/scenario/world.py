@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mplib.planning.geometry import Obstacles, Polyline, Road, target_set_contains
+from mplib.planning.geometry import Obstacles, Polyline, Road
 from mplib.planning.moving import MovingObstacles
 
 if TYPE_CHECKING:
@@ -51,8 +51,7 @@ class World:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
         The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
-        with ``polygons`` the position must lie in one of them too. ``time`` and ``speed``
-        are not tested.
+        with ``polygons`` the position must lie in one of them too; with ``alternatives``,
+        in the pose set of any one of them. ``time`` and ``speed`` are not tested.
         """
-        t = self.target
-        return target_set_contains(t.x, t.y, t.psi, t.polygons, poses)
+        return np.any([g.contains(poses) for g in self.target.states], axis=0)
