@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -444,6 +445,9 @@ def solve_dp_cmd(
         "--max-memory-mb", help="refuse a grid whose DP needs more memory [MiB]")] = 4096.0,
     mu: CommonRoadMu = None,
     planning_problem: PlanningProblem = None,
+    reference: Annotated[bool, typer.Option(
+        "--reference", help="build the rasters and the target test by the brute-force "
+        "reference methods (the same value function, slower)")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
     """Solve the dynamic program (eq. 13) of a scenario; store its value function in the
@@ -451,7 +455,9 @@ def solve_dp_cmd(
     from mplib.pipeline import solve_dp, start_value
 
     _positive(**{"--max-memory-mb": max_memory_mb})
+    clock = time.perf_counter()
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
+    import_s = time.perf_counter() - clock
     with _progress(counted=False) as bar:
         tasks: dict[str, int] = {}
 
@@ -462,7 +468,7 @@ def solve_dp_cmd(
 
         build = solve_dp(loaded, library, on_problem=sized,
                          progress=lambda stage, k: bar.advance(tasks[stage], k),
-                         max_memory_mb=max_memory_mb)
+                         max_memory_mb=max_memory_mb, reference=reference, import_s=import_s)
     note(build.note)
     v, p = build.value, build.problem
     start = build.loaded.scenario.start
@@ -479,6 +485,7 @@ def solve_dp_cmd(
         "iterations": v.iterations, "residual": v.residual,
         "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
         "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
+        "stage_times_s": build.stage_times,
         "start": {"pose": start.pose, "trim": start.trim,
                   "J": j_start if math.isfinite(j_start) else None,
                   "unreachable_reason": why or None},
@@ -507,6 +514,7 @@ def _value_table(summary: dict, build, j_start: float) -> None:
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
     t.add_row("solve time", f"{v.wall_time:.2f} s")
+    t.add_row("stages", ", ".join(f"{k} {s:.2f} s" for k, s in summary["stage_times_s"].items()))
     t.add_row(escape(f"J at the start {start.pose} in {start.trim}"), f"{j_start:.3f}")
     out.print(t)
 
@@ -569,6 +577,8 @@ def plan(
     if as_json:
         payload = result.to_json()
         payload["excluded"] = planner.excluded
+        stages = planner.attrs.get("stage_times_s")
+        payload["solve_dp_stage_times_s"] = None if stages is None else json.loads(str(stages))
         print_json(json.dumps(payload, indent=2))
     else:
         _plan_table(planner, result)

@@ -6,7 +6,9 @@ library atomically, so a failed run leaves the previous file untouched.
 
 from __future__ import annotations
 
+import functools
 import json
+import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from fnmatch import fnmatchcase
@@ -290,18 +292,30 @@ class DPBuild:
     note: str | None = None
     """Why ``path`` is not the library that was named (a family's member, a shipped
     library's working copy)."""
+    stage_times: dict[str, float] | None = None
+    """Seconds per stage, keys :data:`STAGES` (``write`` 0 without writing)."""
+
+
+STAGES = ("import", "rasters", "transitions", "sweeps", "write")
+"""The stages of :func:`solve_dp` that it times: reading the scenario, the library and the
+vehicle (with the caller's ``import_s``); the problem (the field rasters, the drivable area
+and the target check); placing, checking and pricing the actions; value iteration; storing
+the value function. With pop-up obstacles each stage sums both value functions."""
 
 
 def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = False,
-                  max_memory_bytes: float | None = None, area: GridArea | None = None
-                  ) -> ValueProblem:
+                  max_memory_bytes: float | None = None, area: GridArea | None = None,
+                  reference: bool = False) -> ValueProblem:
     """The grid, actions, fields and costs of eq. 13 for a scenario on a library.
 
     ``static_only`` leaves out the obstacles that appear later (pop-up obstacles): the
     planner uses that value function until one of them has appeared. The DP indexes the
     drivable area (:func:`mplib.planning.dp.drivable_area`); a grid whose DP needs more than
     ``max_memory_bytes`` on it is refused before any per-state array is allocated.
-    ``area`` reuses the columns of another problem on the same road.
+    ``area`` reuses the columns of another problem on the same road. ``reference`` builds
+    the target test and the rasters by today's brute-force methods (the same values, see
+    :func:`~mplib.planning.geometry.target_set_contains` and
+    :func:`~mplib.planning.fields.rasterise`).
     """
     scen = loaded.scenario
     if scen.start.trim not in lib.trims:
@@ -323,15 +337,16 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
         obstacles = obstacles.select([_is_static(o) for o in obstacles.items])
     fields = rasterise(road, obstacles, scen.reference_path(),
                        np.array([x[0] - pad, y[0] - pad]), np.array([x[-1] + pad, y[-1] + pad]),
-                       RASTER_STEP_M)
+                       RASTER_STEP_M, brute_force=reference)
     fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
     v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
     costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
                       fp.radius + RASTER_MARGIN_M)
-    problem = ValueProblem(x, y, psi, list(actions), actions, costs, dp_target(scen, x, y, psi),
+    target = dp_target(scen, x, y, psi, reference)
+    problem = ValueProblem(x, y, psi, list(actions), actions, costs, target,
                            scen.grid.min_reachable_weight, area, max_memory_bytes)
     check_problem_memory(problem, max_memory_bytes)
-    _check_target(loaded, road, x, y, psi)  # after the budget: it visits every box node
+    _check_target(loaded, road, x, y, psi, target)
     return problem
 
 
@@ -345,19 +360,23 @@ def _check_allowed(loaded: LoadedScenario, lib: Library) -> None:
 
 
 def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
-                  psi: np.ndarray) -> None:
+                  psi: np.ndarray, target: Callable[[np.ndarray], np.ndarray]) -> None:
     """Refuse a target set with no grid node on the road (nothing could ever reach it).
 
-    The nodes are tested a few X columns at a time (the whole box at once would be the
-    largest array of a long road's solve), and the road once per (X, Y) column."""
+    Only the nodes within a grid step of the target box are tested (the cell test looks
+    half a step around a node), a few X columns at a time, and the road once per (X, Y)
+    column."""
+    box = loaded.scenario.target
+    x, y = (a[(a >= lo - (a[1] - a[0])) & (a <= hi + (a[1] - a[0]))]
+            for a, (lo, hi) in ((x, box.x), (y, box.y)))
     in_target = on_road = False
     step = max(1, 4096 // (y.size * psi.size))
     for lo in range(0, x.size, step):
         X, Y, PSI = np.meshgrid(x[lo:lo + step], y, psi, indexing="ij")
         nodes = np.stack([X, Y, PSI], axis=-1)
-        target = dp_target(loaded.scenario, x, y, psi)(nodes).any(axis=2)
-        in_target |= bool(target.any())
-        on_road = on_road or bool(target.any() and road.inside(nodes[target][:, 0, :2]).any())
+        hit = target(nodes).any(axis=2)
+        in_target |= bool(hit.any())
+        on_road = on_road or bool(hit.any() and road.inside(nodes[hit][:, 0, :2]).any())
     if not in_target:  # the box overlaps the grid (checked at load) but holds no node
         raise ConfigError(f"{loaded.path}: target: no node of the DP grid lies in the target "
                           "set (it is narrower than a grid step)")
@@ -365,11 +384,13 @@ def _check_target(loaded: LoadedScenario, road, x: np.ndarray, y: np.ndarray,
         raise ConfigError(f"{loaded.path}: target: the target set lies off the road")
 
 
-def dp_target(scen, x: np.ndarray, y: np.ndarray, psi: np.ndarray):
-    """The DP's target test on the grid x, y, psi (``grid.target``: node or cell)."""
+def dp_target(scen, x: np.ndarray, y: np.ndarray, psi: np.ndarray, reference: bool = False):
+    """The DP's target test on the grid x, y, psi (``grid.target``: node or cell);
+    ``reference``: see :meth:`~mplib.planning.scenario.Scenario.target_contains`."""
+    contains = functools.partial(scen.target_contains, reference=reference)
     if scen.grid.target == "node":
-        return scen.target_contains
-    return cell_target(scen.target_contains, x, y, psi)
+        return contains
+    return cell_target(contains, x, y, psi)
 
 
 def _is_static(obstacle) -> bool:
@@ -384,7 +405,8 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
              write: bool = True,
              progress: Callable[[str, int], None] | None = None,
              on_problem: Callable[[ValueProblem], None] | None = None,
-             max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB) -> DPBuild:
+             max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB, reference: bool = False,
+             import_s: float = 0.0) -> DPBuild:
     """Solve eq. 13 for a scenario and store ``/value_functions/<scenario name>``.
 
     Parameters
@@ -404,6 +426,12 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
         Called with the problem before solving (e.g. to size a progress bar).
     max_memory_mb : float or None
         Refuse, before allocating, a grid whose DP needs more [MiB]; None: no limit.
+    reference : bool
+        Build the problem by today's brute-force methods (see :func:`value_problem`): the
+        same J and best actions, slower.
+    import_s : float
+        Time the caller already spent reading the scenario (a CommonRoad file imported in
+        memory) [s], counted in the ``import`` stage (:data:`STAGES`).
 
     Raises
     ------
@@ -414,6 +442,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     MemoryBudgetError
         The grid is beyond ``max_memory_mb``.
     """
+    clock = time.perf_counter()
     loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)
     path, member_note = _scenario_library(loaded, library)
     files = working_library(path)
@@ -424,24 +453,35 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     check_library_matches(lib, vehicle, loaded.scenario.mu if member_note is None else lib.mu,
                           loaded.path)
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
-    problem = value_problem(lib, loaded, max_memory_bytes=budget)
+    stages = dict.fromkeys(STAGES, 0.0)
+    stages["import"] = import_s + time.perf_counter() - clock
+    clock = time.perf_counter()
+    problem = value_problem(lib, loaded, max_memory_bytes=budget, reference=reference)
+    stages["rasters"] += time.perf_counter() - clock
     popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
     value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
     static = None
     if popups:
+        clock = time.perf_counter()
         static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget,
-                                       area=problem.area)
+                                       area=problem.area, reference=reference)
+        stages["rasters"] += time.perf_counter() - clock
         static = (static_problem, dp_solve(static_problem, progress=progress,
                                            max_memory_bytes=budget))
+    for solved in [value] + ([static[1]] if static else []):
+        for stage, seconds in solved.stage_times.items():
+            stages[stage] += seconds
     path = None
     if write:
+        clock = time.perf_counter()
         path = files.for_writing()
-        store_value_function(path, loaded, problem, value, static, solved_from)
+        store_value_function(path, loaded, problem, value, static, solved_from, stages)
+        stages["write"] = time.perf_counter() - clock
     notes = [member_note, files.note if write else None]
     return DPBuild(loaded, problem, value, path, static,
-                   "; ".join(n for n in notes if n) or None)
+                   "; ".join(n for n in notes if n) or None, stages)
 
 
 def start_value(build: DPBuild) -> tuple[float, str]:
@@ -486,7 +526,7 @@ def _scenario_library(loaded: LoadedScenario, library: str | Path | None
 
 VALUE_FUNCTION_ATTR_UNITS = {
     "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
-    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s",
+    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s", "stage_times_s": "s",
     "memory_bytes": "bytes", "residual": "cost", "min_reachable_weight": "-",
 }
 """The ``units`` attribute (JSON) of a ``/value_functions/<scenario>`` group: its
@@ -506,12 +546,16 @@ VALUE_FUNCTION_DATASET_UNITS = {
 def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProblem,
                          value: ValueFunction,
                          static: tuple[ValueProblem, ValueFunction] | None,
-                         solved_from: str) -> None:
+                         solved_from: str, stage_times: dict[str, float] | None = None
+                         ) -> None:
     """Write ``/value_functions/<scenario>`` (see docs/library-format.md).
 
     ``solved_from`` is the :func:`~mplib.library.content.primitives_hash` of the library the
     value function was solved from; nothing is written if the library's primitives differ.
+    ``stage_times`` (:data:`STAGES` [s]) is stored as ``stage_times_s``, its ``write`` the
+    time until the group is written (the file's closing and renaming come after).
     """
+    clock = time.perf_counter()
     scen = loaded.scenario
     labels = {q: [a.label for a in problem.actions[q]] for q in problem.trims}
     c = problem.costs
@@ -553,6 +597,10 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         for name, units in VALUE_FUNCTION_DATASET_UNITS.items():
             if name in f[group]:
                 f[group][name].attrs["units"] = units
+        if stage_times is not None:
+            stages = dict(stage_times, write=time.perf_counter() - clock)
+            f[group].attrs["stage_times_s"] = json.dumps(
+                {k: round(v, 3) for k, v in stages.items()})
 
 
 CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario", "build")

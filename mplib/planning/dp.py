@@ -53,7 +53,7 @@ import functools
 import time
 import tracemalloc
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -373,6 +373,9 @@ class ValueFunction:
         [s].
     road_blocked, obstacle_blocked : int
         Transitions dropped for leaving the road / for a collision.
+    stage_times : dict
+        ``{"transitions": s, "sweeps": s}``: placing, checking and pricing the actions, and
+        value iteration [s].
     """
 
     J: np.ndarray
@@ -385,6 +388,7 @@ class ValueFunction:
     wall_time: float
     road_blocked: int
     obstacle_blocked: int
+    stage_times: dict[str, float] = field(default_factory=dict)
 
 
 TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 * 4
@@ -633,6 +637,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
     else:
         free = free_cells(problem)
     tr = transitions
+    t_sweeps = time.perf_counter()
     mw = problem.min_reachable_weight
     J = np.full(nq * problem.n_cells, np.inf)
     target = np.tile(problem.target_cells() & free.ravel(), nq)
@@ -671,10 +676,12 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
     reachable = float(np.sum(np.isfinite(J).reshape(nq, -1) & free.ravel()) / max(1, nq * n_free))
     box_cells = problem.x.size * problem.y.size * npsi
     shape = problem.state_shape
+    t_end = time.perf_counter()
     return ValueFunction(
         J=J.astype(np.float32).reshape(shape), best_action=best_action.reshape(shape),
         iterations=iterations, residual=residual, reachable_fraction=reachable,
         free_fraction=n_free / box_cells, memory_bytes=0,
-        wall_time=time.perf_counter() - t0, road_blocked=tr.road_blocked,
+        wall_time=t_end - t0, road_blocked=tr.road_blocked,
         obstacle_blocked=tr.obstacle_blocked,
+        stage_times={"transitions": t_sweeps - t0, "sweeps": t_end - t_sweeps},
     )

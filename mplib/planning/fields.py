@@ -24,6 +24,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from mplib.planning.geometry import raster_signed_distance
+
 NO_OBSTACLE_M = 1e3
 """Obstacle distance stored where there is no obstacle [m]."""
 
@@ -145,8 +147,13 @@ class Fields:
                    float(np.asarray(datasets["fields/step"]).ravel()[0]), data)
 
 
-def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: float) -> Fields:
+def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: float, *,
+              brute_force: bool = False) -> Fields:
     """Sample the scenario geometry on the raster covering [lo, hi] (2,) [m].
+
+    The road clearance of a polygon or area road is computed tile by tile
+    (:func:`~mplib.planning.geometry.raster_signed_distance`); ``brute_force`` measures every
+    node against every road edge instead (today's reference method, the same values).
 
     Parameters
     ----------
@@ -166,8 +173,13 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
     # a few rows of nodes at a time: the distances to a polygon's or polyline's segments
     # are (points × segments) temporaries, gigabytes for a lanelet network's whole box
     rows = max(1, RASTER_CHUNK // ys.size)
+    tiled = road.polygon is not None and not brute_force
     for i in range(0, xs.size, rows):
-        data[:, i:i + rows] = _sample_geometry(road, obstacles, reference, xs[i:i + rows], ys)
+        data[:, i:i + rows] = _sample_geometry(road, obstacles, reference, xs[i:i + rows], ys,
+                                               with_clearance=not tiled)
+    if tiled:
+        data[0] = -raster_signed_distance(getattr(road.polygon, "rings", [road.polygon]),
+                                          xs, ys)
     return Fields(np.array([xs[0], ys[0]]), float(step), data)
 
 
@@ -175,10 +187,14 @@ RASTER_CHUNK = 8192
 """Raster nodes :func:`rasterise` samples at once."""
 
 
-def _sample_geometry(road, obstacles, reference, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
-    """The fields (5, xs.size, ys.size) at the nodes xs × ys."""
+def _sample_geometry(road, obstacles, reference, xs: np.ndarray, ys: np.ndarray,
+                     with_clearance: bool = True) -> np.ndarray:
+    """The fields (5, xs.size, ys.size) at the nodes xs × ys (without ``with_clearance``, the
+    road clearance is left 0)."""
     pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
-    if road.polygon is None:
+    if not with_clearance:
+        clearance = np.zeros(pts.shape[:2])
+    elif road.polygon is None:
         clearance = road.width / 2 - road.centerline.distance(pts)
     else:
         clearance = -road.polygon.signed_distance(pts)

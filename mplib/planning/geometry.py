@@ -353,14 +353,7 @@ class Polygon:
     def contains(self, points: ArrayLike) -> np.ndarray:
         """Whether points (..., 2) are inside (crossing-number test; boundary undefined)."""
         flat, shape = _flatten(points)
-        px, py = flat[:, 0, None], flat[:, 1, None]
-        ax, ay = self._a[:, 0], self._a[:, 1]
-        bx, by = self._b[:, 0], self._b[:, 1]
-        straddles = (ay > py) != (by > py)
-        dy = np.where(by == ay, 1.0, by - ay)
-        x_cross = ax + (py - ay) * (bx - ax) / dy
-        crossings = np.count_nonzero(straddles & (px < x_cross), axis=1)
-        return (crossings % 2 == 1).reshape(shape)
+        return (_crossings(flat, self._a, self._b) % 2 == 1).reshape(shape)
 
     def boundary_distance(self, points: ArrayLike) -> np.ndarray:
         """Distance [m] from points (..., 2) to the nearest edge."""
@@ -432,19 +425,100 @@ class Region:
         return np.where(self.contains(points), -dist, dist)
 
 
+RASTER_TILE = 32
+"""Raster nodes per side of a tile of :func:`raster_signed_distance`."""
+
+
+def raster_signed_distance(rings: Sequence[Polygon], xs: np.ndarray, ys: np.ndarray,
+                           tile: int = RASTER_TILE) -> np.ndarray:
+    """Signed distance [m] to the boundary of the even-odd region of ``rings`` at the raster
+    nodes xs × ys [m] (negative inside), shape (xs.size, ys.size): bit for bit
+    ``Region.signed_distance`` at those nodes, with each tile of ``tile`` × ``tile`` nodes
+    checked only against the edges that can matter to it.
+
+    Distance: an edge nearest to a node of a tile of half-diagonal r lies within d + 2r
+    of the tile's centre, d the centre's distance to the boundary, so the others are left
+    out. Containment: the crossing-number test counts, along +X, the edges a node's ray
+    crosses; an edge left of the tile is never crossed and one right of it is crossed by
+    the ray of every node whose row it straddles, so those are counted once per row; only
+    the edges overlapping the tile are tested node by node, by the same formula.
+    """
+    a = np.concatenate([r._a for r in rings])
+    b = np.concatenate([r._b for r in rings])
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    slack = 1e-6  # [m]: far above the rounding of the crossing abscissa, far below a step
+    zeros, ones = np.zeros(len(a)), np.ones(len(a))
+    out = np.empty((xs.size, ys.size))
+    for i in range(0, xs.size, tile):
+        tx = xs[i:i + tile]
+        left = hi[:, 0] < tx[0] - slack
+        right = lo[:, 0] > tx[-1] + slack
+        for j in range(0, ys.size, tile):
+            ty = ys[j:j + tile]
+            centre = np.array([[0.5 * (tx[0] + tx[-1]), 0.5 * (ty[0] + ty[-1])]])
+            reach = math.hypot(tx[-1] - tx[0], ty[-1] - ty[0])
+            to_centre = _closest_on_segments(centre, a, b, zeros, ones)[0][0]
+            near = np.flatnonzero(to_centre <= to_centre.min() + reach + slack)
+            pts = np.stack(np.meshgrid(tx, ty, indexing="ij"), axis=-1).reshape(-1, 2)
+            dist = _closest_on_segments(pts, a[near], b[near], zeros[near], ones[near]
+                                        )[0].min(axis=1)
+            # an edge whose Y span misses the tile's rows straddles none of them
+            rows = (hi[:, 1] > ty[0]) & (lo[:, 1] <= ty[-1])
+            local = np.flatnonzero(rows & ~left & ~right)
+            crossings = _crossings(pts, a[local], b[local])
+            by_row = _straddles(ty, a[rows & right], b[rows & right])
+            crossings += np.tile(np.count_nonzero(by_row, axis=1), tx.size)
+            out[i:i + tile, j:j + tile] = np.where(crossings % 2 == 1, -dist, dist).reshape(
+                tx.size, ty.size)
+    return out
+
+
+def _straddles(py: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether each edge a→b (S, 2) straddles each ordinate py (P,): (P, S)."""
+    return (a[:, 1] > py[:, None]) != (b[:, 1] > py[:, None])
+
+
+def _crossings(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """How many edges a→b (S, 2) the +X ray from each point (P, 2) crosses (P,)."""
+    px, py = points[:, 0, None], points[:, 1]
+    ax, ay = a[:, 0], a[:, 1]
+    bx, by = b[:, 0], b[:, 1]
+    dy = np.where(by == ay, 1.0, by - ay)
+    x_cross = ax + (py[:, None] - ay) * (bx - ax) / dy
+    return np.count_nonzero(_straddles(py, a, b) & (px < x_cross), axis=1)
+
+
 def target_set_contains(x: Sequence[float], y: Sequence[float], psi: Sequence[float] | None,
-                        polygons: Sequence[ArrayLike] | None, poses: ArrayLike) -> np.ndarray:
+                        polygons: Sequence[ArrayLike] | None, poses: ArrayLike, *,
+                        reference: bool = False) -> np.ndarray:
     """Whether poses (..., 3) [m, m, rad] lie in a target set: the box x × y [m], the heading
     interval ψ [rad] modulo 2π if given ((ψ − lo) mod 2π ≤ hi − lo), and, if ``polygons``
-    are given, inside one of them. Returns a bool array (...)."""
+    are given, inside one of them. Returns a bool array (...).
+
+    The polygons are tested only at the poses inside the box and the heading interval, and
+    at each distinct position once (a cell target test asks for the same position at every
+    heading: about a hundred times); ``reference`` tests every pose against every polygon,
+    today's method, with the same result.
+    """
     p = np.asarray(poses, dtype=float)
     inside = (x[0] <= p[..., 0]) & (p[..., 0] <= x[1])
     inside &= (y[0] <= p[..., 1]) & (p[..., 1] <= y[1])
     if psi is not None:
         inside &= np.mod(p[..., 2] - psi[0], 2 * np.pi) <= psi[1] - psi[0]
-    if polygons:
-        inside &= np.any([Polygon(v).contains(p[..., :2]) for v in polygons], axis=0)
-    return inside
+    if not polygons:
+        return inside
+    rings = [Polygon(v) for v in polygons]
+    if reference:
+        return inside & np.any([r.contains(p[..., :2]) for r in rings], axis=0)
+    flat = inside.reshape(-1)
+    candidates = np.flatnonzero(flat)
+    positions, back = np.unique(p[..., :2].reshape(-1, 2)[candidates], axis=0,
+                                return_inverse=True)
+    in_polygon = np.zeros(len(positions), bool)
+    for ring in rings:
+        in_polygon |= ring.contains(positions)
+    flat[candidates] = in_polygon[back.reshape(-1)]
+    return flat.reshape(inside.shape)
 
 
 # --------------------------------------------------------------------------- road

@@ -649,15 +649,16 @@ class Scenario:
         """ẋ_ref [m/s]: ``reference.speed``, or else the start trim's speed ẋ [m/s]."""
         return start_trim_speed if self.reference.speed is None else self.reference.speed
 
-    def target_contains(self, poses: ArrayLike) -> np.ndarray:
+    def target_contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
         The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
         with ``polygons`` the position must lie in one of them too. ``time`` and ``speed``
-        are not tested.
+        are not tested. ``reference``: see
+        :func:`~mplib.planning.geometry.target_set_contains`.
         """
         t = self.target
-        return target_set_contains(t.x, t.y, t.psi, t.polygons, poses)
+        return target_set_contains(t.x, t.y, t.psi, t.polygons, poses, reference=reference)
 
     def __post_init__(self) -> None:
         g, (x, y, _) = self.grid, self.start.pose

@@ -1,0 +1,168 @@
+"""solve-dp's fast paths (issue 20) give today's values bit for bit: the target test that
+tests each position once, the tiled road-clearance raster, and the stage times recorded."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mplib.planning import geometry
+from mplib.planning.dp import cell_target
+from mplib.planning.fields import rasterise
+from mplib.planning.geometry import (
+    Obstacles,
+    Polygon,
+    Region,
+    Road,
+    raster_signed_distance,
+    target_set_contains,
+)
+
+OUTER = [[0.0, 0.0], [30.0, 0.0], [30.0, 4.0], [12.0, 9.0], [12.0, 20.0], [8.0, 20.0],
+         [8.0, 6.0], [0.0, 6.0]]
+HOLE = [[2.0, 2.0], [5.0, 2.0], [5.0, 4.0], [2.0, 4.0]]
+ISLAND = [[20.0, 10.0], [24.0, 10.0], [22.0, 14.0]]
+
+
+def _count_pairs(monkeypatch) -> list[int]:
+    """Record the (point, edge) pairs every distance and crossing test evaluates."""
+    pairs = [0]
+    closest, crossings = geometry._closest_on_segments, geometry._crossings
+
+    def counted_closest(points, a, *rest):
+        pairs[0] += len(points) * len(a)
+        return closest(points, a, *rest)
+
+    def counted_crossings(points, a, b):
+        pairs[0] += len(points) * len(a)
+        return crossings(points, a, b)
+
+    monkeypatch.setattr(geometry, "_closest_on_segments", counted_closest)
+    monkeypatch.setattr(geometry, "_crossings", counted_crossings)
+    return pairs
+
+
+@pytest.mark.parametrize("tile", [1, 3, 8, 32])
+def test_tiled_clearance_equals_the_brute_force_distance_bit_for_bit(tile):
+    region = Region([OUTER, HOLE, ISLAND])
+    # nodes on the vertices and along the edges (x = 0, 2, 5, 8, 12, 30; y = 0, 2, 4, 6, 20):
+    # the boundary cases of the crossing test and of the nearest edge
+    xs, ys = np.arange(-2.0, 32.01, 0.25), np.arange(-3.0, 23.01, 0.25)
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+    assert np.array_equal(raster_signed_distance(region.rings, xs, ys, tile),
+                          region.signed_distance(pts))
+
+
+def test_tiled_clearance_tests_far_fewer_pairs_than_every_node_against_every_edge(monkeypatch):
+    region = Region([OUTER, HOLE, ISLAND])
+    xs, ys = np.arange(-2.0, 32.01, 0.1), np.arange(-3.0, 23.01, 0.1)
+    pairs = _count_pairs(monkeypatch)
+    raster_signed_distance(region.rings, xs, ys)
+    brute = 2 * xs.size * ys.size * sum(len(r.vertices) for r in region.rings)
+    assert pairs[0] < brute / 3
+
+
+def test_rasterise_of_an_area_road_equals_the_brute_force_fields():
+    road = Road.from_area([OUTER, HOLE], [[0.5, 1.0], [29.0, 1.0]])
+    args = (road, Obstacles(), road.centerline, np.array([-3.0, -3.0]),
+            np.array([33.0, 23.0]), 0.2)
+    fast, brute = rasterise(*args), rasterise(*args, brute_force=True)
+    assert np.array_equal(fast.data, brute.data)
+    assert np.array_equal(fast.origin, brute.origin)
+
+
+def _cell_poses():
+    x, y, psi = np.arange(0.0, 20.0, 1.0), np.arange(0.0, 10.0, 1.0), np.radians(
+        np.arange(-180.0, 180.0, 10.0))[1:]
+    poses = np.stack(np.meshgrid(x, y, psi, indexing="ij"), axis=-1).reshape(-1, 3)
+    return x, y, psi, poses
+
+
+def test_the_cell_target_test_equals_the_reference_and_tests_each_position_once(monkeypatch):
+    x, y, psi, poses = _cell_poses()
+    polygons = [[[4.0, 2.0], [9.5, 2.5], [9.0, 6.0], [4.5, 5.5]], HOLE]
+    box, heading = ([2.0, 12.0], [0.0, 8.0]), [-0.5, 1.0]
+
+    def test(reference):
+        return cell_target(lambda p: target_set_contains(*box, heading, polygons, p,
+                                                         reference=reference), x, y, psi)
+
+    reference = test(True)(poses)
+    tested = [0]
+    contains = Polygon.contains
+
+    def counted(self, points):
+        tested[0] += np.asarray(points).reshape(-1, 2).shape[0]
+        return contains(self, points)
+
+    monkeypatch.setattr(Polygon, "contains", counted)
+    fast = test(False)(poses)
+    assert np.array_equal(fast, reference) and 0 < fast.sum() < fast.size
+    # 3 × 3 positions per cell at most, each tested once per polygon (27 × 35 points asked)
+    assert tested[0] <= len(polygons) * 9 * x.size * y.size
+
+
+def test_a_target_set_of_a_single_pose_keeps_its_shape():
+    inside = target_set_contains([0.0, 1.0], [0.0, 1.0], None, [[[0, 0], [1, 0], [0, 1]]],
+                                 [0.2, 0.2, 0.0])
+    assert inside.shape == () and bool(inside)
+
+
+DATA = Path(__file__).parent / "data" / "commonroad"
+
+
+@pytest.fixture(scope="module")
+def lanker(tmp_path_factory):
+    """USA_Lanker-1_1 (an area road with a goal polygon) imported for the shipped
+    paper_car_mu090, and that library."""
+    pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad]")
+    from typer.testing import CliRunner
+
+    from mplib.cli import app
+    from mplib.library import read_library
+    from mplib.planning.scenario import load_scenario
+    from mplib.resources import shipped
+
+    out = tmp_path_factory.mktemp("lanker") / "lanker.yaml"
+    res = CliRunner().invoke(app, ["commonroad", "import", str(DATA / "USA_Lanker-1_1_T-1.xml"),
+                                   "--out", str(out), "--library", "paper_car_mu090"])
+    assert res.exit_code == 0, res.output
+    return load_scenario(out), read_library(shipped("library")["paper_car_mu090"])
+
+
+def test_commonroad_problem_fast_equals_reference(lanker):
+    from mplib.pipeline import value_problem
+
+    loaded, lib = lanker
+    assert loaded.scenario.target.polygons  # the cell test goes through the polygon path
+    fast, reference = (value_problem(lib, loaded, reference=r) for r in (False, True))
+    assert np.array_equal(fast.costs.fields.data, reference.costs.fields.data)
+    assert np.array_equal(fast.area.columns, reference.area.columns)
+    targets = fast.target_cells()
+    assert np.array_equal(targets, reference.target_cells()) and targets.any()
+
+
+@pytest.mark.slow
+def test_commonroad_value_function_fast_equals_reference_and_records_its_stages(lanker,
+                                                                                tmp_path):
+    import shutil
+
+    import h5py
+
+    from mplib.pipeline import STAGES, solve_dp
+    from mplib.resources import shipped
+
+    loaded, _ = lanker
+    library = tmp_path / "lib.h5"
+    shutil.copy(shipped("library")["paper_car_mu090"], library)
+    fast = solve_dp(loaded, library)
+    reference = solve_dp(loaded, library, reference=True, write=False)
+    assert np.array_equal(fast.value.J, reference.value.J)
+    assert np.array_equal(fast.value.best_action, reference.value.best_action)
+    assert list(fast.stage_times) == list(STAGES) and all(
+        s > 0 for s in fast.stage_times.values())
+    with h5py.File(library) as f:
+        stored = json.loads(f[f"value_functions/{loaded.scenario.name}"].attrs["stage_times_s"])
+    assert list(stored) == list(STAGES)
+    assert stored["sweeps"] == round(fast.stage_times["sweeps"], 3)
