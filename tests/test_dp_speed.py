@@ -166,3 +166,37 @@ def test_commonroad_value_function_fast_equals_reference_and_records_its_stages(
         stored = json.loads(f[f"value_functions/{loaded.scenario.name}"].attrs["stage_times_s"])
     assert list(stored) == list(STAGES)
     assert stored["sweeps"] == round(fast.stage_times["sweeps"], 3)
+
+
+def test_evaluate_placing_only_the_live_placements_equals_placing_every_sample(lanker):
+    """evaluate places each chunk of samples only for the placements still alive; the
+    numbers must be those of placing every sample of every start and checking them all."""
+    from mplib.pipeline import value_problem
+    from mplib.planning.geometry import place_path, wrap_angle
+
+    loaded, lib = lanker
+    problem = value_problem(lib, loaded)
+    costs = problem.costs
+    cells = np.random.default_rng(3).choice(problem.n_cells, 3000, replace=False)
+    starts = problem.cell_poses(cells)
+    checked = 0
+    for q in problem.trims:
+        for action in problem.actions[q][::3]:
+            cost, feasible, end, _ = costs.evaluate(starts, action)
+            world = place_path(starts, action.path)
+            f = costs.fields.sample(costs.centres(world), slice(0, 2))
+            ok = np.all((f[0] >= costs.radius) & (f[1] >= costs.radius), axis=(1, 2))
+            assert np.array_equal(feasible, ok)
+            assert np.array_equal(end[:, :2], world[:, -1, :2])
+            assert np.array_equal(end[:, 2], wrap_angle(world[:, -1, 2]))
+            assert np.all(np.isinf(cost[~ok]))
+            if not ok.any():
+                continue
+            w = world[ok]
+            expected = costs._stage_cost(w, action.body, action.times,
+                                         costs.fields.sample(w[..., :2], slice(1, 5)),
+                                         np.float64(action.alpha_max),
+                                         np.bool_(action.kind == "coast"))
+            assert np.array_equal(cost[ok], expected)
+            checked += int(ok.sum())
+    assert checked > 0

@@ -114,14 +114,19 @@ class CostModel:
             Placements whose first blocked chunk touches an obstacle while on the road.
         """
         starts = np.asarray(starts, float).reshape(-1, 3)
-        world = place_path(starts, action.path)  # (M, S, 3)
-        n = world.shape[1]
+        path = action.path
+        n = path.shape[0]
+        # each chunk of samples is placed for the placements still alive only (the samples
+        # are placed one by one, so a part placed alone has the numbers of the whole)
+        end = place_path(starts, path[-1:])[:, 0]
         alive = np.arange(starts.shape[0])
         hit = np.zeros(starts.shape[0], bool)
         for part in [np.array([n - 1]), *np.array_split(np.arange(n - 1), max(1, n // chunk))]:
             if alive.size == 0 or part.size == 0:
                 continue
-            f = self.fields.sample(self.centres(world[alive][:, part]), slice(0, 2))
+            placed = end[alive][:, None] if part[0] == n - 1 else place_path(starts[alive],
+                                                                             path[part])
+            f = self.fields.sample(self.centres(placed), slice(0, 2))
             road_ok = np.all(f[0] >= self.radius, axis=(1, 2))
             clear = np.all(f[1] >= self.radius, axis=(1, 2))
             hit[alive[road_ok & ~clear]] = True
@@ -130,12 +135,11 @@ class CostModel:
         feasible[alive] = True
         cost = np.full(starts.shape[0], np.inf)
         if alive.size:
-            w = world[alive]
+            w = place_path(starts[alive], path)
             ref = self.fields.sample(w[..., :2], slice(1, 5))
             cost[alive] = self._stage_cost(w, action.body, action.times, ref,
                                            np.float64(action.alpha_max),
                                            np.bool_(action.kind == "coast"))
-        end = world[:, -1].copy()
         end[:, 2] = wrap_angle(end[:, 2])
         return cost, feasible, end, hit
 

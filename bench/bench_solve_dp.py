@@ -1,0 +1,162 @@
+"""solve-dp on CommonRoad scenarios (issue 20): seconds per stage, peak memory, before / after.
+
+The scenarios: the five of ``/work/shared/commonroad/`` (or ``--shared``) and those of its
+``dev/`` folder that the shipped CommonRoad families accept (``mplib commonroad import FILE
+--library out/.../index.json``, the first family that takes it). The families are built
+once with ``mplib build`` into ``--out`` and reused (bench/bench_commonroad.py's cache).
+
+Each solve runs in its own process (``--worker``), which reports the stage times solve-dp
+records (import, rasters, transitions, sweeps, write) and its peak resident memory
+(``resource.getrusage(RUSAGE_SELF).ru_maxrss``). ``--runs`` solves per scenario (median
+printed). ``--before TREE`` also solves with the mplib of another source tree (e.g. a
+worktree at the commit before this work) in the same run, alternating with ours, and prints
+the ratio of the medians; ``--reference`` solves with ``solve_dp(reference=True)`` (today's
+brute-force rasters and target test) as the peer instead.
+
+Command: ``.venv/bin/python bench/bench_solve_dp.py [--runs N] [--only STEM ...]
+[--before TREE | --reference]``. Targets: median ≤ 5 s, max ≤ 30 s, ≤ 1 GiB per scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MPLIB = str(Path(sys.executable).parent / "mplib")
+FAMILIES = ("commonroad_highway", "commonroad_urban")
+STAGES = ("import", "rasters", "transitions", "sweeps", "write")
+TARGET_MEDIAN_S, TARGET_MAX_S, TARGET_PEAK_MIB = 5.0, 30.0, 1024.0
+
+
+def worker(scenario: str, index: str, reference: bool) -> None:
+    """Solve one scenario on a copy of its family and print the figures as JSON."""
+    import resource
+
+    t0 = time.perf_counter()
+    from mplib.pipeline import solve_dp
+
+    with tempfile.TemporaryDirectory() as tmp:
+        family = Path(tmp) / "family"
+        shutil.copytree(Path(index).parent, family, ignore=shutil.ignore_patterns(".cache"))
+        kwargs = {"reference": True} if reference else {}
+        build = solve_dp(scenario, family / "index.json", **kwargs)
+    stages = getattr(build, "stage_times", None) or {}
+    print(json.dumps({"wall_s": time.perf_counter() - t0, "stages": stages,
+                      "solve_s": build.value.wall_time,
+                      "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+
+
+def build_family(spec: str, out: Path) -> Path:
+    folder = out / spec
+    path = ROOT / "mplib" / "data" / "configs" / "families" / f"{spec}.yaml"
+    done = subprocess.run([MPLIB, "build", str(path), "--out", str(folder), "--json"],
+                          cwd=ROOT, capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f"mplib build {spec} failed: {done.stderr.strip().splitlines()[-1:]}")
+    return folder / "index.json"
+
+
+def import_all(files: list[Path], indexes: list[Path], folder: Path
+               ) -> list[tuple[str, Path, Path]]:
+    """(stem, scenario YAML, family index) of each file a family accepts; the others are
+    printed with the reason."""
+    out = []
+    for xml in files:
+        yaml_path = folder / f"{xml.stem}.yaml"
+        reason = "?"
+        for index in indexes:
+            done = subprocess.run([MPLIB, "commonroad", "import", str(xml), "--out",
+                                   str(yaml_path), "--library", str(index), "--force"],
+                                  capture_output=True, text=True)
+            if done.returncode == 0:
+                out.append((xml.stem, yaml_path, index))
+                break
+            reason = (done.stderr.strip().splitlines() or ["?"])[-1]
+        else:
+            print(f"  {xml.stem}: not accepted ({reason[:110]})", flush=True)
+    return out
+
+
+def solve(scenario: Path, index: Path, tree: Path | None, reference: bool) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(tree or ROOT))
+    cmd = [sys.executable, __file__, "--worker", str(scenario), str(index)]
+    done = subprocess.run(cmd + (["--reference"] if reference else []), env=env,
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        return {"error": (done.stderr.strip().splitlines() or ["?"])[-1]}
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--shared", type=Path, default=Path("/work/shared/commonroad"))
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench_commonroad")
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--only", nargs="*", help="scenario stems to run")
+    peer = parser.add_mutually_exclusive_group()
+    peer.add_argument("--before", type=Path, help="source tree of the mplib to compare with")
+    peer.add_argument("--reference", action="store_true",
+                      help="compare with solve_dp(reference=True)")
+    parser.add_argument("--json", type=Path, help="write every run here")
+    parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        worker(*args.worker, args.reference)
+        return
+    indexes = [build_family(spec, args.out) for spec in FAMILIES]
+    files = sorted(args.shared.glob("*.xml")) + sorted((args.shared / "dev").glob("*.xml"))
+    if args.only:
+        files = [f for f in files if f.stem in args.only]
+    folder = Path(tempfile.mkdtemp(prefix="bench_solve_dp_"))
+    scenarios = import_all(files, indexes, folder)
+    peer_label = ("before" if args.before else "reference") if (
+        args.before or args.reference) else None
+    rows, records = [], []
+    header = f"{'scenario':24} {'median s':>9} {'max s':>7} {'peak MiB':>9}  " + " ".join(
+        f"{s:>11}" for s in STAGES)
+    print(header + (f"  {peer_label + ' s':>10} {'ratio':>6}" if peer_label else ""))
+    for stem, scenario, index in scenarios:
+        ours, theirs = [], []
+        for _ in range(args.runs):
+            ours.append(solve(scenario, index, None, False))
+            if peer_label:
+                theirs.append(solve(scenario, index, args.before, args.reference))
+        records.append({"scenario": stem, "library": str(index), "runs": ours,
+                        peer_label or "peer": theirs})
+        good = [r for r in ours if "error" not in r]
+        if not good:
+            print(f"{stem:24} failed: {ours[0]['error'][:100]}", flush=True)
+            continue
+        wall = [r["wall_s"] for r in good]
+        med = statistics.median(wall)
+        stages = {s: statistics.median(r["stages"].get(s, 0.0) for r in good) for s in STAGES}
+        peak = max(r["peak_mib"] for r in good)
+        rows.append((med, max(wall), peak))
+        line = (f"{stem:24} {med:9.2f} {max(wall):7.2f} {peak:9.0f}  "
+                + " ".join(f"{stages[s]:11.2f}" for s in STAGES))
+        done = [r["wall_s"] for r in theirs if "error" not in r]
+        if done:
+            line += f"  {statistics.median(done):10.2f} {statistics.median(done) / med:6.1f}x"
+        print(line, flush=True)
+    if rows:
+        medians = [r[0] for r in rows]
+        print(f"\n{len(rows)} scenarios: median of medians {statistics.median(medians):.2f} s "
+              f"(target ≤ {TARGET_MEDIAN_S} s), max {max(r[1] for r in rows):.2f} s (target ≤ "
+              f"{TARGET_MAX_S} s), peak {max(r[2] for r in rows):.0f} MiB (target ≤ "
+              f"{TARGET_PEAK_MIB:.0f} MiB); {os.cpu_count()} cores, load "
+              f"{os.getloadavg()[0]:.1f}")
+    if args.json:
+        args.json.write_text(json.dumps(records, indent=2))
+
+
+if __name__ == "__main__":
+    main()
