@@ -11,10 +11,12 @@ records (import, rasters, transitions, sweeps, write) and its peak resident memo
 printed). ``--before TREE`` also solves with the mplib of another source tree (e.g. a
 worktree at the commit before this work) in the same run, alternating with ours, and prints
 the ratio of the medians; ``--reference`` solves with ``solve_dp(reference=True)`` (today's
-brute-force rasters and target test) as the peer instead.
+brute-force rasters and target test) as the peer instead. ``--problem-only`` times only the
+problem and its target cells (the stages the target test and the raster change).
 
 Command: ``.venv/bin/python bench/bench_solve_dp.py [--runs N] [--only STEM ...]
-[--before TREE | --reference]``. Targets: median ≤ 5 s, max ≤ 30 s, ≤ 1 GiB per scenario.
+[--before TREE | --reference] [--problem-only]``.
+Targets: median ≤ 5 s, max ≤ 30 s, ≤ 1 GiB per scenario.
 """
 
 from __future__ import annotations
@@ -37,11 +39,14 @@ STAGES = ("import", "rasters", "transitions", "sweeps", "write")
 TARGET_MEDIAN_S, TARGET_MAX_S, TARGET_PEAK_MIB = 5.0, 30.0, 1024.0
 
 
-def worker(scenario: str, index: str, reference: bool) -> None:
+def worker(scenario: str, index: str, reference: bool, problem_only: bool) -> None:
     """Solve one scenario on a copy of its family and print the figures as JSON."""
     import resource
 
     t0 = time.perf_counter()
+    if problem_only:
+        problem_worker(scenario, index, reference)
+        return
     from mplib.pipeline import solve_dp
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -52,6 +57,25 @@ def worker(scenario: str, index: str, reference: bool) -> None:
     stages = getattr(build, "stage_times", None) or {}
     print(json.dumps({"wall_s": time.perf_counter() - t0, "stages": stages,
                       "solve_s": build.value.wall_time,
+                      "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+
+
+def problem_worker(scenario: str, index: str, reference: bool) -> None:
+    """Build the problem (rasters, drivable area, target check) and its target cells: the
+    stages the fast target test and the tiled raster change."""
+    import resource
+
+    from mplib.library import read_library
+    from mplib.library.index import family_member
+    from mplib.pipeline import value_problem
+    from mplib.planning.scenario import load_scenario
+
+    loaded = load_scenario(scenario)
+    lib = read_library(family_member(index, loaded.scenario.mu)[0])
+    t0 = time.perf_counter()
+    value_problem(lib, loaded, reference=reference).target_cells()
+    wall = time.perf_counter() - t0
+    print(json.dumps({"wall_s": wall, "stages": {"rasters": wall}, "solve_s": 0.0,
                       "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 
 
@@ -86,11 +110,13 @@ def import_all(files: list[Path], indexes: list[Path], folder: Path
     return out
 
 
-def solve(scenario: Path, index: Path, tree: Path | None, reference: bool) -> dict:
+def solve(scenario: Path, index: Path, tree: Path | None, reference: bool,
+          problem_only: bool) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree or ROOT))
     cmd = [sys.executable, __file__, "--worker", str(scenario), str(index)]
-    done = subprocess.run(cmd + (["--reference"] if reference else []), env=env,
-                          capture_output=True, text=True)
+    cmd += ["--reference"] if reference else []
+    cmd += ["--problem-only"] if problem_only else []
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if done.returncode != 0:
         return {"error": (done.stderr.strip().splitlines() or ["?"])[-1]}
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -106,11 +132,14 @@ def main() -> None:
     peer.add_argument("--before", type=Path, help="source tree of the mplib to compare with")
     peer.add_argument("--reference", action="store_true",
                       help="compare with solve_dp(reference=True)")
+    parser.add_argument("--problem-only", action="store_true",
+                        help="time only the problem and its target cells (with --reference: "
+                        "the stages the fast target test and the tiled raster change)")
     parser.add_argument("--json", type=Path, help="write every run here")
     parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        worker(*args.worker, args.reference)
+        worker(*args.worker, args.reference, args.problem_only)
         return
     indexes = [build_family(spec, args.out) for spec in FAMILIES]
     files = sorted(args.shared.glob("*.xml")) + sorted((args.shared / "dev").glob("*.xml"))
@@ -127,9 +156,10 @@ def main() -> None:
     for stem, scenario, index in scenarios:
         ours, theirs = [], []
         for _ in range(args.runs):
-            ours.append(solve(scenario, index, None, False))
+            ours.append(solve(scenario, index, None, False, args.problem_only))
             if peer_label:
-                theirs.append(solve(scenario, index, args.before, args.reference))
+                theirs.append(solve(scenario, index, args.before, args.reference,
+                                    args.problem_only))
         records.append({"scenario": stem, "library": str(index), "runs": ours,
                         peer_label or "peer": theirs})
         good = [r for r in ours if "error" not in r]
