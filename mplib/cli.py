@@ -18,7 +18,7 @@ from rich.table import Table
 
 from mplib import __version__
 from mplib.errors import MplibError
-from mplib.resources import scenario_file, shipped, working_library
+from mplib.resources import library_file, scenario_file, shipped, working_library
 from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
 from mplib.shell import progress as _progress
 
@@ -40,8 +40,8 @@ PlanningProblem = Annotated[int | None, typer.Option(
     "--planning-problem", help="planning-problem id of a CommonRoad .xml (default: the "
     "only one)")]
 Force = Annotated[bool, typer.Option(
-    "--force", help="replace the output file even if it holds more than this command "
-    "writes, is of another kind, or is one of its inputs")]
+    "--force", help="replace an output file of the same kind even if it holds more than "
+    "this command writes (never one of its inputs, nor a file of another kind)")]
 
 
 def _version(value: bool) -> None:
@@ -178,8 +178,12 @@ def maneuvers(
     keep_going: Annotated[bool, typer.Option(
         "--keep-going", help="store the maneuvers that succeed even if some fail")] = False,
     png: Annotated[Path | None, typer.Option("--png", help="folder for maneuver pictures")] = None,
+    force: Annotated[bool, typer.Option(
+        "--force", help="drop the value functions that the new maneuvers invalidate, and "
+        "replace PNG pictures in --png that mplib did not draw")] = False,
 ) -> None:
-    """Optimise the maneuvers of a config (Table II) and store them in a library."""
+    """Optimise the maneuvers of a config (Table II) and store them in a library; its value
+    functions stay if the primitives are unchanged (refused otherwise, unless --force)."""
     from mplib.pipeline import build_maneuvers
     from mplib.primitives.maneuvers import load_maneuvers_config
     from mplib.primitives.paper import TABLE_II
@@ -195,11 +199,14 @@ def maneuvers(
             err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
             bar.advance(task)
 
-        build = build_maneuvers(config, library or shipped("library")["paper_car_mu055"],
-                                keep_going=keep_going, progress=advance)
+        build = build_maneuvers(config, library_file(library or "paper_car_mu055"),
+                                keep_going=keep_going, progress=advance, overwrite=force)
     note(build.note)
+    if build.dropped:
+        note(f"dropped the value functions {', '.join(build.dropped)} (solved from other "
+             "primitives; re-run mplib solve-dp)")
     if png is not None:
-        _maneuver_pictures(build, png)
+        _maneuver_pictures(build, png, force)
     if as_json:
         print_json(json.dumps({
             "library": str(build.path), "k_lateral": build.lateral_coefficient,
@@ -243,7 +250,7 @@ def _maneuver_tables(build, table_ii) -> None:
               "differences from Table II: see docs/maneuvers.md")
 
 
-def _maneuver_pictures(build, folder: Path) -> None:
+def _maneuver_pictures(build, folder: Path, force: bool) -> None:
     import numpy as np
 
     from mplib.library import read_library
@@ -254,14 +261,15 @@ def _maneuver_pictures(build, folder: Path) -> None:
     for name, m in lib.maneuvers.items():
         slips = np.array([np.asarray(alpha(x[3:6], u)[0]).ravel()
                           for x, u in zip(m.state, m.input, strict=True)])
-        plot_maneuver(m, slips, folder / f"{name}.png")
+        plot_maneuver(m, slips, folder / f"{name}.png", force=force)
     drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
               and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
     turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
              and m not in drifts and m.to_trim != "straight"]
     if drifts and turns:
         sharpest = max(turns, key=lambda m: abs(m.displacement[2]))
-        plot_drift_vs_turn(drifts[0], sharpest, lib.trims, folder / "drift_vs_turn.png")
+        plot_drift_vs_turn(drifts[0], sharpest, lib.trims, folder / "drift_vs_turn.png",
+                           force=force)
     out.print(f"pictures in [bold]{escape(str(folder))}[/]")
 
 
@@ -393,7 +401,7 @@ def clothoid(
         if library is not None:
             from mplib.library import read_library
 
-            lib = read_library(library)
+            lib = read_library(library_file(library))
             if lib.clothoid is None:
                 raise MplibError(f"{library}: no /clothoid group (run mplib maneuvers first)")
             k = float(lib.clothoid["attrs"]["k_lateral"])
@@ -715,6 +723,12 @@ def simulate(
     inputs = [loaded.path, path, loaded.vehicle_path]
     if out_path is not None:
         check_replaceable(out_path, kind="run", overwrite=force, inputs=inputs)
+    if png is not None:  # before the run, not after it
+        from mplib.plots import check_pictures
+        from mplib.plots.sim import RUN_PICTURES
+
+        check_pictures([png / f"{loaded.scenario.name}_{k}.png" for k in RUN_PICTURES],
+                       force=force)
     _solution_file(solution, loaded)
     if solution is not None:
         try:
@@ -733,7 +747,7 @@ def simulate(
         from mplib.plots.sim import plot_run
         from mplib.sim.runfile import run_view
 
-        plot_run(run_view(result), png)
+        plot_run(run_view(result), png, force=force)
     if solution is not None:
         source = loaded.scenario.source
         _write_trajectory_solution(solution, result.sampled(source.time_step), source,
@@ -808,9 +822,7 @@ def inspect(
     from mplib.library import read_library
     from mplib.library.index import is_family_index
 
-    found = Path(file)
-    if not found.exists():
-        found = shipped("library").get(file, found)
+    found = library_file(file)
     if is_family_index(found):
         _inspect_family(found, as_json)
         return
@@ -966,6 +978,8 @@ def schema(
 def plot_cmd(
     runs: Annotated[list[Path], typer.Argument(help="run files of mplib simulate --out")],
     png: Annotated[Path, typer.Option("--png", help="folder for the pictures")] = Path("."),
+    force: Annotated[bool, typer.Option(
+        "--force", help="replace PNG pictures that mplib did not draw")] = False,
 ) -> None:
     """Redraw every picture of a saved run; several runs: one overlay of their trajectories
     and tracking errors (e.g. default against ideal plant, attentive against distracted)."""
@@ -975,10 +989,10 @@ def plot_cmd(
     picture_folder(png)
     views = [read_run(p) for p in runs]
     if len(views) == 1:
-        written = plot_run(views[0], png)
+        written = plot_run(views[0], png, force=force)
     else:
         names = "_".join(dict.fromkeys(v.scenario.name for v in views))
-        written = [plot_runs(views, png / f"overlay_{names}.png")]
+        written = [plot_runs(views, png / f"overlay_{names}.png", force=force)]
     for p in written:
         out.print(str(p))
 
@@ -1053,14 +1067,13 @@ def _library_option(library: str | None, out_path: Path) -> tuple[str | None, Pa
 
 
 def _library_file(library: str) -> Path:
-    """A library argument's file: an existing file (a library or a family's index.json),
-    absolute, or a shipped library's name."""
-    if Path(library).is_file():
-        return Path(library).resolve()
-    if library in shipped("library"):
-        return shipped("library")[library]
-    raise MplibError(f"--library {library}: no such file, nor a shipped library "
-                     f"({', '.join(shipped('library'))})")
+    """A library argument's file (:func:`mplib.resources.library_file`), absolute; refused if
+    there is none."""
+    found = library_file(library)
+    if not found.is_file():
+        raise MplibError(f"--library {library}: no such file, nor a shipped library "
+                         f"({', '.join(shipped('library'))})")
+    return found.resolve()
 
 
 @commonroad_app.command("import")
@@ -1127,6 +1140,8 @@ def _solution_file(solution: Path | None, loaded) -> None:
     source, the extra installed."""
     if solution is None:
         return
+    from mplib.library.writer import check_file_replaceable
+
     if solution.suffix.lower() != ".xml":
         raise MplibError(f"--solution {solution}: expected a file name ending in .xml")
     if loaded.scenario.source is None or loaded.scenario.source.format != "commonroad":
@@ -1135,6 +1150,15 @@ def _solution_file(solution: Path | None, loaded) -> None:
     from mplib.adapters.commonroad import require
 
     require()
+    check_file_replaceable(solution, **_solution_kind([]))  # before the work, not after
+
+
+def _solution_kind(inputs: list[Path]) -> dict:
+    """How ``--solution`` may be replaced: an earlier solution only (no --force for it)."""
+    from mplib.adapters.commonroad_solution import is_solution_file
+
+    return {"kind": "a CommonRoad solution", "replaceable": is_solution_file,
+            "inputs": inputs, "forceable": False}
 
 
 def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
@@ -1160,17 +1184,11 @@ def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> 
 def _write_trajectory_solution(solution: Path, trajectory: dict, source,
                                computation_time: float, inputs: list[Path]) -> None:
     """Write a trajectory sampled at the scenario's time step as a CommonRoad solution."""
-    from mplib.adapters.commonroad_solution import (
-        VEHICLE_MODEL,
-        VEHICLE_TYPE,
-        is_solution_file,
-        solution_text,
-    )
+    from mplib.adapters.commonroad_solution import VEHICLE_MODEL, VEHICLE_TYPE, solution_text
     from mplib.library.writer import atomic_text
 
     text = solution_text(trajectory, source, computation_time=computation_time)
-    atomic_text(solution, text, kind="a CommonRoad solution", replaceable=is_solution_file,
-                inputs=inputs)
+    atomic_text(solution, text, **_solution_kind(inputs))
     note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "
          f"{VEHICLE_TYPE}, dt {source.time_step:g} s)")
 
@@ -1231,10 +1249,7 @@ LibraryArg = Annotated[str, typer.Argument(
 def _export_library(file: str):
     from mplib.library import read_library
 
-    found = Path(file)
-    if not found.exists():
-        found = shipped("library").get(file, found)
-    return read_library(found)
+    return read_library(library_file(file))
 
 
 def _export_write(out_path: Path | None, payload: dict, marker: str, kind: str, force: bool,
@@ -1261,27 +1276,71 @@ def _export_write(out_path: Path | None, payload: dict, marker: str, kind: str, 
 @export_app.command("nav2")
 @guard
 def export_nav2(
-    library: LibraryArg,
-    out_path: Annotated[Path | None, typer.Option("--out", help="lattice file (.json) to write "
-                                                  "(default: stdout)")] = None,
-    headings: Annotated[int, typer.Option("--headings", help="number of lattice headings")] = 16,
+    library: Annotated[str, typer.Argument(
+        help="library file (.h5), shipped library's name, or a family index (.json)")],
+    speed: Annotated[float, typer.Option("--speed", help="trim speed of the lattice [m/s]")],
     grid_resolution: Annotated[float, typer.Option(
-        "--grid-resolution", help="costmap resolution Nav2 will use [m]")] = 0.05,
+        "--grid-resolution", help="costmap resolution Nav2 will use [m]")],
+    headings: Annotated[int, typer.Option(
+        "--headings", help="number of lattice headings (a multiple of 8)")],
+    out_path: Annotated[Path, typer.Option(
+        "--out", help="lattice file (.json) to write; for an index, a folder")],
+    mu: Annotated[float | None, typer.Option(
+        "--mu", help="road friction of the library (checked; selects an index's members)")
+    ] = None,
+    drift: Annotated[bool, typer.Option(
+        "--drift", help="also the drift entry/hold/exit primitives")] = False,
     coast_time: Annotated[float, typer.Option(
-        "--coast-time", help="length of each trim's coasting primitive [s]")] = 1.0,
+        "--coast-time", help="about how long the straight primitive coasts [s]")] = 1.0,
+    png: Annotated[Path | None, typer.Option(
+        "--png", help="picture (.png) of the lattice: one heading's primitives and a "
+                      "chained sequence")] = None,
     force: Force = False,
 ) -> None:
-    """The library's trims and maneuvers as Nav2 state-lattice primitives (JSON)."""
-    from mplib.adapters.nav2 import nav2_lattice
+    """One Nav2 State Lattice file per library: its trims of one speed, every primitive on
+    Nav2's grid and heading bins."""
+    from mplib.adapters.nav2 import heading_offsets, nav2_lattice
+    from mplib.library.index import is_family_index, read_index
 
-    _positive(**{"--grid-resolution": grid_resolution, "--coast-time": coast_time})
-    if not 1 <= headings <= 360:
-        raise MplibError(f"--headings: expected 1 to 360, found {headings}")
-    lib = _export_library(library)
-    payload = nav2_lattice(lib, num_of_headings=headings, grid_resolution=grid_resolution,
-                           coast_time=coast_time, source=str(lib.path))
-    _export_write(out_path, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
-                  [lib.path])
+    _positive(**{"--speed": speed, "--grid-resolution": grid_resolution,
+                 "--coast-time": coast_time, "--mu": mu})
+    heading_offsets(headings)
+    picture_file(png)
+    if is_family_index(library):
+        members = read_index(library).libraries
+        if mu is not None:
+            members = [m for m in members if abs(m["mu"] - mu) <= 1e-9]
+            if not members:
+                raise MplibError(f"--mu {mu:g}: no member of {library} has that mu")
+        if out_path.suffix:
+            raise MplibError(f"--out {out_path}: an index exports one file per member; "
+                             "expected a folder")
+        if png is not None:
+            raise MplibError("--png draws one lattice: give one library, not an index")
+        out_path.mkdir(parents=True, exist_ok=True)
+        jobs = [(Path(m["path"]), out_path / f"{Path(m['path']).stem}.json") for m in members]
+    else:
+        if out_path.suffix.lower() != ".json":
+            raise MplibError(f"--out {out_path}: expected a file name ending in .json")
+        jobs = [(None, out_path)]
+    for source, target in jobs:
+        lib = _export_library(library if source is None else str(source))
+        if mu is not None and abs(lib.mu - mu) > 1e-9:
+            raise MplibError(f"--mu {mu:g}: {library} is a library for mu = {lib.mu:g}")
+        with _progress() as bar:
+            task = bar.add_task(f"nav2 {lib.path.name}", total=None)
+            payload = nav2_lattice(
+                lib, speed=speed, grid_resolution=grid_resolution, num_of_headings=headings,
+                drift=drift, coast_time=coast_time, source=lib.path.name,
+                progress=lambda done, total, task=task: bar.update(task, completed=done,
+                                                                   total=total))
+        _export_write(target, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
+                      [lib.path])
+        if png is not None:
+            from mplib.plots.lattice import plot_lattice
+
+            plot_lattice(payload, png)
+            out.print(f"wrote [bold]{escape(str(png))}[/]")
 
 
 @export_app.command("json")
