@@ -43,9 +43,11 @@ from mplib.planning.dp import (
     ValueProblem,
     cell_target,
     check_problem_memory,
+    product_cell_target,
 )
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.fields import rasterise
+from mplib.planning.geometry import TargetSet
 from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import (
     ClothoidBounds,
@@ -425,7 +427,10 @@ def dp_target(scen, x: np.ndarray, y: np.ndarray, psi: np.ndarray, reference: bo
     contains = functools.partial(scen.target_contains, reference=reference)
     if scen.grid.target == "node":
         return contains
-    return cell_target(contains, x, y, psi)
+    if reference:
+        return cell_target(contains, x, y, psi)
+    t = scen.target
+    return product_cell_target(TargetSet(t.x, t.y, t.psi, t.polygons), x, y, psi)
 
 
 def _is_static(obstacle) -> bool:

@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 from mplib.planning import geometry
-from mplib.planning.dp import cell_target
+from mplib.planning.dp import cell_target, product_cell_target
 from mplib.planning.fields import rasterise
 from mplib.planning.geometry import (
     Obstacles,
     Polygon,
     Region,
     Road,
+    TargetSet,
     raster_signed_distance,
     target_set_contains,
 )
@@ -84,11 +85,8 @@ def test_the_cell_target_test_equals_the_reference_and_tests_each_position_once(
     polygons = [[[4.0, 2.0], [9.5, 2.5], [9.0, 6.0], [4.5, 5.5]], HOLE]
     box, heading = ([2.0, 12.0], [0.0, 8.0]), [-0.5, 1.0]
 
-    def test(reference):
-        return cell_target(lambda p: target_set_contains(*box, heading, polygons, p,
-                                                         reference=reference), x, y, psi)
-
-    reference = test(True)(poses)
+    reference = cell_target(lambda p: target_set_contains(*box, heading, polygons, p,
+                                                          reference=True), x, y, psi)(poses)
     tested = [0]
     contains = Polygon.contains
 
@@ -97,10 +95,13 @@ def test_the_cell_target_test_equals_the_reference_and_tests_each_position_once(
         return contains(self, points)
 
     monkeypatch.setattr(Polygon, "contains", counted)
-    fast = test(False)(poses)
+    fast = product_cell_target(TargetSet(*box, heading, polygons), x, y, psi)(poses)
     assert np.array_equal(fast, reference) and 0 < fast.sum() < fast.size
-    # 3 × 3 positions per cell at most, each tested once per polygon (27 × 35 points asked)
+    # 3 × 3 positions per column at most, each tested once per polygon (27 × 35 asked)
     assert tested[0] <= len(polygons) * 9 * x.size * y.size
+    node = target_set_contains(*box, heading, polygons, poses)
+    assert np.array_equal(node, target_set_contains(*box, heading, polygons, poses,
+                                                    reference=True))
 
 
 def test_a_target_set_of_a_single_pose_keeps_its_shape():

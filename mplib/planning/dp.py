@@ -60,6 +60,7 @@ import numpy as np
 from mplib.errors import MemoryBudgetError
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
+from mplib.planning.geometry import TargetSet
 
 _CORNERS = tuple(np.array(c, bool) for c in zip(*[(a, b, c) for a in (0, 1)
                                                     for b in (0, 1) for c in (0, 1)],
@@ -298,6 +299,35 @@ def cell_target(contains: Callable[[np.ndarray], np.ndarray], x: np.ndarray, y: 
     def test(poses: np.ndarray) -> np.ndarray:
         poses = np.asarray(poses, float)
         return contains(poses[..., None, :] + offsets).any(axis=-1)
+
+    return test
+
+
+def product_cell_target(target: TargetSet, x: np.ndarray, y: np.ndarray, psi: np.ndarray
+                        ) -> Callable[[np.ndarray], np.ndarray]:
+    """:func:`cell_target` of a :class:`~mplib.planning.geometry.TargetSet`, the same test
+    with each distinct position of the poses asked for once.
+
+    The set is a product of positions and headings, and so are the 3 × 3 × 3 points of a
+    cell, so one of them is in the set iff one of its 3 × 3 positions is in the position
+    set and one of its 3 headings in the interval. Positions repeat at every heading of a
+    column (36 times on a 10° grid), and the position test (a polygon) is the dear one.
+    """
+    u = np.linspace(-0.5, 0.5, CELL_TARGET_POINTS)
+    offsets = np.stack(np.meshgrid(u, u, u, indexing="ij"), axis=-1).reshape(-1, 3)
+    offsets = offsets * np.array([x[1] - x[0], y[1] - y[0], psi[1] - psi[0]])
+    xy_offsets = offsets[::CELL_TARGET_POINTS, :2]  # the same numbers as in the 27
+    psi_offsets = offsets[:CELL_TARGET_POINTS, 2]
+
+    def test(poses: np.ndarray) -> np.ndarray:
+        poses = np.asarray(poses, float)
+        flat = poses.reshape(-1, 3)
+        xy = np.ascontiguousarray(flat[:, :2])
+        _, first, back = np.unique(xy.view(np.complex128).ravel(), return_index=True,
+                                   return_inverse=True)
+        at_position = target.position(xy[first][:, None, :] + xy_offsets).any(axis=1)
+        at_heading = target.heading(flat[:, 2, None] + psi_offsets).any(axis=1)
+        return (at_position[back.ravel()] & at_heading).reshape(poses.shape[:-1])
 
     return test
 

@@ -488,37 +488,67 @@ def _crossings(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.count_nonzero(_straddles(py, a, b) & (px < x_cross), axis=1)
 
 
+@dataclass(frozen=True)
+class TargetSet:
+    """A target set: the positions in the box x × y [m] (and, if ``polygons`` are given,
+    inside one of them) with a heading in the interval ψ [rad] modulo 2π if given
+    ((ψ − lo) mod 2π ≤ hi − lo). The product of a position set and a heading interval,
+    so a test of many nearby poses can test each position once (``dp.cell_target``)."""
+
+    x: Sequence[float]
+    y: Sequence[float]
+    psi: Sequence[float] | None = None
+    polygons: Sequence[ArrayLike] | None = None
+
+    def position(self, points: ArrayLike) -> np.ndarray:
+        """Whether points (..., 2) [m] are in the position set; the polygons are tested only
+        at the points inside the box."""
+        p = np.asarray(points, dtype=float)
+        inside = (self.x[0] <= p[..., 0]) & (p[..., 0] <= self.x[1])
+        inside &= (self.y[0] <= p[..., 1]) & (p[..., 1] <= self.y[1])
+        if not self.polygons:
+            return inside
+        flat = inside.reshape(-1)
+        candidates = np.flatnonzero(flat)
+        at = p.reshape(-1, 2)[candidates]
+        in_polygon = np.zeros(candidates.size, bool)
+        for vertices in self.polygons:
+            in_polygon |= Polygon(vertices).contains(at)
+        flat[candidates] = in_polygon
+        return flat.reshape(inside.shape)
+
+    def heading(self, psi: ArrayLike) -> np.ndarray:
+        """Whether headings (...) [rad] are in the interval (all, without one)."""
+        psi = np.asarray(psi, dtype=float)
+        if self.psi is None:
+            return np.ones(psi.shape, bool)
+        return np.mod(psi - self.psi[0], 2 * np.pi) <= self.psi[1] - self.psi[0]
+
+    def contains(self, poses: ArrayLike) -> np.ndarray:
+        """Whether poses (..., 3) [m, m, rad] are in the set; bool (...)."""
+        p = np.asarray(poses, dtype=float)
+        return self.position(p[..., :2]) & self.heading(p[..., 2])
+
+
 def target_set_contains(x: Sequence[float], y: Sequence[float], psi: Sequence[float] | None,
                         polygons: Sequence[ArrayLike] | None, poses: ArrayLike, *,
                         reference: bool = False) -> np.ndarray:
-    """Whether poses (..., 3) [m, m, rad] lie in a target set: the box x × y [m], the heading
-    interval ψ [rad] modulo 2π if given ((ψ − lo) mod 2π ≤ hi − lo), and, if ``polygons``
-    are given, inside one of them. Returns a bool array (...).
+    """Whether poses (..., 3) [m, m, rad] lie in the :class:`TargetSet` (x, y, psi,
+    polygons). Returns a bool array (...).
 
-    The polygons are tested only at the poses inside the box and the heading interval, and
-    at each distinct position once (a cell target test asks for the same position at every
-    heading: about a hundred times); ``reference`` tests every pose against every polygon,
-    today's method, with the same result.
+    The polygons are tested only at the poses inside the box; ``reference`` tests every
+    pose against every polygon (the method before issue 20, the same result).
     """
+    if not reference:
+        return TargetSet(x, y, psi, polygons).contains(poses)
     p = np.asarray(poses, dtype=float)
     inside = (x[0] <= p[..., 0]) & (p[..., 0] <= x[1])
     inside &= (y[0] <= p[..., 1]) & (p[..., 1] <= y[1])
     if psi is not None:
         inside &= np.mod(p[..., 2] - psi[0], 2 * np.pi) <= psi[1] - psi[0]
-    if not polygons:
-        return inside
-    rings = [Polygon(v) for v in polygons]
-    if reference:
-        return inside & np.any([r.contains(p[..., :2]) for r in rings], axis=0)
-    flat = inside.reshape(-1)
-    candidates = np.flatnonzero(flat)
-    positions, back = np.unique(p[..., :2].reshape(-1, 2)[candidates], axis=0,
-                                return_inverse=True)
-    in_polygon = np.zeros(len(positions), bool)
-    for ring in rings:
-        in_polygon |= ring.contains(positions)
-    flat[candidates] = in_polygon[back.reshape(-1)]
-    return flat.reshape(inside.shape)
+    if polygons:
+        inside &= np.any([Polygon(v).contains(p[..., :2]) for v in polygons], axis=0)
+    return inside
 
 
 # --------------------------------------------------------------------------- road
