@@ -32,6 +32,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_commonroad import build_family  # the same cached family build
+
 ROOT = Path(__file__).resolve().parents[1]
 MPLIB = str(Path(sys.executable).parent / "mplib")
 FAMILIES = ("commonroad_highway", "commonroad_urban")
@@ -77,16 +79,6 @@ def problem_worker(scenario: str, index: str, reference: bool) -> None:
     wall = time.perf_counter() - t0
     print(json.dumps({"wall_s": wall, "stages": {"rasters": wall}, "solve_s": 0.0,
                       "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
-
-
-def build_family(spec: str, out: Path) -> Path:
-    folder = out / spec
-    path = ROOT / "mplib" / "data" / "configs" / "families" / f"{spec}.yaml"
-    done = subprocess.run([MPLIB, "build", str(path), "--out", str(folder), "--json"],
-                          cwd=ROOT, capture_output=True, text=True)
-    if done.returncode != 0:
-        sys.exit(f"mplib build {spec} failed: {done.stderr.strip().splitlines()[-1:]}")
-    return folder / "index.json"
 
 
 def import_all(files: list[Path], indexes: list[Path], folder: Path
