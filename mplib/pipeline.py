@@ -429,8 +429,10 @@ def dp_target(scen, x: np.ndarray, y: np.ndarray, psi: np.ndarray, reference: bo
         return contains
     if reference:
         return cell_target(contains, x, y, psi)
-    t = scen.target
-    return product_cell_target(TargetSet(t.x, t.y, t.psi, t.polygons), x, y, psi)
+    # a cell meets a union of goal states iff it meets one of them
+    tests = [product_cell_target(TargetSet(g.x, g.y, g.psi, g.polygons), x, y, psi)
+             for g in scen.target.states]
+    return lambda poses: np.any([test(poses) for test in tests], axis=0)
 
 
 def _is_static(obstacle) -> bool:
@@ -615,9 +617,9 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "clothoid_lengths": list(scen.clothoid.lengths),
         "allowed_maneuvers": ",".join(n for n in problem.actions_names()),
         "weights": json.dumps(asdict(c.w)),
-        "target": json.dumps({"x": scen.target.x, "y": scen.target.y, "psi": scen.target.psi,
-                              "polygons": scen.target.polygons, "time": scen.target.time,
-                              "speed": scen.target.speed}),
+        "target": json.dumps({**asdict(scen.target),
+                              "time_step": None if scen.source is None
+                              else scen.source.time_step}),
         "start": json.dumps({"pose": scen.start.pose, "trim": scen.start.trim}),
         "road_blocked": value.road_blocked, "obstacle_blocked": value.obstacle_blocked,
     }

@@ -201,3 +201,22 @@ def test_evaluate_placing_only_the_live_placements_equals_placing_every_sample(l
             assert np.array_equal(cost[ok], expected)
             checked += int(ok.sum())
     assert checked > 0
+
+
+def test_a_goal_of_alternative_states_gives_the_reference_cell_target():
+    from types import SimpleNamespace
+
+    from mplib.pipeline import dp_target
+    from mplib.planning.scenario import GoalStateConfig, Scenario, TargetConfig
+
+    target = TargetConfig(x=[0.0, 20.0], y=[0.0, 10.0], alternatives=[
+        GoalStateConfig(x=[2.0, 6.0], y=[1.0, 5.0], psi=[-0.3, 0.3]),
+        GoalStateConfig(x=[10.0, 16.0], y=[3.0, 9.0],
+                        polygons=[[[10.0, 3.0], [16.0, 4.0], [12.0, 9.0]]])])
+    scen = SimpleNamespace(grid=SimpleNamespace(target="cell"), target=target)
+    scen.target_contains = lambda poses, reference=False: Scenario.target_contains(
+        scen, poses, reference)
+    x, y, psi, poses = _cell_poses()
+    fast = dp_target(scen, x, y, psi)(poses)
+    assert np.array_equal(fast, dp_target(scen, x, y, psi, reference=True)(poses))
+    assert 0 < fast.sum() < fast.size
