@@ -91,7 +91,7 @@ def test_unsolvable_trim_names_it_and_keeps_old_library(tmp_path, library):
 def test_unwritable_output(tmp_path):
     line = one_line_error(runner.invoke(app, ["trims", "--out",
                                                str(tmp_path / "no" / "dir" / "x.h5")]), 2)
-    assert "x.h5" in line
+    assert "x.h5" in line and "does not exist" in line   # refused before the solve
 
 
 def test_future_schema_refused(tmp_path, library):

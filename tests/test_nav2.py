@@ -16,7 +16,7 @@ from mplib.cli import app
 from mplib.library import read_library
 from mplib.resources import shipped
 
-from .helpers import one_line_error
+from .helpers import one_line_error, write_index
 from .nav2_loader import loader_problems
 
 runner = CliRunner()
@@ -38,10 +38,7 @@ def index_export(tmp_path_factory):
     """The 8-heading lattice of the μ 0.9 library, exported through a family index."""
     tmp = tmp_path_factory.mktemp("nav2")
     shutil.copy(LIB, tmp / LIB.name)
-    lib = read_library(LIB)
-    (tmp / "index.json").write_text(json.dumps({
-        "spec_hash": "test", "schema_version": lib.schema_version,
-        "libraries": [{"path": LIB.name, "mu": lib.mu}]}))
+    write_index(tmp, {LIB.name: read_library(LIB).mu})
     res = runner.invoke(app, ["export", "nav2", str(tmp / "index.json"), "--speed", "11",
                               "--mu", "0.9", "--grid-resolution", str(RES), "--headings", "8",
                               "--out", str(tmp / "lattices")])
