@@ -7,6 +7,7 @@ library atomically, so a failed run leaves the previous file untouched.
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -284,6 +285,15 @@ class DPBuild:
     note: str | None = None
     """Why ``path`` is not the library that was named (a family's member, a shipped
     library's working copy)."""
+    stage_times: dict[str, float] | None = None
+    """Seconds per stage, keys :data:`STAGES` (``write`` 0 without writing)."""
+
+
+STAGES = ("import", "rasters", "transitions", "sweeps", "write")
+"""The stages of :func:`solve_dp` that it times: reading the scenario, the library and the
+vehicle (with the caller's ``import_s``); the problem (the field rasters, the drivable area
+and the target check); placing, checking and pricing the actions; value iteration; storing
+the value function. With pop-up obstacles each stage sums both value functions."""
 
 
 DEFAULT_DP_MEMORY_MB = 4096.0
@@ -294,7 +304,8 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
              write: bool = True,
              progress: Callable[[str, int], None] | None = None,
              on_problem: Callable[[ValueProblem], None] | None = None,
-             max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB) -> DPBuild:
+             max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB, reference: bool = False,
+             import_s: float = 0.0) -> DPBuild:
     """Solve eq. 13 for a scenario and store ``/value_functions/<scenario name>``.
 
     Parameters
@@ -314,6 +325,12 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
         Called with the problem before solving (e.g. to size a progress bar).
     max_memory_mb : float or None
         Refuse, before allocating, a grid whose DP needs more [MiB]; None: no limit.
+    reference : bool
+        Build the problem by today's brute-force methods (see :func:`value_problem`): the
+        same J and best actions, slower.
+    import_s : float
+        Time the caller already spent reading the scenario (a CommonRoad file imported in
+        memory) [s], counted in the ``import`` stage (:data:`STAGES`).
 
     Raises
     ------
@@ -324,6 +341,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     MemoryBudgetError
         The grid is beyond ``max_memory_mb``.
     """
+    clock = time.perf_counter()
     loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)
     path, member_note = _scenario_library(loaded, library)
     files = working_library(path)
@@ -336,24 +354,37 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
                           f"copies the shipped ones) and set its `vehicle:` to the file of "
                           f"{lib.vehicle.get('name', '?')!r} the library was built from")
     budget = None if max_memory_mb is None else max_memory_mb * 2**20
-    problem = value_problem(lib, loaded, max_memory_bytes=budget)
+    stages = dict.fromkeys(STAGES, 0.0)
+    stages["import"] = import_s + time.perf_counter() - clock
+    clock = time.perf_counter()
+    problem = value_problem(lib, loaded, max_memory_bytes=budget, reference=reference)
+    stages["rasters"] += time.perf_counter() - clock
     popups = not all(is_static(o) for o in loaded.scenario.world.obstacles.items)
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
     value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
     static = None
     if popups:
+        clock = time.perf_counter()
         static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget,
-                                       area=problem.area)
+                                       area=problem.area, reference=reference)
+        stages["rasters"] += time.perf_counter() - clock
         static = (static_problem, dp_solve(static_problem, progress=progress,
                                            max_memory_bytes=budget))
+    for solved in [value] + ([static[1]] if static else []):
+        for stage, seconds in solved.stage_times.items():
+            stages[stage] += seconds
     path = None
     if write:
+        clock = time.perf_counter()
         path = files.for_writing()
-        value_function_record(loaded, problem, value, static, solved_from).write(path)
+        record = value_function_record(loaded, problem, value, static, solved_from)
+        stages["write"] = time.perf_counter() - clock
+        record.write(path, stage_times=stages)
+        stages["write"] = time.perf_counter() - clock
     notes = [member_note, files.note if write else None]
     return DPBuild(loaded, problem, value, path, static,
-                   "; ".join(n for n in notes if n) or None)
+                   "; ".join(n for n in notes if n) or None, stages)
 
 
 def start_value(build: DPBuild) -> tuple[float, str]:

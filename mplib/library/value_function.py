@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +23,7 @@ from mplib.library.writer import atomic_update, write_group_dict
 
 ATTR_UNITS = {
     "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
-    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s",
+    "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s", "stage_times_s": "s",
     "memory_bytes": "bytes", "residual": "cost", "min_reachable_weight": "-",
 }
 """The ``units`` attribute (JSON) of a ``/value_functions/<scenario>`` group: its
@@ -58,16 +59,22 @@ class ValueFunctionRecord:
         """The group's path in the library file."""
         return f"/{GROUP_VALUE_FUNCTIONS}/{self.scenario}"
 
-    def write(self, path: str | os.PathLike[str]) -> None:
+    def write(self, path: str | os.PathLike[str], *,
+              stage_times: dict[str, float] | None = None) -> None:
         """Store the record in the library at ``path`` (atomically, under its lock),
         replacing the scenario's previous one; nothing is written if the library's
         primitives are no longer those it was solved from.
+
+        ``stage_times`` (seconds per stage of the solve, :data:`mplib.pipeline.STAGES`) is
+        stored as ``stage_times_s``, its ``write`` increased by the time until the group is
+        written (the file's closing and renaming come after).
 
         Raises
         ------
         LibraryError
             As :func:`~mplib.library.writer.atomic_update`.
         """
+        clock = time.perf_counter()
         solved_from = self.attrs["primitives_hash"]
         attrs = {**self.attrs, VF_FORMAT: VF_FORMAT_VERSION, "units": json.dumps(ATTR_UNITS)}
         with atomic_update(path, expect_primitives=solved_from) as f:
@@ -75,6 +82,11 @@ class ValueFunctionRecord:
             for name, units in DATASET_UNITS.items():
                 if name in f[self.group]:
                     f[self.group][name].attrs["units"] = units
+            if stage_times is not None:
+                stages = dict(stage_times)
+                stages["write"] = stages.get("write", 0.0) + time.perf_counter() - clock
+                f[self.group].attrs["stage_times_s"] = json.dumps(
+                    {k: round(v, 3) for k, v in stages.items()})
 
     @classmethod
     def read(cls, lib: Library, scenario: str) -> ValueFunctionRecord:

@@ -53,13 +53,14 @@ import functools
 import time
 import tracemalloc
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from mplib.errors import MemoryBudgetError
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
+from mplib.planning.geometry import TargetSet
 
 _CORNERS = tuple(np.array(c, bool) for c in zip(*[(a, b, c) for a in (0, 1)
                                                     for b in (0, 1) for c in (0, 1)],
@@ -302,6 +303,35 @@ def cell_target(contains: Callable[[np.ndarray], np.ndarray], x: np.ndarray, y: 
     return test
 
 
+def product_cell_target(target: TargetSet, x: np.ndarray, y: np.ndarray, psi: np.ndarray
+                        ) -> Callable[[np.ndarray], np.ndarray]:
+    """:func:`cell_target` of a :class:`~mplib.planning.geometry.TargetSet`, the same test
+    with each distinct position of the poses asked for once.
+
+    The set is a product of positions and headings, and so are the 3 × 3 × 3 points of a
+    cell, so one of them is in the set iff one of its 3 × 3 positions is in the position
+    set and one of its 3 headings in the interval. Positions repeat at every heading of a
+    column (36 times on a 10° grid), and the position test (a polygon) is the dear one.
+    """
+    u = np.linspace(-0.5, 0.5, CELL_TARGET_POINTS)
+    offsets = np.stack(np.meshgrid(u, u, u, indexing="ij"), axis=-1).reshape(-1, 3)
+    offsets = offsets * np.array([x[1] - x[0], y[1] - y[0], psi[1] - psi[0]])
+    xy_offsets = offsets[::CELL_TARGET_POINTS, :2]  # the same numbers as in the 27
+    psi_offsets = offsets[:CELL_TARGET_POINTS, 2]
+
+    def test(poses: np.ndarray) -> np.ndarray:
+        poses = np.asarray(poses, float)
+        flat = poses.reshape(-1, 3)
+        xy = np.ascontiguousarray(flat[:, :2])
+        _, first, back = np.unique(xy.view(np.complex128).ravel(), return_index=True,
+                                   return_inverse=True)
+        at_position = target.position(xy[first][:, None, :] + xy_offsets).any(axis=1)
+        at_heading = target.heading(flat[:, 2, None] + psi_offsets).any(axis=1)
+        return (at_position[back.ravel()] & at_heading).reshape(poses.shape[:-1])
+
+    return test
+
+
 def corner_weights(frac: np.ndarray) -> np.ndarray:
     """Trilinear weights (M, 8) of the 8 corners from positions in the cell (M, 3)."""
     di, dj, dk = _CORNERS
@@ -373,6 +403,9 @@ class ValueFunction:
         [s].
     road_blocked, obstacle_blocked : int
         Transitions dropped for leaving the road / for a collision.
+    stage_times : dict
+        ``{"transitions": s, "sweeps": s}``: placing, checking and pricing the actions, and
+        value iteration [s].
     """
 
     J: np.ndarray
@@ -385,6 +418,7 @@ class ValueFunction:
     wall_time: float
     road_blocked: int
     obstacle_blocked: int
+    stage_times: dict[str, float] = field(default_factory=dict)
 
 
 TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 * 4
@@ -633,6 +667,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
     else:
         free = free_cells(problem)
     tr = transitions
+    t_sweeps = time.perf_counter()
     mw = problem.min_reachable_weight
     J = np.full(nq * problem.n_cells, np.inf)
     target = np.tile(problem.target_cells() & free.ravel(), nq)
@@ -671,10 +706,12 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
     reachable = float(np.sum(np.isfinite(J).reshape(nq, -1) & free.ravel()) / max(1, nq * n_free))
     box_cells = problem.x.size * problem.y.size * npsi
     shape = problem.state_shape
+    t_end = time.perf_counter()
     return ValueFunction(
         J=J.astype(np.float32).reshape(shape), best_action=best_action.reshape(shape),
         iterations=iterations, residual=residual, reachable_fraction=reachable,
         free_fraction=n_free / box_cells, memory_bytes=0,
-        wall_time=time.perf_counter() - t0, road_blocked=tr.road_blocked,
+        wall_time=t_end - t0, road_blocked=tr.road_blocked,
         obstacle_blocked=tr.obstacle_blocked,
+        stage_times={"transitions": t_sweeps - t0, "sweeps": t_end - t_sweeps},
     )

@@ -32,11 +32,10 @@ from mplib.planning.actions import (
     mirrored,
 )
 from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
-from mplib.planning.dp import GridArea, ValueProblem, solve
+from mplib.planning.dp import GridArea, ValueProblem, cell_target, solve
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
-from mplib.planning.problem import dp_target
 from mplib.planning.timed import GOAL_TIME_STEP_S, state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
 
@@ -331,8 +330,9 @@ class Planner:
 
     def _dp_target(self):
         """The target test the value function was solved with (``target_test``)."""
-        return dp_target(str(self.attrs.get("target_test", "node")), self.in_target, self.x,
-                         self.y, self.psi)
+        if str(self.attrs.get("target_test", "node")) == "node":
+            return self.in_target
+        return cell_target(self.in_target, self.x, self.y, self.psi)
 
     def in_target(self, poses: np.ndarray) -> np.ndarray:
         """Whether poses (..., 3) are in the scenario's target set (in the pose set of any

@@ -257,9 +257,11 @@ class GoalStateConfig:
             _check_points(vertices, f"polygons[{i}]", 3)
             _check_geometry(f"polygons[{i}]", Polygon, vertices)
 
-    def contains(self, poses: ArrayLike) -> np.ndarray:
-        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons)."""
-        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses)
+    def contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
+        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons);
+        ``reference``: see :func:`~mplib.planning.geometry.target_set_contains`."""
+        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses,
+                                   reference=reference)
 
     def meets(self, t: float, speed: float) -> bool:
         """Whether time t [s] and speed [m/s] lie in the time and speed intervals (±1e-9)."""

@@ -47,11 +47,12 @@ class World:
             return Polyline(self.reference.path)
         return None
 
-    def target_contains(self, poses: ArrayLike) -> np.ndarray:
+    def target_contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
         The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
         with ``polygons`` the position must lie in one of them too; with ``alternatives``,
         in the pose set of any one of them. ``time`` and ``speed`` are not tested.
+        ``reference``: see :func:`~mplib.planning.geometry.target_set_contains`.
         """
-        return np.any([g.contains(poses) for g in self.target.states], axis=0)
+        return np.any([g.contains(poses, reference) for g in self.target.states], axis=0)
