@@ -549,9 +549,9 @@ def plan(
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
     _solution_file(solution, loaded)
-    pose, trim = list(scen.start.pose), scen.start.trim
+    pose, trim, speed = list(scen.start.pose), scen.start.trim, scen.start.speed
     if start is not None:
-        pose, trim = _parse_start(start)
+        (pose, trim), speed = _parse_start(start), None
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
     if max_expansions < 1:
         raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
@@ -560,7 +560,7 @@ def plan(
     planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
                            vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
                            exclude=patterns)
-    result = planner.plan(pose, trim, max_expansions=max_expansions, t0=0.0,
+    result = planner.plan(pose, trim, speed=speed, max_expansions=max_expansions, t0=0.0,
                           moving=scen.build_moving(), time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan

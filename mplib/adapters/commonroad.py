@@ -35,7 +35,8 @@ DEFAULT_MU = 0.9
 """Road friction when none is given: CommonRoad has no μ; 0.9 is a dry road."""
 
 SPEED_TOLERANCE = 1.0
-"""How far [m/s] a needed speed may lie outside the library's trim speeds."""
+"""How far [m/s] the goal's speed interval may lie outside the library's trim speeds (the
+initial speed must lie inside the straight trims' range: an entry stage connects it)."""
 
 GAP_CLOSING_M = 0.05
 """Gaps narrower than twice this [m] between adjacent lanelets are closed in the union."""
@@ -163,9 +164,11 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     library_path : Path or None
         The library file itself, or a family's ``index.json`` (then its member for ``mu``,
         the highest μ not above it, as ``plan`` and ``simulate`` pick it): a library file's
-        μ must be ``mu``; the trims must cover the speeds needed (±:data:`SPEED_TOLERANCE`);
-        the start trim is the straight trim nearest the initial speed. Without it the start
-        trim is ``straight`` and no speed is checked.
+        μ must be ``mu``; the initial speed must lie in its straight trims' speed range (the
+        plan enters a trim from it by an entry stage) and the goal's speed interval within
+        :data:`SPEED_TOLERANCE` of its trims; the start trim is the straight trim nearest
+        the initial speed. Without it the start trim is ``straight`` and no speed is
+        checked. ``start.speed`` is the initial speed either way.
     planning_problem : int or None
         Planning-problem id (default: the only one; refused if there are several).
     out : Path or None
@@ -240,7 +243,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "library": library,
         "road": {"area": rings, "centerline": centerline, "lanes": 1,
                  "lane_width": round(lane_width, 3)},
-        "start": {"pose": _rounded(start, 6), "trim": trim},
+        "start": {"pose": [float(v) for v in start], "trim": trim, "speed": v0},
         "reference": {"kind": "lane_center", "lane": 0},
         "obstacles": obstacles,
         "target": target,
@@ -574,26 +577,28 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
     elif abs(lib.mu - mu) > 1e-9:
         raise CommonRoadError(f"{path}: the library is built for mu = {lib.mu:g}, the scenario "
                               f"has mu = {mu:g} (use --mu {lib.mu:g} or another library)")
-    speeds = {name: float(np.hypot(*t.body_state[:2])) for name, t in lib.trims.items()}
-    if not speeds:
+    from mplib.planning.entry import SPEED_MATCH_MPS, straight_speeds
+
+    if not lib.trims:
         raise CommonRoadError(f"{path}: the library has no trims")
-    lo, hi = min(speeds.values()), max(speeds.values())
-    tol = SPEED_TOLERANCE
-    near = lo - tol <= v0 <= hi + tol and (
-        goal_speed is None or (goal_speed[0] <= hi + tol and goal_speed[1] >= lo - tol))
+    straight = straight_speeds(lib, list(lib.trims))
+    if not straight:
+        raise CommonRoadError(f"{path}: the library has no straight trim (ẏ = ψ̇ = 0) to start in")
+    speeds = [float(np.hypot(*t.body_state[:2])) for t in lib.trims.values()]
+    lo, hi = min(straight.values()), max(straight.values())
+    tol, eps = SPEED_TOLERANCE, SPEED_MATCH_MPS
+    near = lo - eps <= v0 <= hi + eps and (goal_speed is None or (
+        goal_speed[0] <= max(speeds) + tol and goal_speed[1] >= min(speeds) - tol))
     if not near:
         goal = "" if goal_speed is None else (f", goal {goal_speed[0]:.1f}-{goal_speed[1]:.1f}"
                                               " m/s")
         raise CommonRoadError(
             f"{path}: no trims near the speeds the scenario needs: needed {needed[0]:.1f}-"
-            f"{needed[1]:.1f} m/s (initial state {v0:.1f} m/s{goal}), the library's trims span "
-            f"{lo:.1f}-{hi:.1f} m/s (±{tol:g} m/s accepted); a library built for these "
-            "speeds is needed")
-    straight = [n for n, t in lib.trims.items()
-                if abs(t.body_state[1]) < 1e-6 and abs(t.body_state[2]) < 1e-6]
-    if not straight:
-        raise CommonRoadError(f"{path}: the library has no straight trim (ẏ = ψ̇ = 0) to start in")
-    return min(straight, key=lambda n: abs(speeds[n] - v0))
+            f"{needed[1]:.1f} m/s (initial state {v0:.2f} m/s{goal}), the library's straight "
+            f"trims span {lo:.1f}-{hi:.1f} m/s (the initial speed must lie in that range, the "
+            f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
+            "needed")
+    return min(straight, key=lambda n: abs(straight[n] - v0))
 
 
 def _validate(path: Path, mapping: dict) -> None:

@@ -103,11 +103,21 @@ def coast_action(lib: Library, trim: str, tau: float) -> Action:
 def maneuver_action(lib: Library, name: str) -> Action:
     """A stored maneuver, resampled to about one sample per metre."""
     m = lib.maneuvers[name]
-    length = float(np.sum(np.hypot(*np.diff(m.state[:, :2], axis=0).T)))
+    return sampled_action("maneuver", name, m.from_trim, m.to_trim, m.t, m.state, m.input,
+                          float(m.alpha_max), float(m.duration))
+
+
+def sampled_action(kind: str, name: str, from_trim: str, to_trim: str, t: np.ndarray,
+                   state: np.ndarray, inputs: np.ndarray, alpha_max: float, duration: float,
+                   params: dict | None = None) -> Action:
+    """An action of ``duration`` [s] from samples at ``t`` [s] from 0, ``state`` (N, 6)
+    [X, Y, ψ, ẋ, ẏ, ψ̇] from the pose (0, 0, 0) and ``inputs`` (N, 2) [δ_f, σ_r], resampled to
+    about one sample per metre."""
+    length = float(np.sum(np.hypot(*np.diff(state[:, :2], axis=0).T)))
     n = max(2, math.ceil(length / SAMPLE_SPACING_M) + 1)
-    times, states = _resample(m.t, np.c_[m.state, m.input], n)
-    return Action("maneuver", name, m.from_trim, m.to_trim, float(m.duration), times,
-                  states[:, :3], states[:, 3:6], states[:, 6:8], float(m.alpha_max))
+    times, states = _resample(t, np.c_[state, inputs], n)
+    return Action(kind, name, from_trim, to_trim, duration, times,
+                  states[:, :3], states[:, 3:6], states[:, 6:8], alpha_max, params or {})
 
 
 def clothoid_alpha_max(lib: Library, a: np.ndarray, L: np.ndarray, speed: float) -> np.ndarray:

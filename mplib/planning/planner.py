@@ -33,6 +33,7 @@ from mplib.planning.actions import (
 )
 from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
 from mplib.planning.dp import GridArea, ValueProblem, cell_target, solve
+from mplib.planning.entry import entry_actions, start_trim
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
@@ -228,6 +229,7 @@ class Planner:
         self.excluded: list[str] = []
         self.resolve_time = 0.0
         self._expanded = 0  # actions sets priced in the current query
+        self._entry = None  # the current query's entry stages (batch, trims), if any
         if exclude:
             def dropped(x: Action) -> bool:  # by its name, or by a trim it starts or ends in
                 return any(_matches(n, exclude) for n in (x.name, x.from_trim, x.to_trim))
@@ -377,12 +379,29 @@ class Planner:
         and whether the ends are in the target set; and J at (pose, q) itself (looked up
         in the same call). With ``moving`` obstacles, the actions start at scenario time
         ``t`` [s] and must clear them by the footprint radius + ``margin`` [m]."""
-        self._expanded += 1
-        qi = self.trims.index(q)
         if q not in self._batches:
-            here = float(self.value(pose, np.array([qi]))[0])
+            self._expanded += 1
+            here = float(self.value(pose, np.array([self.trims.index(q)]))[0])
             return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), here
-        batch, to = self._batches[q]  # ``to`` ends with q itself, for J at ``pose``
+        return self._priced(self._batches[q], pose, moving, t, margin)
+
+    @property
+    def entering(self) -> bool:
+        """The current query starts with an entry stage (:mod:`mplib.planning.entry`)."""
+        return self._entry is not None
+
+    def _expand_start(self, pose: np.ndarray, q: str, moving: MovingObstacles | None = None,
+                      t: float = 0.0, margin: float = 0.0):
+        """:meth:`_expand` for the start node: the entry stages where the query's start
+        speed is no trim's (J at ``pose`` then in ``q``, the trim nearest it)."""
+        if self._entry is None:
+            return self._expand(pose, q, moving, t, margin)
+        return self._priced(self._entry, pose, moving, t, margin)
+
+    def _priced(self, batch_to, pose, moving, t, margin):
+        """:meth:`_expand` of a prepared batch and the trims it leads to (then q's own)."""
+        self._expanded += 1
+        batch, to = batch_to  # ``to`` ends with q itself, for J at ``pose``
         cost, ok, end = self.costs.price(batch, pose, moving, t, margin)
         poses = np.empty((end.shape[0] + 1, 3))
         poses[:-1], poses[-1] = end, pose
@@ -402,9 +421,9 @@ class Planner:
         """The scenario has obstacles that appear later (a second value function exists)."""
         return "static" in self._contexts
 
-    def plan(self, pose, trim: str, *, max_expansions: int = 400, refine: bool = True,
-             known: str = "all", t0: float = 0.0, moving: MovingObstacles | None = None,
-             time_limit_s: float | None = None) -> Plan:
+    def plan(self, pose, trim: str, *, speed: float | None = None, max_expansions: int = 400,
+             refine: bool = True, known: str = "all", t0: float = 0.0,
+             moving: MovingObstacles | None = None, time_limit_s: float | None = None) -> Plan:
         """The plan from ``pose`` [X m, Y m, ψ rad] in ``trim``, following J.
 
         Each stage takes the action minimising exact stage cost + J at its exact successor
@@ -417,6 +436,13 @@ class Planner:
         ----------
         pose : array (3,)
         trim : str
+            The start trim; with ``speed``, the trim whose J estimates the start's.
+        speed : float, optional
+            The start speed ‖(ẋ, ẏ)‖ [m/s] where it is no trim's (a CommonRoad initial
+            state): the first stage is then an entry stage cut from a stored straight speed
+            change at that speed (:mod:`mplib.planning.entry`), so the plan starts at the
+            pose, heading and speed exactly. None, or a straight trim's speed: start in
+            ``trim`` (that trim).
         max_expansions : int
             Bound on the states expanded before the query gives up.
         refine : bool
@@ -442,6 +468,12 @@ class Planner:
                             f"{self.scenario!r} (planned trims: {', '.join(self.trims)})")
         pose = np.asarray(pose, float)
         t0 = float(t0)
+        trim, no_entry = self._prepare_entry(trim, speed)
+        if no_entry:
+            search = {"method": "none", "expansions": 0, "time_s": 0.0, "weight": None,
+                      "passes": 0}
+            return self._assemble(pose, trim, [], False, math.inf, no_entry, [], clock, t0,
+                                  search)
         if (moving is not None and len(moving)) or self.target_time is not None or (
                 self.target_speed is not None):
             return self._plan_timed(pose, trim, t0, moving, max_expansions, time_limit_s,
@@ -476,6 +508,27 @@ class Planner:
         return self._assemble(pose, trim, stages, feasible, predicted, reason, candidates,
                               clock, t0, search)
 
+    def _prepare_entry(self, trim: str, speed: float | None) -> tuple[str, str]:
+        """Set the query's entry stages for start ``speed`` [m/s]; the start trim (the
+        straight trim of that speed where there is one) and why no plan can start ("" if
+        one can)."""
+        self._entry = None
+        if speed is None:
+            return trim, ""
+        exact = start_trim(self.lib, self.trims, float(speed))
+        if exact is not None:
+            return exact, ""
+        names = sorted({x.name for q in self.trims for x in self.actions[q]
+                        if x.kind == "maneuver"})
+        entries = entry_actions(self.lib, float(speed), names)
+        if not entries:
+            return trim, (f"the start speed {speed:.3f} m/s is no planned trim's and no "
+                          "planned straight speed change passes it (no entry stage)")
+        self._entry = (self.costs.batch(entries),
+                       np.array([self.trims.index(x.to_trim) for x in entries]
+                                + [self.trims.index(trim)]))
+        return trim, ""
+
     def _plan_timed(self, pose: np.ndarray, trim: str, t0: float,
                     moving: MovingObstacles | None, max_expansions: int,
                     time_limit_s: float | None, clock: float) -> Plan:
@@ -509,12 +562,14 @@ class Planner:
     def _greedy(self, pose: np.ndarray, trim: str, max_stages: int):
         """Follow J by one-step look-ahead: the stages if they reach the target (else None),
         and J at the start (0 in the target set; where it is ∞ the DP found no plan and
-        none is tried)."""
-        stages, q, arrived, start_value = [], trim, bool(self.in_target(pose)), 0.0
+        none is tried). An entry stage is taken even from a start in the target set."""
+        arrived = not self.entering and bool(self.in_target(pose))
+        stages, q, start_value = [], trim, 0.0
         for _ in range(max_stages):
             if arrived:
                 return stages, start_value
-            acts, costs, ends, to_go, arrivals, here = self._expand(pose, q)
+            expand = self._expand if stages else self._expand_start
+            acts, costs, ends, to_go, arrivals, here = expand(pose, q)
             if not stages:
                 start_value = here
             if not acts or not math.isfinite(start_value):
@@ -539,10 +594,11 @@ class Planner:
             if key in closed:
                 continue
             closed.add(key)
-            if bool(self.in_target(p)):
+            if (node is not None or not self.entering) and bool(self.in_target(p)):
                 return unwind(node), ""
             expansions += 1
-            acts, costs, ends, to_go, _, _ = self._expand(p, q)
+            acts, costs, ends, to_go, _, _ = (self._expand_start if node is None
+                                              else self._expand)(p, q)
             for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
                 if state_key(e, act.to_trim) in closed:
                     continue

@@ -125,10 +125,13 @@ class RoadConfig:
 
 @dataclass(frozen=True)
 class StartConfig:
-    """The initial state: a world pose and the trim the vehicle is in."""
+    """The initial state: a world pose and the trim the vehicle is in, or a speed between
+    trims (the plan then enters ``trim``'s neighbours by an entry stage, planning.md)."""
 
     pose: list[float]
     trim: str = bounded(doc="the start trim's name", pattern=NAME_PATTERN)
+    speed: float | None = bounded(None, doc="initial speed ‖(ẋ, ẏ)‖ [m/s] where it is no "
+                                  "trim's (a CommonRoad start); None: the trim's", ge=0.0)
 
     def __post_init__(self) -> None:
         _check_length(self.pose, 3, "pose", "[X, Y, psi] (m, m, rad)")

@@ -162,10 +162,14 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                     break
             expansions += 1
             seen["latest"] = max(seen["latest"], t)
-            acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin)
+            # start hook (mplib.planning.entry): at a speed that is no trim's, the start's
+            # stages are its entry stages, and it does not coast in q
+            entering = node is None and planner.entering
+            acts, costs, ends, to_go, _, _ = (planner._expand_start if node is None else
+                                              planner._expand)(p, q, moving, t, margin)
             # (not from a start already in the target: its shortest coast into the window
             # would be a trajectory of a few milliseconds)
-            if window is not None and speed_ok[q] and not (
+            if window is not None and speed_ok[q] and not entering and not (
                     node is None and bool(planner.in_target(p))):
                 final = _coast_into_goal(planner, p, q, t, window, moving, margin)
                 if final is not None and (best is None or g + final[2] < best[0]):

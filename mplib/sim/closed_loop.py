@@ -234,7 +234,11 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
     dt, Hp = sim.control_dt, sim.mpc.horizon
     n_steps = round(sim.duration / dt)
     replan_every = max(1, round(sim.replan_dt / dt))
-    x = plant.initial_state(np.r_[scen.start.pose, start_trim.body_state], start_trim.input)
+    # the plant starts at the true initial state: the start speed where it is no trim's
+    # (straight ahead at it, the start trim's input), else the trim's
+    start_body = (start_trim.body_state if scen.start.speed is None
+                  else np.array([scen.start.speed, 0.0, 0.0]))
+    x = plant.initial_state(np.r_[scen.start.pose, start_body], start_trim.input)
     u = start_trim.input.copy()
     mpc.reset(u)
     log = RunLog()
@@ -268,7 +272,8 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
             trim = coasting if (coasting is not None and not braking) else _nearest(
                 straight, lib, xi[3])
             known = "all" if popup_seen or not planner.has_popups else "static"
-            plan = (planner.plan(xi[:3], trim, known=known, t0=t, moving=planned_moving)
+            plan = (planner.plan(xi[:3], trim, speed=scen.start.speed if k == 0 else None,
+                                 known=known, t0=t, moving=planned_moving)
                     if threat else None)
             log.plans.append({"t": t, "trim": trim, "plan": plan})
             if plan is not None:
