@@ -1173,8 +1173,8 @@ def commonroad_check(
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
 ) -> None:
     """Check a solution with commonroad-drivability-checker: collisions over time, the road
-    boundary and enclosure in the lanelets, the goal; kinematic feasibility reported. Exit 0
-    if it passes, 3 if not."""
+    boundary and enclosure in the lanelets, the goal, kinematic feasibility, and the
+    checker's own valid_solution. Exit 0 if every part passes (verified), 3 if not."""
     from mplib.adapters.commonroad_solution import check_solution
 
     results = check_solution(file, solution)
@@ -1195,13 +1195,18 @@ def commonroad_check(
             t.add_row("inside the lanelets (enclosure)", yes[r.enclosed] + (
                 f" ({len(r.steps_outside)} steps outside)" if r.steps_outside else ""))
             t.add_row("goal reached", yes[r.goal_reached])
-            t.add_row("kinematically feasible (reported only)", yes[r.feasible] + (
+            t.add_row("kinematically feasible", yes[r.feasible] + (
                 f" ({escape(r.feasibility_message)})" if r.feasibility_message else ""))
+            t.add_row("valid_solution (the checker's own verdict)", yes[r.valid_solution] + (
+                f" ({escape(r.valid_solution_message)})" if r.valid_solution_message else ""))
+            e = r.start_error
+            t.add_row("first state − initial state", f"{e['position_m']:.2g} m, "
+                      f"{e['orientation_rad']:.2g} rad, {e['velocity_mps']:.2g} m/s")
             t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
                       f"{r.length_m:.1f} m")
             t.add_row("smallest clearance", "-" if r.min_clearance_m is None
                       else f"{r.min_clearance_m:.2f} m")
-            t.add_row("passed", yes[r.passed])
+            t.add_row("verified (every part passes)", yes[r.passed])
             out.print(t)
             for text in r.notes:
                 note(text)

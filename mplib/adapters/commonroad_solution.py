@@ -141,15 +141,27 @@ class CheckResult:
     goal_reached: bool
     min_clearance_m: float | None
     feasible: bool | None
-    """Kinematic feasibility against the declared model (reported, not required)."""
+    """Kinematic feasibility against the declared model and type (the checker's
+    ``trajectory_feasibility``)."""
     feasibility_message: str
     check_s: float
+    start_error: dict
+    """How far the first state lies from the planning problem's initial state:
+    ``position_m``, ``orientation_rad``, ``velocity_mps`` (mplib's standard is 1e-6 in each;
+    the checker's tolerances are 0.1 and 2 m/s)."""
+    valid_solution: bool | None = None
+    """The drivability checker's own overall verdict on the whole solution file
+    (``commonroad_dc.feasibility.solution_checker.valid_solution``: every planning problem
+    solved, goals, start states, collisions, road boundary, kinematic feasibility)."""
+    valid_solution_message: str = ""
     notes: list[str] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
-        """Collision-free, on the road (both tests) and at the goal."""
-        return self.collision_free and self.boundary_free and self.enclosed and self.goal_reached
+        """Verified: every part passes — collision-free, on the road (both tests), at the
+        goal, kinematically feasible, and the checker's ``valid_solution``."""
+        return bool(self.collision_free and self.boundary_free and self.enclosed
+                    and self.goal_reached and self.feasible and self.valid_solution)
 
     def to_json(self) -> dict:
         d = dict(self.__dict__)
@@ -191,7 +203,49 @@ def check_solution(scenario_path: str | os.PathLike[str],
             raise CommonRoadError(f"{solution_path}: no planning problem "
                                   f"{pps.planning_problem_id} in {cr.path}")
         results.append(_check_one(cr, problems[pps.planning_problem_id], pps))
+    valid, message = _valid_solution(cr, solution, all(r.boundary_free for r in results))
+    for r in results:
+        r.valid_solution, r.valid_solution_message = valid, message
     return results
+
+
+def _valid_solution(cr, solution, boundary_free: bool) -> tuple[bool, str]:
+    """The checker's ``valid_solution`` on the whole solution, and its message where it
+    fails (it raises on the first failing test). Its road-boundary test triangulates the
+    road with the non-free ``triangle`` package; without it, the checker's other tests of
+    ``valid_solution`` are run one by one, in its order, and the road boundary is
+    ``boundary_free`` (our obb_rectangles test of every planning problem), as the message
+    says."""
+    from commonroad_dc.feasibility import solution_checker as sc
+
+    problems = cr.planning_problems
+    try:
+        import triangle  # noqa: F401  (what valid_solution's boundary test needs)
+    except ImportError:
+        try:
+            valid = (sc.solved_all_problems(problems, solution)
+                     and sc.goal_reached(cr.scenario, problems, solution)
+                     and sc.starts_at_correct_state(solution, problems)
+                     and not sc.obstacle_collision(cr.scenario, problems, solution)
+                     and not sc.ego_collision(cr.scenario, problems, solution)
+                     and all(r[0] for r in sc.solution_feasible(
+                         solution, cr.scenario.dt, problems).values()))
+        except Exception as exc:  # SolutionCheckerException, or what its parts let escape
+            return False, _failure(exc)
+        why = ("" if boundary_free else "; the road boundary (obb_rectangles) is touched")
+        return bool(valid and boundary_free), (
+            "valid_solution's tests with the road boundary by obb_rectangles (the package "
+            f"triangle its own boundary test needs is not installed){why}")
+    try:
+        valid, _ = sc.valid_solution(cr.scenario, problems, solution)
+    except Exception as exc:
+        return False, _failure(exc)
+    return bool(valid), "" if valid else "a planning problem's solution is not feasible"
+
+
+def _failure(exc: Exception) -> str:
+    text = " ".join(str(exc).split()) or repr(exc.__cause__)
+    return f"{type(exc).__name__}: {clip(text, 200)}"
 
 
 def _check_one(cr, problem, pps) -> CheckResult:
@@ -248,6 +302,13 @@ def _check_one(cr, problem, pps) -> CheckResult:
     except Exception as exc:  # the checker raises for states outside the model's bounds
         feasible, message = False, f"{type(exc).__name__}: {clip(str(exc), 160)}"
     xy = np.array([s.position for s in traj.state_list])
+    state0, init = traj.state_list[0], problem.initial_state
+    start_error = {
+        "position_m": float(np.hypot(*(np.asarray(state0.position) - init.position))),
+        "orientation_rad": abs(math.remainder(float(state0.orientation) - init.orientation,
+                                              2 * math.pi)),
+        "velocity_mps": abs(float(getattr(state0, "velocity", 0.0))
+                            - float(getattr(init, "velocity", 0.0)))}
     return CheckResult(
         planning_problem=int(pps.planning_problem_id), vehicle_model=pps.vehicle_model.name,
         vehicle_type=pps.vehicle_type.name, states=len(traj.state_list),
@@ -256,4 +317,5 @@ def _check_one(cr, problem, pps) -> CheckResult:
         collision_free=collision_free, first_collision_step=first,
         boundary_free=boundary_free, enclosed=not outside, steps_outside=outside,
         goal_reached=bool(goal), min_clearance_m=clearance, feasible=bool(feasible),
-        feasibility_message=message, check_s=time.perf_counter() - t0, notes=notes)
+        feasibility_message=message, check_s=time.perf_counter() - t0,
+        start_error=start_error, notes=notes)
