@@ -247,6 +247,24 @@ def test_the_checker_passes_a_clear_lane_and_finds_a_collision(tmp_path):
     assert not blocked.passed
 
 
+def test_check_reports_valid_solution_and_a_start_off_the_initial_speed_is_not_verified(
+        tmp_path):
+    """The checker's own valid_solution beside its parts: the clear lane at the tutorial's
+    22 m/s is valid; the same lane at 19 m/s (3 m/s off the initial speed, beyond the
+    checker's 2 m/s tolerance) stays on the road but fails valid_solution's start test, so
+    it is not verified, and the start error is reported."""
+    clear = _check(tmp_path, _straight(0.0))
+    assert clear.valid_solution and clear.passed
+    assert clear.start_error == {"position_m": 0.0, "orientation_rad": 0.0,
+                                 "velocity_mps": 0.0}
+    slow = _check(tmp_path, _straight(0.0, speed=19.0, steps=51))
+    assert slow.enclosed and slow.boundary_free
+    assert slow.valid_solution is False and not slow.passed
+    assert "initial_state" in slow.valid_solution_message
+    assert "velocity=19.0" in slow.valid_solution_message
+    assert slow.start_error["velocity_mps"] == pytest.approx(3.0)
+
+
 def test_a_path_wholly_beside_the_road_passes_the_boundary_test_but_not_enclosure(tmp_path):
     """The known gap of the checker's boundary test (it sees only a footprint touching the
     edge): the enclosure test in the lanelet union catches it."""

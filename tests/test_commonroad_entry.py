@@ -1,0 +1,91 @@
+"""The entry stage (mplib.planning.entry): a start speed between trims enters a trim by a
+stored straight speed change cut at that speed; the import accepts every start speed inside
+the straight trims' range and names the range outside it."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mplib.library import read_library
+from mplib.planning.entry import cut_at_speed, entry_actions, speed_range, start_trim
+from mplib.planning.geometry import compose
+
+LIB = Path(__file__).parent.parent / "libraries" / "paper_car_mu090.h5"
+DATA = Path(__file__).parent / "data" / "commonroad"
+
+
+@pytest.fixture(scope="module")
+def lib():
+    return read_library(LIB)
+
+
+@pytest.mark.parametrize(("name", "speed"), [("brake_to_straight_slow", 9.65),
+                                             ("straight_slow_to_straight", 9.65),
+                                             ("brake_to_straight_slow", 7.3)])
+def test_the_cut_starts_at_the_speed_and_is_the_maneuvers_tail(lib, name, speed):
+    """Its first sample is at (0, 0, 0) at exactly the speed; placed at the stored maneuver's
+    state at the cut instant, it ends where the stored maneuver ends, in its end trim."""
+    act = cut_at_speed(lib, name, speed)
+    m = lib.maneuvers[name]
+    assert act.kind == "entry" and act.to_trim == m.to_trim
+    assert math.hypot(*act.body[0, :2]) == pytest.approx(speed, abs=1e-9)
+    np.testing.assert_array_equal(act.path[0], [0.0, 0.0, 0.0])
+    t_cut = act.params["cut_time"]
+    assert 0.0 < t_cut < m.duration
+    assert act.duration == pytest.approx(m.duration - t_cut, abs=1e-12)
+    at_cut = np.array([np.interp(t_cut, m.t, m.state[:, i]) for i in range(3)])
+    np.testing.assert_allclose(compose(at_cut, act.path[-1]), m.state[-1, :3], atol=1e-9)
+    np.testing.assert_allclose(act.body[-1], m.state[-1, 3:6], atol=1e-12)
+    assert np.all(np.diff(act.times) > 0)
+
+
+def test_entries_brake_and_accelerate_and_none_outside_the_range(lib):
+    names = list(lib.maneuvers)
+    ends = sorted(a.to_trim for a in entry_actions(lib, 9.65, names))
+    assert ends == ["straight", "straight_slow"]  # 9.65 -> 11 and 9.65 -> 7 m/s
+    assert entry_actions(lib, 12.0, names) == [] and entry_actions(lib, 6.0, names) == []
+    assert cut_at_speed(lib, "straight_to_left_turn", 9.65) is None  # never that slow
+    assert speed_range(lib, list(lib.trims)) == pytest.approx((7.0, 11.0))
+
+
+def test_a_trim_speed_starts_in_that_trim(lib):
+    trims = list(lib.trims)
+    assert start_trim(lib, trims, 7.0) == "straight_slow"
+    assert start_trim(lib, trims, 11.0 + 5e-7) == "straight"
+    assert start_trim(lib, trims, 9.65) is None
+
+
+def _import(tmp_path, xml, speed):
+    from typer.testing import CliRunner
+
+    from mplib.cli import app
+
+    edited = tmp_path / "edited.xml"
+    text = Path(xml).read_text()
+    i = text.index("<initialState>", text.index("<planningProblem"))
+    j = text.index("<velocity>", i)
+    k = text.index("</velocity>", j)
+    edited.write_text(text[:j] + f"<velocity><exact>{speed}</exact>" + text[k:])
+    return CliRunner().invoke(app, ["commonroad", "import", str(edited), "--out",
+                                    str(tmp_path / "s.yaml"), "--library", "paper_car_mu090",
+                                    "--json"])
+
+
+def test_every_start_speed_inside_the_range_imports_and_outside_it_is_refused(tmp_path):
+    """US101's start edited to speeds across and beyond the library's 7-11 m/s."""
+    pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad]")
+    import json
+
+    from .helpers import one_line_error
+
+    xml = DATA / "USA_US101-3_3_T-1.xml"
+    for speed, trim in ((7.0, "straight_slow"), (8.2, "straight_slow"), (10.9, "straight")):
+        res = _import(tmp_path, xml, speed)
+        assert res.exit_code == 0, res.output
+        start = json.loads(res.stdout)["start"]
+        assert (start["trim"], start["speed"]) == (trim, speed)
+    for speed in (6.5, 11.5):
+        line = one_line_error(_import(tmp_path, xml, speed))
+        assert f"initial state {speed:.2f} m/s" in line and "span 7.0-11.0 m/s" in line
