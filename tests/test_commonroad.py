@@ -354,6 +354,46 @@ def test_us101_timed_plan_passes_the_checker(tmp_path):
     assert result["min_clearance_m"] > 0
 
 
+def _first_state_error(xml, solution):
+    """|Δposition| [m], |Δheading| [rad], |Δspeed| [m/s] of a solution's first state from the
+    planning problem's initial state."""
+    from mplib.adapters.commonroad import read_commonroad
+    from mplib.adapters.commonroad_solution import read_solution
+
+    (init,) = [p.initial_state for p in read_commonroad(xml).planning_problems
+               .planning_problem_dict.values()]
+    first = read_solution(solution).planning_problem_solutions[0].trajectory.state_list[0]
+    return (float(np.hypot(*(first.position - init.position))),
+            abs(first.orientation - init.orientation), abs(first.velocity - init.velocity))
+
+
+@pytest.mark.slow
+def test_us101_plan_and_run_start_at_the_exact_initial_state(tmp_path):
+    """USA_US101-3_3 starts at 9.65 m/s, between the 7 and 11 m/s trims of paper_car_mu090:
+    the plan's first segment is an entry stage, and the solutions of plan and of simulate
+    start at the initial position, heading and speed to 1e-6 (before the entry stage they
+    started at 11 m/s); the plan's solution is verified by the checker, valid_solution
+    included."""
+    pytest.importorskip("commonroad_dc", reason="needs commonroad-drivability-checker")
+    xml = DATA / "USA_US101-3_3_T-1.xml"
+    scenario, library = _solved(tmp_path, xml, "paper_car_mu090")
+    planned, driven = tmp_path / "planned.xml", tmp_path / "driven.xml"
+    res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
+                              str(planned), "--json"])
+    assert res.exit_code == 0, res.output
+    first = json.loads(res.stdout[:res.stdout.rindex("}") + 1])["segments"][0]
+    assert first["kind"] == "entry" and first["start_speed"] == 9.65
+    assert max(_first_state_error(xml, planned)) < 1e-6
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(planned), "--json"])
+    assert res.exit_code == 0, res.output
+    (result,) = json.loads(res.stdout)
+    assert result["valid_solution"] and result["feasible"] and result["passed"]
+    res = runner.invoke(app, ["simulate", str(scenario), "--library", str(library),
+                              "--solution", str(driven), "--json"])
+    assert res.exit_code in (0, 4), res.output
+    assert max(_first_state_error(xml, driven)) < 1e-6
+
+
 @pytest.mark.slow
 def test_simulate_solution_writes_the_executed_trajectory_and_it_round_trips(tmp_path):
     """The re-timed tutorial (as above) driven in the closed loop: the solution file holds the

@@ -89,3 +89,28 @@ def test_every_start_speed_inside_the_range_imports_and_outside_it_is_refused(tm
     for speed in (6.5, 11.5):
         line = one_line_error(_import(tmp_path, xml, speed))
         assert f"initial state {speed:.2f} m/s" in line and "span 7.0-11.0 m/s" in line
+
+
+def test_the_start_is_judged_by_the_declared_cars_true_footprint():
+    """US101's start: the BMW 320i's 4.508 x 1.61 m rectangle is on the road and clear; put
+    on obstacle 399's position it overlaps that obstacle, and 30 m to the side it leaves the
+    road, each by how much."""
+    pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad]")
+    pytest.importorskip("vehiclemodels", reason="needs commonroad-vehicle-models")
+    from mplib.adapters.commonroad import declared_car, read_commonroad, start_footprint_text
+
+    cr = read_commonroad(DATA / "USA_US101-3_3_T-1.xml")
+    (problem,) = cr.planning_problems.planning_problem_dict.values()
+    init = problem.initial_state
+    size = declared_car()[:2]
+    assert size == pytest.approx((4.508, 1.61))
+    start = [*init.position, init.orientation]
+    assert "is on the road and clear" in start_footprint_text(cr.scenario, start, 0, size)
+    other = cr.scenario.obstacle_by_id(399).initial_state
+    on_it = start_footprint_text(cr.scenario, [*other.position, other.orientation], 0, size)
+    assert "overlaps obstacle 399 by" in on_it
+    overlap = float(on_it.split("overlaps obstacle 399 by ")[1].split(" m²")[0])
+    assert overlap > 0.5 * 4.508 * 1.61  # the cars' centres and headings coincide
+    c, s = math.cos(init.orientation), math.sin(init.orientation)
+    aside = [init.position[0] - 30 * s, init.position[1] + 30 * c, init.orientation]
+    assert "leaves the road by" in start_footprint_text(cr.scenario, aside, 0, size)

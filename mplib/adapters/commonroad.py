@@ -224,6 +224,10 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
 
     obstacles = _obstacles(cr.path, scen, k0, dt, notes)
+    car = declared_car()
+    notes.append(f"planned with the declared car's body {car[0]:g} x {car[1]:g} m ({car[2]}); "
+                 "the dynamics are the library's vehicle's")
+    notes.append(start_footprint_text(scen, start, k0, car[:2]))
     duration = target["time"][1] if "time" in target else max(
         [10.0, *(o["trajectory"]["t0"] + o["trajectory"]["dt"] * (len(
             o["trajectory"]["poses"]) - 1) for o in obstacles if "trajectory" in o)])
@@ -248,6 +252,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "obstacles": obstacles,
         "target": target,
         "grid": grid,
+        "footprint": {"length_m": car[0], "width_m": car[1]},
         "clothoid": {"offsets": offsets} if offsets else {},
         "sim": _sim(duration, dt),
         "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
@@ -291,6 +296,70 @@ def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
     result = import_scenario(path, mu=mu, library_path=library_path,
                              planning_problem=planning_problem)
     return scenario_from_mapping(result.mapping, Path(path)), result
+
+
+DECLARED_VEHICLE_TYPE = 2
+"""The CommonRoad vehicle type a solution declares (2: BMW 320i; see
+``mplib.adapters.commonroad_solution.VEHICLE_TYPE``): the car the checker tests."""
+
+
+def declared_car() -> tuple[float, float, str]:
+    """Length and width [m] of the declared car, and where they come from: the shipped
+    vehicle config ``bmw_320i`` where there is one, else CommonRoad's own parameters of
+    vehicle type 2 (commonroad-vehicle-models, which the drivability checker uses)."""
+    from mplib.resources import shipped
+
+    found = shipped("vehicle").get("bmw_320i")
+    if found is not None:
+        data = yaml.safe_load(found.read_text())
+        return float(data["length_m"]), float(data["width_m"]), f"vehicle config {found.name}"
+    try:
+        from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+    except ImportError:
+        raise CommonRoadError("the CommonRoad adapter needs commonroad-vehicle-models for the "
+                              "declared car's size: pip install 'mplib[commonroad]'") from None
+    p = parameters_vehicle2()
+    return float(p.l), float(p.w), "CommonRoad vehicle type 2, commonroad-vehicle-models"
+
+
+def start_footprint_text(scen, start, k0: int, size: tuple[float, float]) -> str:
+    """How the declared car's true footprint (no covering circles, no grid) lies at the
+    initial state: on the road and clear (with its margins), or which obstacles it overlaps
+    and by what area, and how far [m] and by what area it leaves the road."""
+    from shapely.affinity import rotate, translate
+    from shapely.geometry import Point, box
+
+    length, width = size
+    body = translate(rotate(box(-length / 2, -width / 2, length / 2, width / 2), start[2],
+                            origin=(0, 0), use_radians=True), start[0], start[1])
+    _, area = drivable_area(scen.lanelet_network)
+    corners = [Point(c) for c in list(body.exterior.coords)[:4]]
+    parts = []
+    beyond = max(area.distance(c) for c in corners)
+    if beyond > 1e-6:
+        parts.append(f"leaves the road by {beyond:.2f} m ({body.difference(area).area:.2f} m² "
+                     "outside the lanelets)")
+    edge = area.boundary.distance(body)
+    nearest = None
+    for o in scen.obstacles:
+        occ = o.occupancy_at_time(k0)
+        if occ is None:
+            continue
+        shape = occ.shape.shapely_object
+        overlap = shape.intersection(body).area if shape.intersects(body) else 0.0
+        if overlap > 1e-9:
+            parts.append(f"overlaps obstacle {o.obstacle_id} by {overlap:.2f} m² "
+                         f"({100 * overlap / body.area:.0f} % of the footprint)")
+        else:
+            d = shape.distance(body)
+            if nearest is None or d < nearest[1]:
+                nearest = (o.obstacle_id, d)
+    where = f"the declared car's footprint ({length:g} x {width:g} m) at t = 0"
+    if parts:
+        return f"{where} {'; '.join(parts)}"
+    near = "no obstacle" if nearest is None else (f"nearest obstacle {nearest[0]} at "
+                                                  f"{nearest[1]:.2f} m")
+    return f"{where} is on the road and clear: {edge:.2f} m from the road edge, {near}"
 
 
 def is_imported_scenario(path: Path) -> bool:

@@ -413,10 +413,15 @@ class ClothoidConfig:
 
 @dataclass(frozen=True)
 class FootprintConfig:
-    """Covering circles of the body rectangle (size from the vehicle's length_m, width_m)."""
+    """Covering circles of the body rectangle (size from the vehicle's length_m, width_m,
+    or the body given here: a CommonRoad import plans the declared car's)."""
 
     kind: Literal["circles"] = "circles"
     n: int | None = bounded(None, doc="number of circles", ge=1)
+    length_m: float | None = bounded(None, doc="body length planned with [m] (None: the "
+                                     "vehicle's)", gt=0.0)
+    width_m: float | None = bounded(None, doc="body width planned with [m] (None: the "
+                                    "vehicle's)", gt=0.0)
 
 
 PLANT_MODELS = {
@@ -637,8 +642,11 @@ class Scenario:
         return MovingObstacles(o.build_moving() for o in self.obstacles if o.moving)
 
     def build_footprint(self, length_m: float, width_m: float) -> Footprint:
-        """The covering-circle footprint of a body length_m × width_m [m] (the vehicle's)."""
-        return Footprint(length_m, width_m, self.footprint.n)
+        """The covering-circle footprint of the body ``footprint`` gives, else of the
+        vehicle's length_m × width_m [m]."""
+        f = self.footprint
+        return Footprint(length_m if f.length_m is None else f.length_m,
+                         width_m if f.width_m is None else f.width_m, f.n)
 
     def reference_path(self) -> Polyline | None:
         """The path of η_ref: the lane centre, the given polyline, or None (kind ``none``)."""
