@@ -2,6 +2,7 @@
 stored straight speed change cut at that speed; the import accepts every start speed inside
 the straight trims' range and names the range outside it."""
 
+import itertools
 import math
 from pathlib import Path
 
@@ -114,3 +115,38 @@ def test_the_start_is_judged_by_the_declared_cars_true_footprint():
     c, s = math.cos(init.orientation), math.sin(init.orientation)
     aside = [init.position[0] - 30 * s, init.position[1] + 30 * c, init.orientation]
     assert "leaves the road by" in start_footprint_text(cr.scenario, aside, 0, size)
+
+
+def _family(speeds):
+    """A stand-in for a general family's library: straight trims at ``speeds``, a left turn
+    at each, speed changes between neighbours and straight <-> turn at each speed."""
+    from types import SimpleNamespace as NS
+
+    trims, maneuvers = {}, {}
+    for v in speeds:
+        trims[f"s{v:g}"] = NS(body_state=np.array([v, 0.0, 0.0]))
+        trims[f"t{v:g}"] = NS(body_state=np.array([v, 0.1, 3.0 / max(v, 1.0)]))
+        maneuvers[f"s{v:g}_to_t{v:g}"] = NS(from_trim=f"s{v:g}", to_trim=f"t{v:g}")
+    for a, b in itertools.pairwise(speeds):
+        maneuvers[f"s{a:g}_to_s{b:g}"] = NS(from_trim=f"s{a:g}", to_trim=f"s{b:g}")
+        maneuvers[f"s{b:g}_to_s{a:g}"] = NS(from_trim=f"s{b:g}", to_trim=f"s{a:g}")
+    return NS(trims=trims, maneuvers=maneuvers)
+
+
+def test_a_general_familys_dp_keeps_the_speeds_needed_and_a_neighbour_each_side():
+    """0-30 m/s every 2 m/s; a start at 13.3 m/s with a goal of 9-12 m/s keeps the straight
+    trims 8-14 m/s (10, 12 in the band; 8 and 14 the neighbours), their turns, and only the
+    maneuvers among them; a library whose every trim is needed is left alone."""
+    from mplib.adapters.commonroad import planned_maneuvers
+
+    lib = _family([float(v) for v in range(0, 31, 2)])
+    notes = []
+    allow = planned_maneuvers(lib, (9.0, 13.3), notes)
+    kept = {"s8", "s10", "s12", "s14", "t8", "t10", "t12", "t14"}
+    expected = {n for n, m in lib.maneuvers.items() if {m.from_trim, m.to_trim} <= kept}
+    assert set(allow) == expected | {"clothoid_lane_change"}
+    assert {"s12_to_s14", "s14_to_s12", "s14_to_t14"} <= set(allow)
+    assert "s14_to_s16" not in allow and "s6_to_s8" not in allow
+    assert "8 of the library's 32 trims" in notes[0]
+    assert planned_maneuvers(_family([7.0, 11.0]), (9.65, 9.65), []) is None
+    assert planned_maneuvers(lib, (0.0, 0.0), [])[:1] == ["s0_to_t0"]  # at rest: 0 and 2 m/s

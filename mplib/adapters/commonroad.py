@@ -216,9 +216,9 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     goal_speed = target.get("speed")
     needed = (min(v0, goal_speed[0]) if goal_speed else v0,
               max(v0, goal_speed[1]) if goal_speed else v0)
-    trim = "straight"
+    trim, allow = "straight", None
     if library_path is not None:
-        trim = _check_library(library_path, mu, v0, goal_speed, needed, notes)
+        trim, allow = _check_library(library_path, mu, v0, goal_speed, needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
@@ -251,6 +251,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "reference": {"kind": "lane_center", "lane": 0},
         "obstacles": obstacles,
         "target": target,
+        **({"primitives": {"allow": allow}} if allow else {}),
         "grid": grid,
         "footprint": {"length_m": car[0], "width_m": car[1]},
         "clothoid": {"offsets": offsets} if offsets else {},
@@ -632,9 +633,10 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> str:
+                   notes: list[str]) -> tuple[str, list[str] | None]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
-    the speeds needed; the straight trim nearest the initial speed."""
+    the speeds needed; the straight trim nearest the initial speed, and the maneuvers the
+    DP may use (:func:`planned_maneuvers`; None: all)."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -667,7 +669,41 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
             f"trims span {lo:.1f}-{hi:.1f} m/s (the initial speed must lie in that range, the "
             f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
             "needed")
-    return min(straight, key=lambda n: abs(straight[n] - v0))
+    allow = planned_maneuvers(lib, needed, notes)
+    return min(straight, key=lambda n: abs(straight[n] - v0)), allow
+
+
+def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> list[str] | None:
+    """The maneuvers (and the clothoid lane change) among the trims the scenario needs, or
+    None where that is all of them.
+
+    The straight trims whose speed lies in ``needed`` [m/s] (the initial speed and the
+    goal's interval) and the nearest one below and above it (so an entry stage brackets the
+    start speed, and the band's edges are reachable); every other trim goes with the
+    straight trim nearest its speed ‖(ẋ, ẏ)‖ (turns and drifts at that speed). A general
+    family's DP then holds a few speeds, not all of them."""
+    from mplib.planning.actions import CLOTHOID_NAME
+    from mplib.planning.entry import straight_speeds
+
+    straight = straight_speeds(lib, list(lib.trims))
+    below = [v for v in straight.values() if v < needed[0]]
+    above = [v for v in straight.values() if v > needed[1]]
+    lo = max(below) if below else needed[0]
+    hi = min(above) if above else needed[1]
+    kept_speeds = {q for q, v in straight.items() if lo - 1e-9 <= v <= hi + 1e-9}
+
+    def kept(q: str) -> bool:
+        speed = float(np.hypot(*lib.trims[q].body_state[:2]))
+        return min(straight, key=lambda n: abs(straight[n] - speed)) in kept_speeds
+
+    trims = [q for q in lib.trims if kept(q)]
+    if len(trims) == len(lib.trims):
+        return None
+    allow = [n for n, m in lib.maneuvers.items() if kept(m.from_trim) and kept(m.to_trim)]
+    notes.append(f"the DP plans with {len(trims)} of the library's {len(lib.trims)} trims "
+                 f"(straight {lo:g}-{hi:g} m/s: the speeds needed and a neighbour on each "
+                 f"side, with their turns): {len(allow)} of {len(lib.maneuvers)} maneuvers")
+    return [*allow, CLOTHOID_NAME]
 
 
 def _validate(path: Path, mapping: dict) -> None:
