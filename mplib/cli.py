@@ -648,7 +648,10 @@ def _parse_start(text: str) -> tuple[list[float], str]:
 
 def _plan_table(planner, result) -> None:
     start = ", ".join(f"{v:.2f}" for v in result.start_pose)
-    t = Table(title=escape(f"plan for {planner.scenario} from ({start}) in {result.start_trim}"))
+    first = result.segments[0] if result.segments else None
+    state = (f"at {first.params['start_speed']:.2f} m/s (entry stage)"
+             if first is not None and first.kind == "entry" else f"in {result.start_trim}")
+    t = Table(title=escape(f"plan for {planner.scenario} from ({start}) {state}"))
     for col in ("#", "kind", "name", "from → to", "duration [s]", "end pose [m, m, rad]",
                 "cost", "α_max [deg]"):
         t.add_column(escape(col))
