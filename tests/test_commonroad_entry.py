@@ -150,3 +150,35 @@ def test_a_general_familys_dp_keeps_the_speeds_needed_and_a_neighbour_each_side(
     assert "8 of the library's 32 trims" in notes[0]
     assert planned_maneuvers(_family([7.0, 11.0]), (9.65, 9.65), []) is None
     assert planned_maneuvers(lib, (0.0, 0.0), [])[:1] == ["s0_to_t0"]  # at rest: 0 and 2 m/s
+
+
+@pytest.fixture(scope="module")
+def lane_change(tmp_path_factory):
+    """lane_change_120 (no time goal, no moving obstacle: the look-ahead and best-first
+    path) solved into a copy of the shipped μ 0.55 library (straight trims 7 and 11 m/s)."""
+    import shutil
+
+    from mplib.pipeline import solve_dp
+    from mplib.planning.planner import Planner
+
+    root = Path(__file__).parent.parent
+    path = tmp_path_factory.mktemp("entry") / "lib.h5"
+    shutil.copy(root / "libraries" / "paper_car_mu055.h5", path)
+    solve_dp(root / "configs" / "scenarios" / "lane_change_120.yaml", path)
+    return Planner.load(path, "lane_change_120")
+
+
+@pytest.mark.parametrize("speed", [9.0, 7.0, 11.0])
+def test_the_look_ahead_plan_starts_at_the_speed_with_one_entry_stage(lane_change, speed):
+    """Between the trims the first segment, and only the first, is an entry stage (the
+    clothoid refinement searches again mid-plan: it must not enter again); at a trim's
+    speed the plan starts in that trim. The reference starts at the pose and speed."""
+    plan = lane_change.plan([120.0, 0.0, 0.0], "straight", speed=speed)
+    assert plan.feasible, plan.reason
+    kinds = [s.kind for s in plan.segments]
+    assert kinds.count("entry") == (1 if speed == 9.0 else 0)
+    assert kinds[0] == ("entry" if speed == 9.0 else kinds[0])
+    ref = plan.reference(0.1)
+    assert (ref["X"][0], ref["Y"][0], ref["psi"][0]) == (120.0, 0.0, 0.0)
+    assert math.hypot(ref["vx"][0], ref["vy"][0]) == pytest.approx(speed, abs=1e-9)
+    assert not lane_change.entering  # nothing of the query is left for the next one

@@ -488,6 +488,9 @@ class Planner:
             reason = self._infeasible_reason()
         elif goal is None:
             goal, reason = self._search(pose, trim, max_expansions)
+        # the entry is the query's first stage only: the refinement below searches again
+        # from the middle of the plan
+        self._entry = None
         candidates: list = []
         stages = goal or []
         i = 0
@@ -542,6 +545,7 @@ class Planner:
         else:
             found = timed_search(self, pose, trim, t0, moving, max_expansions, time_limit_s)
             reason, search = found.reason, found.search()
+        self._entry = None  # the query's own
         stages = found.stages if found is not None and found.stages is not None else []
         return self._assemble(pose, trim, stages, found is not None and found.stages is not None,
                               predicted, reason, [], clock, t0, search)
