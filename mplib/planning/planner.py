@@ -37,7 +37,7 @@ from mplib.planning.entry import entry_actions, start_trim
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
-from mplib.planning.timed import state_key, timed_search, unwind
+from mplib.planning.timed import GOAL_TIME_STEP_S, state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
 
 CANDIDATE_SAMPLES = 25
@@ -223,6 +223,8 @@ class Planner:
         # the goal's time [s, scenario time] and speed ẋ [m/s] intervals (None: any)
         self.target_time = target.get("time")
         self.target_speed = target.get("speed")
+        # the scenario times the goal is tested at inside a primitive [s] (a CommonRoad dt)
+        self.goal_step_s = float(target.get("time_step") or GOAL_TIME_STEP_S)
         self.start = json.loads(a["start"])
         self.x, self.y, self.psi = (np.asarray(d[k], float) for k in ("x", "y", "psi"))
         self.area = GridArea(np.asarray(d["columns"], np.int32))
@@ -325,8 +327,12 @@ class Planner:
         return cell_target(self.in_target, self.x, self.y, self.psi)
 
     def in_target(self, poses: np.ndarray) -> np.ndarray:
-        """Whether poses (..., 3) are in the scenario's target set."""
+        """Whether poses (..., 3) are in the scenario's target set (in the pose set of any
+        of its alternative goal states, where it has several)."""
         t = self.target
+        if t.get("alternatives"):
+            return np.any([target_set_contains(a["x"], a["y"], a.get("psi"), a.get("polygons"),
+                                               poses) for a in t["alternatives"]], axis=0)
         return target_set_contains(t["x"], t["y"], t["psi"], t.get("polygons"), poses)
 
     def value(self, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
@@ -374,16 +380,18 @@ class Planner:
 
     # ------------------------------------------------------------------ query
     def _expand(self, pose: np.ndarray, q: str, moving: MovingObstacles | None = None,
-                t: float = 0.0, margin: float = 0.0):
+                t: float = 0.0, margin: float = 0.0, dead_ends: bool = False):
         """Every feasible action from (pose, q): actions, costs, end poses, J at the ends
         and whether the ends are in the target set; and J at (pose, q) itself (looked up
         in the same call). With ``moving`` obstacles, the actions start at scenario time
-        ``t`` [s] and must clear them by the footprint radius + ``margin`` [m]."""
+        ``t`` [s] and must clear them by the footprint radius + ``margin`` [m]. Actions
+        whose end has J = ∞ (no way on to the target) are left out unless ``dead_ends``
+        (the timed search tests the goal inside them)."""
         if q not in self._batches:
             self._expanded += 1
             here = float(self.value(pose, np.array([self.trims.index(q)]))[0])
             return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), here
-        return self._priced(self._batches[q], pose, moving, t, margin)
+        return self._priced(self._batches[q], pose, moving, t, margin, dead_ends)
 
     @property
     def entering(self) -> bool:
@@ -391,14 +399,14 @@ class Planner:
         return self._entry is not None
 
     def _expand_start(self, pose: np.ndarray, q: str, moving: MovingObstacles | None = None,
-                      t: float = 0.0, margin: float = 0.0):
+                      t: float = 0.0, margin: float = 0.0, dead_ends: bool = False):
         """:meth:`_expand` for the start node: the entry stages where the query's start
         speed is no trim's (J at ``pose`` then in ``q``, the trim nearest it)."""
         if self._entry is None:
-            return self._expand(pose, q, moving, t, margin)
-        return self._priced(self._entry, pose, moving, t, margin)
+            return self._expand(pose, q, moving, t, margin, dead_ends)
+        return self._priced(self._entry, pose, moving, t, margin, dead_ends)
 
-    def _priced(self, batch_to, pose, moving, t, margin):
+    def _priced(self, batch_to, pose, moving, t, margin, dead_ends):
         """:meth:`_expand` of a prepared batch and the trims it leads to (then q's own)."""
         self._expanded += 1
         batch, to = batch_to  # ``to`` ends with q itself, for J at ``pose``
@@ -407,7 +415,7 @@ class Planner:
         poses[:-1], poses[-1] = end, pose
         to_go, arrived = self._value_and_arrival(poses, to)
         here, to_go = float(to_go[-1]), to_go[:-1]
-        keep = (ok & np.isfinite(to_go)).nonzero()[0]
+        keep = (ok if dead_ends else ok & np.isfinite(to_go)).nonzero()[0]
         return ([batch.actions[k] for k in keep], cost[keep], end[keep], to_go[keep],
                 arrived[keep], here)
 
@@ -475,7 +483,7 @@ class Planner:
             return self._assemble(pose, trim, [], False, math.inf, no_entry, [], clock, t0,
                                   search)
         if (moving is not None and len(moving)) or self.target_time is not None or (
-                self.target_speed is not None):
+                self.target_speed is not None) or self.target.get("alternatives"):
             return self._plan_timed(pose, trim, t0, moving, max_expansions, time_limit_s,
                                     clock)
         reason = ""
