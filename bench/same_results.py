@@ -7,9 +7,10 @@ its library, then ``mplib simulate --json``; OUT/<name>.json holds the exit stat
 summary, OUT/<name>.vf every attribute of the library file after the solve and the sha256 of
 every dataset. ``--libraries`` also rebuilds both shipped libraries as ``make library`` does
 (OUT/<library>.lib). Timings and measured memory are left out (``solve_time_s``,
-``stage_times_s``, ``memory_bytes``, ``created_utc``; the summary's ``*_ms*``, ``time_s``
-and ``realtime_factor``; progress lines): they differ from run to run. Compare two trees with
-``diff -r OUT_BEFORE OUT_AFTER`` (e.g. TREE from ``git archive <commit> | tar -x -C DIR``).
+``stage_times_s``, ``memory_bytes``, ``created_utc``; the summary's ``*_ms*``, ``time_s``,
+``wall_time_s`` and ``realtime_factor``; progress lines): they differ from run to run.
+Compare two trees with ``diff -r OUT_BEFORE OUT_AFTER`` (e.g. TREE from ``git archive
+<commit> | tar -x -C DIR``).
 """
 
 from __future__ import annotations
@@ -49,10 +50,10 @@ def dump(group: h5py.Group, prefix: str = "") -> list[str]:
 
 def wall_times_left_out(value):
     """``value`` without the keys that hold wall times (``*_ms*``, ``time_s``,
-    ``realtime_factor``), at any depth (the replanning queries' figures)."""
+    ``wall_time_s``, ``realtime_factor``), at any depth (the replanning queries' figures)."""
     if isinstance(value, dict):
         return {k: wall_times_left_out(v) for k, v in value.items()
-                if "_ms" not in k and k not in ("time_s", "realtime_factor")}
+                if "_ms" not in k and k not in ("time_s", "wall_time_s", "realtime_factor")}
     if isinstance(value, list):
         return [wall_times_left_out(v) for v in value]
     return value
