@@ -15,6 +15,10 @@ from mplib.planning.moving import MovingObstacles
 MOVING_CHECK_DT_S = 0.02
 """Time step of the clearance check against moving obstacles [s] (the path samples, about
 1 m apart, are ~0.1 s apart at 11 m/s: too coarse against oncoming traffic)."""
+MOVING_SPAN_SAMPLES = 10
+"""Checked times per span of the prefilter against moving obstacles (0.2 s at
+:data:`MOVING_CHECK_DT_S`): each span's bounding disc is tested against each obstacle's swept
+box first, and only the pairs that may touch are checked time by time."""
 
 
 @dataclass(frozen=True)
@@ -207,7 +211,8 @@ class CostModel:
 
     def _timed_points(self, actions: list[Action]) -> TimedPoints:
         """The footprint circle centres of ``actions`` every :data:`MOVING_CHECK_DT_S`
-        (and at each end), poses linear in time between the path samples."""
+        (and at each end), poses linear in time between the path samples, and the bounding
+        disc of each span of :data:`MOVING_SPAN_SAMPLES` of them."""
         points, times, counts = [], [], []
         for a in actions:
             keep = np.r_[True, np.diff(a.times) > 1e-9]
@@ -221,8 +226,23 @@ class CostModel:
         xy = np.concatenate(points)  # (N, n, 2)
         within = [np.hypot(*np.diff(p, axis=0).T).max() for p in points if len(p) > 1]
         step = float(max(within, default=0.0))
-        return TimedPoints(np.ascontiguousarray(np.transpose(xy, (2, 1, 0))),
-                           np.concatenate(times), np.array(counts), step)
+        # spans never cross an action: each action's samples cut every MOVING_SPAN_SAMPLES
+        first = np.cumsum([0, *counts[:-1]])
+        span_starts = np.concatenate([f + np.arange(0, n, MOVING_SPAN_SAMPLES)
+                                      for f, n in zip(first, counts, strict=True)])
+        span_action = np.repeat(np.arange(len(actions)),
+                                [-(-n // MOVING_SPAN_SAMPLES) for n in counts])
+        span_ends = np.r_[span_starts[1:], xy.shape[0]]
+        lo = np.minimum.reduceat(xy.min(axis=1), span_starts)
+        hi = np.maximum.reduceat(xy.max(axis=1), span_starts)
+        centre = 0.5 * (lo + hi)
+        owner = np.repeat(np.arange(span_starts.size), span_ends - span_starts)
+        radius = np.maximum.reduceat(
+            np.hypot(*(xy - centre[owner, None]).transpose(2, 0, 1)).max(axis=1), span_starts)
+        all_times = np.concatenate(times)
+        return TimedPoints(np.ascontiguousarray(np.transpose(xy, (2, 1, 0))), all_times,
+                           np.array(counts), step, span_starts, span_action, centre,
+                           radius, all_times[span_starts], all_times[span_ends - 1])
 
     def _clear_of(self, moving: MovingObstacles, timed: TimedPoints, pose: np.ndarray,
                   candidates: np.ndarray, t_start: float, clearance: float) -> np.ndarray:
@@ -230,11 +250,31 @@ class CostModel:
         centres are ≥ ``clearance`` [m] from the moving obstacles at every checked time
         (``t_start`` + the time from the action's start [s]).
 
-        First the middle of the centres (all within ``spread`` of it) at each time: where it
+        First each span's bounding disc over its time interval against each obstacle's swept
+        box (:meth:`~mplib.planning.moving.MovingObstacles.may_be_near`): the pairs it rules
+        out are clear at every checked time, so the times below look only at the others.
+        Then the middle of the centres (all within ``spread`` of it) at each time: where it
         is ≥ clearance + spread away, every centre is clear (distance is 1-Lipschitz); the
         centres themselves are looked up only at the other times."""
-        samples = np.flatnonzero(np.repeat(candidates, timed.counts))
         c, s = math.cos(pose[2]), math.sin(pose[2])
+        in_span = np.diff(np.r_[timed.span_starts, timed.times.size])
+        spans = np.flatnonzero(candidates[timed.span_action])
+        centre = timed.span_centre[spans]
+        near = moving.may_be_near(
+            np.c_[pose[0] + c * centre[:, 0] - s * centre[:, 1],
+                  pose[1] + s * centre[:, 0] + c * centre[:, 1]],
+            timed.span_radius[spans], t_start + timed.span_from[spans],
+            t_start + timed.span_to[spans], clearance)
+        out = np.zeros(candidates.size, bool)
+        out[candidates] = True
+        if not near.any():
+            return out
+        # only the samples of the spans near an obstacle, with the obstacles they are near
+        keep = near.any(axis=1)
+        spans, near = spans[keep], near[keep]
+        samples = np.concatenate([np.arange(a, a + n) for a, n in
+                                  zip(timed.span_starts[spans], in_span[spans], strict=True)])
+        only = np.repeat(near, in_span[spans], axis=0)
         local = timed.points[:, :, samples]  # (2, n, M)
         pts = np.stack([pose[0] + c * local[0] - s * local[1],
                         pose[1] + s * local[0] + c * local[1]], axis=-1)  # (n, M, 2)
@@ -242,14 +282,12 @@ class CostModel:
         ends = np.argmin(self.offsets), np.argmax(self.offsets)  # every centre between
         spread = 0.5 * float(self.offsets[ends[1]] - self.offsets[ends[0]])
         middle = 0.5 * (pts[ends[0]] + pts[ends[1]])
-        d = moving.distance(middle, times, near=clearance + spread) - spread
+        d = moving.distance(middle, times, near=clearance + spread, only=only) - spread
         close = np.flatnonzero(d < clearance)
         if close.size:
-            d[close] = moving.distance(pts[:, close], times[close], near=clearance).min(axis=0)
-        # the checked samples of each candidate are contiguous: reduce per action
-        first = np.r_[0, np.cumsum(timed.counts[candidates])[:-1]]
-        out = np.zeros(candidates.size, bool)
-        out[candidates] = np.minimum.reduceat(d, first) >= clearance
+            d[close] = moving.distance(pts[:, close], times[close], near=clearance,
+                                       only=only[close]).min(axis=0)
+        out[np.repeat(timed.span_action[spans], in_span[spans])[d < clearance]] = False
         return out
 
     def screen(self, pose: np.ndarray, rel: tuple, weights: np.ndarray,
@@ -403,12 +441,29 @@ class TimedPoints:
         Checked times of each action.
     step : float
         Largest distance a centre moves between two checked times of an action [m].
+    span_starts : ndarray (S,) int
+        First checked time of each span: :data:`MOVING_SPAN_SAMPLES` consecutive checked
+        times of one action (fewer at its end).
+    span_action : ndarray (S,) int
+        The action each span belongs to.
+    span_centre : ndarray (S, 2)
+        Centre of a disc holding every circle centre of the span, in the start frame [m].
+    span_radius : ndarray (S,)
+        Its radius [m].
+    span_from, span_to : ndarray (S,)
+        The span's first and last checked time from its action's start [s].
     """
 
     points: np.ndarray
     times: np.ndarray
     counts: np.ndarray
     step: float
+    span_starts: np.ndarray
+    span_action: np.ndarray
+    span_centre: np.ndarray
+    span_radius: np.ndarray
+    span_from: np.ndarray
+    span_to: np.ndarray
 
 
 @dataclass(frozen=True)

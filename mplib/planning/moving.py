@@ -8,7 +8,9 @@ obstacles do: before t0 and after the last pose it occupies nothing.
 The planner asks for the clearance of many footprint points, each at its own time (the
 time the placed path passes it); :meth:`MovingObstacles.distance` answers all of them at
 once, obstacle by obstacle, computing the exact polygon distance only for the points near
-enough to matter.
+enough to matter. :meth:`MovingObstacles.may_be_near` first rules out, for whole spans of
+points (discs over time intervals), the obstacles they provably stay clear of: the exact
+check then looks only at the (span, obstacle) pairs that may touch.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from mplib.planning.geometry import CircleObstacle, Obstacles, Polygon, PolygonO
 
 TIME_TOLERANCE_S = 1e-9
 """A query this close to either end of a trajectory counts as inside it [s]."""
+_PREFILTER_SLACK_M = 1e-6
+"""What :meth:`MovingObstacles.may_be_near` adds to the clearance against rounding [m]."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +93,38 @@ class MovingObstacle:
     def _polygon(self) -> Polygon:
         return Polygon(self.vertices)
 
+    @cached_property
+    def _box_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Sparse table of the positions' bounding boxes: level j, row i holds the least
+        and greatest X, Y [m] of poses i … i + 2^j − 1 (levels (L, N, 2) each)."""
+        lo, hi = [self.poses[:, :2]], [self.poses[:, :2]]
+        width = 1
+        while 2 * width <= len(self.poses):
+            lo.append(np.r_[np.minimum(lo[-1][:-width], lo[-1][width:]), lo[-1][-width:]])
+            hi.append(np.r_[np.maximum(hi[-1][:-width], hi[-1][width:]), hi[-1][-width:]])
+            width *= 2
+        return np.stack(lo), np.stack(hi)
+
+    def swept_box(self, t_from: np.ndarray, t_to: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where the obstacle's reference point can be over each time interval
+        [t_from, t_to] (A,) [s]: the least and greatest X, Y (A, 2) [m] of the poses
+        :meth:`poses_at` interpolates between at those times, and whether it is
+        :meth:`present` at any time of the interval (A,) bool."""
+        t_from, t_to = np.asarray(t_from, float), np.asarray(t_to, float)
+        present = ((t_to >= self.t0 - TIME_TOLERANCE_S)
+                   & (t_from <= self.t_end + TIME_TOLERANCE_S))
+        last = len(self.poses) - 1
+        first = np.clip(np.floor((t_from - self.t0) / self.dt), 0, last).astype(np.int64)
+        # one pose past the interval's end: poses_at interpolates towards it
+        end = np.clip(np.floor((t_to - self.t0) / self.dt) + 1, 0, last).astype(np.int64)
+        end = np.maximum(end, first)
+        level = np.floor(np.log2(end - first + 1)).astype(np.int64)
+        other = end - (1 << level) + 1
+        lo, hi = self._box_table
+        return (np.minimum(lo[level, first], lo[level, other]),
+                np.maximum(hi[level, first], hi[level, other]), present)
+
     def at(self, t: float):
         """The :mod:`~mplib.planning.geometry` obstacle it is at time t [s], or None."""
         if not bool(self.present(np.array([t]))[0]):
@@ -102,10 +138,15 @@ class MovingObstacle:
 
 
 class MovingObstacles:
-    """The moving obstacles of a scenario, queried together."""
+    """The moving obstacles of a scenario, queried together.
 
-    def __init__(self, items: Sequence[MovingObstacle] = ()) -> None:
+    ``prefilter=False`` makes :meth:`may_be_near` rule nothing out: every point is checked
+    against every obstacle (the reference the prefilter is tested and measured against).
+    """
+
+    def __init__(self, items: Sequence[MovingObstacle] = (), prefilter: bool = True) -> None:
         self.items: tuple[MovingObstacle, ...] = tuple(items)
+        self.prefilter = prefilter
 
     def __len__(self) -> int:
         return len(self.items)
@@ -115,22 +156,50 @@ class MovingObstacles:
         """The last time any of them exists [s] (−∞ without obstacles)."""
         return max((o.t_end for o in self.items), default=-np.inf)
 
-    def distance(self, points: ArrayLike, times: ArrayLike, near: float = np.inf
-                 ) -> np.ndarray:
+    def may_be_near(self, centres: ArrayLike, radii: ArrayLike, t_from: ArrayLike,
+                    t_to: ArrayLike, clearance: float) -> np.ndarray:
+        """Which obstacles each span of points may come within ``clearance`` [m] of.
+
+        Span a is any set of points inside the disc ``centres[a]`` (A, 2), ``radii[a]`` (A,)
+        [m] at times inside [``t_from[a]``, ``t_to[a]``] (A,) [s]. Returns bool (A, O),
+        False only where, at every such time the obstacle is present, its shape is at least
+        ``clearance`` from the whole disc (its reference point lies in :meth:`~MovingObstacle.
+        swept_box` and its shape within ``reach`` of it), or where it is never present then.
+        Conservative: a pair it rules out has every distance ≥ ``clearance`` (plus 1 µm
+        against rounding).
+        """
+        c = np.asarray(centres, float).reshape(-1, 2)
+        r = np.asarray(radii, float).reshape(-1)
+        if not self.prefilter:
+            return np.ones((c.shape[0], len(self.items)), bool)
+        out = np.zeros((c.shape[0], len(self.items)), bool)
+        for k, obstacle in enumerate(self.items):
+            lo, hi, present = obstacle.swept_box(t_from, t_to)
+            gap = np.hypot(*np.maximum(np.maximum(lo - c, c - hi), 0.0).T)
+            out[:, k] = present & (gap - r - obstacle.reach < clearance + _PREFILTER_SLACK_M)
+        return out
+
+    def distance(self, points: ArrayLike, times: ArrayLike, near: float = np.inf,
+                 only: ArrayLike | None = None) -> np.ndarray:
         """Signed distance [m] from points (..., 2) at times (...) [s] to the nearest moving
         obstacle present then: negative inside, ∞ where none is present.
 
         Exact where it is below ``near`` [m]; beyond, a lower bound that is itself at least
         ``near`` (the distance to the obstacle's enclosing circle), so a clearance test
-        against any threshold ≤ ``near`` is exact and cheaper.
+        against any threshold ≤ ``near`` is exact and cheaper. ``only`` (..., O) bool: the
+        obstacles to look at for each point (e.g. :meth:`may_be_near`'s); the others are
+        left out of its minimum.
         """
         pts = np.asarray(points, float)
         shape = pts.shape[:-1]
         flat = pts.reshape(-1, 2)
         t = np.broadcast_to(np.asarray(times, float), shape).reshape(-1)
         out = np.full(flat.shape[0], np.inf)
-        for obstacle in self.items:
-            idx = np.flatnonzero(obstacle.present(t))
+        if only is not None:
+            only = np.broadcast_to(only, (*shape, len(self.items))).reshape(-1, len(self.items))
+        for k, obstacle in enumerate(self.items):
+            idx = np.arange(t.size) if only is None else np.flatnonzero(only[:, k])
+            idx = idx[obstacle.present(t[idx])]
             if idx.size == 0:
                 continue
             poses = obstacle.poses_at(t[idx])
