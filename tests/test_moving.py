@@ -69,3 +69,79 @@ def test_at_gives_the_same_shape_as_the_distance():
     np.testing.assert_allclose(shape.signed_distance(p),
                                MovingObstacles([car]).distance(p, 2.2), atol=1e-12)
     assert len(MovingObstacles([car]).at(0.5)) == 0
+
+
+def _random_obstacle(draw, st) -> MovingObstacle:
+    """A polygon (star-shaped about its origin, 3–7 corners) or a disc, on a random
+    trajectory of 1–12 poses, possibly starting late."""
+    n_poses = draw(st.integers(1, 12))
+    coords = st.floats(-30.0, 30.0)
+    poses = np.array([[draw(coords), draw(coords), draw(st.floats(-4.0, 4.0))]
+                      for _ in range(n_poses)])
+    t0, dt = draw(st.floats(0.0, 3.0)), draw(st.floats(0.05, 1.0))
+    if draw(st.booleans()):
+        k = draw(st.integers(3, 7))
+        angles = np.sort(np.array([draw(st.floats(0.0, 2 * np.pi)) for _ in range(k)]))
+        radii = np.array([draw(st.floats(0.2, 3.0)) for _ in range(k)])
+        if np.ptp(angles) < 1e-3:
+            angles = angles + np.arange(k)
+        vertices = np.c_[radii * np.cos(angles), radii * np.sin(angles)]
+        return MovingObstacle(vertices, 0.0, t0, dt, poses)
+    centre = np.array([[draw(st.floats(-1.0, 1.0)), draw(st.floats(-1.0, 1.0))]])
+    return MovingObstacle(centre, draw(st.floats(0.1, 2.0)), t0, dt, poses)
+
+
+def test_the_prefilter_never_rules_out_a_pair_the_exact_check_finds_near():
+    """may_be_near says False only where every point of the disc, at every time of the
+    interval, is ≥ clearance from the obstacle by the exact distance (the time-by-time check
+    of the planner, with no prefilter)."""
+    hypothesis = pytest.importorskip("hypothesis")
+    st = hypothesis.strategies
+
+    @hypothesis.settings(max_examples=300, deadline=None, derandomize=True)
+    @hypothesis.given(st.data())
+    def check(data):
+        obstacle = _random_obstacle(data.draw, st)
+        centre = np.array([data.draw(st.floats(-40.0, 40.0)), data.draw(st.floats(-40.0, 40.0))])
+        radius = data.draw(st.floats(0.0, 6.0))
+        t_from = data.draw(st.floats(-1.0, 12.0))
+        t_to = t_from + data.draw(st.floats(0.0, 3.0))
+        clearance = data.draw(st.floats(0.0, 3.0))
+        near = MovingObstacles([obstacle]).may_be_near(centre, radius, [t_from], [t_to],
+                                                       clearance)
+        assert near.shape == (1, 1)
+        rng = np.random.default_rng(data.draw(st.integers(0, 2**31)))
+        # points in the disc (its rim included) at times in the interval (its ends included)
+        r = radius * np.sqrt(rng.uniform(0.0, 1.0, 400))
+        r[:40] = radius
+        a = rng.uniform(0.0, 2 * np.pi, 400)
+        points = centre + np.c_[r * np.cos(a), r * np.sin(a)]
+        times = np.r_[t_from, t_to, rng.uniform(t_from, t_to, 398)]
+        exact = MovingObstacles([obstacle], prefilter=False).distance(points, times)
+        if not near[0, 0]:
+            assert np.all(exact >= clearance)
+
+    check()
+
+
+def test_the_prefilter_rules_out_far_and_absent_obstacles_only():
+    car = _car()  # X from 0 to 40 m over t ∈ [1, 5] s
+    obstacles = MovingObstacles([car])
+    centres = [[20.0, 0.0], [20.0, 30.0], [20.0, 0.0], [20.0, 0.0]]
+    near = obstacles.may_be_near(centres, [1.0] * 4, [2.0, 2.0, 0.0, 5.5], [3.0, 3.0, 0.9, 6.0],
+                                 0.5)
+    # on its way; 30 m to the side; before it exists; after it is gone
+    assert near[:, 0].tolist() == [True, False, False, False]
+    assert MovingObstacles([car], prefilter=False).may_be_near(
+        centres, [1.0] * 4, [2.0, 2.0, 0.0, 5.5], [3.0, 3.0, 0.9, 6.0], 0.5).all()
+
+
+def test_only_leaves_the_other_obstacles_out():
+    car = _car()
+    other = MovingObstacle(np.array([[0.0, 0.0]]), 1.0, 0.0, 1.0, np.array([[20.0, 5.0, 0.0]]))
+    obstacles = MovingObstacles([car, other])
+    points, times = np.array([[20.0, 5.0], [20.0, 5.0]]), np.array([0.0, 0.0])
+    both = obstacles.distance(points, times)
+    none = obstacles.distance(points, times, only=np.zeros((2, 2), bool))
+    car_only = obstacles.distance(points, times, only=[True, False])
+    assert both.tolist() == [-1.0, -1.0] and np.isinf(none).all() and np.isinf(car_only).all()
