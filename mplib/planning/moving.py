@@ -93,38 +93,6 @@ class MovingObstacle:
     def _polygon(self) -> Polygon:
         return Polygon(self.vertices)
 
-    @cached_property
-    def _box_table(self) -> tuple[np.ndarray, np.ndarray]:
-        """Sparse table of the positions' bounding boxes: level j, row i holds the least
-        and greatest X, Y [m] of poses i … i + 2^j − 1 (levels (L, N, 2) each)."""
-        lo, hi = [self.poses[:, :2]], [self.poses[:, :2]]
-        width = 1
-        while 2 * width <= len(self.poses):
-            lo.append(np.r_[np.minimum(lo[-1][:-width], lo[-1][width:]), lo[-1][-width:]])
-            hi.append(np.r_[np.maximum(hi[-1][:-width], hi[-1][width:]), hi[-1][-width:]])
-            width *= 2
-        return np.stack(lo), np.stack(hi)
-
-    def swept_box(self, t_from: np.ndarray, t_to: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Where the obstacle's reference point can be over each time interval
-        [t_from, t_to] (A,) [s]: the least and greatest X, Y (A, 2) [m] of the poses
-        :meth:`poses_at` interpolates between at those times, and whether it is
-        :meth:`present` at any time of the interval (A,) bool."""
-        t_from, t_to = np.asarray(t_from, float), np.asarray(t_to, float)
-        present = ((t_to >= self.t0 - TIME_TOLERANCE_S)
-                   & (t_from <= self.t_end + TIME_TOLERANCE_S))
-        last = len(self.poses) - 1
-        first = np.clip(np.floor((t_from - self.t0) / self.dt), 0, last).astype(np.int64)
-        # one pose past the interval's end: poses_at interpolates towards it
-        end = np.clip(np.floor((t_to - self.t0) / self.dt) + 1, 0, last).astype(np.int64)
-        end = np.maximum(end, first)
-        level = np.floor(np.log2(end - first + 1)).astype(np.int64)
-        other = end - (1 << level) + 1
-        lo, hi = self._box_table
-        return (np.minimum(lo[level, first], lo[level, other]),
-                np.maximum(hi[level, first], hi[level, other]), present)
-
     def at(self, t: float):
         """The :mod:`~mplib.planning.geometry` obstacle it is at time t [s], or None."""
         if not bool(self.present(np.array([t]))[0]):
@@ -163,21 +131,59 @@ class MovingObstacles:
         Span a is any set of points inside the disc ``centres[a]`` (A, 2), ``radii[a]`` (A,)
         [m] at times inside [``t_from[a]``, ``t_to[a]``] (A,) [s]. Returns bool (A, O),
         False only where, at every such time the obstacle is present, its shape is at least
-        ``clearance`` from the whole disc (its reference point lies in :meth:`~MovingObstacle.
-        swept_box` and its shape within ``reach`` of it), or where it is never present then.
+        ``clearance`` from the whole disc (its reference point lies in the bounding box of
+        the poses it moves between then, and its shape within ``reach`` of that point), or
+        where it is never present then.
         Conservative: a pair it rules out has every distance ≥ ``clearance`` (plus 1 µm
         against rounding).
         """
-        c = np.asarray(centres, float).reshape(-1, 2)
-        r = np.asarray(radii, float).reshape(-1)
-        if not self.prefilter:
+        c = np.asarray(centres, float).reshape(-1, 2)[:, None]  # (A, 1, 2)
+        r = np.asarray(radii, float).reshape(-1, 1)
+        t_from = np.asarray(t_from, float).reshape(-1, 1)
+        t_to = np.asarray(t_to, float).reshape(-1, 1)
+        if not self.prefilter or not self.items:
             return np.ones((c.shape[0], len(self.items)), bool)
-        out = np.zeros((c.shape[0], len(self.items)), bool)
-        for k, obstacle in enumerate(self.items):
-            lo, hi, present = obstacle.swept_box(t_from, t_to)
-            gap = np.hypot(*np.maximum(np.maximum(lo - c, c - hi), 0.0).T)
-            out[:, k] = present & (gap - r - obstacle.reach < clearance + _PREFILTER_SLACK_M)
-        return out
+        t0, dt, t_end, last, reach, lo, hi = self._sweep
+        present = (t_to >= t0 - TIME_TOLERANCE_S) & (t_from <= t_end + TIME_TOLERANCE_S)
+        # the poses poses_at interpolates between at the interval's times: from the one at
+        # or before its start to the one after its end
+        first = np.clip(np.floor((t_from - t0) / dt), 0, last).astype(np.int64)  # (A, O)
+        end = np.maximum(np.clip(np.floor((t_to - t0) / dt) + 1, 0, last).astype(np.int64),
+                         first)
+        level = np.floor(np.log2(end - first + 1)).astype(np.int64)
+        other = end - (1 << level) + 1
+        k = np.arange(len(self.items))
+        box_lo = np.minimum(lo[level, k, first], lo[level, k, other])  # (A, O, 2)
+        box_hi = np.maximum(hi[level, k, first], hi[level, k, other])
+        gap = np.hypot(*np.maximum(np.maximum(box_lo - c, c - box_hi), 0.0).transpose(2, 0, 1))
+        return present & (gap - r - reach < clearance + _PREFILTER_SLACK_M)
+
+    @cached_property
+    def _sweep(self) -> tuple:
+        """The obstacles side by side for :meth:`may_be_near`: t0, dt, t_end [s], index of
+        the last pose, reach [m] (O,) each, and the sparse tables of their positions'
+        bounding boxes (L, O, N, 2): level j, row i holds the least (greatest) X, Y [m] of
+        poses i … i + 2^j − 1, each obstacle's rows and levels padded by repeating its
+        last (never read: the rows read stay within its poses)."""
+        levels = max(int(np.log2(len(o.poses))) + 1 for o in self.items)
+        rows = max(len(o.poses) for o in self.items)
+
+        def table(reduce):
+            out = np.empty((levels, len(self.items), rows, 2))
+            for k, o in enumerate(self.items):
+                level = o.poses[:, :2]
+                width = 1
+                for j in range(levels):
+                    out[j, k, :len(level)], out[j, k, len(level):] = level, level[-1]
+                    if 2 * width <= len(level):
+                        level = np.r_[reduce(level[:-width], level[width:]), level[-width:]]
+                        width *= 2
+            return out
+
+        return (np.array([o.t0 for o in self.items]), np.array([o.dt for o in self.items]),
+                np.array([o.t_end for o in self.items]),
+                np.array([len(o.poses) - 1 for o in self.items]),
+                np.array([o.reach for o in self.items]), table(np.minimum), table(np.maximum))
 
     def distance(self, points: ArrayLike, times: ArrayLike, near: float = np.inf,
                  only: ArrayLike | None = None) -> np.ndarray:
