@@ -10,7 +10,7 @@ import pytest
 from mplib.library import read_library
 from mplib.planning.actions import maneuver_action
 from mplib.planning.costs import CostModel
-from mplib.planning.moving import MovingObstacles
+from mplib.planning.moving import MovingObstacle, MovingObstacles
 from mplib.planning.planner import Planner
 from mplib.planning.scenario import load_scenario
 from mplib.planning.timed import GOAL_TIME_STEP_S, moving_margin, timed_search, truncated
@@ -334,3 +334,61 @@ def test_closed_loop_queries_over_their_limit_keep_the_previous_plan(goal_librar
     assert q["replan_ms_median"] <= q["replan_ms_p95"] <= q["replan_ms_max"]
     assert q["time_limit_s"] == 1e-9
     assert s["reached_target"] and not s["braked"]
+
+
+CAR = np.array([[-2.25, -0.9], [2.25, -0.9], [2.25, 0.9], [-2.25, 0.9]])
+
+
+def _crowd(moving: MovingObstacles, prefilter: bool) -> MovingObstacles:
+    """The overtake scenario's car and 11 more, as on US101 (12 moving obstacles): both
+    lanes, both directions, beside the road, one turning, some appearing late or leaving
+    early, one disc; with or without the prefilter."""
+    dt, n = 0.5, 41
+    t = np.arange(n) * dt
+
+    def car(x0, y, v, t0=0.0, steps=n, yaw_rate=0.0):
+        heading = 0.0 if v >= 0 else np.pi
+        return MovingObstacle(CAR, 0.0, t0, dt, np.c_[x0 + v * t[:steps], np.full(steps, y),
+                                                     heading + yaw_rate * t[:steps]])
+
+    disc = MovingObstacle(np.array([[0.0, 0.0]]), 1.0, 4.0, 1.0,
+                          np.array([[230.0, 8.0, 0.0], [229.0, 6.5, 0.0], [228.0, 5.5, 0.0]]))
+    return MovingObstacles([
+        *moving.items, car(60.0, 3.5, 16.0), car(20.0, 3.5, 17.0), car(285.0, 0.0, 5.0),
+        car(330.0, 3.5, -10.0, t0=2.0, steps=30), car(400.0, 3.5, -12.0),
+        car(250.0, 0.0, 0.0, t0=15.0, steps=5), car(100.0, 0.0, 8.0, steps=10),
+        car(150.0, 9.0, 3.0, yaw_rate=0.05), car(300.0, -6.0, -4.0),
+        car(140.0, 3.5, 20.0, t0=9.0, steps=8), disc], prefilter=prefilter)
+
+
+def test_prefilter_gives_the_feasibility_of_the_exact_check_on_a_crowded_road(timed_library):
+    """Every action from many poses and times: the same feasible set with and without the
+    prefilter, the set mixed (some blocked by the cars, some clear)."""
+    _, planner, moving = _setup(timed_library, "overtake")
+    fast, exact = _crowd(moving, True), _crowd(moving, False)
+    batch, _ = planner._batches["straight"]
+    margin = moving_margin([batch], exact)
+    rng = np.random.default_rng(11)
+    blocked = clear = 0
+    for x, y, psi, t in rng.uniform([110.0, -1.0, -0.1, 0.0], [260.0, 4.5, 0.1, 12.0], (60, 4)):
+        pose = np.array([x, y, psi])
+        _, ok_fast, _ = planner.costs.price(batch, pose, fast, t, margin)
+        _, ok_exact, _ = planner.costs.price(batch, pose, exact, t, margin)
+        _, ok_static, _ = planner.costs.price(batch, pose)
+        assert ok_fast.tolist() == ok_exact.tolist()
+        blocked += int((ok_static & ~ok_exact).sum())
+        clear += int(ok_exact.sum())
+    assert blocked > 0 and clear > 0
+
+
+@pytest.mark.parametrize("name", ["overtake", "overtake_window"])
+def test_prefilter_gives_the_plan_of_the_exact_check_on_a_crowded_road(timed_library, name):
+    """The whole search, with the prefilter and without: the same stages to the bit, and
+    the same expansions, passes and bound."""
+    scen, planner, moving = _setup(timed_library, name)
+    runs = [timed_search(planner, np.asarray(scen.start.pose, float), "straight", 0.0,
+                         _crowd(moving, prefilter), 2000, None) for prefilter in (True, False)]
+    fast, exact = runs
+    assert exact.stages is not None and _stages(fast) == _stages(exact)
+    assert (fast.expansions, fast.passes, fast.weight, fast.priced) == (
+        exact.expansions, exact.passes, exact.weight, exact.priced)
