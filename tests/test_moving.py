@@ -145,3 +145,21 @@ def test_only_leaves_the_other_obstacles_out():
     none = obstacles.distance(points, times, only=np.zeros((2, 2), bool))
     car_only = obstacles.distance(points, times, only=[True, False])
     assert both.tolist() == [-1.0, -1.0] and np.isinf(none).all() and np.isinf(car_only).all()
+
+
+def test_a_rectangle_gives_the_polygon_distance():
+    """The closed form for axis-aligned rectangles (CommonRoad's cars) against the general
+    polygon distance, inside, outside and at the corners' diagonals; other shapes keep the
+    general one."""
+    rng = np.random.default_rng(9)
+    points = np.r_[rng.uniform(-6.0, 6.0, (2000, 2)), [[2.0, 1.0], [3.0, 2.0], [0.0, 0.0]]]
+    shifted = np.add(RECT[::-1], [0.7, -0.3])  # clockwise, off the origin
+    thin = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 0.5], [0.0, 0.5]])
+    for corners in (RECT, shifted, thin):
+        obstacle = MovingObstacle(corners, 0.0, 0.0, 1.0, np.zeros((1, 3)))
+        assert obstacle._box is not None
+        np.testing.assert_allclose(obstacle.signed_distance_local(points),
+                                   Polygon(corners).signed_distance(points), atol=1e-12)
+    kite = MovingObstacle(np.array([[2.0, 0.0], [0.0, 1.0], [-2.0, 0.0], [0.0, -1.0]]), 0.0,
+                          0.0, 1.0, np.zeros((1, 3)))
+    assert kite._box is None

@@ -457,14 +457,16 @@ def target_set_contains(x: Sequence[float], y: Sequence[float], psi: Sequence[fl
                         polygons: Sequence[ArrayLike] | None, poses: ArrayLike) -> np.ndarray:
     """Whether poses (..., 3) [m, m, rad] lie in a target set: the box x × y [m], the heading
     interval ψ [rad] modulo 2π if given ((ψ − lo) mod 2π ≤ hi − lo), and, if ``polygons``
-    are given, inside one of them. Returns a bool array (...)."""
+    are given (corners (K, 2) or :class:`Polygon`, built once by a caller that tests
+    often), inside one of them. Returns a bool array (...)."""
     p = np.asarray(poses, dtype=float)
     inside = (x[0] <= p[..., 0]) & (p[..., 0] <= x[1])
     inside &= (y[0] <= p[..., 1]) & (p[..., 1] <= y[1])
     if psi is not None:
         inside &= np.mod(p[..., 2] - psi[0], 2 * np.pi) <= psi[1] - psi[0]
     if polygons:
-        inside &= np.any([Polygon(v).contains(p[..., :2]) for v in polygons], axis=0)
+        inside &= np.any([(v if isinstance(v, Polygon) else Polygon(v)).contains(p[..., :2])
+                          for v in polygons], axis=0)
     return inside
 
 

@@ -87,11 +87,27 @@ class MovingObstacle:
         """Signed distance [m] of points (M, 2) in the obstacle's frame: negative inside."""
         if self.radius > 0:
             return np.hypot(*(local - self.vertices[0]).T) - self.radius
+        if self._box is not None:  # a CommonRoad car: the rectangle's closed form
+            centre, half = self._box
+            q = np.abs(local - centre) - half
+            return np.hypot(*np.maximum(q, 0.0).T) + np.minimum(q.max(axis=1), 0.0)
         return self._polygon.signed_distance(local)
 
     @cached_property
     def _polygon(self) -> Polygon:
         return Polygon(self.vertices)
+
+    @cached_property
+    def _box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Centre and half sides [m] if the polygon is a rectangle with sides along the
+        frame's axes (its corners take two X and two Y values, each corner one pair), else
+        None."""
+        v = self.vertices
+        xs, ys = np.unique(v[:, 0]), np.unique(v[:, 1])
+        corners = {(float(x), float(y)) for x, y in v}
+        if len(v) != 4 or xs.size != 2 or ys.size != 2 or len(corners) != 4:
+            return None
+        return np.array([xs.mean(), ys.mean()]), 0.5 * np.array([np.ptp(xs), np.ptp(ys)])
 
     def at(self, t: float):
         """The :mod:`~mplib.planning.geometry` obstacle it is at time t [s], or None."""

@@ -34,7 +34,7 @@ from mplib.planning.actions import (
 from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
 from mplib.planning.dp import GridArea, ValueProblem, cell_target, solve
 from mplib.planning.fields import Fields
-from mplib.planning.geometry import compose, place_path, target_set_contains
+from mplib.planning.geometry import Polygon, compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
 from mplib.planning.timed import GOAL_TIME_STEP_S, state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
@@ -229,6 +229,11 @@ class Planner:
         self.J, self.costs = self._contexts["all"]
         target = json.loads(a["target"])
         self.target = target
+        # the pose sets of its goal states, x, y [m], ψ [rad], polygons built once: the
+        # timed search tests them at every node
+        self.target_sets = [(g["x"], g["y"], g.get("psi"),
+                             [Polygon(v) for v in g.get("polygons") or []] or None)
+                            for g in target.get("alternatives") or [target]]
         # the goal's time [s, scenario time] and speed ẋ [m/s] intervals (None: any)
         self.target_time = target.get("time")
         self.target_speed = target.get("speed")
@@ -337,11 +342,7 @@ class Planner:
     def in_target(self, poses: np.ndarray) -> np.ndarray:
         """Whether poses (..., 3) are in the scenario's target set (in the pose set of any
         of its alternative goal states, where it has several)."""
-        t = self.target
-        if t.get("alternatives"):
-            return np.any([target_set_contains(a["x"], a["y"], a.get("psi"), a.get("polygons"),
-                                               poses) for a in t["alternatives"]], axis=0)
-        return target_set_contains(t["x"], t["y"], t["psi"], t.get("polygons"), poses)
+        return np.any([target_set_contains(*g, poses) for g in self.target_sets], axis=0)
 
     def value(self, poses: np.ndarray, trims: np.ndarray) -> np.ndarray:
         """Interpolated J at poses (M, 3) in trims (M,) (indices); ∞ outside the grid."""

@@ -105,11 +105,9 @@ def goal_states(planner) -> list[Goal]:
     the planner's ``target_time`` and ``target_speed``."""
     alternatives = planner.target.get("alternatives")
     if alternatives:
-        return [Goal(a["x"], a["y"], a.get("psi"), a.get("polygons"), a.get("time"),
-                     a.get("speed")) for a in alternatives]
-    t = planner.target
-    return [Goal(t["x"], t["y"], t.get("psi"), t.get("polygons"), planner.target_time,
-                 planner.target_speed)]
+        return [Goal(*pose_set, a.get("time"), a.get("speed"))
+                for pose_set, a in zip(planner.target_sets, alternatives, strict=True)]
+    return [Goal(*planner.target_sets[0], planner.target_time, planner.target_speed)]
 
 
 @dataclass
