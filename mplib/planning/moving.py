@@ -77,12 +77,6 @@ class MovingObstacle:
         return ((times >= self.t0 - TIME_TOLERANCE_S)
                 & (times <= self.t_end + TIME_TOLERANCE_S))
 
-    def local(self, points: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        """Points (M, 2) [m] in the obstacle's frame when it is at poses (M, 3)."""
-        d = points - poses[:, :2]
-        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
-
     def signed_distance_local(self, local: np.ndarray) -> np.ndarray:
         """Signed distance [m] of points (M, 2) in the obstacle's frame: negative inside."""
         if self.radius > 0:
@@ -217,21 +211,41 @@ class MovingObstacles:
         flat = pts.reshape(-1, 2)
         t = np.broadcast_to(np.asarray(times, float), shape).reshape(-1)
         out = np.full(flat.shape[0], np.inf)
+        if not self.items:
+            return out.reshape(shape)
+        t0, dt, t_end, last, reach = self._sweep[:5]
+        # every (point, obstacle) pair asked for and present then, all obstacles at once
+        pair = ((t[:, None] >= t0 - TIME_TOLERANCE_S) & (t[:, None] <= t_end + TIME_TOLERANCE_S))
         if only is not None:
-            only = np.broadcast_to(only, (*shape, len(self.items))).reshape(-1, len(self.items))
-        for k, obstacle in enumerate(self.items):
-            idx = np.arange(t.size) if only is None else np.flatnonzero(only[:, k])
-            idx = idx[obstacle.present(t[idx])]
-            if idx.size == 0:
-                continue
-            poses = obstacle.poses_at(t[idx])
-            d = np.hypot(*(flat[idx] - poses[:, :2]).T) - obstacle.reach
-            close = np.flatnonzero(d < near)
-            if close.size:
-                local = obstacle.local(flat[idx[close]], poses[close])
-                d[close] = obstacle.signed_distance_local(local)
-            out[idx] = np.minimum(out[idx], d)
+            pair &= np.broadcast_to(only, (*shape, len(self.items))).reshape(pair.shape)
+        point, k = np.nonzero(pair)
+        if point.size == 0:
+            return out.reshape(shape)
+        # the poses as MovingObstacle.poses_at interpolates them (a single pose: f = 0)
+        s = np.clip((t[point] - t0[k]) / dt[k], 0.0, last[k])
+        i = np.maximum(np.minimum(s.astype(np.int64), last[k] - 1), 0)
+        f = (s - i)[:, None]
+        poses = self._poses[k, i] * (1.0 - f) + self._poses[k, i + 1] * f
+        rel = flat[point] - poses[:, :2]
+        d = np.hypot(*rel.T) - reach[k]
+        close = np.flatnonzero(d < near)
+        if close.size:
+            c, n = np.cos(poses[close, 2]), np.sin(poses[close, 2])
+            local = np.stack([c * rel[close, 0] + n * rel[close, 1],
+                              -n * rel[close, 0] + c * rel[close, 1]], axis=1)
+            for j in np.unique(k[close]):
+                mine = k[close] == j
+                d[close[mine]] = self.items[j].signed_distance_local(local[mine])
+        np.minimum.at(out, point, d)
         return out.reshape(shape)
+
+    @cached_property
+    def _poses(self) -> np.ndarray:
+        """Every obstacle's poses side by side (O, N + 1, 3), padded by repeating its last
+        (read only with weight 0)."""
+        rows = max(len(o.poses) for o in self.items) + 1
+        return np.stack([np.r_[o.poses, np.repeat(o.poses[-1:], rows - len(o.poses), axis=0)]
+                         for o in self.items])
 
     def at(self, t: float) -> Obstacles:
         """What they occupy at time t [s], as static obstacles (for pictures and summaries)."""
