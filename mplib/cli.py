@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -481,6 +482,9 @@ def solve_dp_cmd(
         "--max-memory-mb", help="refuse a grid whose DP needs more memory [MiB]")] = 4096.0,
     mu: CommonRoadMu = None,
     planning_problem: PlanningProblem = None,
+    reference: Annotated[bool, typer.Option(
+        "--reference", help="build the rasters and the target test by the brute-force "
+        "reference methods (the same value function, slower)")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
     """Solve the dynamic program (eq. 13) of a scenario; store its value function in the
@@ -488,7 +492,9 @@ def solve_dp_cmd(
     from mplib.pipeline import solve_dp, start_value
 
     _positive(**{"--max-memory-mb": max_memory_mb})
+    clock = time.perf_counter()
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
+    import_s = time.perf_counter() - clock
     with _progress(counted=False) as bar:
         tasks: dict[str, int] = {}
 
@@ -501,7 +507,7 @@ def solve_dp_cmd(
 
         build = solve_dp(loaded, library, on_problem=sized,
                          progress=lambda stage, k: bar.advance(tasks[stage], k),
-                         max_memory_mb=max_memory_mb)
+                         max_memory_mb=max_memory_mb, reference=reference, import_s=import_s)
     note(build.note)
     v, p = build.value, build.problem
     start = build.loaded.scenario.start
@@ -518,6 +524,7 @@ def solve_dp_cmd(
         "iterations": v.iterations, "residual": v.residual,
         "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
         "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
+        "stage_times_s": build.stage_times,
         "start": {"pose": start.pose, "trim": start.trim,
                   "J": j_start if math.isfinite(j_start) else None,
                   "unreachable_reason": why or None},
@@ -550,6 +557,7 @@ def _value_table(summary: dict, build, j_start: float) -> None:
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
     t.add_row("solve time", f"{v.wall_time:.2f} s")
+    t.add_row("stages", ", ".join(f"{k} {s:.2f} s" for k, s in summary["stage_times_s"].items()))
     t.add_row(escape(f"J at the start {start.pose} in {start.trim}"), f"{j_start:.3f}")
     out.print(t)
 
@@ -592,9 +600,9 @@ def plan(
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
     _solution_file(solution, loaded)
-    pose, trim = list(scen.start.pose), scen.start.trim
+    pose, trim, speed = list(scen.start.pose), scen.start.trim, scen.start.speed
     if start is not None:
-        pose, trim = _parse_start(start)
+        (pose, trim), speed = _parse_start(start), None
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
     if max_expansions < 1:
         raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
@@ -603,7 +611,7 @@ def plan(
     planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
                            vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
                            exclude=patterns)
-    result = planner.plan(pose, trim, max_expansions=max_expansions, t0=0.0,
+    result = planner.plan(pose, trim, speed=speed, max_expansions=max_expansions, t0=0.0,
                           moving=scen.build_moving(), time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan
@@ -612,6 +620,8 @@ def plan(
     if as_json:
         payload = result.to_json()
         payload["excluded"] = planner.excluded
+        stages = planner.attrs.get("stage_times_s")
+        payload["solve_dp_stage_times_s"] = None if stages is None else json.loads(str(stages))
         print_json(json.dumps(payload, indent=2))
     else:
         _plan_table(planner, result)
@@ -691,7 +701,10 @@ def _parse_start(text: str) -> tuple[list[float], str]:
 
 def _plan_table(planner, result) -> None:
     start = ", ".join(f"{v:.2f}" for v in result.start_pose)
-    t = Table(title=escape(f"plan for {planner.scenario} from ({start}) in {result.start_trim}"))
+    first = result.segments[0] if result.segments else None
+    state = (f"at {first.params['start_speed']:.2f} m/s (entry stage)"
+             if first is not None and first.kind == "entry" else f"in {result.start_trim}")
+    t = Table(title=escape(f"plan for {planner.scenario} from ({start}) {state}"))
     names = [s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
                        if s.kind == "clothoid" else "") for s in result.segments]
     t.add_column("#")
@@ -1248,8 +1261,8 @@ def commonroad_check(
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
 ) -> None:
     """Check a solution with commonroad-drivability-checker: collisions over time, the road
-    boundary and enclosure in the lanelets, the goal; kinematic feasibility reported. Exit 0
-    if it passes, 3 if not."""
+    boundary and enclosure in the lanelets, the goal, kinematic feasibility, and the
+    checker's own valid_solution. Exit 0 if every part passes (verified), 3 if not."""
     from mplib.adapters.commonroad_solution import check_solution
 
     results = check_solution(file, solution)
@@ -1270,13 +1283,18 @@ def commonroad_check(
             t.add_row("inside the lanelets (enclosure)", yes[r.enclosed] + (
                 f" ({len(r.steps_outside)} steps outside)" if r.steps_outside else ""))
             t.add_row("goal reached", yes[r.goal_reached])
-            t.add_row("kinematically feasible (reported only)", yes[r.feasible] + (
+            t.add_row("kinematically feasible", yes[r.feasible] + (
                 f" ({escape(r.feasibility_message)})" if r.feasibility_message else ""))
+            t.add_row("valid_solution (the checker's own verdict)", yes[r.valid_solution] + (
+                f" ({escape(r.valid_solution_message)})" if r.valid_solution_message else ""))
+            e = r.start_error
+            t.add_row("first state − initial state", f"{e['position_m']:.2g} m, "
+                      f"{e['orientation_rad']:.2g} rad, {e['velocity_mps']:.2g} m/s")
             t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
                       f"{r.length_m:.1f} m")
             t.add_row("smallest clearance", "-" if r.min_clearance_m is None
                       else f"{r.min_clearance_m:.2f} m")
-            t.add_row("passed", yes[r.passed])
+            t.add_row("verified (every part passes)", yes[r.passed])
             out.print(t)
             for text in r.notes:
                 note(text)

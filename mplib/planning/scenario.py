@@ -125,10 +125,13 @@ class RoadConfig:
 
 @dataclass(frozen=True)
 class StartConfig:
-    """The initial state: a world pose and the trim the vehicle is in."""
+    """The initial state: a world pose and the trim the vehicle is in, or a speed between
+    trims (the plan then enters ``trim``'s neighbours by an entry stage, planning.md)."""
 
     pose: list[float]
     trim: str = bounded(doc="the start trim's name", pattern=NAME_PATTERN)
+    speed: float | None = bounded(None, doc="initial speed ‖(ẋ, ẏ)‖ [m/s] where it is no "
+                                  "trim's (a CommonRoad start); None: the trim's", ge=0.0)
 
     def __post_init__(self) -> None:
         _check_length(self.pose, 3, "pose", "[X, Y, psi] (m, m, rad)")
@@ -274,9 +277,11 @@ class GoalStateConfig:
             _check_points(vertices, f"polygons[{i}]", 3)
             _check_geometry(f"polygons[{i}]", Polygon, vertices)
 
-    def contains(self, poses: ArrayLike) -> np.ndarray:
-        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons)."""
-        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses)
+    def contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
+        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons);
+        ``reference``: see :func:`~mplib.planning.geometry.target_set_contains`."""
+        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses,
+                                   reference=reference)
 
     def meets(self, t: float, speed: float) -> bool:
         """Whether time t [s] and speed [m/s] lie in the time and speed intervals (±1e-9)."""
@@ -452,10 +457,15 @@ class ClothoidConfig:
 
 @dataclass(frozen=True)
 class FootprintConfig:
-    """Covering circles of the body rectangle (size from the vehicle's length_m, width_m)."""
+    """Covering circles of the body rectangle (size from the vehicle's length_m, width_m,
+    or the body given here: a CommonRoad import plans the declared car's)."""
 
     kind: Literal["circles"] = "circles"
     n: int | None = bounded(None, doc="number of circles", ge=1)
+    length_m: float | None = bounded(None, doc="body length planned with [m] (None: the "
+                                     "vehicle's)", gt=0.0)
+    width_m: float | None = bounded(None, doc="body width planned with [m] (None: the "
+                                    "vehicle's)", gt=0.0)
 
 
 PLANT_MODELS = {
@@ -697,8 +707,11 @@ class Scenario:
         return MovingObstacles(o.build_moving() for o in self.obstacles if o.moving)
 
     def build_footprint(self, length_m: float, width_m: float) -> Footprint:
-        """The covering-circle footprint of a body length_m × width_m [m] (the vehicle's)."""
-        return Footprint(length_m, width_m, self.footprint.n)
+        """The covering-circle footprint of the body ``footprint`` gives, else of the
+        vehicle's length_m × width_m [m]."""
+        f = self.footprint
+        return Footprint(length_m if f.length_m is None else f.length_m,
+                         width_m if f.width_m is None else f.width_m, f.n)
 
     def reference_path(self) -> Polyline | None:
         """The path of η_ref: the lane centre, the given polyline, or None (kind ``none``)."""
@@ -712,14 +725,15 @@ class Scenario:
         """ẋ_ref [m/s]: ``reference.speed``, or else the start trim's speed ẋ [m/s]."""
         return start_trim_speed if self.reference.speed is None else self.reference.speed
 
-    def target_contains(self, poses: ArrayLike) -> np.ndarray:
+    def target_contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
         The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
         with ``polygons`` the position must lie in one of them too; with ``alternatives``,
         in the pose set of any one of them. ``time`` and ``speed`` are not tested.
+        ``reference``: see :func:`~mplib.planning.geometry.target_set_contains`.
         """
-        return np.any([g.contains(poses) for g in self.target.states], axis=0)
+        return np.any([g.contains(poses, reference) for g in self.target.states], axis=0)
 
     def __post_init__(self) -> None:
         g, (x, y, _) = self.grid, self.start.pose
