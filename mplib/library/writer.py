@@ -274,10 +274,9 @@ def check_replaceable(path: Path, *, kind: str, overwrite: bool = False,
         raise WriteRefused(f"{path}: is shipped with mplib and never written; write to a "
                            "file of your own (mplib init DIR makes editable copies)")
     if not path.exists():
-        folder = path.parent
-        if not folder.is_dir():
-            raise WriteRefused(f"{path}: cannot write: the folder {folder} does not exist; "
-                               "nothing was written")
+        if not path.parent.is_dir():   # refused before the work, not after it
+            gone = path.parent.exists()
+            raise _folder_error(path, NotADirectoryError() if gone else FileNotFoundError())
         return
     st = path.stat()
     if stat.S_ISDIR(st.st_mode):
