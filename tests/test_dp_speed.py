@@ -220,3 +220,80 @@ def test_a_goal_of_alternative_states_gives_the_reference_cell_target():
     fast = dp_target(scen, x, y, psi)(poses)
     assert np.array_equal(fast, dp_target(scen, x, y, psi, reference=True)(poses))
     assert 0 < fast.sum() < fast.size
+
+
+# a reference path with sharp and shallow corners, a reversal of curvature and a vertex on
+# raster nodes (x = 8, 14, y = 2): ties between segments at the bisectors of its corners
+REFERENCE = [[0.0, 1.0], [8.0, 2.0], [14.0, 2.0], [18.0, 9.0], [16.0, 15.0], [25.0, 17.5]]
+
+
+@pytest.mark.parametrize("tile", [1, 3, 8, 32])
+def test_tiled_projection_equals_projecting_every_node_bit_for_bit(tile):
+    line = geometry.Polyline(REFERENCE)
+    xs, ys = np.arange(-4.0, 30.01, 0.25), np.arange(-5.0, 22.01, 0.25)
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+    tiled, brute = geometry.raster_projection(line, xs, ys, tile), line.project(pts)
+    for name in geometry.Projection._fields:
+        assert np.array_equal(getattr(tiled, name), getattr(brute, name)), name
+
+
+def _obstacles() -> Obstacles:
+    """Overlapping and nested discs and polygons, one far away, one with a vertex on a node."""
+    return Obstacles([
+        geometry.CircleObstacle([6.0, 5.0], 1.5),
+        geometry.CircleObstacle([6.5, 5.5], 0.4),
+        geometry.PolygonObstacle([[5.0, 4.0], [9.0, 4.5], [8.0, 8.0]]),
+        geometry.PolygonObstacle([[20.0, 2.0], [24.0, 2.0], [24.0, 6.0], [20.0, 6.0]],
+                                 appear_time=3.0),
+        geometry.CircleObstacle([900.0, -700.0], 2.0),
+    ])
+
+
+@pytest.mark.parametrize("tile", [1, 3, 8, 32])
+@pytest.mark.parametrize("cap", [2.5, 6.0, 1e3])
+def test_tiled_obstacle_distance_equals_every_node_against_every_obstacle(tile, cap):
+    obstacles = _obstacles()
+    xs, ys = np.arange(-4.0, 30.01, 0.25), np.arange(-5.0, 22.01, 0.25)
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+    brute = np.minimum(obstacles.distance(pts), cap)
+    tiled = geometry.raster_obstacle_distance(obstacles, cap, xs, ys, tile)
+    assert np.array_equal(tiled, brute)
+    assert (brute < 0).any()  # nodes inside an obstacle
+    assert (brute == cap).any() == (cap < 10.0)  # and beyond the cap
+    assert np.array_equal(geometry.raster_obstacle_distance(Obstacles(), cap, xs, ys),
+                          np.full(brute.shape, cap))
+
+
+def test_tiled_obstacle_distance_measures_few_obstacles_per_tile(monkeypatch):
+    obstacles = Obstacles([geometry.CircleObstacle([20.0 * k, 20.0 * m], 0.5)
+                           for k in range(10) for m in range(10)])
+    measured = [0]
+    distance = geometry.CircleObstacle.signed_distance
+
+    def counted(self, points):
+        measured[0] += len(points)
+        return distance(self, points)
+
+    monkeypatch.setattr(geometry.CircleObstacle, "signed_distance", counted)
+    xs = ys = np.arange(-5.0, 185.01, 0.25)
+    geometry.raster_obstacle_distance(obstacles, 1e3, xs, ys)
+    assert 0 < measured[0] < xs.size * ys.size * len(obstacles) / 10
+
+
+def test_tiled_projection_measures_few_segments_per_node(monkeypatch):
+    line = geometry.Polyline(np.stack([np.linspace(0, 300, 200),
+                                       10 * np.sin(np.linspace(0, 12, 200))], axis=-1))
+    pairs = _count_pairs(monkeypatch)
+    xs, ys = np.arange(0.0, 300.01, 0.2), np.arange(-20.0, 20.01, 0.2)
+    geometry.raster_projection(line, xs, ys)
+    assert 0 < pairs[0] < xs.size * ys.size * 199 / 5
+
+
+def test_rasterise_with_obstacles_and_a_bent_reference_equals_the_brute_force_fields():
+    road = Road.from_area([OUTER, HOLE], [[0.5, 1.0], [29.0, 1.0]])
+    args = (road, _obstacles(), geometry.Polyline(REFERENCE), np.array([-3.0, -3.0]),
+            np.array([33.0, 23.0]), 0.2)
+    assert np.array_equal(rasterise(*args).data, rasterise(*args, brute_force=True).data)
+    corridor = Road(geometry.Polyline(REFERENCE), 7.0, None, 2, None)
+    args = (corridor, _obstacles(), None, *args[3:])
+    assert np.array_equal(rasterise(*args).data, rasterise(*args, brute_force=True).data)

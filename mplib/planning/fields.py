@@ -24,7 +24,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mplib.planning.geometry import raster_signed_distance
+from mplib.planning.geometry import (
+    raster_obstacle_distance,
+    raster_projection,
+    raster_signed_distance,
+)
 
 NO_OBSTACLE_M = 1e3
 """Obstacle distance stored where there is no obstacle [m]."""
@@ -151,9 +155,12 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
               brute_force: bool = False) -> Fields:
     """Sample the scenario geometry on the raster covering [lo, hi] (2,) [m].
 
-    The road clearance of a polygon or area road is computed tile by tile
-    (:func:`~mplib.planning.geometry.raster_signed_distance`); ``brute_force`` measures every
-    node against every road edge instead (today's reference method, the same values).
+    Tile by tile, each tile measured only against the geometry that can be nearest to it:
+    the road clearance of a polygon or area road
+    (:func:`~mplib.planning.geometry.raster_signed_distance`), the obstacle distance
+    (:func:`~mplib.planning.geometry.raster_obstacle_distance`) and the projection onto the
+    reference (:func:`~mplib.planning.geometry.raster_projection`). ``brute_force`` measures
+    every node against all the geometry instead (the reference method, the same values).
 
     Parameters
     ----------
@@ -173,36 +180,52 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
     # a few rows of nodes at a time: the distances to a polygon's or polyline's segments
     # are (points × segments) temporaries, gigabytes for a lanelet network's whole box
     rows = max(1, RASTER_CHUNK // ys.size)
-    tiled = road.polygon is not None and not brute_force
-    for i in range(0, xs.size, rows):
-        data[:, i:i + rows] = _sample_geometry(road, obstacles, reference, xs[i:i + rows], ys,
-                                               with_clearance=not tiled)
-    if tiled:
+    if brute_force:
+        for i in range(0, xs.size, rows):
+            data[:, i:i + rows] = _sample_geometry(road, obstacles, reference, xs[i:i + rows], ys)
+        return Fields(np.array([xs[0], ys[0]]), float(step), data)
+    if road.polygon is None:  # a corridor: the few segments of its centre line, row by row
+        for i in range(0, xs.size, rows):
+            data[0, i:i + rows] = road.width / 2 - road.centerline.distance(
+                _nodes(xs[i:i + rows], ys))
+    else:
         data[0] = -raster_signed_distance(getattr(road.polygon, "rings", [road.polygon]),
                                           xs, ys)
+    data[1] = raster_obstacle_distance(obstacles, NO_OBSTACLE_M, xs, ys)
+    if reference is None:
+        data[2:] = _no_reference(data.shape[1:])
+    else:
+        proj = raster_projection(reference, xs, ys)
+        data[2:] = proj.offset, np.cos(proj.heading), np.sin(proj.heading)
     return Fields(np.array([xs[0], ys[0]]), float(step), data)
 
 
 RASTER_CHUNK = 8192
-"""Raster nodes :func:`rasterise` samples at once."""
+"""Raster nodes :func:`rasterise` samples at once by brute force."""
 
 
-def _sample_geometry(road, obstacles, reference, xs: np.ndarray, ys: np.ndarray,
-                     with_clearance: bool = True) -> np.ndarray:
-    """The fields (5, xs.size, ys.size) at the nodes xs × ys (without ``with_clearance``, the
-    road clearance is left 0)."""
-    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
-    if not with_clearance:
-        clearance = np.zeros(pts.shape[:2])
-    elif road.polygon is None:
+def _nodes(xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """The raster nodes xs × ys as points (xs.size, ys.size, 2)."""
+    return np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+
+
+def _no_reference(shape: tuple[int, ...]) -> np.ndarray:
+    """The offset, cos and sin fields (3, ...) without a reference path: zero heading."""
+    return np.stack([np.zeros(shape), np.ones(shape), np.zeros(shape)])
+
+
+def _sample_geometry(road, obstacles, reference, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """The fields (5, xs.size, ys.size) at the nodes xs × ys, every node against all the
+    geometry (the brute-force method of :func:`rasterise`)."""
+    pts = _nodes(xs, ys)
+    if road.polygon is None:
         clearance = road.width / 2 - road.centerline.distance(pts)
     else:
         clearance = -road.polygon.signed_distance(pts)
     obstacle = np.minimum(obstacles.distance(pts), NO_OBSTACLE_M) if len(obstacles) else (
         np.full(pts.shape[:2], NO_OBSTACLE_M))
     if reference is None:
-        lateral, heading = np.zeros(pts.shape[:2]), np.zeros(pts.shape[:2])
-    else:
-        proj = reference.project(pts)
-        lateral, heading = proj.offset, proj.heading
-    return np.stack([clearance, obstacle, lateral, np.cos(heading), np.sin(heading)])
+        return np.concatenate([[clearance, obstacle], _no_reference(pts.shape[:2])])
+    proj = reference.project(pts)
+    return np.stack([clearance, obstacle, proj.offset, np.cos(proj.heading),
+                     np.sin(proj.heading)])

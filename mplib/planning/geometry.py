@@ -280,17 +280,30 @@ class Polyline:
         vertex, so it is right at both the inside and the outside of a corner.
         """
         flat, shape = _flatten(points)
-        a, b = self.vertices[:-1], self.vertices[1:]
-        n_seg = len(a)
+        return Projection(*(q.reshape(shape) for q in self._project(flat, slice(None))))
+
+    def _ray_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Segment parameter bounds (S,): [0, 1], the first and last segments extended."""
+        n_seg = len(self._lengths)
         t_lo, t_hi = np.zeros(n_seg), np.ones(n_seg)
         t_lo[0], t_hi[-1] = -np.inf, np.inf
+        return t_lo, t_hi
+
+    def _project(self, flat: np.ndarray, segments: slice | np.ndarray) -> Projection:
+        """:meth:`project` of points (P, 2) measured only against ``segments`` (a slice or
+        increasing indices holding every nearest segment of every point)."""
+        v = self.vertices
+        index = np.arange(len(self._lengths))[segments]
+        a, b = v[:-1][segments], v[1:][segments]
+        t_lo, t_hi = (bound[segments] for bound in self._ray_bounds())
         dist, t = _closest_on_segments(flat, a, b, t_lo, t_hi)
         rows = np.arange(len(flat))
-        j = np.argmin(dist, axis=1)
-        tj, dj = t[rows, j], dist[rows, j]
-        closest = a[j] + tj[:, None] * (b[j] - a[j])
+        k = np.argmin(dist, axis=1)
+        tj, dj = t[rows, k], dist[rows, k]
+        closest = a[k] + tj[:, None] * (b[k] - a[k])
+        j = index[k]
         at_start = (tj <= 0.0) & (j > 0)
-        at_end = (tj >= 1.0) & (j < n_seg - 1)
+        at_end = (tj >= 1.0) & (j < len(self._lengths) - 1)
         normal = np.where(
             at_start[:, None],
             self._vertex_normals[j],
@@ -299,9 +312,7 @@ class Polyline:
         side = np.einsum("pk,pk->p", flat - closest, normal)
         offset = np.where(side < 0, -dj, dj)
         station = self._stations[j] + tj * self._lengths[j]
-        return Projection(
-            station.reshape(shape), offset.reshape(shape), self._headings[j].reshape(shape)
-        )
+        return Projection(station, offset, self._headings[j])
 
     def offset(self, distance: float) -> Polyline:
         """The parallel polyline at ``distance`` [m] to the left (negative: right).
@@ -467,31 +478,102 @@ def raster_signed_distance(rings: Sequence[Polygon], xs: np.ndarray, ys: np.ndar
     a = np.concatenate([r._a for r in rings])
     b = np.concatenate([r._b for r in rings])
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    slack = 1e-6  # [m]: far above the rounding of the crossing abscissa, far below a step
     zeros, ones = np.zeros(len(a)), np.ones(len(a))
     out = np.empty((xs.size, ys.size))
+    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile):
+        left = hi[:, 0] < tx[0] - _TILE_SLACK_M
+        right = lo[:, 0] > tx[-1] + _TILE_SLACK_M
+        to_centre = _closest_on_segments(centre, a, b, zeros, ones)[0][0]
+        near = np.flatnonzero(to_centre <= to_centre.min() + reach + _TILE_SLACK_M)
+        pts = _tile_nodes(tx, ty)
+        dist = _closest_on_segments(pts, a[near], b[near], zeros[near], ones[near]
+                                    )[0].min(axis=1)
+        # an edge whose Y span misses the tile's rows straddles none of them
+        rows = (hi[:, 1] > ty[0]) & (lo[:, 1] <= ty[-1])
+        local = np.flatnonzero(rows & ~left & ~right)
+        crossings = _crossings(pts, a[local], b[local])
+        by_row = _straddles(ty, a[rows & right], b[rows & right])
+        crossings += np.tile(np.count_nonzero(by_row, axis=1), tx.size)
+        out[cells] = np.where(crossings % 2 == 1, -dist, dist).reshape(tx.size, ty.size)
+    return out
+
+
+def raster_projection(line: Polyline, xs: np.ndarray, ys: np.ndarray,
+                      tile: int = RASTER_TILE) -> Projection:
+    """``line.project`` at the raster nodes xs × ys [m], each field (xs.size, ys.size): bit
+    for bit, with each tile measured only against the segments (the end ones extended to
+    rays) within d + 2r of its centre, the argument of :func:`raster_signed_distance`.
+
+    Every segment at the least distance from a node is kept, in increasing order, so the
+    nearest segment (the first of equals) and the numbers computed on it are the same.
+    """
+    v = line.vertices
+    t_lo, t_hi = line._ray_bounds()
+    out = Projection(*(np.empty((xs.size, ys.size)) for _ in Projection._fields))
+    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile):
+        to_centre = _closest_on_segments(centre, v[:-1], v[1:], t_lo, t_hi)[0][0]
+        near = np.flatnonzero(to_centre <= to_centre.min() + reach + _TILE_SLACK_M)
+        for field, value in zip(out, line._project(_tile_nodes(tx, ty), near), strict=True):
+            field[cells] = value.reshape(tx.size, ty.size)
+    return out
+
+
+def raster_obstacle_distance(obstacles: Obstacles, cap: float, xs: np.ndarray,
+                             ys: np.ndarray, tile: int = RASTER_TILE) -> np.ndarray:
+    """min(``obstacles.distance``, ``cap``) [m] at the raster nodes xs × ys [m], every
+    obstacle as if present, shape (xs.size, ys.size): bit for bit, with each tile measuring
+    only the obstacles whose bounding box can hold its nearest one.
+
+    An obstacle's boundary lies in its bounding box, so at a node its signed distance is at
+    least the node's distance to the box (when outside it) and at most the distance to the
+    box's farthest point, or (1-Lipschitz) its value at the tile's centre plus the tile's
+    half-diagonal r. Over a tile, an obstacle whose least bound exceeds another's
+    greatest (or ``cap``) is never the minimum: the minimum of those left is the same number.
+    """
+    out = np.full((xs.size, ys.size), float(cap))
+    if not len(obstacles):
+        return out
+    boxes = np.array([o.bounds for o in obstacles.items])
+    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile):
+        t_lo, t_hi = np.array([tx[0], ty[0]]), np.array([tx[-1], ty[-1]])
+        gap = np.maximum(np.maximum(boxes[:, 0] - t_hi, t_lo - boxes[:, 1]), 0.0)
+        least = np.where(np.any(gap > 0, axis=1), np.hypot(gap[:, 0], gap[:, 1]), -np.inf)
+        span = np.maximum(boxes[:, 1] - t_lo, t_hi - boxes[:, 0])
+        # and, 1-Lipschitz, the obstacle whose box is nearest: at most its centre value + r
+        nearest_box = obstacles.items[int(np.argmin(least))]
+        bound = min(float(np.min(np.hypot(span[:, 0], span[:, 1]))),
+                    float(nearest_box.signed_distance(centre)[0]) + 0.5 * reach, cap)
+        kept = np.flatnonzero(least <= bound + _TILE_SLACK_M)
+        if not len(kept):
+            continue
+        pts = _tile_nodes(tx, ty)
+        nearest = np.full(len(pts), np.inf)
+        for k in kept:
+            nearest = np.minimum(nearest, obstacles.items[k].signed_distance(pts))
+        out[cells] = np.minimum(nearest, cap).reshape(tx.size, ty.size)
+    return out
+
+
+_TILE_SLACK_M = 1e-6
+"""Slack [m] of the tile bounds: far above the rounding of a distance or crossing abscissa,
+far below a raster step, so no node's nearest edge or obstacle is left out."""
+
+
+def _tiles(xs: np.ndarray, ys: np.ndarray, tile: int):
+    """The tiles of tile × tile nodes of the raster xs × ys: (index of the tile's nodes,
+    its xs, its ys, its centre (1, 2) [m], its diagonal [m])."""
     for i in range(0, xs.size, tile):
         tx = xs[i:i + tile]
-        left = hi[:, 0] < tx[0] - slack
-        right = lo[:, 0] > tx[-1] + slack
         for j in range(0, ys.size, tile):
             ty = ys[j:j + tile]
             centre = np.array([[0.5 * (tx[0] + tx[-1]), 0.5 * (ty[0] + ty[-1])]])
-            reach = math.hypot(tx[-1] - tx[0], ty[-1] - ty[0])
-            to_centre = _closest_on_segments(centre, a, b, zeros, ones)[0][0]
-            near = np.flatnonzero(to_centre <= to_centre.min() + reach + slack)
-            pts = np.stack(np.meshgrid(tx, ty, indexing="ij"), axis=-1).reshape(-1, 2)
-            dist = _closest_on_segments(pts, a[near], b[near], zeros[near], ones[near]
-                                        )[0].min(axis=1)
-            # an edge whose Y span misses the tile's rows straddles none of them
-            rows = (hi[:, 1] > ty[0]) & (lo[:, 1] <= ty[-1])
-            local = np.flatnonzero(rows & ~left & ~right)
-            crossings = _crossings(pts, a[local], b[local])
-            by_row = _straddles(ty, a[rows & right], b[rows & right])
-            crossings += np.tile(np.count_nonzero(by_row, axis=1), tx.size)
-            out[i:i + tile, j:j + tile] = np.where(crossings % 2 == 1, -dist, dist).reshape(
-                tx.size, ty.size)
-    return out
+            yield ((slice(i, i + tile), slice(j, j + tile)), tx, ty, centre,
+                   math.hypot(tx[-1] - tx[0], ty[-1] - ty[0]))
+
+
+def _tile_nodes(tx: np.ndarray, ty: np.ndarray) -> np.ndarray:
+    """The nodes tx × ty as points (tx.size · ty.size, 2), X major."""
+    return np.stack(np.meshgrid(tx, ty, indexing="ij"), axis=-1).reshape(-1, 2)
 
 
 def _straddles(py: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -743,6 +825,9 @@ class Obstacle(ABC):
         self.appear_time = appear_time
         self.appear_distance = appear_distance
 
+    bounds: np.ndarray
+    """Bounding box [[X_min, Y_min], [X_max, Y_max]] [m], shape (2, 2)."""
+
     @abstractmethod
     def signed_distance(self, points: ArrayLike) -> np.ndarray:
         """Signed distance [m] from points (..., 2) to the boundary: negative inside."""
@@ -779,6 +864,7 @@ class CircleObstacle(Obstacle):
         if not radius > 0:
             raise ValueError(f"circle obstacle: expected radius > 0 m, found {radius}")
         self.radius = float(radius)
+        self.bounds = np.array([self.centre - self.radius, self.centre + self.radius])
 
     def signed_distance(self, points: ArrayLike) -> np.ndarray:
         """Signed distance [m] from points (..., 2) to the circle: negative inside."""
@@ -797,6 +883,8 @@ class PolygonObstacle(Obstacle):
     ) -> None:
         super().__init__(appear_time, appear_distance)
         self.polygon = Polygon(vertices)
+        self.bounds = np.array([self.polygon.vertices.min(axis=0),
+                                self.polygon.vertices.max(axis=0)])
 
     def signed_distance(self, points: ArrayLike) -> np.ndarray:
         """Signed distance [m] from points (..., 2) to the polygon: negative inside."""
