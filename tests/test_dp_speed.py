@@ -232,9 +232,12 @@ def test_tiled_projection_equals_projecting_every_node_bit_for_bit(tile):
     line = geometry.Polyline(REFERENCE)
     xs, ys = np.arange(-4.0, 30.01, 0.25), np.arange(-5.0, 22.01, 0.25)
     pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
-    tiled, brute = geometry.raster_projection(line, xs, ys, tile), line.project(pts)
-    for name in geometry.Projection._fields:
-        assert np.array_equal(getattr(tiled, name), getattr(brute, name)), name
+    brute, covered = line.project(pts), np.zeros(pts.shape[:2], int)
+    for cells, tiled in geometry.raster_projection(line, xs, ys, tile):
+        covered[cells] += 1
+        for name in geometry.Projection._fields:
+            assert np.array_equal(getattr(tiled, name), getattr(brute, name)[cells]), name
+    assert np.all(covered == 1)
 
 
 def _obstacles() -> Obstacles:
@@ -285,7 +288,8 @@ def test_tiled_projection_measures_few_segments_per_node(monkeypatch):
                                        10 * np.sin(np.linspace(0, 12, 200))], axis=-1))
     pairs = _count_pairs(monkeypatch)
     xs, ys = np.arange(0.0, 300.01, 0.2), np.arange(-20.0, 20.01, 0.2)
-    geometry.raster_projection(line, xs, ys)
+    for _ in geometry.raster_projection(line, xs, ys):
+        pass
     assert 0 < pairs[0] < xs.size * ys.size * 199 / 5
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -499,23 +499,23 @@ def raster_signed_distance(rings: Sequence[Polygon], xs: np.ndarray, ys: np.ndar
 
 
 def raster_projection(line: Polyline, xs: np.ndarray, ys: np.ndarray,
-                      tile: int = RASTER_TILE) -> Projection:
-    """``line.project`` at the raster nodes xs × ys [m], each field (xs.size, ys.size): bit
-    for bit, with each tile measured only against the segments (the end ones extended to
-    rays) within d + 2r of its centre, the argument of :func:`raster_signed_distance`.
+                      tile: int = RASTER_TILE) -> Iterator[tuple[tuple[slice, slice], Projection]]:
+    """``line.project`` at the raster nodes xs × ys [m], tile by tile: (the tile's index
+    into a (xs.size, ys.size) array, its projection, each field of the tile's shape). Bit for
+    bit, with each tile measured only against the segments (the end ones extended to rays)
+    within d + 2r of its centre, the argument of :func:`raster_signed_distance`; one tile at
+    a time, so the caller keeps only the fields it needs.
 
     Every segment at the least distance from a node is kept, in increasing order, so the
     nearest segment (the first of equals) and the numbers computed on it are the same.
     """
     v = line.vertices
     t_lo, t_hi = line._ray_bounds()
-    out = Projection(*(np.empty((xs.size, ys.size)) for _ in Projection._fields))
     for cells, tx, ty, centre, reach in _tiles(xs, ys, tile):
         to_centre = _closest_on_segments(centre, v[:-1], v[1:], t_lo, t_hi)[0][0]
         near = np.flatnonzero(to_centre <= to_centre.min() + reach + _TILE_SLACK_M)
-        for field, value in zip(out, line._project(_tile_nodes(tx, ty), near), strict=True):
-            field[cells] = value.reshape(tx.size, ty.size)
-    return out
+        proj = line._project(_tile_nodes(tx, ty), near)
+        yield cells, Projection(*(q.reshape(tx.size, ty.size) for q in proj))
 
 
 def raster_obstacle_distance(obstacles: Obstacles, cap: float, xs: np.ndarray,
