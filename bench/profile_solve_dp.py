@@ -1,7 +1,10 @@
 """cProfile of solve-dp on one scenario, without writing (the breakdown in docs/planning.md).
 
-Command: ``.venv/bin/python bench/profile_solve_dp.py SCENARIO.yaml [--reference] [--top N]``
-(``--reference``: the brute-force rasters and target test, today's methods before issue 20).
+Command: ``.venv/bin/python bench/profile_solve_dp.py SCENARIO.yaml [--reference] [--top N]
+[--problem-only INDEX]`` (``--reference``: the brute-force rasters and target test, today's
+methods before issue 20; ``--problem-only``: only the problem and its target cells, with the
+library of the family ``INDEX`` (an index.json) for the scenario's μ, as
+``bench_solve_dp.py --problem-only`` times them).
 """
 
 from __future__ import annotations
@@ -11,7 +14,10 @@ import cProfile
 import pstats
 import time
 
-from mplib.pipeline import solve_dp
+from mplib.library import read_library
+from mplib.library.index import family_member
+from mplib.pipeline import solve_dp, value_problem
+from mplib.planning.scenario import load_scenario
 
 
 def main() -> None:
@@ -19,12 +25,21 @@ def main() -> None:
     parser.add_argument("scenario")
     parser.add_argument("--reference", action="store_true")
     parser.add_argument("--top", type=int, default=25)
+    parser.add_argument("--problem-only", metavar="INDEX")
     args = parser.parse_args()
     profile = cProfile.Profile()
     clock = time.perf_counter()
-    build = profile.runcall(solve_dp, args.scenario, write=False, reference=args.reference)
-    print(f"total {time.perf_counter() - clock:.1f} s; stages [s]: "
-          + ", ".join(f"{k} {v:.2f}" for k, v in build.stage_times.items()))
+    if args.problem_only:
+        loaded = load_scenario(args.scenario)
+        lib = read_library(family_member(args.problem_only, loaded.scenario.mu)[0])
+        clock = time.perf_counter()
+        profile.runcall(lambda: value_problem(lib, loaded, reference=args.reference)
+                        .target_cells())
+        print(f"problem and target cells {time.perf_counter() - clock:.1f} s")
+    else:
+        build = profile.runcall(solve_dp, args.scenario, write=False, reference=args.reference)
+        print(f"total {time.perf_counter() - clock:.1f} s; stages [s]: "
+              + ", ".join(f"{k} {v:.2f}" for k, v in build.stage_times.items()))
     pstats.Stats(profile).sort_stats("cumulative").print_stats(args.top)
 
 
