@@ -292,29 +292,12 @@ def build(
     from mplib.families.family import build_family
     from mplib.families.spec import load_spec
 
-    if workers is not None and workers < 1:
-        raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
     loaded = load_spec(spec)
-    executor = None
-    if scheduler is not None:
-        from mplib.families.dask_cluster import DaskExecutor
-
-        executor = DaskExecutor.connect(scheduler)
+    executor = _executor(scheduler, workers)
     try:
         with _progress(eta=True) as bar:
-            task = bar.add_task("tasks", total=None)
-
-            def show(outcome, counts):
-                bar.update(task, total=counts["total"], completed=counts["done"]
-                           + counts["cached"] + counts["failed"],
-                           description=f"tasks: {counts['running']} running, "
-                           f"{counts['cached']} cached, {counts['failed']} failed")
-                if outcome is not None and outcome.status == "failed":
-                    err.print(f"  {escape(outcome.name)} [red]failed[/]: "
-                              f"{escape(outcome.message)}", soft_wrap=True)
-
             result = build_family(loaded, out_dir, executor=executor, workers=workers,
-                                  cache=cache, force=force, progress=show)
+                                  cache=cache, force=force, progress=_task_progress(bar))
     finally:
         if executor is not None:
             executor.close()
@@ -325,6 +308,35 @@ def build(
     if result.failed:
         names = "; ".join(f"{o.name}: {o.message}" for o in result.failed)
         raise fail(f"{len(result.failed)} task(s) failed (the others landed): {names}", 1)
+
+
+def _task_progress(bar):
+    """The progress callback of tasks on an executor (``build``, ``commonroad solve``): the
+    counts on the bar, and a line for each task that failed."""
+    task = bar.add_task("tasks", total=None)
+
+    def show(outcome, counts):
+        bar.update(task, total=counts["total"], completed=counts["done"]
+                   + counts["cached"] + counts["failed"],
+                   description=f"tasks: {counts['running']} running, "
+                   f"{counts['cached']} cached, {counts['failed']} failed")
+        if outcome is not None and outcome.status == "failed":
+            err.print(f"  {escape(outcome.name)} [red]failed[/]: "
+                      f"{escape(outcome.message)}", soft_wrap=True)
+
+    return show
+
+
+def _executor(scheduler: str | None, workers: int | None):
+    """The Dask executor of ``--scheduler`` (None: the local pool), after checking
+    ``--workers``."""
+    if workers is not None and workers < 1:
+        raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
+    if scheduler is None:
+        return None
+    from mplib.families.dask_cluster import DaskExecutor
+
+    return DaskExecutor.connect(scheduler)
 
 
 def _build_json(result) -> dict:
@@ -549,15 +561,14 @@ def plan(
 
     With moving obstacles, or a target time or speed interval, the plan comes from the
     search in (X, Y, ψ, q, t) from scenario time 0 (docs/planning.md)."""
-    from mplib.planning.planner import Planner
-    from mplib.vehicle.params import load_vehicle
+    from mplib.pipeline import plan_scenario
 
     picture_file(png)
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
     _solution_file(solution, loaded)
-    pose, trim = list(scen.start.pose), scen.start.trim
+    pose, trim = None, None
     if start is not None:
         pose, trim = _parse_start(start)
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
@@ -565,11 +576,8 @@ def plan(
         raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
     if time_limit is not None:
         _positive(**{"--time-limit": time_limit})
-    planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
-                           vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
-                           exclude=patterns)
-    result = planner.plan(pose, trim, max_expansions=max_expansions, t0=0.0,
-                          moving=scen.build_moving(), time_limit_s=time_limit)
+    planner, result = plan_scenario(loaded, path, pose=pose, trim=trim, exclude=patterns,
+                                    max_expansions=max_expansions, time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan
 
@@ -1152,23 +1160,12 @@ def _solution_kind(inputs: list[Path]) -> dict:
 
 
 def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
-    from mplib.adapters.commonroad_solution import coast_until
+    from mplib.adapters.commonroad_solution import plan_trajectory
 
-    source, target = loaded.scenario.source, loaded.scenario.target
-    reference = result.reference(source.time_step)
-    if target.time is not None and result.arrival_time < target.time[0]:
-        # a value function solved before the target's time reached the planner
-        last = result.segments[-1].to_trim if result.segments else result.start_trim
-        reference = coast_until(reference, result.start_pose, lib.trims[last],
-                                source.time_step, target.time[0])
-        note(f"the plan arrives at {result.arrival_time:.1f} s, before the goal's time "
-             f"interval [{target.time[0]:g}, {target.time[1]:g}] s (its value function does "
-             f"not record it: re-run mplib solve-dp); it is continued in trim {last} until "
-             f"{target.time[0]:g} s")
-    elif target.time is not None:
-        note(f"the plan arrives at {result.arrival_time:.1f} s, inside the goal's time "
-             f"interval [{target.time[0]:g}, {target.time[1]:g}] s; written as planned")
-    _write_trajectory_solution(solution, reference, source, result.wall_time, inputs)
+    reference, how = plan_trajectory(loaded, result, lib)
+    note(how)
+    _write_trajectory_solution(solution, reference, loaded.scenario.source, result.wall_time,
+                               inputs)
 
 
 def _write_trajectory_solution(solution: Path, trajectory: dict, source,
@@ -1225,6 +1222,84 @@ def commonroad_check(
                 note(text)
     if not all(r.passed for r in results):
         raise typer.Exit(3)
+
+
+@commonroad_app.command("solve")
+@guard
+def commonroad_solve(
+    files: Annotated[list[Path], typer.Argument(
+        help="CommonRoad scenarios (.xml) and folders of them (their *.xml)")],
+    library: Annotated[str, typer.Option(
+        "--library", help="library (file, shipped name, or a family's index.json: its member "
+        "for mu); the value functions are stored in it")],
+    out_dir: Annotated[Path, typer.Option(
+        "--out", help="folder for the solutions, results.json and results.csv (created if "
+        "missing)")],
+    planning_problem: Annotated[str | None, typer.Option(
+        "--planning-problem", help="planning-problem id to solve in every file, or 'all' "
+        "(default: each file's only one)")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="local worker processes (default: the number of cores)")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
+        "(needs mplib[cluster]; its workers must see the files, the library and --out)")] = (
+        None),
+    time_limit: Annotated[float | None, typer.Option(
+        "--time-limit", help="wall-time budget of each plan's search [s]")] = None,
+    mu: CommonRoadMu = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print results.json instead of a "
+                                          "table")] = False,
+) -> None:
+    """Solve a whole folder: each planning problem imported, solve-dp, planned, written as a
+    solution and checked, as tasks on local processes or a Dask cluster. Exit 0 when every
+    task ran, whatever its verdict (the summary says how many are verified)."""
+    from mplib.adapters.commonroad_batch import solve_batch
+
+    pp: int | str | None = planning_problem
+    if planning_problem is not None and planning_problem != "all":
+        try:
+            pp = int(planning_problem)
+        except ValueError:
+            raise MplibError(f"--planning-problem: expected an id or 'all', found "
+                             f"{planning_problem!r}") from None
+    executor = _executor(scheduler, workers)
+    try:
+        with _progress(eta=True) as bar:
+            result = solve_batch(files, _library_file(library), out_dir,
+                                 planning_problem=pp, mu=mu, time_limit_s=time_limit,
+                                 executor=executor, workers=workers,
+                                 progress=_task_progress(bar))
+    finally:
+        if executor is not None:
+            executor.close()
+    if as_json:
+        print_json(json.dumps(result.to_json(), indent=2))
+    else:
+        _solve_table(result)
+    err.print(escape(f"{result.summary} (results.json, results.csv in {result.out})"),
+              soft_wrap=True)
+
+
+def _solve_table(result) -> None:
+    t = Table(title=escape(f"CommonRoad solve → {result.out}"))
+    for col in ("scenario", "pp", "status", "stage", "dp [s]", "plan [s]", "check [s]",
+                "reason"):
+        t.add_column(col)
+    style = {"verified": "green", "not verified": "yellow"}
+    for r in result.rows:
+        t.add_row(escape(r["scenario"]), str(r["planning_problem"] or "-"),
+                  f"[{style.get(r['status'], 'red')}]{r['status']}[/]", r["stage"] or "-",
+                  *(_seconds(r.get(k)) for k in ("solve_dp_s", "plan_s", "check_s")),
+                  escape(r["reason"]))
+    out.print(t)
+    c = result.counts
+    out.print(f"tasks: {c['tasks']}, {c['cached']} cached; {c['solved']} solved, "
+              f"{c['refused']} refused, {c['failed']} failed; {result.wall_time:.1f} s with "
+              f"{result.workers} worker(s)")
+
+
+def _seconds(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
 
 
 # --------------------------------------------------------------------------- exports

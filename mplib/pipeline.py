@@ -507,6 +507,51 @@ def start_value(build: DPBuild) -> tuple[float, str]:
         "of the free grid states reach the target")
 
 
+def plan_scenario(loaded: LoadedScenario, library: str | Path, *, pose=None,
+                  trim: str | None = None, exclude: list[str] | None = None,
+                  max_expansions: int = 400, time_limit_s: float | None = None):
+    """Plan a scenario from its start (or ``pose``, ``trim``) with its stored value function,
+    as ``mplib plan`` does: from scenario time 0, around its moving obstacles.
+
+    Parameters
+    ----------
+    loaded : LoadedScenario
+    library : path
+        The library file holding the scenario's value function (not an index).
+    pose : array (3,), optional
+        Start pose [X m, Y m, ψ rad] (default: the scenario's).
+    trim : str, optional
+        Start trim (default: the scenario's).
+    exclude : list of str, optional
+        Primitives not to use (names or globs), see :meth:`Planner.load`.
+    max_expansions : int
+        States the search may expand.
+    time_limit_s : float, optional
+        Wall-time budget of the search in (X, Y, ψ, q, t) [s].
+
+    Returns
+    -------
+    (Planner, Plan)
+        ``Plan.feasible`` false with its ``reason`` when there is no plan.
+
+    Raises
+    ------
+    LibraryError
+        The value function is missing or was solved for another scenario, μ or vehicle.
+    """
+    from mplib.planning.planner import Planner
+
+    scen = loaded.scenario
+    planner = Planner.load(library, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
+                           vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
+                           exclude=exclude)
+    result = planner.plan(list(scen.start.pose if pose is None else pose),
+                          scen.start.trim if trim is None else trim,
+                          max_expansions=max_expansions, t0=0.0, moving=scen.build_moving(),
+                          time_limit_s=time_limit_s)
+    return planner, result
+
+
 def _scenario_library(loaded: LoadedScenario, library: str | Path | None
                       ) -> tuple[Path, str | None]:
     """The library of a scenario: ``library``, else its ``library`` key; a family's

@@ -76,6 +76,40 @@ def solution_text(trajectory: dict[str, np.ndarray], source: Any, *,
     return CommonRoadSolutionWriter(solution).dump()
 
 
+def plan_trajectory(loaded, plan, lib) -> tuple[dict[str, np.ndarray], str | None]:
+    """The trajectory of a plan that its CommonRoad solution holds, and a note on its time.
+
+    ``plan.reference(dt)`` at the scenario's time step; a plan that arrives before the goal's
+    time interval (from a value function solved before the interval reached the planner) is
+    continued by :func:`coast_until` in its last trim until the interval begins. The note
+    says which (None without a goal time).
+
+    Parameters
+    ----------
+    loaded : mplib.planning.scenario.LoadedScenario
+        An imported scenario (it has a CommonRoad ``source``).
+    plan : mplib.planning.planner.Plan
+        A feasible plan.
+    lib : mplib.library.Library
+        The library it was planned on (its trims).
+    """
+    source, target = loaded.scenario.source, loaded.scenario.target
+    reference = plan.reference(source.time_step)
+    if target.time is None:
+        return reference, None
+    window = f"[{target.time[0]:g}, {target.time[1]:g}] s"
+    if plan.arrival_time >= target.time[0]:
+        return reference, (f"the plan arrives at {plan.arrival_time:.1f} s, inside the goal's "
+                           f"time interval {window}; written as planned")
+    last = plan.segments[-1].to_trim if plan.segments else plan.start_trim
+    reference = coast_until(reference, plan.start_pose, lib.trims[last], source.time_step,
+                            target.time[0])
+    return reference, (f"the plan arrives at {plan.arrival_time:.1f} s, before the goal's time "
+                       f"interval {window} (its value function does not record it: re-run "
+                       f"mplib solve-dp); it is continued in trim {last} until "
+                       f"{target.time[0]:g} s")
+
+
 def coast_until(reference: dict[str, np.ndarray], start_pose, trim, dt: float,
                 until: float) -> dict[str, np.ndarray]:
     """The plan's samples continued by coasting in its last trim up to time ``until`` [s].
