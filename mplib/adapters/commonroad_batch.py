@@ -327,7 +327,7 @@ def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *
     files = scenario_files(paths)
     library = Path(library).resolve()
     library_hash = _library_hash(library, mu)
-    folder = _output_folder(Path(out))
+    folder = _output_folder(Path(out)).resolve()
     settings = {"mu": mu, "max_expansions": int(max_expansions), "time_limit_s": time_limit_s}
     rows: dict[tuple[int, int], dict] = {}
     jobs = []
