@@ -1,26 +1,33 @@
-"""mplib and commonroad-reactive-planner side by side on the CommonRoad scenarios of tests/data.
+"""mplib and commonroad-reactive-planner side by side on a folder of CommonRoad scenarios.
 
-Run: .venv/bin/python bench/bench_commonroad.py [--library LIB ...] [--out DIR] [--json OUT]
-     [--no-mplib] [--no-peer] [--peer-venv DIR] [--peer-timeout S] [--scenario STEM ...]
+Run: .venv/bin/python bench/bench_commonroad.py [FOLDER_OR_FILE ...] [--library LIB]
+     [--workers N] [--time-limit S] [--out DIR] [--json OUT] [--no-mplib] [--no-peer]
+     [--peer-venv DIR] [--peer-timeout S] [--peer-setting NAME ...] [--scenario STEM ...]
 
-Both planners' solution files are judged by the same checker, `mplib commonroad check
-SCENARIO.xml SOLUTION.xml --json` (commonroad-drivability-checker: collision with every
-obstacle over time, the road boundary, enclosure in the lanelets, goal reached). Success is
-its verdict (``passed``). For each run: planning time, trajectory length [m] and duration
-[s], the smallest clearance to obstacles [m], or why it could not run.
+The dev set: ``bench/bench_commonroad.py ../shared/commonroad/dev`` (default: the five
+scenarios of tests/data/commonroad).
 
-* mplib: a clean function of the CLI: `commonroad import --library`, `solve-dp`, `plan
-  --solution` and `simulate --solution` (the closed loop), each solution checked. The
-  libraries: by default the shipped CommonRoad family specs built with `mplib build` (in
-  ``--out``, cached) and then the shipped `paper_car_mu090`; each scenario takes the first
-  whose trims its import accepts. ``--library`` (repeatable) is a shipped library's name, a
-  library file or a family's ``index.json``; a copy is used (solve-dp stores its value
-  function in the library).
+* mplib: one command for the whole folder, ``mplib commonroad solve FILES --library COPY
+  --out TMP --workers N --json`` (import, solve-dp, plan, the solution, the drivability
+  checker, per planning problem), on a fresh copy of the library and an empty output folder,
+  so nothing comes from an earlier run's caches. The library: by default the general family
+  ``commonroad_dry`` built with ``mplib build`` into ``--out`` (cached there: a rerun builds
+  nothing). Its time per scenario is the task's import + solve-dp + plan + solution writing
+  (the check is left out, as it is for the peer). ``--workers 1`` (the default) runs the
+  tasks one at a time, as the peer runs.
 * the peer: bench/peer_reactive_planner.py in its own environment (``--peer-venv``, made on
   demand with commonroad-reactive-planner==2025.1: its commonroad pins clash with ours), as
   released with its example settings; where that does not pass, again with the documented
-  setting changes of PEER_SETTINGS, each row labelled. Each run has a timeout (its worker
-  processes are killed with it).
+  setting changes of PEER_SETTINGS (``--peer-setting`` picks some), each row labelled. Each
+  run has a timeout (its worker processes are killed with it). Its time is the wall time of
+  the run that the table shows.
+
+Both planners' solutions are judged by the same checker code (mplib's, `mplib commonroad
+check --json` for the peer's files, inside `commonroad solve` for mplib's): collision with
+every obstacle over time, the road boundary, enclosure in the lanelets, the goal, kinematic
+feasibility and the checker's valid_solution where this mplib reports them. Printed: both
+success rates, and per scenario both verdicts (or why not), both times and the ratio
+mplib/peer.
 """
 
 from __future__ import annotations
@@ -49,10 +56,11 @@ PEER_SETTINGS = {
 """The peer's runs: its example settings, then (only where those do not pass) the
 kinematics check in the main process, so that a worker's exception surfaces instead of the
 hang, and a horizon half the example's."""
-FAMILIES = ("commonroad_highway", "commonroad_urban")
-"""The shipped family specs the mplib side builds by default (mplib/data/configs/families)."""
+FAMILY = "commonroad_dry"
+"""The shipped family spec the mplib side builds by default (mplib/data/configs/families)."""
 CHECK_KEYS = ("passed", "collision_free", "first_collision_step", "boundary_free", "enclosed",
-              "goal_reached", "feasible", "states", "length_m", "duration_s", "min_clearance_m")
+              "goal_reached", "feasible", "valid_solution", "states", "length_m", "duration_s",
+              "min_clearance_m")
 
 
 def run(cmd: list[str], cwd: Path, timeout_s: float | None = None
@@ -86,71 +94,47 @@ def check(xml: Path, solution: Path, work: Path) -> dict:
     if code not in (0, 3):
         return {"success": False, "result": f"check failed to run: {last_error(err)}"}
     (verdict,) = json.loads(out)
-    row = {k: verdict[k] for k in CHECK_KEYS}
+    row = {k: verdict.get(k) for k in CHECK_KEYS}
     row["success"] = verdict["passed"]
     return row
 
 
-def library_copy(library: str, work: Path, stem: str) -> Path:
+def library_copy(library: str, work: Path) -> Path:
     """A copy of --library in ``work``: a shipped name or a file, or a family's folder."""
     from mplib.library.index import is_family_index
     from mplib.resources import shipped
 
     source = shipped("library").get(library, Path(library))
     if is_family_index(source):
-        folder = shutil.copytree(Path(source).parent, work / f"{stem}-family")
+        folder = shutil.copytree(Path(source).parent, work / "library",
+                                 ignore=shutil.ignore_patterns(".cache"))
         return folder / Path(source).name
-    target = work / f"{stem}.h5"
+    target = work / Path(source).name
     shutil.copy(source, target)
     return target
 
 
-def bench_mplib(xml: Path, libraries: list[str], work: Path) -> list[dict]:
-    """mplib's rows for one scenario, on the first of ``libraries`` the import accepts (its
-    speed check); messages name the library as given, not its copy."""
-    refusals = []
-    for k, library in enumerate(libraries):
-        lib = library_copy(library, work, f"{xml.stem}-{k}")
-        rows = mplib_rows(xml, lib, library, work)
-        for row in rows:
-            if "result" in row:
-                row["result"] = row["result"].replace(str(lib), library)
-        if not rows[0].get("result", "").startswith("import refused"):
-            return rows
-        refusals.append(rows[0]["result"])
-    return [{"planner": "mplib", "setting": "--library " + " | ".join(libraries),
-             "scenario": xml.stem, "success": False, "result": "; ".join(refusals)}]
+def bench_mplib(xmls: list[Path], library: str, work: Path, workers: int,
+                time_limit: float | None) -> tuple[dict[str, dict], float]:
+    """mplib's row per scenario (its first planning problem's), and the command's wall
+    time [s]."""
+    lib = library_copy(library, work)
+    extra = ["--time-limit", str(time_limit)] if time_limit else []
+    code, out, err, secs = mplib("commonroad", "solve", *map(str, xmls), "--library", str(lib),
+                                 "--out", str(work / "mplib"), "--workers", str(workers),
+                                 "--json", *extra, cwd=work)
+    if code != 0:
+        sys.exit(f"mplib commonroad solve failed: {last_error(err)}")
+    rows: dict[str, dict] = {}
+    for r in json.loads(out)["rows"]:
+        r["reason"] = r["reason"].replace(str(lib), library)
+        r["time_s"] = round(sum(r.get(f"{s}_s") or 0.0 for s in MPLIB_STAGES), 2)
+        rows.setdefault(r["scenario"], r)
+    return rows, secs
 
 
-def mplib_rows(xml: Path, lib: Path, library: str, work: Path) -> list[dict]:
-    row: dict = {"planner": "mplib", "setting": f"--library {library}", "scenario": xml.stem}
-    scenario = work / f"{xml.stem}.yaml"
-    code, out, err, _ = mplib("commonroad", "import", str(xml), "--out", str(scenario),
-                              "--library", str(lib), "--json", "--force", cwd=work)
-    if code != 0:
-        return [{**row, "success": False, "result": f"import refused: {last_error(err)}"}]
-    code, out, err, secs = mplib("solve-dp", str(scenario), "--library", str(lib), "--json",
-                                 cwd=work)
-    row["solve_dp_s"] = round(secs, 1)
-    if code not in (0, 3):
-        return [{**row, "success": False, "result": f"solve-dp failed: {last_error(err)}"}]
-    solution = work / f"{xml.stem}_plan.xml"
-    code, out, err, _ = mplib("plan", str(scenario), "--library", str(lib), "--json",
-                              "--solution", str(solution), cwd=work)
-    if code != 0:
-        return [{**row, "success": False, "result": f"no plan: {last_error(err)}"}]
-    row["query_ms"] = round(json.loads(out)["query_ms"], 2)
-    row["planning"] = f"solve-dp {row['solve_dp_s']} s + query {row['query_ms']} ms"
-    row.update(check(xml, solution, work))
-    closed = {**row, "setting": f"{row['setting']}, simulate (closed loop)"}
-    sim = work / f"{xml.stem}_sim.xml"
-    code, out, err, secs = mplib("simulate", str(scenario), "--library", str(lib),
-                                 "--json", "--solution", str(sim), cwd=work)
-    closed["simulate_s"] = round(secs, 1)
-    if code not in (0, 4) or not sim.is_file():
-        return [row, {**closed, "success": False,
-                      "result": f"simulate failed: {last_error(err)}"}]
-    return [row, {**closed, **check(xml, sim, work)}]
+MPLIB_STAGES = ("import", "solve_dp", "plan", "solution")
+"""The stages of a ``commonroad solve`` task that make mplib's time (the check is not)."""
 
 
 def build_family(spec: str, out: Path) -> Path:
@@ -177,9 +161,11 @@ def peer_python(venv: Path) -> str:
     return str(python)
 
 
-def bench_peer(python: str, xml: Path, work: Path, timeout_s: float) -> list[dict]:
+def bench_peer(python: str, xml: Path, work: Path, timeout_s: float,
+               settings: list[str]) -> list[dict]:
     rows = []
-    for setting, extra in PEER_SETTINGS.items():
+    for setting in settings:
+        extra = PEER_SETTINGS[setting]
         row: dict = {"planner": "commonroad-reactive-planner 2025.1", "setting": setting,
                      "scenario": xml.stem}
         solution = work / f"{xml.stem}_peer_{len(rows)}.xml"
@@ -229,32 +215,53 @@ def fmt(value, unit: str = "", digits: int = 2) -> str:
     return f"{value:.{digits}f}{unit}" if isinstance(value, float) else f"{value}{unit}"
 
 
-def table(rows: list[dict]) -> str:
-    lines = ["| scenario | planner | setting | success | planning time | length | duration "
-             "| min clearance | result / why |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        why = r.get("result") or ""
-        if "passed" in r and not r["passed"]:
-            failed = [k for k in ("collision_free", "boundary_free", "enclosed", "goal_reached")
-                      if not r[k]]
-            why = "; ".join(filter(None, [why, "fails: " + ", ".join(failed)]))
+def mplib_verdict(r: dict | None) -> str:
+    if r is None:
+        return "—"
+    return "verified" if r["verified"] else f"no: {r['stage']}: {r['reason']}"
+
+
+def peer_verdict(r: dict | None) -> str:
+    if r is None:
+        return "—"
+    if r["success"]:
+        return f"verified ({r['setting']})"
+    failed = [k for k in ("collision_free", "boundary_free", "enclosed", "goal_reached",
+                          "feasible", "valid_solution") if r.get(k) is False]
+    why = "; ".join(filter(None, [r.get("result"), "fails: " + ", ".join(failed)
+                                  if failed else ""]))
+    return f"no ({r['setting']}): {why}"
+
+
+def table(stems: list[str], ours: dict[str, dict], peers: dict[str, dict]) -> str:
+    lines = ["| scenario | mplib | mplib time [s] | peer | peer time [s] | mplib/peer |",
+             "|---|---|---|---|---|---|"]
+    for stem in stems:
+        m, p = ours.get(stem), peers.get(stem)
+        tm, tp = (m or {}).get("time_s"), (p or {}).get("wall_s")
+        ratio = f"{tm / tp:.2f}" if tm and tp else "—"
         lines.append(" | ".join([
-            f"| {r['scenario']}", r["planner"], r["setting"], "yes" if r["success"] else "no",
-            r.get("planning", "—"), fmt(r.get("length_m"), " m", 1),
-            fmt(r.get("duration_s"), " s", 1), fmt(r.get("min_clearance_m"), " m"),
-            why.replace("|", "/") + " |"]))
+            f"| {stem}", mplib_verdict(m).replace("|", "/"), fmt(tm),
+            peer_verdict(p).replace("|", "/"), fmt(tp), ratio + " |"]))
     return "\n".join(lines)
+
+
+def rate(rows: dict[str, dict], key: str, n: int) -> str:
+    k = sum(bool(r[key]) for r in rows.values())
+    return f"{k}/{n} ({100 * k / n:.0f} %)" if n else "—"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--library", action="append",
-                        help="shipped library name, library file, or family index.json; "
-                        "repeated: each scenario uses the first its import accepts (default: "
-                        "the shipped CommonRoad families, built into --out with mplib build, "
-                        "then paper_car_mu090)")
+    parser.add_argument("paths", nargs="*", type=Path, default=[DATA],
+                        help="CommonRoad files and folders of them (default: tests/data/"
+                        "commonroad; the dev set: ../shared/commonroad/dev)")
+    parser.add_argument("--library", help="shipped library name, library file, or family "
+                        f"index.json (default: {FAMILY}, built into --out with mplib build)")
+    parser.add_argument("--workers", type=int, default=1, help="mplib's --workers")
+    parser.add_argument("--time-limit", type=float, help="mplib's --time-limit [s]")
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench_commonroad",
-                        help="where the default families are built (cached: a rerun is "
+                        help="where the default family is built (cached: a rerun is "
                         "seconds)")
     parser.add_argument("--json", type=Path, help="write every row to this JSON file")
     parser.add_argument("--no-mplib", action="store_true", help="run the peer only")
@@ -263,30 +270,43 @@ def main() -> None:
                         help="the peer's own environment (made if missing)")
     parser.add_argument("--peer-timeout", type=float, default=180.0,
                         help="[s] per peer run")
+    parser.add_argument("--peer-setting", action="append", choices=list(PEER_SETTINGS),
+                        help="the peer's settings to try, in order (default: all)")
     parser.add_argument("--scenario", nargs="+", help="only these scenario stems")
     args = parser.parse_args()
-    xmls = sorted(DATA.glob("*.xml"))
+    xmls = []
+    for p in args.paths:
+        xmls += sorted(p.glob("*.xml")) if p.is_dir() else [p]
     if args.scenario:
         unknown = set(args.scenario) - {x.stem for x in xmls}
         if unknown:
-            parser.error(f"no scenario {', '.join(sorted(unknown))} in {DATA}")
+            parser.error(f"no scenario {', '.join(sorted(unknown))} in {args.paths}")
         xmls = [x for x in xmls if x.stem in args.scenario]
-    libraries = args.library
-    if libraries is None and not args.no_mplib:
-        libraries = [str(build_family(spec, args.out)) for spec in FAMILIES] + [
-            "paper_car_mu090"]
+    stems = [x.stem for x in xmls]
+    ours: dict[str, dict] = {}
+    peers: dict[str, dict] = {}
+    peer_rows: list[dict] = []
     python = None if args.no_peer else peer_python(args.peer_venv)
-    rows: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp:
-        for xml in xmls:
-            if not args.no_mplib:
-                rows += bench_mplib(xml, libraries, Path(tmp))
-            if python is not None:
-                rows += bench_peer(python, xml, Path(tmp), args.peer_timeout)
+        if not args.no_mplib:
+            library = args.library or str(build_family(FAMILY, args.out))
+            ours, secs = bench_mplib(xmls, library, Path(tmp), args.workers, args.time_limit)
+            print(f"mplib commonroad solve: {secs:.1f} s for {len(xmls)} files",
+                  file=sys.stderr, flush=True)
+        for xml in xmls if python is not None else []:
+            rows = bench_peer(python, xml, Path(tmp), args.peer_timeout,
+                              args.peer_setting or list(PEER_SETTINGS))
+            peer_rows += rows
+            peers[xml.stem] = next((r for r in rows if r["success"]), rows[0])
             print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
-    print(table(rows))
+    print(table(stems, ours, peers))
+    print()
+    if ours:
+        print(f"mplib verified: {rate(ours, 'verified', len(stems))}")
+    if peers:
+        print(f"peer verified:  {rate(peers, 'success', len(stems))}")
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+        args.json.write_text(json.dumps({"mplib": ours, "peer": peer_rows}, indent=1))
 
 
 if __name__ == "__main__":
