@@ -91,9 +91,7 @@ def solve_task(xml: str, library: str, planning_problem: int | None, settings: d
         (:data:`CHECK_KEYS`), ``value_function`` (``solved`` or ``cached``), the seconds of
         each stage (``<stage>_s``) and ``total_s``.
     """
-    row = {"file": xml, "scenario": Path(xml).stem, "planning_problem": planning_problem,
-           "status": "refused", "verified": False, "stage": "", "reason": "",
-           "solution": None, **dict.fromkeys(CHECK_KEYS), "value_function": None}
+    row = _row(xml, planning_problem, "refused")
     t0 = time.perf_counter()
     try:
         _run_stages(row, xml, library, planning_problem, settings, Path(solution))
@@ -101,6 +99,13 @@ def solve_task(xml: str, library: str, planning_problem: int | None, settings: d
         row["reason"] = " ".join(str(exc).split())
     row["total_s"] = round(time.perf_counter() - t0, 3)
     return row
+
+
+def _row(xml: str, planning_problem: int | None, status: str, reason: str = "") -> dict:
+    """A task's row before any stage has run."""
+    return {"file": xml, "scenario": Path(xml).stem, "planning_problem": planning_problem,
+            "status": status, "verified": False, "stage": "", "reason": reason,
+            "solution": None, **dict.fromkeys(CHECK_KEYS), "value_function": None}
 
 
 def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
@@ -401,10 +406,8 @@ def _collect(rows: dict, where: tuple[int, int], args: tuple):
         if outcome.result is not None:
             rows[where] = dict(outcome.result, cached=outcome.status == "cached")
             return
-        rows[where] = {"file": xml, "scenario": Path(xml).stem, "planning_problem": pp,
-                       "status": "failed", "verified": False, "stage": "",
-                       "reason": " ".join(outcome.message.split()), "solution": None,
-                       **dict.fromkeys(CHECK_KEYS), "value_function": None, "cached": False}
+        rows[where] = dict(_row(xml, pp, "failed", " ".join(outcome.message.split())),
+                           cached=False)
 
     return landed
 
