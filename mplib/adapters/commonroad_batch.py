@@ -287,9 +287,10 @@ def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *
     paths : list of paths
         CommonRoad files and folders of them (see :func:`scenario_files`).
     library : path
-        A library file or a family's ``index.json``. Value functions are stored in it (its
-        member for μ; a shipped library's working copy in the current folder), so the
-        workers must see it, as they must see the scenario files and ``out``.
+        A library file, a shipped library's name or a family's ``index.json``. Value
+        functions are stored in it (its member for μ; a shipped library's working copy in
+        the current folder), so the workers must see it, as they must see the scenario
+        files and ``out``.
     out : path
         Output folder (created if missing); its ``.cache`` holds the finished tasks.
     planning_problem : int, "all" or None
@@ -316,6 +317,7 @@ def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *
     from mplib.families.cache import Cache, task_key
     from mplib.families.executor import LocalExecutor
     from mplib.families.family import _Job, _Runner
+    from mplib.resources import library_file
 
     require()
     t0 = time.perf_counter()
@@ -330,7 +332,7 @@ def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *
         raise MplibError(f"--planning-problem: expected an id or 'all', found "
                          f"{planning_problem!r}")
     files = scenario_files(paths)
-    library = Path(library).resolve()
+    library = library_file(library).resolve()
     library_hash = _library_hash(library, mu)
     folder = _output_folder(Path(out)).resolve()
     settings = {"mu": mu, "max_expansions": int(max_expansions), "time_limit_s": time_limit_s}
