@@ -18,7 +18,7 @@ from rich.table import Table
 from mplib import __version__
 from mplib.errors import MplibError
 from mplib.resources import library_file, scenario_file, shipped, working_library
-from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
+from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json, say
 from mplib.shell import progress as _progress
 
 app = typer.Typer(
@@ -41,6 +41,9 @@ PlanningProblem = Annotated[int | None, typer.Option(
 Force = Annotated[bool, typer.Option(
     "--force", help="replace an output file of the same kind even if it holds more than "
     "this command writes (never one of its inputs, nor a file of another kind)")]
+SchedulerTimeout = Annotated[float | None, typer.Option(
+    "--scheduler-timeout", help="with --scheduler: seconds to wait for a first worker at a "
+    "scheduler that has none (default 60)")]
 
 
 def _version(value: bool) -> None:
@@ -285,6 +288,7 @@ def build(
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
         "(needs mplib[cluster])")] = None,
+    scheduler_timeout: SchedulerTimeout = None,
     force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
@@ -293,7 +297,7 @@ def build(
     from mplib.families.spec import load_spec
 
     loaded = load_spec(spec)
-    executor = _executor(scheduler, workers)
+    executor = _executor(scheduler, workers, scheduler_timeout)
     try:
         with _progress(eta=True) as bar:
             result = build_family(loaded, out_dir, executor=executor, workers=workers,
@@ -323,20 +327,30 @@ def _task_progress(bar):
         if outcome is not None and outcome.status == "failed":
             err.print(f"  {escape(outcome.name)} [red]failed[/]: "
                       f"{escape(outcome.message)}", soft_wrap=True)
+        elif outcome is not None and not err.is_terminal:  # a log: every task
+            say(f"  {outcome.name}: {outcome.status} ({counts['done']} done, "
+                f"{counts['cached']} cached of {counts['total']} so far)")
 
     return show
 
 
-def _executor(scheduler: str | None, workers: int | None):
+def _executor(scheduler: str | None, workers: int | None, scheduler_timeout: float | None):
     """The Dask executor of ``--scheduler`` (None: the local pool), after checking
-    ``--workers``."""
+    ``--workers`` and ``--scheduler-timeout``."""
     if workers is not None and workers < 1:
         raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
+    if scheduler_timeout is not None:
+        if scheduler is None:
+            raise MplibError("--scheduler-timeout: applies to --scheduler only")
+        if not math.isfinite(scheduler_timeout) or scheduler_timeout <= 0:
+            raise MplibError("--scheduler-timeout: expected a number of seconds > 0, found "
+                             f"{scheduler_timeout:g}")
     if scheduler is None:
         return None
-    from mplib.families.dask_cluster import DaskExecutor
+    from mplib.families.dask_cluster import WORKER_TIMEOUT_S, DaskExecutor
 
-    return DaskExecutor.connect(scheduler)
+    return DaskExecutor.connect(scheduler, scheduler_timeout or WORKER_TIMEOUT_S)
+
 
 
 def _build_json(result) -> dict:
@@ -1244,6 +1258,7 @@ def commonroad_solve(
         "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
         "(needs mplib[cluster]; its workers must see the files, the library and --out)")] = (
         None),
+    scheduler_timeout: SchedulerTimeout = None,
     time_limit: Annotated[float | None, typer.Option(
         "--time-limit", help="wall-time budget of each plan's search [s]")] = None,
     mu: CommonRoadMu = None,
@@ -1262,7 +1277,7 @@ def commonroad_solve(
         except ValueError:
             raise MplibError(f"--planning-problem: expected an id or 'all', found "
                              f"{planning_problem!r}") from None
-    executor = _executor(scheduler, workers)
+    executor = _executor(scheduler, workers, scheduler_timeout)
     try:
         with _progress(eta=True) as bar:
             result = solve_batch(files, _library_file(library), out_dir,

@@ -25,6 +25,7 @@ unexpected exception ends it too, as the executor reports it. Neither stops the 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -35,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mplib import interrupts
 from mplib.errors import MplibError, WriteRefused
 
 TASK_KIND = "commonroad-solve"
@@ -355,16 +357,27 @@ def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *
                              then=_collect(rows, (i, j), args), key=key,
                              fresh=_solution_kept(Cache(folder / CACHE_NAME), key)))
     owned = executor is None
-    executor = executor or LocalExecutor(workers, warm_up=warm_up)
-    runner = _Runner(executor, Cache(folder / CACHE_NAME), progress, t0)
+    runner = None
     try:
+        if owned:
+            executor = LocalExecutor(workers, warm_up=warm_up)
+        runner = _Runner(executor, Cache(folder / CACHE_NAME), progress, t0)
         # the tasks of one file share its value function's name in the library: one at a
         # time (the next is queued as the previous lands), the files in parallel
         for _, chain in _by_file(jobs).items():
             _chain(runner, chain)
         runner.drain()
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: stop the workers now, say what is kept
+        if owned and executor is not None:
+            with contextlib.suppress(KeyboardInterrupt), interrupts.deferred():
+                executor.close(cancel=True)
+        finished = sum(o.status in ("done", "cached") for o in runner.outcomes) if runner else 0
+        raise interrupts.Interrupted(
+            f"{finished} of {len(jobs)} task(s) had finished and are in the cache "
+            f"{folder / CACHE_NAME} (a rerun resumes from them); {RESULTS_JSON} and "
+            f"{RESULTS_CSV} were not written") from None
     finally:
-        if owned:
+        if owned and executor is not None:
             executor.close()
     ordered = [rows[k] for k in sorted(rows)]
     cached = sum(o.status == "cached" for o in runner.outcomes)

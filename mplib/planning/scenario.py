@@ -244,8 +244,8 @@ class ObstacleConfig:
 
 
 @dataclass(frozen=True)
-class TargetConfig:
-    """The target set: a box in X [m] × Y [m], optionally an interval of ψ [rad] and polygons
+class GoalStateConfig:
+    """One goal state: a box in X [m] × Y [m], optionally an interval of ψ [rad] and polygons
     the position must lie in; optionally a time and a speed interval to arrive in (the
     planner's search in (X, Y, ψ, q, t) honours them, :mod:`mplib.planning.timed`)."""
 
@@ -273,6 +273,48 @@ class TargetConfig:
         for i, vertices in enumerate(self.polygons or ()):
             _check_points(vertices, f"polygons[{i}]", 3)
             _check_geometry(f"polygons[{i}]", Polygon, vertices)
+
+    def contains(self, poses: ArrayLike) -> np.ndarray:
+        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons)."""
+        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses)
+
+    def meets(self, t: float, speed: float) -> bool:
+        """Whether time t [s] and speed [m/s] lie in the time and speed intervals (±1e-9)."""
+        in_time = self.time is None or self.time[0] - 1e-9 <= t <= self.time[1] + 1e-9
+        return in_time and (self.speed is None
+                            or self.speed[0] - 1e-9 <= speed <= self.speed[1] + 1e-9)
+
+
+@dataclass(frozen=True)
+class TargetConfig(GoalStateConfig):
+    """The target set: one goal state (the keys of :class:`GoalStateConfig`), or several
+    alternative ones (``alternatives``: reached when any one is, as a CommonRoad goal of
+    several states), with x and y then the box that holds them all (the DP's grid check)."""
+
+    alternatives: list[GoalStateConfig] | None = None
+    """Alternative goal states; with them x and y only bound them, and psi, polygons, time
+    and speed stay unset."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.alternatives is None:
+            return
+        if not self.alternatives:
+            raise ValueError("alternatives: expected at least one goal state")
+        for key in ("psi", "polygons", "time", "speed"):
+            if getattr(self, key) is not None:
+                raise ValueError(f"{key}: expected it inside each of the alternatives, not "
+                                 "beside them")
+        for i, a in enumerate(self.alternatives):
+            if not (self.x[0] <= a.x[0] and a.x[1] <= self.x[1] and self.y[0] <= a.y[0]
+                    and a.y[1] <= self.y[1]):
+                raise ValueError(f"alternatives[{i}]: expected a box inside x {self.x!r}, "
+                                 f"y {self.y!r}, found x {a.x!r}, y {a.y!r}")
+
+    @property
+    def states(self) -> list[GoalStateConfig]:
+        """The goal states: the alternatives, else the target itself."""
+        return list(self.alternatives) if self.alternatives else [self]
 
 
 @dataclass(frozen=True)
@@ -524,6 +566,11 @@ class DriverSettings:
     blend_time: float = bounded(0.2, doc="driver → controller blend [s]", ge=0.0)
 
 
+MPC_STEP_BUDGET_S = 0.01
+"""The MPC's share of each control period [s] that a replanning query leaves it (our
+estimate: the rti step's median is a few ms, summary ``mpc_ms_median``)."""
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Closed-loop simulation settings (planner + MPC + plant)."""
@@ -532,6 +579,9 @@ class SimConfig:
     control_dt: float = bounded(0.05, doc="MPC sample time [s]", gt=0.0)
     plant_dt: float = bounded(0.001, doc="plant integration step [s]", gt=0.0)
     replan_dt: float = bounded(0.5, doc="planner period [s]", gt=0.0)
+    plan_time_limit_s: float | None = bounded(
+        None, doc="wall-time limit of a replanning query [s]; default: replan_dt minus the "
+        "MPC's share (MPC_STEP_BUDGET_S per control period)", gt=0.0)
     driver: Literal["autonomous", "attentive", "distracted"] = "autonomous"
     takeover_alpha_max_deg: float = bounded(3.7, doc="takeover threshold on α_max [deg]", gt=0.0)
     plant: PlantConfig = field(default_factory=PlantConfig)
@@ -550,9 +600,22 @@ class SimConfig:
                     f"{coarse}: expected a whole multiple of {fine} ({getattr(self, fine)!r} s), "
                     f"found {getattr(self, coarse)!r} s"
                 )
+        if self.plan_time_limit_s is None and self.control_dt <= MPC_STEP_BUDGET_S:
+            raise ValueError(f"plan_time_limit_s: expected a value: the default, replan_dt "
+                             f"minus {MPC_STEP_BUDGET_S:g} s per control period for the MPC, "
+                             f"leaves no time at control_dt = {self.control_dt!r} s")
         if abs(self.mpc.dt - self.control_dt) > 1e-12:
             raise ValueError(f"mpc.dt: expected the control period control_dt = "
                              f"{self.control_dt!r} s, found {self.mpc.dt!r} s")
+
+    @property
+    def query_time_limit_s(self) -> float:
+        """The wall-time limit of a replanning query [s]: ``plan_time_limit_s``, else
+        ``replan_dt`` minus :data:`MPC_STEP_BUDGET_S` for each control period in it."""
+        if self.plan_time_limit_s is not None:
+            return self.plan_time_limit_s
+        steps = round(self.replan_dt / self.control_dt)
+        return steps * (self.control_dt - MPC_STEP_BUDGET_S)
 
 
 @dataclass(frozen=True)
@@ -653,11 +716,10 @@ class Scenario:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
         The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
-        with ``polygons`` the position must lie in one of them too. ``time`` and ``speed``
-        are not tested.
+        with ``polygons`` the position must lie in one of them too; with ``alternatives``,
+        in the pose set of any one of them. ``time`` and ``speed`` are not tested.
         """
-        t = self.target
-        return target_set_contains(t.x, t.y, t.psi, t.polygons, poses)
+        return np.any([g.contains(poses) for g in self.target.states], axis=0)
 
     def __post_init__(self) -> None:
         g, (x, y, _) = self.grid, self.start.pose
@@ -750,5 +812,7 @@ def scenario_from_mapping(data: Any, path: str | Path) -> LoadedScenario:
     planning = {k: v for k, v in to_mapping(scenario).items()
                 if k not in ("description", "sim", "library", "start", "expect", "source")}
     planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
+    if scenario.target.alternatives is None:  # a target of one state hashes as before
+        del planning["target"]["alternatives"]
     return LoadedScenario(scenario, path, text, text_hash(text),
                           text_hash(dump_yaml(planning)), vehicle_path, library_path)
