@@ -14,6 +14,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 from rich.table import Table
+from typer.core import TyperArgument, TyperCommand
 
 from mplib import __version__
 from mplib.errors import MplibError
@@ -31,7 +32,7 @@ SHIPPED_CONFIGS = "the shipped example"
 ScenarioArg = Annotated[str, typer.Argument(
     help="scenario YAML, the name of a shipped scenario (see mplib scenarios), or a "
     "CommonRoad .xml (imported in memory, as mplib commonroad import would; needs --library "
-    "and mplib[commonroad])")]
+    "and mplib-agile[commonroad])")]
 CommonRoadMu = Annotated[float | None, typer.Option(
     "--mu", help="road friction μ [-] of a CommonRoad .xml (CommonRoad has none; default "
     "0.9, dry)")]
@@ -77,6 +78,13 @@ def _num(x: float, digits: int = 3) -> str:
     return f"{x if abs(x) >= 0.5 * 10**-digits else 0.0:.{digits}f}"
 
 
+def _name_column(table: Table, header: str, names) -> None:
+    """A table column of names (trims, maneuvers) that a narrow terminal never cuts: the
+    other columns wrap instead."""
+    table.add_column(escape(header), no_wrap=True,
+                     min_width=max((len(str(n)) for n in names), default=0))
+
+
 def _deg(x: float) -> str:
     return _num(math.degrees(x), 2)
 
@@ -107,6 +115,8 @@ def trims(
         from mplib.plots.trims import plot_branches
 
         plot_branches(build.model, build.results, png)
+    if build.path is None:
+        note("no --out: the trims were solved and no library was written")
     results = build.results
     if as_json:
         payload = {
@@ -119,10 +129,11 @@ def trims(
         return
     vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
     table = Table(title=escape(f"Trims of {vehicle} at μ = {mu}"))
-    for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
+    _name_column(table, "trim", [r.name for r in results])
+    for col in ("paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
                 "β [deg]", "α_f [deg]", "α_r [deg]", "util", "residual", "max Re λ [1/s]", "stable",
                 "ms"):
-        table.add_column(escape(col), justify="right" if col not in ("trim", "paper") else "left")
+        table.add_column(escape(col), justify="right" if col != "paper" else "left")
     for r in results:
         table.add_row(
             r.name, r.paper_id or "-", *[_num(v) for v in r.body_state],
@@ -133,8 +144,9 @@ def trims(
         )
     out.print(table)
     cmp = Table(title="Ours vs the paper's Table I (ours / paper, difference)")
-    for col in ("trim", "ẋ", "ẏ", "ψ̇", "δ_f", "σ_r"):
-        cmp.add_column(col, justify="left" if col == "trim" else "right")
+    _name_column(cmp, "trim", [f"{r.name} ({r.paper_id})" for r in results if r.paper_id])
+    for col in ("ẋ", "ẏ", "ψ̇", "δ_f", "σ_r"):
+        cmp.add_column(col, justify="right")
     for r in results:
         ref = TABLE_I.get(r.paper_id)
         if ref is None:
@@ -235,9 +247,10 @@ def _maneuver_json(r, ref) -> dict:
 
 def _maneuver_tables(build, table_ii) -> None:
     t = Table(title=escape(f"Maneuvers in {build.path} (ours / paper Table II, difference)"))
-    for col in ("maneuver", "paper", "from → to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
+    _name_column(t, "maneuver", [r.name for r in build.results])
+    for col in ("paper", "from → to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
                 "α_max [deg]", "it", "solve [s]", "landing err", "status"):
-        t.add_column(escape(col), justify="left" if col in ("maneuver", "from → to") else "right")
+        t.add_column(escape(col), justify="left" if col == "from → to" else "right")
     for r in build.results:
         ref = table_ii.get(r.paper_id)
         disp = [f"{_num(o, 2)}" if ref is None else f"{_num(o, 2)} / {p:.2f} ({o - p:+.2f})"
@@ -287,7 +300,7 @@ def build(
         "--cache", help="task cache folder (default: OUT/.cache)")] = None,
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
-        "(needs mplib[cluster])")] = None,
+        "(needs mplib-agile[cluster])")] = None,
     scheduler_timeout: SchedulerTimeout = None,
     force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
@@ -457,17 +470,21 @@ def clothoid(
     t = Table(title="four-clothoid lane change (p10)", show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
-    t.add_row("ΔX, ΔY [m]", f"{dX:.3f}, {dY:.3f}")
-    t.add_row("length 4L [m] / duration [s]", f"{result['length']:.2f} / {result['duration']:.2f}")
-    t.add_row("peak curvature 2a²L [1/m]", f"{kappa:.5f}")
-    t.add_row("max heading 2a²L² [deg]", f"{math.degrees(result['max_heading']):.2f}")
-    t.add_row("peak lateral acceleration [m/s²]", f"{result['peak_lateral_acceleration']:.3f}")
-    t.add_row(f"eq. 10 limit k·μ·g/ẋ² [1/m] (k = {k:.3f})", f"{limit:.5f}")
+    rows = [("ΔX, ΔY [m]", f"{dX:.3f}, {dY:.3f}"),
+            ("length 4L [m] / duration [s]",
+             f"{result['length']:.2f} / {result['duration']:.2f}"),
+            ("peak curvature 2a²L [1/m]", f"{kappa:.5f}"),
+            ("max heading 2a²L² [deg]", f"{math.degrees(result['max_heading']):.2f}"),
+            ("peak lateral acceleration [m/s²]", f"{result['peak_lateral_acceleration']:.3f}"),
+            (f"eq. 10 limit k·μ·g/ẋ² [1/m] (k = {k:.3f})", f"{limit:.5f}")]
+    for quantity, value in rows:  # escaped: rich would take "[m]" for a style
+        t.add_row(escape(quantity), value)
     t.add_row("feasible", "[green]yes[/]" if result["feasible"] else "[red]no[/]")
     out.print(t)
 
 
-@app.command("solve-dp")
+@app.command("solve-dp", short_help="Solve the dynamic program (eq. 13) of a scenario into "
+             "its library.")
 @guard
 def solve_dp_cmd(
     scenario: ScenarioArg,
@@ -491,8 +508,10 @@ def solve_dp_cmd(
 
         def sized(problem, configurations: int) -> None:
             n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
-            tasks["transitions"] = bar.add_task("placing and checking actions", total=n)
-            tasks["sweeps"] = bar.add_task("value iteration sweeps", total=None)
+            both = ("" if configurations == 1 else
+                    f" ({configurations} solves: every obstacle, static ones only)")
+            tasks["transitions"] = bar.add_task(f"placing and checking actions{both}", total=n)
+            tasks["sweeps"] = bar.add_task(f"value iteration sweeps{both}", total=None)
 
         build = solve_dp(loaded, library, on_problem=sized,
                          progress=lambda stage, k: bar.advance(tasks[stage], k),
@@ -537,6 +556,10 @@ def _value_table(summary: dict, build, j_start: float) -> None:
               f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
     t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
+    if build.static is not None:  # pop-up obstacles: a second solve without them
+        sv = build.static[1]
+        t.add_row("and without the pop-up obstacles", f"{summary['actions']} actions, "
+                  f"{sv.iterations} sweeps / {sv.residual:.1e}")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
@@ -563,7 +586,7 @@ def plan(
     solution: Annotated[Path | None, typer.Option(
         "--solution", help="CommonRoad solution file (.xml) of a feasible plan (a scenario "
         "imported with mplib commonroad import, or a CommonRoad .xml; needs "
-        "mplib[commonroad])")] = None,
+        "mplib-agile[commonroad])")] = None,
     mu: CommonRoadMu = None,
     planning_problem: PlanningProblem = None,
     max_expansions: Annotated[int, typer.Option(
@@ -679,12 +702,14 @@ def _parse_start(text: str) -> tuple[list[float], str]:
 def _plan_table(planner, result) -> None:
     start = ", ".join(f"{v:.2f}" for v in result.start_pose)
     t = Table(title=escape(f"plan for {planner.scenario} from ({start}) in {result.start_trim}"))
-    for col in ("#", "kind", "name", "from → to", "duration [s]", "end pose [m, m, rad]",
-                "cost", "α_max [deg]"):
+    names = [s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
+                       if s.kind == "clothoid" else "") for s in result.segments]
+    t.add_column("#")
+    t.add_column("kind")
+    _name_column(t, "name", names)
+    for col in ("from → to", "duration [s]", "end pose [m, m, rad]", "cost", "α_max [deg]"):
         t.add_column(escape(col))
-    for i, s in enumerate(result.segments):
-        name = s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
-                         if s.kind == "clothoid" else "")
+    for i, (s, name) in enumerate(zip(result.segments, names, strict=True)):
         t.add_row(str(i + 1), s.kind, name, f"{s.from_trim} → {s.to_trim}", f"{s.duration:.2f}",
                   ", ".join(f"{v:.2f}" for v in s.end_pose), f"{s.cost:.3f}",
                   _deg(s.alpha_max) if s.kind != "trim" else "")
@@ -719,15 +744,15 @@ def simulate(
     solution: Annotated[Path | None, typer.Option(
         "--solution", help="CommonRoad solution file (.xml) of the executed trajectory (a "
         "scenario imported with mplib commonroad import, or a CommonRoad .xml; needs "
-        "mplib[commonroad])")] = None,
+        "mplib-agile[commonroad])")] = None,
     mu: CommonRoadMu = None,
     planning_problem: PlanningProblem = None,
 ) -> None:
     """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII); exit 4 if
-    the run misses its scenario's ``expect:``."""
+    the run misses its scenario's 'expect:'."""
     from mplib.library import check_replaceable
     from mplib.sim.closed_loop import simulate as run
-    from mplib.sim.closed_loop import steps_per
+    from mplib.sim.closed_loop import steps_per, time_limit_text
 
     picture_folder(png)
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
@@ -779,7 +804,8 @@ def simulate(
     yes = {True: "[green]yes[/]", False: "[red]no[/]"}
     bad = {True: "[red]yes[/]", False: "[green]no[/]"}
     t.add_row("reached target set", yes[s["reached_target"]] + (
-        f" at {s['time_to_target_s']:.2f} s" if s["reached_target"] else ""))
+        f" at {s['time_to_target_s']:.2f} s" if s["reached_target"] else
+        f": {escape(time_limit_text(loaded.scenario.sim.duration, s['plan_arrival_time_s']))}"))
     t.add_row("left the road", bad[s["left_road"]])
     t.add_row("collided", bad[s["collision"]])
     t.add_row("min obstacle clearance", fmt(s["min_clearance_m"], " m", 2))
@@ -856,7 +882,8 @@ def inspect(
     prov.add_row("configs", escape(", ".join(sorted(lib.configs))))
     out.print(prov)
     t = Table(title="trims")
-    for col in ("trim", "paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
+    _name_column(t, "trim", lib.trims)
+    for col in ("paper", "ẋ [m/s]", "ẏ [m/s]", "ψ̇ [rad/s]", "δ_f [rad]", "σ_r [-]",
                 "residual", "stable"):
         t.add_column(escape(col))
     for name, tr in lib.trims.items():
@@ -866,7 +893,8 @@ def inspect(
     out.print(t)
     if lib.maneuvers:
         m = Table(title="maneuvers")
-        for col in ("maneuver", "paper", "from", "to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
+        _name_column(m, "maneuver", lib.maneuvers)
+        for col in ("paper", "from", "to", "τ [s]", "ΔX [m]", "ΔY [m]", "Δψ [rad]",
                     "α_max [deg]", "landing err", "status"):
             m.add_column(escape(col))
         for name, mr in lib.maneuvers.items():
@@ -903,7 +931,8 @@ def _inspect_family(path: Path, as_json: bool) -> None:
     out.print(t)
     for m in index.libraries:
         mt = Table(title=escape(f"maneuvers of {m['path'].name} (μ = {m['mu']:g})"))
-        for col in ("maneuver", "τ [s]", "margin", "front util reached", "build [s]"):
+        _name_column(mt, "maneuver", m.get("maneuvers", {}))
+        for col in ("τ [s]", "margin", "front util reached", "build [s]"):
             mt.add_column(escape(col))
         for name, x in m.get("maneuvers", {}).items():
             mt.add_row(escape(name), f"{x['duration']:.2f}", _opt(x.get("margin")),
@@ -920,7 +949,8 @@ def _automaton_table(lib) -> None:
 
     auto = Automaton.from_library(lib)
     t = Table(title="hybrid automaton (paper Fig. 3): trims and the maneuvers between them")
-    for col in ("trim", "maneuvers out", "maneuvers in"):
+    _name_column(t, "trim", lib.trims)
+    for col in ("maneuvers out", "maneuvers in"):
         t.add_column(col)
     for trim in lib.trims:
         t.add_row(trim, ", ".join(auto.outgoing[trim]) or "[red]none[/]",
@@ -935,7 +965,9 @@ def _automaton_table(lib) -> None:
 @app.command()
 @guard
 def init(
-    folder: Annotated[Path, typer.Argument(help="folder for the copy (created if missing)")],
+    folder: Annotated[Path | None, typer.Argument(
+        help="folder for the copy (created if missing; default: the current folder, if it "
+        "is empty)")] = None,
 ) -> None:
     """Write an editable copy of the example configs and libraries into FOLDER."""
     from mplib.workspace import init_workspace
@@ -985,10 +1017,23 @@ def schema(
     print_json(json.dumps(config_schema(kind), indent=2))
 
 
-@app.command("plot")
+class _PathsCommand(TyperCommand):
+    """A command whose list-of-paths argument reads ``RUN_FILE <path>...`` in its help, not
+    typer's ``<list[Path]>``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            if isinstance(param, TyperArgument) and param.nargs == -1:
+                param.display_type = lambda ctx: "<path>..."
+
+
+@app.command("plot", cls=_PathsCommand)
 @guard
 def plot_cmd(
-    runs: Annotated[list[Path], typer.Argument(help="run files of mplib simulate --out")],
+    runs: Annotated[list[Path], typer.Argument(metavar="RUN_FILE",
+                                               help="one or more run files of mplib "
+                                               "simulate --out")],
     png: Annotated[Path, typer.Option("--png", help="folder for the pictures")] = Path("."),
     force: Annotated[bool, typer.Option(
         "--force", help="replace PNG pictures that mplib did not draw")] = False,
@@ -1056,12 +1101,12 @@ def run(args: list[str]) -> int:
 
 
 # --------------------------------------------------------------------------- CommonRoad
-# The adapter (mplib.adapters.commonroad) needs the optional extra mplib[commonroad]; it is
+# The adapter (mplib.adapters.commonroad) needs the optional extra mplib-agile[commonroad]; it is
 # imported inside the commands only, so the rest of the command line never needs it.
 
 commonroad_app = typer.Typer(
     no_args_is_help=True, rich_markup_mode=None,
-    help="CommonRoad scenarios (needs pip install 'mplib[commonroad]').")
+    help="CommonRoad scenarios (needs pip install 'mplib-agile[commonroad]').")
 app.add_typer(commonroad_app, name="commonroad")
 
 
@@ -1256,7 +1301,7 @@ def commonroad_solve(
         "--workers", help="local worker processes (default: the number of cores)")] = None,
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
-        "(needs mplib[cluster]; its workers must see the files, the library and --out)")] = (
+        "(needs mplib-agile[cluster]; its workers must see the files, the library and --out)")] = (
         None),
     scheduler_timeout: SchedulerTimeout = None,
     time_limit: Annotated[float | None, typer.Option(

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from mplib.cli import app
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, ROOT
 from .helpers import one_line_error
 
 runner = CliRunner()
@@ -91,7 +91,7 @@ def test_unsolvable_trim_names_it_and_keeps_old_library(tmp_path, library):
 def test_unwritable_output(tmp_path):
     line = one_line_error(runner.invoke(app, ["trims", "--out",
                                                str(tmp_path / "no" / "dir" / "x.h5")]), 2)
-    assert "x.h5" in line
+    assert "x.h5" in line and "does not exist" in line   # refused before the solve
 
 
 def test_future_schema_refused(tmp_path, library):
@@ -207,3 +207,116 @@ def test_grid_beyond_the_memory_budget_is_refused_before_allocating(tmp_path, mo
 def test_help_keeps_units_in_brackets():
     res = runner.invoke(app, ["clothoid", "--help"])
     assert "[1/m]" in res.stdout and "pieces [m]" in res.stdout
+
+
+def test_solve_dp_progress_counts_agree_with_its_table(tmp_path):
+    """Issue 18 §15: with pop-up obstacles the DP is solved twice (with and without them);
+    the progress counted both solves while the table showed one. Now the progress says so
+    and the table shows both: the totals agree."""
+    import re
+    import shutil
+
+    import yaml
+
+    data = yaml.safe_load((CONFIGS / "scenarios" / "semi_attentive.yaml").read_text())
+    data.update(vehicle="paper_car", grid={**data["grid"], "x": [150.0, 250.0, 1.0]},
+                start={"pose": [160.0, 0.0, 0.0], "trim": "straight"})
+    path = tmp_path / "popup.yaml"
+    path.write_text(yaml.safe_dump(data))
+    lib = tmp_path / "lib.h5"
+    shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
+    res = runner.invoke(app, ["solve-dp", str(path), "--library", str(lib)])
+    assert res.exit_code == 0, res.output
+    placed = re.search(r"placing and checking actions \(2 solves.*?\): (\d+)/(\d+) \(.*\) done",
+                       res.stderr)
+    sweeps = re.search(r"value iteration sweeps \(2 solves.*?\): (\d+) \(.*\) done", res.stderr)
+    text = " ".join(res.stdout.split())
+    actions = int(re.search(r"trims / actions │ \d+ / (\d+)", text)[1])
+    first = int(re.search(r"sweeps / residual │ (\d+) /", text)[1])
+    second = int(re.search(r"without the pop-up obstacles │ \d+ actions, (\d+) sweeps",
+                           text)[1])
+    assert int(placed[1]) == int(placed[2]) == 2 * actions
+    assert int(sweeps[1]) == first + second
+
+
+def test_init_without_a_folder_fills_an_empty_current_folder_only(tmp_path, monkeypatch):
+    """Issue 18 §15: `mplib init` alone was a usage error; now it takes the current folder
+    if that is empty (as git init does), and refuses one that is not."""
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    res = runner.invoke(app, ["init"])
+    assert res.exit_code == 0, res.output
+    assert (here / "configs" / "scenarios" / "corner_drift.yaml").is_file()
+    assert "cd " not in res.stdout and "mplib solve-dp" in res.stdout
+    res = runner.invoke(app, ["init"])
+    assert "not empty" in one_line_error(res)
+
+
+def test_trims_without_out_says_nothing_was_written_and_names_are_not_cut(tmp_path,
+                                                                        monkeypatch):
+    """Issue 18 §15: every trim name whole in the tables ("straight_s…" was cut at the 160
+    columns of a pipe)."""
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["trims"])
+    assert res.exit_code == 0, res.output
+    assert "no --out: the trims were solved and no library was written" in res.stderr
+    assert "…" not in res.stdout
+    for name in ("straight_slow", "drift_right", "left_turn"):
+        assert f"│ {name} " in res.stdout
+    assert list(tmp_path.iterdir()) == []
+
+
+def _command_paths(group, prefix=()):
+    for name, command in group.commands.items():
+        yield (*prefix, name)
+        if hasattr(command, "commands"):
+            yield from _command_paths(command, (*prefix, name))
+
+
+def test_help_reads_as_plain_text():
+    """Issue 18 §15: the solve-dp summary was cut at "eq.", RST ``backticks`` leaked into
+    simulate --help, and plot's argument read ``runs... <list[Path]>``."""
+    import typer
+
+    top = " ".join(runner.invoke(app, ["--help"]).stdout.split())
+    assert "solve-dp Solve the dynamic program (eq. 13) of a scenario into its library." in top
+    for path in _command_paths(typer.main.get_command(app)):
+        res = runner.invoke(app, [*path, "--help"])
+        assert res.exit_code == 0 and "``" not in res.stdout, path
+    plot = runner.invoke(app, ["plot", "--help"]).stdout
+    assert "{RUN_FILE}..." in plot and "RUN_FILE <path>..." in plot
+    assert "runs..." not in plot and "list[" not in plot
+
+
+def test_the_readme_clothoid_example_is_feasible_and_every_row_has_its_unit():
+    """Issue 18 §15: the README's example was infeasible (ΔY 16.3 m), and rich took "[m]",
+    "[s]", "[deg]" and "[m/s²]" for styles and dropped them."""
+    import shlex
+
+    readme = (ROOT / "README.md").read_text()
+    (line,) = [ln for ln in readme.splitlines() if ln.startswith("mplib clothoid ")]
+    args = shlex.split(line.split("#")[0])[1:]
+    res = runner.invoke(app, [*args, "--json"])
+    assert res.exit_code == 0 and json.loads(res.stdout)["feasible"], res.output
+    assert 3.0 < json.loads(res.stdout)["displacement"][1] < 4.0  # one lane
+    table = runner.invoke(app, args).stdout
+    for row in ("ΔX, ΔY [m]", "length 4L [m] / duration [s]", "max heading 2a²L² [deg]",
+                "peak lateral acceleration [m/s²]"):
+        assert row in table
+
+
+def test_a_scenario_of_another_vehicle_than_the_library_says_how_to_run_it(tmp_path):
+    """Issue 18 §11: a shipped scenario refused by a library (or a family's member) of
+    another vehicle says which key to change."""
+    other = tmp_path / "other_car.yaml"
+    other.write_text((CONFIGS / "vehicles" / "paper_car.yaml").read_text().replace(
+        "name: paper_car", "name: other_car"))
+    trims = tmp_path / "trims.yaml"
+    trims.write_text((CONFIGS / "trims" / "default.yaml").read_text().replace(
+        "../vehicles/paper_car.yaml", str(other)))
+    lib = tmp_path / "other.h5"
+    assert runner.invoke(app, ["trims", str(trims), "--out", str(lib)]).exit_code == 0
+    res = runner.invoke(app, ["solve-dp", "corner_drift", "--library", str(lib)])
+    line = one_line_error(res)
+    assert "built for vehicle 'other_car'" in line and "set its `vehicle:`" in line

@@ -2,6 +2,7 @@
 or hostile input in one line with nothing written."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +13,8 @@ from mplib.cli import app
 
 from .helpers import one_line_error
 
-pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
-pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
+pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad] (commonroad-io)")
+pytest.importorskip("defusedxml", reason="needs the extra mplib-agile[commonroad] (defusedxml)")
 
 DATA = Path(__file__).parent / "data" / "commonroad"
 SCENARIOS = sorted(p.stem for p in DATA.glob("*.xml"))
@@ -154,6 +155,37 @@ def _edited(tmp_path, old, new, count=1):
     path = tmp_path / "edited.xml"
     path.write_text(text.replace(old, new, count))
     return path
+
+
+@pytest.mark.parametrize(("old", "new", "words"), [
+    ('timeStepSize="0.1"', 'timeStepSize="nan"', "time step dt = nan"),
+    ("<x>0.0</x>", "<x>nan</x>", "left vertices is not finite"),
+    ("<x>15.0</x>\n          <y>0.0</y>", "<x>nan</x>\n          <y>0.0</y>",
+     "initial state is not finite"),
+])
+def test_a_nan_in_the_road_the_start_or_dt_is_refused_in_one_line(tmp_path, old, new, words):
+    """Issue 18 §8: these were internal errors (exit 70)."""
+    res, out = _import(tmp_path, _edited(tmp_path, old, new))
+    assert words in one_line_error(res)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("limit", "words"), [
+    ("MAX_LANELETS", "3 lanelets, more than the 2"),
+    ("MAX_LANELET_VERTICES", "more than 100 lanelet vertices"),
+    ("MAX_OBSTACLES", "3 obstacles, more than the 2"),
+])
+def test_an_import_beyond_a_bound_is_refused_naming_the_limit(tmp_path, monkeypatch, limit,
+                                                             words):
+    """Issue 18 §9: the tutorial (3 lanelets, 3 obstacles) against lowered bounds."""
+    from mplib.adapters import commonroad
+
+    monkeypatch.setattr(commonroad, limit, {"MAX_LANELETS": 2, "MAX_LANELET_VERTICES": 100,
+                                            "MAX_OBSTACLES": 2}[limit])
+    res, out = _import(tmp_path, TUTORIAL)
+    line = one_line_error(res)
+    assert words in line and limit in line
+    assert not out.exists()
 
 
 def test_no_planning_problem_is_refused(tmp_path):
@@ -304,6 +336,25 @@ def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
     bad.write_text(EXTERNAL.replace("commonRoad", "CommonRoadSolution"))
     res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])
     assert "DTD" in one_line_error(res)
+
+
+@pytest.mark.parametrize(("edit", "words"), [
+    (lambda s: s.replace("<x>17.2</x>", "<x>nan</x>", 1), "time step 1: position is not finite"),
+    (lambda s: re.sub(r"<stState>.*?</stState>\s*", "", s, flags=re.S), "cannot read"),
+    (lambda s: re.sub(r"<stTrajectory.*?</stTrajectory>\s*", "", s, flags=re.S),
+     "holds no trajectory"),
+])
+def test_a_solution_with_nan_or_no_states_is_refused_in_one_line(tmp_path, edit, words):
+    """Issue 18 §8: NaN states were an internal error, no trajectory at all exited 0."""
+    from mplib.adapters.commonroad_solution import solution_text
+    from mplib.planning.scenario import SourceConfig
+
+    text = solution_text(_straight(0.0, steps=2),
+                         SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1))
+    bad = tmp_path / "solution.xml"
+    bad.write_text(edit(text))
+    res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])
+    assert words in one_line_error(res)
 
 
 def _solved(tmp_path, xml, library):
