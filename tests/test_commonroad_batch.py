@@ -171,3 +171,20 @@ def test_a_folder_is_solved_verified_and_workers_do_not_change_the_results(tmp_p
     assert again["counts"]["cached"] == 2
     assert _rows(tmp_path / "one")["USA_US101-3_3_T-1"]["value_function"] == "cached"
     assert Path(us101["solution"]).is_file()
+
+
+def test_through_a_dask_scheduler_the_rows_equal_the_serial_ones(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    folder = _folder(tmp_path, TUTORIAL)
+    lib = _library(tmp_path)
+    serial = solve_batch([folder], lib, tmp_path / "serial", executor=SerialExecutor())
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        res = runner.invoke(app, ["commonroad", "solve", str(folder), "--library", str(lib),
+                                  "--out", str(tmp_path / "dask"), "--json", "--scheduler",
+                                  cluster.scheduler_address])
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.stdout)["rows"]
+    keep = ("scenario", "status", "stage", "reason", "solution")
+    assert [{k: r[k] for k in keep} for r in rows] == [
+        {k: r[k] for k in keep} for r in serial.rows]
