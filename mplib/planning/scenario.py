@@ -274,9 +274,11 @@ class GoalStateConfig:
             _check_points(vertices, f"polygons[{i}]", 3)
             _check_geometry(f"polygons[{i}]", Polygon, vertices)
 
-    def contains(self, poses: ArrayLike) -> np.ndarray:
-        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons)."""
-        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses)
+    def contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
+        """Whether poses (..., 3) [m, m, rad] meet the pose part (box, ψ, polygons);
+        ``reference``: see :func:`~mplib.planning.geometry.target_set_contains`."""
+        return target_set_contains(self.x, self.y, self.psi, self.polygons, poses,
+                                   reference=reference)
 
     def meets(self, t: float, speed: float) -> bool:
         """Whether time t [s] and speed [m/s] lie in the time and speed intervals (±1e-9)."""
@@ -712,14 +714,15 @@ class Scenario:
         """ẋ_ref [m/s]: ``reference.speed``, or else the start trim's speed ẋ [m/s]."""
         return start_trim_speed if self.reference.speed is None else self.reference.speed
 
-    def target_contains(self, poses: ArrayLike) -> np.ndarray:
+    def target_contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
         """Whether poses (..., 3) [m, m, rad] lie in the target set; bool (...).
 
         The ψ interval is taken modulo 2π: ψ is in [lo, hi] if (ψ − lo) mod 2π ≤ hi − lo;
         with ``polygons`` the position must lie in one of them too; with ``alternatives``,
         in the pose set of any one of them. ``time`` and ``speed`` are not tested.
+        ``reference``: see :func:`~mplib.planning.geometry.target_set_contains`.
         """
-        return np.any([g.contains(poses) for g in self.target.states], axis=0)
+        return np.any([g.contains(poses, reference) for g in self.target.states], axis=0)
 
     def __post_init__(self) -> None:
         g, (x, y, _) = self.grid, self.start.pose
