@@ -570,9 +570,10 @@ def plan_scenario(loaded: LoadedScenario, library: str | Path, *, pose=None,
     library : path
         The library file holding the scenario's value function (not an index).
     pose : array (3,), optional
-        Start pose [X m, Y m, ψ rad] (default: the scenario's).
+        Start pose [X m, Y m, ψ rad] (default: the scenario's, with its ``start.speed``:
+        the plan's entry stage starts at that speed).
     trim : str, optional
-        Start trim (default: the scenario's).
+        Start trim (default: the scenario's). A given ``pose`` starts in ``trim`` itself.
     exclude : list of str, optional
         Primitives not to use (names or globs), see :meth:`Planner.load`.
     max_expansions : int
@@ -598,6 +599,7 @@ def plan_scenario(loaded: LoadedScenario, library: str | Path, *, pose=None,
                            exclude=exclude)
     result = planner.plan(list(scen.start.pose if pose is None else pose),
                           scen.start.trim if trim is None else trim,
+                          speed=scen.start.speed if pose is None else None,
                           max_expansions=max_expansions, t0=0.0, moving=scen.build_moving(),
                           time_limit_s=time_limit_s)
     return planner, result

@@ -305,6 +305,24 @@ def test_the_checker_passes_a_clear_lane_and_finds_a_collision(tmp_path):
     assert not blocked.passed
 
 
+def test_check_reports_valid_solution_and_a_start_off_the_initial_speed_is_not_verified(
+        tmp_path):
+    """The checker's own valid_solution beside its parts: the clear lane at the tutorial's
+    22 m/s is valid; the same lane at 19 m/s (3 m/s off the initial speed, beyond the
+    checker's 2 m/s tolerance) stays on the road but fails valid_solution's start test, so
+    it is not verified, and the start error is reported."""
+    clear = _check(tmp_path, _straight(0.0))
+    assert clear.valid_solution and clear.passed
+    assert clear.start_error == {"position_m": 0.0, "orientation_rad": 0.0,
+                                 "velocity_mps": 0.0}
+    slow = _check(tmp_path, _straight(0.0, speed=19.0, steps=51))
+    assert slow.enclosed and slow.boundary_free
+    assert slow.valid_solution is False and not slow.passed
+    assert "initial_state" in slow.valid_solution_message
+    assert "velocity=19.0" in slow.valid_solution_message
+    assert slow.start_error["velocity_mps"] == pytest.approx(3.0)
+
+
 def test_a_path_wholly_beside_the_road_passes_the_boundary_test_but_not_enclosure(tmp_path):
     """The known gap of the checker's boundary test (it sees only a footprint touching the
     edge): the enclosure test in the lanelet union catches it."""
@@ -411,6 +429,46 @@ def test_us101_timed_plan_passes_the_checker(tmp_path):
     (result,) = json.loads(res.stdout)
     assert result["collision_free"] and result["goal_reached"] and result["enclosed"]
     assert result["min_clearance_m"] > 0
+
+
+def _first_state_error(xml, solution):
+    """|Δposition| [m], |Δheading| [rad], |Δspeed| [m/s] of a solution's first state from the
+    planning problem's initial state."""
+    from mplib.adapters.commonroad import read_commonroad
+    from mplib.adapters.commonroad_solution import read_solution
+
+    (init,) = [p.initial_state for p in read_commonroad(xml).planning_problems
+               .planning_problem_dict.values()]
+    first = read_solution(solution).planning_problem_solutions[0].trajectory.state_list[0]
+    return (float(np.hypot(*(first.position - init.position))),
+            abs(first.orientation - init.orientation), abs(first.velocity - init.velocity))
+
+
+@pytest.mark.slow
+def test_us101_plan_and_run_start_at_the_exact_initial_state(tmp_path):
+    """USA_US101-3_3 starts at 9.65 m/s, between the 7 and 11 m/s trims of paper_car_mu090:
+    the plan's first segment is an entry stage, and the solutions of plan and of simulate
+    start at the initial position, heading and speed to 1e-6 (before the entry stage they
+    started at 11 m/s); the plan's solution is verified by the checker, valid_solution
+    included."""
+    pytest.importorskip("commonroad_dc", reason="needs commonroad-drivability-checker")
+    xml = DATA / "USA_US101-3_3_T-1.xml"
+    scenario, library = _solved(tmp_path, xml, "paper_car_mu090")
+    planned, driven = tmp_path / "planned.xml", tmp_path / "driven.xml"
+    res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
+                              str(planned), "--json"])
+    assert res.exit_code == 0, res.output
+    first = json.loads(res.stdout[:res.stdout.rindex("}") + 1])["segments"][0]
+    assert first["kind"] == "entry" and first["start_speed"] == 9.65
+    assert max(_first_state_error(xml, planned)) < 1e-6
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(planned), "--json"])
+    assert res.exit_code == 0, res.output
+    (result,) = json.loads(res.stdout)
+    assert result["valid_solution"] and result["feasible"] and result["passed"]
+    res = runner.invoke(app, ["simulate", str(scenario), "--library", str(library),
+                              "--solution", str(driven), "--json"])
+    assert res.exit_code in (0, 4), res.output
+    assert max(_first_state_error(xml, driven)) < 1e-6
 
 
 @pytest.mark.slow
