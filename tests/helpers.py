@@ -1,11 +1,20 @@
 """Assertions shared by several test modules."""
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 # Trims are roots polished to 1e-10 (1e-9 on values); maneuvers are IPOPT solutions at tol
 # 1e-9, identical on one machine and within 1e-6 across BLAS builds.
 TRIM_TOL, MANEUVER_TOL = 1e-9, 1e-6
+
+
+def left_in(folder: Path) -> list[str]:
+    """The names in ``folder`` but the writers' lock files ``.<name>.lock``, sorted: these stay
+    on purpose (deleting a lock file that a waiter holds open breaks the lock)."""
+    return sorted(p.name for p in folder.iterdir() if not re.fullmatch(r"\..+\.lock", p.name))
 
 
 def assert_libraries_match(shipped, rebuilt) -> None:

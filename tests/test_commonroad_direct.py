@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from mplib.cli import app
 from mplib.resources import shipped
 
-from .helpers import one_line_error, write_index
+from .helpers import left_in, one_line_error, write_index
 
 pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad] (commonroad-io)")
 pytest.importorskip("defusedxml", reason="needs the extra mplib[commonroad] (defusedxml)")
@@ -154,7 +154,7 @@ def test_solve_dp_on_the_xml_is_found_by_plan_on_the_xml_and_on_the_yaml(tmp_pat
     assert res.exit_code == 3, res.output
     direct = json.loads(res.stdout)
     assert "moving obstacles" in direct["reason"] and direct["search"]["expansions"] > 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["lib.h5", "tutorial_11.xml"]
+    assert left_in(tmp_path) == ["lib.h5", "tutorial_11.xml"]
     res, out = _import(tmp_path, xml, "--library", str(library))
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["plan", str(out), "--library", str(library), "--json"])

@@ -11,6 +11,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from filelock import FileLock, Timeout
 
 from mplib import __version__
 from mplib.errors import LibraryError
@@ -27,6 +28,8 @@ from mplib.library import (
     write_root,
     write_trim,
 )
+
+from .helpers import left_in
 
 VEHICLE = {"mass_kg": 2.5, "n_wheels": 4, "name": "rc-car", "rwd": True, "tyre_B": [7.0, 7.5]}
 CONFIGS = {"vehicle": "mass_kg: 2.5\n", "trims": "speeds: [1.0, 2.0]\n"}
@@ -464,7 +467,7 @@ def test_exception_mid_write_keeps_previous_file(lib_path: Path, context: object
             write_trim(f, make_trim("q7", stable=True))
             raise RuntimeError("boom")
     assert lib_path.read_bytes() == before
-    assert os.listdir(lib_path.parent) == [lib_path.name]
+    assert left_in(lib_path.parent) == [lib_path.name]
 
 
 def test_invalid_content_not_installed(lib_path: Path) -> None:
@@ -473,7 +476,29 @@ def test_invalid_content_not_installed(lib_path: Path) -> None:
         with atomic_write(lib_path, overwrite=True):
             pass
     assert lib_path.read_bytes() == before
-    assert os.listdir(lib_path.parent) == [lib_path.name]
+    assert left_in(lib_path.parent) == [lib_path.name]
+
+
+def test_a_writer_holds_the_documented_filelock(lib_path: Path) -> None:
+    lock = FileLock(lib_path.parent / f".{lib_path.name}.lock")
+    with atomic_update(lib_path) as f:
+        f.attrs["note"] = "written under the lock"
+        with pytest.raises(Timeout):
+            lock.acquire(timeout=0)
+    with lock, h5py.File(lib_path, "r") as f:  # free again once the write is installed
+        assert f.attrs["note"] == "written under the lock"
+
+
+def test_a_lock_held_too_long_is_refused_and_loses_nothing(lib_path: Path, monkeypatch) -> None:
+    monkeypatch.setattr("mplib.library.writer.LOCK_TIMEOUT_S", 0.0)
+    before = lib_path.read_bytes()
+    with FileLock(lib_path.parent / f".{lib_path.name}.lock"):  # another writer's
+        with pytest.raises(LibraryError, match=r"lib\.h5: timed out after 0 s waiting for the "
+                           r"lock \.lib\.h5\.lock of another writer; nothing was written"):
+            with atomic_update(lib_path):
+                pytest.fail("must not be reached")
+    assert lib_path.read_bytes() == before
+    assert left_in(lib_path.parent) == [lib_path.name]
 
 
 def test_missing_or_non_folder_refused(tmp_path: Path) -> None:
@@ -511,6 +536,26 @@ def test_import_is_light() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert result.stdout.strip() == "[]"
+
+
+def test_reader_and_writer_need_no_posix_only_module(tmp_path: Path) -> None:
+    """With ``fcntl`` missing (as on Windows) the library still reads and writes: the lock
+    is filelock's, which picks the platform's mechanism."""
+    lib_path = tmp_path / "lib.h5"
+    write_library(lib_path)
+    (tmp_path / ".lib.h5.lock").unlink(missing_ok=True)  # flock's: the fallback waits on it
+    code = (
+        "import sys; sys.modules['fcntl'] = None\n"
+        "from mplib.library import atomic_update, read_library\n"
+        f"with atomic_update({str(lib_path)!r}) as f: f.attrs['note'] = 'no fcntl'\n"
+        f"print(len(read_library({str(lib_path)!r}).trims))"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert int(result.stdout) == len(read_library(lib_path).trims)
+    with h5py.File(lib_path, "r") as f:
+        assert f.attrs["note"] == "no fcntl"
 
 
 def test_summary_is_json(lib_path: Path) -> None:

@@ -29,7 +29,7 @@ from mplib.planning.planner import PlanError, Planner
 from mplib.resources import data_root, is_shipped, shipped
 
 from .conftest import CONFIGS, ROOT
-from .helpers import write_family
+from .helpers import left_in, write_family
 
 runner = CliRunner()
 SHIPPED = shipped("library")["paper_car_mu055"]
@@ -176,17 +176,17 @@ def test_a_writer_waits_for_the_lock_of_another(lib):
     """)
     with _locked(lib):
         proc = subprocess.Popen([PYTHON, "-c", code], stderr=subprocess.PIPE, text=True)
-        with pytest.raises(subprocess.TimeoutExpired):
-            proc.wait(timeout=8)  # solved, and now waiting for our lock
+        # solved, and now waiting for our lock: it says so (logging's last-resort handler)
+        assert "is writing it; waiting" in proc.stderr.readline()
+        assert proc.poll() is None
         # meanwhile another update lands; the waiting writer must copy the library after it
         with h5py.File(lib, "r+") as f:
             f["value_functions/corner_drift"].attrs["marker"] = "kept"
     assert proc.wait(timeout=120) == 0
-    assert "is writing it; waiting" in proc.stderr.read()  # logging's last-resort handler
     vfs = read_library(lib).value_functions
     assert vfs["corner_drift"]["attrs"]["marker"] == "kept"
     assert "lane_change_140" in vfs
-    assert not [p for p in lib.parent.iterdir() if p.name.startswith(".")]
+    assert left_in(lib.parent) == [lib.name]
 
 
 @pytest.mark.slow
@@ -267,7 +267,7 @@ def test_interrupt_before_the_write_leaves_the_library_untouched(lib, tmp_path, 
     assert res.stderr.strip().splitlines()[-1] == "interrupted: nothing was written"
     assert "Traceback" not in res.stderr
     assert digest(lib) == before
-    assert [p.name for p in lib.parent.iterdir()] == [lib.name]
+    assert left_in(lib.parent) == [lib.name]
 
 
 def test_interrupt_after_the_write_says_the_file_is_complete(lib, tmp_path):
@@ -285,7 +285,7 @@ def test_interrupt_inside_a_write_removes_the_temp_file(lib):
             f.attrs["x"] = 1
             raise KeyboardInterrupt
     assert digest(lib) == before
-    assert [p.name for p in lib.parent.iterdir()] == [lib.name]
+    assert left_in(lib.parent) == [lib.name]
     assert lib not in interrupts.written()
 
 
@@ -300,7 +300,7 @@ def test_full_disk_is_one_line_and_loses_nothing(lib, tmp_path):
         shutil.copy(SHIPPED, small)
         line = refused(["solve-dp", "corner_drift", "--library", str(small)], small)
         assert "No space left on device" in line and "nothing was written" in line
-        assert [p.name for p in disk.iterdir()] == ["lib.h5"]
+        assert left_in(disk) == ["lib.h5"]
     finally:
         subprocess.run(["umount", str(disk)], check=False)
 

@@ -8,7 +8,6 @@ to the file they name.
 """
 
 import contextlib
-import fcntl
 import glob
 import json
 import logging
@@ -17,7 +16,6 @@ import re
 import secrets
 import shutil
 import stat
-import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
@@ -25,6 +23,7 @@ from typing import Any
 
 import h5py
 import numpy as np
+from filelock import FileLock, Timeout
 
 from mplib import __version__, interrupts
 from mplib.errors import LibraryError, WriteRefused
@@ -625,54 +624,32 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
 def _locked(target: Path) -> Iterator[None]:
     """Hold the advisory lock ``.<name>.lock`` next to ``target``, waiting for other writers.
 
-    The holder deletes the lock file when it is done; a waiter that then holds the lock of
-    a deleted file tries again, so two writers never both believe they hold it.
+    A :class:`filelock.FileLock` (``flock`` on POSIX, ``msvcrt`` on Windows). The lock file
+    stays after the lock is released: deleting it would let a waiter that still holds it
+    open and a newcomer that creates a new one both believe they hold the lock.
     """
-    lock = target.parent / f".{target.name}.lock"
-    deadline = time.monotonic() + LOCK_TIMEOUT_S
-    announced = False
-    while True:
-        try:
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
-        except OSError as exc:
-            raise _folder_error(target, exc) from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            if not announced:
-                log.warning("%s: another mplib process (pid %s) is writing it; waiting up to "
-                            "%.0f s for its lock", target, _lock_owner(lock), LOCK_TIMEOUT_S)
-                announced = True
-            if time.monotonic() > deadline:
-                raise LibraryError(
-                    f"{target}: timed out after {LOCK_TIMEOUT_S:.0f} s waiting for the lock "
-                    f"{lock.name} (held by pid {_lock_owner(lock)}); nothing was written"
-                ) from None
-            time.sleep(0.1)
-            continue
-        try:
-            same = os.path.samestat(os.fstat(fd), os.stat(lock))
-        except FileNotFoundError:
-            same = False
-        if same:
-            break
-        os.close(fd)  # the previous holder deleted this lock file: lock the new one
+    folder = target.parent
+    if not folder.is_dir():  # checked here: some filelock versions create missing folders
+        missing = FileNotFoundError() if not folder.exists() else NotADirectoryError()
+        raise _folder_error(target, missing)
+    lock = FileLock(folder / f".{target.name}.lock")
     try:
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+        try:
+            lock.acquire(timeout=0)
+        except Timeout:
+            log.warning("%s: another mplib process is writing it; waiting up to %.0f s for "
+                        "its lock", target, LOCK_TIMEOUT_S)
+            lock.acquire(timeout=LOCK_TIMEOUT_S)
+    except Timeout:
+        raise LibraryError(f"{target}: timed out after {LOCK_TIMEOUT_S:.0f} s waiting for the "
+                           f"lock .{target.name}.lock of another writer; nothing was "
+                           "written") from None
+    except OSError as exc:
+        raise _folder_error(target, exc) from None
+    try:
         yield
     finally:
-        with contextlib.suppress(OSError):
-            lock.unlink()
-        os.close(fd)
-
-
-def _lock_owner(lock: Path) -> str:
-    try:
-        return lock.read_text().strip() or "?"
-    except OSError:
-        return "?"
+        lock.release()
 
 
 def _remove_stale_temps(target: Path) -> None:
