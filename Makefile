@@ -74,8 +74,12 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/pytest -q -m "not slow"
 
+## lint: ruff; import-linter's contracts (the layers, adapters at the edge); mypy over mplib/
+## (all three configured in pyproject.toml)
 lint: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/lint-imports
+	$(BIN)/mypy
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_trims.py
@@ -85,4 +89,4 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_mpc.py
 
 clean:
-	rm -rf $(OUT) .pytest_cache .ruff_cache
+	rm -rf $(OUT) .pytest_cache .ruff_cache .mypy_cache .import_linter_cache

@@ -1327,7 +1327,7 @@ def export_nav2(
         _export_write(target, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
                       [lib.path])
         if png is not None:
-            from mplib.plots.lattice import plot_lattice
+            from mplib.adapters.nav2_plot import plot_lattice
 
             plot_lattice(payload, png)
             out.print(f"wrote [bold]{escape(str(png))}[/]")

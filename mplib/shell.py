@@ -16,6 +16,7 @@ import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.console import Console
@@ -137,7 +138,8 @@ class _LogProgress:
     """The subset of rich.progress.Progress that mplib uses, as a log line every few s."""
 
     def __init__(self, interval_s: float = 5.0):
-        self.interval, self.tasks, self.t0 = interval_s, {}, time.monotonic()
+        self.interval, self.t0 = interval_s, time.monotonic()
+        self.tasks: dict[int, dict[str, Any]] = {}
         self.last = self.t0
 
     def __enter__(self):

@@ -8,6 +8,8 @@ on another worker. This is the only module that imports dask.
 
 from __future__ import annotations
 
+from typing import Any
+
 from mplib.errors import MplibError
 from mplib.families.executor import outcome_of
 
@@ -23,7 +25,7 @@ class DaskExecutor:
         self.workers = max(1, sum(w.get("nthreads", 1) for w in
                                   client.scheduler_info()["workers"].values()))
         self._tickets: dict[str, int] = {}
-        self._done = None  # a distributed.as_completed, made with the first future
+        self._done: Any = None  # a distributed.as_completed, made with the first future
 
     @classmethod
     def connect(cls, address: str) -> DaskExecutor:

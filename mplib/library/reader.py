@@ -5,7 +5,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, overload
 
 import h5py
 import numpy as np
@@ -318,6 +318,11 @@ def _read_maneuver(file: Path, group: h5py.Group, trims: dict[str, TrimRecord]) 
     )
 
 
+@overload
+def _group(file: Path, parent: h5py.Group, key: str, required: Literal[True]) -> h5py.Group: ...
+@overload
+def _group(file: Path, parent: h5py.Group, key: str, required: bool = False
+           ) -> h5py.Group | None: ...
 def _group(file: Path, parent: h5py.Group, key: str, required: bool = False) -> h5py.Group | None:
     """Return ``parent[key]`` if it is a group, ``None`` if absent and optional."""
     if key not in parent:

@@ -473,7 +473,7 @@ def _write_record(
     name: str,
     *,
     datasets: dict[str, Any],
-    dataset_specs: dict[str, tuple[tuple[int | str, ...], type]],
+    dataset_specs: Mapping[str, tuple[tuple[int | str, ...], type]],
     attrs: dict[str, Any],
     attr_specs: dict[str, type],
     extra: Mapping[str, Any],

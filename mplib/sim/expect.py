@@ -18,6 +18,7 @@ def check_expect(expect: ExpectConfig, summary: dict) -> list[dict]:
     A figure the run does not have (``null``, e.g. no plan followed) misses any bound.
     """
     misses = []
+    expected: bool | list[float] | str
     for f in dataclasses.fields(expect):
         want = getattr(expect, f.name)
         if want is None:

@@ -1,4 +1,5 @@
-"""Pictures of a Nav2 lattice file: one heading's primitives, and a chained sequence."""
+"""Pictures of a Nav2 lattice file (the adapter's output): one heading's primitives, and a chained
+sequence."""
 
 from __future__ import annotations
 
