@@ -34,6 +34,7 @@ import numpy as np
 
 from mplib import __version__
 from mplib.errors import ConfigError, SolveError
+from mplib.jsonable import jsonable
 from mplib.planning.geometry import compose, relative
 from mplib.planning.motion import trim_arc
 
@@ -469,35 +470,19 @@ def default_chain(doc: dict[str, Any]) -> list[str]:
     return [first[key][0] for key in order if key in first]
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        if np.iscomplexobj(value):
-            return np.stack([value.real, value.imag], axis=-1).tolist()
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def library_json(lib) -> dict[str, Any]:
     """Every trim and maneuver of a library with all its arrays (complex eigenvalues as
     [re, im] pairs), plus the provenance (the library by its file name; docs/export.md)."""
     from dataclasses import fields
 
     def record(r) -> dict:
-        return {f.name: _jsonable(getattr(r, f.name)) for f in fields(r)}
+        return {f.name: jsonable(getattr(r, f.name)) for f in fields(r)}
 
     return {
         "format": "mplib-library-json", "version": 1, "mplib_version": __version__,
         "library": lib.path.name, "schema_version": lib.schema_version, "mu": lib.mu,
         "vehicle_hash": lib.vehicle_hash, "config_hash": lib.config_hash,
-        "vehicle": _jsonable(lib.vehicle),
+        "vehicle": jsonable(lib.vehicle),
         "trims": {name: record(t) for name, t in lib.trims.items()},
         "maneuvers": {name: record(m) for name, m in lib.maneuvers.items()},
     }

@@ -26,8 +26,9 @@ import time
 
 import numpy as np
 
-from mplib.config import from_mapping, to_mapping
+from mplib.config import from_mapping
 from mplib.errors import SolveError
+from mplib.jsonable import jsonable
 from mplib.library import ManeuverRecord, TrimRecord
 from mplib.primitives.maneuvers import (
     ManeuverOptimizer,
@@ -240,20 +241,18 @@ def record_to_json(record: TrimRecord | ManeuverRecord) -> dict:
     floats round-trip exactly through ``json``)."""
     out = {}
     for f in dataclasses.fields(record):
-        out[f.name] = _jsonable(getattr(record, f.name))
+        out[f.name] = _tagged(getattr(record, f.name))
     return out
 
 
-def _jsonable(value):
+def _tagged(value):
+    """The cache's encoding: an array as ``{"array": ...}`` or ``{"complex": [[re, im], ...]}``
+    (so it decodes back to an array), non-finite floats kept."""
     if isinstance(value, np.ndarray):
-        if np.iscomplexobj(value):
-            return {"complex": np.stack([value.real, value.imag], -1).tolist()}
-        return {"array": value.tolist()}
+        return {"complex" if np.iscomplexobj(value) else "array": jsonable(value, finite=False)}
     if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, np.generic):
-        return value.item()
-    return to_mapping(value)
+        return {k: _tagged(v) for k, v in value.items()}
+    return jsonable(value, finite=False)
 
 
 def _from_jsonable(value):

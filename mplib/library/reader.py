@@ -1,7 +1,6 @@
 """Load and validate a library file (numpy and h5py only: this is the light runtime's loader)."""
 
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,6 +10,7 @@ import h5py
 import numpy as np
 
 from mplib.errors import LibraryError
+from mplib.jsonable import jsonable
 from mplib.library import schema
 
 
@@ -158,7 +158,7 @@ class Library:
         non-finite floats ``None``; maneuver time series and generic datasets are
         described by ``{"shape": [...], "dtype": "..."}``.
         """
-        return _jsonable(
+        return jsonable(
             {
                 "path": str(self.path),
                 schema.ATTR_SCHEMA_VERSION: self.schema_version,
@@ -596,20 +596,3 @@ def _described_values(values: dict[str, Any]) -> dict[str, Any]:
         else value
         for key, value in values.items()
     }
-
-
-def _jsonable(value: Any) -> Any:
-    """Convert arrays, numpy scalars, complex and non-finite floats for ``json.dumps``."""
-    if isinstance(value, dict):
-        return {str(key): _jsonable(item) for key, item in value.items()}
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, list | tuple):
-        return [_jsonable(item) for item in value]
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    if isinstance(value, complex):
-        return [_jsonable(value.real), _jsonable(value.imag)]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
