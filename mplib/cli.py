@@ -17,8 +17,19 @@ from rich.table import Table
 
 from mplib import __version__
 from mplib.errors import MplibError
+from mplib.progress import Step
 from mplib.resources import library_file, scenario_file, shipped, working_library
-from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
+from mplib.shell import (
+    Bars,
+    err,
+    fail,
+    guard,
+    note,
+    out,
+    picture_file,
+    picture_folder,
+    print_json,
+)
 from mplib.shell import progress as _progress
 
 app = typer.Typer(
@@ -302,19 +313,14 @@ def build(
         executor = DaskExecutor.connect(scheduler)
     try:
         with _progress(eta=True) as bar:
-            task = bar.add_task("tasks", total=None)
 
-            def show(outcome, counts):
-                bar.update(task, total=counts["total"], completed=counts["done"]
-                           + counts["cached"] + counts["failed"],
-                           description=f"tasks: {counts['running']} running, "
-                           f"{counts['cached']} cached, {counts['failed']} failed")
-                if outcome is not None and outcome.status == "failed":
-                    err.print(f"  {escape(outcome.name)} [red]failed[/]: "
-                              f"{escape(outcome.message)}", soft_wrap=True)
+            def failed(step: Step) -> None:
+                if step.item.status == "failed":
+                    err.print(f"  {escape(step.item.name)} [red]failed[/]: "
+                              f"{escape(step.item.message)}", soft_wrap=True)
 
             result = build_family(loaded, out_dir, executor=executor, workers=workers,
-                                  cache=cache, force=force, progress=show)
+                                  cache=cache, force=force, progress=Bars(bar, on_item=failed))
     finally:
         if executor is not None:
             executor.close()
@@ -1318,12 +1324,10 @@ def export_nav2(
         if mu is not None and abs(lib.mu - mu) > 1e-9:
             raise MplibError(f"--mu {mu:g}: {library} is a library for mu = {lib.mu:g}")
         with _progress() as bar:
-            task = bar.add_task(f"nav2 {lib.path.name}", total=None)
             payload = nav2_lattice(
                 lib, speed=speed, grid_resolution=grid_resolution, num_of_headings=headings,
                 drift=drift, coast_time=coast_time, source=lib.path.name,
-                progress=lambda done, total, task=task: bar.update(task, completed=done,
-                                                                   total=total))
+                progress=Bars(bar, {"primitives": f"nav2 {lib.path.name}"}))
         _export_write(target, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
                       [lib.path])
         if png is not None:

@@ -1,4 +1,6 @@
-"""Reading a small text file a user gives: a regular file only, of bounded size.
+"""Files: reading a small text file a user gives, and the one atomic write.
+
+A small text file is read from a regular file only, of bounded size.
 
 A fifo, a device or a folder is refused without blocking on it (opened non-blocking and
 checked with ``fstat`` before any read), and a file over the limit is refused from its
@@ -8,8 +10,11 @@ indexes (:func:`mplib.library.index.read_index`).
 
 from __future__ import annotations
 
+import contextlib
 import os
+import secrets
 import stat
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from mplib.errors import MplibError
@@ -46,3 +51,43 @@ def read_small_file(path: Path, limit: int, *, what: str, kind: str,
     if len(raw) > limit:  # it grew while being read
         raise error(f"{path}: larger than {limit / 2**20:g} MiB, the limit of {kind}")
     return raw
+
+
+def new_temp(target: Path) -> Path:
+    """Create an empty file ``.<name>.<16 hex>.tmp`` next to ``target`` (mode 0o666 minus
+    the umask, as a file the user makes): the temp file of every atomic write
+    (:func:`write_atomically`, and the library writers of :mod:`mplib.library.writer`,
+    which also remove one that a killed run left)."""
+    temp = target.parent / f".{target.name}.{secrets.token_hex(8)}.tmp"
+    os.close(os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    return temp
+
+
+@contextlib.contextmanager
+def temp_beside(target: Path) -> Iterator[Path]:
+    """A :func:`new_temp` file, deleted at exit unless it was renamed meanwhile."""
+    temp = new_temp(target)
+    try:
+        yield temp
+    finally:
+        with contextlib.suppress(OSError):
+            temp.unlink(missing_ok=True)
+
+
+def fsync(path: Path) -> None:
+    """Flush the file or folder ``path`` to disk."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def write_atomically(target: Path, fill: Callable[[Path], object]) -> None:
+    """Make ``target`` appear whole or not at all: ``fill(temp)`` writes a
+    :func:`temp_beside` file, which is flushed to disk and renamed over ``target``. On any
+    exception, Ctrl-C included, the temp file is deleted and the exception propagates."""
+    with temp_beside(target) as temp:
+        fill(temp)
+        fsync(temp)
+        os.replace(temp, target)

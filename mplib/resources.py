@@ -7,12 +7,13 @@ runs. Shipped files are inputs only: :func:`is_shipped` tells the writers to ref
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
+
+from mplib.files import write_atomically
 
 NAME = re.compile(r"[A-Za-z0-9_-]+")
 """A shipped resource name, and every name mplib accepts (trims, maneuvers, scenarios)."""
@@ -70,9 +71,7 @@ class WorkingLibrary:
         """:attr:`write`, made now as a copy of :attr:`read` if it does not exist yet (so a
         command that fails before writing leaves no copy behind)."""
         if not self.write.exists():
-            temp = self.write.with_name(f".{self.write.name}.copying")
-            shutil.copyfile(self.read, temp)
-            os.replace(temp, self.write)
+            write_atomically(self.write, lambda temp: shutil.copyfile(self.read, temp))
         return self.write
 
 

@@ -14,7 +14,7 @@ import os
 import sys
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ from rich.markup import escape
 
 from mplib import interrupts
 from mplib.errors import MplibError
+from mplib.progress import Step
 
 INTERNAL_ERROR = 70
 """Exit status of an unexpected exception (EX_SOFTWARE): a bug, reported in one line."""
@@ -171,6 +172,27 @@ class _LogProgress:
         total = f"/{task['total']:g}" if task["total"] else ""
         say(f"{task['description']}: {task['completed']:g}{total} "
             f"({time.monotonic() - self.t0:.0f} s){' ' + suffix if suffix else ''}")
+
+
+class Bars:
+    """A :class:`~mplib.progress.Progress` that draws each stage as a bar of ``bar`` (from
+    :func:`progress`), labelled ``labels[stage]`` (default: the stage's name) and the step's
+    note; ``on_item`` is also called with each step that carries a finished item."""
+
+    def __init__(self, bar, labels: Mapping[str, str] | None = None,
+                 on_item: Callable[[Step], None] | None = None) -> None:
+        self.bar, self.labels, self.on_item = bar, dict(labels or {}), on_item
+        self.tasks: dict[str, Any] = {}
+
+    def __call__(self, step: Step, /) -> None:
+        label = self.labels.get(step.stage, step.stage)
+        label = f"{label}: {step.note}" if step.note else label
+        if step.stage not in self.tasks:
+            self.tasks[step.stage] = self.bar.add_task(label, total=step.total)
+        self.bar.update(self.tasks[step.stage], completed=step.done, total=step.total,
+                        description=label)
+        if step.item is not None and self.on_item is not None:
+            self.on_item(step)
 
 
 def progress(counted: bool = True, eta: bool = False):

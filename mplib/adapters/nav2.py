@@ -24,7 +24,6 @@ apart from the optimal trajectory, yaw being the body heading ψ.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -37,6 +36,7 @@ from mplib.errors import ConfigError, SolveError
 from mplib.jsonable import jsonable
 from mplib.planning.geometry import compose, relative
 from mplib.planning.motion import trim_arc
+from mplib.progress import Progress, Step
 
 NAV2_FORMAT_VERSION = 1.0
 """``version`` of the Nav2 lattice file written."""
@@ -340,7 +340,7 @@ def _primitive(solved: _Solved, quarters: int, record: dict,
 
 def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: int,
                  drift: bool = False, coast_time: float = 1.0, source: str = "",
-                 progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+                 progress: Progress | None = None) -> dict[str, Any]:
     """The Nav2 lattice-primitive document of a library at one trim speed (module doc).
 
     Parameters
@@ -357,8 +357,9 @@ def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: 
         About how long the straight primitive coasts [s] (a whole number of lattice steps).
     source : str
         The library's name for the file's provenance (a file name, never a local path).
-    progress : callable, optional
-        Called with (solved, to solve) after each primitive solved at a start heading.
+    progress : Progress, optional
+        Told each ``"primitives"`` :class:`~mplib.progress.Step`: primitives solved (at a
+        start heading) of all.
 
     Raises
     ------
@@ -373,12 +374,14 @@ def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: 
     quarter = num_of_headings // 4
     primitives: list[dict] = []
     jobs = [(kind, k) for kind in kinds for k in range(quarter)]
+    if progress is not None:
+        progress(Step("primitives", 0, len(jobs)))
     for done, (kind, k) in enumerate(jobs, 1):
         solved = lattice.solve(kind, k)
         record = resample(solved.t, solved.state, grid_resolution)
         primitives += [_primitive(solved, q, record, lattice) for q in range(4)]
         if progress is not None:
-            progress(done, len(jobs))
+            progress(Step("primitives", done, len(jobs)))
     primitives.sort(key=lambda p: p["start_angle_index"])  # stable: kinds stay in order
     for i, p in enumerate(primitives):
         p["trajectory_id"] = i

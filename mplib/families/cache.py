@@ -7,16 +7,14 @@ exists: an interrupted build resumes where it stopped. Failed tasks are never st
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from mplib import __version__, interrupts
 from mplib.families.tasks import TASK_VERSION
+from mplib.files import write_atomically
 
 
 def task_key(kind: str, args: tuple) -> str:
@@ -46,22 +44,7 @@ class Cache:
     def put(self, key: str, name: str, result: dict[str, Any]) -> None:
         """Store a finished task's result atomically."""
         self.folder.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(self.path(key), json.dumps({"name": name, "key": key,
-                                                      "result": result}))
+        text = json.dumps({"name": name, "key": key, "result": result})
+        write_atomically(self.path(key), lambda temp: temp.write_text(text, encoding="utf-8"))
         if self.folder not in interrupts.written():  # Ctrl-C says the finished tasks are kept
             interrupts.record_written(self.folder)
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write a text file through a temp file next to it and ``os.replace`` (never half)."""
-    fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(temp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(temp)
-        raise

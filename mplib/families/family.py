@@ -26,7 +26,7 @@ from pathlib import Path
 from mplib import interrupts
 from mplib.config import dump_yaml, to_mapping
 from mplib.errors import ConfigError, LibraryError, MplibError, WriteRefused
-from mplib.families.cache import Cache, task_key, write_text_atomic
+from mplib.families.cache import Cache, task_key
 from mplib.families.executor import Executor, LocalExecutor
 from mplib.families.spec import (
     LoadedSpec,
@@ -43,6 +43,7 @@ from mplib.families.tasks import (
     trim_set_task,
     warm_up,
 )
+from mplib.files import write_atomically
 from mplib.library import (
     atomic_write,
     config_hash,
@@ -60,6 +61,7 @@ from mplib.planning.automaton import Automaton
 from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
 from mplib.primitives.trims import TrimsConfig
+from mplib.progress import Progress, Step
 from mplib.resources import is_shipped
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import load_vehicle
@@ -136,11 +138,6 @@ class FamilyBuild:
                                                                          "failed")}
 
 
-Progress = Callable[[TaskOutcome | None, dict[str, int]], None]
-"""Called with each finished task (None when tasks are handed to workers) and the counts so far:
-``total``, ``done``, ``cached``, ``failed``, ``running``."""
-
-
 def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | None = None,
                  workers: int | None = None, cache: str | Path | None = None,
                  force: bool = False, progress: Progress | None = None) -> FamilyBuild:
@@ -160,8 +157,10 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
     force : bool
         Replace library files and an ``index.json`` in ``out`` that an earlier build did
         not write (never a file of another kind).
-    progress : callable, optional
-        See :data:`Progress`.
+    progress : Progress, optional
+        Told each ``"tasks"`` :class:`~mplib.progress.Step`: tasks finished (done, cached
+        or failed) of all so far, the finished ``TaskOutcome`` (None when tasks are handed
+        to workers), and the counts running, cached and failed as the note.
 
     Raises
     ------
@@ -360,7 +359,8 @@ class _Graph:
             return
         primitives = self.primitives[mu]
         index = self.folder / f".{member.path.stem}.{INDEX_NAME}"
-        write_text_atomic(index, json.dumps(family_index(self.loaded, self.folder, [member])))
+        text = json.dumps(family_index(self.loaded, self.folder, [member]))
+        write_atomically(index, lambda temp: temp.write_text(text, encoding="utf-8"))
         self.member_indexes.append(index)
         for i, sc in mine:
             attrs = {"scenario_hash": sc.planning_hash, "primitives_hash": primitives,
@@ -480,8 +480,7 @@ class _Runner:
                 job = heapq.heappop(self._ready)[2]
                 self._running[self.executor.submit(job.fn, job.args)] = (job, self._now())
             self.counts["running"] = len(self._running)
-            if self.progress is not None:
-                self.progress(None, dict(self.counts))
+            self._report(None)
             ticket, result, error = self.executor.next_done()
             interrupts.check()
             job, started = self._running.pop(ticket)
@@ -509,9 +508,17 @@ class _Runner:
     def _finish(self, outcome: TaskOutcome) -> TaskOutcome:
         self.outcomes.append(outcome)
         self.counts[outcome.status] += 1
-        if self.progress is not None:
-            self.progress(outcome, dict(self.counts))
+        self._report(outcome)
         return outcome
+
+    def _report(self, outcome: TaskOutcome | None) -> None:
+        """Step ``"tasks"``: finished (done, cached or failed) of all, the finished task."""
+        if self.progress is None:
+            return
+        c = self.counts
+        self.progress(Step("tasks", c["done"] + c["cached"] + c["failed"], c["total"],
+                           item=outcome, note=f"{c['running']} running, {c['cached']} cached, "
+                           f"{c['failed']} failed"))
 
 
 class _Written:
@@ -557,7 +564,8 @@ class _Written:
             "key": key, "sha256": _file_sha256(member.path), "primitives": primitives,
             "member": fields}
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(self.path, json.dumps(self.entries))
+        text = json.dumps(self.entries)
+        write_atomically(self.path, lambda temp: temp.write_text(text, encoding="utf-8"))
 
 
 def _file_sha256(path: Path) -> str:

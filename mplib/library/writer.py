@@ -13,7 +13,6 @@ import json
 import logging
 import os
 import re
-import secrets
 import shutil
 import stat
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -27,6 +26,7 @@ from filelock import FileLock, Timeout
 
 from mplib import __version__, interrupts
 from mplib.errors import LibraryError, WriteRefused
+from mplib.files import fsync, new_temp
 from mplib.library import schema
 from mplib.library.content import primitives_hash
 from mplib.library.index import INDEX_FORMAT, MAX_INDEX_BYTES
@@ -151,7 +151,7 @@ def atomic_bytes(path: str | os.PathLike[str], data: bytes, *, kind: str,
         try:
             try:
                 temp.write_bytes(data)
-                _fsync(temp)
+                fsync(temp)
             except OSError as exc:
                 raise LibraryError(f"{target}: cannot write ({_one_line(exc)}); nothing was "
                                    "written") from None
@@ -164,7 +164,7 @@ def atomic_bytes(path: str | os.PathLike[str], data: bytes, *, kind: str,
             with contextlib.suppress(OSError):
                 temp.unlink(missing_ok=True)
     with contextlib.suppress(OSError):
-        _fsync(target.parent)
+        fsync(target.parent)
     return target
 
 
@@ -605,7 +605,7 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
             if kind == "library":
                 _validate(temp, target, expect_primitives)
             interrupts.check()
-            _fsync(temp)
+            fsync(temp)
             with interrupts.deferred():
                 # re-checked under the lock: a file created meanwhile is not replaced blindly
                 check_replaceable(target, kind=kind, overwrite=overwrite or source is not None)
@@ -617,7 +617,7 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
         finally:
             _discard(h5, temp)
     with contextlib.suppress(OSError):
-        _fsync(target.parent)
+        fsync(target.parent)
 
 
 @contextlib.contextmanager
@@ -686,13 +686,11 @@ def _folder_error(target: Path, exc: OSError) -> LibraryError:
 
 
 def _create_temp(target: Path) -> Path:
-    """Create an empty ``.<name>.<random>.tmp`` next to ``target`` (mode 0o666 minus umask)."""
-    temp = target.parent / f".{target.name}.{secrets.token_hex(8)}.tmp"
+    """:func:`mplib.files.new_temp`, a folder that refuses it said in one line."""
     try:
-        os.close(os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        return new_temp(target)
     except OSError as exc:
         raise _folder_error(target, exc) from None
-    return temp
 
 
 def _validate(temp: Path, target: Path, expect_primitives: str | None) -> None:
@@ -706,15 +704,6 @@ def _validate(temp: Path, target: Path, expect_primitives: str | None) -> None:
     if expect_primitives is not None and primitives_hash(lib) != expect_primitives:
         raise LibraryError(f"{target}: its trims or maneuvers changed while this command ran "
                            "(another process rewrote them); nothing was written, run it again")
-
-
-def _fsync(path: Path) -> None:
-    """Flush the file or folder ``path`` to disk."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _one_line(exc: BaseException) -> str:
