@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from mplib.plots import save_figure
+from mplib.primitives import DRIFT_SIDESLIP_RAD
 from mplib.primitives.trims import TrimResult, equilibrium_sweep
 from mplib.vehicle.model import VehicleModel
 
@@ -37,7 +38,7 @@ def plot_branches(model: VehicleModel, trims: list[TrimResult], path: str | Path
     import matplotlib.pyplot as plt
 
     if speed is None:
-        drift = [t for t in trims if abs(t.sideslip_rad) >= math.radians(5)]
+        drift = [t for t in trims if abs(t.sideslip_rad) >= DRIFT_SIDESLIP_RAD]
         speed = float(drift[0].body_state[0]) if drift else 8.0
     sw = equilibrium_sweep(model, speed, np.linspace(-0.25, 0.25, 51))
     fig, axes = plt.subplots(2, 1, figsize=(8, 8), sharex=True)
