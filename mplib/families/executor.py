@@ -17,7 +17,7 @@ import os
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from typing import Protocol
+from typing import Any, Protocol
 
 
 class Executor(Protocol):
@@ -28,7 +28,7 @@ class Executor(Protocol):
     def submit(self, fn: Callable, args: tuple) -> int:
         """Start ``fn(*args)``; returns its ticket."""
 
-    def next_done(self) -> tuple[int, object, str | None]:
+    def next_done(self) -> tuple[int, Any, str | None]:
         """Wait for one submitted call to finish: ``(ticket, result, error)``."""
 
     def close(self) -> None: ...
@@ -75,7 +75,7 @@ class LocalExecutor:
         self._running[self._pool.submit(fn, *args)] = ticket
         return ticket
 
-    def next_done(self) -> tuple[int, object, str | None]:
+    def next_done(self) -> tuple[int, Any, str | None]:
         done, _ = wait(self._running, return_when=FIRST_COMPLETED)
         future = next(iter(done))
         return outcome_of(self._running.pop(future), future)
@@ -117,7 +117,7 @@ class SerialExecutor:
         self._queue.append((ticket, fn, args))
         return ticket
 
-    def next_done(self) -> tuple[int, object, str | None]:
+    def next_done(self) -> tuple[int, Any, str | None]:
         ticket, fn, args = self._queue.popleft()
         try:
             return ticket, fn(*args), None

@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from mplib import interrupts
 from mplib.config import dump_yaml, to_mapping
@@ -270,6 +271,7 @@ class _Graph:
         trims = self.trims_of[mu]
         self.inputs_of[mu] = [outcome.key]
         self.maneuvers_of[mu] = []
+        assert outcome.result is not None  # a trim set that solved (or was cached)
         self.left_out += [LeftOut(mu, "trim", x["name"], x["reason"])
                           for x in outcome.result["left_out"]]
         jobs = []
@@ -549,7 +551,7 @@ class _Written:
                 same = False
             if not same:
                 return None
-        fields = dict(entry["member"], path=path)
+        fields: dict[str, Any] = dict(entry["member"], path=path)
         return Member(**fields), entry["primitives"]
 
     def names(self, folder: Path) -> set[str]:

@@ -30,6 +30,9 @@ from mplib.primitives.trims import TrimSpec
 from mplib.resources import resolve
 from mplib.vehicle.params import GRAVITY, LoadedVehicle, load_vehicle
 
+_SIDES: tuple[tuple[Literal["left", "right"], float], ...] = (("left", 1.0), ("right", -1.0))
+"""Each side of a turn and the sign of its yaw rate."""
+
 
 @dataclass(frozen=True)
 class Turns:
@@ -201,12 +204,12 @@ def trim_specs(spec: BuildSpec, mu: float) -> list[TrimSpec]:
         for c in (spec.turns.lateral_acceleration if spec.turns else []):
             yaw_rate = c * mu * GRAVITY / v
             pct = f"a{round(c * 100):02d}"
-            for side, sign in (("left", 1.0), ("right", -1.0)):
+            for side, sign in _SIDES:
                 out.append(TrimSpec(name=f"{side}_turn_{tag}_{pct}",
                                     fix={"vx": v, "yaw_rate": sign * yaw_rate},
                                     branch="normal", turn=side))
     if spec.drift is not None:
-        for side in ("left", "right"):
+        for side, _ in _SIDES:
             out.append(TrimSpec(name=f"drift_{side}",
                                 fix={"front_steer": spec.drift.front_steer,
                                      "rear_slip_ratio": spec.drift.rear_slip_ratio},

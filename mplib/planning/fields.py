@@ -19,8 +19,8 @@ float32 rasters looked up at the nearest node (:meth:`Fields.screen_rasters`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import NamedTuple
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -54,6 +54,11 @@ class Fields:
     origin: np.ndarray
     step: float
     data: np.ndarray
+    # derived in __post_init__ (a frozen dataclass: set with object.__setattr__)
+    _origin_column: np.ndarray = field(init=False, repr=False, compare=False)
+    _last_cell: np.ndarray = field(init=False, repr=False, compare=False)
+    _node_offsets: np.ndarray = field(init=False, repr=False, compare=False)
+    _cache: dict[str, Any] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         nx, ny = self.data.shape[1:]

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 
-def trim_arc(body_state: np.ndarray, pose: np.ndarray, times: np.ndarray) -> np.ndarray:
+def trim_arc(body_state: npt.ArrayLike, pose: npt.ArrayLike, times: npt.ArrayLike
+             ) -> np.ndarray:
     """Poses reached by coasting in a trim (paper eq. 5, exact on the circular arc).
 
     Parameters
@@ -23,7 +25,7 @@ def trim_arc(body_state: np.ndarray, pose: np.ndarray, times: np.ndarray) -> np.
         Poses after each coasting time. The body velocity rotates with ψ(t) = ψ0 + ψ̇·t,
         so X(t) = X0 + ∫R(ψ)·[ẋ, ẏ] dt in closed form (a straight line when ψ̇ = 0).
     """
-    vx, vy, r = (float(v) for v in body_state)
+    vx, vy, r = (float(v) for v in np.asarray(body_state, float))
     pose = np.asarray(pose, float)[..., None, :]
     t = np.asarray(times, float)
     psi0 = pose[..., 2]

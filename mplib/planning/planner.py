@@ -16,6 +16,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -210,12 +211,13 @@ class Planner:
                              np.asarray(d["footprint_offsets"]), float(a["footprint_radius"]))
 
         # "all": every obstacle known; "static": before any pop-up obstacle has appeared
-        self._contexts = {"all": [np.asarray(d["J"], float), cost_model(fields)]}
+        self._contexts: dict[str, tuple[np.ndarray, CostModel]] = {
+            "all": (np.asarray(d["J"], float), cost_model(fields))}
         if "J_static" in d:
             data = fields.data.copy()
             data[1] = np.asarray(d["fields/obstacle_distance_static"], float)
-            self._contexts["static"] = [np.asarray(d["J_static"], float),
-                                        cost_model(Fields(fields.origin, fields.step, data))]
+            self._contexts["static"] = (np.asarray(d["J_static"], float),
+                                        cost_model(Fields(fields.origin, fields.step, data)))
         self.J, self.costs = self._contexts["all"]
         target = json.loads(a["target"])
         self.target = target
@@ -308,11 +310,11 @@ class Planner:
     # ------------------------------------------------------------------ internals
     def _resolve(self, actions: dict[str, list[Action]], progress) -> None:
         t0 = time.perf_counter()
-        for context in self._contexts.values():
-            problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, context[1],
+        for name, (_, costs) in self._contexts.items():
+            problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, costs,
                                    self._dp_target(), float(self.attrs["min_reachable_weight"]),
                                    self.area)
-            context[0] = solve(problem, progress=progress).J.astype(float)
+            self._contexts[name] = (solve(problem, progress=progress).J.astype(float), costs)
         self.J, self.costs = self._contexts["all"]
         self.resolve_time = time.perf_counter() - t0
 
@@ -340,8 +342,10 @@ class Planner:
     def _refine_clothoid(self, pose: np.ndarray, action: Action, candidates: list
                          ) -> tuple[Action, float, np.ndarray] | None:
         """Online (a, L) search for the lane change of eq. 13 (Fig. 10)."""
-        d = self.lib.clothoid["datasets"]
-        k = float(self.lib.clothoid["attrs"]["k_lateral"])
+        clothoid = self.lib.clothoid
+        assert clothoid is not None  # a library without clothoid data has no clothoid action
+        d = clothoid["datasets"]
+        k = float(clothoid["attrs"]["k_lateral"])
         speed = float(action.body[0, 0])
         A, L = np.meshgrid(np.asarray(d["a_grid"]), np.asarray(d["L_grid"]), indexing="ij")
         A, L = A.ravel(), L.ravel()
@@ -510,7 +514,8 @@ class Planner:
         """Follow J by one-step look-ahead: the stages if they reach the target (else None),
         and J at the start (0 in the target set; where it is ∞ the DP found no plan and
         none is tried)."""
-        stages, q, arrived, start_value = [], trim, bool(self.in_target(pose)), 0.0
+        stages: list[tuple] = []
+        q, arrived, start_value = trim, bool(self.in_target(pose)), 0.0
         for _ in range(max_stages):
             if arrived:
                 return stages, start_value
@@ -529,8 +534,9 @@ class Planner:
         import heapq
 
         counter = 0
-        heap = [(float(self.value(pose, np.array([self.trims.index(trim)]))[0]), 0.0, counter,
-                 pose, trim, None)]
+        heap: list[tuple[float, float, int, np.ndarray, str, Any]] = [
+            (float(self.value(pose, np.array([self.trims.index(trim)]))[0]), 0.0, counter, pose,
+             trim, None)]
         closed: set = set()
         expansions = 0
         while heap and expansions < max_expansions:
