@@ -1,5 +1,7 @@
 """The NMPC path follower: trims are fixed points, bounds hold, failures fall back."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -32,6 +34,9 @@ def test_trim_is_a_fixed_point(mpc_setup, name):
     step = mpc.step(x, ref, uff)
     assert step.success
     np.testing.assert_allclose(step.u, trim.input, atol=1e-4)
+    data = json.loads(json.dumps(step.to_json(), allow_nan=False))
+    assert data["u"] == step.u.tolist() and data["status"] == step.status
+    assert np.array_equal(data["predicted"], step.predicted)
 
 
 def test_corrects_a_lateral_offset_within_rate_limits(mpc_setup):

@@ -43,10 +43,12 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from mplib.jsonable import jsonable
 from mplib.planning.scenario import MPCSettings as MPCConfig
 from mplib.vehicle.model import VehicleModel
 
@@ -89,6 +91,10 @@ class MPCStep:
     cost: float
     predicted: np.ndarray
     fallback: bool
+
+    def to_json(self) -> dict[str, Any]:
+        """Every field as plain JSON data (arrays as lists; :func:`mplib.jsonable.jsonable`)."""
+        return jsonable(self)
 
 
 class NMPC:
