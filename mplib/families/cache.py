@@ -45,6 +45,8 @@ class Cache:
         """Store a finished task's result atomically."""
         self.folder.mkdir(parents=True, exist_ok=True)
         text = json.dumps({"name": name, "key": key, "result": result})
-        write_atomically(self.path(key), lambda temp: temp.write_text(text, encoding="utf-8"))
-        if self.folder not in interrupts.written():  # Ctrl-C says the finished tasks are kept
-            interrupts.record_written(self.folder)
+        with interrupts.deferred():  # an interrupt's line counts the entries on disk
+            write_atomically(self.path(key),
+                             lambda temp: temp.write_text(text, encoding="utf-8"))
+            if self.folder not in interrupts.written():  # Ctrl-C says finished tasks are kept
+                interrupts.record_written(self.folder)

@@ -18,6 +18,7 @@ import hashlib
 import heapq
 import itertools
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -65,7 +66,6 @@ from mplib.primitives.trims import TrimsConfig
 from mplib.progress import Progress, Step
 from mplib.resources import is_shipped
 from mplib.vehicle.model import VehicleModel
-from mplib.vehicle.params import load_vehicle
 
 INDEX_NAME = "index.json"
 """The family index in the output folder."""
@@ -184,21 +184,46 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
             raise WriteRefused(f"{p}: exists and was not written by a build into {folder}; "
                                "refusing to replace it (use --force to replace it)")
     owned = executor is None
-    executor = executor or LocalExecutor(workers, warm_up=warm_up)
-    runner = _Runner(executor, store, progress, t0)
+    runner = graph = None
     try:
+        if executor is None:
+            executor = LocalExecutor(workers, warm_up=warm_up)
+        runner = _Runner(executor, store, progress, t0)
         graph = _Graph(loaded, folder, paths, own, force, runner, written)
         graph.run()
         members = [graph.members[mu] for mu in loaded.spec.mu if mu in graph.members]
         atomic_text(index, json.dumps(family_index(loaded, folder, members), indent=2),
                     **_index_kind(force))
         graph.remove_member_indexes()
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: stop the workers now, say what is kept
+        if owned and executor is not None:
+            with contextlib.suppress(KeyboardInterrupt), interrupts.deferred():
+                executor.close(cancel=True)
+        raise interrupts.Interrupted(_kept(loaded, index, store, runner, graph)) from None
     finally:
-        if owned:
+        if owned and executor is not None:
             executor.close()
     return FamilyBuild(index, members, runner.outcomes, graph.left_out,
-                       time.perf_counter() - t0, executor.workers,
+                       time.perf_counter() - t0, runner.executor.workers,
                        value_functions=graph.value_functions())
+
+
+def _kept(loaded: LoadedSpec, index: Path, store: Cache, runner: _Runner | None,
+          graph: _Graph | None) -> str:
+    """What an interrupted build leaves, in words: the complete libraries, the finished
+    tasks in the cache (a rerun resumes from them), the stopped ones, and the index."""
+    members = sorted(m.path.name for m in graph.members.values()) if graph else []
+    outcomes = runner.outcomes if runner else []
+    done, cached = (sum(o.status == s for o in outcomes) for s in ("done", "cached"))
+    stopped = len(runner.running) if runner else 0
+    libraries = (f"the libraries {', '.join(members)} are complete" if members else
+                 "no library was complete")
+    tasks = (f"{done + cached} finished task(s) are in the cache {store.folder} ({done} "
+             f"solved in this run, {cached} before) and a rerun resumes from them"
+             if done + cached else "no task had finished")
+    listed = "written" if index in interrupts.written() else "not written"
+    return (f"{libraries} ({len(members)} of {len(loaded.spec.mu)}); {tasks}; {stopped} "
+            f"running task(s) were stopped; {index} was {listed}")
 
 
 class _Graph:
@@ -391,16 +416,12 @@ class _Graph:
 
 def _load_scenarios(loaded: LoadedSpec, runner: _Runner
                     ) -> tuple[list[LoadedScenario], list[dict]]:
-    """The spec's scenarios; one that does not load, or is of another vehicle, is a failed
-    DP task (its report entry is the second list)."""
+    """The spec's scenarios; one that does not load is a failed DP task (its report entry
+    is the second list). One of another vehicle was refused by :func:`load_spec`."""
     out, failed = [], []
     for path in loaded.scenarios:
         try:
             sc = load_scenario(path)
-            if load_vehicle(sc.vehicle_path).hash != loaded.vehicle.hash:
-                raise ConfigError(f"{path}: vehicle: {sc.scenario.vehicle!r} is not the "
-                                  f"family's vehicle ({loaded.vehicle.params.name}, "
-                                  f"{loaded.vehicle.path})")
         except MplibError as exc:
             runner.fail(f"dp {path.stem}", "dp", str(exc))
             failed.append({"scenario": path.stem, "library": None, "mu": None,
@@ -461,7 +482,8 @@ class _Runner:
         self.counts = {"total": 0, "done": 0, "cached": 0, "failed": 0, "running": 0}
         self._ready: list[tuple[tuple, int, _Job]] = []
         self._order = itertools.count()
-        self._running: dict[int, tuple[_Job, float]] = {}
+        self.running: dict[int, tuple[_Job, float]] = {}
+        """The tasks handed to workers, by ticket, with when they started."""
 
     def add(self, job: _Job) -> None:
         """Queue a task, or finish it at once from the cache."""
@@ -477,16 +499,16 @@ class _Runner:
 
     def drain(self) -> None:
         """Run until no task is queued or running."""
-        while self._ready or self._running:
-            while self._ready and len(self._running) < self.executor.workers:
+        while self._ready or self.running:
+            while self._ready and len(self.running) < self.executor.workers:
                 job = heapq.heappop(self._ready)[2]
-                self._running[self.executor.submit(job.fn, job.args)] = (job, self._now())
-            self.counts["running"] = len(self._running)
+                self.running[self.executor.submit(job.fn, job.args)] = (job, self._now())
+            self.counts["running"] = len(self.running)
             self._report(None)
             ticket, result, error = self.executor.next_done()
             interrupts.check()
-            job, started = self._running.pop(ticket)
-            self.counts["running"] = len(self._running)
+            job, started = self.running.pop(ticket)
+            self.counts["running"] = len(self.running)
             if error is not None:
                 outcome = TaskOutcome(job.name, job.kind, "failed", error, key=job.key,
                                       started=started, finished=self._now())
@@ -579,7 +601,9 @@ def _expected_cost(args: tuple) -> float:
     """A rough rank of a maneuver task's run time: the change of speed and of sideslip."""
     a, b = args[3], args[4]
     speed = abs(a["body_state"][0] - b["body_state"][0])
-    slip = abs(a["body_state"][1] / a["body_state"][0] - b["body_state"][1] / b["body_state"][0])
+    # The sideslip as an angle: finite for a trim at rest (ẋ = 0).
+    slip = abs(math.atan2(a["body_state"][1], a["body_state"][0])
+               - math.atan2(b["body_state"][1], b["body_state"][0]))
     return speed + 20.0 * slip
 
 

@@ -27,7 +27,7 @@ from mplib.errors import ConfigError
 from mplib.library.index import spec_hash
 from mplib.primitives.maneuvers import ClothoidBounds, Feedback, Objective, SolverOptions
 from mplib.primitives.trims import TrimSpec
-from mplib.resources import resolve
+from mplib.resources import is_shipped, resolve
 from mplib.vehicle.params import GRAVITY, LoadedVehicle, load_vehicle
 
 _SIDES: tuple[tuple[Literal["left", "right"], float], ...] = (("left", 1.0), ("right", -1.0))
@@ -58,6 +58,34 @@ class Slow:
     """A slow straight trim (the braking recovery's target)."""
 
     speed: float = bounded(doc="speed ẋ of the slow straight trim [m/s]", gt=0.5, le=60.0)
+
+
+@dataclass(frozen=True)
+class SpeedRange:
+    """``speeds: {from:, to:, step:}``: the speeds from, from + step, … up to and with to."""
+
+    from_speed: float = bounded(doc="lowest speed [m/s]", ge=0.0, le=60.0)
+    to_speed: float = bounded(doc="highest speed [m/s]", ge=0.0, le=60.0)
+    step: float = bounded(doc="spacing [m/s]", ge=0.1, le=60.0)
+
+    def __post_init__(self) -> None:
+        if self.to_speed <= self.from_speed:
+            raise ValueError(f"'to' ({self.to_speed:g}) must exceed 'from' "
+                             f"({self.from_speed:g})")
+        steps = (self.to_speed - self.from_speed) / self.step
+        if abs(steps - round(steps)) > 1e-6:
+            raise ValueError(f"'to' - 'from' ({self.to_speed - self.from_speed:g} "
+                             f"m/s) must be a whole number of steps of {self.step:g} m/s")
+
+    def values(self) -> list[float]:
+        """The speeds of the range [m/s], rounded to 1e-9 (so 0.1 steps stay exact)."""
+        n = round((self.to_speed - self.from_speed) / self.step)
+        return [round(self.from_speed + i * self.step, 9) for i in range(n + 1)]
+
+
+REST_SPEED_MPS = 0.5
+"""Straight trims at or below this speed need a vehicle with ``low_speed``: the four-wheel
+model's slip angles are singular at rest."""
 
 
 @dataclass(frozen=True)
@@ -92,7 +120,9 @@ class BuildSpec:
 
     vehicle: str
     mu: list[float] = bounded(doc="road friction μ of each library [-]", gt=0.0, le=2.0)
-    speeds: list[float] = bounded(doc="speeds of the straight trims [m/s]", gt=0.5, le=60.0)
+    speeds: list[float] = bounded(
+        doc="speeds of the straight trims [m/s] (0 is the trim at rest), or a range "
+        "{from:, to:, step:}", ge=0.0, le=60.0)
     turns: Turns | None = None
     drift: Drift | None = None
     slow: Slow | None = None
@@ -120,6 +150,16 @@ class BuildSpec:
             raise ValueError("speeds: two speeds round to the same name (0.1 m/s apart)")
         if len({mu_tag(v) for v in self.mu}) != len(self.mu):
             raise ValueError("mu: two values round to the same library name (0.01 apart)")
+        if self.turns is not None:
+            fractions = self.turns.lateral_acceleration
+            if len({turn_tag(c) for c in fractions}) != len(fractions):
+                raise ValueError("turns: lateral_acceleration: two values give the same trim "
+                                 "name (they must be at least 0.01 apart)")
+        if self.maneuvers != "auto":
+            names = [maneuver_name(p.from_trim, p.to_trim) for p in self.maneuvers]
+            repeated = next((n for i, n in enumerate(names) if n in names[:i]), None)
+            if repeated is not None:
+                raise ValueError(f"maneuvers: two pairs give the maneuver {repeated!r}")
 
 
 @dataclass(frozen=True)
@@ -153,23 +193,68 @@ def load_spec(path: str | Path) -> LoadedSpec:
     data, _ = read_yaml(path)
     if isinstance(data, dict) and isinstance(data.get("maneuvers"), list):
         data = dict(data, maneuvers=[_rename_pair(m) for m in data["maneuvers"]])
+    if isinstance(data, dict) and isinstance(data.get("speeds"), dict):
+        # A range is expanded before validation: its spec resolves (and hashes) as the list.
+        try:
+            speeds = from_mapping(SpeedRange, {f"{k}_speed" if k in ("from", "to") else k: v
+                                               for k, v in data["speeds"].items()},
+                                  f"{path}: speeds:")
+        except ConfigError as exc:  # name the keys as the file spells them
+            raise ConfigError(str(exc).replace("from_speed", "from")
+                              .replace("to_speed", "to")) from None
+        data = dict(data, speeds=speeds.values())
     spec = from_mapping(BuildSpec, data, f"{path}:")
     vehicle_path = resolve(path, spec.vehicle, "vehicle")
     if not vehicle_path.is_file():
         raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
     vehicle = load_vehicle(vehicle_path)
+    slowest = min(spec.speeds)
+    if slowest <= REST_SPEED_MPS and vehicle.params.low_speed is None:
+        raise ConfigError(
+            f"{path}: speeds: {slowest:g} m/s needs a vehicle with 'low_speed' (the kinematic "
+            f"blend at low speed); {vehicle.params.name} has none, and its four-wheel model "
+            f"is singular at rest")
     scenarios = []
     for i, name in enumerate(spec.scenarios):
         found = resolve(path, name, "scenario")
         if not found.is_file():
             raise ConfigError(f"{path}: scenarios[{i}]: file not found: {found}")
         scenarios.append(found)
+    _check_scenario_vehicles(path, spec, vehicle, scenarios)
     mapping = to_mapping(spec)
     del mapping["scenarios"]
     library_text = yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
     text = dump_yaml(spec) if spec.scenarios else library_text
     return LoadedSpec(spec, vehicle, path, text, spec_hash(text, vehicle.resolved_yaml),
                       scenarios, library_text, text_hash(library_text + vehicle.resolved_yaml))
+
+
+def _check_scenario_vehicles(path: Path, spec: BuildSpec, vehicle: LoadedVehicle,
+                             scenarios: list[Path]) -> None:
+    """Refuse, in one line, a spec whose scenarios are of another vehicle (a copied spec with
+    a changed ``vehicle:``): known now, not after the members are built. A scenario that does
+    not load is left to the build, which reports it as a failed DP task."""
+    from mplib.planning.scenario import load_scenario
+
+    others: dict[str, list[str]] = {}
+    for found in scenarios:
+        try:
+            scenario_vehicle = load_vehicle(load_scenario(found).vehicle_path)
+        except ConfigError:
+            continue
+        if scenario_vehicle.hash != vehicle.hash:
+            name = scenario_vehicle.params.name
+            if name == vehicle.params.name:
+                name = f"{name} of {scenario_vehicle.path}"
+            others.setdefault(name, []).append(found.stem)
+    if others:
+        named = spec.vehicle if is_shipped(vehicle.path) else vehicle.path
+        (name, stems), *rest = others.items()
+        more = f" (and {sum(len(s) for _, s in rest)} of other vehicles)" if rest else ""
+        raise ConfigError(
+            f"{path}: scenarios: {', '.join(stems)} are for vehicle {name!r}{more}, not the "
+            f"spec's {vehicle.params.name!r}: set `vehicle: {named}` in copies of them, "
+            "or remove them from `scenarios:`")
 
 
 def _rename_pair(m: object) -> object:
@@ -189,6 +274,11 @@ def mu_tag(mu: float) -> str:
     return f"mu{round(mu * 100):03d}"
 
 
+def turn_tag(fraction: float) -> str:
+    """``0.3`` -> ``a30``: a turn's lateral acceleration (fraction of μ·g) in a trim name."""
+    return f"a{round(fraction * 100):02d}"
+
+
 def trim_specs(spec: BuildSpec, mu: float) -> list[TrimSpec]:
     """The trims a spec asks for at road friction ``mu``, in library order.
 
@@ -201,9 +291,9 @@ def trim_specs(spec: BuildSpec, mu: float) -> list[TrimSpec]:
         tag = speed_tag(v)
         out.append(TrimSpec(name=f"straight_{tag}", fix={"vx": v, "front_steer": 0.0},
                             branch="normal", turn="straight"))
-        for c in (spec.turns.lateral_acceleration if spec.turns else []):
+        for c in (spec.turns.lateral_acceleration if spec.turns and v > 0 else []):
             yaw_rate = c * mu * GRAVITY / v
-            pct = f"a{round(c * 100):02d}"
+            pct = turn_tag(c)
             for side, sign in _SIDES:
                 out.append(TrimSpec(name=f"{side}_turn_{tag}_{pct}",
                                     fix={"vx": v, "yaw_rate": sign * yaw_rate},
