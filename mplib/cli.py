@@ -118,9 +118,7 @@ def trims(
     picture_file(png)
     loaded = load_trims_config(config or _shipped_config("trims"))
     with _progress() as bar:
-        task = bar.add_task("trims", total=len(loaded.config.trims))
-        build = build_trims(loaded, out_path, progress=lambda name: bar.advance(task),
-                            overwrite=force)
+        build = build_trims(loaded, out_path, progress=Bars(bar), overwrite=force)
     if png is not None:
         from mplib.plots.trims import plot_branches
 
@@ -209,22 +207,20 @@ def maneuvers(
     """Optimise the maneuvers of a config (Table II) and store them in a library; its value
     functions stay if the primitives are unchanged (refused otherwise, unless --force)."""
     from mplib.pipeline import build_maneuvers
-    from mplib.primitives.maneuvers import load_maneuvers_config
     from mplib.primitives.paper import TABLE_II
 
     picture_folder(png)
     config = config or _shipped_config("maneuvers")
-    total = len(load_maneuvers_config(config).config.maneuvers)
     with _progress() as bar:
-        task = bar.add_task("maneuvers", total=total)
 
-        def advance(r):
+        def solved(step: Step) -> None:
+            r = step.item
             mark = "[green]ok[/]" if r.success else "[red]FAILED[/]"
             err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
-            bar.advance(task)
 
         build = build_maneuvers(config, library_file(library or "paper_car_mu055"),
-                                keep_going=keep_going, progress=advance, overwrite=force)
+                                keep_going=keep_going, progress=Bars(bar, on_item=solved),
+                                overwrite=force)
     note(build.note)
     if build.dropped:
         note(f"dropped the value functions {', '.join(build.dropped)} (solved from other "
@@ -280,6 +276,7 @@ def _maneuver_pictures(build, folder: Path, force: bool) -> None:
 
     from mplib.library import read_library
     from mplib.plots.maneuvers import plot_drift_vs_turn, plot_maneuver
+    from mplib.primitives import DRIFT_SIDESLIP_RAD
 
     lib = read_library(build.path)
     alpha = build.model.tire_info.map(1)
@@ -288,7 +285,7 @@ def _maneuver_pictures(build, folder: Path, force: bool) -> None:
                           for x, u in zip(m.state, m.input, strict=True)])
         plot_maneuver(m, slips, folder / f"{name}.png", force=force)
     drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
-              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
+              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) >= DRIFT_SIDESLIP_RAD]
     turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
              and m not in drifts and m.to_trim != "straight"]
     if drifts and turns:
@@ -504,39 +501,21 @@ def solve_dp_cmd(
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     import_s = time.perf_counter() - clock
     with _progress(counted=False) as bar:
-        tasks: dict[str, int] = {}
+        bars = Bars(bar)
 
-        def sized(problem, configurations: int) -> None:
-            n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
-            both = ("" if configurations == 1 else
-                    f" ({configurations} solves: every obstacle, static ones only)")
-            tasks["transitions"] = bar.add_task(f"placing and checking actions{both}", total=n)
-            tasks["sweeps"] = bar.add_task(f"value iteration sweeps{both}", total=None)
+        def sized(problem, solves: int) -> None:
+            both = "" if solves == 1 else f" ({solves} solves: every obstacle, static ones only)"
+            bars.labels.update(transitions=f"placing and checking actions{both}",
+                               sweeps=f"value iteration sweeps{both}")
 
-        build = solve_dp(loaded, library, on_problem=sized,
-                         progress=lambda stage, k: bar.advance(tasks[stage], k),
+        build = solve_dp(loaded, library, on_problem=sized, progress=bars,
                          max_memory_mb=max_memory_mb, reference=reference, import_s=import_s)
     note(build.note)
-    v, p = build.value, build.problem
-    start = build.loaded.scenario.start
+    for value in (build.value, *(build.static[1:] if build.static else ())):
+        if not value.converged:
+            note(f"value iteration {value.message}")
+    summary = build.to_json()
     j_start, why = start_value(build)
-    summary = {
-        "library": str(build.path), "scenario": build.loaded.scenario.name,
-        "scenario_hash": build.loaded.planning_hash, "grid": list(p.shape),
-        "states_box": math.prod(p.shape), "states_indexed": v.J.size,
-        "columns_indexed": p.area.n_columns,
-        "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
-                      "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
-                      "psi_step_deg": 360.0 / p.psi.size},
-        "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
-        "iterations": v.iterations, "residual": v.residual,
-        "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
-        "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
-        "stage_times_s": build.stage_times,
-        "start": {"pose": start.pose, "trim": start.trim,
-                  "J": j_start if math.isfinite(j_start) else None,
-                  "unreachable_reason": why or None},
-    }
     if as_json:
         print_json(json.dumps(summary, indent=2))
     else:
@@ -556,11 +535,12 @@ def _value_table(summary: dict, build, j_start: float) -> None:
     t.add_row("indexed (drivable area)", f"{p.area.n_columns:,} (X, Y) columns, "
               f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
-    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
+    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e} "
+              f"({v.status})")
     if build.static is not None:  # pop-up obstacles: a second solve without them
         sv = build.static[1]
         t.add_row("and without the pop-up obstacles", f"{summary['actions']} actions, "
-                  f"{sv.iterations} sweeps / {sv.residual:.1e}")
+                  f"{sv.iterations} sweeps / {sv.residual:.1e} ({sv.status})")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
@@ -780,10 +760,9 @@ def simulate(
             steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
         except ValueError as exc:
             raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
-    steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
     with _progress() as bar:
-        task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
-        result = run(loaded, path, progress=lambda n: bar.advance(task, n))
+        result = run(loaded, path,
+                     progress=Bars(bar, {"steps": f"simulating {loaded.scenario.name}"}))
     if out_path is not None:
         from mplib.sim.runfile import write_run
 

@@ -8,15 +8,18 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from fnmatch import fnmatchcase
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from mplib.errors import ConfigError, SolveError, WriteRefused
+from mplib.jsonable import jsonable
 from mplib.library import (
     Library,
     ManeuverRecord,
@@ -66,6 +69,7 @@ from mplib.primitives.trims import (
     solve_trims,
     steady_front_slip_table,
 )
+from mplib.progress import Progress, Step
 from mplib.resources import library_file, working_library
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
@@ -110,7 +114,7 @@ class TrimsBuild:
 
 
 def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
-                progress: Callable[[str], None] | None = None, *,
+                progress: Progress | None = None, *,
                 overwrite: bool = False) -> TrimsBuild:
     """Solve a trims config and (if ``out`` is given) write a new library file.
 
@@ -120,8 +124,8 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
         A ``configs/trims/*.yaml`` file, or one already loaded.
     out : path or None
         Library file to write (atomically); ``None`` solves without writing.
-    progress : callable, optional
-        Called with each trim name once it is solved.
+    progress : Progress, optional
+        See :func:`mplib.primitives.trims.solve_trims`.
     overwrite : bool
         Replace ``out`` even if it holds more than trims (maneuvers, value functions), is a
         file of another kind, or is one of the configs (see
@@ -222,7 +226,7 @@ def check_library_matches(lib: Library, vehicle: LoadedVehicle, mu: float, confi
 
 
 def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool = False,
-                    progress: Callable[[ManeuverResult], None] | None = None,
+                    progress: Progress | None = None,
                     overwrite: bool = False) -> ManeuversBuild:
     """Compute every maneuver of a maneuvers config and store them in an existing library.
 
@@ -266,12 +270,15 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         check_endpoints(spec, trims)
     model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
     optimizer = ManeuverOptimizer(model, loaded.config)
-    results = []
-    for spec in loaded.config.maneuvers:
+    results: list[ManeuverResult] = []
+    specs = loaded.config.maneuvers
+    if progress is not None:
+        progress(Step("maneuvers", 0, len(specs)))
+    for spec in specs:
         result = optimizer.solve(spec, trims[spec.from_trim], trims[spec.to_trim])
         results.append(result)
         if progress is not None:
-            progress(result)
+            progress(Step("maneuvers", len(results), len(specs), item=result))
         if not result.success and not keep_going:
             raise SolveError(f"maneuver {spec.name!r} failed (status {result.status}): "
                              f"{result.message}; nothing was written")
@@ -333,6 +340,30 @@ class DPBuild:
     library's working copy)."""
     stage_times: dict[str, float] | None = None
     """Seconds per stage, keys :data:`STAGES` (``write`` 0 without writing)."""
+
+    def to_json(self) -> dict[str, Any]:
+        """What ``mplib solve-dp --json`` prints: the grid, the solve (sweeps, residual,
+        ``converged``, ``status``), memory and times, and J at the scenario's start."""
+        v, p = self.value, self.problem
+        start = self.loaded.scenario.start
+        j_start, why = start_value(self)
+        return jsonable({
+            "library": str(self.path), "scenario": self.loaded.scenario.name,
+            "scenario_hash": self.loaded.planning_hash, "grid": list(p.shape),
+            "states_box": math.prod(p.shape), "states_indexed": v.J.size,
+            "columns_indexed": p.state_shape[1],
+            "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
+                          "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
+                          "psi_step_deg": 360.0 / p.psi.size},
+            "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
+            "iterations": v.iterations, "residual": v.residual,
+            "converged": v.converged, "status": v.status,
+            "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
+            "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
+            "stage_times_s": self.stage_times,
+            "start": {"pose": start.pose, "trim": start.trim, "J": j_start,
+                      "unreachable_reason": why or None},
+        })
 
 
 STAGES = ("import", "rasters", "transitions", "sweeps", "write")
@@ -447,8 +478,8 @@ DEFAULT_DP_MEMORY_MB = 4096.0
 
 def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None = None, *,
              write: bool = True,
-             progress: Callable[[str, int], None] | None = None,
-             on_problem: Callable[[ValueProblem], None] | None = None,
+             progress: Progress | None = None,
+             on_problem: Callable[[ValueProblem, int], None] | None = None,
              max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB, reference: bool = False,
              import_s: float = 0.0) -> DPBuild:
     """Solve eq. 13 for a scenario and store ``/value_functions/<scenario name>``.
@@ -464,10 +495,12 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     write : bool
         Store the value function in the library (atomically, under the library's lock;
         refused if the library's trims or maneuvers changed while solving).
-    progress : callable, optional
-        ``progress(stage, amount)``, see :func:`mplib.planning.dp.solve`.
+    progress : Progress, optional
+        Told the ``"transitions"`` and ``"sweeps"`` steps of :func:`mplib.planning.dp.solve`,
+        counted on across the solves (with pop-up obstacles, a second one without them).
     on_problem : callable, optional
-        Called with the problem before solving (e.g. to size a progress bar).
+        Called with the problem and the number of solves (2 with pop-up obstacles, else 1)
+        before solving.
     max_memory_mb : float or None
         Refuse, before allocating, a grid whose DP needs more [MiB]; None: no limit.
     reference : bool
@@ -507,27 +540,51 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     popups = not all(_is_static(o) for o in loaded.scenario.build_obstacles().items)
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
-    value = dp_solve(problem, progress=progress, max_memory_bytes=budget)
+    counted = None if progress is None else _CountedOn(progress, 2 if popups else 1)
+    value = dp_solve(problem, progress=counted, max_memory_bytes=budget)
     static = None
     if popups:
         clock = time.perf_counter()
         static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget,
                                        area=problem.area, reference=reference)
         stages["rasters"] += time.perf_counter() - clock
-        static = (static_problem, dp_solve(static_problem, progress=progress,
+        if counted is not None:
+            counted.next_solve()
+        static = (static_problem, dp_solve(static_problem, progress=counted,
                                            max_memory_bytes=budget))
     for solved in [value] + ([static[1]] if static else []):
         for stage, seconds in solved.stage_times.items():
             stages[stage] += seconds
-    path = None
+    written = None
     if write:
         clock = time.perf_counter()
-        path = files.for_writing()
-        store_value_function(path, loaded, problem, value, static, solved_from, stages)
+        written = files.for_writing()
+        store_value_function(written, loaded, problem, value, static, solved_from, stages)
         stages["write"] = time.perf_counter() - clock
     notes = [member_note, files.note if write else None]
-    return DPBuild(loaded, problem, value, path, static,
+    return DPBuild(loaded, problem, value, written, static,
                    "; ".join(n for n in notes if n) or None, stages)
+
+
+class _CountedOn:
+    """One progress for the ``solves`` DP solves of a scenario: each stage counts on from
+    the earlier solves, its total the sum of theirs."""
+
+    def __init__(self, progress: Progress, solves: int) -> None:
+        self.progress, self.solves = progress, solves
+        self.base: dict[str, int] = {}
+        self.last: dict[str, int] = {}
+
+    def __call__(self, step: Step, /) -> None:
+        self.last[step.stage] = step.done
+        total = None if step.total is None else step.total * self.solves
+        self.progress(replace(step, done=self.base.get(step.stage, 0) + step.done,
+                              total=total))
+
+    def next_solve(self) -> None:
+        for stage, done in self.last.items():
+            self.base[stage] = self.base.get(stage, 0) + done
+        self.last = {}
 
 
 def start_value(build: DPBuild) -> tuple[float, str]:
@@ -540,7 +597,7 @@ def start_value(build: DPBuild) -> tuple[float, str]:
     p, start = build.problem, build.loaded.scenario.start
     q = p.trims.index(start.trim)
     J = build.value.J.astype(float)
-    value = float(p.value_at(J, [start.pose], [q])[0])
+    value = float(p.value_at(J, np.asarray([start.pose], float), np.array([q]))[0])
     if np.isfinite(value):
         return value, ""
     where = f"the start {start.pose} in {start.trim}"
@@ -627,6 +684,7 @@ def store_value_function(path: Path, loaded: LoadedScenario, problem: ValueProbl
         "start": json.dumps({"pose": scen.start.pose, "trim": scen.start.trim}),
         "road_blocked": value.road_blocked, "obstacle_blocked": value.obstacle_blocked,
     }
+    assert problem.area is not None  # made by ValueProblem.__post_init__
     datasets = {"x": problem.x, "y": problem.y, "psi": problem.psi,
                 "columns": problem.area.columns, "J": value.J,
                 "best_action": value.best_action, "footprint_offsets": c.offsets,

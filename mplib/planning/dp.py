@@ -61,6 +61,7 @@ from mplib.errors import MemoryBudgetError
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
 from mplib.planning.geometry import TargetSet
+from mplib.progress import Progress, Step
 
 _CORNERS = tuple(np.array(c, bool) for c in zip(*[(a, b, c) for a in (0, 1)
                                                     for b in (0, 1) for c in (0, 1)],
@@ -391,8 +392,16 @@ class ValueFunction:
         Index into the trim's action list of the minimiser; −1 where none (and in the
         target set, where the plan ends).
     iterations : int
+        Value-iteration sweeps done.
     residual : float
         Largest change of a finite value in the last sweep.
+    converged : bool
+        The last sweep changed no finite value by more than ``tol`` and made no state
+        newly reachable; False: the sweeps stopped at ``max_iterations``.
+    status : str
+        ``"converged"`` or ``"max_iterations"``.
+    message : str
+        The status in words, with the residual and the tolerance.
     reachable_fraction : float
         Share of the free (footprint on the road and clear) grid states with finite J.
     free_fraction : float
@@ -412,6 +421,9 @@ class ValueFunction:
     best_action: np.ndarray
     iterations: int
     residual: float
+    converged: bool
+    status: str
+    message: str
     reachable_fraction: float
     free_fraction: float
     memory_bytes: int
@@ -499,7 +511,8 @@ def cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.n
     return out.reshape(area.n_columns, npsi)
 
 
-def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | None = None,
+def build_transitions(problem: ValueProblem, progress: Progress | None = None,
+                      max_bytes: float | None = None,
                       compact: bool = True) -> tuple[Transitions, np.ndarray]:
     """Place, check and price every action from every free, non-target indexed state.
 
@@ -524,6 +537,9 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
     starts = p.cell_poses(start_cells)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
     road_blocked = obstacle_blocked = 0
+    placed, n_actions = 0, sum(len(p.actions[q]) for q in p.trims)
+    if progress is not None:
+        progress(Step("transitions", 0, n_actions))
     for qi, q in enumerate(p.trims):
         for ai, action in enumerate(p.actions[q]):
             to = p.trims.index(action.to_trim)
@@ -546,8 +562,9 @@ def build_transitions(problem: ValueProblem, progress=None, max_bytes: float | N
             parts["cost"].append(cost)
             parts["idx"].append(offset_corners(idx, to * ncell).astype(index_dtype))
             parts["w"].append(w)
+            placed += 1
             if progress is not None:
-                progress(1)
+                progress(Step("transitions", placed, n_actions))
     groups = np.r_[0, np.cumsum([a.size for a in parts["src"]])]
     # one field at a time, each group's pieces freed once joined: no second full copy
     joined = {k: np.concatenate(parts.pop(k)) for k in list(parts)}
@@ -577,10 +594,10 @@ METHODS = ("changed", "jacobi")
 
 
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
-          progress=None, transitions: Transitions | None = None,
+          progress: Progress | None = None, transitions: Transitions | None = None,
           max_memory_bytes: float | None = None, method: str = "changed",
           compact: bool = True) -> ValueFunction:
-    """Value iteration for eq. 13.
+    r"""Value iteration for eq. 13.
 
     Parameters
     ----------
@@ -588,9 +605,9 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     tol : float
         Convergence threshold on the largest change of a finite value.
     max_iterations : int
-    progress : callable, optional
-        ``progress(stage, amount)`` with stage ``"transitions"`` (one per trim-action) or
-        ``"sweeps"`` (one per value-iteration sweep).
+    progress : Progress, optional
+        Told the :class:`~mplib.progress.Step`\ s ``"transitions"`` (trim-actions placed,
+        checked and priced of all) and ``"sweeps"`` (value-iteration sweeps done; no total).
     transitions : Transitions, optional
         Reuse a transition list (e.g. to re-solve with fewer actions).
     max_memory_bytes : float, optional
@@ -655,14 +672,14 @@ def _update_totals(total: np.ndarray, tr: Transitions, J: np.ndarray, which: np.
                                             min_weight)
 
 
-def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
+def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Progress | None,
            transitions: Transitions | None, max_memory_bytes: float | None,
            method: str, compact: bool) -> ValueFunction:
     t0 = time.perf_counter()
     nq, _, npsi = problem.state_shape
     if transitions is None:
         transitions, free = build_transitions(
-            problem, None if progress is None else (lambda n: progress("transitions", n)),
+            problem, progress,
             max_memory_bytes, compact)
     else:
         free = free_cells(problem)
@@ -678,7 +695,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
     # one slot more: the corners −1 (off the area) read it, and it never changes
     changed = np.zeros(J.size + 1, bool)
     total = np.full(tr.src.size, np.inf)
-    residual, iterations = np.inf, 0
+    residual, iterations, grew, converged = np.inf, 0, 0, False
     everything = np.arange(tr.src.size)
     while iterations < max_iterations:
         if iterations == 0 or method == "jacobi":
@@ -696,9 +713,18 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
         changed[sources] = new != old
         J[sources] = new
         if progress is not None:
-            progress("sweeps", 1)
+            progress(Step("sweeps", iterations))
         if residual <= tol and grew == 0:
+            converged = True
             break
+    if converged:
+        status, message = "converged", (f"converged in {iterations} sweeps (largest change "
+                                        f"{residual:.3g} ≤ tol {tol:g})")
+    else:
+        status, message = "max_iterations", (
+            f"stopped at max_iterations = {max_iterations} without converging (largest "
+            f"change {residual:.3g}, tol {tol:g}; {grew} states newly reachable in the last "
+            "sweep)")
     _update_totals(total, tr, J, everything, mw)
     best_action = np.full(J.size, -1, np.int16)
     best_action[sources] = _group_minimum(tr, total, src, sources.size)[1]
@@ -709,7 +735,8 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress,
     t_end = time.perf_counter()
     return ValueFunction(
         J=J.astype(np.float32).reshape(shape), best_action=best_action.reshape(shape),
-        iterations=iterations, residual=residual, reachable_fraction=reachable,
+        iterations=iterations, residual=residual, converged=converged, status=status,
+        message=message, reachable_fraction=reachable,
         free_fraction=n_free / box_cells, memory_bytes=0,
         wall_time=t_end - t0, road_blocked=tr.road_blocked,
         obstacle_blocked=tr.obstacle_blocked,

@@ -39,6 +39,7 @@ from mplib.planning.geometry import compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
 from mplib.planning.timed import GOAL_TIME_STEP_S, state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
+from mplib.progress import Progress
 
 CANDIDATE_SAMPLES = 25
 """Samples along each online clothoid candidate (at equal arc-length fractions)."""
@@ -200,7 +201,7 @@ class Planner:
     """
 
     def __init__(self, lib: Library, scenario: str, exclude: list[str] | None = None,
-                 progress=None) -> None:
+                 progress: Progress | None = None) -> None:
         vf = _value_function(lib, scenario)
         a, d = vf["attrs"], vf["datasets"]
         self.lib, self.scenario, self.attrs = lib, scenario, a
@@ -278,7 +279,7 @@ class Planner:
     @classmethod
     def load(cls, path: str | Path, scenario: str, *, scenario_hash: str | None = None,
              mu: float | None = None, vehicle_hash: str | None = None,
-             exclude: list[str] | None = None, progress=None) -> Planner:
+             exclude: list[str] | None = None, progress: Progress | None = None) -> Planner:
         """Load a library and the value function of ``scenario``.
 
         Parameters
@@ -320,7 +321,7 @@ class Planner:
         return cls(lib, scenario, exclude, progress)
 
     # ------------------------------------------------------------------ internals
-    def _resolve(self, actions: dict[str, list[Action]], progress) -> None:
+    def _resolve(self, actions: dict[str, list[Action]], progress: Progress | None) -> None:
         t0 = time.perf_counter()
         for name, (_, costs) in self._contexts.items():
             problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, costs,

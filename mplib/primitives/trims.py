@@ -27,6 +27,8 @@ from mplib.config import (
     check_unique_names,
 )
 from mplib.errors import SolveError
+from mplib.primitives import DRIFT_SIDESLIP_RAD
+from mplib.progress import Progress, Step
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, load_with_vehicle
 
@@ -35,9 +37,6 @@ QUANTITIES = ("vx", "vy", "yaw_rate", "front_steer", "rear_slip_ratio")
 
 RESIDUAL_TOL = 1e-10
 """Newton convergence tolerance on ‖f_b‖ [SI]; every returned trim is below 1e-8."""
-
-DRIFT_MIN_SIDESLIP_RAD = math.radians(5.0)
-"""A drift trim has |β| ≥ 5° with yaw rate and sideslip of opposite sign."""
 
 _STEP_LIMIT = np.array([2.0, 1.0, 0.2, 0.05, 0.02])  # per-iteration Newton step caps
 _BOUNDS_LO = np.array([0.5, -20.0, -3.0, -0.6, -0.9])
@@ -326,7 +325,7 @@ def select_branch(roots: np.ndarray, spec: TrimSpec) -> np.ndarray | None:
     elif spec.turn == "straight":
         keep &= np.abs(r) <= 1e-6
     if spec.branch == "drift":
-        keep &= (np.abs(beta) >= DRIFT_MIN_SIDESLIP_RAD) & (r * beta < 0)
+        keep &= (np.abs(beta) >= DRIFT_SIDESLIP_RAD) & (r * beta < 0)
     if not np.any(keep):
         return None
     idx = np.flatnonzero(keep)
@@ -334,7 +333,7 @@ def select_branch(roots: np.ndarray, spec: TrimSpec) -> np.ndarray | None:
 
 
 def solve_trims(loaded: LoadedTrimsConfig, model: VehicleModel | None = None,
-                progress=None) -> list[TrimResult]:
+                progress: Progress | None = None) -> list[TrimResult]:
     """Solve every trim of a config (in order).
 
     Parameters
@@ -342,8 +341,9 @@ def solve_trims(loaded: LoadedTrimsConfig, model: VehicleModel | None = None,
     loaded : LoadedTrimsConfig
     model : VehicleModel, optional
         Reuse an existing model (default: one for the config's vehicle and μ).
-    progress : callable, optional
-        Called as ``progress(name)`` after each trim.
+    progress : Progress, optional
+        Told each ``"trims"`` :class:`~mplib.progress.Step`: trims solved of all, the
+        ``TrimResult`` just solved.
 
     Raises
     ------
@@ -353,11 +353,14 @@ def solve_trims(loaded: LoadedTrimsConfig, model: VehicleModel | None = None,
     if model is None:
         model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
     solver = TrimSolver(model)
-    results = []
-    for spec in loaded.config.trims:
+    results: list[TrimResult] = []
+    specs = loaded.config.trims
+    if progress is not None:
+        progress(Step("trims", 0, len(specs)))
+    for spec in specs:
         results.append(solver.solve(spec))
         if progress is not None:
-            progress(spec.name)
+            progress(Step("trims", len(results), len(specs), item=results[-1]))
     return results
 
 

@@ -49,6 +49,8 @@ from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
 from mplib.planning.planner import Plan, Planner
 from mplib.planning.scenario import LoadedScenario
+from mplib.primitives import DRIFT_SIDESLIP_RAD
+from mplib.progress import Progress, Step
 from mplib.sim.drivers import LaneKeeper
 from mplib.sim.expect import check_expect
 from mplib.sim.plant import Plant
@@ -63,8 +65,6 @@ takeover, or infeasible without braking recovery)."""
 MIN_SLIP_SPEED_MPS = 1.0
 """Below this speed ‖(ẋ, ẏ)‖ [m/s] the sideslip β and the tyre slip angles are undefined
 (atan2 of two near-zero velocities swings to ±180°): logged summaries and plots mask them."""
-DRIFT_SIDESLIP_RAD = math.radians(5.0)
-"""A step counts as drifting when |β| reaches this [rad] (summary ``drift_time_s``)."""
 
 
 @dataclass
@@ -204,7 +204,7 @@ class _Reference:
         return s.from_trim if s.kind == "trim" else None
 
 
-def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
+def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress | None = None,
              planner_sees_moving: bool = True) -> SimResult:
     """Run a scenario's closed loop.
 
@@ -213,8 +213,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
     loaded : LoadedScenario
     library : path
         Library with the scenario's value function (``mplib solve-dp``).
-    progress : callable, optional
-        Called with the number of control steps done since the last call.
+    progress : Progress, optional
+        Told each ``"steps"`` :class:`~mplib.progress.Step`: control steps done of
+        ``sim.duration / sim.control_dt``.
     planner_sees_moving : bool
         Give the planner the moving obstacles (default). False is the ablation of a planner
         blind to them: they still move, and the summary still measures the clearance to them.
@@ -360,7 +361,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress=None,
         log.rear_slip.append(acting[1])
         x = plant.step(x, u)
         if progress is not None:
-            progress(1)
+            progress(Step("steps", k + 1, n_steps))
         # a run that starts in the goal (a time-only CommonRoad goal over the whole road)
         # ends only at the end of the plan it follows (a plan has at least one stage; each
         # replan moves that end, so the run drives on until no plan is left in the window)
