@@ -376,6 +376,26 @@ def test_sweeping_changed_transitions_is_jacobi(planning_library):
         solve(problem, method="gauss", transitions=tr)
 
 
+def test_value_iteration_says_whether_it_converged(planning_library):
+    """Issue 19: the sweeps stopped at max_iterations without saying so. A solve cut short
+    says it did not converge, with its residual; the full solve says it converged."""
+    from mplib.planning.dp import build_transitions, solve
+    from mplib.progress import Step
+
+    build = planning_library[1]["corner_drift"]
+    full = build.value
+    assert full.converged and full.status == "converged" and full.residual <= 1e-6
+    assert f"converged in {full.iterations} sweeps" in full.message
+    tr, _ = build_transitions(build.problem)
+    steps: list[Step] = []
+    cut = solve(build.problem, max_iterations=2, transitions=tr, progress=steps.append)
+    assert cut.iterations == 2 < full.iterations
+    assert not cut.converged and cut.status == "max_iterations"
+    assert "stopped at max_iterations = 2" in cut.message
+    assert [s.done for s in steps if s.stage == "sweeps"] == [1, 2]
+    assert build.to_json()["converged"] is True and build.to_json()["status"] == "converged"
+
+
 def test_grid_aligned_successors_keep_their_reachability():
     """Regression: float32 interpolation weights moved grid-aligned successors of
     ice_mismatch_braking across min_reachable_weight (141 states changed their best action,
