@@ -131,7 +131,7 @@ def trims(
             "library": str(build.path) if build.path else None,
             "mu": build.loaded.config.mu,
             "vehicle": build.loaded.vehicle.params.name,
-            "trims": [_trim_json(r, TABLE_I.get(r.paper_id)) for r in results],
+            "trims": [r.to_json() for r in results],
         }
         print_json(json.dumps(payload, indent=2))
         return
@@ -169,22 +169,6 @@ def trims(
               "Quantities a spec fixes agree by construction.")
     if build.path:
         out.print(f"wrote [bold]{escape(str(build.path))}[/]")
-
-
-def _trim_json(r, ref) -> dict:
-    d = {
-        "name": r.name, "paper_id": r.paper_id,
-        "body_state": [float(v) for v in r.body_state], "input": [float(v) for v in r.input],
-        "residual": r.residual, "stable": r.stable,
-        "eigenvalues": [[float(e.real), float(e.imag)] for e in r.eigenvalues],
-        "sideslip_rad": r.sideslip_rad, "front_slip_angle_rad": r.front_slip_angle_rad,
-        "rear_slip_angle_rad": r.rear_slip_angle_rad,
-        "utilisation": [float(v) for v in r.utilisation], "n_roots": r.n_roots,
-        "solve_ms": 1e3 * r.wall_time,
-    }
-    if ref is not None:
-        d["paper"] = {"body_state": list(ref[1]), "input": list(ref[2])}
-    return d
 
 
 @app.command()
@@ -230,25 +214,13 @@ def maneuvers(
     if as_json:
         print_json(json.dumps({
             "library": str(build.path), "k_lateral": build.lateral_coefficient,
-            "maneuvers": [_maneuver_json(r, TABLE_II.get(r.paper_id)) for r in build.results],
+            "maneuvers": [r.to_json() for r in build.results],
         }, indent=2))
     else:
         _maneuver_tables(build, TABLE_II)
     if build.failed:
         names = ", ".join(f"{r.name} ({r.status}: {r.message})" for r in build.failed)
         raise fail(f"{len(build.failed)} maneuver(s) failed and were not stored: {names}", 1)
-
-
-def _maneuver_json(r, ref) -> dict:
-    d = {"name": r.name, "paper_id": r.paper_id, "from": r.from_trim, "to": r.to_trim,
-         "success": r.success, "status": r.status, "message": r.message,
-         "iterations": r.iterations, "homotopy_steps": r.homotopy_steps,
-         "solve_s": r.wall_time, "duration": float(r.t[-1]),
-         "displacement": [float(v) for v in r.displacement], "alpha_max": r.alpha_max,
-         "landing_error": r.landing_error, "max_violation": r.max_violation}
-    if ref is not None:
-        d["paper"] = {"displacement": list(ref[3]), "duration": ref[4]}
-    return d
 
 
 def _maneuver_tables(build, table_ii) -> None:

@@ -26,7 +26,7 @@ def library(tmp_path_factory):
 
 
 
-def test_trims_json_contract(library):
+def test_trims_json_contract(library, default_trims):
     res = runner.invoke(app, ["trims", "--json"])
     assert res.exit_code == 0
     payload = json.loads(res.stdout)
@@ -35,6 +35,10 @@ def test_trims_json_contract(library):
                      "straight_slow"]
     drift = payload["trims"][3]
     assert drift["paper"]["body_state"] == [8.0, -1.09, 0.5] and drift["stable"] is False
+    # a Python user gets what --json prints (but the solve time)
+    timeless = [{k: v for k, v in t.items() if k != "solve_ms"} for t in payload["trims"]]
+    assert timeless == [{k: v for k, v in r.to_json().items() if k != "solve_ms"}
+                        for r in default_trims.results]
 
 
 def test_inspect_shows_provenance_and_trims(library):

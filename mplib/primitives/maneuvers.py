@@ -32,6 +32,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -46,6 +47,8 @@ from mplib.config import (
     parse_yaml,
 )
 from mplib.errors import ConfigError
+from mplib.jsonable import jsonable
+from mplib.primitives.paper import TABLE_II
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, load_with_vehicle
 
@@ -247,6 +250,21 @@ class ManeuverResult:
     max_violation: float
     perturbed_landing_errors: np.ndarray
     tolerated_speed_error_mps: float
+
+    def to_json(self) -> dict[str, Any]:
+        """What ``mplib maneuvers --json`` prints for this maneuver, with the paper's Table II
+        values (``paper``) where it has the maneuver."""
+        d = {"name": self.name, "paper_id": self.paper_id, "from": self.from_trim,
+             "to": self.to_trim, "success": self.success, "status": self.status,
+             "message": self.message, "iterations": self.iterations,
+             "homotopy_steps": self.homotopy_steps, "solve_s": self.wall_time,
+             "duration": self.t[-1], "displacement": self.displacement,
+             "alpha_max": self.alpha_max, "landing_error": self.landing_error,
+             "max_violation": self.max_violation}
+        ref = TABLE_II.get(self.paper_id)
+        if ref is not None:
+            d["paper"] = {"displacement": ref[3], "duration": ref[4]}
+        return jsonable(d)
 
 
 class ManeuverOptimizer:

@@ -15,7 +15,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -27,7 +27,9 @@ from mplib.config import (
     check_unique_names,
 )
 from mplib.errors import SolveError
+from mplib.jsonable import jsonable
 from mplib.primitives import DRIFT_SIDESLIP_RAD
+from mplib.primitives.paper import TABLE_I
 from mplib.progress import Progress, Step
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, load_with_vehicle
@@ -148,6 +150,22 @@ class TrimResult:
     iterations: int
     n_roots: int
     wall_time: float
+
+    def to_json(self) -> dict[str, Any]:
+        """What ``mplib trims --json`` prints for this trim, with the paper's Table I values
+        (``paper``) where it has the trim."""
+        d = {
+            "name": self.name, "paper_id": self.paper_id, "body_state": self.body_state,
+            "input": self.input, "residual": self.residual, "stable": self.stable,
+            "eigenvalues": self.eigenvalues, "sideslip_rad": self.sideslip_rad,
+            "front_slip_angle_rad": self.front_slip_angle_rad,
+            "rear_slip_angle_rad": self.rear_slip_angle_rad, "utilisation": self.utilisation,
+            "n_roots": self.n_roots, "solve_ms": 1e3 * self.wall_time,
+        }
+        ref = TABLE_I.get(self.paper_id)
+        if ref is not None:
+            d["paper"] = {"body_state": ref[1], "input": ref[2]}
+        return jsonable(d)
 
 
 class TrimSolver:
