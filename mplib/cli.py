@@ -127,13 +127,7 @@ def trims(
         note("no --out: the trims were solved and no library was written")
     results = build.results
     if as_json:
-        payload = {
-            "library": str(build.path) if build.path else None,
-            "mu": build.loaded.config.mu,
-            "vehicle": build.loaded.vehicle.params.name,
-            "trims": [r.to_json() for r in results],
-        }
-        print_json(json.dumps(payload, indent=2))
+        print_json(json.dumps(build.to_json(), indent=2))
         return
     vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
     table = Table(title=escape(f"Trims of {vehicle} at μ = {mu}"))
@@ -322,28 +316,12 @@ def build(
         if executor is not None:
             executor.close()
     if as_json:
-        print_json(json.dumps(_build_json(result), indent=2))
+        print_json(json.dumps(result.to_json(), indent=2))
     else:
         _build_tables(result)
     if result.failed:
         names = "; ".join(f"{o.name}: {o.message}" for o in result.failed)
         raise fail(f"{len(result.failed)} task(s) failed (the others landed): {names}", 1)
-
-
-def _build_json(result) -> dict:
-    return {
-        "index": str(result.index), "wall_time_s": round(result.wall_time, 3),
-        "workers": result.workers, "counts": result.counts(),
-        "libraries": [{"path": str(m.path), "mu": m.mu, "trims": m.trims,
-                       "maneuvers": m.maneuvers, "cannot_leave": m.cannot_leave,
-                       "cannot_reach": m.cannot_reach} for m in result.members],
-        "left_out": [{"mu": x.mu, "kind": x.kind, "name": x.name, "reason": x.reason}
-                     for x in result.left_out],
-        "tasks": [{"name": o.name, "kind": o.kind, "status": o.status, "message": o.message,
-                   "wall_time_s": round(o.wall_time, 3), "started_s": round(o.started, 3),
-                   "finished_s": round(o.finished, 3)} for o in result.outcomes],
-        "value_functions": result.value_functions,
-    }
 
 
 def _build_tables(result) -> None:
@@ -750,7 +728,7 @@ def simulate(
                                    result.summary["wall_time_s"], inputs)
     s = result.summary
     if as_json:
-        print_json(json.dumps(s, indent=2))
+        print_json(json.dumps(result.to_json(), indent=2))
         _expect_exit(s)
         return
     t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)

@@ -112,6 +112,12 @@ class TrimsBuild:
     results: list[TrimResult]
     path: Path | None
 
+    def to_json(self) -> dict[str, Any]:
+        """What ``mplib trims --json`` prints: the library, μ, the vehicle and each trim."""
+        return {"library": str(self.path) if self.path else None, "mu": self.loaded.config.mu,
+                "vehicle": self.loaded.vehicle.params.name,
+                "trims": [r.to_json() for r in self.results]}
+
 
 def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
                 progress: Progress | None = None, *,

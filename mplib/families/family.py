@@ -134,6 +134,24 @@ class FamilyBuild:
     def failed(self) -> list[TaskOutcome]:
         return [o for o in self.outcomes if o.status == "failed"]
 
+    def to_json(self) -> dict[str, Any]:
+        """What ``mplib build --json`` prints: the index, the libraries, what was left out,
+        every task and the value functions."""
+        return {
+            "index": str(self.index), "wall_time_s": round(self.wall_time, 3),
+            "workers": self.workers, "counts": self.counts(),
+            "libraries": [{"path": str(m.path), "mu": m.mu, "trims": m.trims,
+                           "maneuvers": m.maneuvers, "cannot_leave": m.cannot_leave,
+                           "cannot_reach": m.cannot_reach} for m in self.members],
+            "left_out": [{"mu": x.mu, "kind": x.kind, "name": x.name, "reason": x.reason}
+                         for x in self.left_out],
+            "tasks": [{"name": o.name, "kind": o.kind, "status": o.status,
+                       "message": o.message, "wall_time_s": round(o.wall_time, 3),
+                       "started_s": round(o.started, 3), "finished_s": round(o.finished, 3)}
+                      for o in self.outcomes],
+            "value_functions": self.value_functions,
+        }
+
     def counts(self) -> dict[str, int]:
         return {s: sum(o.status == s for o in self.outcomes) for s in ("done", "cached",
                                                                          "failed")}

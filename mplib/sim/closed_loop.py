@@ -38,11 +38,13 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from mplib.control.nmpc import NMPC
 from mplib.errors import ConfigError
+from mplib.jsonable import jsonable
 from mplib.planning.actions import is_straight
 from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
@@ -120,6 +122,10 @@ class SimResult:
     scenario: LoadedScenario
     library: Path
     planner: Planner
+
+    def to_json(self) -> dict[str, Any]:
+        """What ``mplib simulate --json`` prints: the summary (docs/run-format.md#summary)."""
+        return jsonable(self.summary)
 
     def sampled(self, dt: float) -> dict[str, np.ndarray]:
         """The executed trajectory (the plant's true states) every ``dt`` [s] from t = 0.
