@@ -245,7 +245,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
     plant = Plant(vehicle.params, plant_mu, sim.plant, sim.control_dt, sim.plant_dt)
     road, obstacles, moving = scen.build_road(), scen.build_obstacles(), scen.build_moving()
     planned_moving = moving if len(moving) and planner_sees_moving else None
-    fp = Footprint(vehicle.params.length_m, vehicle.params.width_m, scen.footprint.n)
+    fp = scen.build_footprint(vehicle.params.length_m, vehicle.params.width_m)
     start_trim = lib.trims[scen.start.trim]
     lane = scen.reference_path() or road.centerline
     driver = LaneKeeper(lane, float(start_trim.body_state[0]), start_trim.input,
@@ -256,7 +256,11 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
     dt, Hp = sim.control_dt, sim.mpc.horizon
     n_steps = round(sim.duration / dt)
     replan_every = max(1, round(sim.replan_dt / dt))
-    x = plant.initial_state(np.r_[scen.start.pose, start_trim.body_state], start_trim.input)
+    # the plant starts at the true initial state: the start speed where it is no trim's
+    # (straight ahead at it, the start trim's input), else the trim's
+    start_body = (start_trim.body_state if scen.start.speed is None
+                  else np.array([scen.start.speed, 0.0, 0.0]))
+    x = plant.initial_state(np.r_[scen.start.pose, start_body], start_trim.input)
     u = start_trim.input.copy()
     mpc.reset(u)
     log = RunLog()
@@ -290,7 +294,8 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
             trim = coasting if (coasting is not None and not braking) else _nearest(
                 straight, lib, xi[3])
             known = "all" if popup_seen or not planner.has_popups else "static"
-            plan = (planner.plan(xi[:3], trim, known=known, t0=t, moving=planned_moving,
+            plan = (planner.plan(xi[:3], trim, speed=scen.start.speed if k == 0 else None,
+                                 known=known, t0=t, moving=planned_moving,
                                  time_limit_s=None if not log.queries
                                  else sim.query_time_limit_s)
                     if threat else None)
