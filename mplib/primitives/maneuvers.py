@@ -312,7 +312,7 @@ class ManeuverOptimizer:
 
     def solve(self, spec: ManeuverSpec, a: Trim, b: Trim, *,
               max_utilisation: float | Sequence[float] | None = None,
-              end_pose: Sequence[float] | None = None) -> ManeuverResult:
+              end_pose: Sequence[float] | np.ndarray | None = None) -> ManeuverResult:
         """Solve one maneuver from trim ``a`` to trim ``b``; never raises on solver failure.
 
         ``end_pose`` = [X m, Y m, ψ rad], if given, adds the final pose (in the start pose's
