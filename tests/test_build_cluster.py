@@ -63,9 +63,10 @@ def test_a_worker_killed_mid_build_does_not_stop_it(small_spec, tmp_path, cluste
     executor = DaskExecutor(distributed.Client(cluster.scheduler_address))
     killed = []
 
-    def kill_one(outcome, counts):
+    def kill_one(step):
         # once a maneuver has landed, end one worker process abruptly (its nanny starts a
         # new one; the scheduler reruns the tasks it held)
+        outcome = step.item
         if outcome is not None and outcome.kind == "maneuver" and not killed:
             worker, pid = next(iter(executor.client.run(os.getpid).items()))
             os.kill(pid, signal.SIGKILL)

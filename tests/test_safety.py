@@ -477,7 +477,8 @@ def test_a_build_refused_by_another_build_into_the_folder_says_so(tmp_path):
     out = tmp_path / "fam"
     member = out / "paper_car_mu055.h5"
 
-    def other_build_lands(outcome, counts):  # another build writes the member meanwhile
+    def other_build_lands(step):  # another build writes the member meanwhile
+        outcome = step.item
         if outcome is not None and outcome.kind == "trims" and not member.exists():
             shutil.copy(SHIPPED, member)
 
