@@ -200,8 +200,8 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
     if reference is None:
         data[2:] = _no_reference(data.shape[1:])
     else:
-        for (i, j), proj in raster_projection(reference, xs, ys):
-            data[2:, i, j] = proj.offset, np.cos(proj.heading), np.sin(proj.heading)
+        for (tile_x, tile_y), proj in raster_projection(reference, xs, ys):
+            data[2:, tile_x, tile_y] = proj.offset, np.cos(proj.heading), np.sin(proj.heading)
     return Fields(np.array([xs[0], ys[0]]), float(step), data)
 
 

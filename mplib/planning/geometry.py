@@ -635,7 +635,7 @@ class TargetSet:
 
 
 def target_set_contains(x: Sequence[float], y: Sequence[float], psi: Sequence[float] | None,
-                        polygons: Sequence[ArrayLike] | None, poses: ArrayLike, *,
+                        polygons: Sequence[ArrayLike | Polygon] | None, poses: ArrayLike, *,
                         reference: bool = False) -> np.ndarray:
     """Whether poses (..., 3) [m, m, rad] lie in the :class:`TargetSet` (x, y, psi,
     polygons: corners (K, 2) or :class:`Polygon`, built once by a caller that tests often).
