@@ -19,8 +19,20 @@ from typer.core import TyperArgument, TyperCommand
 
 from mplib import __version__
 from mplib.errors import MplibError
+from mplib.progress import Step
 from mplib.resources import library_file, scenario_file, shipped, working_library
-from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json, say
+from mplib.shell import (
+    Bars,
+    err,
+    fail,
+    guard,
+    note,
+    out,
+    picture_file,
+    picture_folder,
+    print_json,
+    say,
+)
 from mplib.shell import progress as _progress
 
 app = typer.Typer(
@@ -109,9 +121,7 @@ def trims(
     picture_file(png)
     loaded = load_trims_config(config or _shipped_config("trims"))
     with _progress() as bar:
-        task = bar.add_task("trims", total=len(loaded.config.trims))
-        build = build_trims(loaded, out_path, progress=lambda name: bar.advance(task),
-                            overwrite=force)
+        build = build_trims(loaded, out_path, progress=Bars(bar), overwrite=force)
     if png is not None:
         from mplib.plots.trims import plot_branches
 
@@ -120,13 +130,7 @@ def trims(
         note("no --out: the trims were solved and no library was written")
     results = build.results
     if as_json:
-        payload = {
-            "library": str(build.path) if build.path else None,
-            "mu": build.loaded.config.mu,
-            "vehicle": build.loaded.vehicle.params.name,
-            "trims": [_trim_json(r, TABLE_I.get(r.paper_id)) for r in results],
-        }
-        print_json(json.dumps(payload, indent=2))
+        print_json(json.dumps(build.to_json(), indent=2))
         return
     vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
     table = Table(title=escape(f"Trims of {vehicle} at μ = {mu}"))
@@ -164,22 +168,6 @@ def trims(
         out.print(f"wrote [bold]{escape(str(build.path))}[/]")
 
 
-def _trim_json(r, ref) -> dict:
-    d = {
-        "name": r.name, "paper_id": r.paper_id,
-        "body_state": [float(v) for v in r.body_state], "input": [float(v) for v in r.input],
-        "residual": r.residual, "stable": r.stable,
-        "eigenvalues": [[float(e.real), float(e.imag)] for e in r.eigenvalues],
-        "sideslip_rad": r.sideslip_rad, "front_slip_angle_rad": r.front_slip_angle_rad,
-        "rear_slip_angle_rad": r.rear_slip_angle_rad,
-        "utilisation": [float(v) for v in r.utilisation], "n_roots": r.n_roots,
-        "solve_ms": 1e3 * r.wall_time,
-    }
-    if ref is not None:
-        d["paper"] = {"body_state": list(ref[1]), "input": list(ref[2])}
-    return d
-
-
 @app.command()
 @guard
 def maneuvers(
@@ -200,22 +188,20 @@ def maneuvers(
     """Optimise the maneuvers of a config (Table II) and store them in a library; its value
     functions stay if the primitives are unchanged (refused otherwise, unless --force)."""
     from mplib.pipeline import build_maneuvers
-    from mplib.primitives.maneuvers import load_maneuvers_config
     from mplib.primitives.paper import TABLE_II
 
     picture_folder(png)
     config = config or _shipped_config("maneuvers")
-    total = len(load_maneuvers_config(config).config.maneuvers)
     with _progress() as bar:
-        task = bar.add_task("maneuvers", total=total)
 
-        def advance(r):
+        def solved(step: Step) -> None:
+            r = step.item
             mark = "[green]ok[/]" if r.success else "[red]FAILED[/]"
             err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
-            bar.advance(task)
 
         build = build_maneuvers(config, library_file(library or "paper_car_mu055"),
-                                keep_going=keep_going, progress=advance, overwrite=force)
+                                keep_going=keep_going, progress=Bars(bar, on_item=solved),
+                                overwrite=force)
     note(build.note)
     if build.dropped:
         note(f"dropped the value functions {', '.join(build.dropped)} (solved from other "
@@ -225,25 +211,13 @@ def maneuvers(
     if as_json:
         print_json(json.dumps({
             "library": str(build.path), "k_lateral": build.lateral_coefficient,
-            "maneuvers": [_maneuver_json(r, TABLE_II.get(r.paper_id)) for r in build.results],
+            "maneuvers": [r.to_json() for r in build.results],
         }, indent=2))
     else:
         _maneuver_tables(build, TABLE_II)
     if build.failed:
         names = ", ".join(f"{r.name} ({r.status}: {r.message})" for r in build.failed)
         raise fail(f"{len(build.failed)} maneuver(s) failed and were not stored: {names}", 1)
-
-
-def _maneuver_json(r, ref) -> dict:
-    d = {"name": r.name, "paper_id": r.paper_id, "from": r.from_trim, "to": r.to_trim,
-         "success": r.success, "status": r.status, "message": r.message,
-         "iterations": r.iterations, "homotopy_steps": r.homotopy_steps,
-         "solve_s": r.wall_time, "duration": float(r.t[-1]),
-         "displacement": [float(v) for v in r.displacement], "alpha_max": r.alpha_max,
-         "landing_error": r.landing_error, "max_violation": r.max_violation}
-    if ref is not None:
-        d["paper"] = {"displacement": list(ref[3]), "duration": ref[4]}
-    return d
 
 
 def _maneuver_tables(build, table_ii) -> None:
@@ -271,6 +245,7 @@ def _maneuver_pictures(build, folder: Path, force: bool) -> None:
 
     from mplib.library import read_library
     from mplib.plots.maneuvers import plot_drift_vs_turn, plot_maneuver
+    from mplib.primitives import DRIFT_SIDESLIP_RAD
 
     lib = read_library(build.path)
     alpha = build.model.tire_info.map(1)
@@ -279,7 +254,7 @@ def _maneuver_pictures(build, folder: Path, force: bool) -> None:
                           for x, u in zip(m.state, m.input, strict=True)])
         plot_maneuver(m, slips, folder / f"{name}.png", force=force)
     drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
-              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
+              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) >= DRIFT_SIDESLIP_RAD]
     turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
              and m not in drifts and m.to_trim != "straight"]
     if drifts and turns:
@@ -320,7 +295,7 @@ def build(
         if executor is not None:
             executor.close()
     if as_json:
-        print_json(json.dumps(_build_json(result), indent=2))
+        print_json(json.dumps(result.to_json(), indent=2))
     else:
         _build_tables(result)
     if result.failed:
@@ -328,24 +303,20 @@ def build(
         raise fail(f"{len(result.failed)} task(s) failed (the others landed): {names}", 1)
 
 
-def _task_progress(bar):
-    """The progress callback of tasks on an executor (``build``, ``commonroad solve``): the
-    counts on the bar, and a line for each task that failed."""
-    task = bar.add_task("tasks", total=None)
+def _task_progress(bar) -> Bars:
+    """The progress of tasks on an executor (``build``, ``commonroad solve``): the counts on
+    the bar, and a line for each task that failed (without a terminal, for every task)."""
 
-    def show(outcome, counts):
-        bar.update(task, total=counts["total"], completed=counts["done"]
-                   + counts["cached"] + counts["failed"],
-                   description=f"tasks: {counts['running']} running, "
-                   f"{counts['cached']} cached, {counts['failed']} failed")
-        if outcome is not None and outcome.status == "failed":
+    def finished(step: Step) -> None:
+        outcome = step.item
+        if outcome.status == "failed":
             err.print(f"  {escape(outcome.name)} [red]failed[/]: "
                       f"{escape(outcome.message)}", soft_wrap=True)
-        elif outcome is not None and not err.is_terminal:  # a log: every task
-            say(f"  {outcome.name}: {outcome.status} ({counts['done']} done, "
-                f"{counts['cached']} cached of {counts['total']} so far)")
+        elif not err.is_terminal:  # a log: every task
+            say(f"  {outcome.name}: {outcome.status} ({step.done} of {step.total} "
+                f"finished so far; {step.note})")
 
-    return show
+    return Bars(bar, labels={"tasks": "tasks"}, on_item=finished)
 
 
 def _executor(scheduler: str | None, workers: int | None, scheduler_timeout: float | None):
@@ -364,23 +335,6 @@ def _executor(scheduler: str | None, workers: int | None, scheduler_timeout: flo
     from mplib.families.dask_cluster import WORKER_TIMEOUT_S, DaskExecutor
 
     return DaskExecutor.connect(scheduler, scheduler_timeout or WORKER_TIMEOUT_S)
-
-
-
-def _build_json(result) -> dict:
-    return {
-        "index": str(result.index), "wall_time_s": round(result.wall_time, 3),
-        "workers": result.workers, "counts": result.counts(),
-        "libraries": [{"path": str(m.path), "mu": m.mu, "trims": m.trims,
-                       "maneuvers": m.maneuvers, "cannot_leave": m.cannot_leave,
-                       "cannot_reach": m.cannot_reach} for m in result.members],
-        "left_out": [{"mu": x.mu, "kind": x.kind, "name": x.name, "reason": x.reason}
-                     for x in result.left_out],
-        "tasks": [{"name": o.name, "kind": o.kind, "status": o.status, "message": o.message,
-                   "wall_time_s": round(o.wall_time, 3), "started_s": round(o.started, 3),
-                   "finished_s": round(o.finished, 3)} for o in result.outcomes],
-        "value_functions": result.value_functions,
-    }
 
 
 def _build_tables(result) -> None:
@@ -510,39 +464,21 @@ def solve_dp_cmd(
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     import_s = time.perf_counter() - clock
     with _progress(counted=False) as bar:
-        tasks: dict[str, int] = {}
+        bars = Bars(bar)
 
-        def sized(problem, configurations: int) -> None:
-            n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
-            both = ("" if configurations == 1 else
-                    f" ({configurations} solves: every obstacle, static ones only)")
-            tasks["transitions"] = bar.add_task(f"placing and checking actions{both}", total=n)
-            tasks["sweeps"] = bar.add_task(f"value iteration sweeps{both}", total=None)
+        def sized(problem, solves: int) -> None:
+            both = "" if solves == 1 else f" ({solves} solves: every obstacle, static ones only)"
+            bars.labels.update(transitions=f"placing and checking actions{both}",
+                               sweeps=f"value iteration sweeps{both}")
 
-        build = solve_dp(loaded, library, on_problem=sized,
-                         progress=lambda stage, k: bar.advance(tasks[stage], k),
+        build = solve_dp(loaded, library, on_problem=sized, progress=bars,
                          max_memory_mb=max_memory_mb, reference=reference, import_s=import_s)
     note(build.note)
-    v, p = build.value, build.problem
-    start = build.loaded.scenario.start
+    for value in (build.value, *(build.static[1:] if build.static else ())):
+        if not value.converged:
+            note(f"value iteration {value.message}")
+    summary = build.to_json()
     j_start, why = start_value(build)
-    summary = {
-        "library": str(build.path), "scenario": build.loaded.scenario.name,
-        "scenario_hash": build.loaded.planning_hash, "grid": list(p.shape),
-        "states_box": math.prod(p.shape), "states_indexed": v.J.size,
-        "columns_indexed": p.area.n_columns,
-        "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
-                      "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
-                      "psi_step_deg": 360.0 / p.psi.size},
-        "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
-        "iterations": v.iterations, "residual": v.residual,
-        "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
-        "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
-        "stage_times_s": build.stage_times,
-        "start": {"pose": start.pose, "trim": start.trim,
-                  "J": j_start if math.isfinite(j_start) else None,
-                  "unreachable_reason": why or None},
-    }
     if as_json:
         print_json(json.dumps(summary, indent=2))
     else:
@@ -562,11 +498,12 @@ def _value_table(summary: dict, build, j_start: float) -> None:
     t.add_row("indexed (drivable area)", f"{p.area.n_columns:,} (X, Y) columns, "
               f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
-    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
+    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e} "
+              f"({v.status})")
     if build.static is not None:  # pop-up obstacles: a second solve without them
         sv = build.static[1]
         t.add_row("and without the pop-up obstacles", f"{summary['actions']} actions, "
-                  f"{sv.iterations} sweeps / {sv.residual:.1e}")
+                  f"{sv.iterations} sweeps / {sv.residual:.1e} ({sv.status})")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
@@ -785,10 +722,9 @@ def simulate(
             steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
         except ValueError as exc:
             raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
-    steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
     with _progress() as bar:
-        task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
-        result = run(loaded, path, progress=lambda n: bar.advance(task, n))
+        result = run(loaded, path,
+                     progress=Bars(bar, {"steps": f"simulating {loaded.scenario.name}"}))
     if out_path is not None:
         from mplib.sim.runfile import write_run
 
@@ -804,7 +740,7 @@ def simulate(
                                    result.summary["wall_time_s"], inputs)
     s = result.summary
     if as_json:
-        print_json(json.dumps(s, indent=2))
+        print_json(json.dumps(result.to_json(), indent=2))
         _expect_exit(s)
         return
     t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)
@@ -1471,16 +1407,14 @@ def export_nav2(
         if mu is not None and abs(lib.mu - mu) > 1e-9:
             raise MplibError(f"--mu {mu:g}: {library} is a library for mu = {lib.mu:g}")
         with _progress() as bar:
-            task = bar.add_task(f"nav2 {lib.path.name}", total=None)
             payload = nav2_lattice(
                 lib, speed=speed, grid_resolution=grid_resolution, num_of_headings=headings,
                 drift=drift, coast_time=coast_time, source=lib.path.name,
-                progress=lambda done, total, task=task: bar.update(task, completed=done,
-                                                                   total=total))
+                progress=Bars(bar, {"primitives": f"nav2 {lib.path.name}"}))
         _export_write(target, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
                       [lib.path])
         if png is not None:
-            from mplib.plots.lattice import plot_lattice
+            from mplib.adapters.nav2_plot import plot_lattice
 
             plot_lattice(payload, png)
             out.print(f"wrote [bold]{escape(str(png))}[/]")

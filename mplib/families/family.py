@@ -23,11 +23,12 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from mplib import interrupts
 from mplib.config import dump_yaml, to_mapping
 from mplib.errors import ConfigError, LibraryError, MplibError, WriteRefused
-from mplib.families.cache import Cache, task_key, write_text_atomic
+from mplib.families.cache import Cache, task_key
 from mplib.families.executor import Executor, LocalExecutor
 from mplib.families.spec import (
     LoadedSpec,
@@ -44,6 +45,7 @@ from mplib.families.tasks import (
     trim_set_task,
     warm_up,
 )
+from mplib.files import write_atomically
 from mplib.library import (
     atomic_write,
     config_hash,
@@ -61,6 +63,7 @@ from mplib.planning.automaton import Automaton
 from mplib.planning.scenario import LoadedScenario, load_scenario
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec
 from mplib.primitives.trims import TrimsConfig
+from mplib.progress import Progress, Step
 from mplib.resources import is_shipped
 from mplib.vehicle.model import VehicleModel
 
@@ -131,14 +134,27 @@ class FamilyBuild:
     def failed(self) -> list[TaskOutcome]:
         return [o for o in self.outcomes if o.status == "failed"]
 
+    def to_json(self) -> dict[str, Any]:
+        """What ``mplib build --json`` prints: the index, the libraries, what was left out,
+        every task and the value functions."""
+        return {
+            "index": str(self.index), "wall_time_s": round(self.wall_time, 3),
+            "workers": self.workers, "counts": self.counts(),
+            "libraries": [{"path": str(m.path), "mu": m.mu, "trims": m.trims,
+                           "maneuvers": m.maneuvers, "cannot_leave": m.cannot_leave,
+                           "cannot_reach": m.cannot_reach} for m in self.members],
+            "left_out": [{"mu": x.mu, "kind": x.kind, "name": x.name, "reason": x.reason}
+                         for x in self.left_out],
+            "tasks": [{"name": o.name, "kind": o.kind, "status": o.status,
+                       "message": o.message, "wall_time_s": round(o.wall_time, 3),
+                       "started_s": round(o.started, 3), "finished_s": round(o.finished, 3)}
+                      for o in self.outcomes],
+            "value_functions": self.value_functions,
+        }
+
     def counts(self) -> dict[str, int]:
         return {s: sum(o.status == s for o in self.outcomes) for s in ("done", "cached",
                                                                          "failed")}
-
-
-Progress = Callable[[TaskOutcome | None, dict[str, int]], None]
-"""Called with each finished task (None when tasks are handed to workers) and the counts so far:
-``total``, ``done``, ``cached``, ``failed``, ``running``."""
 
 
 def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | None = None,
@@ -160,8 +176,10 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
     force : bool
         Replace library files and an ``index.json`` in ``out`` that an earlier build did
         not write (never a file of another kind).
-    progress : callable, optional
-        See :data:`Progress`.
+    progress : Progress, optional
+        Told each ``"tasks"`` :class:`~mplib.progress.Step`: tasks finished (done, cached
+        or failed) of all so far, the finished ``TaskOutcome`` (None when tasks are handed
+        to workers), and the counts running, cached and failed as the note.
 
     Raises
     ------
@@ -186,7 +204,7 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
     owned = executor is None
     runner = graph = None
     try:
-        if owned:
+        if executor is None:
             executor = LocalExecutor(workers, warm_up=warm_up)
         runner = _Runner(executor, store, progress, t0)
         graph = _Graph(loaded, folder, paths, own, force, runner, written)
@@ -204,7 +222,7 @@ def build_family(loaded: LoadedSpec, out: str | Path, *, executor: Executor | No
         if owned and executor is not None:
             executor.close()
     return FamilyBuild(index, members, runner.outcomes, graph.left_out,
-                       time.perf_counter() - t0, executor.workers,
+                       time.perf_counter() - t0, runner.executor.workers,
                        value_functions=graph.value_functions())
 
 
@@ -296,6 +314,7 @@ class _Graph:
         trims = self.trims_of[mu]
         self.inputs_of[mu] = [outcome.key]
         self.maneuvers_of[mu] = []
+        assert outcome.result is not None  # a trim set that solved (or was cached)
         self.left_out += [LeftOut(mu, "trim", x["name"], x["reason"])
                           for x in outcome.result["left_out"]]
         jobs = []
@@ -385,7 +404,8 @@ class _Graph:
             return
         primitives = self.primitives[mu]
         index = self.folder / f".{member.path.stem}.{INDEX_NAME}"
-        write_text_atomic(index, json.dumps(family_index(self.loaded, self.folder, [member])))
+        text = json.dumps(family_index(self.loaded, self.folder, [member]))
+        write_atomically(index, lambda temp: temp.write_text(text, encoding="utf-8"))
         self.member_indexes.append(index)
         for i, sc in mine:
             attrs = {"scenario_hash": sc.planning_hash, "primitives_hash": primitives,
@@ -502,8 +522,7 @@ class _Runner:
                 job = heapq.heappop(self._ready)[2]
                 self.running[self.executor.submit(job.fn, job.args)] = (job, self._now())
             self.counts["running"] = len(self.running)
-            if self.progress is not None:
-                self.progress(None, dict(self.counts))
+            self._report(None)
             ticket, result, error = self.executor.next_done()
             interrupts.check()
             job, started = self.running.pop(ticket)
@@ -531,9 +550,17 @@ class _Runner:
     def _finish(self, outcome: TaskOutcome) -> TaskOutcome:
         self.outcomes.append(outcome)
         self.counts[outcome.status] += 1
-        if self.progress is not None:
-            self.progress(outcome, dict(self.counts))
+        self._report(outcome)
         return outcome
+
+    def _report(self, outcome: TaskOutcome | None) -> None:
+        """Step ``"tasks"``: finished (done, cached or failed) of all, the finished task."""
+        if self.progress is None:
+            return
+        c = self.counts
+        self.progress(Step("tasks", c["done"] + c["cached"] + c["failed"], c["total"],
+                           item=outcome, note=f"{c['running']} running, {c['cached']} cached, "
+                           f"{c['failed']} failed"))
 
 
 class _Written:
@@ -564,7 +591,7 @@ class _Written:
                 same = False
             if not same:
                 return None
-        fields = dict(entry["member"], path=path)
+        fields: dict[str, Any] = dict(entry["member"], path=path)
         return Member(**fields), entry["primitives"]
 
     def names(self, folder: Path) -> set[str]:
@@ -579,7 +606,8 @@ class _Written:
             "key": key, "sha256": _file_sha256(member.path), "primitives": primitives,
             "member": fields}
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(self.path, json.dumps(self.entries))
+        text = json.dumps(self.entries)
+        write_atomically(self.path, lambda temp: temp.write_text(text, encoding="utf-8"))
 
 
 def _file_sha256(path: Path) -> str:

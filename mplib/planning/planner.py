@@ -16,6 +16,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +32,7 @@ from mplib.planning.actions import (
     clothoid_alpha_max,
     mirrored,
 )
-from mplib.planning.costs import CostModel, CostWeights, trapezoid_weights
+from mplib.planning.costs import CostModel, CostWeights, StageBatch, trapezoid_weights
 from mplib.planning.dp import GridArea, ValueProblem, cell_target, solve
 from mplib.planning.entry import entry_actions, start_trim
 from mplib.planning.fields import Fields
@@ -39,6 +40,7 @@ from mplib.planning.geometry import Polygon, compose, place_path, target_set_con
 from mplib.planning.moving import MovingObstacles
 from mplib.planning.timed import GOAL_TIME_STEP_S, state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
+from mplib.progress import Progress
 
 CANDIDATE_SAMPLES = 25
 """Samples along each online clothoid candidate (at equal arc-length fractions)."""
@@ -200,7 +202,7 @@ class Planner:
     """
 
     def __init__(self, lib: Library, scenario: str, exclude: list[str] | None = None,
-                 progress=None) -> None:
+                 progress: Progress | None = None) -> None:
         vf = _value_function(lib, scenario)
         a, d = vf["attrs"], vf["datasets"]
         self.lib, self.scenario, self.attrs = lib, scenario, a
@@ -221,12 +223,13 @@ class Planner:
                              np.asarray(d["footprint_offsets"]), float(a["footprint_radius"]))
 
         # "all": every obstacle known; "static": before any pop-up obstacle has appeared
-        self._contexts = {"all": [np.asarray(d["J"], float), cost_model(fields)]}
+        self._contexts: dict[str, tuple[np.ndarray, CostModel]] = {
+            "all": (np.asarray(d["J"], float), cost_model(fields))}
         if "J_static" in d:
             data = fields.data.copy()
             data[1] = np.asarray(d["fields/obstacle_distance_static"], float)
-            self._contexts["static"] = [np.asarray(d["J_static"], float),
-                                        cost_model(Fields(fields.origin, fields.step, data))]
+            self._contexts["static"] = (np.asarray(d["J_static"], float),
+                                        cost_model(Fields(fields.origin, fields.step, data)))
         self.J, self.costs = self._contexts["all"]
         target = json.loads(a["target"])
         self.target = target
@@ -246,7 +249,8 @@ class Planner:
         self.excluded: list[str] = []
         self.resolve_time = 0.0
         self._expanded = 0  # actions sets priced in the current query
-        self._entry = None  # the current query's entry stages (batch, trims), if any
+        # the current query's entry stages (batch, trims), if any
+        self._entry: tuple[StageBatch, np.ndarray] | None = None
         if exclude:
             def dropped(x: Action) -> bool:  # by its name, or by a trim it starts or ends in
                 return any(_matches(n, exclude) for n in (x.name, x.from_trim, x.to_trim))
@@ -283,7 +287,7 @@ class Planner:
     @classmethod
     def load(cls, path: str | Path, scenario: str, *, scenario_hash: str | None = None,
              mu: float | None = None, vehicle_hash: str | None = None,
-             exclude: list[str] | None = None, progress=None) -> Planner:
+             exclude: list[str] | None = None, progress: Progress | None = None) -> Planner:
         """Load a library and the value function of ``scenario``.
 
         Parameters
@@ -325,13 +329,13 @@ class Planner:
         return cls(lib, scenario, exclude, progress)
 
     # ------------------------------------------------------------------ internals
-    def _resolve(self, actions: dict[str, list[Action]], progress) -> None:
+    def _resolve(self, actions: dict[str, list[Action]], progress: Progress | None) -> None:
         t0 = time.perf_counter()
-        for context in self._contexts.values():
-            problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, context[1],
+        for name, (_, costs) in self._contexts.items():
+            problem = ValueProblem(self.x, self.y, self.psi, self.trims, actions, costs,
                                    self._dp_target(), float(self.attrs["min_reachable_weight"]),
                                    self.area)
-            context[0] = solve(problem, progress=progress).J.astype(float)
+            self._contexts[name] = (solve(problem, progress=progress).J.astype(float), costs)
         self.J, self.costs = self._contexts["all"]
         self.resolve_time = time.perf_counter() - t0
 
@@ -359,8 +363,10 @@ class Planner:
     def _refine_clothoid(self, pose: np.ndarray, action: Action, candidates: list
                          ) -> tuple[Action, float, np.ndarray] | None:
         """Online (a, L) search for the lane change of eq. 13 (Fig. 10)."""
-        d = self.lib.clothoid["datasets"]
-        k = float(self.lib.clothoid["attrs"]["k_lateral"])
+        clothoid = self.lib.clothoid
+        assert clothoid is not None  # a library without clothoid data has no clothoid action
+        d = clothoid["datasets"]
+        k = float(clothoid["attrs"]["k_lateral"])
         speed = float(action.body[0, 0])
         A, L = np.meshgrid(np.asarray(d["a_grid"]), np.asarray(d["L_grid"]), indexing="ij")
         A, L = A.ravel(), L.ravel()
@@ -587,7 +593,8 @@ class Planner:
         and J at the start (0 in the target set; where it is ∞ the DP found no plan and
         none is tried). An entry stage is taken even from a start in the target set."""
         arrived = not self.entering and bool(self.in_target(pose))
-        stages, q, start_value = [], trim, 0.0
+        stages: list[tuple] = []
+        q, start_value = trim, 0.0
         for _ in range(max_stages):
             if arrived:
                 return stages, start_value
@@ -607,8 +614,9 @@ class Planner:
         import heapq
 
         counter = 0
-        heap = [(float(self.value(pose, np.array([self.trims.index(trim)]))[0]), 0.0, counter,
-                 pose, trim, None)]
+        heap: list[tuple[float, float, int, np.ndarray, str, Any]] = [
+            (float(self.value(pose, np.array([self.trims.index(trim)]))[0]), 0.0, counter, pose,
+             trim, None)]
         closed: set = set()
         expansions = 0
         while heap and expansions < max_expansions:
