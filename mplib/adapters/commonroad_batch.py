@@ -32,12 +32,12 @@ import io
 import json
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from mplib import interrupts
 from mplib.errors import MplibError, WriteRefused
+from mplib.progress import Progress
 
 TASK_KIND = "commonroad-solve"
 """The cache kind of :func:`solve_task`'s results."""
@@ -132,6 +132,7 @@ def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
         loaded, _ = load_commonroad(xml, library_path=Path(library), mu=settings["mu"],
                                     planning_problem=planning_problem)
     source = loaded.scenario.source
+    assert source is not None  # an imported scenario always names its source
     row["planning_problem"] = source.planning_problem
     with stage("solve_dp"):
         member, _ = family_member(library, loaded.scenario.mu)
@@ -139,7 +140,9 @@ def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
         if value_function_fresh(stored, loaded):
             row["value_function"] = "cached"
         else:
-            stored = solve_dp(loaded, library).path
+            written = solve_dp(loaded, library).path
+            assert written is not None  # solve_dp always writes into the library it used
+            stored = written
             row["value_function"] = "solved"
     with stage("plan"):
         planner, plan = plan_scenario(loaded, stored, max_expansions=settings["max_expansions"],
@@ -174,9 +177,8 @@ class _Timer:
     def __enter__(self) -> None:
         self.t0 = time.perf_counter()
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc) -> None:
         self.row[self.key] = round(time.perf_counter() - self.t0, 3)
-        return False
 
 
 def value_function_fresh(library: Path, loaded) -> bool:
@@ -219,11 +221,6 @@ class BatchResult:
                 "summary": self.summary, "counts": self.counts,
                 "wall_time_s": round(self.wall_time, 3), "workers": self.workers,
                 "rows": self.rows}
-
-
-Progress = Callable[[object, dict[str, int]], None]
-"""As :data:`mplib.families.family.Progress`: each finished task (None when tasks are handed
-to workers) and the counts so far."""
 
 
 def scenario_files(paths: list[str | Path]) -> list[Path]:
@@ -307,8 +304,9 @@ def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *
     executor : Executor, optional
         Where the tasks run (default: a local pool of ``workers`` processes, closed at the
         end).
-    progress : callable, optional
-        See :data:`Progress`.
+    progress : Progress, optional
+        Told each ``"tasks"`` :class:`~mplib.progress.Step` (the finished task its item), as
+        :func:`~mplib.families.family.build_family` is.
 
     Raises
     ------
@@ -341,10 +339,11 @@ def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *
     rows: dict[tuple[int, int], dict] = {}
     jobs = []
     for i, xml in enumerate(files):
-        problems: list[int | None] = [None if planning_problem == "all" else planning_problem]
+        problems: list[int | None] = ([None] if isinstance(planning_problem, str)
+                                      else [planning_problem])
         if planning_problem == "all":
             try:
-                problems = planning_problem_ids(xml) or [None]
+                problems = list(planning_problem_ids(xml)) or [None]
             except MplibError:  # the task reads the file again and says why in its row
                 problems = [None]
         for j, pp in enumerate(problems):
