@@ -30,7 +30,7 @@ pytestmark = pytest.mark.skipif(not hasattr(os, "pidfd_open") or not Path("/proc
                                 reason="needs Linux (/proc and pidfds)")
 
 MPLIB = [sys.executable, "-c", "from mplib.cli import main; main()"]
-SECOND_TASK = "done (2 done"
+SECOND_TASK = "done (2 of "
 """The log line of the second task to land: the trim set and a first maneuver are in the
 cache, and the two workers are busy with the next maneuvers."""
 

@@ -84,8 +84,8 @@ def cut_at_speed(lib: Library, name: str, speed: float) -> Action | None:
     """
     m = lib.maneuvers[name]
     v = np.hypot(m.state[:, 3], m.state[:, 4])
-    crossing = np.flatnonzero((v[:-1] - speed) * (v[1:] - speed) <= 0.0)
-    crossing = [k for k in crossing if v[k] != v[k + 1] or v[k] == speed]
+    crossing = [k for k in np.flatnonzero((v[:-1] - speed) * (v[1:] - speed) <= 0.0)
+                if v[k] != v[k + 1] or v[k] == speed]
     if not crossing:
         return None
     k = int(crossing[0])

@@ -19,8 +19,8 @@ float32 rasters looked up at the nearest node (:meth:`Fields.screen_rasters`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import NamedTuple
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -60,6 +60,11 @@ class Fields:
     origin: np.ndarray
     step: float
     data: np.ndarray
+    # derived in __post_init__ (a frozen dataclass: set with object.__setattr__)
+    _origin_column: np.ndarray = field(init=False, repr=False, compare=False)
+    _last_cell: np.ndarray = field(init=False, repr=False, compare=False)
+    _node_offsets: np.ndarray = field(init=False, repr=False, compare=False)
+    _cache: dict[str, Any] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         nx, ny = self.data.shape[1:]
@@ -195,8 +200,8 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
     if reference is None:
         data[2:] = _no_reference(data.shape[1:])
     else:
-        for (i, j), proj in raster_projection(reference, xs, ys):
-            data[2:, i, j] = proj.offset, np.cos(proj.heading), np.sin(proj.heading)
+        for (tile_x, tile_y), proj in raster_projection(reference, xs, ys):
+            data[2:, tile_x, tile_y] = proj.offset, np.cos(proj.heading), np.sin(proj.heading)
     return Fields(np.array([xs[0], ys[0]]), float(step), data)
 
 
