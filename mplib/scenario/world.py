@@ -35,7 +35,7 @@ class World:
         """The world of a validated scenario."""
         return cls(scenario.road.geometry,
                    Obstacles(o.build() for o in scenario.obstacles if not o.moving),
-                   MovingObstacles(o.build_moving() for o in scenario.obstacles if o.moving),
+                   MovingObstacles([o.build_moving() for o in scenario.obstacles if o.moving]),
                    scenario.reference, scenario.target)
 
     @functools.cached_property
@@ -43,8 +43,8 @@ class World:
         """The path of η_ref: the lane centre, the given polyline, or None (kind ``none``)."""
         if self.reference.kind == "lane_center":
             return self.road.lane_center(self.reference.lane)
-        if self.reference.kind == "polyline":
-            return Polyline(self.reference.path)
+        if self.reference.kind == "polyline" and self.reference.path is not None:
+            return Polyline(self.reference.path)  # (a polyline reference has one: validated)
         return None
 
     def target_contains(self, poses: ArrayLike, reference: bool = False) -> np.ndarray:
