@@ -119,6 +119,29 @@ def test_a_library_of_the_right_speeds_gives_the_start_trim(tmp_path):
     assert summary["library"] == "paper_car_mu090"
 
 
+def test_the_import_names_the_car_the_library_was_built_for(tmp_path):
+    """Regression: the import named ``paper_car`` whatever the library, so solve-dp refused
+    every scenario imported for a bmw_320i library (the general family) as another car's."""
+    import shutil
+
+    import h5py
+    import yaml
+
+    from mplib.library import schema
+    from mplib.resources import shipped
+    from mplib.vehicle.params import load_vehicle
+
+    lib = tmp_path / "bmw.h5"
+    shutil.copy(shipped("library")["paper_car_mu090"], lib)
+    with h5py.File(lib, "r+") as h5:  # the library's record of the car it was built for
+        h5.attrs[schema.ATTR_VEHICLE_HASH] = load_vehicle(shipped("vehicle")["bmw_320i"]).hash
+    xml = DATA / "USA_Lanker-1_1_T-1.xml"
+    for library, car in (("paper_car_mu090", "paper_car"), (str(lib), "bmw_320i")):
+        res, out = _import(tmp_path, xml, "--library", library, "--force")
+        assert res.exit_code == 0, res.output
+        assert yaml.safe_load(out.read_text())["vehicle"] == car
+
+
 def test_a_library_of_another_mu_is_refused(tmp_path):
     res, _ = _import(tmp_path, DATA / "USA_Lanker-1_1_T-1.xml", "--library",
                      "paper_car_mu055")

@@ -231,9 +231,9 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     goal_speed = target.get("speed")
     needed = (min(v0, goal_speed[0]) if goal_speed else v0,
               max(v0, goal_speed[1]) if goal_speed else v0)
-    trim, allow = "straight", None
+    trim, allow, vehicle = "straight", None, "paper_car"
     if library_path is not None:
-        trim, allow = _check_library(library_path, mu, v0, goal_speed, needed, notes)
+        trim, allow, vehicle = _check_library(library_path, mu, v0, goal_speed, needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
@@ -257,7 +257,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "name": name,
         "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
                        f"dt {dt:g} s, imported by mplib commonroad import",
-        "vehicle": "paper_car",
+        "vehicle": vehicle,
         "mu": float(mu),
         "library": library,
         "road": {"area": rings, "centerline": centerline, "lanes": 1,
@@ -684,10 +684,11 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> tuple[str, list[str] | None]:
+                   notes: list[str]) -> tuple[str, list[str] | None, str]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
-    the speeds needed; the straight trim nearest the initial speed, and the maneuvers the
-    DP may use (:func:`planned_maneuvers`; None: all)."""
+    the speeds needed; the straight trim nearest the initial speed, the maneuvers the DP
+    may use (:func:`planned_maneuvers`; None: all) and the vehicle the scenario names
+    (:func:`_library_vehicle`)."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -721,7 +722,20 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
             f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
             "needed")
     allow = planned_maneuvers(lib, needed, notes)
-    return min(straight, key=lambda n: abs(straight[n] - v0)), allow
+    return min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib)
+
+
+def _library_vehicle(lib) -> str:
+    """The shipped vehicle the library was built for (its vehicle hash), so that the
+    imported scenario plans on the library as it is; ``paper_car`` if no shipped vehicle
+    is (then solve-dp names both cars and how to run the scenario on the library)."""
+    from mplib.resources import shipped
+    from mplib.vehicle.params import load_vehicle
+
+    for name, file in shipped("vehicle").items():
+        if load_vehicle(file).hash == lib.vehicle_hash:
+            return name
+    return "paper_car"
 
 
 def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> list[str] | None:
