@@ -582,3 +582,25 @@ def test_several_planning_problems_need_an_id_and_the_id_picks_one(tmp_path):
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
     assert summary["planning_problem"] == 101 and summary["start"]["pose"][0] == 20.0
+
+
+def test_needed_speeds_reach_the_goal_in_its_time():
+    """Regression: a scenario's needed speeds were only the initial speed and the goal's
+    interval, so a start near rest with a goal 40 m on planned with the trims near rest only
+    and could not arrive (USA_Peach-4_6: 1.8 m/s, goal at 6.7 s)."""
+    from mplib.adapters.commonroad import LAUNCH_ACCEL_MPS2, needed_speeds
+
+    start, centre = [0.0, 0.0, 0.0], np.array([30.0, 40.0])  # 50 m away
+    for v0, t in ((0.0, 10.0), (1.8, 8.0)):
+        lo, hi = needed_speeds(v0, {"time": [t, t]}, start, centre)
+        assert lo == v0
+        # accelerating to hi, then cruising at hi, covers the distance in the time
+        assert hi * t - (hi - v0) ** 2 / (2 * LAUNCH_ACCEL_MPS2) == pytest.approx(50.0)
+    # a fast start slows to the mean speed; the goal's own interval is kept
+    assert needed_speeds(20.0, {"time": [5.0, 10.0]}, start, centre) == (5.0, 20.0)
+    assert needed_speeds(3.0, {"speed": [4.0, 9.0]}, start, centre) == (3.0, 9.0)
+    # too far for that launch: the constant acceleration over the whole time
+    assert needed_speeds(0.0, {"time": [4.0, 4.0]}, start, centre) == (0.0, 25.0)
+    # no position, or no time: the goal says nothing about the speed on the way
+    assert needed_speeds(7.0, {"time": [0.0, 8.0]}, start, None) == (7.0, 7.0)
+    assert needed_speeds(7.0, {}, start, centre) == (7.0, 7.0)

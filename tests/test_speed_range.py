@@ -82,3 +82,11 @@ def test_tiny_family_with_a_rest_trim_builds_a_launch_and_a_stop(tmp_path):
         assert np.all(np.isfinite(m.state)) and np.all(np.isfinite(m.input))
         # a launch moves forward only, a stop does not reverse
         assert np.all(m.state[:, 3] > -1e-3) and np.all(np.diff(m.state[:, 0]) > -1e-6)
+    # regression: the DP's actions of a library with a rest trim (solve-dp raised "speed
+    # must be > 0" at the clothoid lane change of the trim at rest)
+    from mplib.planning.actions import CLOTHOID_NAME, build_actions
+
+    actions = build_actions(lib, lambda name: True, [0.5], [3.5], [20.0])
+    kinds = {a.kind for a in actions["straight_0ms"]}
+    assert kinds == {"coast", "maneuver"}  # waiting, and the launch; no lane change at rest
+    assert all(a.name != CLOTHOID_NAME for a in actions["straight_0ms"])

@@ -229,8 +229,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     offsets = _lane_change_offsets(net, start_lanelet, lane_width)
 
     goal_speed = target.get("speed")
-    needed = (min(v0, goal_speed[0]) if goal_speed else v0,
-              max(v0, goal_speed[1]) if goal_speed else v0)
+    needed = needed_speeds(v0, target, start, goal_centre)
     trim, allow, vehicle = "straight", None, "paper_car"
     if library_path is not None:
         trim, allow, vehicle = _check_library(library_path, mu, v0, goal_speed, needed, notes)
@@ -544,6 +543,45 @@ def _shape_polygons(shape, where: str) -> list[np.ndarray]:
         return [np.asarray(shape.center) + shape.radius * np.c_[np.cos(a), np.sin(a)]]
     raise CommonRoadError(f"{where}: shape {kind} is not supported (rectangle, polygon, circle "
                           "and groups of them are)")
+
+
+LAUNCH_ACCEL_MPS2 = 2.0
+"""The acceleration [m/s²] assumed from a start slower than the goal needs, for the speeds a
+scenario needs (our estimate of a comfortable launch; the library's maneuvers set the real
+one)."""
+
+
+def needed_speeds(v0: float, target: dict, start, goal_centre) -> tuple[float, float]:
+    """The speeds [m/s] a scenario needs: the initial speed ``v0``, the goal's speed interval,
+    and, for a goal with a position and a time, the cruise speed that reaches the goal's
+    centre in its time window (accelerating from ``v0`` at :data:`LAUNCH_ACCEL_MPS2` where
+    that is below it). A start at rest with a goal 40 m away in 8 s needs 6.2 m/s, not
+    only the trims near 0 m/s."""
+    lo, hi = v0, v0
+    if "speed" in target:
+        lo, hi = min(lo, target["speed"][0]), max(hi, target["speed"][1])
+    if goal_centre is not None and "time" in target:
+        distance = float(np.hypot(goal_centre[0] - start[0], goal_centre[1] - start[1]))
+        for t in target["time"]:
+            if t > 0:
+                v = _cruise_speed(v0, distance, t)
+                lo, hi = min(lo, v), max(hi, v)
+    return lo, hi
+
+
+def _cruise_speed(v0: float, distance: float, duration: float) -> float:
+    """The speed v [m/s] of accelerating from ``v0`` at :data:`LAUNCH_ACCEL_MPS2` to v, then
+    cruising, that covers ``distance`` [m] in ``duration`` [s]: the mean speed where ``v0``
+    is already above it (a slower car slows down); where that acceleration is too gentle,
+    the end speed of a constant acceleration over the whole time, 2·mean − v0."""
+    mean = distance / duration
+    if v0 >= mean:
+        return mean
+    a = LAUNCH_ACCEL_MPS2
+    # d = v·t − (v − v0)²/(2a)  ⇔  v² − 2(v0 + a·t)·v + v0² + 2a·d = 0, the smaller root
+    b = v0 + a * duration
+    disc = b * b - v0 * v0 - 2 * a * distance
+    return b - math.sqrt(disc) if disc >= 0 else 2 * mean - v0
 
 
 def _target(path: Path, problem, dt: float, k0: int, bounds) -> tuple[dict, Any]:

@@ -199,7 +199,8 @@ def build_actions(lib: Library, allowed, coast_times: list[float],
         actions[q] += [maneuver_action(lib, n) for n in names
                        if lib.maneuvers[n].from_trim == q and lib.maneuvers[n].to_trim in actions]
         body = lib.trims[q].body_state
-        if k is None or not allowed(CLOTHOID_NAME) or not is_straight(body):
+        # a lane change at rest moves nowhere (and eq. 10's speed bound needs ẋ > 0)
+        if k is None or not allowed(CLOTHOID_NAME) or not is_straight(body) or body[0] <= 0:
             continue
         for dy in clothoid_offsets:
             for L in clothoid_lengths:
