@@ -547,7 +547,7 @@ def start_value(build: DPBuild) -> tuple[float, str]:
     idx, w, inside = p.interpolation(np.asarray([start.pose], float))
     if not inside[0]:
         return value, f"{where} is outside the DP grid (grid.x, grid.y)"
-    if not p.costs.pose_free(np.asarray([start.pose], float))[0]:
+    if not p.costs.body_free(np.asarray([start.pose], float))[0]:
         return value, f"{where}: the footprint leaves the road or touches an obstacle"
     reachable = (idx[0] >= 0) & np.isfinite(J[q].ravel().take(idx[0]))
     share = float(w[0][reachable].sum())

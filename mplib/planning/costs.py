@@ -12,6 +12,12 @@ from mplib.planning.fields import Fields
 from mplib.planning.geometry import place_path, wrap_angle
 from mplib.planning.moving import MovingObstacles
 
+BODY_COVER_RADIUS_M = 0.1
+"""Radius ρ [m] of the small discs that cover the body rectangle where the start is judged
+(:meth:`CostModel.body_margins`): the rectangle's margins are exact up to ρ and the raster's
+interpolation error (about h/2 at a corner of the geometry), where the three covering
+circles of a 4.5 × 1.6 m car stick out ~0.3 m beside it."""
+
 MOVING_CHECK_DT_S = 0.02
 """Time step of the clearance check against moving obstacles [s] (the path samples, about
 1 m apart, are ~0.1 s apart at 11 m/s: too coarse against oncoming traffic)."""
@@ -74,6 +80,31 @@ class CostModel:
         self._points = self.offsets if has_cog else np.r_[self.offsets, 0.0]
         self._cog = int(np.flatnonzero(self._points == 0)[0])
         self.radius = float(circle_radius)
+        self._body = body_cover(self.offsets, self.radius, BODY_COVER_RADIUS_M)
+
+    def body_margins(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """How far [m] the body rectangle itself (not its covering circles) at poses (..., 3)
+        is inside the road and from the nearest obstacle: lower bounds, negative where it
+        leaves the road (by about that much) or touches an obstacle. From the fine disc cover
+        of :func:`body_cover`; with one covering circle (the rectangle's size then unknown),
+        the circle's margins."""
+        poses = np.asarray(poses, float)
+        if self._body is None:
+            f = self.fields.sample(self.centres(poses), slice(0, 2))
+            return f[0].min(axis=-1) - self.radius, f[1].min(axis=-1) - self.radius
+        c, s = np.cos(poses[..., 2:3]), np.sin(poses[..., 2:3])
+        bx, by = self._body.T
+        points = np.stack([poses[..., 0:1] + c * bx - s * by,
+                           poses[..., 1:2] + s * bx + c * by], axis=-1)
+        f = self.fields.sample(points, slice(0, 2))
+        return f[0].min(axis=-1) - BODY_COVER_RADIUS_M, f[1].min(axis=-1) - BODY_COVER_RADIUS_M
+
+    def body_free(self, poses: np.ndarray) -> np.ndarray:
+        """Whether the body rectangle at poses (..., 3) is on the road and clear
+        (:meth:`body_margins`); the test of a declared start, which the covering circles
+        would refuse where they stick out over the road edge or a car close by."""
+        road, obstacle = self.body_margins(poses)
+        return (road >= 0) & (obstacle >= 0)
 
     def pose_free(self, poses: np.ndarray) -> np.ndarray:
         """Whether the footprint at poses (..., 3) is on the road and clear."""
@@ -164,7 +195,7 @@ class CostModel:
             coast=np.array([a.kind == "coast" for a in actions]))
 
     def price(self, batch: StageBatch, pose: np.ndarray, moving: MovingObstacles | None = None,
-              t_start: float = 0.0, margin: float = 0.0
+              t_start: float = 0.0, margin: float = 0.0, exact_body: bool = False
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cost, feasibility and end pose of every action of ``batch`` from one start pose.
 
@@ -174,7 +205,10 @@ class CostModel:
         With ``moving`` obstacles, an action is feasible only if moreover every footprint
         circle centre of every sample, at its own time ``t_start`` + the sample's time [s],
         is at least the footprint radius + ``margin`` [m] from every moving obstacle present
-        then (checked only for the actions that pass the static check).
+        then (checked only for the actions that pass the static check). With ``exact_body``
+        (the stages from a declared start, which the circles may refuse for their own
+        margins), a sample the circles find blocked is judged again with the body rectangle
+        (:meth:`body_free`).
 
         Returns
         -------
@@ -192,6 +226,12 @@ class CostModel:
         f = self.fields.sample_coords(xy.reshape(batch.points.shape))  # (5, P, N)
         n = self.offsets.size
         free = np.minimum(f[0, :n], f[1, :n]).min(axis=0)
+        if exact_body:
+            blocked = np.flatnonzero(free < self.radius)
+            if blocked.size:
+                cog = xy.reshape(batch.points.shape)[:, self._cog, blocked].T
+                poses = np.column_stack([cog, p0 + batch.heading[blocked]])
+                free[blocked[self.body_free(poses)]] = self.radius
         feasible = np.minimum.reduceat(free, batch.starts) >= self.radius
         if moving is not None and len(moving) and feasible.any():
             feasible &= self._clear_of(moving, batch.timed, pose, feasible, t_start,
@@ -371,6 +411,28 @@ class CostModel:
         integrand = (self.body_integrand(body[..., 0], body[..., 2])
                      + self._pose_integrand(world[..., 2] - np.arctan2(s, c), lat))
         return _trapezoid(integrand, times, axis=-1)
+
+
+def body_cover(offsets: np.ndarray, radius: float, disc_radius: float) -> np.ndarray | None:
+    """Centres (K, 2) [m, body frame] of discs of radius ``disc_radius`` whose union covers the
+    body rectangle of the n ≥ 2 covering circles at ``offsets`` [m] of radius ``radius`` [m]
+    (:class:`mplib.planning.geometry.Footprint`: length = n·spacing, width =
+    2·√(r² − (spacing/2)²)); a grid of spacing ≤ √2·ρ, so every point of the rectangle is
+    within ρ of a centre. None for one circle (the rectangle's size is not known from it)."""
+    offsets = np.sort(np.asarray(offsets, float))
+    if offsets.size < 2:
+        return None
+    spacing = float(offsets[1] - offsets[0])
+    length = spacing * offsets.size
+    width = 2.0 * math.sqrt(max(radius ** 2 - (spacing / 2) ** 2, 0.0))
+    centre_x = 0.5 * (offsets[0] + offsets[-1])  # the CoG, for the symmetric cover
+
+    def axis(size: float) -> np.ndarray:
+        count = max(1, math.ceil(size / (math.sqrt(2.0) * disc_radius)))
+        return (np.arange(count) + 0.5) * (size / count) - size / 2
+
+    bx, by = np.meshgrid(centre_x + axis(length), axis(width), indexing="ij")
+    return np.column_stack([bx.ravel(), by.ravel()])
 
 
 def trapezoid_weights(times: np.ndarray, axis: int = -1) -> np.ndarray:

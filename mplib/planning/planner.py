@@ -412,15 +412,17 @@ class Planner:
                       t: float = 0.0, margin: float = 0.0, dead_ends: bool = False):
         """:meth:`_expand` for the start node: the entry stages where the query's start
         speed is no trim's (J at ``pose`` then in ``q``, the trim nearest it)."""
-        if self._entry is None:
+        if self._entry is None and q not in self._batches:
             return self._expand(pose, q, moving, t, margin, dead_ends)
-        return self._priced(self._entry, pose, moving, t, margin, dead_ends)
+        # the body rectangle, not its covering circles, where they find the start blocked
+        return self._priced(self._entry or self._batches[q], pose, moving, t, margin,
+                            dead_ends, exact_body=True)
 
-    def _priced(self, batch_to, pose, moving, t, margin, dead_ends):
+    def _priced(self, batch_to, pose, moving, t, margin, dead_ends, exact_body=False):
         """:meth:`_expand` of a prepared batch and the trims it leads to (then q's own)."""
         self._expanded += 1
         batch, to = batch_to  # ``to`` ends with q itself, for J at ``pose``
-        cost, ok, end = self.costs.price(batch, pose, moving, t, margin)
+        cost, ok, end = self.costs.price(batch, pose, moving, t, margin, exact_body)
         poses = np.empty((end.shape[0] + 1, 3))
         poses[:-1], poses[-1] = end, pose
         to_go, arrived = self._value_and_arrival(poses, to)
@@ -500,8 +502,8 @@ class Planner:
         goal, predicted = self._greedy(pose, trim, max_expansions)
         # a first stage checked the footprint at the start (every action's first sample);
         # without one, check it here
-        if not goal and not bool(self.costs.pose_free(pose)):
-            goal, reason = None, "the start pose is off the road or in collision"
+        if not goal and not bool(self.costs.body_free(pose)):
+            goal, reason = None, self._start_blocked(pose)
         elif goal is None and not math.isfinite(predicted):
             reason = self._infeasible_reason()
         elif goal is None:
@@ -555,9 +557,9 @@ class Planner:
                     time_limit_s: float | None, clock: float) -> Plan:
         """The plan of the search in (X, Y, ψ, q, t) (:func:`timed_search`)."""
         predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
-        if not bool(self.costs.pose_free(pose)):
+        if not bool(self.costs.body_free(pose)):
             found = None
-            reason = "the start pose is off the road or in collision"
+            reason = self._start_blocked(pose)
             search = {"method": "anytime weighted A*", "expansions": 0, "time_s": 0.0,
                       "weight": None, "passes": 0}
         else:
@@ -567,6 +569,14 @@ class Planner:
         stages = found.stages if found is not None and found.stages is not None else []
         return self._assemble(pose, trim, stages, found is not None and found.stages is not None,
                               predicted, reason, [], clock, t0, search)
+
+    def _start_blocked(self, pose: np.ndarray) -> str:
+        """Why no plan leaves ``pose``: how far the body rectangle itself leaves the road or
+        reaches into an obstacle (the import's note names the obstacle)."""
+        road, obstacle = (float(m) for m in self.costs.body_margins(pose))
+        parts = ([f"the body leaves the road by {-road:.2f} m"] if road < 0 else []) + (
+            [f"the body reaches {-obstacle:.2f} m into an obstacle"] if obstacle < 0 else [])
+        return f"the start pose is off the road or in collision: {'; '.join(parts)}"
 
     def _assemble(self, pose, trim, stages, feasible, predicted, reason, candidates, clock,
                   t0, search) -> Plan:

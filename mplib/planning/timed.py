@@ -217,6 +217,11 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     seen = {"in_target": math.inf, "late": math.inf, "latest": t0}
     qi = {q: i for i, q in enumerate(planner.trims)}
     h0 = float(planner.value(pose, np.array([qi[trim]]))[0])
+    if not math.isfinite(h0) and bool(planner.costs.body_free(pose)):
+        # J is interpolated from grid states the covering circles may find blocked next to
+        # a declared start; the stages from the start judge the body itself, and their ends
+        # J again (h = 0 at the root is admissible)
+        h0 = 0.0
     for w in WEIGHTS:
         if not math.isfinite(h0):
             break
