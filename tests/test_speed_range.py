@@ -90,3 +90,11 @@ def test_tiny_family_with_a_rest_trim_builds_a_launch_and_a_stop(tmp_path):
     kinds = {a.kind for a in actions["straight_0ms"]}
     assert kinds == {"coast", "maneuver"}  # waiting, and the launch; no lane change at rest
     assert all(a.name != CLOTHOID_NAME for a in actions["straight_0ms"])
+    # regression: a stop drives 0.5 m, so one sample per metre interpolated it at constant
+    # speed (the written solution failed the checker's kinematic feasibility)
+    from mplib.planning.actions import maneuver_action
+
+    stop = lib.maneuvers["straight_2ms_to_straight_0ms"]
+    act = maneuver_action(lib, "straight_2ms_to_straight_0ms")
+    x = np.interp(stop.t, act.times, act.path[:, 0])
+    np.testing.assert_allclose(x, stop.state[:, 0], atol=0.01)

@@ -23,6 +23,11 @@ CLOTHOID_NAME = "clothoid_lane_change"
 
 SAMPLE_SPACING_M = 1.0
 """Target spacing of path samples for collision checks and cost integrals [m]."""
+MAX_SAMPLE_STEP_S = 0.1
+"""Longest time between the samples of a stored maneuver [s]: a launch or a stop drives less
+than a metre, and a written trajectory interpolates its position between samples (one
+sample per metre put a stop from 2 m/s at constant speed, which the checker's kinematic
+feasibility refuses)."""
 
 
 @dataclass(frozen=True)
@@ -112,9 +117,10 @@ def sampled_action(kind: str, name: str, from_trim: str, to_trim: str, t: np.nda
                    params: dict | None = None) -> Action:
     """An action of ``duration`` [s] from samples at ``t`` [s] from 0, ``state`` (N, 6)
     [X, Y, ψ, ẋ, ẏ, ψ̇] from the pose (0, 0, 0) and ``inputs`` (N, 2) [δ_f, σ_r], resampled to
-    about one sample per metre."""
+    about one sample per metre and at least one every :data:`MAX_SAMPLE_STEP_S`."""
     length = float(np.sum(np.hypot(*np.diff(state[:, :2], axis=0).T)))
-    n = max(2, math.ceil(length / SAMPLE_SPACING_M) + 1)
+    n = max(2, math.ceil(length / SAMPLE_SPACING_M) + 1,
+            math.ceil((t[-1] - t[0]) / MAX_SAMPLE_STEP_S) + 1)
     times, states = _resample(t, np.c_[state, inputs], n)
     return Action(kind, name, from_trim, to_trim, duration, times,
                   states[:, :3], states[:, 3:6], states[:, 6:8], alpha_max, params or {})
