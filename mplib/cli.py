@@ -19,8 +19,20 @@ from typer.core import TyperArgument, TyperCommand
 
 from mplib import __version__
 from mplib.errors import MplibError
+from mplib.progress import Step
 from mplib.resources import library_file, scenario_file, shipped, working_library
-from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json, say
+from mplib.shell import (
+    Bars,
+    err,
+    fail,
+    guard,
+    note,
+    out,
+    picture_file,
+    picture_folder,
+    print_json,
+    say,
+)
 from mplib.shell import progress as _progress
 
 app = typer.Typer(
@@ -43,6 +55,9 @@ PlanningProblem = Annotated[int | None, typer.Option(
 Force = Annotated[bool, typer.Option(
     "--force", help="replace an output file of the same kind even if it holds more than "
     "this command writes (never one of its inputs, nor a file of another kind)")]
+SchedulerTimeout = Annotated[float | None, typer.Option(
+    "--scheduler-timeout", help="with --scheduler: seconds to wait for a first worker at a "
+    "scheduler that has none (default 60)")]
 
 
 def _version(value: bool) -> None:
@@ -106,9 +121,7 @@ def trims(
     picture_file(png)
     loaded = load_trims_config(config or _shipped_config("trims"))
     with _progress() as bar:
-        task = bar.add_task("trims", total=len(loaded.config.trims))
-        build = build_trims(loaded, out_path, progress=lambda name: bar.advance(task),
-                            overwrite=force)
+        build = build_trims(loaded, out_path, progress=Bars(bar), overwrite=force)
     if png is not None:
         from mplib.plots.trims import plot_branches
 
@@ -117,13 +130,7 @@ def trims(
         note("no --out: the trims were solved and no library was written")
     results = build.results
     if as_json:
-        payload = {
-            "library": str(build.path) if build.path else None,
-            "mu": build.loaded.config.mu,
-            "vehicle": build.loaded.vehicle.params.name,
-            "trims": [_trim_json(r, TABLE_I.get(r.paper_id)) for r in results],
-        }
-        print_json(json.dumps(payload, indent=2))
+        print_json(json.dumps(build.to_json(), indent=2))
         return
     vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
     table = Table(title=escape(f"Trims of {vehicle} at μ = {mu}"))
@@ -161,22 +168,6 @@ def trims(
         out.print(f"wrote [bold]{escape(str(build.path))}[/]")
 
 
-def _trim_json(r, ref) -> dict:
-    d = {
-        "name": r.name, "paper_id": r.paper_id,
-        "body_state": [float(v) for v in r.body_state], "input": [float(v) for v in r.input],
-        "residual": r.residual, "stable": r.stable,
-        "eigenvalues": [[float(e.real), float(e.imag)] for e in r.eigenvalues],
-        "sideslip_rad": r.sideslip_rad, "front_slip_angle_rad": r.front_slip_angle_rad,
-        "rear_slip_angle_rad": r.rear_slip_angle_rad,
-        "utilisation": [float(v) for v in r.utilisation], "n_roots": r.n_roots,
-        "solve_ms": 1e3 * r.wall_time,
-    }
-    if ref is not None:
-        d["paper"] = {"body_state": list(ref[1]), "input": list(ref[2])}
-    return d
-
-
 @app.command()
 @guard
 def maneuvers(
@@ -197,22 +188,20 @@ def maneuvers(
     """Optimise the maneuvers of a config (Table II) and store them in a library; its value
     functions stay if the primitives are unchanged (refused otherwise, unless --force)."""
     from mplib.pipeline import build_maneuvers
-    from mplib.primitives.maneuvers import load_maneuvers_config
     from mplib.primitives.paper import TABLE_II
 
     picture_folder(png)
     config = config or _shipped_config("maneuvers")
-    total = len(load_maneuvers_config(config).config.maneuvers)
     with _progress() as bar:
-        task = bar.add_task("maneuvers", total=total)
 
-        def advance(r):
+        def solved(step: Step) -> None:
+            r = step.item
             mark = "[green]ok[/]" if r.success else "[red]FAILED[/]"
             err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
-            bar.advance(task)
 
         build = build_maneuvers(config, library_file(library or "paper_car_mu055"),
-                                keep_going=keep_going, progress=advance, overwrite=force)
+                                keep_going=keep_going, progress=Bars(bar, on_item=solved),
+                                overwrite=force)
     note(build.note)
     if build.dropped:
         note(f"dropped the value functions {', '.join(build.dropped)} (solved from other "
@@ -222,25 +211,13 @@ def maneuvers(
     if as_json:
         print_json(json.dumps({
             "library": str(build.path), "k_lateral": build.lateral_coefficient,
-            "maneuvers": [_maneuver_json(r, TABLE_II.get(r.paper_id)) for r in build.results],
+            "maneuvers": [r.to_json() for r in build.results],
         }, indent=2))
     else:
         _maneuver_tables(build, TABLE_II)
     if build.failed:
         names = ", ".join(f"{r.name} ({r.status}: {r.message})" for r in build.failed)
         raise fail(f"{len(build.failed)} maneuver(s) failed and were not stored: {names}", 1)
-
-
-def _maneuver_json(r, ref) -> dict:
-    d = {"name": r.name, "paper_id": r.paper_id, "from": r.from_trim, "to": r.to_trim,
-         "success": r.success, "status": r.status, "message": r.message,
-         "iterations": r.iterations, "homotopy_steps": r.homotopy_steps,
-         "solve_s": r.wall_time, "duration": float(r.t[-1]),
-         "displacement": [float(v) for v in r.displacement], "alpha_max": r.alpha_max,
-         "landing_error": r.landing_error, "max_violation": r.max_violation}
-    if ref is not None:
-        d["paper"] = {"displacement": list(ref[3]), "duration": ref[4]}
-    return d
 
 
 def _maneuver_tables(build, table_ii) -> None:
@@ -268,6 +245,7 @@ def _maneuver_pictures(build, folder: Path, force: bool) -> None:
 
     from mplib.library import read_library
     from mplib.plots.maneuvers import plot_drift_vs_turn, plot_maneuver
+    from mplib.primitives import DRIFT_SIDESLIP_RAD
 
     lib = read_library(build.path)
     alpha = build.model.tire_info.map(1)
@@ -276,7 +254,7 @@ def _maneuver_pictures(build, folder: Path, force: bool) -> None:
                           for x, u in zip(m.state, m.input, strict=True)])
         plot_maneuver(m, slips, folder / f"{name}.png", force=force)
     drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
-              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
+              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) >= DRIFT_SIDESLIP_RAD]
     turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
              and m not in drifts and m.to_trim != "straight"]
     if drifts and turns:
@@ -299,9 +277,7 @@ def build(
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
         "(needs mplib-agile[cluster])")] = None,
-    scheduler_timeout: Annotated[float | None, typer.Option(
-        "--scheduler-timeout", help="with --scheduler: seconds to wait for a first worker "
-        "at a scheduler that has none (default 60)")] = None,
+    scheduler_timeout: SchedulerTimeout = None,
     force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
 ) -> None:
@@ -309,6 +285,43 @@ def build(
     from mplib.families.family import build_family
     from mplib.families.spec import load_spec
 
+    loaded = load_spec(spec)
+    executor = _executor(scheduler, workers, scheduler_timeout)
+    try:
+        with _progress(eta=True) as bar:
+            result = build_family(loaded, out_dir, executor=executor, workers=workers,
+                                  cache=cache, force=force, progress=_task_progress(bar))
+    finally:
+        if executor is not None:
+            executor.close()
+    if as_json:
+        print_json(json.dumps(result.to_json(), indent=2))
+    else:
+        _build_tables(result)
+    if result.failed:
+        names = "; ".join(f"{o.name}: {o.message}" for o in result.failed)
+        raise fail(f"{len(result.failed)} task(s) failed (the others landed): {names}", 1)
+
+
+def _task_progress(bar) -> Bars:
+    """The progress of tasks on an executor (``build``, ``commonroad solve``): the counts on
+    the bar, and a line for each task that failed (without a terminal, for every task)."""
+
+    def finished(step: Step) -> None:
+        outcome = step.item
+        if outcome.status == "failed":
+            err.print(f"  {escape(outcome.name)} [red]failed[/]: "
+                      f"{escape(outcome.message)}", soft_wrap=True)
+        elif not err.is_terminal:  # a log: every task
+            say(f"  {outcome.name}: {outcome.status} ({step.done} of {step.total} "
+                f"finished so far; {step.note})")
+
+    return Bars(bar, labels={"tasks": "tasks"}, on_item=finished)
+
+
+def _executor(scheduler: str | None, workers: int | None, scheduler_timeout: float | None):
+    """The Dask executor of ``--scheduler`` (None: the local pool), after checking
+    ``--workers`` and ``--scheduler-timeout``."""
     if workers is not None and workers < 1:
         raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
     if scheduler_timeout is not None:
@@ -317,56 +330,11 @@ def build(
         if not math.isfinite(scheduler_timeout) or scheduler_timeout <= 0:
             raise MplibError("--scheduler-timeout: expected a number of seconds > 0, found "
                              f"{scheduler_timeout:g}")
-    loaded = load_spec(spec)
-    executor = None
-    if scheduler is not None:
-        from mplib.families.dask_cluster import WORKER_TIMEOUT_S, DaskExecutor
+    if scheduler is None:
+        return None
+    from mplib.families.dask_cluster import WORKER_TIMEOUT_S, DaskExecutor
 
-        executor = DaskExecutor.connect(scheduler, scheduler_timeout or WORKER_TIMEOUT_S)
-    try:
-        with _progress(eta=True) as bar:
-            task = bar.add_task("tasks", total=None)
-
-            def show(outcome, counts):
-                bar.update(task, total=counts["total"], completed=counts["done"]
-                           + counts["cached"] + counts["failed"],
-                           description=f"tasks: {counts['running']} running, "
-                           f"{counts['cached']} cached, {counts['failed']} failed")
-                if outcome is not None and outcome.status == "failed":
-                    err.print(f"  {escape(outcome.name)} [red]failed[/]: "
-                              f"{escape(outcome.message)}", soft_wrap=True)
-                elif outcome is not None and not err.is_terminal:  # a log: every task
-                    say(f"  {outcome.name}: {outcome.status} ({counts['done']} done, "
-                        f"{counts['cached']} cached of {counts['total']} so far)")
-
-            result = build_family(loaded, out_dir, executor=executor, workers=workers,
-                                  cache=cache, force=force, progress=show)
-    finally:
-        if executor is not None:
-            executor.close()
-    if as_json:
-        print_json(json.dumps(_build_json(result), indent=2))
-    else:
-        _build_tables(result)
-    if result.failed:
-        names = "; ".join(f"{o.name}: {o.message}" for o in result.failed)
-        raise fail(f"{len(result.failed)} task(s) failed (the others landed): {names}", 1)
-
-
-def _build_json(result) -> dict:
-    return {
-        "index": str(result.index), "wall_time_s": round(result.wall_time, 3),
-        "workers": result.workers, "counts": result.counts(),
-        "libraries": [{"path": str(m.path), "mu": m.mu, "trims": m.trims,
-                       "maneuvers": m.maneuvers, "cannot_leave": m.cannot_leave,
-                       "cannot_reach": m.cannot_reach} for m in result.members],
-        "left_out": [{"mu": x.mu, "kind": x.kind, "name": x.name, "reason": x.reason}
-                     for x in result.left_out],
-        "tasks": [{"name": o.name, "kind": o.kind, "status": o.status, "message": o.message,
-                   "wall_time_s": round(o.wall_time, 3), "started_s": round(o.started, 3),
-                   "finished_s": round(o.finished, 3)} for o in result.outcomes],
-        "value_functions": result.value_functions,
-    }
+    return DaskExecutor.connect(scheduler, scheduler_timeout or WORKER_TIMEOUT_S)
 
 
 def _build_tables(result) -> None:
@@ -496,39 +464,21 @@ def solve_dp_cmd(
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     import_s = time.perf_counter() - clock
     with _progress(counted=False) as bar:
-        tasks: dict[str, int] = {}
+        bars = Bars(bar)
 
-        def sized(problem, configurations: int) -> None:
-            n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
-            both = ("" if configurations == 1 else
-                    f" ({configurations} solves: every obstacle, static ones only)")
-            tasks["transitions"] = bar.add_task(f"placing and checking actions{both}", total=n)
-            tasks["sweeps"] = bar.add_task(f"value iteration sweeps{both}", total=None)
+        def sized(problem, solves: int) -> None:
+            both = "" if solves == 1 else f" ({solves} solves: every obstacle, static ones only)"
+            bars.labels.update(transitions=f"placing and checking actions{both}",
+                               sweeps=f"value iteration sweeps{both}")
 
-        build = solve_dp(loaded, library, on_problem=sized,
-                         progress=lambda stage, k: bar.advance(tasks[stage], k),
+        build = solve_dp(loaded, library, on_problem=sized, progress=bars,
                          max_memory_mb=max_memory_mb, reference=reference, import_s=import_s)
     note(build.note)
-    v, p = build.value, build.problem
-    start = build.loaded.scenario.start
+    for value in (build.value, *(build.static[1:] if build.static else ())):
+        if not value.converged:
+            note(f"value iteration {value.message}")
+    summary = build.to_json()
     j_start, why = start_value(build)
-    summary = {
-        "library": str(build.path), "scenario": build.loaded.scenario.name,
-        "scenario_hash": build.loaded.planning_hash, "grid": list(p.shape),
-        "states_box": math.prod(p.shape), "states_indexed": v.J.size,
-        "columns_indexed": p.area.n_columns,
-        "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
-                      "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
-                      "psi_step_deg": 360.0 / p.psi.size},
-        "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
-        "iterations": v.iterations, "residual": v.residual,
-        "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
-        "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
-        "stage_times_s": build.stage_times,
-        "start": {"pose": start.pose, "trim": start.trim,
-                  "J": j_start if math.isfinite(j_start) else None,
-                  "unreachable_reason": why or None},
-    }
     if as_json:
         print_json(json.dumps(summary, indent=2))
     else:
@@ -548,11 +498,12 @@ def _value_table(summary: dict, build, j_start: float) -> None:
     t.add_row("indexed (drivable area)", f"{p.area.n_columns:,} (X, Y) columns, "
               f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
-    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
+    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e} "
+              f"({v.status})")
     if build.static is not None:  # pop-up obstacles: a second solve without them
         sv = build.static[1]
         t.add_row("and without the pop-up obstacles", f"{summary['actions']} actions, "
-                  f"{sv.iterations} sweeps / {sv.residual:.1e}")
+                  f"{sv.iterations} sweeps / {sv.residual:.1e} ({sv.status})")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
@@ -592,27 +543,23 @@ def plan(
 
     With moving obstacles, or a target time or speed interval, the plan comes from the
     search in (X, Y, ψ, q, t) from scenario time 0 (docs/planning.md)."""
-    from mplib.planning.planner import Planner
-    from mplib.vehicle.params import load_vehicle
+    from mplib.pipeline import plan_scenario
 
     picture_file(png)
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
     _solution_file(solution, loaded)
-    pose, trim, speed = list(scen.start.pose), scen.start.trim, scen.start.speed
+    pose, trim = None, None
     if start is not None:
-        (pose, trim), speed = _parse_start(start), None
+        pose, trim = _parse_start(start)
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
     if max_expansions < 1:
         raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
     if time_limit is not None:
         _positive(**{"--time-limit": time_limit})
-    planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
-                           vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
-                           exclude=patterns)
-    result = planner.plan(pose, trim, speed=speed, max_expansions=max_expansions, t0=0.0,
-                          moving=scen.build_moving(), time_limit_s=time_limit)
+    planner, result = plan_scenario(loaded, path, pose=pose, trim=trim, exclude=patterns,
+                                    max_expansions=max_expansions, time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan
 
@@ -775,10 +722,9 @@ def simulate(
             steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
         except ValueError as exc:
             raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
-    steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
     with _progress() as bar:
-        task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
-        result = run(loaded, path, progress=lambda n: bar.advance(task, n))
+        result = run(loaded, path,
+                     progress=Bars(bar, {"steps": f"simulating {loaded.scenario.name}"}))
     if out_path is not None:
         from mplib.sim.runfile import write_run
 
@@ -794,7 +740,7 @@ def simulate(
                                    result.summary["wall_time_s"], inputs)
     s = result.summary
     if as_json:
-        print_json(json.dumps(s, indent=2))
+        print_json(json.dumps(result.to_json(), indent=2))
         _expect_exit(s)
         return
     t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)
@@ -1222,23 +1168,12 @@ def _solution_kind(inputs: list[Path]) -> dict:
 
 
 def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
-    from mplib.adapters.commonroad_solution import coast_until
+    from mplib.adapters.commonroad_solution import plan_trajectory
 
-    source, target = loaded.scenario.source, loaded.scenario.target
-    reference = result.reference(source.time_step)
-    if target.time is not None and result.arrival_time < target.time[0]:
-        # a value function solved before the target's time reached the planner
-        last = result.segments[-1].to_trim if result.segments else result.start_trim
-        reference = coast_until(reference, result.start_pose, lib.trims[last],
-                                source.time_step, target.time[0])
-        note(f"the plan arrives at {result.arrival_time:.1f} s, before the goal's time "
-             f"interval [{target.time[0]:g}, {target.time[1]:g}] s (its value function does "
-             f"not record it: re-run mplib solve-dp); it is continued in trim {last} until "
-             f"{target.time[0]:g} s")
-    elif target.time is not None:
-        note(f"the plan arrives at {result.arrival_time:.1f} s, inside the goal's time "
-             f"interval [{target.time[0]:g}, {target.time[1]:g}] s; written as planned")
-    _write_trajectory_solution(solution, reference, source, result.wall_time, inputs)
+    reference, how = plan_trajectory(loaded, result, lib)
+    note(how)
+    _write_trajectory_solution(solution, reference, loaded.scenario.source, result.wall_time,
+                               inputs)
 
 
 def _write_trajectory_solution(solution: Path, trajectory: dict, source,
@@ -1300,6 +1235,85 @@ def commonroad_check(
                 note(text)
     if not all(r.passed for r in results):
         raise typer.Exit(3)
+
+
+@commonroad_app.command("solve")
+@guard
+def commonroad_solve(
+    files: Annotated[list[Path], typer.Argument(
+        help="CommonRoad scenarios (.xml) and folders of them (their *.xml)")],
+    library: Annotated[str, typer.Option(
+        "--library", help="library (file, shipped name, or a family's index.json: its member "
+        "for mu); the value functions are stored in it")],
+    out_dir: Annotated[Path, typer.Option(
+        "--out", help="folder for the solutions, results.json and results.csv (created if "
+        "missing)")],
+    planning_problem: Annotated[str | None, typer.Option(
+        "--planning-problem", help="planning-problem id to solve in every file, or 'all' "
+        "(default: each file's only one)")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="local worker processes (default: the number of cores)")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
+        "(needs mplib-agile[cluster]; its workers must see the files, the library and --out)")] = (
+        None),
+    scheduler_timeout: SchedulerTimeout = None,
+    time_limit: Annotated[float | None, typer.Option(
+        "--time-limit", help="wall-time budget of each plan's search [s]")] = None,
+    mu: CommonRoadMu = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print results.json instead of a "
+                                          "table")] = False,
+) -> None:
+    """Solve a whole folder: each planning problem imported, solve-dp, planned, written as a
+    solution and checked, as tasks on local processes or a Dask cluster. Exit 0 when every
+    task ran, whatever its verdict (the summary says how many are verified)."""
+    from mplib.adapters.commonroad_batch import solve_batch
+
+    pp: int | str | None = planning_problem
+    if planning_problem is not None and planning_problem != "all":
+        try:
+            pp = int(planning_problem)
+        except ValueError:
+            raise MplibError(f"--planning-problem: expected an id or 'all', found "
+                             f"{planning_problem!r}") from None
+    executor = _executor(scheduler, workers, scheduler_timeout)
+    try:
+        with _progress(eta=True) as bar:
+            result = solve_batch(files, _library_file(library), out_dir,
+                                 planning_problem=pp, mu=mu, time_limit_s=time_limit,
+                                 executor=executor, workers=workers,
+                                 progress=_task_progress(bar))
+    finally:
+        if executor is not None:
+            executor.close()
+    if as_json:
+        print_json(json.dumps(result.to_json(), indent=2))
+    else:
+        _solve_table(result)
+    err.print(escape(f"{result.summary} (results.json, results.csv in {result.out})"),
+              soft_wrap=True)
+
+
+def _solve_table(result) -> None:
+    t = Table(title=escape(f"CommonRoad solve → {result.out}"))
+    for col in ("scenario", "pp", "status", "stage", "dp [s]", "plan [s]", "check [s]",
+                "reason"):
+        t.add_column(col)
+    style = {"verified": "green", "not verified": "yellow"}
+    for r in result.rows:
+        t.add_row(escape(r["scenario"]), str(r["planning_problem"] or "-"),
+                  f"[{style.get(r['status'], 'red')}]{r['status']}[/]", r["stage"] or "-",
+                  *(_seconds(r.get(k)) for k in ("solve_dp_s", "plan_s", "check_s")),
+                  escape(r["reason"]))
+    out.print(t)
+    c = result.counts
+    out.print(f"tasks: {c['tasks']}, {c['cached']} cached; {c['solved']} solved, "
+              f"{c['refused']} refused, {c['failed']} failed; {result.wall_time:.1f} s with "
+              f"{result.workers} worker(s)")
+
+
+def _seconds(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
 
 
 # --------------------------------------------------------------------------- exports
@@ -1393,16 +1407,14 @@ def export_nav2(
         if mu is not None and abs(lib.mu - mu) > 1e-9:
             raise MplibError(f"--mu {mu:g}: {library} is a library for mu = {lib.mu:g}")
         with _progress() as bar:
-            task = bar.add_task(f"nav2 {lib.path.name}", total=None)
             payload = nav2_lattice(
                 lib, speed=speed, grid_resolution=grid_resolution, num_of_headings=headings,
                 drift=drift, coast_time=coast_time, source=lib.path.name,
-                progress=lambda done, total, task=task: bar.update(task, completed=done,
-                                                                   total=total))
+                progress=Bars(bar, {"primitives": f"nav2 {lib.path.name}"}))
         _export_write(target, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
                       [lib.path])
         if png is not None:
-            from mplib.plots.lattice import plot_lattice
+            from mplib.adapters.nav2_plot import plot_lattice
 
             plot_lattice(payload, png)
             out.print(f"wrote [bold]{escape(str(png))}[/]")

@@ -1,16 +1,16 @@
 """Load and validate a library file (numpy and h5py only: this is the light runtime's loader)."""
 
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, overload
 
 import h5py
 import numpy as np
 
 from mplib.errors import LibraryError
+from mplib.jsonable import jsonable
 from mplib.library import schema
 
 
@@ -158,7 +158,7 @@ class Library:
         non-finite floats ``None``; maneuver time series and generic datasets are
         described by ``{"shape": [...], "dtype": "..."}``.
         """
-        return _jsonable(
+        return jsonable(
             {
                 "path": str(self.path),
                 schema.ATTR_SCHEMA_VERSION: self.schema_version,
@@ -318,6 +318,11 @@ def _read_maneuver(file: Path, group: h5py.Group, trims: dict[str, TrimRecord]) 
     )
 
 
+@overload
+def _group(file: Path, parent: h5py.Group, key: str, required: Literal[True]) -> h5py.Group: ...
+@overload
+def _group(file: Path, parent: h5py.Group, key: str, required: bool = False
+           ) -> h5py.Group | None: ...
 def _group(file: Path, parent: h5py.Group, key: str, required: bool = False) -> h5py.Group | None:
     """Return ``parent[key]`` if it is a group, ``None`` if absent and optional."""
     if key not in parent:
@@ -591,20 +596,3 @@ def _described_values(values: dict[str, Any]) -> dict[str, Any]:
         else value
         for key, value in values.items()
     }
-
-
-def _jsonable(value: Any) -> Any:
-    """Convert arrays, numpy scalars, complex and non-finite floats for ``json.dumps``."""
-    if isinstance(value, dict):
-        return {str(key): _jsonable(item) for key, item in value.items()}
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, list | tuple):
-        return [_jsonable(item) for item in value]
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    if isinstance(value, complex):
-        return [_jsonable(value.real), _jsonable(value.imag)]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
