@@ -82,3 +82,19 @@ def test_tiny_family_with_a_rest_trim_builds_a_launch_and_a_stop(tmp_path):
         assert np.all(np.isfinite(m.state)) and np.all(np.isfinite(m.input))
         # a launch moves forward only, a stop does not reverse
         assert np.all(m.state[:, 3] > -1e-3) and np.all(np.diff(m.state[:, 0]) > -1e-6)
+    # regression: the DP's actions of a library with a rest trim (solve-dp raised "speed
+    # must be > 0" at the clothoid lane change of the trim at rest)
+    from mplib.planning.actions import CLOTHOID_NAME, build_actions
+
+    actions = build_actions(lib, lambda name: True, [0.5], [3.5], [20.0])
+    kinds = {a.kind for a in actions["straight_0ms"]}
+    assert kinds == {"coast", "maneuver"}  # waiting, and the launch; no lane change at rest
+    assert all(a.name != CLOTHOID_NAME for a in actions["straight_0ms"])
+    # regression: a stop drives 0.5 m, so one sample per metre interpolated it at constant
+    # speed (the written solution failed the checker's kinematic feasibility)
+    from mplib.planning.actions import maneuver_action
+
+    stop = lib.maneuvers["straight_2ms_to_straight_0ms"]
+    act = maneuver_action(lib, "straight_2ms_to_straight_0ms")
+    x = np.interp(stop.t, act.times, act.path[:, 0])
+    np.testing.assert_allclose(x, stop.state[:, 0], atol=0.01)
