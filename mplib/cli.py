@@ -17,7 +17,7 @@ from rich.table import Table
 
 from mplib import __version__
 from mplib.errors import MplibError
-from mplib.resources import library_file, scenario_file, shipped, working_library
+from mplib.resources import library_file, scenario_file, shipped
 from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
 from mplib.shell import progress as _progress
 
@@ -250,25 +250,10 @@ def _maneuver_tables(build, table_ii) -> None:
 
 
 def _maneuver_pictures(build, folder: Path, force: bool) -> None:
-    import numpy as np
-
     from mplib.library import read_library
-    from mplib.plots.maneuvers import plot_drift_vs_turn, plot_maneuver
+    from mplib.plots.maneuvers import plot_library_maneuvers
 
-    lib = read_library(build.path)
-    alpha = build.model.tire_info.map(1)
-    for name, m in lib.maneuvers.items():
-        slips = np.array([np.asarray(alpha(x[3:6], u)[0]).ravel()
-                          for x, u in zip(m.state, m.input, strict=True)])
-        plot_maneuver(m, slips, folder / f"{name}.png", force=force)
-    drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
-              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
-    turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
-             and m not in drifts and m.to_trim != "straight"]
-    if drifts and turns:
-        sharpest = max(turns, key=lambda m: abs(m.displacement[2]))
-        plot_drift_vs_turn(drifts[0], sharpest, lib.trims, folder / "drift_vs_turn.png",
-                           force=force)
+    plot_library_maneuvers(read_library(build.path), build.model, folder, force=force)
     out.print(f"pictures in [bold]{escape(str(folder))}[/]")
 
 
@@ -405,21 +390,13 @@ def clothoid(
                 raise MplibError(f"{library}: no /clothoid group (run mplib maneuvers first)")
             k = float(lib.clothoid["attrs"]["k_lateral"])
         else:
-            k = 0.46
+            k = cl.PAPER_K_LATERAL
     try:
-        dX, dY = cl.lane_change_displacement(a, L)
+        result = cl.lane_change_report(a, L, speed, mu, k)
     except ValueError as exc:
         raise MplibError(f"--a {a} --L {L}: {exc}") from None
-    kappa = float(cl.peak_curvature(a, L))
-    limit = float(cl.curvature_limit(k, mu, speed))
-    result = {
-        "a": a, "L": L, "speed": speed, "mu": mu, "k": k,
-        "displacement": [float(dX), float(dY), 0.0], "peak_curvature": kappa,
-        "max_heading": float(cl.max_heading(a, L)), "length": float(cl.total_length(L)),
-        "duration": float(cl.duration(L, speed)),
-        "peak_lateral_acceleration": float(cl.peak_lateral_acceleration(a, L, speed)),
-        "curvature_limit": limit, "feasible": bool(kappa <= limit),
-    }
+    (dX, dY, _), kappa, limit = (result["displacement"], result["peak_curvature"],
+                                 result["curvature_limit"])
     if png is not None:
         from mplib.plots.clothoid import plot_lane_changes
 
@@ -607,36 +584,25 @@ def _load_scenario(scenario: str, library: Path | None, mu: float | None,
     if library is None:
         raise MplibError(f"{scenario}: a CommonRoad file needs --library (a library file, a "
                          "shipped library's name or a family's index.json)")
-    from mplib.adapters.commonroad import DEFAULT_MU, load_commonroad
-    from mplib.library.index import family_member
+    from mplib.adapters.commonroad import DEFAULT_MU, load_commonroad_input
 
     _positive(**{"--mu": mu})
-    library = _library_file(str(library))
-    loaded, result = load_commonroad(Path(scenario), library_path=library,
-                                     mu=DEFAULT_MU if mu is None else mu,
-                                     planning_problem=planning_problem)
-    for text in result.notes:
-        note(f"import: {text}")
-    # the import chose the family member (and said so): the command reads that file
-    member, _ = family_member(library, loaded.scenario.mu)
+    loaded, member, notes = load_commonroad_input(
+        Path(scenario), str(library), mu=DEFAULT_MU if mu is None else mu,
+        planning_problem=planning_problem)
+    for text in notes:
+        note(text)
     return loaded, member
 
 
 def _read_library_path(loaded, library: Path | None) -> Path:
-    """The library a reading command uses: --library, else the scenario's (its working
-    copy in the current folder if there is one, see mplib.resources.working_library)."""
-    from mplib.library.index import family_member
+    """The library a reading command uses (:func:`mplib.pipeline.library_to_read`)."""
+    from mplib.pipeline import library_to_read
 
-    path = library if library is not None else loaded.library_path
-    if path is None:
-        raise MplibError(f"{loaded.path}: no library given (use --library or the scenario's "
-                         "'library' key)")
-    path, member_note = family_member(path, loaded.scenario.mu)
-    note(member_note)
-    files = working_library(path)
-    if files.read != Path(path):
-        note(files.note)
-    return files.read
+    path, notes = library_to_read(loaded, library)
+    for text in notes:
+        note(text)
+    return path
 
 
 def _parse_start(text: str) -> tuple[list[float], str]:
@@ -1043,29 +1009,6 @@ commonroad_app = typer.Typer(
 app.add_typer(commonroad_app, name="commonroad")
 
 
-def _library_option(library: str | None, out_path: Path) -> tuple[str | None, Path | None]:
-    """``--library``: a file, or a shipped library's name; the scenario's ``library`` key
-    (a name, or the path relative to the scenario's folder) and the file."""
-    import os
-
-    if library is None:
-        return None, None
-    found = _library_file(library)
-    if Path(library).is_file():
-        return os.path.relpath(found, out_path.parent.resolve()), found
-    return library, found
-
-
-def _library_file(library: str) -> Path:
-    """A library argument's file (:func:`mplib.resources.library_file`), absolute; refused if
-    there is none."""
-    found = library_file(library)
-    if not found.is_file():
-        raise MplibError(f"--library {library}: no such file, nor a shipped library "
-                         f"({', '.join(shipped('library'))})")
-    return found.resolve()
-
-
 @commonroad_app.command("import")
 @guard
 def commonroad_import(
@@ -1082,14 +1025,19 @@ def commonroad_import(
 ) -> None:
     """Write an mplib scenario from a CommonRoad file: the lanelets' drivable area, the
     planning problem's start and goal, static and moving obstacles."""
-    from mplib.adapters.commonroad import DEFAULT_MU, import_scenario, is_imported_scenario
+    from mplib.adapters.commonroad import (
+        DEFAULT_MU,
+        import_scenario,
+        is_imported_scenario,
+        library_key,
+    )
     from mplib.library.writer import atomic_text
 
     _positive(**{"--mu": mu})
     mu = DEFAULT_MU if mu is None else mu
     if out_path.suffix.lower() not in (".yaml", ".yml"):
         raise MplibError(f"--out {out_path}: expected a file name ending in .yaml or .yml")
-    key, lib_file = _library_option(library, out_path)
+    key, lib_file = library_key(library, out_path)
     result = import_scenario(file, mu=mu, library=key, library_path=lib_file,
                              planning_problem=planning_problem, out=out_path)
     inputs = [file, *([lib_file] if lib_file else [])]
@@ -1242,24 +1190,15 @@ def _export_library(file: str):
     return read_library(library_file(file))
 
 
-def _export_write(out_path: Path | None, payload: dict, marker: str, kind: str, force: bool,
+def _export_write(out_path: Path | None, payload: dict, kind: str, force: bool,
                   inputs: list[Path]) -> None:
-    """The JSON document to --out (atomically; replacing only an earlier export of the same
-    kind unless --force), or to stdout."""
-    text = json.dumps(payload, indent=1, allow_nan=False)
+    """The export to --out (:func:`mplib.adapters.nav2.write_export`), or to stdout."""
+    from mplib.adapters.nav2 import export_text, write_export
+
     if out_path is None:
-        print_json(text)
+        print_json(export_text(payload))
         return
-    from mplib.library.writer import atomic_text
-
-    def replaceable(path: Path) -> bool:
-        with open(path, "rb") as f:
-            return marker.encode() in f.read(4096)
-
-    if out_path.suffix.lower() != ".json":
-        raise MplibError(f"--out {out_path}: expected a file name ending in .json")
-    atomic_text(out_path, text + "\n", kind=kind, replaceable=replaceable, overwrite=force,
-                inputs=inputs)
+    write_export(out_path, payload, kind, overwrite=force, inputs=inputs)
     out.print(f"wrote [bold]{escape(str(out_path))}[/]")
 
 
@@ -1324,8 +1263,7 @@ def export_nav2(
                 drift=drift, coast_time=coast_time, source=lib.path.name,
                 progress=lambda done, total, task=task: bar.update(task, completed=done,
                                                                    total=total))
-        _export_write(target, payload, '"lattice_metadata"', "a Nav2 lattice file", force,
-                      [lib.path])
+        _export_write(target, payload, "nav2", force, [lib.path])
         if png is not None:
             from mplib.plots.lattice import plot_lattice
 
@@ -1345,5 +1283,4 @@ def export_json(
     from mplib.adapters.nav2 import library_json
 
     lib = _export_library(library)
-    _export_write(out_path, library_json(lib), '"mplib-library-json"',
-                  "an mplib library JSON export", force, [lib.path])
+    _export_write(out_path, library_json(lib), "json", force, [lib.path])

@@ -519,6 +519,28 @@ def _scenario_library(loaded: LoadedScenario, library: str | Path | None
     return family_member(library, loaded.scenario.mu)
 
 
+
+def library_to_read(loaded: LoadedScenario, library: str | Path | None = None
+                    ) -> tuple[Path, list[str]]:
+    """The library file a reading command (``plan``, ``simulate``) uses, and notes on it.
+
+    ``library``, else the scenario's ``library`` key; a family's ``index.json`` gives its
+    member for the scenario's μ; a shipped library gives its working copy in the current
+    folder if there is one (:func:`mplib.resources.working_library`). Each choice that is
+    not the file as named comes with a note saying so.
+
+    Raises
+    ------
+    ConfigError
+        No library given and the scenario names none.
+    """
+    path, member_note = _scenario_library(loaded, library)
+    notes = [member_note] if member_note else []
+    files = working_library(path)
+    if files.read != Path(path):
+        notes.append(files.note)
+    return files.read, notes
+
 VALUE_FUNCTION_ATTR_UNITS = {
     "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
     "clothoid_offsets": "m", "clothoid_lengths": "m", "solve_time_s": "s",

@@ -105,6 +105,18 @@ def library_file(value: str | Path) -> Path:
     return shipped("library").get(str(value), path)
 
 
+
+def existing_library_file(value: str | Path, option: str = "--library") -> Path:
+    """:func:`library_file` of ``value``, absolute; refused (naming ``option`` and the
+    shipped libraries) if there is no such file."""
+    from mplib.errors import MplibError
+
+    found = library_file(value)
+    if not found.is_file():
+        raise MplibError(f"{option} {value}: no such file, nor a shipped library "
+                         f"({', '.join(shipped('library'))})")
+    return found.resolve()
+
 def scenario_file(value: str | Path) -> Path:
     """A scenario argument: an existing path, else the name of a shipped scenario, else the
     path as given (so that the error names it)."""

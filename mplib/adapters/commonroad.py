@@ -290,6 +290,43 @@ def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
     return scenario_from_mapping(result.mapping, Path(path)), result
 
 
+def load_commonroad_input(path: str | os.PathLike[str], library: str | Path, *,
+                          mu: float = DEFAULT_MU, planning_problem: int | None = None
+                          ) -> tuple[LoadedScenario, Path, list[str]]:
+    """A CommonRoad ``.xml`` given where an mplib scenario goes (``solve-dp``, ``plan``,
+    ``simulate``): imported in memory by :func:`load_commonroad` against ``library`` (a
+    file, a shipped library's name or a family's ``index.json``).
+
+    Returns
+    -------
+    (LoadedScenario, Path, list of str)
+        The scenario; the library file to use (for an index, the member the import chose
+        for the scenario's μ); the import's notes.
+    """
+    from mplib.library.index import family_member
+    from mplib.resources import existing_library_file
+
+    library = existing_library_file(library)
+    loaded, result = load_commonroad(path, library_path=library, mu=mu,
+                                     planning_problem=planning_problem)
+    member, _ = family_member(library, loaded.scenario.mu)
+    return loaded, member, [f"import: {text}" for text in result.notes]
+
+
+def library_key(library: str | None, out: Path) -> tuple[str | None, Path | None]:
+    """The ``library`` key an imported scenario written to ``out`` gets for ``library`` (a
+    file: its path relative to ``out``'s folder; a shipped library: its name), and the
+    library's file (None, None without a library)."""
+    from mplib.resources import existing_library_file
+
+    if library is None:
+        return None, None
+    found = existing_library_file(library)
+    if Path(library).is_file():
+        return os.path.relpath(found, out.parent.resolve()), found
+    return library, found
+
+
 def is_imported_scenario(path: Path) -> bool:
     """Whether ``path`` is an earlier output of :func:`import_scenario` (may be replaced)."""
     try:

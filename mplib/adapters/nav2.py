@@ -23,6 +23,7 @@ apart from the optimal trajectory, yaw being the body heading ψ.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -501,3 +502,35 @@ def library_json(lib) -> dict[str, Any]:
         "trims": {name: record(t) for name, t in lib.trims.items()},
         "maneuvers": {name: record(m) for name, m in lib.maneuvers.items()},
     }
+
+
+EXPORT_KINDS = {
+    "nav2": ('"lattice_metadata"', "a Nav2 lattice file"),
+    "json": ('"mplib-library-json"', "an mplib library JSON export"),
+}
+"""Each export's marker (text in the first 4 KiB of a file it wrote, so that an earlier
+export of the same kind may be replaced) and what a refusal calls it."""
+
+
+def export_text(payload: dict[str, Any]) -> str:
+    """The JSON text of an export (:func:`nav2_lattice`, :func:`library_json`)."""
+    return json.dumps(payload, indent=1, allow_nan=False)
+
+
+def write_export(path: Path, payload: dict[str, Any], kind: str, *, overwrite: bool = False,
+                 inputs: list[Path] | None = None) -> None:
+    """Write an export of ``kind`` (a key of :data:`EXPORT_KINDS`) to the ``.json`` file
+    ``path``, atomically; an existing file is replaced only if it is an earlier export of
+    the same kind, or with ``overwrite`` a text file of the user's (never an input)."""
+    from mplib.library.writer import atomic_text
+
+    marker, what = EXPORT_KINDS[kind]
+
+    def replaceable(existing: Path) -> bool:
+        with open(existing, "rb") as f:
+            return marker.encode() in f.read(4096)
+
+    if path.suffix.lower() != ".json":
+        raise ConfigError(f"--out {path}: expected a file name ending in .json")
+    atomic_text(path, export_text(payload) + "\n", kind=what, replaceable=replaceable,
+                overwrite=overwrite, inputs=inputs or [])

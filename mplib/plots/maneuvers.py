@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mplib.library import ManeuverRecord, TrimRecord
+from mplib.library import Library, ManeuverRecord, TrimRecord
 from mplib.planning.motion import trim_arc
 from mplib.plots import save_figure
 
@@ -91,3 +91,50 @@ def plot_drift_vs_turn(drift: ManeuverRecord, turn: ManeuverRecord,
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
     return save_figure(fig, path, force=force, dpi=110)
+
+
+def drift_and_turn(lib: Library) -> tuple[ManeuverRecord, ManeuverRecord] | None:
+    """The pair Fig. 5 compares: the first maneuver from ``straight`` into a drift (a target
+    trim's sideslip |β| > 0.087 rad) and the sharpest other turn from ``straight`` (largest
+    |Δψ|); None if the library lacks either."""
+    drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
+              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
+    turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
+             and m not in drifts and m.to_trim != "straight"]
+    if not (drifts and turns):
+        return None
+    return drifts[0], max(turns, key=lambda m: abs(m.displacement[2]))
+
+
+def plot_library_maneuvers(lib: Library, model, folder: Path, *, force: bool = False
+                           ) -> list[Path]:
+    """One picture per maneuver of ``lib`` (``NAME.png``) and, if it has a drift and a
+    turn (:func:`drift_and_turn`), ``drift_vs_turn.png``, into ``folder``.
+
+    Parameters
+    ----------
+    lib : Library
+        The library whose maneuvers to draw.
+    model : mplib.vehicle.model.VehicleModel
+        Its vehicle's model (the wheels' slip angles along each maneuver).
+    folder : Path
+        An existing folder.
+    force : bool
+        Replace PNG pictures that mplib did not draw.
+
+    Returns
+    -------
+    list of Path
+        The pictures written.
+    """
+    alpha = model.tire_info.map(1)
+    written = []
+    for name, m in lib.maneuvers.items():
+        slips = np.array([np.asarray(alpha(x[3:6], u)[0]).ravel()
+                          for x, u in zip(m.state, m.input, strict=True)])
+        written.append(plot_maneuver(m, slips, folder / f"{name}.png", force=force))
+    pair = drift_and_turn(lib)
+    if pair is not None:
+        written.append(plot_drift_vs_turn(*pair, lib.trims, folder / "drift_vs_turn.png",
+                                          force=force))
+    return written

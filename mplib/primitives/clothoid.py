@@ -596,6 +596,53 @@ def peak_lateral_acceleration(a: ArrayLike, L: ArrayLike, speed: ArrayLike) -> n
     return speed * speed * peak_curvature(a, L)
 
 
+PAPER_K_LATERAL = 0.46
+"""The paper's eq. 10 coefficient k [-], from its four-wheel model (Sec. IV-1)."""
+
+
+def lane_change_report(a: float, L: float, speed: float, mu: float,
+                       k: float = PAPER_K_LATERAL) -> dict:
+    """Everything ``mplib clothoid`` reports of one lane change p10, as a JSON-ready dict.
+
+    Parameters
+    ----------
+    a : float
+        Clothoid sharpness, > 0 [1/m].
+    L : float
+        Arc length of each of the four pieces, > 0 [m].
+    speed : float
+        Longitudinal speed ẋ, > 0 [m/s].
+    mu : float
+        Road friction coefficient, > 0 [-].
+    k : float
+        Eq. 10 coefficient, > 0 [-].
+
+    Returns
+    -------
+    dict
+        The inputs and ``displacement`` [ΔX m, ΔY m, Δψ rad], ``peak_curvature`` [1/m],
+        ``max_heading`` [rad], ``length`` [m], ``duration`` [s],
+        ``peak_lateral_acceleration`` [m/s²], ``curvature_limit`` [1/m] and ``feasible``
+        (eq. 10).
+
+    Raises
+    ------
+    ConfigError
+        An input that is not a finite number > 0.
+    """
+    dX, dY = lane_change_displacement(a, L)
+    kappa = float(peak_curvature(a, L))
+    limit = float(curvature_limit(k, mu, speed))
+    return {
+        "a": a, "L": L, "speed": speed, "mu": mu, "k": k,
+        "displacement": [float(dX), float(dY), 0.0], "peak_curvature": kappa,
+        "max_heading": float(max_heading(a, L)), "length": float(total_length(L)),
+        "duration": float(duration(L, speed)),
+        "peak_lateral_acceleration": float(peak_lateral_acceleration(a, L, speed)),
+        "curvature_limit": limit, "feasible": bool(kappa <= limit),
+    }
+
+
 @dataclass(frozen=True)
 class ClothoidCandidates:
     """Lane-change candidates evaluated at once; all arrays share the broadcast shape.
