@@ -22,10 +22,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from mplib import interrupts
-from mplib.errors import MplibError
-
-INTERNAL_ERROR = 70
-"""Exit status of an unexpected exception (EX_SOFTWARE): a bug, reported in one line."""
+from mplib.errors import ExitStatus, MplibError
 
 # Piped output gets a wide page instead of rich's 80-column default, so tables stay whole.
 out = Console(width=None if sys.stdout.isatty() else 160, highlight=False)
@@ -73,7 +70,7 @@ def guard(fn: Callable) -> Callable:
             return result
         except typer.Exit:
             if interrupts.interrupted():
-                raise fail(interrupt_message(), 130) from None
+                raise fail(interrupt_message(), ExitStatus.INTERRUPTED) from None
             raise
         except BaseException as exc:
             raise _exit_for(exc) from None
@@ -85,20 +82,21 @@ def _exit_for(exc: BaseException) -> typer.Exit:
     """The exit (message printed) that the exception ``exc`` of a command stands for."""
     if interrupts.interrupted() or isinstance(exc, KeyboardInterrupt):
         err.print(f"[bold red]{escape(interrupt_message(exc))}[/]", soft_wrap=True)
-        return typer.Exit(130)
+        return typer.Exit(ExitStatus.INTERRUPTED)
     if isinstance(exc, MplibError):
         return fail(str(exc), exc.exit_code)
     if isinstance(exc, OSError):
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-        return fail(f"{where}{exc.strerror or exc}", 2)
+        return fail(f"{where}{exc.strerror or exc}", ExitStatus.BAD_INPUT)
     if isinstance(exc, MemoryError):
-        return fail("out of memory (a smaller grid or fewer primitives may help)", 2)
+        return fail("out of memory (a smaller grid or fewer primitives may help)",
+                    ExitStatus.BAD_INPUT)
     if not isinstance(exc, Exception):  # SystemExit and the like pass through
         raise exc
     if os.environ.get("MPLIB_DEBUG"):
         traceback.print_exception(exc)
     return fail(f"internal error {type(exc).__name__}: {exc} (please report it; MPLIB_DEBUG=1 "
-                "shows the traceback)", INTERNAL_ERROR)
+                "shows the traceback)", ExitStatus.INTERNAL_ERROR)
 
 
 class _LogHandler(logging.Handler):
