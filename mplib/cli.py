@@ -124,6 +124,13 @@ def trims(
         }
         print_json(json.dumps(payload, indent=2))
         return
+    _trims_tables(build, TABLE_I)
+    if build.path:
+        out.print(f"wrote [bold]{escape(str(build.path))}[/]")
+
+
+def _trims_tables(build, table_i) -> None:
+    results = build.results
     vehicle, mu = build.loaded.vehicle.params.name, build.loaded.config.mu
     table = Table(title=escape(f"Trims of {vehicle} at μ = {mu}"))
     _name_column(table, "trim", [r.name for r in results])
@@ -145,7 +152,7 @@ def trims(
     for col in ("ẋ", "ẏ", "ψ̇", "δ_f", "σ_r"):
         cmp.add_column(col, justify="right")
     for r in results:
-        ref = TABLE_I.get(r.paper_id)
+        ref = table_i.get(r.paper_id)
         if ref is None:
             continue
         ours = [*r.body_state, *r.input]
@@ -156,8 +163,6 @@ def trims(
     out.print(cmp)
     out.print("Differences come from the model, not from tuning: see docs/trims.md. "
               "Quantities a spec fixes agree by construction.")
-    if build.path:
-        out.print(f"wrote [bold]{escape(str(build.path))}[/]")
 
 
 def _trim_json(r, ref) -> dict:
@@ -420,8 +425,6 @@ def clothoid(
         result = cl.lane_change_report(a, L, speed, mu, k)
     except ValueError as exc:
         raise MplibError(f"--a {a} --L {L}: {exc}") from None
-    (dX, dY, _), kappa, limit = (result["displacement"], result["peak_curvature"],
-                                 result["curvature_limit"])
     if png is not None:
         from mplib.plots.clothoid import plot_lane_changes
 
@@ -430,6 +433,12 @@ def clothoid(
     if as_json:
         print_json(json.dumps(result, indent=2))
         return
+    _clothoid_table(result)
+
+
+def _clothoid_table(result: dict) -> None:
+    (dX, dY, _), kappa, limit, k = (result["displacement"], result["peak_curvature"],
+                                    result["curvature_limit"], result["k"])
     t = Table(title="four-clothoid lane change (p10)", show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
@@ -708,7 +717,7 @@ def simulate(
     the run misses its scenario's 'expect:'."""
     from mplib.library import check_replaceable
     from mplib.sim.closed_loop import simulate as run
-    from mplib.sim.closed_loop import steps_per, time_limit_text
+    from mplib.sim.closed_loop import steps_per
 
     picture_folder(png)
     loaded, library = _load_scenario(scenario, library, mu, planning_problem)
@@ -750,6 +759,16 @@ def simulate(
         print_json(json.dumps(s, indent=2))
         _expect_exit(s)
         return
+    _run_table(s, loaded.scenario.sim.duration)
+    if out_path is not None:
+        out.print(f"run log: [bold]{escape(str(out_path))}[/]")
+    _expect_exit(s)
+
+
+def _run_table(s: dict, duration: float) -> None:
+    """The closed loop's summary ``s`` of a run of ``duration`` [s], and its events."""
+    from mplib.sim.closed_loop import time_limit_text
+
     t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
@@ -761,7 +780,7 @@ def simulate(
     bad = {True: "[red]yes[/]", False: "[green]no[/]"}
     t.add_row("reached target set", yes[s["reached_target"]] + (
         f" at {s['time_to_target_s']:.2f} s" if s["reached_target"] else
-        f": {escape(time_limit_text(loaded.scenario.sim.duration, s['plan_arrival_time_s']))}"))
+        f": {escape(time_limit_text(duration, s['plan_arrival_time_s']))}"))
     t.add_row("left the road", bad[s["left_road"]])
     t.add_row("collided", bad[s["collision"]])
     t.add_row("min obstacle clearance", fmt(s["min_clearance_m"], " m", 2))
@@ -790,9 +809,6 @@ def simulate(
     out.print(t)
     for when, text in s["events"]:
         out.print(f"  t = {when:6.2f} s  {escape(text)}")
-    if out_path is not None:
-        out.print(f"run log: [bold]{escape(str(out_path))}[/]")
-    _expect_exit(s)
 
 
 def _expect_exit(summary: dict) -> None:
@@ -828,6 +844,43 @@ def inspect(
         summary["automaton"] = Automaton.from_library(lib).summary()
         print_json(json.dumps(summary, indent=2))
         return
+    _library_tables(lib, found)
+
+def _inspect_family(path: Path, as_json: bool) -> None:
+    """A family's index: its members, trims per speed, maneuvers with their durations."""
+    from mplib.library.index import read_index
+
+    index = read_index(path)
+    if as_json:
+        print_json(json.dumps(json.loads(path.read_text(encoding="utf-8")), indent=2))
+        return
+    _family_tables(path, index)
+
+
+def _family_tables(path: Path, index) -> None:
+    """A family's index read from ``path``: its members, then each one's maneuvers."""
+    t = Table(title=escape(f"family {path} (spec {index.spec_hash[:12]}, schema "
+                           f"{index.schema_version})"))
+    for col in ("library", "μ", "vehicle", "speeds [m/s]", "trims", "maneuvers"):
+        t.add_column(escape(col))
+    for m in index.libraries:
+        t.add_row(escape(m["path"].name), f"{m['mu']:g}", escape(str(m.get("vehicle", "?"))),
+                  ", ".join(f"{v:g}" for v in m.get("speeds", [])),
+                  escape(", ".join(m.get("trims", []))), str(len(m.get("maneuvers", {}))))
+    out.print(t)
+    for m in index.libraries:
+        mt = Table(title=escape(f"maneuvers of {m['path'].name} (μ = {m['mu']:g})"))
+        _name_column(mt, "maneuver", m.get("maneuvers", {}))
+        for col in ("τ [s]", "margin", "front util reached", "build [s]"):
+            mt.add_column(escape(col))
+        for name, x in m.get("maneuvers", {}).items():
+            mt.add_row(escape(name), f"{x['duration']:.2f}", _opt(x.get("margin")),
+                       _opt(x.get("utilisation_reached")), _opt(x.get("search_time_s"), 1))
+        out.print(mt)
+
+
+def _library_tables(lib, found: Path) -> None:
+    """A library read from ``found``: provenance, trims, maneuvers, automaton, the rest."""
     prov = Table(title=escape(str(found)), show_header=False)
     prov.add_column("key")
     prov.add_column("value")
@@ -866,34 +919,6 @@ def inspect(
                   f"{attrs['a_max']}] 1/m, L ∈ [{attrs['L_min']}, {attrs['L_max']}] m")
     if lib.value_functions:
         out.print("value functions: " + escape(", ".join(lib.value_functions)))
-
-
-def _inspect_family(path: Path, as_json: bool) -> None:
-    """A family's index: its members, trims per speed, maneuvers with their durations."""
-    from mplib.library.index import read_index
-
-    index = read_index(path)
-    if as_json:
-        print_json(json.dumps(json.loads(path.read_text(encoding="utf-8")), indent=2))
-        return
-    t = Table(title=escape(f"family {path} (spec {index.spec_hash[:12]}, schema "
-                           f"{index.schema_version})"))
-    for col in ("library", "μ", "vehicle", "speeds [m/s]", "trims", "maneuvers"):
-        t.add_column(escape(col))
-    for m in index.libraries:
-        t.add_row(escape(m["path"].name), f"{m['mu']:g}", escape(str(m.get("vehicle", "?"))),
-                  ", ".join(f"{v:g}" for v in m.get("speeds", [])),
-                  escape(", ".join(m.get("trims", []))), str(len(m.get("maneuvers", {}))))
-    out.print(t)
-    for m in index.libraries:
-        mt = Table(title=escape(f"maneuvers of {m['path'].name} (μ = {m['mu']:g})"))
-        _name_column(mt, "maneuver", m.get("maneuvers", {}))
-        for col in ("τ [s]", "margin", "front util reached", "build [s]"):
-            mt.add_column(escape(col))
-        for name, x in m.get("maneuvers", {}).items():
-            mt.add_row(escape(name), f"{x['duration']:.2f}", _opt(x.get("margin")),
-                       _opt(x.get("utilisation_reached")), _opt(x.get("search_time_s"), 1))
-        out.print(mt)
 
 
 def _opt(value, digits: int = 3) -> str:
