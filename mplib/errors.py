@@ -1,6 +1,8 @@
 """Exceptions that the CLI turns into a one-line message and a non-zero exit, and the exit
 statuses themselves (:class:`ExitStatus`)."""
 
+from __future__ import annotations
+
 from enum import IntEnum
 
 REPR_LIMIT = 80
@@ -10,26 +12,34 @@ REPR_LIMIT = 80
 
 
 class ExitStatus(IntEnum):
-    """The exit statuses of the ``mplib`` command line (docs/cli.md lists them)."""
+    """The exit statuses of the ``mplib`` command line, each with its ``meaning`` (the list
+    in docs/cli.md is generated from them)."""
 
-    OK = 0
-    """Success."""
-    SOLVE_FAILED = 1
-    """A numerical problem had no acceptable solution (a trim, a maneuver's NLP, a build
-    task)."""
-    BAD_INPUT = 2
-    """Bad input: a missing or malformed file, a bad value, a refused write, a usage error."""
-    NOT_FEASIBLE = 3
-    """No feasible plan, a target unreachable from the start, a solution that fails its
-    check."""
-    EXPECT_MISSED = 4
-    """A simulation ran but missed its scenario's ``expect:``."""
-    INTERNAL_ERROR = 70
-    """An unexpected exception (EX_SOFTWARE): a bug, reported in one line."""
-    INTERRUPTED = 130
-    """Ctrl-C (128 + SIGINT)."""
-    BROKEN_PIPE = 141
-    """stdout was closed early (128 + SIGPIPE), ``mplib ... | head``."""
+    meaning: str
+
+    def __new__(cls, value: int, meaning: str) -> ExitStatus:
+        member = int.__new__(cls, value)
+        member._value_ = value
+        member.meaning = meaning
+        return member
+
+    OK = 0, "success"
+    SOLVE_FAILED = 1, ("a numerical problem had no acceptable solution (a trim with no "
+                       "equilibrium on its branch, a maneuver whose NLP failed, a failed build "
+                       "task)")
+    BAD_INPUT = 2, ("bad input (missing or malformed file, unknown key, wrong type, "
+                    "non-finite or out-of-range value, unsupported library schema, unwritable "
+                    "output, a refused overwrite, a grid beyond the memory budget, a value "
+                    "function that is missing or does not match the scenario or the library's "
+                    "primitives, a usage error)")
+    NOT_FEASIBLE = 3, ("`mplib plan` found no feasible plan, `mplib solve-dp` found that the "
+                       "target cannot be reached from the scenario's start, or a solution "
+                       "failed `mplib commonroad check`")
+    EXPECT_MISSED = 4, "`mplib simulate` ran but missed its scenario's `expect:`"
+    INTERNAL_ERROR = 70, ("an internal error (a bug: please report it; `MPLIB_DEBUG=1` "
+                          "prints its traceback)")
+    INTERRUPTED = 130, "interrupted (Ctrl-C)"
+    BROKEN_PIPE = 141, "stdout was closed early (`mplib … | head`)"
 
 
 class MplibError(Exception):
