@@ -586,9 +586,9 @@ def plan(
     scen = loaded.scenario
     path = _read_library_path(loaded, library)
     _solution_file(solution, loaded)
-    pose, trim = list(scen.start.pose), scen.start.trim
+    pose, trim, speed = list(scen.start.pose), scen.start.trim, scen.start.speed
     if start is not None:
-        pose, trim = _parse_start(start)
+        (pose, trim), speed = _parse_start(start), None
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
     if max_expansions < 1:
         raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
@@ -597,7 +597,7 @@ def plan(
     planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
                            vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
                            exclude=patterns)
-    result = planner.plan(pose, trim, max_expansions=max_expansions, t0=0.0,
+    result = planner.plan(pose, trim, speed=speed, max_expansions=max_expansions, t0=0.0,
                           moving=scen.build_moving(), time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan
@@ -676,7 +676,10 @@ def _parse_start(text: str) -> tuple[list[float], str]:
 
 def _plan_table(planner, result) -> None:
     start = ", ".join(f"{v:.2f}" for v in result.start_pose)
-    t = Table(title=escape(f"plan for {planner.scenario} from ({start}) in {result.start_trim}"))
+    first = result.segments[0] if result.segments else None
+    state = (f"at {first.params['start_speed']:.2f} m/s (entry stage)"
+             if first is not None and first.kind == "entry" else f"in {result.start_trim}")
+    t = Table(title=escape(f"plan for {planner.scenario} from ({start}) {state}"))
     names = [s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
                        if s.kind == "clothoid" else "") for s in result.segments]
     t.add_column("#")
@@ -1231,8 +1234,8 @@ def commonroad_check(
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
 ) -> None:
     """Check a solution with commonroad-drivability-checker: collisions over time, the road
-    boundary and enclosure in the lanelets, the goal; kinematic feasibility reported. Exit 0
-    if it passes, 3 if not."""
+    boundary and enclosure in the lanelets, the goal, kinematic feasibility, and the
+    checker's own valid_solution. Exit 0 if every part passes (verified), 3 if not."""
     from mplib.adapters.commonroad_solution import check_solution
 
     results = check_solution(file, solution)
@@ -1253,13 +1256,18 @@ def commonroad_check(
             t.add_row("inside the lanelets (enclosure)", yes[r.enclosed] + (
                 f" ({len(r.steps_outside)} steps outside)" if r.steps_outside else ""))
             t.add_row("goal reached", yes[r.goal_reached])
-            t.add_row("kinematically feasible (reported only)", yes[r.feasible] + (
+            t.add_row("kinematically feasible", yes[r.feasible] + (
                 f" ({escape(r.feasibility_message)})" if r.feasibility_message else ""))
+            t.add_row("valid_solution (the checker's own verdict)", yes[r.valid_solution] + (
+                f" ({escape(r.valid_solution_message)})" if r.valid_solution_message else ""))
+            e = r.start_error
+            t.add_row("first state − initial state", f"{e['position_m']:.2g} m, "
+                      f"{e['orientation_rad']:.2g} rad, {e['velocity_mps']:.2g} m/s")
             t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
                       f"{r.length_m:.1f} m")
             t.add_row("smallest clearance", "-" if r.min_clearance_m is None
                       else f"{r.min_clearance_m:.2f} m")
-            t.add_row("passed", yes[r.passed])
+            t.add_row("verified (every part passes)", yes[r.passed])
             out.print(t)
             for text in r.notes:
                 note(text)

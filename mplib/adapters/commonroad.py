@@ -45,7 +45,8 @@ MAX_OBSTACLES = 2000
 """Most obstacles, static and dynamic, an import reads (US101-3_3 has 12)."""
 
 SPEED_TOLERANCE = 1.0
-"""How far [m/s] a needed speed may lie outside the library's trim speeds."""
+"""How far [m/s] the goal's speed interval may lie outside the library's trim speeds (the
+initial speed must lie inside the straight trims' range: an entry stage connects it)."""
 
 GAP_CLOSING_M = 0.05
 """Gaps narrower than twice this [m] between adjacent lanelets are closed in the union."""
@@ -173,9 +174,11 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     library_path : Path or None
         The library file itself, or a family's ``index.json`` (then its member for ``mu``,
         the highest μ not above it, as ``plan`` and ``simulate`` pick it): a library file's
-        μ must be ``mu``; the trims must cover the speeds needed (±:data:`SPEED_TOLERANCE`);
-        the start trim is the straight trim nearest the initial speed. Without it the start
-        trim is ``straight`` and no speed is checked.
+        μ must be ``mu``; the initial speed must lie in its straight trims' speed range (the
+        plan enters a trim from it by an entry stage) and the goal's speed interval within
+        :data:`SPEED_TOLERANCE` of its trims; the start trim is the straight trim nearest
+        the initial speed. Without it the start trim is ``straight`` and no speed is
+        checked. ``start.speed`` is the initial speed either way.
     planning_problem : int or None
         Planning-problem id (default: the only one; refused if there are several).
     out : Path or None
@@ -228,14 +231,18 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     goal_speed = target.get("speed")
     needed = (min(v0, goal_speed[0]) if goal_speed else v0,
               max(v0, goal_speed[1]) if goal_speed else v0)
-    trim = "straight"
+    trim, allow = "straight", None
     if library_path is not None:
-        trim = _check_library(library_path, mu, v0, goal_speed, needed, notes)
+        trim, allow = _check_library(library_path, mu, v0, goal_speed, needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
 
     obstacles = _obstacles(cr.path, scen, k0, dt, notes)
+    car = declared_car()
+    notes.append(f"planned with the declared car's body {car[0]:g} x {car[1]:g} m ({car[2]}); "
+                 "the dynamics are the library's vehicle's")
+    notes.append(start_footprint_text(scen, start, k0, car[:2]))
     duration = target["time"][1] if "time" in target else max(
         [10.0, *(o["trajectory"]["t0"] + o["trajectory"]["dt"] * (len(
             o["trajectory"]["poses"]) - 1) for o in obstacles if "trajectory" in o)])
@@ -255,11 +262,13 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "library": library,
         "road": {"area": rings, "centerline": centerline, "lanes": 1,
                  "lane_width": round(lane_width, 3)},
-        "start": {"pose": _rounded(start, 6), "trim": trim},
+        "start": {"pose": [float(v) for v in start], "trim": trim, "speed": v0},
         "reference": {"kind": "lane_center", "lane": 0},
         "obstacles": obstacles,
         "target": target,
+        **({"primitives": {"allow": allow}} if allow else {}),
         "grid": grid,
+        "footprint": {"length_m": car[0], "width_m": car[1]},
         "clothoid": {"offsets": offsets} if offsets else {},
         "sim": _sim(duration, dt),
         "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
@@ -368,6 +377,70 @@ def library_key(library: str | None, out: Path) -> tuple[str | None, Path | None
     if Path(library).is_file():
         return os.path.relpath(found, out.parent.resolve()), found
     return library, found
+
+
+DECLARED_VEHICLE_TYPE = 2
+"""The CommonRoad vehicle type a solution declares (2: BMW 320i; see
+``mplib.adapters.commonroad_solution.VEHICLE_TYPE``): the car the checker tests."""
+
+
+def declared_car() -> tuple[float, float, str]:
+    """Length and width [m] of the declared car, and where they come from: the shipped
+    vehicle config ``bmw_320i`` where there is one, else CommonRoad's own parameters of
+    vehicle type 2 (commonroad-vehicle-models, which the drivability checker uses)."""
+    from mplib.resources import shipped
+
+    found = shipped("vehicle").get("bmw_320i")
+    if found is not None:
+        data = yaml.safe_load(found.read_text())
+        return float(data["length_m"]), float(data["width_m"]), f"vehicle config {found.name}"
+    try:
+        from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+    except ImportError:
+        raise CommonRoadError("the CommonRoad adapter needs commonroad-vehicle-models for the "
+                              "declared car's size: pip install 'mplib[commonroad]'") from None
+    p = parameters_vehicle2()
+    return float(p.l), float(p.w), "CommonRoad vehicle type 2, commonroad-vehicle-models"
+
+
+def start_footprint_text(scen, start, k0: int, size: tuple[float, float]) -> str:
+    """How the declared car's true footprint (no covering circles, no grid) lies at the
+    initial state: on the road and clear (with its margins), or which obstacles it overlaps
+    and by what area, and how far [m] and by what area it leaves the road."""
+    from shapely.affinity import rotate, translate
+    from shapely.geometry import Point, box
+
+    length, width = size
+    body = translate(rotate(box(-length / 2, -width / 2, length / 2, width / 2), start[2],
+                            origin=(0, 0), use_radians=True), start[0], start[1])
+    _, area = drivable_area(scen.lanelet_network)
+    corners = [Point(c) for c in list(body.exterior.coords)[:4]]
+    parts = []
+    beyond = max(area.distance(c) for c in corners)
+    if beyond > 1e-6:
+        parts.append(f"leaves the road by {beyond:.2f} m ({body.difference(area).area:.2f} m² "
+                     "outside the lanelets)")
+    edge = area.boundary.distance(body)
+    nearest = None
+    for o in scen.obstacles:
+        occ = o.occupancy_at_time(k0)
+        if occ is None:
+            continue
+        shape = occ.shape.shapely_object
+        overlap = shape.intersection(body).area if shape.intersects(body) else 0.0
+        if overlap > 1e-9:
+            parts.append(f"overlaps obstacle {o.obstacle_id} by {overlap:.2f} m² "
+                         f"({100 * overlap / body.area:.0f} % of the footprint)")
+        else:
+            d = shape.distance(body)
+            if nearest is None or d < nearest[1]:
+                nearest = (o.obstacle_id, d)
+    where = f"the declared car's footprint ({length:g} x {width:g} m) at t = 0"
+    if parts:
+        return f"{where} {'; '.join(parts)}"
+    near = "no obstacle" if nearest is None else (f"nearest obstacle {nearest[0]} at "
+                                                  f"{nearest[1]:.2f} m")
+    return f"{where} is on the road and clear: {edge:.2f} m from the road edge, {near}"
 
 
 def is_imported_scenario(path: Path) -> bool:
@@ -648,9 +721,10 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> str:
+                   notes: list[str]) -> tuple[str, list[str] | None]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
-    the speeds needed; the straight trim nearest the initial speed."""
+    the speeds needed; the straight trim nearest the initial speed, and the maneuvers the
+    DP may use (:func:`planned_maneuvers`; None: all)."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -662,26 +736,62 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
     elif abs(lib.mu - mu) > 1e-9:
         raise CommonRoadError(f"{path}: the library is built for mu = {lib.mu:g}, the scenario "
                               f"has mu = {mu:g} (use --mu {lib.mu:g} or another library)")
-    speeds = {name: float(np.hypot(*t.body_state[:2])) for name, t in lib.trims.items()}
-    if not speeds:
+    from mplib.planning.entry import SPEED_MATCH_MPS, straight_speeds
+
+    if not lib.trims:
         raise CommonRoadError(f"{path}: the library has no trims")
-    lo, hi = min(speeds.values()), max(speeds.values())
-    tol = SPEED_TOLERANCE
-    near = lo - tol <= v0 <= hi + tol and (
-        goal_speed is None or (goal_speed[0] <= hi + tol and goal_speed[1] >= lo - tol))
+    straight = straight_speeds(lib, list(lib.trims))
+    if not straight:
+        raise CommonRoadError(f"{path}: the library has no straight trim (ẏ = ψ̇ = 0) to start in")
+    speeds = [float(np.hypot(*t.body_state[:2])) for t in lib.trims.values()]
+    lo, hi = min(straight.values()), max(straight.values())
+    tol, eps = SPEED_TOLERANCE, SPEED_MATCH_MPS
+    near = lo - eps <= v0 <= hi + eps and (goal_speed is None or (
+        goal_speed[0] <= max(speeds) + tol and goal_speed[1] >= min(speeds) - tol))
     if not near:
         goal = "" if goal_speed is None else (f", goal {goal_speed[0]:.1f}-{goal_speed[1]:.1f}"
                                               " m/s")
         raise CommonRoadError(
             f"{path}: no trims near the speeds the scenario needs: needed {needed[0]:.1f}-"
-            f"{needed[1]:.1f} m/s (initial state {v0:.1f} m/s{goal}), the library's trims span "
-            f"{lo:.1f}-{hi:.1f} m/s (±{tol:g} m/s accepted); a library built for these "
-            "speeds is needed")
-    straight = [n for n, t in lib.trims.items()
-                if abs(t.body_state[1]) < 1e-6 and abs(t.body_state[2]) < 1e-6]
-    if not straight:
-        raise CommonRoadError(f"{path}: the library has no straight trim (ẏ = ψ̇ = 0) to start in")
-    return min(straight, key=lambda n: abs(speeds[n] - v0))
+            f"{needed[1]:.1f} m/s (initial state {v0:.2f} m/s{goal}), the library's straight "
+            f"trims span {lo:.1f}-{hi:.1f} m/s (the initial speed must lie in that range, the "
+            f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
+            "needed")
+    allow = planned_maneuvers(lib, needed, notes)
+    return min(straight, key=lambda n: abs(straight[n] - v0)), allow
+
+
+def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> list[str] | None:
+    """The maneuvers (and the clothoid lane change) among the trims the scenario needs, or
+    None where that is all of them.
+
+    The straight trims whose speed lies in ``needed`` [m/s] (the initial speed and the
+    goal's interval) and the nearest one below and above it (so an entry stage brackets the
+    start speed, and the band's edges are reachable); every other trim goes with the
+    straight trim nearest its speed ‖(ẋ, ẏ)‖ (turns and drifts at that speed). A general
+    family's DP then holds a few speeds, not all of them."""
+    from mplib.planning.actions import CLOTHOID_NAME
+    from mplib.planning.entry import straight_speeds
+
+    straight = straight_speeds(lib, list(lib.trims))
+    below = [v for v in straight.values() if v < needed[0]]
+    above = [v for v in straight.values() if v > needed[1]]
+    lo = max(below) if below else needed[0]
+    hi = min(above) if above else needed[1]
+    kept_speeds = {q for q, v in straight.items() if lo - 1e-9 <= v <= hi + 1e-9}
+
+    def kept(q: str) -> bool:
+        speed = float(np.hypot(*lib.trims[q].body_state[:2]))
+        return min(straight, key=lambda n: abs(straight[n] - speed)) in kept_speeds
+
+    trims = [q for q in lib.trims if kept(q)]
+    if len(trims) == len(lib.trims):
+        return None
+    allow = [n for n, m in lib.maneuvers.items() if kept(m.from_trim) and kept(m.to_trim)]
+    notes.append(f"the DP plans with {len(trims)} of the library's {len(lib.trims)} trims "
+                 f"(straight {lo:g}-{hi:g} m/s: the speeds needed and a neighbour on each "
+                 f"side, with their turns): {len(allow)} of {len(lib.maneuvers)} maneuvers")
+    return [*allow, CLOTHOID_NAME]
 
 
 def _validate(path: Path, mapping: dict) -> None:

@@ -297,19 +297,26 @@ def _price_start(planner, pose: np.ndarray, trim: str, t0: float, moving, margin
                  goals: list[Goal], speed_ok: list[dict]):
     """The expansion of the start node (the query's pose, trim and time): as any node's
     (:func:`_price_node`), with no stage into a goal it already meets. The one place the
-    start is expanded."""
+    start is expanded. Entry hook (:mod:`mplib.planning.entry`): at a start speed that is
+    no trim's, the stages are the entry stages (goals met inside them tested; no coast in
+    ``trim``, whose speed is not the start's)."""
+    if planner.entering:
+        speed_ok = [dict.fromkeys(ok, False) for ok in speed_ok]
     return _price_node(planner, pose, trim, t0, moving, margin, goals, speed_ok,
-                       from_start_in_goal=bool(planner.in_target(pose)))
+                       from_start_in_goal=bool(planner.in_target(pose)),
+                       expand=planner._expand_start)
 
 
 def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float,
-                goals: list[Goal], speed_ok: list[dict], from_start_in_goal: bool):
+                goals: list[Goal], speed_ok: list[dict], from_start_in_goal: bool,
+                expand=None):
     """What expanding the node (p, q, t) prices: its feasible successors (actions, costs,
     end poses, J at the ends) and its stages into the goal [(action, end pose, cost)]: the
     final coast into the time window and the actions cut where they meet the goal. (Not
     from a start already in the goal: a stage of a few milliseconds into it is no
     trajectory.)"""
-    acts, costs, ends, to_go, _, _ = planner._expand(p, q, moving, t, margin, dead_ends=True)
+    acts, costs, ends, to_go, _, _ = (expand or planner._expand)(p, q, moving, t, margin,
+                                                                 dead_ends=True)
     into = []
     if not from_start_in_goal:
         for goal, ok in zip(goals, speed_ok, strict=True):
