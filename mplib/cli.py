@@ -1328,32 +1328,15 @@ def export_nav2(
 ) -> None:
     """One Nav2 State Lattice file per library: its trims of one speed, every primitive on
     Nav2's grid and heading bins."""
-    from mplib.adapters.nav2 import heading_offsets, nav2_lattice
-    from mplib.library.index import is_family_index, read_index
+    from mplib.adapters.nav2 import heading_offsets, nav2_lattice, nav2_targets
 
     _positive(**{"--speed": speed, "--grid-resolution": grid_resolution,
                  "--coast-time": coast_time, "--mu": mu})
     heading_offsets(headings)
     picture_file(png)
-    if is_family_index(library):
-        members = read_index(library).libraries
-        if mu is not None:
-            members = [m for m in members if abs(m["mu"] - mu) <= 1e-9]
-            if not members:
-                raise MplibError(f"--mu {mu:g}: no member of {library} has that mu")
-        if out_path.suffix:
-            raise MplibError(f"--out {out_path}: an index exports one file per member; "
-                             "expected a folder")
-        if png is not None:
-            raise MplibError("--png draws one lattice: give one library, not an index")
-        out_path.mkdir(parents=True, exist_ok=True)
-        jobs = [(Path(m["path"]), out_path / f"{Path(m['path']).stem}.json") for m in members]
-    else:
-        if out_path.suffix.lower() != ".json":
-            raise MplibError(f"--out {out_path}: expected a file name ending in .json")
-        jobs = [(None, out_path)]
+    jobs = nav2_targets(library, out_path, mu=mu, picture=png is not None)
     for source, target in jobs:
-        lib = _export_library(library if source is None else str(source))
+        lib = _export_library(str(source))
         if mu is not None and abs(lib.mu - mu) > 1e-9:
             raise MplibError(f"--mu {mu:g}: {library} is a library for mu = {lib.mu:g}")
         with _progress() as bar:

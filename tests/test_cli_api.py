@@ -10,7 +10,7 @@ import shutil
 import pytest
 
 from mplib.adapters.commonroad import library_key
-from mplib.adapters.nav2 import library_json, write_export
+from mplib.adapters.nav2 import library_json, nav2_targets, write_export
 from mplib.errors import ConfigError, MplibError, WriteRefused
 from mplib.library import read_library
 from mplib.pipeline import library_to_read
@@ -18,6 +18,8 @@ from mplib.planning.scenario import load_scenario
 from mplib.plots.maneuvers import drift_and_turn
 from mplib.primitives import clothoid as cl
 from mplib.resources import existing_library_file, scenario_file, shipped
+
+from .helpers import write_family
 
 LIBRARY = "paper_car_mu055"
 
@@ -107,3 +109,20 @@ def test_write_export_replaces_only_its_own_kind(tmp_path):
         write_export(out, payload, "nav2")
     with pytest.raises(ConfigError, match=r"ending in \.json"):
         write_export(tmp_path / "lib.txt", payload, "json")
+
+
+def test_nav2_targets_one_file_per_library_or_per_member(tmp_path):
+    assert nav2_targets(LIBRARY, tmp_path / "l.json") == [
+        (shipped("library")[LIBRARY], tmp_path / "l.json")]
+    with pytest.raises(ConfigError, match=r"ending in \.json"):
+        nav2_targets(LIBRARY, tmp_path / "l.yaml")
+    index = write_family(tmp_path, {"a.h5": 0.55, "b.h5": 0.9})
+    out = tmp_path / "lattices"
+    assert [t.name for _, t in nav2_targets(str(index), out)] == ["a.json", "b.json"]
+    assert out.is_dir()
+    assert [s.name for s, _ in nav2_targets(str(index), out, mu=0.9)] == ["b.h5"]
+    for bad, match in (({"mu": 0.3}, "no member"), ({"picture": True}, "one lattice")):
+        with pytest.raises(ConfigError, match=match):
+            nav2_targets(str(index), out, **bad)
+    with pytest.raises(ConfigError, match="expected a folder"):
+        nav2_targets(str(index), tmp_path / "x.json")

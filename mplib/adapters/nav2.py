@@ -534,3 +534,38 @@ def write_export(path: Path, payload: dict[str, Any], kind: str, *, overwrite: b
         raise ConfigError(f"--out {path}: expected a file name ending in .json")
     atomic_text(path, export_text(payload) + "\n", kind=what, replaceable=replaceable,
                 overwrite=overwrite, inputs=inputs or [])
+
+
+def nav2_targets(library: str, out: Path, *, mu: float | None = None,
+                 picture: bool = False) -> list[tuple[Path, Path]]:
+    """The (library file, lattice file) pairs ``mplib export nav2`` writes.
+
+    A library (file or shipped name) gives itself and ``out``, a ``.json`` name. A family's
+    ``index.json`` gives each member (only those of road friction ``mu`` [-] if given) and
+    ``out/<member>.json``; ``out`` is then a folder (created) and no ``picture`` may be
+    asked for (it draws one lattice).
+
+    Raises
+    ------
+    ConfigError
+        ``out`` of the wrong kind, no member of ``mu``, or a picture of an index.
+    """
+    from mplib.library.index import is_family_index, read_index
+    from mplib.resources import library_file
+
+    if not is_family_index(library):
+        if out.suffix.lower() != ".json":
+            raise ConfigError(f"--out {out}: expected a file name ending in .json")
+        return [(library_file(library), out)]
+    members = read_index(library).libraries
+    if mu is not None:
+        members = [m for m in members if abs(m["mu"] - mu) <= 1e-9]
+        if not members:
+            raise ConfigError(f"--mu {mu:g}: no member of {library} has that mu")
+    if out.suffix:
+        raise ConfigError(f"--out {out}: an index exports one file per member; expected a "
+                          "folder")
+    if picture:
+        raise ConfigError("--png draws one lattice: give one library, not an index")
+    out.mkdir(parents=True, exist_ok=True)
+    return [(Path(m["path"]), out / f"{Path(m['path']).stem}.json") for m in members]
