@@ -1123,6 +1123,7 @@ def commonroad_import(
     from mplib.adapters.commonroad import (
         DEFAULT_MU,
         import_scenario,
+        import_summary,
         is_imported_scenario,
         library_key,
     )
@@ -1138,21 +1139,20 @@ def commonroad_import(
     inputs = [file, *([lib_file] if lib_file else [])]
     atomic_text(out_path, result.text, kind="an mplib scenario imported from CommonRoad",
                 replaceable=is_imported_scenario, overwrite=force, inputs=inputs)
-    m = result.mapping
-    moving = sum(1 for o in m["obstacles"] if "trajectory" in o)
-    summary = {
-        "scenario": str(out_path), "name": m["name"], "source": str(file),
-        "planning_problem": result.planning_problem_id, "mu": m["mu"],
-        "library": m["library"], "start": m["start"],
-        "road_rings": len(m["road"]["area"]),
-        "static_obstacles": len(m["obstacles"]) - moving, "moving_obstacles": moving,
-        "target": {k: v for k, v in m["target"].items() if k != "polygons"},
-        "target_polygons": len(m["target"].get("polygons") or []),
-        "speeds_needed": list(result.speeds_needed), "notes": result.notes,
-    }
+    summary = import_summary(result, out_path, file)
     if as_json:
         print_json(json.dumps(summary, indent=2))
         return
+    _import_table(summary, file, out_path)
+    for text in result.notes:
+        note(text)
+    if summary["moving_obstacles"] or {"time", "speed"} & set(result.mapping["target"]):
+        note("mplib plan and mplib simulate plan around the moving obstacles and for the "
+             "target's time and speed (mplib commonroad check tests them)")
+    out.print(f"wrote [bold]{escape(str(out_path))}[/]")
+
+
+def _import_table(summary: dict, file: Path, out_path: Path) -> None:
     t = Table(title=escape(f"CommonRoad {file.name} → {out_path}"), show_header=False)
     t.add_column("quantity")
     t.add_column("value")
@@ -1160,12 +1160,6 @@ def commonroad_import(
         if k != "notes":
             t.add_row(k, escape(json.dumps(v) if not isinstance(v, str) else v))
     out.print(t)
-    for text in result.notes:
-        note(text)
-    if moving or {"time", "speed"} & set(m["target"]):
-        note("mplib plan and mplib simulate plan around the moving obstacles and for the "
-             "target's time and speed (mplib commonroad check tests them)")
-    out.print(f"wrote [bold]{escape(str(out_path))}[/]")
 
 
 def _solution_file(solution: Path | None, loaded) -> None:
@@ -1242,37 +1236,42 @@ def commonroad_check(
     if as_json:
         print_json(json.dumps([r.to_json() for r in results], indent=2))
     else:
-        yes = {True: "[green]yes[/]", False: "[red]no[/]", None: "-"}
-        for r in results:
-            t = Table(title=escape(f"{solution.name} on {file.name}, planning problem "
-                                   f"{r.planning_problem} ({r.vehicle_model}, {r.vehicle_type})"),
-                      show_header=False)
-            t.add_column("check")
-            t.add_column("result")
-            t.add_row("collision-free (every obstacle, every step)", yes[r.collision_free] + (
-                "" if r.first_collision_step is None else f" (first at step "
-                f"{r.first_collision_step})"))
-            t.add_row("road boundary not touched (checker)", yes[r.boundary_free])
-            t.add_row("inside the lanelets (enclosure)", yes[r.enclosed] + (
-                f" ({len(r.steps_outside)} steps outside)" if r.steps_outside else ""))
-            t.add_row("goal reached", yes[r.goal_reached])
-            t.add_row("kinematically feasible", yes[r.feasible] + (
-                f" ({escape(r.feasibility_message)})" if r.feasibility_message else ""))
-            t.add_row("valid_solution (the checker's own verdict)", yes[r.valid_solution] + (
-                f" ({escape(r.valid_solution_message)})" if r.valid_solution_message else ""))
-            e = r.start_error
-            t.add_row("first state − initial state", f"{e['position_m']:.2g} m, "
-                      f"{e['orientation_rad']:.2g} rad, {e['velocity_mps']:.2g} m/s")
-            t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
-                      f"{r.length_m:.1f} m")
-            t.add_row("smallest clearance", "-" if r.min_clearance_m is None
-                      else f"{r.min_clearance_m:.2f} m")
-            t.add_row("verified (every part passes)", yes[r.passed])
-            out.print(t)
-            for text in r.notes:
-                note(text)
+        _check_tables(results, file, solution)
     if not all(r.passed for r in results):
         raise typer.Exit(3)
+
+
+def _check_tables(results, file: Path, solution: Path) -> None:
+    """One table per planning problem of a solution's check, and its notes."""
+    yes = {True: "[green]yes[/]", False: "[red]no[/]", None: "-"}
+    for r in results:
+        t = Table(title=escape(f"{solution.name} on {file.name}, planning problem "
+                               f"{r.planning_problem} ({r.vehicle_model}, {r.vehicle_type})"),
+                  show_header=False)
+        t.add_column("check")
+        t.add_column("result")
+        t.add_row("collision-free (every obstacle, every step)", yes[r.collision_free] + (
+            "" if r.first_collision_step is None else f" (first at step "
+            f"{r.first_collision_step})"))
+        t.add_row("road boundary not touched (checker)", yes[r.boundary_free])
+        t.add_row("inside the lanelets (enclosure)", yes[r.enclosed] + (
+            f" ({len(r.steps_outside)} steps outside)" if r.steps_outside else ""))
+        t.add_row("goal reached", yes[r.goal_reached])
+        t.add_row("kinematically feasible", yes[r.feasible] + (
+            f" ({escape(r.feasibility_message)})" if r.feasibility_message else ""))
+        t.add_row("valid_solution (the checker's own verdict)", yes[r.valid_solution] + (
+            f" ({escape(r.valid_solution_message)})" if r.valid_solution_message else ""))
+        e = r.start_error
+        t.add_row("first state − initial state", f"{e['position_m']:.2g} m, "
+                  f"{e['orientation_rad']:.2g} rad, {e['velocity_mps']:.2g} m/s")
+        t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
+                  f"{r.length_m:.1f} m")
+        t.add_row("smallest clearance", "-" if r.min_clearance_m is None
+                  else f"{r.min_clearance_m:.2f} m")
+        t.add_row("verified (every part passes)", yes[r.passed])
+        out.print(t)
+        for text in r.notes:
+            note(text)
 
 
 # --------------------------------------------------------------------------- exports

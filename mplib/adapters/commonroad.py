@@ -365,6 +365,25 @@ def load_commonroad_input(path: str | os.PathLike[str], library: str | Path, *,
     return loaded, member, [f"import: {text}" for text in result.notes]
 
 
+def import_summary(result: ImportResult, out: Path, source: Path) -> dict:
+    """What ``mplib commonroad import`` reports (``--json``) of the import ``result`` of the
+    CommonRoad file ``source`` written to ``out``: the scenario's name, planning problem,
+    μ, library, start, counts of road rings, obstacles and target polygons, the target,
+    the speeds needed [m/s] and the notes."""
+    m = result.mapping
+    moving = sum(1 for o in m["obstacles"] if "trajectory" in o)
+    return {
+        "scenario": str(out), "name": m["name"], "source": str(source),
+        "planning_problem": result.planning_problem_id, "mu": m["mu"],
+        "library": m["library"], "start": m["start"],
+        "road_rings": len(m["road"]["area"]),
+        "static_obstacles": len(m["obstacles"]) - moving, "moving_obstacles": moving,
+        "target": {k: v for k, v in m["target"].items() if k != "polygons"},
+        "target_polygons": len(m["target"].get("polygons") or []),
+        "speeds_needed": list(result.speeds_needed), "notes": result.notes,
+    }
+
+
 def library_key(library: str | None, out: Path) -> tuple[str | None, Path | None]:
     """The ``library`` key an imported scenario written to ``out`` gets for ``library`` (a
     file: its path relative to ``out``'s folder; a shipped library: its name), and the
