@@ -1,0 +1,135 @@
+"""``mplib commonroad ...``, and the CommonRoad solution files that ``plan`` and ``simulate``
+write. The adapter (:mod:`mplib.adapters.commonroad`) needs the optional extra
+mplib[commonroad]; it is imported inside the commands only, so the rest of the command line
+never needs it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.markup import escape
+
+from mplib.cli.base import app
+from mplib.cli.options import CommonRoadMu, Force, PlanningProblem, positive
+from mplib.cli.render import check_tables, import_table
+from mplib.errors import ExitStatus, MplibError
+from mplib.shell import guard, note, out, print_json
+
+commonroad_app = typer.Typer(
+    no_args_is_help=True, rich_markup_mode=None,
+    help="CommonRoad scenarios (needs pip install 'mplib-agile[commonroad]').")
+
+
+app.add_typer(commonroad_app, name="commonroad")
+
+
+@commonroad_app.command("import")
+@guard
+def commonroad_import(
+    file: Annotated[Path, typer.Argument(help="CommonRoad scenario (.xml)")],
+    out_path: Annotated[Path, typer.Option("--out", help="mplib scenario YAML to write")],
+    mu: CommonRoadMu = None,
+    library: Annotated[str | None, typer.Option(
+        "--library", help="library (file, shipped name, or a family's index.json: its member "
+        "for μ) the scenario will use: its trims must cover the speeds needed; the start "
+        "trim is taken from it")] = None,
+    planning_problem: PlanningProblem = None,
+    force: Force = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """Write an mplib scenario from a CommonRoad file: the lanelets' drivable area, the
+    planning problem's start and goal, static and moving obstacles."""
+    from mplib.adapters.commonroad import (
+        DEFAULT_MU,
+        import_scenario,
+        import_summary,
+        is_imported_scenario,
+        library_key,
+    )
+    from mplib.library.writer import atomic_text
+
+    positive(**{"--mu": mu})
+    mu = DEFAULT_MU if mu is None else mu
+    if out_path.suffix.lower() not in (".yaml", ".yml"):
+        raise MplibError(f"--out {out_path}: expected a file name ending in .yaml or .yml")
+    key, lib_file = library_key(library, out_path)
+    result = import_scenario(file, mu=mu, library=key, library_path=lib_file,
+                             planning_problem=planning_problem, out=out_path)
+    inputs = [file, *([lib_file] if lib_file else [])]
+    atomic_text(out_path, result.text, kind="an mplib scenario imported from CommonRoad",
+                replaceable=is_imported_scenario, overwrite=force, inputs=inputs)
+    summary = import_summary(result, out_path, file)
+    if as_json:
+        print_json(json.dumps(summary, indent=2))
+        return
+    import_table(summary, file, out_path)
+    for text in result.notes:
+        note(text)
+    if summary["moving_obstacles"] or {"time", "speed"} & set(result.mapping["target"]):
+        note("mplib plan and mplib simulate plan around the moving obstacles and for the "
+             "target's time and speed (mplib commonroad check tests them)")
+    out.print(f"wrote [bold]{escape(str(out_path))}[/]")
+
+
+def check_solution_option(solution: Path | None, loaded) -> None:
+    """Check ``--solution`` before planning: an .xml name, a scenario with a CommonRoad
+    source, the extra installed."""
+    if solution is None:
+        return
+    from mplib.library.writer import check_file_replaceable
+
+    if solution.suffix.lower() != ".xml":
+        raise MplibError(f"--solution {solution}: expected a file name ending in .xml")
+    if loaded.scenario.source is None or loaded.scenario.source.format != "commonroad":
+        raise MplibError(f"--solution: {loaded.path} names no CommonRoad source (import the "
+                         "scenario with mplib commonroad import)")
+    from mplib.adapters.commonroad import require
+
+    require()
+    check_file_replaceable(solution, **solution_kind([]))  # before the work, not after
+
+
+def solution_kind(inputs: list[Path]) -> dict:
+    """How ``--solution`` may be replaced: an earlier solution only (no --force for it)."""
+    from mplib.adapters.commonroad_solution import is_solution_file
+
+    return {"kind": "a CommonRoad solution", "replaceable": is_solution_file,
+            "inputs": inputs, "forceable": False}
+
+
+def write_trajectory_solution(solution: Path, trajectory: dict, source,
+                               computation_time: float, inputs: list[Path]) -> None:
+    """Write a trajectory sampled at the scenario's time step as a CommonRoad solution."""
+    from mplib.adapters.commonroad_solution import VEHICLE_MODEL, VEHICLE_TYPE, solution_text
+    from mplib.library.writer import atomic_text
+
+    text = solution_text(trajectory, source, computation_time=computation_time)
+    atomic_text(solution, text, **solution_kind(inputs))
+    note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "
+         f"{VEHICLE_TYPE}, dt {source.time_step:g} s)")
+
+
+@commonroad_app.command("check")
+@guard
+def commonroad_check(
+    file: Annotated[Path, typer.Argument(help="CommonRoad scenario (.xml)")],
+    solution: Annotated[Path, typer.Argument(help="CommonRoad solution (.xml)")],
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+) -> None:
+    """Check a solution with commonroad-drivability-checker: collisions over time, the road
+    boundary and enclosure in the lanelets, the goal, kinematic feasibility, and the
+    checker's own valid_solution. Exit 0 if every part passes (verified), 3 if not."""
+    from mplib.adapters.commonroad_solution import check_solution
+
+    results = check_solution(file, solution)
+    if as_json:
+        print_json(json.dumps([r.to_json() for r in results], indent=2))
+    else:
+        check_tables(results, file, solution)
+    if not all(r.passed for r in results):
+        raise typer.Exit(ExitStatus.NOT_FEASIBLE)
+

@@ -1,0 +1,91 @@
+"""What several commands share: their common arguments and options, and the resolution of a
+scenario argument and its library (by the Python API).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mplib.errors import MplibError
+from mplib.resources import scenario_file
+from mplib.shell import note
+
+SHIPPED_CONFIGS = "the shipped example"
+
+
+ScenarioArg = Annotated[str, typer.Argument(
+    help="scenario YAML, the name of a shipped scenario (see mplib scenarios), or a "
+    "CommonRoad .xml (imported in memory, as mplib commonroad import would; needs --library "
+    "and mplib-agile[commonroad])")]
+
+
+CommonRoadMu = Annotated[float | None, typer.Option(
+    "--mu", help="road friction μ [-] of a CommonRoad .xml (CommonRoad has none; default "
+    "0.9, dry)")]
+
+
+PlanningProblem = Annotated[int | None, typer.Option(
+    "--planning-problem", help="planning-problem id of a CommonRoad .xml (default: the "
+    "only one)")]
+
+
+Force = Annotated[bool, typer.Option(
+    "--force", help="replace an output file of the same kind even if it holds more than "
+    "this command writes (never one of its inputs, nor a file of another kind)")]
+
+
+def shipped_config(kind: str) -> Path:
+    from mplib.resources import data_root
+
+    return data_root() / "configs" / kind / "default.yaml"
+
+
+def positive(**values: float | None) -> None:
+    """Refuse a numeric option that is not a finite number > 0 (None: not given)."""
+    for name, v in values.items():
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise MplibError(f"{name}: expected a finite number > 0, found {v}")
+
+
+def scenario_input(scenario: str, library: Path | None, mu: float | None,
+                   planning_problem: int | None):
+    """The scenario of solve-dp, plan and simulate, and their library: a scenario YAML (or a
+    shipped name) as it is; a CommonRoad .xml imported in memory against ``--library`` (a
+    file or a shipped name, resolved to the file), as ``mplib commonroad import`` would
+    write it."""
+    if Path(scenario).suffix.lower() != ".xml":
+        from mplib.planning.scenario import load_scenario
+
+        given = [name for name, v in (("--mu", mu), ("--planning-problem", planning_problem))
+                 if v is not None]
+        if given:
+            raise MplibError(f"{' and '.join(given)}: only for a CommonRoad .xml ({scenario} "
+                             "is an mplib scenario, which sets its own)")
+        return load_scenario(scenario_file(scenario)), library
+    if library is None:
+        raise MplibError(f"{scenario}: a CommonRoad file needs --library (a library file, a "
+                         "shipped library's name or a family's index.json)")
+    from mplib.adapters.commonroad import DEFAULT_MU, load_commonroad_input
+
+    positive(**{"--mu": mu})
+    loaded, member, notes = load_commonroad_input(
+        Path(scenario), str(library), mu=DEFAULT_MU if mu is None else mu,
+        planning_problem=planning_problem)
+    for text in notes:
+        note(text)
+    return loaded, member
+
+
+def reading_library(loaded, library: Path | None) -> Path:
+    """The library a reading command uses (:func:`mplib.pipeline.library_to_read`)."""
+    from mplib.pipeline import library_to_read
+
+    path, notes = library_to_read(loaded, library)
+    for text in notes:
+        note(text)
+    return path
+

@@ -1,0 +1,203 @@
+"""``mplib solve-dp`` and ``mplib plan``: the value function and the plans from it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.markup import escape
+
+from mplib.cli.base import app
+from mplib.cli.commonroad import check_solution_option, write_trajectory_solution
+from mplib.cli.options import (
+    CommonRoadMu,
+    PlanningProblem,
+    ScenarioArg,
+    positive,
+    reading_library,
+    scenario_input,
+)
+from mplib.cli.render import plan_table, value_table
+from mplib.errors import ExitStatus, MplibError
+from mplib.shell import err, fail, guard, note, picture_file, print_json
+from mplib.shell import progress as _progress
+
+
+@app.command("solve-dp", short_help="Solve the dynamic program (eq. 13) of a scenario into "
+             "its library.")
+@guard
+def solve_dp_cmd(
+    scenario: ScenarioArg,
+    library: Annotated[Path | None, typer.Option(
+        "--library", help="library (default: the scenario's 'library'; a shipped library is "
+        "never written, its working copy in the current folder is)")] = None,
+    max_memory_mb: Annotated[float, typer.Option(
+        "--max-memory-mb", help="refuse a grid whose DP needs more memory [MiB]")] = 4096.0,
+    mu: CommonRoadMu = None,
+    planning_problem: PlanningProblem = None,
+    reference: Annotated[bool, typer.Option(
+        "--reference", help="build the rasters and the target test by the brute-force "
+        "reference methods (the same value function, slower)")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
+) -> None:
+    """Solve the dynamic program (eq. 13) of a scenario; store its value function in the
+    library. Exit 3 (after storing it) if the target cannot be reached from the start."""
+    from mplib.pipeline import solve_dp, start_value
+
+    positive(**{"--max-memory-mb": max_memory_mb})
+    clock = time.perf_counter()
+    loaded, library = scenario_input(scenario, library, mu, planning_problem)
+    import_s = time.perf_counter() - clock
+    with _progress(counted=False) as bar:
+        tasks: dict[str, int] = {}
+
+        def sized(problem, configurations: int) -> None:
+            n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
+            both = ("" if configurations == 1 else
+                    f" ({configurations} solves: every obstacle, static ones only)")
+            tasks["transitions"] = bar.add_task(f"placing and checking actions{both}", total=n)
+            tasks["sweeps"] = bar.add_task(f"value iteration sweeps{both}", total=None)
+
+        build = solve_dp(loaded, library, on_problem=sized,
+                         progress=lambda stage, k: bar.advance(tasks[stage], k),
+                         max_memory_mb=max_memory_mb, reference=reference, import_s=import_s)
+    note(build.note)
+    v, p = build.value, build.problem
+    start = build.loaded.scenario.start
+    j_start, why = start_value(build)
+    summary = {
+        "library": str(build.path), "scenario": build.loaded.scenario.name,
+        "scenario_hash": build.loaded.planning_hash, "grid": list(p.shape),
+        "states_box": math.prod(p.shape), "states_indexed": v.J.size,
+        "columns_indexed": p.area.n_columns,
+        "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
+                      "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
+                      "psi_step_deg": 360.0 / p.psi.size},
+        "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
+        "iterations": v.iterations, "residual": v.residual,
+        "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
+        "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
+        "stage_times_s": build.stage_times,
+        "start": {"pose": start.pose, "trim": start.trim,
+                  "J": j_start if math.isfinite(j_start) else None,
+                  "unreachable_reason": why or None},
+    }
+    if as_json:
+        print_json(json.dumps(summary, indent=2))
+    else:
+        value_table(summary, build, j_start)
+    if why:
+        raise fail(f"{why} (value function stored)", ExitStatus.NOT_FEASIBLE)
+
+
+@app.command()
+@guard
+def plan(
+    scenario: ScenarioArg,
+    library: Annotated[Path | None, typer.Option(
+        "--library", help="library (default: the scenario's 'library')")] = None,
+    start: Annotated[str | None, typer.Option(
+        "--from", help="start state X,Y,PSI,TRIM in m, m, rad and a trim name (default: the "
+        "scenario's)")] = (
+        None),
+    exclude: Annotated[str | None, typer.Option(
+        "--exclude", help="primitives not to use: names or globs, comma-separated")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+    png: Annotated[Path | None, typer.Option("--png", help="picture file (.png) of the plan")] = (
+        None),
+    solution: Annotated[Path | None, typer.Option(
+        "--solution", help="CommonRoad solution file (.xml) of a feasible plan (a scenario "
+        "imported with mplib commonroad import, or a CommonRoad .xml; needs "
+        "mplib-agile[commonroad])")] = None,
+    mu: CommonRoadMu = None,
+    planning_problem: PlanningProblem = None,
+    max_expansions: Annotated[int, typer.Option(
+        "--max-expansions", help="states the search may expand")] = 400,
+    time_limit: Annotated[float | None, typer.Option(
+        "--time-limit", help="wall-time budget of the search in (X, Y, ψ, q, t) [s]")] = None,
+) -> None:
+    """Plan with a solved value function; exit 0 if a feasible plan exists, 3 if none does.
+
+    With moving obstacles, or a target time or speed interval, the plan comes from the
+    search in (X, Y, ψ, q, t) from scenario time 0 (docs/planning.md)."""
+    from mplib.planning.planner import Planner
+    from mplib.vehicle.params import load_vehicle
+
+    picture_file(png)
+    loaded, library = scenario_input(scenario, library, mu, planning_problem)
+    scen = loaded.scenario
+    path = reading_library(loaded, library)
+    check_solution_option(solution, loaded)
+    pose, trim, speed = list(scen.start.pose), scen.start.trim, scen.start.speed
+    if start is not None:
+        (pose, trim), speed = _parse_start(start), None
+    patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
+    if max_expansions < 1:
+        raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
+    if time_limit is not None:
+        positive(**{"--time-limit": time_limit})
+    planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
+                           vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
+                           exclude=patterns)
+    result = planner.plan(pose, trim, speed=speed, max_expansions=max_expansions, t0=0.0,
+                          moving=scen.build_moving(), time_limit_s=time_limit)
+    if png is not None:
+        from mplib.plots.planning import plot_plan
+
+        plot_plan(planner, result, png, scen)
+    if as_json:
+        payload = result.to_json()
+        payload["excluded"] = planner.excluded
+        stages = planner.attrs.get("stage_times_s")
+        payload["solve_dp_stage_times_s"] = None if stages is None else json.loads(str(stages))
+        print_json(json.dumps(payload, indent=2))
+    else:
+        plan_table(planner, result)
+    if not result.feasible:
+        err.print(f"[bold red]no feasible plan:[/] {escape(result.reason)}", soft_wrap=True)
+        if solution is not None:
+            note(f"no solution written to {solution}")
+        raise typer.Exit(ExitStatus.NOT_FEASIBLE)
+    if solution is not None:
+        _write_solution(solution, loaded, result, planner.lib, inputs=[loaded.path, path])
+
+
+def _parse_start(text: str) -> tuple[list[float], str]:
+    """``--from X,Y,PSI,TRIM`` as a finite pose [m, m, rad] and a trim name."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        if len(parts) != 4:
+            raise ValueError
+        pose = [float(v) for v in parts[:3]]
+    except ValueError:
+        raise MplibError(f"--from: expected X,Y,PSI,TRIM (e.g. 10,0,0,straight), found "
+                         f"{text[:80]!r}") from None
+    if not all(math.isfinite(v) for v in pose):
+        raise MplibError(f"--from: X, Y and PSI must be finite numbers, found {text[:80]!r}")
+    return pose, parts[3]
+
+
+def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
+    from mplib.adapters.commonroad_solution import coast_until
+
+    source, target = loaded.scenario.source, loaded.scenario.target
+    reference = result.reference(source.time_step)
+    if target.time is not None and result.arrival_time < target.time[0]:
+        # a value function solved before the target's time reached the planner
+        last = result.segments[-1].to_trim if result.segments else result.start_trim
+        reference = coast_until(reference, result.start_pose, lib.trims[last],
+                                source.time_step, target.time[0])
+        note(f"the plan arrives at {result.arrival_time:.1f} s, before the goal's time "
+             f"interval [{target.time[0]:g}, {target.time[1]:g}] s (its value function does "
+             f"not record it: re-run mplib solve-dp); it is continued in trim {last} until "
+             f"{target.time[0]:g} s")
+    elif target.time is not None:
+        note(f"the plan arrives at {result.arrival_time:.1f} s, inside the goal's time "
+             f"interval [{target.time[0]:g}, {target.time[1]:g}] s; written as planned")
+    write_trajectory_solution(solution, reference, source, result.wall_time, inputs)
+
