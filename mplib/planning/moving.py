@@ -8,7 +8,9 @@ obstacles do: before t0 and after the last pose it occupies nothing.
 The planner asks for the clearance of many footprint points, each at its own time (the
 time the placed path passes it); :meth:`MovingObstacles.distance` answers all of them at
 once, obstacle by obstacle, computing the exact polygon distance only for the points near
-enough to matter.
+enough to matter. :meth:`MovingObstacles.may_be_near` first rules out, for whole spans of
+points (discs over time intervals), the obstacles they provably stay clear of: the exact
+check then looks only at the (span, obstacle) pairs that may touch.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from mplib.planning.geometry import CircleObstacle, Obstacles, Polygon, PolygonO
 
 TIME_TOLERANCE_S = 1e-9
 """A query this close to either end of a trajectory counts as inside it [s]."""
+_PREFILTER_SLACK_M = 1e-6
+"""What :meth:`MovingObstacles.may_be_near` adds to the clearance against rounding [m]."""
 
 
 @dataclass(frozen=True)
@@ -73,21 +77,31 @@ class MovingObstacle:
         return ((times >= self.t0 - TIME_TOLERANCE_S)
                 & (times <= self.t_end + TIME_TOLERANCE_S))
 
-    def local(self, points: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        """Points (M, 2) [m] in the obstacle's frame when it is at poses (M, 3)."""
-        d = points - poses[:, :2]
-        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
-
     def signed_distance_local(self, local: np.ndarray) -> np.ndarray:
         """Signed distance [m] of points (M, 2) in the obstacle's frame: negative inside."""
         if self.radius > 0:
             return np.hypot(*(local - self.vertices[0]).T) - self.radius
+        if self._box is not None:  # a CommonRoad car: the rectangle's closed form
+            centre, half = self._box
+            q = np.abs(local - centre) - half
+            return np.hypot(*np.maximum(q, 0.0).T) + np.minimum(q.max(axis=1), 0.0)
         return self._polygon.signed_distance(local)
 
     @cached_property
     def _polygon(self) -> Polygon:
         return Polygon(self.vertices)
+
+    @cached_property
+    def _box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Centre and half sides [m] if the polygon is a rectangle with sides along the
+        frame's axes (its corners take two X and two Y values, each corner one pair), else
+        None."""
+        v = self.vertices
+        xs, ys = np.unique(v[:, 0]), np.unique(v[:, 1])
+        corners = {(float(x), float(y)) for x, y in v}
+        if len(v) != 4 or xs.size != 2 or ys.size != 2 or len(corners) != 4:
+            return None
+        return np.array([xs.mean(), ys.mean()]), 0.5 * np.array([np.ptp(xs), np.ptp(ys)])
 
     def at(self, t: float):
         """The :mod:`~mplib.planning.geometry` obstacle it is at time t [s], or None."""
@@ -102,10 +116,15 @@ class MovingObstacle:
 
 
 class MovingObstacles:
-    """The moving obstacles of a scenario, queried together."""
+    """The moving obstacles of a scenario, queried together.
 
-    def __init__(self, items: Sequence[MovingObstacle] = ()) -> None:
+    ``prefilter=False`` makes :meth:`may_be_near` rule nothing out: every point is checked
+    against every obstacle (the reference the prefilter is tested and measured against).
+    """
+
+    def __init__(self, items: Sequence[MovingObstacle] = (), prefilter: bool = True) -> None:
         self.items: tuple[MovingObstacle, ...] = tuple(items)
+        self.prefilter = prefilter
 
     def __len__(self) -> int:
         return len(self.items)
@@ -115,32 +134,118 @@ class MovingObstacles:
         """The last time any of them exists [s] (−∞ without obstacles)."""
         return max((o.t_end for o in self.items), default=-np.inf)
 
-    def distance(self, points: ArrayLike, times: ArrayLike, near: float = np.inf
-                 ) -> np.ndarray:
+    def may_be_near(self, centres: ArrayLike, radii: ArrayLike, t_from: ArrayLike,
+                    t_to: ArrayLike, clearance: float) -> np.ndarray:
+        """Which obstacles each span of points may come within ``clearance`` [m] of.
+
+        Span a is any set of points inside the disc ``centres[a]`` (A, 2), ``radii[a]`` (A,)
+        [m] at times inside [``t_from[a]``, ``t_to[a]``] (A,) [s]. Returns bool (A, O),
+        False only where, at every such time the obstacle is present, its shape is at least
+        ``clearance`` from the whole disc (its reference point lies in the bounding box of
+        the poses it moves between then, and its shape within ``reach`` of that point), or
+        where it is never present then.
+        Conservative: a pair it rules out has every distance ≥ ``clearance`` (plus 1 µm
+        against rounding).
+        """
+        c = np.asarray(centres, float).reshape(-1, 2)[:, None]  # (A, 1, 2)
+        r = np.asarray(radii, float).reshape(-1, 1)
+        t_from = np.asarray(t_from, float).reshape(-1, 1)
+        t_to = np.asarray(t_to, float).reshape(-1, 1)
+        if not self.prefilter or not self.items:
+            return np.ones((c.shape[0], len(self.items)), bool)
+        t0, dt, t_end, last, reach, lo, hi = self._sweep
+        present = (t_to >= t0 - TIME_TOLERANCE_S) & (t_from <= t_end + TIME_TOLERANCE_S)
+        # the poses poses_at interpolates between at the interval's times: from the one at
+        # or before its start to the one after its end
+        first = np.clip(np.floor((t_from - t0) / dt), 0, last).astype(np.int64)  # (A, O)
+        end = np.maximum(np.clip(np.floor((t_to - t0) / dt) + 1, 0, last).astype(np.int64),
+                         first)
+        level = np.floor(np.log2(end - first + 1)).astype(np.int64)
+        other = end - (1 << level) + 1
+        k = np.arange(len(self.items))
+        box_lo = np.minimum(lo[level, k, first], lo[level, k, other])  # (A, O, 2)
+        box_hi = np.maximum(hi[level, k, first], hi[level, k, other])
+        gap = np.hypot(*np.maximum(np.maximum(box_lo - c, c - box_hi), 0.0).transpose(2, 0, 1))
+        return present & (gap - r - reach < clearance + _PREFILTER_SLACK_M)
+
+    @cached_property
+    def _sweep(self) -> tuple:
+        """The obstacles side by side for :meth:`may_be_near`: t0, dt, t_end [s], index of
+        the last pose, reach [m] (O,) each, and the sparse tables of their positions'
+        bounding boxes (L, O, N, 2): level j, row i holds the least (greatest) X, Y [m] of
+        poses i … i + 2^j − 1, each obstacle's rows and levels padded by repeating its
+        last (never read: the rows read stay within its poses)."""
+        levels = max(int(np.log2(len(o.poses))) + 1 for o in self.items)
+        rows = max(len(o.poses) for o in self.items)
+
+        def table(reduce):
+            out = np.empty((levels, len(self.items), rows, 2))
+            for k, o in enumerate(self.items):
+                level = o.poses[:, :2]
+                width = 1
+                for j in range(levels):
+                    out[j, k, :len(level)], out[j, k, len(level):] = level, level[-1]
+                    if 2 * width <= len(level):
+                        level = np.r_[reduce(level[:-width], level[width:]), level[-width:]]
+                        width *= 2
+            return out
+
+        return (np.array([o.t0 for o in self.items]), np.array([o.dt for o in self.items]),
+                np.array([o.t_end for o in self.items]),
+                np.array([len(o.poses) - 1 for o in self.items]),
+                np.array([o.reach for o in self.items]), table(np.minimum), table(np.maximum))
+
+    def distance(self, points: ArrayLike, times: ArrayLike, near: float = np.inf,
+                 only: ArrayLike | None = None) -> np.ndarray:
         """Signed distance [m] from points (..., 2) at times (...) [s] to the nearest moving
         obstacle present then: negative inside, ∞ where none is present.
 
         Exact where it is below ``near`` [m]; beyond, a lower bound that is itself at least
         ``near`` (the distance to the obstacle's enclosing circle), so a clearance test
-        against any threshold ≤ ``near`` is exact and cheaper.
+        against any threshold ≤ ``near`` is exact and cheaper. ``only`` (..., O) bool: the
+        obstacles to look at for each point (e.g. :meth:`may_be_near`'s); the others are
+        left out of its minimum.
         """
         pts = np.asarray(points, float)
         shape = pts.shape[:-1]
         flat = pts.reshape(-1, 2)
         t = np.broadcast_to(np.asarray(times, float), shape).reshape(-1)
         out = np.full(flat.shape[0], np.inf)
-        for obstacle in self.items:
-            idx = np.flatnonzero(obstacle.present(t))
-            if idx.size == 0:
-                continue
-            poses = obstacle.poses_at(t[idx])
-            d = np.hypot(*(flat[idx] - poses[:, :2]).T) - obstacle.reach
-            close = np.flatnonzero(d < near)
-            if close.size:
-                local = obstacle.local(flat[idx[close]], poses[close])
-                d[close] = obstacle.signed_distance_local(local)
-            out[idx] = np.minimum(out[idx], d)
+        if not self.items:
+            return out.reshape(shape)
+        t0, dt, t_end, last, reach = self._sweep[:5]
+        # every (point, obstacle) pair asked for and present then, all obstacles at once
+        pair = ((t[:, None] >= t0 - TIME_TOLERANCE_S) & (t[:, None] <= t_end + TIME_TOLERANCE_S))
+        if only is not None:
+            pair &= np.broadcast_to(only, (*shape, len(self.items))).reshape(pair.shape)
+        point, k = np.nonzero(pair)
+        if point.size == 0:
+            return out.reshape(shape)
+        # the poses as MovingObstacle.poses_at interpolates them (a single pose: f = 0)
+        s = np.clip((t[point] - t0[k]) / dt[k], 0.0, last[k])
+        i = np.maximum(np.minimum(s.astype(np.int64), last[k] - 1), 0)
+        f = (s - i)[:, None]
+        poses = self._poses[k, i] * (1.0 - f) + self._poses[k, i + 1] * f
+        rel = flat[point] - poses[:, :2]
+        d = np.hypot(*rel.T) - reach[k]
+        close = np.flatnonzero(d < near)
+        if close.size:
+            c, n = np.cos(poses[close, 2]), np.sin(poses[close, 2])
+            local = np.stack([c * rel[close, 0] + n * rel[close, 1],
+                              -n * rel[close, 0] + c * rel[close, 1]], axis=1)
+            for j in np.unique(k[close]):
+                mine = k[close] == j
+                d[close[mine]] = self.items[j].signed_distance_local(local[mine])
+        np.minimum.at(out, point, d)
         return out.reshape(shape)
+
+    @cached_property
+    def _poses(self) -> np.ndarray:
+        """Every obstacle's poses side by side (O, N + 1, 3), padded by repeating its last
+        (read only with weight 0)."""
+        rows = max(len(o.poses) for o in self.items) + 1
+        return np.stack([np.r_[o.poses, np.repeat(o.poses[-1:], rows - len(o.poses), axis=0)]
+                         for o in self.items])
 
     def at(self, t: float) -> Obstacles:
         """What they occupy at time t [s], as static obstacles (for pictures and summaries)."""
