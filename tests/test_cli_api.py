@@ -16,6 +16,7 @@ from mplib.library import read_library
 from mplib.pipeline import library_to_read
 from mplib.planning.scenario import load_scenario
 from mplib.plots.maneuvers import drift_and_turn
+from mplib.primitives import DRIFT_SIDESLIP_RAD
 from mplib.primitives import clothoid as cl
 from mplib.resources import existing_library_file, scenario_file, shipped
 
@@ -52,17 +53,17 @@ def test_drift_and_turn_picks_a_drift_entry_and_the_sharpest_other_turn():
     drift, turn = drift_and_turn(lib)
     assert drift.from_trim == turn.from_trim == "straight"
     assert abs(lib.trims[drift.to_trim].extra["sideslip_rad"]) > math.radians(4.9)
-    assert abs(lib.trims[turn.to_trim].extra.get("sideslip_rad", 0.0)) <= 0.087
+    assert abs(lib.trims[turn.to_trim].extra.get("sideslip_rad", 0.0)) < DRIFT_SIDESLIP_RAD
     others = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
               and m.to_trim != "straight" and m is not drift
-              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) <= 0.087]
+              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) < DRIFT_SIDESLIP_RAD]
     assert all(abs(m.displacement[2]) <= abs(turn.displacement[2]) for m in others)
 
 
 def test_drift_and_turn_is_none_without_a_drift():
     lib = read_library(shipped("library")[LIBRARY])
     for name in [n for n, m in lib.maneuvers.items()
-                 if abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]:
+                 if abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) >= DRIFT_SIDESLIP_RAD]:
         del lib.maneuvers[name]
     assert drift_and_turn(lib) is None
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -35,8 +34,10 @@ import numpy as np
 
 from mplib import __version__
 from mplib.errors import ConfigError, SolveError
+from mplib.jsonable import jsonable
 from mplib.planning.geometry import compose, relative
 from mplib.planning.motion import trim_arc
+from mplib.progress import Progress, Step
 
 NAV2_FORMAT_VERSION = 1.0
 """``version`` of the Nav2 lattice file written."""
@@ -340,7 +341,7 @@ def _primitive(solved: _Solved, quarters: int, record: dict,
 
 def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: int,
                  drift: bool = False, coast_time: float = 1.0, source: str = "",
-                 progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+                 progress: Progress | None = None) -> dict[str, Any]:
     """The Nav2 lattice-primitive document of a library at one trim speed (module doc).
 
     Parameters
@@ -357,8 +358,9 @@ def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: 
         About how long the straight primitive coasts [s] (a whole number of lattice steps).
     source : str
         The library's name for the file's provenance (a file name, never a local path).
-    progress : callable, optional
-        Called with (solved, to solve) after each primitive solved at a start heading.
+    progress : Progress, optional
+        Told each ``"primitives"`` :class:`~mplib.progress.Step`: primitives solved (at a
+        start heading) of all.
 
     Raises
     ------
@@ -373,12 +375,14 @@ def nav2_lattice(lib, *, speed: float, grid_resolution: float, num_of_headings: 
     quarter = num_of_headings // 4
     primitives: list[dict] = []
     jobs = [(kind, k) for kind in kinds for k in range(quarter)]
+    if progress is not None:
+        progress(Step("primitives", 0, len(jobs)))
     for done, (kind, k) in enumerate(jobs, 1):
         solved = lattice.solve(kind, k)
         record = resample(solved.t, solved.state, grid_resolution)
         primitives += [_primitive(solved, q, record, lattice) for q in range(4)]
         if progress is not None:
-            progress(done, len(jobs))
+            progress(Step("primitives", done, len(jobs)))
     primitives.sort(key=lambda p: p["start_angle_index"])  # stable: kinds stay in order
     for i, p in enumerate(primitives):
         p["trajectory_id"] = i
@@ -470,35 +474,19 @@ def default_chain(doc: dict[str, Any]) -> list[str]:
     return [first[key][0] for key in order if key in first]
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        if np.iscomplexobj(value):
-            return np.stack([value.real, value.imag], axis=-1).tolist()
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def library_json(lib) -> dict[str, Any]:
     """Every trim and maneuver of a library with all its arrays (complex eigenvalues as
     [re, im] pairs), plus the provenance (the library by its file name; docs/export.md)."""
     from dataclasses import fields
 
     def record(r) -> dict:
-        return {f.name: _jsonable(getattr(r, f.name)) for f in fields(r)}
+        return {f.name: jsonable(getattr(r, f.name)) for f in fields(r)}
 
     return {
         "format": "mplib-library-json", "version": 1, "mplib_version": __version__,
         "library": lib.path.name, "schema_version": lib.schema_version, "mu": lib.mu,
         "vehicle_hash": lib.vehicle_hash, "config_hash": lib.config_hash,
-        "vehicle": _jsonable(lib.vehicle),
+        "vehicle": jsonable(lib.vehicle),
         "trims": {name: record(t) for name, t in lib.trims.items()},
         "maneuvers": {name: record(m) for name, m in lib.maneuvers.items()},
     }

@@ -12,7 +12,10 @@ from typer.core import TyperGroup
 
 from mplib import __version__
 from mplib.errors import ExitStatus
-from mplib.shell import err, fail
+from mplib.shell import (
+    err,
+    fail,
+)
 
 COMMANDS = ("trims", "maneuvers", "build", "clothoid", "solve-dp", "plan", "simulate",
             "inspect", "init", "scenarios", "schema", "plot", "commonroad", "export")

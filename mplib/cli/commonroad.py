@@ -14,10 +14,26 @@ import typer
 from rich.markup import escape
 
 from mplib.cli.base import app
-from mplib.cli.options import CommonRoadMu, Force, PlanningProblem, positive
-from mplib.cli.render import check_tables, import_table
+from mplib.cli.options import (
+    CommonRoadMu,
+    Force,
+    PlanningProblem,
+    SchedulerTimeout,
+    make_executor,
+    positive,
+    task_progress,
+)
+from mplib.cli.render import check_tables, import_table, solve_table
 from mplib.errors import ExitStatus, MplibError
-from mplib.shell import guard, note, out, print_json
+from mplib.resources import existing_library_file
+from mplib.shell import (
+    err,
+    guard,
+    note,
+    out,
+    print_json,
+)
+from mplib.shell import progress as _progress
 
 commonroad_app = typer.Typer(
     no_args_is_help=True, rich_markup_mode=None,
@@ -132,4 +148,61 @@ def commonroad_check(
         check_tables(results, file, solution)
     if not all(r.passed for r in results):
         raise typer.Exit(ExitStatus.NOT_FEASIBLE)
+
+
+@commonroad_app.command("solve")
+@guard
+def commonroad_solve(
+    files: Annotated[list[Path], typer.Argument(
+        help="CommonRoad scenarios (.xml) and folders of them (their *.xml)")],
+    library: Annotated[str, typer.Option(
+        "--library", help="library (file, shipped name, or a family's index.json: its member "
+        "for mu); the value functions are stored in it")],
+    out_dir: Annotated[Path, typer.Option(
+        "--out", help="folder for the solutions, results.json and results.csv (created if "
+        "missing)")],
+    planning_problem: Annotated[str | None, typer.Option(
+        "--planning-problem", help="planning-problem id to solve in every file, or 'all' "
+        "(default: each file's only one)")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="local worker processes (default: the number of cores)")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="run the tasks on a running Dask cluster, tcp://HOST:PORT "
+        "(needs mplib-agile[cluster]; its workers must see the files, the library and --out)")] = (
+        None),
+    scheduler_timeout: SchedulerTimeout = None,
+    time_limit: Annotated[float | None, typer.Option(
+        "--time-limit", help="wall-time budget of each plan's search [s]")] = None,
+    mu: CommonRoadMu = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print results.json instead of a "
+                                          "table")] = False,
+) -> None:
+    """Solve a whole folder: each planning problem imported, solve-dp, planned, written as a
+    solution and checked, as tasks on local processes or a Dask cluster. Exit 0 when every
+    task ran, whatever its verdict (the summary says how many are verified)."""
+    from mplib.adapters.commonroad_batch import solve_batch
+
+    pp: int | str | None = planning_problem
+    if planning_problem is not None and planning_problem != "all":
+        try:
+            pp = int(planning_problem)
+        except ValueError:
+            raise MplibError(f"--planning-problem: expected an id or 'all', found "
+                             f"{planning_problem!r}") from None
+    executor = make_executor(scheduler, workers, scheduler_timeout)
+    try:
+        with _progress(eta=True) as bar:
+            result = solve_batch(files, existing_library_file(library), out_dir,
+                                 planning_problem=pp, mu=mu, time_limit_s=time_limit,
+                                 executor=executor, workers=workers,
+                                 progress=task_progress(bar))
+    finally:
+        if executor is not None:
+            executor.close()
+    if as_json:
+        print_json(json.dumps(result.to_json(), indent=2))
+    else:
+        solve_table(result)
+    err.print(escape(f"{result.summary} (results.json, results.csv in {result.out})"),
+              soft_wrap=True)
 

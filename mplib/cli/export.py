@@ -13,7 +13,13 @@ from mplib.cli.base import app
 from mplib.cli.options import Force, positive
 from mplib.errors import MplibError
 from mplib.resources import library_file
-from mplib.shell import guard, out, picture_file, print_json
+from mplib.shell import (
+    Bars,
+    guard,
+    out,
+    picture_file,
+    print_json,
+)
 from mplib.shell import progress as _progress
 
 export_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
@@ -83,15 +89,13 @@ def export_nav2(
         if mu is not None and abs(lib.mu - mu) > 1e-9:
             raise MplibError(f"--mu {mu:g}: {library} is a library for mu = {lib.mu:g}")
         with _progress() as bar:
-            task = bar.add_task(f"nav2 {lib.path.name}", total=None)
             payload = nav2_lattice(
                 lib, speed=speed, grid_resolution=grid_resolution, num_of_headings=headings,
                 drift=drift, coast_time=coast_time, source=lib.path.name,
-                progress=lambda done, total, task=task: bar.update(task, completed=done,
-                                                                   total=total))
+                progress=Bars(bar, {"primitives": f"nav2 {lib.path.name}"}))
         _export_write(target, payload, "nav2", force, [lib.path])
         if png is not None:
-            from mplib.plots.lattice import plot_lattice
+            from mplib.adapters.nav2_plot import plot_lattice
 
             plot_lattice(payload, png)
             out.print(f"wrote [bold]{escape(str(png))}[/]")

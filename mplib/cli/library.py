@@ -15,7 +15,11 @@ from rich.table import Table
 from mplib.cli.base import app
 from mplib.cli.render import family_tables, library_tables
 from mplib.resources import library_file, shipped
-from mplib.shell import guard, out, print_json
+from mplib.shell import (
+    guard,
+    out,
+    print_json,
+)
 
 
 @app.command()

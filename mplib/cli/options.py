@@ -9,10 +9,17 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from mplib.errors import MplibError
+from mplib.progress import Step
 from mplib.resources import scenario_file
-from mplib.shell import note
+from mplib.shell import (
+    Bars,
+    err,
+    note,
+    say,
+)
 
 SHIPPED_CONFIGS = "the shipped example"
 
@@ -38,6 +45,11 @@ Force = Annotated[bool, typer.Option(
     "this command writes (never one of its inputs, nor a file of another kind)")]
 
 
+SchedulerTimeout = Annotated[float | None, typer.Option(
+    "--scheduler-timeout", help="with --scheduler: seconds to wait for a first worker at a "
+    "scheduler that has none (default 60)")]
+
+
 def shipped_config(kind: str) -> Path:
     from mplib.resources import data_root
 
@@ -49,6 +61,40 @@ def positive(**values: float | None) -> None:
     for name, v in values.items():
         if v is not None and not (math.isfinite(v) and v > 0):
             raise MplibError(f"{name}: expected a finite number > 0, found {v}")
+
+
+def task_progress(bar) -> Bars:
+    """The progress of tasks on an executor (``build``, ``commonroad solve``): the counts on
+    the bar, and a line for each task that failed (without a terminal, for every task)."""
+
+    def finished(step: Step) -> None:
+        outcome = step.item
+        if outcome.status == "failed":
+            err.print(f"  {escape(outcome.name)} [red]failed[/]: "
+                      f"{escape(outcome.message)}", soft_wrap=True)
+        elif not err.is_terminal:  # a log: every task
+            say(f"  {outcome.name}: {outcome.status} ({step.done} of {step.total} "
+                f"finished so far; {step.note})")
+
+    return Bars(bar, labels={"tasks": "tasks"}, on_item=finished)
+
+
+def make_executor(scheduler: str | None, workers: int | None, scheduler_timeout: float | None):
+    """The Dask executor of ``--scheduler`` (None: the local pool), after checking
+    ``--workers`` and ``--scheduler-timeout``."""
+    if workers is not None and workers < 1:
+        raise MplibError(f"--workers: expected an integer ≥ 1, found {workers}")
+    if scheduler_timeout is not None:
+        if scheduler is None:
+            raise MplibError("--scheduler-timeout: applies to --scheduler only")
+        if not math.isfinite(scheduler_timeout) or scheduler_timeout <= 0:
+            raise MplibError("--scheduler-timeout: expected a number of seconds > 0, found "
+                             f"{scheduler_timeout:g}")
+    if scheduler is None:
+        return None
+    from mplib.families.dask_cluster import WORKER_TIMEOUT_S, DaskExecutor
+
+    return DaskExecutor.connect(scheduler, scheduler_timeout or WORKER_TIMEOUT_S)
 
 
 def scenario_input(scenario: str, library: Path | None, mu: float | None,

@@ -24,7 +24,15 @@ from mplib.cli.options import (
 )
 from mplib.cli.render import plan_table, value_table
 from mplib.errors import ExitStatus, MplibError
-from mplib.shell import err, fail, guard, note, picture_file, print_json
+from mplib.shell import (
+    Bars,
+    err,
+    fail,
+    guard,
+    note,
+    picture_file,
+    print_json,
+)
 from mplib.shell import progress as _progress
 
 
@@ -54,39 +62,21 @@ def solve_dp_cmd(
     loaded, library = scenario_input(scenario, library, mu, planning_problem)
     import_s = time.perf_counter() - clock
     with _progress(counted=False) as bar:
-        tasks: dict[str, int] = {}
+        bars = Bars(bar)
 
-        def sized(problem, configurations: int) -> None:
-            n = configurations * sum(len(problem.actions[q]) for q in problem.trims)
-            both = ("" if configurations == 1 else
-                    f" ({configurations} solves: every obstacle, static ones only)")
-            tasks["transitions"] = bar.add_task(f"placing and checking actions{both}", total=n)
-            tasks["sweeps"] = bar.add_task(f"value iteration sweeps{both}", total=None)
+        def sized(problem, solves: int) -> None:
+            both = "" if solves == 1 else f" ({solves} solves: every obstacle, static ones only)"
+            bars.labels.update(transitions=f"placing and checking actions{both}",
+                               sweeps=f"value iteration sweeps{both}")
 
-        build = solve_dp(loaded, library, on_problem=sized,
-                         progress=lambda stage, k: bar.advance(tasks[stage], k),
+        build = solve_dp(loaded, library, on_problem=sized, progress=bars,
                          max_memory_mb=max_memory_mb, reference=reference, import_s=import_s)
     note(build.note)
-    v, p = build.value, build.problem
-    start = build.loaded.scenario.start
+    for value in (build.value, *(build.static[1:] if build.static else ())):
+        if not value.converged:
+            note(f"value iteration {value.message}")
+    summary = build.to_json()
     j_start, why = start_value(build)
-    summary = {
-        "library": str(build.path), "scenario": build.loaded.scenario.name,
-        "scenario_hash": build.loaded.planning_hash, "grid": list(p.shape),
-        "states_box": math.prod(p.shape), "states_indexed": v.J.size,
-        "columns_indexed": p.area.n_columns,
-        "grid_axes": {"x": [float(p.x[0]), float(p.x[-1]), float(p.x[1] - p.x[0])],
-                      "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
-                      "psi_step_deg": 360.0 / p.psi.size},
-        "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
-        "iterations": v.iterations, "residual": v.residual,
-        "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
-        "peak_memory_mb": v.memory_bytes / 2**20, "solve_s": v.wall_time,
-        "stage_times_s": build.stage_times,
-        "start": {"pose": start.pose, "trim": start.trim,
-                  "J": j_start if math.isfinite(j_start) else None,
-                  "unreachable_reason": why or None},
-    }
     if as_json:
         print_json(json.dumps(summary, indent=2))
     else:
@@ -125,27 +115,23 @@ def plan(
 
     With moving obstacles, or a target time or speed interval, the plan comes from the
     search in (X, Y, ψ, q, t) from scenario time 0 (docs/planning.md)."""
-    from mplib.planning.planner import Planner
-    from mplib.vehicle.params import load_vehicle
+    from mplib.pipeline import plan_scenario
 
     picture_file(png)
     loaded, library = scenario_input(scenario, library, mu, planning_problem)
     scen = loaded.scenario
     path = reading_library(loaded, library)
     check_solution_option(solution, loaded)
-    pose, trim, speed = list(scen.start.pose), scen.start.trim, scen.start.speed
+    pose, trim = None, None
     if start is not None:
-        (pose, trim), speed = _parse_start(start), None
+        pose, trim = _parse_start(start)
     patterns = [p.strip() for p in exclude.split(",") if p.strip()] if exclude else None
     if max_expansions < 1:
         raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
     if time_limit is not None:
         positive(**{"--time-limit": time_limit})
-    planner = Planner.load(path, scen.name, scenario_hash=loaded.planning_hash, mu=scen.mu,
-                           vehicle_hash=load_vehicle(loaded.vehicle_path).hash,
-                           exclude=patterns)
-    result = planner.plan(pose, trim, speed=speed, max_expansions=max_expansions, t0=0.0,
-                          moving=scen.build_moving(), time_limit_s=time_limit)
+    planner, result = plan_scenario(loaded, path, pose=pose, trim=trim, exclude=patterns,
+                                    max_expansions=max_expansions, time_limit_s=time_limit)
     if png is not None:
         from mplib.plots.planning import plot_plan
 
@@ -183,21 +169,10 @@ def _parse_start(text: str) -> tuple[list[float], str]:
 
 
 def _write_solution(solution: Path, loaded, result, lib, inputs: list[Path]) -> None:
-    from mplib.adapters.commonroad_solution import coast_until
+    from mplib.adapters.commonroad_solution import plan_trajectory
 
-    source, target = loaded.scenario.source, loaded.scenario.target
-    reference = result.reference(source.time_step)
-    if target.time is not None and result.arrival_time < target.time[0]:
-        # a value function solved before the target's time reached the planner
-        last = result.segments[-1].to_trim if result.segments else result.start_trim
-        reference = coast_until(reference, result.start_pose, lib.trims[last],
-                                source.time_step, target.time[0])
-        note(f"the plan arrives at {result.arrival_time:.1f} s, before the goal's time "
-             f"interval [{target.time[0]:g}, {target.time[1]:g}] s (its value function does "
-             f"not record it: re-run mplib solve-dp); it is continued in trim {last} until "
-             f"{target.time[0]:g} s")
-    elif target.time is not None:
-        note(f"the plan arrives at {result.arrival_time:.1f} s, inside the goal's time "
-             f"interval [{target.time[0]:g}, {target.time[1]:g}] s; written as planned")
-    write_trajectory_solution(solution, reference, source, result.wall_time, inputs)
+    reference, how = plan_trajectory(loaded, result, lib)
+    note(how)
+    write_trajectory_solution(solution, reference, loaded.scenario.source, result.wall_time,
+                               inputs)
 

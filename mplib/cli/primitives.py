@@ -14,8 +14,19 @@ from mplib.cli.base import app
 from mplib.cli.options import SHIPPED_CONFIGS, Force, positive, shipped_config
 from mplib.cli.render import clothoid_table, maneuver_tables, trims_tables
 from mplib.errors import ExitStatus, MplibError
+from mplib.progress import Step
 from mplib.resources import library_file
-from mplib.shell import err, fail, guard, note, out, picture_file, picture_folder, print_json
+from mplib.shell import (
+    Bars,
+    err,
+    fail,
+    guard,
+    note,
+    out,
+    picture_file,
+    picture_folder,
+    print_json,
+)
 from mplib.shell import progress as _progress
 
 
@@ -38,44 +49,19 @@ def trims(
     picture_file(png)
     loaded = load_trims_config(config or shipped_config("trims"))
     with _progress() as bar:
-        task = bar.add_task("trims", total=len(loaded.config.trims))
-        build = build_trims(loaded, out_path, progress=lambda name: bar.advance(task),
-                            overwrite=force)
+        build = build_trims(loaded, out_path, progress=Bars(bar), overwrite=force)
     if png is not None:
         from mplib.plots.trims import plot_branches
 
         plot_branches(build.model, build.results, png)
     if build.path is None:
         note("no --out: the trims were solved and no library was written")
-    results = build.results
     if as_json:
-        payload = {
-            "library": str(build.path) if build.path else None,
-            "mu": build.loaded.config.mu,
-            "vehicle": build.loaded.vehicle.params.name,
-            "trims": [_trim_json(r, TABLE_I.get(r.paper_id)) for r in results],
-        }
-        print_json(json.dumps(payload, indent=2))
+        print_json(json.dumps(build.to_json(), indent=2))
         return
     trims_tables(build, TABLE_I)
     if build.path:
         out.print(f"wrote [bold]{escape(str(build.path))}[/]")
-
-
-def _trim_json(r, ref) -> dict:
-    d = {
-        "name": r.name, "paper_id": r.paper_id,
-        "body_state": [float(v) for v in r.body_state], "input": [float(v) for v in r.input],
-        "residual": r.residual, "stable": r.stable,
-        "eigenvalues": [[float(e.real), float(e.imag)] for e in r.eigenvalues],
-        "sideslip_rad": r.sideslip_rad, "front_slip_angle_rad": r.front_slip_angle_rad,
-        "rear_slip_angle_rad": r.rear_slip_angle_rad,
-        "utilisation": [float(v) for v in r.utilisation], "n_roots": r.n_roots,
-        "solve_ms": 1e3 * r.wall_time,
-    }
-    if ref is not None:
-        d["paper"] = {"body_state": list(ref[1]), "input": list(ref[2])}
-    return d
 
 
 @app.command()
@@ -98,22 +84,20 @@ def maneuvers(
     """Optimise the maneuvers of a config (Table II) and store them in a library; its value
     functions stay if the primitives are unchanged (refused otherwise, unless --force)."""
     from mplib.pipeline import build_maneuvers
-    from mplib.primitives.maneuvers import load_maneuvers_config
     from mplib.primitives.paper import TABLE_II
 
     picture_folder(png)
     config = config or shipped_config("maneuvers")
-    total = len(load_maneuvers_config(config).config.maneuvers)
     with _progress() as bar:
-        task = bar.add_task("maneuvers", total=total)
 
-        def advance(r):
+        def solved(step: Step) -> None:
+            r = step.item
             mark = "[green]ok[/]" if r.success else "[red]FAILED[/]"
             err.print(f"  {r.name:<28} {mark} {r.wall_time:6.2f} s  {r.iterations:4d} it")
-            bar.advance(task)
 
         build = build_maneuvers(config, library_file(library or "paper_car_mu055"),
-                                keep_going=keep_going, progress=advance, overwrite=force)
+                                keep_going=keep_going, progress=Bars(bar, on_item=solved),
+                                overwrite=force)
     note(build.note)
     if build.dropped:
         note(f"dropped the value functions {', '.join(build.dropped)} (solved from other "
@@ -123,7 +107,7 @@ def maneuvers(
     if as_json:
         print_json(json.dumps({
             "library": str(build.path), "k_lateral": build.lateral_coefficient,
-            "maneuvers": [_maneuver_json(r, TABLE_II.get(r.paper_id)) for r in build.results],
+            "maneuvers": [r.to_json() for r in build.results],
         }, indent=2))
     else:
         maneuver_tables(build, TABLE_II)
@@ -131,18 +115,6 @@ def maneuvers(
         names = ", ".join(f"{r.name} ({r.status}: {r.message})" for r in build.failed)
         raise fail(f"{len(build.failed)} maneuver(s) failed and were not stored: {names}",
                    ExitStatus.SOLVE_FAILED)
-
-
-def _maneuver_json(r, ref) -> dict:
-    d = {"name": r.name, "paper_id": r.paper_id, "from": r.from_trim, "to": r.to_trim,
-         "success": r.success, "status": r.status, "message": r.message,
-         "iterations": r.iterations, "homotopy_steps": r.homotopy_steps,
-         "solve_s": r.wall_time, "duration": float(r.t[-1]),
-         "displacement": [float(v) for v in r.displacement], "alpha_max": r.alpha_max,
-         "landing_error": r.landing_error, "max_violation": r.max_violation}
-    if ref is not None:
-        d["paper"] = {"displacement": list(ref[3]), "duration": ref[4]}
-    return d
 
 
 def _maneuver_pictures(build, folder: Path, force: bool) -> None:

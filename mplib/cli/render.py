@@ -10,7 +10,10 @@ from pathlib import Path
 from rich.markup import escape
 from rich.table import Table
 
-from mplib.shell import note, out
+from mplib.shell import (
+    note,
+    out,
+)
 
 
 def num(x: float, digits: int = 3) -> str:
@@ -148,11 +151,12 @@ def value_table(summary: dict, build, j_start: float) -> None:
     t.add_row("indexed (drivable area)", f"{p.area.n_columns:,} (X, Y) columns, "
               f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
-    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e}")
+    t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e} "
+              f"({v.status})")
     if build.static is not None:  # pop-up obstacles: a second solve without them
         sv = build.static[1]
         t.add_row("and without the pop-up obstacles", f"{summary['actions']} actions, "
-                  f"{sv.iterations} sweeps / {sv.residual:.1e}")
+                  f"{sv.iterations} sweeps / {sv.residual:.1e} ({sv.status})")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")
     t.add_row("peak memory (measured)", f"{summary['peak_memory_mb']:.1f} MiB")
@@ -369,4 +373,26 @@ def check_tables(results, file: Path, solution: Path) -> None:
         out.print(t)
         for text in r.notes:
             note(text)
+
+
+def solve_table(result) -> None:
+    t = Table(title=escape(f"CommonRoad solve → {result.out}"))
+    for col in ("scenario", "pp", "status", "stage", "dp [s]", "plan [s]", "check [s]",
+                "reason"):
+        t.add_column(col)
+    style = {"verified": "green", "not verified": "yellow"}
+    for r in result.rows:
+        t.add_row(escape(r["scenario"]), str(r["planning_problem"] or "-"),
+                  f"[{style.get(r['status'], 'red')}]{r['status']}[/]", r["stage"] or "-",
+                  *(format_seconds(r.get(k)) for k in ("solve_dp_s", "plan_s", "check_s")),
+                  escape(r["reason"]))
+    out.print(t)
+    c = result.counts
+    out.print(f"tasks: {c['tasks']}, {c['cached']} cached; {c['solved']} solved, "
+              f"{c['refused']} refused, {c['failed']} failed; {result.wall_time:.1f} s with "
+              f"{result.workers} worker(s)")
+
+
+def format_seconds(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
 

@@ -23,7 +23,14 @@ from mplib.cli.options import (
 )
 from mplib.cli.render import run_table
 from mplib.errors import ExitStatus, MplibError
-from mplib.shell import err, guard, out, picture_folder, print_json
+from mplib.shell import (
+    Bars,
+    err,
+    guard,
+    out,
+    picture_folder,
+    print_json,
+)
 from mplib.shell import progress as _progress
 
 
@@ -69,10 +76,9 @@ def simulate(
             steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
         except ValueError as exc:
             raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
-    steps = round(loaded.scenario.sim.duration / loaded.scenario.sim.control_dt)
     with _progress() as bar:
-        task = bar.add_task(f"simulating {loaded.scenario.name}", total=steps)
-        result = run(loaded, path, progress=lambda n: bar.advance(task, n))
+        result = run(loaded, path,
+                     progress=Bars(bar, {"steps": f"simulating {loaded.scenario.name}"}))
     if out_path is not None:
         from mplib.sim.runfile import write_run
 
@@ -88,7 +94,7 @@ def simulate(
                                    result.summary["wall_time_s"], inputs)
     s = result.summary
     if as_json:
-        print_json(json.dumps(s, indent=2))
+        print_json(json.dumps(result.to_json(), indent=2))
         expect_exit(s)
         return
     run_table(s, loaded.scenario.sim.duration)

@@ -26,7 +26,7 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from multiprocessing import resource_tracker
-from typing import Protocol
+from typing import Any, Protocol
 
 from mplib import interrupts
 
@@ -39,7 +39,7 @@ class Executor(Protocol):
     def submit(self, fn: Callable, args: tuple) -> int:
         """Start ``fn(*args)``; returns its ticket."""
 
-    def next_done(self) -> tuple[int, object, str | None]:
+    def next_done(self) -> tuple[int, Any, str | None]:
         """Wait for one submitted call to finish: ``(ticket, result, error)``."""
 
     def close(self, cancel: bool = False) -> None:
@@ -108,11 +108,13 @@ class LocalExecutor:
             raise
 
     def submit(self, fn: Callable, args: tuple) -> int:
+        if self._pool is None:
+            raise RuntimeError("submit on a closed executor")
         ticket = next(self._tickets)
         self._running[self._pool.submit(fn, *args)] = ticket
         return ticket
 
-    def next_done(self) -> tuple[int, object, str | None]:
+    def next_done(self) -> tuple[int, Any, str | None]:
         done, _ = wait(self._running, return_when=FIRST_COMPLETED)
         future = next(iter(done))
         return outcome_of(self._running.pop(future), future)
@@ -207,7 +209,7 @@ class SerialExecutor:
         self._queue.append((ticket, fn, args))
         return ticket
 
-    def next_done(self) -> tuple[int, object, str | None]:
+    def next_done(self) -> tuple[int, Any, str | None]:
         ticket, fn, args = self._queue.popleft()
         try:
             return ticket, fn(*args), None

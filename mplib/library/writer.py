@@ -8,16 +8,13 @@ to the file they name.
 """
 
 import contextlib
-import fcntl
 import glob
 import json
 import logging
 import os
 import re
-import secrets
 import shutil
 import stat
-import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
@@ -25,9 +22,11 @@ from typing import Any
 
 import h5py
 import numpy as np
+from filelock import FileLock, Timeout
 
 from mplib import __version__, interrupts
 from mplib.errors import LibraryError, WriteRefused
+from mplib.files import fsync, new_temp
 from mplib.library import schema
 from mplib.library.content import primitives_hash
 from mplib.library.index import INDEX_FORMAT, MAX_INDEX_BYTES
@@ -152,7 +151,7 @@ def atomic_bytes(path: str | os.PathLike[str], data: bytes, *, kind: str,
         try:
             try:
                 temp.write_bytes(data)
-                _fsync(temp)
+                fsync(temp)
             except OSError as exc:
                 raise LibraryError(f"{target}: cannot write ({_one_line(exc)}); nothing was "
                                    "written") from None
@@ -165,7 +164,7 @@ def atomic_bytes(path: str | os.PathLike[str], data: bytes, *, kind: str,
             with contextlib.suppress(OSError):
                 temp.unlink(missing_ok=True)
     with contextlib.suppress(OSError):
-        _fsync(target.parent)
+        fsync(target.parent)
     return target
 
 
@@ -477,7 +476,7 @@ def _write_record(
     name: str,
     *,
     datasets: dict[str, Any],
-    dataset_specs: dict[str, tuple[tuple[int | str, ...], type]],
+    dataset_specs: Mapping[str, tuple[tuple[int | str, ...], type]],
     attrs: dict[str, Any],
     attr_specs: dict[str, type],
     extra: Mapping[str, Any],
@@ -609,7 +608,7 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
             if kind == "library":
                 _validate(temp, target, expect_primitives)
             interrupts.check()
-            _fsync(temp)
+            fsync(temp)
             with interrupts.deferred():
                 # re-checked under the lock: a file created meanwhile is not replaced blindly
                 check_replaceable(target, kind=kind, overwrite=overwrite or source is not None)
@@ -621,61 +620,39 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
         finally:
             _discard(h5, temp)
     with contextlib.suppress(OSError):
-        _fsync(target.parent)
+        fsync(target.parent)
 
 
 @contextlib.contextmanager
 def _locked(target: Path) -> Iterator[None]:
     """Hold the advisory lock ``.<name>.lock`` next to ``target``, waiting for other writers.
 
-    The holder deletes the lock file when it is done; a waiter that then holds the lock of
-    a deleted file tries again, so two writers never both believe they hold it.
+    A :class:`filelock.FileLock` (``flock`` on POSIX, ``msvcrt`` on Windows). The lock file
+    stays after the lock is released: deleting it would let a waiter that still holds it
+    open and a newcomer that creates a new one both believe they hold the lock.
     """
-    lock = target.parent / f".{target.name}.lock"
-    deadline = time.monotonic() + LOCK_TIMEOUT_S
-    announced = False
-    while True:
-        try:
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
-        except OSError as exc:
-            raise _folder_error(target, exc) from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            if not announced:
-                log.warning("%s: another mplib process (pid %s) is writing it; waiting up to "
-                            "%.0f s for its lock", target, _lock_owner(lock), LOCK_TIMEOUT_S)
-                announced = True
-            if time.monotonic() > deadline:
-                raise LibraryError(
-                    f"{target}: timed out after {LOCK_TIMEOUT_S:.0f} s waiting for the lock "
-                    f"{lock.name} (held by pid {_lock_owner(lock)}); nothing was written"
-                ) from None
-            time.sleep(0.1)
-            continue
-        try:
-            same = os.path.samestat(os.fstat(fd), os.stat(lock))
-        except FileNotFoundError:
-            same = False
-        if same:
-            break
-        os.close(fd)  # the previous holder deleted this lock file: lock the new one
+    folder = target.parent
+    if not folder.is_dir():  # checked here: some filelock versions create missing folders
+        missing = FileNotFoundError() if not folder.exists() else NotADirectoryError()
+        raise _folder_error(target, missing)
+    lock = FileLock(folder / f".{target.name}.lock")
     try:
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+        try:
+            lock.acquire(timeout=0)
+        except Timeout:
+            log.warning("%s: another mplib process is writing it; waiting up to %.0f s for "
+                        "its lock", target, LOCK_TIMEOUT_S)
+            lock.acquire(timeout=LOCK_TIMEOUT_S)
+    except Timeout:
+        raise LibraryError(f"{target}: timed out after {LOCK_TIMEOUT_S:.0f} s waiting for the "
+                           f"lock .{target.name}.lock of another writer; nothing was "
+                           "written") from None
+    except OSError as exc:
+        raise _folder_error(target, exc) from None
+    try:
         yield
     finally:
-        with contextlib.suppress(OSError):
-            lock.unlink()
-        os.close(fd)
-
-
-def _lock_owner(lock: Path) -> str:
-    try:
-        return lock.read_text().strip() or "?"
-    except OSError:
-        return "?"
+        lock.release()
 
 
 def _remove_stale_temps(target: Path) -> None:
@@ -712,13 +689,11 @@ def _folder_error(target: Path, exc: OSError) -> LibraryError:
 
 
 def _create_temp(target: Path) -> Path:
-    """Create an empty ``.<name>.<random>.tmp`` next to ``target`` (mode 0o666 minus umask)."""
-    temp = target.parent / f".{target.name}.{secrets.token_hex(8)}.tmp"
+    """:func:`mplib.files.new_temp`, a folder that refuses it said in one line."""
     try:
-        os.close(os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        return new_temp(target)
     except OSError as exc:
         raise _folder_error(target, exc) from None
-    return temp
 
 
 def _validate(temp: Path, target: Path, expect_primitives: str | None) -> None:
@@ -732,15 +707,6 @@ def _validate(temp: Path, target: Path, expect_primitives: str | None) -> None:
     if expect_primitives is not None and primitives_hash(lib) != expect_primitives:
         raise LibraryError(f"{target}: its trims or maneuvers changed while this command ran "
                            "(another process rewrote them); nothing was written, run it again")
-
-
-def _fsync(path: Path) -> None:
-    """Flush the file or folder ``path`` to disk."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -11,6 +11,7 @@ from mplib.library import Library, ManeuverRecord, TrimRecord
 from mplib.planning.motion import trim_arc
 from mplib.plots import save_figure
 from mplib.plots.axes import MIN_SPAN, y_span
+from mplib.primitives import DRIFT_SIDESLIP_RAD
 
 
 def _plt():
@@ -107,10 +108,10 @@ def plot_drift_vs_turn(drift: ManeuverRecord, turn: ManeuverRecord,
 
 def drift_and_turn(lib: Library) -> tuple[ManeuverRecord, ManeuverRecord] | None:
     """The pair Fig. 5 compares: the first maneuver from ``straight`` into a drift (a target
-    trim's sideslip |β| > 0.087 rad) and the sharpest other turn from ``straight`` (largest
-    |Δψ|); None if the library lacks either."""
+    trim's sideslip |β| ≥ :data:`~mplib.primitives.DRIFT_SIDESLIP_RAD`) and the sharpest
+    other turn from ``straight`` (largest |Δψ|); None if the library lacks either."""
     drifts = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
-              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) > 0.087]
+              and abs(lib.trims[m.to_trim].extra.get("sideslip_rad", 0.0)) >= DRIFT_SIDESLIP_RAD]
     turns = [m for m in lib.maneuvers.values() if m.from_trim == "straight"
              and m not in drifts and m.to_trim != "straight"]
     if not (drifts and turns):

@@ -194,7 +194,7 @@ def _draw_followed(ax, plt, followed: list) -> None:
     colours = plt.cm.tab10(np.arange(10))
     grouped = len(followed) > GROUP_PLANS
     for i, (tp, path) in enumerate(followed):
-        label = f"plan followed from t = {tp:.2f} s"
+        label: str | None = f"plan followed from t = {tp:.2f} s"
         if grouped:
             label = None if i else (f"{len(followed)} plans followed, from t = {tp:.2f} s to "
                                     f"{followed[-1][0]:.2f} s")
