@@ -119,6 +119,29 @@ def test_a_library_of_the_right_speeds_gives_the_start_trim(tmp_path):
     assert summary["library"] == "paper_car_mu090"
 
 
+def test_the_import_names_the_car_the_library_was_built_for(tmp_path):
+    """Regression: the import named ``paper_car`` whatever the library, so solve-dp refused
+    every scenario imported for a bmw_320i library (the general family) as another car's."""
+    import shutil
+
+    import h5py
+    import yaml
+
+    from mplib.library import schema
+    from mplib.resources import shipped
+    from mplib.vehicle.params import load_vehicle
+
+    lib = tmp_path / "bmw.h5"
+    shutil.copy(shipped("library")["paper_car_mu090"], lib)
+    with h5py.File(lib, "r+") as h5:  # the library's record of the car it was built for
+        h5.attrs[schema.ATTR_VEHICLE_HASH] = load_vehicle(shipped("vehicle")["bmw_320i"]).hash
+    xml = DATA / "USA_Lanker-1_1_T-1.xml"
+    for library, car in (("paper_car_mu090", "paper_car"), (str(lib), "bmw_320i")):
+        res, out = _import(tmp_path, xml, "--library", library, "--force")
+        assert res.exit_code == 0, res.output
+        assert yaml.safe_load(out.read_text())["vehicle"] == car
+
+
 def test_a_library_of_another_mu_is_refused(tmp_path):
     res, _ = _import(tmp_path, DATA / "USA_Lanker-1_1_T-1.xml", "--library",
                      "paper_car_mu055")
@@ -559,3 +582,25 @@ def test_several_planning_problems_need_an_id_and_the_id_picks_one(tmp_path):
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
     assert summary["planning_problem"] == 101 and summary["start"]["pose"][0] == 20.0
+
+
+def test_needed_speeds_reach_the_goal_in_its_time():
+    """Regression: a scenario's needed speeds were only the initial speed and the goal's
+    interval, so a start near rest with a goal 40 m on planned with the trims near rest only
+    and could not arrive (USA_Peach-4_6: 1.8 m/s, goal at 6.7 s)."""
+    from mplib.adapters.commonroad import LAUNCH_ACCEL_MPS2, needed_speeds
+
+    start, centre = [0.0, 0.0, 0.0], np.array([30.0, 40.0])  # 50 m away
+    for v0, t in ((0.0, 10.0), (1.8, 8.0)):
+        lo, hi = needed_speeds(v0, {"time": [t, t]}, start, centre)
+        assert lo == v0
+        # accelerating to hi, then cruising at hi, covers the distance in the time
+        assert hi * t - (hi - v0) ** 2 / (2 * LAUNCH_ACCEL_MPS2) == pytest.approx(50.0)
+    # a fast start slows to the mean speed; the goal's own interval is kept
+    assert needed_speeds(20.0, {"time": [5.0, 10.0]}, start, centre) == (5.0, 20.0)
+    assert needed_speeds(3.0, {"speed": [4.0, 9.0]}, start, centre) == (3.0, 9.0)
+    # too far for that launch: the constant acceleration over the whole time
+    assert needed_speeds(0.0, {"time": [4.0, 4.0]}, start, centre) == (0.0, 25.0)
+    # no position, or no time: the goal says nothing about the speed on the way
+    assert needed_speeds(7.0, {"time": [0.0, 8.0]}, start, None) == (7.0, 7.0)
+    assert needed_speeds(7.0, {}, start, centre) == (7.0, 7.0)

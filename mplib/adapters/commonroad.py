@@ -229,11 +229,10 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     offsets = _lane_change_offsets(net, start_lanelet, lane_width)
 
     goal_speed = target.get("speed")
-    needed = (min(v0, goal_speed[0]) if goal_speed else v0,
-              max(v0, goal_speed[1]) if goal_speed else v0)
-    trim, allow = "straight", None
+    needed = needed_speeds(v0, target, start, goal_centre)
+    trim, allow, vehicle = "straight", None, "paper_car"
     if library_path is not None:
-        trim, allow = _check_library(library_path, mu, v0, goal_speed, needed, notes)
+        trim, allow, vehicle = _check_library(library_path, mu, v0, goal_speed, needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
@@ -257,7 +256,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "name": name,
         "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
                        f"dt {dt:g} s, imported by mplib commonroad import",
-        "vehicle": "paper_car",
+        "vehicle": vehicle,
         "mu": float(mu),
         "library": library,
         "road": {"area": rings, "centerline": centerline, "lanes": 1,
@@ -602,6 +601,45 @@ def _shape_polygons(shape, where: str) -> list[np.ndarray]:
                           "and groups of them are)")
 
 
+LAUNCH_ACCEL_MPS2 = 2.0
+"""The acceleration [m/s²] assumed from a start slower than the goal needs, for the speeds a
+scenario needs (our estimate of a comfortable launch; the library's maneuvers set the real
+one)."""
+
+
+def needed_speeds(v0: float, target: dict, start, goal_centre) -> tuple[float, float]:
+    """The speeds [m/s] a scenario needs: the initial speed ``v0``, the goal's speed interval,
+    and, for a goal with a position and a time, the cruise speed that reaches the goal's
+    centre in its time window (accelerating from ``v0`` at :data:`LAUNCH_ACCEL_MPS2` where
+    that is below it). A start at rest with a goal 40 m away in 8 s needs 6.2 m/s, not
+    only the trims near 0 m/s."""
+    lo, hi = v0, v0
+    if "speed" in target:
+        lo, hi = min(lo, target["speed"][0]), max(hi, target["speed"][1])
+    if goal_centre is not None and "time" in target:
+        distance = float(np.hypot(goal_centre[0] - start[0], goal_centre[1] - start[1]))
+        for t in target["time"]:
+            if t > 0:
+                v = _cruise_speed(v0, distance, t)
+                lo, hi = min(lo, v), max(hi, v)
+    return lo, hi
+
+
+def _cruise_speed(v0: float, distance: float, duration: float) -> float:
+    """The speed v [m/s] of accelerating from ``v0`` at :data:`LAUNCH_ACCEL_MPS2` to v, then
+    cruising, that covers ``distance`` [m] in ``duration`` [s]: the mean speed where ``v0``
+    is already above it (a slower car slows down); where that acceleration is too gentle,
+    the end speed of a constant acceleration over the whole time, 2·mean − v0."""
+    mean = distance / duration
+    if v0 >= mean:
+        return mean
+    a = LAUNCH_ACCEL_MPS2
+    # d = v·t − (v − v0)²/(2a)  ⇔  v² − 2(v0 + a·t)·v + v0² + 2a·d = 0, the smaller root
+    b = v0 + a * duration
+    disc = b * b - v0 * v0 - 2 * a * distance
+    return b - math.sqrt(disc) if disc >= 0 else 2 * mean - v0
+
+
 def _target(path: Path, problem, dt: float, k0: int, bounds) -> tuple[dict, Any]:
     """The mplib target of the planning problem's goal, and the goal's centre (or None): one
     goal state as the target itself; several as its ``alternatives``, inside the box that
@@ -740,10 +778,11 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> tuple[str, list[str] | None]:
+                   notes: list[str]) -> tuple[str, list[str] | None, str]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
-    the speeds needed; the straight trim nearest the initial speed, and the maneuvers the
-    DP may use (:func:`planned_maneuvers`; None: all)."""
+    the speeds needed; the straight trim nearest the initial speed, the maneuvers the DP
+    may use (:func:`planned_maneuvers`; None: all) and the vehicle the scenario names
+    (:func:`_library_vehicle`)."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -777,7 +816,20 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
             f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
             "needed")
     allow = planned_maneuvers(lib, needed, notes)
-    return min(straight, key=lambda n: abs(straight[n] - v0)), allow
+    return min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib)
+
+
+def _library_vehicle(lib) -> str:
+    """The shipped vehicle the library was built for (its vehicle hash), so that the
+    imported scenario plans on the library as it is; ``paper_car`` if no shipped vehicle
+    is (then solve-dp names both cars and how to run the scenario on the library)."""
+    from mplib.resources import shipped
+    from mplib.vehicle.params import load_vehicle
+
+    for name, file in shipped("vehicle").items():
+        if load_vehicle(file).hash == lib.vehicle_hash:
+            return name
+    return "paper_car"
 
 
 def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> list[str] | None:
