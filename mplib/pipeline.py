@@ -698,7 +698,7 @@ def library_to_read(loaded: LoadedScenario, library: str | Path | None = None
     path, member_note = _scenario_library(loaded, library)
     notes = [member_note] if member_note else []
     files = working_library(path)
-    if files.read != Path(path):
+    if files.read != Path(path) and files.note:
         notes.append(files.note)
     return files.read, notes
 

@@ -32,6 +32,7 @@ import io
 import json
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -223,7 +224,7 @@ class BatchResult:
                 "rows": self.rows}
 
 
-def scenario_files(paths: list[str | Path]) -> list[Path]:
+def scenario_files(paths: Sequence[str | Path]) -> list[Path]:
     """The CommonRoad files given: files as they are, a folder's ``*.xml`` (not recursive),
     in order, each once.
 
@@ -273,7 +274,7 @@ def planning_problem_ids(xml: Path) -> list[int]:
     return ids
 
 
-def solve_batch(paths: list[str | Path], library: str | Path, out: str | Path, *,
+def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Path, *,
                 planning_problem: int | str | None = None, mu: float | None = None,
                 max_expansions: int = 400, time_limit_s: float | None = None,
                 executor=None, workers: int | None = None,

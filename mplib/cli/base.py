@@ -83,7 +83,7 @@ def run(args: list[str]) -> int:
         if type(exc).__name__ == "NoArgsIsHelpError":  # bare `mplib`: the help, on stdout
             print(message)
             return 0
-        commands = {c.name or c.callback.__name__ for c in app.registered_commands}
+        commands = {c.name or getattr(c.callback, "__name__", "") for c in app.registered_commands}
         named = [a for a in args[:1] if a in commands]
         hint = f" (see mplib {named[0]} --help)" if named else " (see mplib --help)"
         code = getattr(exc, "exit_code", ExitStatus.BAD_INPUT)

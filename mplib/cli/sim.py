@@ -121,7 +121,7 @@ class _PathsCommand(TyperCommand):
         super().__init__(*args, **kwargs)
         for param in self.params:
             if isinstance(param, TyperArgument) and param.nargs == -1:
-                param.display_type = lambda ctx: "<path>..."
+                param.display_type = lambda ctx: "<path>..."  # type: ignore[method-assign]
 
 
 @app.command("plot", cls=_PathsCommand)
