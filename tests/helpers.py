@@ -84,3 +84,12 @@ def write_family(folder, members: dict):
         with h5py.File(folder / name, "r+") as f:
             f.attrs["mu"] = float(mu)
     return write_index(folder, members)
+
+
+def needed_speeds_hold(line: str, speed: float) -> bool:
+    """A speed refusal names the band of speeds the scenario needs ("needed LO-HI m/s", the
+    start's and those that reach the goal in its time), and that band holds ``speed`` [m/s]."""
+    import re
+
+    found = re.search(r"needed (\d+(?:\.\d+)?)-(\d+(?:\.\d+)?) m/s", line)
+    return found is not None and float(found[1]) <= speed <= float(found[2])

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from mplib.cli import app
 
-from .helpers import one_line_error
+from .helpers import needed_speeds_hold, one_line_error
 
 pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad] (commonroad-io)")
 pytest.importorskip("defusedxml", reason="needs the extra mplib-agile[commonroad] (defusedxml)")
@@ -106,7 +106,7 @@ def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
 def test_a_library_without_trims_near_the_speeds_is_refused_naming_both(tmp_path):
     res, out = _import(tmp_path, TUTORIAL, "--library", "paper_car_mu090")
     line = one_line_error(res)
-    assert "needed 22.0-22.0 m/s" in line and "7.0-11.0 m/s" in line
+    assert needed_speeds_hold(line, 22.0) and "7.0-11.0 m/s" in line
     assert not out.exists()
 
 

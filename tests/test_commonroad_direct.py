@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from mplib.cli import app
 from mplib.resources import shipped
 
-from .helpers import left_in, one_line_error, write_index
+from .helpers import left_in, needed_speeds_hold, one_line_error, write_index
 
 pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad] (commonroad-io)")
 pytest.importorskip("defusedxml", reason="needs the extra mplib-agile[commonroad] (defusedxml)")
@@ -66,7 +66,7 @@ def test_a_family_without_the_speeds_is_refused_naming_both_ranges_and_the_membe
     res, out = _import(tmp_path, TUTORIAL, "--library", str(index))
     line = one_line_error(res)
     assert "member paper_car_mu090.h5" in line
-    assert "needed 22.0-22.0 m/s" in line and "trims span 7.0-11.0 m/s" in line
+    assert needed_speeds_hold(line, 22.0) and "trims span 7.0-11.0 m/s" in line
     assert not out.exists()
 
 
