@@ -341,6 +341,62 @@ def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
     return scenario_from_mapping(result.mapping, Path(path)), result
 
 
+def load_commonroad_input(path: str | os.PathLike[str], library: str | Path, *,
+                          mu: float = DEFAULT_MU, planning_problem: int | None = None
+                          ) -> tuple[LoadedScenario, Path, list[str]]:
+    """A CommonRoad ``.xml`` given where an mplib scenario goes (``solve-dp``, ``plan``,
+    ``simulate``): imported in memory by :func:`load_commonroad` against ``library`` (a
+    file, a shipped library's name or a family's ``index.json``).
+
+    Returns
+    -------
+    (LoadedScenario, Path, list of str)
+        The scenario; the library file to use (for an index, the member the import chose
+        for the scenario's μ); the import's notes.
+    """
+    from mplib.library.index import family_member
+    from mplib.resources import existing_library_file
+
+    library = existing_library_file(library)
+    loaded, result = load_commonroad(path, library_path=library, mu=mu,
+                                     planning_problem=planning_problem)
+    member, _ = family_member(library, loaded.scenario.mu)
+    return loaded, member, [f"import: {text}" for text in result.notes]
+
+
+def import_summary(result: ImportResult, out: Path, source: Path) -> dict:
+    """What ``mplib commonroad import`` reports (``--json``) of the import ``result`` of the
+    CommonRoad file ``source`` written to ``out``: the scenario's name, planning problem,
+    μ, library, start, counts of road rings, obstacles and target polygons, the target,
+    the speeds needed [m/s] and the notes."""
+    m = result.mapping
+    moving = sum(1 for o in m["obstacles"] if "trajectory" in o)
+    return {
+        "scenario": str(out), "name": m["name"], "source": str(source),
+        "planning_problem": result.planning_problem_id, "mu": m["mu"],
+        "library": m["library"], "start": m["start"],
+        "road_rings": len(m["road"]["area"]),
+        "static_obstacles": len(m["obstacles"]) - moving, "moving_obstacles": moving,
+        "target": {k: v for k, v in m["target"].items() if k != "polygons"},
+        "target_polygons": len(m["target"].get("polygons") or []),
+        "speeds_needed": list(result.speeds_needed), "notes": result.notes,
+    }
+
+
+def library_key(library: str | None, out: Path) -> tuple[str | None, Path | None]:
+    """The ``library`` key an imported scenario written to ``out`` gets for ``library`` (a
+    file: its path relative to ``out``'s folder; a shipped library: its name), and the
+    library's file (None, None without a library)."""
+    from mplib.resources import existing_library_file
+
+    if library is None:
+        return None, None
+    found = existing_library_file(library)
+    if Path(library).is_file():
+        return os.path.relpath(found, out.parent.resolve()), found
+    return library, found
+
+
 DECLARED_VEHICLE_TYPE = 2
 """The CommonRoad vehicle type a solution declares (2: BMW 320i; see
 ``mplib.adapters.commonroad_solution.VEHICLE_TYPE``): the car the checker tests."""

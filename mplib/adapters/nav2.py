@@ -23,6 +23,7 @@ apart from the optimal trajectory, yaw being the body heading ψ.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -489,3 +490,70 @@ def library_json(lib) -> dict[str, Any]:
         "trims": {name: record(t) for name, t in lib.trims.items()},
         "maneuvers": {name: record(m) for name, m in lib.maneuvers.items()},
     }
+
+
+EXPORT_KINDS = {
+    "nav2": ('"lattice_metadata"', "a Nav2 lattice file"),
+    "json": ('"mplib-library-json"', "an mplib library JSON export"),
+}
+"""Each export's marker (text in the first 4 KiB of a file it wrote, so that an earlier
+export of the same kind may be replaced) and what a refusal calls it."""
+
+
+def export_text(payload: dict[str, Any]) -> str:
+    """The JSON text of an export (:func:`nav2_lattice`, :func:`library_json`)."""
+    return json.dumps(payload, indent=1, allow_nan=False)
+
+
+def write_export(path: Path, payload: dict[str, Any], kind: str, *, overwrite: bool = False,
+                 inputs: list[Path] | None = None) -> None:
+    """Write an export of ``kind`` (a key of :data:`EXPORT_KINDS`) to the ``.json`` file
+    ``path``, atomically; an existing file is replaced only if it is an earlier export of
+    the same kind, or with ``overwrite`` a text file of the user's (never an input)."""
+    from mplib.library.writer import atomic_text
+
+    marker, what = EXPORT_KINDS[kind]
+
+    def replaceable(existing: Path) -> bool:
+        with open(existing, "rb") as f:
+            return marker.encode() in f.read(4096)
+
+    if path.suffix.lower() != ".json":
+        raise ConfigError(f"--out {path}: expected a file name ending in .json")
+    atomic_text(path, export_text(payload) + "\n", kind=what, replaceable=replaceable,
+                overwrite=overwrite, inputs=inputs or [])
+
+
+def nav2_targets(library: str, out: Path, *, mu: float | None = None,
+                 picture: bool = False) -> list[tuple[Path, Path]]:
+    """The (library file, lattice file) pairs ``mplib export nav2`` writes.
+
+    A library (file or shipped name) gives itself and ``out``, a ``.json`` name. A family's
+    ``index.json`` gives each member (only those of road friction ``mu`` [-] if given) and
+    ``out/<member>.json``; ``out`` is then a folder (created) and no ``picture`` may be
+    asked for (it draws one lattice).
+
+    Raises
+    ------
+    ConfigError
+        ``out`` of the wrong kind, no member of ``mu``, or a picture of an index.
+    """
+    from mplib.library.index import is_family_index, read_index
+    from mplib.resources import library_file
+
+    if not is_family_index(library):
+        if out.suffix.lower() != ".json":
+            raise ConfigError(f"--out {out}: expected a file name ending in .json")
+        return [(library_file(library), out)]
+    members = read_index(library).libraries
+    if mu is not None:
+        members = [m for m in members if abs(m["mu"] - mu) <= 1e-9]
+        if not members:
+            raise ConfigError(f"--mu {mu:g}: no member of {library} has that mu")
+    if out.suffix:
+        raise ConfigError(f"--out {out}: an index exports one file per member; expected a "
+                          "folder")
+    if picture:
+        raise ConfigError("--png draws one lattice: give one library, not an index")
+    out.mkdir(parents=True, exist_ok=True)
+    return [(Path(m["path"]), out / f"{Path(m['path']).stem}.json") for m in members]
