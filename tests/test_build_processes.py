@@ -115,8 +115,9 @@ def cache_entries(out: Path) -> list[Path]:
 
 
 def leftovers(folder: Path) -> list[Path]:
-    """Temp and lock files anywhere below ``folder``."""
-    return [p for p in folder.rglob("*") if p.name.endswith((".tmp", ".lock"))]
+    """Temp files anywhere below ``folder`` (the writers' empty ``.<name>.lock`` files stay on
+    purpose: see helpers.left_in)."""
+    return [p for p in folder.rglob("*") if p.name.endswith(".tmp")]
 
 
 @pytest.mark.parametrize("signum, whole_group", [(signal.SIGINT, True), (signal.SIGTERM, False)],
