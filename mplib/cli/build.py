@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 
 from mplib.cli.base import app
-from mplib.cli.options import Force, SchedulerTimeout, make_executor, task_progress
+from mplib.cli.options import Force, SchedulerTimeout, run_tasks
 from mplib.cli.render import build_tables
 from mplib.errors import ExitStatus
 from mplib.shell import (
@@ -18,7 +18,6 @@ from mplib.shell import (
     guard,
     print_json,
 )
-from mplib.shell import progress as _progress
 
 
 @app.command()
@@ -43,14 +42,9 @@ def build(
     from mplib.families.spec import load_spec
 
     loaded = load_spec(spec)
-    executor = make_executor(scheduler, workers, scheduler_timeout)
-    try:
-        with _progress(eta=True) as bar:
-            result = build_family(loaded, out_dir, executor=executor, workers=workers,
-                                  cache=cache, force=force, progress=task_progress(bar))
-    finally:
-        if executor is not None:
-            executor.close()
+    result = run_tasks(scheduler, workers, scheduler_timeout, lambda executor, progress:
+                       build_family(loaded, out_dir, executor=executor, workers=workers,
+                                    cache=cache, force=force, progress=progress))
     if as_json:
         print_json(json.dumps(result.to_json(), indent=2))
     else:

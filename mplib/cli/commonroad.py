@@ -19,9 +19,8 @@ from mplib.cli.options import (
     Force,
     PlanningProblem,
     SchedulerTimeout,
-    make_executor,
     positive,
-    task_progress,
+    run_tasks,
 )
 from mplib.cli.render import check_tables, import_table, solve_table
 from mplib.errors import ExitStatus, MplibError
@@ -33,7 +32,6 @@ from mplib.shell import (
     out,
     print_json,
 )
-from mplib.shell import progress as _progress
 
 commonroad_app = typer.Typer(
     no_args_is_help=True, rich_markup_mode=None,
@@ -189,16 +187,10 @@ def commonroad_solve(
         except ValueError:
             raise MplibError(f"--planning-problem: expected an id or 'all', found "
                              f"{planning_problem!r}") from None
-    executor = make_executor(scheduler, workers, scheduler_timeout)
-    try:
-        with _progress(eta=True) as bar:
-            result = solve_batch(files, existing_library_file(library), out_dir,
-                                 planning_problem=pp, mu=mu, time_limit_s=time_limit,
-                                 executor=executor, workers=workers,
-                                 progress=task_progress(bar))
-    finally:
-        if executor is not None:
-            executor.close()
+    result = run_tasks(scheduler, workers, scheduler_timeout, lambda executor, progress:
+                       solve_batch(files, existing_library_file(library), out_dir,
+                                   planning_problem=pp, mu=mu, time_limit_s=time_limit,
+                                   executor=executor, workers=workers, progress=progress))
     if as_json:
         print_json(json.dumps(result.to_json(), indent=2))
     else:

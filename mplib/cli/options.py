@@ -97,6 +97,22 @@ def make_executor(scheduler: str | None, workers: int | None, scheduler_timeout:
     return DaskExecutor.connect(scheduler, scheduler_timeout or WORKER_TIMEOUT_S)
 
 
+def run_tasks(scheduler: str | None, workers: int | None, scheduler_timeout: float | None,
+              run):
+    """``run(executor, progress)`` on the executor of ``--scheduler``/``--workers`` (see
+    :func:`make_executor`) with the tasks' progress bar (``build``, ``commonroad solve``);
+    the executor is closed whatever happens."""
+    from mplib.shell import progress
+
+    executor = make_executor(scheduler, workers, scheduler_timeout)
+    try:
+        with progress(eta=True) as bar:
+            return run(executor, task_progress(bar))
+    finally:
+        if executor is not None:
+            executor.close()
+
+
 def scenario_input(scenario: str, library: Path | None, mu: float | None,
                    planning_problem: int | None):
     """The scenario of solve-dp, plan and simulate, and their library: a scenario YAML (or a
