@@ -163,3 +163,38 @@ def test_a_rectangle_gives_the_polygon_distance():
     kite = MovingObstacle(np.array([[2.0, 0.0], [0.0, 1.0], [-2.0, 0.0], [0.0, -1.0]]), 0.0,
                           0.0, 1.0, np.zeros((1, 3)))
     assert kite._box is None
+
+
+def test_body_distance_is_shapelys_where_apart_and_not_positive_where_they_overlap():
+    """The rectangle-to-obstacle distance the search falls back on where the covering
+    circles find a car too close, against shapely on random rectangles, discs and poses."""
+    shapely = pytest.importorskip("shapely")
+    rng = np.random.default_rng(7)
+    car, disc = _car(t0=0.0), MovingObstacle(np.array([[0.3, -0.2]]), 0.8, 0.0, 0.5,
+                                             np.c_[np.arange(9.0), np.zeros(9), np.zeros(9)])
+    obstacles = MovingObstacles([car, disc])
+    half, centre_x = (2.25, 0.8), 0.3
+    poses = np.c_[rng.uniform(-4, 44, 400), rng.uniform(-6, 8, 400), rng.uniform(-3, 3, 400)]
+    times = rng.uniform(0.0, car.t_end, 400)
+    got = obstacles.body_distance(poses, times, half, centre_x)
+    corners = [(centre_x + a * half[0], b * half[1]) for a, b in ((1, 1), (1, -1), (-1, -1),
+                                                                  (-1, 1))]
+    for (x, y, psi), t, d in zip(poses, times, got, strict=True):
+        body = shapely.Polygon([(x + math.cos(psi) * u - math.sin(psi) * v,
+                                 y + math.sin(psi) * u + math.cos(psi) * v) for u, v in corners])
+        shapes = [shapely.Polygon(o.polygon.vertices) if hasattr(o, "polygon")
+                  else shapely.Point(*o.centre).buffer(o.radius, 256)
+                  for o in obstacles.at(t).items]
+        want = min(body.distance(s) for s in shapes)
+        if want > 0:
+            assert d == pytest.approx(want, abs=2e-3)  # the disc's polygon: 256 sides
+        else:
+            assert d <= 1e-9
+    assert (got < 0).any() and (got > 1).any() and ((got > 0) & (got < 1)).any()
+
+
+def test_body_distance_leaves_other_polygons_to_the_caller():
+    triangle = MovingObstacle(np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]]), 0.0, 0.0, 1.0,
+                              np.array([[10.0, 0.0, 0.0]]))
+    d = MovingObstacles([triangle]).body_distance([[0.0, 0.0, 0.0]], [0.0], (2.0, 1.0))
+    assert d[0] == -np.inf

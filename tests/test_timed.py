@@ -134,10 +134,28 @@ def test_moving_check_of_a_batch_matches_a_sample_by_sample_loop(timed_library):
         clear = all(
             float(moving.at(t + tk).items[0].signed_distance(
                 np.c_[x + costs.offsets * np.cos(h), y + costs.offsets * np.sin(h)]).min())
-            >= costs.radius + margin
+            >= costs.radius + margin or _rectangle_clearance(costs, moving, t + tk, x, y, h)
+            >= margin
             for tk, (x, y), h in zip(ts, world, psi, strict=True))
         want.append(bool(free) and clear)
     assert ok.tolist() == want and any(want) and not all(want)
+
+
+def _rectangle_clearance(costs, moving, t, x, y, psi) -> float:
+    """Shapely's distance from the body rectangle (the covering circles' Footprint) at
+    (x, y, ψ) to the moving obstacles at time t; 0 where they touch (the independent
+    oracle of the rectangle test the circles fall back on)."""
+    shapely = pytest.importorskip("shapely")
+    offsets = np.sort(costs.offsets)
+    spacing = offsets[1] - offsets[0]
+    half_l = 0.5 * spacing * offsets.size
+    half_w = np.sqrt(costs.radius ** 2 - (spacing / 2) ** 2)
+    cx = 0.5 * (offsets[0] + offsets[-1])
+    corners = [(cx + a * half_l, b * half_w) for a, b in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+    body = shapely.Polygon([(x + np.cos(psi) * u - np.sin(psi) * v,
+                             y + np.sin(psi) * u + np.cos(psi) * v) for u, v in corners])
+    return min((body.distance(shapely.Polygon(o.polygon.vertices)) for o in
+                moving.at(t).items), default=np.inf)
 
 
 def test_without_moving_obstacles_or_time_goal_the_plan_is_todays(planning_library):

@@ -85,6 +85,7 @@ class CostModel:
         self._cog = int(np.flatnonzero(self._points == 0)[0])
         self.radius = float(circle_radius)
         self._body = body_cover(self.offsets, self.radius, BODY_COVER_RADIUS_M)
+        self._rectangle = body_rectangle(self.offsets, self.radius)
 
     def body_margins(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """How far [m] the body rectangle itself (not its covering circles) at poses (..., 3)
@@ -110,6 +111,19 @@ class CostModel:
         road, obstacle = self.body_margins(poses)
         return (road >= 0) & (obstacle >= 0)
 
+    def moving_distance(self, poses: np.ndarray, moving: MovingObstacles, t: float
+                        ) -> np.ndarray:
+        """A lower bound [m] on the distance from the body at poses (M, 3) to the moving
+        obstacles at time t [s], negative where they overlap: the body rectangle's exact
+        distance (:meth:`MovingObstacles.body_distance`), or the covering circles' where it
+        does not judge (one circle, a polygon obstacle)."""
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        circles = moving.distance(self.centres(poses), t).min(axis=-1) - self.radius
+        if self._rectangle is None:
+            return circles
+        half, centre_x = self._rectangle
+        return np.maximum(circles, moving.body_distance(poses, t, tuple(half), centre_x))
+
     def pose_free(self, poses: np.ndarray) -> np.ndarray:
         """Whether the footprint at poses (..., 3) is on the road and clear."""
         c = self.centres(np.asarray(poses, float))
@@ -129,6 +143,13 @@ class CostModel:
         out[..., 0] = poses[..., 0:1] + offsets * cos
         out[..., 1] = poses[..., 1:2] + offsets * sin
         return out
+
+    @staticmethod
+    def corners(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Body-frame points (K, 2) [m] placed at poses (..., 3): (..., K, 2)."""
+        c, s = np.cos(poses[..., 2:3]), np.sin(poses[..., 2:3])
+        return np.stack([poses[..., 0:1] + c * points[:, 0] - s * points[:, 1],
+                         poses[..., 1:2] + s * points[:, 0] + c * points[:, 1]], axis=-1)
 
     def evaluate(self, starts: np.ndarray, action: Action, chunk: int = 8
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -257,7 +278,7 @@ class CostModel:
         """The footprint circle centres of ``actions`` every :data:`MOVING_CHECK_DT_S`
         (and at each end), poses linear in time between the path samples, and the bounding
         disc of each span of :data:`MOVING_SPAN_SAMPLES` of them."""
-        points, times, counts = [], [], []
+        points, times, counts, placed = [], [], [], []
         for a in actions:
             keep = np.r_[True, np.diff(a.times) > 1e-9]
             t, path = a.times[keep], a.path[keep]
@@ -267,8 +288,16 @@ class CostModel:
             points.append(self.centres(poses))
             times.append(grid)
             counts.append(grid.size)
+            placed.append(poses)
         xy = np.concatenate(points)  # (N, n, 2)
+        # how far a circle centre, or a corner of the body, moves between two checked times
         within = [np.hypot(*np.diff(p, axis=0).T).max() for p in points if len(p) > 1]
+        if self._rectangle is not None:
+            half, centre_x = self._rectangle
+            corners = centre_x * np.array([1.0, 0.0]) + np.array(
+                [[1, 1], [1, -1], [-1, 1], [-1, -1]]) * half
+            within += [np.hypot(*np.diff(self.corners(p, corners), axis=0).T).max()
+                       for p in placed if len(p) > 1]
         step = float(max(within, default=0.0))
         # spans never cross an action: each action's samples cut every MOVING_SPAN_SAMPLES
         first = np.cumsum([0, *counts[:-1]])
@@ -286,7 +315,8 @@ class CostModel:
         all_times = np.concatenate(times)
         return TimedPoints(np.ascontiguousarray(np.transpose(xy, (2, 1, 0))), all_times,
                            np.array(counts), step, span_starts, span_action, centre,
-                           radius, all_times[span_starts], all_times[span_ends - 1])
+                           radius, all_times[span_starts], all_times[span_ends - 1],
+                           np.concatenate(placed))
 
     def _clear_of(self, moving: MovingObstacles, timed: TimedPoints, pose: np.ndarray,
                   candidates: np.ndarray, t_start: float, clearance: float) -> np.ndarray:
@@ -331,7 +361,17 @@ class CostModel:
         if close.size:
             d[close] = moving.distance(pts[:, close], times[close], near=clearance,
                                        only=only[close]).min(axis=0)
-        out[np.repeat(timed.span_action[spans], in_span[spans])[d < clearance]] = False
+        blocked = np.flatnonzero(d < clearance)
+        if blocked.size and self._rectangle is not None:
+            # the circles stick out of the body (0.4 m beside a 4.5 × 1.6 m car): judge the
+            # rectangle itself, with the margin for the time between checks
+            rel = timed.poses[samples[blocked]]
+            poses = np.column_stack([pose[0] + c * rel[:, 0] - s * rel[:, 1],
+                                     pose[1] + s * rel[:, 0] + c * rel[:, 1], pose[2] + rel[:, 2]])
+            body = moving.body_distance(poses, times[blocked], tuple(self._rectangle[0]),
+                                        self._rectangle[1], only=only[blocked])
+            blocked = blocked[body < clearance - self.radius]
+        out[np.repeat(timed.span_action[spans], in_span[spans])[blocked]] = False
         return out
 
     def screen(self, pose: np.ndarray, rel: tuple, weights: np.ndarray,
@@ -423,6 +463,18 @@ class CostModel:
                                                                    + self.w.epsilon)
         return stage
 
+    def least_cost_rate(self, batch: StageBatch) -> float:
+        """A lower bound on the cost per second [1/s] of every action of ``batch`` from any
+        pose: the pose part of the tracking integrand, the obstacle term and the entry's
+        start are ≥ 0, so a stage costs at least K·∫(body part) (+ K_p^m·|α_max| for a
+        maneuver), whose least ratio to the duration bounds any plan's cost by its
+        duration (the timed search's heuristic where J is ∞)."""
+        durations = np.array([a.duration for a in batch.actions], float)
+        bound = np.where(batch.coast, self.w.K_r * batch.body_integral,
+                         self.w.K_r_m * batch.body_integral
+                         + self.w.K_p_m * np.abs(batch.alpha_max))
+        return float(np.min(bound / np.maximum(durations, 1e-9), initial=np.inf))
+
     def body_integrand(self, vx, yaw_rate):
         """The part of (η − η_ref)ᵀW(η − η_ref) in the body velocities: speed error to
         ẋ_ref and yaw rate (reference 0)."""
@@ -451,19 +503,31 @@ class CostModel:
         return _trapezoid(integrand, times, axis=-1)
 
 
+def body_rectangle(offsets: np.ndarray, radius: float
+                   ) -> tuple[np.ndarray, float] | None:
+    """The body rectangle of the n ≥ 2 covering circles at ``offsets`` [m] of radius
+    ``radius`` [m] (:class:`mplib.planning.geometry.Footprint`: length = n·spacing, width =
+    2·√(r² − (spacing/2)²)): its half sides (along, across) [m] and its centre's offset along
+    the body x axis [m]. None for one circle (the rectangle's size is not known from it)."""
+    offsets = np.sort(np.asarray(offsets, float))
+    if offsets.size < 2:
+        return None
+    spacing = float(offsets[1] - offsets[0])
+    half = np.array([0.5 * spacing * offsets.size,
+                     math.sqrt(max(radius ** 2 - (spacing / 2) ** 2, 0.0))])
+    return half, float(0.5 * (offsets[0] + offsets[-1]))
+
+
 def body_cover(offsets: np.ndarray, radius: float, disc_radius: float) -> np.ndarray | None:
     """Centres (K, 2) [m, body frame] of discs of radius ``disc_radius`` whose union covers the
     body rectangle of the n ≥ 2 covering circles at ``offsets`` [m] of radius ``radius`` [m]
     (:class:`mplib.planning.geometry.Footprint`: length = n·spacing, width =
     2·√(r² − (spacing/2)²)); a grid of spacing ≤ √2·ρ, so every point of the rectangle is
     within ρ of a centre. None for one circle (the rectangle's size is not known from it)."""
-    offsets = np.sort(np.asarray(offsets, float))
-    if offsets.size < 2:
+    rectangle = body_rectangle(offsets, radius)
+    if rectangle is None:
         return None
-    spacing = float(offsets[1] - offsets[0])
-    length = spacing * offsets.size
-    width = 2.0 * math.sqrt(max(radius ** 2 - (spacing / 2) ** 2, 0.0))
-    centre_x = 0.5 * (offsets[0] + offsets[-1])  # the CoG, for the symmetric cover
+    (length, width), centre_x = 2.0 * rectangle[0], rectangle[1]
 
     def axis(size: float) -> np.ndarray:
         count = max(1, math.ceil(size / (math.sqrt(2.0) * disc_radius)))
@@ -506,7 +570,8 @@ class TimedPoints:
     counts : ndarray (A,) int
         Checked times of each action.
     step : float
-        Largest distance a centre moves between two checked times of an action [m].
+        Largest distance a circle centre or a corner of the body rectangle moves between
+        two checked times of an action [m].
     span_starts : ndarray (S,) int
         First checked time of each span: :data:`MOVING_SPAN_SAMPLES` consecutive checked
         times of one action (fewer at its end).
@@ -530,6 +595,9 @@ class TimedPoints:
     span_radius: np.ndarray
     span_from: np.ndarray
     span_to: np.ndarray
+    poses: np.ndarray
+    """(N, 3): the pose [X m, Y m, ψ rad] at every checked time, in the start frame (the
+    body rectangle's, judged where the circles find an obstacle too close)."""
 
 
 @dataclass(frozen=True)

@@ -213,19 +213,10 @@ class MovingObstacles:
         out = np.full(flat.shape[0], np.inf)
         if not self.items:
             return out.reshape(shape)
-        t0, dt, t_end, last, reach = self._sweep[:5]
-        # every (point, obstacle) pair asked for and present then, all obstacles at once
-        pair = ((t[:, None] >= t0 - TIME_TOLERANCE_S) & (t[:, None] <= t_end + TIME_TOLERANCE_S))
-        if only is not None:
-            pair &= np.broadcast_to(only, (*shape, len(self.items))).reshape(pair.shape)
-        point, k = np.nonzero(pair)
+        reach = self._sweep[4]
+        point, k, poses = self._pairs(t, shape, only)
         if point.size == 0:
             return out.reshape(shape)
-        # the poses as MovingObstacle.poses_at interpolates them (a single pose: f = 0)
-        s = np.clip((t[point] - t0[k]) / dt[k], 0.0, last[k])
-        i = np.maximum(np.minimum(s.astype(np.int64), last[k] - 1), 0)
-        f = (s - i)[:, None]
-        poses = self._poses[k, i] * (1.0 - f) + self._poses[k, i + 1] * f
         rel = flat[point] - poses[:, :2]
         d = np.hypot(*rel.T) - reach[k]
         close = np.flatnonzero(d < near)
@@ -239,6 +230,81 @@ class MovingObstacles:
         np.minimum.at(out, point, d)
         return out.reshape(shape)
 
+    def _pairs(self, t: np.ndarray, shape: tuple, only: ArrayLike | None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every (query, obstacle) pair asked for (``only``) whose obstacle is present at the
+        query's time t (M,) [s]: the query and obstacle indices, and the obstacle's pose
+        then (as :meth:`MovingObstacle.poses_at` interpolates it; a single pose: f = 0)."""
+        t0, dt, t_end, last = self._sweep[:4]
+        pair = ((t[:, None] >= t0 - TIME_TOLERANCE_S) & (t[:, None] <= t_end + TIME_TOLERANCE_S))
+        if only is not None:
+            pair &= np.broadcast_to(only, (*shape, len(self.items))).reshape(pair.shape)
+        point, k = np.nonzero(pair)
+        s = np.clip((t[point] - t0[k]) / dt[k], 0.0, last[k])
+        i = np.maximum(np.minimum(s.astype(np.int64), last[k] - 1), 0)
+        f = (s - i)[:, None]
+        return point, k, self._poses[k, i] * (1.0 - f) + self._poses[k, i + 1] * f
+
+    def body_distance(self, poses: ArrayLike, times: ArrayLike, half: tuple[float, float],
+                      centre_x: float = 0.0, only: ArrayLike | None = None) -> np.ndarray:
+        """Distance [m] from a rectangle at each pose (M, 3) [X m, Y m, ψ rad] and time (M,)
+        [s] to the nearest moving obstacle present then (∞ where none is): exact where they
+        are apart, ≤ 0 where they overlap.
+
+        The rectangle has half sides ``half`` = (along, across) [m] and its centre
+        ``centre_x`` [m] ahead of the pose along its x axis (a car's body about its CoG).
+        Against a rectangle (a CommonRoad car) the two are apart iff one of the four side
+        directions separates their projections, and then their distance is the least
+        distance of a corner of either to the other (convex shapes); against a disc, the
+        distance from its centre to the rectangle minus its radius. Against any other
+        polygon it returns −∞ (this test does not judge it: a caller keeps its own verdict).
+        ``only`` (M, O) bool: the obstacles to look at for each pose."""
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        t = np.broadcast_to(np.asarray(times, float), poses.shape[:1])
+        out = np.full(poses.shape[0], np.inf)
+        if not self.items or poses.shape[0] == 0:
+            return out
+        point, k, other = self._pairs(t, poses.shape[:1], only)
+        if point.size == 0:
+            return out
+        mine = poses[point]
+        cos, sin = np.cos(mine[:, 2]), np.sin(mine[:, 2])
+        centre = mine[:, :2] + centre_x * np.c_[cos, sin]
+        axes = np.stack([np.c_[cos, sin], np.c_[-sin, cos]], axis=1)  # (P, 2, 2): rows u, v
+        half_a = np.asarray(half, float)
+        d = np.full(point.size, -np.inf)
+        shapes = self._shapes
+        for j in np.unique(k):
+            sel = np.flatnonzero(k == j)
+            kind, shape_centre, shape_half = shapes[j]
+            if kind == "polygon":
+                continue
+            oc, on = np.cos(other[sel, 2]), np.sin(other[sel, 2])
+            o_axes = np.stack([np.c_[oc, on], np.c_[-on, oc]], axis=1)
+            o_centre = other[sel, :2] + np.einsum("pij,i->pj", o_axes, shape_centre)
+            rel = o_centre - centre[sel]
+            if kind == "disc":  # the disc's centre in the rectangle's frame
+                local = np.einsum("pij,pj->pi", axes[sel], rel)
+                d[sel] = _box_distance(local, half_a) - shape_half[0]
+                continue
+            d[sel] = _boxes_distance(rel, axes[sel], half_a, o_axes, shape_half)
+        np.minimum.at(out, point, d)
+        return out
+
+    @cached_property
+    def _shapes(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """Each obstacle's shape for :meth:`body_distance`: ("box", centre, half sides),
+        ("disc", centre, (radius,)) or ("polygon", ...) in its own frame [m]."""
+        out = []
+        for o in self.items:
+            if o.radius > 0:
+                out.append(("disc", o.vertices[0], np.array([o.radius])))
+            elif o._box is not None:
+                out.append(("box", *o._box))
+            else:
+                out.append(("polygon", np.zeros(2), np.zeros(2)))
+        return out
+
     @cached_property
     def _poses(self) -> np.ndarray:
         """Every obstacle's poses side by side (O, N + 1, 3), padded by repeating its last
@@ -250,3 +316,33 @@ class MovingObstacles:
     def at(self, t: float) -> Obstacles:
         """What they occupy at time t [s], as static obstacles (for pictures and summaries)."""
         return Obstacles(o for o in (item.at(t) for item in self.items) if o is not None)
+
+
+def _box_distance(local: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Signed distance [m] of points (P, 2) in a box's frame to the box of half sides
+    ``half`` (2,) or (P, 2) about the origin: negative inside."""
+    q = np.abs(local) - half
+    return np.hypot(*np.maximum(q, 0.0).T) + np.minimum(q.max(axis=1), 0.0)
+
+
+_CORNERS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
+
+
+def _boxes_distance(rel: np.ndarray, axes_a: np.ndarray, half_a: np.ndarray,
+                    axes_b: np.ndarray, half_b: np.ndarray) -> np.ndarray:
+    """Distance [m] between box A (half sides ``half_a``, axes ``axes_a`` (P, 2, 2), rows its
+    x and y directions) and box B (``half_b``, ``axes_b``, centre ``rel`` (P, 2) from A's):
+    exact where apart, the largest separating gap (≤ 0) where they overlap."""
+    normals = np.concatenate([axes_a, axes_b], axis=1)  # (P, 4, 2)
+    radius = (np.abs(np.einsum("pnj,pij->pni", normals, axes_a)) @ half_a
+              + np.abs(np.einsum("pnj,pij->pni", normals, axes_b)) @ half_b)
+    gap = (np.abs(np.einsum("pnj,pj->pn", normals, rel)) - radius).max(axis=1)
+    apart = gap > 0
+    # corners of B in A's frame, of A in B's frame
+    b_corners = rel[:, None] + np.einsum("ci,pij->pcj", _CORNERS * half_b, axes_b)
+    in_a = np.einsum("pcj,pij->pci", b_corners, axes_a)
+    a_corners = -rel[:, None] + np.einsum("ci,pij->pcj", _CORNERS * half_a, axes_a)
+    in_b = np.einsum("pcj,pij->pci", a_corners, axes_b)
+    corner = np.minimum(_box_distance(in_a.reshape(-1, 2), half_a).reshape(-1, 4).min(axis=1),
+                        _box_distance(in_b.reshape(-1, 2), half_b).reshape(-1, 4).min(axis=1))
+    return np.where(apart, corner, gap)

@@ -397,18 +397,21 @@ class Planner:
 
     # ------------------------------------------------------------------ query
     def _expand(self, pose: np.ndarray, q: str, moving: MovingObstacles | None = None,
-                t: float = 0.0, margin: float = 0.0, dead_ends: bool = False):
+                t: float = 0.0, margin: float = 0.0, dead_ends: bool = False,
+                exact_body: bool = False):
         """Every feasible action from (pose, q): actions, costs, end poses, J at the ends
         and whether the ends are in the target set; and J at (pose, q) itself (looked up
         in the same call). With ``moving`` obstacles, the actions start at scenario time
         ``t`` [s] and must clear them by the footprint radius + ``margin`` [m]. Actions
         whose end has J = ∞ (no way on to the target) are left out unless ``dead_ends``
-        (the timed search tests the goal inside them)."""
+        (the timed search goes on through them). ``exact_body``: a sample the covering
+        circles find off the road or blocked is judged again with the body rectangle
+        (:meth:`CostModel.price`)."""
         if q not in self._batches:
             self._expanded += 1
             here = float(self.value(pose, np.array([self.trims.index(q)]))[0])
             return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), here
-        return self._priced(self._batches[q], pose, moving, t, margin, dead_ends)
+        return self._priced(self._batches[q], pose, moving, t, margin, dead_ends, exact_body)
 
     @property
     def entering(self) -> bool:
@@ -416,11 +419,12 @@ class Planner:
         return self._entry is not None
 
     def _expand_start(self, pose: np.ndarray, q: str, moving: MovingObstacles | None = None,
-                      t: float = 0.0, margin: float = 0.0, dead_ends: bool = False):
+                      t: float = 0.0, margin: float = 0.0, dead_ends: bool = False,
+                      exact_body: bool = True):
         """:meth:`_expand` for the start node: the entry stages where the query's start
         speed is no trim's (J at ``pose`` then in ``q``, the trim nearest it)."""
         if self._entry is None and q not in self._batches:
-            return self._expand(pose, q, moving, t, margin, dead_ends)
+            return self._expand(pose, q, moving, t, margin, dead_ends, exact_body=True)
         # the body rectangle, not its covering circles, where they find the start blocked
         return self._priced(self._entry or self._batches[q], pose, moving, t, margin,
                             dead_ends, exact_body=True)

@@ -96,6 +96,17 @@ class Goal:
             np.maximum(self.y[0] - p[1], p[1] - self.y[1]), 0.0)
         return t + float(np.hypot(*gap)) / fastest
 
+    def time_to_go(self, p: np.ndarray, t: float, fastest: float) -> float:
+        """A lower bound on the time [s] a plan from (p, t) still lasts to meet the goal: to
+        reach its pose set (the box, and the nearest of its polygons where it has them) at
+        speeds ≤ fastest [m/s], and to wait for its time window to open."""
+        reach = self.earliest(p, t, fastest) - t
+        if self.polygons:
+            gap = min(float(poly.signed_distance(p[None, :2])[0]) for poly in self.polygons)
+            reach = max(reach, gap / fastest)
+        wait = self.time[0] - t if self.time is not None else 0.0
+        return max(reach, wait, 0.0)
+
     def too_late(self, p: np.ndarray, t: float, fastest: float) -> bool:
         return self.time is not None and self.earliest(p, t, fastest) > self.time[1] + 1e-9
 
@@ -178,12 +189,22 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     # per goal state, the trims whose speed meets it
     speed_ok = [{q: bool(g.speed_ok(planner.lib.trims[q].body_state[0])) for q in planner.trims}
                 for g in goals]
+    rate = min((planner.costs.least_cost_rate(b) for b, _ in planner._batches.values()),
+               default=0.0)
 
     def too_late(p: np.ndarray, t: float) -> bool:
         return all(g.too_late(p, t, fastest) for g in goals)
 
     def earliest(p: np.ndarray, t: float) -> float:
         return min(g.earliest(p, t, fastest) for g in goals)
+
+    def time_to_go(p: np.ndarray, t: float) -> float:
+        return min(g.time_to_go(p, t, fastest) for g in goals)
+
+    def heuristic(p: np.ndarray, t: float, j: float) -> tuple[float, int]:
+        """h and its tier: J where finite (tier 0), else the admissible bound of the least
+        cost rate × the time still to go (tier 1: after every node J finds a way on)."""
+        return (j, 0) if math.isfinite(j) else (rate * time_to_go(p, t), 1)
 
     def passable(g: Goal, ok: dict) -> bool:  # a trim or a maneuver meets its speed
         return g.speed is None or any(ok.values()) or any(
@@ -202,8 +223,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 if speeds is not None else "no goal state's speed interval holds")
         return result(None, None, f"{what} the speed of no planned trim ({found} m/s) and is "
                       "passed by no maneuver", None, 0)
-    if moving is not None and np.min(moving.distance(planner.costs.centres(pose), t0)) < (
-            planner.costs.radius):
+    if moving is not None and planner.costs.moving_distance(pose, moving, t0)[0] < 0:
         return result(None, None, f"the start pose collides with a moving obstacle at "
                       f"t0 = {t0:g} s", None, 0)
     if too_late(pose, t0):
@@ -214,18 +234,17 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     # latest time any expanded node reached
     seen = {"in_target": math.inf, "late": math.inf, "latest": t0}
     qi = {q: i for i, q in enumerate(planner.trims)}
-    h0 = float(planner.value(pose, np.array([qi[trim]]))[0])
-    if not math.isfinite(h0) and bool(planner.costs.body_free(pose)):
-        # J is interpolated from grid states the covering circles may find blocked next to
-        # a declared start; the stages from the start judge the body itself, and their ends
-        # J again (h = 0 at the root is admissible)
-        h0 = 0.0
-    for w in WEIGHTS:
-        if not math.isfinite(h0):
-            break
+    j0 = float(planner.value(pose, np.array([qi[trim]]))[0])
+    h0, tier0 = heuristic(pose, t0, j0)
+    # J gives no direction where it is 0 or ∞ at the start (a time-only goal, or a start
+    # the DP finds unreachable): a first pass goes deepest in the time still to go
+    runs: list[float | None] = ([None] if h0 == 0 or tier0 else []) + list(WEIGHTS)
+    for w in runs:
         passes += 1
         counter = 0
-        heap = [(w * h0, 0.0, counter, pose, trim, t0, None)]
+        informed = False  # some node's h > 0: a larger w orders the nodes otherwise
+        heap = [(_priority(w, tier0, 0.0, h0, time_to_go(pose, t0)), 0.0, counter, pose, trim,
+                 t0, None)]
         closed: set = set()
         complete = True
         while heap:
@@ -263,10 +282,11 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             for act, e, c in into:  # h = 0: they end in the goal
                 if best is None or g + c < best[0]:
                     counter += 1
-                    heapq.heappush(heap, (g + c, g + c, counter, e, None, t + act.duration,
-                                          (act, p, e, c, node)))
-            for act, c, e, h in zip(acts, costs, ends, to_go, strict=True):
+                    heapq.heappush(heap, (_priority(w, 0, g + c, 0.0, 0.0), g + c, counter, e,
+                                          None, t + act.duration, (act, p, e, c, node)))
+            for act, c, e, j in zip(acts, costs, ends, to_go, strict=True):
                 g2, t2 = g + float(c), t + act.duration
+                h, tier = heuristic(e, t2, float(j))
                 if best is not None and g2 + h >= best[0]:
                     continue
                 if too_late(e, t2):
@@ -274,18 +294,30 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                     continue
                 if state_key(e, act.to_trim, t2) in closed:
                     continue
+                informed |= h > 0
                 counter += 1
-                heapq.heappush(heap, (g2 + w * h, g2, counter, e, act.to_trim, t2,
-                                      (act, p, e, float(c), node)))
-        if complete:
-            weight = w
+                heapq.heappush(heap, (_priority(w, tier, g2, h, time_to_go(e, t2)), g2,
+                                      counter, e, act.to_trim, t2, (act, p, e, float(c), node)))
         if exhausted:
             break
+        if complete and w is not None:
+            weight = w
+            if not informed:  # h = 0 throughout: every weight orders the nodes alike
+                weight = 1.0
+                break
     if best is not None:
         return result(unwind(best[1]), best[2], "", weight, passes)
     return result(None, None, _reason(planner, goals, moving, seen, exhausted,
-                                      max_expansions, time_limit_s, expansions, h0), weight,
+                                      max_expansions, time_limit_s, expansions, j0), weight,
                   passes)
+
+
+def _priority(w: float | None, tier: int, g: float, h: float, to_go: float) -> tuple:
+    """A node's place in the heap: its tier (0: J knows a way on from it; 1: J is ∞ there),
+    then f = g + w·h; in the first pass (``w`` None, where J gives no direction at the
+    start) the time still to go [s] instead, least first, then g + h (a depth-first dive
+    that reaches the goal's time, or its box, before it widens)."""
+    return (tier, g + w * h) if w is not None else (tier, to_go, g + h)
 
 
 GOAL_TIME_STEP_S = 0.02
@@ -319,7 +351,8 @@ def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float,
     from a start already in the goal: a stage of a few milliseconds into it is no
     trajectory.)"""
     acts, costs, ends, to_go, _, _ = (expand or planner._expand)(p, q, moving, t, margin,
-                                                                 dead_ends=True)
+                                                                 dead_ends=True,
+                                                                 exact_body=True)
     into = []
     if not from_start_in_goal:
         for goal, ok in zip(goals, speed_ok, strict=True):
@@ -328,8 +361,8 @@ def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float,
                 if final is not None:
                     into.append(final)
         into += _goals_inside(planner, p, t, acts, moving, margin, goals)
-    on = np.isfinite(to_go).nonzero()[0]  # the successors: a way on to the target
-    return ([acts[k] for k in on], costs[on], ends[on], to_go[on]), into
+    # every feasible successor, J = ∞ at its end included (the search's tier 1)
+    return (acts, costs, ends, to_go), into
 
 
 def _goals_inside(planner, p: np.ndarray, t: float, acts: list, moving, margin: float,
@@ -406,10 +439,22 @@ def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, goal: Goal, movin
 
 
 def _reason(planner, goals, moving, seen, exhausted, max_expansions,
-            time_limit_s, expansions, h0) -> str:
+            time_limit_s, expansions, j0) -> str:
+    """Why the search found no plan; where J is ∞ at the start, that first (the search
+    went on through the states the DP finds unreachable, with the fallback bound)."""
+    why = _search_reason(planner, goals, moving, seen, exhausted, max_expansions,
+                         time_limit_s, expansions)
+    if math.isfinite(j0):
+        return why
+    reach = float(planner.attrs.get("reachable_fraction", math.nan))
+    return (f"the value function finds the start unreachable (J = ∞ there; it reaches the "
+            f"target from {100 * reach:.1f} % of the free grid states), and the search "
+            f"through the states it finds unreachable found none either: {why}")
+
+
+def _search_reason(planner, goals, moving, seen, exhausted, max_expansions,
+                   time_limit_s, expansions) -> str:
     window, speeds = (goals[0].time, goals[0].speed) if len(goals) == 1 else (None, None)
-    if not math.isfinite(h0):
-        return planner._infeasible_reason()
     if all(g.time is not None for g in goals) and not exhausted and math.isfinite(
             seen["late"]) and (
             not math.isfinite(seen["in_target"])):
