@@ -18,7 +18,7 @@ from mplib.scenario.load import load_scenario
 from .conftest import ROOT
 
 DATA = Path(__file__).parent / "data" / "timed"
-NAMES = ("overtake", "overtake_window", "overtake_too_soon", "overtake_slow")
+NAMES = ("overtake", "overtake_window", "overtake_too_soon", "overtake_slow", "follow_time")
 
 
 @pytest.fixture(scope="module")
@@ -109,9 +109,9 @@ def test_impossible_time_window_and_speed_are_refused_with_the_reason(timed_libr
 
 def test_small_budget_is_an_honest_refusal(timed_library):
     scen, planner, moving = _setup(timed_library, "overtake")
-    plan = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=3)
+    plan = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=1)
     assert not plan.feasible
-    assert plan.reason == "no plan clear of the moving obstacles within 3 expansions"
+    assert plan.reason == "no plan clear of the moving obstacles within 1 expansions"
 
 
 def test_moving_check_of_a_batch_matches_a_sample_by_sample_loop(timed_library):
@@ -410,3 +410,62 @@ def test_prefilter_gives_the_plan_of_the_exact_check_on_a_crowded_road(timed_lib
     assert exact.stages is not None and _stages(fast) == _stages(exact)
     assert (fast.expansions, fast.passes, fast.weight, fast.priced) == (
         exact.expansions, exact.passes, exact.weight, exact.priced)
+
+
+def _follower(planner, gap: float, speed: float) -> MovingObstacles:
+    """A 4.5 × 1.8 m car driving +X at ``speed`` [m/s] along Y = 0 with its rear ``gap`` [m]
+    ahead of the front of the planned body at (150, 0, 0)."""
+    from mplib.planning.costs import body_rectangle
+
+    (half_l, _), centre_x = body_rectangle(planner.costs.offsets, planner.costs.radius)
+    rear = 150.0 + centre_x + half_l + gap
+    t = np.arange(21) * 0.5
+    return MovingObstacles([MovingObstacle(CAR, 0.0, 0.0, 0.5,
+                                           np.c_[rear + 2.25 + speed * t, 0 * t, 0 * t])])
+
+
+def test_a_car_close_ahead_is_judged_with_the_body_not_its_covering_circles(timed_library):
+    """The three covering circles reach ~0.44 m ahead of the paper car's body: a car driving
+    away just ahead, clear of the body by more than the margin, blocked every action."""
+    _, planner, _ = _setup(timed_library, "overtake")
+    batch, _ = planner._batches["straight"]
+    coasts = [k for k, a in enumerate(batch.actions) if a.kind == "coast"]
+    speed = float(batch.actions[coasts[0]].body[0, 0])
+    pose = np.array([150.0, 0.0, 0.0])
+    near = _follower(planner, 0.0, speed)
+    margin = moving_margin([batch], near)
+    clear = _follower(planner, margin + 0.1, speed)
+    _, ok, _ = planner.costs.price(batch, pose, clear, 0.0, margin)
+    assert ok[coasts].all()
+    # the circles alone find it too close: their front reaches past the body by more
+    circles = clear.distance(planner.costs.centres(pose), 0.0).min() - planner.costs.radius
+    assert circles < margin
+    touching = _follower(planner, 0.5 * margin, speed)
+    _, ok, _ = planner.costs.price(batch, pose, touching, 0.0, margin)
+    assert not ok[coasts].any()
+
+
+def test_a_start_the_value_function_finds_unreachable_is_still_searched(timed_library):
+    """J = ∞ at the start (the DP's own margins) no longer ends the search at t = 0: it goes
+    on with the admissible cost-rate bound, and a refusal says J was ∞ there."""
+    scen, planner, moving = _setup(timed_library, "overtake")
+    J, costs = planner._contexts["all"]
+    planner._contexts["all"] = (np.full_like(J, np.inf), costs)  # what plan() uses
+    plan = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=3000)
+    assert plan.predicted_cost == np.inf
+    assert plan.feasible and _in_target(scen, plan) and _clearance(scen, plan) >= 0
+    plan = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=1)
+    assert not plan.feasible
+    assert plan.reason.startswith("the value function finds the start unreachable (J = ∞")
+    assert plan.reason.endswith("no plan clear of the moving obstacles within 1 expansions")
+
+
+def test_a_time_only_goal_is_met_by_a_dive_to_its_time(timed_library):
+    """Anywhere on the road at t = 8 s: J = 0 everywhere, so a search on g alone widens over
+    every cheap early node (48 expansions here); the dive to the goal's time needs 26."""
+    scen, planner, moving = _setup(timed_library, "follow_time")
+    result = timed_search(planner, np.array(scen.start.pose), "straight", 0.0, moving, 30, None)
+    assert result.stages is not None and result.arrival_time == pytest.approx(8.0)
+    plan = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=30)
+    assert plan.feasible and _clearance(scen, plan) >= 0
+    assert plan.arrival_time == pytest.approx(8.0)

@@ -230,6 +230,12 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
 
     goal_speed = target.get("speed")
     needed = needed_speeds(v0, target, start, goal_centre)
+    leader = _leader_speed(scen, net, chain, start, k0, dt, target)
+    if leader is not None and leader[0] < needed[0]:
+        needed = (leader[0], needed[1])
+        notes.append(f"obstacle {leader[1]} ahead in the start's lane slows to "
+                     f"{leader[0]:.1f} m/s before the goal's time: the speeds needed reach "
+                     "down to it (to follow it)")
     trim, allow, vehicle = "straight", None, "paper_car"
     if library_path is not None:
         trim, allow, vehicle = _check_library(library_path, mu, v0, goal_speed, needed, notes)
@@ -623,6 +629,37 @@ def needed_speeds(v0: float, target: dict, start, goal_centre) -> tuple[float, f
                 v = _cruise_speed(v0, distance, t)
                 lo, hi = min(lo, v), max(hi, v)
     return lo, hi
+
+
+def _leader_speed(scen, net, chain: list[int], start, k0: int, dt: float, target: dict
+                  ) -> tuple[float, int] | None:
+    """The slowest speed [m/s] (and its obstacle's id) that a dynamic obstacle ahead of the
+    start on its lane chain (a lanelet of ``chain`` at the initial time, in front of the
+    start's heading) drives at from the initial time until the goal's time window closes
+    (its whole trajectory for a goal without time): in traffic the ego may have to follow
+    it that slowly, so the trims down to it are needed. None without such an obstacle."""
+    lanes = set(chain)
+    heading = np.array([math.cos(start[2]), math.sin(start[2])])
+    k_end = k0 + round(target["time"][1] / dt) if "time" in target else math.inf
+    best: tuple[float, int] | None = None
+    for o in scen.dynamic_obstacles:
+        prediction = getattr(o, "prediction", None)
+        states = [o.initial_state, *getattr(getattr(prediction, "trajectory", None),
+                                            "state_list", [])]
+        now = [s for s in states if int(s.time_step) >= k0]
+        if not now or getattr(now[0], "velocity", None) is None:
+            continue
+        position = np.asarray(now[0].position, float)
+        if float((position - start[:2]) @ heading) <= 0:
+            continue
+        found = net.find_lanelet_by_position([position])[0]
+        if not lanes.intersection(int(i) for i in found):
+            continue
+        speeds = [abs(float(s.velocity)) for s in now
+                  if int(s.time_step) <= k_end and getattr(s, "velocity", None) is not None]
+        if speeds and (best is None or min(speeds) < best[0]):
+            best = (min(speeds), int(o.obstacle_id))
+    return best
 
 
 def _cruise_speed(v0: float, distance: float, duration: float) -> float:

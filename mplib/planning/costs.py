@@ -252,7 +252,11 @@ class CostModel:
         n = self.offsets.size
         free = np.minimum(f[0, :n], f[1, :n]).min(axis=0)
         if exact_body:
-            blocked = np.flatnonzero(free < self.radius)
+            # a circle centre is a point of the body: where one is off the road or in an
+            # obstacle the action is out, and only the other actions' samples are judged again
+            out = np.maximum.reduceat(free < 0, batch.starts)
+            sample_out = np.repeat(out, np.diff(np.r_[batch.starts, free.size]))
+            blocked = np.flatnonzero((free < self.radius) & ~sample_out)
             if blocked.size:
                 cog = xy.reshape(batch.points.shape)[:, self._cog, blocked].T
                 poses = np.column_stack([cog, p0 + batch.heading[blocked]])
