@@ -1,0 +1,303 @@
+"""solve-dp's fast paths (issue 20) give today's values bit for bit: the target test that
+tests each position once, the tiled road-clearance raster, and the stage times recorded."""
+
+import json
+
+import numpy as np
+import pytest
+
+from mplib.planning import geometry
+from mplib.planning.dp import cell_target, product_cell_target
+from mplib.planning.fields import rasterise
+from mplib.planning.geometry import (
+    Obstacles,
+    Polygon,
+    Region,
+    Road,
+    TargetSet,
+    raster_signed_distance,
+    target_set_contains,
+)
+from tests import paths
+
+OUTER = [[0.0, 0.0], [30.0, 0.0], [30.0, 4.0], [12.0, 9.0], [12.0, 20.0], [8.0, 20.0],
+         [8.0, 6.0], [0.0, 6.0]]
+HOLE = [[2.0, 2.0], [5.0, 2.0], [5.0, 4.0], [2.0, 4.0]]
+ISLAND = [[20.0, 10.0], [24.0, 10.0], [22.0, 14.0]]
+
+
+def _count_pairs(monkeypatch) -> list[int]:
+    """Record the (point, edge) pairs every distance and crossing test evaluates."""
+    pairs = [0]
+    closest, crossings = geometry._closest_on_segments, geometry._crossings
+
+    def counted_closest(points, a, *rest):
+        pairs[0] += len(points) * len(a)
+        return closest(points, a, *rest)
+
+    def counted_crossings(points, a, b):
+        pairs[0] += len(points) * len(a)
+        return crossings(points, a, b)
+
+    monkeypatch.setattr(geometry, "_closest_on_segments", counted_closest)
+    monkeypatch.setattr(geometry, "_crossings", counted_crossings)
+    return pairs
+
+
+@pytest.mark.parametrize("tile", [1, 3, 8, 32])
+def test_tiled_clearance_equals_the_brute_force_distance_bit_for_bit(tile):
+    region = Region([OUTER, HOLE, ISLAND])
+    # nodes on the vertices and along the edges (x = 0, 2, 5, 8, 12, 30; y = 0, 2, 4, 6, 20):
+    # the boundary cases of the crossing test and of the nearest edge
+    xs, ys = np.arange(-2.0, 32.01, 0.25), np.arange(-3.0, 23.01, 0.25)
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+    assert np.array_equal(raster_signed_distance(region.rings, xs, ys, tile),
+                          region.signed_distance(pts))
+
+
+def test_tiled_clearance_tests_far_fewer_pairs_than_every_node_against_every_edge(monkeypatch):
+    region = Region([OUTER, HOLE, ISLAND])
+    xs, ys = np.arange(-2.0, 32.01, 0.1), np.arange(-3.0, 23.01, 0.1)
+    pairs = _count_pairs(monkeypatch)
+    raster_signed_distance(region.rings, xs, ys)
+    brute = 2 * xs.size * ys.size * sum(len(r.vertices) for r in region.rings)
+    assert pairs[0] < brute / 3
+
+
+def test_rasterise_of_an_area_road_equals_the_brute_force_fields():
+    road = Road.from_area([OUTER, HOLE], [[0.5, 1.0], [29.0, 1.0]])
+    args = (road, Obstacles(), road.centerline, np.array([-3.0, -3.0]),
+            np.array([33.0, 23.0]), 0.2)
+    fast, brute = rasterise(*args), rasterise(*args, brute_force=True)
+    assert np.array_equal(fast.data, brute.data)
+    assert np.array_equal(fast.origin, brute.origin)
+
+
+def _cell_poses():
+    x, y, psi = np.arange(0.0, 20.0, 1.0), np.arange(0.0, 10.0, 1.0), np.radians(
+        np.arange(-180.0, 180.0, 10.0))[1:]
+    poses = np.stack(np.meshgrid(x, y, psi, indexing="ij"), axis=-1).reshape(-1, 3)
+    return x, y, psi, poses
+
+
+def test_the_cell_target_test_equals_the_reference_and_tests_each_position_once(monkeypatch):
+    x, y, psi, poses = _cell_poses()
+    polygons = [[[4.0, 2.0], [9.5, 2.5], [9.0, 6.0], [4.5, 5.5]], HOLE]
+    box, heading = ([2.0, 12.0], [0.0, 8.0]), [-0.5, 1.0]
+
+    reference = cell_target(lambda p: target_set_contains(*box, heading, polygons, p,
+                                                          reference=True), x, y, psi)(poses)
+    tested = [0]
+    contains = Polygon.contains
+
+    def counted(self, points):
+        tested[0] += np.asarray(points).reshape(-1, 2).shape[0]
+        return contains(self, points)
+
+    monkeypatch.setattr(Polygon, "contains", counted)
+    fast = product_cell_target(TargetSet(*box, heading, polygons), x, y, psi)(poses)
+    assert np.array_equal(fast, reference) and 0 < fast.sum() < fast.size
+    # 3 × 3 positions per column at most, each tested once per polygon (27 × 35 asked)
+    assert tested[0] <= len(polygons) * 9 * x.size * y.size
+    node = target_set_contains(*box, heading, polygons, poses)
+    assert np.array_equal(node, target_set_contains(*box, heading, polygons, poses,
+                                                    reference=True))
+
+
+def test_a_target_set_of_a_single_pose_keeps_its_shape():
+    inside = target_set_contains([0.0, 1.0], [0.0, 1.0], None, [[[0, 0], [1, 0], [0, 1]]],
+                                 [0.2, 0.2, 0.0])
+    assert inside.shape == () and bool(inside)
+
+
+DATA = paths.DATA / "commonroad"
+
+
+@pytest.fixture(scope="module")
+def lanker(tmp_path_factory):
+    """USA_Lanker-1_1 (an area road with a goal polygon) imported for the shipped
+    paper_car_mu090, and that library."""
+    pytest.importorskip("commonroad", reason="needs the extra mplib[commonroad]")
+    from typer.testing import CliRunner
+
+    from mplib.cli import app
+    from mplib.library import read_library
+    from mplib.resources import shipped
+    from mplib.scenario.load import load_scenario
+
+    out = tmp_path_factory.mktemp("lanker") / "lanker.yaml"
+    res = CliRunner().invoke(app, ["commonroad", "import", str(DATA / "USA_Lanker-1_1_T-1.xml"),
+                                   "--out", str(out), "--library", "paper_car_mu090"])
+    assert res.exit_code == 0, res.output
+    return load_scenario(out), read_library(shipped("library")["paper_car_mu090"])
+
+
+def test_commonroad_problem_fast_equals_reference(lanker):
+    from mplib.planning.problem import value_problem
+
+    loaded, lib = lanker
+    assert loaded.scenario.target.polygons  # the cell test goes through the polygon path
+    fast, reference = (value_problem(lib, loaded, reference=r) for r in (False, True))
+    assert np.array_equal(fast.costs.fields.data, reference.costs.fields.data)
+    assert np.array_equal(fast.area.columns, reference.area.columns)
+    targets = fast.target_cells()
+    assert np.array_equal(targets, reference.target_cells()) and targets.any()
+
+
+@pytest.mark.slow
+def test_commonroad_value_function_fast_equals_reference_and_records_its_stages(lanker,
+                                                                                tmp_path):
+    import shutil
+
+    import h5py
+
+    from mplib.pipeline import STAGES, solve_dp
+    from mplib.resources import shipped
+
+    loaded, _ = lanker
+    library = tmp_path / "lib.h5"
+    shutil.copy(shipped("library")["paper_car_mu090"], library)
+    fast = solve_dp(loaded, library)
+    reference = solve_dp(loaded, library, reference=True, write=False)
+    assert np.array_equal(fast.value.J, reference.value.J)
+    assert np.array_equal(fast.value.best_action, reference.value.best_action)
+    assert list(fast.stage_times) == list(STAGES) and all(
+        s > 0 for s in fast.stage_times.values())
+    with h5py.File(library) as f:
+        stored = json.loads(f[f"value_functions/{loaded.scenario.name}"].attrs["stage_times_s"])
+    assert list(stored) == list(STAGES)
+    assert stored["sweeps"] == round(fast.stage_times["sweeps"], 3)
+
+
+def test_evaluate_placing_only_the_live_placements_equals_placing_every_sample(lanker):
+    """evaluate places each chunk of samples only for the placements still alive; the
+    numbers must be those of placing every sample of every start and checking them all."""
+    from mplib.planning.geometry import place_path, wrap_angle
+    from mplib.planning.problem import value_problem
+
+    loaded, lib = lanker
+    problem = value_problem(lib, loaded)
+    costs = problem.costs
+    cells = np.random.default_rng(3).choice(problem.n_cells, 3000, replace=False)
+    starts = problem.cell_poses(cells)
+    checked = 0
+    for q in problem.trims:
+        for action in problem.actions[q][::3]:
+            cost, feasible, end, _ = costs.evaluate(starts, action)
+            world = place_path(starts, action.path)
+            f = costs.fields.sample(costs.centres(world), slice(0, 2))
+            ok = np.all((f[0] >= costs.radius) & (f[1] >= costs.radius), axis=(1, 2))
+            assert np.array_equal(feasible, ok)
+            assert np.array_equal(end[:, :2], world[:, -1, :2])
+            assert np.array_equal(end[:, 2], wrap_angle(world[:, -1, 2]))
+            assert np.all(np.isinf(cost[~ok]))
+            if not ok.any():
+                continue
+            w = world[ok]
+            expected = costs._stage_cost(w, action.body, action.times,
+                                         costs.fields.sample(w[..., :2], slice(1, 5)),
+                                         np.float64(action.alpha_max),
+                                         np.bool_(action.kind == "coast"))
+            assert np.array_equal(cost[ok], expected)
+            checked += int(ok.sum())
+    assert checked > 0
+
+
+def test_a_goal_of_alternative_states_gives_the_reference_cell_target():
+    from types import SimpleNamespace
+
+    from mplib.planning.problem import dp_target
+    from mplib.scenario.schema import GoalStateConfig, ReferenceConfig, TargetConfig
+    from mplib.scenario.world import World
+
+    target = TargetConfig(x=[0.0, 20.0], y=[0.0, 10.0], alternatives=[
+        GoalStateConfig(x=[2.0, 6.0], y=[1.0, 5.0], psi=[-0.3, 0.3]),
+        GoalStateConfig(x=[10.0, 16.0], y=[3.0, 9.0],
+                        polygons=[[[10.0, 3.0], [16.0, 4.0], [12.0, 9.0]]])])
+    world = World(None, None, None, ReferenceConfig(kind="none"), target)
+    scen = SimpleNamespace(grid=SimpleNamespace(target="cell"), target=target, world=world)
+    x, y, psi, poses = _cell_poses()
+    fast = dp_target(scen, x, y, psi)(poses)
+    assert np.array_equal(fast, dp_target(scen, x, y, psi, reference=True)(poses))
+    assert 0 < fast.sum() < fast.size
+
+
+# a reference path with sharp and shallow corners, a reversal of curvature and a vertex on
+# raster nodes (x = 8, 14, y = 2): ties between segments at the bisectors of its corners
+REFERENCE = [[0.0, 1.0], [8.0, 2.0], [14.0, 2.0], [18.0, 9.0], [16.0, 15.0], [25.0, 17.5]]
+
+
+@pytest.mark.parametrize("tile", [1, 3, 8, 32])
+def test_tiled_projection_equals_projecting_every_node_bit_for_bit(tile):
+    line = geometry.Polyline(REFERENCE)
+    xs, ys = np.arange(-4.0, 30.01, 0.25), np.arange(-5.0, 22.01, 0.25)
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+    brute, covered = line.project(pts), np.zeros(pts.shape[:2], int)
+    for cells, tiled in geometry.raster_projection(line, xs, ys, tile):
+        covered[cells] += 1
+        for name in geometry.Projection._fields:
+            assert np.array_equal(getattr(tiled, name), getattr(brute, name)[cells]), name
+    assert np.all(covered == 1)
+
+
+def _obstacles() -> Obstacles:
+    """Overlapping and nested discs and polygons, one far away, one with a vertex on a node."""
+    return Obstacles([
+        geometry.CircleObstacle([6.0, 5.0], 1.5),
+        geometry.CircleObstacle([6.5, 5.5], 0.4),
+        geometry.PolygonObstacle([[5.0, 4.0], [9.0, 4.5], [8.0, 8.0]]),
+        geometry.PolygonObstacle([[20.0, 2.0], [24.0, 2.0], [24.0, 6.0], [20.0, 6.0]],
+                                 appear_time=3.0),
+        geometry.CircleObstacle([900.0, -700.0], 2.0),
+    ])
+
+
+@pytest.mark.parametrize("tile", [1, 3, 8, 32])
+@pytest.mark.parametrize("cap", [2.5, 6.0, 1e3])
+def test_tiled_obstacle_distance_equals_every_node_against_every_obstacle(tile, cap):
+    obstacles = _obstacles()
+    xs, ys = np.arange(-4.0, 30.01, 0.25), np.arange(-5.0, 22.01, 0.25)
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+    brute = np.minimum(obstacles.distance(pts), cap)
+    tiled = geometry.raster_obstacle_distance(obstacles, cap, xs, ys, tile)
+    assert np.array_equal(tiled, brute)
+    assert (brute < 0).any()  # nodes inside an obstacle
+    assert (brute == cap).any() == (cap < 10.0)  # and beyond the cap
+    assert np.array_equal(geometry.raster_obstacle_distance(Obstacles(), cap, xs, ys),
+                          np.full(brute.shape, cap))
+
+
+def test_tiled_obstacle_distance_measures_few_obstacles_per_tile(monkeypatch):
+    obstacles = Obstacles([geometry.CircleObstacle([20.0 * k, 20.0 * m], 0.5)
+                           for k in range(10) for m in range(10)])
+    measured = [0]
+    distance = geometry.CircleObstacle.signed_distance
+
+    def counted(self, points):
+        measured[0] += len(points)
+        return distance(self, points)
+
+    monkeypatch.setattr(geometry.CircleObstacle, "signed_distance", counted)
+    xs = ys = np.arange(-5.0, 185.01, 0.25)
+    geometry.raster_obstacle_distance(obstacles, 1e3, xs, ys)
+    assert 0 < measured[0] < xs.size * ys.size * len(obstacles) / 10
+
+
+def test_tiled_projection_measures_few_segments_per_node(monkeypatch):
+    line = geometry.Polyline(np.stack([np.linspace(0, 300, 200),
+                                       10 * np.sin(np.linspace(0, 12, 200))], axis=-1))
+    pairs = _count_pairs(monkeypatch)
+    xs, ys = np.arange(0.0, 300.01, 0.2), np.arange(-20.0, 20.01, 0.2)
+    for _ in geometry.raster_projection(line, xs, ys):
+        pass
+    assert 0 < pairs[0] < xs.size * ys.size * 199 / 5
+
+
+def test_rasterise_with_obstacles_and_a_bent_reference_equals_the_brute_force_fields():
+    road = Road.from_area([OUTER, HOLE], [[0.5, 1.0], [29.0, 1.0]])
+    args = (road, _obstacles(), geometry.Polyline(REFERENCE), np.array([-3.0, -3.0]),
+            np.array([33.0, 23.0]), 0.2)
+    assert np.array_equal(rasterise(*args).data, rasterise(*args, brute_force=True).data)
+    corridor = Road(geometry.Polyline(REFERENCE), 7.0, None, 2, None)
+    args = (corridor, _obstacles(), None, *args[3:])
+    assert np.array_equal(rasterise(*args).data, rasterise(*args, brute_force=True).data)
