@@ -731,14 +731,16 @@ def _obstacles(path: Path, scen, k0: int, dt: float, notes: list[str]) -> list[d
         shape = o.occupancy_at_time(o.initial_state.time_step).shape
         items += [_shape_item(p) for p in _shape_polygons(shape, f"{path}: obstacle "
                                                                 f"{o.obstacle_id}")]
-    skipped = uncertain = 0
+    skipped = uncertain = still = 0
     for o in scen.dynamic_obstacles:
         prediction = o.prediction
-        if prediction is None or type(prediction).__name__ != "TrajectoryPrediction":
+        if prediction is not None and type(prediction).__name__ != "TrajectoryPrediction":
             raise CommonRoadError(f"{path}: dynamic obstacle {o.obstacle_id}: prediction "
                                   f"{type(prediction).__name__} is not supported (a trajectory "
                                   "is)")
-        states = [o.initial_state, *prediction.trajectory.state_list]
+        # without a prediction CommonRoad gives it an occupancy at its initial time only
+        still += prediction is None
+        states = [o.initial_state, *(prediction.trajectory.state_list if prediction else [])]
         states = [s for s in states if s.time_step >= k0]
         if not states:
             skipped += 1
@@ -762,6 +764,9 @@ def _obstacles(path: Path, scen, k0: int, dt: float, notes: list[str]) -> list[d
                      "interval's middle")
     if skipped:
         notes.append(f"{skipped} dynamic obstacle(s) gone before the initial time left out")
+    if still:
+        notes.append(f"{still} dynamic obstacle(s) without a prediction: present at their "
+                     "initial time step only, as CommonRoad's occupancy has them")
     others = len(scen.obstacles) - len(scen.static_obstacles) - len(scen.dynamic_obstacles)
     if others:
         notes.append(f"{others} environment or phantom obstacle(s) left out")

@@ -103,6 +103,26 @@ def test_moving_obstacle_occupancy_follows_its_trajectory(tmp_path):
     assert len(scen.world.obstacles) == sum(not o.moving for o in scen.obstacles)
 
 
+def test_a_dynamic_obstacle_without_a_prediction_is_there_at_its_initial_time_only(tmp_path):
+    """CommonRoad gives a dynamic obstacle without a prediction an occupancy at its initial
+    time step only (US101-3_4 and 4_3 of the dev set have one); the import refused the file."""
+    from mplib.scenario.load import load_scenario
+
+    text = TUTORIAL.read_text()
+    start, end = text.index("<trajectory>", text.index('<dynamicObstacle id="42">')), None
+    end = text.index("</trajectory>", start) + len("</trajectory>")
+    xml = tmp_path / "no_prediction.xml"
+    xml.write_text(text[:start] + text[end:])
+    res, out = _import(tmp_path, xml)
+    assert res.exit_code == 0, res.output
+    assert "1 dynamic obstacle(s) without a prediction" in " ".join(res.output.split())
+    scen = load_scenario(out).scenario
+    still = [o for o in scen.obstacles if o.moving and len(o.trajectory.poses) == 1]
+    assert len(still) == 1
+    assert still[0].occupancy(still[0].trajectory.t0) is not None
+    assert still[0].occupancy(still[0].trajectory.t0 + 0.1) is None
+
+
 def test_a_library_without_trims_near_the_speeds_is_refused_naming_both(tmp_path):
     res, out = _import(tmp_path, TUTORIAL, "--library", "paper_car_mu090")
     line = one_line_error(res)
@@ -452,6 +472,27 @@ def test_us101_timed_plan_passes_the_checker(tmp_path):
     (result,) = json.loads(res.stdout)
     assert result["collision_free"] and result["goal_reached"] and result["enclosed"]
     assert result["min_clearance_m"] > 0
+
+
+@pytest.mark.slow
+def test_us101_time_only_goal_through_traffic_passes_the_checker(tmp_path):
+    """USA_US101-3_4 (dev set): be anywhere on the road, clear of 35 cars, at t = 8 s. It was
+    refused at import (an obstacle without a prediction); its goal gives J = 0 everywhere,
+    so the search dives to the goal's time. The drivability checker's verdict: every part
+    passes, valid_solution included."""
+    pytest.importorskip("commonroad_dc", reason="needs commonroad-drivability-checker")
+    xml = DATA / "dev" / "USA_US101-3_4_T-1.xml"
+    scenario, library = _solved(tmp_path, xml, "paper_car_mu090")
+    solution = tmp_path / "solution.xml"
+    res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
+                              str(solution), "--json"])
+    assert res.exit_code == 0, res.output
+    plan = json.loads(res.stdout)
+    assert plan["arrival_time"] == pytest.approx(8.0) and plan["search"]["expansions"] <= 400
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(solution), "--json"])
+    assert res.exit_code == 0, res.output
+    (result,) = json.loads(res.stdout)
+    assert result["passed"] and result["valid_solution"] and result["min_clearance_m"] > 0
 
 
 def _first_state_error(xml, solution):
