@@ -2,11 +2,18 @@
 
 An anytime weighted A* over the planner's actions. A node is a pose, a trim and the scenario
 time t [s]; an action from it is feasible when its placed path is on the road and clear of
-the static obstacles (the value function's rasters) and every footprint circle centre of
-every sample, at the time t + the sample's time the path passes it, is at least the
-footprint radius + :func:`moving_margin` from every moving obstacle, checked every
-:data:`~mplib.planning.costs.MOVING_CHECK_DT_S`
+the static obstacles (the value function's rasters; a sample the covering circles find
+blocked judged again with the body's fine disc cover) and, at the time t + the sample's time
+the path passes it, every footprint circle centre is at least the footprint radius +
+:func:`moving_margin` from every moving obstacle, or else the body rectangle itself at least
+:func:`moving_margin`, checked every :data:`~mplib.planning.costs.MOVING_CHECK_DT_S`
 (:meth:`~mplib.planning.costs.CostModel.price`, all the actions of a trim at once).
+
+Where J is ∞ (the DP, with its own margins, finds no way on) a successor is kept in a second
+tier, expanded after every node of finite J, with the admissible h = the least cost rate of
+any action × the time the plan must still last (:meth:`Goal.time_to_go`). Where J gives no
+direction at the start (0: a time-only goal; or ∞), a first pass dives: nodes ordered by
+that time still to go, least first, so the goal's time is reached before the search widens.
 
 Passes are run with f = g + w·h for w in :data:`WEIGHTS`, h the static value function J
 (solved without the moving obstacles; 0 in the target set); each pass prunes the nodes
@@ -152,7 +159,8 @@ def moving_margin(batches, moving: MovingObstacles) -> float:
     """Extra clearance [m] from the moving obstacles that covers the time between checks.
 
     The clearance is checked every :data:`~mplib.planning.costs.MOVING_CHECK_DT_S` = δ.
-    Between two checks a footprint centre moves at most s (the batches' ``timed.step``) and
+    Between two checks a footprint centre or a corner of the body rectangle moves at most s
+    (the batches' ``timed.step``) and
     a point of an obstacle at most v·δ (v: its largest translational speed plus
     |ψ̇|·reach). Distance is 1-Lipschitz in the relative position, so half of s + v·δ
     bounds what a check at the nearer checked time misses.
