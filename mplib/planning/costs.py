@@ -230,7 +230,9 @@ class CostModel:
         With ``moving`` obstacles, an action is feasible only if moreover every footprint
         circle centre of every sample, at its own time ``t_start`` + the sample's time [s],
         is at least the footprint radius + ``margin`` [m] from every moving obstacle present
-        then (checked only for the actions that pass the static check). With ``exact_body``
+        then, or else the body rectangle itself at least ``margin``
+        (:meth:`MovingObstacles.body_distance`; checked only for the actions that pass the
+        static check). With ``exact_body``
         (the stages from a declared start, which the circles may refuse for their own
         margins), a sample the circles find blocked is judged again with the body rectangle
         (:meth:`body_free`).
