@@ -104,12 +104,13 @@ class CostModel:
         f = self.fields.sample(points, slice(0, 2))
         return f[0].min(axis=-1) - BODY_COVER_RADIUS_M, f[1].min(axis=-1) - BODY_COVER_RADIUS_M
 
-    def body_free(self, poses: np.ndarray) -> np.ndarray:
+    def body_free(self, poses: np.ndarray, floor: float = 0.0) -> np.ndarray:
         """Whether the body rectangle at poses (..., 3) is on the road and clear
-        (:meth:`body_margins`); the test of a declared start, which the covering circles
-        would refuse where they stick out over the road edge or a car close by."""
+        (:meth:`body_margins` ≥ ``floor`` [m], ≤ 0); the test of a declared start, which the
+        covering circles would refuse where they stick out over the road edge or a car close
+        by."""
         road, obstacle = self.body_margins(poses)
-        return (road >= 0) & (obstacle >= 0)
+        return (road >= floor) & (obstacle >= floor)
 
     def moving_distance(self, poses: np.ndarray, moving: MovingObstacles, t: float
                         ) -> np.ndarray:
@@ -220,8 +221,8 @@ class CostModel:
             coast=np.array([a.kind == "coast" for a in actions]))
 
     def price(self, batch: StageBatch, pose: np.ndarray, moving: MovingObstacles | None = None,
-              t_start: float = 0.0, margin: float = 0.0, exact_body: bool = False
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              t_start: float = 0.0, margin: float = 0.0, exact_body: bool = False,
+              floor: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cost, feasibility and end pose of every action of ``batch`` from one start pose.
 
         The exact check and price of eq. 11–12 (bilinear lookups, float64), for the runtime
@@ -235,7 +236,8 @@ class CostModel:
         static check). With ``exact_body``
         (the stages from a declared start, which the circles may refuse for their own
         margins), a sample the circles find blocked is judged again with the body rectangle
-        (:meth:`body_free`).
+        (:meth:`body_free`, its margins ≥ ``floor`` [m], ≤ 0: a declared start's stages may
+        be as close as the start itself, :meth:`Planner.plan`).
 
         Returns
         -------
@@ -256,13 +258,13 @@ class CostModel:
         if exact_body:
             # a circle centre is a point of the body: where one is off the road or in an
             # obstacle the action is out, and only the other actions' samples are judged again
-            out = np.maximum.reduceat(free < 0, batch.starts)
+            out = np.maximum.reduceat(free < floor, batch.starts)
             sample_out = np.repeat(out, np.diff(np.r_[batch.starts, free.size]))
             blocked = np.flatnonzero((free < self.radius) & ~sample_out)
             if blocked.size:
                 cog = xy.reshape(batch.points.shape)[:, self._cog, blocked].T
                 poses = np.column_stack([cog, p0 + batch.heading[blocked]])
-                free[blocked[self.body_free(poses)]] = self.radius
+                free[blocked[self.body_free(poses, floor)]] = self.radius
         feasible = np.minimum.reduceat(free, batch.starts) >= self.radius
         if moving is not None and len(moving) and feasible.any():
             feasible &= self._clear_of(moving, batch.timed, pose, feasible, t_start,

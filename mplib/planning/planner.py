@@ -56,6 +56,17 @@ REFINE_CHECKS = 20
 """Best online candidates re-checked at full resolution before one is accepted."""
 
 
+def start_raster_tolerance(costs: CostModel) -> float:
+    """How far [m] the rasters may find a declared start's body off the road or in an
+    obstacle where it is not: the body cover's disc radius plus the bilinear interpolation's
+    error of a distance field (1-Lipschitz: at most the weighted distance to the cell's four
+    nodes, h/√2 at its centre; h the raster step, :mod:`mplib.planning.fields`). On
+    US101-20_2 the import finds the true body 0.14 m inside the road, the rasters −0.07 m."""
+    from mplib.planning.costs import BODY_COVER_RADIUS_M
+
+    return BODY_COVER_RADIUS_M + costs.fields.step / math.sqrt(2.0)
+
+
 class PlanError(LibraryError):
     """A value function that does not match what the planner is asked to use."""
 
@@ -251,6 +262,8 @@ class Planner:
         self._expanded = 0  # actions sets priced in the current query
         # the current query's entry stages (batch, trims), if any
         self._entry: tuple[StageBatch, np.ndarray] | None = None
+        # the least body margin [m] the current query's start stages may have (≤ 0)
+        self._start_floor = 0.0
         if exclude:
             def dropped(x: Action) -> bool:  # by its name, or by a trim it starts or ends in
                 return any(_matches(n, exclude) for n in (x.name, x.from_trim, x.to_trim))
@@ -427,13 +440,14 @@ class Planner:
             return self._expand(pose, q, moving, t, margin, dead_ends, exact_body=True)
         # the body rectangle, not its covering circles, where they find the start blocked
         return self._priced(self._entry or self._batches[q], pose, moving, t, margin,
-                            dead_ends, exact_body=True)
+                            dead_ends, exact_body=True, floor=self._start_floor)
 
-    def _priced(self, batch_to, pose, moving, t, margin, dead_ends, exact_body=False):
+    def _priced(self, batch_to, pose, moving, t, margin, dead_ends, exact_body=False,
+                floor=0.0):
         """:meth:`_expand` of a prepared batch and the trims it leads to (then q's own)."""
         self._expanded += 1
         batch, to = batch_to  # ``to`` ends with q itself, for J at ``pose``
-        cost, ok, end = self.costs.price(batch, pose, moving, t, margin, exact_body)
+        cost, ok, end = self.costs.price(batch, pose, moving, t, margin, exact_body, floor)
         poses = np.empty((end.shape[0] + 1, 3))
         poses[:-1], poses[-1] = end, pose
         to_go, arrived = self._value_and_arrival(poses, to)
@@ -568,7 +582,10 @@ class Planner:
                     time_limit_s: float | None, clock: float) -> Plan:
         """The plan of the search in (X, Y, ψ, q, t) (:func:`timed_search`)."""
         predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
-        if not bool(self.costs.body_free(pose)):
+        # the rasters' own error (a declared start the true body fits was refused by it):
+        # the start's stages may be as close to the edge or an obstacle as the start
+        self._start_floor = min(0.0, *(float(m) for m in self.costs.body_margins(pose)))
+        if self._start_floor < -start_raster_tolerance(self.costs):
             found = None
             reason = self._start_blocked(pose)
             search = {"method": "anytime weighted A*", "expansions": 0, "time_s": 0.0,
@@ -576,7 +593,7 @@ class Planner:
         else:
             found = timed_search(self, pose, trim, t0, moving, max_expansions, time_limit_s)
             reason, search = found.reason, found.search()
-        self._entry = None  # the query's own
+        self._entry, self._start_floor = None, 0.0  # the query's own
         stages = found.stages if found is not None and found.stages is not None else []
         return self._assemble(pose, trim, stages, found is not None and found.stages is not None,
                               predicted, reason, [], clock, t0, search)

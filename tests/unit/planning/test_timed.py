@@ -468,3 +468,34 @@ def test_a_time_only_goal_is_met_by_a_dive_to_its_time(timed_library):
     plan = planner.plan(scen.start.pose, "straight", moving=moving, max_expansions=30)
     assert plan.feasible and _clearance(scen, plan) >= 0
     assert plan.arrival_time == pytest.approx(8.0)
+
+
+def test_a_start_the_rasters_find_just_off_the_road_is_searched_within_their_error(
+        timed_library):
+    """The rasters find a declared start's body up to their own error (the cover's disc
+    radius + h/√2) off the road where it is not (US101-20_2: −0.07 m on the rasters, +0.14 m
+    in truth): such a start is searched, its stages allowed as close as the start itself
+    (the later stages are not); farther off it is refused as before."""
+    from mplib.planning.planner import start_raster_tolerance
+
+    scen, planner, moving = _setup(timed_library, "overtake")
+    edge = planner.costs.body_margins(np.array(scen.start.pose))[0]
+
+    def start(off):  # the body `off` [m] past the right road edge (Y = -2)
+        return np.array([120.0, scen.start.pose[1] - edge - off, 0.0])
+
+    tolerance = start_raster_tolerance(planner.costs)
+    assert 0.2 < tolerance < 0.3  # 0.1 m discs + 0.2 m raster / √2
+    pose = start(0.05)
+    assert float(planner.costs.body_margins(pose)[0]) == pytest.approx(-0.05, abs=1e-3)
+    batch, _ = planner._batches["straight"]
+    coasts = [k for k, a in enumerate(batch.actions) if a.kind == "coast"]
+    _, ok, _ = planner.costs.price(batch, pose, exact_body=True)
+    assert not ok[coasts].any()
+    _, ok, _ = planner.costs.price(batch, pose, exact_body=True, floor=-0.05 - 1e-6)
+    assert ok[coasts].all()
+    near = planner.plan(pose, "straight", moving=moving)
+    assert near.search["expansions"] > 0 and "start pose is off the road" not in near.reason
+    far = planner.plan(start(tolerance + 0.05), "straight", moving=moving)
+    assert not far.feasible and far.search["expansions"] == 0
+    assert "the body leaves the road by" in far.reason
