@@ -230,7 +230,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
 
     goal_speed = target.get("speed")
     needed = needed_speeds(v0, target, start, goal_centre)
-    leader = _leader_speed(scen, net, chain, start, k0, dt, target)
+    leader = _leader_speed(scen, net, chain, start, v0, k0, dt, target)
     if leader is not None and leader[0] < needed[0]:
         needed = (leader[0], needed[1])
         notes.append(f"obstacle {leader[1]} ahead in the start's lane slows to "
@@ -631,16 +631,21 @@ def needed_speeds(v0: float, target: dict, start, goal_centre) -> tuple[float, f
     return lo, hi
 
 
-def _leader_speed(scen, net, chain: list[int], start, k0: int, dt: float, target: dict
-                  ) -> tuple[float, int] | None:
+def _leader_speed(scen, net, chain: list[int], start, v0: float, k0: int, dt: float,
+                  target: dict) -> tuple[float, int] | None:
     """The slowest speed [m/s] (and its obstacle's id) that a dynamic obstacle ahead of the
-    start on its lane chain (a lanelet of ``chain`` at the initial time, in front of the
-    start's heading) drives at from the initial time until the goal's time window closes
-    (its whole trajectory for a goal without time): in traffic the ego may have to follow
-    it that slowly, so the trims down to it are needed. None without such an obstacle."""
-    lanes = set(chain)
+    start on the road ahead drives at from the initial time until the goal's time window
+    closes (its whole trajectory for a goal without time): in traffic the ego may have to
+    follow it that slowly, so the trims down to it are needed. None without such an
+    obstacle. The road ahead: the lanelets of ``chain`` and those reached from the start's
+    lanelet by successors and same-direction neighbours; an obstacle is on it if it is on
+    one of them at the initial time, in front of the start's heading and no farther than
+    the start speed ``v0`` [m/s] (at least 1 m/s) covers by the goal's time (any distance
+    without one)."""
+    lanes = set(chain) | _lanes_ahead(net, chain[0])
     heading = np.array([math.cos(start[2]), math.sin(start[2])])
     k_end = k0 + round(target["time"][1] / dt) if "time" in target else math.inf
+    reach = max(v0, 1.0) * target["time"][1] if "time" in target else math.inf
     best: tuple[float, int] | None = None
     for o in scen.dynamic_obstacles:
         prediction = getattr(o, "prediction", None)
@@ -650,7 +655,7 @@ def _leader_speed(scen, net, chain: list[int], start, k0: int, dt: float, target
         if not now or getattr(now[0], "velocity", None) is None:
             continue
         position = np.asarray(now[0].position, float)
-        if float((position - start[:2]) @ heading) <= 0:
+        if not 0 < float((position - np.asarray(start[:2])) @ heading) <= reach:
             continue
         found = net.find_lanelet_by_position([position])[0]
         if not lanes.intersection(int(i) for i in found):
@@ -660,6 +665,24 @@ def _leader_speed(scen, net, chain: list[int], start, k0: int, dt: float, target
         if speeds and (best is None or min(speeds) < best[0]):
             best = (min(speeds), int(o.obstacle_id))
     return best
+
+
+def _lanes_ahead(net, start: int, limit: int = 200) -> set[int]:
+    """The lanelets reached from ``start`` by successors and same-direction left and right
+    neighbours (at most ``limit``): the road ahead of the start, every lane of it."""
+    seen, queue = {start}, [start]
+    while queue and len(seen) < limit:
+        lanelet = net.find_lanelet_by_id(queue.pop())
+        nearby = [*lanelet.successor,
+                  *([lanelet.adj_left] if lanelet.adj_left and lanelet.adj_left_same_direction
+                    else []),
+                  *([lanelet.adj_right] if lanelet.adj_right
+                    and lanelet.adj_right_same_direction else [])]
+        for n in nearby:
+            if n not in seen:
+                seen.add(n)
+                queue.append(n)
+    return seen
 
 
 def _cruise_speed(v0: float, distance: float, duration: float) -> float:
