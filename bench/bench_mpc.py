@@ -361,7 +361,7 @@ def closed_loop(lib: Path, runs: int, **mpc_settings) -> list[dict]:
     scenario = dataclasses.replace(loaded.scenario, sim=dataclasses.replace(
         sim, mpc=dataclasses.replace(sim.mpc, **mpc_settings)))
     loaded = dataclasses.replace(loaded, scenario=scenario)
-    return [simulate(loaded, lib).summary for _ in range(runs)]
+    return [simulate(loaded, lib).to_json() for _ in range(runs)]
 
 
 # ----------------------------------------------------------------------------- output

@@ -47,8 +47,8 @@ def main() -> None:
                 lib = libs[loaded.library_path] = Path(tmp) / loaded.library_path.name
                 shutil.copy(loaded.library_path, lib)
             solve_dp(path, lib)
-            ideal = simulate(with_plant_model(loaded, "ideal"), lib).summary
-            default = simulate(loaded, lib).summary
+            ideal = simulate(with_plant_model(loaded, "ideal"), lib).to_json()
+            default = simulate(loaded, lib).to_json()
             rows.append((path.stem, ideal, default))
     print("| scenario | ideal max / RMS [m] | default max / RMS [m] | default plant | "
           "expect met (ideal, default) |")

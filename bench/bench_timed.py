@@ -84,7 +84,7 @@ def _closed_loop(scenario: Path, library: Path, prefilter: bool) -> dict:
     # the scenario's moving obstacles, built with or without the prefilter
     with mock.patch.object(world, "MovingObstacles",
                            functools.partial(MovingObstacles, prefilter=prefilter)):
-        return simulate(load_scenario(scenario), library).summary["queries"]
+        return simulate(load_scenario(scenario), library).to_json()["queries"]
 
 
 def main() -> None:

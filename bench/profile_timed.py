@@ -50,7 +50,7 @@ def main() -> None:
     planners.timed_search = profiled
     queries = []
     for _ in range(args.runs):
-        queries.append(simulate(load_scenario(args.scenario), args.library).summary["queries"])
+        queries.append(simulate(load_scenario(args.scenario), args.library).to_json()["queries"])
     stats = pstats.Stats(profile).stats
     total = sum(v[3] for (f, _, n), v in stats.items()
                 if f.endswith("planning/timed.py") and n == "timed_search")

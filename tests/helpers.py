@@ -93,3 +93,17 @@ def needed_speeds_hold(line: str, speed: float) -> bool:
 
     found = re.search(r"needed (\d+(?:\.\d+)?)-(\d+(?:\.\d+)?) m/s", line)
     return found is not None and float(found[1]) <= speed <= float(found[2])
+
+
+SUMMARY_JSON = Path(__file__).parent / "data" / "sim" / "summary_moving_crossing.json"
+"""``mplib simulate tests/data/moving_crossing.yaml --json`` as main printed it before the
+summary was typed (8282064, on a copy of paper_car_mu090 after ``solve-dp``)."""
+
+
+def sample_summary():
+    """A real run's :class:`~mplib.sim.summary.SimSummary` (:data:`SUMMARY_JSON`)."""
+    import json
+
+    from mplib.sim.summary import SimSummary
+
+    return SimSummary.from_json(json.loads(SUMMARY_JSON.read_text()))

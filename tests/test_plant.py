@@ -1,6 +1,7 @@
 """The simulated car (mplib.sim.plant): the sliding-mode slip loop, lags, settings, limits."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -9,8 +10,10 @@ from mplib.errors import ConfigError
 from mplib.sim.expect import check_expect
 from mplib.sim.plant import Plant
 from mplib.sim.settings import PLANT_MODELS, ExpectConfig, PlantConfig
+from mplib.sim.summary import ExpectMiss
 
 from .conftest import ROOT
+from .helpers import sample_summary
 
 STRAIGHT = np.array([11.0, 0.0, 0.0])  # ẋ, ẏ, ψ̇ [m/s, m/s, rad/s]
 PLANT_DT = 0.001  # the default sim.plant_dt [s]
@@ -96,13 +99,13 @@ def test_noise_is_seeded(paper_vehicle):
 
 
 def test_expect_reports_each_miss():
-    summary = {"reached_target": True, "collision": True, "drift_time_s": 0.5,
-               "plan_alpha_max_deg": None, "max_tracking_error_m": 0.1}
+    summary = replace(sample_summary(), reached_target=True, collision=True, drift_time_s=0.5,
+                      plan_alpha_max_deg=None, max_tracking_error_m=0.1)
     expect = ExpectConfig(reached_target=True, collision=False, drift_time_s_min=1.0,
                           plan_alpha_max_deg=[0.1, 0.3], max_tracking_error_m_max=0.2)
     assert check_expect(expect, summary) == [
-        {"key": "collision", "expected": False, "got": True},
-        {"key": "drift_time_s_min", "expected": "≥ 1.0", "got": 0.5},
-        {"key": "plan_alpha_max_deg", "expected": [0.1, 0.3], "got": None},
+        ExpectMiss("collision", False, True),
+        ExpectMiss("drift_time_s_min", "≥ 1.0", 0.5),
+        ExpectMiss("plan_alpha_max_deg", [0.1, 0.3], None),
     ]
     assert check_expect(ExpectConfig(), summary) == []

@@ -42,8 +42,8 @@ def runs(tmp_path_factory):
 def test_every_shipped_scenario_meets_its_expect(runs, name):
     s = runs[1][name].summary
     assert load_scenario(SCEN / f"{name}.yaml").scenario.expect != ExpectConfig()
-    assert s["plant"]["model"] == "high_fidelity" and s["plant"]["wheel_spin"]
-    assert s["expect_met"], s["expect_misses"]
+    assert s.plant["model"] == "high_fidelity" and s.plant["wheel_spin"]
+    assert s.expect_met, s.expect_misses
 
 
 def test_double_lane_change_passes_both_cars_with_two_lane_changes(runs):
@@ -58,31 +58,31 @@ def test_double_lane_change_passes_both_cars_with_two_lane_changes(runs):
 
 def test_corner_drift_reaches_the_target_drifting(runs):
     s = runs[1]["corner_drift"].summary
-    assert s["reached_target"] and not s["left_road"] and not s["collision"]
-    assert s["drift_time_s"] >= 1.0  # |β| ≥ 5° for at least 1 s
-    assert s["max_tracking_error_m"] <= 0.5
-    assert s["mpc_failures"] == 0
+    assert s.reached_target and not s.left_road and not s.collision
+    assert s.drift_time_s >= 1.0  # |β| ≥ 5° for at least 1 s
+    assert s.max_tracking_error_m <= 0.5
+    assert s.mpc_failures == 0
 
 
 @pytest.mark.parametrize("name", [n for n in SHIPPED if n != "corner_drift"])
 def test_obstacle_is_avoided(runs, name):
     s = runs[1][name].summary
-    assert s["reached_target"] and not s["collision"] and not s["left_road"]
-    assert s["min_clearance_m"] > 0
+    assert s.reached_target and not s.collision and not s.left_road
+    assert s.min_clearance_m > 0
 
 
 def test_distracted_driver_takeover_is_earlier_and_gentler(runs):
     att, dis = (runs[1][f"semi_{d}"].summary for d in ("attentive", "distracted"))
-    assert dis["takeover_time_s"] < att["takeover_time_s"]
-    assert dis["plan_alpha_max_deg"] < att["plan_alpha_max_deg"]
-    assert att["plan_alpha_max_deg"] > 0.3  # the attentive takeover waited for the threshold
+    assert dis.takeover_time_s < att.takeover_time_s
+    assert dis.plan_alpha_max_deg < att.plan_alpha_max_deg
+    assert att.plan_alpha_max_deg > 0.3  # the attentive takeover waited for the threshold
 
 
 def test_braking_recovers_a_feasible_plan(runs):
     r = runs[1]["ice_mismatch_braking"]
     s = r.summary
-    assert s["braked"] and s["reached_target"] and not s["collision"]
-    texts = [t for _, t in s["events"]]
+    assert s.braked and s.reached_target and not s.collision
+    texts = [t for _, t in s.events]
     assert any("braking" in t and "no feasible plan" in t for t in texts)
     assert any("braking released" in t for t in texts)
     speed = r.log.arrays()["state"][:, 3]
@@ -126,10 +126,10 @@ def test_ideal_plant_is_the_controllers_model(runs):
     assert np.array_equal(a["state"], a["measured"])
     assert np.array_equal(a["rear_slip"], a["input"][:, 1])
     s = r.summary
-    assert s["plant"]["model"] == "ideal" and not s["plant"]["wheel_spin"]
-    assert s["plant"]["noise"] is None and not s["plant"]["load_transfer"]
-    assert s["expect_met"]
-    assert s["rms_tracking_error_m"] < runs[1]["corner_drift"].summary["rms_tracking_error_m"]
+    assert s.plant["model"] == "ideal" and not s.plant["wheel_spin"]
+    assert s.plant["noise"] is None and not s.plant["load_transfer"]
+    assert s.expect_met
+    assert s.rms_tracking_error_m < runs[1]["corner_drift"].summary.rms_tracking_error_m
 
 
 def test_plot_redraws_saved_runs_and_overlays_them(runs, tmp_path):
@@ -143,7 +143,7 @@ def test_plot_redraws_saved_runs_and_overlays_them(runs, tmp_path):
     back = read_run(files[0])
     sim = runs[1]["semi_attentive"]
     assert np.array_equal(back.log["state"], sim.log.arrays()["state"])
-    assert back.summary == json.loads(json.dumps(sim.summary))
+    assert back.summary == sim.summary  # the typed summary read back from its JSON
     assert back.scenario == sim.scenario.scenario
     assert len(back.followed) == len(sim.log.followed)
     runner = CliRunner()

@@ -4,6 +4,7 @@ planner seeing it avoids and a blind one hits (tests/data/moving_crossing.yaml).
 
 import math
 import shutil
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -26,6 +27,9 @@ from mplib.sim.closed_loop import (
 )
 from mplib.sim.expect import check_expect
 from mplib.sim.settings import ExpectConfig
+from mplib.sim.summary import ObstacleAt
+
+from .helpers import sample_summary
 
 CROSSING = Path(__file__).parent / "data" / "moving_crossing.yaml"
 SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
@@ -50,20 +54,21 @@ def test_moving_summary_names_the_nearest_and_the_first_colliding_obstacle():
     clear = np.array([[5.0, np.inf], [0.3, 2.0], [-0.1, -0.4], [-0.2, 1.0]])
     times = np.array([0.0, 0.1, 0.2, 0.3])
     s = _moving_summary(clear, times, [2, 5])  # the scenario's obstacles 2 and 5 move
-    assert s["count"] == 2 and s["collision"]
-    assert s["min_clearance_m"] == -0.4 and s["nearest"] == {"obstacle": 5, "t_s": 0.2}
-    assert s["first_collision"] == {"obstacle": 2, "t_s": 0.2}
+    assert s.count == 2 and s.collision
+    assert s.min_clearance_m == -0.4 and s.nearest == ObstacleAt(obstacle=5, t_s=0.2)
+    assert s.first_collision == ObstacleAt(obstacle=2, t_s=0.2)
     never = _moving_summary(np.full((3, 1), np.inf), times[:3], [0])  # never present
-    assert never["min_clearance_m"] is None and not never["collision"]
+    assert never.min_clearance_m is None and not never.collision
     assert _moving_summary(np.empty((3, 0)), times[:3], []) is None
 
 
 def test_a_collision_with_a_moving_obstacle_misses_the_no_collision_expectation():
     clear = np.array([[1.0], [-0.05]])
     moving = _moving_summary(clear, np.array([0.0, 0.05]), [0])
-    summary = {"collision": moving["collision"], "min_clearance_m": moving["min_clearance_m"]}
+    summary = replace(sample_summary(), collision=moving.collision,
+                      min_clearance_m=moving.min_clearance_m, moving_obstacles=moving)
     misses = check_expect(ExpectConfig(collision=False, min_clearance_m_min=0.0), summary)
-    assert [m["key"] for m in misses] == ["collision", "min_clearance_m_min"]
+    assert [m.key for m in misses] == ["collision", "min_clearance_m_min"]
 
 
 def test_sampled_takes_the_states_at_the_time_steps_and_refuses_other_steps():
@@ -143,11 +148,11 @@ def _exact_clearances(result) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.slow
 def test_a_planner_blind_to_the_crossing_car_hits_it_and_the_summary_says_so(crossing):
     s = crossing["blind"].summary
-    assert s["collision"] and s["moving_obstacles"]["collision"]
-    hit = s["moving_obstacles"]["first_collision"]
-    assert hit["obstacle"] == 0 and 3.0 <= hit["t_s"] <= 4.0  # when it is in the ego's lane
-    assert not s["expect_met"]
-    assert {m["key"] for m in s["expect_misses"]} == {"collision", "min_clearance_m_min"}
+    assert s.collision and s.moving_obstacles.collision
+    hit = s.moving_obstacles.first_collision
+    assert hit.obstacle == 0 and 3.0 <= hit.t_s <= 4.0  # when it is in the ego's lane
+    assert not s.expect_met
+    assert {m.key for m in s.expect_misses} == {"collision", "min_clearance_m_min"}
     _, exact = _exact_clearances(crossing["blind"])
     assert exact.min() < 0  # the bodies themselves overlap, not only the covering circles
 
@@ -155,9 +160,9 @@ def test_a_planner_blind_to_the_crossing_car_hits_it_and_the_summary_says_so(cro
 @pytest.mark.slow
 def test_the_timed_planner_avoids_the_crossing_car(crossing):
     s = crossing["seeing"].summary
-    assert s["expect_met"], s["expect_misses"]
-    assert s["reached_target"] and not s["collision"] and not s["left_road"]
-    assert s["moving_obstacles"]["min_clearance_m"] > 0
+    assert s.expect_met, s.expect_misses
+    assert s.reached_target and not s.collision and not s.left_road
+    assert s.moving_obstacles.min_clearance_m > 0
 
 
 @pytest.mark.slow
@@ -166,12 +171,12 @@ def test_the_summary_clearance_agrees_with_an_independent_exact_check(crossing, 
     """The circles cover the body, so the exact body clearance is at least the circles' and
     exceeds it by at most how far a circle reaches beyond its piece of the body."""
     result = crossing[run]
-    moving = result.summary["moving_obstacles"]
+    moving = result.summary.moving_obstacles
     circles, exact = _exact_clearances(result)
-    assert moving["min_clearance_m"] == pytest.approx(circles.min(), abs=1e-9)
+    assert moving.min_clearance_m == pytest.approx(circles.min(), abs=1e-9)
     k = int(np.argmin(circles))
-    assert moving["nearest"]["t_s"] == pytest.approx(result.log.t[k])
-    if moving["min_clearance_m"] > 0:
+    assert moving.nearest.t_s == pytest.approx(result.log.t[k])
+    if moving.min_clearance_m > 0:
         fp = result.scenario.scenario.build_footprint(*(
             float(result.planner.lib.vehicle[key]) for key in ("length_m", "width_m")))
         overshoot = fp.radius - min(fp.length / (2 * fp.n), fp.width / 2)
@@ -190,7 +195,7 @@ def test_the_run_file_keeps_the_moving_car_and_the_picture_draws_it(crossing, tm
     (original,) = result.scenario.scenario.world.moving.items
     np.testing.assert_array_equal(car.poses, original.poses)
     assert (car.t0, car.dt) == (original.t0, original.dt)
-    assert back.summary["moving_obstacles"] == result.summary["moving_obstacles"]
+    assert back.summary.moving_obstacles == result.summary.moving_obstacles
     np.testing.assert_array_equal(back.log["front_steer"], result.log.arrays()["front_steer"])
     pictures = plot_run(back, tmp_path / "png")
     assert all(p.stat().st_size > 0 for p in pictures)
@@ -215,5 +220,5 @@ def test_a_run_that_starts_in_a_time_only_goal_still_drives_its_plan(tmp_path):
     result = simulate(load_scenario(scenario), lib)
     s = result.summary
     shortest = min(t for t in data["grid"]["coast_times"] if t > 0)
-    assert s["reached_target"] and shortest - 1e-9 <= s["time_to_target_s"] <= 2.0
+    assert s.reached_target and shortest - 1e-9 <= s.time_to_target_s <= 2.0
     assert len(result.sampled(0.1)["t"]) >= 1 + round(shortest / 0.1)

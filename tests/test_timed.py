@@ -316,7 +316,8 @@ def test_closed_loop_queries_over_their_limit_keep_the_previous_plan(goal_librar
     the summary records every query."""
     from mplib.config import read_yaml
     from mplib.scenario.load import scenario_from_mapping
-    from mplib.sim.closed_loop import QUERY_STATUSES, simulate
+    from mplib.sim.closed_loop import simulate
+    from mplib.sim.summary import QUERY_STATUSES
 
     path, files = goal_library
     data, _ = read_yaml(files["goal_time_only"])
@@ -324,16 +325,16 @@ def test_closed_loop_queries_over_their_limit_keep_the_previous_plan(goal_librar
                    "plan_time_limit_s": 1e-9}
     loaded = scenario_from_mapping(data, files["goal_time_only"])
     s = simulate(loaded, path).summary
-    q = s["queries"]
-    first, later = q["items"][0], q["items"][1:]
-    assert first["status"] == "planned" and not first["hit_limit"] and first["expansions"] > 0
-    assert later and all(i["hit_limit"] and i["expansions"] == 0 for i in later)
-    assert all(i["status"] == "kept previous plan" for i in later)
-    assert q["count"] == len(q["items"]) == sum(q["statuses"].values())
-    assert set(q["statuses"]) == set(QUERY_STATUSES) and q["hit_limit"] == len(later)
-    assert q["replan_ms_median"] <= q["replan_ms_p95"] <= q["replan_ms_max"]
-    assert q["time_limit_s"] == 1e-9
-    assert s["reached_target"] and not s["braked"]
+    q = s.queries
+    first, later = q.items[0], q.items[1:]
+    assert first.status == "planned" and not first.hit_limit and first.expansions > 0
+    assert later and all(i.hit_limit and i.expansions == 0 for i in later)
+    assert all(i.status == "kept previous plan" for i in later)
+    assert q.count == len(q.items) == sum(q.statuses.values())
+    assert set(q.statuses) == set(QUERY_STATUSES) and q.hit_limit == len(later)
+    assert q.replan_ms_median <= q.replan_ms_p95 <= q.replan_ms_max
+    assert q.time_limit_s == 1e-9
+    assert s.reached_target and not s.braked
 
 
 CAR = np.array([[-2.25, -0.9], [2.25, -0.9], [2.25, 0.9], [-2.25, 0.9]])

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.markup import escape
 from rich.table import Table
@@ -14,6 +15,9 @@ from mplib.shell import (
     note,
     out,
 )
+
+if TYPE_CHECKING:
+    from mplib.sim.summary import SimSummary
 
 
 def num(x: float, digits: int = 3) -> str:
@@ -200,11 +204,11 @@ def plan_table(planner, result) -> None:
                          f"{bound}{arrival}"))
 
 
-def run_table(s: dict, duration: float) -> None:
+def run_table(s: SimSummary, duration: float) -> None:
     """The closed loop's summary ``s`` of a run of ``duration`` [s], and its events."""
     from mplib.sim.closed_loop import time_limit_text
 
-    t = Table(title=escape(f"closed loop {s['scenario']} ({s['driver']})"), show_header=False)
+    t = Table(title=escape(f"closed loop {s.scenario} ({s.driver})"), show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
 
@@ -213,36 +217,36 @@ def run_table(s: dict, duration: float) -> None:
 
     yes = {True: "[green]yes[/]", False: "[red]no[/]"}
     bad = {True: "[red]yes[/]", False: "[green]no[/]"}
-    t.add_row("reached target set", yes[s["reached_target"]] + (
-        f" at {s['time_to_target_s']:.2f} s" if s["reached_target"] else
-        f": {escape(time_limit_text(duration, s['plan_arrival_time_s']))}"))
-    t.add_row("left the road", bad[s["left_road"]])
-    t.add_row("collided", bad[s["collision"]])
-    t.add_row("min obstacle clearance", fmt(s["min_clearance_m"], " m", 2))
-    moving = s["moving_obstacles"]
+    t.add_row("reached target set", yes[s.reached_target] + (
+        f" at {s.time_to_target_s:.2f} s" if s.reached_target else
+        f": {escape(time_limit_text(duration, s.plan_arrival_time_s))}"))
+    t.add_row("left the road", bad[s.left_road])
+    t.add_row("collided", bad[s.collision])
+    t.add_row("min obstacle clearance", fmt(s.min_clearance_m, " m", 2))
+    moving = s.moving_obstacles
     if moving is not None:
-        near, hit = moving["nearest"], moving["first_collision"]
+        near, hit = moving.nearest, moving.first_collision
         t.add_row("moving obstacles: closest", "-" if near is None else (
-            f"{moving['min_clearance_m']:.2f} m to obstacles[{near['obstacle']}] at "
-            f"{near['t_s']:.2f} s"))
+            f"{moving.min_clearance_m:.2f} m to obstacles[{near.obstacle}] at "
+            f"{near.t_s:.2f} s"))
         t.add_row("moving obstacles: first collision", "[green]none[/]" if hit is None else (
-            f"[red]obstacles[{hit['obstacle']}] at {hit['t_s']:.2f} s[/]"))
-    t.add_row("tracking error max / RMS", f"{fmt(s['max_tracking_error_m'], ' m')} / "
-              f"{fmt(s['rms_tracking_error_m'], ' m')}")
-    t.add_row("max front slip angle / max sideslip", f"{fmt(s['max_front_slip_deg'], '°', 2)} / "
-              f"{fmt(s['max_sideslip_deg'], '°', 2)}")
-    t.add_row("time drifting (|β| ≥ 5°)", f"{s['drift_time_s']:.2f} s")
-    if s["driver"] != "autonomous":
-        t.add_row("takeover at", fmt(s["takeover_time_s"], " s", 2))
-    t.add_row("α_max of the followed plan", fmt(s["plan_alpha_max_deg"], "°", 2))
-    t.add_row("braking recovery", "yes" if s["braked"] else "no")
-    t.add_row("MPC step median / p99 / max", f"{s['mpc_ms_median']:.2f} / "
-              f"{s['mpc_ms_p99']:.2f} / {s['mpc_ms_max']:.2f} ms")
-    t.add_row("MPC failures", str(s["mpc_failures"]))
-    t.add_row("real-time factor", f"{s['realtime_factor']:.1f}×")
-    t.add_row("plant", escape(json.dumps(s["plant"])))
+            f"[red]obstacles[{hit.obstacle}] at {hit.t_s:.2f} s[/]"))
+    t.add_row("tracking error max / RMS", f"{fmt(s.max_tracking_error_m, ' m')} / "
+              f"{fmt(s.rms_tracking_error_m, ' m')}")
+    t.add_row("max front slip angle / max sideslip", f"{fmt(s.max_front_slip_deg, '°', 2)} / "
+              f"{fmt(s.max_sideslip_deg, '°', 2)}")
+    t.add_row("time drifting (|β| ≥ 5°)", f"{s.drift_time_s:.2f} s")
+    if s.driver != "autonomous":
+        t.add_row("takeover at", fmt(s.takeover_time_s, " s", 2))
+    t.add_row("α_max of the followed plan", fmt(s.plan_alpha_max_deg, "°", 2))
+    t.add_row("braking recovery", "yes" if s.braked else "no")
+    t.add_row("MPC step median / p99 / max", f"{s.mpc_ms_median:.2f} / "
+              f"{s.mpc_ms_p99:.2f} / {s.mpc_ms_max:.2f} ms")
+    t.add_row("MPC failures", str(s.mpc_failures))
+    t.add_row("real-time factor", fmt(s.realtime_factor, "×", 1))
+    t.add_row("plant", escape(json.dumps(s.plant)))
     out.print(t)
-    for when, text in s["events"]:
+    for when, text in s.events:
         out.print(f"  t = {when:6.2f} s  {escape(text)}")
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
@@ -32,6 +32,9 @@ from mplib.shell import (
     print_json,
 )
 from mplib.shell import progress as _progress
+
+if TYPE_CHECKING:
+    from mplib.sim.summary import SimSummary
 
 
 @app.command()
@@ -91,7 +94,7 @@ def simulate(
     if solution is not None:
         source = loaded.scenario.source
         write_trajectory_solution(solution, result.sampled(source.time_step), source,
-                                   result.summary["wall_time_s"], inputs)
+                                   result.summary.wall_time_s, inputs)
     s = result.summary
     if as_json:
         print_json(json.dumps(result.to_json(), indent=2))
@@ -103,13 +106,13 @@ def simulate(
     expect_exit(s)
 
 
-def expect_exit(summary: dict) -> None:
+def expect_exit(summary: SimSummary) -> None:
     """Exit 4 when the run missed its scenario's ``expect:`` (one stderr line per miss)."""
-    for miss in summary["expect_misses"]:
-        err.print(f"[bold red]expect missed:[/] {escape(str(miss['key']))}: expected "
-                  f"{escape(str(miss['expected']))}, got {escape(str(miss['got']))}",
+    for miss in summary.expect_misses:
+        err.print(f"[bold red]expect missed:[/] {escape(str(miss.key))}: expected "
+                  f"{escape(str(miss.expected))}, got {escape(str(miss.got))}",
                   soft_wrap=True)
-    if not summary["expect_met"]:
+    if not summary.expect_met:
         raise typer.Exit(ExitStatus.EXPECT_MISSED)
 
 

@@ -7,6 +7,7 @@ Every function takes :class:`~mplib.scenario.runfile.RunFile` views (``read_run`
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from mplib.sim.closed_loop import (
     sideslip,
     time_limit_text,
 )
+from mplib.sim.summary import SimSummary
 
 RUN_PICTURES = ("trajectory", "states", "slip", "mpc_time")
 """The pictures of one run: ``<scenario>_<kind>.png``."""
@@ -49,7 +51,7 @@ def road_outline(road) -> np.ndarray:
                            road.centerline.offset(-half).vertices[::-1]])
 
 
-def draw_road(ax, scenario, events: list | None = None) -> None:
+def draw_road(ax, scenario, events: Sequence[tuple[float, str]] | None = None) -> None:
     """Road, lane markings, obstacles (pop-ups hatched; labelled with when they appeared
     if the run's ``events`` are given), target set."""
     from matplotlib.patches import Polygon, Rectangle
@@ -99,18 +101,18 @@ def _trajectory_figure(plt, runs: list[RunFile]):
     return plt.subplots(figsize=(width_in, height_in))
 
 
-def _outcome(summary: dict, duration: float) -> str:
-    parts = ["reached the target" if summary["reached_target"] else "did NOT reach the target"]
-    if summary.get("time_limit_reached"):  # run files before 1.4.0 lack the key
-        parts[0] = time_limit_text(duration, summary["plan_arrival_time_s"])
-    if summary["collision"]:
+def _outcome(summary: SimSummary, duration: float) -> str:
+    parts = ["reached the target" if summary.reached_target else "did NOT reach the target"]
+    if summary.time_limit_reached:  # None in run files before 1.4.0
+        parts[0] = time_limit_text(duration, summary.plan_arrival_time_s)
+    if summary.collision:
         parts.append("COLLIDED")
-    if summary["left_road"]:
+    if summary.left_road:
         parts.append("LEFT THE ROAD")
-    if summary["braked"]:
+    if summary.braked:
         parts.append("braked")
-    if summary.get("takeover_time_s") is not None:
-        parts.append(f"takeover at {summary['takeover_time_s']:.2f} s")
+    if summary.takeover_time_s is not None:
+        parts.append(f"takeover at {summary.takeover_time_s:.2f} s")
     return ", ".join(parts)
 
 
@@ -131,7 +133,7 @@ def plot_run(run: RunFile, folder: str | Path, *, force: bool = False) -> list[P
     out = []
 
     fig, ax = _trajectory_figure(plt, [run])
-    draw_road(ax, run.scenario, s["events"])
+    draw_road(ax, run.scenario, s.events)
     _draw_moving(ax, plt, run)
     for k in range(0, t.size, max(1, round(0.5 / (t[1] - t[0])))):
         draw_footprint(ax, a["state"][k, :3], run.vehicle_length_m, run.vehicle_width_m, "0.45")
@@ -141,7 +143,7 @@ def plot_run(run: RunFile, folder: str | Path, *, force: bool = False) -> list[P
         if lane is not None:
             _draw_intended(ax, lane, a["state"][0, :2], float(np.ptp(a["state"][:, 0])))
     _draw_followed(ax, plt, run.followed)
-    _mark_events(ax, a, s["events"])
+    _mark_events(ax, a, s.events)
     ax.set(xlabel="X [m]", ylabel="Y [m]",
            title=f"{name}: {_outcome(s, run.scenario.sim.duration)}")
     _frame(ax, [run])
@@ -175,8 +177,8 @@ def plot_run(run: RunFile, folder: str | Path, *, force: bool = False) -> list[P
                 label=f"failed step ({int(failed.sum())}): previous solution applied")
     ax.axhline(1e3 * (t[1] - t[0]), color="r", ls="--", label="control period")
     ax.set(xlabel="t [s]", ylabel="MPC step [ms]", yscale="log",
-           title=f"{name}: MPC solve time per step (median {s['mpc_ms_median']:.2f} ms, "
-                 f"{s['mpc_failures']} failures)")
+           title=f"{name}: MPC solve time per step (median {s.mpc_ms_median:.2f} ms, "
+                 f"{s.mpc_failures} failures)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     out.append(_save(fig, folder / f"{name}_mpc_time.png", force))
@@ -215,15 +217,16 @@ def _draw_moving(ax, plt, run: RunFile) -> None:
 
     draw_moving(ax, plt, moving, 0.0, float(t[-1]), pose, run.vehicle_length_m,
                 run.vehicle_width_m)
-    nearest = (run.summary.get("moving_obstacles") or {}).get("nearest")
-    if nearest is not None:
+    summary = run.summary.moving_obstacles
+    if summary is not None and summary.nearest is not None:
+        nearest = summary.nearest
         j = [i for i, cfg in enumerate(run.scenario.obstacles) if cfg.moving].index(
-            nearest["obstacle"])
-        there = moving.items[j].at(nearest["t_s"])
-        clearance = run.summary["moving_obstacles"]["min_clearance_m"]
+            nearest.obstacle)
+        there = moving.items[j].at(nearest.t_s)
         ax.add_patch(obstacle_patch(there, fill=False, edgecolor="r", lw=2.0, ls="--",
                                     zorder=5, label=f"closest moving obstacle: "
-                                    f"{clearance:.2f} m at t = {nearest['t_s']:.2f} s"))
+                                    f"{summary.min_clearance_m:.2f} m at t = "
+                                    f"{nearest.t_s:.2f} s"))
 
 
 def _draw_intended(ax, lane: Polyline, start_xy: np.ndarray, length_m: float) -> None:
@@ -234,7 +237,7 @@ def _draw_intended(ax, lane: Polyline, start_xy: np.ndarray, length_m: float) ->
             label="driver's intended path (lane keeping)")
 
 
-def _mark_events(ax, a: dict, events) -> None:
+def _mark_events(ax, a: dict, events: Sequence[tuple[float, str]]) -> None:
     """Where the vehicle was at the takeover, the pop-up and while braking."""
     t = a["t"]
     for when, text in events:
@@ -294,7 +297,7 @@ def _states_figure(plt, run: RunFile, path: Path, force: bool) -> Path:
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle(f"{run.scenario.name}: states and inputs ({run.summary['plant']['model']} plant)")
+    fig.suptitle(f"{run.scenario.name}: states and inputs ({run.summary.plant['model']} plant)")
     fig.tight_layout()
     return _save(fig, path, force)
 
@@ -322,7 +325,7 @@ def plot_runs(runs: list[RunFile], path: str | Path, *, force: bool = False) -> 
         err = np.hypot(a["state"][:, 0] - a["reference"][:, 3],
                        a["state"][:, 1] - a["reference"][:, 4])
         bottom.plot(a["t"], err, color=c, label=f"{label}: max "
-                    f"{_fmt(run.summary['max_tracking_error_m'])} m")
+                    f"{_fmt(run.summary.max_tracking_error_m)} m")
     if any(r.scenario.sim.driver != "autonomous" for r in runs):
         lane = runs[0].scenario.world.reference_path
         if lane is not None:
@@ -344,11 +347,11 @@ def plot_runs(runs: list[RunFile], path: str | Path, *, force: bool = False) -> 
 def _run_labels(runs: list[RunFile]) -> list[str]:
     """Scenario name, with the plant model and driver where the runs differ in them."""
     out = []
-    plants = {r.summary["plant"]["model"] for r in runs}
+    plants = {r.summary.plant["model"] for r in runs}
     for r in runs:
         label = r.scenario.name
         if len(plants) > 1:
-            label += f" ({r.summary['plant']['model']} plant)"
+            label += f" ({r.summary.plant['model']} plant)"
         out.append(label)
     return out
 

@@ -16,6 +16,7 @@ from mplib.config import from_mapping
 from mplib.errors import LibraryError
 from mplib.library import atomic_hdf5
 from mplib.scenario.schema import Scenario
+from mplib.sim.summary import SimSummary
 
 RUN_FORMAT_VERSION = "1.4.0"
 
@@ -51,8 +52,9 @@ def write_run(path: str | Path, result, *, overwrite: bool = False, inputs=()) -
         f.attrs["scenario"] = result.scenario.scenario.name
         f.attrs["scenario_yaml"] = result.scenario.resolved_yaml
         f.attrs["library"] = str(result.library)
-        f.attrs["summary_json"] = json.dumps(result.summary)
-        f.attrs["plant_json"] = json.dumps(result.summary["plant"])
+        summary = result.summary.to_json()
+        f.attrs["summary_json"] = json.dumps(summary)
+        f.attrs["plant_json"] = json.dumps(summary["plant"])
         vehicle = result.planner.lib.vehicle
         f.attrs["vehicle_length_m"] = float(vehicle["length_m"])
         f.attrs["vehicle_width_m"] = float(vehicle["width_m"])
@@ -92,7 +94,7 @@ class RunFile:
     path: Path
     scenario: Scenario
     log: dict[str, np.ndarray]
-    summary: dict
+    summary: SimSummary
     followed: list[tuple[float, np.ndarray]]
     """(t [s], planned [X, Y, ψ] path (S, 3)) of every followed plan, in order."""
     vehicle_length_m: float
@@ -107,7 +109,7 @@ def read_run(path: str | Path) -> RunFile:
     Raises
     ------
     LibraryError
-        Not a run file, or of another major format version.
+        Not a run file, of another major format version, or without a readable summary.
     """
     path = Path(path)
     if not path.is_file():
@@ -128,7 +130,12 @@ def read_run(path: str | Path) -> RunFile:
         log = {k: ds[()] for k, ds in f["log"].items()}
         followed = sorted((float(g.attrs["t"]), g["path"][()]) for g in f["plans"].values()
                           if g.attrs["followed"] and "path" in g)
-        return RunFile(path, scenario, log, json.loads(f.attrs["summary_json"]), followed,
+        try:
+            summary = SimSummary.from_json(json.loads(f.attrs["summary_json"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise LibraryError(f"{path}: summary_json: not a run summary "
+                               f"({type(exc).__name__}: {exc})") from None
+        return RunFile(path, scenario, log, summary, followed,
                        float(f.attrs["vehicle_length_m"]), float(f.attrs["vehicle_width_m"]),
                        float(f.attrs["front_slip_linear_limit_rad"]))
 

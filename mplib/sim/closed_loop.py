@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -44,7 +44,6 @@ import numpy as np
 
 from mplib.control.nmpc import NMPC
 from mplib.errors import ConfigError
-from mplib.jsonable import jsonable
 from mplib.planning.actions import is_straight
 from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
@@ -55,6 +54,14 @@ from mplib.progress import Progress, Step
 from mplib.sim.drivers import LaneKeeper
 from mplib.sim.expect import check_expect
 from mplib.sim.plant import Plant
+from mplib.sim.summary import (
+    QUERY_STATUSES,
+    MovingObstaclesSummary,
+    ObstacleAt,
+    QueryRecord,
+    QueryStatistics,
+    SimSummary,
+)
 from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import load_vehicle, vehicle_from_yaml_text
 
@@ -62,10 +69,6 @@ if TYPE_CHECKING:
     from mplib.scenario.load import LoadedScenario
 
 MODES = {"driver": 0, "tracking": 1, "braking": 2}
-QUERY_STATUSES = ("planned", "kept previous plan", "braking", "not followed")
-"""What a query led to: a new plan followed; no plan within the time limit, the previous one
-followed on; no feasible plan, braking (or braking on); a plan not followed (before a
-takeover, or infeasible without braking recovery)."""
 MIN_SLIP_SPEED_MPS = 1.0
 """Below this speed ‖(ẋ, ẏ)‖ [m/s] the sideslip β and the tyre slip angles are undefined
 (atan2 of two near-zero velocities swings to ±180°): logged summaries and plots mask them."""
@@ -101,9 +104,8 @@ class RunLog:
     rear_slip: list = field(default_factory=list)
     plans: list = field(default_factory=list)
     followed: list = field(default_factory=list)
-    queries: list = field(default_factory=list)
-    """One item per planner query: ``t_s``, ``status`` (:data:`QUERY_STATUSES`),
-    ``time_s``, ``expansions``, ``passes``, ``hit_limit`` (see docs/run-format.md)."""
+    queries: list[QueryRecord] = field(default_factory=list)
+    """One record per planner query, in order."""
     events: list = field(default_factory=list)
     final_state: np.ndarray | None = None
     """The plant's true ξ (6,) after the last step, at t = N·control_dt (not a logged row:
@@ -120,14 +122,14 @@ class SimResult:
     """A finished run: its log, its summary, and what it ran on."""
 
     log: RunLog
-    summary: dict
+    summary: SimSummary
     scenario: LoadedScenario
     library: Path
     planner: Planner
 
     def to_json(self) -> dict[str, Any]:
         """What ``mplib simulate --json`` prints: the summary (docs/run-format.md#summary)."""
-        return jsonable(self.summary)
+        return self.summary.to_json()
 
     def sampled(self, dt: float) -> dict[str, np.ndarray]:
         """The executed trajectory (the plant's true states) every ``dt`` [s] from t = 0.
@@ -409,28 +411,31 @@ def time_limit_text(duration: float, arrival: float | None) -> str:
     return f"{text}; the plan followed arrived at {arrival:.2f} s, the car did not"
 
 
-def _query_record(t: float, status: str, plan: Plan) -> dict:
+def _query_record(t: float, status: str, plan: Plan) -> QueryRecord:
     """The summary's record of one planner query (``queries.items``)."""
     search = plan.search
-    return {"t_s": t, "status": status, "time_s": float(search["time_s"]),
-            "expansions": int(search["expansions"]), "passes": int(search["passes"]),
-            "hit_limit": bool(search.get("hit_limit", False))}
+    return QueryRecord(t, status, float(search["time_s"]), int(search["expansions"]),
+                       int(search["passes"]), bool(search.get("hit_limit", False)))
 
 
-def query_statistics(queries: list[dict], time_limit_s: float) -> dict:
+def query_statistics(queries: list[QueryRecord], time_limit_s: float) -> QueryStatistics:
     """The summary's ``queries``: the limit [s], every query's record, and the median, 95th
     percentile and maximum of their times [ms] (of the replanning queries: those after the
     first, which has no time limit), with the counts of each status."""
-    times = np.array([1e3 * q["time_s"] for q in queries[1:]])
-    stats = {"time_limit_s": time_limit_s, "count": len(queries),
-             "hit_limit": sum(q["hit_limit"] for q in queries),
-             **{f"replan_ms_{name}": float(f(times)) if times.size else None
-                for name, f in (("median", np.median), ("p95", lambda v: np.percentile(v, 95)),
-                                ("max", np.max))},
-             "first_ms": 1e3 * queries[0]["time_s"] if queries else None,
-             "statuses": {s: sum(q["status"] == s for q in queries) for s in QUERY_STATUSES},
-             "items": queries}
-    return stats
+    times = np.array([1e3 * q.time_s for q in queries[1:]])
+
+    def replan_ms(f) -> float | None:
+        return float(f(times)) if times.size else None
+
+    return QueryStatistics(
+        time_limit_s=time_limit_s, count=len(queries),
+        hit_limit=sum(q.hit_limit for q in queries),
+        replan_ms_median=replan_ms(np.median),
+        replan_ms_p95=replan_ms(lambda v: np.percentile(v, 95)),
+        replan_ms_max=replan_ms(np.max),
+        first_ms=1e3 * queries[0].time_s if queries else None,
+        statuses={s: sum(q.status == s for q in queries) for s in QUERY_STATUSES},
+        items=tuple(queries))
 
 
 def _arrived(scen, state: np.ndarray, t: float) -> bool:
@@ -508,26 +513,27 @@ def moving_clearances(poses: np.ndarray, times: np.ndarray, moving: MovingObstac
     return np.stack(columns, axis=1) if columns else np.empty((len(poses), 0))
 
 
-def _moving_summary(clear: np.ndarray, times: np.ndarray, indices: list[int]) -> dict | None:
+def _moving_summary(clear: np.ndarray, times: np.ndarray,
+                    indices: list[int]) -> MovingObstaclesSummary | None:
     """The summary's ``moving_obstacles``: nearest approach and first collision, naming the
     obstacle by its index in the scenario's ``obstacles``."""
     if clear.shape[1] == 0:
         return None
-    out = {"count": clear.shape[1], "min_clearance_m": None, "nearest": None,
-           "collision": bool(np.any(clear < 0)), "first_collision": None}
+    min_clearance, nearest, first = None, None, None
     if np.isfinite(clear).any():
         k, j = np.unravel_index(int(np.argmin(clear)), clear.shape)
-        out["min_clearance_m"] = float(clear[k, j])
-        out["nearest"] = {"obstacle": indices[j], "t_s": float(times[k])}
+        min_clearance = float(clear[k, j])
+        nearest = ObstacleAt(indices[j], float(times[k]))
     hits = np.argwhere(clear < 0)
     if hits.size:
         k, j = hits[0]
-        out["first_collision"] = {"obstacle": indices[j], "t_s": float(times[k])}
-    return out
+        first = ObstacleAt(indices[j], float(times[k]))
+    return MovingObstaclesSummary(clear.shape[1], min_clearance, nearest,
+                                  bool(np.any(clear < 0)), first)
 
 
 def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: float,
-              lib, plant: dict, moving: MovingObstacles) -> dict:
+              lib, plant: dict, moving: MovingObstacles) -> SimSummary:
     """The run's figures (``mplib simulate --json``; keys in docs/run-format.md#summary)."""
     a = log.arrays()
     poses = a["state"][:, :3]
@@ -542,7 +548,6 @@ def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: 
         clear, a["t"], [i for i, o in enumerate(scen.obstacles) if o.moving])
     if clear.size:
         clearance = min(clearance, float(clear.min()))
-    collision = bool(clearance < 0)
     tracked = a["mode"] == MODES["tracking"]
     ref = a["reference"]
     err = np.hypot(poses[:, 0] - ref[:, 3], poses[:, 1] - ref[:, 4])[tracked]
@@ -551,37 +556,35 @@ def summarise(log: RunLog, road, obstacles, fp: Footprint, scen, reached, wall: 
     autonomous = scen.sim.driver == "autonomous"
     takeover = np.flatnonzero(a["takeover"])
     first = log.followed[0][1] if log.followed else None
-    summary = {
-        "scenario": scen.name, "driver": scen.sim.driver,
-        "reached_target": reached is not None, "time_to_target_s": reached,
-        "time_limit_reached": reached is None,
-        "plan_arrival_time_s": _plan_arrival(log),
-        "left_road": bool(not np.all(on_road)),
-        "collision": collision,
-        "min_clearance_m": None if math.isinf(clearance) else clearance,
-        "moving_obstacles": moving_summary,
-        "max_tracking_error_m": float(err.max()) if err.size else None,
-        "rms_tracking_error_m": float(np.sqrt(np.mean(err**2))) if err.size else None,
-        "max_front_slip_deg": _max_abs_deg(masked_slip_angles(a["state"],
-                                                              a["slip_angles"])[:, :2]),
-        "max_sideslip_deg": _max_abs_deg(beta),
-        "drift_time_s": float(dt * np.sum(np.abs(np.nan_to_num(beta)) >= DRIFT_SIDESLIP_RAD)),
-        "takeover": bool(takeover.size) and not autonomous,
-        "takeover_time_s": (float(a["t"][takeover[0]]) if takeover.size and not autonomous
-                            else None),
-        "plan_alpha_max_deg": None if first is None else math.degrees(first.alpha_max),
-        "braked": bool(np.any(a["mode"] == MODES["braking"])),
-        "mpc_ms_median": float(np.median(a["mpc_ms"])),
-        "mpc_ms_p99": float(np.percentile(a["mpc_ms"], 99)),
-        "mpc_ms_max": float(np.max(a["mpc_ms"])),
-        "mpc_failures": int(np.sum(~a["mpc_success"])),
-        "realtime_factor": float(a["t"][-1] + dt) / wall if wall > 0 else None,
-        "steps": int(a["t"].size), "wall_time_s": wall,
-        "queries": query_statistics(log.queries, scen.sim.query_time_limit_s),
-        "events": [[float(t), text] for t, text in log.events],
-        "library_mu": lib.mu, "plant": plant,
-    }
+    summary = SimSummary(
+        scenario=scen.name, driver=scen.sim.driver,
+        reached_target=reached is not None, time_to_target_s=reached,
+        time_limit_reached=reached is None,
+        plan_arrival_time_s=_plan_arrival(log),
+        left_road=bool(not np.all(on_road)),
+        collision=bool(clearance < 0),
+        min_clearance_m=None if math.isinf(clearance) else clearance,
+        moving_obstacles=moving_summary,
+        max_tracking_error_m=float(err.max()) if err.size else None,
+        rms_tracking_error_m=float(np.sqrt(np.mean(err**2))) if err.size else None,
+        max_front_slip_deg=_max_abs_deg(masked_slip_angles(a["state"],
+                                                           a["slip_angles"])[:, :2]),
+        max_sideslip_deg=_max_abs_deg(beta),
+        drift_time_s=float(dt * np.sum(np.abs(np.nan_to_num(beta)) >= DRIFT_SIDESLIP_RAD)),
+        takeover=bool(takeover.size) and not autonomous,
+        takeover_time_s=(float(a["t"][takeover[0]]) if takeover.size and not autonomous
+                         else None),
+        plan_alpha_max_deg=None if first is None else math.degrees(first.alpha_max),
+        braked=bool(np.any(a["mode"] == MODES["braking"])),
+        mpc_ms_median=float(np.median(a["mpc_ms"])),
+        mpc_ms_p99=float(np.percentile(a["mpc_ms"], 99)),
+        mpc_ms_max=float(np.max(a["mpc_ms"])),
+        mpc_failures=int(np.sum(~a["mpc_success"])),
+        realtime_factor=float(a["t"][-1] + dt) / wall if wall > 0 else None,
+        steps=int(a["t"].size), wall_time_s=wall,
+        queries=query_statistics(log.queries, scen.sim.query_time_limit_s),
+        events=tuple((float(t), text) for t, text in log.events),
+        library_mu=lib.mu, plant=plant,
+        expect_met=True, expect_misses=())  # held to ``expect:`` next: the figures above
     misses = check_expect(scen.expect, summary)
-    summary["expect_met"] = not misses
-    summary["expect_misses"] = misses
-    return summary
+    return replace(summary, expect_met=not misses, expect_misses=tuple(misses))
