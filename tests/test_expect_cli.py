@@ -72,6 +72,7 @@ def test_a_run_cut_off_by_the_time_limit_says_so_and_when_the_plan_would_arrive(
     table and the trajectory picture's title say that sim.duration ended the run, and when
     the plan followed would have arrived."""
     from mplib.plots.sim import _outcome
+    from mplib.sim.summary import SimSummary
 
     data = yaml.safe_load((CONFIGS / "scenarios" / "lane_change_160.yaml").read_text())
     path, lib = scenario(sim={**data["sim"], "duration": 2.0})
@@ -86,6 +87,6 @@ def test_a_run_cut_off_by_the_time_limit_says_so_and_when_the_plan_would_arrive(
     assert when == pytest.approx(2.0)
     assert text == ("the time limit sim.duration = 2 s ended the run; the plan followed "
                     f"would have arrived at {arrival:.2f} s")
-    assert text in _outcome(s, 2.0)
+    assert text in _outcome(SimSummary.from_json(s), 2.0)
     table = runner.invoke(app, ["simulate", str(path), "--library", str(lib)])
     assert table.exit_code == 4 and "ended the run" in " ".join(table.stdout.split())
