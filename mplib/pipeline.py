@@ -606,37 +606,3 @@ def value_function_record(loaded: LoadedScenario, problem: ValueProblem,
         datasets["fields/obstacle_distance_static"] = (
             static[0].costs.fields.data[1].astype(np.float32))
     return ValueFunctionRecord(scen.name, attrs, datasets)
-
-
-CONFIG_KINDS = ("vehicle", "trims", "maneuvers", "scenario", "build")
-"""The config files whose JSON Schema :func:`config_schema` gives."""
-
-
-def config_schema(kind: str) -> dict:
-    """The JSON Schema of a config file kind (one of :data:`CONFIG_KINDS`), for editors.
-
-    The maneuvers schema names the YAML keys ``from``/``to`` that the loader renames.
-    """
-    from mplib.config import json_schema
-    from mplib.families.spec import BuildSpec
-    from mplib.primitives.maneuvers import ManeuversConfig
-    from mplib.primitives.trims import TrimsConfig
-    from mplib.scenario.schema import Scenario
-    from mplib.vehicle.params import VehicleParams
-
-    classes = {"vehicle": VehicleParams, "trims": TrimsConfig, "maneuvers": ManeuversConfig,
-               "scenario": Scenario, "build": BuildSpec}
-    if kind not in classes:
-        raise ConfigError(f"schema: expected one of {', '.join(CONFIG_KINDS)}, found {kind!r}")
-    schema = json_schema(classes[kind])
-    for name in ("ManeuverSpec", "Pair"):
-        spec = schema.get("$defs", {}).get(name)
-        if spec is not None:
-            spec["properties"] = {_yaml_key(k): v for k, v in spec["properties"].items()}
-            spec["required"] = [_yaml_key(k) for k in spec.get("required", [])]
-    schema["title"] = f"mplib {kind} config"
-    return schema
-
-
-def _yaml_key(key: str) -> str:
-    return key.removesuffix("_trim") if key in ("from_trim", "to_trim") else key

@@ -369,7 +369,7 @@ def test_the_shipped_family_spec_loads_without_a_duration(tmp_path):
 
 
 def test_schema_of_a_build_spec_names_from_and_to():
-    from mplib.pipeline import config_schema
+    from mplib.families.config_kinds import config_schema
 
     schema = config_schema("build")
     assert {"vehicle", "mu", "speeds", "maneuvers"} <= set(schema["properties"])

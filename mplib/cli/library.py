@@ -109,7 +109,7 @@ def schema(
         help="vehicle, trims, maneuvers, scenario or build")],
 ) -> None:
     """Print the JSON Schema of a config file kind, for editors (completion and checks)."""
-    from mplib.pipeline import config_schema
+    from mplib.families.config_kinds import config_schema
 
     print_json(json.dumps(config_schema(kind), indent=2))
 

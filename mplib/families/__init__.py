@@ -5,4 +5,5 @@
 :mod:`~mplib.families.cache`, :mod:`~mplib.families.executor` (where tasks run) →
 :mod:`~mplib.families.family` (the build: libraries and ``index.json``). The Dask adapter
 (:mod:`~mplib.families.dask_cluster`) sits at the edge; nothing else imports dask.
+:mod:`~mplib.families.config_kinds` holds every config kind and its JSON Schema.
 """
