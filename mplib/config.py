@@ -113,8 +113,9 @@ def from_mapping(cls: type[T], data: Any, where: str, *, also: list[str] | None 
     """
     from pydantic import ValidationError
 
+    target: type = cls
     try:
-        result = _adapter(cls).validate_python({} if data is None else data)
+        result = _adapter(target).validate_python({} if data is None else data)
     except ValidationError as exc:
         items = [_error_text(cls, e) for e in exc.errors(include_url=False)]
         raise ConfigError(_report([*items, *(also or [])], where)) from None
@@ -138,21 +139,25 @@ def _adapter(cls: type) -> Any:
 
 
 def _pydantic_type(tp: Any, limits: typing.Mapping[str, Any] | None = None) -> Any:
-    """The pydantic type validating values of the annotation ``tp`` (bounds on its scalars)."""
+    """The pydantic type validating values of the annotation ``tp`` (bounds on its scalars).
+
+    The types are built at run time, which a type checker cannot follow (hence the ignores).
+    """
     from pydantic import AfterValidator, Field
 
     origin, args = get_origin(tp), get_args(tp)
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         return typing.Annotated[_typed_dict(tp), AfterValidator(lambda kw: tp(**kw))]
     if origin in (types.UnionType, typing.Union):
-        return typing.Union[tuple(_pydantic_type(a, limits) for a in args)]  # noqa: UP007
+        members = tuple(_pydantic_type(a, limits) for a in args)
+        return typing.Union[members]  # noqa: UP007
     if origin is list:  # bounds apply to each item
-        return list[_pydantic_type(args[0], limits)] if args else list
+        return list[_pydantic_type(args[0], limits)] if args else list  # type: ignore[misc]
     if origin is tuple:  # YAML has lists only
         item = _pydantic_type(args[0]) if args else Any
-        return typing.Annotated[list[item], AfterValidator(tuple)]
+        return typing.Annotated[list[item], AfterValidator(tuple)]  # type: ignore[valid-type]
     if origin is dict:
-        return dict[_pydantic_type(args[0]), _pydantic_type(args[1])] if args else dict
+        return dict[_pydantic_type(args[0]), _pydantic_type(args[1])] if args else dict  # type: ignore[misc]
     constraints = {k: v for k, v in (limits or {}).items() if k in _LIMITS}
     if constraints and tp is not type(None):
         return typing.Annotated[tp, Field(**constraints)]
@@ -166,7 +171,7 @@ def _typed_dict(cls: type) -> Any:
     from typing_extensions import TypedDict  # pydantic needs it before Python 3.12
 
     hints = get_type_hints(cls)
-    members = {}
+    members: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         if not f.init:
             continue
@@ -174,12 +179,14 @@ def _typed_dict(cls: type) -> Any:
         default = _default(f)
         if default is not dataclasses.MISSING:
             info["json_schema_extra"] = {"default": default}
-        annotated = typing.Annotated[_pydantic_type(hints[f.name], f.metadata), Field(**info)]
+        annotated = typing.Annotated[  # type: ignore[valid-type]
+            _pydantic_type(hints[f.name], f.metadata), Field(**info)]
         required = default is dataclasses.MISSING
         members[f.name] = Required[annotated] if required else NotRequired[annotated]
-    td = TypedDict(cls.__name__, members)
+    td = TypedDict(cls.__name__, members)  # type: ignore[misc]
     td.__doc__ = cls.__doc__
-    td.__pydantic_config__ = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+    td.__pydantic_config__ = ConfigDict(  # type: ignore[attr-defined]
+        extra="forbid", strict=True, allow_inf_nan=False)
     return td
 
 
@@ -202,7 +209,7 @@ def _report(problems: list[str], where: str) -> str:
     return _at(where, f"{len(items)} errors: {listed}{more}")
 
 
-def _error_text(cls: type, error: dict[str, Any]) -> str:
+def _error_text(cls: type, error: typing.Mapping[str, Any]) -> str:
     """``key.path: problem`` for one pydantic error."""
     kind, loc = error["type"], tuple(error["loc"])
     if kind in ("extra_forbidden", "invalid_key") and loc:
@@ -219,7 +226,8 @@ _BOUNDS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="),
            "less_than": ("lt", "<"), "less_than_equal": ("le", "<=")}
 
 
-def _problem(kind: str, error: dict[str, Any], tp: Any, meta: typing.Mapping[str, Any]) -> str:
+def _problem(kind: str, error: typing.Mapping[str, Any], tp: Any,
+             meta: typing.Mapping[str, Any]) -> str:
     """What is wrong, for one pydantic error of type ``kind`` on a value of type ``tp``."""
     found = short_repr(error.get("input"))
     doc = f" ({meta['doc']})" if meta.get("doc") else ""

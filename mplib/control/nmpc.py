@@ -142,7 +142,7 @@ class NMPC:
         self._qp_call.inputs[2][:] = A.ravel(order="F")
         self._step_call = _Buffered(self._first_iteration())
         self._z = np.zeros(self._nd)
-        self._lam = None
+        self._lam: tuple[np.ndarray, np.ndarray] | None = None
         self.u_prev: np.ndarray | None = None
 
     def reset(self, u_prev: np.ndarray) -> None:
@@ -242,13 +242,16 @@ class NMPC:
         t0 = time.perf_counter()
         if self.u_prev is None:
             self.reset(uff[:, 0])
+        u_prev = self.u_prev
+        assert u_prev is not None  # reset() sets it
         fallback, iterations, status = False, 0, "unknown"
+        d: np.ndarray | None
         if self.cfg.solver == "rti":
             first = self._step_call
-            for buffer, value in zip(first.inputs, (self._z, x0, self.u_prev, ref, uff),
+            for buffer, value in zip(first.inputs, (self._z, x0, u_prev, ref, uff),
                                      strict=True):
                 buffer[:] = np.asarray(value, float).ravel(order="F")
-            z, d, worst, data, cost, X = first()
+            z, d_first, worst, data, cost, X = first()
             z = z.copy()
             p = None
             success, planned = True, self.cfg.iterations
@@ -265,7 +268,7 @@ class NMPC:
                 elif not worst[0] <= QP_BOUND_TOLERANCE:  # also when NaN
                     d, status = None, "QP solution off its bounds"
                 else:
-                    d, status = d.copy(), "solved"
+                    d, status = d_first.copy(), "solved"
                 iterations += 1
                 if d is None:
                     success = False
@@ -284,7 +287,8 @@ class NMPC:
             p = self._params(x0, ref, uff, out=prep.inputs[2])
             z, _, _, cost, X = prep()
             z = z.copy()
-            kw = {} if self._lam is None else {"lam_x0": self._lam[0], "lam_g0": self._lam[1]}
+            kw: dict[str, np.ndarray] = ({} if self._lam is None else
+                                         {"lam_x0": self._lam[0], "lam_g0": self._lam[1]})
             lba, uba, lbx, ubx = self._bounds(np.zeros_like(z))
             sol = self._nlp(x0=z, p=p, lbx=lbx, ubx=ubx, lbg=lba, ubg=uba, **kw)
             stats = self._nlp.stats()
@@ -297,7 +301,7 @@ class NMPC:
         if z_new is None:
             fallback = True
             z_new = self._z  # the shifted previous solution
-        u0 = self.u_prev + z_new[:2]
+        u0 = u_prev + z_new[:2]
         u0 = np.clip(u0, self.u_min, self.u_max)
         # shift for the next step: the applied increment leaves, a zero increment enters
         self._z = np.concatenate([z_new[2:], (0.0, 0.0)])
@@ -394,9 +398,9 @@ def _linearisations(step: ca.Function, cfg: MPCConfig) -> tuple[ca.Function, ca.
         lin = ca.Function("mpc_lin", [h.z, h.params], [ca.densify(e) for e in (
             Jr.T @ Jr, Jr.T @ h.res, 0.5 * ca.sumsqr(h.res), h.X.T)])
 
-        def gauss_newton(z, X, U, res, p):
+        def horizon_gauss_newton(z, X, U, res, p):
             return lin(z, p)
-        return _warm_start_prep(sim, gauss_newton, nz, n_params), lin
+        return _warm_start_prep(sim, horizon_gauss_newton, nz, n_params), lin
     x, u = ca.SX.sym("x", 6), ca.SX.sym("u", 2)
     sens = ca.Function("mpc_stage_sens", [x, u], [ca.jacobian(step(x, u), ca.vertcat(x, u))])
     sens_all = sens.map(Hp)
@@ -417,8 +421,9 @@ def _linearisations(step: ca.Function, cfg: MPCConfig) -> tuple[ca.Function, ca.
     def gauss_newton(z, X, U, res, p):
         return (*condense(sens_all(X[:, :Hp], U), X, U, res, p), X.T)
     zm, pm = ca.MX.sym("z", nz), ca.MX.sym("p", n_params)
+    Xm, Um, rm = sim(zm, pm)
     lin = ca.Function("mpc_lin", [zm, pm],
-                      [ca.densify(e) for e in gauss_newton(zm, *sim(zm, pm), pm)])
+                      [ca.densify(e) for e in gauss_newton(zm, Xm, Um, rm, pm)])
     return _warm_start_prep(sim, gauss_newton, nz, n_params), lin
 
 
@@ -435,7 +440,8 @@ def compiled(functions: tuple[ca.Function, ...]) -> tuple[tuple[ca.Function, ...
 
     Returns the functions to call and a note saying which path was taken.
     """
-    blob = b"".join(f.serialize().encode() for f in functions) + ca.__version__.encode()
+    version = ca.__version__  # type: ignore[attr-defined]  # casadi's stub lacks it
+    blob = b"".join(f.serialize().encode() for f in functions) + version.encode()
     key = hashlib.sha256(blob).hexdigest()[:20]
     lib = cache_folder() / f"mpc_{key}.so"
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
@@ -469,10 +475,12 @@ class _Buffered:
         self.inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
         self.outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
         self._buffer, self._evaluate = f.buffer()
+        # casadi's stub asks for a size the binding takes from the memoryview, and numpy's
+        # buffer protocol is typed from Python 3.12 only
         for i, a in enumerate(self.inputs):
-            self._buffer.set_arg(i, memoryview(a))
+            self._buffer.set_arg(i, memoryview(a))  # type: ignore[call-arg, arg-type]
         for i, a in enumerate(self.outputs):
-            self._buffer.set_res(i, memoryview(a))
+            self._buffer.set_res(i, memoryview(a))  # type: ignore[call-arg, arg-type]
 
     def __call__(self) -> list[np.ndarray]:
         self._evaluate()

@@ -20,6 +20,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import h5py
 
@@ -74,7 +75,7 @@ def spec_hash(spec_yaml: str, vehicle_yaml: str) -> str:
     return hashlib.sha256((spec_yaml + vehicle_yaml).encode("utf-8")).hexdigest()
 
 
-def _models():
+def _models() -> Any:
     """The pydantic models of an index (pydantic is imported on the first read only)."""
     from typing import Annotated, Literal
 
@@ -105,7 +106,7 @@ def _models():
 
     class _IndexModel(BaseModel):
         model_config = strict
-        format: Literal[INDEX_FORMAT]
+        format: Literal[INDEX_FORMAT]  # type: ignore[valid-type]  # a constant mypy cannot see
         spec_hash: Annotated[StrictStr, Field(pattern=r"^[0-9a-f]{64}$")]
         schema_version: StrictStr
         spec: StrictStr
@@ -150,7 +151,10 @@ def read_index(path: str | Path) -> FamilyIndex:
                            f"{clip(first['msg'], 120)}{more}") from None
     schema.check_schema_version(str(path), model.schema_version)
     folder = path.parent.resolve()
-    members, seen_mu, seen_file, vehicle_yaml = [], {}, {}, None
+    members: list[dict[str, Any]] = []
+    seen_mu: dict[int, float] = {}
+    seen_file: dict[Path, int] = {}
+    vehicle_yaml: str | None = None
     for i, m in enumerate(model.libraries):
         where = f"{path}: libraries[{i}]"
         file = _member_file(where, folder, m.path)
@@ -170,6 +174,7 @@ def read_index(path: str | Path) -> FamilyIndex:
         entry = m.model_dump(by_alias=True)
         entry.update(path=file, mu=float(m.mu))
         members.append(entry)
+    assert vehicle_yaml is not None  # the model has at least one member
     if spec_hash(model.spec, vehicle_yaml) != model.spec_hash:
         raise LibraryError(f"{path}: spec_hash does not match the index's spec and its "
                            "members' vehicle (the index was edited); rebuild it with mplib "

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mplib.errors import LibraryError
 from mplib.library import Library
 from mplib.planning.motion import trim_arc
 from mplib.primitives import clothoid as cl
@@ -126,13 +127,21 @@ def sampled_action(kind: str, name: str, from_trim: str, to_trim: str, t: np.nda
                   states[:, :3], states[:, 3:6], states[:, 6:8], alpha_max, params or {})
 
 
-def clothoid_alpha_max(lib: Library, a: np.ndarray, L: np.ndarray, speed: float) -> np.ndarray:
+def clothoid_alpha_max(lib: Library, a: float | np.ndarray, L: float | np.ndarray,
+                       speed: float) -> np.ndarray:
     """α_max of clothoid lane changes at ``speed`` [m/s] from the library's steady-turn table.
 
     The peak lateral acceleration ẋ²·2a²L is looked up in ``/clothoid/alpha_front``
     (front slip angle of the steady turn, interpolated in speed and acceleration); NaN
     beyond the tires' capability.
+
+    Raises
+    ------
+    LibraryError
+        The library has no ``/clothoid`` group.
     """
+    if lib.clothoid is None:
+        raise LibraryError(f"{lib.path}: no /clothoid group (run mplib maneuvers first)")
     d = lib.clothoid["datasets"]
     speeds, accels, table = d["k_sample_speeds"], d["alpha_lateral_accels"], d["alpha_front"]
     ay = cl.peak_lateral_acceleration(a, L, speed)

@@ -206,10 +206,12 @@ def draw_infeasible(ax, planner, plan) -> None:
                 label="grid states that reach the target (some trim, heading)")
     t = planner.target
     goal = np.array([np.mean(t["x"]), np.mean(t["y"])])
-    beam = [(np.asarray(plan.start_pose, float), plan.start_trim, [])]
-    failed, arrived = [], []
+    Beam = list[tuple[np.ndarray, str, list[np.ndarray]]]  # (pose, trim, paths so far)
+    beam: Beam = [(np.asarray(plan.start_pose, float), plan.start_trim, [])]
+    failed: list[tuple[list[np.ndarray], str]] = []
+    arrived: list[list[np.ndarray]] = []
     for _ in range(PARTIAL_DEPTH):
-        grown = []
+        grown: Beam = []
         for pose, trim, pieces in beam:
             for action in planner.actions.get(trim, []):
                 world = place_path(pose, action.path)
@@ -229,7 +231,7 @@ def draw_infeasible(ax, planner, plan) -> None:
     failed.sort(key=lambda f: float(np.linalg.norm(f[0][-1][-1, :2] - goal)))
     marks = {"off road": ("orange", "fails: off the road"),
              "collision": ("#d62728", "fails: collision")}
-    shown = set()
+    shown: set[str | None] = set()
     for pieces, why in failed[:2 * PARTIAL_BEAM]:
         xy = np.concatenate(pieces)[:, :2]
         ax.plot(xy[:, 0], xy[:, 1], color="0.2", lw=1, zorder=3,

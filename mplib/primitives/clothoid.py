@@ -538,8 +538,8 @@ def curvature_limit(
     k = _positive("lateral-force coefficient k", k, "(dimensionless)")
     mu = _positive("friction coefficient mu", mu, "(dimensionless)")
     speed = _positive("speed", speed, "m/s")
-    g = _positive("gravity g", g, "m/s^2")
-    return k * mu * g / (speed * speed)
+    gravity = _positive("gravity g", g, "m/s^2")
+    return k * mu * gravity / (speed * speed)
 
 
 def is_feasible(

@@ -354,8 +354,8 @@ class ManeuverOptimizer:
             n_util = util_sq.shape[0]
             g = ca.vertcat(g, util_sq)
         z = ca.vertcat(ca.vec(X), ca.vec(W))
-        nlp = {"x": z, "f": J, "g": g, "p": soft}
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+        nlp: dict[str, Any] = {"x": z, "f": J, "g": g, "p": soft}  # MX: the stub wants SX
+        opts: dict[str, Any] = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.tol": cfg.solver.tol, "ipopt.max_iter": cfg.solver.max_iter,
                 "ipopt.max_wall_time": cfg.solver.time_limit}
         solver = ca.nlpsol(f"maneuver_{spec.name}", "ipopt", nlp, opts)

@@ -56,7 +56,7 @@ class TrimSpec:
     """
 
     name: str = bounded(doc="trim name: the group /trims/<name>", pattern=NAME_PATTERN)
-    fix: dict[str, float]
+    fix: dict[str, float]  # type: ignore[misc]  # required: mypy takes bounded() for a default
     branch: Literal["normal", "drift", "any"] = "normal"
     turn: Literal["left", "right", "straight", "either"] = "either"
     paper_id: str = ""

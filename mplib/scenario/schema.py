@@ -16,7 +16,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fnmatch import fnmatchcase
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -38,12 +38,21 @@ from mplib.planning.moving import MovingObstacle
 from mplib.scenario.world import World
 from mplib.sim.settings import ExpectConfig, SimConfig
 
+T = TypeVar("T")
+
 
 def _check_points(points: list[list[float]], key: str, min_count: int) -> None:
     for i, point in enumerate(points):
         check_length(point, 2, f"{key}[{i}]", "an [x, y] pair")
     if len(points) < min_count:
         raise ValueError(f"{key}: expected at least {min_count} [x, y] points, found {len(points)}")
+
+
+def _given(value: T | None, key: str) -> T:
+    """The value of a key that validation requires here (ValueError when it is absent)."""
+    if value is None:
+        raise ValueError(f"{key}: missing required key")
+    return value
 
 
 def _check_geometry(key: str, build: Callable[..., object], *args: Any) -> None:
@@ -73,7 +82,7 @@ class RoadConfig:
             if self.width is not None or self.left is not None or self.right is not None:
                 raise ValueError("expected exactly one road form: {centerline, width}, "
                                  "{left, right} or {area, centerline}, found more than one")
-            required = ("centerline",)
+            required: tuple[str, ...] = ("centerline",)
             for i, ring in enumerate(self.area):
                 _check_points(ring, f"area[{i}]", 3)
         else:
@@ -86,8 +95,7 @@ class RoadConfig:
                 )
             required = ("centerline", "width") if corridor else ("left", "right")
         for key in required:
-            if getattr(self, key) is None:
-                raise ValueError(f"{key}: missing required key")
+            _given(getattr(self, key), key)
         for key in ("centerline", "left", "right"):
             if getattr(self, key) is not None:
                 _check_points(getattr(self, key), key, 2)
@@ -100,10 +108,13 @@ class RoadConfig:
     def geometry(self) -> Road:
         """The :class:`~mplib.planning.geometry.Road`, built once (at validation)."""
         if self.area is not None:
-            return Road.from_area(self.area, self.centerline, self.lanes, self.lane_width)
+            return Road.from_area(self.area, _given(self.centerline, "centerline"), self.lanes,
+                                  self.lane_width)
         if self.centerline is not None:
-            return Road.corridor(self.centerline, self.width, self.lanes, self.lane_width)
-        return Road.from_boundaries(self.left, self.right, self.lanes, self.lane_width)
+            return Road.corridor(self.centerline, _given(self.width, "width"), self.lanes,
+                                 self.lane_width)
+        return Road.from_boundaries(_given(self.left, "left"), _given(self.right, "right"),
+                                    self.lanes, self.lane_width)
 
 
 @dataclass(frozen=True)
@@ -208,18 +219,21 @@ class ObstacleConfig:
         """The :mod:`~mplib.planning.geometry` obstacle (of a moving one: its shape at the
         pose [0, 0, 0])."""
         if self.kind == "circle":
-            return CircleObstacle(self.center, self.radius, self.appear_time, self.appear_distance)
-        return PolygonObstacle(self.vertices, self.appear_time, self.appear_distance)
+            return CircleObstacle(_given(self.center, "center"), _given(self.radius, "radius"),
+                                  self.appear_time, self.appear_distance)
+        return PolygonObstacle(_given(self.vertices, "vertices"), self.appear_time,
+                               self.appear_distance)
 
     def build_moving(self) -> MovingObstacle:
         """A moving obstacle on its trajectory (ψ unwrapped between poses)."""
-        tr = self.trajectory
+        tr = _given(self.trajectory, "trajectory")
         poses = np.asarray(tr.poses, dtype=float)
         poses[:, 2] = np.unwrap(poses[:, 2])
         if self.kind == "circle":
-            return MovingObstacle(np.array([self.center], float), float(self.radius), tr.t0,
-                                  tr.dt, poses)
-        return MovingObstacle(np.asarray(self.vertices, float), 0.0, tr.t0, tr.dt, poses)
+            return MovingObstacle(np.array([self.center], float),
+                                  float(_given(self.radius, "radius")), tr.t0, tr.dt, poses)
+        return MovingObstacle(np.asarray(_given(self.vertices, "vertices"), float), 0.0, tr.t0,
+                              tr.dt, poses)
 
     def occupancy(self, t: float) -> Obstacle | None:
         """What the obstacle occupies at time t [s]: a static one itself, a moving one its

@@ -27,7 +27,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from mplib.vehicle.params import GRAVITY, VehicleParams
+from mplib.vehicle.params import GRAVITY, LowSpeed, VehicleParams
 from mplib.vehicle.tire import combined_forces
 
 STATE_NAMES = ("X", "Y", "psi", "vx", "vy", "yaw_rate")
@@ -61,7 +61,8 @@ class _Forces:
 
     alpha: ca.SX
     kappa: ca.SX
-    Fz: ca.SX
+    Fz: ca.SX | ca.DM
+    """The normal loads: constant (a DM) without load transfer."""
     Fx_wheel: ca.SX
     Fy_wheel: ca.SX
     Fx_body: ca.SX
@@ -153,9 +154,9 @@ class VehicleModel:
         dynamic = self._four_wheel_accel(xb, F)
         if self.params.low_speed is None:
             return dynamic
-        return self._low_speed_blend(xb, F, delta, dynamic)
+        return self._low_speed_blend(xb, F, delta, dynamic, self.params.low_speed)
 
-    def _low_speed_blend(self, xb, F: _Forces, delta, dynamic):
+    def _low_speed_blend(self, xb, F: _Forces, delta, dynamic, low: LowSpeed):
         """w·(four-wheel) + (1 − w)·(kinematic single-track), w a C¹ smoothstep of |ẋ|.
 
         The kinematic part (reference point at the CoG, as CommonRoad's KS model for its
@@ -163,7 +164,7 @@ class VehicleModel:
         rates follow ẍ and relax onto them with the time constant τ. ẍ is the rear tires'
         longitudinal force (and the resistance) over m, which needs no slip angle.
         """
-        p, low = self.params, self.params.low_speed
+        p = self.params
         vx, vy, r = xb[0], xb[1], xb[2]
         b, wheelbase, tau = p.cg_to_rear_m, p.wheelbase_m, low.relaxation_time_s
         t = ca.fmin(ca.fmax((ca.fabs(vx) - low.kinematic_below_mps)

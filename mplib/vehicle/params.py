@@ -11,7 +11,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Generic, Literal, TypeVar
+from typing import Any, Generic, Literal, Protocol, TypeVar
 
 from mplib.config import (
     NAME_PATTERN,
@@ -25,7 +25,15 @@ from mplib.config import (
 from mplib.errors import ConfigError
 from mplib.resources import resolve
 
-C = TypeVar("C")
+
+class _NamesVehicle(Protocol):
+    """A config with a ``vehicle`` key: the vehicle file, relative to the config's."""
+
+    @property
+    def vehicle(self) -> str: ...
+
+
+C = TypeVar("C", bound=_NamesVehicle)
 
 GRAVITY = 9.81
 """Gravitational acceleration g [m/s²]."""
@@ -183,7 +191,7 @@ class VehicleParams:
     wheel_inertia_kgm2: float = bounded(doc="wheel spin inertia I_w [kg·m²]", gt=0.0)
     length_m: float = bounded(doc="body length, for the footprint [m]", gt=0.0)
     width_m: float = bounded(doc="body width, for the footprint [m]", gt=0.0)
-    tire: TireParams
+    tire: TireParams  # type: ignore[misc]  # required: mypy takes bounded() for a default
     resistance: Resistance = field(default_factory=Resistance)
     load_transfer: LoadTransfer = field(default_factory=LoadTransfer)
     limits: Limits = field(default_factory=Limits)
@@ -236,9 +244,9 @@ class VehicleParams:
         unknown = set(options) - tire_keys - {"slip_ratio_definition"}
         if unknown:
             raise ValueError(f"unknown model option {sorted(unknown)[0]!r}")
-        tire = dataclasses.replace(self.tire, **{k: v for k, v in options.items()
-                                                if k in tire_keys})
-        top = {k: v for k, v in options.items() if k not in tire_keys}
+        tire_options: dict[str, Any] = {k: v for k, v in options.items() if k in tire_keys}
+        tire = dataclasses.replace(self.tire, **tire_options)
+        top: dict[str, Any] = {k: v for k, v in options.items() if k not in tire_keys}
         return dataclasses.replace(self, tire=tire, **top)
 
     def flat(self) -> dict[str, float | str | bool | list[float]]:
