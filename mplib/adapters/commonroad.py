@@ -652,7 +652,8 @@ def _leader_speed(scen, net, chain: list[int], start, v0: float, k0: int, dt: fl
         states = [o.initial_state, *getattr(getattr(prediction, "trajectory", None),
                                             "state_list", [])]
         now = [s for s in states if int(s.time_step) >= k0]
-        if not now or getattr(now[0], "velocity", None) is None:
+        # exact states only (an uncertain position is a shape, a speed an interval)
+        if not now or not isinstance(now[0].position, np.ndarray):
             continue
         position = np.asarray(now[0].position, float)
         if not 0 < float((position - np.asarray(start[:2])) @ heading) <= reach:
@@ -660,8 +661,8 @@ def _leader_speed(scen, net, chain: list[int], start, v0: float, k0: int, dt: fl
         found = net.find_lanelet_by_position([position])[0]
         if not lanes.intersection(int(i) for i in found):
             continue
-        speeds = [abs(float(s.velocity)) for s in now
-                  if int(s.time_step) <= k_end and getattr(s, "velocity", None) is not None]
+        speeds = [abs(float(s.velocity)) for s in now if int(s.time_step) <= k_end
+                  and isinstance(getattr(s, "velocity", None), int | float)]
         if speeds and (best is None or min(speeds) < best[0]):
             best = (min(speeds), int(o.obstacle_id))
     return best
