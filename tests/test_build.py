@@ -22,7 +22,7 @@ from mplib.families.tasks import (
     trim_set_task,
 )
 from mplib.library import read_library
-from mplib.vehicle.params import GRAVITY
+from mplib.vehicle.params import GRAVITY, load_vehicle
 
 from .conftest import CONFIGS
 from .helpers import MANEUVER_TOL, TRIM_TOL, one_line_error, write_family
@@ -483,6 +483,59 @@ def test_a_copied_spec_of_another_vehicle_is_refused_at_load_with_the_fix(tmp_pa
     assert "'paper_car'" in line and "'other_car'" in line
     assert f"vehicle: {other}" in line and "scenarios:" in line
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").glob("*.h5"))
+
+
+def test_scenarios_vehicle_family_solves_the_scenarios_with_the_specs_vehicle(tmp_path):
+    """Issue 18 §11: the override the refusal points at. A spec of another car runs its
+    scenarios with that car (``scenarios_vehicle: family``); the value function is for that
+    car, and a copy of the scenario naming it plans on it."""
+    paper = CONFIGS / "vehicles" / "paper_car.yaml"
+    other = tmp_path / "other_car.yaml"
+    other.write_text(paper.read_text().replace("name: paper_car", "name: other_car"))
+    (tmp_path / "straight_run.yaml").write_text(STRAIGHT_RUN.format(vehicle=paper, mu=0.55))
+    spec = tmp_path / "mine.yaml"
+    spec.write_text(SMALL.format(vehicle=other) + "scenarios: [straight_run.yaml]\n")
+    out = tmp_path / "family"
+    line = one_line_error(CliRunner().invoke(app, ["build", str(spec), "--out", str(out)]))
+    assert "set `scenarios_vehicle: family` to solve them with 'other_car'" in line
+    spec.write_text(spec.read_text() + "scenarios_vehicle: family\n")
+    res = CliRunner().invoke(app, ["build", str(spec), "--out", str(out), "--workers", "1",
+                                   "--json"])
+    assert res.exit_code == 0, res.output
+    (vf,) = json.loads(res.stdout)["value_functions"]
+    assert vf["status"] == "solved" and vf["library"] == "other_car_mu055.h5"
+    lib = read_library(out / "other_car_mu055.h5")
+    assert "straight_run" in lib.value_functions
+    assert lib.vehicle_hash == load_vehicle(other).hash != load_vehicle(paper).hash
+    index = json.loads((out / "index.json").read_text())
+    assert "scenarios_vehicle: family" in index["spec"]
+    # the scenario as it is names paper_car: refused, with the fix; a copy naming other_car
+    # has the planning hash the value function was solved for, so it plans without a DP
+    res = CliRunner().invoke(app, ["plan", str(tmp_path / "straight_run.yaml"), "--library",
+                                   str(out / "index.json")])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    (line,) = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert "built for vehicle 'other_car'" in line
+    assert "set its `vehicle:` to the file of 'other_car'" in line
+    copy = tmp_path / "copy" / "straight_run.yaml"
+    copy.parent.mkdir()
+    copy.write_text(STRAIGHT_RUN.format(vehicle=other, mu=0.55))
+    res = CliRunner().invoke(app, ["plan", str(copy), "--library", str(out / "index.json"),
+                                   "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["feasible"] is True
+
+
+def test_the_default_scenarios_vehicle_resolves_as_a_spec_without_the_key(tmp_path):
+    """A spec that does not set ``scenarios_vehicle`` hashes as before the key existed (built
+    families stay current); setting it changes the family's hash, not its libraries'."""
+    plain = _dp_spec(tmp_path, {"straight_run": 0.55})
+    assert "scenarios_vehicle" not in plain.resolved_yaml and plain.scenario_vehicle is None
+    plain.path.write_text(plain.path.read_text() + "scenarios_vehicle: family\n")
+    family_car = load_spec(plain.path)
+    assert family_car.scenario_vehicle == plain.vehicle.path
+    assert family_car.hash != plain.hash
+    assert family_car.library_hash == plain.library_hash
 
 
 def test_an_unreachable_start_is_reported_without_failing(tmp_path):

@@ -404,7 +404,9 @@ class _Graph:
                      VF_FORMAT: VF_FORMAT_VERSION}
             self.runner.add(_Job(
                 f"dp {sc.scenario.name} mu={mu:g}", "dp", dp_task,
-                (str(sc.path.resolve()), str(index.resolve())), rank=(1, i),
+                (str(sc.path.resolve()), str(index.resolve()),
+                 None if self.loaded.scenario_vehicle is None
+                 else str(self.loaded.scenario_vehicle)), rank=(1, i),
                 then=functools.partial(self._dp_done, i, sc, member),
                 key=task_key("dp", (sc.planning_hash, primitives,
                                     to_mapping(sc.scenario.start))),
@@ -427,11 +429,12 @@ class _Graph:
 def _load_scenarios(loaded: LoadedSpec, runner: _Runner
                     ) -> tuple[list[LoadedScenario], list[dict]]:
     """The spec's scenarios; one that does not load is a failed DP task (its report entry
-    is the second list). One of another vehicle was refused by :func:`load_spec`."""
+    is the second list). One of another vehicle was refused by :func:`load_spec`, unless
+    the spec runs them with its own (``scenarios_vehicle: family``)."""
     out, failed = [], []
     for path in loaded.scenarios:
         try:
-            sc = load_scenario(path)
+            sc = load_scenario(path, loaded.scenario_vehicle)
         except MplibError as exc:
             runner.fail(f"dp {path.stem}", "dp", str(exc))
             failed.append({"scenario": path.stem, "library": None, "mu": None,

@@ -17,7 +17,6 @@ import yaml
 from mplib.config import (
     NAME_PATTERN,
     bounded,
-    dump_yaml,
     from_mapping,
     read_yaml,
     text_hash,
@@ -136,6 +135,9 @@ class BuildSpec:
         [], doc="scenarios whose DP is solved on the family's members (names of shipped "
         "scenarios, or paths relative to the spec): each on the member with the highest μ "
         "not above the scenario's, its value function stored in that member")
+    scenarios_vehicle: Literal["scenario", "family"] = bounded(
+        "scenario", doc="the vehicle the scenarios' DP runs with: each scenario's own "
+        "(which must be the spec's), or the family's in place of the scenario's `vehicle:`")
 
     def __post_init__(self) -> None:
         if len(set(self.scenarios)) != len(self.scenarios):
@@ -174,6 +176,9 @@ class LoadedSpec:
     """sha256 of the resolved spec and the resolved vehicle: what the build depends on."""
     scenarios: list[Path] = field(default_factory=list)
     """The files of ``spec.scenarios``, absolute."""
+    scenario_vehicle: Path | None = None
+    """The vehicle file the scenarios' DP runs with in place of their own (``scenarios_vehicle:
+    family``), else None."""
     library_yaml: str = ""
     """The resolved spec without ``scenarios``: what each library is made of (stored in its
     configs as ``build``)."""
@@ -220,13 +225,24 @@ def load_spec(path: str | Path) -> LoadedSpec:
         if not found.is_file():
             raise ConfigError(f"{path}: scenarios[{i}]: file not found: {found}")
         scenarios.append(found)
-    _check_scenario_vehicles(path, spec, vehicle, scenarios)
+    family_vehicle = spec.scenarios_vehicle == "family"
+    if not family_vehicle:
+        _check_scenario_vehicles(path, spec, vehicle, scenarios)
     mapping = to_mapping(spec)
-    del mapping["scenarios"]
-    library_text = yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
-    text = dump_yaml(spec) if spec.scenarios else library_text
+    if not family_vehicle:  # the default resolves as before the key existed
+        del mapping["scenarios_vehicle"]
+    text = _dump(mapping)
+    library_text = _dump({k: v for k, v in mapping.items()
+                          if k not in ("scenarios", "scenarios_vehicle")})
+    if not spec.scenarios:
+        text = library_text
     return LoadedSpec(spec, vehicle, path, text, spec_hash(text, vehicle.resolved_yaml),
-                      scenarios, library_text, text_hash(library_text + vehicle.resolved_yaml))
+                      scenarios, vehicle.path if family_vehicle else None, library_text,
+                      text_hash(library_text + vehicle.resolved_yaml))
+
+
+def _dump(mapping: dict) -> str:
+    return yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
 
 
 def _check_scenario_vehicles(path: Path, spec: BuildSpec, vehicle: LoadedVehicle,
@@ -253,8 +269,9 @@ def _check_scenario_vehicles(path: Path, spec: BuildSpec, vehicle: LoadedVehicle
         more = f" (and {sum(len(s) for _, s in rest)} of other vehicles)" if rest else ""
         raise ConfigError(
             f"{path}: scenarios: {', '.join(stems)} are for vehicle {name!r}{more}, not the "
-            f"spec's {vehicle.params.name!r}: set `vehicle: {named}` in copies of them, "
-            "or remove them from `scenarios:`")
+            f"spec's {vehicle.params.name!r}: set `scenarios_vehicle: family` to solve them "
+            f"with {vehicle.params.name!r}, or `vehicle: {named}` in copies of them, or "
+            "remove them from `scenarios:`")
 
 
 def _rename_pair(m: object) -> object:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -180,7 +181,7 @@ def maneuver_task(vehicle_yaml: str, mu: float, name: str, a: dict, b: dict,
             "utilisation_reached": float(util[FRONT].max())}
 
 
-def dp_task(scenario: str, index: str) -> dict:
+def dp_task(scenario: str, index: str, vehicle: str | None = None) -> dict:
     """Solve the DP of a scenario on the family member for its μ and store its value function.
 
     Parameters
@@ -191,6 +192,9 @@ def dp_task(scenario: str, index: str) -> dict:
         The family's ``index.json``: the member is chosen from it as at run time (the
         highest μ not above the scenario's), and written as ``solve-dp`` writes (atomically,
         under its lock, refused if its primitives changed while solving).
+    vehicle : str, optional
+        A vehicle file that takes the place of the scenario's own (``scenarios_vehicle:
+        family``).
 
     Returns
     -------
@@ -200,9 +204,11 @@ def dp_task(scenario: str, index: str) -> dict:
         "iterations", "reachable_fraction", "solve_time_s", "wall_time"}``.
     """
     from mplib.pipeline import solve_dp, start_value
+    from mplib.scenario.load import load_scenario
 
     t0 = time.perf_counter()
-    build = solve_dp(scenario, index)
+    build = solve_dp(load_scenario(scenario, None if vehicle is None else Path(vehicle)),
+                     index)
     j, reason = start_value(build)
     return {"scenario": build.loaded.scenario.name, "library": str(build.path),
             "J_start": j if math.isfinite(j) else None, "reason": reason,

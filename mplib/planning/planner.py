@@ -309,6 +309,12 @@ class Planner:
             Unreadable library, missing value function, or a mismatch.
         """
         lib = read_library(path)
+        if vehicle_hash is not None and lib.vehicle_hash != vehicle_hash:
+            # first: the value function of a scenario run with another car is not stale
+            car = lib.vehicle.get("name", "?")
+            raise PlanError(f"{path}: built for vehicle {car!r} (hash {lib.vehicle_hash[:12]}), "
+                            f"but vehicle hash {vehicle_hash[:12]} was asked for (to plan the "
+                            f"scenario on it, set its `vehicle:` to the file of {car!r})")
         attrs = _value_function(lib, scenario).attrs
         solved_from = attrs.get("primitives_hash")
         if solved_from != primitives_hash(lib):
@@ -323,9 +329,6 @@ class Planner:
         if mu is not None and abs(float(attrs["mu"]) - mu) > 1e-12:
             raise PlanError(f"{path}: value function {scenario!r} was solved for mu = "
                             f"{attrs['mu']}, but mu = {mu} was asked for")
-        if vehicle_hash is not None and lib.vehicle_hash != vehicle_hash:
-            raise PlanError(f"{path}: built for vehicle hash {lib.vehicle_hash[:12]}, but "
-                            f"vehicle hash {vehicle_hash[:12]} was asked for")
         return cls(lib, scenario, exclude, progress)
 
     # ------------------------------------------------------------------ internals

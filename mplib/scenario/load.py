@@ -42,12 +42,15 @@ def _plant_shorthand(data: Any) -> Any:
     return data
 
 
-def load_scenario(path: str | Path) -> LoadedScenario:
+def load_scenario(path: str | Path, vehicle: Path | None = None) -> LoadedScenario:
     """Load and validate a scenario file.
 
     ``vehicle`` and ``library`` are paths relative to the scenario file, or the names of a
     shipped vehicle or library (:mod:`mplib.resources`); the resolved YAML
     (all defaults filled in) keeps them as written, the returned object holds them absolute.
+    A ``vehicle`` argument (a vehicle file) takes the place of the file's own ``vehicle:``,
+    as in a copy of the file that names it (a family built with ``scenarios_vehicle:
+    family``); the planning hash is that copy's.
 
     Raises
     ------
@@ -58,6 +61,8 @@ def load_scenario(path: str | Path) -> LoadedScenario:
     """
     path = Path(path)
     data, _ = read_yaml(path)
+    if vehicle is not None and isinstance(data, dict):
+        data = {**data, "vehicle": str(Path(vehicle).resolve())}
     return scenario_from_mapping(data, path)
 
 
