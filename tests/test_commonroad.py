@@ -372,6 +372,31 @@ def test_coasting_continues_the_plan_in_its_trim_until_the_goal_time(tmp_path):
     assert np.all(np.diff(more["t"]) == pytest.approx(0.1)) and more["t"][-1] == pytest.approx(2)
 
 
+def test_a_plan_ending_between_two_time_steps_is_written_to_the_next_step():
+    """The checker tests the goal at time steps: a plan that ends at 0.98 s (an entry stage
+    cut mid-maneuver) is written up to 1.0 s in its last trim, not cut at 0.9 s before the
+    goal (seen on a start at 0.4 m/s: "goal reached: no")."""
+    from types import SimpleNamespace
+
+    from mplib.adapters.commonroad_solution import plan_trajectory
+
+    speed = 6.0
+    samples = _straight(0.0, speed=speed, steps=10, x0=0.0)  # 0 ... 0.9 s
+    trim = SimpleNamespace(body_state=np.array([speed, 0.0, 0.0]), input=np.zeros(2))
+    plan = SimpleNamespace(reference=lambda dt: samples, segments=[], start_trim="straight",
+                           start_pose=np.zeros(3), start_time=0.0, arrival_time=0.98)
+    source = SimpleNamespace(time_step=0.1)
+    loaded = SimpleNamespace(scenario=SimpleNamespace(source=source,
+                                                      target=SimpleNamespace(time=None)))
+    lib = SimpleNamespace(trims={"straight": trim})
+    reference, note = plan_trajectory(loaded, plan, lib)
+    assert note is None
+    assert reference["t"][-1] == pytest.approx(1.0) and len(reference["t"]) == 11
+    assert reference["X"][-1] == pytest.approx(speed * 1.0)
+    plan.arrival_time = 0.9  # on a time step: written as it is
+    assert len(plan_trajectory(loaded, plan, lib)[0]["t"]) == 10
+
+
 def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
     bad = tmp_path / "solution.xml"
     bad.write_text(EXTERNAL.replace("commonRoad", "CommonRoadSolution"))

@@ -79,10 +79,13 @@ def solution_text(trajectory: dict[str, np.ndarray], source: Any, *,
 def plan_trajectory(loaded, plan, lib) -> tuple[dict[str, np.ndarray], str | None]:
     """The trajectory of a plan that its CommonRoad solution holds, and a note on its time.
 
-    ``plan.reference(dt)`` at the scenario's time step; a plan that arrives before the goal's
-    time interval (from a value function solved before the interval reached the planner) is
-    continued by :func:`coast_until` in its last trim until the interval begins. The note
-    says which (None without a goal time).
+    ``plan.reference(dt)`` at the scenario's time step. A plan that ends between two time
+    steps (an entry stage cut mid-maneuver shifts every later time off the grid) is
+    continued by :func:`coast_until` in its last trim to the next step: the checker tests
+    the goal at time steps only, so the plan's last step short of its end is not in the goal.
+    A plan that arrives before the goal's time interval (from a value function solved before
+    the interval reached the planner) is continued in its last trim until the interval
+    begins. The note says which (None without a goal time).
 
     Parameters
     ----------
@@ -94,16 +97,18 @@ def plan_trajectory(loaded, plan, lib) -> tuple[dict[str, np.ndarray], str | Non
         The library it was planned on (its trims).
     """
     source, target = loaded.scenario.source, loaded.scenario.target
-    reference = plan.reference(source.time_step)
+    dt = source.time_step
+    last = plan.segments[-1].to_trim if plan.segments else plan.start_trim
+    end = plan.arrival_time - plan.start_time  # [s] from the plan's start
+    reference = coast_until(plan.reference(dt), plan.start_pose, lib.trims[last], dt,
+                            math.ceil(end / dt - 1e-9) * dt)
     if target.time is None:
         return reference, None
     window = f"[{target.time[0]:g}, {target.time[1]:g}] s"
     if plan.arrival_time >= target.time[0]:
-        return reference, (f"the plan arrives at {plan.arrival_time:.1f} s, inside the goal's "
+        return reference, (f"the plan arrives at {plan.arrival_time:.2f} s, inside the goal's "
                            f"time interval {window}; written as planned")
-    last = plan.segments[-1].to_trim if plan.segments else plan.start_trim
-    reference = coast_until(reference, plan.start_pose, lib.trims[last], source.time_step,
-                            target.time[0])
+    reference = coast_until(reference, plan.start_pose, lib.trims[last], dt, target.time[0])
     return reference, (f"the plan arrives at {plan.arrival_time:.1f} s, before the goal's time "
                        f"interval {window} (its value function does not record it: re-run "
                        f"mplib solve-dp); it is continued in trim {last} until "
