@@ -314,7 +314,7 @@ def _check(tmp_path, reference, scenario=TUTORIAL):
 
     source = SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1)  # the file's id
     path = tmp_path / "solution.xml"
-    path.write_text(solution_text(reference, source))
+    path.write_text(solution_text([(reference, source)]))
     (result,) = check_solution(scenario, path)
     return result
 
@@ -415,8 +415,8 @@ def test_a_solution_with_nan_or_no_states_is_refused_in_one_line(tmp_path, edit,
     from mplib.adapters.commonroad_solution import solution_text
     from mplib.scenario.schema import SourceConfig
 
-    text = solution_text(_straight(0.0, steps=2),
-                         SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1))
+    text = solution_text([(_straight(0.0, steps=2),
+                           SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1))])
     bad = tmp_path / "solution.xml"
     bad.write_text(edit(text))
     res = runner.invoke(app, ["commonroad", "check", str(TUTORIAL), str(bad)])

@@ -230,9 +230,10 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
 
     goal_speed = target.get("speed")
     needed = needed_speeds(v0, target, start, goal_centre)
-    trim, allow, vehicle = "straight", None, "paper_car"
+    trim, allow, vehicle, brake = "straight", None, "paper_car", None
     if library_path is not None:
-        trim, allow, vehicle = _check_library(library_path, mu, v0, goal_speed, needed, notes)
+        trim, allow, vehicle, brake = _check_library(library_path, mu, v0, goal_speed, needed,
+                                                     notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
@@ -251,6 +252,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         notes.append(f"the file declares benchmark id {scen.scenario_id}: the scenario is "
                      f"named {stem} after the file (its solutions name {scen.scenario_id})")
         name = stem
+    if len(problems) > 1:  # a value function per planning problem
+        name = f"{name}_pp{planning_problem}"
     grid = _grid(start, target, bounds)
     mapping: dict[str, Any] = {
         "name": name,
@@ -269,7 +272,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "grid": grid,
         "footprint": {"length_m": car[0], "width_m": car[1]},
         "clothoid": {"offsets": offsets} if offsets else {},
-        "sim": _sim(duration, dt),
+        "sim": {**_sim(duration, dt), **({"brake_to_trim": brake} if brake else {})},
         "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
                    "planning_problem": int(planning_problem), "time_step": dt},
     }
@@ -778,11 +781,13 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> tuple[str, list[str] | None, str]:
+                   notes: list[str]) -> tuple[str, list[str] | None, str, str | None]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
     the speeds needed; the straight trim nearest the initial speed, the maneuvers the DP
-    may use (:func:`planned_maneuvers`; None: all) and the vehicle the scenario names
-    (:func:`_library_vehicle`)."""
+    may use (:func:`planned_maneuvers`; None: all), the vehicle the scenario names
+    (:func:`_library_vehicle`) and the braking recovery's trim for a library without the
+    default ``straight_slow`` (a built family: its slowest straight trim that moves, else
+    None)."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -816,7 +821,14 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
             f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
             "needed")
     allow = planned_maneuvers(lib, needed, notes)
-    return min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib)
+    from mplib.families.spec import REST_SPEED_MPS
+    from mplib.sim.settings import SimConfig
+
+    moving = {n: v for n, v in straight.items() if v > REST_SPEED_MPS}
+    brake = (None if SimConfig().brake_to_trim in lib.trims or not moving
+             else min(moving, key=moving.__getitem__))
+    return (min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib),
+            brake)
 
 
 def _library_vehicle(lib) -> str:

@@ -153,7 +153,8 @@ def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
         return
     with stage("solution"):
         trajectory, _ = plan_trajectory(loaded, plan, planner.lib)
-        atomic_text(solution, solution_text(trajectory, source, computation_time=plan.wall_time),
+        atomic_text(solution, solution_text([(trajectory, source)],
+                                            computation_time=plan.wall_time),
                     kind="a CommonRoad solution", replaceable=is_solution_file,
                     inputs=[xml, member], forceable=False)
         row["solution"] = str(solution)

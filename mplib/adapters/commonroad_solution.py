@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,19 +31,29 @@ COST_FUNCTION = "JB1"
 """A cost function the solution must name; mplib's own costs are not CommonRoad's."""
 
 
-def solution_text(trajectory: dict[str, np.ndarray], source: Any, *,
+def solution_text(parts: Sequence[tuple[dict[str, np.ndarray], Any]], *,
                   computation_time: float | None = None) -> str:
-    """The CommonRoad solution XML of a trajectory sampled at the scenario's time step.
+    """The CommonRoad solution XML of trajectories sampled at the scenario's time step, one
+    per planning problem of one scenario (commonroad-io's ``Solution`` holds a list of
+    ``PlanningProblemSolution``).
 
     Parameters
     ----------
-    trajectory : dict
-        Samples every dt = ``source.time_step`` from time step 0: ``t`` [s], ``X``, ``Y``
-        [m], ``psi`` [rad], ``vx``, ``vy`` [m/s], ``yaw_rate`` [rad/s], ``front_steer``
-        [rad] — a plan's ``Plan.reference(dt)``, or a run's executed states
-        (``SimResult.sampled(dt)``).
-    source : mplib.scenario.schema.SourceConfig
-        The benchmark id, planning problem and time step of the imported scenario.
+    parts : sequence of (dict, SourceConfig)
+        Per planning problem, in the order to write them: the trajectory, samples every
+        dt = ``source.time_step`` from time step 0: ``t`` [s], ``X``, ``Y`` [m], ``psi``
+        [rad], ``vx``, ``vy`` [m/s], ``yaw_rate`` [rad/s], ``front_steer`` [rad] — a
+        plan's ``Plan.reference(dt)``, or a run's executed states
+        (``SimResult.sampled(dt)``); and the imported scenario's ``source`` (the benchmark
+        id, the same for every part, the planning problem and the time step).
+    computation_time : float, optional
+        Time spent computing the solution [s].
+
+    Raises
+    ------
+    CommonRoadError
+        No part, parts of different scenarios or of one planning problem twice, or a
+        trajectory of fewer than two time steps.
     """
     from commonroad.common.solution import (
         CommonRoadSolutionWriter,
@@ -56,24 +67,47 @@ def solution_text(trajectory: dict[str, np.ndarray], source: Any, *,
     from commonroad.scenario.state import STState
     from commonroad.scenario.trajectory import Trajectory
 
-    if not trajectory or len(trajectory["t"]) < 2:
-        raise CommonRoadError("the trajectory has fewer than two time steps (a plan whose "
-                              "start is already in the target set, or a run shorter than one "
-                              "time step); a CommonRoad solution is a trajectory")
-    psi = np.unwrap(trajectory["psi"])
-    states = [STState(time_step=k, position=np.array([x, y]), steering_angle=float(d),
-                      velocity=float(math.hypot(vx, vy)), orientation=float(p),
-                      yaw_rate=float(r), slip_angle=float(math.atan2(vy, vx)))
-              for k, (x, y, p, vx, vy, r, d) in enumerate(zip(
-                  trajectory["X"], trajectory["Y"], psi, trajectory["vx"], trajectory["vy"],
-                  trajectory["yaw_rate"], trajectory["front_steer"], strict=True))]
-    solution = Solution(
-        ScenarioID.from_benchmark_id(source.benchmark_id, "2020a"),
-        [PlanningProblemSolution(source.planning_problem, VehicleModel[VEHICLE_MODEL],
-                                 VehicleType[VEHICLE_TYPE], CostFunction[COST_FUNCTION],
-                                 Trajectory(0, states))],
-        computation_time=computation_time)
+    if not parts:
+        raise CommonRoadError("no trajectory to write")
+    if len({source.benchmark_id for _, source in parts}) > 1:
+        raise CommonRoadError("one solution file holds the planning problems of one scenario")
+    ids = [source.planning_problem for _, source in parts]
+    if len(set(ids)) < len(ids):
+        raise CommonRoadError(f"planning problems {ids}: one of them twice")
+    solved = []
+    for trajectory, source in parts:
+        if not trajectory or len(trajectory["t"]) < 2:
+            raise CommonRoadError(
+                f"planning problem {source.planning_problem}: the trajectory has fewer than "
+                "two time steps (a plan whose start is already in the target set, or a run "
+                "shorter than one time step); a CommonRoad solution is a trajectory")
+        psi = np.unwrap(trajectory["psi"])
+        states = []
+        for k, (x, y, p, vx, vy, r, d) in enumerate(zip(
+                trajectory["X"], trajectory["Y"], psi, trajectory["vx"], trajectory["vy"],
+                trajectory["yaw_rate"], trajectory["front_steer"], strict=True)):
+            speed, beta = st_speed(float(vx), float(vy))
+            states.append(STState(time_step=k, position=np.array([x, y]),
+                                  steering_angle=float(d), velocity=speed,
+                                  orientation=float(p), yaw_rate=float(r), slip_angle=beta))
+        solved.append(PlanningProblemSolution(
+            source.planning_problem, VehicleModel[VEHICLE_MODEL], VehicleType[VEHICLE_TYPE],
+            CostFunction[COST_FUNCTION], Trajectory(0, states)))
+    solution = Solution(ScenarioID.from_benchmark_id(parts[0][1].benchmark_id, "2020a"),
+                        solved, computation_time=computation_time)
     return CommonRoadSolutionWriter(solution).dump()
+
+
+def st_speed(vx: float, vy: float) -> tuple[float, float]:
+    """The single-track model's speed v [m/s] and sideslip β [rad] of the body velocity
+    (ẋ, ẏ) [m/s]: |β| ≤ π/2, and v < 0 when the car rolls backwards (CommonRoad's ST model
+    allows reversing). At rest, a velocity of -1e-17 m/s is v ≈ 0 and β = 0, not β = π, which
+    the checker refuses as a start other than the initial state."""
+    beta = math.atan2(vy, vx)
+    speed = math.hypot(vx, vy)
+    if abs(beta) > math.pi / 2:
+        return -speed, beta - math.copysign(math.pi, beta)
+    return speed, beta
 
 
 def plan_trajectory(loaded, plan, lib) -> tuple[dict[str, np.ndarray], str | None]:

@@ -19,6 +19,7 @@ from mplib.cli.options import (
     Force,
     PlanningProblem,
     SchedulerTimeout,
+    planning_problem_choice,
     positive,
     run_tasks,
 )
@@ -115,16 +116,19 @@ def solution_kind(inputs: list[Path]) -> dict:
             "inputs": inputs, "forceable": False}
 
 
-def write_trajectory_solution(solution: Path, trajectory: dict, source,
+def write_trajectory_solution(solution: Path, parts: list[tuple[dict, object]],
                                computation_time: float, inputs: list[Path]) -> None:
-    """Write a trajectory sampled at the scenario's time step as a CommonRoad solution."""
+    """Write trajectories sampled at the scenario's time step, ``(trajectory, source)`` per
+    planning problem, as one CommonRoad solution file."""
     from mplib.adapters.commonroad_solution import VEHICLE_MODEL, VEHICLE_TYPE, solution_text
     from mplib.library.writer import atomic_text
 
-    text = solution_text(trajectory, source, computation_time=computation_time)
+    text = solution_text(parts, computation_time=computation_time)
     atomic_text(solution, text, **solution_kind(inputs))
-    note(f"wrote the CommonRoad solution {solution} (vehicle model {VEHICLE_MODEL}, type "
-         f"{VEHICLE_TYPE}, dt {source.time_step:g} s)")
+    ids = ", ".join(str(source.planning_problem) for _, source in parts)
+    which = f"planning problem{'s' if len(parts) > 1 else ''} {ids}"
+    note(f"wrote the CommonRoad solution {solution} ({which}; vehicle model {VEHICLE_MODEL}, "
+         f"type {VEHICLE_TYPE}, dt {parts[0][1].time_step:g} s)")
 
 
 @commonroad_app.command("check")
@@ -137,6 +141,7 @@ def commonroad_check(
     """Check a solution with commonroad-drivability-checker: collisions over time, the road
     boundary and enclosure in the lanelets, the goal, kinematic feasibility, and the
     checker's own valid_solution. Exit 0 if every part passes (verified), 3 if not."""
+    from mplib.adapters.commonroad_batch import planning_problem_ids
     from mplib.adapters.commonroad_solution import check_solution
 
     results = check_solution(file, solution)
@@ -144,6 +149,12 @@ def commonroad_check(
         print_json(json.dumps([r.to_json() for r in results], indent=2))
     else:
         check_tables(results, file, solution)
+    solved = {r.planning_problem for r in results}
+    missing = [pp for pp in planning_problem_ids(file) if pp not in solved]
+    if missing:
+        note(f"{solution} has no trajectory for planning problem(s) "
+             f"{', '.join(map(str, missing))} of {file}, so valid_solution fails (plan or "
+             "simulate --planning-problem all writes one file for every problem)")
     if not all(r.passed for r in results):
         raise typer.Exit(ExitStatus.NOT_FEASIBLE)
 
@@ -180,13 +191,7 @@ def commonroad_solve(
     task ran, whatever its verdict (the summary says how many are verified)."""
     from mplib.adapters.commonroad_batch import solve_batch
 
-    pp: int | str | None = planning_problem
-    if planning_problem is not None and planning_problem != "all":
-        try:
-            pp = int(planning_problem)
-        except ValueError:
-            raise MplibError(f"--planning-problem: expected an id or 'all', found "
-                             f"{planning_problem!r}") from None
+    pp = planning_problem_choice(planning_problem)
     result = run_tasks(scheduler, workers, scheduler_timeout, lambda executor, progress:
                        solve_batch(files, existing_library_file(library), out_dir,
                                    planning_problem=pp, mu=mu, time_limit_s=time_limit,

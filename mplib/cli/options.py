@@ -5,6 +5,7 @@ scenario argument and its library (by the Python API).
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -38,6 +39,23 @@ CommonRoadMu = Annotated[float | None, typer.Option(
 PlanningProblem = Annotated[int | None, typer.Option(
     "--planning-problem", help="planning-problem id of a CommonRoad .xml (default: the "
     "only one)")]
+
+
+PlanningProblems = Annotated[str | None, typer.Option(
+    "--planning-problem", help="planning-problem id of a CommonRoad .xml, or 'all': each of "
+    "its planning problems in turn, and one --solution file holding them all (default: the "
+    "only one)")]
+
+
+def planning_problem_choice(value: str | None) -> int | str | None:
+    """``--planning-problem`` as an id, ``"all"`` or None (not given)."""
+    if value is None or value == "all":
+        return value
+    try:
+        return int(value)
+    except ValueError:
+        raise MplibError(f"--planning-problem: expected an id or 'all', found "
+                         f"{value!r}") from None
 
 
 Force = Annotated[bool, typer.Option(
@@ -113,12 +131,35 @@ def run_tasks(scheduler: str | None, workers: int | None, scheduler_timeout: flo
             executor.close()
 
 
+def scenario_inputs(scenario: str, library: Path | None, mu: float | None,
+                    planning_problem: str | None) -> list[tuple]:
+    """The scenarios of solve-dp, plan and simulate, each with its library and the seconds
+    its import took, by :func:`scenario_input`: one, or with ``--planning-problem all`` one
+    per planning problem of a CommonRoad .xml, in the file's order (all read before any
+    work, so that a refusal comes first)."""
+    choice = planning_problem_choice(planning_problem)
+    ids: list[int | str | None] = [choice]
+    if choice == "all" and Path(scenario).suffix.lower() == ".xml":
+        from mplib.adapters.commonroad_batch import planning_problem_ids
+
+        ids = list(planning_problem_ids(Path(scenario)))
+        if not ids:
+            raise MplibError(f"{scenario}: has no planning problem")
+    out = []
+    for pp in ids:  # 'all' for a YAML is refused by scenario_input
+        clock = time.perf_counter()
+        loaded, library_path = scenario_input(scenario, library, mu, pp)
+        out.append((loaded, library_path, time.perf_counter() - clock))
+    return out
+
+
 def scenario_input(scenario: str, library: Path | None, mu: float | None,
-                   planning_problem: int | None):
+                   planning_problem: int | str | None):
     """The scenario of solve-dp, plan and simulate, and their library: a scenario YAML (or a
     shipped name) as it is; a CommonRoad .xml imported in memory against ``--library`` (a
     file or a shipped name, resolved to the file), as ``mplib commonroad import`` would
-    write it."""
+    write it. ``planning_problem`` is an id (None: the only one); any other value is
+    refused for a YAML, as an id is."""
     if Path(scenario).suffix.lower() != ".xml":
         from mplib.scenario.load import load_scenario
 

@@ -16,10 +16,10 @@ from mplib.cli.commonroad import check_solution_option, write_trajectory_solutio
 from mplib.cli.options import (
     CommonRoadMu,
     Force,
-    PlanningProblem,
+    PlanningProblems,
     ScenarioArg,
     reading_library,
-    scenario_input,
+    scenario_inputs,
 )
 from mplib.cli.render import run_table
 from mplib.errors import ExitStatus, MplibError
@@ -50,66 +50,82 @@ def simulate(
         "scenario imported with mplib commonroad import, or a CommonRoad .xml; needs "
         "mplib-agile[commonroad])")] = None,
     mu: CommonRoadMu = None,
-    planning_problem: PlanningProblem = None,
+    planning_problem: PlanningProblems = None,
 ) -> None:
     """Run the closed loop: planner + NMPC on the simulated car (paper Sec. VII); exit 4 if
-    the run misses its scenario's 'expect:'."""
+    the run misses its scenario's 'expect:'. With --planning-problem all, one run per
+    planning problem of a CommonRoad file, and --solution holds every executed trajectory."""
     from mplib.library import check_replaceable
     from mplib.sim.closed_loop import simulate as run
     from mplib.sim.closed_loop import steps_per
 
     picture_folder(png)
-    loaded, library = scenario_input(scenario, library, mu, planning_problem)
-    path = reading_library(loaded, library)
-    inputs = [loaded.path, path, loaded.vehicle_path]
+    runs = []
+    for loaded, lib, _ in scenario_inputs(scenario, library, mu, planning_problem):
+        path = reading_library(loaded, lib)
+        runs.append((loaded, path, [loaded.path, path, loaded.vehicle_path]))
     if out_path is not None:
-        check_replaceable(out_path, kind="run", overwrite=force, inputs=inputs)
-    if png is not None:  # before the run, not after it
-        from mplib.plots import check_pictures
-        from mplib.plots.sim import RUN_PICTURES
+        if len(runs) > 1:
+            raise MplibError("--out: a run file holds one run, not those of --planning-problem "
+                             "all (simulate each planning problem with its own --out)")
+        check_replaceable(out_path, kind="run", overwrite=force, inputs=runs[0][2])
+    for loaded, _, _ in runs:
+        if png is not None:  # before the run, not after it
+            from mplib.plots import check_pictures
+            from mplib.plots.sim import RUN_PICTURES
 
-        check_pictures([png / f"{loaded.scenario.name}_{k}.png" for k in RUN_PICTURES],
-                       force=force)
-    check_solution_option(solution, loaded)
+            check_pictures([png / f"{loaded.scenario.name}_{k}.png" for k in RUN_PICTURES],
+                           force=force)
+        check_solution_option(solution, loaded)
+        if solution is not None:
+            try:
+                steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
+            except ValueError as exc:
+                raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
+    results = []
+    for loaded, path, inputs in runs:
+        with _progress() as bar:
+            result = run(loaded, path,
+                         progress=Bars(bar, {"steps": f"simulating {loaded.scenario.name}"}))
+        if out_path is not None:
+            from mplib.scenario.runfile import write_run
+
+            write_run(out_path, result, overwrite=force, inputs=inputs)
+        if png is not None:
+            from mplib.plots.sim import plot_run
+            from mplib.scenario.runfile import run_view
+
+            plot_run(run_view(result), png, force=force)
+        results.append(result)
     if solution is not None:
-        try:
-            steps_per(loaded.scenario.source.time_step, loaded.scenario.sim.control_dt)
-        except ValueError as exc:
-            raise MplibError(f"--solution: {loaded.path}: the scenario's {exc}") from None
-    with _progress() as bar:
-        result = run(loaded, path,
-                     progress=Bars(bar, {"steps": f"simulating {loaded.scenario.name}"}))
-    if out_path is not None:
-        from mplib.scenario.runfile import write_run
-
-        write_run(out_path, result, overwrite=force, inputs=inputs)
-    if png is not None:
-        from mplib.plots.sim import plot_run
-        from mplib.scenario.runfile import run_view
-
-        plot_run(run_view(result), png, force=force)
-    if solution is not None:
-        source = loaded.scenario.source
-        write_trajectory_solution(solution, result.sampled(source.time_step), source,
-                                   result.summary["wall_time_s"], inputs)
-    s = result.summary
+        parts = [(result.sampled(loaded.scenario.source.time_step), loaded.scenario.source)
+                 for (loaded, _, _), result in zip(runs, results, strict=True)]
+        write_trajectory_solution(solution, parts,
+                                  sum(r.summary["wall_time_s"] for r in results),
+                                  [p for _, _, inputs in runs for p in inputs])
     if as_json:
-        print_json(json.dumps(result.to_json(), indent=2))
-        expect_exit(s)
-        return
-    run_table(s, loaded.scenario.sim.duration)
-    if out_path is not None:
-        out.print(f"run log: [bold]{escape(str(out_path))}[/]")
-    expect_exit(s)
+        data = [r.to_json() for r in results]
+        if len(runs) > 1:
+            data = [{"planning_problem": loaded.scenario.source.planning_problem,
+                     "scenario": loaded.scenario.name, **d}
+                    for (loaded, _, _), d in zip(runs, data, strict=True)]
+        print_json(json.dumps(data if len(runs) > 1 else data[0], indent=2))
+    else:
+        for (loaded, _, _), result in zip(runs, results, strict=True):
+            run_table(result.summary, loaded.scenario.sim.duration)
+        if out_path is not None:
+            out.print(f"run log: [bold]{escape(str(out_path))}[/]")
+    expect_exit([r.summary for r in results])
 
 
-def expect_exit(summary: dict) -> None:
-    """Exit 4 when the run missed its scenario's ``expect:`` (one stderr line per miss)."""
-    for miss in summary["expect_misses"]:
-        err.print(f"[bold red]expect missed:[/] {escape(str(miss['key']))}: expected "
-                  f"{escape(str(miss['expected']))}, got {escape(str(miss['got']))}",
-                  soft_wrap=True)
-    if not summary["expect_met"]:
+def expect_exit(summaries: list[dict]) -> None:
+    """Exit 4 when a run missed its scenario's ``expect:`` (one stderr line per miss)."""
+    for summary in summaries:
+        for miss in summary["expect_misses"]:
+            err.print(f"[bold red]expect missed:[/] {escape(str(miss['key']))}: expected "
+                      f"{escape(str(miss['expected']))}, got {escape(str(miss['got']))}",
+                      soft_wrap=True)
+    if not all(summary["expect_met"] for summary in summaries):
         raise typer.Exit(ExitStatus.EXPECT_MISSED)
 
 
