@@ -363,10 +363,10 @@ def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Pat
         if owned:
             executor = LocalExecutor(workers, warm_up=warm_up)
         runner = _Runner(executor, Cache(folder / CACHE_NAME), progress, t0)
-        # the tasks of one file share its value function's name in the library: one at a
-        # time (the next is queued as the previous lands), the files in parallel
-        for _, chain in _by_file(jobs).items():
-            _chain(runner, chain)
+        # each planning problem has its own value function (a file of several problems
+        # names one per problem), so every task may run at once
+        for job in jobs:
+            runner.add(job)
         runner.drain()
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM: stop the workers now, say what is kept
         if owned and executor is not None:
@@ -390,28 +390,6 @@ def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Pat
 
 CACHE_NAME = ".cache"
 """The task cache folder inside ``out``."""
-
-
-def _by_file(jobs: list) -> dict[str, list]:
-    chains: dict[str, list] = {}
-    for job in jobs:
-        chains.setdefault(job.args[0], []).append(job)
-    return chains
-
-
-def _chain(runner, jobs: list) -> None:
-    """Queue ``jobs[0]``; each job's outcome queues the next."""
-    if not jobs:
-        return
-    first, rest = jobs[0], jobs[1:]
-    then = first.then
-
-    def landed(outcome) -> None:
-        then(outcome)
-        _chain(runner, rest)
-
-    first.then = landed
-    runner.add(first)
 
 
 def _collect(rows: dict, where: tuple[int, int], args: tuple):

@@ -127,13 +127,13 @@ def plan(
     from mplib.pipeline import plan_scenario
 
     picture_file(png)
-    inputs = [(loaded, lib) for loaded, lib, _ in
-              scenario_inputs(scenario, library, mu, planning_problem)]
-    if len(inputs) > 1:
+    if planning_problem == "all":
         for name, value in (("--from", start), ("--png", png)):
             if value is not None:
                 raise MplibError(f"{name}: applies to one planning problem, not to "
                                  "--planning-problem all")
+    inputs = [(loaded, lib) for loaded, lib, _ in
+              scenario_inputs(scenario, library, mu, planning_problem)]
     pose, trim = None, None
     if start is not None:
         pose, trim = _parse_start(start)

@@ -60,14 +60,14 @@ def simulate(
     from mplib.sim.closed_loop import steps_per
 
     picture_folder(png)
+    if out_path is not None and planning_problem == "all":
+        raise MplibError("--out: a run file holds one run, not those of --planning-problem "
+                         "all (simulate each planning problem with its own --out)")
     runs = []
     for loaded, lib, _ in scenario_inputs(scenario, library, mu, planning_problem):
         path = reading_library(loaded, lib)
         runs.append((loaded, path, [loaded.path, path, loaded.vehicle_path]))
     if out_path is not None:
-        if len(runs) > 1:
-            raise MplibError("--out: a run file holds one run, not those of --planning-problem "
-                             "all (simulate each planning problem with its own --out)")
         check_replaceable(out_path, kind="run", overwrite=force, inputs=runs[0][2])
     for loaded, _, _ in runs:
         if png is not None:  # before the run, not after it

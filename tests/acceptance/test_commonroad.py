@@ -629,3 +629,93 @@ def test_needed_speeds_reach_the_goal_in_its_time():
     # no position, or no time: the goal says nothing about the speed on the way
     assert needed_speeds(7.0, {"time": [0.0, 8.0]}, start, None) == (7.0, 7.0)
     assert needed_speeds(7.0, {}, start, centre) == (7.0, 7.0)
+
+
+# --- several planning problems in one file (issue 21 §4) --------------------------------
+
+TWO_PROBLEMS = DATA / "synthetic" / "ZAM_LowSpeed-1_1_T-1.xml"
+"""Planning problem 1 at rest at (8, 0), 2 at 0.4 m/s at (8, 3.5); see make_low_speed.py."""
+
+
+def _two_problem_parts(rest_vx=0.0):
+    from mplib.scenario.schema import SourceConfig
+
+    at_rest = _straight(0.0, speed=0.0, steps=21, x0=8.0)
+    at_rest["vx"] = np.full(21, rest_vx)
+    rolling = _straight(3.5, speed=0.4, steps=21, x0=8.0)
+    return [(at_rest, SourceConfig("commonroad", "ZAM_LowSpeed-1_1_T-1", 1, 0.1)),
+            (rolling, SourceConfig("commonroad", "ZAM_LowSpeed-1_1_T-1", 2, 0.1))]
+
+
+def test_one_solution_file_holds_every_problem_and_check_reports_each(tmp_path):
+    from mplib.adapters.commonroad_solution import read_solution, solution_text
+
+    path = tmp_path / "both.xml"
+    path.write_text(solution_text(_two_problem_parts()))
+    written = read_solution(path).planning_problem_solutions
+    assert [p.planning_problem_id for p in written] == [1, 2]
+    assert [p.trajectory.state_list[0].velocity for p in written] == pytest.approx([0.0, 0.4])
+    res = runner.invoke(app, ["commonroad", "check", str(TWO_PROBLEMS), str(path), "--json"])
+    assert res.exit_code == 3  # neither reaches its goal 30 m ahead in 2 s
+    results = json.loads(res.stdout)
+    assert [r["planning_problem"] for r in results] == [1, 2]
+    for r in results:
+        assert r["start_error"] == {"position_m": 0.0, "orientation_rad": 0.0,
+                                    "velocity_mps": pytest.approx(0.0, abs=1e-12)}
+        assert r["collision_free"] and r["enclosed"] and not r["goal_reached"]
+        assert "All planning problems" not in r["valid_solution_message"]
+    assert "no trajectory for planning problem" not in res.stderr
+
+
+def test_check_names_the_planning_problems_a_solution_lacks(tmp_path):
+    from mplib.adapters.commonroad_solution import solution_text
+
+    path = tmp_path / "one.xml"
+    path.write_text(solution_text(_two_problem_parts()[1:]))
+    res = runner.invoke(app, ["commonroad", "check", str(TWO_PROBLEMS), str(path)])
+    assert res.exit_code == 3
+    assert "no trajectory for planning problem(s) 1" in " ".join(res.stderr.split())
+    assert "--planning-problem all" in res.stderr
+
+
+def test_a_rest_state_is_written_with_zero_sideslip_not_pi(tmp_path):
+    """At rest the plan's ẋ can be -1e-17: atan2 gave β = π, and the checker refused the
+    start as another state than the initial one (slip_angle 0 expected)."""
+    from mplib.adapters.commonroad_solution import read_solution, solution_text, st_speed
+
+    assert st_speed(-1e-17, 0.0) == (pytest.approx(0.0, abs=1e-16), 0.0)
+    assert st_speed(5.0, 0.5) == pytest.approx((np.hypot(5.0, 0.5), np.arctan2(0.5, 5.0)))
+    speed, beta = st_speed(-2.0, 0.2)  # rolling backwards: the ST model's v < 0
+    assert speed == pytest.approx(-np.hypot(2.0, 0.2)) and beta == pytest.approx(-0.1, abs=1e-3)
+    path = tmp_path / "rest.xml"
+    path.write_text(solution_text(_two_problem_parts(rest_vx=-1e-17)))
+    (rest, _) = read_solution(path).planning_problem_solutions
+    assert {s.slip_angle for s in rest.trajectory.state_list} == {0.0}
+    res = runner.invoke(app, ["commonroad", "check", str(TWO_PROBLEMS), str(path), "--json"])
+    assert "slip_angle" not in json.loads(res.stdout)[0]["valid_solution_message"]
+
+
+def test_a_solution_of_one_problem_twice_or_of_two_scenarios_is_refused():
+    from mplib.adapters.commonroad import CommonRoadError
+    from mplib.adapters.commonroad_solution import solution_text
+    from mplib.scenario.schema import SourceConfig
+
+    (one, source), _ = _two_problem_parts()
+    with pytest.raises(CommonRoadError, match="one of them twice"):
+        solution_text([(one, source), (one, source)])
+    other = SourceConfig("commonroad", "ZAM_Tutorial-1_1_T-1", 100, 0.1)
+    with pytest.raises(CommonRoadError, match="of one scenario"):
+        solution_text([(one, source), (one, other)])
+
+
+@pytest.mark.parametrize(("args", "words"), [
+    (["plan", "corner_drift", "--planning-problem", "all"], "only for a CommonRoad .xml"),
+    (["plan", str(TWO_PROBLEMS), "--planning-problem", "two", "--library", "x.h5"],
+     "expected an id or 'all'"),
+    (["plan", str(TWO_PROBLEMS), "--planning-problem", "all", "--from", "1,2,0,straight"],
+     "--from: applies to one planning problem"),
+    (["simulate", str(TWO_PROBLEMS), "--planning-problem", "all", "--out", "run.h5"],
+     "--out: a run file holds one run"),
+])
+def test_planning_problem_all_is_refused_where_it_has_no_meaning(tmp_path, args, words):
+    assert words in one_line_error(runner.invoke(app, args))

@@ -1,0 +1,112 @@
+"""Issue 21 §2 and §4 end to end, with the real commands: a start at rest and one at 0.4 m/s
+each plan and drive (``simulate --solution``, closed loop) on a bmw_320i family, and
+``--planning-problem all`` writes one solution file for both, which the drivability checker
+verifies for each problem (kinematic feasibility and ``valid_solution`` included).
+
+The general family takes 7 min to build; these tests build a tiny one
+(``tests/data/families/bmw_low_speed.yaml``, 0-6 m/s), cached in pytest's cache folder by the
+hash of its spec and of mplib's code and configs (see :func:`low_speed_family`).
+"""
+
+import hashlib
+import json
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from mplib.cli import app
+from tests import paths
+
+pytest.importorskip("commonroad_dc", reason="needs the extra mplib-agile[commonroad]")
+
+SPEC = paths.DATA / "families" / "bmw_low_speed.yaml"
+LOW_SPEED = paths.DATA / "commonroad" / "synthetic" / "ZAM_LowSpeed-1_1_T-1.xml"
+"""Two planning problems: 1 at rest, 2 at 0.4 m/s (see make_low_speed.py beside it)."""
+START_SPEEDS_MPS = {1: 0.0, 2: 0.4}
+runner = CliRunner()
+
+
+BUILT_FROM = ("vehicle", "primitives", "families", "library", "config.py",
+              "data/configs/vehicles")
+"""What a family is made of, in the mplib package: the model, the trim and maneuver solvers,
+the build and its tasks, the library writer, config validation and the shipped vehicles."""
+
+
+def _family_key() -> str:
+    """sha256 of the spec and of the files of :data:`BUILT_FROM`: a family built from other
+    code is not reused (a change to the planner or the command line does not rebuild it)."""
+    digest = hashlib.sha256(SPEC.read_bytes())
+    package = paths.ROOT / "mplib"
+    for part in BUILT_FROM:
+        folder = package / part
+        for path in sorted(folder.rglob("*.py")) + sorted(folder.rglob("*.yaml")) or [folder]:
+            digest.update(str(path.relative_to(package)).encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+@pytest.fixture(scope="session")
+def low_speed_family(request, tmp_path_factory) -> Path:
+    """``index.json`` of a copy of the tiny bmw_320i family (the copy takes the tests' value
+    functions; the cached family stays as built). Built once into pytest's cache folder
+    (``.pytest_cache/d/mplib-low-speed-family/<key>``, the families of other keys removed),
+    or into a temporary folder when the cache is off (``-p no:cacheprovider``)."""
+    from mplib.families.family import build_family
+    from mplib.families.spec import load_spec
+
+    key = _family_key()
+    cache = request.config.cache
+    root = (cache.mkdir("mplib-low-speed-family") if cache is not None
+            else tmp_path_factory.mktemp("low-speed-build"))
+    built = root / key
+    if not (built / "index.json").is_file():
+        building = root / f".{key}.{os.getpid()}"
+        result = build_family(load_spec(SPEC), building, workers=2)
+        assert result.failed == [], [o.message for o in result.failed]
+        for old in root.iterdir():
+            if old != building:
+                shutil.rmtree(old, ignore_errors=True)
+        building.rename(built)  # complete, or not there at all
+    copy = tmp_path_factory.mktemp("low-speed-family") / "family"
+    shutil.copytree(built, copy, ignore=shutil.ignore_patterns(".cache", ".*.lock"))
+    return copy / "index.json"
+
+
+def _check(solution: Path) -> list[dict]:
+    res = runner.invoke(app, ["commonroad", "check", str(LOW_SPEED), str(solution), "--json"])
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout)
+
+
+@pytest.mark.slow
+def test_starts_at_rest_and_at_0_4_mps_plan_and_drive_and_the_checker_verifies_both(
+        low_speed_family, tmp_path):
+    """Every planning problem solved, planned and driven with --planning-problem all; each
+    command writes ONE solution file holding both problems, which starts at the exact
+    initial states and passes every part of the check."""
+    from mplib.adapters.commonroad_solution import read_solution
+
+    library = ["--library", str(low_speed_family)]
+    res = runner.invoke(app, ["solve-dp", str(LOW_SPEED), "--planning-problem", "all",
+                              *library, "--json"])
+    assert res.exit_code == 0, res.output
+    assert [v["scenario"] for v in json.loads(res.stdout)] == [
+        "ZAM_LowSpeed-1_1_T-1_pp1", "ZAM_LowSpeed-1_1_T-1_pp2"]
+    for command in ("plan", "simulate"):
+        solution = tmp_path / f"{command}.xml"
+        res = runner.invoke(app, [command, str(LOW_SPEED), "--planning-problem", "all",
+                                  *library, "--solution", str(solution)])
+        assert res.exit_code == 0, res.output
+        assert "planning problems 1, 2" in res.stderr
+        written = read_solution(solution).planning_problem_solutions
+        starts = {p.planning_problem_id: p.trajectory.state_list[0].velocity for p in written}
+        assert starts == pytest.approx(START_SPEEDS_MPS, abs=1e-6)
+        results = _check(solution)
+        assert [r["planning_problem"] for r in results] == [1, 2]
+        for r in results:
+            assert r["feasible"] and r["valid_solution"] and r["passed"], (command, r)
+            assert max(r["start_error"].values()) < 1e-6, (command, r["start_error"])
+            assert r["goal_reached"] and r["length_m"] > 25.0  # to a goal 30-40 m ahead
