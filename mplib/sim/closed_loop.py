@@ -277,6 +277,11 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
     wall0 = time.perf_counter()
     reached = None
     started_in = _arrived(scen, x[:6], 0.0)
+    # a CommonRoad scenario's run ends on one of its time steps: the goal is tested there
+    try:
+        ends_every = 1 if scen.source is None else steps_per(scen.source.time_step, dt)
+    except ValueError:  # simulate --solution refuses such a time step before the run
+        ends_every = 1
     for k in range(n_steps):
         t = k * dt
         xi = plant.measure(x)
@@ -383,6 +388,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
                     ref.plan.segments)):
             reached = t + dt
             log.events.append((reached, "target set reached"))
+        if reached is not None and (k + 1) % ends_every == 0:
             break
     wall = time.perf_counter() - wall0
     log.final_state = x[:6].copy()
