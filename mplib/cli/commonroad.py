@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
@@ -33,6 +33,9 @@ from mplib.shell import (
     out,
     print_json,
 )
+
+if TYPE_CHECKING:
+    from mplib.scenario.schema import SourceConfig
 
 commonroad_app = typer.Typer(
     no_args_is_help=True, rich_markup_mode=None,
@@ -116,7 +119,7 @@ def solution_kind(inputs: list[Path]) -> dict:
             "inputs": inputs, "forceable": False}
 
 
-def write_trajectory_solution(solution: Path, parts: list[tuple[dict, object]],
+def write_trajectory_solution(solution: Path, parts: list[tuple[dict, SourceConfig]],
                                computation_time: float, inputs: list[Path]) -> None:
     """Write trajectories sampled at the scenario's time step, ``(trajectory, source)`` per
     planning problem, as one CommonRoad solution file."""

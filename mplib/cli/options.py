@@ -172,6 +172,8 @@ def scenario_input(scenario: str, library: Path | None, mu: float | None,
     if library is None:
         raise MplibError(f"{scenario}: a CommonRoad file needs --library (a library file, a "
                          "shipped library's name or a family's index.json)")
+    if isinstance(planning_problem, str):  # scenario_inputs takes 'all' apart
+        raise MplibError(f"--planning-problem: expected an id, found {planning_problem!r}")
     from mplib.adapters.commonroad import DEFAULT_MU, load_commonroad_input
 
     positive(**{"--mu": mu})
