@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.paths import DATA
+
 # Trims are roots polished to 1e-10 (1e-9 on values); maneuvers are IPOPT solutions at tol
 # 1e-9, identical on one machine and within 1e-6 across BLAS builds.
 TRIM_TOL, MANEUVER_TOL = 1e-9, 1e-6
@@ -93,3 +95,17 @@ def needed_speeds_hold(line: str, speed: float) -> bool:
 
     found = re.search(r"needed (\d+(?:\.\d+)?)-(\d+(?:\.\d+)?) m/s", line)
     return found is not None and float(found[1]) <= speed <= float(found[2])
+
+
+SUMMARY_JSON = DATA / "sim" / "summary_moving_crossing.json"
+"""``mplib simulate tests/data/moving_crossing.yaml --json`` as main printed it before the
+summary was typed (8282064, on a copy of paper_car_mu090 after ``solve-dp``)."""
+
+
+def sample_summary():
+    """A real run's :class:`~mplib.sim.summary.SimSummary` (:data:`SUMMARY_JSON`)."""
+    import json
+
+    from mplib.sim.summary import SimSummary
+
+    return SimSummary.from_json(json.loads(SUMMARY_JSON.read_text()))

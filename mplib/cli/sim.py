@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
@@ -32,6 +32,9 @@ from mplib.shell import (
     print_json,
 )
 from mplib.shell import progress as _progress
+
+if TYPE_CHECKING:
+    from mplib.sim.summary import SimSummary
 
 
 @app.command()
@@ -101,7 +104,7 @@ def simulate(
         parts = [(result.sampled(loaded.scenario.source.time_step), loaded.scenario.source)
                  for (loaded, _, _), result in zip(runs, results, strict=True)]
         write_trajectory_solution(solution, parts,
-                                  sum(r.summary["wall_time_s"] for r in results),
+                                  sum(r.summary.wall_time_s for r in results),
                                   [p for _, _, inputs in runs for p in inputs])
     if as_json:
         data = [r.to_json() for r in results]
@@ -118,14 +121,14 @@ def simulate(
     expect_exit([r.summary for r in results])
 
 
-def expect_exit(summaries: list[dict]) -> None:
+def expect_exit(summaries: list[SimSummary]) -> None:
     """Exit 4 when a run missed its scenario's ``expect:`` (one stderr line per miss)."""
     for summary in summaries:
-        for miss in summary["expect_misses"]:
-            err.print(f"[bold red]expect missed:[/] {escape(str(miss['key']))}: expected "
-                      f"{escape(str(miss['expected']))}, got {escape(str(miss['got']))}",
+        for miss in summary.expect_misses:
+            err.print(f"[bold red]expect missed:[/] {escape(str(miss.key))}: expected "
+                      f"{escape(str(miss.expected))}, got {escape(str(miss.got))}",
                       soft_wrap=True)
-    if not all(summary["expect_met"] for summary in summaries):
+    if not all(summary.expect_met for summary in summaries):
         raise typer.Exit(ExitStatus.EXPECT_MISSED)
 
 
