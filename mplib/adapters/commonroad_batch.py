@@ -168,6 +168,9 @@ def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
     if not row["verified"]:
         failed = [k for k in CHECK_KEYS if verdict.get(k) is False]
         row["reason"] = f"the checker fails: {', '.join(failed)}"
+        if failed == ["valid_solution"] and len(planning_problem_ids(Path(xml))) > 1:
+            row["reason"] += (" (it wants every planning problem of the file in one solution: "
+                              "mplib plan FILE --planning-problem all --solution OUT.xml)")
 
 
 class _Timer:

@@ -110,3 +110,24 @@ def test_starts_at_rest_and_at_0_4_mps_plan_and_drive_and_the_checker_verifies_b
             assert r["feasible"] and r["valid_solution"] and r["passed"], (command, r)
             assert max(r["start_error"].values()) < 1e-6, (command, r["start_error"])
             assert r["goal_reached"] and r["length_m"] > 25.0  # to a goal 30-40 m ahead
+
+
+@pytest.mark.slow
+def test_commonroad_solve_all_writes_a_file_per_problem_and_its_rows_say_why_not_verified(
+        low_speed_family, tmp_path):
+    """``commonroad solve --planning-problem all`` keeps a file (and a row) per problem; the
+    checker's valid_solution wants every problem in one file, and the row says so and names
+    the command that writes one."""
+    out = tmp_path / "batch"
+    res = runner.invoke(app, ["commonroad", "solve", str(LOW_SPEED), "--library",
+                              str(low_speed_family), "--out", str(out), "--planning-problem",
+                              "all", "--workers", "1", "--json"])
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.stdout)["rows"]
+    assert [r["planning_problem"] for r in rows] == [1, 2]
+    for r in rows:
+        assert Path(r["solution"]).name == f"ZAM_LowSpeed-1_1_T-1_pp{r['planning_problem']}" \
+            "_solution.xml"
+        assert r["goal_reached"] and r["feasible"] and r["collision_free"]
+        assert r["valid_solution"] is False and r["status"] == "not verified"
+        assert "--planning-problem all --solution" in r["reason"]
