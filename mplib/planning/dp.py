@@ -50,6 +50,7 @@ Memory
 from __future__ import annotations
 
 import functools
+import itertools
 import time
 import tracemalloc
 from collections.abc import Callable
@@ -335,10 +336,11 @@ def product_cell_target(target: TargetSet, x: np.ndarray, y: np.ndarray, psi: np
 
 def corner_weights(frac: np.ndarray) -> np.ndarray:
     """Trilinear weights (M, 8) of the 8 corners from positions in the cell (M, 3)."""
-    di, dj, dk = _CORNERS
-    fu, fv, fw = frac[:, 0:1], frac[:, 1:2], frac[:, 2:3]
-    return (np.where(di, fu, 1 - fu) * np.where(dj, fv, 1 - fv)
-            * np.where(dk, fw, 1 - fw))
+    # (1 − f, f) on each axis, multiplied out in the order of _CORNERS (X outermost): the
+    # products (w_X·w_Y)·w_ψ of the 8 corners with a third of the elementwise work
+    u = np.stack([1 - frac, frac], axis=-1)  # (M, 3, 2)
+    xy = u[:, 0, :, None] * u[:, 1, None, :]
+    return (xy[:, :, :, None] * u[:, 2, None, None, :]).reshape(-1, 8)
 
 
 @dataclass
@@ -512,12 +514,20 @@ def cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.n
 
 
 def build_transitions(problem: ValueProblem, progress: Progress | None = None,
-                      max_bytes: float | None = None,
-                      compact: bool = True) -> tuple[Transitions, np.ndarray]:
+                      max_bytes: float | None = None, compact: bool = True,
+                      reference: bool = False) -> tuple[Transitions, np.ndarray]:
     """Place, check and price every action from every free, non-target indexed state.
 
     Returns the transitions (grouped by trim and action, see :class:`Transitions`; int32
     indices unless ``compact`` is False) and the free mask (n_columns, npsi).
+
+    The starts whose footprint samples all fall on the raster are checked and priced by
+    heading (:meth:`~mplib.planning.costs.CostModel.evaluate_at_nodes`: the raster cells of
+    an action's samples computed once per start heading), the others, and all of them with
+    ``reference`` or where the grid's nodes are not raster nodes, pose by pose
+    (:meth:`~mplib.planning.costs.CostModel.evaluate`, the reference). The end poses are
+    always computed pose by pose, so the successors' corners and positions in their cells
+    are the reference's to the bit.
 
     Raises
     ------
@@ -535,6 +545,7 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
     start_cells = np.flatnonzero(free & ~p.target_cells())
     check_problem_memory(p, max_bytes, start_cells.size)
     starts = p.cell_poses(start_cells)
+    by_heading = _starts_by_heading(p, start_cells, reference)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
     road_blocked = obstacle_blocked = 0
     placed, n_actions = 0, sum(len(p.actions[q]) for q in p.trims)
@@ -543,25 +554,17 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
     for qi, q in enumerate(p.trims):
         for ai, action in enumerate(p.actions[q]):
             to = p.trims.index(action.to_trim)
-            # the starts in chunks: evaluate's footprint samples of all starts at once
-            # would be the solve's largest arrays
-            # (an empty first chunk: with every free cell a target there is nothing to place)
-            chunks = [(np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 8), np.int64),
-                       np.zeros((0, 3)))]
-            for lo in range(0, starts.shape[0], START_CHUNK):
-                cost, ok, end, hit = p.costs.evaluate(starts[lo:lo + START_CHUNK], action)
-                obstacle_blocked += int(np.sum(hit))
-                road_blocked += int(np.sum(~ok & ~hit))
-                keep = np.flatnonzero(ok)
-                idx, w, inside = p.corners_and_fractions(end[keep])
-                chunks.append((keep[inside] + lo, cost[keep[inside]], idx[inside],
-                               w[inside]))
-            keep, cost, idx, w = (np.concatenate(c) for c in zip(*chunks, strict=True))
+            cost, ok, hit = _evaluate(p.costs, starts, action, by_heading)
+            obstacle_blocked += int(np.sum(hit))
+            road_blocked += int(np.sum(~ok & ~hit))
+            keep = np.flatnonzero(ok)
+            idx, w, inside = p.corners_and_fractions(p.costs.end_poses(starts[keep], action))
+            keep = keep[inside]
             parts["src"].append((qi * ncell + start_cells[keep]).astype(index_dtype))
             parts["act"].append(np.full(keep.size, ai, np.int16))
-            parts["cost"].append(cost)
-            parts["idx"].append(offset_corners(idx, to * ncell).astype(index_dtype))
-            parts["w"].append(w)
+            parts["cost"].append(cost[keep])
+            parts["idx"].append(offset_corners(idx[inside], to * ncell).astype(index_dtype))
+            parts["w"].append(w[inside])
             placed += 1
             if progress is not None:
                 progress(Step("transitions", placed, n_actions))
@@ -575,17 +578,67 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
     ), free.reshape(p.area.n_columns, p.psi.size)
 
 
+def _starts_by_heading(problem: ValueProblem, start_cells: np.ndarray, reference: bool
+                       ) -> list[tuple[float, np.ndarray, np.ndarray]]:
+    """(heading [rad], positions among the starts, their raster nodes (n, 2)) per start
+    heading; empty with ``reference`` or where the grid's nodes are not raster nodes."""
+    p = problem
+    nodes = None if reference else p.costs.fields.nodes_of(p.x, p.y)
+    if nodes is None:
+        return []
+    column, k = np.divmod(start_cells, p.psi.size)
+    i, j = (a[column] for a in p.area.ij)
+    raster = np.stack([nodes[0][i], nodes[1][j]], axis=1)
+    order = np.argsort(k, kind="stable")
+    bounds = np.searchsorted(k[order], np.arange(p.psi.size + 1))
+    return [(float(p.psi[h]), order[lo:hi], raster[order[lo:hi]])
+            for h, (lo, hi) in enumerate(itertools.pairwise(bounds)) if hi > lo]
+
+
+def _evaluate(costs: CostModel, starts: np.ndarray, action: Action,
+              by_heading: list[tuple[float, np.ndarray, np.ndarray]]
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cost, feasibility and hit_obstacle of ``action`` from every start (M, 3): by heading
+    where its samples fit the raster, the rest pose by pose, ``START_CHUNK`` starts at a
+    time (the footprint samples of all starts at once would be the solve's largest
+    arrays)."""
+    n = starts.shape[0]
+    cost, ok, hit = np.full(n, np.inf), np.zeros(n, bool), np.zeros(n, bool)
+    slow = np.ones(n, bool)
+    for heading, at, nodes in by_heading:
+        placed = costs.at_heading(action, heading)
+        fits = placed.circles.fits(nodes)
+        at, nodes = at[fits], nodes[fits]
+        slow[at] = False
+        for lo in range(0, at.size, START_CHUNK):
+            part = at[lo:lo + START_CHUNK]
+            cost[part], ok[part], hit[part] = costs.evaluate_at_nodes(
+                nodes[lo:lo + START_CHUNK], placed, action)
+    rest = np.flatnonzero(slow)
+    for lo in range(0, rest.size, START_CHUNK):
+        part = rest[lo:lo + START_CHUNK]
+        cost[part], ok[part], _, hit[part] = costs.evaluate(starts[part], action)
+    return cost, ok, hit
+
+
 def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
                 min_weight: float) -> np.ndarray:
     """Trilinear J at successors, renormalised over the finite corners; ∞ unless at least
     ``min_weight`` of the interpolation weight is on finite corners (see
     :attr:`ValueProblem.min_reachable_weight`). A corner −1 (off the indexed area) counts
     as ∞, as its cell is not free."""
-    # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
     Jc = J_flat.take(corners)
     finite = np.isfinite(Jc) & (corners >= 0)
+    return _weighted(np.where(finite, Jc, 0.0), finite, weights, min_weight)
+
+
+def _weighted(values: np.ndarray, finite: np.ndarray, weights: np.ndarray, min_weight: float
+              ) -> np.ndarray:
+    """:func:`interpolate` from the corners' values (0 where not ``finite``) and finiteness
+    (M, 8) once gathered."""
+    # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
     wsum = (weights * finite).sum(axis=1)
-    val = (weights * np.where(finite, Jc, 0.0)).sum(axis=1)
+    val = (weights * values).sum(axis=1)
     return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
 
 
@@ -596,7 +649,7 @@ METHODS = ("changed", "jacobi")
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
           progress: Progress | None = None, transitions: Transitions | None = None,
           max_memory_bytes: float | None = None, method: str = "changed",
-          compact: bool = True) -> ValueFunction:
+          compact: bool = True, reference: bool = False) -> ValueFunction:
     r"""Value iteration for eq. 13.
 
     Parameters
@@ -621,6 +674,10 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     compact : bool
         Build the transitions with int32 indices (see :class:`Transitions`); False: int64,
         the reference layout.
+    reference : bool
+        Check and price every placement pose by pose
+        (:meth:`~mplib.planning.costs.CostModel.evaluate`), not by heading from raster nodes
+        (:func:`build_transitions`).
 
     Raises
     ------
@@ -636,7 +693,7 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     base = tracemalloc.get_traced_memory()[0]
     try:
         value = _solve(problem, tol, max_iterations, progress, transitions, max_memory_bytes,
-                       method, compact)
+                       method, compact, reference)
         value.memory_bytes = tracemalloc.get_traced_memory()[1] - base
         return value
     finally:
@@ -663,24 +720,110 @@ CHUNK = 16384
 """Transitions interpolated at once: bounds the (chunk, 8) temporaries."""
 
 
-def _update_totals(total: np.ndarray, tr: Transitions, J: np.ndarray, which: np.ndarray,
-                   min_weight: float) -> None:
-    """total[which] = cost + J at the successor, chunk by chunk."""
+def _update_totals(total: np.ndarray, tr: Transitions, values: np.ndarray, finite: np.ndarray,
+                   which: np.ndarray, min_weight: float) -> None:
+    """total[which] = cost + J at the successor (:func:`interpolate`), chunk by chunk, from
+    J per state as ``values`` (0 where J = ∞) and ``finite``, each with a spare last entry
+    (0, False) that the corners −1 (off the area) read."""
     for lo in range(0, which.size, CHUNK):
         t = which[lo:lo + CHUNK]
-        total[t] = tr.cost[t] + interpolate(J, tr.corners[t], corner_weights(tr.fractions[t]),
-                                            min_weight)
+        corners = tr.corners[t]
+        total[t] = tr.cost[t] + _weighted(values.take(corners), finite.take(corners),
+                                          corner_weights(tr.fractions[t]), min_weight)
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The indices starts[i], …, starts[i] + counts[i] − 1 of every i, one after another."""
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, np.int64)
+    ends = np.cumsum(counts)
+    return np.arange(total) + np.repeat(starts - (ends - counts), counts)
+
+
+@dataclass(frozen=True)
+class SweepIndex:
+    """What a sweep of :func:`solve` (``method="changed"``) looks up instead of scanning
+    every transition: which transitions read a state, and which transitions a source has.
+
+    Attributes
+    ----------
+    readers, reader_start : ndarray
+        CSR over the states: the transitions with a corner at state s are
+        ``readers[reader_start[s]:reader_start[s + 1]]`` (the corners −1, off the area, under
+        a spare last state that is never asked for: they never change).
+    by_source, source_start : ndarray
+        CSR over the sources (``sources`` of :func:`solve`, in order): the transitions from
+        source i are ``by_source[source_start[i]:source_start[i + 1]]``.
+    """
+
+    readers: np.ndarray
+    reader_start: np.ndarray
+    by_source: np.ndarray
+    source_start: np.ndarray
+
+    @classmethod
+    def build(cls, tr: Transitions, src: np.ndarray, n_sources: int, n_states: int
+              ) -> SweepIndex:
+        """From transitions and each one's source position ``src`` (T,) among ``n_sources``.
+
+        A counting sort, one corner slot at a time (no (T, 8) temporaries): the readers of
+        a state in any order (a sweep marks them in a mask)."""
+        n = tr.src.size
+        dtype = np.int32 if 8 * n < 2**31 else np.int64
+
+        def slot(c: int) -> np.ndarray:  # the corners of slot c, −1 as the spare key
+            key = tr.corners[:, c]
+            return np.where(key >= 0, key, n_states)
+
+        counts = [np.bincount(slot(c), minlength=n_states + 1) for c in range(8)]
+        total = np.sum(counts, axis=0)
+        reader_start = np.r_[0, np.cumsum(total)].astype(dtype)
+        readers = np.empty(int(reader_start[-1]), dtype)
+        filled = reader_start[:-1].astype(np.int64)
+        rank = np.arange(n)
+        for c in range(8):
+            key = slot(c)
+            order = np.argsort(key)
+            key = key[order]
+            # position in its state's run: the state's next free place + rank in the slot
+            at = filled[key] + rank - (np.cumsum(counts[c]) - counts[c])[key]
+            readers[at] = order
+            filled += counts[c]
+        by_source = np.argsort(src).astype(dtype)
+        source_start = np.r_[0, np.cumsum(np.bincount(src, minlength=n_sources))].astype(dtype)
+        return cls(readers, reader_start, by_source, source_start)
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held [bytes]."""
+        return sum(a.nbytes for a in (self.readers, self.reader_start, self.by_source,
+                                      self.source_start))
+
+    def reading(self, states: np.ndarray, n_transitions: int) -> np.ndarray:
+        """The transitions (sorted, each once) with a corner at one of ``states``."""
+        lo = self.reader_start[states].astype(np.int64)
+        hit = np.zeros(n_transitions, bool)
+        hit[self.readers[_ranges(lo, self.reader_start[states + 1] - lo)]] = True
+        return np.flatnonzero(hit)
+
+    def minimum(self, total: np.ndarray, which: np.ndarray) -> np.ndarray:
+        """The smallest total over every transition of each source ``which`` (positions
+        among the sources; every source has one)."""
+        lo = self.source_start[which].astype(np.int64)
+        counts = self.source_start[which + 1] - lo
+        return np.minimum.reduceat(total[self.by_source[_ranges(lo, counts)]],
+                                   np.cumsum(counts) - counts)
 
 
 def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Progress | None,
            transitions: Transitions | None, max_memory_bytes: float | None,
-           method: str, compact: bool) -> ValueFunction:
+           method: str, compact: bool, reference: bool) -> ValueFunction:
     t0 = time.perf_counter()
     nq, _, npsi = problem.state_shape
     if transitions is None:
-        transitions, free = build_transitions(
-            problem, progress,
-            max_memory_bytes, compact)
+        transitions, free = build_transitions(problem, progress, max_memory_bytes, compact,
+                                              reference)
     else:
         free = free_cells(problem)
     tr = transitions
@@ -692,26 +835,41 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
     # only the sources' values change (targets have no transitions): sweep over them alone
     sources, src = np.unique(tr.src, return_inverse=True)
     src = src.astype(np.int32)
-    # one slot more: the corners −1 (off the area) read it, and it never changes
-    changed = np.zeros(J.size + 1, bool)
+    values, finite = np.r_[np.where(np.isfinite(J), J, 0.0), 0.0], np.r_[np.isfinite(J), False]
     total = np.full(tr.src.size, np.inf)
     residual, iterations, grew, converged = np.inf, 0, 0, False
     everything = np.arange(tr.src.size)
+    index = SweepIndex.build(tr, src, sources.size, J.size) if method == "changed" else None
+    # the positions (among the sources) whose value changed in the last sweep
+    moved = np.zeros(0, np.int64)
     while iterations < max_iterations:
-        if iterations == 0 or method == "jacobi":
-            _update_totals(total, tr, J, everything, mw)
+        if index is None:  # jacobi: every transition, every source
+            _update_totals(total, tr, values, finite, everything, mw)
+            at = np.arange(sources.size)
+            new, _ = _group_minimum(tr, total, src, sources.size)
+        elif iterations == 0:
+            _update_totals(total, tr, values, finite, everything, mw)
+            at = np.arange(sources.size)
+            new = index.minimum(total, at)
         else:
-            _update_totals(total, tr, J, np.flatnonzero(changed.take(tr.corners).any(axis=1)),
-                           mw)
+            # the transitions with a changed corner, and the minimum only where they start:
+            # the other totals and minima would repeat their numbers (same sweeps as jacobi)
+            which = index.reading(sources[moved], tr.src.size)
+            _update_totals(total, tr, values, finite, which, mw)
+            hit = np.zeros(sources.size, bool)
+            hit[src[which]] = True
+            at = np.flatnonzero(hit)
+            new = index.minimum(total, at)
         iterations += 1
-        new, _ = _group_minimum(tr, total, src, sources.size)
-        old = J[sources]
+        old = J[sources[at]]
         new_finite, old_finite = np.isfinite(new), np.isfinite(old)
         both = new_finite & old_finite
         residual = float(np.max(np.abs(new[both] - old[both]), initial=0.0))
         grew = int(np.count_nonzero(new_finite & ~old_finite))
-        changed[sources] = new != old
-        J[sources] = new
+        moved = at[new != old]
+        J[sources[at]] = new
+        finite[sources[at]] = new_finite
+        values[sources[at]] = np.where(new_finite, new, 0.0)
         if progress is not None:
             progress(Step("sweeps", iterations))
         if residual <= tol and grew == 0:
@@ -725,7 +883,10 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
             f"stopped at max_iterations = {max_iterations} without converging (largest "
             f"change {residual:.3g}, tol {tol:g}; {grew} states newly reachable in the last "
             "sweep)")
-    _update_totals(total, tr, J, everything, mw)
+    # the best actions from totals at the final J: only those reading the last changes are
+    # stale
+    _update_totals(total, tr, values, finite, everything if index is None
+                   else index.reading(sources[moved], tr.src.size), mw)
     best_action = np.full(J.size, -1, np.int16)
     best_action[sources] = _group_minimum(tr, total, src, sources.size)[1]
     n_free = int(np.count_nonzero(free))
