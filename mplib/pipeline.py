@@ -402,7 +402,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     if on_problem is not None:
         on_problem(problem, 2 if popups else 1)
     counted = None if progress is None else _CountedOn(progress, 2 if popups else 1)
-    value = dp_solve(problem, progress=counted, max_memory_bytes=budget, reference=reference)
+    value = dp_solve(problem, progress=counted, max_memory_bytes=budget)
     static = None
     if popups:
         clock = time.perf_counter()
@@ -412,7 +412,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
         if counted is not None:
             counted.next_solve()
         static = (static_problem, dp_solve(static_problem, progress=counted,
-                                           max_memory_bytes=budget, reference=reference))
+                                           max_memory_bytes=budget))
     for solved in [value] + ([static[1]] if static else []):
         for stage, seconds in solved.stage_times.items():
             stages[stage] += seconds

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from mplib.planning.actions import Action
-from mplib.planning.fields import Fields, Stencil
+from mplib.planning.fields import Fields
 from mplib.planning.geometry import place_path, wrap_angle
 from mplib.planning.moving import MovingObstacles
 
@@ -152,99 +151,32 @@ class CostModel:
         starts = np.asarray(starts, float).reshape(-1, 3)
         path = action.path
         n = path.shape[0]
-        end = place_path(starts, path[-1:])[:, 0]  # unwrapped: the end sample's lookups
-
-        def lookup(alive: np.ndarray, part: np.ndarray) -> np.ndarray:
-            # each chunk of samples is placed for the placements still alive only (the
-            # samples are placed one by one, so a part placed alone has the numbers of the
-            # whole)
-            placed = end[alive][:, None] if part[0] == n - 1 else place_path(starts[alive],
-                                                                             path[part])
-            return self.fields.sample(self.centres(placed), slice(0, 2))
-
-        feasible, hit = self._check(starts.shape[0], n, chunk, lookup)
-        cost = np.full(starts.shape[0], np.inf)
-        if feasible.any():
-            w = place_path(starts[feasible], path)
-            ref = self.fields.sample(w[..., :2], slice(1, 5))
-            cost[feasible] = self._stage_cost(w, action.body, action.times, ref,
-                                              np.float64(action.alpha_max),
-                                              np.bool_(action.kind == "coast"))
-        end[:, 2] = wrap_angle(end[:, 2])
-        return cost, feasible, end, hit
-
-    @staticmethod
-    def end_poses(starts: np.ndarray, action: Action) -> np.ndarray:
-        """End poses (M, 3) of ``action`` from start poses (M, 3), heading wrapped: those of
-        :meth:`evaluate`."""
-        end = place_path(np.asarray(starts, float).reshape(-1, 3), action.path[-1:])[:, 0]
-        end[:, 2] = wrap_angle(end[:, 2])
-        return end
-
-    def at_heading(self, action: Action, heading: float) -> HeadingStencil:
-        """``action`` placed from a raster node at ``heading`` [rad], its samples resolved to
-        raster cells and weights once (:meth:`evaluate_at_nodes`)."""
-        world = place_path(np.array([0.0, 0.0, heading]), action.path)  # (S, 3)
-        f = self.fields
-        return HeadingStencil(world, f.stencil(np.moveaxis(self.centres(world), -1, 0)),
-                              f.stencil(world[:, :2].T))
-
-    def evaluate_at_nodes(self, nodes: np.ndarray, placed: HeadingStencil, action: Action,
-                          chunk: int = 8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`evaluate`'s cost, feasibility and hit_obstacle from start poses whose
-        CoG is on raster nodes, all at one heading: the fast path of the DP.
-
-        At one start heading every start places the footprint samples at the same offsets
-        from its node, so the cells and bilinear weights of those offsets are computed once
-        (:meth:`at_heading`) and each start only gathers the raster at its node plus the
-        cells' offsets. The same chunks and order of checks as :meth:`evaluate`; the
-        numbers are the same up to rounding in the last bits (the interpolation weights
-        come from the offset rather than from the absolute position), so :meth:`evaluate`
-        stays the reference.
-
-        Parameters
-        ----------
-        nodes : ndarray (M, 2) int
-            Raster indices (i, j) of the start positions; every footprint sample of every
-            start must lie on the raster (``placed.circles.fits(nodes)``).
-        placed : HeadingStencil
-            ``at_heading(action, ψ)`` for the starts' heading ψ.
-        action : Action
-        """
-        f = self.fields
-        base = f.flat_node(nodes)
-
-        def lookup(alive: np.ndarray, part: np.ndarray) -> np.ndarray:
-            return f.sample_stencil(base[alive], placed.circles.select(part), slice(0, 2))
-
-        feasible, hit = self._check(base.size, action.path.shape[0], chunk, lookup)
-        cost = np.full(base.size, np.inf)
-        if feasible.any():
-            ref = f.sample_stencil(base[feasible], placed.cog, slice(1, 5))
-            cost[feasible] = self._stage_cost(placed.world, action.body, action.times, ref,
-                                              np.float64(action.alpha_max),
-                                              np.bool_(action.kind == "coast"))
-        return cost, feasible, hit
-
-    def _check(self, n_starts: int, n: int, chunk: int, lookup
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """Feasibility and hit_obstacle (:meth:`evaluate`) of n_starts placements of a path
-        of n samples: the end sample first, then chunks of ``chunk`` samples, each looked
-        up (``lookup(alive, samples)`` → road clearance and obstacle distance (2, alive,
-        samples, circles)) for the placements still alive."""
-        alive = np.arange(n_starts)
-        hit = np.zeros(n_starts, bool)
+        # each chunk of samples is placed for the placements still alive only (the samples
+        # are placed one by one, so a part placed alone has the numbers of the whole)
+        end = place_path(starts, path[-1:])[:, 0]
+        alive = np.arange(starts.shape[0])
+        hit = np.zeros(starts.shape[0], bool)
         for part in [np.array([n - 1]), *np.array_split(np.arange(n - 1), max(1, n // chunk))]:
             if alive.size == 0 or part.size == 0:
                 continue
-            f = lookup(alive, part)
+            placed = end[alive][:, None] if part[0] == n - 1 else place_path(starts[alive],
+                                                                             path[part])
+            f = self.fields.sample(self.centres(placed), slice(0, 2))
             road_ok = np.all(f[0] >= self.radius, axis=(1, 2))
             clear = np.all(f[1] >= self.radius, axis=(1, 2))
             hit[alive[road_ok & ~clear]] = True
             alive = alive[road_ok & clear]
-        feasible = np.zeros(n_starts, bool)
+        feasible = np.zeros(starts.shape[0], bool)
         feasible[alive] = True
-        return feasible, hit
+        cost = np.full(starts.shape[0], np.inf)
+        if alive.size:
+            w = place_path(starts[alive], path)
+            ref = self.fields.sample(w[..., :2], slice(1, 5))
+            cost[alive] = self._stage_cost(w, action.body, action.times, ref,
+                                           np.float64(action.alpha_max),
+                                           np.bool_(action.kind == "coast"))
+        end[:, 2] = wrap_angle(end[:, 2])
+        return cost, feasible, end, hit
 
     def batch(self, actions: list[Action]) -> StageBatch:
         """Prepare ``actions`` for :meth:`price` (valid for any cost model with the same
@@ -558,18 +490,6 @@ def trapezoid_weights(times: np.ndarray, axis: int = -1) -> np.ndarray:
 def _trapezoid(values: np.ndarray, times: np.ndarray, axis: int) -> np.ndarray:
     """Trapezoid rule along ``axis``."""
     return np.sum(values * trapezoid_weights(times, axis), axis=axis)
-
-
-class HeadingStencil(NamedTuple):
-    """An action placed from a raster node at one heading (:meth:`CostModel.at_heading`).
-
-    ``world`` (S, 3): the samples relative to the node [m, m, rad]; ``circles``: the raster
-    stencil of the footprint circle centres (S, n); ``cog``: that of the CoG (S,).
-    """
-
-    world: np.ndarray
-    circles: Stencil
-    cog: Stencil
 
 
 @dataclass(frozen=True)

@@ -50,7 +50,6 @@ Memory
 from __future__ import annotations
 
 import functools
-import itertools
 import time
 import tracemalloc
 from collections.abc import Callable
@@ -435,15 +434,18 @@ class ValueFunction:
     stage_times: dict[str, float] = field(default_factory=dict)
 
 
-TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 * 4
-"""Peak bytes per stored transition: source (int32), action, cost, 8 corners (int32) and the
-position in the cell (3 float64), plus the corners once more while the groups are
-concatenated."""
+TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 + 4 + 8 * 4 + 4 + 5 * 8
+"""Peak bytes per stored transition, while the sweep index is built: source (int32), action,
+cost, 8 corners (int32) and the position in the cell (3 float64); its total and its source's
+position (int32); its 8 entries in the readers and 1 in the by-source order of the
+:class:`SweepIndex` (int32); the index's sorting temporaries (5 int64 per corner slot)."""
 CELL_BYTES = 1 + 1
 """Bytes per indexed (X, Y, ψ) cell before any transition: its free and target masks."""
-STATE_BYTES = 3 * 8 + 4 + 2 + 2
+STATE_BYTES = 3 * 8 + 4 + 2 + 2 + 8 + 1 + 3 * 8
 """Bytes per (trim, cell) state: J, its update, the group minima, the float32 copy, the best
-action and the changed / target masks."""
+action and the changed / target masks; J with ∞ as 0 and its finite mask (what a sweep
+gathers); the sweep index's start of each state's readers and its two counters while it is
+built (int64)."""
 COLUMN_BYTES = 4
 """Bytes per (X, Y) column of the bounding box: its entry in the column map (int32)."""
 
@@ -514,20 +516,12 @@ def cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.n
 
 
 def build_transitions(problem: ValueProblem, progress: Progress | None = None,
-                      max_bytes: float | None = None, compact: bool = True,
-                      reference: bool = False) -> tuple[Transitions, np.ndarray]:
+                      max_bytes: float | None = None,
+                      compact: bool = True) -> tuple[Transitions, np.ndarray]:
     """Place, check and price every action from every free, non-target indexed state.
 
     Returns the transitions (grouped by trim and action, see :class:`Transitions`; int32
     indices unless ``compact`` is False) and the free mask (n_columns, npsi).
-
-    The starts whose footprint samples all fall on the raster are checked and priced by
-    heading (:meth:`~mplib.planning.costs.CostModel.evaluate_at_nodes`: the raster cells of
-    an action's samples computed once per start heading), the others, and all of them with
-    ``reference`` or where the grid's nodes are not raster nodes, pose by pose
-    (:meth:`~mplib.planning.costs.CostModel.evaluate`, the reference). The end poses are
-    always computed pose by pose, so the successors' corners and positions in their cells
-    are the reference's to the bit.
 
     Raises
     ------
@@ -545,7 +539,6 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
     start_cells = np.flatnonzero(free & ~p.target_cells())
     check_problem_memory(p, max_bytes, start_cells.size)
     starts = p.cell_poses(start_cells)
-    by_heading = _starts_by_heading(p, start_cells, reference)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
     road_blocked = obstacle_blocked = 0
     placed, n_actions = 0, sum(len(p.actions[q]) for q in p.trims)
@@ -554,17 +547,25 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
     for qi, q in enumerate(p.trims):
         for ai, action in enumerate(p.actions[q]):
             to = p.trims.index(action.to_trim)
-            cost, ok, hit = _evaluate(p.costs, starts, action, by_heading)
-            obstacle_blocked += int(np.sum(hit))
-            road_blocked += int(np.sum(~ok & ~hit))
-            keep = np.flatnonzero(ok)
-            idx, w, inside = p.corners_and_fractions(p.costs.end_poses(starts[keep], action))
-            keep = keep[inside]
+            # the starts in chunks: evaluate's footprint samples of all starts at once
+            # would be the solve's largest arrays
+            # (an empty first chunk: with every free cell a target there is nothing to place)
+            chunks = [(np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 8), np.int64),
+                       np.zeros((0, 3)))]
+            for lo in range(0, starts.shape[0], START_CHUNK):
+                cost, ok, end, hit = p.costs.evaluate(starts[lo:lo + START_CHUNK], action)
+                obstacle_blocked += int(np.sum(hit))
+                road_blocked += int(np.sum(~ok & ~hit))
+                keep = np.flatnonzero(ok)
+                idx, w, inside = p.corners_and_fractions(end[keep])
+                chunks.append((keep[inside] + lo, cost[keep[inside]], idx[inside],
+                               w[inside]))
+            keep, cost, idx, w = (np.concatenate(c) for c in zip(*chunks, strict=True))
             parts["src"].append((qi * ncell + start_cells[keep]).astype(index_dtype))
             parts["act"].append(np.full(keep.size, ai, np.int16))
-            parts["cost"].append(cost[keep])
-            parts["idx"].append(offset_corners(idx[inside], to * ncell).astype(index_dtype))
-            parts["w"].append(w[inside])
+            parts["cost"].append(cost)
+            parts["idx"].append(offset_corners(idx, to * ncell).astype(index_dtype))
+            parts["w"].append(w)
             placed += 1
             if progress is not None:
                 progress(Step("transitions", placed, n_actions))
@@ -576,49 +577,6 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
         fractions=joined["w"], groups=groups, road_blocked=road_blocked,
         obstacle_blocked=obstacle_blocked,
     ), free.reshape(p.area.n_columns, p.psi.size)
-
-
-def _starts_by_heading(problem: ValueProblem, start_cells: np.ndarray, reference: bool
-                       ) -> list[tuple[float, np.ndarray, np.ndarray]]:
-    """(heading [rad], positions among the starts, their raster nodes (n, 2)) per start
-    heading; empty with ``reference`` or where the grid's nodes are not raster nodes."""
-    p = problem
-    nodes = None if reference else p.costs.fields.nodes_of(p.x, p.y)
-    if nodes is None:
-        return []
-    column, k = np.divmod(start_cells, p.psi.size)
-    i, j = (a[column] for a in p.area.ij)
-    raster = np.stack([nodes[0][i], nodes[1][j]], axis=1)
-    order = np.argsort(k, kind="stable")
-    bounds = np.searchsorted(k[order], np.arange(p.psi.size + 1))
-    return [(float(p.psi[h]), order[lo:hi], raster[order[lo:hi]])
-            for h, (lo, hi) in enumerate(itertools.pairwise(bounds)) if hi > lo]
-
-
-def _evaluate(costs: CostModel, starts: np.ndarray, action: Action,
-              by_heading: list[tuple[float, np.ndarray, np.ndarray]]
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cost, feasibility and hit_obstacle of ``action`` from every start (M, 3): by heading
-    where its samples fit the raster, the rest pose by pose, ``START_CHUNK`` starts at a
-    time (the footprint samples of all starts at once would be the solve's largest
-    arrays)."""
-    n = starts.shape[0]
-    cost, ok, hit = np.full(n, np.inf), np.zeros(n, bool), np.zeros(n, bool)
-    slow = np.ones(n, bool)
-    for heading, at, nodes in by_heading:
-        placed = costs.at_heading(action, heading)
-        fits = placed.circles.fits(nodes)
-        at, nodes = at[fits], nodes[fits]
-        slow[at] = False
-        for lo in range(0, at.size, START_CHUNK):
-            part = at[lo:lo + START_CHUNK]
-            cost[part], ok[part], hit[part] = costs.evaluate_at_nodes(
-                nodes[lo:lo + START_CHUNK], placed, action)
-    rest = np.flatnonzero(slow)
-    for lo in range(0, rest.size, START_CHUNK):
-        part = rest[lo:lo + START_CHUNK]
-        cost[part], ok[part], _, hit[part] = costs.evaluate(starts[part], action)
-    return cost, ok, hit
 
 
 def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
@@ -649,7 +607,7 @@ METHODS = ("changed", "jacobi")
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
           progress: Progress | None = None, transitions: Transitions | None = None,
           max_memory_bytes: float | None = None, method: str = "changed",
-          compact: bool = True, reference: bool = False) -> ValueFunction:
+          compact: bool = True) -> ValueFunction:
     r"""Value iteration for eq. 13.
 
     Parameters
@@ -674,10 +632,6 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     compact : bool
         Build the transitions with int32 indices (see :class:`Transitions`); False: int64,
         the reference layout.
-    reference : bool
-        Check and price every placement pose by pose
-        (:meth:`~mplib.planning.costs.CostModel.evaluate`), not by heading from raster nodes
-        (:func:`build_transitions`).
 
     Raises
     ------
@@ -693,7 +647,7 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     base = tracemalloc.get_traced_memory()[0]
     try:
         value = _solve(problem, tol, max_iterations, progress, transitions, max_memory_bytes,
-                       method, compact, reference)
+                       method, compact)
         value.memory_bytes = tracemalloc.get_traced_memory()[1] - base
         return value
     finally:
@@ -776,20 +730,22 @@ class SweepIndex:
             key = tr.corners[:, c]
             return np.where(key >= 0, key, n_states)
 
-        counts = [np.bincount(slot(c), minlength=n_states + 1) for c in range(8)]
-        total = np.sum(counts, axis=0)
+        total = np.zeros(n_states + 1, np.int64)
+        for c in range(8):
+            total += np.bincount(slot(c), minlength=n_states + 1)
         reader_start = np.r_[0, np.cumsum(total)].astype(dtype)
         readers = np.empty(int(reader_start[-1]), dtype)
         filled = reader_start[:-1].astype(np.int64)
+        del total
         rank = np.arange(n)
         for c in range(8):
             key = slot(c)
+            counts = np.bincount(key, minlength=n_states + 1)
             order = np.argsort(key)
             key = key[order]
             # position in its state's run: the state's next free place + rank in the slot
-            at = filled[key] + rank - (np.cumsum(counts[c]) - counts[c])[key]
-            readers[at] = order
-            filled += counts[c]
+            readers[filled[key] + rank - (np.cumsum(counts) - counts)[key]] = order
+            filled += counts
         by_source = np.argsort(src).astype(dtype)
         source_start = np.r_[0, np.cumsum(np.bincount(src, minlength=n_sources))].astype(dtype)
         return cls(readers, reader_start, by_source, source_start)
@@ -818,12 +774,11 @@ class SweepIndex:
 
 def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Progress | None,
            transitions: Transitions | None, max_memory_bytes: float | None,
-           method: str, compact: bool, reference: bool) -> ValueFunction:
+           method: str, compact: bool) -> ValueFunction:
     t0 = time.perf_counter()
     nq, _, npsi = problem.state_shape
     if transitions is None:
-        transitions, free = build_transitions(problem, progress, max_memory_bytes, compact,
-                                              reference)
+        transitions, free = build_transitions(problem, progress, max_memory_bytes, compact)
     else:
         free = free_cells(problem)
     tr = transitions

@@ -47,29 +47,6 @@ class ScreenRasters(NamedTuple):
     ref_heading: np.ndarray
 
 
-class Stencil(NamedTuple):
-    """Points relative to a raster node, as :meth:`Fields.stencil` resolves them.
-
-    ``offsets`` (4, ...) int: flat offsets from the node of the 4 nodes of each point's cell;
-    ``weights`` (4, ...): their bilinear weights; ``low``, ``high`` (2,): the least and
-    greatest cell index offsets (i, j); ``last`` (2,): the raster's last cell (i, j).
-    """
-
-    offsets: np.ndarray
-    weights: np.ndarray
-    low: np.ndarray
-    high: np.ndarray
-    last: np.ndarray
-
-    def select(self, index) -> Stencil:
-        """The points ``index`` along the first point axis."""
-        return self._replace(offsets=self.offsets[:, index], weights=self.weights[:, index])
-
-    def fits(self, nodes: np.ndarray) -> np.ndarray:
-        """Whether every point from each raster node (M, 2) (i, j) falls in a raster cell."""
-        return np.all((nodes + self.low >= 0) & (nodes + self.high <= self.last), axis=1)
-
-
 NAMES = ("road_clearance", "obstacle_distance", "lateral_offset", "ref_cos", "ref_sin")
 
 
@@ -111,7 +88,7 @@ class Fields:
     def sample_coords(self, xy: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
         """:meth:`sample` at points given coordinates first: ``xy`` (2, ...) = X, Y [m]
         → (k, ...)."""
-        nx, ny = self.data.shape[1:]
+        ny = self.data.shape[2]
         shape = xy.shape[1:]
         g = (xy.reshape(2, -1) - self._origin_column) * (1.0 / self.step)  # raster coords
         cell = np.minimum(np.maximum(np.floor(g), 0), self._last_cell)
@@ -119,7 +96,11 @@ class Fields:
         k = (cell[0] * ny + cell[1]).astype(np.int64)
         # the 4 nodes of each cell in one gather along the node axis: (fields, 4, points),
         # points innermost so that numpy's inner loops run over the long axis
-        nodes = self.data[fields].reshape(-1, nx * ny).take(k + self._node_offsets, axis=1)
+        corners = k + self._node_offsets
+        # one 1-D take per field: several times faster than a take along axis 1 of the
+        # (fields, nx·ny) array, and the same numbers
+        nodes = np.stack([self.data[f].reshape(-1).take(corners)
+                          for f in range(len(NAMES))[fields]])
         fu, fv = frac
         lo = nodes[:, ::2]  # (i, j), (i + 1, j)
         along_v = lo + fv * (nodes[:, 1::2] - lo)  # at v, on the lines i and i + 1
@@ -129,50 +110,6 @@ class Fields:
             if off_raster.any():
                 out[0, off_raster.any(axis=0)] = -np.inf
         return out.reshape(-1, *shape)
-
-    def nodes_of(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """Raster indices (of x along X, of y along Y) of coordinates x, y [m] that are all
-        raster nodes (to 10⁻⁶ of a step), else None."""
-        out = []
-        for values, origin in ((x, self.origin[0]), (y, self.origin[1])):
-            g = (np.asarray(values, float) - origin) * (1.0 / self.step)
-            index = np.rint(g)
-            if not np.all(np.abs(g - index) <= 1e-6):
-                return None
-            out.append(index.astype(np.int64))
-        return out[0], out[1]
-
-    def flat_node(self, nodes: np.ndarray) -> np.ndarray:
-        """Flat index of raster nodes (M, 2) (i, j)."""
-        return nodes[:, 0] * self.data.shape[2] + nodes[:, 1]
-
-    def stencil(self, rel: np.ndarray) -> Stencil:
-        """The raster cells and bilinear weights of points ``rel`` (2, ...) [m] given
-        relative to a raster node, for :meth:`sample_stencil` from any node."""
-        ny = self.data.shape[2]
-        g = np.asarray(rel, float).reshape(2, -1) * (1.0 / self.step)
-        cell = np.floor(g)
-        fu, fv = g - cell
-        ci, cj = cell.astype(np.int64)
-        offsets = ci * ny + cj + self._node_offsets  # (4, P), nodes as _node_offsets
-        weights = np.stack([(1 - fu) * (1 - fv), (1 - fu) * fv, fu * (1 - fv), fu * fv])
-        return Stencil(offsets.reshape(4, *rel.shape[1:]), weights.reshape(4, *rel.shape[1:]),
-                       np.array([ci.min(), cj.min()]), np.array([ci.max(), cj.max()]),
-                       self._last_cell.ravel())
-
-    def sample_stencil(self, base: np.ndarray, stencil: Stencil, fields: slice = slice(None)
-                       ) -> np.ndarray:
-        """Fields (k, M, ...) at the points of ``stencil`` from each raster node ``base``
-        (M,) (flat, :meth:`flat_node`); every point must be on the raster
-        (:meth:`Stencil.fits`)."""
-        nx, ny = self.data.shape[1:]
-        data = self.data[fields].reshape(-1, nx * ny)
-        shape = stencil.offsets.shape[1:]
-        out = np.zeros((data.shape[0], base.size, *shape))
-        at = base.reshape(-1, *(1,) * len(shape))
-        for offsets, weights in zip(stencil.offsets, stencil.weights, strict=True):
-            out += data.take(at + offsets, axis=1) * weights
-        return out
 
     def screen_rasters(self) -> ScreenRasters:
         """The rasters :meth:`mplib.planning.costs.CostModel.screen` looks up (cached)."""
