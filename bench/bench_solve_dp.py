@@ -14,8 +14,11 @@ the ratio of the medians; ``--reference`` solves with ``solve_dp(reference=True)
 brute-force rasters and target test) as the peer instead. ``--problem-only`` times only the
 problem and its target cells (the stages the target test and the raster change).
 
+``--library INDEX`` solves every scenario on that family (e.g. the general CommonRoad
+family ``out/commonroad_dry/index.json``) instead of building the shipped ones.
+
 Command: ``.venv/bin/python bench/bench_solve_dp.py [--runs N] [--only STEM ...]
-[--before TREE | --reference] [--problem-only]``.
+[--before TREE | --reference] [--problem-only] [--library INDEX]``.
 Targets: median ≤ 5 s, max ≤ 30 s, ≤ 1 GiB per scenario.
 """
 
@@ -132,13 +135,16 @@ def main() -> None:
     parser.add_argument("--problem-only", action="store_true",
                         help="time only the problem and its target cells (with --reference: "
                         "the stages the fast target test and the tiled raster change)")
+    parser.add_argument("--library", type=Path,
+                        help="family index.json to solve on (default: build the shipped ones)")
     parser.add_argument("--json", type=Path, help="write every run here")
     parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         worker(*args.worker, args.reference, args.problem_only)
         return
-    indexes = [build_family(spec, args.out) for spec in FAMILIES]
+    indexes = ([args.library] if args.library
+               else [build_family(spec, args.out) for spec in FAMILIES])
     files = sorted(args.shared.glob("*.xml")) + sorted((args.shared / "dev").glob("*.xml"))
     if args.only:
         files = [f for f in files if f.stem in args.only]

@@ -703,9 +703,10 @@ class SweepIndex:
     Attributes
     ----------
     readers, reader_start : ndarray
-        CSR over the states: the transitions with a corner at state s are
-        ``readers[reader_start[s]:reader_start[s + 1]]`` (the corners −1, off the area, under
-        a spare last state that is never asked for: they never change).
+        CSR over the states: the transitions whose interpolation reads state s (a corner
+        there of nonzero weight) are ``readers[reader_start[s]:reader_start[s + 1]]`` (the
+        corners −1, off the area, and of weight 0 under a spare last state that is never
+        asked for).
     by_source, source_start : ndarray
         CSR over the sources (``sources`` of :func:`solve`, in order): the transitions from
         source i are ``by_source[source_start[i]:source_start[i + 1]]``.
@@ -722,13 +723,19 @@ class SweepIndex:
         """From transitions and each one's source position ``src`` (T,) among ``n_sources``.
 
         A counting sort, one corner slot at a time (no (T, 8) temporaries): the readers of
-        a state in any order (a sweep marks them in a mask)."""
+        a state in any order (a sweep marks them in a mask). A corner of weight exactly 0
+        (a successor on a cell face, e.g. with no heading change) does not read its state:
+        it adds 0 to both sums of :func:`interpolate` whatever the value there."""
         n = tr.src.size
         dtype = np.int32 if 8 * n < 2**31 else np.int64
 
-        def slot(c: int) -> np.ndarray:  # the corners of slot c, −1 as the spare key
+        def slot(c: int) -> np.ndarray:  # the corners of slot c read, the others the spare
             key = tr.corners[:, c]
-            return np.where(key >= 0, key, n_states)
+            read = key >= 0
+            for axis, upper in enumerate(_CORNERS):
+                # the weight's factor on this axis, f or 1 − f, is 0
+                read &= tr.fractions[:, axis] != (0.0 if upper[c] else 1.0)
+            return np.where(read, key, n_states)
 
         total = np.zeros(n_states + 1, np.int64)
         for c in range(8):
