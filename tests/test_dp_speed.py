@@ -301,3 +301,66 @@ def test_rasterise_with_obstacles_and_a_bent_reference_equals_the_brute_force_fi
     corridor = Road(geometry.Polyline(REFERENCE), 7.0, None, 2, None)
     args = (corridor, _obstacles(), None, *args[3:])
     assert np.array_equal(rasterise(*args).data, rasterise(*args, brute_force=True).data)
+
+
+@pytest.fixture(scope="module")
+def lanker_transitions(lanker):
+    """USA_Lanker-1_1's problem with every second action (a CommonRoad road, goal and grid,
+    solved in seconds) and its transitions."""
+    from mplib.planning.dp import build_transitions
+    from mplib.planning.problem import value_problem
+
+    loaded, lib = lanker
+    problem = value_problem(lib, loaded)
+    problem.actions = {q: problem.actions[q][::2] for q in problem.trims}
+    return problem, build_transitions(problem)[0]
+
+
+def test_the_sweep_index_finds_exactly_the_transitions_that_read_a_state(lanker_transitions):
+    """A state's readers are the transitions with a corner of nonzero weight there; a corner
+    of weight 0 (successors on a cell face are common) adds 0 to the interpolation."""
+    from mplib.planning.dp import SweepIndex
+
+    problem, tr = lanker_transitions
+    weights = tr.weights
+    assert np.any(weights == 0) and np.any(tr.corners < 0)
+    n_states = len(problem.trims) * problem.n_cells
+    sources, src = np.unique(tr.src, return_inverse=True)
+    index = SweepIndex.build(tr, src.astype(np.int32), sources.size, n_states)
+    states = np.random.default_rng(7).choice(np.unique(tr.corners[tr.corners >= 0]), 40)
+    for group in (states[:1], states[1:5], states):
+        reads = np.isin(tr.corners, group) & (weights != 0)
+        assert np.array_equal(index.reading(group, tr.src.size),
+                              np.flatnonzero(reads.any(axis=1)))
+    at = np.arange(sources.size)
+    total = np.random.default_rng(8).random(tr.src.size)
+    expected = np.full(sources.size, np.inf)
+    np.minimum.at(expected, src, total)
+    assert np.array_equal(index.minimum(total, at), expected)
+
+
+def test_sweeps_through_the_index_are_jacobi_on_a_commonroad_problem(lanker_transitions,
+                                                                      monkeypatch):
+    """Issue 20: a sweep re-evaluates only the transitions that read a state changed in the
+    previous one and takes the minimum only at their sources; the sweeps, J and the best
+    actions are Jacobi's (every transition, every sweep) to the bit, on a fraction of the
+    work."""
+    from mplib.planning import dp
+
+    problem, tr = lanker_transitions
+    jacobi = dp.solve(problem, method="jacobi", transitions=tr)
+    evaluated = []
+    update = dp._update_totals
+
+    def counted(total, tr, values, finite, which, min_weight):
+        evaluated.append(which.size)
+        update(total, tr, values, finite, which, min_weight)
+
+    monkeypatch.setattr(dp, "_update_totals", counted)
+    changed = dp.solve(problem, method="changed", transitions=tr)
+    assert jacobi.converged and changed.iterations == jacobi.iterations > 5
+    assert np.isfinite(changed.J).any()
+    assert np.array_equal(changed.J, jacobi.J)
+    assert np.array_equal(changed.best_action, jacobi.best_action)
+    # the first sweep and the best actions' pass see every transition, the others fewer
+    assert sum(evaluated[1:-1]) < 0.5 * (changed.iterations - 1) * tr.src.size

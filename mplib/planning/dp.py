@@ -25,9 +25,12 @@ Solution
     elsewhere, then J ← min over transitions of cost + J(successor), all cells at once with
     numpy, until no value changes by more than ``tol`` and no cell becomes reachable.
     Costs are positive, so it converges in at most as many sweeps as the longest optimal
-    plan has stages. A sweep re-interpolates only the transitions with a corner whose value
-    changed in the previous one (the others would repeat their numbers), so it is Jacobi
-    exactly at a fraction of the work; ``method="jacobi"`` re-evaluates everything.
+    plan has stages. A sweep re-interpolates only the transitions that read a state whose
+    value changed in the previous one, found through a reverse index built once
+    (:class:`SweepIndex`: state → the transitions with a corner of nonzero weight there),
+    and takes the minimum again only at those transitions' sources (the other totals and
+    minima would repeat their numbers), so it is Jacobi exactly at a fraction of the work;
+    ``method="jacobi"`` re-evaluates everything.
 
 Drivable area
     Only the (X, Y) columns where the footprint is free at some heading are indexed
@@ -43,8 +46,9 @@ Memory
     The transitions are stored once, grouped by (trim, action) so that the minimum over a
     state's actions needs no sort, with int32 corner indices and the successor's position in
     its cell (3 numbers, not 8 weights); starts
-    are placed and cells checked in chunks, so no temporary is grid-sized. On corner_drift
-    (1 m, 10°) that is about 90 B per state at the peak, against 190 B before.
+    are placed and cells checked in chunks, so no temporary is grid-sized. The sweep index
+    adds 36 B per transition (8 int32 reader entries and the by-source order) and its
+    build's sorting temporaries, one corner slot at a time (:data:`TRANSITION_BYTES`).
 """
 
 from __future__ import annotations
@@ -626,9 +630,9 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
         :func:`memory_estimate` of the indexed states exceeds this.
     method : {"changed", "jacobi"}
         ``jacobi`` re-evaluates every transition in every sweep (the reference).
-        ``changed`` gives the same sweeps but re-evaluates only the transitions with a
-        corner whose value changed in the previous sweep: the others would give the same
-        numbers again.
+        ``changed`` gives the same sweeps but re-evaluates only the transitions that read a
+        state whose value changed in the previous sweep, and the minimum only at their
+        sources (:class:`SweepIndex`): the others would give the same numbers again.
     compact : bool
         Build the transitions with int32 indices (see :class:`Transitions`); False: int64,
         the reference layout.
