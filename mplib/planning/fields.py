@@ -90,21 +90,26 @@ class Fields:
         → (k, ...)."""
         ny = self.data.shape[2]
         shape = xy.shape[1:]
-        g = (xy.reshape(2, -1) - self._origin_column) * (1.0 / self.step)  # raster coords
-        cell = np.minimum(np.maximum(np.floor(g), 0), self._last_cell)
-        frac = g - cell  # in [0, 1] on the raster
-        k = (cell[0] * ny + cell[1]).astype(np.int64)
-        # the 4 nodes of each cell in one gather along the node axis: (fields, 4, points),
-        # points innermost so that numpy's inner loops run over the long axis
-        corners = k + self._node_offsets
-        # one 1-D take per field: several times faster than a take along axis 1 of the
-        # (fields, nx·ny) array, and the same numbers
-        nodes = np.stack([self.data[f].reshape(-1).take(corners)
-                          for f in range(len(NAMES))[fields]])
+        g = np.subtract(xy.reshape(2, -1), self._origin_column)
+        g *= 1.0 / self.step  # raster coordinates
+        cell = np.floor(g)
+        np.maximum(cell, 0, out=cell)
+        np.minimum(cell, self._last_cell, out=cell)
+        frac = np.subtract(g, cell, out=g)  # in [0, 1] on the raster
+        # the 4 nodes of each cell (4, points): points innermost, so that numpy's inner
+        # loops run over the long axis
+        corners = (cell[0] * ny + cell[1]).astype(np.int64) + self._node_offsets
         fu, fv = frac
-        lo = nodes[:, ::2]  # (i, j), (i + 1, j)
-        along_v = lo + fv * (nodes[:, 1::2] - lo)  # at v, on the lines i and i + 1
-        out = along_v[:, 0] + fu * (along_v[:, 1] - along_v[:, 0])
+        which = range(len(NAMES))[fields]
+        out = np.empty((len(which), fu.size))
+        for row, f in zip(out, which, strict=True):
+            # a 1-D take per field: several times faster than along an axis of (5, nx·ny)
+            nodes = self.data[f].reshape(-1).take(corners)
+            lo = nodes[::2]  # (i, j), (i + 1, j)
+            along_v = lo + fv * (nodes[1::2] - lo)  # at v, on the lines i and i + 1
+            np.subtract(along_v[1], along_v[0], out=row)
+            row *= fu
+            row += along_v[0]
         if fields.start in (None, 0):
             off_raster = np.abs(frac - 0.5) > 0.5
             if off_raster.any():
