@@ -176,9 +176,15 @@ def main() -> None:
         rows.append((med, max(wall), peak))
         line = (f"{stem:24} {med:9.2f} {max(wall):7.2f} {peak:9.0f}  "
                 + " ".join(f"{stages[s]:11.2f}" for s in STAGES))
-        done = [r["wall_s"] for r in theirs if "error" not in r]
-        if done:
-            line += f"  {statistics.median(done):10.2f} {statistics.median(done) / med:6.1f}x"
+        peer = [r for r in theirs if "error" not in r]
+        if peer:
+            done = statistics.median(r["wall_s"] for r in peer)
+            line += f"  {done:10.2f} {done / med:6.1f}x"
+            # the peer's stages under ours, to see which stage moved
+            line += f"\n{'  ' + peer_label:24} {done:9.2f} {max(r['wall_s'] for r in peer):7.2f} "
+            line += f"{max(r['peak_mib'] for r in peer):9.0f}  " + " ".join(
+                f"{statistics.median(r['stages'].get(s, 0.0) for r in peer):11.2f}"
+                for s in STAGES)
         print(line, flush=True)
     if rows:
         medians = [r[0] for r in rows]
