@@ -6,8 +6,10 @@ The scenarios: the five of ``/work/shared/commonroad/`` (or ``--shared``) and th
 once with ``mplib build`` into ``--out`` and reused (bench/bench_commonroad.py's cache).
 
 Each solve runs in its own process (``--worker``), which reports the stage times solve-dp
-records (import, rasters, transitions, sweeps, write) and its peak resident memory
-(``resource.getrusage(RUSAGE_SELF).ru_maxrss``). ``--runs`` solves per scenario (median
+records (import, rasters, transitions, sweeps, write), its peak resident memory
+(``resource.getrusage(RUSAGE_SELF).ru_maxrss``) and its CPU time (user + system: on a
+machine shared with other jobs it moves far less with the load than the wall time, so the
+CPU ratio is printed too). ``--runs`` solves per scenario (median
 printed). ``--before TREE`` also solves with the mplib of another source tree (e.g. a
 worktree at the commit before this work) in the same run, alternating with ours, and prints
 the ratio of the medians; ``--reference`` solves with ``solve_dp(reference=True)`` (today's
@@ -60,9 +62,10 @@ def worker(scenario: str, index: str, reference: bool, problem_only: bool) -> No
         kwargs = {"reference": True} if reference else {}
         build = solve_dp(scenario, family / "index.json", **kwargs)
     stages = getattr(build, "stage_times", None) or {}
+    usage = resource.getrusage(resource.RUSAGE_SELF)
     print(json.dumps({"wall_s": time.perf_counter() - t0, "stages": stages,
-                      "solve_s": build.value.wall_time,
-                      "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                      "solve_s": build.value.wall_time, "cpu_s": usage.ru_utime + usage.ru_stime,
+                      "peak_mib": usage.ru_maxrss / 1024}))
 
 
 def problem_worker(scenario: str, index: str, reference: bool) -> None:
@@ -154,8 +157,9 @@ def main() -> None:
         args.before or args.reference) else None
     rows, records = [], []
     header = f"{'scenario':24} {'median s':>9} {'max s':>7} {'peak MiB':>9}  " + " ".join(
-        f"{s:>11}" for s in STAGES)
-    print(header + (f"  {peer_label + ' s':>10} {'ratio':>6}" if peer_label else ""))
+        f"{s:>11}" for s in STAGES) + f" {'cpu s':>7}"
+    print(header + (f"  {peer_label + ' s':>10} {'ratio':>6} {'cpu ratio':>9}" if peer_label
+                    else ""))
     for stem, scenario, index in scenarios:
         ours, theirs = [], []
         for _ in range(args.runs):
@@ -174,17 +178,19 @@ def main() -> None:
         stages = {s: statistics.median(r["stages"].get(s, 0.0) for r in good) for s in STAGES}
         peak = max(r["peak_mib"] for r in good)
         rows.append((med, max(wall), peak))
+        cpu = statistics.median(r["cpu_s"] for r in good)
         line = (f"{stem:24} {med:9.2f} {max(wall):7.2f} {peak:9.0f}  "
-                + " ".join(f"{stages[s]:11.2f}" for s in STAGES))
+                + " ".join(f"{stages[s]:11.2f}" for s in STAGES) + f" {cpu:7.2f}")
         peer = [r for r in theirs if "error" not in r]
         if peer:
             done = statistics.median(r["wall_s"] for r in peer)
-            line += f"  {done:10.2f} {done / med:6.1f}x"
+            peer_cpu = statistics.median(r["cpu_s"] for r in peer)
+            line += f"  {done:10.2f} {done / med:6.1f}x {peer_cpu / cpu:8.1f}x"
             # the peer's stages under ours, to see which stage moved
             line += f"\n{'  ' + peer_label:24} {done:9.2f} {max(r['wall_s'] for r in peer):7.2f} "
             line += f"{max(r['peak_mib'] for r in peer):9.0f}  " + " ".join(
                 f"{statistics.median(r['stages'].get(s, 0.0) for r in peer):11.2f}"
-                for s in STAGES)
+                for s in STAGES) + f" {peer_cpu:7.2f}"
         print(line, flush=True)
     if rows:
         medians = [r[0] for r in rows]
