@@ -57,7 +57,7 @@ import functools
 import time
 import tracemalloc
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -699,32 +699,45 @@ def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.arange(total) + np.repeat(starts - (ends - counts), counts)
 
 
+READERS_AFTER_SWEEPS = 10
+"""Sweeps that find the transitions to re-evaluate by scanning every transition's corners
+before :class:`SweepIndex` builds its reverse index: the build costs about as much as ten
+scans (8 sorts of the transitions), so a solve of a few sweeps never pays for it."""
+
+
 @dataclass(frozen=True)
 class SweepIndex:
     """What a sweep of :func:`solve` (``method="changed"``) looks up instead of scanning
-    every transition: which transitions read a state, and which transitions a source has.
+    every transition: which transitions a source has, and (once built) which transitions
+    read a state.
 
     Attributes
     ----------
-    readers, reader_start : ndarray
-        CSR over the states: the transitions whose interpolation reads state s (a corner
-        there of nonzero weight) are ``readers[reader_start[s]:reader_start[s + 1]]`` (the
-        corners −1, off the area, and of weight 0 under a spare last state that is never
-        asked for).
     by_source, source_start : ndarray
         CSR over the sources (``sources`` of :func:`solve`, in order): the transitions from
         source i are ``by_source[source_start[i]:source_start[i + 1]]``.
+    readers, reader_start : ndarray or None
+        CSR over the states (:meth:`with_readers`): the transitions whose interpolation
+        reads state s (a corner there of nonzero weight) are
+        ``readers[reader_start[s]:reader_start[s + 1]]`` (the corners −1, off the area, and
+        of weight 0 under a spare last state that is never asked for).
     """
 
-    readers: np.ndarray
-    reader_start: np.ndarray
     by_source: np.ndarray
     source_start: np.ndarray
+    readers: np.ndarray | None = None
+    reader_start: np.ndarray | None = None
 
     @classmethod
-    def build(cls, tr: Transitions, src: np.ndarray, n_sources: int, n_states: int
-              ) -> SweepIndex:
-        """From transitions and each one's source position ``src`` (T,) among ``n_sources``.
+    def build(cls, src: np.ndarray, n_sources: int) -> SweepIndex:
+        """The source order of the transitions, from each one's source position ``src``
+        (T,) among ``n_sources``."""
+        dtype = np.int32 if src.size < 2**31 else np.int64
+        return cls(np.argsort(src).astype(dtype),
+                   np.r_[0, np.cumsum(np.bincount(src, minlength=n_sources))].astype(np.int64))
+
+    def with_readers(self, tr: Transitions, n_states: int) -> SweepIndex:
+        """This index with the reverse one over ``n_states`` states.
 
         A counting sort, one corner slot at a time (no (T, 8) temporaries): the readers of
         a state in any order (a sweep marks them in a mask). A corner of weight exactly 0
@@ -757,27 +770,26 @@ class SweepIndex:
             # position in its state's run: the state's next free place + rank in the slot
             readers[filled[key] + rank - (np.cumsum(counts) - counts)[key]] = order
             filled += counts
-        by_source = np.argsort(src).astype(dtype)
-        source_start = np.r_[0, np.cumsum(np.bincount(src, minlength=n_sources))].astype(dtype)
-        return cls(readers, reader_start, by_source, source_start)
+        return replace(self, readers=readers, reader_start=reader_start)
 
-    @property
-    def nbytes(self) -> int:
-        """Memory held [bytes]."""
-        return sum(a.nbytes for a in (self.readers, self.reader_start, self.by_source,
-                                      self.source_start))
-
-    def reading(self, states: np.ndarray, n_transitions: int) -> np.ndarray:
-        """The transitions (sorted, each once) with a corner at one of ``states``."""
+    def reading(self, tr: Transitions, states: np.ndarray, n_states: int) -> np.ndarray:
+        """The transitions (sorted, each once) that read one of ``states`` (of
+        ``n_states``): from the reverse index once built, else by scanning every
+        transition's corners (a superset: with its corners of weight 0 too, which
+        re-evaluate to the same numbers)."""
+        if self.readers is None:
+            changed = np.zeros(n_states + 1, bool)  # the spare last: the corners −1
+            changed[states] = True
+            return np.flatnonzero(changed.take(tr.corners).any(axis=1))
         lo = self.reader_start[states].astype(np.int64)
-        hit = np.zeros(n_transitions, bool)
+        hit = np.zeros(tr.src.size, bool)
         hit[self.readers[_ranges(lo, self.reader_start[states + 1] - lo)]] = True
         return np.flatnonzero(hit)
 
     def minimum(self, total: np.ndarray, which: np.ndarray) -> np.ndarray:
         """The smallest total over every transition of each source ``which`` (positions
         among the sources; every source has one)."""
-        lo = self.source_start[which].astype(np.int64)
+        lo = self.source_start[which]
         counts = self.source_start[which + 1] - lo
         return np.minimum.reduceat(total[self.by_source[_ranges(lo, counts)]],
                                    np.cumsum(counts) - counts)
@@ -805,7 +817,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
     total = np.full(tr.src.size, np.inf)
     residual, iterations, grew, converged = np.inf, 0, 0, False
     everything = np.arange(tr.src.size)
-    index = SweepIndex.build(tr, src, sources.size, J.size) if method == "changed" else None
+    index = SweepIndex.build(src, sources.size) if method == "changed" else None
     # the positions (among the sources) whose value changed in the last sweep
     moved = np.zeros(0, np.int64)
     while iterations < max_iterations:
@@ -820,7 +832,9 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
         else:
             # the transitions with a changed corner, and the minimum only where they start:
             # the other totals and minima would repeat their numbers (same sweeps as jacobi)
-            which = index.reading(sources[moved], tr.src.size)
+            if index.readers is None and iterations >= READERS_AFTER_SWEEPS:
+                index = index.with_readers(tr, J.size)
+            which = index.reading(tr, sources[moved], J.size)
             _update_totals(total, tr, values, finite, which, mw)
             hit = np.zeros(sources.size, bool)
             hit[src[which]] = True
@@ -852,7 +866,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
     # the best actions from totals at the final J: only those reading the last changes are
     # stale
     _update_totals(total, tr, values, finite, everything if index is None
-                   else index.reading(sources[moved], tr.src.size), mw)
+                   else index.reading(tr, sources[moved], J.size), mw)
     best_action = np.full(J.size, -1, np.int16)
     best_action[sources] = _group_minimum(tr, total, src, sources.size)[1]
     n_free = int(np.count_nonzero(free))

@@ -318,7 +318,8 @@ def lanker_transitions(lanker):
 
 def test_the_sweep_index_finds_exactly_the_transitions_that_read_a_state(lanker_transitions):
     """A state's readers are the transitions with a corner of nonzero weight there; a corner
-    of weight 0 (successors on a cell face are common) adds 0 to the interpolation."""
+    of weight 0 (successors on a cell face are common) adds 0 to the interpolation. Before
+    the reverse index is built, the scan of every corner finds those with weight 0 too."""
     from mplib.planning.dp import SweepIndex
 
     problem, tr = lanker_transitions
@@ -326,12 +327,15 @@ def test_the_sweep_index_finds_exactly_the_transitions_that_read_a_state(lanker_
     assert np.any(weights == 0) and np.any(tr.corners < 0)
     n_states = len(problem.trims) * problem.n_cells
     sources, src = np.unique(tr.src, return_inverse=True)
-    index = SweepIndex.build(tr, src.astype(np.int32), sources.size, n_states)
+    scan = SweepIndex.build(src.astype(np.int32), sources.size)
+    index = scan.with_readers(tr, n_states)
     states = np.random.default_rng(7).choice(np.unique(tr.corners[tr.corners >= 0]), 40)
     for group in (states[:1], states[1:5], states):
-        reads = np.isin(tr.corners, group) & (weights != 0)
-        assert np.array_equal(index.reading(group, tr.src.size),
-                              np.flatnonzero(reads.any(axis=1)))
+        corners = np.isin(tr.corners, group)
+        assert np.array_equal(index.reading(tr, group, n_states),
+                              np.flatnonzero((corners & (weights != 0)).any(axis=1)))
+        assert np.array_equal(scan.reading(tr, group, n_states),
+                              np.flatnonzero(corners.any(axis=1)))
     at = np.arange(sources.size)
     total = np.random.default_rng(8).random(tr.src.size)
     expected = np.full(sources.size, np.inf)
@@ -339,16 +343,26 @@ def test_the_sweep_index_finds_exactly_the_transitions_that_read_a_state(lanker_
     assert np.array_equal(index.minimum(total, at), expected)
 
 
-def test_sweeps_through_the_index_are_jacobi_on_a_commonroad_problem(lanker_transitions,
-                                                                      monkeypatch):
+@pytest.fixture(scope="module")
+def lanker_jacobi(lanker_transitions):
+    from mplib.planning.dp import solve
+
+    problem, tr = lanker_transitions
+    return solve(problem, method="jacobi", transitions=tr)
+
+
+@pytest.mark.parametrize("readers_after", [0, 3, 10**6])
+def test_sweeps_through_the_index_are_jacobi_on_a_commonroad_problem(
+        lanker_transitions, lanker_jacobi, readers_after, monkeypatch):
     """Issue 20: a sweep re-evaluates only the transitions that read a state changed in the
-    previous one and takes the minimum only at their sources; the sweeps, J and the best
-    actions are Jacobi's (every transition, every sweep) to the bit, on a fraction of the
-    work."""
+    previous one (by scanning the corners, then through the reverse index from sweep
+    ``readers_after`` on) and takes the minimum only at their sources; the sweeps, J and the
+    best actions are Jacobi's (every transition, every sweep) to the bit, on a fraction of
+    the work."""
     from mplib.planning import dp
 
     problem, tr = lanker_transitions
-    jacobi = dp.solve(problem, method="jacobi", transitions=tr)
+    jacobi = lanker_jacobi
     evaluated = []
     update = dp._update_totals
 
@@ -357,10 +371,11 @@ def test_sweeps_through_the_index_are_jacobi_on_a_commonroad_problem(lanker_tran
         update(total, tr, values, finite, which, min_weight)
 
     monkeypatch.setattr(dp, "_update_totals", counted)
+    monkeypatch.setattr(dp, "READERS_AFTER_SWEEPS", readers_after)
     changed = dp.solve(problem, method="changed", transitions=tr)
     assert jacobi.converged and changed.iterations == jacobi.iterations > 5
     assert np.isfinite(changed.J).any()
     assert np.array_equal(changed.J, jacobi.J)
     assert np.array_equal(changed.best_action, jacobi.best_action)
-    # the first sweep and the best actions' pass see every transition, the others fewer
+    # the first sweep sees every transition, the later ones (and the best actions' pass) fewer
     assert sum(evaluated[1:-1]) < 0.5 * (changed.iterations - 1) * tr.src.size
