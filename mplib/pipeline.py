@@ -384,7 +384,7 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)
     path, member_note = _scenario_library(loaded, library)
     files = working_library(path)
-    lib = read_library(files.read)
+    lib = read_library(files.read, value_functions=())
     solved_from = primitives_hash(lib)
     vehicle = load_vehicle(loaded.vehicle_path)
     # a family's member has the highest μ not above the scenario's, by its choice

@@ -792,7 +792,7 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
     from mplib.library.index import family_member
 
     member, member_note = family_member(path, mu)
-    lib = read_library(member)
+    lib = read_library(member, value_functions=())
     if member_note is not None:
         notes.append(member_note)
         path = f"{path} (member {member.name})"

@@ -195,7 +195,8 @@ def value_function_fresh(library: Path, loaded) -> bool:
 
     attrs = _value_function_attrs(library, loaded.scenario.name)
     return (attrs is not None and attrs.get("scenario_hash") == loaded.planning_hash
-            and attrs.get("primitives_hash") == primitives_hash(read_library(library)))
+            and attrs.get("primitives_hash")
+            == primitives_hash(read_library(library, value_functions=())))
 
 
 # --------------------------------------------------------------------------- the batch
@@ -435,7 +436,7 @@ def _library_hash(library: Path, mu: float) -> str:
     if not library.is_file():
         raise MplibError(f"--library {library}: no such file")
     member, _ = family_member(library, mu)
-    return primitives_hash(read_library(member))
+    return primitives_hash(read_library(member, value_functions=()))
 
 
 def _file_sha256(path: Path) -> str:

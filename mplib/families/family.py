@@ -581,7 +581,8 @@ class _Written:
             return None
         if _file_sha256(path) != entry.get("sha256"):
             try:
-                same = primitives_hash(read_library(path)) == entry.get("primitives")
+                held = read_library(path, value_functions=())
+                same = primitives_hash(held) == entry.get("primitives")
             except LibraryError:
                 same = False
             if not same:
@@ -689,7 +690,8 @@ def _refuse_losing_value_functions(path: Path, own: set[str]) -> None:
     replaced by one without them, unless ``--force``; those of the spec's own scenarios
     (``own``) are solved again after it is written."""
     try:
-        held = [n for n in read_library(path).value_functions if n not in own]
+        held = [n for n in read_library(path, value_functions=()).value_function_names
+                if n not in own]
     except LibraryError:
         return
     if held:

@@ -2,6 +2,7 @@
 
 import json
 import os
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, overload
@@ -134,7 +135,10 @@ class Library:
     clothoid : dict or None
         ``{"attrs": {...}, "datasets": {...}}`` of ``/clothoid``, ``None`` if absent.
     value_functions : dict[str, dict]
-        Scenario -> ``{"attrs": {...}, "datasets": {...}}`` of ``/value_functions/<scenario>``.
+        Scenario -> ``{"attrs": {...}, "datasets": {...}}`` of ``/value_functions/<scenario>``:
+        every one the file holds, or those asked of :func:`read_library`.
+    value_function_names : tuple of str
+        Every scenario the file holds a value function for, read or not.
     """
 
     path: Path
@@ -150,6 +154,7 @@ class Library:
     maneuvers: dict[str, ManeuverRecord]
     clothoid: dict[str, dict[str, Any]] | None
     value_functions: dict[str, dict[str, dict[str, Any]]]
+    value_function_names: tuple[str, ...] = ()
 
     def summary(self) -> dict[str, Any]:
         """Everything but the large arrays, as a ``json.dumps``-able dict.
@@ -181,8 +186,14 @@ class Library:
         )
 
 
-def read_library(path: str | os.PathLike[str]) -> Library:
+def read_library(path: str | os.PathLike[str], *,
+                 value_functions: Collection[str] | None = None) -> Library:
     """Read and validate the library file at ``path``.
+
+    ``value_functions``: the scenarios whose value functions to read (None: all). A
+    library that serves many scenarios holds one value function each; the planner and
+    solve-dp need one or none, and reading the others costs time with every one stored.
+    The names of all are in :attr:`Library.value_function_names` either way.
 
     Raises
     ------
@@ -201,7 +212,7 @@ def read_library(path: str | os.PathLike[str]) -> Library:
         if not h5py.is_hdf5(file):
             raise LibraryError(f"{file}: not an HDF5 file (expected an mplib library)")
         with h5py.File(file, "r") as h5:
-            return _read(file, h5)
+            return _read(file, h5, value_functions)
     except PermissionError:
         raise LibraryError(f"{file}: cannot read the library file (permission denied)") from None
     except (OSError, RuntimeError, KeyError) as exc:
@@ -212,10 +223,10 @@ def read_library(path: str | os.PathLike[str]) -> Library:
 def library_of(h5: h5py.File) -> Library:
     """The :class:`Library` of an open file (one being written, say), validated as
     :func:`read_library` validates a file."""
-    return _read(Path(h5.filename), h5)
+    return _read(Path(h5.filename), h5, None)
 
 
-def _read(file: Path, h5: h5py.File) -> Library:
+def _read(file: Path, h5: h5py.File, wanted: Collection[str] | None) -> Library:
     """Validate the open file ``h5`` and build the :class:`Library`."""
     if schema.ATTR_SCHEMA_VERSION not in h5.attrs:
         raise LibraryError(f"{file}: missing root attribute schema_version (not an mplib library?)")
@@ -241,9 +252,10 @@ def _read(file: Path, h5: h5py.File) -> Library:
     clothoid = _group(file, h5, schema.GROUP_CLOTHOID)
     if clothoid is not None:
         clothoid = _read_checked(file, clothoid, schema.CLOTHOID)
+    stored = _subgroups(file, _group(file, h5, schema.GROUP_VALUE_FUNCTIONS))
     value_functions = {
         name: _read_value_function(file, group)
-        for name, group in _subgroups(file, _group(file, h5, schema.GROUP_VALUE_FUNCTIONS))
+        for name, group in stored if wanted is None or name in wanted
     }
     return Library(
         path=file,
@@ -259,6 +271,7 @@ def _read(file: Path, h5: h5py.File) -> Library:
         maneuvers=maneuvers,
         clothoid=clothoid,
         value_functions=value_functions,
+        value_function_names=tuple(name for name, _ in stored),
     )
 
 

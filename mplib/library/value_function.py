@@ -99,10 +99,13 @@ class ValueFunctionRecord:
             The library holds none for ``scenario``, or one in another layout than this
             mplib's (``format_version``).
         """
+        if scenario in lib.value_function_names and scenario not in lib.value_functions:
+            raise LibraryError(f"{lib.path}: the value function of {scenario!r} was not read "
+                               "(read_library(..., value_functions=[...]) leaves it out)")
         if scenario not in lib.value_functions:
             raise LibraryError(
                 f"{lib.path}: no value function for scenario {scenario!r} (it has: "
-                f"{', '.join(lib.value_functions) or 'none'}; run mplib solve-dp)")
+                f"{', '.join(lib.value_function_names) or 'none'}; run mplib solve-dp)")
         vf = lib.value_functions[scenario]
         version = vf["attrs"].get(VF_FORMAT, 1)
         if version != VF_FORMAT_VERSION:

@@ -308,7 +308,7 @@ class Planner:
         LibraryError
             Unreadable library, missing value function, or a mismatch.
         """
-        lib = read_library(path)
+        lib = read_library(path, value_functions=[scenario])
         if vehicle_hash is not None and lib.vehicle_hash != vehicle_hash:
             # first: the value function of a scenario run with another car is not stale
             car = lib.vehicle.get("name", "?")

@@ -230,6 +230,34 @@ def test_value_function_record_round_trip(lib_path: Path) -> None:
             k: u for k, u in DATASET_UNITS.items() if k in datasets}
 
 
+def test_read_library_reads_only_the_value_functions_asked(lib_path: Path) -> None:
+    """read_library(value_functions=...) reads the named ones alone (a library that serves
+    many scenarios holds one each), lists every stored name either way, and a record asked
+    of a library read without it names what the file holds."""
+    from mplib.library.content import primitives_hash
+    from mplib.library.value_function import ValueFunctionRecord
+
+    attrs, datasets = value_function_group()
+    del attrs["format_version"]
+    attrs["primitives_hash"] = primitives_hash(read_library(lib_path))
+    for name in ("corridor", "bend"):
+        ValueFunctionRecord(name, attrs, datasets).write(lib_path)
+    every = read_library(lib_path)
+    assert set(every.value_functions) == {"corridor", "bend"}
+    one = read_library(lib_path, value_functions=["bend"])
+    assert list(one.value_functions) == ["bend"]
+    assert set(one.value_function_names) == {"corridor", "bend"}
+    assert np.array_equal(ValueFunctionRecord.read(one, "bend").datasets["J"],
+                          ValueFunctionRecord.read(every, "bend").datasets["J"])
+    none = read_library(lib_path, value_functions=())
+    assert none.value_functions == {} and none.value_function_names == every.value_function_names
+    assert primitives_hash(none) == primitives_hash(every)
+    with pytest.raises(LibraryError, match="the value function of 'corridor' was not read"):
+        ValueFunctionRecord.read(one, "corridor")
+    with pytest.raises(LibraryError, match=r"no value function for scenario 'lane' \(it has: "
+                       "(corridor, bend|bend, corridor);"):
+        ValueFunctionRecord.read(one, "lane")
+
 def test_value_function_record_refusals(lib_path: Path) -> None:
     """read() refuses a missing scenario and another layout; write() refuses a record
     solved from other primitives than the library holds, leaving the file as it was."""
