@@ -25,9 +25,12 @@ Solution
     elsewhere, then J ← min over transitions of cost + J(successor), all cells at once with
     numpy, until no value changes by more than ``tol`` and no cell becomes reachable.
     Costs are positive, so it converges in at most as many sweeps as the longest optimal
-    plan has stages. A sweep re-interpolates only the transitions with a corner whose value
-    changed in the previous one (the others would repeat their numbers), so it is Jacobi
-    exactly at a fraction of the work; ``method="jacobi"`` re-evaluates everything.
+    plan has stages. A sweep re-interpolates only the transitions that read a state whose
+    value changed in the previous one, found through a reverse index built once
+    (:class:`SweepIndex`: state → the transitions with a corner of nonzero weight there),
+    and takes the minimum again only at those transitions' sources (the other totals and
+    minima would repeat their numbers), so it is Jacobi exactly at a fraction of the work;
+    ``method="jacobi"`` re-evaluates everything.
 
 Drivable area
     Only the (X, Y) columns where the footprint is free at some heading are indexed
@@ -43,8 +46,9 @@ Memory
     The transitions are stored once, grouped by (trim, action) so that the minimum over a
     state's actions needs no sort, with int32 corner indices and the successor's position in
     its cell (3 numbers, not 8 weights); starts
-    are placed and cells checked in chunks, so no temporary is grid-sized. On corner_drift
-    (1 m, 10°) that is about 90 B per state at the peak, against 190 B before.
+    are placed and cells checked in chunks, so no temporary is grid-sized. The sweep index
+    adds 36 B per transition (8 int32 reader entries and the by-source order) and its
+    build's sorting temporaries, one corner slot at a time (:data:`TRANSITION_BYTES`).
 """
 
 from __future__ import annotations
@@ -53,7 +57,7 @@ import functools
 import time
 import tracemalloc
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -335,10 +339,11 @@ def product_cell_target(target: TargetSet, x: np.ndarray, y: np.ndarray, psi: np
 
 def corner_weights(frac: np.ndarray) -> np.ndarray:
     """Trilinear weights (M, 8) of the 8 corners from positions in the cell (M, 3)."""
-    di, dj, dk = _CORNERS
-    fu, fv, fw = frac[:, 0:1], frac[:, 1:2], frac[:, 2:3]
-    return (np.where(di, fu, 1 - fu) * np.where(dj, fv, 1 - fv)
-            * np.where(dk, fw, 1 - fw))
+    # (1 − f, f) on each axis, multiplied out in the order of _CORNERS (X outermost): the
+    # products (w_X·w_Y)·w_ψ of the 8 corners with a third of the elementwise work
+    u = np.stack([1 - frac, frac], axis=-1)  # (M, 3, 2)
+    xy = u[:, 0, :, None] * u[:, 1, None, :]
+    return (xy[:, :, :, None] * u[:, 2, None, None, :]).reshape(-1, 8)
 
 
 @dataclass
@@ -433,15 +438,18 @@ class ValueFunction:
     stage_times: dict[str, float] = field(default_factory=dict)
 
 
-TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 * 4
-"""Peak bytes per stored transition: source (int32), action, cost, 8 corners (int32) and the
-position in the cell (3 float64), plus the corners once more while the groups are
-concatenated."""
+TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 + 4 + 8 * 4 + 4 + 5 * 8
+"""Peak bytes per stored transition, while the sweep index is built: source (int32), action,
+cost, 8 corners (int32) and the position in the cell (3 float64); its total and its source's
+position (int32); its 8 entries in the readers and 1 in the by-source order of the
+:class:`SweepIndex` (int32); the index's sorting temporaries (5 int64 per corner slot)."""
 CELL_BYTES = 1 + 1
 """Bytes per indexed (X, Y, ψ) cell before any transition: its free and target masks."""
-STATE_BYTES = 3 * 8 + 4 + 2 + 2
+STATE_BYTES = 3 * 8 + 4 + 2 + 2 + 8 + 1 + 3 * 8
 """Bytes per (trim, cell) state: J, its update, the group minima, the float32 copy, the best
-action and the changed / target masks."""
+action and the changed / target masks; J with ∞ as 0 and its finite mask (what a sweep
+gathers); the sweep index's start of each state's readers and its two counters while it is
+built (int64)."""
 COLUMN_BYTES = 4
 """Bytes per (X, Y) column of the bounding box: its entry in the column map (int32)."""
 
@@ -581,11 +589,18 @@ def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
     ``min_weight`` of the interpolation weight is on finite corners (see
     :attr:`ValueProblem.min_reachable_weight`). A corner −1 (off the indexed area) counts
     as ∞, as its cell is not free."""
-    # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
     Jc = J_flat.take(corners)
     finite = np.isfinite(Jc) & (corners >= 0)
+    return _weighted(np.where(finite, Jc, 0.0), finite, weights, min_weight)
+
+
+def _weighted(values: np.ndarray, finite: np.ndarray, weights: np.ndarray, min_weight: float
+              ) -> np.ndarray:
+    """:func:`interpolate` from the corners' values (0 where not ``finite``) and finiteness
+    (M, 8) once gathered."""
+    # array methods rather than np.sum & co.: no dispatch overhead on the planner's few poses
     wsum = (weights * finite).sum(axis=1)
-    val = (weights * np.where(finite, Jc, 0.0)).sum(axis=1)
+    val = (weights * values).sum(axis=1)
     return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
 
 
@@ -615,9 +630,9 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
         :func:`memory_estimate` of the indexed states exceeds this.
     method : {"changed", "jacobi"}
         ``jacobi`` re-evaluates every transition in every sweep (the reference).
-        ``changed`` gives the same sweeps but re-evaluates only the transitions with a
-        corner whose value changed in the previous sweep: the others would give the same
-        numbers again.
+        ``changed`` gives the same sweeps but re-evaluates only the transitions that read a
+        state whose value changed in the previous sweep, and the minimum only at their
+        sources (:class:`SweepIndex`): the others would give the same numbers again.
     compact : bool
         Build the transitions with int32 indices (see :class:`Transitions`); False: int64,
         the reference layout.
@@ -663,13 +678,121 @@ CHUNK = 16384
 """Transitions interpolated at once: bounds the (chunk, 8) temporaries."""
 
 
-def _update_totals(total: np.ndarray, tr: Transitions, J: np.ndarray, which: np.ndarray,
-                   min_weight: float) -> None:
-    """total[which] = cost + J at the successor, chunk by chunk."""
+def _update_totals(total: np.ndarray, tr: Transitions, values: np.ndarray, finite: np.ndarray,
+                   which: np.ndarray, min_weight: float) -> None:
+    """total[which] = cost + J at the successor (:func:`interpolate`), chunk by chunk, from
+    J per state as ``values`` (0 where J = ∞) and ``finite``, each with a spare last entry
+    (0, False) that the corners −1 (off the area) read."""
     for lo in range(0, which.size, CHUNK):
         t = which[lo:lo + CHUNK]
-        total[t] = tr.cost[t] + interpolate(J, tr.corners[t], corner_weights(tr.fractions[t]),
-                                            min_weight)
+        corners = tr.corners[t]
+        total[t] = tr.cost[t] + _weighted(values.take(corners), finite.take(corners),
+                                          corner_weights(tr.fractions[t]), min_weight)
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The indices starts[i], …, starts[i] + counts[i] − 1 of every i, one after another."""
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, np.int64)
+    ends = np.cumsum(counts)
+    return np.arange(total) + np.repeat(starts - (ends - counts), counts)
+
+
+READERS_AFTER_SWEEPS = 10
+"""Sweeps that find the transitions to re-evaluate by scanning every transition's corners
+before :class:`SweepIndex` builds its reverse index: the build costs about as much as ten
+scans (8 sorts of the transitions), so a solve of a few sweeps never pays for it."""
+
+
+@dataclass(frozen=True)
+class SweepIndex:
+    """What a sweep of :func:`solve` (``method="changed"``) looks up instead of scanning
+    every transition: which transitions a source has, and (once built) which transitions
+    read a state.
+
+    Attributes
+    ----------
+    by_source, source_start : ndarray
+        CSR over the sources (``sources`` of :func:`solve`, in order): the transitions from
+        source i are ``by_source[source_start[i]:source_start[i + 1]]``.
+    readers, reader_start : ndarray or None
+        CSR over the states (:meth:`with_readers`): the transitions whose interpolation
+        reads state s (a corner there of nonzero weight) are
+        ``readers[reader_start[s]:reader_start[s + 1]]`` (the corners −1, off the area, and
+        of weight 0 under a spare last state that is never asked for).
+    """
+
+    by_source: np.ndarray
+    source_start: np.ndarray
+    readers: np.ndarray | None = None
+    reader_start: np.ndarray | None = None
+
+    @classmethod
+    def build(cls, src: np.ndarray, n_sources: int) -> SweepIndex:
+        """The source order of the transitions, from each one's source position ``src``
+        (T,) among ``n_sources``."""
+        dtype = np.int32 if src.size < 2**31 else np.int64
+        return cls(np.argsort(src).astype(dtype),
+                   np.r_[0, np.cumsum(np.bincount(src, minlength=n_sources))].astype(np.int64))
+
+    def with_readers(self, tr: Transitions, n_states: int) -> SweepIndex:
+        """This index with the reverse one over ``n_states`` states.
+
+        A counting sort, one corner slot at a time (no (T, 8) temporaries): the readers of
+        a state in any order (a sweep marks them in a mask). A corner of weight exactly 0
+        (a successor on a cell face, e.g. with no heading change) does not read its state:
+        it adds 0 to both sums of :func:`interpolate` whatever the value there."""
+        n = tr.src.size
+        dtype = np.int32 if 8 * n < 2**31 else np.int64
+
+        def slot(c: int) -> np.ndarray:  # the corners of slot c read, the others the spare
+            key = tr.corners[:, c]
+            read = key >= 0
+            for axis, upper in enumerate(_CORNERS):
+                # the weight's factor on this axis, f or 1 − f, is 0
+                read &= tr.fractions[:, axis] != (0.0 if upper[c] else 1.0)
+            return np.where(read, key, n_states)
+
+        total = np.zeros(n_states + 1, np.int64)
+        for c in range(8):
+            total += np.bincount(slot(c), minlength=n_states + 1)
+        reader_start = np.r_[0, np.cumsum(total)].astype(dtype)
+        readers = np.empty(int(reader_start[-1]), dtype)
+        filled = reader_start[:-1].astype(np.int64)
+        del total
+        rank = np.arange(n)
+        for c in range(8):
+            key = slot(c)
+            counts = np.bincount(key, minlength=n_states + 1)
+            order = np.argsort(key)
+            key = key[order]
+            # position in its state's run: the state's next free place + rank in the slot
+            readers[filled[key] + rank - (np.cumsum(counts) - counts)[key]] = order
+            filled += counts
+        return replace(self, readers=readers, reader_start=reader_start)
+
+    def reading(self, tr: Transitions, states: np.ndarray, n_states: int) -> np.ndarray:
+        """The transitions (sorted, each once) that read one of ``states`` (of
+        ``n_states``): from the reverse index once built, else by scanning every
+        transition's corners (a superset: with its corners of weight 0 too, which
+        re-evaluate to the same numbers)."""
+        if self.readers is None:
+            changed = np.zeros(n_states + 1, bool)  # the spare last: the corners −1
+            changed[states] = True
+            return np.flatnonzero(changed.take(tr.corners).any(axis=1))
+        lo = self.reader_start[states].astype(np.int64)
+        hit = np.zeros(tr.src.size, bool)
+        hit[self.readers[_ranges(lo, self.reader_start[states + 1] - lo)]] = True
+        return np.flatnonzero(hit)
+
+    def minimum(self, total: np.ndarray, which: np.ndarray) -> np.ndarray:
+        """The smallest total over every transition of each source ``which`` (positions
+        among the sources; every source has one)."""
+        lo = self.source_start[which]
+        counts = self.source_start[which + 1] - lo
+        return np.minimum.reduceat(total[self.by_source[_ranges(lo, counts)]],
+                                   np.cumsum(counts) - counts)
 
 
 def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Progress | None,
@@ -678,9 +801,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
     t0 = time.perf_counter()
     nq, _, npsi = problem.state_shape
     if transitions is None:
-        transitions, free = build_transitions(
-            problem, progress,
-            max_memory_bytes, compact)
+        transitions, free = build_transitions(problem, progress, max_memory_bytes, compact)
     else:
         free = free_cells(problem)
     tr = transitions
@@ -692,26 +813,43 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
     # only the sources' values change (targets have no transitions): sweep over them alone
     sources, src = np.unique(tr.src, return_inverse=True)
     src = src.astype(np.int32)
-    # one slot more: the corners −1 (off the area) read it, and it never changes
-    changed = np.zeros(J.size + 1, bool)
+    values, finite = np.r_[np.where(np.isfinite(J), J, 0.0), 0.0], np.r_[np.isfinite(J), False]
     total = np.full(tr.src.size, np.inf)
     residual, iterations, grew, converged = np.inf, 0, 0, False
     everything = np.arange(tr.src.size)
+    index = SweepIndex.build(src, sources.size) if method == "changed" else None
+    # the positions (among the sources) whose value changed in the last sweep
+    moved = np.zeros(0, np.int64)
     while iterations < max_iterations:
-        if iterations == 0 or method == "jacobi":
-            _update_totals(total, tr, J, everything, mw)
+        if index is None:  # jacobi: every transition, every source
+            _update_totals(total, tr, values, finite, everything, mw)
+            at = np.arange(sources.size)
+            new, _ = _group_minimum(tr, total, src, sources.size)
+        elif iterations == 0:
+            _update_totals(total, tr, values, finite, everything, mw)
+            at = np.arange(sources.size)
+            new = index.minimum(total, at)
         else:
-            _update_totals(total, tr, J, np.flatnonzero(changed.take(tr.corners).any(axis=1)),
-                           mw)
+            # the transitions with a changed corner, and the minimum only where they start:
+            # the other totals and minima would repeat their numbers (same sweeps as jacobi)
+            if index.readers is None and iterations >= READERS_AFTER_SWEEPS:
+                index = index.with_readers(tr, J.size)
+            which = index.reading(tr, sources[moved], J.size)
+            _update_totals(total, tr, values, finite, which, mw)
+            hit = np.zeros(sources.size, bool)
+            hit[src[which]] = True
+            at = np.flatnonzero(hit)
+            new = index.minimum(total, at)
         iterations += 1
-        new, _ = _group_minimum(tr, total, src, sources.size)
-        old = J[sources]
+        old = J[sources[at]]
         new_finite, old_finite = np.isfinite(new), np.isfinite(old)
         both = new_finite & old_finite
         residual = float(np.max(np.abs(new[both] - old[both]), initial=0.0))
         grew = int(np.count_nonzero(new_finite & ~old_finite))
-        changed[sources] = new != old
-        J[sources] = new
+        moved = at[new != old]
+        J[sources[at]] = new
+        finite[sources[at]] = new_finite
+        values[sources[at]] = np.where(new_finite, new, 0.0)
         if progress is not None:
             progress(Step("sweeps", iterations))
         if residual <= tol and grew == 0:
@@ -725,7 +863,10 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
             f"stopped at max_iterations = {max_iterations} without converging (largest "
             f"change {residual:.3g}, tol {tol:g}; {grew} states newly reachable in the last "
             "sweep)")
-    _update_totals(total, tr, J, everything, mw)
+    # the best actions from totals at the final J: only those reading the last changes are
+    # stale
+    _update_totals(total, tr, values, finite, everything if index is None
+                   else index.reading(tr, sources[moved], J.size), mw)
     best_action = np.full(J.size, -1, np.int16)
     best_action[sources] = _group_minimum(tr, total, src, sources.size)[1]
     n_free = int(np.count_nonzero(free))
