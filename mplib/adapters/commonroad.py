@@ -217,11 +217,17 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
                               f"{_rounded(start)}, {v0})")
 
     net = scen.lanelet_network
-    rings, bounds = _drivable_area(net, notes)
     start_lanelet = _lanelet_at(net, start[:2])
     if start_lanelet is None:
         raise CommonRoadError(f"{cr.path}: the initial state ({start[0]:.2f}, {start[1]:.2f}) "
                               "lies on no lanelet")
+    car = declared_car()
+    goals = [_shape_polygons(g.position, f"{cr.path}: goal position")
+             for g in problem.goal.state_list if getattr(g, "position", None) is not None]
+    route = route_lanelets(net, body_polygon(start, car[:2]),
+                           [p for polygons in goals for p in polygons],
+                           problem.goal.lanelets_of_goal_position, notes)
+    rings, bounds = _drivable_area(net, notes, route)
     target, goal_centre = _target(cr.path, problem, dt, k0, bounds)
     chain = _lanelet_chain(net, start_lanelet, goal_centre, problem)
     centerline = _chain_centerline(net, chain, start)
@@ -230,15 +236,15 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
 
     goal_speed = target.get("speed")
     needed = needed_speeds(v0, target, start, goal_centre)
-    trim, allow, vehicle = "straight", None, "paper_car"
+    trim, allow, vehicle, fastest = "straight", None, "paper_car", None
     if library_path is not None:
-        trim, allow, vehicle = _check_library(library_path, mu, v0, goal_speed, needed, notes)
+        trim, allow, vehicle, fastest = _check_library(library_path, mu, v0, goal_speed,
+                                                       needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
 
     obstacles = _obstacles(cr.path, scen, k0, dt, notes)
-    car = declared_car()
     notes.append(f"planned with the declared car's body {car[0]:g} x {car[1]:g} m ({car[2]}); "
                  "the dynamics are the library's vehicle's")
     notes.append(start_footprint_text(scen, start, k0, car[:2]))
@@ -251,7 +257,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         notes.append(f"the file declares benchmark id {scen.scenario_id}: the scenario is "
                      f"named {stem} after the file (its solutions name {scen.scenario_id})")
         name = stem
-    grid = _grid(start, target, bounds)
+    grid = _grid(start, target, bounds, _reach(target, fastest, car[0]), notes)
     mapping: dict[str, Any] = {
         "name": name,
         "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
@@ -425,12 +431,10 @@ def start_footprint_text(scen, start, k0: int, size: tuple[float, float]) -> str
     """How the declared car's true footprint (no covering circles, no grid) lies at the
     initial state: on the road and clear (with its margins), or which obstacles it overlaps
     and by what area, and how far [m] and by what area it leaves the road."""
-    from shapely.affinity import rotate, translate
-    from shapely.geometry import Point, box
+    from shapely.geometry import Point
 
     length, width = size
-    body = translate(rotate(box(-length / 2, -width / 2, length / 2, width / 2), start[2],
-                            origin=(0, 0), use_radians=True), start[0], start[1])
+    body = body_polygon(start, size)
     _, area = drivable_area(scen.lanelet_network)
     corners = [Point(c) for c in list(body.exterior.coords)[:4]]
     parts = []
@@ -481,13 +485,15 @@ def _rounded(values, digits: int = 4) -> list:
     return [round(float(v), digits) for v in values]
 
 
-def drivable_area(net) -> tuple[Any, Any]:
-    """The union of the lanelet polygons (shapely), as is and with the gaps narrower than
-    2 × :data:`GAP_CLOSING_M` between adjacent lanelets closed."""
+def drivable_area(net, lanelets: set[int] | None = None) -> tuple[Any, Any]:
+    """The union of the lanelet polygons (shapely; of the ids ``lanelets`` only, if given),
+    as is and with the gaps narrower than 2 × :data:`GAP_CLOSING_M` between adjacent
+    lanelets closed."""
     from shapely.geometry import Polygon as ShapelyPolygon
     from shapely.ops import unary_union
 
-    polygons = [ShapelyPolygon(lanelet.polygon.vertices).buffer(0) for lanelet in net.lanelets]
+    polygons = [ShapelyPolygon(lanelet.polygon.vertices).buffer(0) for lanelet in net.lanelets
+                if lanelets is None or lanelet.lanelet_id in lanelets]
     if not polygons:
         raise CommonRoadError("the lanelet network has no lanelets (no road)")
     union = unary_union(polygons)
@@ -496,9 +502,11 @@ def drivable_area(net) -> tuple[Any, Any]:
     return union, closed
 
 
-def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, float, float]]:
-    """The union of the lanelet polygons as rings (even-odd rule) and its bounds."""
-    union, closed = drivable_area(net)
+def _drivable_area(net, notes: list[str], lanelets: set[int] | None = None
+                   ) -> tuple[list, tuple[float, float, float, float]]:
+    """The union of the lanelet polygons (of ``lanelets``, if given) as rings (even-odd rule)
+    and its bounds."""
+    union, closed = drivable_area(net, lanelets)
     parts = list(getattr(closed, "geoms", [closed]))
     holes_before = sum(len(p.interiors) for p in getattr(union, "geoms", [union]))
     holes_after = sum(len(p.interiors) for p in parts)
@@ -524,6 +532,89 @@ def _ring(points: np.ndarray) -> list:
     while len(out) > 1 and out[-1] == out[0]:
         out.pop()
     return out
+
+
+def body_polygon(pose, size: tuple[float, float]):
+    """The rectangle (shapely) of a car of ``size`` (length, width) [m] centred at ``pose``
+    [X m, Y m, ψ rad]."""
+    from shapely.affinity import rotate, translate
+    from shapely.geometry import box
+
+    length, width = size
+    return translate(rotate(box(-length / 2, -width / 2, length / 2, width / 2), pose[2],
+                            origin=(0, 0), use_radians=True), pose[0], pose[1])
+
+
+OVERLAP_M2 = 0.5
+"""Overlap [m²] beyond which a lanelet crosses another (adjacent ones only touch) and joins
+the DP's road beside a lanelet on the way (:func:`route_lanelets`)."""
+
+
+def route_lanelets(net, start_body, goal_polygons: list[np.ndarray], goal_ids,
+                   notes: list[str]) -> set[int] | None:
+    """The lanelets of the DP's road: those on a way from the lanelets under the start's
+    body ``start_body`` (shapely) to a goal lanelet (one a goal polygon overlaps, or one of
+    ``goal_ids``, commonroad-io's ``lanelets_of_goal_position``), and every lanelet beside
+    one of them (either way: room to swerve or to overtake). A way goes on to a lanelet's
+    successors, its neighbours driven the same way, and the lanelets it overlaps by more
+    than :data:`OVERLAP_M2` (an intersection's lanelets share their area: a turn may cut a
+    corner through them). Without goal polygons, every lanelet the start leads to, and
+    those beside them. None (the whole network) where no way leads to a goal lanelet, or
+    where the route is every lanelet.
+
+    The DP's road only bounds where the plan may drive: a plan on part of the network is on
+    the network, which is the road the checker judges. A note says how many lanelets."""
+    from shapely import STRtree
+    from shapely.geometry import Polygon as ShapelyPolygon
+
+    ids = [lanelet.lanelet_id for lanelet in net.lanelets]
+    shapes = [ShapelyPolygon(lanelet.polygon.vertices).buffer(0) for lanelet in net.lanelets]
+    tree = STRtree(shapes)
+    overlaps: dict[int, list[int]] = {i: [] for i in ids}
+    for a, b in tree.query(shapes, predicate="intersects").T:
+        if a < b and shapes[a].intersection(shapes[b]).area > OVERLAP_M2:
+            overlaps[ids[a]].append(ids[b])
+            overlaps[ids[b]].append(ids[a])
+    starts = {ids[k] for k in tree.query(start_body, predicate="intersects")}
+
+    def same_way(lanelet) -> list[int]:
+        return [a for a, same in ((lanelet.adj_left, lanelet.adj_left_same_direction),
+                                  (lanelet.adj_right, lanelet.adj_right_same_direction))
+                if a is not None and same]
+
+    route = _closure(net, starts, lambda lanelet: [
+        *lanelet.successor, *same_way(lanelet), *overlaps[lanelet.lanelet_id]])
+    if goal_polygons or goal_ids:
+        goals = {int(i) for group in (goal_ids or {}).values() for i in group}
+        for polygon in goal_polygons:
+            goals |= {ids[k] for k in tree.query(ShapelyPolygon(polygon).buffer(0),
+                                                 predicate="intersects")}
+        route &= _closure(net, goals, lambda lanelet: [
+            *lanelet.predecessor, *same_way(lanelet), *overlaps[lanelet.lanelet_id]])
+        if not route & goals:
+            notes.append("no way along the lanelets leads from the start to the goal: the "
+                         "DP's road is every lanelet")
+            return None
+    beside = {a for i in route for a in (net.find_lanelet_by_id(i).adj_left,
+                                         net.find_lanelet_by_id(i).adj_right) if a is not None}
+    route |= beside | starts
+    if len(route) >= len(ids):
+        return None
+    notes.append(f"the DP's road: {len(route)} of the {len(ids)} lanelets (those on a way "
+                 "from the start to the goal, and those beside them); the checker's road is "
+                 "every lanelet")
+    return route
+
+
+def _closure(net, ids: set[int], onward) -> set[int]:
+    """``ids`` and every lanelet reached from them by ``onward(lanelet)`` (ids), repeatedly."""
+    seen, queue = set(ids), deque(ids)
+    while queue:
+        for nxt in onward(net.find_lanelet_by_id(queue.popleft())):
+            if nxt not in seen and net.find_lanelet_by_id(nxt) is not None:
+                seen.add(int(nxt))
+                queue.append(int(nxt))
+    return seen
 
 
 def _lanelet_at(net, xy) -> int | None:
@@ -750,16 +841,45 @@ PSI_STEP_DEG = 10.0
 """Heading step of an imported scenario's DP grid [deg]."""
 
 
-def _grid(start, target: dict, bounds) -> dict:
+REACH_MARGIN_M = 10.0
+"""Added to the distance a timed goal lets the car drive, for the DP grid [m] (see
+:func:`_reach`): J near the grid's edge comes from paths that may leave and come back."""
+
+
+def _reach(target: dict, fastest: float | None, length: float) -> float | None:
+    """How far [m] from the start a plan can drive before the goal's time window closes: the
+    window's end × the top speed of the trims the DP plans with, plus half the car's length
+    and :data:`REACH_MARGIN_M`; None where a goal state has no time or the speed is unknown
+    (no library)."""
+    states = target.get("alternatives") or [target]
+    if fastest is None or any("time" not in g for g in states):
+        return None
+    return max(g["time"][1] for g in states) * fastest + length / 2 + REACH_MARGIN_M
+
+
+def _grid(start, target: dict, bounds, reach: float | None, notes: list[str]) -> dict:
     """The DP grid: the box around the start and the target box, with a margin, within the
-    road's bounds; 1 m and 10°, with a heading node along the start's heading (an urban lane
-    leaves the footprint too little room to drive 5° off it); a goal region is often only a
-    few steps wide (a 2 × 2.5 m polygon, ±5°), so the DP's target states are the cells that
-    meet it (``target: cell``)."""
+    road's bounds and (a timed goal) within ``reach`` [m] of the start (:func:`_reach`: no
+    plan arrives in time from further); 1 m and 10°, with a heading node along the start's
+    heading (an urban lane leaves the footprint too little room to drive 5° off it); a goal
+    region is often only a few steps wide (a 2 × 2.5 m polygon, ±5°), so the DP's target
+    states are the cells that meet it (``target: cell``)."""
     lo_x = max(bounds[0], min(start[0], target["x"][0]) - GRID_MARGIN_M)
     hi_x = min(bounds[2], max(start[0], target["x"][1]) + GRID_MARGIN_M)
     lo_y = max(bounds[1], min(start[1], target["y"][0]) - GRID_MARGIN_M)
     hi_y = min(bounds[3], max(start[1], target["y"][1]) + GRID_MARGIN_M)
+    box = (lo_x, lo_y, hi_x, hi_y)
+    if reach is not None:
+        near = (max(lo_x, start[0] - reach), max(lo_y, start[1] - reach),
+                min(hi_x, start[0] + reach), min(hi_y, start[1] + reach))
+        # kept only where the target box still lies on it (else the goal is out of reach
+        # and the planner says so)
+        if (near[0] <= target["x"][1] and target["x"][0] <= near[2]
+                and near[1] <= target["y"][1] and target["y"][0] <= near[3]) and near != box:
+            notes.append(f"the DP grid ends {reach:.0f} m from the start: no plan drives "
+                         "further before the goal's time window closes")
+            box = near
+    lo_x, lo_y, hi_x, hi_y = box
     return {"x": [math.floor(lo_x), math.ceil(hi_x), 1.0],
             "y": [math.floor(lo_y), math.ceil(hi_y), 1.0], "psi_step_deg": PSI_STEP_DEG,
             "psi_offset_deg": round(math.degrees(start[2]) % PSI_STEP_DEG, 3),
@@ -778,11 +898,12 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> tuple[str, list[str] | None, str]:
+                   notes: list[str]) -> tuple[str, list[str] | None, str, float]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
     the speeds needed; the straight trim nearest the initial speed, the maneuvers the DP
-    may use (:func:`planned_maneuvers`; None: all) and the vehicle the scenario names
-    (:func:`_library_vehicle`)."""
+    may use (:func:`planned_maneuvers`; None: all), the vehicle the scenario names
+    (:func:`_library_vehicle`) and the top speed ‖(ẋ, ẏ)‖ of the trims the DP plans with
+    [m/s]."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -816,7 +937,10 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
             f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
             "needed")
     allow = planned_maneuvers(lib, needed, notes)
-    return min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib)
+    fastest = max(float(np.hypot(*lib.trims[q].body_state[:2]))
+                  for q in planned_trims(lib, needed)[0])
+    return (min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib),
+            fastest)
 
 
 def _library_vehicle(lib) -> str:
@@ -842,6 +966,20 @@ def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> lis
     straight trim nearest its speed ‖(ẋ, ẏ)‖ (turns and drifts at that speed). A general
     family's DP then holds a few speeds, not all of them."""
     from mplib.planning.actions import CLOTHOID_NAME
+
+    trims, lo, hi = planned_trims(lib, needed)
+    if len(trims) == len(lib.trims):
+        return None
+    allow = [n for n, m in lib.maneuvers.items() if m.from_trim in trims and m.to_trim in trims]
+    notes.append(f"the DP plans with {len(trims)} of the library's {len(lib.trims)} trims "
+                 f"(straight {lo:g}-{hi:g} m/s: the speeds needed and a neighbour on each "
+                 f"side, with their turns): {len(allow)} of {len(lib.maneuvers)} maneuvers")
+    return [*allow, CLOTHOID_NAME]
+
+
+def planned_trims(lib, needed: tuple[float, float]) -> tuple[list[str], float, float]:
+    """The trims the DP plans with for the speeds ``needed`` [m/s] (see
+    :func:`planned_maneuvers`), and the lowest and highest speed of their straight trims."""
     from mplib.planning.entry import straight_speeds
 
     straight = straight_speeds(lib, list(lib.trims))
@@ -855,14 +993,7 @@ def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> lis
         speed = float(np.hypot(*lib.trims[q].body_state[:2]))
         return min(straight, key=lambda n: abs(straight[n] - speed)) in kept_speeds
 
-    trims = [q for q in lib.trims if kept(q)]
-    if len(trims) == len(lib.trims):
-        return None
-    allow = [n for n, m in lib.maneuvers.items() if kept(m.from_trim) and kept(m.to_trim)]
-    notes.append(f"the DP plans with {len(trims)} of the library's {len(lib.trims)} trims "
-                 f"(straight {lo:g}-{hi:g} m/s: the speeds needed and a neighbour on each "
-                 f"side, with their turns): {len(allow)} of {len(lib.maneuvers)} maneuvers")
-    return [*allow, CLOTHOID_NAME]
+    return [q for q in lib.trims if kept(q)], lo, hi
 
 
 def _validate(path: Path, mapping: dict) -> None:
