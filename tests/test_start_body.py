@@ -68,3 +68,20 @@ def test_first_stage_from_a_start_near_the_edge():
     assert model.price(batch, near, exact_body=True)[1][0]
     beyond = near + np.array([0.0, 0.3, 0.0])
     assert not model.price(batch, beyond, exact_body=True)[1][0]
+
+
+@pytest.mark.parametrize("gap_m", [0.1, -0.05])
+def test_the_body_is_the_declared_cars_with_the_raster_margin_in_the_radius(gap_m):
+    """Regression (USA_Peach-1_1): the DP and the planner check the circles with the raster's
+    error bound added to their radius (problem.RASTER_MARGIN_M), and the body rectangle was
+    rebuilt from that radius: 1.98 m wide instead of 1.61, so a start 0.10 m inside the road
+    edge was refused as leaving it by 0.11 m. The rectangle is the declared car's."""
+    from mplib.planning.problem import RASTER_MARGIN_M
+
+    plain = _model()
+    model = CostModel(plain.fields, plain.w, plain.v_ref, CAR.offsets,
+                      CAR.radius + RASTER_MARGIN_M, raster_margin=RASTER_MARGIN_M)
+    pose = np.array([0.0, HALF_ROAD_M - CAR.width / 2 - gap_m, 0.0])
+    road, _ = model.body_margins(pose)
+    assert gap_m - BODY_COVER_RADIUS_M - 1e-9 <= float(road) <= gap_m + 1e-9
+    assert bool(model.body_free(pose)) == (gap_m > 0)

@@ -57,7 +57,12 @@ class CostModel:
     circle_offsets : array (n,)
         Footprint circle centres along the body x axis [m].
     circle_radius : float
-        [m].
+        The radius every footprint circle is checked with [m]: the covering circles' own
+        radius plus ``raster_margin``.
+    raster_margin : float
+        The part of ``circle_radius`` that bounds the raster's interpolation error rather
+        than the body [m]: the body rectangle a declared start is judged with
+        (:meth:`body_margins`) is the covering circles' without it.
 
     Notes
     -----
@@ -73,7 +78,8 @@ class CostModel:
     """
 
     def __init__(self, fields: Fields, weights: CostWeights, reference_speed: float,
-                 circle_offsets: np.ndarray, circle_radius: float) -> None:
+                 circle_offsets: np.ndarray, circle_radius: float,
+                 raster_margin: float = 0.0) -> None:
         self.fields = fields
         self.w = weights
         self.v_ref = float(reference_speed)
@@ -84,7 +90,7 @@ class CostModel:
         self._points = self.offsets if has_cog else np.r_[self.offsets, 0.0]
         self._cog = int(np.flatnonzero(self._points == 0)[0])
         self.radius = float(circle_radius)
-        self._body = body_cover(self.offsets, self.radius, BODY_COVER_RADIUS_M)
+        self._body = body_cover(self.offsets, self.radius - raster_margin, BODY_COVER_RADIUS_M)
 
     def body_margins(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """How far [m] the body rectangle itself (not its covering circles) at poses (..., 3)

@@ -38,6 +38,7 @@ from mplib.planning.entry import entry_actions, start_trim
 from mplib.planning.fields import Fields
 from mplib.planning.geometry import Polygon, compose, place_path, target_set_contains
 from mplib.planning.moving import MovingObstacles
+from mplib.planning.problem import RASTER_MARGIN_M
 from mplib.planning.timed import GOAL_TIME_STEP_S, state_key, timed_search, unwind
 from mplib.primitives import clothoid as cl
 from mplib.progress import Progress
@@ -220,7 +221,8 @@ class Planner:
 
         def cost_model(f: Fields) -> CostModel:
             return CostModel(f, weights, float(a["reference_speed"]),
-                             np.asarray(d["footprint_offsets"]), float(a["footprint_radius"]))
+                             np.asarray(d["footprint_offsets"]), float(a["footprint_radius"]),
+                             raster_margin=RASTER_MARGIN_M)
 
         # "all": every obstacle known; "static": before any pop-up obstacle has appeared
         self._contexts: dict[str, tuple[np.ndarray, CostModel]] = {

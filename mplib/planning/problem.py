@@ -76,7 +76,7 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
     fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
     v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
     costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
-                      fp.radius + RASTER_MARGIN_M)
+                      fp.radius + RASTER_MARGIN_M, raster_margin=RASTER_MARGIN_M)
     target = dp_target(scen, x, y, psi, reference)
     problem = ValueProblem(x, y, psi, list(actions), actions, costs, target,
                            scen.grid.min_reachable_weight, area, max_memory_bytes)
