@@ -558,8 +558,9 @@ def route_lanelets(net, start_body, goal_polygons: list[np.ndarray], goal_ids,
     one of them (either way: room to swerve or to overtake). A way goes on to a lanelet's
     successors, its neighbours driven the same way, and the lanelets it overlaps by more
     than :data:`OVERLAP_M2` (an intersection's lanelets share their area: a turn may cut a
-    corner through them). Without goal polygons, every lanelet the start leads to, and
-    those beside them. None (the whole network) where no way leads to a goal lanelet, or
+    corner through them), and on to the goal lanelets' successors (a goal region often
+    ends where its lanelet does). Without goal polygons, every lanelet the start leads to,
+    and those beside them. None (the whole network) where no way leads to a goal lanelet, or
     where the route is every lanelet.
 
     The DP's road only bounds where the plan may drive: a plan on part of the network is on
@@ -595,6 +596,8 @@ def route_lanelets(net, start_body, goal_polygons: list[np.ndarray], goal_ids,
             notes.append("no way along the lanelets leads from the start to the goal: the "
                          "DP's road is every lanelet")
             return None
+        # room to drive on through the goal: a goal region often ends where its lanelet does
+        route |= {n for i in route & goals for n in net.find_lanelet_by_id(i).successor}
     beside = {a for i in route for a in (net.find_lanelet_by_id(i).adj_left,
                                          net.find_lanelet_by_id(i).adj_right) if a is not None}
     route |= beside | starts
