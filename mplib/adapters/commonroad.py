@@ -485,18 +485,28 @@ def _rounded(values, digits: int = 4) -> list:
     return [round(float(v), digits) for v in values]
 
 
+ROUTE_MARGIN_M = 4.0
+"""The DP's road is the lanelet network within this distance [m] of the lanelets on the
+route (:func:`route_lanelets`): a grid step's diagonal and half the car's diagonal, so every
+grid node whose footprint can touch a route lanelet sees the road as the whole network
+has it (a lane beside the route that is not on it still gives the DP its room)."""
+
+
 def drivable_area(net, lanelets: set[int] | None = None) -> tuple[Any, Any]:
-    """The union of the lanelet polygons (shapely; of the ids ``lanelets`` only, if given),
-    as is and with the gaps narrower than 2 × :data:`GAP_CLOSING_M` between adjacent
-    lanelets closed."""
+    """The union of the lanelet polygons (shapely; where ``lanelets`` ids are given, only
+    within :data:`ROUTE_MARGIN_M` of theirs), as is and with the gaps narrower than
+    2 × :data:`GAP_CLOSING_M` between adjacent lanelets closed."""
     from shapely.geometry import Polygon as ShapelyPolygon
     from shapely.ops import unary_union
 
-    polygons = [ShapelyPolygon(lanelet.polygon.vertices).buffer(0) for lanelet in net.lanelets
-                if lanelets is None or lanelet.lanelet_id in lanelets]
-    if not polygons:
+    shapes = {lanelet.lanelet_id: ShapelyPolygon(lanelet.polygon.vertices).buffer(0)
+              for lanelet in net.lanelets}
+    if not shapes:
         raise CommonRoadError("the lanelet network has no lanelets (no road)")
-    union = unary_union(polygons)
+    union = unary_union(list(shapes.values()))
+    if lanelets is not None:
+        route = unary_union([shapes[i] for i in lanelets])
+        union = union.intersection(route.buffer(ROUTE_MARGIN_M, join_style="mitre"))
     closed = union.buffer(GAP_CLOSING_M, join_style="mitre").buffer(
         -GAP_CLOSING_M, join_style="mitre")
     return union, closed
@@ -603,9 +613,9 @@ def route_lanelets(net, start_body, goal_polygons: list[np.ndarray], goal_ids,
     route |= beside | starts
     if len(route) >= len(ids):
         return None
-    notes.append(f"the DP's road: {len(route)} of the {len(ids)} lanelets (those on a way "
-                 "from the start to the goal, and those beside them); the checker's road is "
-                 "every lanelet")
+    notes.append(f"the DP's road: the lanelets within {ROUTE_MARGIN_M:g} m of {len(route)} of "
+                 f"the {len(ids)} lanelets (those on a way from the start to the goal, and "
+                 "those beside them); the checker's road is every lanelet")
     return route
 
 
