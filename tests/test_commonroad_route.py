@@ -11,9 +11,9 @@ import pytest
 pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad] (commonroad-io)")
 pytest.importorskip("shapely", reason="needs the extra mplib-agile[commonroad] (shapely)")
 
-from commonroad.scenario.lanelet import Lanelet, LaneletNetwork  # noqa: E402
+from commonroad.scenario.lanelet import Lanelet, LaneletNetwork
 
-from mplib.adapters.commonroad import (  # noqa: E402
+from mplib.adapters.commonroad import (
     _grid,
     _reach,
     body_polygon,
@@ -31,8 +31,8 @@ def _lanelet(lid, y, x0=0.0, x1=50.0, *, reverse=False, **links):
     xs = np.linspace(x0, x1, 6)[::-1 if reverse else 1]
     side = -1.0 if reverse else 1.0
     centre = np.c_[xs, np.full(xs.size, y)]
-    return Lanelet(centre + [0, side * WIDTH / 2], centre, centre - [0, side * WIDTH / 2], lid,
-                   **links)
+    left = np.array([0.0, side * WIDTH / 2])
+    return Lanelet(centre + left, centre, centre - left, lid, **links)
 
 
 def _network():
@@ -140,3 +140,20 @@ def test_lanker_plans_on_the_lanelets_that_lead_to_its_goal():
     assert area.buffer(1e-6).contains(goal.intersection(whole))
     assert any("lanelets (those on a way" in n for n in result.notes)
     assert math.isfinite(area.area)
+
+
+def test_the_dps_road_is_the_network_near_the_route():
+    """The road the DP plans on is the network within ROUTE_MARGIN_M of the route's lanelets:
+    a lane beside the route, even one not declared adjacent, keeps its part near the route
+    (the DP's corridor is as wide as on the whole network there); far lanelets are gone."""
+    from shapely.geometry import Point
+
+    from mplib.adapters.commonroad import ROUTE_MARGIN_M, drivable_area
+
+    _, area = drivable_area(_network(), {1, 2})
+    edge = WIDTH / 2  # lanelet 1's left edge; lanelet 3 lies beyond it
+    assert area.contains(Point(25.0, edge + ROUTE_MARGIN_M - 0.1))
+    assert not area.contains(Point(25.0, edge + ROUTE_MARGIN_M + 0.1))
+    assert not area.contains(Point(25.0, 100.0)) and not area.contains(Point(75.0, -30.0))
+    _, whole = drivable_area(_network())
+    assert whole.contains(Point(25.0, 100.0))
