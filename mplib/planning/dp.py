@@ -52,7 +52,7 @@ from __future__ import annotations
 import functools
 import time
 import tracemalloc
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,7 +60,7 @@ import numpy as np
 from mplib.errors import MemoryBudgetError
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
-from mplib.planning.geometry import TargetSet
+from mplib.planning.geometry import TargetSet, compose
 from mplib.progress import Progress, Step
 
 _CORNERS = tuple(np.array(c, bool) for c in zip(*[(a, b, c) for a in (0, 1)
@@ -133,6 +133,13 @@ class ValueProblem:
         85 % and the planner's look-ahead walks into dead ends). The default 0.75 keeps J
         within 2 % of the plan's cost there; the planner's exact checks and backtracking
         absorb the rest.
+    path_targets : sequence of TargetSet
+        The goal states whose pose sets a transition also reaches by passing through them
+        (tested exactly at every sample of its placed path, about 1 m apart), as the
+        planner meets a goal inside a primitive: such a transition's successor counts as a
+        target state (J = 0), at the whole action's cost. Without them (default) only a
+        successor in the target cells reaches the target, and a narrow goal that is crossed
+        at an angle (a 2 × 2.5 m region ±5° met mid-turn) is met by next to no primitive end.
     area : GridArea, optional
         The indexed columns; default :func:`drivable_area` (computed at construction).
     max_memory_bytes : float, optional
@@ -150,6 +157,7 @@ class ValueProblem:
     min_reachable_weight: float = 0.75
     area: GridArea | None = None
     max_memory_bytes: float | None = None
+    path_targets: Sequence[TargetSet] = ()
 
     def __post_init__(self) -> None:
         if self.area is None:
@@ -511,6 +519,23 @@ def cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.n
     return out.reshape(area.n_columns, npsi)
 
 
+def path_meets(targets: Sequence[TargetSet], starts: np.ndarray, action: Action) -> np.ndarray:
+    """Whether ``action`` placed at each start pose (M, 3) passes through one of the
+    ``targets`` at a sample of its path (M,); only the starts within the path's reach of a
+    target's box are placed."""
+    path = action.path
+    reach = float(np.hypot(path[:, 0], path[:, 1]).max())
+    hit = np.zeros(starts.shape[0], bool)
+    for target in targets:
+        near = ((starts[:, 0] >= target.x[0] - reach) & (starts[:, 0] <= target.x[1] + reach)
+                & (starts[:, 1] >= target.y[0] - reach) & (starts[:, 1] <= target.y[1] + reach))
+        k = np.flatnonzero(near & ~hit)
+        if k.size:
+            placed = compose(starts[k, None, :], path[None, :, :])
+            hit[k] = target.contains(placed).any(axis=1)
+    return hit
+
+
 def build_transitions(problem: ValueProblem, progress: Progress | None = None,
                       max_bytes: float | None = None,
                       compact: bool = True) -> tuple[Transitions, np.ndarray]:
@@ -532,7 +557,12 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
     if compact and len(p.trims) * ncell >= 2**31:
         index_dtype = np.int64
     free = free_cells(p).ravel()
-    start_cells = np.flatnonzero(free & ~p.target_cells())
+    in_target = p.target_cells()
+    start_cells = np.flatnonzero(free & ~in_target)
+    # a free target cell: J = 0 there in every trim, so a successor whose 8 corners all
+    # read it is a target state (a path through a goal state, see ``path_targets``)
+    sinks = np.flatnonzero(free & in_target)
+    sink = int(sinks[0]) if sinks.size and p.path_targets else None
     check_problem_memory(p, max_bytes, start_cells.size)
     starts = p.cell_poses(start_cells)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
@@ -554,6 +584,10 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
                 road_blocked += int(np.sum(~ok & ~hit))
                 keep = np.flatnonzero(ok)
                 idx, w, inside = p.corners_and_fractions(end[keep])
+                if sink is not None:
+                    through = path_meets(p.path_targets, starts[lo:lo + START_CHUNK][keep],
+                                         action)
+                    idx[through], inside = sink, inside | through
                 chunks.append((keep[inside] + lo, cost[keep[inside]], idx[inside],
                                w[inside]))
             keep, cost, idx, w = (np.concatenate(c) for c in zip(*chunks, strict=True))

@@ -79,7 +79,9 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                       fp.radius + RASTER_MARGIN_M, raster_margin=RASTER_MARGIN_M)
     target = dp_target(scen, x, y, psi, reference)
     problem = ValueProblem(x, y, psi, list(actions), actions, costs, target,
-                           scen.grid.min_reachable_weight, area, max_memory_bytes)
+                           scen.grid.min_reachable_weight, area, max_memory_bytes,
+                           path_targets=[TargetSet(g.x, g.y, g.psi, g.polygons)
+                                         for g in scen.target.states])
     check_problem_memory(problem, max_memory_bytes)
     _check_target(loaded, road, x, y, psi, target)
     return problem
