@@ -17,7 +17,7 @@ SINK = TargetSet((39.5, 40.5), (-0.5, 0.5))  # the node (40, 0): the target cell
 
 
 def _coast(tau: float) -> Action:
-    t = np.linspace(0.0, tau, int(round(SPEED * tau)) + 1)  # a sample every metre
+    t = np.linspace(0.0, tau, round(SPEED * tau) + 1)  # a sample every metre
     path = np.column_stack([SPEED * t, 0 * t, 0 * t])
     body = np.column_stack([np.full(t.size, SPEED), 0 * t, 0 * t])
     return Action("coast", "coast", "straight", "straight", tau, t, path, body,
