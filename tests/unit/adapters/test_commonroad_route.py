@@ -3,7 +3,6 @@ start to the goal and those beside them, not the whole map; and a grid no larger
 the car can drive before a timed goal's window closes."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,9 +19,11 @@ from mplib.adapters.commonroad import (
     import_scenario,
     route_lanelets,
 )
+from tests.paths import DATA as TEST_DATA
+from tests.paths import ROOT
 
-DATA = Path(__file__).parent / "data" / "commonroad"
-LIBRARY = Path(__file__).parent.parent / "libraries" / "paper_car_mu090.h5"
+DATA = TEST_DATA / "commonroad"
+LIBRARY = ROOT / "libraries" / "paper_car_mu090.h5"
 WIDTH = 3.5
 
 
