@@ -236,10 +236,10 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
 
     goal_speed = target.get("speed")
     needed = needed_speeds(v0, target, start, goal_centre)
-    trim, allow, vehicle, fastest = "straight", None, "paper_car", None
+    trim, allow, vehicle, brake, fastest = "straight", None, "paper_car", None, None
     if library_path is not None:
-        trim, allow, vehicle, fastest = _check_library(library_path, mu, v0, goal_speed,
-                                                       needed, notes)
+        trim, allow, vehicle, brake, fastest = _check_library(library_path, mu, v0, goal_speed,
+                                                              needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
@@ -257,6 +257,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         notes.append(f"the file declares benchmark id {scen.scenario_id}: the scenario is "
                      f"named {stem} after the file (its solutions name {scen.scenario_id})")
         name = stem
+    if len(problems) > 1:  # a value function per planning problem
+        name = f"{name}_pp{planning_problem}"
     grid = _grid(start, target, bounds, _reach(target, fastest, car[0]), notes)
     mapping: dict[str, Any] = {
         "name": name,
@@ -275,7 +277,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "grid": grid,
         "footprint": {"length_m": car[0], "width_m": car[1]},
         "clothoid": {"offsets": offsets} if offsets else {},
-        "sim": _sim(duration, dt),
+        "sim": {**_sim(duration, dt), **({"brake_to_trim": brake} if brake else {})},
         "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
                    "planning_problem": int(planning_problem), "time_step": dt},
     }
@@ -911,12 +913,13 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> tuple[str, list[str] | None, str, float]:
+                   notes: list[str]) -> tuple[str, list[str] | None, str, str | None, float]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
     the speeds needed; the straight trim nearest the initial speed, the maneuvers the DP
     may use (:func:`planned_maneuvers`; None: all), the vehicle the scenario names
-    (:func:`_library_vehicle`) and the top speed ‖(ẋ, ẏ)‖ of the trims the DP plans with
-    [m/s]."""
+    (:func:`_library_vehicle`), the braking recovery's trim for a library without the
+    default ``straight_slow`` (a built family: its slowest straight trim that moves, else
+    None) and the top speed ‖(ẋ, ẏ)‖ of the trims the DP plans with [m/s]."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -950,10 +953,16 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
             f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "
             "needed")
     allow = planned_maneuvers(lib, needed, notes)
+    from mplib.families.spec import REST_SPEED_MPS
+    from mplib.sim.settings import SimConfig
+
+    moving = {n: v for n, v in straight.items() if v > REST_SPEED_MPS}
+    brake = (None if SimConfig().brake_to_trim in lib.trims or not moving
+             else min(moving, key=moving.__getitem__))
     fastest = max(float(np.hypot(*lib.trims[q].body_state[:2]))
                   for q in planned_trims(lib, needed)[0])
     return (min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib),
-            fastest)
+            brake, fastest)
 
 
 def _library_vehicle(lib) -> str:
