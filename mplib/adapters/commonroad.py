@@ -222,12 +222,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         raise CommonRoadError(f"{cr.path}: the initial state ({start[0]:.2f}, {start[1]:.2f}) "
                               "lies on no lanelet")
     car = declared_car()
-    goals = [_shape_polygons(g.position, f"{cr.path}: goal position")
-             for g in problem.goal.state_list if getattr(g, "position", None) is not None]
-    route = route_lanelets(net, body_polygon(start, car[:2]),
-                           [p for polygons in goals for p in polygons],
-                           problem.goal.lanelets_of_goal_position, notes)
-    rings, bounds = _drivable_area(net, notes, route)
+    rings, bounds = _drivable_area(net, notes)
     target, goal_centre = _target(cr.path, problem, dt, k0, bounds)
     chain = _lanelet_chain(net, start_lanelet, goal_centre, problem)
     centerline = _chain_centerline(net, chain, start)
@@ -487,38 +482,24 @@ def _rounded(values, digits: int = 4) -> list:
     return [round(float(v), digits) for v in values]
 
 
-ROUTE_MARGIN_M = 4.0
-"""The DP's road is the lanelet network within this distance [m] of the lanelets on the
-route (:func:`route_lanelets`): a grid step's diagonal and half the car's diagonal, so every
-grid node whose footprint can touch a route lanelet sees the road as the whole network
-has it (a lane beside the route that is not on it still gives the DP its room)."""
-
-
-def drivable_area(net, lanelets: set[int] | None = None) -> tuple[Any, Any]:
-    """The union of the lanelet polygons (shapely; where ``lanelets`` ids are given, only
-    within :data:`ROUTE_MARGIN_M` of theirs), as is and with the gaps narrower than
+def drivable_area(net) -> tuple[Any, Any]:
+    """The union of the lanelet polygons (shapely), as is and with the gaps narrower than
     2 × :data:`GAP_CLOSING_M` between adjacent lanelets closed."""
     from shapely.geometry import Polygon as ShapelyPolygon
     from shapely.ops import unary_union
 
-    shapes = {lanelet.lanelet_id: ShapelyPolygon(lanelet.polygon.vertices).buffer(0)
-              for lanelet in net.lanelets}
-    if not shapes:
+    polygons = [ShapelyPolygon(lanelet.polygon.vertices).buffer(0) for lanelet in net.lanelets]
+    if not polygons:
         raise CommonRoadError("the lanelet network has no lanelets (no road)")
-    union = unary_union(list(shapes.values()))
-    if lanelets is not None:
-        route = unary_union([shapes[i] for i in lanelets])
-        union = union.intersection(route.buffer(ROUTE_MARGIN_M, join_style="mitre"))
+    union = unary_union(polygons)
     closed = union.buffer(GAP_CLOSING_M, join_style="mitre").buffer(
         -GAP_CLOSING_M, join_style="mitre")
     return union, closed
 
 
-def _drivable_area(net, notes: list[str], lanelets: set[int] | None = None
-                   ) -> tuple[list, tuple[float, float, float, float]]:
-    """The union of the lanelet polygons (of ``lanelets``, if given) as rings (even-odd rule)
-    and its bounds."""
-    union, closed = drivable_area(net, lanelets)
+def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, float, float]]:
+    """The union of the lanelet polygons as rings (even-odd rule) and its bounds."""
+    union, closed = drivable_area(net)
     parts = list(getattr(closed, "geoms", [closed]))
     holes_before = sum(len(p.interiors) for p in getattr(union, "geoms", [union]))
     holes_after = sum(len(p.interiors) for p in parts)
@@ -555,81 +536,6 @@ def body_polygon(pose, size: tuple[float, float]):
     length, width = size
     return translate(rotate(box(-length / 2, -width / 2, length / 2, width / 2), pose[2],
                             origin=(0, 0), use_radians=True), pose[0], pose[1])
-
-
-OVERLAP_M2 = 0.5
-"""Overlap [m²] beyond which a lanelet crosses another (adjacent ones only touch) and joins
-the DP's road beside a lanelet on the way (:func:`route_lanelets`)."""
-
-
-def route_lanelets(net, start_body, goal_polygons: list[np.ndarray], goal_ids,
-                   notes: list[str]) -> set[int] | None:
-    """The lanelets of the DP's road: those on a way from the lanelets under the start's
-    body ``start_body`` (shapely) to a goal lanelet (one a goal polygon overlaps, or one of
-    ``goal_ids``, commonroad-io's ``lanelets_of_goal_position``), and every lanelet beside
-    one of them (either way: room to swerve or to overtake). A way goes on to a lanelet's
-    successors, its neighbours driven the same way, and the lanelets it overlaps by more
-    than :data:`OVERLAP_M2` (an intersection's lanelets share their area: a turn may cut a
-    corner through them), and on to the goal lanelets' successors (a goal region often
-    ends where its lanelet does). Without goal polygons, every lanelet the start leads to,
-    and those beside them. None (the whole network) where no way leads to a goal lanelet, or
-    where the route is every lanelet.
-
-    The DP's road only bounds where the plan may drive: a plan on part of the network is on
-    the network, which is the road the checker judges. A note says how many lanelets."""
-    from shapely import STRtree
-    from shapely.geometry import Polygon as ShapelyPolygon
-
-    ids = [lanelet.lanelet_id for lanelet in net.lanelets]
-    shapes = [ShapelyPolygon(lanelet.polygon.vertices).buffer(0) for lanelet in net.lanelets]
-    tree = STRtree(shapes)
-    overlaps: dict[int, list[int]] = {i: [] for i in ids}
-    for a, b in tree.query(shapes, predicate="intersects").T:
-        if a < b and shapes[a].intersection(shapes[b]).area > OVERLAP_M2:
-            overlaps[ids[a]].append(ids[b])
-            overlaps[ids[b]].append(ids[a])
-    starts = {ids[k] for k in tree.query(start_body, predicate="intersects")}
-
-    def same_way(lanelet) -> list[int]:
-        return [a for a, same in ((lanelet.adj_left, lanelet.adj_left_same_direction),
-                                  (lanelet.adj_right, lanelet.adj_right_same_direction))
-                if a is not None and same]
-
-    route = _closure(net, starts, lambda lanelet: [
-        *lanelet.successor, *same_way(lanelet), *overlaps[lanelet.lanelet_id]])
-    if goal_polygons or goal_ids:
-        goals = {int(i) for group in (goal_ids or {}).values() for i in group}
-        for polygon in goal_polygons:
-            goals |= {ids[k] for k in tree.query(ShapelyPolygon(polygon).buffer(0),
-                                                 predicate="intersects")}
-        route &= _closure(net, goals, lambda lanelet: [
-            *lanelet.predecessor, *same_way(lanelet), *overlaps[lanelet.lanelet_id]])
-        if not route & goals:
-            notes.append("no way along the lanelets leads from the start to the goal: the "
-                         "DP's road is every lanelet")
-            return None
-        # room to drive on through the goal: a goal region often ends where its lanelet does
-        route |= {n for i in route & goals for n in net.find_lanelet_by_id(i).successor}
-    beside = {a for i in route for a in (net.find_lanelet_by_id(i).adj_left,
-                                         net.find_lanelet_by_id(i).adj_right) if a is not None}
-    route |= beside | starts
-    if len(route) >= len(ids):
-        return None
-    notes.append(f"the DP's road: the lanelets within {ROUTE_MARGIN_M:g} m of {len(route)} of "
-                 f"the {len(ids)} lanelets (those on a way from the start to the goal, and "
-                 "those beside them); the checker's road is every lanelet")
-    return route
-
-
-def _closure(net, ids: set[int], onward) -> set[int]:
-    """``ids`` and every lanelet reached from them by ``onward(lanelet)`` (ids), repeatedly."""
-    seen, queue = set(ids), deque(ids)
-    while queue:
-        for nxt in onward(net.find_lanelet_by_id(queue.popleft())):
-            if nxt not in seen and net.find_lanelet_by_id(nxt) is not None:
-                seen.add(int(nxt))
-                queue.append(int(nxt))
-    return seen
 
 
 def _lanelet_at(net, xy) -> int | None:

@@ -52,31 +52,10 @@ def test_every_scenario_imports_into_a_valid_mplib_scenario(tmp_path, name):
     assert scen.start.pose == pytest.approx([*init.position, init.orientation], abs=1e-4)
     road = scen.world.road
     assert road.inside(scen.start.pose[:2])
-    # the drivable area is the part of the lanelets' union near the route: every route
-    # lanelet's centre is inside, and no corner of the area lies off the lanelets
-    from mplib.adapters.commonroad import (
-        _shape_polygons,
-        body_polygon,
-        declared_car,
-        drivable_area,
-        route_lanelets,
-    )
-
-    net = cr.lanelet_network
-    goals = [p for g in problem.goal.state_list if getattr(g, "position", None) is not None
-             for p in _shape_polygons(g.position, "goal")]
-    route = route_lanelets(net, body_polygon(scen.start.pose, declared_car()[:2]), goals,
-                           problem.goal.lanelets_of_goal_position, [])
-    for lanelet in net.lanelets:
-        if route is None or lanelet.lanelet_id in route:
-            mid = lanelet.center_vertices[len(lanelet.center_vertices) // 2]
-            assert road.inside(mid), lanelet.lanelet_id
-    import yaml
-    from shapely.geometry import Point
-
-    whole = drivable_area(net)[1].buffer(1e-3)
-    rings = yaml.safe_load(out.read_text())["road"]["area"]
-    assert all(whole.contains(Point(c)) for ring in rings for c in ring)
+    # the drivable area is the union of the lanelets: every lanelet's centre is inside
+    for lanelet in cr.lanelet_network.lanelets:
+        mid = lanelet.center_vertices[len(lanelet.center_vertices) // 2]
+        assert road.inside(mid), lanelet.lanelet_id
     # every obstacle, static as a shape, dynamic with one pose per time step
     assert len(scen.obstacles) == len(cr.static_obstacles) + len(cr.dynamic_obstacles)
     moving = [o for o in scen.obstacles if o.moving]
