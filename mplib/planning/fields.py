@@ -88,19 +88,28 @@ class Fields:
     def sample_coords(self, xy: np.ndarray, fields: slice = slice(None)) -> np.ndarray:
         """:meth:`sample` at points given coordinates first: ``xy`` (2, ...) = X, Y [m]
         → (k, ...)."""
-        nx, ny = self.data.shape[1:]
+        ny = self.data.shape[2]
         shape = xy.shape[1:]
-        g = (xy.reshape(2, -1) - self._origin_column) * (1.0 / self.step)  # raster coords
-        cell = np.minimum(np.maximum(np.floor(g), 0), self._last_cell)
-        frac = g - cell  # in [0, 1] on the raster
-        k = (cell[0] * ny + cell[1]).astype(np.int64)
-        # the 4 nodes of each cell in one gather along the node axis: (fields, 4, points),
-        # points innermost so that numpy's inner loops run over the long axis
-        nodes = self.data[fields].reshape(-1, nx * ny).take(k + self._node_offsets, axis=1)
+        g = np.subtract(xy.reshape(2, -1), self._origin_column)
+        g *= 1.0 / self.step  # raster coordinates
+        cell = np.floor(g)
+        np.maximum(cell, 0, out=cell)
+        np.minimum(cell, self._last_cell, out=cell)
+        frac = np.subtract(g, cell, out=g)  # in [0, 1] on the raster
+        # the 4 nodes of each cell (4, points): points innermost, so that numpy's inner
+        # loops run over the long axis
+        corners = (cell[0] * ny + cell[1]).astype(np.int64) + self._node_offsets
         fu, fv = frac
-        lo = nodes[:, ::2]  # (i, j), (i + 1, j)
-        along_v = lo + fv * (nodes[:, 1::2] - lo)  # at v, on the lines i and i + 1
-        out = along_v[:, 0] + fu * (along_v[:, 1] - along_v[:, 0])
+        which = range(len(NAMES))[fields]
+        out = np.empty((len(which), fu.size))
+        for row, f in zip(out, which, strict=True):
+            # a 1-D take per field: several times faster than along an axis of (5, nx·ny)
+            nodes = self.data[f].reshape(-1).take(corners)
+            lo = nodes[::2]  # (i, j), (i + 1, j)
+            along_v = lo + fv * (nodes[1::2] - lo)  # at v, on the lines i and i + 1
+            np.subtract(along_v[1], along_v[0], out=row)
+            row *= fu
+            row += along_v[0]
         if fields.start in (None, 0):
             off_raster = np.abs(frac - 0.5) > 0.5
             if off_raster.any():
