@@ -81,7 +81,8 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
     problem = ValueProblem(x, y, psi, list(actions), actions, costs, target,
                            scen.grid.min_reachable_weight, area, max_memory_bytes,
                            path_targets=[TargetSet(g.x, g.y, g.psi, g.polygons)
-                                         for g in scen.target.states])
+                                         for g in scen.target.states]
+                           if scen.target.along_paths else ())
     check_problem_memory(problem, max_memory_bytes)
     _check_target(loaded, road, x, y, psi, target)
     return problem

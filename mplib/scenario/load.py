@@ -96,5 +96,7 @@ def scenario_from_mapping(data: Any, path: str | Path) -> LoadedScenario:
     planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
     if scenario.target.alternatives is None:  # a target of one state hashes as before
         del planning["target"]["alternatives"]
+    if not scenario.target.along_paths:  # the terminal target set hashes as before
+        del planning["target"]["along_paths"]
     return LoadedScenario(scenario, path, text, text_hash(text),
                           text_hash(dump_yaml(planning)), vehicle_path, library_path)

@@ -296,6 +296,11 @@ class TargetConfig(GoalStateConfig):
     alternatives: list[GoalStateConfig] | None = None
     """Alternative goal states; with them x and y only bound them, and psi, polygons, time
     and speed stay unset."""
+    along_paths: bool = False
+    """Whether the DP counts an action whose path passes through a goal state as reaching it
+    (J = 0 there, at the whole action's cost), not only one that ends in it: a CommonRoad
+    goal is met by any state of the trajectory, and the CommonRoad import sets it. False:
+    the paper's terminal target set, met where a stage ends."""
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -59,6 +59,8 @@ def test_import_against_a_family_uses_the_member_for_mu_and_its_start_trim(tmp_p
     from mplib.scenario.load import load_scenario
 
     assert load_scenario(out).library_path == index.resolve()
+    # a CommonRoad goal is met by any state of the trajectory: the DP counts paths through it
+    assert load_scenario(out).scenario.target.along_paths
 
 
 def test_a_family_without_the_speeds_is_refused_naming_both_ranges_and_the_member(tmp_path):

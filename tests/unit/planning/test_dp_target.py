@@ -70,3 +70,24 @@ def test_path_meets_tests_the_samples_of_the_placed_path():
     starts = np.array([[-8.0, 0.0, 0.0], [-10.8, 0.0, 0.0], [-8.0, 0.0, np.pi], [30.0, 0, 0]])
     np.testing.assert_array_equal(dp.path_meets([STRIP], starts, act),
                                   [True, False, False, False])
+
+
+def test_only_a_scenario_that_asks_counts_paths_through_its_goal():
+    """target.along_paths gates the path targets: a shipped scenario (the paper's terminal
+    target set) keeps the value function it had before the key, the CommonRoad import's
+    scenarios set it."""
+    import dataclasses
+
+    from mplib.library import read_library
+    from mplib.planning.problem import value_problem
+    from mplib.scenario.load import load_scenario
+    from tests.paths import ROOT
+
+    loaded = load_scenario(ROOT / "configs" / "scenarios" / "dry_road.yaml")
+    lib = read_library(ROOT / "libraries" / "paper_car_mu090.h5", value_functions=())
+    assert not loaded.scenario.target.along_paths
+    assert value_problem(lib, loaded).path_targets == ()
+    target = dataclasses.replace(loaded.scenario.target, along_paths=True)
+    along = dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario,
+                                                                     target=target))
+    assert len(value_problem(lib, along).path_targets) == len(target.states) == 1
