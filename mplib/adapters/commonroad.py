@@ -217,11 +217,12 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
                               f"{_rounded(start)}, {v0})")
 
     net = scen.lanelet_network
-    rings, bounds = _drivable_area(net, notes)
     start_lanelet = _lanelet_at(net, start[:2])
     if start_lanelet is None:
         raise CommonRoadError(f"{cr.path}: the initial state ({start[0]:.2f}, {start[1]:.2f}) "
                               "lies on no lanelet")
+    car = declared_car()
+    rings, bounds = _drivable_area(net, notes)
     target, goal_centre = _target(cr.path, problem, dt, k0, bounds)
     chain = _lanelet_chain(net, start_lanelet, goal_centre, problem)
     centerline = _chain_centerline(net, chain, start)
@@ -236,16 +237,15 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         notes.append(f"obstacle {leader[1]} ahead in the start's lane slows to "
                      f"{leader[0]:.1f} m/s before the goal's time: the speeds needed reach "
                      "down to it (to follow it)")
-    trim, allow, vehicle, brake = "straight", None, "paper_car", None
+    trim, allow, vehicle, brake, fastest = "straight", None, "paper_car", None, None
     if library_path is not None:
-        trim, allow, vehicle, brake = _check_library(library_path, mu, v0, goal_speed, needed,
-                                                     notes)
+        trim, allow, vehicle, brake, fastest = _check_library(library_path, mu, v0, goal_speed,
+                                                              needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
 
     obstacles = _obstacles(cr.path, scen, k0, dt, notes)
-    car = declared_car()
     notes.append(f"planned with the declared car's body {car[0]:g} x {car[1]:g} m ({car[2]}); "
                  "the dynamics are the library's vehicle's")
     notes.append(start_footprint_text(scen, start, k0, car[:2]))
@@ -260,7 +260,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         name = stem
     if len(problems) > 1:  # a value function per planning problem
         name = f"{name}_pp{planning_problem}"
-    grid = _grid(start, target, bounds)
+    grid = _grid(start, target, bounds, _reach(target, fastest, car[0]), notes)
     mapping: dict[str, Any] = {
         "name": name,
         "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
@@ -273,7 +273,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "start": {"pose": [float(v) for v in start], "trim": trim, "speed": v0},
         "reference": {"kind": "lane_center", "lane": 0},
         "obstacles": obstacles,
-        "target": target,
+        # a CommonRoad goal is met by any state of the trajectory, mid-primitive too
+        "target": {**target, "along_paths": True},
         **({"primitives": {"allow": allow}} if allow else {}),
         "grid": grid,
         "footprint": {"length_m": car[0], "width_m": car[1]},
@@ -434,12 +435,10 @@ def start_footprint_text(scen, start, k0: int, size: tuple[float, float]) -> str
     """How the declared car's true footprint (no covering circles, no grid) lies at the
     initial state: on the road and clear (with its margins), or which obstacles it overlaps
     and by what area, and how far [m] and by what area it leaves the road."""
-    from shapely.affinity import rotate, translate
-    from shapely.geometry import Point, box
+    from shapely.geometry import Point
 
     length, width = size
-    body = translate(rotate(box(-length / 2, -width / 2, length / 2, width / 2), start[2],
-                            origin=(0, 0), use_radians=True), start[0], start[1])
+    body = body_polygon(start, size)
     _, area = drivable_area(scen.lanelet_network)
     corners = [Point(c) for c in list(body.exterior.coords)[:4]]
     parts = []
@@ -533,6 +532,17 @@ def _ring(points: np.ndarray) -> list:
     while len(out) > 1 and out[-1] == out[0]:
         out.pop()
     return out
+
+
+def body_polygon(pose, size: tuple[float, float]):
+    """The rectangle (shapely) of a car of ``size`` (length, width) [m] centred at ``pose``
+    [X m, Y m, ψ rad]."""
+    from shapely.affinity import rotate, translate
+    from shapely.geometry import box
+
+    length, width = size
+    return translate(rotate(box(-length / 2, -width / 2, length / 2, width / 2), pose[2],
+                            origin=(0, 0), use_radians=True), pose[0], pose[1])
 
 
 def _lanelet_at(net, xy) -> int | None:
@@ -819,16 +829,45 @@ PSI_STEP_DEG = 10.0
 """Heading step of an imported scenario's DP grid [deg]."""
 
 
-def _grid(start, target: dict, bounds) -> dict:
+REACH_MARGIN_M = 10.0
+"""Added to the distance a timed goal lets the car drive, for the DP grid [m] (see
+:func:`_reach`): J near the grid's edge comes from paths that may leave and come back."""
+
+
+def _reach(target: dict, fastest: float | None, length: float) -> float | None:
+    """How far [m] from the start a plan can drive before the goal's time window closes: the
+    window's end × the top speed of the trims the DP plans with, plus half the car's length
+    and :data:`REACH_MARGIN_M`; None where a goal state has no time or the speed is unknown
+    (no library)."""
+    states = target.get("alternatives") or [target]
+    if fastest is None or any("time" not in g for g in states):
+        return None
+    return max(g["time"][1] for g in states) * fastest + length / 2 + REACH_MARGIN_M
+
+
+def _grid(start, target: dict, bounds, reach: float | None, notes: list[str]) -> dict:
     """The DP grid: the box around the start and the target box, with a margin, within the
-    road's bounds; 1 m and 10°, with a heading node along the start's heading (an urban lane
-    leaves the footprint too little room to drive 5° off it); a goal region is often only a
-    few steps wide (a 2 × 2.5 m polygon, ±5°), so the DP's target states are the cells that
-    meet it (``target: cell``)."""
+    road's bounds and (a timed goal) within ``reach`` [m] of the start (:func:`_reach`: no
+    plan arrives in time from further); 1 m and 10°, with a heading node along the start's
+    heading (an urban lane leaves the footprint too little room to drive 5° off it); a goal
+    region is often only a few steps wide (a 2 × 2.5 m polygon, ±5°), so the DP's target
+    states are the cells that meet it (``target: cell``)."""
     lo_x = max(bounds[0], min(start[0], target["x"][0]) - GRID_MARGIN_M)
     hi_x = min(bounds[2], max(start[0], target["x"][1]) + GRID_MARGIN_M)
     lo_y = max(bounds[1], min(start[1], target["y"][0]) - GRID_MARGIN_M)
     hi_y = min(bounds[3], max(start[1], target["y"][1]) + GRID_MARGIN_M)
+    box = (lo_x, lo_y, hi_x, hi_y)
+    if reach is not None:
+        near = (max(lo_x, start[0] - reach), max(lo_y, start[1] - reach),
+                min(hi_x, start[0] + reach), min(hi_y, start[1] + reach))
+        # kept only where the target box still lies on it (else the goal is out of reach
+        # and the planner says so)
+        if (near[0] <= target["x"][1] and target["x"][0] <= near[2]
+                and near[1] <= target["y"][1] and target["y"][0] <= near[3]) and near != box:
+            notes.append(f"the DP grid ends {reach:.0f} m from the start: no plan drives "
+                         "further before the goal's time window closes")
+            box = near
+    lo_x, lo_y, hi_x, hi_y = box
     return {"x": [math.floor(lo_x), math.ceil(hi_x), 1.0],
             "y": [math.floor(lo_y), math.ceil(hi_y), 1.0], "psi_step_deg": PSI_STEP_DEG,
             "psi_offset_deg": round(math.degrees(start[2]) % PSI_STEP_DEG, 3),
@@ -847,13 +886,13 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> tuple[str, list[str] | None, str, str | None]:
+                   notes: list[str]) -> tuple[str, list[str] | None, str, str | None, float]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
     the speeds needed; the straight trim nearest the initial speed, the maneuvers the DP
     may use (:func:`planned_maneuvers`; None: all), the vehicle the scenario names
-    (:func:`_library_vehicle`) and the braking recovery's trim for a library without the
+    (:func:`_library_vehicle`), the braking recovery's trim for a library without the
     default ``straight_slow`` (a built family: its slowest straight trim that moves, else
-    None)."""
+    None) and the top speed ‖(ẋ, ẏ)‖ of the trims the DP plans with [m/s]."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -893,8 +932,10 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
     moving = {n: v for n, v in straight.items() if v > REST_SPEED_MPS}
     brake = (None if SimConfig().brake_to_trim in lib.trims or not moving
              else min(moving, key=moving.__getitem__))
+    fastest = max(float(np.hypot(*lib.trims[q].body_state[:2]))
+                  for q in planned_trims(lib, needed)[0])
     return (min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib),
-            brake)
+            brake, fastest)
 
 
 def _library_vehicle(lib) -> str:
@@ -920,6 +961,20 @@ def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> lis
     straight trim nearest its speed ‖(ẋ, ẏ)‖ (turns and drifts at that speed). A general
     family's DP then holds a few speeds, not all of them."""
     from mplib.planning.actions import CLOTHOID_NAME
+
+    trims, lo, hi = planned_trims(lib, needed)
+    if len(trims) == len(lib.trims):
+        return None
+    allow = [n for n, m in lib.maneuvers.items() if m.from_trim in trims and m.to_trim in trims]
+    notes.append(f"the DP plans with {len(trims)} of the library's {len(lib.trims)} trims "
+                 f"(straight {lo:g}-{hi:g} m/s: the speeds needed and a neighbour on each "
+                 f"side, with their turns): {len(allow)} of {len(lib.maneuvers)} maneuvers")
+    return [*allow, CLOTHOID_NAME]
+
+
+def planned_trims(lib, needed: tuple[float, float]) -> tuple[list[str], float, float]:
+    """The trims the DP plans with for the speeds ``needed`` [m/s] (see
+    :func:`planned_maneuvers`), and the lowest and highest speed of their straight trims."""
     from mplib.planning.entry import straight_speeds
 
     straight = straight_speeds(lib, list(lib.trims))
@@ -933,14 +988,7 @@ def planned_maneuvers(lib, needed: tuple[float, float], notes: list[str]) -> lis
         speed = float(np.hypot(*lib.trims[q].body_state[:2]))
         return min(straight, key=lambda n: abs(straight[n] - speed)) in kept_speeds
 
-    trims = [q for q in lib.trims if kept(q)]
-    if len(trims) == len(lib.trims):
-        return None
-    allow = [n for n, m in lib.maneuvers.items() if kept(m.from_trim) and kept(m.to_trim)]
-    notes.append(f"the DP plans with {len(trims)} of the library's {len(lib.trims)} trims "
-                 f"(straight {lo:g}-{hi:g} m/s: the speeds needed and a neighbour on each "
-                 f"side, with their turns): {len(allow)} of {len(lib.maneuvers)} maneuvers")
-    return [*allow, CLOTHOID_NAME]
+    return [q for q in lib.trims if kept(q)], lo, hi
 
 
 def _validate(path: Path, mapping: dict) -> None:
