@@ -192,7 +192,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     if not (math.isfinite(mu) and 0 < mu <= 2):
         raise CommonRoadError(f"--mu: expected 0 < mu <= 2, found {mu}")
     cr = read_commonroad(path)
-    scen, notes = cr.scenario, []
+    scen = cr.scenario
+    notes: list[str] = []
     problems = cr.planning_problems.planning_problem_dict
     if not problems:
         raise CommonRoadError(f"{cr.path}: has no planning problem")
@@ -519,7 +520,8 @@ def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, flo
             rings.append(_ring(np.asarray(ring.coords)))
     if len(parts) > 1:
         notes.append(f"the drivable area has {len(parts)} separate parts")
-    return rings, tuple(float(b) for b in closed.bounds)
+    x_min, y_min, x_max, y_max = (float(b) for b in closed.bounds)
+    return rings, (x_min, y_min, x_max, y_max)
 
 
 def _ring(points: np.ndarray) -> list:
@@ -553,7 +555,7 @@ def _lanelet_at(net, xy) -> int | None:
 def _lanelet_chain(net, start: int, goal_centre, problem) -> list[int]:
     """Lanelet ids from the start's lanelet along successors: the shortest chain to a goal
     lanelet (or one containing the goal's centre) if there is one, else first successors."""
-    goals = set()
+    goals: set[int] = set()
     lanelets_of_goal = problem.goal.lanelets_of_goal_position or {}
     for ids in lanelets_of_goal.values():
         goals.update(int(i) for i in ids)
@@ -561,13 +563,14 @@ def _lanelet_chain(net, start: int, goal_centre, problem) -> list[int]:
         found = _lanelet_at(net, goal_centre)
         if found is not None:
             goals.add(found)
-    parent, queue = {start: None}, deque([start])
+    parent: dict[int, int | None] = {start: None}
+    queue = deque([start])
     while queue:
         lid = queue.popleft()
         if lid in goals:
             chain = [lid]
-            while parent[chain[-1]] is not None:
-                chain.append(parent[chain[-1]])
+            while (up := parent[chain[-1]]) is not None:
+                chain.append(up)
             return chain[::-1]
         for nxt in net.find_lanelet_by_id(lid).successor:
             if nxt not in parent:
@@ -898,19 +901,20 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
 
     member, member_note = family_member(path, mu)
     lib = read_library(member, value_functions=())
+    shown = str(path)  # the library as the messages name it
     if member_note is not None:
         notes.append(member_note)
-        path = f"{path} (member {member.name})"
+        shown = f"{path} (member {member.name})"
     elif abs(lib.mu - mu) > 1e-9:
-        raise CommonRoadError(f"{path}: the library is built for mu = {lib.mu:g}, the scenario "
+        raise CommonRoadError(f"{shown}: the library is built for mu = {lib.mu:g}, the scenario "
                               f"has mu = {mu:g} (use --mu {lib.mu:g} or another library)")
     from mplib.planning.entry import SPEED_MATCH_MPS, straight_speeds
 
     if not lib.trims:
-        raise CommonRoadError(f"{path}: the library has no trims")
+        raise CommonRoadError(f"{shown}: the library has no trims")
     straight = straight_speeds(lib, list(lib.trims))
     if not straight:
-        raise CommonRoadError(f"{path}: the library has no straight trim (ẏ = ψ̇ = 0) to start in")
+        raise CommonRoadError(f"{shown}: the library has no straight trim (ẏ = ψ̇ = 0) to start in")
     speeds = [float(np.hypot(*t.body_state[:2])) for t in lib.trims.values()]
     lo, hi = min(straight.values()), max(straight.values())
     tol, eps = SPEED_TOLERANCE, SPEED_MATCH_MPS
@@ -920,7 +924,7 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
         goal = "" if goal_speed is None else (f", goal {goal_speed[0]:.1f}-{goal_speed[1]:.1f}"
                                               " m/s")
         raise CommonRoadError(
-            f"{path}: no trims near the speeds the scenario needs: needed {needed[0]:.1f}-"
+            f"{shown}: no trims near the speeds the scenario needs: needed {needed[0]:.1f}-"
             f"{needed[1]:.1f} m/s (initial state {v0:.2f} m/s{goal}), the library's straight "
             f"trims span {lo:.1f}-{hi:.1f} m/s (the initial speed must lie in that range, the "
             f"goal's within ±{tol:g} m/s of the trims); a library built for these speeds is "

@@ -444,6 +444,7 @@ class CostModel:
             free = rasters.free.take(k)
             clearance = free if clearance is None else np.minimum(clearance, free,
                                                                    out=clearance)
+        assert clearance is not None  # the footprint has at least one circle
         feasible = clearance.min(axis=0) >= self.radius
         # price the feasible paths only (as evaluate does)
         ok = feasible.nonzero()[0]

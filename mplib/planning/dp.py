@@ -104,7 +104,8 @@ class GridArea:
     @functools.cached_property
     def ij(self) -> tuple[np.ndarray, np.ndarray]:
         """Grid indices (i, j) of the indexed columns, each (n_columns,), in index order."""
-        return np.nonzero(self.columns >= 0)
+        i, j = np.nonzero(self.columns >= 0)
+        return i, j
 
     def to_box(self, values: np.ndarray, fill) -> np.ndarray:
         """Per-column ``values`` (n_columns, ...) spread on the grid (nx, ny, ...), ``fill``
@@ -167,6 +168,12 @@ class ValueProblem:
         if self.area is None:
             self.area = drivable_area(self)
 
+    @property
+    def indexed_area(self) -> GridArea:
+        """:attr:`area`, which construction always sets."""
+        assert self.area is not None  # __post_init__ sets it
+        return self.area
+
     def actions_names(self) -> list[str]:
         """Names of the maneuvers (and the clothoid) the actions use, each once."""
         return list(dict.fromkeys(a.name for q in self.trims for a in self.actions[q]
@@ -180,16 +187,16 @@ class ValueProblem:
     @property
     def state_shape(self) -> tuple[int, int, int]:
         """(n_trims, n_columns, npsi): the indexed states, the shape of J."""
-        return (len(self.trims), self.area.n_columns, self.psi.size)
+        return (len(self.trims), self.indexed_area.n_columns, self.psi.size)
 
     @property
     def n_cells(self) -> int:
         """Indexed (X, Y, ψ) cells."""
-        return self.area.n_columns * self.psi.size
+        return self.indexed_area.n_columns * self.psi.size
 
     def cell_poses(self, cells: np.ndarray) -> np.ndarray:
         """Poses (M, 3) [m, m, rad] of flat (column, ψ) cell indices (M,)."""
-        return column_poses(self.x, self.y, self.psi, self.area, cells)
+        return column_poses(self.x, self.y, self.psi, self.indexed_area, cells)
 
     def target_cells(self, chunk: int = 16384) -> np.ndarray:
         """Whether each indexed cell's pose is in the target set (n_cells,), ``chunk``
@@ -230,8 +237,8 @@ class ValueProblem:
         frac = g - cell
         inside = (np.abs(frac[:2] - 0.5) <= 0.5).all(axis=0)  # in [0, 1] on the grid
         i, j, k = cell.astype(np.int64)
-        column = self.area.columns.ravel().take((i * self.y.size + j)[:, None]
-                                                + column_offsets)
+        column = self.indexed_area.columns.ravel().take((i * self.y.size + j)[:, None]
+                                                        + column_offsets)
         idx = column * npsi + (k[:, None] + _CORNERS[2]) % npsi
         return np.where(column >= 0, idx, -1), frac.T, inside
 
@@ -286,7 +293,7 @@ def drivable_area(problem: ValueProblem, chunk: int = 16384) -> GridArea:
                  problem.max_memory_bytes, box_columns=x.size * y.size)
     candidates = GridArea.from_mask(clearance >= c.radius - np.sqrt(2) * float(offsets.min()))
     on_road = cells_where(problem, candidates, c.pose_on_road, chunk)
-    return GridArea.from_mask(candidates.to_box(on_road.any(axis=1), False))
+    return GridArea.from_mask(candidates.to_box(np.any(on_road, axis=1), False))
 
 
 CELL_TARGET_POINTS = 3
@@ -311,7 +318,7 @@ def cell_target(contains: Callable[[np.ndarray], np.ndarray], x: np.ndarray, y: 
 
     def test(poses: np.ndarray) -> np.ndarray:
         poses = np.asarray(poses, float)
-        return contains(poses[..., None, :] + offsets).any(axis=-1)
+        return np.any(contains(poses[..., None, :] + offsets), axis=-1)
 
     return test
 
@@ -338,7 +345,7 @@ def product_cell_target(target: TargetSet, x: np.ndarray, y: np.ndarray, psi: np
         xy = np.ascontiguousarray(flat[:, :2])
         _, first, back = np.unique(xy.view(np.complex128).ravel(), return_index=True,
                                    return_inverse=True)
-        at_position = target.position(xy[first][:, None, :] + xy_offsets).any(axis=1)
+        at_position = np.any(target.position(xy[first][:, None, :] + xy_offsets), axis=1)
         at_heading = target.heading(flat[:, 2, None] + psi_offsets).any(axis=1)
         return (at_position[back.ravel()] & at_heading).reshape(poses.shape[:-1])
 
@@ -513,7 +520,7 @@ def free_cells(problem: ValueProblem, chunk: int = 16384) -> np.ndarray:
     """Whether the footprint at each indexed cell's pose is on the road and clear
     (n_columns, npsi), checked ``chunk`` cells at a time (the footprint samples of all cells
     at once would be the solve's largest array)."""
-    return cells_where(problem, problem.area, problem.costs.pose_free, chunk)
+    return cells_where(problem, problem.indexed_area, problem.costs.pose_free, chunk)
 
 
 def cells_where(problem: ValueProblem, area: GridArea, test, chunk: int) -> np.ndarray:
@@ -614,7 +621,7 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
         src=joined["src"], action=joined["act"], cost=joined["cost"], corners=joined["idx"],
         fractions=joined["w"], groups=groups, road_blocked=road_blocked,
         obstacle_blocked=obstacle_blocked,
-    ), free.reshape(p.area.n_columns, p.psi.size)
+    ), free.reshape(p.indexed_area.n_columns, p.psi.size)
 
 
 def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
@@ -815,6 +822,7 @@ class SweepIndex:
             changed = np.zeros(n_states + 1, bool)  # the spare last: the corners −1
             changed[states] = True
             return np.flatnonzero(changed.take(tr.corners).any(axis=1))
+        assert self.reader_start is not None  # built with readers (with_readers)
         lo = self.reader_start[states].astype(np.int64)
         hit = np.zeros(tr.src.size, bool)
         hit[self.readers[_ranges(lo, self.reader_start[states + 1] - lo)]] = True

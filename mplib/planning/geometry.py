@@ -137,19 +137,21 @@ class Footprint:
             raise ValueError(
                 f"footprint: expected length, width > 0 m, found {self.length}, {self.width}"
             )
-        if self.n is None:
-            object.__setattr__(self, "n", math.ceil(self.length / self.width))
-        if self.n < 1:
-            raise ValueError(f"footprint: expected n >= 1 circles, found {self.n}")
+        n = math.ceil(self.length / self.width) if self.n is None else self.n
+        object.__setattr__(self, "n", n)
+        if n < 1:
+            raise ValueError(f"footprint: expected n >= 1 circles, found {n}")
 
     @property
     def radius(self) -> float:
         """Radius of every covering circle [m]."""
+        assert self.n is not None  # __post_init__ sets it
         return math.hypot(self.length / (2 * self.n), self.width / 2)
 
     @property
     def offsets(self) -> np.ndarray:
         """Circle centres along the body x axis, relative to the CoG [m], shape (n,)."""
+        assert self.n is not None  # __post_init__ sets it
         return -self.length / 2 + (np.arange(self.n) + 0.5) * self.length / self.n
 
     def circle_centres(self, poses: ArrayLike) -> np.ndarray:
@@ -601,7 +603,7 @@ class TargetSet:
     x: Sequence[float]
     y: Sequence[float]
     psi: Sequence[float] | None = None
-    polygons: Sequence[ArrayLike] | None = None
+    polygons: Sequence[ArrayLike | Polygon] | None = None
 
     def position(self, points: ArrayLike) -> np.ndarray:
         """Whether points (..., 2) [m] are in the position set; the polygons are tested only
@@ -863,7 +865,8 @@ class CircleObstacle(Obstacle):
         appear_distance: float | None = None,
     ) -> None:
         super().__init__(appear_time, appear_distance)
-        self.centre = _as_points([centre], "circle obstacle centre", 1)[0]
+        # a list of array-likes is array-like, which numpy's ArrayLike cannot express
+        self.centre = _as_points([centre], "circle obstacle centre", 1)[0]  # type: ignore[arg-type]
         if not radius > 0:
             raise ValueError(f"circle obstacle: expected radius > 0 m, found {radius}")
         self.radius = float(radius)

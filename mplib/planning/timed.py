@@ -123,9 +123,11 @@ def goal_states(planner) -> list[Goal]:
     the planner's ``target_time`` and ``target_speed``."""
     alternatives = planner.target.get("alternatives")
     if alternatives:
-        return [Goal(*pose_set, a.get("time"), a.get("speed"))
-                for pose_set, a in zip(planner.target_sets, alternatives, strict=True)]
-    return [Goal(*planner.target_sets[0], planner.target_time, planner.target_speed)]
+        return [Goal(x, y, psi, polygons, a.get("time"), a.get("speed"))
+                for (x, y, psi, polygons), a in zip(planner.target_sets, alternatives,
+                                                    strict=True)]
+    x, y, psi, polygons = planner.target_sets[0]
+    return [Goal(x, y, psi, polygons, planner.target_time, planner.target_speed)]
 
 
 @dataclass
@@ -251,8 +253,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
         passes += 1
         counter = 0
         informed = False  # some node's h > 0: a larger w orders the nodes otherwise
-        heap = [(_priority(w, tier0, 0.0, h0, time_to_go(pose, t0)), 0.0, counter, pose, trim,
-                 t0, None)]
+        heap: list[tuple] = [(_priority(w, tier0, 0.0, h0, time_to_go(pose, t0)), 0.0, counter,
+                              pose, trim, t0, None)]
         closed: set = set()
         complete = True
         while heap:
@@ -432,6 +434,7 @@ def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, goal: Goal, movin
     stage of a plan whose primitives' fixed durations would step over a narrow window (a
     CommonRoad goal's is often 0.1 s). Returns (action, end pose, cost), or None."""
     window = goal.time
+    assert window is not None  # the caller passes goals with a time window only
     lo, hi = max(window[0] - t, GOAL_TIME_STEP_S), min(window[1] - t, MAX_FINAL_COAST_S)
     if hi < lo:
         return None
@@ -492,6 +495,7 @@ def _window_text(goals: list[Goal], arrival: float) -> str:
         return (f"the time windows of the goal's {len(goals)} alternative states cannot be "
                 f"met (earliest arrival {arrival:.2f} s)")
     window = goals[0].time
+    assert window is not None  # one goal state too late for: it has a time window
     return (f"the goal's time window [{window[0]:g}, {window[1]:g}] s cannot be met "
             f"(earliest arrival {arrival:.2f} s)")
 
