@@ -203,13 +203,17 @@ def test_a_start_already_in_the_goal_still_gets_a_stage(timed_library):
 
 def test_a_window_narrower_than_the_primitives_is_met_by_a_final_coast(timed_library):
     """A 0.04 s window (CommonRoad goals are often one or two time steps): no sum of the
-    lattice's durations lands in it, the final coast of the shortest length into it does."""
+    lattice's durations lands in it; the plan's last stage does, either a final coast of the
+    shortest length into it, or a primitive cut at the goal's time step inside it (here the
+    search finds the cut lane change the cheaper)."""
     scen, planner, moving = _setup(timed_library, "overtake_window")
     planner.target_time = (10.03, 10.07)
     plan = planner.plan(scen.start.pose, "straight", moving=moving)
     assert plan.feasible, plan.reason
     assert 10.03 - 1e-9 <= plan.arrival_time <= 10.07 + 1e-9 and _in_target(scen, plan)
-    assert plan.segments[-1].kind == "trim" and _clearance(scen, plan) >= 0
+    last = plan.segments[-1]
+    assert last.kind == "trim" or "truncated_s" in last.params
+    assert _clearance(scen, plan) >= 0
 
 
 def _stages(result):
