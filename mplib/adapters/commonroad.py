@@ -771,13 +771,22 @@ def _obstacles(path: Path, scen, k0: int, dt: float, notes: list[str]) -> list[d
         shape = o.occupancy_at_time(o.initial_state.time_step).shape
         items += [_shape_item(p) for p in _shape_polygons(shape, f"{path}: obstacle "
                                                                 f"{o.obstacle_id}")]
-    skipped = uncertain = still = 0
+    skipped = uncertain = still = sets = 0
     for o in scen.dynamic_obstacles:
         prediction = o.prediction
-        if prediction is not None and type(prediction).__name__ != "TrajectoryPrediction":
+        kind = type(prediction).__name__
+        if kind == "SetBasedPrediction":
+            item = _occupancy_disc(path, o, k0, dt)
+            if item is None:
+                skipped += 1
+            else:
+                items.append(item)
+                sets += 1
+            continue
+        if prediction is not None and kind != "TrajectoryPrediction":
             raise CommonRoadError(f"{path}: dynamic obstacle {o.obstacle_id}: prediction "
-                                  f"{type(prediction).__name__} is not supported (a trajectory "
-                                  "is)")
+                                  f"{kind} is not supported (a trajectory or a set-based "
+                                  "occupancy is)")
         # without a prediction CommonRoad gives it an occupancy at its initial time only
         still += prediction is None
         states = [o.initial_state, *(prediction.trajectory.state_list if prediction else [])]
@@ -807,10 +816,38 @@ def _obstacles(path: Path, scen, k0: int, dt: float, notes: list[str]) -> list[d
     if still:
         notes.append(f"{still} dynamic obstacle(s) without a prediction: present at their "
                      "initial time step only, as CommonRoad's occupancy has them")
+    if sets:
+        notes.append(f"{sets} dynamic obstacle(s) with a set-based prediction: each a moving "
+                     "disc that covers its occupancy at every time step")
     others = len(scen.obstacles) - len(scen.static_obstacles) - len(scen.dynamic_obstacles)
     if others:
         notes.append(f"{others} environment or phantom obstacle(s) left out")
     return items
+
+
+def _occupancy_disc(path: Path, o, k0: int, dt: float) -> dict | None:
+    """A dynamic obstacle with a set-based prediction (an occupancy shape per time step) as
+    one moving disc: at each step from ``k0`` the centre of the occupancy's bounding box,
+    and one radius, the farthest vertex from its step's centre over all steps, so that the
+    disc covers every occupancy (a circle's inscribed 32-gon has its vertices on the
+    circle). Conservative: the car keeps clear of all of the set. None when it is gone
+    before ``k0``."""
+    where = f"{path}: obstacle {o.obstacle_id}"
+    steps = sorted({int(occ.time_step) for occ in o.prediction.occupancy_set}
+                   | {int(o.initial_state.time_step)})
+    steps = [k for k in steps if k >= k0]
+    if not steps:
+        return None
+    if steps != list(range(steps[0], steps[0] + len(steps))):
+        raise CommonRoadError(f"{where}: its set-based prediction skips time steps")
+    centres, radius = [], 0.0
+    for k in steps:
+        points = np.concatenate(_shape_polygons(o.occupancy_at_time(k).shape, where))
+        centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        radius = max(radius, float(np.max(np.hypot(*(points - centre).T))))
+        centres.append([float(centre[0]), float(centre[1]), 0.0])
+    return {"kind": "circle", "center": [0.0, 0.0], "radius": radius,
+            "trajectory": {"t0": round((steps[0] - k0) * dt, 6), "dt": dt, "poses": centres}}
 
 
 def _pose(state) -> list[float]:

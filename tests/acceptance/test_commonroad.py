@@ -123,6 +123,48 @@ def test_a_dynamic_obstacle_without_a_prediction_is_there_at_its_initial_time_on
     assert still[0].occupancy(still[0].trajectory.t0 + 0.1) is None
 
 
+def test_a_set_based_prediction_is_a_moving_disc_that_covers_every_occupancy(tmp_path):
+    """A dynamic obstacle with a set-based prediction (USA_US101-1_1_S-1 of the dev set) was
+    refused at import; it is now one moving disc whose circle holds every vertex of the
+    obstacle's occupancy at each time step, so a plan clear of the disc is clear of the set."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from mplib.scenario.load import load_scenario
+
+    xml = DATA / "dev" / "USA_US101-1_1_S-1.xml"
+    res, out = _import(tmp_path, xml)
+    assert res.exit_code == 0, res.output
+    assert "2 dynamic obstacle(s) with a set-based prediction" in " ".join(res.output.split())
+    scen, problems = CommonRoadFileReader(str(xml)).open()
+    k0 = int(next(iter(problems.planning_problem_dict.values())).initial_state.time_step)
+    dt = float(scen.dt)
+    discs = [o for o in load_scenario(out).scenario.obstacles
+             if o.moving and o.kind == "circle"]
+    sets = [o for o in scen.dynamic_obstacles
+            if type(o.prediction).__name__ == "SetBasedPrediction"]
+    assert len(discs) == len(sets) == 2
+    for disc in discs:
+        traj = disc.trajectory
+        covered = []
+        for o in sets:
+            ok = True
+            for k, pose in enumerate(traj.poses):
+                occ = o.occupancy_at_time(round(traj.t0 / dt) + k0 + k)
+                ok &= _farthest(occ.shape, np.asarray(pose[:2])) <= disc.radius + 1e-9
+            covered.append(ok)
+        assert any(covered)
+
+
+def _farthest(shape, centre: np.ndarray) -> float:
+    """The farthest point [m] of a commonroad-io shape (a group, polygon, rectangle or
+    circle) from ``centre``."""
+    if hasattr(shape, "shapes"):
+        return max(_farthest(s, centre) for s in shape.shapes)
+    if hasattr(shape, "radius"):
+        return float(np.hypot(*(np.asarray(shape.center) - centre)) + shape.radius)
+    return float(np.max(np.hypot(*(np.asarray(shape.vertices) - centre).T)))
+
+
 def test_a_library_without_trims_near_the_speeds_is_refused_naming_both(tmp_path):
     res, out = _import(tmp_path, TUTORIAL, "--library", "paper_car_mu090")
     line = one_line_error(res)
