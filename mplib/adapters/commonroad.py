@@ -776,12 +776,10 @@ def _obstacles(path: Path, scen, k0: int, dt: float, notes: list[str]) -> list[d
         prediction = o.prediction
         kind = type(prediction).__name__
         if kind == "SetBasedPrediction":
-            item = _occupancy_disc(path, o, k0, dt)
-            if item is None:
-                skipped += 1
-            else:
-                items.append(item)
-                sets += 1
+            discs = _occupancy_discs(path, o, k0, dt)
+            items += discs
+            sets += bool(discs)
+            skipped += not discs
             continue
         if prediction is not None and kind != "TrajectoryPrediction":
             raise CommonRoadError(f"{path}: dynamic obstacle {o.obstacle_id}: prediction "
@@ -817,37 +815,50 @@ def _obstacles(path: Path, scen, k0: int, dt: float, notes: list[str]) -> list[d
         notes.append(f"{still} dynamic obstacle(s) without a prediction: present at their "
                      "initial time step only, as CommonRoad's occupancy has them")
     if sets:
-        notes.append(f"{sets} dynamic obstacle(s) with a set-based prediction: each a moving "
-                     "disc that covers its occupancy at every time step")
+        notes.append(f"{sets} dynamic obstacle(s) with a set-based prediction: each as moving "
+                     f"discs over {SET_SPAN_STEPS} time steps apiece that cover its occupancy at "
+                     "every step")
     others = len(scen.obstacles) - len(scen.static_obstacles) - len(scen.dynamic_obstacles)
     if others:
         notes.append(f"{others} environment or phantom obstacle(s) left out")
     return items
 
 
-def _occupancy_disc(path: Path, o, k0: int, dt: float) -> dict | None:
+SET_SPAN_STEPS = 5
+"""Time steps each moving disc of a set-based prediction spans (see :func:`_occupancy_discs`):
+its radius is its span's largest, so an occupancy that grows over time is not taken at its
+largest from the start."""
+
+
+def _occupancy_discs(path: Path, o, k0: int, dt: float) -> list[dict]:
     """A dynamic obstacle with a set-based prediction (an occupancy shape per time step) as
-    one moving disc: at each step from ``k0`` the centre of the occupancy's bounding box,
-    and one radius, the farthest vertex from its step's centre over all steps, so that the
-    disc covers every occupancy (a circle's inscribed 32-gon has its vertices on the
-    circle). Conservative: the car keeps clear of all of the set. None when it is gone
-    before ``k0``."""
+    moving discs: at each step from ``k0`` the centre of the occupancy's bounding box; the
+    steps cut into spans of :data:`SET_SPAN_STEPS` that share their end steps, each a disc
+    whose radius is the farthest vertex from its step's centre over the span, so that at
+    every step some disc covers the occupancy (a circle's inscribed 32-gon has its vertices
+    on the circle). Conservative: the car keeps clear of all of the set. Empty when it is
+    gone before ``k0``."""
     where = f"{path}: obstacle {o.obstacle_id}"
     steps = sorted({int(occ.time_step) for occ in o.prediction.occupancy_set}
                    | {int(o.initial_state.time_step)})
     steps = [k for k in steps if k >= k0]
     if not steps:
-        return None
+        return []
     if steps != list(range(steps[0], steps[0] + len(steps))):
         raise CommonRoadError(f"{where}: its set-based prediction skips time steps")
-    centres, radius = [], 0.0
+    centres, reach = [], []
     for k in steps:
         points = np.concatenate(_shape_polygons(o.occupancy_at_time(k).shape, where))
         centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
-        radius = max(radius, float(np.max(np.hypot(*(points - centre).T))))
+        reach.append(float(np.max(np.hypot(*(points - centre).T))))
         centres.append([float(centre[0]), float(centre[1]), 0.0])
-    return {"kind": "circle", "center": [0.0, 0.0], "radius": radius,
-            "trajectory": {"t0": round((steps[0] - k0) * dt, 6), "dt": dt, "poses": centres}}
+    discs = []
+    for lo in range(0, max(len(steps) - 1, 1), SET_SPAN_STEPS):
+        hi = min(lo + SET_SPAN_STEPS, len(steps) - 1)
+        discs.append({"kind": "circle", "center": [0.0, 0.0], "radius": max(reach[lo:hi + 1]),
+                      "trajectory": {"t0": round((steps[lo] - k0) * dt, 6), "dt": dt,
+                                     "poses": centres[lo:hi + 1]}})
+    return discs
 
 
 def _pose(state) -> list[float]:

@@ -123,12 +123,14 @@ def test_a_dynamic_obstacle_without_a_prediction_is_there_at_its_initial_time_on
     assert still[0].occupancy(still[0].trajectory.t0 + 0.1) is None
 
 
-def test_a_set_based_prediction_is_a_moving_disc_that_covers_every_occupancy(tmp_path):
+def test_a_set_based_prediction_is_moving_discs_that_cover_every_occupancy(tmp_path):
     """A dynamic obstacle with a set-based prediction (USA_US101-1_1_S-1 of the dev set) was
-    refused at import; it is now one moving disc whose circle holds every vertex of the
-    obstacle's occupancy at each time step, so a plan clear of the disc is clear of the set."""
+    refused at import; it is now moving discs, one per span of SET_SPAN_STEPS steps, and at
+    every time step a disc present then holds every point of the occupancy, so a plan clear
+    of the discs is clear of the set; a span's radius is its own, not the whole set's."""
     from commonroad.common.file_reader import CommonRoadFileReader
 
+    from mplib.adapters.commonroad import SET_SPAN_STEPS
     from mplib.scenario.load import load_scenario
 
     xml = DATA / "dev" / "USA_US101-1_1_S-1.xml"
@@ -142,17 +144,18 @@ def test_a_set_based_prediction_is_a_moving_disc_that_covers_every_occupancy(tmp
              if o.moving and o.kind == "circle"]
     sets = [o for o in scen.dynamic_obstacles
             if type(o.prediction).__name__ == "SetBasedPrediction"]
-    assert len(discs) == len(sets) == 2
-    for disc in discs:
-        traj = disc.trajectory
-        covered = []
-        for o in sets:
-            ok = True
-            for k, pose in enumerate(traj.poses):
-                occ = o.occupancy_at_time(round(traj.t0 / dt) + k0 + k)
-                ok &= _farthest(occ.shape, np.asarray(pose[:2])) <= disc.radius + 1e-9
-            covered.append(ok)
-        assert any(covered)
+    assert len(sets) == 2 and len(discs) > len(sets)
+    assert all(len(d.trajectory.poses) <= SET_SPAN_STEPS + 1 for d in discs)
+    assert len({d.radius for d in discs}) > 1  # the spans' own radii
+    for o in sets:
+        last = max(int(occ.time_step) for occ in o.prediction.occupancy_set)
+        for k in range(k0, last + 1):
+            shape = o.occupancy_at_time(k).shape
+            assert any(
+                _farthest(shape, np.asarray(d.trajectory.poses[i][:2])) <= d.radius + 1e-9
+                for d in discs
+                for i in [round(k - k0 - d.trajectory.t0 / dt)]
+                if 0 <= i < len(d.trajectory.poses)), (o.obstacle_id, k)
 
 
 def _farthest(shape, centre: np.ndarray) -> float:
