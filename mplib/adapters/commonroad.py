@@ -453,7 +453,7 @@ def start_footprint_text(scen, start, k0: int, size: tuple[float, float]) -> str
         occ = o.occupancy_at_time(k0)
         if occ is None:
             continue
-        shape = occ.shape.shapely_object
+        shape = shapely_shape(occ.shape)
         overlap = shape.intersection(body).area if shape.intersects(body) else 0.0
         if overlap > 1e-9:
             parts.append(f"overlaps obstacle {o.obstacle_id} by {overlap:.2f} m² "
@@ -606,6 +606,16 @@ def _lane_change_offsets(net, lid: int, width: float) -> list[float]:
     if lanelet.adj_right is not None and lanelet.adj_right_same_direction:
         offsets.append(-round(width, 3))
     return offsets
+
+
+def shapely_shape(shape):
+    """The shapely geometry of a commonroad-io shape; a ShapeGroup (a set-based
+    prediction's occupancy) has none of its own in commonroad-io: the union of its shapes'."""
+    if type(shape).__name__ == "ShapeGroup":
+        from shapely.ops import unary_union
+
+        return unary_union([shapely_shape(s) for s in shape.shapes])
+    return shape.shapely_object
 
 
 def _shape_polygons(shape, where: str) -> list[np.ndarray]:

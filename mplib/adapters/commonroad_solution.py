@@ -17,7 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from mplib.adapters.commonroad import CommonRoadError, checked_xml, drivable_area, read_commonroad
+from mplib.adapters.commonroad import (
+    CommonRoadError,
+    checked_xml,
+    drivable_area,
+    read_commonroad,
+    shapely_shape,
+)
 from mplib.errors import clip
 
 VEHICLE_MODEL = "ST"
@@ -384,7 +390,7 @@ def _check_one(cr, problem, pps) -> CheckResult:
         for obstacle in cr.scenario.obstacles:
             occ = obstacle.occupancy_at_time(state.time_step)
             if occ is not None:
-                d = poly.distance(occ.shape.shapely_object)
+                d = poly.distance(shapely_shape(occ.shape))
                 clearance = d if clearance is None else min(clearance, d)
     try:
         feasible, _ = trajectory_feasibility(traj, dynamics, dt)

@@ -158,6 +158,32 @@ def test_a_set_based_prediction_is_moving_discs_that_cover_every_occupancy(tmp_p
                 if 0 <= i < len(d.trajectory.poses)), (o.obstacle_id, k)
 
 
+def test_check_measures_the_clearance_to_a_set_based_occupancy(tmp_path):
+    """A set-based prediction's occupancy is a ShapeGroup, which has no shapely geometry of
+    its own in commonroad-io: `commonroad check` of any solution on USA_US101-1_1_S-1 ended
+    in an internal error. It now measures the clearance to the group's union."""
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from mplib.adapters.commonroad_solution import check_solution, solution_text
+    from mplib.scenario.schema import SourceConfig
+
+    xml = DATA / "dev" / "USA_US101-1_1_S-1.xml"
+    scen, problems = CommonRoadFileReader(str(xml)).open()
+    (pid, problem), = problems.planning_problem_dict.items()
+    init = problem.initial_state
+    t = 0.1 * np.arange(11)
+    c, s_ = np.cos(init.orientation), np.sin(init.orientation)
+    zeros = np.zeros(t.size)
+    straight = {"t": t, "X": init.position[0] + c * init.velocity * t,
+                "Y": init.position[1] + s_ * init.velocity * t, "psi": zeros + init.orientation,
+                "vx": zeros + init.velocity, "vy": zeros, "yaw_rate": zeros,
+                "front_steer": zeros}
+    path = tmp_path / "solution.xml"
+    path.write_text(solution_text([(straight, SourceConfig("commonroad", str(scen.scenario_id),
+                                                           pid, 0.1))]))
+    (result,) = check_solution(xml, path)
+    assert result.min_clearance_m is not None and np.isfinite(result.min_clearance_m)
+
 def _farthest(shape, centre: np.ndarray) -> float:
     """The farthest point [m] of a commonroad-io shape (a group, polygon, rectangle or
     circle) from ``centre``."""
