@@ -306,7 +306,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                     continue
                 informed |= h > 0
                 counter += 1
-                heapq.heappush(heap, (_priority(w, tier, g2, h, time_to_go(e, t2)), g2,
+                dive = time_to_go(e, t2) if w is None else 0.0  # only the dive orders by it
+                heapq.heappush(heap, (_priority(w, tier, g2, h, dive), g2,
                                       counter, e, act.to_trim, t2, (act, p, e, float(c), node)))
         if exhausted:
             break
