@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mplib.planning.actions import Action
 from mplib.planning.fields import Fields
@@ -124,12 +125,8 @@ class CostModel:
         obstacles at time t [s], negative where they overlap: the body rectangle's exact
         distance (:meth:`MovingObstacles.body_distance`), or the covering circles' where it
         does not judge (one circle, a polygon obstacle)."""
-        poses = np.asarray(poses, float).reshape(-1, 3)
-        circles = moving.distance(self.centres(poses), t).min(axis=-1) - self.radius
-        if self._rectangle is None:
-            return circles
-        half, centre_x = self._rectangle
-        return np.maximum(circles, moving.body_distance(poses, t, tuple(half), centre_x))
+        return footprint_moving_distance(moving, poses, t, self.offsets, self.radius,
+                                         self._rectangle)
 
     def pose_free(self, poses: np.ndarray) -> np.ndarray:
         """Whether the footprint at poses (..., 3) is on the road and clear."""
@@ -516,6 +513,30 @@ class CostModel:
         integrand = (self.body_integrand(body[..., 0], body[..., 2])
                      + self._pose_integrand(world[..., 2] - np.arctan2(s, c), lat))
         return _trapezoid(integrand, times, axis=-1)
+
+
+def footprint_moving_distance(moving: MovingObstacles, poses: np.ndarray, times: ArrayLike,
+                              offsets: np.ndarray, radius: float,
+                              rectangle: tuple[np.ndarray, float] | None) -> np.ndarray:
+    """The one measure of a footprint's clearance to moving obstacles, for the planner
+    (:meth:`CostModel.moving_distance`) and the closed loop's summary alike: the distance
+    [m] from the body at poses (M, 3) [X m, Y m, ψ rad] at times (M,) or one time [s] to the
+    nearest moving obstacle present then (∞ where none is), ≤ 0 where they overlap.
+
+    Against a rectangle or a disc (every CommonRoad obstacle) it is the exact distance of the
+    body rectangle ``rectangle`` (:func:`body_rectangle`: half sides, centre offset [m]); the
+    covering circles at ``offsets`` [m] of radius ``radius`` [m], which hold the body, give
+    a lower bound of it, used alone against any other polygon, or without a rectangle (one
+    circle)."""
+    poses = np.asarray(poses, float).reshape(-1, 3)
+    times = np.broadcast_to(np.asarray(times, float), poses.shape[:1])
+    cos, sin = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
+    centres = np.stack([poses[:, 0:1] + offsets * cos, poses[:, 1:2] + offsets * sin], axis=-1)
+    circles = moving.distance(centres, times[:, None]).min(axis=-1) - radius
+    if rectangle is None:
+        return circles
+    half, centre_x = rectangle
+    return np.maximum(circles, moving.body_distance(poses, times, tuple(half), centre_x))
 
 
 def body_rectangle(offsets: np.ndarray, radius: float

@@ -45,6 +45,7 @@ import numpy as np
 from mplib.control.nmpc import NMPC
 from mplib.errors import ConfigError
 from mplib.planning.actions import is_straight
+from mplib.planning.costs import body_rectangle, footprint_moving_distance
 from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
@@ -509,13 +510,14 @@ def _max_abs_deg(values: np.ndarray) -> float | None:
 
 def moving_clearances(poses: np.ndarray, times: np.ndarray, moving: MovingObstacles,
                       fp: Footprint) -> np.ndarray:
-    """Clearance [m] of the footprint at poses (N, 3) at times (N,) [s] to each moving
-    obstacle where it is then (N, M): the smallest distance of a covering circle to it,
-    negative when they overlap, ∞ while the obstacle does not exist."""
-    centres = fp.circle_centres(poses)
-    at = np.broadcast_to(np.asarray(times, float)[:, None], centres.shape[:-1])
-    columns = [MovingObstacles([o]).distance(centres, at).min(axis=1) - fp.radius
-               for o in moving.items]
+    """Clearance [m] of the body at poses (N, 3) at times (N,) [s] to each moving obstacle
+    where it is then (N, M), as the planner judges it
+    (:func:`~mplib.planning.costs.footprint_moving_distance`): the body rectangle's exact
+    distance to a rectangle or a disc, the covering circles' to any other polygon; negative
+    (≤ 0) when they overlap, ∞ while the obstacle does not exist."""
+    rectangle = body_rectangle(fp.offsets, fp.radius)
+    columns = [footprint_moving_distance(MovingObstacles([o]), poses, times, fp.offsets,
+                                         fp.radius, rectangle) for o in moving.items]
     return np.stack(columns, axis=1) if columns else np.empty((len(poses), 0))
 
 

@@ -35,7 +35,10 @@ class ObstacleAt:
 
 @dataclass(frozen=True)
 class MovingObstaclesSummary:
-    """The summary's ``moving_obstacles``: clearance to them where they are at the same time."""
+    """The summary's ``moving_obstacles``: clearance to them where they are at the same time,
+    measured as the planner and the CommonRoad checker judge them: the body rectangle's exact
+    distance to a rectangle or a disc (the covering circles' to any other polygon); run
+    files before 1.5 hold the covering circles' distance."""
 
     count: int
     min_clearance_m: float | None
@@ -44,7 +47,7 @@ class MovingObstaclesSummary:
     """Where :attr:`min_clearance_m` is."""
     collision: bool
     first_collision: ObstacleAt | None
-    """The first step at which a covering circle overlaps a moving obstacle."""
+    """The first step at which the body overlaps a moving obstacle."""
 
     @classmethod
     def from_json(cls, data: dict[str, Any] | None) -> MovingObstaclesSummary | None:

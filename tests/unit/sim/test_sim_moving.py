@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from mplib.pipeline import solve_dp
-from mplib.planning.geometry import Footprint, Polygon
+from mplib.planning.geometry import Footprint
 from mplib.planning.moving import MovingObstacle, MovingObstacles
 from mplib.plots.moving import snapshot_times
 from mplib.resources import shipped
@@ -35,19 +35,62 @@ CROSSING = DATA / "moving_crossing.yaml"
 SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
 
 
-def test_moving_clearance_is_the_covering_circles_distance_at_the_same_time():
-    """A 2 m square coming at 3 m/s along X towards a footprint parked at the origin: its
-    near edge at 9 − 3t, the front circle's centre at 1.6 m, radius 1.24 m."""
-    fp = Footprint(4.8, 1.9)  # three circles at x = −1.6, 0, 1.6, r = hypot(0.8, 0.95)
+def test_moving_clearance_is_the_body_distance_at_the_same_time():
+    """A 2 m square coming at 3 m/s along X towards a 4.8 m body parked at the origin: its
+    near edge at 13 − 1 − 3(t − 1), the body's front at 2.4 m (its covering circles reach
+    1.6 + 1.24 m, 0.44 m further: that is not the measure)."""
+    fp = Footprint(4.8, 1.9)
     square = MovingObstacle(SQUARE, 0.0, 1.0, 1.0, np.array([[13.0, 0.0, 0.0],
                                                               [10.0, 0.0, 0.0],
                                                               [7.0, 0.0, 0.0]]))
     times = np.array([0.5, 1.0, 1.5, 2.0, 3.5])
     clear = moving_clearances(np.zeros((5, 3)), times, MovingObstacles([square]), fp)
     edge = 13.0 - 1.0 - 3.0 * (times - 1.0)
-    expected = np.where((times >= 1.0) & (times <= 3.0), edge - 1.6 - fp.radius, np.inf)
+    expected = np.where((times >= 1.0) & (times <= 3.0), edge - 2.4, np.inf)
     assert clear.shape == (5, 1)
     np.testing.assert_allclose(clear[:, 0], expected, atol=1e-12)
+
+
+def test_moving_clearance_is_shapelys_distance_of_the_body_to_rectangles_and_discs():
+    """Random body poses against a turned rectangle and a disc, each at its own pose: the
+    clearance equals shapely's distance between the body polygon and the obstacle's where
+    they are apart, and is ≤ 0 exactly where they intersect. Against a polygon that is no
+    rectangle it is the covering circles' distance, a lower bound of shapely's."""
+    shapely = pytest.importorskip("shapely")
+    from shapely.affinity import rotate, translate
+
+    fp = Footprint(4.5, 1.6)
+    rng = np.random.default_rng(7)
+    poses = np.c_[rng.uniform(-8, 8, (400, 2)), rng.uniform(-np.pi, np.pi, 400)]
+    times = np.zeros(len(poses))
+    box = MovingObstacle(np.array([[-2.0, -0.9], [2.5, -0.9], [2.5, 0.9], [-2.0, 0.9]]), 0.0,
+                         0.0, 1.0, np.array([[0.5, -0.3, 0.6]]))
+    disc = MovingObstacle(np.array([[0.4, 0.0]]), 1.1, 0.0, 1.0, np.array([[-1.0, 2.0, 1.0]]))
+    triangle = MovingObstacle(np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 2.0]]), 0.0, 0.0, 1.0,
+                              np.array([[1.0, 1.0, 0.3]]))
+
+    def placed(shape, pose):
+        return translate(rotate(shape, pose[2], origin=(0, 0), use_radians=True), *pose[:2])
+
+    body = shapely.box(-fp.length / 2, -fp.width / 2, fp.length / 2, fp.width / 2)
+    for obstacle, shape in [(box, shapely.Polygon(box.vertices)),
+                            (disc, shapely.Point(disc.vertices[0]).buffer(disc.radius, 2048))]:
+        clear = moving_clearances(poses, times, MovingObstacles([obstacle]), fp)[:, 0]
+        there = placed(shape, obstacle.poses[0])
+        truth = np.array([placed(body, p).distance(there) for p in poses])
+        hit = np.array([placed(body, p).intersects(there) for p in poses])
+        assert hit.any() and (~hit).any()
+        np.testing.assert_array_equal(clear <= 0, hit)
+        # the disc is a 2048-gon for shapely: within its chord error
+        np.testing.assert_allclose(clear[~hit], truth[~hit], atol=1e-5)
+    clear = moving_clearances(poses, times, MovingObstacles([triangle]), fp)[:, 0]
+    there = placed(shapely.Polygon(triangle.vertices), triangle.poses[0])
+    circles = np.array([there.exterior.distance(shapely.Point(c)) *
+                        (-1 if there.contains(shapely.Point(c)) else 1)
+                        for c in fp.circle_centres(poses).reshape(-1, 2)]).reshape(-1, fp.n)
+    np.testing.assert_allclose(clear, circles.min(axis=1) - fp.radius, atol=1e-9)
+    truth = np.array([placed(body, p).distance(there) for p in poses])
+    assert np.all(clear <= truth + 1e-9)
 
 
 def test_moving_summary_names_the_nearest_and_the_first_colliding_obstacle():
@@ -118,31 +161,26 @@ def crossing(tmp_path_factory):
 
 
 def _exact_clearances(result) -> tuple[np.ndarray, np.ndarray]:
-    """Independently of the summary: for every logged step, the moving car where it is then
-    (``MovingObstacle.at``, a static polygon) against (a) the covering circles and (b) the
-    exact body rectangle of the logged true pose. Returns both (N,), ∞ while it is absent."""
+    """Independently of the summary: for every logged step, shapely's distance between the
+    body rectangle at the logged true pose and the moving car where it is then
+    (``MovingObstacle.at``), and whether they intersect; ∞ and False while it is absent."""
+    shapely = pytest.importorskip("shapely")
     scen = result.scenario.scenario
     (car,) = scen.world.moving.items
     vehicle = result.planner.lib.vehicle
     length, width = float(vehicle["length_m"]), float(vehicle["width_m"])
-    fp = scen.build_footprint(length, width)
     log = result.log.arrays()
-    circles, exact = np.full(len(log["t"]), np.inf), np.full(len(log["t"]), np.inf)
+    exact, hit = np.full(len(log["t"]), np.inf), np.zeros(len(log["t"]), bool)
     half = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * [length / 2, width / 2]
     for k, (t, pose) in enumerate(zip(log["t"], log["state"][:, :3], strict=True)):
         there = car.at(float(t))
         if there is None:
             continue
-        circles[k] = there.signed_distance(fp.circle_centres(pose)).min() - fp.radius
         c, s = math.cos(pose[2]), math.sin(pose[2])
-        body = Polygon(pose[:2] + half @ np.array([[c, s], [-s, c]]))
-        if np.any(there.signed_distance(body.vertices) < 0) or np.any(
-                body.signed_distance(there.polygon.vertices) < 0):
-            exact[k] = -1.0  # overlapping: a collision, whatever the depth
-        else:  # two disjoint convex polygons: the nearest pair involves a vertex
-            exact[k] = min(there.signed_distance(body.vertices).min(),
-                           body.signed_distance(there.polygon.vertices).min())
-    return circles, exact
+        body = shapely.Polygon(pose[:2] + half @ np.array([[c, s], [-s, c]]))
+        other = shapely.Polygon(there.polygon.vertices)
+        exact[k], hit[k] = body.distance(other), body.intersects(other)
+    return exact, hit
 
 
 @pytest.mark.slow
@@ -153,39 +191,47 @@ def test_a_planner_blind_to_the_crossing_car_hits_it_and_the_summary_says_so(cro
     assert hit.obstacle == 0 and 3.0 <= hit.t_s <= 4.0  # when it is in the ego's lane
     assert not s.expect_met
     assert {m.key for m in s.expect_misses} == {"collision", "min_clearance_m_min"}
-    _, exact = _exact_clearances(crossing["blind"])
-    assert exact.min() < 0  # the bodies themselves overlap, not only the covering circles
+    _, touching = _exact_clearances(crossing["blind"])
+    assert touching.any()  # the bodies themselves overlap
 
 
 @pytest.mark.slow
 def test_the_timed_planner_avoids_the_crossing_car(crossing):
     """The planner judges the moving car with the body rectangle where the covering circles
-    find it too close (issue 21), so its plan may pass closer than the circles allow: the
-    body itself, checked independently at every logged step, never touches the car. (The
-    summary measures the covering circles, which overlap the car by 2 cm in this run while
-    the body clears it by 0.2 m; that the two measures differ is open, see issue 21's note.)"""
+    find it too close (issue 21), and the summary measures it so too: the scenario's
+    ``expect:`` (no collision, clearance ≥ 0.05 m) holds, and the body, checked
+    independently at every logged step, never touches the car."""
     s = crossing["seeing"].summary
     assert s.reached_target and not s.left_road
-    _, exact = _exact_clearances(crossing["seeing"])
-    assert exact.min() > 0
+    assert s.expect_met, s.expect_misses
+    exact, touching = _exact_clearances(crossing["seeing"])
+    assert not touching.any() and exact.min() >= 0.05
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("run", ["seeing", "blind"])
-def test_the_summary_clearance_agrees_with_an_independent_exact_check(crossing, run):
-    """The circles cover the body, so the exact body clearance is at least the circles' and
-    exceeds it by at most how far a circle reaches beyond its piece of the body."""
+def test_the_summary_clearance_is_an_independent_check_of_the_body(crossing, run):
+    """The summary's moving-obstacle clearance is shapely's distance of the logged body to
+    the car where they are apart, at the step it names; its first collision is the first
+    step at which shapely finds them intersecting."""
     result = crossing[run]
     moving = result.summary.moving_obstacles
-    circles, exact = _exact_clearances(result)
-    assert moving.min_clearance_m == pytest.approx(circles.min(), abs=1e-9)
-    k = int(np.argmin(circles))
-    assert moving.nearest.t_s == pytest.approx(result.log.t[k])
-    if moving.min_clearance_m > 0:
-        fp = result.scenario.scenario.build_footprint(*(
-            float(result.planner.lib.vehicle[key]) for key in ("length_m", "width_m")))
-        overshoot = fp.radius - min(fp.length / (2 * fp.n), fp.width / 2)
-        assert circles.min() - 1e-9 <= exact.min() <= circles.min() + overshoot + 1e-9
+    exact, touching = _exact_clearances(result)
+    clear = moving_clearances(result.log.arrays()["state"][:, :3], result.log.arrays()["t"],
+                              result.scenario.scenario.world.moving, result.scenario.scenario
+                              .build_footprint(*(float(result.planner.lib.vehicle[key])
+                                                 for key in ("length_m", "width_m"))))[:, 0]
+    np.testing.assert_array_equal(clear <= 0, touching)
+    np.testing.assert_allclose(clear[~touching], exact[~touching], atol=1e-9)
+    if touching.any():
+        first = int(np.flatnonzero(touching)[0])
+        assert moving.first_collision.t_s == pytest.approx(result.log.t[first])
+        assert moving.min_clearance_m <= 0
+    else:
+        assert moving.first_collision is None
+        assert moving.min_clearance_m == pytest.approx(exact.min(), abs=1e-9)
+        k = int(np.argmin(exact))
+        assert moving.nearest.t_s == pytest.approx(result.log.t[k])
 
 
 @pytest.mark.slow
