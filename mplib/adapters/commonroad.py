@@ -90,6 +90,11 @@ class CommonRoadFile:
     """``commonroad.scenario.scenario.Scenario``."""
     planning_problems: Any
     """``commonroad.planning.planning_problem.PlanningProblemSet``."""
+    initial_turning: dict[int, tuple[float, float]] = field(default_factory=dict)
+    """Per planning problem id, the initial state's declared yaw rate [rad/s] and slip angle
+    [rad] (0 where absent), read from the XML: commonroad-io 2024.3 drops both from an
+    initial state without an ``acceleration`` (its state matcher stops at the first
+    attribute missing and fills the rest with 0), and no dev-set file has one."""
 
 
 def read_commonroad(path: str | os.PathLike[str]) -> CommonRoadFile:
@@ -110,7 +115,29 @@ def read_commonroad(path: str | os.PathLike[str]) -> CommonRoadFile:
     except Exception as exc:  # commonroad-io validates with assert and lets anything escape
         raise CommonRoadError(f"{path}: commonroad-io cannot read it ({type(exc).__name__}: "
                               f"{clip(str(exc), 240)})") from None
-    return CommonRoadFile(path, scenario, problems)
+    return CommonRoadFile(path, scenario, problems, _initial_turning(data))
+
+
+def _initial_turning(data: bytes) -> dict[int, tuple[float, float]]:
+    """Each planning problem's initial ``yawRate`` and ``slipAngle`` (exact values; 0 where
+    absent) from the XML ``data`` that :func:`checked_xml` has checked."""
+    from defusedxml.ElementTree import fromstring
+
+    def exact(node, tag: str) -> float:
+        value = node.find(f"{tag}/exact")
+        if value is None or value.text is None:
+            return 0.0
+        try:
+            return float(value.text)
+        except ValueError:  # refused by the import as not finite, naming the state
+            return math.nan
+
+    out = {}
+    for problem in fromstring(data).iter("planningProblem"):
+        init = problem.find("initialState")
+        if init is not None and problem.get("id", "").lstrip("-").isdigit():
+            out[int(problem.get("id"))] = (exact(init, "yawRate"), exact(init, "slipAngle"))
+    return out
 
 
 def checked_xml(path: Path, root_tag: str, what: str) -> bytes:
@@ -212,10 +239,17 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     k0 = int(init.time_step)
     start = [float(init.position[0]), float(init.position[1]), float(init.orientation)]
     v0 = float(getattr(init, "velocity", 0.0) or 0.0)
-    if not all(math.isfinite(x) for x in (*start, v0)):
+    # the closed loop's plant starts turning and sliding as declared (absent: 0)
+    yaw_rate, sideslip = cr.initial_turning.get(planning_problem, (0.0, 0.0))
+    if not all(math.isfinite(x) for x in (*start, v0, yaw_rate, sideslip)):
         raise CommonRoadError(f"{cr.path}: planning problem {planning_problem}: the initial "
-                              f"state is not finite (position, orientation, velocity: "
-                              f"{_rounded(start)}, {v0})")
+                              f"state is not finite (position, orientation, velocity, yaw "
+                              f"rate, slip angle: {_rounded(start)}, {v0}, {yaw_rate}, "
+                              f"{sideslip})")
+    if abs(sideslip) > math.pi / 2:
+        raise CommonRoadError(f"{cr.path}: planning problem {planning_problem}: the initial "
+                              f"slip angle {sideslip:.4f} rad is outside [-pi/2, pi/2] (a car "
+                              f"rolling backwards: mplib plans forwards only)")
 
     net = scen.lanelet_network
     start_lanelet = _lanelet_at(net, start[:2])
@@ -271,7 +305,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "library": library,
         "road": {"area": rings, "centerline": centerline, "lanes": 1,
                  "lane_width": round(lane_width, 3)},
-        "start": {"pose": [float(v) for v in start], "trim": trim, "speed": v0},
+        "start": {"pose": [float(v) for v in start], "trim": trim, "speed": v0,
+                  "yaw_rate": yaw_rate, "sideslip": sideslip},
         "reference": {"kind": "lane_center", "lane": 0},
         "obstacles": obstacles,
         # a CommonRoad goal is met by any state of the trajectory, mid-primitive too

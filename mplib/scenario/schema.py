@@ -126,11 +126,31 @@ class StartConfig:
     trim: str = bounded(doc="the start trim's name", pattern=NAME_PATTERN)
     speed: float | None = bounded(None, doc="initial speed ‖(ẋ, ẏ)‖ [m/s] where it is no "
                                   "trim's (a CommonRoad start); None: the trim's", ge=0.0)
+    yaw_rate: float | None = bounded(None, doc="initial yaw rate ψ̇ [rad/s] of the closed "
+                                     "loop's plant; None: the trim's (0 with ``speed``)")
+    sideslip: float | None = bounded(None, doc="initial sideslip β = atan2(ẏ, ẋ) [rad] of "
+                                     "the closed loop's plant; None: the trim's (0 with "
+                                     "``speed``)", ge=-math.pi / 2, le=math.pi / 2)
 
     def __post_init__(self) -> None:
         check_length(self.pose, 3, "pose", "[X, Y, psi] (m, m, rad)")
         if not self.trim:
             raise ValueError("trim: expected a trim name, found ''")
+
+    def body_state(self, trim_body_state: ArrayLike) -> np.ndarray:
+        """The initial body velocities [ẋ m/s, ẏ m/s, ψ̇ rad/s]: the start trim's
+        ``trim_body_state``, with the declared ``speed`` (straight ahead unless a
+        ``sideslip`` is declared), ``sideslip`` and ``yaw_rate`` in place of the trim's."""
+        vx, vy, yaw_rate = np.asarray(trim_body_state, float)
+        declared = self.speed is not None  # a start between trims: not turning unless declared
+        if declared or self.sideslip is not None:
+            speed = self.speed if self.speed is not None else math.hypot(vx, vy)
+            beta = (self.sideslip if self.sideslip is not None
+                    else 0.0 if declared else math.atan2(vy, vx))
+            vx, vy = speed * math.cos(beta), speed * math.sin(beta)
+        if self.yaw_rate is not None or declared:
+            yaw_rate = self.yaw_rate if self.yaw_rate is not None else 0.0
+        return np.array([vx, vy, yaw_rate])
 
 
 @dataclass(frozen=True)

@@ -261,11 +261,10 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
     dt, Hp = sim.control_dt, sim.mpc.horizon
     n_steps = round(sim.duration / dt)
     replan_every = max(1, round(sim.replan_dt / dt))
-    # the plant starts at the true initial state: the start speed where it is no trim's
-    # (straight ahead at it, the start trim's input), else the trim's
-    start_body = (start_trim.body_state if scen.start.speed is None
-                  else np.array([scen.start.speed, 0.0, 0.0]))
-    x = plant.initial_state(np.r_[scen.start.pose, start_body], start_trim.input)
+    # the plant starts at the true initial state: the declared speed, sideslip and yaw rate
+    # where they are given (with the start trim's input), else the trim's
+    x = plant.initial_state(np.r_[scen.start.pose, scen.start.body_state(start_trim.body_state)],
+                            start_trim.input)
     u = start_trim.input.copy()
     mpc.reset(u)
     log = RunLog()

@@ -632,6 +632,39 @@ def test_us101_plan_and_run_start_at_the_exact_initial_state(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_declared_yaw_rate_and_slip_angle_start_the_run_and_its_solution(tmp_path):
+    """USA_US101-3_3 with its initial state yawing at 0.03 rad/s and sliding at 0.01 rad
+    (the file declares 0): the import carries both into ``start``, and the solution of
+    simulate, the plant's true states, starts with them (1e-6), the position, heading and
+    speed still exact (commonroad-io drops both from an initial state without an
+    acceleration, as this one is: the import reads them from the XML)."""
+    import yaml
+
+    from mplib.adapters.commonroad_solution import read_solution
+
+    text = (DATA / "USA_US101-3_3_T-1.xml").read_text()
+    for old, new in [("<yawRate>\n        <exact>-0.0000</exact>",
+                      "<yawRate>\n        <exact>0.03</exact>"),
+                     ("<slipAngle>\n        <exact>0.0000</exact>",
+                      "<slipAngle>\n        <exact>0.01</exact>")]:
+        assert text.count(old) == 1
+        text = text.replace(old, new)
+    xml = tmp_path / "USA_US101-3_3_T-1.xml"
+    xml.write_text(text)
+    scenario, library = _solved(tmp_path, xml, "paper_car_mu090")
+    start = yaml.safe_load(scenario.read_text())["start"]
+    assert (start["yaw_rate"], start["sideslip"]) == (0.03, 0.01)
+    driven = tmp_path / "driven.xml"
+    res = runner.invoke(app, ["simulate", str(scenario), "--library", str(library),
+                              "--solution", str(driven), "--json"])
+    assert res.exit_code in (0, 4), res.output
+    assert max(_first_state_error(xml, driven)) < 1e-6
+    first = read_solution(driven).planning_problem_solutions[0].trajectory.state_list[0]
+    assert first.yaw_rate == pytest.approx(0.03, abs=1e-6)
+    assert first.slip_angle == pytest.approx(0.01, abs=1e-6)
+
+
+@pytest.mark.slow
 def test_simulate_solution_writes_the_executed_trajectory_and_it_round_trips(tmp_path):
     """The re-timed tutorial (as above) driven in the closed loop: the solution file holds the
     plant's true states at the scenario's time step from t = 0 (every second control step),

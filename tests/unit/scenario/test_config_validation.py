@@ -9,6 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -563,3 +564,26 @@ def test_a_new_config_class_in_the_plain_dataclass_style():
     assert str(info.value) == (
         "f: 2 errors: parts[0].size_m: expected a finite number (size [m]), found nan; "
         "parts[0]: unknown key 'wheels' (expected one of: name, size_m, horizon_s, gains)")
+
+
+def test_a_start_declares_its_yaw_rate_and_sideslip(tmp_path):
+    """``start.yaw_rate`` [rad/s] and ``start.sideslip`` [rad] replace the trim's (with a
+    declared ``speed``, a start between trims, they default to 0: straight ahead); a sideslip
+    beyond ±π/2 (rolling backwards) is refused in one line naming the key."""
+    from mplib.scenario.schema import StartConfig
+
+    trim = np.array([10.0, -0.5, 0.2])  # a turning trim: ẋ, ẏ [m/s], ψ̇ [rad/s]
+    np.testing.assert_array_equal(StartConfig([0, 0, 0], "t").body_state(trim), trim)
+    np.testing.assert_array_equal(StartConfig([0, 0, 0], "t", speed=9.65).body_state(trim),
+                                  [9.65, 0.0, 0.0])
+    v, beta, r = 9.65, 0.03, -0.12
+    got = StartConfig([0, 0, 0], "t", speed=v, yaw_rate=r, sideslip=beta).body_state(trim)
+    assert math.hypot(got[0], got[1]) == pytest.approx(v, abs=1e-12)
+    assert math.atan2(got[1], got[0]) == pytest.approx(beta, abs=1e-12) and got[2] == r
+    got = StartConfig([0, 0, 0], "t", sideslip=0.1).body_state(trim)  # the trim's speed
+    assert math.hypot(*got[:2]) == pytest.approx(math.hypot(*trim[:2]), abs=1e-12)
+    assert math.atan2(got[1], got[0]) == pytest.approx(0.1) and got[2] == trim[2]
+    data = shipped("scenarios")
+    data["start"]["sideslip"] = 2.0
+    message = refusal(load_scenario, write(tmp_path, data))
+    assert "start.sideslip" in message and "\n" not in message
