@@ -1,6 +1,7 @@
 """Figures for the search in (X, Y, ψ, q, t): expansions, time and the bound reached.
 
 Run: .venv/bin/python bench/bench_timed.py [--runs N] [--us101] [--closed-loop]
+     [--loop-runs N] [--shipped] [--dev NAME,... --family INDEX]
 On the synthetic overtaking scenarios of tests/data/timed (a car ahead at 5 m/s; without and
 with the goal time window [9, 12] s) and, with ``--us101``, on the CommonRoad scenario
 USA_US101-3_3_T-1 (12 moving cars; imported with paper_car_mu090, solve-dp about 100 s). The
@@ -14,6 +15,17 @@ node, same stages. ``--closed-loop`` also runs each scenario's closed loop (``si
 ``--loop-runs`` times with the prefilter and as often without (alternating), and prints the
 medians over the runs of its replanning queries' median, p95 and max [ms] against their
 limit, and how many hit it.
+
+Issue 20's figures (a replanning query's median ≤ 50 ms, its p95 ≤ the replanning period, no
+query over its limit by more than one expansion's time) are printed for the closed loops of
+``--shipped`` (every shipped scenario, each on a copy of its library) and ``--dev`` (dev-set
+CommonRoad files of ../shared/commonroad/dev, imported against the family ``--family``, whose
+copy in a temporary folder the value functions go into), ``--loop-runs`` runs each: medians
+over the runs of the replanning queries' median, p95 and max wall time [ms] and of their CPU
+time (``time.process_time`` around each ``Planner.plan`` of the loop: at a load above the
+cores the wall time of a time-limited query is the limit, its CPU time what the search
+needed), and the largest overrun beyond the limit over all runs, in expansions (a query's
+time over its limit divided by its time per expansion).
 """
 
 from __future__ import annotations
@@ -30,6 +42,10 @@ from unittest import mock
 
 ROOT = Path(__file__).resolve().parents[1]
 MPLIB = str(Path(sys.executable).parent / "mplib")
+# the dev set beside the project (../shared), or beside its worktrees' folder
+DEV = next((d for d in (ROOT.parent / "shared" / "commonroad" / "dev",
+                        ROOT.parent.parent / "shared" / "commonroad" / "dev") if d.is_dir()),
+           ROOT.parent / "shared" / "commonroad" / "dev")
 
 
 def _solve(scenario: Path, library: Path) -> None:
@@ -87,6 +103,103 @@ def _closed_loop(scenario: Path, library: Path, prefilter: bool) -> dict:
         return simulate(load_scenario(scenario), library).to_json()["queries"]
 
 
+def _loop_figures(scenario: Path, library: Path) -> dict:
+    """One closed loop's replanning-query figures: its summary's ``queries`` (wall time),
+    with each query's CPU time [s] (``cpu_s``, in query order) and the replanning period."""
+    import time
+
+    from mplib.planning.planner import Planner
+    from mplib.scenario.load import load_scenario
+    from mplib.sim.closed_loop import simulate
+
+    plan, cpu = Planner.plan, []
+
+    def timed(self, *a, **k):
+        start = time.process_time()
+        try:
+            return plan(self, *a, **k)
+        finally:
+            cpu.append(time.process_time() - start)
+
+    loaded = load_scenario(scenario)
+    with mock.patch.object(Planner, "plan", timed):
+        queries = simulate(loaded, library).to_json()["queries"]
+    return {**queries, "cpu_s": cpu, "replan_dt": loaded.scenario.sim.replan_dt}
+
+
+def _overrun(query: dict, limit: float) -> float:
+    """How far [expansions] a query ran beyond ``limit`` [s]: its time over the limit divided
+    by its time per expansion (0 within the limit)."""
+    over = query["time_s"] - limit
+    if over <= 0:
+        return 0.0
+    return over / (query["time_s"] / max(query["expansions"], 1))
+
+
+def _issue20_table(cases: list, runs: int) -> None:
+    print(f"\n{'replanning queries':<22} {'limit':>6} {'period':>6} {'n':>4} {'median':>7} "
+          f"{'p95':>7} {'max':>7} {'cpu med':>7} {'cpu p95':>7} {'hit':>4} {'over [exp]':>10} "
+          f" figures: median <= 50 ms, p95 <= period, overrun <= 1 expansion "
+          f"[ms; medians of {runs} runs]")
+    for name, scenario, library in cases:
+        loops = [_loop_figures(scenario, library) for _ in range(runs)]
+        limit, period = loops[0]["time_limit_s"], loops[0]["replan_dt"]
+        wall = [_median([r[f"replan_ms_{k}"] for r in loops]) for k in ("median", "p95", "max")]
+        cpu = [_median([1e3 * float(f(r["cpu_s"][1:])) if len(r["cpu_s"]) > 1 else None
+                        for r in loops]) for f in (statistics.median, _p95)]
+        over = max(_overrun(q, limit) for r in loops for q in r["items"][1:]) \
+            if any(len(r["items"]) > 1 for r in loops) else 0.0
+        cells = " ".join("      -" if v is None else f"{v:>7.1f}" for v in (*wall, *cpu))
+        verdict = ("-" if wall[0] is None else
+                   ", ".join(f"{k} {'met' if ok else 'MISSED'}" for k, ok in (
+                       ("median", wall[0] <= 50.0), ("p95", wall[1] <= 1e3 * period),
+                       ("overrun", over <= 1.0))))
+        print(f"{name:<22} {1e3 * limit:>6.0f} {1e3 * period:>6.0f} "
+              f"{_median([r['count'] for r in loops]):>4g} {cells} "
+              f"{_median([r['hit_limit'] for r in loops]):>4g} {over:>10.2f}  {verdict}",
+              flush=True)
+
+
+def _p95(values: list) -> float:
+    import numpy as np
+
+    return float(np.percentile(values, 95))
+
+
+def _loop_cases(args, tmp: Path) -> list:
+    """The closed loops of ``--shipped`` and ``--dev``, each scenario's value function solved
+    into a copy of its library (of the family, for the dev files)."""
+    from mplib.library.index import family_member
+    from mplib.scenario.load import load_scenario
+
+    cases = []
+    if args.shipped:
+        for scenario in sorted((ROOT / "mplib" / "data" / "configs" / "scenarios").glob("*.yaml")):
+            source = load_scenario(scenario).library_path
+            lib = tmp / "shipped" / source.name
+            if not lib.exists():
+                lib.parent.mkdir(exist_ok=True)
+                shutil.copy(source, lib)
+            _solve(scenario, lib)
+            cases.append((scenario.stem, scenario, lib))
+    if args.dev:
+        family = tmp / "family"
+        shutil.copytree(Path(args.family).parent, family,
+                        ignore=shutil.ignore_patterns(".cache", ".*.lock"))
+        index = family / Path(args.family).name
+        for name in args.dev.split(","):
+            scenario = tmp / f"{name}.yaml"
+            subprocess.run([MPLIB, "commonroad", "import", str(Path(args.dev_dir) /
+                                                              f"{name}.xml"),
+                            "--out", str(scenario), "--library", str(index)], check=True,
+                           capture_output=True)
+            loaded = load_scenario(scenario)
+            member = family_member(loaded.library_path, loaded.scenario.mu)[0]
+            _solve(scenario, member)
+            cases.append((name, scenario, member))
+    return cases
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=7)
@@ -94,10 +207,23 @@ def main() -> None:
     parser.add_argument("--closed-loop", action="store_true",
                         help="also each scenario's closed loop: its replanning queries")
     parser.add_argument("--loop-runs", type=int, default=3,
-                        help="closed loops per scenario and check (with --closed-loop)")
+                        help="closed loops per scenario and check (with --closed-loop, "
+                             "--shipped, --dev)")
+    parser.add_argument("--shipped", action="store_true",
+                        help="issue 20's figures on every shipped scenario's closed loop")
+    parser.add_argument("--dev", default="",
+                        help="issue 20's figures on these dev-set files (names, commas)")
+    parser.add_argument("--family", default=str(ROOT / "out" / "commonroad_dry" / "index.json"),
+                        help="the family index the --dev files are imported against")
+    parser.add_argument("--dev-dir", default=str(DEV), help="where the --dev files are")
+    parser.add_argument("--figures-only", action="store_true",
+                        help="only issue 20's figures (--shipped, --dev)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        if args.figures_only:
+            _issue20_table(_loop_cases(args, tmp), args.loop_runs)
+            return
         cases = []
         lib = tmp / "mu055.h5"
         shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
@@ -152,6 +278,8 @@ def main() -> None:
                           f"{1e3 * q['time_limit_s']:>10.1f} {q['count']:>7} {cells} "
                           f"{_median([r['hit_limit'] for r in runs]):>4g}  "
                           + ", ".join(f"{k} {v}" for k, v in q["statuses"].items() if v))
+        if args.shipped or args.dev:
+            _issue20_table(_loop_cases(args, tmp), args.loop_runs)
 
 
 def _median(values: list) -> float | None:
