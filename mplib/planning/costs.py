@@ -119,14 +119,15 @@ class CostModel:
         road, obstacle = self.body_margins(poses)
         return (road >= floor) & (obstacle >= floor)
 
-    def moving_distance(self, poses: np.ndarray, moving: MovingObstacles, t: float
-                        ) -> np.ndarray:
+    def moving_distance(self, poses: np.ndarray, moving: MovingObstacles, t: float,
+                        within: float = math.inf) -> np.ndarray:
         """A lower bound [m] on the distance from the body at poses (M, 3) to the moving
         obstacles at time t [s], negative where they overlap: the body rectangle's exact
         distance (:meth:`MovingObstacles.body_distance`), or the covering circles' where it
-        does not judge (one circle, a polygon obstacle)."""
+        does not judge (one circle, a polygon obstacle); so where it is below ``within``
+        [m], beyond it some value ≥ ``within`` (:func:`footprint_moving_distance`)."""
         return footprint_moving_distance(moving, poses, t, self.offsets, self.radius,
-                                         self._rectangle)
+                                         self._rectangle, within)
 
     def pose_free(self, poses: np.ndarray) -> np.ndarray:
         """Whether the footprint at poses (..., 3) is on the road and clear."""
@@ -517,26 +518,42 @@ class CostModel:
 
 def footprint_moving_distance(moving: MovingObstacles, poses: np.ndarray, times: ArrayLike,
                               offsets: np.ndarray, radius: float,
-                              rectangle: tuple[np.ndarray, float] | None) -> np.ndarray:
+                              rectangle: tuple[np.ndarray, float] | None,
+                              within: float = math.inf) -> np.ndarray:
     """The one measure of a footprint's clearance to moving obstacles, for the planner
     (:meth:`CostModel.moving_distance`) and the closed loop's summary alike: the distance
     [m] from the body at poses (M, 3) [X m, Y m, ψ rad] at times (M,) or one time [s] to the
     nearest moving obstacle present then (∞ where none is), ≤ 0 where they overlap.
 
     Against a rectangle or a disc (every CommonRoad obstacle) it is the exact distance of the
-    body rectangle ``rectangle`` (:func:`body_rectangle`: half sides, centre offset [m]); the
-    covering circles at ``offsets`` [m] of radius ``radius`` [m], which hold the body, give
-    a lower bound of it, used alone against any other polygon, or without a rectangle (one
-    circle)."""
+    body rectangle ``rectangle`` (:func:`body_rectangle`: half sides, centre offset [m]);
+    against any other polygon, or without a rectangle (one circle), the distance of the
+    covering circles at ``offsets`` [m] of radius ``radius`` [m], which hold the body: a
+    lower bound of it. The least over the obstacles.
+
+    It is so where it is below ``within`` [m]; beyond, it is some value ≥ ``within``: the
+    obstacles :meth:`~mplib.planning.moving.MovingObstacles.may_be_near` rules out of the
+    disc about the circles are not measured (a test of collision, ``within`` = 0, looks at
+    the few near the body, not at every car of the scene)."""
     poses = np.asarray(poses, float).reshape(-1, 3)
     times = np.broadcast_to(np.asarray(times, float), poses.shape[:1])
     cos, sin = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
     centres = np.stack([poses[:, 0:1] + offsets * cos, poses[:, 1:2] + offsets * sin], axis=-1)
-    circles = moving.distance(centres, times[:, None]).min(axis=-1) - radius
-    if rectangle is None:
+    only = np.ones((len(poses), len(moving)), bool)
+    if math.isfinite(within):  # every circle lies within ``reach`` of the middle one
+        middle = 0.5 * float(offsets.min() + offsets.max())
+        reach = 0.5 * float(offsets.max() - offsets.min()) + radius
+        only = moving.may_be_near(poses[:, :2] + middle * np.c_[cos, sin],
+                                  np.full(len(poses), reach), times, times, within)
+    # per obstacle the body's distance where it is exact, else the circles' (a lower bound)
+    body = moving.body_judged if rectangle is not None else np.zeros(len(moving), bool)
+    circles = moving.distance(centres, times[:, None], near=within + radius,
+                              only=(only & ~body)[:, None, :]).min(axis=-1) - radius
+    if not body.any():
         return circles
     half, centre_x = rectangle
-    return np.maximum(circles, moving.body_distance(poses, times, tuple(half), centre_x))
+    return np.minimum(circles, moving.body_distance(poses, times, tuple(half), centre_x,
+                                                    only=only & body))
 
 
 def body_rectangle(offsets: np.ndarray, radius: float

@@ -292,6 +292,25 @@ class MovingObstacles:
         return out
 
     @cached_property
+    def point_speed(self) -> float:
+        """The largest speed [m/s] of any point of any of them: its translational speed
+        plus |ψ̇|·reach, between poses (0 without motion). Computed once: every query of a
+        closed loop against these obstacles asks for it."""
+        speed = 0.0
+        for o in self.items:
+            if len(o.poses) > 1:
+                d = np.diff(o.poses, axis=0)
+                speed = max(speed, float((np.hypot(d[:, 0], d[:, 1])
+                                          + np.abs(d[:, 2]) * o.reach).max()) / o.dt)
+        return speed
+
+    @cached_property
+    def body_judged(self) -> np.ndarray:
+        """Which obstacles (O,) bool :meth:`body_distance` measures exactly: the rectangles
+        and the discs (for any other polygon it returns −∞)."""
+        return np.array([kind != "polygon" for kind, _, _ in self._shapes], bool)
+
+    @cached_property
     def _shapes(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """Each obstacle's shape for :meth:`body_distance`: ("box", centre, half sides),
         ("disc", centre, (radius,)) or ("polygon", ...) in its own frame [m]."""

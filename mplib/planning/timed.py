@@ -168,13 +168,7 @@ def moving_margin(batches, moving: MovingObstacles) -> float:
     bounds what a check at the nearer checked time misses.
     """
     step = max((b.timed.step for b in batches), default=0.0)
-    speed = 0.0
-    for o in moving.items:
-        if len(o.poses) > 1:
-            d = np.diff(o.poses, axis=0)
-            speed = max(speed, float((np.hypot(d[:, 0], d[:, 1])
-                                      + np.abs(d[:, 2]) * o.reach).max()) / o.dt)
-    return 0.5 * (step + speed * MOVING_CHECK_DT_S)
+    return 0.5 * (step + moving.point_speed * MOVING_CHECK_DT_S)
 
 
 def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
@@ -233,7 +227,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 if speeds is not None else "no goal state's speed interval holds")
         return result(None, None, f"{what} the speed of no planned trim ({found} m/s) and is "
                       "passed by no maneuver", None, 0)
-    if moving is not None and planner.costs.moving_distance(pose, moving, t0)[0] < 0:
+    if moving is not None and planner.costs.moving_distance(pose, moving, t0, within=0.0)[0] < 0:
         return result(None, None, f"the start pose collides with a moving obstacle at "
                       f"t0 = {t0:g} s", None, 0)
     if too_late(pose, t0):

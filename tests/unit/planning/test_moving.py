@@ -198,3 +198,33 @@ def test_body_distance_leaves_other_polygons_to_the_caller():
                               np.array([[10.0, 0.0, 0.0]]))
     d = MovingObstacles([triangle]).body_distance([[0.0, 0.0, 0.0]], [0.0], (2.0, 1.0))
     assert d[0] == -np.inf
+
+
+def test_the_footprint_distance_within_a_bound_is_exact_below_it_and_above_it_beyond():
+    """``footprint_moving_distance(..., within=w)``, which measures only the obstacles near
+    the body, equals the full measure where that is below w and is ≥ w elsewhere, against a
+    scene of turned cars, discs and a triangle (the start test of the timed search: w = 0)."""
+    from mplib.planning.costs import body_rectangle, footprint_moving_distance
+    from mplib.planning.geometry import Footprint
+
+    rng = np.random.default_rng(11)
+    items = [MovingObstacle(RECT, 0.0, 0.0, 1.0, np.c_[rng.uniform(-20, 20, (3, 2)),
+                                                       rng.uniform(-3, 3, 3)])
+             for _ in range(12)]
+    items += [MovingObstacle(np.array([[0.3, 0.0]]), 1.2, 0.0, 1.0,
+                             np.c_[rng.uniform(-20, 20, (3, 2)), np.zeros(3)]) for _ in range(4)]
+    items.append(MovingObstacle(np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 2.0]]), 0.0, 0.5, 1.0,
+                                np.array([[5.0, 5.0, 0.2], [6.0, 5.0, 0.2]])))
+    moving = MovingObstacles(items)
+    fp = Footprint(4.5, 1.6)
+    rectangle = body_rectangle(fp.offsets, fp.radius)
+    poses = np.c_[rng.uniform(-22, 22, (600, 2)), rng.uniform(-np.pi, np.pi, 600)]
+    times = rng.uniform(0.0, 2.0, 600)
+    full = footprint_moving_distance(moving, poses, times, fp.offsets, fp.radius, rectangle)
+    for within in (0.0, 0.5):
+        got = footprint_moving_distance(moving, poses, times, fp.offsets, fp.radius,
+                                        rectangle, within)
+        below = full < within
+        assert below.any() and (~below).any()
+        np.testing.assert_array_equal(got[below], full[below])
+        assert np.all(got[~below] >= within)
