@@ -37,6 +37,7 @@ import json
 import os
 import shutil
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -234,16 +235,39 @@ def peer_verdict(r: dict | None) -> str:
 
 
 def table(stems: list[str], ours: dict[str, dict], peers: dict[str, dict]) -> str:
-    lines = ["| scenario | mplib | mplib time [s] | peer | peer time [s] | mplib/peer |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| scenario | mplib | mplib time [s] | solve-dp [s] | solve-dp peak [MiB] | peer "
+             "| peer time [s] | mplib/peer |", "|---|---|---|---|---|---|---|---|"]
     for stem in stems:
         m, p = ours.get(stem), peers.get(stem)
         tm, tp = (m or {}).get("time_s"), (p or {}).get("wall_s")
         ratio = f"{tm / tp:.2f}" if tm and tp else "—"
         lines.append(" | ".join([
             f"| {stem}", mplib_verdict(m).replace("|", "/"), fmt(tm),
+            fmt((m or {}).get("solve_dp_s")), fmt((m or {}).get("solve_dp_peak_mib"), digits=0),
             peer_verdict(p).replace("|", "/"), fmt(tp), ratio + " |"]))
     return "\n".join(lines)
+
+
+def figures(ours: dict[str, dict], peers: dict[str, dict]) -> list[str]:
+    """Issue 20's figures over the rows: solve-dp's median and max [s] and its peak memory
+    [MiB] where it ran, and the median ratio mplib/peer over the scenarios both verify."""
+    solves = [r["solve_dp_s"] for r in ours.values()
+              if r.get("value_function") == "solved" and r.get("solve_dp_s") is not None]
+    peaks = [r["solve_dp_peak_mib"] for r in ours.values()
+             if r.get("solve_dp_peak_mib") is not None]
+    both = [ours[s]["time_s"] / peers[s]["wall_s"] for s in ours
+            if ours[s]["verified"] and s in peers and peers[s]["success"] and peers[s]["wall_s"]]
+    lines = []
+    if solves:
+        lines.append(f"solve-dp [s] over {len(solves)}: median {statistics.median(solves):.1f}, "
+                     f"max {max(solves):.1f}")
+    if peaks:
+        lines.append(f"solve-dp peak memory [MiB] over {len(peaks)}: median "
+                     f"{statistics.median(peaks):.0f}, max {max(peaks):.0f}")
+    if both:
+        lines.append(f"mplib/peer time over the {len(both)} both verify: median "
+                     f"{statistics.median(both):.2f}, range {min(both):.2f}-{max(both):.2f}")
+    return lines
 
 
 def rate(rows: dict[str, dict], key: str, n: int) -> str:
@@ -305,6 +329,8 @@ def main() -> None:
         print(f"mplib verified: {rate(ours, 'verified', len(stems))}")
     if peers:
         print(f"peer verified:  {rate(peers, 'success', len(stems))}")
+    for line in figures(ours, peers):
+        print(line)
     if args.json:
         args.json.write_text(json.dumps({"mplib": ours, "peer": peer_rows}, indent=1))
 

@@ -57,7 +57,7 @@ CHECK_KEYS = ("collision_free", "boundary_free", "enclosed", "goal_reached", "fe
 
 CSV_COLUMNS = ("file", "scenario", "planning_problem", "status", "verified", "stage",
                "reason", "solution", *CHECK_KEYS, "value_function", "cached",
-               *(f"{s}_s" for s in STAGES), "total_s")
+               *(f"{s}_s" for s in STAGES), "total_s", "solve_dp_peak_mib")
 """The columns of ``results.csv``, one row a task, as in ``results.json``'s ``rows``."""
 
 
@@ -92,7 +92,9 @@ def solve_task(xml: str, library: str, planning_problem: int | None, settings: d
         ``stage`` for ``reason``), ``verified``, ``stage`` (the last stage run),
         ``reason``, ``solution`` (None if none was written), the checker's parts
         (:data:`CHECK_KEYS`), ``value_function`` (``solved`` or ``cached``), the seconds of
-        each stage (``<stage>_s``) and ``total_s``.
+        each stage (``<stage>_s``), ``total_s`` and ``solve_dp_peak_mib``: the peak memory
+        the value-function solve allocated, measured (tracemalloc) [MiB]; None where it
+        did not run (a value function already stored, or a refusal before it).
     """
     row = _row(xml, planning_problem, "refused")
     t0 = time.perf_counter()
@@ -108,7 +110,8 @@ def _row(xml: str, planning_problem: int | None, status: str, reason: str = "") 
     """A task's row before any stage has run."""
     return {"file": xml, "scenario": Path(xml).stem, "planning_problem": planning_problem,
             "status": status, "verified": False, "stage": "", "reason": reason,
-            "solution": None, **dict.fromkeys(CHECK_KEYS), "value_function": None}
+            "solution": None, **dict.fromkeys(CHECK_KEYS), "value_function": None,
+            "solve_dp_peak_mib": None}
 
 
 def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
@@ -141,10 +144,11 @@ def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
         if value_function_fresh(stored, loaded):
             row["value_function"] = "cached"
         else:
-            written = solve_dp(loaded, library).path
-            assert written is not None  # solve_dp always writes into the library it used
-            stored = written
+            solved = solve_dp(loaded, library)
+            assert solved.path is not None  # solve_dp always writes into the library it used
+            stored = solved.path
             row["value_function"] = "solved"
+            row["solve_dp_peak_mib"] = round(solved.value.memory_bytes / 2**20, 1)
     with stage("plan"):
         planner, plan = plan_scenario(loaded, stored, max_expansions=settings["max_expansions"],
                                       time_limit_s=settings["time_limit_s"])

@@ -161,6 +161,7 @@ def test_a_folder_is_solved_verified_and_workers_do_not_change_the_results(tmp_p
         assert a["reason"].replace(str(lib1), "LIB") == b["reason"].replace(str(lib2), "LIB")
     us101 = _rows(tmp_path / "one")["USA_US101-3_3_T-1"]
     assert us101["value_function"] == "solved" and us101["solve_dp_s"] > 0
+    assert 1 < us101["solve_dp_peak_mib"] < 4096  # measured, and within the default budget
     (verdict,) = check_solution(US101, us101["solution"])  # the checker, independently
     assert verdict.passed and us101["verified"]
     # a rerun takes every task from the cache; a lost solution is solved again, from the
@@ -170,6 +171,7 @@ def test_a_folder_is_solved_verified_and_workers_do_not_change_the_results(tmp_p
     again = _solve(tmp_path, folder, lib1, tmp_path / "one", 1)
     assert again["counts"]["cached"] == 2
     assert _rows(tmp_path / "one")["USA_US101-3_3_T-1"]["value_function"] == "cached"
+    assert _rows(tmp_path / "one")["USA_US101-3_3_T-1"]["solve_dp_peak_mib"] is None
     assert Path(us101["solution"]).is_file()
 
 
