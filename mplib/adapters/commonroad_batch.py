@@ -57,7 +57,7 @@ CHECK_KEYS = ("collision_free", "boundary_free", "enclosed", "goal_reached", "fe
 
 CSV_COLUMNS = ("file", "scenario", "planning_problem", "status", "verified", "stage",
                "reason", "solution", *CHECK_KEYS, "value_function", "cached",
-               *(f"{s}_s" for s in STAGES), "total_s", "solve_dp_peak_mib")
+               *(f"{s}_s" for s in STAGES), "total_s", "solve_dp_peak_mib", "combined_solution")
 """The columns of ``results.csv``, one row a task, as in ``results.json``'s ``rows``."""
 
 
@@ -111,7 +111,7 @@ def _row(xml: str, planning_problem: int | None, status: str, reason: str = "") 
     return {"file": xml, "scenario": Path(xml).stem, "planning_problem": planning_problem,
             "status": status, "verified": False, "stage": "", "reason": reason,
             "solution": None, **dict.fromkeys(CHECK_KEYS), "value_function": None,
-            "solve_dp_peak_mib": None}
+            "solve_dp_peak_mib": None, "combined_solution": None}
 
 
 def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
@@ -174,7 +174,8 @@ def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
         row["reason"] = f"the checker fails: {', '.join(failed)}"
         if failed == ["valid_solution"] and len(planning_problem_ids(Path(xml))) > 1:
             row["reason"] += (" (it wants every planning problem of the file in one solution: "
-                              "mplib plan FILE --planning-problem all --solution OUT.xml)")
+                              "with --planning-problem all the batch writes one when every "
+                              "problem has a plan)")
 
 
 class _Timer:
@@ -388,6 +389,9 @@ def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Pat
     finally:
         if owned and executor is not None:
             executor.close()
+    if planning_problem == "all":
+        for i, xml in enumerate(files):
+            _combine(xml, [rows[k] for k in sorted(rows) if k[0] == i], folder)
     ordered = [rows[k] for k in sorted(rows)]
     cached = sum(o.status == "cached" for o in runner.outcomes)
     result = BatchResult(folder, ordered, _counts(ordered, cached), time.perf_counter() - t0,
@@ -412,6 +416,43 @@ def _collect(rows: dict, where: tuple[int, int], args: tuple):
                            cached=False)
 
     return landed
+
+
+def _combine(xml: Path, rows: list[dict], folder: Path) -> None:
+    """A file of several planning problems, each with a solution: write them into one file,
+    ``<stem>_solution.xml`` (what the benchmark submits and the checker's ``valid_solution``
+    judges as a whole), check it, and give each row that file's verdict for its problem
+    (``combined_solution``; ``verified``, ``status``, the checker's parts and ``reason``
+    from it). Rows keep their own file in ``solution``, and the task cache its own row."""
+    from mplib.adapters.commonroad_solution import (
+        check_solution,
+        combined_solution_text,
+        is_solution_file,
+    )
+    from mplib.library.writer import atomic_text
+
+    for row in rows:
+        row["combined_solution"] = None
+    if len(rows) < 2 or any(r["solution"] is None for r in rows):
+        return  # one problem: its own file is the whole solution; else nothing to submit
+    combined = folder / f"{xml.stem}_solution.xml"
+    try:
+        atomic_text(combined, combined_solution_text([r["solution"] for r in rows]),
+                    kind="a CommonRoad solution", replaceable=is_solution_file,
+                    inputs=[xml], forceable=False)
+        verdicts = {v.planning_problem: v.to_json() for v in check_solution(xml, combined)}
+    except MplibError as exc:
+        for row in rows:
+            row["reason"] = f"the combined solution: {' '.join(str(exc).split())}"
+        return
+    for row in rows:
+        verdict = verdicts[row["planning_problem"]]
+        row.update({k: verdict.get(k) for k in CHECK_KEYS}, combined_solution=str(combined),
+                   verified=bool(verdict["passed"]))
+        row["status"] = "verified" if row["verified"] else "not verified"
+        failed = [k for k in CHECK_KEYS if verdict.get(k) is False]
+        row["reason"] = (f"the checker fails on {combined.name}: {', '.join(failed)}"
+                         if failed else "")
 
 
 def _solution_kept(cache, key: str):
@@ -490,5 +531,8 @@ def _is_results_json(path: Path) -> bool:
 
 
 def _is_results_csv(path: Path) -> bool:
+    """Our results.csv, of this version or an earlier one (whose header is a prefix of
+    :data:`CSV_COLUMNS`: columns are only ever added at the end)."""
     with open(path, "rb") as f:
-        return f.readline().decode("utf-8", "replace").strip() == ",".join(CSV_COLUMNS)
+        header = f.readline().decode("utf-8", "replace").strip().split(",")
+    return len(header) >= 4 and tuple(header) == CSV_COLUMNS[:len(header)]

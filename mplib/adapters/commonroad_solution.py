@@ -104,6 +104,34 @@ def solution_text(parts: Sequence[tuple[dict[str, np.ndarray], Any]], *,
     return CommonRoadSolutionWriter(solution).dump()
 
 
+def combined_solution_text(paths: Sequence[str | os.PathLike[str]]) -> str:
+    """One CommonRoad solution XML holding every planning-problem solution of ``paths``
+    (solution files of one scenario, each read by commonroad-io), in their order; its
+    computation time is their sum where each file states one.
+
+    Raises
+    ------
+    CommonRoadError
+        No file, an unreadable one, files of different scenarios or one planning problem
+        twice.
+    """
+    from commonroad.common.solution import CommonRoadSolutionWriter, Solution
+
+    if not paths:
+        raise CommonRoadError("no solution file to combine")
+    solutions = [read_solution(p) for p in paths]
+    if len({str(s.scenario_id) for s in solutions}) > 1:
+        raise CommonRoadError("one solution file holds the planning problems of one scenario")
+    parts = [pps for s in solutions for pps in s.planning_problem_solutions]
+    ids = [pps.planning_problem_id for pps in parts]
+    if len(set(ids)) < len(ids):
+        raise CommonRoadError(f"planning problems {ids}: one of them twice")
+    times = [s.computation_time for s in solutions]
+    return CommonRoadSolutionWriter(Solution(
+        solutions[0].scenario_id, parts,
+        computation_time=None if None in times else sum(times))).dump()
+
+
 def st_speed(vx: float, vy: float) -> tuple[float, float]:
     """The single-track model's speed v [m/s] and sideslip β [rad] of the body velocity
     (ẋ, ẏ) [m/s]: |β| ≤ π/2, and v < 0 when the car rolls backwards (CommonRoad's ST model

@@ -1,7 +1,8 @@
 """Issue 21 §2 and §4 end to end, with the real commands: a start at rest and one at 0.4 m/s
 each plan and drive (``simulate --solution``, closed loop) on a bmw_320i family, and
-``--planning-problem all`` writes one solution file for both, which the drivability checker
-verifies for each problem (kinematic feasibility and ``valid_solution`` included).
+``--planning-problem all`` writes one solution file for both (``commonroad solve`` too),
+which the drivability checker verifies for each problem (kinematic feasibility and
+``valid_solution`` included).
 
 The general family takes 7 min to build; these tests build a tiny one
 (``tests/data/families/bmw_low_speed.yaml``, 0-6 m/s), cached in pytest's cache folder by the
@@ -113,11 +114,14 @@ def test_starts_at_rest_and_at_0_4_mps_plan_and_drive_and_the_checker_verifies_b
 
 
 @pytest.mark.slow
-def test_commonroad_solve_all_writes_a_file_per_problem_and_its_rows_say_why_not_verified(
+def test_commonroad_solve_all_writes_a_file_per_problem_and_one_that_holds_them_all(
         low_speed_family, tmp_path):
-    """``commonroad solve --planning-problem all`` keeps a file (and a row) per problem; the
-    checker's valid_solution wants every problem in one file, and the row says so and names
-    the command that writes one."""
+    """``commonroad solve --planning-problem all`` keeps a file (and a row) per problem, and
+    writes the file the benchmark submits, both problems in one; each row carries that
+    file's verdict, which the checker gives independently, ``valid_solution`` included (a
+    file of one problem fails it: it wants every problem of the scenario)."""
+    from mplib.adapters.commonroad_solution import check_solution, read_solution
+
     out = tmp_path / "batch"
     res = runner.invoke(app, ["commonroad", "solve", str(LOW_SPEED), "--library",
                               str(low_speed_family), "--out", str(out), "--planning-problem",
@@ -125,9 +129,16 @@ def test_commonroad_solve_all_writes_a_file_per_problem_and_its_rows_say_why_not
     assert res.exit_code == 0, res.output
     rows = json.loads(res.stdout)["rows"]
     assert [r["planning_problem"] for r in rows] == [1, 2]
-    for r in rows:
-        assert Path(r["solution"]).name == f"ZAM_LowSpeed-1_1_T-1_pp{r['planning_problem']}" \
-            "_solution.xml"
-        assert r["goal_reached"] and r["feasible"] and r["collision_free"]
-        assert r["valid_solution"] is False and r["status"] == "not verified"
-        assert "--planning-problem all --solution" in r["reason"]
+    combined = out / "ZAM_LowSpeed-1_1_T-1_solution.xml"
+    written = read_solution(combined).planning_problem_solutions
+    assert [p.planning_problem_id for p in written] == [1, 2]
+    for r, verdict in zip(rows, _check(combined), strict=True):
+        own = Path(r["solution"])
+        assert own.name == f"ZAM_LowSpeed-1_1_T-1_pp{r['planning_problem']}_solution.xml"
+        assert own.is_file()
+        (alone,) = check_solution(LOW_SPEED, own)
+        assert alone.valid_solution is False and "must be solved" in alone.valid_solution_message
+        assert r["combined_solution"] == str(combined)
+        assert verdict["passed"] and verdict["valid_solution"]
+        assert r["verified"] and r["status"] == "verified" and r["reason"] == ""
+        assert r["valid_solution"] is True and r["goal_reached"] and r["feasible"]
