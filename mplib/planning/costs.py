@@ -549,7 +549,7 @@ def footprint_moving_distance(moving: MovingObstacles, poses: np.ndarray, times:
     body = moving.body_judged if rectangle is not None else np.zeros(len(moving), bool)
     circles = moving.distance(centres, times[:, None], near=within + radius,
                               only=(only & ~body)[:, None, :]).min(axis=-1) - radius
-    if not body.any():
+    if rectangle is None or not body.any():
         return circles
     half, centre_x = rectangle
     return np.minimum(circles, moving.body_distance(poses, times, tuple(half), centre_x,
