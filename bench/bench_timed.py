@@ -23,9 +23,10 @@ CommonRoad files of ../shared/commonroad/dev, imported against the family ``--fa
 copy in a temporary folder the value functions go into), ``--loop-runs`` runs each: medians
 over the runs of the replanning queries' median, p95 and max wall time [ms] and of their CPU
 time (``time.process_time`` around each ``Planner.plan`` of the loop: at a load above the
-cores the wall time of a time-limited query is the limit, its CPU time what the search
-needed), and the largest overrun beyond the limit over all runs, in expansions (a query's
-time over its limit divided by its time per expansion).
+cores the wall time of a time-limited query is about the limit, its CPU time the share of
+a core it got meanwhile), and the largest overrun beyond the limit over all runs, in
+expansions (a search's time over its limit divided by the time of the expansion in progress
+when the limit passed, from the search's own clock readings).
 """
 
 from __future__ import annotations
@@ -105,14 +106,16 @@ def _closed_loop(scenario: Path, library: Path, prefilter: bool) -> dict:
 
 def _loop_figures(scenario: Path, library: Path) -> dict:
     """One closed loop's replanning-query figures: its summary's ``queries`` (wall time),
-    with each query's CPU time [s] (``cpu_s``, in query order) and the replanning period."""
+    with each query's CPU time [s] (``cpu_s``, in query order), the overrun of each timed
+    search beyond its limit (``overruns``, :func:`_overrun`) and the replanning period."""
     import time
 
+    from mplib.planning import planner as planners
     from mplib.planning.planner import Planner
     from mplib.scenario.load import load_scenario
     from mplib.sim.closed_loop import simulate
 
-    plan, cpu = Planner.plan, []
+    plan, search, cpu, overruns = Planner.plan, planners.timed_search, [], []
 
     def timed(self, *a, **k):
         start = time.process_time()
@@ -121,19 +124,38 @@ def _loop_figures(scenario: Path, library: Path) -> dict:
         finally:
             cpu.append(time.process_time() - start)
 
+    def clocked(*a, **k):  # the search's clock, read before every expansion, recorded
+        stamps: list[float] = []
+
+        def clock() -> float:
+            stamps.append(time.perf_counter())
+            return stamps[-1]
+
+        found = search(*a, clock=clock, **k)
+        limit = a[6] if len(a) > 6 else k.get("time_limit_s")
+        if limit is not None:
+            overruns.append(_overrun(stamps, limit))
+        return found
+
     loaded = load_scenario(scenario)
-    with mock.patch.object(Planner, "plan", timed):
+    with mock.patch.object(Planner, "plan", timed), \
+            mock.patch.object(planners, "timed_search", clocked):
         queries = simulate(loaded, library).to_json()["queries"]
-    return {**queries, "cpu_s": cpu, "replan_dt": loaded.scenario.sim.replan_dt}
+    return {**queries, "cpu_s": cpu, "overruns": overruns,
+            "replan_dt": loaded.scenario.sim.replan_dt}
 
 
-def _overrun(query: dict, limit: float) -> float:
-    """How far [expansions] a query ran beyond ``limit`` [s]: its time over the limit divided
-    by its time per expansion (0 within the limit)."""
-    over = query["time_s"] - limit
+def _overrun(stamps: list[float], limit: float) -> float:
+    """How far [expansions] a search ran beyond ``limit`` [s]: its time over the limit
+    divided by the time of the expansion in progress when the limit passed (between the two
+    clock readings about it; the set-up before the first, or the end after the last,
+    count as one). 0 within the limit. ``stamps``: its clock readings, the first at its
+    start, the last at its end [s]."""
+    over = stamps[-1] - stamps[0] - limit
     if over <= 0:
         return 0.0
-    return over / (query["time_s"] / max(query["expansions"], 1))
+    k = next(i for i, t in enumerate(stamps) if t - stamps[0] > limit)
+    return over / (stamps[k] - stamps[k - 1])
 
 
 def _issue20_table(cases: list, runs: int) -> None:
@@ -147,8 +169,7 @@ def _issue20_table(cases: list, runs: int) -> None:
         wall = [_median([r[f"replan_ms_{k}"] for r in loops]) for k in ("median", "p95", "max")]
         cpu = [_median([1e3 * float(f(r["cpu_s"][1:])) if len(r["cpu_s"]) > 1 else None
                         for r in loops]) for f in (statistics.median, _p95)]
-        over = max(_overrun(q, limit) for r in loops for q in r["items"][1:]) \
-            if any(len(r["items"]) > 1 for r in loops) else 0.0
+        over = max((o for r in loops for o in r["overruns"]), default=0.0)
         cells = " ".join("      -" if v is None else f"{v:>7.1f}" for v in (*wall, *cpu))
         verdict = ("-" if wall[0] is None else
                    ", ".join(f"{k} {'met' if ok else 'MISSED'}" for k, ok in (
