@@ -262,6 +262,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     if len(problems) > 1:  # a value function per planning problem
         name = f"{name}_pp{planning_problem}"
     grid = _grid(start, target, bounds, _reach(target, fastest, car[0]), notes)
+    circles = footprint_circles(net, chain, start, grid, car[:2], notes)
     mapping: dict[str, Any] = {
         "name": name,
         "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
@@ -278,7 +279,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "target": {**target, "along_paths": True},
         **({"primitives": {"allow": allow}} if allow else {}),
         "grid": grid,
-        "footprint": {"length_m": car[0], "width_m": car[1]},
+        "footprint": {"length_m": car[0], "width_m": car[1],
+                      **({"n": circles} if circles is not None else {})},
         "clothoid": {"offsets": offsets} if offsets else {},
         "sim": {**_sim(duration, dt), **({"brake_to_trim": brake} if brake else {})},
         "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
@@ -591,6 +593,112 @@ def _chain_centerline(net, chain: list[int], start) -> list:
     keep = np.r_[True, np.hypot(*np.diff(points, axis=0).T) > 1e-6]
     points = points[keep]
     return [_rounded(p) for p in points]
+
+
+MAX_CIRCLES = 10
+"""Most covering circles an import chooses for a narrow lane: past about 8 a circle more
+narrows the declared car's reach (:meth:`~mplib.planning.geometry.Footprint.lateral_reach`)
+by less than 1 cm while every check costs a circle more."""
+
+CROSS_SECTION_STEP_M = 1.0
+"""Spacing [m] of the road's cross-sections measured along the route for its narrowest
+lane (:func:`route_widths`): the DP grid's position step."""
+
+
+def route_widths(net, chain: list[int], start, grid: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Width [m] of the drivable area across the route, and where [m] it is measured.
+
+    The route is the centre line of the lanelet ``chain`` (:func:`_lanelet_chain`) from the
+    point nearest the start on, inside the DP ``grid``'s box, sampled every
+    :data:`CROSS_SECTION_STEP_M` (past the goal's centre too: a goal region is often a
+    whole lanelet, its centre next to the start, and a timed goal makes the car drive on).
+    Each width is the length of the piece, through the sample, of the drivable area's cut
+    along the centre line's normal there: a lanelet beside the route, in either direction, widens it
+    (the DP checks the circles against the union of the lanelets, as this does); a lane's
+    end does not narrow it (the cut is sideways).
+
+    Returns
+    -------
+    widths : ndarray (K,)
+    points : ndarray (K, 2)
+        K may be 0 (no route inside the box).
+    """
+    from shapely.geometry import LineString, Point
+
+    _, area = drivable_area(net)
+    line = np.asarray(_chain_centerline(net, chain, start), dtype=float)
+    if len(line) < 2:
+        return np.zeros(0), np.zeros((0, 2))
+    route = LineString(line)
+    s0, s1 = route.project(Point(start[:2])), route.length
+    (x_lo, x_hi, _), (y_lo, y_hi, _) = grid["x"], grid["y"]
+    reach = 2 * (x_hi - x_lo + y_hi - y_lo)  # longer than any cut inside the box
+    widths, points = [], []
+    for s in np.arange(s0, s1 + 1e-9, CROSS_SECTION_STEP_M):
+        p, ahead = route.interpolate(s), route.interpolate(min(s + 0.5, route.length))
+        behind = route.interpolate(max(s - 0.5, 0.0))
+        if not (x_lo <= p.x <= x_hi and y_lo <= p.y <= y_hi):
+            continue
+        tx, ty = ahead.x - behind.x, ahead.y - behind.y
+        norm = math.hypot(tx, ty)
+        if norm < 1e-9 or not area.covers(p):
+            continue
+        nx, ny = -ty / norm * reach, tx / norm * reach
+        cut = LineString([(p.x - nx, p.y - ny), (p.x + nx, p.y + ny)]).intersection(area)
+        piece = min(getattr(cut, "geoms", [cut]), key=lambda g: g.distance(p))
+        widths.append(piece.length)
+        points.append((p.x, p.y))
+    return np.asarray(widths, dtype=float), np.asarray(points, dtype=float).reshape(-1, 2)
+
+
+def footprint_circles(net, chain: list[int], start, grid: dict, size: tuple[float, float],
+                      notes: list[str]) -> int | None:
+    """The number of covering circles for the declared car on this route, or None for the
+    default ⌈length/width⌉ (:class:`~mplib.planning.geometry.Footprint`).
+
+    The smallest n ≥ ⌈length/width⌉, up to :data:`MAX_CIRCLES`, whose circles fit the
+    narrowest cross-section of the route (:func:`route_widths`) with the car on its centre
+    line turned up to half the DP's heading step off it (the DP's heading nodes lie up to
+    that far from the lane's heading), each circle checked with the DP's raster margin
+    (:data:`~mplib.planning.problem.RASTER_MARGIN_M`):
+    w/2 ≥ :meth:`~mplib.planning.geometry.Footprint.lateral_reach` + margin. Fewer circles
+    stick out further beside the body (3 circles of a 4.508 × 1.61 m car are 2.20 m
+    across), more cost a check each. A route whose narrowest section no n fits, or
+    narrower than the car plus the margins, keeps the default, and ``notes`` says so.
+    """
+    from mplib.planning.geometry import Footprint
+    from mplib.planning.problem import RASTER_MARGIN_M
+
+    widths, points = route_widths(net, chain, start, grid)
+    if widths.size == 0:
+        return None
+    k = int(np.argmin(widths))
+    width, where = float(widths[k]), f"({points[k][0]:.1f}, {points[k][1]:.1f})"
+    heading = math.radians(grid["psi_step_deg"] / 2)
+    default = Footprint(*size)
+    assert default.n is not None  # __post_init__ sets it
+
+    def room(n: int) -> float:  # clearance each side beyond the reach and the margin [m]
+        return width / 2 - Footprint(*size, n).lateral_reach(heading) - RASTER_MARGIN_M
+
+    if room(default.n) >= 0:
+        return None
+    fits = [n for n in range(default.n + 1, MAX_CIRCLES + 1) if room(n) >= 0]
+    text = (f"the route's narrowest cross-section is {width:.2f} m wide at {where}: the "
+            f"{default.n} covering circles of the car ({default.radius:.2f} m radius) plus "
+            f"the DP's margin {RASTER_MARGIN_M:.2f} m do not fit it with the car "
+            f"{grid['psi_step_deg'] / 2:g}° off the lane")
+    if fits:
+        notes.append(f"{text}: {fits[0]} circles ({Footprint(*size, fits[0]).radius:.2f} m "
+                     f"radius), {room(fits[0]):.2f} m clear each side")
+        return fits[0]
+    if width < size[1] + 2 * RASTER_MARGIN_M:
+        notes.append(f"{text}, nor does the car itself ({size[1]:g} m wide plus the margins): "
+                     "no plan fits through it")
+    else:
+        notes.append(f"{text}, nor do {MAX_CIRCLES} circles (short by {-room(MAX_CIRCLES):.2f}"
+                     " m each side): the DP may find no plan through it")
+    return None
 
 
 def _mean_width(lanelet) -> float:

@@ -154,6 +154,13 @@ class Footprint:
         assert self.n is not None  # __post_init__ sets it
         return -self.length / 2 + (np.arange(self.n) + 0.5) * self.length / self.n
 
+    def lateral_reach(self, heading_error: float = 0.0) -> float:
+        """How far [m] the circles reach sideways from a line through the CoG when the body
+        is turned ``heading_error`` [rad] off it: max |x_i|·|sin(heading_error)| + r. A lane
+        of width w holds the car on its centre line at that heading iff w/2 is at least
+        this plus the margin the circles are checked with."""
+        return float(np.abs(self.offsets).max() * abs(math.sin(heading_error)) + self.radius)
+
     def circle_centres(self, poses: ArrayLike) -> np.ndarray:
         """World positions of the circle centres, shape (..., n, 2) [m], for poses (..., 3)."""
         poses = np.asarray(poses, dtype=float)
