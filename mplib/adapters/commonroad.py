@@ -605,50 +605,59 @@ CROSS_SECTION_STEP_M = 1.0
 lane (:func:`route_widths`): the DP grid's position step."""
 
 
-def route_widths(net, chain: list[int], start, grid: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Width [m] of the drivable area across the route, and where [m] it is measured.
+@dataclass
+class RouteSections:
+    """The drivable area's cross-sections along the route (:func:`route_sections`)."""
+
+    points: np.ndarray
+    """Where each is measured, on the route's centre line (K, 2) [m]."""
+    width: np.ndarray
+    """The cut's width (K,) [m]."""
+    curvature: np.ndarray
+    """The centre line's curvature (K,) [1/m], its mean over the car's length."""
+
+
+def route_sections(net, chain: list[int], start, grid: dict, length: float
+                   ) -> RouteSections:
+    """The drivable area across the route, every :data:`CROSS_SECTION_STEP_M`.
 
     The route is the centre line of the lanelet ``chain`` (:func:`_lanelet_chain`) from the
-    point nearest the start on, inside the DP ``grid``'s box, sampled every
-    :data:`CROSS_SECTION_STEP_M` (past the goal's centre too: a goal region is often a
-    whole lanelet, its centre next to the start, and a timed goal makes the car drive on).
-    Each width is the length of the piece, through the sample, of the drivable area's cut
-    along the centre line's normal there: a lanelet beside the route, in either direction, widens it
-    (the DP checks the circles against the union of the lanelets, as this does); a lane's
-    end does not narrow it (the cut is sideways).
-
-    Returns
-    -------
-    widths : ndarray (K,)
-    points : ndarray (K, 2)
-        K may be 0 (no route inside the box).
+    point nearest the start on, inside the DP ``grid``'s box (past the goal's centre too:
+    a goal region is often a whole lanelet, its centre next to the start, and a timed goal
+    makes the car drive on). Each section is the piece, through the sample, of the drivable
+    area's cut along the centre line's normal there: a lanelet beside the route, in either
+    direction, widens it (the DP checks the circles against the union of the lanelets, as
+    this does); a lane's end does not narrow it (the cut is sideways). The curvature is the
+    turn of the centre line's heading over the car's ``length`` [m] about the sample.
     """
     from shapely.geometry import LineString, Point
 
     _, area = drivable_area(net)
     line = np.asarray(_chain_centerline(net, chain, start), dtype=float)
-    if len(line) < 2:
-        return np.zeros(0), np.zeros((0, 2))
-    route = LineString(line)
-    s0, s1 = route.project(Point(start[:2])), route.length
-    (x_lo, x_hi, _), (y_lo, y_hi, _) = grid["x"], grid["y"]
-    reach = 2 * (x_hi - x_lo + y_hi - y_lo)  # longer than any cut inside the box
-    widths, points = [], []
-    for s in np.arange(s0, s1 + 1e-9, CROSS_SECTION_STEP_M):
-        p, ahead = route.interpolate(s), route.interpolate(min(s + 0.5, route.length))
-        behind = route.interpolate(max(s - 0.5, 0.0))
-        if not (x_lo <= p.x <= x_hi and y_lo <= p.y <= y_hi):
-            continue
-        tx, ty = ahead.x - behind.x, ahead.y - behind.y
-        norm = math.hypot(tx, ty)
-        if norm < 1e-9 or not area.covers(p):
-            continue
-        nx, ny = -ty / norm * reach, tx / norm * reach
-        cut = LineString([(p.x - nx, p.y - ny), (p.x + nx, p.y + ny)]).intersection(area)
-        piece = min(getattr(cut, "geoms", [cut]), key=lambda g: g.distance(p))
-        widths.append(piece.length)
-        points.append((p.x, p.y))
-    return np.asarray(widths, dtype=float), np.asarray(points, dtype=float).reshape(-1, 2)
+    rows: list[tuple[float, float, float, float, float]] = []
+    route = LineString(line) if len(line) >= 2 else None
+    if route is not None:
+        (x_lo, x_hi, _), (y_lo, y_hi, _) = grid["x"], grid["y"]
+        reach = 2 * (x_hi - x_lo + y_hi - y_lo)  # longer than any cut inside the box
+
+        def heading(s: float) -> float:
+            a, b = route.interpolate(max(s - 0.5, 0.0)), route.interpolate(s + 0.5)
+            return math.atan2(b.y - a.y, b.x - a.x)
+
+        for s in np.arange(route.project(Point(start[:2])), route.length + 1e-9,
+                           CROSS_SECTION_STEP_M):
+            p = route.interpolate(s)
+            if not (x_lo <= p.x <= x_hi and y_lo <= p.y <= y_hi) or not area.covers(p):
+                continue
+            psi = heading(s)
+            nx, ny = -math.sin(psi) * reach, math.cos(psi) * reach
+            cut = LineString([(p.x - nx, p.y - ny), (p.x + nx, p.y + ny)]).intersection(area)
+            piece = min(getattr(cut, "geoms", [cut]), key=lambda g: g.distance(p))
+            lo, hi = max(s - length / 2, 0.0), min(s + length / 2, route.length)
+            turn = math.remainder(heading(hi) - heading(lo), 2 * math.pi)
+            rows.append((p.x, p.y, piece.length, turn / max(hi - lo, 1e-9)))
+    data = np.asarray(rows, dtype=float).reshape(-1, 4)
+    return RouteSections(data[:, :2], data[:, 2], data[:, 3])
 
 
 def footprint_circles(net, chain: list[int], start, grid: dict, size: tuple[float, float],
@@ -656,49 +665,64 @@ def footprint_circles(net, chain: list[int], start, grid: dict, size: tuple[floa
     """The number of covering circles for the declared car on this route, or None for the
     default ⌈length/width⌉ (:class:`~mplib.planning.geometry.Footprint`).
 
-    The smallest n ≥ ⌈length/width⌉, up to :data:`MAX_CIRCLES`, whose circles fit the
-    narrowest cross-section of the route (:func:`route_widths`) with the car on its centre
-    line turned up to half the DP's heading step off it (the DP's heading nodes lie up to
-    that far from the lane's heading), each circle checked with the DP's raster margin
-    (:data:`~mplib.planning.problem.RASTER_MARGIN_M`):
-    w/2 ≥ :meth:`~mplib.planning.geometry.Footprint.lateral_reach` + margin. Fewer circles
-    stick out further beside the body (3 circles of a 4.508 × 1.61 m car are 2.20 m
-    across), more cost a check each. A route whose narrowest section no n fits, or
-    narrower than the car plus the margins, keeps the default, and ``notes`` says so.
+    The smallest n ≥ ⌈length/width⌉, up to :data:`MAX_CIRCLES`, whose circles fit every
+    cross-section of the route (:func:`route_sections`) that some n fits, with the car in
+    the middle of the cut, turned up to half the DP's heading step off the lane (the DP's
+    heading nodes lie up to that far from it) on a line of the lane's curvature there, each
+    circle checked with the DP's raster margin (:data:`~mplib.planning.problem.RASTER_MARGIN_M`):
+    width/2 ≥ :meth:`~mplib.planning.geometry.Footprint.lateral_reach` + margin; what is
+    left over is the stated clearance. Fewer circles stick out further beside the body (3
+    circles of a 4.508 × 1.61 m car are 2.20 m across), more cost a check each. A section
+    that no n fits (a turn too tight for the car's ends, a lane narrower than the car plus
+    the margins) cannot choose n: ``notes`` names the narrowest; where the default fits every
+    other section it stays (None), and nothing is noted unless n changes or a section fits
+    no n.
     """
     from mplib.planning.geometry import Footprint
     from mplib.planning.problem import RASTER_MARGIN_M
 
-    widths, points = route_widths(net, chain, start, grid)
-    if widths.size == 0:
+    sections = route_sections(net, chain, start, grid, size[0])
+    if sections.points.size == 0:
         return None
-    k = int(np.argmin(widths))
-    width, where = float(widths[k]), f"({points[k][0]:.1f}, {points[k][1]:.1f})"
     heading = math.radians(grid["psi_step_deg"] / 2)
     default = Footprint(*size)
     assert default.n is not None  # __post_init__ sets it
 
-    def room(n: int) -> float:  # clearance each side beyond the reach and the margin [m]
-        return width / 2 - Footprint(*size, n).lateral_reach(heading) - RASTER_MARGIN_M
+    def room(n: int) -> np.ndarray:  # clearance [m] at each section beyond reach and margin
+        fp = Footprint(*size, n)
+        reach = np.array([fp.lateral_reach(heading, k) for k in sections.curvature])
+        return sections.width / 2 - reach - RASTER_MARGIN_M
 
-    if room(default.n) >= 0:
+    candidates = range(default.n, MAX_CIRCLES + 1)
+    rooms = np.array([room(n) for n in candidates])
+    fittable = (rooms >= 0).any(axis=0)
+    chosen = next((n for n, r in zip(candidates, rooms, strict=True)
+                   if (r[fittable] >= 0).all()), default.n)
+
+    def where(k: int) -> str:
+        x, y = sections.points[k]
+        return (f"{sections.width[k]:.2f} m wide at ({x:.1f}, {y:.1f}), curvature "
+                f"{sections.curvature[k]:.3f} 1/m")
+
+    if not fittable.all():
+        k = int(np.flatnonzero(~fittable)[np.argmin(rooms[-1][~fittable])])
+        why = ("narrower than the car plus the margins"
+               if sections.width[k] < size[1] + 2 * RASTER_MARGIN_M else
+               f"short by {-rooms[-1][k]:.2f} m even with {MAX_CIRCLES} circles")
+        notes.append(f"{int((~fittable).sum())} of the route's {fittable.size} cross-sections "
+                     f"fit no covering circles {grid['psi_step_deg'] / 2:g}° off the lane's "
+                     f"heading; the worst is {where(k)} ({why}): the DP may find no plan "
+                     "through it")
+    if chosen == default.n:
         return None
-    fits = [n for n in range(default.n + 1, MAX_CIRCLES + 1) if room(n) >= 0]
-    text = (f"the route's narrowest cross-section is {width:.2f} m wide at {where}: the "
-            f"{default.n} covering circles of the car ({default.radius:.2f} m radius) plus "
-            f"the DP's margin {RASTER_MARGIN_M:.2f} m do not fit it with the car "
-            f"{grid['psi_step_deg'] / 2:g}° off the lane")
-    if fits:
-        notes.append(f"{text}: {fits[0]} circles ({Footprint(*size, fits[0]).radius:.2f} m "
-                     f"radius), {room(fits[0]):.2f} m clear each side")
-        return fits[0]
-    if width < size[1] + 2 * RASTER_MARGIN_M:
-        notes.append(f"{text}, nor does the car itself ({size[1]:g} m wide plus the margins): "
-                     "no plan fits through it")
-    else:
-        notes.append(f"{text}, nor do {MAX_CIRCLES} circles (short by {-room(MAX_CIRCLES):.2f}"
-                     " m each side): the DP may find no plan through it")
-    return None
+    worst = room(default.n)
+    k = int(np.argmin(np.where(fittable, worst, np.inf)))
+    notes.append(f"the route is {where(k)}: the car's {default.n} covering circles "
+                 f"({default.radius:.2f} m radius) with the DP's margin "
+                 f"{RASTER_MARGIN_M:.2f} m do not fit it {grid['psi_step_deg'] / 2:g}° off "
+                 f"the lane's heading: {chosen} circles ({Footprint(*size, chosen).radius:.2f} "
+                 f"m radius), at least {room(chosen)[fittable].min():.2f} m clear of the edge")
+    return chosen
 
 
 def _mean_width(lanelet) -> float:

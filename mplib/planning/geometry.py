@@ -154,12 +154,19 @@ class Footprint:
         assert self.n is not None  # __post_init__ sets it
         return -self.length / 2 + (np.arange(self.n) + 0.5) * self.length / self.n
 
-    def lateral_reach(self, heading_error: float = 0.0) -> float:
-        """How far [m] the circles reach sideways from a line through the CoG when the body
-        is turned ``heading_error`` [rad] off it: max |x_i|·|sin(heading_error)| + r. A lane
-        of width w holds the car on its centre line at that heading iff w/2 is at least
-        this plus the margin the circles are checked with."""
-        return float(np.abs(self.offsets).max() * abs(math.sin(heading_error)) + self.radius)
+    def lateral_reach(self, heading_error: float = 0.0, curvature: float = 0.0) -> float:
+        """How far [m] the circles reach sideways from a centre line of ``curvature`` κ
+        [1/m] (0: straight) when the CoG is on it and the body is turned ``heading_error``
+        α [rad] off its heading, towards the outside of the curve (the worse side). A
+        circle centre at x_i along the body lies (√(1 + 2κ|x_i| sin|α| + κ²x_i²) − 1)/κ
+        outside the line (|x_i| sin|α| where straight; on a curve the body's ends stick out
+        over its outer side by about κx_i²/2 more), and its radius r beyond that; the
+        largest over the circles. A lane whose half-width is at least this plus the
+        margin the circles are checked with holds the car there."""
+        d, k, sa = np.abs(self.offsets), abs(curvature), abs(math.sin(heading_error))
+        # the same number as (√(…) − 1)/κ, and finite as κ → 0
+        out = (2 * d * sa + k * d * d) / (np.sqrt(1 + 2 * k * d * sa + (k * d) ** 2) + 1)
+        return float(out.max() + self.radius)
 
     def circle_centres(self, poses: ArrayLike) -> np.ndarray:
         """World positions of the circle centres, shape (..., n, 2) [m], for poses (..., 3)."""
