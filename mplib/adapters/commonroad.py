@@ -717,11 +717,18 @@ def footprint_circles(net, chain: list[int], start, grid: dict, size: tuple[floa
         return None
     worst = room(default.n)
     k = int(np.argmin(np.where(fittable, worst, np.inf)))
+    clear = float(room(chosen)[fittable].min())
+    fp = Footprint(*size, chosen)
+    along = float(np.min((sections.width / 2 - RASTER_MARGIN_M - np.array(
+        [fp.lateral_reach(0.0, c) for c in sections.curvature]))[fittable]))
     notes.append(f"the route is {where(k)}: the car's {default.n} covering circles "
                  f"({default.radius:.2f} m radius) with the DP's margin "
                  f"{RASTER_MARGIN_M:.2f} m do not fit it {grid['psi_step_deg'] / 2:g}° off "
-                 f"the lane's heading: {chosen} circles ({Footprint(*size, chosen).radius:.2f} "
-                 f"m radius), at least {room(chosen)[fittable].min():.2f} m clear of the edge")
+                 f"the lane's heading: {chosen} circles ({fp.radius:.2f} m radius), at least "
+                 f"{clear:.2f} m clear of the edge 5° off the lane (the car's centre has a "
+                 f"strip as narrow as {2 * clear:.2f} m across the lane to be in, "
+                 f"{2 * along:.2f} m along its heading: a grid {grid['x'][2]:g} m apart has "
+                 "nodes in it only in places)")
     return chosen
 
 
