@@ -125,3 +125,19 @@ def test_lateral_reach_is_the_circles_furthest_point_sideways(n):
     sampled = np.max(np.abs(centres_y[:, None] + fp.radius * np.sin(rim)))
     assert fp.lateral_reach(angle) == pytest.approx(sampled, abs=1e-6)
     assert fp.lateral_reach(0.0) == pytest.approx(fp.radius)
+
+
+@pytest.mark.parametrize("radius", [3.0, 30.0, 1e6])
+def test_lateral_reach_on_a_curve_is_the_distance_off_the_arc(radius):
+    """On a centre line of radius R, with the CoG on it and the body turned 5° outwards:
+    the largest distance of a circle's rim from the arc, found from the circle centres'
+    distances to the arc's centre, equals lateral_reach(5°, 1/R) (and tends to the
+    straight value as R grows)."""
+    fp, angle = Footprint(4.508, 1.61, 5), math.radians(5.0)
+    # CoG at the origin heading along +x, the arc's centre at (0, R) (a left turn); turned
+    # outwards is a turn to the right
+    centres = np.column_stack([fp.offsets * math.cos(-angle), fp.offsets * math.sin(-angle)])
+    off_arc = np.hypot(centres[:, 0], centres[:, 1] - radius) - radius
+    assert fp.lateral_reach(angle, 1 / radius) == pytest.approx(off_arc.max() + fp.radius,
+                                                                abs=1e-6)
+    assert fp.lateral_reach(angle, 1 / radius) >= fp.lateral_reach(angle) - 1e-9
