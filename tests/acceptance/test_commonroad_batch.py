@@ -10,6 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from mplib.cli import app
+from mplib.errors import MplibError
 from mplib.resources import shipped
 from tests.helpers import one_line_error
 
@@ -190,3 +191,20 @@ def test_through_a_dask_scheduler_the_rows_equal_the_serial_ones(tmp_path):
     keep = ("scenario", "status", "stage", "reason", "solution")
     assert [{k: r[k] for k in keep} for r in rows] == [
         {k: r[k] for k in keep} for r in serial.rows]
+
+
+def test_results_of_an_earlier_version_are_replaced_and_a_users_csv_is_not(tmp_path):
+    """results.csv only ever gains columns at the end: an earlier version's header (a
+    prefix of today's) is ours to replace; a file of other columns is refused, untouched."""
+    folder = _folder(tmp_path, TUTORIAL)
+    lib, out = _library(tmp_path), tmp_path / "out"
+    out.mkdir()
+    (out / "results.csv").write_text(",".join(CSV_COLUMNS[:-2]) + "\nold,row\n")
+    solve_batch([folder], lib, out, executor=SerialExecutor())
+    assert (out / "results.csv").read_text().splitlines()[0] == ",".join(CSV_COLUMNS)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "results.csv").write_text("name,score\nalice,3\n")
+    with pytest.raises(MplibError, match=r"results\.csv"):
+        solve_batch([folder], lib, mine, executor=SerialExecutor())
+    assert (mine / "results.csv").read_text() == "name,score\nalice,3\n"
