@@ -634,7 +634,7 @@ def route_sections(net, chain: list[int], start, grid: dict, length: float
 
     _, area = drivable_area(net)
     line = np.asarray(_chain_centerline(net, chain, start), dtype=float)
-    rows: list[tuple[float, float, float, float, float]] = []
+    rows: list[tuple[float, float, float, float]] = []
     route = LineString(line) if len(line) >= 2 else None
     if route is not None:
         (x_lo, x_hi, _), (y_lo, y_hi, _) = grid["x"], grid["y"]
