@@ -424,12 +424,25 @@ class Planner:
         whose end has J = ∞ (no way on to the target) are left out unless ``dead_ends``
         (the timed search goes on through them). ``exact_body``: a sample the covering
         circles find off the road or blocked is judged again with the body rectangle
-        (:meth:`CostModel.price`)."""
+        (:meth:`CostModel.price`), its margins at least the least of 0 and the node's own
+        (:meth:`_floor`)."""
         if q not in self._batches:
             self._expanded += 1
             here = float(self.value(pose, np.array([self.trims.index(q)]))[0])
             return [], np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0, bool), here
-        return self._priced(self._batches[q], pose, moving, t, margin, dead_ends, exact_body)
+        return self._priced(self._batches[q], pose, moving, t, margin, dead_ends, exact_body,
+                            floor=self._floor(pose) if exact_body else 0.0)
+
+    def _floor(self, pose: np.ndarray) -> float:
+        """The least body margin [m] a stage from ``pose`` may have: 0, or the node's own
+        where it is below 0. Only a query whose declared start is within the rasters' error
+        of the edge or an obstacle has such nodes (every other stage keeps its margins ≥ 0),
+        and along its plan the margin then never falls: a plan from a start that touches the
+        road edge may keep that distance (an entry stage of 0.12 s moves the car 1 m along
+        the edge) or move away from it, never closer."""
+        if self._start_floor >= 0.0:
+            return 0.0
+        return min(0.0, *(float(m) for m in self.costs.body_margins(pose)))
 
     @property
     def entering(self) -> bool:
@@ -588,7 +601,8 @@ class Planner:
         """The plan of the search in (X, Y, ψ, q, t) (:func:`timed_search`)."""
         predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
         # the rasters' own error (a declared start the true body fits was refused by it):
-        # the start's stages may be as close to the edge or an obstacle as the start
+        # the plan's stages may be as close to the edge or an obstacle as the start, never
+        # closer (:meth:`_floor`)
         self._start_floor = min(0.0, *(float(m) for m in self.costs.body_margins(pose)))
         if self._start_floor < -start_raster_tolerance(self.costs):
             found = None

@@ -504,3 +504,26 @@ def test_a_start_the_rasters_find_just_off_the_road_is_searched_within_their_err
     far = planner.plan(start(tolerance + 0.05), "straight", moving=moving)
     assert not far.feasible and far.search["expansions"] == 0
     assert "the body leaves the road by" in far.reason
+
+
+@pytest.mark.parametrize("off", [0.0, 0.05, 0.15])
+def test_a_plan_from_a_start_at_the_edge_keeps_its_distance_and_never_gets_closer(
+        timed_library, off):
+    """Regression (USA_US101-5_2: the body 0.00 m from the edge in truth, −0.03 m on the
+    rasters): only the start's own stages were allowed as close to the edge as the start,
+    so from the end of its first stage, still at the edge, every stage was refused (the
+    longest clear plan reached t = 2 s here). A stage from a node within the rasters' error
+    of the edge may now be as close as that node, never closer: the plan keeps or gains
+    distance, and meets the goal."""
+    scen, planner, moving = _setup(timed_library, "follow_time")
+    edge = planner.costs.body_margins(np.array(scen.start.pose))[0]
+    pose = np.array([120.0, scen.start.pose[1] - edge - off, 0.0])  # `off` past the edge
+    plan = planner.plan(pose, "straight", moving=moving)
+    assert plan.feasible and plan.arrival_time == pytest.approx(8.0)
+    ref = plan.reference(0.1)
+    assert min(_rectangle_clearance(planner.costs, moving, t, x, y, psi) for t, x, y, psi
+               in zip(ref["t"], ref["X"], ref["Y"], ref["psi"], strict=True)) > 0
+    road = planner.costs.body_margins(np.column_stack([ref["X"], ref["Y"], ref["psi"]]))[0]
+    assert road.min() >= -off - 1e-6
+    assert np.all(np.diff(np.minimum(road, 0.0)) >= -1e-6)  # never closer while below 0
+    assert planner._start_floor == 0.0  # the next query's own
