@@ -60,7 +60,7 @@ import numpy as np
 
 from mplib.planning.actions import Action, coast_action
 from mplib.planning.costs import MOVING_CHECK_DT_S
-from mplib.planning.geometry import target_set_contains
+from mplib.planning.geometry import TargetSet, target_set_contains
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
 
@@ -116,6 +116,21 @@ class Goal:
 
     def too_late(self, p: np.ndarray, t: float, fastest: float) -> bool:
         return self.time is not None and self.earliest(p, t, fastest) > self.time[1] + 1e-9
+
+    def parts_met(self, poses: np.ndarray, vx: np.ndarray) -> int:
+        """How far states (poses (M, 3), speeds ẋ (M,) [m/s]) get through the goal's parts,
+        for a refusal's reason: 0 none at its position, 1 at its position, 2 there with its
+        heading, 3 with its speed as well (−1 for no state)."""
+        if len(poses) == 0:
+            return -1
+        target = TargetSet(self.x, self.y, self.psi, self.polygons)
+        at = target.position(poses[:, :2])
+        if not at.any():
+            return 0
+        at &= target.heading(poses[:, 2])
+        if not at.any():
+            return 1
+        return 3 if np.any(at & self.speed_ok(vx)) else 2
 
 
 def goal_states(planner) -> list[Goal]:
@@ -242,7 +257,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     weight, passes = None, 0
     # for the reasons: earliest time in the target, earliest (bound on a) late arrival,
     # latest time any expanded node reached
-    seen = {"in_target": math.inf, "late": math.inf, "latest": t0}
+    seen = {"in_target": math.inf, "late": math.inf, "latest": t0, "parts": -1}
     qi = {q: i for i, q in enumerate(planner.trims)}
     j0 = float(planner.value(pose, np.array([qi[trim]]))[0])
     h0, tier0 = heuristic(pose, t0, j0)
@@ -288,7 +303,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                           _price_node(planner, p, q, t, moving, margin, goals, speed_ok, False))
                 if reuse:
                     cache[node_key] = priced
-            (acts, costs, ends, to_go), into = priced
+            (acts, costs, ends, to_go), into, parts = priced
+            seen["parts"] = max(seen["parts"], parts)
             for act, e, c in into:  # h = 0: they end in the goal
                 if best is None or g + c < best[0]:
                     counter += 1
@@ -364,36 +380,47 @@ def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float,
     acts, costs, ends, to_go, _, _ = (expand or planner._expand)(p, q, moving, t, margin,
                                                                  dead_ends=True,
                                                                  exact_body=True)
-    into = []
+    into, parts = [], -1
     if not from_start_in_goal:
         for goal, ok in zip(goals, speed_ok, strict=True):
             if goal.time is not None and ok[q]:
                 final = _coast_into_goal(planner, p, q, t, goal, moving, margin)
                 if final is not None:
                     into.append(final)
-        into += _goals_inside(planner, p, t, acts, moving, margin, goals)
+        inside, parts = _goals_inside(planner, p, t, acts, moving, margin, goals)
+        into += inside
     # every feasible successor, J = ∞ at its end included (the search's tier 1)
-    return (acts, costs, ends, to_go), into
+    return (acts, costs, ends, to_go), into, parts
 
 
 def _goals_inside(planner, p: np.ndarray, t: float, acts: list, moving, margin: float,
-                  goals: list[Goal]) -> list:
+                  goals: list[Goal]) -> tuple[list, int]:
     """The actions from (p, t) that meet a goal state at a scenario time step strictly
     inside them, each cut at the first such step and priced over the part driven:
-    [(truncated action, end pose, cost)]."""
+    [(truncated action, end pose, cost)]; and how far the states of the actions at the
+    time steps inside a goal's time window, their ends included, get through its parts
+    (:meth:`Goal.parts_met`, the best over the goals; for the refusal's reason)."""
     step = planner.goal_step_s
     c, s = math.cos(p[2]), math.sin(p[2])
-    out = []
+    out, parts = [], -1
     for act in acts:
         k = np.arange(math.ceil((t - 1e-9) / step), math.floor((t + act.duration) / step) + 1)
         taus = k * step - t
-        taus = taus[(taus > 1e-9) & (taus < act.duration - 1e-9)]
+        taus = taus[(taus > 1e-9) & (taus < act.duration + 1e-9)]
         if taus.size == 0:
             continue
         rel = np.stack([np.interp(taus, act.times, act.path[:, i]) for i in range(3)], -1)
         poses = np.stack([p[0] + c * rel[:, 0] - s * rel[:, 1],
                           p[1] + s * rel[:, 0] + c * rel[:, 1], p[2] + rel[:, 2]], -1)
         vx = np.interp(taus, act.times, act.body[:, 0])
+        for goal in goals:
+            if goal.time is not None:
+                window = (t + taus >= goal.time[0] - 1e-9) & (t + taus <= goal.time[1] + 1e-9)
+                parts = max(parts, goal.parts_met(poses[window], vx[window]))
+        inner = taus < act.duration - 1e-9  # a goal met at the end is the end node's
+        taus, poses, vx = taus[inner], poses[inner], vx[inner]
+        if taus.size == 0:
+            continue
         hit = np.zeros(taus.size, bool)
         for goal in goals:
             meets = goal.speed_ok(vx) & (poses[:, 0] >= goal.x[0]) & (
@@ -409,7 +436,7 @@ def _goals_inside(planner, p: np.ndarray, t: float, acts: list, moving, margin: 
         cost, ok, end = planner.costs.price(planner.costs.batch([cut]), p, moving, t, margin)
         if ok[0] and any(bool(g.contains(end[0])) for g in goals):
             out.append((cut, end[0], float(cost[0])))
-    return out
+    return out, parts
 
 
 def truncated(action: Action, tau: float) -> Action:
@@ -470,7 +497,7 @@ def _search_reason(planner, goals, moving, seen, exhausted, max_expansions,
     if all(g.time is not None for g in goals) and not exhausted and math.isfinite(
             seen["late"]) and (
             not math.isfinite(seen["in_target"])):
-        return _window_text(goals, seen["late"])
+        return _window_text(goals, seen["late"], seen["parts"])
     if speeds is not None and math.isfinite(seen["in_target"]) and not exhausted:
         return (f"the goal's speed interval [{speeds[0]:g}, {speeds[1]:g}] m/s cannot be met "
                 "in the target set")
@@ -491,14 +518,35 @@ def _search_reason(planner, goals, moving, seen, exhausted, max_expansions,
     return planner._infeasible_reason()
 
 
-def _window_text(goals: list[Goal], arrival: float) -> str:
+def _window_text(goals: list[Goal], arrival: float, parts: int = -1) -> str:
+    """The refusal of a goal's time window: the earliest arrival of the plans that were
+    dropped as too late (a bound from the goal's box), and, where the searched stages
+    were inside the window, the first part of the goal they never met there
+    (:meth:`Goal.parts_met`)."""
     if len(goals) > 1:
         return (f"the time windows of the goal's {len(goals)} alternative states cannot be "
                 f"met (earliest arrival {arrival:.2f} s)")
-    window = goals[0].time
+    goal = goals[0]
+    window = goal.time
     assert window is not None  # one goal state too late for: it has a time window
-    return (f"the goal's time window [{window[0]:g}, {window[1]:g}] s cannot be met "
+    text = (f"the goal's time window [{window[0]:g}, {window[1]:g}] s cannot be met "
             f"(earliest arrival {arrival:.2f} s)")
+    if parts == 0:
+        return (f"{text}; inside it no stage clear of the road edge and the obstacles "
+                "reaches the goal's position")
+    if parts == 1 and goal.psi is not None:
+        lo, hi = (math.degrees(v) for v in goal.psi)
+        return (f"{text}; inside it the stages clear of the road edge and the obstacles "
+                f"reach the goal's position, never with its heading in [{lo:.1f}, {hi:.1f}] "
+                "deg")
+    if parts == 2 and goal.speed is not None:
+        return (f"{text}; inside it the stages clear of the road edge and the obstacles "
+                f"reach the goal's position and heading, never with its speed in "
+                f"[{goal.speed[0]:g}, {goal.speed[1]:g}] m/s")
+    if parts == 3:
+        return (f"{text}; inside it the stages that meet the goal leave the road or touch "
+                "an obstacle before they meet it")
+    return text
 
 
 def state_key(pose: np.ndarray, trim: str, t: float | None = None) -> tuple:

@@ -260,6 +260,11 @@ GOALS = {  # name: target; the ego drives at 11 m/s from X = 120 m (tests/data/g
         {"x": [220.0, 230.0], "y": [-1.0, 1.0], "time": [1.0, 1.0]},
         {"x": [160.0, 165.0], "y": [-1.0, 1.0], "time": [4.0, 4.5]}]},
 }
+REFUSED = {  # goals no plan meets, for the reasons
+    # the left lane's near edge (Y 1-2 m) is crossed only mid-lane-change, never straight
+    "goal_heading_window": {"x": [125.0, 200.0], "y": [1.0, 2.0], "psi": [-0.02, 0.02],
+                            "time": [0.0, 4.0]},
+}
 
 
 @pytest.fixture(scope="module")
@@ -274,7 +279,7 @@ def goal_library(tmp_path_factory):
     shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", path)
     template = (DATA.parent / "goals" / "template.yaml").read_text()
     files = {}
-    for name, target in GOALS.items():
+    for name, target in {**GOALS, **REFUSED}.items():
         files[name] = tmp / f"{name}.yaml"
         files[name].write_text(template.replace("NAME", name).replace(
             "TARGET", json.dumps(target)))
@@ -303,6 +308,32 @@ def test_every_goal_kind_is_met(goal_library, name):
     assert any(met)
     if name == "goal_alternatives":
         assert met == [False, True]
+
+
+def test_a_window_refusal_names_the_goal_part_the_stages_never_meet_inside_it(goal_library):
+    """Regression (USA_US101-1_1_S-1: "the goal's time window [0.9, 1] s cannot be met
+    (earliest arrival 1.41 s)", a bound from the goal's box, which holds the start): the
+    refusal now says which part of the goal the stages inside the window never meet."""
+    _, plan = _goal_plan(goal_library, "goal_heading_window")
+    assert not plan.feasible
+    assert "the goal's time window [0, 4] s cannot be met" in plan.reason
+    assert plan.reason.endswith("reach the goal's position, never with its heading in "
+                                "[-1.1, 1.1] deg")
+
+
+def test_goal_parts_met_is_the_first_part_no_state_meets():
+    from mplib.planning.timed import Goal
+
+    goal = Goal(x=(0.0, 10.0), y=(-1.0, 1.0), psi=(-0.1, 0.1), time=(1.0, 2.0),
+                speed=(5.0, 6.0))
+    off, at, turned = [20.0, 0.0, 0.0], [5.0, 0.0, 0.0], [5.0, 0.0, 0.5]
+    assert goal.parts_met(np.zeros((0, 3)), np.zeros(0)) == -1
+    assert goal.parts_met(np.array([off]), np.array([5.5])) == 0
+    assert goal.parts_met(np.array([off, turned]), np.array([5.5, 5.5])) == 1
+    assert goal.parts_met(np.array([turned, at]), np.array([5.5, 9.0])) == 2
+    assert goal.parts_met(np.array([at]), np.array([5.5])) == 3
+    # each state meets the parts itself: position here, heading and speed elsewhere
+    assert goal.parts_met(np.array([turned, off]), np.array([9.0, 5.5])) == 1
 
 
 def test_a_goal_met_mid_maneuver_is_found_and_ends_the_plan_there(goal_library):
