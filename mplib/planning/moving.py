@@ -120,11 +120,33 @@ class MovingObstacles:
 
     ``prefilter=False`` makes :meth:`may_be_near` rule nothing out: every point is checked
     against every obstacle (the reference the prefilter is tested and measured against).
+    ``pad`` (O,) [m]: a clearance of each obstacle's own, taken off every distance to it
+    (:meth:`padded`; default 0).
     """
 
-    def __init__(self, items: Sequence[MovingObstacle] = (), prefilter: bool = True) -> None:
+    def __init__(self, items: Sequence[MovingObstacle] = (), prefilter: bool = True,
+                 pad: ArrayLike | None = None) -> None:
         self.items: tuple[MovingObstacle, ...] = tuple(items)
         self.prefilter = prefilter
+        self.pad = (np.zeros(len(self.items)) if pad is None
+                    else np.broadcast_to(np.asarray(pad, float), (len(self.items),)).copy())
+
+    def padded(self, pad: ArrayLike) -> MovingObstacles:
+        """The same obstacles with each one's distances less ``pad`` (O,) [m] (added to
+        what they have): as if each were that much larger."""
+        return MovingObstacles(self.items, self.prefilter, self.pad + np.asarray(pad, float))
+
+    def speeds(self) -> np.ndarray:
+        """Each obstacle's largest speed of a point of its shape [m/s] (O,): its reference
+        point's translational speed plus |ψ̇|·reach, over its trajectory's steps (0 for a
+        single pose)."""
+        out = np.zeros(len(self.items))
+        for k, o in enumerate(self.items):
+            if len(o.poses) > 1:
+                d = np.diff(o.poses, axis=0)
+                out[k] = float((np.hypot(d[:, 0], d[:, 1]) + np.abs(d[:, 2]) * o.reach).max()
+                               ) / o.dt
+        return out
 
     def __len__(self) -> int:
         return len(self.items)
@@ -166,7 +188,7 @@ class MovingObstacles:
         box_lo = np.minimum(lo[level, k, first], lo[level, k, other])  # (A, O, 2)
         box_hi = np.maximum(hi[level, k, first], hi[level, k, other])
         gap = np.hypot(*np.maximum(np.maximum(box_lo - c, c - box_hi), 0.0).transpose(2, 0, 1))
-        return present & (gap - r - reach < clearance + _PREFILTER_SLACK_M)
+        return present & (gap - r - reach - self.pad < clearance + _PREFILTER_SLACK_M)
 
     @cached_property
     def _sweep(self) -> tuple:
@@ -218,8 +240,9 @@ class MovingObstacles:
         if point.size == 0:
             return out.reshape(shape)
         rel = flat[point] - poses[:, :2]
+        pad = self.pad[k]
         d = np.hypot(*rel.T) - reach[k]
-        close = np.flatnonzero(d < near)
+        close = np.flatnonzero(d - pad < near)
         if close.size:
             c, n = np.cos(poses[close, 2]), np.sin(poses[close, 2])
             local = np.stack([c * rel[close, 0] + n * rel[close, 1],
@@ -227,7 +250,7 @@ class MovingObstacles:
             for j in np.unique(k[close]):
                 mine = k[close] == j
                 d[close[mine]] = self.items[j].signed_distance_local(local[mine])
-        np.minimum.at(out, point, d)
+        np.minimum.at(out, point, d - pad)
         return out.reshape(shape)
 
     def _pairs(self, t: np.ndarray, shape: tuple, only: ArrayLike | None
@@ -288,7 +311,7 @@ class MovingObstacles:
                 d[sel] = _box_distance(local, half_a) - shape_half[0]
                 continue
             d[sel] = _boxes_distance(rel, axes[sel], half_a, o_axes, shape_half)
-        np.minimum.at(out, point, d)
+        np.minimum.at(out, point, d - self.pad[k])
         return out
 
     @cached_property

@@ -5,8 +5,9 @@ time t [s]; an action from it is feasible when its placed path is on the road an
 the static obstacles (the value function's rasters; a sample the covering circles find
 blocked judged again with the body's fine disc cover) and, at the time t + the sample's time
 the path passes it, every footprint circle centre is at least the footprint radius +
-:func:`moving_margin` from every moving obstacle, or else the body rectangle itself at least
-:func:`moving_margin`, checked every :data:`~mplib.planning.costs.MOVING_CHECK_DT_S`
+:func:`moving_margin` + the obstacle's own margin (:func:`padded_for_checks`) from every moving
+obstacle, or else the body rectangle itself at least those margins, checked every
+:data:`~mplib.planning.costs.MOVING_CHECK_DT_S`
 (:meth:`~mplib.planning.costs.CostModel.price`, all the actions of a trim at once).
 
 Where J is ∞ (the DP, with its own margins, finds no way on) a successor is kept in a second
@@ -172,24 +173,26 @@ class TimedResult:
                 "hit_limit": self.hit_limit, "priced": self.priced}
 
 
-def moving_margin(batches, moving: MovingObstacles) -> float:
-    """Extra clearance [m] from the moving obstacles that covers the time between checks.
+def moving_margin(batches) -> float:
+    """The planned car's part [m] of the extra clearance from the moving obstacles that
+    covers the time between checks (each obstacle's own part: :func:`padded_for_checks`).
 
     The clearance is checked every :data:`~mplib.planning.costs.MOVING_CHECK_DT_S` = δ.
     Between two checks a footprint centre or a corner of the body rectangle moves at most s
-    (the batches' ``timed.step``) and
-    a point of an obstacle at most v·δ (v: its largest translational speed plus
-    |ψ̇|·reach). Distance is 1-Lipschitz in the relative position, so half of s + v·δ
-    bounds what a check at the nearer checked time misses.
+    (the batches' ``timed.step``) and a point of obstacle o at most v_o·δ (v_o: its largest
+    translational speed plus |ψ̇|·reach). Distance is 1-Lipschitz in the relative position,
+    so half of s + v_o·δ bounds what a check at the nearer checked time misses against o:
+    this is ½·s.
     """
-    step = max((b.timed.step for b in batches), default=0.0)
-    speed = 0.0
-    for o in moving.items:
-        if len(o.poses) > 1:
-            d = np.diff(o.poses, axis=0)
-            speed = max(speed, float((np.hypot(d[:, 0], d[:, 1])
-                                      + np.abs(d[:, 2]) * o.reach).max()) / o.dt)
-    return 0.5 * (step + speed * MOVING_CHECK_DT_S)
+    return 0.5 * max((b.timed.step for b in batches), default=0.0)
+
+
+def padded_for_checks(moving: MovingObstacles) -> MovingObstacles:
+    """The obstacles, each padded with its own part ½·v_o·δ of the clearance that covers
+    the time between checks (:func:`moving_margin`). Each its own, not the scenario's
+    fastest obstacle's for all: on USA_US101-5_2 one car at 18.3 m/s set 0.18 m for every
+    car, where the car passing beside the start, at about 12 m/s, needs 0.12 m."""
+    return moving.padded(0.5 * moving.speeds() * MOVING_CHECK_DT_S)
 
 
 def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
@@ -208,8 +211,10 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     moving = moving if moving is not None and len(moving) else None
     goals = goal_states(planner)
     speeds = goals[0].speed if len(goals) == 1 else None  # the refusal names one goal's
-    margin = (moving_margin([b for b, _ in planner._batches.values()], moving)
+    margin = (moving_margin([b for b, _ in planner._batches.values()])
               if moving is not None else 0.0)
+    start_moving = moving
+    moving = padded_for_checks(moving) if moving is not None else None
     fastest = max(math.hypot(*planner.lib.trims[q].body_state[:2]) for q in planner.trims)
     # per goal state, the trims whose speed meets it
     speed_ok = [{q: bool(g.speed_ok(planner.lib.trims[q].body_state[0])) for q in planner.trims}
@@ -248,7 +253,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 if speeds is not None else "no goal state's speed interval holds")
         return result(None, None, f"{what} the speed of no planned trim ({found} m/s) and is "
                       "passed by no maneuver", None, 0)
-    if moving is not None and planner.costs.moving_distance(pose, moving, t0)[0] < 0:
+    if moving is not None and planner.costs.moving_distance(pose, start_moving, t0)[0] < 0:
         return result(None, None, f"the start pose collides with a moving obstacle at "
                       f"t0 = {t0:g} s", None, 0)
     if too_late(pose, t0):
@@ -567,4 +572,5 @@ def unwind(node) -> list:
 
 
 __all__ = ["GOAL_TIME_STEP_S", "TIME_KEY_S", "WEIGHTS", "Goal", "TimedResult", "goal_states",
-           "moving_margin", "state_key", "timed_search", "truncated", "unwind"]
+           "moving_margin", "padded_for_checks", "state_key", "timed_search", "truncated",
+           "unwind"]

@@ -198,3 +198,34 @@ def test_body_distance_leaves_other_polygons_to_the_caller():
                               np.array([[10.0, 0.0, 0.0]]))
     d = MovingObstacles([triangle]).body_distance([[0.0, 0.0, 0.0]], [0.0], (2.0, 1.0))
     assert d[0] == -np.inf
+
+
+def test_a_pad_is_taken_off_every_distance_to_its_obstacle_and_nothing_else():
+    """``padded``: each obstacle's distances (points, rectangles) less its own pad; the
+    prefilter stays conservative for the padded distances."""
+    rng = np.random.default_rng(3)
+    t = np.arange(11) * 0.5
+    a = MovingObstacle(np.array([[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]), 0.0,
+                       0.0, 0.5, np.c_[5.0 * t, 0 * t, 0 * t])
+    b = MovingObstacle(np.array([[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]), 0.0,
+                       0.0, 0.5, np.c_[30.0 - 3.0 * t, 4.0 + 0 * t, 0 * t])
+    plain, pads = MovingObstacles([a, b]), np.array([0.3, 0.05])
+    padded = plain.padded(pads)
+    points = rng.uniform([-5.0, -3.0], [35.0, 7.0], (200, 2))
+    times = rng.uniform(0.0, 5.0, 200)
+    want = np.minimum(MovingObstacles([a]).distance(points, times) - pads[0],
+                      MovingObstacles([b]).distance(points, times) - pads[1])
+    np.testing.assert_allclose(padded.distance(points, times), want)
+    np.testing.assert_allclose(padded.distance(points, times, near=1.0)[want < 1.0],
+                               want[want < 1.0])
+    poses = np.c_[points, rng.uniform(-0.5, 0.5, 200)]
+    want = np.minimum(MovingObstacles([a]).body_distance(poses, times, (2.0, 0.8)) - pads[0],
+                      MovingObstacles([b]).body_distance(poses, times, (2.0, 0.8)) - pads[1])
+    np.testing.assert_allclose(padded.body_distance(poses, times, (2.0, 0.8)), want)
+    near = padded.may_be_near(points, np.full(200, 0.5), times - 0.1, times + 0.1, 0.5)
+    for k, obstacle in enumerate((a, b)):
+        exact = MovingObstacles([obstacle], prefilter=False)
+        for dt in (-0.1, 0.0, 0.1):
+            close = exact.distance(points, times + dt) - pads[k] < 1.0 - 1e-9
+            assert np.all(near[close, k])
+    np.testing.assert_allclose(plain.speeds(), [5.0, 3.0])

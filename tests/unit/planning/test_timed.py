@@ -11,7 +11,13 @@ from mplib.planning.actions import maneuver_action
 from mplib.planning.costs import CostModel
 from mplib.planning.moving import MovingObstacle, MovingObstacles
 from mplib.planning.planner import Planner
-from mplib.planning.timed import GOAL_TIME_STEP_S, moving_margin, timed_search, truncated
+from mplib.planning.timed import (
+    GOAL_TIME_STEP_S,
+    moving_margin,
+    padded_for_checks,
+    timed_search,
+    truncated,
+)
 from mplib.scenario.load import load_scenario
 from tests import paths
 from tests.conftest import ROOT
@@ -117,8 +123,8 @@ def test_moving_check_of_a_batch_matches_a_sample_by_sample_loop(timed_library):
     _, planner, moving = _setup(timed_library, "overtake")
     costs: CostModel = planner.costs
     batch, _ = planner._batches["straight"]
-    margin = moving_margin([batch], moving)
-    assert 0.0 < margin < 0.5  # half of (0.22 m ego + 0.1 m car) per 0.02 s
+    margin = moving_margin([batch])
+    assert 0.0 < margin < 0.2  # half of the 0.22 m a body corner moves per 0.02 s
     # from a pose behind the car, at a time when some actions reach it and some do not
     pose, t = np.array([148.0, 0.3, 0.05]), 1.0
     _, static_ok, _ = costs.price(batch, pose)
@@ -420,7 +426,7 @@ def test_prefilter_gives_the_feasibility_of_the_exact_check_on_a_crowded_road(ti
     _, planner, moving = _setup(timed_library, "overtake")
     fast, exact = _crowd(moving, True), _crowd(moving, False)
     batch, _ = planner._batches["straight"]
-    margin = moving_margin([batch], exact)
+    margin = moving_margin([batch])
     rng = np.random.default_rng(11)
     blocked = clear = 0
     for x, y, psi, t in rng.uniform([110.0, -1.0, -0.1, 0.0], [260.0, 4.5, 0.1, 12.0], (60, 4)):
@@ -467,8 +473,7 @@ def test_a_car_close_ahead_is_judged_with_the_body_not_its_covering_circles(time
     coasts = [k for k, a in enumerate(batch.actions) if a.kind == "coast"]
     speed = float(batch.actions[coasts[0]].body[0, 0])
     pose = np.array([150.0, 0.0, 0.0])
-    near = _follower(planner, 0.0, speed)
-    margin = moving_margin([batch], near)
+    margin = moving_margin([batch])
     clear = _follower(planner, margin + 0.1, speed)
     _, ok, _ = planner.costs.price(batch, pose, clear, 0.0, margin)
     assert ok[coasts].all()
@@ -558,3 +563,31 @@ def test_a_plan_from_a_start_at_the_edge_keeps_its_distance_and_never_gets_close
     assert road.min() >= -off - 1e-6
     assert np.all(np.diff(np.minimum(road, 0.0)) >= -1e-6)  # never closer while below 0
     assert planner._start_floor == 0.0  # the next query's own
+
+
+def test_each_moving_obstacle_is_checked_with_its_own_speeds_margin(timed_library):
+    """Regression (USA_US101-5_2): the margin that covers the time between checks took the
+    scenario's fastest obstacle (18.3 m/s there) for every obstacle, so a car passing beside
+    the plan at about 12 m/s blocked it. A car ahead at the plan's speed, clear of the body
+    by its own margin and 0.02 m, with a fast car far away: the coasts are feasible, and
+    with the fast car's margin for both they are not."""
+    from mplib.planning.costs import MOVING_CHECK_DT_S
+
+    _, planner, _ = _setup(timed_library, "overtake")
+    batch, _ = planner._batches["straight"]
+    coasts = [k for k, a in enumerate(batch.actions) if a.kind == "coast"]
+    speed = float(batch.actions[coasts[0]].body[0, 0])
+    pose = np.array([150.0, 0.0, 0.0])
+    margin = moving_margin([batch])
+    ahead = _follower(planner, margin + 0.5 * speed * MOVING_CHECK_DT_S + 0.02, speed)
+    t = np.arange(21) * 0.5
+    fast = MovingObstacle(CAR, 0.0, 0.0, 0.5, np.c_[400.0 - 40.0 * t, 6.0 + 0 * t, 0 * t])
+    both = MovingObstacles([*ahead.items, fast])
+    padded = padded_for_checks(both)
+    np.testing.assert_allclose(both.speeds(), [speed, 40.0])
+    np.testing.assert_allclose(padded.pad, 0.5 * MOVING_CHECK_DT_S * np.array([speed, 40.0]))
+    _, ok, _ = planner.costs.price(batch, pose, padded, 0.0, margin)
+    assert ok[coasts].all()
+    fastest = both.padded(np.full(2, 0.5 * 40.0 * MOVING_CHECK_DT_S))
+    _, ok, _ = planner.costs.price(batch, pose, fastest, 0.0, margin)
+    assert not ok[coasts].any()
