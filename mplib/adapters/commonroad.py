@@ -262,6 +262,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     if len(problems) > 1:  # a value function per planning problem
         name = f"{name}_pp{planning_problem}"
     grid = _grid(start, target, bounds, _reach(target, fastest, car[0]), notes)
+    circles = footprint_circles(net, chain, start, grid, car[:2], notes)
     mapping: dict[str, Any] = {
         "name": name,
         "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
@@ -278,7 +279,8 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         "target": {**target, "along_paths": True},
         **({"primitives": {"allow": allow}} if allow else {}),
         "grid": grid,
-        "footprint": {"length_m": car[0], "width_m": car[1]},
+        "footprint": {"length_m": car[0], "width_m": car[1],
+                      **({"n": circles} if circles is not None else {})},
         "clothoid": {"offsets": offsets} if offsets else {},
         "sim": {**_sim(duration, dt), **({"brake_to_trim": brake} if brake else {})},
         "source": {"format": "commonroad", "benchmark_id": str(scen.scenario_id),
@@ -591,6 +593,143 @@ def _chain_centerline(net, chain: list[int], start) -> list:
     keep = np.r_[True, np.hypot(*np.diff(points, axis=0).T) > 1e-6]
     points = points[keep]
     return [_rounded(p) for p in points]
+
+
+MAX_CIRCLES = 10
+"""Most covering circles an import chooses for a narrow lane: past about 8 a circle more
+narrows the declared car's reach (:meth:`~mplib.planning.geometry.Footprint.lateral_reach`)
+by less than 1 cm while every check costs a circle more."""
+
+CROSS_SECTION_STEP_M = 1.0
+"""Spacing [m] of the road's cross-sections measured along the route for its narrowest
+lane (:func:`route_widths`): the DP grid's position step."""
+
+
+@dataclass
+class RouteSections:
+    """The drivable area's cross-sections along the route (:func:`route_sections`)."""
+
+    points: np.ndarray
+    """Where each is measured, on the route's centre line (K, 2) [m]."""
+    width: np.ndarray
+    """The cut's width (K,) [m]."""
+    curvature: np.ndarray
+    """The centre line's curvature (K,) [1/m], its mean over the car's length."""
+
+
+def route_sections(net, chain: list[int], start, grid: dict, length: float
+                   ) -> RouteSections:
+    """The drivable area across the route, every :data:`CROSS_SECTION_STEP_M`.
+
+    The route is the centre line of the lanelet ``chain`` (:func:`_lanelet_chain`) from the
+    point nearest the start on, inside the DP ``grid``'s box (past the goal's centre too:
+    a goal region is often a whole lanelet, its centre next to the start, and a timed goal
+    makes the car drive on). Each section is the piece, through the sample, of the drivable
+    area's cut along the centre line's normal there: a lanelet beside the route, in either
+    direction, widens it (the DP checks the circles against the union of the lanelets, as
+    this does); a lane's end does not narrow it (the cut is sideways). The curvature is the
+    turn of the centre line's heading over the car's ``length`` [m] about the sample.
+    """
+    from shapely.geometry import LineString, Point
+
+    _, area = drivable_area(net)
+    line = np.asarray(_chain_centerline(net, chain, start), dtype=float)
+    rows: list[tuple[float, float, float, float]] = []
+    route = LineString(line) if len(line) >= 2 else None
+    if route is not None:
+        (x_lo, x_hi, _), (y_lo, y_hi, _) = grid["x"], grid["y"]
+        reach = 2 * (x_hi - x_lo + y_hi - y_lo)  # longer than any cut inside the box
+
+        def heading(s: float) -> float:
+            a, b = route.interpolate(max(s - 0.5, 0.0)), route.interpolate(s + 0.5)
+            return math.atan2(b.y - a.y, b.x - a.x)
+
+        for s in np.arange(route.project(Point(start[:2])), route.length + 1e-9,
+                           CROSS_SECTION_STEP_M):
+            p = route.interpolate(s)
+            if not (x_lo <= p.x <= x_hi and y_lo <= p.y <= y_hi) or not area.covers(p):
+                continue
+            psi = heading(s)
+            nx, ny = -math.sin(psi) * reach, math.cos(psi) * reach
+            cut = LineString([(p.x - nx, p.y - ny), (p.x + nx, p.y + ny)]).intersection(area)
+            piece = min(getattr(cut, "geoms", [cut]), key=lambda g: g.distance(p))
+            lo, hi = max(s - length / 2, 0.0), min(s + length / 2, route.length)
+            turn = math.remainder(heading(hi) - heading(lo), 2 * math.pi)
+            rows.append((p.x, p.y, piece.length, turn / max(hi - lo, 1e-9)))
+    data = np.asarray(rows, dtype=float).reshape(-1, 4)
+    return RouteSections(data[:, :2], data[:, 2], data[:, 3])
+
+
+def footprint_circles(net, chain: list[int], start, grid: dict, size: tuple[float, float],
+                      notes: list[str]) -> int | None:
+    """The number of covering circles for the declared car on this route, or None for the
+    default ⌈length/width⌉ (:class:`~mplib.planning.geometry.Footprint`).
+
+    The smallest n ≥ ⌈length/width⌉, up to :data:`MAX_CIRCLES`, whose circles fit every
+    cross-section of the route (:func:`route_sections`) that some n fits, with the car in
+    the middle of the cut, turned up to half the DP's heading step off the lane (the DP's
+    heading nodes lie up to that far from it) on a line of the lane's curvature there, each
+    circle checked with the DP's raster margin (:data:`~mplib.planning.problem.RASTER_MARGIN_M`):
+    width/2 ≥ :meth:`~mplib.planning.geometry.Footprint.lateral_reach` + margin; what is
+    left over is the stated clearance. Fewer circles stick out further beside the body (3
+    circles of a 4.508 × 1.61 m car are 2.20 m across), more cost a check each. A section
+    that no n fits (a turn too tight for the car's ends, a lane narrower than the car plus
+    the margins) cannot choose n: ``notes`` names the narrowest; where the default fits every
+    other section it stays (None), and nothing is noted unless n changes or a section fits
+    no n.
+    """
+    from mplib.planning.geometry import Footprint
+    from mplib.planning.problem import RASTER_MARGIN_M
+
+    sections = route_sections(net, chain, start, grid, size[0])
+    if sections.points.size == 0:
+        return None
+    heading = math.radians(grid["psi_step_deg"] / 2)
+    default = Footprint(*size)
+    assert default.n is not None  # __post_init__ sets it
+
+    def room(n: int) -> np.ndarray:  # clearance [m] at each section beyond reach and margin
+        fp = Footprint(*size, n)
+        reach = np.array([fp.lateral_reach(heading, k) for k in sections.curvature])
+        return sections.width / 2 - reach - RASTER_MARGIN_M
+
+    candidates = range(default.n, MAX_CIRCLES + 1)
+    rooms = np.array([room(n) for n in candidates])
+    fittable = (rooms >= 0).any(axis=0)
+    chosen = next((n for n, r in zip(candidates, rooms, strict=True)
+                   if (r[fittable] >= 0).all()), default.n)
+
+    def where(k: int) -> str:
+        x, y = sections.points[k]
+        return (f"{sections.width[k]:.2f} m wide at ({x:.1f}, {y:.1f}), curvature "
+                f"{sections.curvature[k]:.3f} 1/m")
+
+    if not fittable.all():
+        k = int(np.flatnonzero(~fittable)[np.argmin(rooms[-1][~fittable])])
+        why = ("narrower than the car plus the margins"
+               if sections.width[k] < size[1] + 2 * RASTER_MARGIN_M else
+               f"short by {-rooms[-1][k]:.2f} m even with {MAX_CIRCLES} circles")
+        notes.append(f"{int((~fittable).sum())} of the route's {fittable.size} cross-sections "
+                     f"fit no covering circles {grid['psi_step_deg'] / 2:g}° off the lane's "
+                     f"heading; the worst is {where(k)} ({why}): the DP may find no plan "
+                     "through it")
+    if chosen == default.n:
+        return None
+    worst = room(default.n)
+    k = int(np.argmin(np.where(fittable, worst, np.inf)))
+    clear = float(room(chosen)[fittable].min())
+    fp = Footprint(*size, chosen)
+    along = float(np.min((sections.width / 2 - RASTER_MARGIN_M - np.array(
+        [fp.lateral_reach(0.0, c) for c in sections.curvature]))[fittable]))
+    notes.append(f"the route is {where(k)}: the car's {default.n} covering circles "
+                 f"({default.radius:.2f} m radius) with the DP's margin "
+                 f"{RASTER_MARGIN_M:.2f} m do not fit it {grid['psi_step_deg'] / 2:g}° off "
+                 f"the lane's heading: {chosen} circles ({fp.radius:.2f} m radius), at least "
+                 f"{clear:.2f} m clear of the edge 5° off the lane (the car's centre has a "
+                 f"strip as narrow as {2 * clear:.2f} m across the lane to be in, "
+                 f"{2 * along:.2f} m along its heading: a grid {grid['x'][2]:g} m apart has "
+                 "nodes in it only in places)")
+    return chosen
 
 
 def _mean_width(lanelet) -> float:
