@@ -465,15 +465,20 @@ def _follower(planner, gap: float, speed: float) -> MovingObstacles:
                                            np.c_[rear + 2.25 + speed * t, 0 * t, 0 * t])])
 
 
-def test_a_car_close_ahead_is_judged_with_the_body_not_its_covering_circles(timed_library):
-    """The three covering circles reach ~0.44 m ahead of the paper car's body: a car driving
-    away just ahead, clear of the body by more than the margin, blocked every action."""
+def _coasting_at_150(timed_library):
+    """The overtake planner, its straight trim's batch, the batch's coasts and their speed
+    [m/s], the pose (150, 0, 0) and the planned car's margin between checks [m]."""
     _, planner, _ = _setup(timed_library, "overtake")
     batch, _ = planner._batches["straight"]
     coasts = [k for k, a in enumerate(batch.actions) if a.kind == "coast"]
-    speed = float(batch.actions[coasts[0]].body[0, 0])
-    pose = np.array([150.0, 0.0, 0.0])
-    margin = moving_margin([batch])
+    return (planner, batch, coasts, float(batch.actions[coasts[0]].body[0, 0]),
+            np.array([150.0, 0.0, 0.0]), moving_margin([batch]))
+
+
+def test_a_car_close_ahead_is_judged_with_the_body_not_its_covering_circles(timed_library):
+    """The three covering circles reach ~0.44 m ahead of the paper car's body: a car driving
+    away just ahead, clear of the body by more than the margin, blocked every action."""
+    planner, batch, coasts, speed, pose, margin = _coasting_at_150(timed_library)
     clear = _follower(planner, margin + 0.1, speed)
     _, ok, _ = planner.costs.price(batch, pose, clear, 0.0, margin)
     assert ok[coasts].all()
@@ -573,12 +578,7 @@ def test_each_moving_obstacle_is_checked_with_its_own_speeds_margin(timed_librar
     with the fast car's margin for both they are not."""
     from mplib.planning.costs import MOVING_CHECK_DT_S
 
-    _, planner, _ = _setup(timed_library, "overtake")
-    batch, _ = planner._batches["straight"]
-    coasts = [k for k, a in enumerate(batch.actions) if a.kind == "coast"]
-    speed = float(batch.actions[coasts[0]].body[0, 0])
-    pose = np.array([150.0, 0.0, 0.0])
-    margin = moving_margin([batch])
+    planner, batch, coasts, speed, pose, margin = _coasting_at_150(timed_library)
     ahead = _follower(planner, margin + 0.5 * speed * MOVING_CHECK_DT_S + 0.02, speed)
     t = np.arange(21) * 0.5
     fast = MovingObstacle(CAR, 0.0, 0.0, 0.5, np.c_[400.0 - 40.0 * t, 6.0 + 0 * t, 0 * t])
