@@ -228,3 +228,54 @@ def test_the_footprint_distance_within_a_bound_is_exact_below_it_and_above_it_be
         assert below.any() and (~below).any()
         np.testing.assert_array_equal(got[below], full[below])
         assert np.all(got[~below] >= within)
+
+
+def test_a_pad_is_taken_off_every_distance_to_its_obstacle_and_nothing_else():
+    """``padded``: each obstacle's distances (points, rectangles) less its own pad; the
+    prefilter stays conservative for the padded distances."""
+    rng = np.random.default_rng(3)
+    t = np.arange(11) * 0.5
+    a = MovingObstacle(np.array([[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]), 0.0,
+                       0.0, 0.5, np.c_[5.0 * t, 0 * t, 0 * t])
+    b = MovingObstacle(np.array([[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]]), 0.0,
+                       0.0, 0.5, np.c_[30.0 - 3.0 * t, 4.0 + 0 * t, 0 * t])
+    plain, pads = MovingObstacles([a, b]), np.array([0.3, 0.05])
+    padded = plain.padded(pads)
+    points = rng.uniform([-5.0, -3.0], [35.0, 7.0], (200, 2))
+    times = rng.uniform(0.0, 5.0, 200)
+    want = np.minimum(MovingObstacles([a]).distance(points, times) - pads[0],
+                      MovingObstacles([b]).distance(points, times) - pads[1])
+    np.testing.assert_allclose(padded.distance(points, times), want)
+    np.testing.assert_allclose(padded.distance(points, times, near=1.0)[want < 1.0],
+                               want[want < 1.0])
+    poses = np.c_[points, rng.uniform(-0.5, 0.5, 200)]
+    want = np.minimum(MovingObstacles([a]).body_distance(poses, times, (2.0, 0.8)) - pads[0],
+                      MovingObstacles([b]).body_distance(poses, times, (2.0, 0.8)) - pads[1])
+    np.testing.assert_allclose(padded.body_distance(poses, times, (2.0, 0.8)), want)
+    near = padded.may_be_near(points, np.full(200, 0.5), times - 0.1, times + 0.1, 0.5)
+    for k, obstacle in enumerate((a, b)):
+        exact = MovingObstacles([obstacle], prefilter=False)
+        for dt in (-0.1, 0.0, 0.1):
+            close = exact.distance(points, times + dt) - pads[k] < 1.0 - 1e-9
+            assert np.all(near[close, k])
+    np.testing.assert_allclose(plain.speeds(), [5.0, 3.0])
+
+
+def test_a_padded_scene_shares_the_tables_and_measures_as_a_fresh_one():
+    """``padded`` (once per closed-loop query) reuses the scene's prefilter tables, stacked
+    poses and shapes, and measures exactly as obstacles built afresh with that pad."""
+    rng = np.random.default_rng(5)
+    cars = [_car(t0=0.5 * k) for k in range(4)]
+    scene, pads = MovingObstacles(cars), np.array([0.1, 0.2, 0.0, 0.3])
+    padded, fresh = scene.padded(pads), MovingObstacles(cars, pad=pads)
+    assert padded._sweep is scene._sweep and padded._poses is scene._poses
+    points = rng.uniform([-5, -8], [45, 10], (300, 2))
+    times = rng.uniform(0.0, 5.0, 300)
+    np.testing.assert_array_equal(padded.distance(points, times), fresh.distance(points, times))
+    poses = np.c_[points, rng.uniform(-1, 1, 300)]
+    np.testing.assert_array_equal(padded.body_distance(poses, times, (2.0, 0.8)),
+                                  fresh.body_distance(poses, times, (2.0, 0.8)))
+    np.testing.assert_array_equal(
+        padded.may_be_near(points, np.full(300, 1.0), times, times + 0.2, 0.5),
+        fresh.may_be_near(points, np.full(300, 1.0), times, times + 0.2, 0.5))
+    np.testing.assert_array_equal(padded.speeds(), fresh.speeds())
