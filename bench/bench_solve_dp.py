@@ -92,6 +92,56 @@ def problem_worker(scenario: str, index: str, reference: bool) -> None:
                       "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 
 
+def estimate_worker(xml: str, index: str, budget: float) -> None:
+    """The import's work estimate beside the real counts of the problem solve-dp builds
+    (free cells, free non-target cells × the actions summed over the trims: the placements
+    the transitions stage makes), as JSON; no transitions are placed."""
+    import resource
+
+    from mplib.adapters.commonroad import load_commonroad
+    from mplib.library import read_library
+    from mplib.library.index import family_member
+    from mplib.planning.dp import free_cells
+    from mplib.planning.problem import is_static, value_problem
+
+    t0 = time.process_time()
+    loaded, result = load_commonroad(xml, library_path=Path(index), dp_budget_s=budget)
+    import_cpu = time.process_time() - t0
+    lib = read_library(family_member(index, loaded.scenario.mu)[0], value_functions=())
+    problem = value_problem(lib, loaded)
+    free = free_cells(problem).ravel()
+    starts = int((free & ~problem.target_cells()).sum())
+    n_actions = sum(len(problem.actions[q]) for q in problem.trims)
+    solves = 1 if all(is_static(o) for o in loaded.scenario.world.obstacles.items) else 2
+    work = result.work
+    print(json.dumps({
+        "step_m": work.step_m, "import_cpu_s": import_cpu,
+        "columns": [work.columns, problem.indexed_area.n_columns],
+        "free_cells": [work.free_cells, int(free.sum())],
+        "placements": [work.placements, solves * starts * n_actions],
+        "estimate_s": work.seconds, "estimate_mib": work.memory_bytes / 2**20,
+        "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+
+
+def estimates(files: list[Path], index: Path, budget: float) -> None:
+    """Print the import's estimate against the real counts per scenario (``--estimate``)."""
+    print(f"{'scenario':24} {'step':>5} {'columns est/real':>17} {'free est/real':>17} "
+          f"{'placements est/real':>23} {'ratio':>6} {'est s':>6} {'est MiB':>8}")
+    for xml in files:
+        done = subprocess.run([sys.executable, __file__, "--estimate-worker", str(xml),
+                               str(index), str(budget)], capture_output=True, text=True,
+                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
+        if done.returncode != 0:
+            print(f"{xml.stem:24} failed: {(done.stderr.strip().splitlines() or ['?'])[-1][:90]}",
+                  flush=True)
+            continue
+        r = json.loads(done.stdout.strip().splitlines()[-1])
+        (ce, cr), (fe, fr), (pe, pr) = r["columns"], r["free_cells"], r["placements"]
+        print(f"{xml.stem:24} {r['step_m']:5g} {ce:8,} {cr:8,} {fe:8,} {fr:8,} {pe:11,} "
+              f"{pr:11,} {pe / max(pr, 1):6.2f} {r['estimate_s']:6.1f} {r['estimate_mib']:8.0f}",
+              flush=True)
+
+
 def import_all(files: list[Path], indexes: list[Path], folder: Path
                ) -> list[tuple[str, Path, Path]]:
     """(stem, scenario YAML, family index) of each file a family accepts; the others are
@@ -141,16 +191,31 @@ def main() -> None:
     parser.add_argument("--library", type=Path,
                         help="family index.json to solve on (default: build the shipped ones)")
     parser.add_argument("--json", type=Path, help="write every run here")
+    parser.add_argument("--estimate", action="store_true",
+                        help="print the import's work estimate against the real counts of "
+                        "free cells and placements (needs --library; solves nothing)")
+    parser.add_argument("--dp-budget-s", type=float, default=float("inf"),
+                        help="the import's --dp-budget-s (default inf: the full grid)")
     parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--estimate-worker", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         worker(*args.worker, args.reference, args.problem_only)
+        return
+    if args.estimate_worker:
+        estimate_worker(args.estimate_worker[0], args.estimate_worker[1],
+                        float(args.estimate_worker[2]))
         return
     indexes = ([args.library] if args.library
                else [build_family(spec, args.out) for spec in FAMILIES])
     files = sorted(args.shared.glob("*.xml")) + sorted((args.shared / "dev").glob("*.xml"))
     if args.only:
         files = [f for f in files if f.stem in args.only]
+    if args.estimate:
+        if not args.library:
+            parser.error("--estimate needs --library")
+        estimates(files, args.library, args.dp_budget_s)
+        return
     folder = Path(tempfile.mkdtemp(prefix="bench_solve_dp_"))
     scenarios = import_all(files, indexes, folder)
     peer_label = ("before" if args.before else "reference") if (

@@ -54,6 +54,23 @@ GAP_CLOSING_M = 0.05
 GRID_MARGIN_M = 20.0
 """Margin [m] of the DP grid around the start and the target box (within the road)."""
 
+GRID_STEPS_M = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0)
+"""Position steps of an imported scenario's DP grid [m], finest first: the import takes the
+first whose :func:`work_estimate` is within the budget (the last if none is)."""
+
+DEFAULT_DP_BUDGET_S = 20.0
+"""Default budget of an imported scenario's solve-dp [s] (``--dp-budget-s``), as estimated
+by :func:`work_estimate`: the issue's 30 s on 2 cores, with room for the estimate's scatter
+(docs/planning.md, "The work estimate")."""
+
+DP_MEMORY_BUDGET_MIB = 1024.0
+"""Largest :func:`~mplib.planning.dp.memory_estimate` an import's grid may have [MiB]."""
+
+SECONDS_PER_PLACEMENT = 2.0e-6
+"""solve-dp's time per placement (one action from one free cell) [s], transitions and
+sweeps together, calibrated on the dev set (docs/planning.md, "The work estimate")."""
+
+
 SUPPORTED_GOAL = ("position", "orientation", "time_step", "velocity")
 """Goal-state attributes the import converts; any other is refused, by name."""
 
@@ -154,12 +171,15 @@ class ImportResult:
     speeds_needed: tuple[float, float]
     """Speeds [m/s] the scenario needs: the initial one and the goal's interval."""
     notes: list[str] = field(default_factory=list)
+    work: WorkEstimate | None = None
+    """solve-dp's :func:`work_estimate` on the grid written (None without a library)."""
 
 
 def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
                     library: str | None = None, library_path: Path | None = None,
                     planning_problem: int | None = None,
-                    out: Path | None = None) -> ImportResult:
+                    out: Path | None = None,
+                    dp_budget_s: float | None = DEFAULT_DP_BUDGET_S) -> ImportResult:
     """Convert a planning problem of a CommonRoad file into an mplib scenario mapping.
 
     Parameters
@@ -183,6 +203,11 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         Planning-problem id (default: the only one; refused if there are several).
     out : Path or None
         Where the scenario will be written (only used to name the library relative to it).
+    dp_budget_s : float or None
+        solve-dp's budget [s] (with a library): where :func:`work_estimate` of the 1 m grid
+        exceeds it, or its memory :data:`DP_MEMORY_BUDGET_MIB`, the grid takes the first
+        step of :data:`GRID_STEPS_M` within both, and a note says so. None or ∞: the 1 m
+        grid whatever it costs.
 
     Raises
     ------
@@ -191,6 +216,9 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     """
     if not (math.isfinite(mu) and 0 < mu <= 2):
         raise CommonRoadError(f"--mu: expected 0 < mu <= 2, found {mu}")
+    if dp_budget_s is not None and not dp_budget_s > 0:
+        raise CommonRoadError(f"--dp-budget-s: expected a time > 0 s (inf: the full grid), "
+                              f"found {dp_budget_s}")
     cr = read_commonroad(path)
     scen = cr.scenario
     notes: list[str] = []
@@ -223,7 +251,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         raise CommonRoadError(f"{cr.path}: the initial state ({start[0]:.2f}, {start[1]:.2f}) "
                               "lies on no lanelet")
     car = declared_car()
-    rings, bounds = _drivable_area(net, notes)
+    rings, bounds, road = _drivable_area(net, notes)
     target, goal_centre = _target(cr.path, problem, dt, k0, bounds)
     chain = _lanelet_chain(net, start_lanelet, goal_centre, problem)
     centerline = _chain_centerline(net, chain, start)
@@ -238,10 +266,10 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         notes.append(f"obstacle {leader[1]} ahead in the start's lane slows to "
                      f"{leader[0]:.1f} m/s before the goal's time: the speeds needed reach "
                      "down to it (to follow it)")
-    trim, allow, vehicle, brake, fastest = "straight", None, "paper_car", None, None
+    trim, allow, vehicle, brake, fastest, lib = "straight", None, "paper_car", None, None, None
     if library_path is not None:
-        trim, allow, vehicle, brake, fastest = _check_library(library_path, mu, v0, goal_speed,
-                                                              needed, notes)
+        trim, allow, vehicle, brake, fastest, lib = _check_library(library_path, mu, v0,
+                                                                   goal_speed, needed, notes)
     else:
         notes.append("no --library: start trim 'straight' assumed and the speeds needed "
                      f"({needed[0]:.1f}-{needed[1]:.1f} m/s) not checked against any trims")
@@ -286,11 +314,16 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     }
     if not offsets:
         mapping.pop("clothoid")
-    _validate(cr.path, mapping)
+    scenario = _validate(cr.path, mapping)
+    work = None
+    if lib is not None:
+        budget = math.inf if dp_budget_s is None else dp_budget_s
+        mapping["grid"], work = _grid_within_budget(mapping["grid"], scenario, target, lib,
+                                                    road, car[1] / 2, budget, notes)
     text = f"{HEADER}\n# source: {cr.path.name}\n" + "".join(f"# note: {n}\n" for n in notes) + (
         yaml.safe_dump(mapping, sort_keys=False, default_flow_style=None, width=100,
                        allow_unicode=True))
-    return ImportResult(mapping, text, planning_problem, needed, notes)
+    return ImportResult(mapping, text, planning_problem, needed, notes, work)
 
 
 def _check_inputs(path: Path, scen) -> None:
@@ -322,7 +355,8 @@ def _check_inputs(path: Path, scen) -> None:
 
 
 def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
-                    mu: float = DEFAULT_MU, planning_problem: int | None = None
+                    mu: float = DEFAULT_MU, planning_problem: int | None = None,
+                    dp_budget_s: float | None = DEFAULT_DP_BUDGET_S
                     ) -> tuple[LoadedScenario, ImportResult]:
     """Import a planning problem in memory, as ``plan``, ``solve-dp`` and ``simulate`` do
     for a ``.xml``: the scenario :func:`import_scenario` makes (``library`` left unset),
@@ -340,6 +374,8 @@ def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
         Road friction μ [-].
     planning_problem : int or None
         Planning-problem id (default: the only one).
+    dp_budget_s : float or None
+        solve-dp's budget [s] (see :func:`import_scenario`).
 
     Raises
     ------
@@ -348,7 +384,7 @@ def load_commonroad(path: str | os.PathLike[str], *, library_path: Path,
     from mplib.scenario.load import scenario_from_mapping
 
     result = import_scenario(path, mu=mu, library_path=library_path,
-                             planning_problem=planning_problem)
+                             planning_problem=planning_problem, dp_budget_s=dp_budget_s)
     return scenario_from_mapping(result.mapping, Path(path)), result
 
 
@@ -505,8 +541,9 @@ def drivable_area(net) -> tuple[Any, Any]:
     return union, closed
 
 
-def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, float, float]]:
-    """The union of the lanelet polygons as rings (even-odd rule) and its bounds."""
+def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, float, float], Any]:
+    """The union of the lanelet polygons as rings (even-odd rule), its bounds and itself
+    (shapely)."""
     union, closed = drivable_area(net)
     parts = list(getattr(closed, "geoms", [closed]))
     holes_before = sum(len(p.interiors) for p in getattr(union, "geoms", [union]))
@@ -521,7 +558,7 @@ def _drivable_area(net, notes: list[str]) -> tuple[list, tuple[float, float, flo
     if len(parts) > 1:
         notes.append(f"the drivable area has {len(parts)} separate parts")
     x_min, y_min, x_max, y_max = (float(b) for b in closed.bounds)
-    return rings, (x_min, y_min, x_max, y_max)
+    return rings, (x_min, y_min, x_max, y_max), closed
 
 
 def _ring(points: np.ndarray) -> list:
@@ -906,6 +943,63 @@ def _reach(target: dict, fastest: float | None, length: float) -> float | None:
     return max(g["time"][1] for g in states) * fastest + length / 2 + REACH_MARGIN_M
 
 
+@dataclass(frozen=True)
+class WorkEstimate:
+    """What solve-dp will do on an imported scenario's grid, estimated before any raster
+    (:func:`work_estimate`): every node on the road the footprint can reach is a column;
+    every heading of it a free cell (an upper bound); each free cell outside the target
+    places every planned action."""
+
+    step_m: float
+    """Position step of the grid [m]."""
+    columns: int
+    """(X, Y) nodes on the road the footprint can reach (the DP's indexed columns)."""
+    free_cells: int
+    """(X, Y, ψ) cells: every heading of each column."""
+    placements: int
+    """Free cells outside the target × the actions summed over the planned trims (× 2
+    with pop-up obstacles: a second value function without them)."""
+    memory_bytes: int
+    """:func:`~mplib.planning.dp.memory_estimate` of the grid [bytes]."""
+    seconds: float
+    """``placements`` × :data:`SECONDS_PER_PLACEMENT` [s]."""
+
+
+def work_estimate(road_area_m2: float, start_area_m2: float, step_m: float, n_psi: int,
+                  n_trims: int, n_actions: int, solves: int = 1) -> WorkEstimate:
+    """The :class:`WorkEstimate` of a grid of position step ``step_m`` [m] and ``n_psi``
+    headings over ``road_area_m2`` [m²] of road the footprint can reach, of which
+    ``start_area_m2`` [m²] lies outside the target, with ``n_trims`` trims whose actions sum
+    to ``n_actions``; ``solves`` value functions (2 with pop-up obstacles). The bytes are
+    :func:`mplib.planning.dp.memory_estimate`'s (one definition of the DP's memory)."""
+    from mplib.planning.dp import memory_estimate
+
+    columns = math.ceil(road_area_m2 / step_m**2)
+    starts = math.ceil(start_area_m2 / step_m**2) * n_psi
+    placements = solves * starts * n_actions
+    memory = memory_estimate((n_trims, columns, n_psi), n_actions, starts)
+    return WorkEstimate(step_m, columns, columns * n_psi, placements, memory,
+                        placements * SECONDS_PER_PLACEMENT)
+
+
+def _target_area(target: dict, road) -> float:
+    """Area [m²] of ``road`` (shapely) whose cells are target cells, heading-weighted: per
+    goal state its region (its polygons, else its box) on the road, times the share of
+    headings its orientation interval holds (all without one), summed over the states (at
+    most the road's area)."""
+    from shapely.geometry import Polygon as ShapelyPolygon
+    from shapely.geometry import box
+
+    area = 0.0
+    for state in target.get("alternatives") or [target]:
+        polygons = state.get("polygons")
+        shapes = ([ShapelyPolygon(p).buffer(0) for p in polygons] if polygons
+                  else [box(state["x"][0], state["y"][0], state["x"][1], state["y"][1])])
+        share = 1.0 if "psi" not in state else (state["psi"][1] - state["psi"][0]) / (2 * math.pi)
+        area += sum(road.intersection(shape).area for shape in shapes) * min(share, 1.0)
+    return min(area, road.area)
+
+
 def _grid(start, target: dict, bounds, reach: float | None, notes: list[str]) -> dict:
     """The DP grid: the box around the start and the target box, with a margin, within the
     road's bounds and (a timed goal) within ``reach`` [m] of the start (:func:`_reach`: no
@@ -935,6 +1029,59 @@ def _grid(start, target: dict, bounds, reach: float | None, notes: list[str]) ->
             "target": "cell"}
 
 
+def _grid_within_budget(imported: dict, scenario, target: dict, lib, road, half_width: float,
+                        budget_s: float, notes: list[str]) -> tuple[dict, WorkEstimate]:
+    """The ``imported`` grid (``scenario``'s) and its estimate: the grid as it is where
+    :func:`work_estimate` of it is within ``budget_s`` [s] and :data:`DP_MEMORY_BUDGET_MIB`
+    (or ``budget_s`` is ∞), else the same box at the first position step of
+    :data:`GRID_STEPS_M` within both (the coarsest if none is), with a note. The road the
+    estimate counts is the part of ``road`` (shapely) inside the grid's box that the
+    footprint's centre can reach: the road shrunk by ``half_width`` [m] (the declared car's)
+    or by what a covering circle needs, whichever is more; less the ``target``'s part
+    (:func:`_target_area`)."""
+    from shapely.geometry import box
+
+    from mplib.planning.actions import build_actions
+    from mplib.planning.problem import RASTER_MARGIN_M, is_static
+
+    grid = scenario.grid
+    (x0, x1, _), (y0, y1, _) = grid.x, grid.y
+    fp = scenario.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
+    # a footprint on the road has its centre at least half the body's width from the edge,
+    # and a circle at |o| from it with the clearance ρ (see mplib.planning.dp.drivable_area)
+    inset = max(half_width, fp.radius + RASTER_MARGIN_M - float(np.abs(fp.offsets).min()))
+    reached = road.buffer(-inset).intersection(box(x0, y0, x1, y1))
+    area = reached.area
+    start_area = area - _target_area(target, reached)
+    world = scenario.world
+    actions = build_actions(lib, scenario.primitives.allowed, grid.coast_times,
+                            scenario.clothoid.resolved_offsets(world.road),
+                            scenario.clothoid.lengths)
+    solves = 1 if all(is_static(o) for o in world.obstacles.items) else 2
+    n_psi = round(360.0 / grid.psi_step_deg)
+    memory = DP_MEMORY_BUDGET_MIB * 2**20
+
+    def estimate(step: float) -> WorkEstimate:
+        return work_estimate(area, start_area, step, n_psi, len(actions),
+                             sum(len(a) for a in actions.values()), solves)
+
+    full = estimate(GRID_STEPS_M[0])
+    chosen = full if math.isinf(budget_s) else next(
+        (e for e in map(estimate, GRID_STEPS_M)
+         if e.seconds <= budget_s and e.memory_bytes <= memory), estimate(GRID_STEPS_M[-1]))
+    if chosen.step_m == full.step_m:
+        return imported, full
+    step = chosen.step_m
+    notes.append(
+        f"the DP grid's position step is {step:g} m, not {full.step_m:g} m: solve-dp is "
+        f"estimated at {full.seconds:.0f} s and {full.memory_bytes / 2**20:,.0f} MiB on the "
+        f"{full.step_m:g} m grid ({full.placements:,} placements), over the budget of "
+        f"{budget_s:g} s (--dp-budget-s) and {DP_MEMORY_BUDGET_MIB:g} MiB; "
+        f"{chosen.seconds:.0f} s and {chosen.memory_bytes / 2**20:,.0f} MiB at {step:g} m")
+    return {**imported, "x": [x0, x0 + step * math.ceil((x1 - x0) / step - 1e-9), step],
+            "y": [y0, y0 + step * math.ceil((y1 - y0) / step - 1e-9), step]}, chosen
+
+
 def _sim(duration: float, dt: float) -> dict[str, float]:
     """``sim``: replanning at the scenario's time step ``dt`` [s] (rounded up to whole
     control periods), for a simulated time ``duration`` [s] of whole replanning periods."""
@@ -947,13 +1094,14 @@ def _sim(duration: float, dt: float) -> dict[str, float]:
 
 
 def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
-                   notes: list[str]) -> tuple[str, list[str] | None, str, str | None, float]:
+                   notes: list[str]) -> tuple[str, list[str] | None, str, str | None, float, Any]:
     """Refuse a library of another μ (a family: with no member for μ) or without trims near
     the speeds needed; the straight trim nearest the initial speed, the maneuvers the DP
     may use (:func:`planned_maneuvers`; None: all), the vehicle the scenario names
     (:func:`_library_vehicle`), the braking recovery's trim for a library without the
     default ``straight_slow`` (a built family: its slowest straight trim that moves, else
-    None) and the top speed ‖(ẋ, ẏ)‖ of the trims the DP plans with [m/s]."""
+    None), the top speed ‖(ẋ, ẏ)‖ of the trims the DP plans with [m/s] and the library
+    (its member for ``mu``)."""
     from mplib.library import read_library
     from mplib.library.index import family_member
 
@@ -997,7 +1145,7 @@ def _check_library(path: Path, mu: float, v0: float, goal_speed, needed,
     fastest = max(float(np.hypot(*lib.trims[q].body_state[:2]))
                   for q in planned_trims(lib, needed)[0])
     return (min(straight, key=lambda n: abs(straight[n] - v0)), allow, _library_vehicle(lib),
-            brake, fastest)
+            brake, fastest, lib)
 
 
 def _library_vehicle(lib) -> str:
@@ -1053,8 +1201,9 @@ def planned_trims(lib, needed: tuple[float, float]) -> tuple[list[str], float, f
     return [q for q in lib.trims if kept(q)], lo, hi
 
 
-def _validate(path: Path, mapping: dict) -> None:
-    """The mapping as ``load_scenario`` would check it (minus files), else a refusal."""
+def _validate(path: Path, mapping: dict):
+    """The mapping as ``load_scenario`` would check it (minus files), else a refusal; the
+    :class:`~mplib.scenario.schema.Scenario` it makes."""
     from mplib.config import from_mapping
     from mplib.errors import ConfigError
     from mplib.scenario.schema import Scenario
@@ -1065,3 +1214,4 @@ def _validate(path: Path, mapping: dict) -> None:
         raise CommonRoadError(str(exc)) from None
     if not scenario.world.road.inside(scenario.start.pose[:2]):
         raise CommonRoadError(f"{path}: the initial state lies outside the drivable area")
+    return scenario
