@@ -80,7 +80,8 @@ def solve_task(xml: str, library: str, planning_problem: int | None, settings: d
     planning_problem : int or None
         Planning-problem id (None: the file's only one).
     settings : dict
-        ``{"mu"`` [-], ``"max_expansions"``, ``"time_limit_s"`` [s] or None``}``.
+        ``{"mu"`` [-], ``"max_expansions"``, ``"time_limit_s"`` [s] or None, ``"dp_budget_s"``
+        [s]``}``.
     solution : str
         The solution file to write (replacing only an earlier solution).
 
@@ -131,7 +132,8 @@ def _run_stages(row: dict, xml: str, library: str, planning_problem: int | None,
 
     with stage("import"):
         loaded, _ = load_commonroad(xml, library_path=Path(library), mu=settings["mu"],
-                                    planning_problem=planning_problem)
+                                    planning_problem=planning_problem,
+                                    dp_budget_s=settings["dp_budget_s"])
     source = loaded.scenario.source
     assert source is not None  # an imported scenario always names its source
     row["planning_problem"] = source.planning_problem
@@ -282,7 +284,7 @@ def planning_problem_ids(xml: Path) -> list[int]:
 def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Path, *,
                 planning_problem: int | str | None = None, mu: float | None = None,
                 max_expansions: int = 400, time_limit_s: float | None = None,
-                executor=None, workers: int | None = None,
+                dp_budget_s: float | None = None, executor=None, workers: int | None = None,
                 progress: Progress | None = None) -> BatchResult:
     """Solve every planning problem of many CommonRoad files; write their solutions, checks,
     ``results.json`` and ``results.csv`` into ``out``.
@@ -307,6 +309,9 @@ def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Pat
         States each plan's search may expand.
     time_limit_s : float, optional
         Wall-time budget of each plan's search [s].
+    dp_budget_s : float, optional
+        The import's solve-dp budget [s] (default
+        :data:`~mplib.adapters.commonroad.DEFAULT_DP_BUDGET_S`; ∞: the 1 m grid).
     executor : Executor, optional
         Where the tasks run (default: a local pool of ``workers`` processes, closed at the
         end).
@@ -319,7 +324,7 @@ def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Pat
     MplibError
         Bad input (files, library, options, ``out``), before any task runs.
     """
-    from mplib.adapters.commonroad import DEFAULT_MU, require
+    from mplib.adapters.commonroad import DEFAULT_DP_BUDGET_S, DEFAULT_MU, require
     from mplib.families.cache import Cache, task_key
     from mplib.families.executor import LocalExecutor
     from mplib.families.family import _Job, _Runner
@@ -334,6 +339,10 @@ def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Pat
         raise MplibError(f"--max-expansions: expected an integer >= 1, found {max_expansions}")
     if time_limit_s is not None and not (math.isfinite(time_limit_s) and time_limit_s > 0):
         raise MplibError(f"--time-limit: expected a finite number > 0, found {time_limit_s}")
+    dp_budget_s = DEFAULT_DP_BUDGET_S if dp_budget_s is None else float(dp_budget_s)
+    if not dp_budget_s > 0:
+        raise MplibError(f"--dp-budget-s: expected a time > 0 s (inf: the full grid), found "
+                         f"{dp_budget_s}")
     if isinstance(planning_problem, str) and planning_problem != "all":
         raise MplibError(f"--planning-problem: expected an id or 'all', found "
                          f"{planning_problem!r}")
@@ -341,7 +350,8 @@ def solve_batch(paths: Sequence[str | Path], library: str | Path, out: str | Pat
     library = library_file(library).resolve()
     library_hash = _library_hash(library, mu)
     folder = _output_folder(Path(out)).resolve()
-    settings = {"mu": mu, "max_expansions": int(max_expansions), "time_limit_s": time_limit_s}
+    settings = {"mu": mu, "max_expansions": int(max_expansions), "time_limit_s": time_limit_s,
+                "dp_budget_s": dp_budget_s}
     rows: dict[tuple[int, int], dict] = {}
     jobs = []
     for i, xml in enumerate(files):

@@ -16,6 +16,7 @@ from rich.markup import escape
 from mplib.cli.base import app
 from mplib.cli.options import (
     CommonRoadMu,
+    DpBudget,
     Force,
     PlanningProblem,
     SchedulerTimeout,
@@ -56,12 +57,14 @@ def commonroad_import(
         "for μ) the scenario will use: its trims must cover the speeds needed; the start "
         "trim is taken from it")] = None,
     planning_problem: PlanningProblem = None,
+    dp_budget: DpBudget = None,
     force: Force = False,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
 ) -> None:
     """Write an mplib scenario from a CommonRoad file: the lanelets' drivable area, the
     planning problem's start and goal, static and moving obstacles."""
     from mplib.adapters.commonroad import (
+        DEFAULT_DP_BUDGET_S,
         DEFAULT_MU,
         import_scenario,
         import_summary,
@@ -76,7 +79,8 @@ def commonroad_import(
         raise MplibError(f"--out {out_path}: expected a file name ending in .yaml or .yml")
     key, lib_file = library_key(library, out_path)
     result = import_scenario(file, mu=mu, library=key, library_path=lib_file,
-                             planning_problem=planning_problem, out=out_path)
+                             planning_problem=planning_problem, out=out_path,
+                             dp_budget_s=DEFAULT_DP_BUDGET_S if dp_budget is None else dp_budget)
     inputs = [file, *([lib_file] if lib_file else [])]
     atomic_text(out_path, result.text, kind="an mplib scenario imported from CommonRoad",
                 replaceable=is_imported_scenario, overwrite=force, inputs=inputs)
@@ -185,6 +189,7 @@ def commonroad_solve(
     scheduler_timeout: SchedulerTimeout = None,
     time_limit: Annotated[float | None, typer.Option(
         "--time-limit", help="wall-time budget of each plan's search [s]")] = None,
+    dp_budget: DpBudget = None,
     mu: CommonRoadMu = None,
     as_json: Annotated[bool, typer.Option("--json", help="print results.json instead of a "
                                           "table")] = False,
@@ -198,6 +203,7 @@ def commonroad_solve(
     result = run_tasks(scheduler, workers, scheduler_timeout, lambda executor, progress:
                        solve_batch(files, existing_library_file(library), out_dir,
                                    planning_problem=pp, mu=mu, time_limit_s=time_limit,
+                                   dp_budget_s=dp_budget,
                                    executor=executor, workers=workers, progress=progress))
     if as_json:
         print_json(json.dumps(result.to_json(), indent=2))

@@ -36,6 +36,12 @@ CommonRoadMu = Annotated[float | None, typer.Option(
     "0.9, dry)")]
 
 
+DpBudget = Annotated[float | None, typer.Option(
+    "--dp-budget-s", help="solve-dp's budget [s] as the import estimates it: over it, the DP "
+    "grid's position step is coarsened (1 -> 1.5 -> 2 m ...; default 20 s, inf: the 1 m grid "
+    "whatever it costs)")]
+
+
 PlanningProblem = Annotated[int | None, typer.Option(
     "--planning-problem", help="planning-problem id of a CommonRoad .xml (default: the "
     "only one)")]
