@@ -142,20 +142,26 @@ def estimates(files: list[Path], index: Path, budget: float) -> None:
               flush=True)
 
 
-def import_all(files: list[Path], indexes: list[Path], folder: Path
+def import_all(files: list[Path], indexes: list[Path], folder: Path, budget: float | None = None
                ) -> list[tuple[str, Path, Path]]:
-    """(stem, scenario YAML, family index) of each file a family accepts; the others are
-    printed with the reason."""
+    """(stem, scenario YAML, family index) of each file a family accepts (imported with
+    ``--dp-budget-s budget`` if given); the others are printed with the reason, and the
+    grid step of each that the import coarsened."""
     out = []
     for xml in files:
         yaml_path = folder / f"{xml.stem}.yaml"
         reason = "?"
         for index in indexes:
             done = subprocess.run([MPLIB, "commonroad", "import", str(xml), "--out",
-                                   str(yaml_path), "--library", str(index), "--force"],
+                                   str(yaml_path), "--library", str(index), "--force",
+                                   *([] if budget is None else ["--dp-budget-s", str(budget)])],
                                   capture_output=True, text=True)
             if done.returncode == 0:
                 out.append((xml.stem, yaml_path, index))
+                coarse = [n for n in (done.stdout + done.stderr).splitlines()
+                          if "position step" in n]
+                if coarse:
+                    print(f"  {xml.stem}: {coarse[0].removeprefix('note: ')}", flush=True)
                 break
             reason = (done.stderr.strip().splitlines() or ["?"])[-1]
         else:
@@ -194,8 +200,9 @@ def main() -> None:
     parser.add_argument("--estimate", action="store_true",
                         help="print the import's work estimate against the real counts of "
                         "free cells and placements (needs --library; solves nothing)")
-    parser.add_argument("--dp-budget-s", type=float, default=float("inf"),
-                        help="the import's --dp-budget-s (default inf: the full grid)")
+    parser.add_argument("--dp-budget-s", type=float,
+                        help="the import's --dp-budget-s (default: the import's; with "
+                        "--estimate: inf, the full grid)")
     parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--estimate-worker", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -214,10 +221,11 @@ def main() -> None:
     if args.estimate:
         if not args.library:
             parser.error("--estimate needs --library")
-        estimates(files, args.library, args.dp_budget_s)
+        estimates(files, args.library,
+                  float("inf") if args.dp_budget_s is None else args.dp_budget_s)
         return
     folder = Path(tempfile.mkdtemp(prefix="bench_solve_dp_"))
-    scenarios = import_all(files, indexes, folder)
+    scenarios = import_all(files, indexes, folder, args.dp_budget_s)
     peer_label = ("before" if args.before else "reference") if (
         args.before or args.reference) else None
     rows, records = [], []

@@ -9,14 +9,15 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from mplib.errors import ConfigError, SolveError, WriteRefused
+from mplib.errors import ConfigError, MemoryBudgetError, SolveError, WriteRefused
 from mplib.jsonable import jsonable
 from mplib.library import (
     Library,
@@ -337,6 +338,23 @@ DEFAULT_DP_MEMORY_MB = 4096.0
 """Default memory budget of one DP solve [MiB] (``solve-dp --max-memory-mb``)."""
 
 
+@contextmanager
+def _import_hint(loaded: LoadedScenario) -> Iterator[None]:
+    """A :class:`MemoryBudgetError` on a CommonRoad import also names the import's remedy:
+    ``mplib commonroad import`` sizes the grid to a solve-dp budget (``--dp-budget-s``), so
+    only an import made with ``--dp-budget-s inf`` (or edited) gets here; on a user's own
+    scenario the grid is the user's, and the error stays as it is."""
+    try:
+        yield
+    except MemoryBudgetError as exc:
+        if loaded.scenario.source is None:
+            raise
+        raise MemoryBudgetError(
+            f"{exc}; {loaded.path.name} is a CommonRoad import, whose grid the import sizes "
+            "to a solve-dp budget: a smaller `mplib commonroad import --dp-budget-s` "
+            "coarsens it") from None
+
+
 def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None = None, *,
              write: bool = True,
              progress: Progress | None = None,
@@ -396,23 +414,24 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     stages = dict.fromkeys(STAGES, 0.0)
     stages["import"] = import_s + time.perf_counter() - clock
     clock = time.perf_counter()
-    problem = value_problem(lib, loaded, max_memory_bytes=budget, reference=reference)
-    stages["rasters"] += time.perf_counter() - clock
-    popups = not all(is_static(o) for o in loaded.scenario.world.obstacles.items)
-    if on_problem is not None:
-        on_problem(problem, 2 if popups else 1)
-    counted = None if progress is None else _CountedOn(progress, 2 if popups else 1)
-    value = dp_solve(problem, progress=counted, max_memory_bytes=budget)
-    static = None
-    if popups:
-        clock = time.perf_counter()
-        static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget,
-                                       area=problem.area, reference=reference)
+    with _import_hint(loaded):
+        problem = value_problem(lib, loaded, max_memory_bytes=budget, reference=reference)
         stages["rasters"] += time.perf_counter() - clock
-        if counted is not None:
-            counted.next_solve()
-        static = (static_problem, dp_solve(static_problem, progress=counted,
-                                           max_memory_bytes=budget))
+        popups = not all(is_static(o) for o in loaded.scenario.world.obstacles.items)
+        if on_problem is not None:
+            on_problem(problem, 2 if popups else 1)
+        counted = None if progress is None else _CountedOn(progress, 2 if popups else 1)
+        value = dp_solve(problem, progress=counted, max_memory_bytes=budget)
+        static = None
+        if popups:
+            clock = time.perf_counter()
+            static_problem = value_problem(lib, loaded, static_only=True, max_memory_bytes=budget,
+                                           area=problem.area, reference=reference)
+            stages["rasters"] += time.perf_counter() - clock
+            if counted is not None:
+                counted.next_solve()
+            static = (static_problem, dp_solve(static_problem, progress=counted,
+                                               max_memory_bytes=budget))
     for solved in [value] + ([static[1]] if static else []):
         for stage, seconds in solved.stage_times.items():
             stages[stage] += seconds

@@ -131,3 +131,24 @@ def test_a_budget_that_is_no_time_is_refused(budget):
 
     with pytest.raises(CommonRoadError, match="--dp-budget-s: expected a time > 0 s"):
         import_scenario(US101, library_path=LIBRARY, dp_budget_s=budget)
+
+
+def test_a_memory_refusal_names_the_imports_remedy_only_on_an_import(tmp_path, monkeypatch):
+    """solve-dp refused for memory on a CommonRoad import says that the import coarsens the
+    grid; on a scenario of the user's own (corner_drift) the refusal stays as it was."""
+    from typer.testing import CliRunner
+
+    from mplib.cli import app
+    from tests.helpers import one_line_error
+
+    monkeypatch.chdir(tmp_path)
+    runner = CliRunner()
+    res = runner.invoke(app, ["solve-dp", str(LANKER), "--library", str(LIBRARY),
+                              "--max-memory-mb", "1"])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    line = res.output.strip().splitlines()[-1]  # after the import's notes
+    assert line.startswith("error:") and "budget of 1 MiB" in line
+    assert "is a CommonRoad import" in line and "--dp-budget-s" in line
+    res = runner.invoke(app, ["solve-dp", "corner_drift", "--max-memory-mb", "1"])
+    line = one_line_error(res, 2)
+    assert "budget of 1 MiB" in line and "CommonRoad" not in line
