@@ -66,9 +66,10 @@ by :func:`work_estimate`: the issue's 30 s on 2 cores, with room for the estimat
 DP_MEMORY_BUDGET_MIB = 1024.0
 """Largest :func:`~mplib.planning.dp.memory_estimate` an import's grid may have [MiB]."""
 
-SECONDS_PER_PLACEMENT = 2.0e-6
-"""solve-dp's time per placement (one action from one free cell) [s], transitions and
-sweeps together, calibrated on the dev set (docs/planning.md, "The work estimate")."""
+SECONDS_PER_PLACEMENT = 6.0e-6
+"""solve-dp's CPU time per estimated placement (one action from one free cell) [s],
+transitions and sweeps together: the upper end of 2-10 µs measured on the dev set
+(docs/planning.md, "The work estimate and the budget")."""
 
 
 SUPPORTED_GOAL = ("position", "orientation", "time_step", "velocity")
