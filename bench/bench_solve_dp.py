@@ -63,9 +63,12 @@ def worker(scenario: str, index: str, reference: bool, problem_only: bool) -> No
         build = solve_dp(scenario, family / "index.json", **kwargs)
     stages = getattr(build, "stage_times", None) or {}
     usage = resource.getrusage(resource.RUSAGE_SELF)
+    x, y = build.problem.x, build.problem.y
     print(json.dumps({"wall_s": time.perf_counter() - t0, "stages": stages,
                       "solve_s": build.value.wall_time, "cpu_s": usage.ru_utime + usage.ru_stime,
-                      "peak_mib": usage.ru_maxrss / 1024}))
+                      "peak_mib": usage.ru_maxrss / 1024, "states": int(build.value.J.size),
+                      "grid": [float(x[1] - x[0]) if x.size > 1 else 0.0, x.size, y.size],
+                      "iterations": build.value.iterations}))
 
 
 def problem_worker(scenario: str, index: str, reference: bool) -> None:
@@ -254,6 +257,10 @@ def main() -> None:
         cpu = statistics.median(r["cpu_s"] for r in good)
         line = (f"{stem:24} {med:9.2f} {max(wall):7.2f} {peak:9.0f}  "
                 + " ".join(f"{stages[s]:11.2f}" for s in STAGES) + f" {cpu:7.2f}")
+        if "states" in good[0]:  # the grid solved: step [m], nx × ny, states, sweeps
+            step, nx, ny = good[0]["grid"]
+            line += (f"  {step:g} m {nx}x{ny}, {good[0]['states']:,} states, "
+                     f"{good[0]['iterations']} sweeps")
         peer = [r for r in theirs if "error" not in r]
         if peer:
             done = statistics.median(r["wall_s"] for r in peer)
