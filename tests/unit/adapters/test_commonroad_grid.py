@@ -152,3 +152,20 @@ def test_a_memory_refusal_names_the_imports_remedy_only_on_an_import(tmp_path, m
     res = runner.invoke(app, ["solve-dp", "corner_drift", "--max-memory-mb", "1"])
     line = one_line_error(res, 2)
     assert "budget of 1 MiB" in line and "CommonRoad" not in line
+
+
+@pytest.mark.parametrize("command", ["import", "solve"])
+def test_the_commands_refuse_a_budget_that_is_no_time_in_one_line(tmp_path, command):
+    """`commonroad import` and `commonroad solve` refuse --dp-budget-s 0 before anything
+    runs or is written: one line, exit 2."""
+    from typer.testing import CliRunner
+
+    from mplib.cli import app
+    from tests.helpers import one_line_error
+
+    out = tmp_path / ("x.yaml" if command == "import" else "res")
+    args = ["commonroad", command, str(US101), "--library", str(LIBRARY), "--out", str(out),
+            "--dp-budget-s", "0"]
+    line = one_line_error(CliRunner().invoke(app, args), 2)
+    assert "--dp-budget-s: expected a time > 0 s" in line
+    assert not out.exists()
