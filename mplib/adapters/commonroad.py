@@ -16,7 +16,7 @@ import math
 import os
 import re
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -416,7 +416,8 @@ def import_summary(result: ImportResult, out: Path, source: Path) -> dict:
     """What ``mplib commonroad import`` reports (``--json``) of the import ``result`` of the
     CommonRoad file ``source`` written to ``out``: the scenario's name, planning problem,
     μ, library, start, counts of road rings, obstacles and target polygons, the target,
-    the speeds needed [m/s] and the notes."""
+    the speeds needed [m/s], the notes and ``dp_work``: solve-dp's :class:`WorkEstimate` on
+    the grid written (None without a library)."""
     m = result.mapping
     moving = sum(1 for o in m["obstacles"] if "trajectory" in o)
     return {
@@ -428,6 +429,7 @@ def import_summary(result: ImportResult, out: Path, source: Path) -> dict:
         "target": {k: v for k, v in m["target"].items() if k != "polygons"},
         "target_polygons": len(m["target"].get("polygons") or []),
         "speeds_needed": list(result.speeds_needed), "notes": result.notes,
+        "dp_work": None if result.work is None else asdict(result.work),
     }
 
 

@@ -169,3 +169,10 @@ def test_the_commands_refuse_a_budget_that_is_no_time_in_one_line(tmp_path, comm
     line = one_line_error(CliRunner().invoke(app, args), 2)
     assert "--dp-budget-s: expected a time > 0 s" in line
     assert not out.exists()
+    if command == "import":  # a budget that is a time: the estimate is in the JSON summary
+        import json
+
+        res = CliRunner().invoke(app, [*args[:-1], "5", "--json"])
+        assert res.exit_code == 0, res.output
+        work = json.loads(res.stdout)["dp_work"]
+        assert work["seconds"] <= 5 and work["step_m"] > 1
