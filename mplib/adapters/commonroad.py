@@ -969,18 +969,21 @@ class WorkEstimate:
 
 
 def work_estimate(road_area_m2: float, start_area_m2: float, step_m: float, n_psi: int,
-                  n_trims: int, n_actions: int, solves: int = 1) -> WorkEstimate:
+                  n_trims: int, n_actions: int, solves: int = 1,
+                  box_m: tuple[float, float] = (0.0, 0.0)) -> WorkEstimate:
     """The :class:`WorkEstimate` of a grid of position step ``step_m`` [m] and ``n_psi``
     headings over ``road_area_m2`` [m²] of road the footprint can reach, of which
     ``start_area_m2`` [m²] lies outside the target, with ``n_trims`` trims whose actions sum
-    to ``n_actions``; ``solves`` value functions (2 with pop-up obstacles). The bytes are
+    to ``n_actions``; ``solves`` value functions (2 with pop-up obstacles); ``box_m`` the
+    grid box's width and height [m] (its column map). The bytes are
     :func:`mplib.planning.dp.memory_estimate`'s (one definition of the DP's memory)."""
     from mplib.planning.dp import memory_estimate
 
     columns = math.ceil(road_area_m2 / step_m**2)
     starts = math.ceil(start_area_m2 / step_m**2) * n_psi
     placements = solves * starts * n_actions
-    memory = memory_estimate((n_trims, columns, n_psi), n_actions, starts)
+    nodes = math.prod(math.ceil(side / step_m - 1e-9) + 1 for side in box_m)
+    memory = memory_estimate((n_trims, columns, n_psi), n_actions, starts, nodes)
     return WorkEstimate(step_m, columns, columns * n_psi, placements, memory,
                         placements * SECONDS_PER_PLACEMENT)
 
@@ -1066,7 +1069,7 @@ def _grid_within_budget(imported: dict, scenario, target: dict, lib, road, half_
 
     def estimate(step: float) -> WorkEstimate:
         return work_estimate(area, start_area, step, n_psi, len(actions),
-                             sum(len(a) for a in actions.values()), solves)
+                             sum(len(a) for a in actions.values()), solves, (x1 - x0, y1 - y0))
 
     full = estimate(GRID_STEPS_M[0])
     chosen = full if math.isinf(budget_s) else next(
