@@ -5,8 +5,9 @@ time t [s]; an action from it is feasible when its placed path is on the road an
 the static obstacles (the value function's rasters; a sample the covering circles find
 blocked judged again with the body's fine disc cover) and, at the time t + the sample's time
 the path passes it, every footprint circle centre is at least the footprint radius +
-:func:`moving_margin` from every moving obstacle, or else the body rectangle itself at least
-:func:`moving_margin`, checked every :data:`~mplib.planning.costs.MOVING_CHECK_DT_S`
+:func:`moving_margin` + the obstacle's own margin (:func:`padded_for_checks`) from every moving
+obstacle, or else the body rectangle itself at least those margins, checked every
+:data:`~mplib.planning.costs.MOVING_CHECK_DT_S`
 (:meth:`~mplib.planning.costs.CostModel.price`, all the actions of a trim at once).
 
 Where J is ∞ (the DP, with its own margins, finds no way on) a successor is kept in a second
@@ -60,7 +61,7 @@ import numpy as np
 
 from mplib.planning.actions import Action, coast_action
 from mplib.planning.costs import MOVING_CHECK_DT_S
-from mplib.planning.geometry import target_set_contains
+from mplib.planning.geometry import TargetSet, target_set_contains
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
 
@@ -117,6 +118,21 @@ class Goal:
     def too_late(self, p: np.ndarray, t: float, fastest: float) -> bool:
         return self.time is not None and self.earliest(p, t, fastest) > self.time[1] + 1e-9
 
+    def parts_met(self, poses: np.ndarray, vx: np.ndarray) -> int:
+        """How far states (poses (M, 3), speeds ẋ (M,) [m/s]) get through the goal's parts,
+        for a refusal's reason: 0 none at its position, 1 at its position, 2 there with its
+        heading, 3 with its speed as well (−1 for no state)."""
+        if len(poses) == 0:
+            return -1
+        target = TargetSet(self.x, self.y, self.psi, self.polygons)
+        at = target.position(poses[:, :2])
+        if not at.any():
+            return 0
+        at &= target.heading(poses[:, 2])
+        if not at.any():
+            return 1
+        return 3 if np.any(at & self.speed_ok(vx)) else 2
+
 
 def goal_states(planner) -> list[Goal]:
     """The planner's goal states: the target's ``alternatives``, else the target itself with
@@ -157,24 +173,26 @@ class TimedResult:
                 "hit_limit": self.hit_limit, "priced": self.priced}
 
 
-def moving_margin(batches, moving: MovingObstacles) -> float:
-    """Extra clearance [m] from the moving obstacles that covers the time between checks.
+def moving_margin(batches) -> float:
+    """The planned car's part [m] of the extra clearance from the moving obstacles that
+    covers the time between checks (each obstacle's own part: :func:`padded_for_checks`).
 
     The clearance is checked every :data:`~mplib.planning.costs.MOVING_CHECK_DT_S` = δ.
     Between two checks a footprint centre or a corner of the body rectangle moves at most s
-    (the batches' ``timed.step``) and
-    a point of an obstacle at most v·δ (v: its largest translational speed plus
-    |ψ̇|·reach). Distance is 1-Lipschitz in the relative position, so half of s + v·δ
-    bounds what a check at the nearer checked time misses.
+    (the batches' ``timed.step``) and a point of obstacle o at most v_o·δ (v_o: its largest
+    translational speed plus |ψ̇|·reach). Distance is 1-Lipschitz in the relative position,
+    so half of s + v_o·δ bounds what a check at the nearer checked time misses against o:
+    this is ½·s.
     """
-    step = max((b.timed.step for b in batches), default=0.0)
-    speed = 0.0
-    for o in moving.items:
-        if len(o.poses) > 1:
-            d = np.diff(o.poses, axis=0)
-            speed = max(speed, float((np.hypot(d[:, 0], d[:, 1])
-                                      + np.abs(d[:, 2]) * o.reach).max()) / o.dt)
-    return 0.5 * (step + speed * MOVING_CHECK_DT_S)
+    return 0.5 * max((b.timed.step for b in batches), default=0.0)
+
+
+def padded_for_checks(moving: MovingObstacles) -> MovingObstacles:
+    """The obstacles, each padded with its own part ½·v_o·δ of the clearance that covers
+    the time between checks (:func:`moving_margin`). Each its own, not the scenario's
+    fastest obstacle's for all: on USA_US101-5_2 one car at 18.3 m/s set 0.18 m for every
+    car, where the car passing beside the start, at about 12 m/s, needs 0.12 m."""
+    return moving.padded(0.5 * moving.speeds() * MOVING_CHECK_DT_S)
 
 
 def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
@@ -193,8 +211,10 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     moving = moving if moving is not None and len(moving) else None
     goals = goal_states(planner)
     speeds = goals[0].speed if len(goals) == 1 else None  # the refusal names one goal's
-    margin = (moving_margin([b for b, _ in planner._batches.values()], moving)
+    margin = (moving_margin([b for b, _ in planner._batches.values()])
               if moving is not None else 0.0)
+    start_moving = moving
+    moving = padded_for_checks(moving) if moving is not None else None
     fastest = max(math.hypot(*planner.lib.trims[q].body_state[:2]) for q in planner.trims)
     # per goal state, the trims whose speed meets it
     speed_ok = [{q: bool(g.speed_ok(planner.lib.trims[q].body_state[0])) for q in planner.trims}
@@ -233,7 +253,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 if speeds is not None else "no goal state's speed interval holds")
         return result(None, None, f"{what} the speed of no planned trim ({found} m/s) and is "
                       "passed by no maneuver", None, 0)
-    if moving is not None and planner.costs.moving_distance(pose, moving, t0)[0] < 0:
+    if moving is not None and planner.costs.moving_distance(pose, start_moving, t0)[0] < 0:
         return result(None, None, f"the start pose collides with a moving obstacle at "
                       f"t0 = {t0:g} s", None, 0)
     if too_late(pose, t0):
@@ -242,7 +262,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     weight, passes = None, 0
     # for the reasons: earliest time in the target, earliest (bound on a) late arrival,
     # latest time any expanded node reached
-    seen = {"in_target": math.inf, "late": math.inf, "latest": t0}
+    seen = {"in_target": math.inf, "late": math.inf, "latest": t0, "parts": -1}
     qi = {q: i for i, q in enumerate(planner.trims)}
     j0 = float(planner.value(pose, np.array([qi[trim]]))[0])
     h0, tier0 = heuristic(pose, t0, j0)
@@ -288,7 +308,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                           _price_node(planner, p, q, t, moving, margin, goals, speed_ok, False))
                 if reuse:
                     cache[node_key] = priced
-            (acts, costs, ends, to_go), into = priced
+            (acts, costs, ends, to_go), into, parts = priced
+            seen["parts"] = max(seen["parts"], parts)
             for act, e, c in into:  # h = 0: they end in the goal
                 if best is None or g + c < best[0]:
                     counter += 1
@@ -364,36 +385,47 @@ def _price_node(planner, p: np.ndarray, q: str, t: float, moving, margin: float,
     acts, costs, ends, to_go, _, _ = (expand or planner._expand)(p, q, moving, t, margin,
                                                                  dead_ends=True,
                                                                  exact_body=True)
-    into = []
+    into, parts = [], -1
     if not from_start_in_goal:
         for goal, ok in zip(goals, speed_ok, strict=True):
             if goal.time is not None and ok[q]:
                 final = _coast_into_goal(planner, p, q, t, goal, moving, margin)
                 if final is not None:
                     into.append(final)
-        into += _goals_inside(planner, p, t, acts, moving, margin, goals)
+        inside, parts = _goals_inside(planner, p, t, acts, moving, margin, goals)
+        into += inside
     # every feasible successor, J = ∞ at its end included (the search's tier 1)
-    return (acts, costs, ends, to_go), into
+    return (acts, costs, ends, to_go), into, parts
 
 
 def _goals_inside(planner, p: np.ndarray, t: float, acts: list, moving, margin: float,
-                  goals: list[Goal]) -> list:
+                  goals: list[Goal]) -> tuple[list, int]:
     """The actions from (p, t) that meet a goal state at a scenario time step strictly
     inside them, each cut at the first such step and priced over the part driven:
-    [(truncated action, end pose, cost)]."""
+    [(truncated action, end pose, cost)]; and how far the states of the actions at the
+    time steps inside a goal's time window, their ends included, get through its parts
+    (:meth:`Goal.parts_met`, the best over the goals; for the refusal's reason)."""
     step = planner.goal_step_s
     c, s = math.cos(p[2]), math.sin(p[2])
-    out = []
+    out, parts = [], -1
     for act in acts:
         k = np.arange(math.ceil((t - 1e-9) / step), math.floor((t + act.duration) / step) + 1)
         taus = k * step - t
-        taus = taus[(taus > 1e-9) & (taus < act.duration - 1e-9)]
+        taus = taus[(taus > 1e-9) & (taus < act.duration + 1e-9)]
         if taus.size == 0:
             continue
         rel = np.stack([np.interp(taus, act.times, act.path[:, i]) for i in range(3)], -1)
         poses = np.stack([p[0] + c * rel[:, 0] - s * rel[:, 1],
                           p[1] + s * rel[:, 0] + c * rel[:, 1], p[2] + rel[:, 2]], -1)
         vx = np.interp(taus, act.times, act.body[:, 0])
+        for goal in goals:
+            if goal.time is not None:
+                window = (t + taus >= goal.time[0] - 1e-9) & (t + taus <= goal.time[1] + 1e-9)
+                parts = max(parts, goal.parts_met(poses[window], vx[window]))
+        inner = taus < act.duration - 1e-9  # a goal met at the end is the end node's
+        taus, poses, vx = taus[inner], poses[inner], vx[inner]
+        if taus.size == 0:
+            continue
         hit = np.zeros(taus.size, bool)
         for goal in goals:
             meets = goal.speed_ok(vx) & (poses[:, 0] >= goal.x[0]) & (
@@ -409,7 +441,7 @@ def _goals_inside(planner, p: np.ndarray, t: float, acts: list, moving, margin: 
         cost, ok, end = planner.costs.price(planner.costs.batch([cut]), p, moving, t, margin)
         if ok[0] and any(bool(g.contains(end[0])) for g in goals):
             out.append((cut, end[0], float(cost[0])))
-    return out
+    return out, parts
 
 
 def truncated(action: Action, tau: float) -> Action:
@@ -470,7 +502,7 @@ def _search_reason(planner, goals, moving, seen, exhausted, max_expansions,
     if all(g.time is not None for g in goals) and not exhausted and math.isfinite(
             seen["late"]) and (
             not math.isfinite(seen["in_target"])):
-        return _window_text(goals, seen["late"])
+        return _window_text(goals, seen["late"], seen["parts"])
     if speeds is not None and math.isfinite(seen["in_target"]) and not exhausted:
         return (f"the goal's speed interval [{speeds[0]:g}, {speeds[1]:g}] m/s cannot be met "
                 "in the target set")
@@ -491,14 +523,35 @@ def _search_reason(planner, goals, moving, seen, exhausted, max_expansions,
     return planner._infeasible_reason()
 
 
-def _window_text(goals: list[Goal], arrival: float) -> str:
+def _window_text(goals: list[Goal], arrival: float, parts: int = -1) -> str:
+    """The refusal of a goal's time window: the earliest arrival of the plans that were
+    dropped as too late (a bound from the goal's box), and, where the searched stages
+    were inside the window, the first part of the goal they never met there
+    (:meth:`Goal.parts_met`)."""
     if len(goals) > 1:
         return (f"the time windows of the goal's {len(goals)} alternative states cannot be "
                 f"met (earliest arrival {arrival:.2f} s)")
-    window = goals[0].time
+    goal = goals[0]
+    window = goal.time
     assert window is not None  # one goal state too late for: it has a time window
-    return (f"the goal's time window [{window[0]:g}, {window[1]:g}] s cannot be met "
+    text = (f"the goal's time window [{window[0]:g}, {window[1]:g}] s cannot be met "
             f"(earliest arrival {arrival:.2f} s)")
+    if parts == 0:
+        return (f"{text}; inside it no stage clear of the road edge and the obstacles "
+                "reaches the goal's position")
+    if parts == 1 and goal.psi is not None:
+        lo, hi = (math.degrees(v) for v in goal.psi)
+        return (f"{text}; inside it the stages clear of the road edge and the obstacles "
+                f"reach the goal's position, never with its heading in [{lo:.1f}, {hi:.1f}] "
+                "deg")
+    if parts == 2 and goal.speed is not None:
+        return (f"{text}; inside it the stages clear of the road edge and the obstacles "
+                f"reach the goal's position and heading, never with its speed in "
+                f"[{goal.speed[0]:g}, {goal.speed[1]:g}] m/s")
+    if parts == 3:
+        return (f"{text}; inside it the stages that meet the goal leave the road or touch "
+                "an obstacle before they meet it")
+    return text
 
 
 def state_key(pose: np.ndarray, trim: str, t: float | None = None) -> tuple:
@@ -519,4 +572,5 @@ def unwind(node) -> list:
 
 
 __all__ = ["GOAL_TIME_STEP_S", "TIME_KEY_S", "WEIGHTS", "Goal", "TimedResult", "goal_states",
-           "moving_margin", "state_key", "timed_search", "truncated", "unwind"]
+           "moving_margin", "padded_for_checks", "state_key", "timed_search", "truncated",
+           "unwind"]

@@ -11,7 +11,13 @@ from mplib.planning.actions import maneuver_action
 from mplib.planning.costs import CostModel
 from mplib.planning.moving import MovingObstacle, MovingObstacles
 from mplib.planning.planner import Planner
-from mplib.planning.timed import GOAL_TIME_STEP_S, moving_margin, timed_search, truncated
+from mplib.planning.timed import (
+    GOAL_TIME_STEP_S,
+    moving_margin,
+    padded_for_checks,
+    timed_search,
+    truncated,
+)
 from mplib.scenario.load import load_scenario
 from tests import paths
 from tests.conftest import ROOT
@@ -117,8 +123,8 @@ def test_moving_check_of_a_batch_matches_a_sample_by_sample_loop(timed_library):
     _, planner, moving = _setup(timed_library, "overtake")
     costs: CostModel = planner.costs
     batch, _ = planner._batches["straight"]
-    margin = moving_margin([batch], moving)
-    assert 0.0 < margin < 0.5  # half of (0.22 m ego + 0.1 m car) per 0.02 s
+    margin = moving_margin([batch])
+    assert 0.0 < margin < 0.2  # half of the 0.22 m a body corner moves per 0.02 s
     # from a pose behind the car, at a time when some actions reach it and some do not
     pose, t = np.array([148.0, 0.3, 0.05]), 1.0
     _, static_ok, _ = costs.price(batch, pose)
@@ -260,6 +266,11 @@ GOALS = {  # name: target; the ego drives at 11 m/s from X = 120 m (tests/data/g
         {"x": [220.0, 230.0], "y": [-1.0, 1.0], "time": [1.0, 1.0]},
         {"x": [160.0, 165.0], "y": [-1.0, 1.0], "time": [4.0, 4.5]}]},
 }
+REFUSED = {  # goals no plan meets, for the reasons
+    # the left lane's near edge (Y 1-2 m) is crossed only mid-lane-change, never straight
+    "goal_heading_window": {"x": [125.0, 200.0], "y": [1.0, 2.0], "psi": [-0.02, 0.02],
+                            "time": [0.0, 4.0]},
+}
 
 
 @pytest.fixture(scope="module")
@@ -274,7 +285,7 @@ def goal_library(tmp_path_factory):
     shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", path)
     template = (DATA.parent / "goals" / "template.yaml").read_text()
     files = {}
-    for name, target in GOALS.items():
+    for name, target in {**GOALS, **REFUSED}.items():
         files[name] = tmp / f"{name}.yaml"
         files[name].write_text(template.replace("NAME", name).replace(
             "TARGET", json.dumps(target)))
@@ -303,6 +314,32 @@ def test_every_goal_kind_is_met(goal_library, name):
     assert any(met)
     if name == "goal_alternatives":
         assert met == [False, True]
+
+
+def test_a_window_refusal_names_the_goal_part_the_stages_never_meet_inside_it(goal_library):
+    """Regression (USA_US101-1_1_S-1: "the goal's time window [0.9, 1] s cannot be met
+    (earliest arrival 1.41 s)", a bound from the goal's box, which holds the start): the
+    refusal now says which part of the goal the stages inside the window never meet."""
+    _, plan = _goal_plan(goal_library, "goal_heading_window")
+    assert not plan.feasible
+    assert "the goal's time window [0, 4] s cannot be met" in plan.reason
+    assert plan.reason.endswith("reach the goal's position, never with its heading in "
+                                "[-1.1, 1.1] deg")
+
+
+def test_goal_parts_met_is_the_first_part_no_state_meets():
+    from mplib.planning.timed import Goal
+
+    goal = Goal(x=(0.0, 10.0), y=(-1.0, 1.0), psi=(-0.1, 0.1), time=(1.0, 2.0),
+                speed=(5.0, 6.0))
+    off, at, turned = [20.0, 0.0, 0.0], [5.0, 0.0, 0.0], [5.0, 0.0, 0.5]
+    assert goal.parts_met(np.zeros((0, 3)), np.zeros(0)) == -1
+    assert goal.parts_met(np.array([off]), np.array([5.5])) == 0
+    assert goal.parts_met(np.array([off, turned]), np.array([5.5, 5.5])) == 1
+    assert goal.parts_met(np.array([turned, at]), np.array([5.5, 9.0])) == 2
+    assert goal.parts_met(np.array([at]), np.array([5.5])) == 3
+    # each state meets the parts itself: position here, heading and speed elsewhere
+    assert goal.parts_met(np.array([turned, off]), np.array([9.0, 5.5])) == 1
 
 
 def test_a_goal_met_mid_maneuver_is_found_and_ends_the_plan_there(goal_library):
@@ -389,7 +426,7 @@ def test_prefilter_gives_the_feasibility_of_the_exact_check_on_a_crowded_road(ti
     _, planner, moving = _setup(timed_library, "overtake")
     fast, exact = _crowd(moving, True), _crowd(moving, False)
     batch, _ = planner._batches["straight"]
-    margin = moving_margin([batch], exact)
+    margin = moving_margin([batch])
     rng = np.random.default_rng(11)
     blocked = clear = 0
     for x, y, psi, t in rng.uniform([110.0, -1.0, -0.1, 0.0], [260.0, 4.5, 0.1, 12.0], (60, 4)):
@@ -428,16 +465,20 @@ def _follower(planner, gap: float, speed: float) -> MovingObstacles:
                                            np.c_[rear + 2.25 + speed * t, 0 * t, 0 * t])])
 
 
-def test_a_car_close_ahead_is_judged_with_the_body_not_its_covering_circles(timed_library):
-    """The three covering circles reach ~0.44 m ahead of the paper car's body: a car driving
-    away just ahead, clear of the body by more than the margin, blocked every action."""
+def _coasting_at_150(timed_library):
+    """The overtake planner, its straight trim's batch, the batch's coasts and their speed
+    [m/s], the pose (150, 0, 0) and the planned car's margin between checks [m]."""
     _, planner, _ = _setup(timed_library, "overtake")
     batch, _ = planner._batches["straight"]
     coasts = [k for k, a in enumerate(batch.actions) if a.kind == "coast"]
-    speed = float(batch.actions[coasts[0]].body[0, 0])
-    pose = np.array([150.0, 0.0, 0.0])
-    near = _follower(planner, 0.0, speed)
-    margin = moving_margin([batch], near)
+    return (planner, batch, coasts, float(batch.actions[coasts[0]].body[0, 0]),
+            np.array([150.0, 0.0, 0.0]), moving_margin([batch]))
+
+
+def test_a_car_close_ahead_is_judged_with_the_body_not_its_covering_circles(timed_library):
+    """The three covering circles reach ~0.44 m ahead of the paper car's body: a car driving
+    away just ahead, clear of the body by more than the margin, blocked every action."""
+    planner, batch, coasts, speed, pose, margin = _coasting_at_150(timed_library)
     clear = _follower(planner, margin + 0.1, speed)
     _, ok, _ = planner.costs.price(batch, pose, clear, 0.0, margin)
     assert ok[coasts].all()
@@ -504,3 +545,49 @@ def test_a_start_the_rasters_find_just_off_the_road_is_searched_within_their_err
     far = planner.plan(start(tolerance + 0.05), "straight", moving=moving)
     assert not far.feasible and far.search["expansions"] == 0
     assert "the body leaves the road by" in far.reason
+
+
+@pytest.mark.parametrize("off", [0.0, 0.05, 0.15])
+def test_a_plan_from_a_start_at_the_edge_keeps_its_distance_and_never_gets_closer(
+        timed_library, off):
+    """Regression (USA_US101-5_2: the body 0.00 m from the edge in truth, −0.03 m on the
+    rasters): only the start's own stages were allowed as close to the edge as the start,
+    so from the end of its first stage, still at the edge, every stage was refused (the
+    longest clear plan reached t = 2 s here). A stage from a node within the rasters' error
+    of the edge may now be as close as that node, never closer: the plan keeps or gains
+    distance, and meets the goal."""
+    scen, planner, moving = _setup(timed_library, "follow_time")
+    edge = planner.costs.body_margins(np.array(scen.start.pose))[0]
+    pose = np.array([120.0, scen.start.pose[1] - edge - off, 0.0])  # `off` past the edge
+    plan = planner.plan(pose, "straight", moving=moving)
+    assert plan.feasible and plan.arrival_time == pytest.approx(8.0)
+    ref = plan.reference(0.1)
+    assert min(_rectangle_clearance(planner.costs, moving, t, x, y, psi) for t, x, y, psi
+               in zip(ref["t"], ref["X"], ref["Y"], ref["psi"], strict=True)) > 0
+    road = planner.costs.body_margins(np.column_stack([ref["X"], ref["Y"], ref["psi"]]))[0]
+    assert road.min() >= -off - 1e-6
+    assert np.all(np.diff(np.minimum(road, 0.0)) >= -1e-6)  # never closer while below 0
+    assert planner._start_floor == 0.0  # the next query's own
+
+
+def test_each_moving_obstacle_is_checked_with_its_own_speeds_margin(timed_library):
+    """Regression (USA_US101-5_2): the margin that covers the time between checks took the
+    scenario's fastest obstacle (18.3 m/s there) for every obstacle, so a car passing beside
+    the plan at about 12 m/s blocked it. A car ahead at the plan's speed, clear of the body
+    by its own margin and 0.02 m, with a fast car far away: the coasts are feasible, and
+    with the fast car's margin for both they are not."""
+    from mplib.planning.costs import MOVING_CHECK_DT_S
+
+    planner, batch, coasts, speed, pose, margin = _coasting_at_150(timed_library)
+    ahead = _follower(planner, margin + 0.5 * speed * MOVING_CHECK_DT_S + 0.02, speed)
+    t = np.arange(21) * 0.5
+    fast = MovingObstacle(CAR, 0.0, 0.0, 0.5, np.c_[400.0 - 40.0 * t, 6.0 + 0 * t, 0 * t])
+    both = MovingObstacles([*ahead.items, fast])
+    padded = padded_for_checks(both)
+    np.testing.assert_allclose(both.speeds(), [speed, 40.0])
+    np.testing.assert_allclose(padded.pad, 0.5 * MOVING_CHECK_DT_S * np.array([speed, 40.0]))
+    _, ok, _ = planner.costs.price(batch, pose, padded, 0.0, margin)
+    assert ok[coasts].all()
+    fastest = both.padded(np.full(2, 0.5 * 40.0 * MOVING_CHECK_DT_S))
+    _, ok, _ = planner.costs.price(batch, pose, fastest, 0.0, margin)
+    assert not ok[coasts].any()
