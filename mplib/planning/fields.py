@@ -25,9 +25,11 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mplib.planning.geometry import (
+    off_road_tiles,
     raster_obstacle_distance,
     raster_projection,
     raster_signed_distance,
+    spread_tiles,
 )
 
 NO_OBSTACLE_M = 1e3
@@ -166,7 +168,7 @@ class Fields:
 
 
 def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: float, *,
-              brute_force: bool = False) -> Fields:
+              brute_force: bool = False, measured_within: float | None = None) -> Fields:
     """Sample the scenario geometry on the raster covering [lo, hi] (2,) [m].
 
     Tile by tile, each tile measured only against the geometry that can be nearest to it:
@@ -175,6 +177,18 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
     (:func:`~mplib.planning.geometry.raster_obstacle_distance`) and the projection onto the
     reference (:func:`~mplib.planning.geometry.raster_projection`). ``brute_force`` measures
     every node against all the geometry instead (the reference method, the same values).
+
+    ``measured_within`` [m] measures only the tiles of a polygon or area road that hold a
+    node within that distance off the road (:func:`~mplib.planning.geometry.off_road_tiles`),
+    so the work scales with the road's area, not its bounding box's. On the other tiles
+    the road clearance is an upper bound, −(the tile's least distance off the road), below
+    −``measured_within``, and the obstacle distance and the reference fields are NaN (not
+    measured). Every other node has the values of the whole raster. A check "clearance ≥ t"
+    with t > −``measured_within`` + h·√2 then decides every point as on the whole raster:
+    a point whose cell has a node on such a tile is, with every node of its cell, off the
+    road by more than ``measured_within`` − h·√2 (the nodes are within h·√2 of each other),
+    so its interpolated clearance is below t on both rasters. The other fields are read
+    only at points such a check has passed (see :func:`measured_reach`).
 
     Parameters
     ----------
@@ -198,20 +212,45 @@ def rasterise(road, obstacles, reference, lo: np.ndarray, hi: np.ndarray, step: 
         for i in range(0, xs.size, rows):
             data[:, i:i + rows] = _sample_geometry(road, obstacles, reference, xs[i:i + rows], ys)
         return Fields(np.array([xs[0], ys[0]]), float(step), data)
+    skip = None
     if road.polygon is None:  # a corridor: the few segments of its centre line, row by row
         for i in range(0, xs.size, rows):
             data[0, i:i + rows] = road.width / 2 - road.centerline.distance(
                 _nodes(xs[i:i + rows], ys))
     else:
-        data[0] = -raster_signed_distance(getattr(road.polygon, "rings", [road.polygon]),
-                                          xs, ys)
-    data[1] = raster_obstacle_distance(obstacles, NO_OBSTACLE_M, xs, ys)
+        rings = getattr(road.polygon, "rings", [road.polygon])
+        if measured_within is not None:
+            off_road = off_road_tiles(rings, xs, ys, measured_within)
+            skip = ~np.isnan(off_road)
+        data[0] = -raster_signed_distance(rings, xs, ys, skip=skip)
+        if skip is not None:  # the tiles left out: the bound
+            unmeasured = spread_tiles(skip, data.shape[1:])
+            data[0][unmeasured] = -spread_tiles(off_road, data.shape[1:])[unmeasured]
+    data[1] = raster_obstacle_distance(obstacles, NO_OBSTACLE_M, xs, ys, skip=skip)
     if reference is None:
         data[2:] = _no_reference(data.shape[1:])
     else:
-        for (tile_x, tile_y), proj in raster_projection(reference, xs, ys):
+        data[2:] = np.nan  # every tile not skipped is measured below
+        for (tile_x, tile_y), proj in raster_projection(reference, xs, ys, skip=skip):
             data[2:, tile_x, tile_y] = proj.offset, np.cos(proj.heading), np.sin(proj.heading)
     return Fields(np.array([xs[0], ys[0]]), float(step), data)
+
+
+def measured_reach(offsets: np.ndarray, step: float) -> float:
+    """How far off the road [m] :func:`rasterise` must measure (``measured_within``) for
+    the checks and costs of the DP and the planner to be those of the whole raster, with a
+    footprint of circles at ``offsets`` [m] along the body axis and raster step h [m]:
+    √2·(max|o| + 2h).
+
+    The thresholds the road clearance is checked against are the footprint radius ρ > 0,
+    :func:`~mplib.planning.dp.drivable_area`'s ρ − √2·min|o| and the body cover's
+    ≥ −h/√2 (:func:`~mplib.planning.planner.start_raster_tolerance`), all above
+    −√2·(max|o| + 2h) + h·√2, as :func:`rasterise` asks. The other fields are read at the
+    CoG of a placement whose circles all passed (the costs), whose cell's nodes are within
+    min|o| + 2h·√2 of a point on the road (a circle centre, h·√2 from its own cell's node
+    on the road): measured.
+    """
+    return float(np.sqrt(2.0) * (np.abs(offsets).max() + 2.0 * step))
 
 
 RASTER_CHUNK = 8192

@@ -478,7 +478,8 @@ RASTER_TILE = 32
 
 
 def raster_signed_distance(rings: Sequence[Polygon], xs: np.ndarray, ys: np.ndarray,
-                           tile: int = RASTER_TILE) -> np.ndarray:
+                           tile: int = RASTER_TILE, skip: np.ndarray | None = None
+                           ) -> np.ndarray:
     """Signed distance [m] to the boundary of the even-odd region of ``rings`` at the raster
     nodes xs × ys [m] (negative inside), shape (xs.size, ys.size): bit for bit
     ``Region.signed_distance`` at those nodes, with each tile of ``tile`` × ``tile`` nodes
@@ -490,13 +491,16 @@ def raster_signed_distance(rings: Sequence[Polygon], xs: np.ndarray, ys: np.ndar
     crosses; an edge left of the tile is never crossed and one right of it is crossed by
     the ray of every node whose row it straddles, so those are counted once per row; only
     the edges overlapping the tile are tested node by node, by the same formula.
+
+    The tiles where ``skip`` (the shape of :func:`off_road_tiles`) is true are left
+    unmeasured (NaN), each other tile's values are the same.
     """
     a = np.concatenate([r._a for r in rings])
     b = np.concatenate([r._b for r in rings])
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     zeros, ones = np.zeros(len(a)), np.ones(len(a))
-    out = np.empty((xs.size, ys.size))
-    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile):
+    out = np.full((xs.size, ys.size), np.nan)
+    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile, skip):
         left = hi[:, 0] < tx[0] - _TILE_SLACK_M
         right = lo[:, 0] > tx[-1] + _TILE_SLACK_M
         to_centre = _closest_on_segments(centre, a, b, zeros, ones)[0][0]
@@ -515,7 +519,8 @@ def raster_signed_distance(rings: Sequence[Polygon], xs: np.ndarray, ys: np.ndar
 
 
 def raster_projection(line: Polyline, xs: np.ndarray, ys: np.ndarray,
-                      tile: int = RASTER_TILE) -> Iterator[tuple[tuple[slice, slice], Projection]]:
+                      tile: int = RASTER_TILE, skip: np.ndarray | None = None
+                      ) -> Iterator[tuple[tuple[slice, slice], Projection]]:
     """``line.project`` at the raster nodes xs × ys [m], tile by tile: (the tile's index
     into a (xs.size, ys.size) array, its projection, each field of the tile's shape). Bit for
     bit, with each tile measured only against the segments (the end ones extended to rays)
@@ -524,10 +529,11 @@ def raster_projection(line: Polyline, xs: np.ndarray, ys: np.ndarray,
 
     Every segment at the least distance from a node is kept, in increasing order, so the
     nearest segment (the first of equals) and the numbers computed on it are the same.
+    The tiles where ``skip`` is true are not yielded.
     """
     v = line.vertices
     t_lo, t_hi = line._ray_bounds()
-    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile):
+    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile, skip):
         to_centre = _closest_on_segments(centre, v[:-1], v[1:], t_lo, t_hi)[0][0]
         near = np.flatnonzero(to_centre <= to_centre.min() + reach + _TILE_SLACK_M)
         proj = line._project(_tile_nodes(tx, ty), near)
@@ -535,7 +541,8 @@ def raster_projection(line: Polyline, xs: np.ndarray, ys: np.ndarray,
 
 
 def raster_obstacle_distance(obstacles: Obstacles, cap: float, xs: np.ndarray,
-                             ys: np.ndarray, tile: int = RASTER_TILE) -> np.ndarray:
+                             ys: np.ndarray, tile: int = RASTER_TILE,
+                             skip: np.ndarray | None = None) -> np.ndarray:
     """min(``obstacles.distance``, ``cap``) [m] at the raster nodes xs × ys [m], every
     obstacle as if present, shape (xs.size, ys.size): bit for bit, with each tile measuring
     only the obstacles whose bounding box can hold its nearest one.
@@ -545,12 +552,15 @@ def raster_obstacle_distance(obstacles: Obstacles, cap: float, xs: np.ndarray,
     box's farthest point, or (1-Lipschitz) its value at the tile's centre plus the tile's
     half-diagonal r. Over a tile, an obstacle whose least bound exceeds another's
     greatest (or ``cap``) is never the minimum: the minimum of those left is the same number.
+    The tiles where ``skip`` is true are left unmeasured (NaN).
     """
     out = np.full((xs.size, ys.size), float(cap))
+    if skip is not None:
+        out[spread_tiles(skip, out.shape, tile)] = np.nan
     if not len(obstacles):
         return out
     boxes = np.array([o.bounds for o in obstacles.items])
-    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile):
+    for cells, tx, ty, centre, reach in _tiles(xs, ys, tile, skip):
         t_lo, t_hi = np.array([tx[0], ty[0]]), np.array([tx[-1], ty[-1]])
         gap = np.maximum(np.maximum(boxes[:, 0] - t_hi, t_lo - boxes[:, 1]), 0.0)
         least = np.where(np.any(gap > 0, axis=1), np.hypot(gap[:, 0], gap[:, 1]), -np.inf)
@@ -575,12 +585,45 @@ _TILE_SLACK_M = 1e-6
 far below a raster step, so no node's nearest edge or obstacle is left out."""
 
 
-def _tiles(xs: np.ndarray, ys: np.ndarray, tile: int):
-    """The tiles of tile × tile nodes of the raster xs × ys: (index of the tile's nodes,
-    its xs, its ys, its centre (1, 2) [m], its diagonal [m])."""
+def off_road_tiles(rings: Sequence[Polygon], xs: np.ndarray, ys: np.ndarray, beyond: float,
+                   tile: int = RASTER_TILE) -> np.ndarray:
+    """Per tile of :func:`raster_signed_distance` (⌈xs.size/tile⌉, ⌈ys.size/tile⌉): where
+    every node of the tile is more than ``beyond`` [m] off the road, a lower bound [m] on
+    the nodes' distance to it; NaN for the other tiles.
+
+    From the tile's centre alone: outside the even-odd region (the crossing-number test)
+    at distance d from its boundary, every node, within the half-diagonal r/2 of the centre,
+    is outside at distance ≥ d − r/2 (the distance is 1-Lipschitz); the tile is marked when
+    that bound exceeds ``beyond``.
+    """
+    a = np.concatenate([r._a for r in rings])
+    b = np.concatenate([r._b for r in rings])
+    out = np.full((-(-xs.size // tile), -(-ys.size // tile)), np.nan)
+    zeros, ones = np.zeros(len(a)), np.ones(len(a))
+    for (ti, tj), _, _, centre, reach in _tiles(xs, ys, tile):
+        if _crossings(centre, a, b)[0] % 2 == 1:
+            continue  # the centre is on the road
+        least = float(_closest_on_segments(centre, a, b, zeros, ones)[0].min()) - 0.5 * reach
+        if least > beyond:
+            out[ti.start // tile, tj.start // tile] = least
+    return out
+
+
+def spread_tiles(per_tile: np.ndarray, shape: tuple[int, ...], tile: int = RASTER_TILE
+                 ) -> np.ndarray:
+    """A per-tile array (as :func:`off_road_tiles`) spread onto the raster's nodes ``shape``."""
+    return np.repeat(np.repeat(per_tile, tile, axis=0), tile, axis=1)[:shape[0], :shape[1]]
+
+
+def _tiles(xs: np.ndarray, ys: np.ndarray, tile: int, skip: np.ndarray | None = None):
+    """The tiles of tile × tile nodes of the raster xs × ys (those where ``skip``, one flag
+    per tile, is false): (index of the tile's nodes, its xs, its ys, its centre (1, 2) [m],
+    its diagonal [m])."""
     for i in range(0, xs.size, tile):
         tx = xs[i:i + tile]
         for j in range(0, ys.size, tile):
+            if skip is not None and skip[i // tile, j // tile]:
+                continue
             ty = ys[j:j + tile]
             centre = np.array([[0.5 * (tx[0] + tx[-1]), 0.5 * (ty[0] + ty[-1])]])
             yield ((slice(i, i + tile), slice(j, j + tile)), tx, ty, centre,

@@ -21,7 +21,7 @@ from mplib.planning.dp import (
     check_problem_memory,
     product_cell_target,
 )
-from mplib.planning.fields import rasterise
+from mplib.planning.fields import measured_reach, rasterise
 from mplib.planning.geometry import TargetSet
 
 if TYPE_CHECKING:
@@ -70,10 +70,11 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
     obstacles = scen.world.obstacles
     if static_only:
         obstacles = obstacles.select([is_static(o) for o in obstacles.items])
+    fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
     fields = rasterise(road, obstacles, scen.world.reference_path,
                        np.array([x[0] - pad, y[0] - pad]), np.array([x[-1] + pad, y[-1] + pad]),
-                       RASTER_STEP_M, brute_force=reference)
-    fp = scen.build_footprint(float(lib.vehicle["length_m"]), float(lib.vehicle["width_m"]))
+                       RASTER_STEP_M, brute_force=reference,
+                       measured_within=measured_reach(fp.offsets, RASTER_STEP_M))
     v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
     costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
                       fp.radius + RASTER_MARGIN_M, raster_margin=RASTER_MARGIN_M)

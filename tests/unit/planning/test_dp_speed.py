@@ -133,13 +133,24 @@ def lanker(tmp_path_factory):
 
 
 def test_commonroad_problem_fast_equals_reference(lanker):
+    from mplib.planning.dp import free_cells
+    from mplib.planning.fields import measured_reach
     from mplib.planning.problem import value_problem
 
     loaded, lib = lanker
     assert loaded.scenario.target.polygons  # the cell test goes through the polygon path
     fast, reference = (value_problem(lib, loaded, reference=r) for r in (False, True))
-    assert np.array_equal(fast.costs.fields.data, reference.costs.fields.data)
+    # the fast rasters measure the tiles the footprint can reach; the others hold a bound
+    data, whole = fast.costs.fields.data, reference.costs.fields.data
+    measured = ~np.isnan(data[1])
+    assert 0.1 < 1 - measured.mean() < 0.9
+    assert np.array_equal(data[:, measured], whole[:, measured])
+    reach = measured_reach(fast.costs.offsets, fast.costs.fields.step)
+    bound = data[0, ~measured]
+    assert np.all(bound >= whole[0, ~measured]) and np.all(bound < -reach)
+    assert np.isnan(data[2:, ~measured]).all()
     assert np.array_equal(fast.area.columns, reference.area.columns)
+    assert np.array_equal(free_cells(fast), free_cells(reference))
     targets = fast.target_cells()
     assert np.array_equal(targets, reference.target_cells()) and targets.any()
 
