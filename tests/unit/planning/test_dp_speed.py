@@ -390,3 +390,47 @@ def test_sweeps_through_the_index_are_jacobi_on_a_commonroad_problem(
     assert np.array_equal(changed.best_action, jacobi.best_action)
     # the first sweep sees every transition, the later ones (and the best actions' pass) fewer
     assert sum(evaluated[1:-1]) < 0.5 * (changed.iterations - 1) * tr.src.size
+
+
+def _road_only_and_whole(reach: float):
+    """The fields of an area road with obstacles and a reference on a box reaching far off
+    the road (the tiles a lanelet network's box holds), measured only within ``reach`` of
+    the road, and on the whole raster."""
+    road = Road.from_area([OUTER, HOLE, ISLAND], [[0.5, 1.0], [29.0, 1.0]])
+    args = (road, _obstacles(), geometry.Polyline(REFERENCE), np.array([-25.0, -25.0]),
+            np.array([55.0, 45.0]), 0.2)
+    return rasterise(*args, measured_within=reach), rasterise(*args)
+
+
+def test_rasters_measured_near_the_road_decide_every_check_as_the_whole_raster():
+    """The check "clearance ≥ t" for any t above −reach + h·√2 decides every point as on the
+    whole raster, and where the footprint's circles can pass, every field is the whole
+    raster's to the bit; the tiles wholly farther off the road are not measured."""
+    reach = 1.5
+    near, whole = _road_only_and_whole(reach)
+    unmeasured = np.isnan(near.data[1])
+    assert 0.5 < unmeasured.mean() < 1.0
+    assert np.array_equal(near.data[:, ~unmeasured], whole.data[:, ~unmeasured])
+    # off the road by more than the reach (an upper bound on the clearance there)
+    assert np.all(near.data[0, unmeasured] >= whole.data[0, unmeasured])
+    assert np.all(near.data[0, unmeasured] < -reach)
+    rng = np.random.default_rng(7)
+    points = rng.uniform([-26.0, -26.0], [56.0, 46.0], (200_000, 2))
+    got, want = near.sample(points), whole.sample(points)
+    lowest = -reach + near.step * np.sqrt(2) + 1e-9
+    for t in (lowest, -0.5, 0.0, 0.3, 1.0):
+        assert np.array_equal(got[0] >= t, want[0] >= t)
+    # within reach − 2h·√2 of the road every cell's nodes are measured
+    inside = want[0] >= -(reach - 2 * near.step * np.sqrt(2))
+    assert inside.sum() > 10_000
+    assert np.array_equal(got[:, inside], want[:, inside])
+
+
+def test_rasters_measured_near_the_road_measure_few_pairs_off_it(monkeypatch):
+    pairs = _count_pairs(monkeypatch)
+    road = Road.from_area([OUTER, HOLE, ISLAND], [[0.5, 1.0], [29.0, 1.0]])
+    args = (road, Obstacles([]), None, np.array([-25.0, -25.0]), np.array([55.0, 45.0]), 0.2)
+    rasterise(*args)
+    whole, pairs[0] = pairs[0], 0
+    rasterise(*args, measured_within=1.5)
+    assert pairs[0] < whole / 2
