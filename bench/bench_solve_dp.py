@@ -20,7 +20,10 @@ problem and its target cells (the stages the target test and the raster change).
 family ``out/commonroad_dry/index.json``) instead of building the shipped ones.
 
 Command: ``.venv/bin/python bench/bench_solve_dp.py [--runs N] [--only STEM ...]
-[--before TREE | --reference] [--problem-only] [--library INDEX]``.
+[--before TREE | --reference] [--problem-only] [--library INDEX] [--identical]``.
+``--identical`` solves each DP twice, with the rasters measured only near the road (as
+solve-dp does, ``mplib.planning.fields.measured_reach``) and on the whole bounding box, and
+prints whether J and the best actions are equal to the bit.
 Targets: median ≤ 5 s, max ≤ 30 s, ≤ 1 GiB per scenario.
 """
 
@@ -37,6 +40,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from bench_commonroad import build_family  # the same cached family build
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,11 +92,68 @@ def problem_worker(scenario: str, index: str, reference: bool) -> None:
 
     loaded = load_scenario(scenario)
     lib = read_library(family_member(index, loaded.scenario.mu)[0])
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     value_problem(lib, loaded, reference=reference).target_cells()
     wall = time.perf_counter() - t0
     print(json.dumps({"wall_s": wall, "stages": {"rasters": wall}, "solve_s": 0.0,
+                      "cpu_s": time.process_time() - cpu0,
                       "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+
+
+def identical_worker(scenario: str, index: str) -> None:
+    """Solve one scenario's DP with the rasters measured only near the road (solve-dp's) and
+    on the whole bounding box, and print whether J and the best actions are equal to the
+    bit (np.array_equal), with each raster's CPU time, as JSON."""
+    from mplib.library import read_library
+    from mplib.library.index import family_member
+    from mplib.planning import problem as problem_module
+    from mplib.planning.dp import solve as dp_solve
+    from mplib.scenario.load import load_scenario
+
+    loaded = load_scenario(scenario)
+    lib = read_library(family_member(index, loaded.scenario.mu)[0], value_functions=())
+    rasterise, solved, cpu = problem_module.rasterise, [], []
+
+    def timed(*args, **kwargs):
+        t0 = time.process_time()
+        fields = rasterise(*args, **kwargs)
+        cpu.append(time.process_time() - t0)
+        return fields
+
+    problem_module.rasterise = timed
+    road_only = problem_module.value_problem(lib, loaded)
+    # the whole box: no tile is farther off the road than infinity
+    problem_module.measured_reach = lambda offsets, step: float("inf")
+    whole = problem_module.value_problem(lib, loaded)
+    for problem in (road_only, whole):
+        solved.append(dp_solve(problem))
+    (a, b), data = solved, road_only.costs.fields.data
+    print(json.dumps({
+        "J": bool(np.array_equal(a.J, b.J)),
+        "best_action": bool(np.array_equal(a.best_action, b.best_action)),
+        "finite_states": int(np.isfinite(a.J).sum()), "states": int(a.J.size),
+        "unmeasured_share": float(np.isnan(data[1]).mean()),
+        "rasters_cpu_s": cpu}))
+
+
+def identical(scenarios: list[tuple[str, Path, Path]]) -> None:
+    """Print, per scenario, whether the DP on rasters measured near the road equals the
+    DP on the whole box (``--identical``)."""
+    print(f"{'scenario':24} {'J equal':>8} {'best equal':>10} {'finite/states':>22} "
+          f"{'unmeasured':>10} {'raster cpu s road/box':>22}")
+    for stem, scenario, index in scenarios:
+        done = subprocess.run([sys.executable, __file__, "--identical-worker", str(scenario),
+                               str(index)], capture_output=True, text=True,
+                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
+        if done.returncode != 0:
+            print(f"{stem:24} failed: {(done.stderr.strip().splitlines() or ['?'])[-1][:90]}",
+                  flush=True)
+            continue
+        r = json.loads(done.stdout.strip().splitlines()[-1])
+        road, box = r["rasters_cpu_s"]
+        print(f"{stem:24} {r['J']!s:>8} {r['best_action']!s:>10} "
+              f"{r['finite_states']:>10,}/{r['states']:<11,} {r['unmeasured_share']:10.0%} "
+              f"{road:10.2f}/{box:<11.2f}", flush=True)
 
 
 def estimate_worker(xml: str, index: str, budget: float) -> None:
@@ -206,11 +267,19 @@ def main() -> None:
     parser.add_argument("--dp-budget-s", type=float,
                         help="the import's --dp-budget-s (default: the import's; with "
                         "--estimate: inf, the full grid)")
+    parser.add_argument("--identical", action="store_true",
+                        help="solve each DP with the rasters measured near the road and on "
+                        "the whole box, and print whether J and the best actions are equal "
+                        "(np.array_equal); times nothing else")
     parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--identical-worker", nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--estimate-worker", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         worker(*args.worker, args.reference, args.problem_only)
+        return
+    if args.identical_worker:
+        identical_worker(*args.identical_worker)
         return
     if args.estimate_worker:
         estimate_worker(args.estimate_worker[0], args.estimate_worker[1],
@@ -229,6 +298,9 @@ def main() -> None:
         return
     folder = Path(tempfile.mkdtemp(prefix="bench_solve_dp_"))
     scenarios = import_all(files, indexes, folder, args.dp_budget_s)
+    if args.identical:
+        identical(scenarios)
+        return
     peer_label = ("before" if args.before else "reference") if (
         args.before or args.reference) else None
     rows, records = [], []
