@@ -246,7 +246,8 @@ class CostModel:
         Returns
         -------
         cost : ndarray (A,)
-            Finite also where infeasible.
+            Meaningful only where feasible (NaN where a sample of an infeasible action
+            lies on a raster tile far off the road, not measured).
         feasible : ndarray (A,) bool
         end : ndarray (A, 3)
             End poses (heading wrapped).

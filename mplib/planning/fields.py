@@ -12,9 +12,12 @@ scenario geometry is sampled once on a fine grid and looked up by bilinear inter
 A footprint circle of radius ρ at p is free iff both distance fields at p are ≥ ρ. The
 interpolation error of a distance field is at most ≈ h/2 near a corner of the geometry and
 O(h²·κ) elsewhere (h the raster step; 0.2 m by default); outside the raster everything is
-off the road. The runtime planner loads these arrays from the library: it never needs the
-geometry code or the YAML. For screening thousands of online candidates it also derives
-float32 rasters looked up at the nearest node (:meth:`Fields.screen_rasters`).
+off the road. On an area road, tiles wholly far off the road are not measured
+(:func:`rasterise`'s ``measured_within``: a bound on the clearance, NaN in the other fields),
+which no check or cost can tell apart. The runtime planner loads these arrays from the
+library: it never needs the geometry code or the YAML. For screening thousands of online
+candidates it also derives float32 rasters looked up at the nearest node
+(:meth:`Fields.screen_rasters`).
 """
 
 from __future__ import annotations
