@@ -136,20 +136,27 @@ def identical_worker(scenario: str, index: str) -> None:
         "rasters_cpu_s": cpu}))
 
 
+def run_worker(flag: str, *args) -> dict | str:
+    """Run this script with a worker ``flag`` and ``args`` in its own process, with this
+    tree's mplib: its JSON line, or the last line of its error."""
+    done = subprocess.run([sys.executable, __file__, flag, *map(str, args)],
+                          capture_output=True, text=True,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    if done.returncode != 0:
+        return (done.stderr.strip().splitlines() or ["?"])[-1]
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def identical(scenarios: list[tuple[str, Path, Path]]) -> None:
     """Print, per scenario, whether the DP on rasters measured near the road equals the
     DP on the whole box (``--identical``)."""
     print(f"{'scenario':24} {'J equal':>8} {'best equal':>10} {'finite/states':>22} "
           f"{'unmeasured':>10} {'raster cpu s road/box':>22}")
     for stem, scenario, index in scenarios:
-        done = subprocess.run([sys.executable, __file__, "--identical-worker", str(scenario),
-                               str(index)], capture_output=True, text=True,
-                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
-        if done.returncode != 0:
-            print(f"{stem:24} failed: {(done.stderr.strip().splitlines() or ['?'])[-1][:90]}",
-                  flush=True)
+        r = run_worker("--identical-worker", scenario, index)
+        if isinstance(r, str):
+            print(f"{stem:24} failed: {r[:90]}", flush=True)
             continue
-        r = json.loads(done.stdout.strip().splitlines()[-1])
         road, box = r["rasters_cpu_s"]
         print(f"{stem:24} {r['J']!s:>8} {r['best_action']!s:>10} "
               f"{r['finite_states']:>10,}/{r['states']:<11,} {r['unmeasured_share']:10.0%} "
@@ -192,14 +199,10 @@ def estimates(files: list[Path], index: Path, budget: float) -> None:
     print(f"{'scenario':24} {'step':>5} {'columns est/real':>17} {'free est/real':>17} "
           f"{'placements est/real':>23} {'ratio':>6} {'est s':>6} {'est MiB':>8}")
     for xml in files:
-        done = subprocess.run([sys.executable, __file__, "--estimate-worker", str(xml),
-                               str(index), str(budget)], capture_output=True, text=True,
-                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
-        if done.returncode != 0:
-            print(f"{xml.stem:24} failed: {(done.stderr.strip().splitlines() or ['?'])[-1][:90]}",
-                  flush=True)
+        r = run_worker("--estimate-worker", xml, index, budget)
+        if isinstance(r, str):
+            print(f"{xml.stem:24} failed: {r[:90]}", flush=True)
             continue
-        r = json.loads(done.stdout.strip().splitlines()[-1])
         (ce, cr), (fe, fr), (pe, pr) = r["columns"], r["free_cells"], r["placements"]
         print(f"{xml.stem:24} {r['step_m']:5g} {ce:8,} {cr:8,} {fe:8,} {fr:8,} {pe:11,} "
               f"{pr:11,} {pe / max(pr, 1):6.2f} {r['estimate_s']:6.1f} {r['estimate_mib']:8.0f}",
