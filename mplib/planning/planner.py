@@ -30,6 +30,7 @@ from mplib.planning.actions import (
     build_actions,
     clothoid_action,
     clothoid_alpha_max,
+    coast_action,
     mirrored,
 )
 from mplib.planning.costs import CostModel, CostWeights, StageBatch, trapezoid_weights
@@ -486,7 +487,8 @@ class Planner:
 
     def plan(self, pose, trim: str, *, speed: float | None = None, max_expansions: int = 400,
              refine: bool = True, known: str = "all", t0: float = 0.0,
-             moving: MovingObstacles | None = None, time_limit_s: float | None = None) -> Plan:
+             moving: MovingObstacles | None = None, time_limit_s: float | None = None,
+             incumbent: list[Action] | None = None) -> Plan:
         """The plan from ``pose`` [X m, Y m, ψ rad] in ``trim``, following J.
 
         Each stage takes the action minimising exact stage cost + J at its exact successor
@@ -522,6 +524,11 @@ class Planner:
             changes are used as they are); otherwise as described above.
         time_limit_s : float, optional
             Wall-time budget of that search [s] (None: only ``max_expansions`` bounds it).
+        incumbent : list of Action, optional
+            For that search: actions to drive from ``pose`` (a closed loop's previous plan,
+            :func:`remainder`), the first plan it holds where they are still clear and end
+            in the goal; the plan's ``search["incumbent"]`` says whether it is that plan
+            (:class:`~mplib.planning.timed.TimedResult`).
         """
         clock = time.perf_counter()
         self.use(known)
@@ -540,7 +547,7 @@ class Planner:
         if (moving is not None and len(moving)) or self.target_time is not None or (
                 self.target_speed is not None) or self.target.get("alternatives"):
             return self._plan_timed(pose, trim, t0, moving, max_expansions, time_limit_s,
-                                    clock)
+                                    clock, incumbent)
         reason = ""
         goal, predicted = self._greedy(pose, trim, max_expansions)
         # a first stage checked the footprint at the start (every action's first sample);
@@ -597,7 +604,8 @@ class Planner:
 
     def _plan_timed(self, pose: np.ndarray, trim: str, t0: float,
                     moving: MovingObstacles | None, max_expansions: int,
-                    time_limit_s: float | None, clock: float) -> Plan:
+                    time_limit_s: float | None, clock: float,
+                    incumbent: list[Action] | None = None) -> Plan:
         """The plan of the search in (X, Y, ψ, q, t) (:func:`timed_search`)."""
         predicted = float(self.value(pose, np.array([self.trims.index(trim)]))[0])
         # the rasters' own error (a declared start the true body fits was refused by it):
@@ -610,7 +618,8 @@ class Planner:
             search = {"method": "anytime weighted A*", "expansions": 0, "time_s": 0.0,
                       "weight": None, "passes": 0}
         else:
-            found = timed_search(self, pose, trim, t0, moving, max_expansions, time_limit_s)
+            found = timed_search(self, pose, trim, t0, moving, max_expansions, time_limit_s,
+                                 incumbent=incumbent)
             reason, search = found.reason, found.search()
         self._entry, self._start_floor = None, 0.0  # the query's own
         stages = found.stages if found is not None and found.stages is not None else []
@@ -694,6 +703,23 @@ class Planner:
         if self.excluded or int(self.attrs.get("obstacle_blocked", 0)) == 0:
             return "every plan leaves the road"
         return "every plan leaves the road or collides with an obstacle"
+
+
+def remainder(plan: Plan, elapsed: float, lib: Library) -> list[Action] | None:
+    """The actions of ``plan`` still to drive ``elapsed`` [s] after its start: the rest of
+    the coast in progress (eq. 5, exact arc, from wherever the car is), then the later
+    segments' actions as planned. None where nothing is left or ``elapsed`` falls inside a
+    maneuver, a clothoid or an entry stage (a primitive is not cut; the closed loop replans
+    only while coasting)."""
+    end = 0.0
+    for k, seg in enumerate(plan.segments):
+        end += seg.duration
+        if end > elapsed + 1e-9:
+            if seg.kind != "trim":
+                return None
+            return [coast_action(lib, seg.from_trim, end - elapsed),
+                    *(later.action for later in plan.segments[k + 1:])]
+    return None
 
 
 def _value_function(lib: Library, scenario: str) -> ValueFunctionRecord:
@@ -789,4 +815,4 @@ class Candidates:
 
 
 __all__ = ["CLOTHOID_NAME", "Candidates", "Plan", "PlanError", "Planner", "Segment",
-           "score_clothoids"]
+           "remainder", "score_clothoids"]

@@ -165,12 +165,17 @@ class TimedResult:
     """The expansion or time limit stopped the search (the plan, if any, is the best so far)."""
     priced: int = 0
     """Nodes whose successors were priced (the others of ``expansions`` came from the cache)."""
+    incumbent: str = "none"
+    """The seeded plan (``incumbent`` of :func:`timed_search`): ``none`` (no seed given),
+    ``blocked`` (it no longer clears the road, the obstacles or the goal from this state),
+    ``improved`` (the search found a cheaper plan) or ``kept`` (the plan is the seed)."""
 
     def search(self) -> dict:
         """The ``search`` item of :meth:`Plan.to_json`."""
         return {"method": "anytime weighted A*", "expansions": self.expansions,
                 "time_s": self.time_s, "weight": self.weight, "passes": self.passes,
-                "hit_limit": self.hit_limit, "priced": self.priced}
+                "hit_limit": self.hit_limit, "priced": self.priced,
+                "incumbent": self.incumbent}
 
 
 def moving_margin(batches) -> float:
@@ -198,6 +203,7 @@ def padded_for_checks(moving: MovingObstacles) -> MovingObstacles:
 def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                  moving: MovingObstacles | None, max_expansions: int,
                  time_limit_s: float | None, *, reuse: bool = True,
+                 incumbent: list[Action] | None = None,
                  clock=time.perf_counter) -> TimedResult:
     """Plan from ``pose`` in ``trim`` at scenario time ``t0`` [s] (see the module notes).
 
@@ -205,7 +211,12 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     function, target and cost model). The budget is ``max_expansions`` expanded nodes over
     all the passes and ``time_limit_s`` [s] (None: no limit), read from ``clock`` (seconds)
     before every expansion. ``reuse=False`` prices every expansion afresh (the reference the
-    cache is tested against).
+    cache is tested against). ``incumbent``: actions to drive one after the other from the
+    start (a closed loop's previous plan, its remainder from this state:
+    :func:`~mplib.planning.planner.remainder`), checked and priced as the search's own stages
+    before the first expansion (:func:`_seed`); where they are clear and end in a goal
+    state, they are the best plan so far, which the passes prune against and return unless
+    they find a cheaper one.
     """
     started = clock()
     moving = moving if moving is not None and len(moving) else None
@@ -242,10 +253,14 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             for q in planner.trims for act in planner.actions[q])
 
     def result(stages, arrival, reason, weight, passes):
+        kept = "none" if incumbent is None else "blocked" if seed is None else (
+            "kept" if best is not None and best[1] is seed[1] else "improved")
         return TimedResult(stages, arrival, reason, expansions, clock() - started, weight,
-                           passes, exhausted, len(cache) if reuse else expansions)
+                           passes, exhausted, len(cache) if reuse else expansions, kept)
 
     expansions, exhausted = 0, False
+    seed: tuple[float, tuple, float] | None = None  # cost, last node, arrival time
+    best: tuple[float, tuple, float] | None = None
     cache: dict = {}  # exact node (pose bytes, trim, t) -> what expanding it priced
     if not any(passable(g, ok) for g, ok in zip(goals, speed_ok, strict=True)):
         found = ", ".join(f"{q} {planner.lib.trims[q].body_state[0]:.2f}" for q in planner.trims)
@@ -259,7 +274,9 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                       f"t0 = {t0:g} s", None, 0)
     if too_late(pose, t0):
         return result(None, None, _window_text(goals, earliest(pose, t0)), None, 0)
-    best: tuple[float, list, float] | None = None  # cost, stages, arrival time
+    if incumbent:
+        seed = _seed(planner, pose, t0, incumbent, moving, margin, goals)
+    best = seed  # cost, last node (stages: :func:`unwind`), arrival time
     weight, passes = None, 0
     # for the reasons: earliest time in the target, earliest (bound on a) late arrival,
     # latest time any expanded node reached
@@ -343,6 +360,27 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     return result(None, None, _reason(planner, goals, moving, seen, exhausted,
                                       max_expansions, time_limit_s, expansions, j0), weight,
                   passes)
+
+
+def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, margin: float,
+          goals: list[Goal]) -> tuple[float, tuple, float] | None:
+    """The plan of driving ``actions`` one after the other from (pose, t0): (cost, its last
+    search node, arrival time) where every stage passes the search's own check (the road,
+    the static obstacles with the body where the circles refuse a sample, the moving
+    obstacles at the times it passes them) and the last ends in a goal state (its pose,
+    the time window and the speed ẋ at its end); None otherwise."""
+    p, t, cost, node = np.asarray(pose, float), float(t0), 0.0, None
+    for act in actions:
+        c, ok, end = planner.costs.price(planner.costs.batch([act]), p, moving, t, margin,
+                                         True, planner._floor(p))
+        if not ok[0]:
+            return None
+        node = (act, p, end[0], float(c[0]), node)
+        p, t, cost = end[0], t + act.duration, cost + float(c[0])
+    vx = float(actions[-1].body[-1, 0])
+    if not any(g.in_window(t) and bool(g.speed_ok(vx)) and bool(g.contains(p)) for g in goals):
+        return None
+    return cost, node, t
 
 
 def _priority(w: float | None, tier: int, g: float, h: float, to_go: float) -> tuple:

@@ -49,7 +49,7 @@ from mplib.planning.costs import body_rectangle, footprint_moving_distance
 from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
-from mplib.planning.planner import Plan, Planner
+from mplib.planning.planner import Plan, Planner, remainder
 from mplib.primitives import DRIFT_SIDESLIP_RAD
 from mplib.progress import Progress, Step
 from mplib.sim.drivers import LaneKeeper
@@ -303,10 +303,13 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
             trim = coasting if (coasting is not None and not braking) else _nearest(
                 straight, lib, xi[3])
             known = "all" if popup_seen or not planner.has_popups else "static"
+            # the plan followed, from where the car is now: the search's first incumbent
+            previous = (remainder(ref.plan, t - ref.t0, lib)
+                        if ref is not None and not braking and not appeared else None)
             plan = (planner.plan(xi[:3], trim, speed=scen.start.speed if k == 0 else None,
                                  known=known, t0=t, moving=planned_moving,
                                  time_limit_s=None if not log.queries
-                                 else sim.query_time_limit_s)
+                                 else sim.query_time_limit_s, incumbent=previous)
                     if threat else None)
             log.plans.append({"t": t, "trim": trim, "plan": plan})
             status = "not followed"
@@ -325,7 +328,8 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
                         last = plan.segments[-1].to_trim if plan.segments else trim
                         ref = _Reference(plan, t, dt, lib.trims[last].body_state,
                                          lib.trims[last].input)
-                        status = "planned"
+                        status = ("kept previous plan" if plan.search.get("incumbent") == "kept"
+                                  else "planned")
                     elif plan.search.get("hit_limit") and not braking and ref is not None and (
                             seg < len(ref.plan.segments)):
                         status = "kept previous plan"
@@ -421,7 +425,8 @@ def _query_record(t: float, status: str, plan: Plan) -> QueryRecord:
     """The summary's record of one planner query (``queries.items``)."""
     search = plan.search
     return QueryRecord(t, status, float(search["time_s"]), int(search["expansions"]),
-                       int(search["passes"]), bool(search.get("hit_limit", False)))
+                       int(search["passes"]), bool(search.get("hit_limit", False)),
+                       str(search.get("incumbent", "none")))
 
 
 def query_statistics(queries: list[QueryRecord], time_limit_s: float) -> QueryStatistics:

@@ -72,10 +72,16 @@ class QueryRecord:
     passes: int
     hit_limit: bool
     """The query's time limit stopped the search."""
+    incumbent: str = "none"
+    """The plan followed until then, from the query's state, as the search's first plan:
+    ``none`` (none given: the first query, braking, a maneuver in progress, a pop-up
+    obstacle), ``blocked`` (no longer clear, or no longer ending in the goal), ``improved``
+    (the search found a cheaper plan) or ``kept`` (it is the plan: the query's status is
+    ``kept previous plan``, and the car follows it from where it is)."""
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> QueryRecord:
-        return cls(**{f.name: data[f.name] for f in fields(cls)})
+        return cls(**{f.name: data[f.name] for f in fields(cls) if f.name in data})
 
 
 @dataclass(frozen=True)
