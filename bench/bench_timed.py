@@ -158,27 +158,64 @@ def _overrun(stamps: list[float], limit: float) -> float:
     return over / (stamps[k] - stamps[k - 1])
 
 
-def _issue20_table(cases: list, runs: int) -> None:
-    print(f"\n{'replanning queries':<22} {'limit':>6} {'period':>6} {'n':>4} {'median':>7} "
+def _loop_in(tree: Path, scenario: Path, library: Path) -> dict:
+    """:func:`_loop_figures` run by the code of ``tree`` (first on the path), in a process of
+    its own."""
+    import json
+    import os
+
+    out = subprocess.run([sys.executable, __file__, "--one-loop", str(scenario), str(library)],
+                         check=True, capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(tree)}, cwd=tree)
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def _counts(loop: dict) -> str:
+    """A run's replanning queries: planned / kept (of which the previous plan re-checked
+    from the car's state, ``incumbent`` kept) / braking."""
+    later = loop["items"][1:]
+    n = {s: sum(q["status"] == s for q in later) for s in ("planned", "kept previous plan",
+                                                            "braking")}
+    checked = sum(q.get("incumbent") == "kept" for q in later)
+    return f"{n['planned']}/{n['kept previous plan']}({checked})/{n['braking']}"
+
+
+def _issue20_table(cases: list, runs: int, before: Path | None = None) -> None:
+    """Issue 20's figures per closed loop; with ``before`` (a tree), each run of it and of
+    this tree alternate, each loop in its own process, one row each."""
+    print(f"\n{'replanning queries':<28} {'limit':>6} {'period':>6} {'n':>4} {'median':>7} "
           f"{'p95':>7} {'max':>7} {'cpu med':>7} {'cpu p95':>7} {'hit':>4} {'over [exp]':>10} "
           f" figures: median <= 50 ms, p95 <= period, overrun <= 1 expansion "
-          f"[ms; medians of {runs} runs]")
+          f"[ms; medians of {runs} runs]; then per run planned/kept(re-checked)/braking "
+          f"replanning queries")
     for name, scenario, library in cases:
-        loops = [_loop_figures(scenario, library) for _ in range(runs)]
-        limit, period = loops[0]["time_limit_s"], loops[0]["replan_dt"]
-        wall = [_median([r[f"replan_ms_{k}"] for r in loops]) for k in ("median", "p95", "max")]
-        cpu = [_median([1e3 * float(f(r["cpu_s"][1:])) if len(r["cpu_s"]) > 1 else None
-                        for r in loops]) for f in (statistics.median, _p95)]
-        over = max((o for r in loops for o in r["overruns"]), default=0.0)
-        cells = " ".join("      -" if v is None else f"{v:>7.1f}" for v in (*wall, *cpu))
-        verdict = ("-" if wall[0] is None else
-                   ", ".join(f"{k} {'met' if ok else 'MISSED'}" for k, ok in (
-                       ("median", wall[0] <= 50.0), ("p95", wall[1] <= 1e3 * period),
-                       ("overrun", over <= 1.0))))
-        print(f"{name:<22} {1e3 * limit:>6.0f} {1e3 * period:>6.0f} "
-              f"{_median([r['count'] for r in loops]):>4g} {cells} "
-              f"{_median([r['hit_limit'] for r in loops]):>4g} {over:>10.2f}  {verdict}",
-              flush=True)
+        if before is None:
+            trees = {name: [_loop_figures(scenario, library) for _ in range(runs)]}
+        else:
+            trees = {f"{name} before": [], f"{name} after": []}
+            for _ in range(runs):
+                for label, tree in zip(trees, (before, ROOT), strict=True):
+                    trees[label].append(_loop_in(tree, scenario, library))
+        for label, loops in trees.items():
+            _issue20_row(label, loops)
+
+
+def _issue20_row(name: str, loops: list) -> None:
+    """One row of :func:`_issue20_table` from its closed loops' figures."""
+    limit, period = loops[0]["time_limit_s"], loops[0]["replan_dt"]
+    wall = [_median([r[f"replan_ms_{k}"] for r in loops]) for k in ("median", "p95", "max")]
+    cpu = [_median([1e3 * float(f(r["cpu_s"][1:])) if len(r["cpu_s"]) > 1 else None
+                    for r in loops]) for f in (statistics.median, _p95)]
+    over = max((o for r in loops for o in r["overruns"]), default=0.0)
+    cells = " ".join("      -" if v is None else f"{v:>7.1f}" for v in (*wall, *cpu))
+    verdict = ("-" if wall[0] is None else
+               ", ".join(f"{k} {'met' if ok else 'MISSED'}" for k, ok in (
+                   ("median", wall[0] <= 50.0), ("p95", wall[1] <= 1e3 * period),
+                   ("overrun", over <= 1.0))))
+    print(f"{name:<28} {1e3 * limit:>6.0f} {1e3 * period:>6.0f} "
+          f"{_median([r['count'] for r in loops]):>4g} {cells} "
+          f"{_median([r['hit_limit'] for r in loops]):>4g} {over:>10.2f}  {verdict}  "
+          + " ".join(_counts(r) for r in loops), flush=True)
 
 
 def _p95(values: list) -> float:
@@ -239,11 +276,21 @@ def main() -> None:
     parser.add_argument("--dev-dir", default=str(DEV), help="where the --dev files are")
     parser.add_argument("--figures-only", action="store_true",
                         help="only issue 20's figures (--shipped, --dev)")
+    parser.add_argument("--before", type=Path, default=None,
+                        help="a tree (e.g. a git archive of main) whose closed loops alternate "
+                             "with this tree's in issue 20's figures, each in its own process")
+    parser.add_argument("--one-loop", nargs=2, metavar=("SCENARIO", "LIBRARY"),
+                        help=argparse.SUPPRESS)  # one loop's figures as JSON (--before)
     args = parser.parse_args()
+    if args.one_loop:
+        import json
+
+        print(json.dumps(_loop_figures(*(Path(a) for a in args.one_loop))))
+        return
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         if args.figures_only:
-            _issue20_table(_loop_cases(args, tmp), args.loop_runs)
+            _issue20_table(_loop_cases(args, tmp), args.loop_runs, args.before)
             return
         cases = []
         lib = tmp / "mu055.h5"
@@ -300,7 +347,7 @@ def main() -> None:
                           f"{_median([r['hit_limit'] for r in runs]):>4g}  "
                           + ", ".join(f"{k} {v}" for k, v in q["statuses"].items() if v))
         if args.shipped or args.dev:
-            _issue20_table(_loop_cases(args, tmp), args.loop_runs)
+            _issue20_table(_loop_cases(args, tmp), args.loop_runs, args.before)
 
 
 def _median(values: list) -> float | None:

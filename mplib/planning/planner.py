@@ -708,17 +708,19 @@ class Planner:
 def remainder(plan: Plan, elapsed: float, lib: Library) -> list[Action] | None:
     """The actions of ``plan`` still to drive ``elapsed`` [s] after its start: the rest of
     the coast in progress (eq. 5, exact arc, from wherever the car is), then the later
-    segments' actions as planned. None where nothing is left or ``elapsed`` falls inside a
-    maneuver, a clothoid or an entry stage (a primitive is not cut; the closed loop replans
-    only while coasting)."""
-    end = 0.0
+    segments' actions as planned; from a segment's start, that segment on. None where
+    nothing is left or ``elapsed`` falls inside a maneuver, a clothoid or an entry stage (a
+    primitive is not cut; the closed loop replans only while coasting)."""
+    start = 0.0
     for k, seg in enumerate(plan.segments):
-        end += seg.duration
-        if end > elapsed + 1e-9:
+        later = [s.action for s in plan.segments[k + 1:]]
+        if abs(elapsed - start) <= 1e-9:
+            return [seg.action, *later]
+        start += seg.duration
+        if elapsed < start:
             if seg.kind != "trim":
                 return None
-            return [coast_action(lib, seg.from_trim, end - elapsed),
-                    *(later.action for later in plan.segments[k + 1:])]
+            return [coast_action(lib, seg.from_trim, start - elapsed), *later]
     return None
 
 

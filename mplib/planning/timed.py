@@ -369,7 +369,8 @@ def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, m
     the static obstacles with the body where the circles refuse a sample, the moving
     obstacles at the times it passes them) and the last ends in a goal state (its pose,
     the time window and the speed ẋ at its end); None otherwise."""
-    p, t, cost, node = np.asarray(pose, float), float(t0), 0.0, None
+    p, t, cost = np.asarray(pose, float), float(t0), 0.0
+    node: tuple | None = None
     for act in actions:
         c, ok, end = planner.costs.price(planner.costs.batch([act]), p, moving, t, margin,
                                          True, planner._floor(p))
@@ -378,7 +379,8 @@ def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, m
         node = (act, p, end[0], float(c[0]), node)
         p, t, cost = end[0], t + act.duration, cost + float(c[0])
     vx = float(actions[-1].body[-1, 0])
-    if not any(g.in_window(t) and bool(g.speed_ok(vx)) and bool(g.contains(p)) for g in goals):
+    if node is None or not any(g.in_window(t) and bool(g.speed_ok(vx)) and bool(g.contains(p))
+                               for g in goals):
         return None
     return cost, node, t
 
