@@ -18,7 +18,7 @@ from mplib.library import atomic_hdf5
 from mplib.scenario.schema import Scenario
 from mplib.sim.summary import SimSummary
 
-RUN_FORMAT_VERSION = "1.5.0"
+RUN_FORMAT_VERSION = "1.6.0"
 
 UNITS = {
     "t": "s", "state": "[X m, Y m, psi rad, vx m/s, vy m/s, yaw_rate rad/s]",

@@ -21,9 +21,13 @@ Modes (``sim.driver``):
 Each replanning query is anytime with a hard limit, ``sim.plan_time_limit_s`` (default
 :attr:`~mplib.sim.settings.SimConfig.query_time_limit_s`: the replanning period minus
 the MPC's share): it returns the best plan found by then. The first query, at t = 0 before
-the car moves, is the offline plan and has no time limit (only the expansion budget). When
-a query hits its limit without a plan, the controller keeps following the previous plan
-while it has stages left, and brakes only once it has none. Each query's status, time,
+the car moves, is the offline plan and has no time limit (only the expansion budget). Each
+later query is seeded with the plan being followed, its remainder from the measured pose
+and time (:func:`~mplib.planning.planner.remainder`): where that is still clear and ends in
+the goal, the search holds it from the start and returns it unless it finds a cheaper plan
+(status ``kept previous plan``, ``incumbent`` ``kept``). When a query hits its limit
+without a plan (the remainder blocked from where the car is), the controller keeps
+following the previous plan while it has stages left, and brakes only once it has none. Each query's status, time,
 expansions, passes and whether it hit the limit are in the summary's ``queries``.
 
 Braking recovery: when the planner finds no feasible plan, the controller brakes along the
