@@ -27,8 +27,9 @@ and time (:func:`~mplib.planning.planner.remainder`): where that is still clear 
 the goal, the search holds it from the start and returns it unless it finds a cheaper plan
 (status ``kept previous plan``, ``incumbent`` ``kept``). When a query hits its limit
 without a plan (the remainder blocked from where the car is), the controller keeps
-following the previous plan while it has stages left, and brakes only once it has none. Each query's status, time,
-expansions, passes and whether it hit the limit are in the summary's ``queries``.
+following the previous plan while it has stages left, and brakes only once it has none.
+Each query's status, time, expansions, passes, whether it hit the limit and the verdict on
+the seed are in the summary's ``queries``.
 
 Braking recovery: when the planner finds no feasible plan, the controller brakes along the
 lane the car is in towards the ``brake_to_trim`` speed (and on to a stop if there is still
