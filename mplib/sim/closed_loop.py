@@ -25,7 +25,8 @@ the car moves, is the offline plan and has no time limit (only the expansion bud
 later query is seeded with the plan being followed, its remainder from the measured pose
 and time (:func:`~mplib.planning.planner.remainder`): where that is still clear and ends in
 the goal, the search holds it from the start and returns it unless it finds a cheaper plan
-(status ``kept previous plan``, ``incumbent`` ``kept``). When a query hits its limit
+(then status ``kept previous plan``, ``incumbent`` ``kept``: the controller follows that
+plan on, its reference as it was). When a query hits its limit
 without a plan (the remainder blocked from where the car is), the controller keeps
 following the previous plan while it has stages left, and brakes only once it has none.
 Each query's status, time, expansions, passes, whether it hit the limit and the verdict on
@@ -324,7 +325,10 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
                     takeover_t = t
                     log.events.append((t, f"takeover (α_max {math.degrees(plan.alpha_max):.2f}°)"))
                 if takeover_t is not None:
-                    if plan.feasible:
+                    if plan.feasible and plan.search.get("incumbent") == "kept":
+                        # the plan followed, still clear from where the car is: followed on
+                        status = "kept previous plan"
+                    elif plan.feasible:
                         if braking:
                             log.events.append((t, "feasible plan found: braking released"))
                         braking = False
@@ -333,8 +337,7 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
                         last = plan.segments[-1].to_trim if plan.segments else trim
                         ref = _Reference(plan, t, dt, lib.trims[last].body_state,
                                          lib.trims[last].input)
-                        status = ("kept previous plan" if plan.search.get("incumbent") == "kept"
-                                  else "planned")
+                        status = "planned"
                     elif plan.search.get("hit_limit") and not braking and ref is not None and (
                             seg < len(ref.plan.segments)):
                         status = "kept previous plan"
