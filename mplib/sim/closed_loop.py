@@ -21,10 +21,16 @@ Modes (``sim.driver``):
 Each replanning query is anytime with a hard limit, ``sim.plan_time_limit_s`` (default
 :attr:`~mplib.sim.settings.SimConfig.query_time_limit_s`: the replanning period minus
 the MPC's share): it returns the best plan found by then. The first query, at t = 0 before
-the car moves, is the offline plan and has no time limit (only the expansion budget). When
-a query hits its limit without a plan, the controller keeps following the previous plan
-while it has stages left, and brakes only once it has none. Each query's status, time,
-expansions, passes and whether it hit the limit are in the summary's ``queries``.
+the car moves, is the offline plan and has no time limit (only the expansion budget). Each
+later query is seeded with the plan being followed, its remainder from the measured pose
+and time (:func:`~mplib.planning.planner.remainder`): where that is still clear and ends in
+the goal, the search holds it from the start and returns it unless it finds a cheaper plan
+(then status ``kept previous plan``, ``incumbent`` ``kept``: the controller follows that
+plan on, its reference as it was). When a query hits its limit
+without a plan (the remainder blocked from where the car is), the controller keeps
+following the previous plan while it has stages left, and brakes only once it has none.
+Each query's status, time, expansions, passes, whether it hit the limit and the verdict on
+the seed are in the summary's ``queries``.
 
 Braking recovery: when the planner finds no feasible plan, the controller brakes along the
 lane the car is in towards the ``brake_to_trim`` speed (and on to a stop if there is still
@@ -49,7 +55,7 @@ from mplib.planning.costs import body_rectangle, footprint_moving_distance
 from mplib.planning.geometry import Footprint
 from mplib.planning.motion import trim_arc
 from mplib.planning.moving import MovingObstacles
-from mplib.planning.planner import Plan, Planner
+from mplib.planning.planner import Plan, Planner, remainder
 from mplib.primitives import DRIFT_SIDESLIP_RAD
 from mplib.progress import Progress, Step
 from mplib.sim.drivers import LaneKeeper
@@ -303,10 +309,13 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
             trim = coasting if (coasting is not None and not braking) else _nearest(
                 straight, lib, xi[3])
             known = "all" if popup_seen or not planner.has_popups else "static"
+            # the plan followed, from where the car is now: the search's first incumbent
+            previous = (remainder(ref.plan, t - ref.t0, lib)
+                        if ref is not None and not braking and not appeared else None)
             plan = (planner.plan(xi[:3], trim, speed=scen.start.speed if k == 0 else None,
                                  known=known, t0=t, moving=planned_moving,
                                  time_limit_s=None if not log.queries
-                                 else sim.query_time_limit_s)
+                                 else sim.query_time_limit_s, incumbent=previous)
                     if threat else None)
             log.plans.append({"t": t, "trim": trim, "plan": plan})
             status = "not followed"
@@ -316,7 +325,10 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
                     takeover_t = t
                     log.events.append((t, f"takeover (α_max {math.degrees(plan.alpha_max):.2f}°)"))
                 if takeover_t is not None:
-                    if plan.feasible:
+                    if plan.feasible and plan.search.get("incumbent") == "kept":
+                        # the plan followed, still clear from where the car is: followed on
+                        status = "kept previous plan"
+                    elif plan.feasible:
                         if braking:
                             log.events.append((t, "feasible plan found: braking released"))
                         braking = False
@@ -421,7 +433,8 @@ def _query_record(t: float, status: str, plan: Plan) -> QueryRecord:
     """The summary's record of one planner query (``queries.items``)."""
     search = plan.search
     return QueryRecord(t, status, float(search["time_s"]), int(search["expansions"]),
-                       int(search["passes"]), bool(search.get("hit_limit", False)))
+                       int(search["passes"]), bool(search.get("hit_limit", False)),
+                       str(search.get("incumbent", "none")))
 
 
 def query_statistics(queries: list[QueryRecord], time_limit_s: float) -> QueryStatistics:
