@@ -677,7 +677,7 @@ by less than 1 cm while every check costs a circle more."""
 
 CROSS_SECTION_STEP_M = 1.0
 """Spacing [m] of the road's cross-sections measured along the route for its narrowest
-lane (:func:`route_widths`): the DP grid's position step."""
+lane (:func:`route_sections`): the DP grid's position step."""
 
 
 @dataclass
