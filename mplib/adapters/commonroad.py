@@ -325,7 +325,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
     if len(problems) > 1:  # a value function per planning problem
         name = f"{name}_pp{planning_problem}"
     grid = _grid(start, target, bounds, _reach(target, fastest, car[0]), notes)
-    circles = footprint_circles(net, chain, start, grid, car[:2], notes)
+    circles = footprint_circles(road, centerline, start, grid, car[:2], notes)
     mapping: dict[str, Any] = {
         "name": name,
         "description": f"CommonRoad {scen.scenario_id}, planning problem {planning_problem}, "
@@ -692,11 +692,11 @@ class RouteSections:
     """The centre line's curvature (K,) [1/m], its mean over the car's length."""
 
 
-def route_sections(net, chain: list[int], start, grid: dict, length: float
-                   ) -> RouteSections:
+def route_sections(area, centerline: list, start, grid: dict, length: float) -> RouteSections:
     """The drivable area across the route, every :data:`CROSS_SECTION_STEP_M`.
 
-    The route is the centre line of the lanelet ``chain`` (:func:`_lanelet_chain`) from the
+    ``area`` is the drivable area (shapely, gaps closed: :func:`drivable_area`). The route
+    is the ``centerline`` of the start's lanelet chain (:func:`_chain_centerline`) from the
     point nearest the start on, inside the DP ``grid``'s box (past the goal's centre too:
     a goal region is often a whole lanelet, its centre next to the start, and a timed goal
     makes the car drive on). Each section is the piece, through the sample, of the drivable
@@ -707,8 +707,7 @@ def route_sections(net, chain: list[int], start, grid: dict, length: float
     """
     from shapely.geometry import LineString, Point
 
-    _, area = drivable_area(net)
-    line = np.asarray(_chain_centerline(net, chain, start), dtype=float)
+    line = np.asarray(centerline, dtype=float)
     rows: list[tuple[float, float, float, float]] = []
     route = LineString(line) if len(line) >= 2 else None
     if route is not None:
@@ -735,7 +734,7 @@ def route_sections(net, chain: list[int], start, grid: dict, length: float
     return RouteSections(data[:, :2], data[:, 2], data[:, 3])
 
 
-def footprint_circles(net, chain: list[int], start, grid: dict, size: tuple[float, float],
+def footprint_circles(area, centerline: list, start, grid: dict, size: tuple[float, float],
                       notes: list[str]) -> int | None:
     """The number of covering circles for the declared car on this route, or None for the
     default ⌈length/width⌉ (:class:`~mplib.planning.geometry.Footprint`).
@@ -756,7 +755,7 @@ def footprint_circles(net, chain: list[int], start, grid: dict, size: tuple[floa
     from mplib.planning.geometry import Footprint
     from mplib.planning.problem import RASTER_MARGIN_M
 
-    sections = route_sections(net, chain, start, grid, size[0])
+    sections = route_sections(area, centerline, start, grid, size[0])
     if sections.points.size == 0:
         return None
     heading = math.radians(grid["psi_step_deg"] / 2)
