@@ -64,6 +64,10 @@ class CostModel:
         The part of ``circle_radius`` that bounds the raster's interpolation error rather
         than the body [m]: the body rectangle a declared start is judged with
         (:meth:`body_margins`) is the covering circles' without it.
+    prefilter : bool
+        :meth:`evaluate` takes the verdict of :meth:`Fields.surely_free` on the circle
+        centres it vouches for instead of interpolating them (the same verdicts); False
+        interpolates every centre (the method before issue 20's second pass, the reference).
 
     Notes
     -----
@@ -80,8 +84,9 @@ class CostModel:
 
     def __init__(self, fields: Fields, weights: CostWeights, reference_speed: float,
                  circle_offsets: np.ndarray, circle_radius: float,
-                 raster_margin: float = 0.0) -> None:
+                 raster_margin: float = 0.0, prefilter: bool = True) -> None:
         self.fields = fields
+        self.prefilter = prefilter
         self.w = weights
         self.v_ref = float(reference_speed)
         self.offsets = np.asarray(circle_offsets, float)
@@ -187,9 +192,7 @@ class CostModel:
                 continue
             placed = end[alive][:, None] if part[0] == n - 1 else place_path(starts[alive],
                                                                              path[part])
-            f = self.fields.sample(self.centres(placed), slice(0, 2))
-            road_ok = np.all(f[0] >= self.radius, axis=(1, 2))
-            clear = np.all(f[1] >= self.radius, axis=(1, 2))
+            road_ok, clear = self._circles_free(np.moveaxis(self.centres(placed), -1, 0))
             hit[alive[road_ok & ~clear]] = True
             alive = alive[road_ok & clear]
         feasible = np.zeros(starts.shape[0], bool)
@@ -197,12 +200,28 @@ class CostModel:
         cost = np.full(starts.shape[0], np.inf)
         if alive.size:
             w = place_path(starts[alive], path)
-            ref = self.fields.sample(w[..., :2], slice(1, 5))
-            cost[alive] = self._stage_cost(w, action.body, action.times, ref,
+            # the obstacle distance only at the start, where the cost reads it
+            ref = self.fields.sample(w[..., :2], slice(2, 5))
+            distance = self.fields.sample(w[:, 0, :2], slice(1, 2))[0]
+            cost[alive] = self._stage_cost(w, action.body, action.times, ref, distance,
                                            np.float64(action.alpha_max),
                                            np.bool_(action.kind == "coast"))
         end[:, 2] = wrap_angle(end[:, 2])
         return cost, feasible, end, hit
+
+    def _circles_free(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Whether every circle centre ``xy`` (2, M, S, n) [m] of each placement is on the
+        road, and whether every one is clear of the obstacles, by the footprint radius:
+        (M,) each. The centres :meth:`Fields.surely_free` vouches for are not interpolated
+        (unless ``prefilter`` is off): the same verdicts."""
+        road = np.ones(xy.shape[1:], bool)
+        clear = np.ones(xy.shape[1:], bool)
+        ask = ~self.fields.surely_free(xy, self.radius) if self.prefilter else road.copy()
+        if ask.any():
+            f = self.fields.sample_coords(xy[:, ask], slice(0, 2))
+            road[ask] = f[0] >= self.radius
+            clear[ask] = f[1] >= self.radius
+        return road.all(axis=(1, 2)), clear.all(axis=(1, 2))
 
     def batch(self, actions: list[Action]) -> StageBatch:
         """Prepare ``actions`` for :meth:`price` (valid for any cost model with the same
@@ -459,13 +478,13 @@ class CostModel:
                                        vx0 * c - vy0 * s, d)
         return cost, feasible
 
-    def _stage_cost(self, world, body, times, ref, alpha_max, coast) -> np.ndarray:
-        """C_q or C_p of placed paths; ``ref`` = (obstacle distance, lateral offset, cos, sin)
-        at the CoG samples, shape (4, ..., S)."""
-        integral = self.tracking_integral(world, body, times, ref[1:])
+    def _stage_cost(self, world, body, times, ref, distance, alpha_max, coast) -> np.ndarray:
+        """C_q or C_p of placed paths; ``ref`` = (lateral offset, cos, sin) at the CoG
+        samples, shape (3, ..., S), ``distance`` the obstacle distance at the start (...)."""
+        integral = self.tracking_integral(world, body, times, ref)
         start, b0 = world[..., 0, :], body[..., 0, :]
         speed_x = b0[..., 0] * np.cos(start[..., 2]) - b0[..., 1] * np.sin(start[..., 2])
-        stage = self._maneuver_cost(integral, alpha_max, speed_x, ref[0, ..., 0])
+        stage = self._maneuver_cost(integral, alpha_max, speed_x, distance)
         return np.where(coast, self.w.K_r * integral, stage)
 
     def _maneuver_cost(self, integral, alpha_max, speed_x, distance):

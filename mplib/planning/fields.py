@@ -52,6 +52,10 @@ class ScreenRasters(NamedTuple):
     ref_heading: np.ndarray
 
 
+FREE_SLACK_M = 1e-9
+"""Margin [m] of :meth:`Fields.surely_free` above a circle's radius: far above the rounding of
+a bilinear value (a few units in the last place of node values ≤ 10³ m, ~10⁻¹³ m)."""
+
 NAMES = ("road_clearance", "obstacle_distance", "lateral_offset", "ref_cos", "ref_sin")
 
 
@@ -120,6 +124,46 @@ class Fields:
             if off_raster.any():
                 out[0, off_raster.any(axis=0)] = -np.inf
         return out.reshape(-1, *shape)
+
+    def surely_free(self, xy: np.ndarray, radius: float) -> np.ndarray:
+        """Whether a circle of ``radius`` [m] at points ``xy`` (2, ...) [m] is certainly on
+        the road and clear, without interpolating: True only where :meth:`sample_coords`'s
+        road clearance and obstacle distance are both ≥ ``radius``; False is no verdict.
+
+        A bilinear value lies between its cell's least and greatest node values, and so does
+        :meth:`sample_coords`'s rounded one: each of its two steps ``lo + f·(hi − lo)``,
+        f ∈ [0, 1], rounds monotonically, so it ends at most a few units in the last place
+        of the node values below the least (far below :data:`FREE_SLACK_M`). So where the
+        least of the 4 nodes of the point's cell over both fields (:meth:`cell_least_free`)
+        is ≥ ``radius`` + :data:`FREE_SLACK_M`, both interpolated fields are ≥ ``radius``.
+        Off the raster, on its last row or column, or on an unmeasured node (NaN), there is
+        no verdict."""
+        least = self.cell_least_free()
+        nx, ny = self.data.shape[1:]
+        g = np.subtract(xy.reshape(2, -1), self._origin_column)
+        g *= 1.0 / self.step  # raster coordinates, as sample_coords computes them
+        cell = np.floor(g)
+        # cells off the raster read least's border of −∞: at −1 and at the last node
+        np.clip(cell[0], -1, nx - 1, out=cell[0])
+        np.clip(cell[1], -1, ny - 1, out=cell[1])
+        cell += 1.0
+        flat = (cell[0] * (ny + 1) + cell[1]).astype(np.int64)
+        return (least.take(flat, mode="clip") >= radius + FREE_SLACK_M).reshape(xy.shape[1:])
+
+    def cell_least_free(self) -> np.ndarray:
+        """The least over both distance fields and the 4 nodes of each raster cell, flat,
+        cell (i, j) at (i + 1)·(ny + 1) + j + 1, with a border of −∞ around the cells
+        (:meth:`surely_free`; NaN where a node is unmeasured). Cached."""
+        cache = self._cache
+        if "least" not in cache:
+            nx, ny = self.data.shape[1:]
+            nodes = np.minimum(self.data[0], self.data[1])
+            cells = np.minimum(np.minimum(nodes[:-1, :-1], nodes[1:, :-1]),
+                               np.minimum(nodes[:-1, 1:], nodes[1:, 1:]))
+            least = np.full((nx + 1, ny + 1), -np.inf)
+            least[1:nx, 1:ny] = cells
+            cache["least"] = least.ravel()
+        return cache["least"]
 
     def screen_rasters(self) -> ScreenRasters:
         """The rasters :meth:`mplib.planning.costs.CostModel.screen` looks up (cached)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -400,6 +400,81 @@ _BOX_PAD_M = 1e-6
 crossing abscissa, so no corner the crossing test counts inside is left out of the box."""
 
 
+POLYGON_CELLS_PER_SIDE = 512
+"""Cells per side of the longer axis of a polygon's box in :class:`PolygonCells`."""
+
+
+class PolygonCells:
+    """:meth:`Polygon.contains` at many points, with the same answers, most of them looked up.
+
+    The polygon's bounding box (padded by :data:`_BOX_PAD_M`) is cut into square cells
+    (:data:`POLYGON_CELLS_PER_SIDE` along its longer side). A cell that no edge comes within
+    the pad of lies wholly inside or wholly outside, and the crossing test decides every
+    point of it as the true point-in-polygon answer: along the point's +X ray every edge
+    crossing is at least the pad away, far above the rounding of its abscissa, and which
+    edges straddle the point's ordinate is an exact comparison. Such a cell's answer is
+    computed once (at its centre, by the same formula) and looked up; only the points in a
+    cell an edge passes near are tested edge by edge (:meth:`Polygon.contains`). A point
+    outside the padded box is outside: its ray crosses no edge, or an even number (those
+    straddling its ordinate, all of them right of it).
+
+    Parameters
+    ----------
+    polygon : Polygon
+    cells_per_side : int
+    """
+
+    def __init__(self, polygon: Polygon, cells_per_side: int = POLYGON_CELLS_PER_SIDE) -> None:
+        self.polygon = polygon
+        v = polygon.vertices
+        self._lo = v.min(axis=0) - _BOX_PAD_M
+        extent = v.max(axis=0) + _BOX_PAD_M - self._lo
+        self._size = float(extent.max()) / cells_per_side
+        self._n = np.maximum(np.ceil(extent / self._size).astype(int), 1)
+        near = np.zeros(self._n, bool)
+        for a, b in zip(polygon._a, polygon._b, strict=True):
+            # the edge in pieces no longer than a cell, each marking the cells its padded
+            # bounding box touches (the pad covers the rounding of the pieces' ends)
+            pieces = max(1, math.ceil(math.hypot(*(b - a)) / self._size))
+            ends = a + np.linspace(0.0, 1.0, pieces + 1)[:, None] * (b - a)
+            lo = self._cell(np.minimum(ends[:-1], ends[1:]) - _BOX_PAD_M)
+            hi = self._cell(np.maximum(ends[:-1], ends[1:]) + _BOX_PAD_M)
+            for (i0, j0), (i1, j1) in zip(lo, hi, strict=True):
+                near[i0:i1 + 1, j0:j1 + 1] = True
+        # the other cells' answers, row by row: the crossing abscissae of a row's ordinate
+        # (the formula of _crossings), counted right of each centre
+        centres = [self._lo[k] + (np.arange(self._n[k]) + 0.5) * self._size for k in (0, 1)]
+        inside = np.zeros(self._n, bool)
+        ax, ay = polygon._a[:, 0], polygon._a[:, 1]
+        bx, by = polygon._b[:, 0], polygon._b[:, 1]
+        dy = np.where(by == ay, 1.0, by - ay)
+        for j, py in enumerate(centres[1]):
+            straddles = (ay > py) != (by > py)
+            x_cross = np.sort(ax[straddles] + (py - ay[straddles]) * (bx - ax)[straddles]
+                              / dy[straddles])
+            right = x_cross.size - np.searchsorted(x_cross, centres[0], side="right")
+            inside[:, j] = right % 2 == 1
+        self._state = np.where(near, np.int8(2), inside.astype(np.int8))
+
+    def _cell(self, points: np.ndarray) -> np.ndarray:
+        """The cell (i, j) of points (P, 2), clipped onto the grid."""
+        return np.clip(np.floor((points - self._lo) / self._size).astype(int), 0, self._n - 1)
+
+    def contains(self, points: ArrayLike) -> np.ndarray:
+        """Whether points (..., 2) are inside: :meth:`Polygon.contains`'s answers."""
+        flat, shape = _flatten(points)
+        g = (flat - self._lo) / self._size
+        in_box = np.all((g >= 0) & (g < self._n), axis=1)  # false for NaN
+        at = np.flatnonzero(in_box)
+        cell = np.floor(g[at]).astype(int)
+        state = self._state[cell[:, 0], cell[:, 1]]
+        out = np.zeros(flat.shape[0], bool)
+        out[at[state == 1]] = True
+        exact = at[state == 2]
+        out[exact] = self.polygon.contains(flat[exact])
+        return out.reshape(shape)
+
+
 class Region:
     """A planar region bounded by simple rings under the even-odd rule: several disjoint
     areas, each possibly with holes (e.g. the union of a lanelet network's lanelets).
@@ -655,12 +730,27 @@ class TargetSet:
     """A target set: the positions in the box x × y [m] (and, if ``polygons`` are given,
     inside one of them) with a heading in the interval ψ [rad] modulo 2π if given
     ((ψ − lo) mod 2π ≤ hi − lo). The product of a position set and a heading interval,
-    so a test of many nearby poses can test each position once (``dp.cell_target``)."""
+    so a test of many nearby poses can test each position once (``dp.cell_target``).
+
+    ``indexed``: the polygons are tested through a :class:`PolygonCells` each (built at the
+    first test; the same answers), for a set tested at very many points, such as every
+    path sample of the DP's transitions (``dp.path_meets``); otherwise edge by edge."""
 
     x: Sequence[float]
     y: Sequence[float]
     psi: Sequence[float] | None = None
     polygons: Sequence[ArrayLike | Polygon] | None = None
+    indexed: bool = False
+    _tests: list = field(init=False, repr=False, compare=False, default_factory=list)
+
+    def _polygon_tests(self) -> list:
+        """The containment test of each polygon (built once)."""
+        if not self._tests and self.polygons:
+            for vertices in self.polygons:
+                polygon = vertices if isinstance(vertices, Polygon) else Polygon(vertices)
+                self._tests.append(PolygonCells(polygon).contains if self.indexed
+                                   else polygon.contains)
+        return self._tests
 
     def position(self, points: ArrayLike) -> np.ndarray:
         """Whether points (..., 2) [m] are in the position set; the polygons are tested only
@@ -674,9 +764,8 @@ class TargetSet:
         candidates = np.flatnonzero(flat)
         at = p.reshape(-1, 2)[candidates]
         in_polygon = np.zeros(candidates.size, bool)
-        for vertices in self.polygons:
-            polygon = vertices if isinstance(vertices, Polygon) else Polygon(vertices)
-            in_polygon |= polygon.contains(at)
+        for test in self._polygon_tests():
+            in_polygon |= test(at)
         flat[candidates] = in_polygon
         return flat.reshape(inside.shape)
 

@@ -77,11 +77,13 @@ def value_problem(lib: Library, loaded: LoadedScenario, static_only: bool = Fals
                        measured_within=measured_reach(fp.offsets, RASTER_STEP_M))
     v_ref = scen.reference_speed(float(lib.trims[scen.start.trim].body_state[0]))
     costs = CostModel(fields, CostWeights.from_config(scen.costs), v_ref, fp.offsets,
-                      fp.radius + RASTER_MARGIN_M, raster_margin=RASTER_MARGIN_M)
+                      fp.radius + RASTER_MARGIN_M, raster_margin=RASTER_MARGIN_M,
+                      prefilter=not reference)
     target = dp_target(scen, x, y, psi, reference)
     problem = ValueProblem(x, y, psi, list(actions), actions, costs, target,
                            scen.grid.min_reachable_weight, area, max_memory_bytes,
-                           path_targets=[TargetSet(g.x, g.y, g.psi, g.polygons)
+                           path_targets=[TargetSet(g.x, g.y, g.psi, g.polygons,
+                                                   indexed=not reference)
                                          for g in scen.target.states]
                            if scen.target.along_paths else ())
     check_problem_memory(problem, max_memory_bytes)

@@ -205,8 +205,8 @@ def test_evaluate_placing_only_the_live_placements_equals_placing_every_sample(l
             if not ok.any():
                 continue
             w = world[ok]
-            expected = costs._stage_cost(w, action.body, action.times,
-                                         costs.fields.sample(w[..., :2], slice(1, 5)),
+            ref = costs.fields.sample(w[..., :2], slice(1, 5))
+            expected = costs._stage_cost(w, action.body, action.times, ref[1:], ref[0, :, 0],
                                          np.float64(action.alpha_max),
                                          np.bool_(action.kind == "coast"))
             assert np.array_equal(cost[ok], expected)
