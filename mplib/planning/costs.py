@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from mplib.planning.actions import Action
-from mplib.planning.fields import Fields
+from mplib.planning.fields import FREE_SLACK_M, Fields
 from mplib.planning.geometry import place_path, wrap_angle
 from mplib.planning.moving import MovingObstacles
 
@@ -18,6 +19,10 @@ BODY_COVER_RADIUS_M = 0.1
 (:meth:`CostModel.body_margins`): the rectangle's margins are exact up to ρ and the raster's
 interpolation error (about h/2 at a corner of the geometry), where the three covering
 circles of a 4.5 × 1.6 m car stick out ~0.3 m beside it."""
+
+STENCIL_SLACK_CELLS = 1e-6
+"""Slack η [raster cells] of :meth:`CostModel._stencil`'s cell offsets: far above the rounding
+of a circle centre's raster coordinate (~10⁻¹¹ cells), far below a cell."""
 
 MOVING_CHECK_DT_S = 0.02
 """Time step of the clearance check against moving obstacles [s] (the path samples, about
@@ -187,14 +192,21 @@ class CostModel:
         end = place_path(starts, path[-1:])[:, 0]
         alive = np.arange(starts.shape[0])
         hit = np.zeros(starts.shape[0], bool)
+        vouch = self._stencil(starts, path) if self.prefilter else None
         for part in [np.array([n - 1]), *np.array_split(np.arange(n - 1), max(1, n // chunk))]:
             if alive.size == 0 or part.size == 0:
                 continue
-            placed = end[alive][:, None] if part[0] == n - 1 else place_path(starts[alive],
-                                                                             path[part])
-            road_ok, clear = self._circles_free(np.moveaxis(self.centres(placed), -1, 0))
-            hit[alive[road_ok & ~clear]] = True
-            alive = alive[road_ok & clear]
+            # the placements the stencil vouches for are free on this part; the others are
+            # placed and checked centre by centre
+            keep = np.zeros(alive.size, bool) if vouch is None else vouch(alive, part)
+            ask = np.flatnonzero(~keep)
+            if ask.size:
+                placed = (end[alive[ask]][:, None] if part[0] == n - 1
+                          else place_path(starts[alive[ask]], path[part]))
+                road_ok, clear = self._circles_free(np.moveaxis(self.centres(placed), -1, 0))
+                hit[alive[ask[road_ok & ~clear]]] = True
+                keep[ask] = road_ok & clear
+            alive = alive[keep]
         feasible = np.zeros(starts.shape[0], bool)
         feasible[alive] = True
         cost = np.full(starts.shape[0], np.inf)
@@ -208,6 +220,46 @@ class CostModel:
                                            np.bool_(action.kind == "coast"))
         end[:, 2] = wrap_angle(end[:, 2])
         return cost, feasible, end, hit
+
+    def _stencil(self, starts: np.ndarray, path: np.ndarray
+                 ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """A test of whether the footprint circles of the samples ``part`` of ``path``
+        placed at the starts ``alive`` (indices into ``starts`` (M, 3)) are all certainly
+        free, without placing them: (alive.size,) bool, False being no verdict.
+
+        At a start of heading ψ a circle centre is the start plus d(ψ, sample, circle), so
+        in raster coordinates g = (X − X₀)/h it lies at g_s + d/h up to rounding (far below
+        :data:`STENCIL_SLACK_CELLS`), and its cell, the one :meth:`Fields.sample_coords`
+        interpolates in, is floor(g_s) + floor(d/h − η) + 0, 1 or 2 on each axis
+        (floor(a + b) ≤ floor(a) + floor(b) + 1, and η covers the rounding). The least of
+        3 × 3 cells (:meth:`Fields.window_least`) from there bounds both fields' values
+        from below there as :meth:`Fields.surely_free` does in one cell: one look-up per
+        circle centre, its offset computed once per heading of the starts. A placement
+        whose blocks are not all on the raster's cells gets no verdict."""
+        f = self.fields
+        headings, which = np.unique(wrap_angle(starts[:, 2]), return_inverse=True)
+        rel = self.centres(place_path(np.c_[np.zeros((headings.size, 2)), headings], path))
+        lo = np.floor(rel * (1.0 / f.step) - STENCIL_SLACK_CELLS).astype(np.int64)
+        least = f.window_least()
+        width = f.data.shape[2] - 1  # cells per row
+        last = np.array(f.data.shape[1:]) - 2  # the last cell on each axis
+        offsets = lo[..., 0] * width + lo[..., 1]  # (H, S, n): flat offsets
+        cell = np.floor((starts[:, :2] - f.origin) * (1.0 / f.step)).astype(np.int64)
+        base = cell[:, 0] * width + cell[:, 1]
+        threshold = self.radius + FREE_SLACK_M
+
+        def vouch(alive: np.ndarray, part: np.ndarray) -> np.ndarray:
+            # only where every block lies on the raster's cells (the others: no verdict)
+            span = lo[:, part].reshape(headings.size, -1, 2)
+            k, at = which[alive], cell[alive]
+            on = np.all((at + span.min(axis=1)[k] >= 0)
+                        & (at + span.max(axis=1)[k] <= last), axis=1)
+            ok = np.flatnonzero(on)
+            index = base[alive[ok], None] + offsets[:, part].reshape(headings.size, -1)[k[ok]]
+            on[ok] = least.take(index).min(axis=1) >= threshold
+            return on
+
+        return vouch
 
     def _circles_free(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Whether every circle centre ``xy`` (2, M, S, n) [m] of each placement is on the

@@ -165,6 +165,26 @@ class Fields:
             cache["least"] = least.ravel()
         return cache["least"]
 
+    def window_least(self) -> np.ndarray:
+        """The least over both distance fields and the 4 × 4 nodes of each 3 × 3 block of
+        raster cells (i..i + 2, j..j + 2), flat, at i·(ny − 1) + j (−∞ where the block
+        leaves the raster, NaN where a node is unmeasured), for
+        :meth:`mplib.planning.costs.CostModel._stencil`. Cached."""
+        cache = self._cache
+        if "window" not in cache:
+            nx, ny = self.data.shape[1:]
+            nodes = np.minimum(self.data[0], self.data[1])
+            padded = np.full((nx + 1, ny + 1), -np.inf)  # the cells, 2 more of −∞ per axis
+            padded[:nx - 1, :ny - 1] = np.minimum(
+                np.minimum(nodes[:-1, :-1], nodes[1:, :-1]),
+                np.minimum(nodes[:-1, 1:], nodes[1:, 1:]))
+            window = padded[:nx - 1, :ny - 1].copy()
+            for di in range(3):
+                for dj in range(3):
+                    np.minimum(window, padded[di:di + nx - 1, dj:dj + ny - 1], out=window)
+            cache["window"] = window.ravel()
+        return cache["window"]
+
     def screen_rasters(self) -> ScreenRasters:
         """The rasters :meth:`mplib.planning.costs.CostModel.screen` looks up (cached)."""
         cache = self._cache
