@@ -123,7 +123,7 @@ class Fields:
             off_raster = np.abs(frac - 0.5) > 0.5
             if off_raster.any():
                 out[0, off_raster.any(axis=0)] = -np.inf
-        return out.reshape(-1, *shape)
+        return out.reshape(len(which), *shape)
 
     def surely_free(self, xy: np.ndarray, radius: float) -> np.ndarray:
         """Whether a circle of ``radius`` [m] at points ``xy`` (2, ...) [m] is certainly on

@@ -434,3 +434,104 @@ def test_rasters_measured_near_the_road_measure_few_pairs_off_it(monkeypatch):
     whole, pairs[0] = pairs[0], 0
     rasterise(*args, measured_within=1.5)
     assert pairs[0] < whole / 2
+
+
+def _points_near(polygon: Polygon, rng, n: int) -> np.ndarray:
+    """Random points over the polygon's box, on its edges (±1e-9 m), at its corners and
+    1e-7 m off them: where a look-up that skipped the crossing test would err."""
+    v = polygon.vertices
+    lo, hi = v.min(axis=0) - 2.0, v.max(axis=0) + 2.0
+    k = rng.integers(0, len(v), n)
+    t = rng.uniform(0.0, 1.0, (n, 1))
+    on_edges = v[k] + t * (np.roll(v, -1, axis=0)[k] - v[k]) + rng.normal(0, 1e-9, (n, 2))
+    return np.concatenate([rng.uniform(lo, hi, (n, 2)), on_edges, v, v + 1e-7, v - 1e-7])
+
+
+@pytest.mark.parametrize("corners", [OUTER, HOLE, ISLAND])
+def test_polygon_cells_answer_as_the_crossing_test(corners):
+    polygon = Polygon(corners)
+    cells = geometry.PolygonCells(polygon, cells_per_side=64)
+    points = _points_near(polygon, np.random.default_rng(5), 20000)
+    inside = polygon.contains(points)
+    assert np.array_equal(cells.contains(points), inside) and 0 < inside.mean() < 1
+    # most points are answered from their cell, not edge by edge
+    assert (cells._state == 2).mean() < 0.25
+
+
+def test_an_indexed_target_set_is_the_target_set(monkeypatch):
+    polygons = [OUTER, ISLAND]
+    points = np.concatenate([_points_near(Polygon(p), np.random.default_rng(6), 5000)
+                             for p in polygons])
+    plain = TargetSet((-1.0, 31.0), (-1.0, 21.0), None, polygons)
+    indexed = TargetSet((-1.0, 31.0), (-1.0, 21.0), None, polygons, indexed=True)
+    tested = []
+    monkeypatch.setattr(Polygon, "contains", lambda self, p: tested.append(len(p))
+                        or geometry._crossings(np.asarray(p).reshape(-1, 2), self._a,
+                                               self._b) % 2 == 1)
+    expected = plain.position(points)
+    edge_by_edge = sum(tested)
+    tested.clear()
+    assert np.array_equal(indexed.position(points), expected)
+    assert sum(tested) < 0.5 * edge_by_edge
+
+
+def test_evaluate_with_the_prefilter_equals_interpolating_every_centre(lanker):
+    """The stencil and the cell-least test (CostModel(prefilter=True), solve-dp's default)
+    give evaluate's numbers bit for bit, and spare most of the interpolations."""
+    from mplib.planning import fields as fields_module
+    from mplib.planning.problem import value_problem
+
+    loaded, lib = lanker
+    problem = value_problem(lib, loaded)
+    costs = problem.costs
+    cells = np.random.default_rng(4).choice(problem.n_cells, 3000, replace=False)
+    starts = problem.cell_poses(cells)
+    interpolated = {True: 0, False: 0}
+    sample_coords = fields_module.Fields.sample_coords
+
+    def counted(self, xy, fields=slice(None)):
+        if fields == slice(0, 2):
+            interpolated[costs.prefilter] += xy[0].size
+        return sample_coords(self, xy, fields)
+
+    vouched = feasible = 0
+    for q in problem.trims:
+        for action in problem.actions[q][::2]:
+            results = {}
+            for prefilter in (False, True):
+                costs.prefilter = prefilter
+                with pytest.MonkeyPatch.context() as m:
+                    m.setattr(fields_module.Fields, "sample_coords", counted)
+                    results[prefilter] = costs.evaluate(starts, action)
+            for fast, whole in zip(results[True], results[False], strict=True):
+                assert np.array_equal(fast, whole)
+            feasible += int(results[True][1].sum())
+            vouched += int(costs._stencil(starts, action.path)(
+                np.arange(len(starts)), np.arange(action.path.shape[0])).sum())
+    costs.prefilter = True
+    assert vouched > 0 and feasible > 0
+    assert interpolated[True] < 0.5 * interpolated[False]
+
+
+def test_the_stencil_vouches_only_for_free_circles(lanker):
+    """Where the stencil vouches for a placement's chunk, every circle centre of it,
+    interpolated, is on the road and clear; it vouches for many."""
+    from mplib.planning.geometry import place_path
+    from mplib.planning.problem import value_problem
+
+    loaded, lib = lanker
+    problem = value_problem(lib, loaded)
+    costs = problem.costs
+    starts = problem.cell_poses(np.random.default_rng(8).choice(problem.n_cells, 2000,
+                                                                replace=False))
+    vouched = checked = 0
+    for q in problem.trims:
+        for action in problem.actions[q][::4]:
+            part = np.arange(action.path.shape[0])
+            ok = costs._stencil(starts, action.path)(np.arange(len(starts)), part)
+            f = costs.fields.sample(costs.centres(place_path(starts[ok], action.path)),
+                                    slice(0, 2))
+            assert np.all(f >= costs.radius)
+            vouched += int(ok.sum())
+            checked += ok.size
+    assert vouched > 0.05 * checked
