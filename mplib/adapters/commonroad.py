@@ -67,9 +67,16 @@ DP_MEMORY_BUDGET_MIB = 1024.0
 """Largest :func:`~mplib.planning.dp.memory_estimate` an import's grid may have [MiB]."""
 
 SECONDS_PER_PLACEMENT = 6.0e-6
-"""solve-dp's CPU time per estimated placement (one action from one free cell) [s],
-transitions and sweeps together: the upper end of 2-10 µs measured on the dev set
-(docs/planning.md, "The work estimate and the budget")."""
+"""solve-dp's CPU time per estimated placement (one action from one free cell) [s]
+(docs/planning.md, "The work estimate, calibrated")."""
+
+SECONDS_PER_TRANSITION = 0.0
+"""solve-dp's CPU time per estimated feasible placement beyond :data:`SECONDS_PER_PLACEMENT`
+[s]: checked to its end, priced, stored and swept."""
+
+SOLVE_FIXED_S = 0.0
+"""solve-dp's CPU time whatever the grid [s]: reading the library and the scenario, the
+rasters, writing the value function."""
 
 
 SUPPORTED_GOAL = ("position", "orientation", "time_step", "velocity")
@@ -1135,30 +1142,80 @@ class WorkEstimate:
     placements: int
     """Free cells outside the target × the actions summed over the planned trims (× 2
     with pop-up obstacles: a second value function without them)."""
+    transitions: int
+    """The placements expected to be feasible: ``placements`` × the share of random
+    placements whose path stays on the road (:func:`feasible_share`)."""
     memory_bytes: int
     """:func:`~mplib.planning.dp.memory_estimate` of the grid [bytes]."""
     seconds: float
     """``placements`` × :data:`SECONDS_PER_PLACEMENT` [s]."""
 
 
+def solve_seconds(placements: int, transitions: int) -> float:
+    """solve-dp's estimated CPU time [s]: :data:`SOLVE_FIXED_S`, and
+    :data:`SECONDS_PER_PLACEMENT` per placed action, and :data:`SECONDS_PER_TRANSITION`
+    more per feasible one (checked to its end, priced, stored and swept)."""
+    if placements == 0:
+        return SOLVE_FIXED_S
+    return (SOLVE_FIXED_S + placements * SECONDS_PER_PLACEMENT
+            + transitions * SECONDS_PER_TRANSITION)
+
+
+FEASIBLE_SHARE_SAMPLES = 2000
+"""Random placements :func:`feasible_share` tests."""
+
+
+def feasible_share(reached, actions: list, headings: np.ndarray,
+                   samples: int = FEASIBLE_SHARE_SAMPLES) -> float:
+    """The share of placements whose path keeps the footprint's centre on ``reached`` (the
+    road, shapely, shrunk by what the footprint needs): ``samples`` random placements, each
+    a point of ``reached``, a heading of ``headings`` [rad] and one of ``actions``, drawn
+    from a fixed seed (the same import gives the same estimate). The road alone decides
+    (obstacles aside), as it rejects most placements: a long action on a narrow lane or
+    across the lanes leaves it."""
+    import shapely
+
+    from mplib.planning.geometry import place_path
+
+    if reached.is_empty or not actions:
+        return 0.0
+    shapely.prepare(reached)
+    rng = np.random.default_rng(0)
+    lo_x, lo_y, hi_x, hi_y = reached.bounds
+    points = np.zeros((0, 2))
+    while len(points) < samples:  # uniform on the road: uniform on its box, those on it
+        trial = rng.uniform((lo_x, lo_y), (hi_x, hi_y), (4 * samples, 2))
+        points = np.concatenate([points, trial[shapely.contains_xy(reached, *trial.T)]])
+    starts = np.c_[points[:samples], rng.choice(headings, samples)]
+    which = rng.integers(0, len(actions), samples)
+    on = np.empty(samples, bool)
+    for k in np.unique(which):
+        at = np.flatnonzero(which == k)
+        placed = place_path(starts[at], actions[k].path)
+        on[at] = shapely.contains_xy(reached, placed[..., 0], placed[..., 1]).all(axis=1)
+    return float(on.mean())
+
+
 def work_estimate(road_area_m2: float, start_area_m2: float, step_m: float, n_psi: int,
                   n_trims: int, n_actions: int, solves: int = 1,
-                  box_m: tuple[float, float] = (0.0, 0.0)) -> WorkEstimate:
+                  box_m: tuple[float, float] = (0.0, 0.0), share: float = 1.0) -> WorkEstimate:
     """The :class:`WorkEstimate` of a grid of position step ``step_m`` [m] and ``n_psi``
     headings over ``road_area_m2`` [m²] of road the footprint can reach, of which
     ``start_area_m2`` [m²] lies outside the target, with ``n_trims`` trims whose actions sum
     to ``n_actions``; ``solves`` value functions (2 with pop-up obstacles); ``box_m`` the
-    grid box's width and height [m] (its column map). The bytes are
+    grid box's width and height [m] (its column map); ``share`` the feasible share of the
+    placements (:func:`feasible_share`). The bytes are
     :func:`mplib.planning.dp.memory_estimate`'s (one definition of the DP's memory)."""
     from mplib.planning.dp import memory_estimate
 
     columns = math.ceil(road_area_m2 / step_m**2)
     starts = math.ceil(start_area_m2 / step_m**2) * n_psi
     placements = solves * starts * n_actions
+    transitions = round(placements * share)
     nodes = math.prod(math.ceil(side / step_m - 1e-9) + 1 for side in box_m)
     memory = memory_estimate((n_trims, columns, n_psi), n_actions, starts, nodes)
-    return WorkEstimate(step_m, columns, columns * n_psi, placements, memory,
-                        placements * SECONDS_PER_PLACEMENT)
+    return WorkEstimate(step_m, columns, columns * n_psi, placements, transitions, memory,
+                        solve_seconds(placements, transitions))
 
 
 def _target_area(target: dict, road) -> float:
@@ -1239,10 +1296,13 @@ def _grid_within_budget(imported: dict, scenario, target: dict, lib, road, half_
     solves = 1 if all(is_static(o) for o in world.obstacles.items) else 2
     n_psi = round(360.0 / grid.psi_step_deg)
     memory = DP_MEMORY_BUDGET_MIB * 2**20
+    share = feasible_share(reached, [a for acts in actions.values() for a in acts],
+                           np.radians(grid.psi_offset_deg + grid.psi_step_deg * np.arange(n_psi)))
 
     def estimate(step: float) -> WorkEstimate:
         return work_estimate(area, start_area, step, n_psi, len(actions),
-                             sum(len(a) for a in actions.values()), solves, (x1 - x0, y1 - y0))
+                             sum(len(a) for a in actions.values()), solves, (x1 - x0, y1 - y0),
+                             share)
 
     full = estimate(GRID_STEPS_M[0])
     chosen = full if math.isinf(budget_s) else next(

@@ -197,8 +197,10 @@ class CostModel:
             if alive.size == 0 or part.size == 0:
                 continue
             # the placements the stencil vouches for are free on this part; the others are
-            # placed and checked centre by centre
-            keep = np.zeros(alive.size, bool) if vouch is None else vouch(alive, part)
+            # placed and checked centre by centre (the end pose, one sample that rejects
+            # most placements, is checked so at once)
+            keep = (np.zeros(alive.size, bool) if vouch is None or part[0] == n - 1
+                    else vouch(alive, part))
             ask = np.flatnonzero(~keep)
             if ask.size:
                 placed = (end[alive[ask]][:, None] if part[0] == n - 1
