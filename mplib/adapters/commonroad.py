@@ -58,25 +58,28 @@ GRID_STEPS_M = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0)
 """Position steps of an imported scenario's DP grid [m], finest first: the import takes the
 first whose :func:`work_estimate` is within the budget (the last if none is)."""
 
-DEFAULT_DP_BUDGET_S = 20.0
+DEFAULT_DP_BUDGET_S = 25.0
 """Default budget of an imported scenario's solve-dp [s] (``--dp-budget-s``), as estimated
-by :func:`work_estimate`: the issue's 30 s on 2 cores, with room for the estimate's scatter
-(docs/planning.md, "The work estimate")."""
+by :func:`work_estimate`: the issue's 30 s on 2 cores over the 1.2× by which a solve may
+exceed its estimate (docs/planning.md, "The work estimate, calibrated")."""
 
 DP_MEMORY_BUDGET_MIB = 1024.0
 """Largest :func:`~mplib.planning.dp.memory_estimate` an import's grid may have [MiB]."""
 
-SECONDS_PER_PLACEMENT = 6.0e-6
-"""solve-dp's CPU time per estimated placement (one action from one free cell) [s]
+SECONDS_PER_PLACEMENT = 1.5e-6
+"""solve-dp's CPU time per estimated placement (one action from one free cell, checked at
+its end pose and its first samples) [s]; with :data:`SECONDS_PER_TRANSITION` and
+:data:`SOLVE_FIXED_S` an upper envelope of whole solves measured on the dev set
 (docs/planning.md, "The work estimate, calibrated")."""
 
-SECONDS_PER_TRANSITION = 0.0
+SECONDS_PER_TRANSITION = 15e-6
 """solve-dp's CPU time per estimated feasible placement beyond :data:`SECONDS_PER_PLACEMENT`
-[s]: checked to its end, priced, stored and swept."""
+[s]: checked to its end, priced, stored and swept (the sweeps' count, 15-140 on the dev
+set, is not estimated: the largest part of the scatter)."""
 
-SOLVE_FIXED_S = 0.0
+SOLVE_FIXED_S = 2.0
 """solve-dp's CPU time whatever the grid [s]: reading the library and the scenario, the
-rasters, writing the value function."""
+rasters, writing the value function (a median 2.24 s on the dev set)."""
 
 
 SUPPORTED_GOAL = ("position", "orientation", "time_step", "velocity")
@@ -1148,7 +1151,7 @@ class WorkEstimate:
     memory_bytes: int
     """:func:`~mplib.planning.dp.memory_estimate` of the grid [bytes]."""
     seconds: float
-    """``placements`` × :data:`SECONDS_PER_PLACEMENT` [s]."""
+    """:func:`solve_seconds` of ``placements`` and ``transitions`` [s]."""
 
 
 def solve_seconds(placements: int, transitions: int) -> float:

@@ -3,6 +3,7 @@ before a timed goal's window closes, and no finer than solve-dp's budget allows.
 
 import math
 
+import numpy as np
 import pytest
 
 pytest.importorskip("commonroad", reason="needs the extra mplib-agile[commonroad] (commonroad-io)")
@@ -176,3 +177,29 @@ def test_the_commands_refuse_a_budget_that_is_no_time_in_one_line(tmp_path, comm
         assert res.exit_code == 0, res.output
         work = json.loads(res.stdout)["dp_work"]
         assert work["seconds"] <= 5 and work["step_m"] > 1
+
+
+def test_the_feasible_share_is_the_share_of_placements_that_stay_on_the_road():
+    """On a 100 × 4 m strip, a straight path of length d along the strip stays on it from a
+    share (100 − d)/100 of the starts; across it (heading 90°) from a share (4 − d)/4, and
+    never when d > 4; the share of a mix is their mean. From a fixed seed."""
+    from types import SimpleNamespace
+
+    from shapely.geometry import box
+
+    from mplib.adapters.commonroad import feasible_share
+
+    strip = box(0.0, 0.0, 100.0, 4.0)
+
+    def straight(length: float) -> SimpleNamespace:
+        s = np.linspace(0.0, length, 21)
+        return SimpleNamespace(path=np.c_[s, np.zeros_like(s), np.zeros_like(s)])
+
+    along = np.array([0.0])
+    assert feasible_share(strip, [straight(20.0)], along) == pytest.approx(0.8, abs=0.03)
+    assert feasible_share(strip, [straight(2.0)], np.array([np.pi / 2])) == pytest.approx(
+        0.5, abs=0.04)
+    assert feasible_share(strip, [straight(5.0)], np.array([np.pi / 2])) == 0.0
+    mixed = feasible_share(strip, [straight(20.0), straight(60.0)], along)
+    assert mixed == pytest.approx(0.6, abs=0.04)
+    assert mixed == feasible_share(strip, [straight(20.0), straight(60.0)], along)
