@@ -275,7 +275,7 @@ class CostModel:
             f = self.fields.sample_coords(xy[:, ask], slice(0, 2))
             road[ask] = f[0] >= self.radius
             clear[ask] = f[1] >= self.radius
-        return road.all(axis=(1, 2)), clear.all(axis=(1, 2))
+        return np.all(road, axis=(1, 2)), np.all(clear, axis=(1, 2))
 
     def batch(self, actions: list[Action]) -> StageBatch:
         """Prepare ``actions`` for :meth:`price` (valid for any cost model with the same
