@@ -55,6 +55,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -232,6 +233,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 for g in goals]
     rate = min((planner.costs.least_cost_rate(b) for b, _ in planner._batches.values()),
                default=0.0)
+    speed_cost = SpeedCostBound.of(planner)
 
     def too_late(p: np.ndarray, t: float) -> bool:
         return all(g.too_late(p, t, fastest) for g in goals)
@@ -242,10 +244,14 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     def time_to_go(p: np.ndarray, t: float) -> float:
         return min(g.time_to_go(p, t, fastest) for g in goals)
 
-    def heuristic(p: np.ndarray, t: float, j: float) -> tuple[float, int]:
-        """h and its tier: J where finite (tier 0), else the admissible bound of the least
-        cost rate × the time still to go (tier 1: after every node J finds a way on)."""
-        return (j, 0) if math.isfinite(j) else (rate * time_to_go(p, t), 1)
+    def heuristic(p: np.ndarray, q: str | None, t: float, j: float) -> tuple[float, int]:
+        """h and its tier: J where finite (tier 0), else the least cost rate × the time
+        still to go (tier 1: after every node J finds a way on); either raised to the
+        speed error's least cost over that time (:class:`SpeedCostBound`, in trim ``q``;
+        None: the start of an entry stage, whose speed is no trim's)."""
+        to_go = time_to_go(p, t)
+        floor = 0.0 if q is None else speed_cost(q, to_go)
+        return (max(j, floor), 0) if math.isfinite(j) else (max(rate * to_go, floor), 1)
 
     def passable(g: Goal, ok: dict) -> bool:  # a trim or a maneuver meets its speed
         return g.speed is None or any(ok.values()) or any(
@@ -283,16 +289,17 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     seen = {"in_target": math.inf, "late": math.inf, "latest": t0, "parts": -1}
     qi = {q: i for i, q in enumerate(planner.trims)}
     j0 = float(planner.value(pose, np.array([qi[trim]]))[0])
-    h0, tier0 = heuristic(pose, t0, j0)
-    # J gives no direction where it is 0 or ∞ at the start (a time-only goal, or a start
-    # the DP finds unreachable): a first pass goes deepest in the time still to go
-    runs: list[float | None] = ([None] if h0 == 0 or tier0 else []) + list(WEIGHTS)
+    h0, tier0 = heuristic(pose, None if planner.entering else trim, t0, j0)
+    # a first pass dives where J gives no direction at the start (a time-only goal, or a
+    # start the DP finds unreachable), to find a first plan: not where the seed is one
+    runs: list[float | None] = ([None] if (h0 == 0 or tier0) and best is None else []) + list(
+        WEIGHTS)
     for w in runs:
         passes += 1
         counter = 0
         informed = False  # some node's h > 0: a larger w orders the nodes otherwise
         heap: list[tuple] = [(_priority(w, tier0, 0.0, h0, time_to_go(pose, t0)), 0.0, counter,
-                              pose, trim, t0, None)]
+                              h0, pose, trim, t0, None)]
         closed: set = set()
         complete = True
         while heap:
@@ -300,7 +307,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                     time_limit_s is not None and clock() - started > time_limit_s):
                 complete, exhausted = False, True
                 break
-            _, g, _, p, q, t, node = heapq.heappop(heap)
+            _, g, _, h, p, q, t, node = heapq.heappop(heap)
             if q is None:  # a stage into the goal, checked when it was priced
                 if best is None or g < best[0]:
                     best = (g, node, t)
@@ -331,12 +338,14 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             for act, e, c in into:  # h = 0: they end in the goal
                 if best is None or g + c < best[0]:
                     counter += 1
-                    heapq.heappush(heap, (_priority(w, 0, g + c, 0.0, 0.0), g + c, counter, e,
-                                          None, t + act.duration, (act, p, e, c, node)))
+                    heapq.heappush(heap, (_priority(w, 0, g + c, 0.0, 0.0), g + c, counter,
+                                          0.0, e, None, t + act.duration, (act, p, e, c, node)))
             for act, c, e, j in zip(acts, costs, ends, to_go, strict=True):
                 g2, t2 = g + float(c), t + act.duration
-                h, tier = heuristic(e, t2, float(j))
-                if best is not None and g2 + h >= best[0]:
+                h, tier = heuristic(e, act.to_trim, t2, float(j))
+                # a weighted pass ends once no open node's f beats the best plan: that plan
+                # is then within w of the optimum (J admissible), as if it were open itself
+                if best is not None and g2 + (1.0 if w is None else w) * h >= best[0]:
                     continue
                 if too_late(e, t2):
                     seen["late"] = min(seen["late"], earliest(e, t2))
@@ -346,8 +355,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 informed |= h > 0
                 counter += 1
                 dive = time_to_go(e, t2) if w is None else 0.0  # only the dive orders by it
-                heapq.heappush(heap, (_priority(w, tier, g2, h, dive), g2,
-                                      counter, e, act.to_trim, t2, (act, p, e, float(c), node)))
+                heapq.heappush(heap, (_priority(w, tier, g2, h, dive), g2, counter, h, e,
+                                      act.to_trim, t2, (act, p, e, float(c), node)))
         if exhausted:
             break
         if complete and w is not None:
@@ -360,6 +369,64 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     return result(None, None, _reason(planner, goals, moving, seen, exhausted,
                                       max_expansions, time_limit_s, expansions, j0), weight,
                   passes)
+
+
+@dataclass(frozen=True)
+class SpeedCostBound:
+    """A lower bound on the cost of a plan's speed error from a node in a trim that must
+    still last T [s] (its goal's time window opens T later, or its box is T away at the
+    fastest trim's speed: :meth:`Goal.time_to_go`).
+
+    Every stage's cost is at least K·w_ẋ·∫(ẋ − ẋ_ref)² dt, K = min(K_r, K_r^m): the other
+    parts of the tracking integrand, the α_max term and the obstacle term are ≥ 0
+    (:meth:`~mplib.planning.costs.CostModel.least_cost_rate`). Between two samples of any
+    action ẋ changes by at most ``slope`` [m/s²] times their time apart, so from the
+    node's trim speed ẋ_q the error is at least e(τ) = max(|ẋ_q − ẋ_ref| − slope·τ, 0) at
+    each sample τ after it; the trapezoid rule the stages are priced with overestimates the
+    integral of the convex e², so the plan costs at least
+    K·w_ẋ·∫₀ᵀ e² dτ = K·w_ẋ·(e₀³ − max(e₀ − slope·T, 0)³) / (3·slope).
+
+    Where the goal is time only (CommonRoad's "anywhere on the road at step k"), J is 0
+    and this is the only direction the search has: a car slowed behind traffic, at 12 m/s
+    with ẋ_ref 18 m/s and 8 s to go, costs at least 18 whichever way it goes on.
+    """
+
+    speeds: dict
+    """Each trim's speed ẋ [m/s]."""
+    reference_speed: float
+    """ẋ_ref [m/s]."""
+    weight: float
+    """K·w_ẋ [1/(m²/s)]: the least weight of the speed error in any stage's cost."""
+    slope: float
+    """The largest |Δẋ/Δt| between two samples of any planned action [m/s²]."""
+
+    @classmethod
+    def of(cls, planner) -> SpeedCostBound:
+        """The planner's bound, made once per planner (its actions and weights are fixed):
+        each replanning query of a closed loop asks again."""
+        made = _SPEED_COST_BOUNDS.get(planner)
+        if made is None:
+            made = _SPEED_COST_BOUNDS[planner] = cls._made(planner)
+        return made
+
+    @classmethod
+    def _made(cls, planner) -> SpeedCostBound:
+        w = planner.costs.w
+        slope = max((float(np.max(np.abs(np.diff(a.body[:, 0])) / np.maximum(
+            np.diff(a.times), 1e-9), initial=0.0))
+            for acts in planner.actions.values() for a in acts), default=0.0)
+        return cls({q: float(planner.lib.trims[q].body_state[0]) for q in planner.trims},
+                   float(planner.costs.v_ref), min(w.K_r, w.K_r_m) * float(w.tracking[0]),
+                   max(slope, 1e-9))
+
+    def __call__(self, trim: str, to_go: float) -> float:
+        """The bound from a node in ``trim`` whose plan lasts at least ``to_go`` [s]."""
+        error = abs(self.speeds[trim] - self.reference_speed)
+        left = max(error - self.slope * max(to_go, 0.0), 0.0)
+        return self.weight * (error**3 - left**3) / (3.0 * self.slope)
+
+
+_SPEED_COST_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, margin: float,
