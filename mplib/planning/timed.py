@@ -290,10 +290,11 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     qi = {q: i for i, q in enumerate(planner.trims)}
     j0 = float(planner.value(pose, np.array([qi[trim]]))[0])
     h0, tier0 = heuristic(pose, None if planner.entering else trim, t0, j0)
-    # a first pass dives where J gives no direction at the start (a time-only goal, or a
-    # start the DP finds unreachable), to find a first plan: not where the seed is one
-    runs: list[float | None] = ([None] if (h0 == 0 or tier0) and best is None else []) + list(
-        WEIGHTS)
+    # J gives no direction where it is 0 or ∞ at the start (a time-only goal, or a start
+    # the DP finds unreachable): a first pass goes deepest in the time still to go (with a
+    # seed, a depth-first branch and bound below its cost); the speed error's bound in h
+    # orders by cost, not by time
+    runs: list[float | None] = ([None] if j0 == 0 or tier0 else []) + list(WEIGHTS)
     for w in runs:
         passes += 1
         counter = 0
@@ -427,6 +428,18 @@ class SpeedCostBound:
 
 
 _SPEED_COST_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_STAGE_BATCHES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _stage_batch(planner, act: Action):
+    """``planner.costs.batch([act])``, made once per action object and planner: a closed
+    loop's seeds repeat the later stages of the plan followed, query after query (only the
+    first, the rest of the coast in progress, is new each time)."""
+    made = _STAGE_BATCHES.setdefault(planner, {})
+    key = id(act)
+    if key not in made or made[key][0] is not act:
+        made[key] = (act, planner.costs.batch([act]))
+    return made[key][1]
 
 
 def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, margin: float,
@@ -439,7 +452,7 @@ def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, m
     p, t, cost = np.asarray(pose, float), float(t0), 0.0
     node: tuple | None = None
     for act in actions:
-        c, ok, end = planner.costs.price(planner.costs.batch([act]), p, moving, t, margin,
+        c, ok, end = planner.costs.price(_stage_batch(planner, act), p, moving, t, margin,
                                          True, planner._floor(p))
         if not ok[0]:
             return None
