@@ -291,10 +291,11 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
     j0 = float(planner.value(pose, np.array([qi[trim]]))[0])
     h0, tier0 = heuristic(pose, None if planner.entering else trim, t0, j0)
     # J gives no direction where it is 0 or ∞ at the start (a time-only goal, or a start
-    # the DP finds unreachable): a first pass goes deepest in the time still to go (with a
-    # seed, a depth-first branch and bound below its cost); the speed error's bound in h
-    # orders by cost, not by time
-    runs: list[float | None] = ([None] if j0 == 0 or tier0 else []) + list(WEIGHTS)
+    # the DP finds unreachable): a first pass goes deepest in the time still to go, to find
+    # a first plan; not where the seed is one (the weighted passes prune at g + w·h ≥ its
+    # cost, the dive only at g + h)
+    runs: list[float | None] = ([None] if (j0 == 0 or tier0) and best is None else []) + list(
+        WEIGHTS)
     for w in runs:
         passes += 1
         counter = 0
