@@ -12,16 +12,20 @@ obstacle, or else the body rectangle itself at least those margins, checked ever
 
 Where J is ∞ (the DP, with its own margins, finds no way on) a successor is kept in a second
 tier, expanded after every node of finite J, with the admissible h = the least cost rate of
-any action × the time the plan must still last (:meth:`Goal.time_to_go`). Where J gives no
-direction at the start (0: a time-only goal; or ∞), a first pass dives: nodes ordered by
-that time still to go, least first, so the goal's time is reached before the search widens.
+any action × the time the plan must still last (:meth:`Goal.time_to_go`). Either h is
+raised to the least cost of the speed error over that time (:class:`SpeedCostBound`): where
+J gives none (0 everywhere for a time-only goal, CommonRoad's "anywhere on the road at step
+k"), that is the only estimate of the cost to go. Where J gives no direction at the start
+(0 or ∞) and no seed is given, a first pass dives: nodes ordered by that time still to go,
+least first, so the goal's time is reached before the search widens.
 
 Passes are run with f = g + w·h for w in :data:`WEIGHTS`, h the static value function J
-(solved without the moving obstacles; 0 in the target set); each pass prunes the nodes
-whose g + h cannot beat the best plan so far, while the expansion and time budget lasts.
-The ``weight`` reported is the w of the last pass that ran to its end: with an admissible h
-its plan costs at most w times the optimum (J is an interpolated estimate, so the bound is
-the search's, not a guarantee).
+(solved without the moving obstacles; 0 in the target set); a pass with weight w prunes the
+nodes whose g + w·h cannot beat the best plan so far (the standard end of an anytime
+weighted A*: the best plan is then within w of the optimum, as if it were open itself),
+while the expansion and time budget lasts. The ``weight`` reported is the w of the last
+pass that ran to its end: with an admissible h its plan costs at most w times the optimum
+(J is an interpolated estimate, so the bound is the search's, not a guarantee).
 
 A node is a goal when its pose is in the target set, t is inside the target's time
 interval and the trim's speed ẋ inside its speed interval (where the target has them).
@@ -693,6 +697,6 @@ def unwind(node) -> list:
     return out[::-1]
 
 
-__all__ = ["GOAL_TIME_STEP_S", "TIME_KEY_S", "WEIGHTS", "Goal", "TimedResult", "goal_states",
-           "moving_margin", "padded_for_checks", "state_key", "timed_search", "truncated",
-           "unwind"]
+__all__ = ["GOAL_TIME_STEP_S", "TIME_KEY_S", "WEIGHTS", "Goal", "SpeedCostBound", "TimedResult",
+           "goal_states", "moving_margin", "padded_for_checks", "state_key", "timed_search",
+           "truncated", "unwind"]
