@@ -17,7 +17,8 @@ import pstats
 
 FUNCTIONS = [  # (file suffix, function): the pricing path of one expansion
     ("planning/timed.py", "timed_search"), ("planning/timed.py", "_price_node"),
-    ("planning/timed.py", "_coast_into_goal"), ("planning/timed.py", "_goals_inside"),
+    ("planning/timed.py", "_seed"), ("planning/timed.py", "_coast_into_goal"),
+    ("planning/timed.py", "_goals_inside"),
     ("planning/costs.py", "price"), ("planning/fields.py", "sample_coords"),
     ("planning/costs.py", "_clear_of"), ("planning/moving.py", "may_be_near"),
     ("planning/moving.py", "distance"), ("planning/moving.py", "poses_at"),
