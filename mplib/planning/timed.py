@@ -305,7 +305,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
         counter = 0
         informed = False  # some node's h > 0: a larger w orders the nodes otherwise
         heap: list[tuple] = [(_priority(w, tier0, 0.0, h0, time_to_go(pose, t0)), 0.0, counter,
-                              h0, pose, trim, t0, None)]
+                              pose, trim, t0, None)]
         closed: set = set()
         complete = True
         while heap:
@@ -313,7 +313,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                     time_limit_s is not None and clock() - started > time_limit_s):
                 complete, exhausted = False, True
                 break
-            _, g, _, h, p, q, t, node = heapq.heappop(heap)
+            _, g, _, p, q, t, node = heapq.heappop(heap)
             if q is None:  # a stage into the goal, checked when it was priced
                 if best is None or g < best[0]:
                     best = (g, node, t)
@@ -344,8 +344,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             for act, e, c in into:  # h = 0: they end in the goal
                 if best is None or g + c < best[0]:
                     counter += 1
-                    heapq.heappush(heap, (_priority(w, 0, g + c, 0.0, 0.0), g + c, counter,
-                                          0.0, e, None, t + act.duration, (act, p, e, c, node)))
+                    heapq.heappush(heap, (_priority(w, 0, g + c, 0.0, 0.0), g + c, counter, e,
+                                          None, t + act.duration, (act, p, e, c, node)))
             for act, c, e, j in zip(acts, costs, ends, to_go, strict=True):
                 g2, t2 = g + float(c), t + act.duration
                 h, tier = heuristic(e, act.to_trim, t2, float(j))
@@ -361,8 +361,8 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
                 informed |= h > 0
                 counter += 1
                 dive = time_to_go(e, t2) if w is None else 0.0  # only the dive orders by it
-                heapq.heappush(heap, (_priority(w, tier, g2, h, dive), g2, counter, h, e,
-                                      act.to_trim, t2, (act, p, e, float(c), node)))
+                heapq.heappush(heap, (_priority(w, tier, g2, h, dive), g2,
+                                      counter, e, act.to_trim, t2, (act, p, e, float(c), node)))
         if exhausted:
             break
         if complete and w is not None:
@@ -394,7 +394,8 @@ class SpeedCostBound:
 
     Where the goal is time only (CommonRoad's "anywhere on the road at step k"), J is 0
     and this is the only direction the search has: a car slowed behind traffic, at 12 m/s
-    with ẋ_ref 18 m/s and 8 s to go, costs at least 18 whichever way it goes on.
+    with ẋ_ref 18 m/s, slope 4 m/s² and 8 s to go, costs at least 6³/12 = 18 whichever way
+    it goes on.
     """
 
     speeds: dict
@@ -433,18 +434,6 @@ class SpeedCostBound:
 
 
 _SPEED_COST_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_STAGE_BATCHES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def _stage_batch(planner, act: Action):
-    """``planner.costs.batch([act])``, made once per action object and planner: a closed
-    loop's seeds repeat the later stages of the plan followed, query after query (only the
-    first, the rest of the coast in progress, is new each time)."""
-    made = _STAGE_BATCHES.setdefault(planner, {})
-    key = id(act)
-    if key not in made or made[key][0] is not act:
-        made[key] = (act, planner.costs.batch([act]))
-    return made[key][1]
 
 
 def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, margin: float,
@@ -457,7 +446,7 @@ def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, m
     p, t, cost = np.asarray(pose, float), float(t0), 0.0
     node: tuple | None = None
     for act in actions:
-        c, ok, end = planner.costs.price(_stage_batch(planner, act), p, moving, t, margin,
+        c, ok, end = planner.costs.price(planner.costs.batch([act]), p, moving, t, margin,
                                          True, planner._floor(p))
         if not ok[0]:
             return None
