@@ -38,7 +38,7 @@ CommonRoadMu = Annotated[float | None, typer.Option(
 
 DpBudget = Annotated[float | None, typer.Option(
     "--dp-budget-s", help="solve-dp's budget [s] as the import estimates it: over it, the DP "
-    "grid's position step is coarsened (1 -> 1.5 -> 2 m ...; default 20 s, inf: the 1 m grid "
+    "grid's position step is coarsened (1 -> 1.5 -> 2 m ...; default 25 s, inf: the 1 m grid "
     "whatever it costs)")]
 
 
