@@ -340,6 +340,11 @@ class VehicleModel:
         Fx_rear = F.Fx_wheel[2:4]
         t_max = p.limits.max_wheel_torque_Nm
         torque = ca.fmin(ca.fmax(Iw * omega_dot_des + R * Fx_rear, -t_max), t_max)
+        # A brake is friction: it holds a stopped wheel up to its torque limit but cannot
+        # turn it backwards (the car has no reverse), so at ω ≤ 0 the torque is at least
+        # the one that holds the wheel, R·F_x within ±T_max.
+        hold = ca.fmin(ca.fmax(R * Fx_rear, -t_max), t_max)
+        torque = ca.if_else(omega <= 0, ca.fmax(torque, hold), torque)
         omega_dot = (torque - R * Fx_rear) / Iw
         xdot = ca.vertcat(self._pose_rate(x), acc, omega_dot)
         return ca.Function("f_spin", [x8, u], [xdot], ["x", "u"], ["x_dot"])
