@@ -66,7 +66,7 @@ class Plant:
                 f"{MAX_STEP_RATE} for the plant's fastest mode, |λ| = {max(rates):.3g} 1/s), "
                 f"found {plant_dt!r} s")
         self.plant_dt = plant_dt
-        f = self.model.f_spin if self.wheel_spin else self.model.f
+        f = self.model.f_spin if self.wheel_spin else self._braking_limited(self.model.f)
         self._n_core = f.size1_in(0)
         if np.any(self.lag_s > 0):
             f = self._lagged(f)
@@ -74,6 +74,29 @@ class Plant:
         self._rng = np.random.default_rng(config.seed)
         noise = settings["noise_std"]
         self._noise = None if noise is None else np.asarray(noise, float)
+
+    def _braking_limited(self, f: ca.Function) -> ca.Function:
+        """``f`` (ideal slip control) with the achieved σ_r no lower than a locked rear wheel's.
+
+        A brake is friction: it can stop a wheel (ω = 0, κ = −v/√(v² + ε²) at the rear
+        wheel's ground speed v) and hold it, but not turn it backwards, and the car has no
+        reverse. Below that slip the command would drive the car backwards from rest, so the
+        plant applies the larger of the command and the slip of the locked wheel that reverses
+        first (the one of the two rear wheels with the lower speed; the model's σ_r acts on
+        both). Above the locked slip, which is −1 + O(ε²/v²) when rolling, nothing changes.
+        """
+        x, u = ca.SX.sym("x", f.size1_in(0)), ca.SX.sym("u", 2)
+        return ca.Function("f_braking_limited", [x, u],
+                           [f(x, ca.vertcat(u[0], ca.fmax(u[1], self._locked_slip(x))))],
+                           ["x", "u"], ["x_dot"])
+
+    def _locked_slip(self, x):
+        """σ_r of the locked rear wheel that would reverse first, at state ``x`` (CasADi or
+        numpy), in the vehicle's ``slip_ratio_definition``."""
+        p = self.model.params
+        v = x[3] - p.half_track_m * abs(x[5])  # the slower rear wheel's ground speed
+        kappa = -v / (v**2 + p.speed_eps_mps**2) ** 0.5
+        return input_slip_ratio(kappa, p.slip_ratio_definition)
 
     def _lagged(self, f: ca.Function) -> ca.Function:
         """``f`` driven through first-order actuators (a zero time constant passes through)."""
@@ -129,10 +152,10 @@ class Plant:
         return a
 
     def rear_slip(self, x: np.ndarray, u: np.ndarray) -> float:
-        """Achieved rear slip ratio, in the vehicle's ``slip_ratio_definition`` (the command
-        itself under ideal slip control)."""
+        """Achieved rear slip ratio, in the vehicle's ``slip_ratio_definition`` (under ideal
+        slip control the command, no lower than a locked rear wheel's)."""
         if not self.wheel_spin:
-            return float(u[1])
+            return float(max(u[1], self._locked_slip(x)))
         p = self.model.params
         v = x[3] - p.half_track_m * x[5]
         kappa = (x[6] * p.wheel_radius_m - v) / np.hypot(v, p.speed_eps_mps)

@@ -105,8 +105,8 @@ def test_trim_at_rest_is_solved(bmw):
 
 @pytest.mark.parametrize("model", ["ideal", "high_fidelity"])
 def test_plant_brakes_through_standstill_without_nan_or_jump(bmw, model):
-    """From 4 m/s the plant brakes through ẋ = 0 and drives off again: every state finite,
-    no step changes the speed by more than the tires' friction limit allows, and the
+    """From 4 m/s the plant brakes to ẋ = 0, holds there and drives off again: every state
+    finite, no step changes the speed by more than the tires' friction limit allows, and the
     sideslip is masked near standstill."""
     dt = 0.05
     plant = Plant(bmw.params, 0.9, PlantConfig(model=model, noise_std=[0.0] * 6), dt, 0.001)
@@ -118,7 +118,8 @@ def test_plant_brakes_through_standstill_without_nan_or_jump(bmw, model):
         states.append(x)
     states = np.array(states)
     assert np.all(np.isfinite(states))
-    assert states[:, 3].min() < 0 < states[-1, 3]  # it did pass through standstill
+    assert states[:, 3].min() < HOLD_TOL_MPS < states[-1, 3]  # it did stop, and drove off
+    assert states[:, 3].min() >= -HOLD_TOL_MPS  # without rolling backwards
     peak = bmw.params.tire.longitudinal.b[1] / 1000  # D/Fz of the tire [-]
     max_accel = 0.9 * peak * GRAVITY
     assert np.abs(np.diff(states[:, 3])).max() <= max_accel * dt
@@ -126,6 +127,58 @@ def test_plant_brakes_through_standstill_without_nan_or_jump(bmw, model):
     beta = sideslip(states[:, :6])
     slow = np.hypot(states[:, 3], states[:, 4]) < MIN_SLIP_SPEED_MPS
     assert slow.any() and np.all(np.isnan(beta[slow])) and np.all(np.isfinite(beta[~slow]))
+
+
+HOLD_TOL_MPS = 1e-3
+"""How far below 0 m/s a braked car may get [m/s]: the plant's RK4 step (1 ms) can carry the
+braked wheel a step past ω = 0 before the brake holds it (measured: −0.77 mm/s, wheel at
+−2.2 mrad/s, stopping from 2 m/s at σ_r = −0.1)."""
+
+
+def _braked(bmw, model, start_speed, seconds, slip=-0.1):
+    """The plant's states, every control period (0.05 s), with the brake command σ_r held
+    from a straight run at ``start_speed`` [m/s] for ``seconds`` [s]."""
+    dt = 0.05
+    plant = Plant(bmw.params, 0.9, PlantConfig(model=model, noise_std=[0.0] * 6), dt, 0.001)
+    x = plant.initial_state(np.array([0, 0, 0, start_speed, 0, 0]), np.array([0.0, 0.0]))
+    states = [x]
+    for _ in range(round(seconds / dt)):
+        x = plant.step(x, np.array([0.0, slip]))
+        states.append(x)
+    return plant, np.array(states)
+
+
+@pytest.mark.parametrize("model", ["ideal", "high_fidelity"])
+@pytest.mark.parametrize("slip", [-0.1, -0.95])
+def test_a_car_braked_at_rest_stays_at_rest(bmw, model, slip):
+    """Regression (USA_US101-4_3's closed loop rolled back to −0.17 m/s at rest): a brake is
+    friction, it holds a stopped wheel but cannot turn it backwards. Braked at rest for 5 s
+    the car does not move (it reversed to −17 m/s with wheel spin, −23 m/s with ideal slip
+    control), and the achieved slip is the locked wheel's, 0 at rest."""
+    plant, states = _braked(bmw, model, 0.0, 5.0, slip)
+    assert np.all(np.isfinite(states))
+    assert np.abs(states[:, 3]).max() <= HOLD_TOL_MPS
+    assert np.abs(states[:, 0]).max() <= HOLD_TOL_MPS * 5.0
+    if model == "high_fidelity":
+        assert states[:, 6:8].min() >= -HOLD_TOL_MPS / bmw.params.wheel_radius_m
+    assert plant.rear_slip(states[-1], np.array([0.0, slip])) == pytest.approx(0.0, abs=0.01)
+
+
+@pytest.mark.parametrize("model", ["ideal", "high_fidelity"])
+def test_a_stop_to_rest_from_2_mps_ends_at_rest_and_holds(bmw, model):
+    """Braking at σ_r = −0.1 from 2 m/s: the speed falls monotonically (to the tolerance) to
+    rest within the friction-limited time and stays there for the rest of the 5 s, never
+    below 0; the stopping distance is at least the friction-limited v²/(2μg·D)."""
+    _, states = _braked(bmw, model, 2.0, 5.0)
+    speed = states[:, 3]
+    assert np.all(np.isfinite(states))
+    assert speed.min() >= -HOLD_TOL_MPS
+    assert np.all(np.diff(speed) <= HOLD_TOL_MPS)
+    at_rest = np.flatnonzero(np.abs(speed) <= HOLD_TOL_MPS)
+    assert at_rest.size and at_rest[0] * 0.05 < 3.0  # stopped …
+    assert np.all(np.abs(speed[at_rest[0]:]) <= HOLD_TOL_MPS)  # … and held
+    peak = bmw.params.tire.longitudinal.b[1] / 1000  # D/Fz of the tire [-]
+    assert states[-1, 0] >= 2.0**2 / (2 * 0.9 * peak * GRAVITY)
 
 
 def test_bmw_is_commonroads_vehicle_2():
