@@ -76,8 +76,8 @@ def low_speed_family(request, tmp_path_factory) -> Path:
     return copy / "index.json"
 
 
-def _check(solution: Path) -> list[dict]:
-    res = runner.invoke(app, ["commonroad", "check", str(LOW_SPEED), str(solution), "--json"])
+def _check(solution: Path, xml: Path = LOW_SPEED) -> list[dict]:
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(solution), "--json"])
     assert res.exit_code == 0, res.output
     return json.loads(res.stdout)
 
@@ -142,3 +142,49 @@ def test_commonroad_solve_all_writes_a_file_per_problem_and_one_that_holds_them_
         assert verdict["passed"] and verdict["valid_solution"]
         assert r["verified"] and r["status"] == "verified" and r["reason"] == ""
         assert r["valid_solution"] is True and r["goal_reached"] and r["feasible"]
+
+
+GENERAL_FAMILY = paths.ROOT / "out" / "commonroad_dry"
+"""The general family (configs/families/commonroad_dry.yaml, 7 min to build on 2 cores)."""
+US101_STOP = paths.DATA / "commonroad" / "dev" / "USA_US101-4_3_T-1.xml"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not (GENERAL_FAMILY / "index.json").is_file(),
+                    reason="needs the general family: mplib build configs/families/"
+                           "commonroad_dry.yaml --out out/commonroad_dry")
+def test_us101_4_3_closed_loop_stops_without_rolling_back_and_passes_the_checker(
+        tmp_path, monkeypatch):
+    """Regression (issue 21 §2): with the search clock fixed at 0.01 s a reading, the closed
+    loop of USA_US101-4_3 follows a plan that stops, and at rest the plant's brake turned the
+    rear wheels backwards: the car rolled back to −0.17 m/s and the checker refused those
+    transitions (kinematic feasibility). Now the car comes to rest, never below −1 mm/s, and
+    every part of the checker's verdict passes."""
+    import h5py
+
+    from mplib.planning import planner as planners
+
+    search = planners.timed_search
+
+    def fixed_clock(*a, clock=None, **k):
+        ticks = iter(range(10**9))
+        return search(*a, clock=lambda: 0.01 * next(ticks), **k)
+
+    monkeypatch.setattr(planners, "timed_search", fixed_clock)
+    family = tmp_path / "family"
+    shutil.copytree(GENERAL_FAMILY, family, ignore=shutil.ignore_patterns(".cache", ".*.lock"))
+    (lib,) = family.glob("*.h5")
+    scenario, solution, run = tmp_path / "us101.yaml", tmp_path / "S.xml", tmp_path / "run.h5"
+    for args in (["commonroad", "import", str(US101_STOP), "--library",
+                  str(family / "index.json"), "--out", str(scenario)],
+                 ["solve-dp", str(scenario), "--library", str(lib)],
+                 ["simulate", str(scenario), "--library", str(lib), "--solution",
+                  str(solution), "--out", str(run)]):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+    with h5py.File(run, "r") as f:
+        speed = f["log/state"][:, 3]
+    assert speed.min() >= -1e-3
+    assert (abs(speed) <= 1e-3).sum() >= 20  # at rest for at least 1 s of the 0.05 s log
+    (result,) = _check(solution, US101_STOP)
+    assert result["feasible"] and result["valid_solution"] and result["passed"], result
