@@ -23,8 +23,8 @@ class Plant:
 
     State: ξ (6), then the rear wheel speeds [ω_rl, ω_rr] [rad/s] with ``wheel_spin``,
     then the actuators' outputs [δ_f rad, σ_r -] with an actuator lag. Every dynamics is
-    :class:`~mplib.vehicle.model.VehicleModel`'s ``f`` or ``f_spin``; the lags are
-    τ·u̇ = u_cmd − u on top.
+    :class:`~mplib.vehicle.model.VehicleModel`'s ``f`` (its slip no lower than a locked
+    wheel's, :meth:`_braking_limited`) or ``f_spin``; the lags are τ·u̇ = u_cmd − u on top.
 
     Parameters
     ----------

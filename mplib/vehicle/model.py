@@ -316,7 +316,8 @@ class VehicleModel:
         makes the sliding variable s = κ − κ(σ_r,des) obey ṡ = −k·φ·sat(s/φ) (equivalent
         control from the model's own acceleration), clipped to ±T_max: inside the boundary
         layer |s| ≤ φ the slip error decays with the time constant 1/k, outside it at the
-        rate k·φ.
+        rate k·φ. A stopped wheel (ω ≤ 0) gets at least the torque that holds it: a brake
+        cannot turn a wheel backwards (docs/simulation.md, standstill).
         """
         p = self.params
         x8 = ca.SX.sym("x_spin", 8)
