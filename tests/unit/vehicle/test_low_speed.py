@@ -181,6 +181,17 @@ def test_a_stop_to_rest_from_2_mps_ends_at_rest_and_holds(bmw, model):
     assert states[-1, 0] >= 2.0**2 / (2 * 0.9 * peak * GRAVITY)
 
 
+@pytest.mark.parametrize("vx", [0.5, 2.0, 11.0])
+def test_the_ideal_plants_brake_limit_changes_nothing_while_rolling(bmw, vx):
+    """While the car rolls, a braking command is above the locked wheel's slip, so the ideal
+    plant's step is bit-identical to the model's own RK4 (the controller's prediction)."""
+    plant = Plant(bmw.params, 0.9, PlantConfig(model="ideal"), 0.05, 0.001)
+    x, u = np.array([0, 0, 0, vx, 0.01, 0.02]), np.array([0.02, -0.1])
+    raw = np.asarray(plant.model.rk4(0.05, 50)(x, u)).ravel()
+    assert np.array_equal(plant.step(x, u), raw)
+    assert plant.rear_slip(x, u) == -0.1
+
+
 def test_bmw_is_commonroads_vehicle_2():
     vm = pytest.importorskip("vehiclemodels.parameters_vehicle2")
     cr = vm.parameters_vehicle2()
