@@ -33,9 +33,10 @@ from mplib.library import (
 )
 from mplib.library.content import primitives_hash
 from mplib.library.index import family_member
-from mplib.library.reader import library_of
+from mplib.library.reader import library_of, stale_value_function_files
 from mplib.library.schema import GROUP_VALUE_FUNCTIONS
 from mplib.library.value_function import ValueFunctionRecord
+from mplib.library.writer import drop_value_function_files
 from mplib.planning.dp import ValueFunction, ValueProblem
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.problem import is_static, value_problem
@@ -257,27 +258,29 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
         f.attrs["maneuvers_yaml"] = loaded.resolved_yaml
         f.attrs["config_hash"] = config_hash([configs[k_] for k_ in sorted(configs)])
         dropped = _stale_value_functions(f, library, loaded.path, overwrite)
+    drop_value_function_files(library, dropped)
     return ManeuversBuild(loaded, model, results, clothoid["attrs"]["k_lateral"],
                           Path(library), files.note, dropped)
 
 
 def _stale_value_functions(f, library: Path, config: Path, overwrite: bool) -> list[str]:
     """Drop from the file being written the value functions solved from other primitives
-    than it now holds (only if ``overwrite``: else refuse, naming them); returns their
-    names."""
-    group = f.get(GROUP_VALUE_FUNCTIONS)
-    if group is None:
-        return []
+    than it now holds (only if ``overwrite``: else refuse, naming them), and name those in
+    files of their own beside ``library`` (which the caller deletes once the file is
+    installed); returns the names of both, those in the file first."""
     now = primitives_hash(library_of(f))
-    stale = [name for name, vf in group.items() if _text(vf.attrs.get("primitives_hash")) != now]
+    group = f.get(GROUP_VALUE_FUNCTIONS)
+    held = [] if group is None else [name for name, vf in group.items()
+                                     if _text(vf.attrs.get("primitives_hash")) != now]
+    stale = list(dict.fromkeys(held + stale_value_function_files(library, now)))
     if stale and not overwrite:
         raise WriteRefused(
             f"{library}: the maneuvers of {config} change the primitives the value functions "
             f"{', '.join(stale)} were solved from; refusing to drop them, nothing was written "
             "(use --force to drop them, or --library another copy)")
-    for name in stale:
+    for name in held:
         del group[name]
-    if not len(group):
+    if group is not None and not len(group):
         del f[GROUP_VALUE_FUNCTIONS]
     return stale
 
@@ -301,6 +304,9 @@ class DPBuild:
     library's working copy)."""
     stage_times: dict[str, float] | None = None
     """Seconds per stage, keys :data:`STAGES` (``write`` 0 without writing)."""
+    file: Path | None = None
+    """The value-function file written beside ``path``
+    (:func:`~mplib.library.schema.value_function_file`), None without writing."""
 
     def to_json(self) -> dict[str, Any]:
         """What ``mplib solve-dp --json`` prints: the grid, the solve (sweeps, residual,
@@ -310,6 +316,7 @@ class DPBuild:
         j_start, why = start_value(self)
         return jsonable({
             "library": str(self.path), "scenario": self.loaded.scenario.name,
+            "value_function_file": None if self.file is None else str(self.file),
             "scenario_hash": self.loaded.planning_hash, "grid": list(p.shape),
             "states_box": math.prod(p.shape), "states_indexed": v.J.size,
             "columns_indexed": p.state_shape[1],
@@ -361,7 +368,8 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
              on_problem: Callable[[ValueProblem, int], None] | None = None,
              max_memory_mb: float | None = DEFAULT_DP_MEMORY_MB, reference: bool = False,
              import_s: float = 0.0) -> DPBuild:
-    """Solve eq. 13 for a scenario and store ``/value_functions/<scenario name>``.
+    """Solve eq. 13 for a scenario and store ``/value_functions/<scenario name>`` in its own
+    file beside the library (:func:`~mplib.library.schema.value_function_file`).
 
     Parameters
     ----------
@@ -372,8 +380,9 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
         Default: the scenario's ``library``. A shipped library is not written: its working
         copy in the current folder is (:func:`mplib.resources.working_library`).
     write : bool
-        Store the value function in the library (atomically, under the library's lock;
-        refused if the library's trims or maneuvers changed while solving).
+        Store the value function in its file beside the library (atomically, under the
+        library's lock, without copying or changing the library; refused if the library's
+        trims or maneuvers changed while solving).
     progress : Progress, optional
         Told the ``"transitions"`` and ``"sweeps"`` steps of :func:`mplib.planning.dp.solve`,
         counted on across the solves (with pop-up obstacles, a second one without them).
@@ -435,17 +444,18 @@ def solve_dp(scenario: str | Path | LoadedScenario, library: str | Path | None =
     for solved in [value] + ([static[1]] if static else []):
         for stage, seconds in solved.stage_times.items():
             stages[stage] += seconds
-    written = None
+    written = file = None
     if write:
         clock = time.perf_counter()
         written = files.for_writing()
         record = value_function_record(loaded, problem, value, static, solved_from)
         stages["write"] = time.perf_counter() - clock
-        record.write(written, stage_times=stages)
+        file = record.write(written, stage_times=stages,
+                     identity=lib.identity if files.read == written else None)
         stages["write"] = time.perf_counter() - clock
     notes = [member_note, files.note if write else None]
     return DPBuild(loaded, problem, value, written, static,
-                   "; ".join(n for n in notes if n) or None, stages)
+                   "; ".join(n for n in notes if n) or None, stages, file)
 
 
 class _CountedOn:

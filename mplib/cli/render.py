@@ -146,7 +146,7 @@ def clothoid_table(result: dict) -> None:
 
 def value_table(summary: dict, build, j_start: float) -> None:
     v, p, start = build.value, build.problem, build.loaded.scenario.start
-    t = Table(title=escape(f"value function {summary['scenario']} → {build.path}"),
+    t = Table(title=escape(f"value function {summary['scenario']} → {build.file or build.path}"),
               show_header=False)
     t.add_column("quantity")
     t.add_column("value", justify="right")
@@ -311,7 +311,14 @@ def library_tables(lib, found: Path) -> None:
         out.print(f"clothoid p10: k = {attrs['k_lateral']:.3f}, a ∈ [{attrs['a_min']}, "
                   f"{attrs['a_max']}] 1/m, L ∈ [{attrs['L_min']}, {attrs['L_max']}] m")
     if lib.value_functions:
-        out.print("value functions: " + escape(", ".join(lib.value_functions)))
+        beside = [n for n in lib.value_functions if lib.value_function_files.get(n) != lib.path]
+        inside = [n for n in lib.value_functions if n not in beside]
+        if inside:
+            out.print("value functions in the library: " + escape(", ".join(inside)))
+        if beside:
+            folder = lib.value_function_files[beside[0]].parent
+            out.print(f"value functions in {escape(str(folder))}/: "
+                      + escape(", ".join(beside)))
 
 
 def opt(value, digits: int = 3) -> str:

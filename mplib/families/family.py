@@ -49,8 +49,14 @@ from mplib.files import write_atomically
 from mplib.library import read_library, write_library
 from mplib.library.content import primitives_hash
 from mplib.library.index import INDEX_FORMAT, FamilyIndex
+from mplib.library.reader import stale_value_function_files, value_function_attrs
 from mplib.library.schema import SCHEMA_VERSION, VF_FORMAT, VF_FORMAT_VERSION
-from mplib.library.writer import atomic_text, check_file_replaceable, is_index_file
+from mplib.library.writer import (
+    atomic_text,
+    check_file_replaceable,
+    drop_value_function_files,
+    is_index_file,
+)
 from mplib.planning.automaton import Automaton
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec, clothoid_data
 from mplib.primitives.trims import TrimsConfig
@@ -450,19 +456,13 @@ def _value_function_fresh(path: Path, scenario: str, attrs: dict) -> bool:
 
 def _value_function_attrs(path: Path, scenario: str) -> dict | None:
     """The ``scenario_hash`` and ``primitives_hash`` a library's value function of
-    ``scenario`` was solved for, and its ``format_version`` (None if it holds none)."""
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as f:
-            group = f.get(f"value_functions/{scenario}")
-            if group is None:
-                return None
-            return {k: (v.decode() if isinstance(v, bytes) else v)
-                    for k, v in group.attrs.items() if k in ("scenario_hash",
-                                                             "primitives_hash", VF_FORMAT)}
-    except OSError:
+    ``scenario`` was solved for, and its ``format_version`` (None if it has none), from the
+    file :func:`~mplib.library.read_library` reads it from."""
+    attrs = value_function_attrs(path, scenario)
+    if attrs is None:
         return None
+    return {k: v for k, v in attrs.items() if k in ("scenario_hash", "primitives_hash",
+                                                     VF_FORMAT)}
 
 
 @dataclass(eq=False)
@@ -653,7 +653,9 @@ def _pairs(loaded: LoadedSpec, mu: float, trims: dict[str, dict],
 def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, dict],
                   maneuvers: list[dict], overwrite: bool) -> tuple[Member, str]:
     """Write one library (as ``mplib trims`` + ``mplib maneuvers`` would) and check it;
-    returns it as a member and the hash of its primitives."""
+    returns it as a member and the hash of its primitives. The value-function files beside
+    a library it replaces are kept if solved from the same primitives, else deleted (as
+    the old library's own value functions are, with it)."""
     spec, vehicle = loaded.spec, loaded.vehicle
     trim_records = [trim_from_json(t) for t in trims.values()]
     maneuver_records = [maneuver_from_json(m) for m in maneuvers]
@@ -672,7 +674,9 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
                   vehicle=vehicle.params.flat(), trims=trim_records, maneuvers=maneuver_records,
                   clothoid=clothoid_data(VehicleModel(vehicle.params, mu), spec.clothoid),
                   overwrite=overwrite, inputs=[loaded.path, vehicle.path])
-    written = read_library(path)
+    written = read_library(path, value_functions=())
+    now = primitives_hash(written)
+    drop_value_function_files(path, stale_value_function_files(path, now))
     automaton = Automaton.from_library(written)
     speeds = sorted({float(t.body_state[0]) for t in trim_records
                      if t.name.startswith("straight_") and t.name != "straight_slow"})
@@ -682,7 +686,7 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
                             "utilisation_reached": m.extra.get("front_utilisation_max"),
                             "search_time_s": m.extra.get("search_time_s")}
                    for m in maneuver_records},
-                  automaton.cannot_leave, automaton.cannot_reach), primitives_hash(written)
+                  automaton.cannot_leave, automaton.cannot_reach), now
 
 
 def _refuse_losing_value_functions(path: Path, own: set[str]) -> None:

@@ -2,8 +2,9 @@
 
 import json
 import os
+import re
 from collections.abc import Collection
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal, overload
 
@@ -136,9 +137,17 @@ class Library:
         ``{"attrs": {...}, "datasets": {...}}`` of ``/clothoid``, ``None`` if absent.
     value_functions : dict[str, dict]
         Scenario -> ``{"attrs": {...}, "datasets": {...}}`` of ``/value_functions/<scenario>``:
-        every one the file holds, or those asked of :func:`read_library`.
+        every one the library has, or those asked of :func:`read_library`.
     value_function_names : tuple of str
-        Every scenario the file holds a value function for, read or not.
+        Every scenario the library has a value function for, read or not: those in the file,
+        then those in files of their own beside it
+        (:func:`~mplib.library.schema.value_function_file`).
+    value_function_files : dict[str, pathlib.Path]
+        Scenario -> the file its value function is read from: its own file beside the
+        library if there is one (it supersedes one in the library), else the library.
+    identity : tuple of int, optional
+        The library file's (device, inode, size, mtime in ns) when it was read: a writer
+        that finds it unchanged knows the file holds what was read.
     """
 
     path: Path
@@ -155,6 +164,8 @@ class Library:
     clothoid: dict[str, dict[str, Any]] | None
     value_functions: dict[str, dict[str, dict[str, Any]]]
     value_function_names: tuple[str, ...] = ()
+    value_function_files: dict[str, Path] = field(default_factory=dict)
+    identity: tuple[int, ...] | None = None
 
     def summary(self) -> dict[str, Any]:
         """Everything but the large arrays, as a ``json.dumps``-able dict.
@@ -182,6 +193,8 @@ class Library:
                 schema.GROUP_VALUE_FUNCTIONS: {
                     name: _described(group) for name, group in self.value_functions.items()
                 },
+                "value_function_files": {name: str(path) for name, path
+                                         in self.value_function_files.items()},
             }
         )
 
@@ -191,15 +204,20 @@ def read_library(path: str | os.PathLike[str], *,
     """Read and validate the library file at ``path``.
 
     ``value_functions``: the scenarios whose value functions to read (None: all). A
-    library that serves many scenarios holds one value function each; the planner and
+    library that serves many scenarios has one value function each; the planner and
     solve-dp need one or none, and reading the others costs time with every one stored.
     The names of all are in :attr:`Library.value_function_names` either way.
+
+    A value function is read from its own file beside the library
+    (:func:`~mplib.library.schema.value_function_file`, written by ``solve-dp`` since
+    schema 1.1) if there is one, else from the library's ``/value_functions`` (1.0).
 
     Raises
     ------
     LibraryError
         If the file is missing, unreadable, not HDF5, corrupted, of an unsupported schema
-        MAJOR version, or lacks a required attribute/dataset (or has one of the wrong shape).
+        MAJOR version, or lacks a required attribute/dataset (or has one of the wrong shape);
+        the same for a value-function file that is read.
     """
     file = Path(path)
     if not file.is_file():
@@ -208,16 +226,119 @@ def read_library(path: str | os.PathLike[str], *,
             if file.is_dir()
             else f"{file}: library file not found"
         )
+    identity = file_identity(file)
     try:
         if not h5py.is_hdf5(file):
             raise LibraryError(f"{file}: not an HDF5 file (expected an mplib library)")
         with h5py.File(file, "r") as h5:
-            return _read(file, h5, value_functions)
+            lib = _read(file, h5, value_functions)
     except PermissionError:
         raise LibraryError(f"{file}: cannot read the library file (permission denied)") from None
     except (OSError, RuntimeError, KeyError) as exc:
         message = " ".join(str(exc).split())
         raise LibraryError(f"{file}: corrupted or truncated HDF5 file ({message})") from exc
+    own = value_function_files(file)
+    read = {name: read_value_function_file(own[name], name)
+            for name in own if value_functions is None or name in value_functions}
+    names = lib.value_function_names + tuple(n for n in own if n not in lib.value_functions
+                                             and n not in lib.value_function_names)
+    return replace(lib, value_functions={**lib.value_functions, **read},
+                   value_function_names=names, identity=identity,
+                   value_function_files={**dict.fromkeys(lib.value_function_names, file), **own})
+
+
+def file_identity(path: Path) -> tuple[int, ...]:
+    """(device, inode, size, mtime in ns) of the file ``path``: every mplib writer replaces a
+    library by renaming a new file over it, which gives it a new inode."""
+    st = path.stat()
+    return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
+
+
+def value_function_files(library: Path) -> dict[str, Path]:
+    """Scenario -> file of the value-function files beside ``library``, in name order.
+
+    Raises
+    ------
+    LibraryError
+        The folder's name is taken by something that is not a folder, or cannot be listed.
+    """
+    folder = schema.value_function_folder(library)
+    if not folder.exists():
+        return {}
+    if not folder.is_dir():
+        raise LibraryError(f"{folder}: expected the folder of the value functions of "
+                           f"{library.name}, found a file (move it away)")
+    try:
+        found = sorted(folder.glob("*.h5"))
+    except OSError as exc:
+        raise LibraryError(f"{folder}: cannot list the value functions ({exc.strerror})") from None
+    return {p.stem: p for p in found if _NAME.fullmatch(p.stem) and p.is_file()}
+
+
+_NAME = re.compile(r"[A-Za-z0-9_-]+")
+"""A scenario name (:data:`mplib.resources.NAME`)."""
+
+
+def read_value_function_file(path: Path, scenario: str) -> dict[str, dict[str, Any]]:
+    """The checked ``/value_functions/<scenario>`` of the value-function file ``path``.
+
+    Raises
+    ------
+    LibraryError
+        The file is not a value-function file of ``scenario``, or its group is malformed.
+    """
+    try:
+        with h5py.File(path, "r") as h5:
+            return _read_value_function(path, _value_function_group(path, h5, scenario))
+    except PermissionError:
+        raise LibraryError(f"{path}: cannot read the value function (permission denied)") from None
+    except (OSError, RuntimeError, KeyError) as exc:
+        message = " ".join(str(exc).split())
+        raise LibraryError(f"{path}: corrupted or truncated HDF5 file ({message})") from exc
+
+
+def value_function_attrs(library: Path, scenario: str) -> dict[str, Any] | None:
+    """The attributes of the value function of ``scenario`` that :func:`read_library` would
+    read (its own file first, then the library's group), without its arrays; None if the
+    library has none. An unreadable file counts as none."""
+    for path in (schema.value_function_file(library, scenario), library):
+        try:
+            with h5py.File(path, "r") as h5:
+                if path == library:
+                    group = h5.get(f"{schema.GROUP_VALUE_FUNCTIONS}/{scenario}")
+                    if not isinstance(group, h5py.Group):
+                        return None
+                else:
+                    group = _value_function_group(path, h5, scenario)
+                return {key: _to_python(value) for key, value in group.attrs.items()}
+        except (OSError, LibraryError):
+            continue
+    return None
+
+
+def stale_value_function_files(library: Path, primitives: str) -> list[str]:
+    """The scenarios whose value-function files beside ``library`` were solved from other
+    primitives than ``primitives`` (a :func:`~mplib.library.content.primitives_hash`)."""
+    return [name for name in value_function_files(library)
+            if (value_function_attrs(library, name) or {}).get("primitives_hash") != primitives]
+
+
+def _value_function_group(path: Path, h5: h5py.File, scenario: str) -> h5py.Group:
+    """The group ``/value_functions/<scenario>`` of an open value-function file, checked to
+    be one (root ``format``, a supported ``schema_version``, no links)."""
+    if _to_python(h5.attrs.get(schema.ATTR_FORMAT)) != schema.VF_FILE_FORMAT:
+        raise LibraryError(f"{path}: not an mplib value-function file (root attribute "
+                           f"format is not {schema.VF_FILE_FORMAT!r}); move it out of "
+                           f"{path.parent.name}")
+    schema.check_schema_version(str(path), _attr(path, h5, schema.ATTR_SCHEMA_VERSION, str))
+    _check_links(path, h5)
+    parent = _group(path, h5, schema.GROUP_VALUE_FUNCTIONS, required=True)
+    _check_links(path, parent)
+    group = _group(path, parent, scenario)
+    if group is None or set(parent) != {scenario}:
+        raise LibraryError(f"{path}: expected the one group /{schema.GROUP_VALUE_FUNCTIONS}/"
+                           f"{scenario}, found {sorted(parent)}")
+    return group
 
 
 def library_of(h5: h5py.File) -> Library:

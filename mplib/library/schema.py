@@ -5,16 +5,22 @@ constant changes the file format and requires a new :data:`SCHEMA_VERSION`.
 """
 
 import hashlib
+import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from mplib.errors import LibraryError, short_repr
 
-SCHEMA_VERSION = "1.0.0"
-"""Semantic version of the layout described in this module (MAJOR.MINOR.PATCH)."""
+SCHEMA_VERSION = "1.1.0"
+"""Semantic version of the layout described in this module (MAJOR.MINOR.PATCH).
+
+1.1.0 stores each value function in a file of its own beside the library
+(:func:`value_function_file`); 1.0.0 only held them in the library, where 1.1 still reads
+them (docs/library-format.md#value-functions)."""
 
 # --- root attributes ---------------------------------------------------------------------------
 ATTR_SCHEMA_VERSION = "schema_version"
@@ -152,6 +158,28 @@ VF_FORMAT_VERSION = 2
 """The value-function layout this mplib reads: J and best_action on the indexed (drivable)
 columns, (n_trims, n_columns, npsi), with the (nx, ny) map ``columns``. Format 1 held them
 over the whole grid box, (n_trims, nx, ny, npsi)."""
+
+VF_FOLDER_SUFFIX = ".vf"
+"""The folder beside a library ``<name>`` that holds its value-function files: ``<name>.vf``."""
+VF_FILE_FORMAT = "mplib-value-function"
+"""Root attribute ``format`` of a value-function file."""
+ATTR_FORMAT = "format"
+ATTR_LIBRARY = "library"
+"""Root attribute of a value-function file: the file name of the library it belongs to."""
+
+
+def value_function_folder(library: str | os.PathLike[str]) -> Path:
+    """The folder of the value-function files of ``library``, ``<name>.vf`` beside it (beside
+    the file a symbolic link names, where the writers write)."""
+    target = Path(os.path.realpath(library))
+    return target.with_name(target.name + VF_FOLDER_SUFFIX)
+
+
+def value_function_file(library: str | os.PathLike[str], scenario: str) -> Path:
+    """The file of the value function of ``scenario``: ``<name>.vf/<scenario>.h5``, holding
+    the group ``/value_functions/<scenario>`` as a library would."""
+    return value_function_folder(library) / f"{scenario}.h5"
+
 
 _J = ("n_trims", "n_columns", "npsi")
 VALUE_FUNCTION = GroupSpec(

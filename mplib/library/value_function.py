@@ -12,14 +12,20 @@ import json
 import os
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from mplib.errors import LibraryError
 from mplib.library.reader import Library
-from mplib.library.schema import GROUP_VALUE_FUNCTIONS, VF_FORMAT, VF_FORMAT_VERSION
-from mplib.library.writer import atomic_update, write_group_dict
+from mplib.library.schema import (
+    GROUP_VALUE_FUNCTIONS,
+    VF_FORMAT,
+    VF_FORMAT_VERSION,
+    value_function_file,
+)
+from mplib.library.writer import atomic_value_function, write_group_dict
 
 ATTR_UNITS = {
     "mu": "-", "reference_speed": "m/s", "footprint_radius": "m", "coast_times": "s",
@@ -56,28 +62,33 @@ class ValueFunctionRecord:
 
     @property
     def group(self) -> str:
-        """The group's path in the library file."""
+        """The group's path in its value-function file (and in a library of schema 1.0)."""
         return f"/{GROUP_VALUE_FUNCTIONS}/{self.scenario}"
 
     def write(self, path: str | os.PathLike[str], *,
-              stage_times: dict[str, float] | None = None) -> None:
-        """Store the record in the library at ``path`` (atomically, under its lock),
-        replacing the scenario's previous one; nothing is written if the library's
-        primitives are no longer those it was solved from.
+              stage_times: dict[str, float] | None = None,
+              identity: tuple[int, ...] | None = None) -> Path:
+        """Store the record in its own file beside the library at ``path``
+        (:func:`~mplib.library.schema.value_function_file`; atomically, under the library's
+        lock), replacing the scenario's previous one, which it also supersedes in the library
+        itself; the library is not changed. Nothing is written if the library's primitives
+        are no longer those it was solved from. Returns the file written.
 
         ``stage_times`` (seconds per stage of the solve, :data:`mplib.pipeline.STAGES`) is
         stored as ``stage_times_s``, its ``write`` increased by the time until the group is
-        written (the file's closing and renaming come after).
+        written (the file's closing and renaming come after). ``identity`` is
+        :attr:`~mplib.library.reader.Library.identity` of the library as solved from.
 
         Raises
         ------
         LibraryError
-            As :func:`~mplib.library.writer.atomic_update`.
+            As :func:`~mplib.library.writer.atomic_value_function`.
         """
         clock = time.perf_counter()
         solved_from = self.attrs["primitives_hash"]
         attrs = {**self.attrs, VF_FORMAT: VF_FORMAT_VERSION, "units": json.dumps(ATTR_UNITS)}
-        with atomic_update(path, expect_primitives=solved_from) as f:
+        with atomic_value_function(path, self.scenario, expect_primitives=solved_from,
+                                   identity=identity) as f:
             write_group_dict(f, self.group, attrs, self.datasets)
             for name, units in DATASET_UNITS.items():
                 if name in f[self.group]:
@@ -87,6 +98,7 @@ class ValueFunctionRecord:
                 stages["write"] = stages.get("write", 0.0) + time.perf_counter() - clock
                 f[self.group].attrs["stage_times_s"] = json.dumps(
                     {k: round(v, 3) for k, v in stages.items()})
+        return value_function_file(path, self.scenario)
 
     @classmethod
     def read(cls, lib: Library, scenario: str) -> ValueFunctionRecord:

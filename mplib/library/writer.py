@@ -30,10 +30,19 @@ from mplib.files import fsync, new_temp
 from mplib.library import schema
 from mplib.library.content import primitives_hash
 from mplib.library.index import INDEX_FORMAT, MAX_INDEX_BYTES
-from mplib.library.reader import ManeuverRecord, TrimRecord, maneuver_attrs, read_library
+from mplib.library.reader import (
+    ManeuverRecord,
+    TrimRecord,
+    file_identity,
+    maneuver_attrs,
+    read_library,
+    read_value_function_file,
+    value_function_files,
+)
 from mplib.resources import is_shipped
 
 _TEMP_NAME = re.compile(r"\.(?P<name>.+)\.[0-9a-f]{16}\.tmp")
+_NAME = re.compile(r"[A-Za-z0-9_-]+")
 _CONFIG_KIND = re.compile(r"[a-z][a-z0-9_]*")
 
 
@@ -107,6 +116,110 @@ def atomic_update(path: str | os.PathLike[str], *,
     with _replacing(Path(path), source=Path(path), kind="library", overwrite=True,
                     expect_primitives=expect_primitives) as h5:
         yield h5
+
+
+@contextlib.contextmanager
+def atomic_value_function(library: str | os.PathLike[str], scenario: str, *,
+                          expect_primitives: str,
+                          identity: tuple[int, ...] | None = None) -> Iterator[h5py.File]:
+    """Yield a new HDF5 file that becomes the value-function file of ``scenario`` beside
+    ``library`` (:func:`~mplib.library.schema.value_function_file`) on normal exit; the
+    library itself is neither copied nor changed.
+
+    The file is a temp file in the folder ``<name>.vf`` (made if missing), with its root
+    attributes written; the caller writes ``/value_functions/<scenario>`` into it. At exit
+    it is closed, read back and checked, fsync'ed and renamed over the scenario's previous
+    file, all under the library's lock ``.<name>.lock`` (the one every writer of the
+    library takes). On any exception, Ctrl-C included, the temp file is deleted and the
+    previous file is left as it was.
+
+    ``expect_primitives`` is the :func:`~mplib.library.content.primitives_hash` the value
+    function was solved from: if the library's primitives changed meanwhile, nothing is
+    written. ``identity`` (:attr:`~mplib.library.reader.Library.identity` of the library
+    read to solve it) spares reading the library again when the file is still that one.
+
+    Raises
+    ------
+    LibraryError
+        The library is missing, not a library, shipped, has changed primitives, or the
+        folder cannot be written.
+    """
+    target = Path(os.path.realpath(library))
+    if is_shipped(target):
+        raise WriteRefused(f"{library}: is shipped with mplib and never written; write to a "
+                           "file of your own (mplib init DIR makes editable copies)")
+    if not _NAME.fullmatch(scenario):
+        raise LibraryError(f"{library}: scenario name {scenario!r} cannot name a value-function "
+                           "file (letters, digits, '_' and '-' only)")
+    folder = schema.value_function_folder(target)
+    final = schema.value_function_file(target, scenario)
+    with _locked(target):
+        if identity is None or not target.is_file() or file_identity(target) != identity:
+            if primitives_hash(read_library(target, value_functions=())) != expect_primitives:
+                raise LibraryError(f"{target}: its trims or maneuvers changed while this "
+                                   "command ran (another process rewrote them); nothing was "
+                                   "written, run it again")
+        try:
+            folder.mkdir(exist_ok=True)
+        except FileExistsError:
+            raise LibraryError(f"{folder}: expected the folder of the value functions of "
+                               f"{target.name}, found a file (move it away); nothing was "
+                               "written") from None
+        except OSError as exc:
+            raise _folder_error(folder, exc) from None
+        _remove_stale_temps(final)
+        temp = _create_temp(final)
+        h5 = None
+        try:
+            try:
+                h5 = h5py.File(temp, "w", track_order=True)
+                h5.attrs[schema.ATTR_FORMAT] = schema.VF_FILE_FORMAT
+                h5.attrs[schema.ATTR_SCHEMA_VERSION] = schema.SCHEMA_VERSION
+                h5.attrs[schema.ATTR_MPLIB_VERSION] = __version__
+                h5.attrs[schema.ATTR_CREATED_UTC] = datetime.now(UTC).isoformat(
+                    timespec="seconds")
+                h5.attrs[schema.ATTR_LIBRARY] = target.name
+                yield h5
+                h5.close()
+            except OSError as exc:  # e.g. the disk is full
+                raise LibraryError(f"{final}: cannot write ({_one_line(exc)}); nothing was "
+                                   "written") from None
+            try:
+                read_value_function_file(temp, scenario)
+            except LibraryError as exc:
+                raise LibraryError(f"{str(exc).replace(str(temp), str(final))} (not "
+                                   "installed)") from None
+            interrupts.check()
+            fsync(temp)
+            with interrupts.deferred():
+                os.replace(temp, final)
+                interrupts.record_written(final)
+        except OSError as exc:
+            raise LibraryError(f"{final}: cannot install the new file ({_one_line(exc)}); "
+                               "nothing was written") from None
+        finally:
+            _discard(h5, temp)
+    with contextlib.suppress(OSError):
+        fsync(folder)
+
+
+def drop_value_function_files(library: str | os.PathLike[str], scenarios: Iterable[str]
+                              ) -> list[str]:
+    """Delete the value-function files of ``scenarios`` beside ``library`` (under its lock);
+    returns the scenarios whose file was deleted."""
+    target = Path(os.path.realpath(library))
+    dropped = []
+    with _locked(target):
+        held = value_function_files(target)
+        for name in scenarios:
+            if name in held:
+                try:
+                    held[name].unlink()
+                except OSError as exc:
+                    raise LibraryError(f"{held[name]}: cannot delete it "
+                                       f"({_one_line(exc)})") from None
+                dropped.append(name)
+    return dropped
 
 
 def atomic_text(path: str | os.PathLike[str], text: str, *, kind: str,
@@ -219,6 +332,8 @@ def file_kind(path: Path) -> str:
         with h5py.File(path, "r") as h5:
             if h5.attrs.get("format") == "mplib-run":
                 return "run"
+            if h5.attrs.get(schema.ATTR_FORMAT) == schema.VF_FILE_FORMAT:
+                return "value_function"
             return "library" if schema.ATTR_SCHEMA_VERSION in h5.attrs else "hdf5"
     except OSError:
         return "other"
@@ -236,22 +351,28 @@ def is_index_file(path: Path) -> bool:
 
 
 def _library_groups(path: Path) -> list[str]:
-    """The non-empty groups beyond /trims of the library at ``path``."""
+    """The non-empty groups beyond /trims of the library at ``path`` (``/value_functions``
+    also for value-function files beside it)."""
     try:
         with h5py.File(path, "r") as h5:
-            return [g for g in _GROUPS_BEYOND_TRIMS
-                    if g in h5 and (not isinstance(h5[g], h5py.Group) or len(h5[g]))]
+            groups = [g for g in _GROUPS_BEYOND_TRIMS
+                      if g in h5 and (not isinstance(h5[g], h5py.Group) or len(h5[g]))]
     except OSError:
         return []
+    with contextlib.suppress(LibraryError):
+        if value_function_files(path) and schema.GROUP_VALUE_FUNCTIONS not in groups:
+            groups.append(schema.GROUP_VALUE_FUNCTIONS)
+    return groups
 
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 _KIND_TEXT = {"library": "an mplib library", "run": "an mplib run log", "empty": "empty",
               "hdf5": "an HDF5 file that is not an mplib library", "other": "not an HDF5 file",
-              "index": "a family index", "picture": "a PNG picture"}
+              "index": "a family index", "picture": "a PNG picture",
+              "value_function": "an mplib value-function file"}
 
-_MPLIB_KINDS = ("library", "run", "hdf5", "index", "picture")
+_MPLIB_KINDS = ("library", "run", "hdf5", "index", "picture", "value_function")
 """Kinds that ``--force`` never replaces with a file of another kind (a text writer's
 ``--force`` replaces other text files)."""
 
