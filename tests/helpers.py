@@ -13,6 +13,19 @@ from tests.paths import DATA
 TRIM_TOL, MANEUVER_TOL = 1e-9, 1e-6
 
 
+def copy_library(source: Path, target: Path) -> Path:
+    """Copy a library and the folder of its value-function files (``<name>.vf``) to
+    ``target``, as a user copies both."""
+    import shutil
+
+    from mplib.library.schema import value_function_folder
+
+    shutil.copy(source, target)
+    if value_function_folder(source).is_dir():
+        shutil.copytree(value_function_folder(source), value_function_folder(target))
+    return target
+
+
 def left_in(folder: Path) -> list[str]:
     """The names in ``folder`` but the writers' lock files ``.<name>.lock``, sorted: these stay
     on purpose (deleting a lock file that a waiter holds open breaks the lock)."""

@@ -159,6 +159,7 @@ def atomic_value_function(library: str | os.PathLike[str], scenario: str, *,
                 raise LibraryError(f"{target}: its trims or maneuvers changed while this "
                                    "command ran (another process rewrote them); nothing was "
                                    "written, run it again")
+        made = not folder.exists()
         try:
             folder.mkdir(exist_ok=True)
         except FileExistsError:
@@ -199,6 +200,9 @@ def atomic_value_function(library: str | os.PathLike[str], scenario: str, *,
                                "nothing was written") from None
         finally:
             _discard(h5, temp)
+            if made and not final.exists():  # a failed first write leaves no empty folder
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
     with contextlib.suppress(OSError):
         fsync(folder)
 

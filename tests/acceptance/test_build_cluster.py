@@ -95,6 +95,9 @@ def test_dp_tasks_through_a_scheduler_store_the_local_value_function(tmp_path, c
                                    "--scheduler", cluster.scheduler_address])
     assert res.exit_code == 0, res.stderr
     name = local.members[0].path.name
-    with h5py.File(local.members[0].path) as a, h5py.File(tmp_path / "dask" / name) as b:
+    from mplib.library.schema import value_function_file
+
+    with h5py.File(value_function_file(local.members[0].path, "straight_run")) as a, \
+            h5py.File(value_function_file(tmp_path / "dask" / name, "straight_run")) as b:
         np.testing.assert_allclose(b["value_functions/straight_run/J"][()],
                                    a["value_functions/straight_run/J"][()], rtol=1e-6)

@@ -10,6 +10,7 @@ import yaml
 from typer.testing import CliRunner
 
 from mplib.cli import app
+from mplib.library.schema import value_function_file
 from tests.conftest import CONFIGS, ROOT
 
 
@@ -40,7 +41,7 @@ def test_unreachable_start_is_exit_3_with_the_reason(scenario):
     assert "is unreachable" in res.stderr
     start = json.loads(res.stdout)["start"]
     assert start["J"] is None and "is unreachable" in start["unreachable_reason"]
-    with h5py.File(lib) as f:
+    with h5py.File(value_function_file(lib, "lane_change_160")) as f:
         g = f["value_functions/lane_change_160"]
         assert json.loads(g.attrs["units"])["reference_speed"] == "m/s"
         assert (g["x"].attrs["units"], g["psi"].attrs["units"]) == ("m", "rad")

@@ -23,12 +23,13 @@ from mplib.cli import app
 from mplib.errors import LibraryError, WriteRefused
 from mplib.library import atomic_update, read_library
 from mplib.library.content import primitives_hash
-from mplib.library.writer import _locked, check_replaceable, file_kind
+from mplib.library.schema import value_function_file, value_function_folder
+from mplib.library.writer import _locked, atomic_value_function, check_replaceable, file_kind
 from mplib.pipeline import build_trims, solve_dp
 from mplib.planning.planner import PlanError, Planner
 from mplib.resources import data_root, is_shipped, shipped
 from tests.conftest import CONFIGS, ROOT
-from tests.helpers import left_in, write_family
+from tests.helpers import copy_library, left_in, write_family
 
 runner = CliRunner()
 SHIPPED = shipped("library")["paper_car_mu055"]
@@ -55,9 +56,16 @@ def solved(tmp_path_factory) -> Path:
 
 @pytest.fixture()
 def lib(tmp_path, solved) -> Path:
-    path = tmp_path / "lib.h5"
-    shutil.copy(solved, path)
-    return path
+    return copy_library(solved, tmp_path / "lib.h5")
+
+
+def vf_file(lib: Path, scenario: str = "corner_drift") -> Path:
+    return value_function_file(lib, scenario)
+
+
+def digests(lib: Path) -> dict[str, str]:
+    """The digests of a library and of its value-function files."""
+    return {p.name: digest(p) for p in [lib, *sorted(value_function_folder(lib).glob("*"))]}
 
 
 def refused(args: list[str], path: Path, code: int = 2) -> str:
@@ -182,14 +190,15 @@ def test_a_writer_waits_for_the_lock_of_another(lib):
             lines.append(proc.stderr.readline())
             assert lines[-1], f"the child ended without waiting for the lock: {lines}"
         assert proc.poll() is None
-        # meanwhile another update lands; the waiting writer must copy the library after it
+        # meanwhile the library changes (same primitives): the waiting writer finds it
+        # another file than it read, checks its primitives again and stores beside it
         with h5py.File(lib, "r+") as f:
-            f["value_functions/corner_drift"].attrs["marker"] = "kept"
+            f.attrs["marker"] = "kept"
     assert proc.wait(timeout=120) == 0
-    vfs = read_library(lib).value_functions
-    assert vfs["corner_drift"]["attrs"]["marker"] == "kept"
-    assert "lane_change_140" in vfs
-    assert left_in(lib.parent) == [lib.name]
+    with h5py.File(lib, "r") as f:
+        assert f.attrs["marker"] == "kept"
+    assert {"corner_drift", "lane_change_140"} <= set(read_library(lib).value_functions)
+    assert left_in(lib.parent) == [lib.name, f"{lib.name}.vf"]
 
 
 @pytest.mark.slow
@@ -212,18 +221,21 @@ def test_value_function_refused_when_the_primitives_changed(lib):
         f["maneuvers/straight_to_drift_left/state"][0, 3] += 0.1
     with pytest.raises(PlanError, match="other trims or maneuvers"):
         Planner.load(lib, "corner_drift")
-    with atomic_update(lib) as f:
+    with h5py.File(vf_file(lib), "r+") as f:
         del f["value_functions/corner_drift"].attrs["primitives_hash"]
     with pytest.raises(PlanError, match="records no primitives hash"):
         Planner.load(lib, "corner_drift")
 
 
 def test_update_refused_if_primitives_changed_meanwhile(lib):
-    before = digest(lib)
+    before = digests(lib)
     with pytest.raises(LibraryError, match="changed while this command ran"):
         with atomic_update(lib, expect_primitives="0" * 64) as f:
-            f["value_functions/corner_drift"].attrs["marker"] = 1.0
-    assert digest(lib) == before
+            f.attrs["marker"] = 1.0
+    with pytest.raises(LibraryError, match="changed while this command ran"):
+        with atomic_value_function(lib, "corner_drift", expect_primitives="0" * 64) as f:
+            f.attrs["marker"] = 1.0
+    assert digests(lib) == before
 
 
 def test_stale_temp_file_is_removed_by_the_next_write(lib, caplog):
@@ -247,7 +259,7 @@ def _cli_with_sigint(tmp_path: Path, where: str, args: list[str]) -> subprocess.
         # (only the library's own install: other code may call os.replace too)
         "installed": "import mplib.library.writer as m; o = m.os.replace\n"
                      "def hook(a, b):\n    o(a, b)\n"
-                     "    if str(b).endswith('lib.h5'): os.kill(os.getpid(), signal.SIGINT)\n"
+                     "    if 'lib.h5' in str(b): os.kill(os.getpid(), signal.SIGINT)\n"
                      "m.os.replace = hook",
         # a native solver that swallows the KeyboardInterrupt (as IPOPT may)
         "swallowed": "import mplib.planning.dp as m; o = m._solve\n"
@@ -263,14 +275,15 @@ def _cli_with_sigint(tmp_path: Path, where: str, args: list[str]) -> subprocess.
 
 @pytest.mark.parametrize("where", ["solve", "swallowed"])
 def test_interrupt_before_the_write_leaves_the_library_untouched(lib, tmp_path, where):
-    before = digest(lib)
+    before = digests(lib)
     res = _cli_with_sigint(tmp_path, where, ["solve-dp", "lane_change_140", "--library",
                                              str(lib)])
     assert res.returncode == 130, res.stderr
     assert res.stderr.strip().splitlines()[-1] == "interrupted: nothing was written"
     assert "Traceback" not in res.stderr
-    assert digest(lib) == before
-    assert left_in(lib.parent) == [lib.name]
+    assert digests(lib) == before
+    assert left_in(lib.parent) == [lib.name, f"{lib.name}.vf"]
+    assert left_in(value_function_folder(lib)) == ["corner_drift.h5"]
 
 
 def test_interrupt_after_the_write_says_the_file_is_complete(lib, tmp_path):
@@ -282,14 +295,20 @@ def test_interrupt_after_the_write_says_the_file_is_complete(lib, tmp_path):
 
 
 def test_interrupt_inside_a_write_removes_the_temp_file(lib):
-    before = digest(lib)
+    before = digests(lib)
     with pytest.raises(KeyboardInterrupt):
         with atomic_update(lib) as f:
             f.attrs["x"] = 1
             raise KeyboardInterrupt
-    assert digest(lib) == before
-    assert left_in(lib.parent) == [lib.name]
-    assert lib not in interrupts.written()
+    primitives = primitives_hash(read_library(lib))
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_value_function(lib, "corner_drift", expect_primitives=primitives) as f:
+            f.attrs["x"] = 1
+            raise KeyboardInterrupt
+    assert digests(lib) == before
+    assert left_in(lib.parent) == [lib.name, f"{lib.name}.vf"]
+    assert left_in(value_function_folder(lib)) == ["corner_drift.h5"]
+    assert lib not in interrupts.written() and vf_file(lib) not in interrupts.written()
 
 
 def test_full_disk_is_one_line_and_loses_nothing(lib, tmp_path):

@@ -332,25 +332,34 @@ def test_corner_drift_on_a_built_member(tmp_path):
 @pytest.mark.slow
 def test_a_rebuild_keeps_a_member_with_value_functions(small_spec, tmp_path,
                                                        planning_library):
-    """A value function stored into a member, then a rerun: all cached, the value function
-    is kept; a rebuild that would drop it is refused without --force."""
+    """Value functions stored into a member (schema 1.0) and beside it (1.1), then a rerun:
+    all cached, both are kept; a rebuild that would drop them is refused without --force,
+    and with it drops both (solved from other primitives than the rebuilt member's)."""
+    import shutil
+
     import h5py
+
+    from mplib.library.schema import value_function_file
 
     out = tmp_path / "family"
     build_family(small_spec, out, executor=SerialExecutor())
     lib = out / "paper_car_mu055.h5"
-    with h5py.File(planning_library[0]) as src, h5py.File(lib, "a") as f:
+    solved = value_function_file(planning_library[0], "corner_drift")
+    with h5py.File(solved) as src, h5py.File(lib, "a") as f:
         src.copy("value_functions/corner_drift", f, "value_functions/corner")
+    value_function_file(lib, "x").parent.mkdir()
+    shutil.copy(solved, value_function_file(lib, "corner_drift"))
     again = build_family(small_spec, out, executor=SerialExecutor())
     assert again.counts()["cached"] == 5
-    assert "corner" in read_library(lib).value_functions
+    assert {"corner", "corner_drift"} <= set(read_library(lib).value_functions)
     from mplib.families import family as fam
 
     (out / ".cache" / fam._Written.NAME).unlink()  # forget what was written: must rewrite
-    with pytest.raises(WriteRefused, match="value functions corner"):
+    with pytest.raises(WriteRefused, match="value functions corner, corner_drift"):
         build_family(small_spec, out, executor=SerialExecutor())
     build_family(small_spec, out, executor=SerialExecutor(), force=True)
     assert read_library(lib).value_functions == {}
+    assert not value_function_file(lib, "corner_drift").exists()
 
 
 def test_the_shipped_family_spec_loads_without_a_duration(tmp_path):

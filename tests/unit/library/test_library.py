@@ -224,7 +224,9 @@ def test_value_function_record_round_trip(lib_path: Path) -> None:
     assert back.datasets.keys() == datasets.keys()
     for key, value in datasets.items():
         assert np.array_equal(back.datasets[key], value), key
-    with h5py.File(lib_path, "r") as f:
+    from mplib.library.schema import value_function_file
+
+    with h5py.File(value_function_file(lib_path, "corridor"), "r") as f:
         group = f["value_functions/corridor"]
         assert {k: group[k].attrs["units"] for k in DATASET_UNITS if k in group} == {
             k: u for k, u in DATASET_UNITS.items() if k in datasets}

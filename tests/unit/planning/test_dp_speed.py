@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from mplib.library.schema import value_function_file
 from mplib.planning import geometry
 from mplib.planning.dp import cell_target, product_cell_target
 from mplib.planning.fields import rasterise
@@ -174,7 +175,7 @@ def test_commonroad_value_function_fast_equals_reference_and_records_its_stages(
     assert np.array_equal(fast.value.best_action, reference.value.best_action)
     assert list(fast.stage_times) == list(STAGES) and all(
         s > 0 for s in fast.stage_times.values())
-    with h5py.File(library) as f:
+    with h5py.File(value_function_file(library, loaded.scenario.name)) as f:
         stored = json.loads(f[f"value_functions/{loaded.scenario.name}"].attrs["stage_times_s"])
     assert list(stored) == list(STAGES)
     assert stored["sweeps"] == round(fast.stage_times["sweeps"], 3)

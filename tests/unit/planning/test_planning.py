@@ -3,7 +3,6 @@
 import itertools
 import json
 import math
-import shutil
 
 import numpy as np
 import pytest
@@ -245,8 +244,9 @@ def test_changed_scenario_is_refused_by_plan(planning_library, tmp_path):
 
 
 def test_solve_dp_writes_a_readable_value_function(planning_library, tmp_path):
-    path = tmp_path / "lib.h5"
-    shutil.copy(planning_library[0], path)
+    from tests.helpers import copy_library
+
+    path = copy_library(planning_library[0], tmp_path / "lib.h5")
     lib = read_library(path)
     vf = lib.value_functions["corner_drift"]
     build = planning_library[1]["corner_drift"]
