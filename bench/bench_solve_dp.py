@@ -20,7 +20,10 @@ problem and its target cells (the stages the target test and the raster change).
 family ``out/commonroad_dry/index.json``) instead of building the shipped ones.
 
 Command: ``.venv/bin/python bench/bench_solve_dp.py [--runs N] [--only STEM ...]
-[--before TREE | --reference] [--problem-only] [--library INDEX] [--identical]``.
+[--before TREE | --reference] [--problem-only] [--library INDEX] [--identical] [--sequence]``.
+``--sequence`` solves the scenarios one after the other into one copy of the family (as a
+whole-folder run does) and prints each solve's write stage, wall and CPU, and the member's
+size (with ``--before``, for both trees, each in its own process).
 ``--identical`` solves each DP twice, with the rasters measured only near the road (as
 solve-dp does, ``mplib.planning.fields.measured_reach``) and on the whole bounding box, and
 prints whether J and the best actions are equal to the bit.
@@ -50,6 +53,26 @@ STAGES = ("import", "rasters", "transitions", "sweeps", "write")
 TARGET_MEDIAN_S, TARGET_MAX_S, TARGET_PEAK_MIB = 5.0, 30.0, 1024.0
 
 
+def write_cpu_meter() -> list[float]:
+    """Count the CPU time (user + system of this process, ``time.process_time``) of every
+    ``ValueFunctionRecord.write`` from now on, in the list returned: the write stage's CPU,
+    for this tree and a ``--before`` tree alike (both store through that method)."""
+    from mplib.library.value_function import ValueFunctionRecord
+
+    spent: list[float] = []
+    write = ValueFunctionRecord.write
+
+    def metered(self, *args, **kwargs):
+        t0 = time.process_time()
+        try:
+            return write(self, *args, **kwargs)
+        finally:
+            spent.append(time.process_time() - t0)
+
+    ValueFunctionRecord.write = metered  # type: ignore[method-assign]
+    return spent
+
+
 def worker(scenario: str, index: str, reference: bool, problem_only: bool) -> None:
     """Solve one scenario on a copy of its family and print the figures as JSON."""
     import resource
@@ -60,6 +83,7 @@ def worker(scenario: str, index: str, reference: bool, problem_only: bool) -> No
         return
     from mplib.pipeline import solve_dp
 
+    write_cpu = write_cpu_meter()
     with tempfile.TemporaryDirectory() as tmp:
         family = Path(tmp) / "family"
         shutil.copytree(Path(index).parent, family, ignore=shutil.ignore_patterns(".cache"))
@@ -70,9 +94,60 @@ def worker(scenario: str, index: str, reference: bool, problem_only: bool) -> No
     x, y = build.problem.x, build.problem.y
     print(json.dumps({"wall_s": time.perf_counter() - t0, "stages": stages,
                       "solve_s": build.value.wall_time, "cpu_s": usage.ru_utime + usage.ru_stime,
+                      "write_cpu_s": sum(write_cpu),
                       "peak_mib": usage.ru_maxrss / 1024, "states": int(build.value.J.size),
                       "grid": [float(x[1] - x[0]) if x.size > 1 else 0.0, x.size, y.size],
                       "iterations": build.value.iterations}))
+
+
+def sequence_worker(index: str, scenarios: list[str]) -> None:
+    """Solve ``scenarios`` one after the other into ONE copy of the family (as a whole-folder
+    run does) and print, per solve, the write stage's wall time (solve-dp's own
+    ``stage_times["write"]``) and CPU time, and the member's size after it, as JSON."""
+    from mplib.library.index import family_member
+    from mplib.pipeline import solve_dp
+    from mplib.scenario.load import load_scenario
+
+    write_cpu = write_cpu_meter()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        family = Path(tmp) / "family"
+        shutil.copytree(Path(index).parent, family, ignore=shutil.ignore_patterns(".cache"))
+        for scenario in scenarios:
+            build = solve_dp(scenario, family / "index.json")
+            member, _ = family_member(family / "index.json", load_scenario(scenario).scenario.mu)
+            rows.append({"scenario": Path(scenario).stem,
+                         "write_s": build.stage_times["write"], "write_cpu_s": write_cpu[-1],
+                         "member_mib": member.stat().st_size / 2**20})
+    print(json.dumps({"solves": rows}))
+
+
+def sequence(scenarios: list[tuple[str, Path, Path]], before: Path | None) -> list[dict]:
+    """``--sequence``: the solves of ``scenarios`` in turn into one library, with this tree
+    and (if given) the ``--before`` tree, each in its own process; prints the write stage of
+    each solve and the last's against the first's."""
+    index = scenarios[0][2]
+    paths = [str(p) for _, p, i in scenarios if i == index]
+    runs = {}
+    for label, tree in [("ours", None), *([("before", before)] if before else [])]:
+        done = subprocess.run([sys.executable, __file__, "--sequence-worker", str(index),
+                               *paths], env=dict(os.environ, PYTHONPATH=str(tree or ROOT)),
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            print(f"{label}: failed: {(done.stderr.strip().splitlines() or ['?'])[-1]}")
+            continue
+        runs[label] = json.loads(done.stdout.strip().splitlines()[-1])["solves"]
+    print(f"{'solve':>5} {'scenario':24} " + " ".join(
+        f"{label + ' write s':>14} {'cpu s':>6} {'member MiB':>10}" for label in runs))
+    for i in range(len(paths)):
+        cells = [f"{r[i]['write_s']:14.3f} {r[i]['write_cpu_s']:6.3f} {r[i]['member_mib']:10.0f}"
+                 for r in runs.values()]
+        print(f"{i + 1:5} {next(iter(runs.values()))[i]['scenario']:24} " + " ".join(cells))
+    for label, r in runs.items():
+        print(f"{label}: write of solve {len(r)} / solve 1: wall {r[-1]['write_s']:.3f} / "
+              f"{r[0]['write_s']:.3f} s, CPU {r[-1]['write_cpu_s']:.3f} / "
+              f"{r[0]['write_cpu_s']:.3f} s")
+    return [{"sequence": runs}]
 
 
 def problem_worker(scenario: str, index: str, reference: bool) -> None:
@@ -274,7 +349,11 @@ def main() -> None:
                         help="solve each DP with the rasters measured near the road and on "
                         "the whole box, and print whether J and the best actions are equal "
                         "(np.array_equal); times nothing else")
+    parser.add_argument("--sequence", action="store_true",
+                        help="solve the scenarios in turn into one copy of the family and "
+                        "print each solve's write stage (with --before: both trees)")
     parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--sequence-worker", nargs="+", help=argparse.SUPPRESS)
     parser.add_argument("--identical-worker", nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--estimate-worker", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -283,6 +362,9 @@ def main() -> None:
         return
     if args.identical_worker:
         identical_worker(*args.identical_worker)
+        return
+    if args.sequence_worker:
+        sequence_worker(args.sequence_worker[0], args.sequence_worker[1:])
         return
     if args.estimate_worker:
         estimate_worker(args.estimate_worker[0], args.estimate_worker[1],
@@ -304,11 +386,16 @@ def main() -> None:
     if args.identical:
         identical(scenarios)
         return
+    if args.sequence:
+        records = sequence(scenarios, args.before)
+        if args.json:
+            args.json.write_text(json.dumps(records, indent=2))
+        return
     peer_label = ("before" if args.before else "reference") if (
         args.before or args.reference) else None
     rows, records = [], []
     header = f"{'scenario':24} {'median s':>9} {'max s':>7} {'peak MiB':>9}  " + " ".join(
-        f"{s:>11}" for s in STAGES) + f" {'cpu s':>7}"
+        f"{s:>11}" for s in STAGES) + f" {'cpu s':>7} {'write cpu':>9}"
     print(header + (f"  {peer_label + ' s':>10} {'ratio':>6} {'cpu ratio':>9}" if peer_label
                     else ""))
     for stem, scenario, index in scenarios:
@@ -331,7 +418,8 @@ def main() -> None:
         rows.append((med, max(wall), peak))
         cpu = statistics.median(r["cpu_s"] for r in good)
         line = (f"{stem:24} {med:9.2f} {max(wall):7.2f} {peak:9.0f}  "
-                + " ".join(f"{stages[s]:11.2f}" for s in STAGES) + f" {cpu:7.2f}")
+                + " ".join(f"{stages[s]:11.2f}" for s in STAGES) + f" {cpu:7.2f}"
+                + f" {_write_cpu(good):9.3f}")
         if "states" in good[0]:  # the grid solved: step [m], nx × ny, states, sweeps
             step, nx, ny = good[0]["grid"]
             line += (f"  {step:g} m {nx}x{ny}, {good[0]['states']:,} states, "
@@ -345,7 +433,7 @@ def main() -> None:
             line += f"\n{'  ' + peer_label:24} {done:9.2f} {max(r['wall_s'] for r in peer):7.2f} "
             line += f"{max(r['peak_mib'] for r in peer):9.0f}  " + " ".join(
                 f"{statistics.median(r['stages'].get(s, 0.0) for r in peer):11.2f}"
-                for s in STAGES) + f" {peer_cpu:7.2f}"
+                for s in STAGES) + f" {peer_cpu:7.2f} {_write_cpu(peer):9.3f}"
         print(line, flush=True)
     if rows:
         medians = [r[0] for r in rows]
@@ -356,6 +444,12 @@ def main() -> None:
               f"{os.getloadavg()[0]:.1f}")
     if args.json:
         args.json.write_text(json.dumps(records, indent=2))
+
+
+def _write_cpu(runs: list[dict]) -> float:
+    """The median CPU time of the write stage over ``runs`` [s] (NaN if none records it)."""
+    spent = [r["write_cpu_s"] for r in runs if "write_cpu_s" in r]
+    return statistics.median(spent) if spent else float("nan")
 
 
 if __name__ == "__main__":
