@@ -49,14 +49,9 @@ from mplib.files import write_atomically
 from mplib.library import read_library, write_library
 from mplib.library.content import primitives_hash
 from mplib.library.index import INDEX_FORMAT, FamilyIndex
-from mplib.library.reader import stale_value_function_files, value_function_attrs
+from mplib.library.reader import value_function_attrs
 from mplib.library.schema import SCHEMA_VERSION, VF_FORMAT, VF_FORMAT_VERSION
-from mplib.library.writer import (
-    atomic_text,
-    check_file_replaceable,
-    drop_value_function_files,
-    is_index_file,
-)
+from mplib.library.writer import atomic_text, check_file_replaceable, is_index_file
 from mplib.planning.automaton import Automaton
 from mplib.primitives.maneuvers import ManeuversConfig, ManeuverSpec, clothoid_data
 from mplib.primitives.trims import TrimsConfig
@@ -655,7 +650,7 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
     """Write one library (as ``mplib trims`` + ``mplib maneuvers`` would) and check it;
     returns it as a member and the hash of its primitives. The value-function files beside
     a library it replaces are kept if solved from the same primitives, else deleted (as
-    the old library's own value functions are, with it)."""
+    the old library's own value functions are, with it: :func:`write_library`)."""
     spec, vehicle = loaded.spec, loaded.vehicle
     trim_records = [trim_from_json(t) for t in trims.values()]
     maneuver_records = [maneuver_from_json(m) for m in maneuvers]
@@ -676,7 +671,6 @@ def _write_member(loaded: LoadedSpec, path: Path, mu: float, trims: dict[str, di
                   overwrite=overwrite, inputs=[loaded.path, vehicle.path])
     written = read_library(path, value_functions=())
     now = primitives_hash(written)
-    drop_value_function_files(path, stale_value_function_files(path, now))
     automaton = Automaton.from_library(written)
     speeds = sorted({float(t.body_state[0]) for t in trim_records
                      if t.name.startswith("straight_") and t.name != "straight_slow"})

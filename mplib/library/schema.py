@@ -20,7 +20,7 @@ SCHEMA_VERSION = "1.1.0"
 
 1.1.0 stores each value function in a file of its own beside the library
 (:func:`value_function_file`); 1.0.0 only held them in the library, where 1.1 still reads
-them (docs/library-format.md#value-functions)."""
+them (docs/library-format.md#value-function-files-beside-the-library-schema-11)."""
 
 # --- root attributes ---------------------------------------------------------------------------
 ATTR_SCHEMA_VERSION = "schema_version"

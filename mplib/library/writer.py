@@ -37,6 +37,7 @@ from mplib.library.reader import (
     maneuver_attrs,
     read_library,
     read_value_function_file,
+    stale_value_function_files,
     value_function_files,
 )
 from mplib.resources import is_shipped
@@ -68,8 +69,10 @@ def atomic_write(path: str | os.PathLike[str], *, overwrite: bool = False,
 
     Unless ``overwrite`` is true, an existing file is only replaced if it is a library that
     holds nothing but trims (which is what a new library holds); a library with maneuvers,
-    clothoid data or value functions, a run log, any other file, and any of ``inputs`` are
-    refused. Anything that is not a regular file is always refused.
+    clothoid data or value functions (inside or beside it), a run log, any other file, and
+    any of ``inputs`` are refused. Anything that is not a regular file is always refused.
+    Once a library is replaced, the value-function files beside it solved from other
+    primitives than the new library's are deleted; the others stay valid and are kept.
 
     Raises
     ------
@@ -212,17 +215,21 @@ def drop_value_function_files(library: str | os.PathLike[str], scenarios: Iterab
     """Delete the value-function files of ``scenarios`` beside ``library`` (under its lock);
     returns the scenarios whose file was deleted."""
     target = Path(os.path.realpath(library))
-    dropped = []
     with _locked(target):
-        held = value_function_files(target)
-        for name in scenarios:
-            if name in held:
-                try:
-                    held[name].unlink()
-                except OSError as exc:
-                    raise LibraryError(f"{held[name]}: cannot delete it "
-                                       f"({_one_line(exc)})") from None
-                dropped.append(name)
+        return _drop_files(target, scenarios)
+
+
+def _drop_files(target: Path, scenarios: Iterable[str]) -> list[str]:
+    """:func:`drop_value_function_files` for a caller that holds the lock."""
+    held = value_function_files(target)
+    dropped = []
+    for name in scenarios:
+        if name in held:
+            try:
+                held[name].unlink()
+            except OSError as exc:
+                raise LibraryError(f"{held[name]}: cannot delete it ({_one_line(exc)})") from None
+            dropped.append(name)
     return dropped
 
 
@@ -767,8 +774,7 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
             except OSError as exc:  # e.g. the disk is full
                 raise LibraryError(f"{target}: cannot write ({_one_line(exc)}); nothing was "
                                    "written") from None
-            if kind == "library":
-                _validate(temp, target, expect_primitives)
+            primitives = _validate(temp, target, expect_primitives) if kind == "library" else ""
             interrupts.check()
             fsync(temp)
             with interrupts.deferred():
@@ -776,6 +782,10 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
                 check_replaceable(target, kind=kind, overwrite=overwrite or source is not None)
                 os.replace(temp, target)
                 interrupts.record_written(target)
+                if kind == "library" and source is None:
+                    # a new library (check_replaceable let it replace one that had value
+                    # functions beside it only if told to): those of other primitives go
+                    _drop_files(target, stale_value_function_files(target, primitives))
         except OSError as exc:
             raise LibraryError(f"{target}: cannot install the new file ({_one_line(exc)}); "
                                "nothing was written") from None
@@ -858,17 +868,20 @@ def _create_temp(target: Path) -> Path:
         raise _folder_error(target, exc) from None
 
 
-def _validate(temp: Path, target: Path, expect_primitives: str | None) -> None:
+def _validate(temp: Path, target: Path, expect_primitives: str | None) -> str:
     """Refuse to install ``temp`` unless ``read_library`` accepts it (and, if given, its
-    primitives are still those the new content was computed from)."""
+    primitives are still those the new content was computed from); returns its
+    :func:`~mplib.library.content.primitives_hash`."""
     try:
         lib = read_library(temp)
     except LibraryError as exc:
         message = str(exc).replace(str(temp), str(target))
         raise LibraryError(f"{message} (not installed)") from None
-    if expect_primitives is not None and primitives_hash(lib) != expect_primitives:
+    primitives = primitives_hash(lib)
+    if expect_primitives is not None and primitives != expect_primitives:
         raise LibraryError(f"{target}: its trims or maneuvers changed while this command ran "
                            "(another process rewrote them); nothing was written, run it again")
+    return primitives
 
 
 def _one_line(exc: BaseException) -> str:
