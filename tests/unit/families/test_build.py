@@ -451,7 +451,12 @@ def test_listing_a_scenario_does_not_rewrite_the_libraries(small_spec, tmp_path)
     assert result.counts() == {"done": 1, "cached": 5, "failed": 0}
     assert "straight_run" in read_library(lib).value_functions
     assert read_library(lib).configs["build"] == small_spec.resolved_yaml
-    assert before != lib.stat().st_mtime_ns  # written only by the DP's store
+    # not rewritten at all: the DP's store writes its own file beside it
+    assert before == lib.stat().st_mtime_ns
+    from mplib.library.schema import value_function_file
+
+    assert read_library(lib).value_function_files == {
+        "straight_run": value_function_file(lib, "straight_run")}
 
 
 def test_a_scenario_below_every_member_is_a_failed_task_and_the_others_land(tmp_path):
