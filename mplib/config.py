@@ -479,9 +479,26 @@ def to_mapping(obj: Any) -> Any:
     return obj
 
 
+YAML_DUMPER: type = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+"""The dumper of every YAML text mplib writes or hashes: libyaml's emitter (``CSafeDumper``)
+where PyYAML was built with it, else the pure-Python ``SafeDumper``. Both use the same
+representer (the scalars' text); the emitters give the same text for every shipped config
+and CommonRoad import (tests/unit/test_yaml_dump.py, bench/bench_yaml_dump.py), so the
+hashes taken over it do not depend on which one is installed; libyaml's takes about a third
+of the CPU."""
+
+DUMP_STYLE: dict[str, Any] = {"sort_keys": False, "allow_unicode": True}
+"""The style of a resolved config's text: keys in field order, UTF-8 as it is."""
+
+
+def yaml_text(data: Any, **style: Any) -> str:
+    """``yaml.safe_dump(data, **style)``, emitted by :data:`YAML_DUMPER`."""
+    return yaml.dump(data, Dumper=YAML_DUMPER, **style)
+
+
 def dump_yaml(obj: Any) -> str:
     """The resolved config (all defaults filled in) as YAML text, keys in field order."""
-    return yaml.safe_dump(to_mapping(obj), sort_keys=False, allow_unicode=True)
+    return yaml_text(to_mapping(obj), **DUMP_STYLE)
 
 
 def text_hash(text: str) -> str:

@@ -23,10 +23,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
+from mplib.config import DUMP_STYLE, yaml_text
 from mplib.errors import MplibError, clip
 
 if TYPE_CHECKING:
     from mplib.scenario.load import LoadedScenario
+
+IMPORT_STYLE: dict[str, Any] = {**DUMP_STYLE, "default_flow_style": None, "width": 100}
+"""The style of an imported scenario's YAML text: lists of numbers on one line each, lines
+folded at 100 characters."""
 
 MAX_XML_BYTES = 64 << 20
 """Largest CommonRoad file read [bytes] (the A9 motorway scenario is 0.5 MiB)."""
@@ -359,8 +364,7 @@ def import_scenario(path: str | os.PathLike[str], *, mu: float = DEFAULT_MU,
         mapping["grid"], work = _grid_within_budget(mapping["grid"], scenario, target, lib,
                                                     road, car[1] / 2, budget, notes)
     text = f"{HEADER}\n# source: {cr.path.name}\n" + "".join(f"# note: {n}\n" for n in notes) + (
-        yaml.safe_dump(mapping, sort_keys=False, default_flow_style=None, width=100,
-                       allow_unicode=True))
+        yaml_text(mapping, **IMPORT_STYLE))
     return ImportResult(mapping, text, planning_problem, needed, notes, work)
 
 

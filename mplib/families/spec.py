@@ -12,15 +12,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-import yaml
-
 from mplib.config import (
+    DUMP_STYLE,
     NAME_PATTERN,
     bounded,
     from_mapping,
     read_yaml,
     text_hash,
     to_mapping,
+    yaml_text,
 )
 from mplib.errors import ConfigError
 from mplib.library.index import spec_hash
@@ -242,7 +242,7 @@ def load_spec(path: str | Path) -> LoadedSpec:
 
 
 def _dump(mapping: dict) -> str:
-    return yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
+    return yaml_text(mapping, **DUMP_STYLE)
 
 
 def _check_scenario_vehicles(path: Path, spec: BuildSpec, vehicle: LoadedVehicle,
