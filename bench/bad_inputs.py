@@ -23,6 +23,8 @@ import h5py
 import numpy as np
 import yaml
 
+from mplib.library.schema import value_function_file
+
 ROOT = Path(__file__).resolve().parents[1]
 MPLIB = str(Path(sys.executable).with_name("mplib"))
 CONFIGS = ROOT / "configs"
@@ -68,7 +70,10 @@ def cases(tmp: Path) -> list[tuple[str, list[str]]]:
     for kind in ("soft_loop", "external", "vf_attr", "clothoid_shape"):
         path = tmp / f"{kind}.h5"
         shutil.copy(lib, path)
-        with h5py.File(path, "r+") as f:
+        # the value function inside the library (schema 1.0), where these cases damage it
+        with h5py.File(value_function_file(lib, "corner_drift")) as src, \
+                h5py.File(path, "r+") as f:
+            src.copy("value_functions/corner_drift", f, "value_functions/corner_drift")
             vf = f["value_functions/corner_drift"]
             if kind == "soft_loop":
                 vf["loop"] = h5py.SoftLink("/value_functions")
