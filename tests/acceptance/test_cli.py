@@ -9,6 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from mplib.cli import app
+from mplib.library import SCHEMA_VERSION
 from tests.conftest import CONFIGS, ROOT
 from tests.helpers import one_line_error
 
@@ -44,7 +45,7 @@ def test_inspect_shows_provenance_and_trims(library):
     res = runner.invoke(app, ["inspect", str(library), "--json"])
     assert res.exit_code == 0
     summary = json.loads(res.stdout)
-    assert summary["schema_version"] == "1.0.0" and summary["mu"] == 0.55
+    assert summary["schema_version"] == SCHEMA_VERSION and summary["mu"] == 0.55
     assert set(summary["trims"]) >= {"straight", "drift_left"}
     table = runner.invoke(app, ["inspect", str(library)])
     assert "vehicle_hash" in table.stdout and "drift_left" in table.stdout

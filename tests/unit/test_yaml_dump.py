@@ -22,7 +22,8 @@ from tests.paths import DATA
 
 def scenario_texts(path: Path) -> dict[str, str]:
     loaded = load_scenario(path)
-    return {"text": loaded.resolved_yaml, "hash": loaded.hash, "planning_hash": loaded.planning_hash}
+    return {"text": loaded.resolved_yaml, "hash": loaded.hash,
+            "planning_hash": loaded.planning_hash}
 
 
 def shipped_texts() -> dict[str, str]:
