@@ -103,6 +103,7 @@ def check(xml: Path, solution: Path, work: Path) -> dict:
 def library_copy(library: str, work: Path) -> Path:
     """A copy of --library in ``work``: a shipped name or a file, or a family's folder."""
     from mplib.library.index import is_family_index
+    from mplib.library.schema import value_function_folder
     from mplib.resources import shipped
 
     source = shipped("library").get(library, Path(library))
@@ -112,6 +113,8 @@ def library_copy(library: str, work: Path) -> Path:
         return folder / Path(source).name
     target = work / Path(source).name
     shutil.copy(source, target)
+    if value_function_folder(source).is_dir():  # its value functions, beside it
+        shutil.copytree(value_function_folder(source), value_function_folder(target))
     return target
 
 
