@@ -9,7 +9,7 @@ each dumper (:data:`mplib.config.YAML_DUMPER`), ``--runs`` times alternating, in
 Printed per problem: whether the import's text, the resolved text and the planning hash are
 identical under both, and the median CPU time (``time.process_time``: user + system of this
 process, which moves far less with the machine's load than wall time) of the import with
-each, and their ratio.
+each, and of its YAML dumps alone (every ``yaml.dump`` call), with their ratios.
 
 Command: ``.venv/bin/python bench/bench_yaml_dump.py --library out/commonroad_dry/index.json
 [--runs N] [FILES ...]``.
@@ -32,12 +32,31 @@ from mplib.adapters.commonroad_batch import planning_problem_ids
 SHARED = Path("/work/shared/commonroad")
 
 
-def imported(xml: Path, problem: int, library: Path, dumper: type) -> tuple[float, tuple]:
-    """CPU seconds of one import with ``dumper``, and what it produced."""
+DUMPS: list[float] = []
+"""CPU seconds of each ``yaml.dump`` since the last :func:`imported`."""
+_dump = yaml.dump
+
+
+def _timed_dump(*args, **kwargs):
+    t0 = time.process_time()
+    try:
+        return _dump(*args, **kwargs)
+    finally:
+        DUMPS.append(time.process_time() - t0)
+
+
+yaml.dump = _timed_dump
+
+
+def imported(xml: Path, problem: int, library: Path, dumper: type
+             ) -> tuple[float, float, tuple]:
+    """CPU seconds of one import with ``dumper`` and of its YAML dumps, and what it produced."""
     config.YAML_DUMPER = dumper
+    DUMPS.clear()
     t0 = time.process_time()
     loaded, result = load_commonroad(xml, library_path=library, planning_problem=problem)
-    return time.process_time() - t0, (result.text, loaded.resolved_yaml, loaded.planning_hash)
+    return (time.process_time() - t0, sum(DUMPS),
+            (result.text, loaded.resolved_yaml, loaded.planning_hash))
 
 
 def main() -> None:
@@ -49,29 +68,36 @@ def main() -> None:
     if not yaml.__with_libyaml__:
         sys.exit("PyYAML was built without libyaml: nothing to compare")
     files = args.files or sorted(SHARED.glob("*.xml")) + sorted((SHARED / "dev").glob("*.xml"))
-    print(f"{'scenario':28} {'identical':>9} {'python s':>9} {'libyaml s':>9} {'ratio':>6}")
-    ratios, same = [], 0
+    print(f"{'scenario':28} {'identical':>9} {'python s':>9} {'libyaml s':>9} {'ratio':>6}"
+          f" {'dumps python s':>14} {'libyaml s':>9} {'ratio':>6}")
+    ratios, dump_ratios, same = [], [], 0
     problems = [(xml, p) for xml in files for p in planning_problem_ids(xml)]
     for xml, problem in problems:
         cpu = {yaml.SafeDumper: [], yaml.CSafeDumper: []}
+        dumps = {yaml.SafeDumper: [], yaml.CSafeDumper: []}
         out = {}
         try:
             for _ in range(args.runs):
                 for dumper in cpu:
-                    seconds, out[dumper] = imported(xml, problem, args.library, dumper)
+                    seconds, dumped, out[dumper] = imported(xml, problem, args.library, dumper)
                     cpu[dumper].append(seconds)
+                    dumps[dumper].append(dumped)
         except Exception as exc:  # a refused import: say so and go on
             print(f"{xml.stem:28} refused: {' '.join(str(exc).split())[:90]}", flush=True)
             continue
         py, c = (statistics.median(cpu[d]) for d in (yaml.SafeDumper, yaml.CSafeDumper))
+        dpy, dc = (statistics.median(dumps[d]) for d in (yaml.SafeDumper, yaml.CSafeDumper))
         identical = out[yaml.SafeDumper] == out[yaml.CSafeDumper]
         same += identical
         ratios.append(py / c)
+        dump_ratios.append(dpy / dc)
         name = xml.stem if len(planning_problem_ids(xml)) == 1 else f"{xml.stem}:{problem}"
-        print(f"{name:28} {identical!s:>9} {py:9.3f} {c:9.3f} {py / c:6.2f}", flush=True)
-    print(f"\n{same} of {len(ratios)} imports identical; import CPU python/libyaml: median "
-          f"{statistics.median(ratios):.2f}x (range {min(ratios):.2f}-{max(ratios):.2f}), "
-          f"{args.runs} runs each, alternating")
+        print(f"{name:28} {identical!s:>9} {py:9.3f} {c:9.3f} {py / c:6.2f} {dpy:14.3f} "
+              f"{dc:9.3f} {dpy / dc:6.2f}", flush=True)
+    print(f"\n{same} of {len(ratios)} imports identical; CPU python/libyaml, median (range): "
+          f"import {statistics.median(ratios):.2f}x ({min(ratios):.2f}-{max(ratios):.2f}), "
+          f"its dumps {statistics.median(dump_ratios):.2f}x ({min(dump_ratios):.2f}-"
+          f"{max(dump_ratios):.2f}); {args.runs} runs each, alternating")
 
 
 if __name__ == "__main__":
