@@ -47,6 +47,9 @@ _NAME = re.compile(r"[A-Za-z0-9_-]+")
 _CONFIG_KIND = re.compile(r"[a-z][a-z0-9_]*")
 
 
+_PRIMITIVES_CHANGED = ("its trims or maneuvers changed while this command ran (another "
+                       "process rewrote them); nothing was written, run it again")
+
 LOCK_TIMEOUT_S = float(os.environ.get("MPLIB_LOCK_TIMEOUT_S", "600"))
 """How long a writer waits for another writer's lock on the same library [s]."""
 
@@ -159,9 +162,7 @@ def atomic_value_function(library: str | os.PathLike[str], scenario: str, *,
     with _locked(target):
         if identity is None or not target.is_file() or file_identity(target) != identity:
             if primitives_hash(read_library(target, value_functions=())) != expect_primitives:
-                raise LibraryError(f"{target}: its trims or maneuvers changed while this "
-                                   "command ran (another process rewrote them); nothing was "
-                                   "written, run it again")
+                raise LibraryError(f"{target}: {_PRIMITIVES_CHANGED}")
         made = not folder.exists()
         try:
             folder.mkdir(exist_ok=True)
@@ -879,8 +880,7 @@ def _validate(temp: Path, target: Path, expect_primitives: str | None) -> str:
         raise LibraryError(f"{message} (not installed)") from None
     primitives = primitives_hash(lib)
     if expect_primitives is not None and primitives != expect_primitives:
-        raise LibraryError(f"{target}: its trims or maneuvers changed while this command ran "
-                           "(another process rewrote them); nothing was written, run it again")
+        raise LibraryError(f"{target}: {_PRIMITIVES_CHANGED}")
     return primitives
 
 
