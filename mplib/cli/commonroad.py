@@ -173,7 +173,7 @@ def commonroad_solve(
         help="CommonRoad scenarios (.xml) and folders of them (their *.xml)")],
     library: Annotated[str, typer.Option(
         "--library", help="library (file, shipped name, or a family's index.json: its member "
-        "for mu); the value functions are stored in it")],
+        "for mu); the value functions are stored beside it, <library>.vf/")],
     out_dir: Annotated[Path, typer.Option(
         "--out", help="folder for the solutions, results.json and results.csv (created if "
         "missing)")],
