@@ -120,6 +120,7 @@ def test_trims_refuses_a_fuller_library_unless_forced(lib):
     res = runner.invoke(app, ["trims", "--out", str(lib), "--force"])
     assert res.exit_code == 0, res.output
     assert not read_library(lib).maneuvers
+    assert not vf_file(lib).exists()  # solved from the old primitives: gone with them
     # a library of trims only is what trims writes: replaced without --force
     res = runner.invoke(app, ["trims", "--out", str(lib)])
     assert res.exit_code == 0, res.output
@@ -378,7 +379,8 @@ def test_maneuvers_keeps_value_functions_of_unchanged_primitives_and_refuses_to_
     # the same maneuvers again: the primitives are unchanged, the value function stays
     res = runner.invoke(app, ["maneuvers", str(same), "--library", str(lib)])
     assert res.exit_code == 0, res.output
-    assert list(read_library(lib).value_functions) == ["lane_change_140"]
+    assert read_library(lib).value_function_files == {
+        "lane_change_140": vf_file(lib, "lane_change_140")}
     # other maneuvers: refused, naming the value function, and the library is untouched
     other = _maneuvers_config(tmp_path, "other.yaml", 1.6)
     line = refused(["maneuvers", str(other), "--library", str(lib)], lib)
