@@ -753,8 +753,8 @@ def _replacing(path: Path, source: Path | None, kind: str, overwrite: bool,
     check_replaceable(target, kind=kind, overwrite=overwrite, inputs=inputs)
     with _locked(target):
         _remove_stale_temps(target)
-        if source is not None:
-            read_library(target)
+        if source is not None:  # its value functions: those inside by _validate below
+            read_library(target, value_functions=())
         temp = _create_temp(target)
         h5 = None
         try:
