@@ -316,7 +316,8 @@ class VehicleModel:
         makes the sliding variable s = κ − κ(σ_r,des) obey ṡ = −k·φ·sat(s/φ) (equivalent
         control from the model's own acceleration), clipped to ±T_max: inside the boundary
         layer |s| ≤ φ the slip error decays with the time constant 1/k, outside it at the
-        rate k·φ.
+        rate k·φ. A stopped wheel (ω ≤ 0) gets at least the torque that holds it: a brake
+        cannot turn a wheel backwards (docs/simulation.md, standstill).
         """
         p = self.params
         x8 = ca.SX.sym("x_spin", 8)
@@ -340,6 +341,11 @@ class VehicleModel:
         Fx_rear = F.Fx_wheel[2:4]
         t_max = p.limits.max_wheel_torque_Nm
         torque = ca.fmin(ca.fmax(Iw * omega_dot_des + R * Fx_rear, -t_max), t_max)
+        # A brake is friction: it holds a stopped wheel up to its torque limit but cannot
+        # turn it backwards (the car has no reverse), so at ω ≤ 0 the torque is at least
+        # the one that holds the wheel, R·F_x within ±T_max.
+        hold = ca.fmin(ca.fmax(R * Fx_rear, -t_max), t_max)
+        torque = ca.if_else(omega <= 0, ca.fmax(torque, hold), torque)
         omega_dot = (torque - R * Fx_rear) / Iw
         xdot = ca.vertcat(self._pose_rate(x), acc, omega_dot)
         return ca.Function("f_spin", [x8, u], [xdot], ["x", "u"], ["x_dot"])
