@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from mplib.planning.actions import Action
-from mplib.planning.fields import Fields
+from mplib.planning.fields import FREE_SLACK_M, Fields
 from mplib.planning.geometry import place_path, wrap_angle
 from mplib.planning.moving import MovingObstacles
 
@@ -18,6 +19,10 @@ BODY_COVER_RADIUS_M = 0.1
 (:meth:`CostModel.body_margins`): the rectangle's margins are exact up to ρ and the raster's
 interpolation error (about h/2 at a corner of the geometry), where the three covering
 circles of a 4.5 × 1.6 m car stick out ~0.3 m beside it."""
+
+STENCIL_SLACK_CELLS = 1e-6
+"""Slack η [raster cells] of :meth:`CostModel._stencil`'s cell offsets: far above the rounding
+of a circle centre's raster coordinate (~10⁻¹¹ cells), far below a cell."""
 
 MOVING_CHECK_DT_S = 0.02
 """Time step of the clearance check against moving obstacles [s] (the path samples, about
@@ -64,6 +69,10 @@ class CostModel:
         The part of ``circle_radius`` that bounds the raster's interpolation error rather
         than the body [m]: the body rectangle a declared start is judged with
         (:meth:`body_margins`) is the covering circles' without it.
+    prefilter : bool
+        :meth:`evaluate` takes the verdict of :meth:`Fields.surely_free` on the circle
+        centres it vouches for instead of interpolating them (the same verdicts); False
+        interpolates every centre (the method before issue 20's second pass, the reference).
 
     Notes
     -----
@@ -80,8 +89,9 @@ class CostModel:
 
     def __init__(self, fields: Fields, weights: CostWeights, reference_speed: float,
                  circle_offsets: np.ndarray, circle_radius: float,
-                 raster_margin: float = 0.0) -> None:
+                 raster_margin: float = 0.0, prefilter: bool = True) -> None:
         self.fields = fields
+        self.prefilter = prefilter
         self.w = weights
         self.v_ref = float(reference_speed)
         self.offsets = np.asarray(circle_offsets, float)
@@ -182,27 +192,90 @@ class CostModel:
         end = place_path(starts, path[-1:])[:, 0]
         alive = np.arange(starts.shape[0])
         hit = np.zeros(starts.shape[0], bool)
+        vouch = self._stencil(starts, path) if self.prefilter else None
         for part in [np.array([n - 1]), *np.array_split(np.arange(n - 1), max(1, n // chunk))]:
             if alive.size == 0 or part.size == 0:
                 continue
-            placed = end[alive][:, None] if part[0] == n - 1 else place_path(starts[alive],
-                                                                             path[part])
-            f = self.fields.sample(self.centres(placed), slice(0, 2))
-            road_ok = np.all(f[0] >= self.radius, axis=(1, 2))
-            clear = np.all(f[1] >= self.radius, axis=(1, 2))
-            hit[alive[road_ok & ~clear]] = True
-            alive = alive[road_ok & clear]
+            # the placements the stencil vouches for are free on this part; the others are
+            # placed and checked centre by centre (the end pose, one sample that rejects
+            # most placements, is checked so at once)
+            keep = (np.zeros(alive.size, bool) if vouch is None or part[0] == n - 1
+                    else vouch(alive, part))
+            ask = np.flatnonzero(~keep)
+            if ask.size:
+                placed = (end[alive[ask]][:, None] if part[0] == n - 1
+                          else place_path(starts[alive[ask]], path[part]))
+                road_ok, clear = self._circles_free(np.moveaxis(self.centres(placed), -1, 0))
+                hit[alive[ask[road_ok & ~clear]]] = True
+                keep[ask] = road_ok & clear
+            alive = alive[keep]
         feasible = np.zeros(starts.shape[0], bool)
         feasible[alive] = True
         cost = np.full(starts.shape[0], np.inf)
         if alive.size:
             w = place_path(starts[alive], path)
-            ref = self.fields.sample(w[..., :2], slice(1, 5))
-            cost[alive] = self._stage_cost(w, action.body, action.times, ref,
+            # the obstacle distance only at the start, where the cost reads it
+            ref = self.fields.sample(w[..., :2], slice(2, 5))
+            distance = self.fields.sample(w[:, 0, :2], slice(1, 2))[0]
+            cost[alive] = self._stage_cost(w, action.body, action.times, ref, distance,
                                            np.float64(action.alpha_max),
                                            np.bool_(action.kind == "coast"))
         end[:, 2] = wrap_angle(end[:, 2])
         return cost, feasible, end, hit
+
+    def _stencil(self, starts: np.ndarray, path: np.ndarray
+                 ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """A test of whether the footprint circles of the samples ``part`` of ``path``
+        placed at the starts ``alive`` (indices into ``starts`` (M, 3)) are all certainly
+        free, without placing them: (alive.size,) bool, False being no verdict.
+
+        At a start of heading ψ a circle centre is the start plus d(ψ, sample, circle), so
+        in raster coordinates g = (X − X₀)/h it lies at g_s + d/h up to rounding (far below
+        :data:`STENCIL_SLACK_CELLS`), and its cell, the one :meth:`Fields.sample_coords`
+        interpolates in, is floor(g_s) + floor(d/h − η) + 0, 1 or 2 on each axis
+        (floor(a + b) ≤ floor(a) + floor(b) + 1, and η covers the rounding). The least of
+        3 × 3 cells (:meth:`Fields.window_least`) from there bounds both fields' values
+        from below there as :meth:`Fields.surely_free` does in one cell: one look-up per
+        circle centre, its offset computed once per heading of the starts. A placement
+        whose blocks are not all on the raster's cells gets no verdict."""
+        f = self.fields
+        headings, which = np.unique(wrap_angle(starts[:, 2]), return_inverse=True)
+        rel = self.centres(place_path(np.c_[np.zeros((headings.size, 2)), headings], path))
+        lo = np.floor(rel * (1.0 / f.step) - STENCIL_SLACK_CELLS).astype(np.int64)
+        least = f.window_least()
+        width = f.data.shape[2] - 1  # cells per row
+        last = np.array(f.data.shape[1:]) - 2  # the last cell on each axis
+        offsets = lo[..., 0] * width + lo[..., 1]  # (H, S, n): flat offsets
+        cell = np.floor((starts[:, :2] - f.origin) * (1.0 / f.step)).astype(np.int64)
+        base = cell[:, 0] * width + cell[:, 1]
+        threshold = self.radius + FREE_SLACK_M
+
+        def vouch(alive: np.ndarray, part: np.ndarray) -> np.ndarray:
+            # only where every block lies on the raster's cells (the others: no verdict)
+            span = lo[:, part].reshape(headings.size, -1, 2)
+            k, at = which[alive], cell[alive]
+            on = np.all((at + span.min(axis=1)[k] >= 0)
+                        & (at + span.max(axis=1)[k] <= last), axis=1)
+            ok = np.flatnonzero(on)
+            index = base[alive[ok], None] + offsets[:, part].reshape(headings.size, -1)[k[ok]]
+            on[ok] = least.take(index).min(axis=1) >= threshold
+            return on
+
+        return vouch
+
+    def _circles_free(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Whether every circle centre ``xy`` (2, M, S, n) [m] of each placement is on the
+        road, and whether every one is clear of the obstacles, by the footprint radius:
+        (M,) each. The centres :meth:`Fields.surely_free` vouches for are not interpolated
+        (unless ``prefilter`` is off): the same verdicts."""
+        road = np.ones(xy.shape[1:], bool)
+        clear = np.ones(xy.shape[1:], bool)
+        ask = ~self.fields.surely_free(xy, self.radius) if self.prefilter else road.copy()
+        if ask.any():
+            f = self.fields.sample_coords(xy[:, ask], slice(0, 2))
+            road[ask] = f[0] >= self.radius
+            clear[ask] = f[1] >= self.radius
+        return np.all(road, axis=(1, 2)), np.all(clear, axis=(1, 2))
 
     def batch(self, actions: list[Action]) -> StageBatch:
         """Prepare ``actions`` for :meth:`price` (valid for any cost model with the same
@@ -459,13 +532,13 @@ class CostModel:
                                        vx0 * c - vy0 * s, d)
         return cost, feasible
 
-    def _stage_cost(self, world, body, times, ref, alpha_max, coast) -> np.ndarray:
-        """C_q or C_p of placed paths; ``ref`` = (obstacle distance, lateral offset, cos, sin)
-        at the CoG samples, shape (4, ..., S)."""
-        integral = self.tracking_integral(world, body, times, ref[1:])
+    def _stage_cost(self, world, body, times, ref, distance, alpha_max, coast) -> np.ndarray:
+        """C_q or C_p of placed paths; ``ref`` = (lateral offset, cos, sin) at the CoG
+        samples, shape (3, ..., S), ``distance`` the obstacle distance at the start (...)."""
+        integral = self.tracking_integral(world, body, times, ref)
         start, b0 = world[..., 0, :], body[..., 0, :]
         speed_x = b0[..., 0] * np.cos(start[..., 2]) - b0[..., 1] * np.sin(start[..., 2])
-        stage = self._maneuver_cost(integral, alpha_max, speed_x, ref[0, ..., 0])
+        stage = self._maneuver_cost(integral, alpha_max, speed_x, distance)
         return np.where(coast, self.w.K_r * integral, stage)
 
     def _maneuver_cost(self, integral, alpha_max, speed_x, distance):
