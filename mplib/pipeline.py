@@ -33,7 +33,7 @@ from mplib.library import (
 )
 from mplib.library.content import primitives_hash
 from mplib.library.index import family_member
-from mplib.library.reader import library_of, stale_value_function_files
+from mplib.library.reader import library_of, stale_value_function_files, value_function_files
 from mplib.library.schema import GROUP_VALUE_FUNCTIONS
 from mplib.library.value_function import ValueFunctionRecord
 from mplib.library.writer import drop_value_function_files
@@ -89,12 +89,17 @@ class TrimsBuild:
     model: VehicleModel
     results: list[TrimResult]
     path: Path | None
+    dropped: list[str] = field(default_factory=list)
+    """The value functions beside the replaced library that went with it (solved from other
+    primitives than the new library's; ``overwrite`` only)."""
 
     def to_json(self) -> dict[str, Any]:
-        """What ``mplib trims --json`` prints: the library, μ, the vehicle and each trim."""
+        """What ``mplib trims --json`` prints: the library, μ, the vehicle, each trim and the
+        value functions dropped with the library it replaced."""
         return {"library": str(self.path) if self.path else None, "mu": self.loaded.config.mu,
                 "vehicle": self.loaded.vehicle.params.name,
-                "trims": [r.to_json() for r in self.results]}
+                "trims": [r.to_json() for r in self.results],
+                "dropped_value_functions": self.dropped}
 
 
 def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
@@ -127,14 +132,17 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
                           inputs=[loaded.path, loaded.vehicle.path])
     model = VehicleModel(loaded.vehicle.params, loaded.config.mu)
     results = solve_trims(loaded, model, progress=progress)
+    dropped: list[str] = []
     if path is not None:
+        held = set(value_function_files(path))
         write_library(path, mu=loaded.config.mu, vehicle_hash=loaded.vehicle.hash,
                       configs={"vehicle": loaded.vehicle.resolved_yaml,
                                "trims": loaded.resolved_yaml},
                       vehicle=loaded.vehicle.params.flat(),
                       trims=[trim_record(r) for r in results], overwrite=overwrite,
                       inputs=[loaded.path, loaded.vehicle.path])
-    return TrimsBuild(loaded, model, results, path)
+        dropped = sorted(held - set(value_function_files(path)))
+    return TrimsBuild(loaded, model, results, path, dropped)
 
 
 @dataclass

@@ -56,6 +56,9 @@ def trims(
         plot_branches(build.model, build.results, png)
     if build.path is None:
         note("no --out: the trims were solved and no library was written")
+    if build.dropped:
+        note(f"dropped the value functions {', '.join(build.dropped)} with the library it "
+             "replaced (solved from other primitives; re-run mplib solve-dp)")
     if as_json:
         print_json(json.dumps(build.to_json(), indent=2))
         return

@@ -121,6 +121,7 @@ def test_trims_refuses_a_fuller_library_unless_forced(lib):
     assert res.exit_code == 0, res.output
     assert not read_library(lib).maneuvers
     assert not vf_file(lib).exists()  # solved from the old primitives: gone with them
+    assert "dropped the value functions corner_drift with the library" in res.output  # said
     # a library of trims only is what trims writes: replaced without --force
     res = runner.invoke(app, ["trims", "--out", str(lib)])
     assert res.exit_code == 0, res.output
