@@ -149,11 +149,11 @@ def plan_trajectory(loaded, plan, lib) -> tuple[dict[str, np.ndarray], str | Non
 
     ``plan.reference(dt)`` at the scenario's time step. A plan that ends between two time
     steps (an entry stage cut mid-maneuver shifts every later time off the grid) is
-    continued by :func:`coast_until` in its last trim to the next step: the checker tests
-    the goal at time steps only, so the plan's last step short of its end is not in the goal.
-    A plan that arrives before the goal's time interval (from a value function solved before
-    the interval reached the planner) is continued in its last trim until the interval
-    begins. The note says which (None without a goal time).
+    continued by :func:`coast_until` in its last trim, from its own end, to the next step:
+    the checker tests the goal at time steps only, so the plan's last step short of its end
+    is not in the goal. A plan that arrives before the goal's time interval (from a value
+    function solved before the interval reached the planner) is continued in its last trim
+    until the interval begins. The note says which (None without a goal time).
 
     Parameters
     ----------
@@ -168,50 +168,59 @@ def plan_trajectory(loaded, plan, lib) -> tuple[dict[str, np.ndarray], str | Non
     dt = source.time_step
     last = plan.segments[-1].to_trim if plan.segments else plan.start_trim
     end = plan.arrival_time - plan.start_time  # [s] from the plan's start
-    reference = coast_until(plan.reference(dt), plan.start_pose, lib.trims[last], dt,
-                            math.ceil(end / dt - 1e-9) * dt)
+    coast = {"end_time": end, "end_pose": plan.final_pose, "trim": lib.trims[last], "dt": dt}
+    reference = coast_until(plan.reference(dt), until=math.ceil(end / dt - 1e-9) * dt,
+                            **coast)
     if target.time is None:
         return reference, None
     window = f"[{target.time[0]:g}, {target.time[1]:g}] s"
     if plan.arrival_time >= target.time[0]:
         return reference, (f"the plan arrives at {plan.arrival_time:.2f} s, inside the goal's "
                            f"time interval {window}; written as planned")
-    reference = coast_until(reference, plan.start_pose, lib.trims[last], dt, target.time[0])
+    reference = coast_until(reference, until=target.time[0], **coast)
     return reference, (f"the plan arrives at {plan.arrival_time:.1f} s, before the goal's time "
                        f"interval {window} (its value function does not record it: re-run "
                        f"mplib solve-dp); it is continued in trim {last} until "
                        f"{target.time[0]:g} s")
 
 
-def coast_until(reference: dict[str, np.ndarray], start_pose, trim, dt: float,
-                until: float) -> dict[str, np.ndarray]:
+def coast_until(reference: dict[str, np.ndarray], *, end_time: float, end_pose, trim,
+                dt: float, until: float) -> dict[str, np.ndarray]:
     """The plan's samples continued by coasting in its last trim up to time ``until`` [s].
 
-    For a plan that arrives before the goal's time interval (one from a value function that
-    does not record the interval, so planned without time), the solution goes on in the trim
-    the plan ends in (or, for a plan without segments, the start trim at ``start_pose``)
-    until the interval begins. ``trim`` is a library trim record (body state [ẋ, ẏ, ψ̇],
+    The plan ends at ``end_time`` [s] (from its start) in pose ``end_pose`` [X, Y, ψ] and
+    in ``trim``; ``reference`` holds its samples every ``dt`` [s] up to its end, the last
+    at t_k ≤ ``end_time`` ({} for a plan without segments, which ends at 0 in its start
+    pose). The samples after t_k, every ``dt`` up to ``until``, are the trim's motion from
+    the plan's end, over t − ``end_time``: where the plan ends between two time steps, the
+    next one lies that far past its end, not a whole step past t_k (which would drop the
+    plan's motion from t_k to its end and put a jump of the speed change times that time
+    into the written trajectory). ``trim`` is a library trim record (body state [ẋ, ẏ, ψ̇],
     input [δ_f, σ_r]); the pose integrates exactly: X + iY grows by
     (ẋ + iẏ)·(e^{iψ(t)} − e^{iψ0}) / (iψ̇), ψ(t) = ψ0 + ψ̇·t.
     """
     ref = {k: np.asarray(v, dtype=float) for k, v in reference.items()} if reference else {}
-    t_end = float(ref["t"][-1]) if ref else 0.0
-    steps = math.floor((until - t_end) / dt + 1e-9)
+    t_last = float(ref["t"][-1]) if ref else 0.0
+    steps = math.floor((until - t_last) / dt + 1e-9)
     if steps <= 0:
         return reference
     vx, vy, r = (float(v) for v in trim.body_state)
-    x0, y0, psi0 = ((ref["X"][-1], ref["Y"][-1], ref["psi"][-1]) if ref else start_pose)
-    tau = dt * np.arange(0 if not ref else 1, steps + 1)
+    x0, y0, psi0 = (float(v) for v in end_pose)
+    if ref:  # the heading continues the samples' (unwrapped) one
+        psi0 = float(ref["psi"][-1]) + math.remainder(psi0 - float(ref["psi"][-1]),
+                                                      2 * math.pi)
+    t = t_last + dt * np.arange(0 if not ref else 1, steps + 1)
+    tau = t - end_time
     psi = psi0 + r * tau
     v = complex(vx, vy)
     if abs(r) < 1e-9:
         z = complex(x0, y0) + v * tau * np.exp(1j * psi0)
     else:
         z = complex(x0, y0) + v * (np.exp(1j * psi) - np.exp(1j * psi0)) / (1j * r)
-    more = {"t": t_end + tau, "X": z.real, "Y": z.imag, "psi": psi,
-            "vx": np.full(tau.size, vx), "vy": np.full(tau.size, vy),
-            "yaw_rate": np.full(tau.size, r), "front_steer": np.full(tau.size,
-                                                                     float(trim.input[0]))}
+    more = {"t": t, "X": z.real, "Y": z.imag, "psi": psi,
+            "vx": np.full(t.size, vx), "vy": np.full(t.size, vy),
+            "yaw_rate": np.full(t.size, r), "front_steer": np.full(t.size,
+                                                                   float(trim.input[0]))}
     if not ref:
         return more
     return {k: np.concatenate([ref[k], more[k]]) for k in more}

@@ -453,13 +453,15 @@ def test_coasting_continues_the_plan_in_its_trim_until_the_goal_time(tmp_path):
     from mplib.adapters.commonroad_solution import coast_until
 
     turn = SimpleNamespace(body_state=np.array([10.0, 0.0, 0.5]), input=np.array([0.1, 0.0]))
-    ref = coast_until({}, [0.0, 0.0, 0.0], turn, 0.1, 2.0)
+    ref = coast_until({}, end_time=0.0, end_pose=[0.0, 0.0, 0.0], trim=turn, dt=0.1,
+                      until=2.0)
     assert ref["t"][-1] == pytest.approx(2.0) and len(ref["t"]) == 21
     # on the circle of radius v / r = 20 m about (0, 20): exact, not stepped
     radius = np.hypot(ref["X"], ref["Y"] - 20.0)
     assert radius == pytest.approx(np.full(21, 20.0))
     assert ref["psi"][-1] == pytest.approx(1.0)
-    more = coast_until(_straight(0.0, steps=11), None, turn, 0.1, 2.0)
+    more = coast_until(_straight(0.0, steps=11), end_time=1.0, end_pose=[37.0, 0.0, 0.0],
+                       trim=turn, dt=0.1, until=2.0)
     assert np.all(np.diff(more["t"]) == pytest.approx(0.1)) and more["t"][-1] == pytest.approx(2)
 
 
@@ -475,7 +477,8 @@ def test_a_plan_ending_between_two_time_steps_is_written_to_the_next_step():
     samples = _straight(0.0, speed=speed, steps=10, x0=0.0)  # 0 ... 0.9 s
     trim = SimpleNamespace(body_state=np.array([speed, 0.0, 0.0]), input=np.zeros(2))
     plan = SimpleNamespace(reference=lambda dt: samples, segments=[], start_trim="straight",
-                           start_pose=np.zeros(3), start_time=0.0, arrival_time=0.98)
+                           start_pose=np.zeros(3), final_pose=np.array([0.98 * speed, 0, 0]),
+                           start_time=0.0, arrival_time=0.98)
     source = SimpleNamespace(time_step=0.1)
     loaded = SimpleNamespace(scenario=SimpleNamespace(source=source,
                                                       target=SimpleNamespace(time=None)))
@@ -486,6 +489,54 @@ def test_a_plan_ending_between_two_time_steps_is_written_to_the_next_step():
     assert reference["X"][-1] == pytest.approx(speed * 1.0)
     plan.arrival_time = 0.9  # on a time step: written as it is
     assert len(plan_trajectory(loaded, plan, lib)[0]["t"]) == 10
+
+
+def test_a_stage_shorter_than_the_time_step_is_written_as_the_checker_can_follow(tmp_path):
+    """DEU_A9-3_1 (dt 0.2 s, start 28.27 m/s, a time-only goal holding the start): a plan of
+    one entry stage that brakes to 28 m/s in 0.089 s (as the general family's cut of its
+    30 -> 28 m/s change does) ends between time steps 0 and 1. The step at 0.2 s lies
+    0.111 s past the plan's end, in its trim: 5.610 m ahead. Coasting a whole step from the
+    sample at 0 put it 28 * 0.2 = 5.600 m ahead, 0.027 m behind constant deceleration over
+    the step (the checker allows 0.02 m), and the checker refused the transition."""
+    from types import SimpleNamespace
+
+    from commonroad.common.file_reader import CommonRoadFileReader
+
+    from mplib.adapters.commonroad_solution import check_solution, plan_trajectory, solution_text
+    from mplib.planning.actions import sampled_action
+    from mplib.planning.geometry import compose
+    from mplib.planning.planner import Plan, Segment
+    from mplib.scenario.schema import SourceConfig
+
+    xml = DATA / "DEU_A9-3_1_T-1.xml"
+    _, problems = CommonRoadFileReader(xml).open()
+    (pp_id, problem), = problems.planning_problem_dict.items()
+    init = problem.initial_state
+    v0, v1, tau = float(init.velocity), 28.0, 0.0888  # [m/s], [m/s], [s]
+    t = np.linspace(0.0, tau, 10)
+    speed = v0 + (v1 - v0) * t / tau
+    zeros = np.zeros_like(t)
+    state = np.c_[v0 * t + (v1 - v0) * t**2 / (2 * tau), zeros, zeros, speed, zeros, zeros]
+    entry = sampled_action("entry", "brake", "straight_30ms", "straight_28ms", t, state,
+                           np.zeros((t.size, 2)), 0.0, tau)
+    start = np.array([*init.position, init.orientation])
+    end = compose(start, entry.path[-1])
+    plan = Plan(True, [Segment("entry", "brake", "straight_30ms", "straight_28ms", tau, start,
+                               end, 0.0, 0.0, entry)], start, "straight_30ms", end, 0.0, 0.0,
+                0.0, start_time=0.0, arrival_time=tau)
+    trim = SimpleNamespace(body_state=np.array([v1, 0.0, 0.0]), input=np.zeros(2))
+    source = SourceConfig("commonroad", "DEU_A9-3_1_T-1", pp_id, 0.2)
+    loaded = SimpleNamespace(scenario=SimpleNamespace(source=source,
+                                                      target=SimpleNamespace(time=None)))
+    reference, _ = plan_trajectory(loaded, plan, SimpleNamespace(trims={"straight_28ms": trim}))
+    assert reference["t"] == pytest.approx([0.0, 0.2])
+    ahead = np.hypot(reference["X"][1] - start[0], reference["Y"][1] - start[1])
+    assert ahead == pytest.approx(state[-1, 0] + v1 * (0.2 - tau))  # 5.610 m, not 5.600
+    path = tmp_path / "solution.xml"
+    path.write_text(solution_text([(reference, source)]))
+    (result,) = check_solution(xml, path)
+    assert result.feasible, result.feasibility_message
+    assert result.valid_solution, result.valid_solution_message
 
 
 def test_hostile_solution_xml_is_refused_in_one_line(tmp_path):
