@@ -5,7 +5,8 @@ longitudinal and lateral velocity [m/s], yaw rate [rad/s] (y points left, ψ
 counter-clockwise). Input u = [δ_f, σ_r]: front steer [rad] and rear slip ratio
 [-] (positive = driving).
 
-Two dynamics derive from one symbolic core :func:`_forces`:
+Two dynamics derive from one core, the equations of :mod:`mplib.vehicle.dynamics`
+(written once for CasADi symbols and numpy arrays alike):
 
 * ``f`` — eq. 3, the closed loop with *ideal* slip control (σ_r achieved).
 * ``f_spin`` — the higher-fidelity plant: 8 states (ξ plus rear wheel speeds
@@ -21,14 +22,13 @@ tire's κ by :func:`tire_slip_ratio` in every dynamics (see docs/model.md).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from mplib.vehicle.params import GRAVITY, LowSpeed, VehicleParams
-from mplib.vehicle.tire import combined_forces
+from mplib.vehicle.dynamics import Dynamics, input_slip_ratio, tire_slip_ratio
+from mplib.vehicle.params import VehicleParams
 
 STATE_NAMES = ("X", "Y", "psi", "vx", "vy", "yaw_rate")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
@@ -36,41 +36,12 @@ INPUT_NAMES = ("front_steer", "rear_slip_ratio")
 INPUT_UNITS = ("rad", "-")
 WHEELS = ("fl", "fr", "rl", "rr")
 
-
-def tire_slip_ratio(rear_slip_ratio, definition: str):
-    """The tire's κ = (ωR − v)/v from an input σ_r in ``definition`` (``drive`` or ``falcone``).
-
-    Falcone's σ = (ωR − v)/max(ωR, v) is 1 − v/(ωR) when driving and κ itself when
-    braking, so κ = σ/(1 − max(σ, 0)) (C¹ at σ = 0). Works on floats, arrays and CasADi.
-    """
-    if definition == "drive":
-        return rear_slip_ratio
-    return rear_slip_ratio / (1 - (rear_slip_ratio + abs(rear_slip_ratio)) / 2)
+__all__ = ["INPUT_NAMES", "INPUT_UNITS", "STATE_NAMES", "STATE_UNITS", "WHEELS",
+           "VehicleModel", "input_slip_ratio", "mirror_input", "mirror_state",
+           "tire_slip_ratio"]
 
 
-def input_slip_ratio(kappa, definition: str):
-    """Inverse of :func:`tire_slip_ratio`: σ_r in ``definition`` from the tire's κ."""
-    if definition == "drive":
-        return kappa
-    return kappa / (1 + (kappa + abs(kappa)) / 2)
-
-
-@dataclass(frozen=True)
-class _Forces:
-    """Symbolic per-wheel quantities (each a 4-vector in WHEELS order)."""
-
-    alpha: ca.SX
-    kappa: ca.SX
-    Fz: ca.SX | ca.DM
-    """The normal loads: constant (a DM) without load transfer."""
-    Fx_wheel: ca.SX
-    Fy_wheel: ca.SX
-    Fx_body: ca.SX
-    Fy_body: ca.SX
-    v_long: ca.SX
-
-
-class VehicleModel:
+class VehicleModel(Dynamics):
     """CasADi functions of the four-wheel model for one vehicle on one road.
 
     Parameters
@@ -83,131 +54,17 @@ class VehicleModel:
     Notes
     -----
     Every numeric function here (``f``, ``f_body``, ``jac_body``, ``step``,
-    ``tire_info``, ``f_spin``) is generated from the same symbolic expressions, so
-    there is no second hand-written copy of the dynamics.
+    ``tire_info``, ``f_spin``) is generated from the same symbolic expressions, the
+    equations of :class:`mplib.vehicle.dynamics.Dynamics` on CasADi symbols; their numpy
+    form (the planning runtime's) is the same class on numpy arrays, so there is no second
+    hand-written copy of the dynamics.
     """
 
     def __init__(self, params: VehicleParams, mu: float) -> None:
-        if not 0.0 < mu <= 2.0:
-            raise ValueError(f"mu: expected 0 < μ ≤ 2, found {mu}")
-        self.params = params
-        self.mu = float(mu)
+        super().__init__(params, mu, ca)
         self._x = ca.SX.sym("xi", 6)
         self._u = ca.SX.sym("u", 2)
         self._omega = ca.SX.sym("omega_rear", 2)
-
-    # ------------------------------------------------------------------ core
-    def _corner_velocities(self, vx, vy, r, delta):
-        p = self.params
-        a, b, c = p.cg_to_front_m, p.cg_to_rear_m, p.half_track_m
-        vxc = ca.vertcat(vx - c * r, vx + c * r, vx - c * r, vx + c * r)
-        vyc = ca.vertcat(vy + a * r, vy + a * r, vy - b * r, vy - b * r)
-        steer = ca.vertcat(delta, delta, 0, 0)
-        v_long = vxc * ca.cos(steer) + vyc * ca.sin(steer)
-        v_lat = -vxc * ca.sin(steer) + vyc * ca.cos(steer)
-        return v_long, v_lat, steer
-
-    def _wheel_forces(self, v_long, v_lat, steer, kappa, Fz):
-        eps = self.params.speed_eps_mps
-        alpha = ca.atan(-v_lat / ca.sqrt(v_long**2 + eps**2))
-        fx, fy = combined_forces(alpha, kappa, Fz, self.mu, self.params.tire)
-        fxb = fx * ca.cos(steer) - fy * ca.sin(steer)
-        fyb = fx * ca.sin(steer) + fy * ca.cos(steer)
-        return alpha, fx, fy, fxb, fyb
-
-    def _rear_kappa(self, rear_slip_ratio):
-        """Both rear wheels' κ under ideal slip control at input σ_r."""
-        kappa = tire_slip_ratio(rear_slip_ratio, self.params.slip_ratio_definition)
-        return ca.vertcat(kappa, kappa)
-
-    def _forces(self, xb, delta, kappa_rear) -> _Forces:
-        """Tire forces at body state ``xb`` = [ẋ, ẏ, ψ̇] with rear slip ratios ``kappa_rear``."""
-        p = self.params
-        vx, vy, r = xb[0], xb[1], xb[2]
-        v_long, v_lat, steer = self._corner_velocities(vx, vy, r, delta)
-        kappa = ca.vertcat(0, 0, kappa_rear[0], kappa_rear[1])
-        fz_f, fz_r = p.static_loads_N()
-        Fz = ca.DM([fz_f, fz_f, fz_r, fz_r])
-        alpha, fx, fy, fxb, fyb = self._wheel_forces(v_long, v_lat, steer, kappa, Fz)
-        lt = p.load_transfer
-        if lt.longitudinal or lt.lateral:
-            # One fixed-point pass: accelerations from the static-load forces.
-            m, h = p.mass_kg, lt.cg_height_m
-            ax = ca.sum1(fxb) / m
-            ay = ca.sum1(fyb) / m
-            dz_long = m * ax * h / (2 * p.wheelbase_m) if lt.longitudinal else 0
-            roll = m * ay * h / (2 * p.half_track_m) if lt.lateral else 0
-            kf = lt.roll_stiffness_front
-            Fz = ca.vertcat(
-                fz_f - dz_long - kf * roll,
-                fz_f - dz_long + kf * roll,
-                fz_r + dz_long - (1 - kf) * roll,
-                fz_r + dz_long + (1 - kf) * roll,
-            )
-            alpha, fx, fy, fxb, fyb = self._wheel_forces(v_long, v_lat, steer, kappa, Fz)
-        return _Forces(alpha, kappa, Fz, fx, fy, fxb, fyb, v_long)
-
-    def _body_accel(self, xb, F: _Forces, delta):
-        """[ẍ, ÿ, ψ̈] from the body state, the tire forces and the front steer δ_f: eq. 2a–2c,
-        blended into the kinematic single-track model at low speed if the vehicle has
-        ``low_speed`` (:meth:`_low_speed_blend`)."""
-        dynamic = self._four_wheel_accel(xb, F)
-        if self.params.low_speed is None:
-            return dynamic
-        return self._low_speed_blend(xb, F, delta, dynamic, self.params.low_speed)
-
-    def _low_speed_blend(self, xb, F: _Forces, delta, dynamic, low: LowSpeed):
-        """w·(four-wheel) + (1 − w)·(kinematic single-track), w a C¹ smoothstep of |ẋ|.
-
-        The kinematic part (reference point at the CoG, as CommonRoad's KS model for its
-        ST model's low speed) holds ẏ = ẋ·b·tan δ_f/(a+b) and ψ̇ = ẋ·tan δ_f/(a+b): their
-        rates follow ẍ and relax onto them with the time constant τ. ẍ is the rear tires'
-        longitudinal force (and the resistance) over m, which needs no slip angle.
-        """
-        p = self.params
-        vx, vy, r = xb[0], xb[1], xb[2]
-        b, wheelbase, tau = p.cg_to_rear_m, p.wheelbase_m, low.relaxation_time_s
-        t = ca.fmin(ca.fmax((ca.fabs(vx) - low.kinematic_below_mps)
-                            / (low.dynamic_above_mps - low.kinematic_below_mps), 0), 1)
-        w = t**2 * (3 - 2 * t)
-        curvature = ca.tan(delta) / wheelbase
-        dvx = (F.Fx_wheel[2] + F.Fx_wheel[3] + self._resistance(vx)) / p.mass_kg
-        kinematic = ca.vertcat(
-            dvx,
-            b * curvature * dvx + (vx * b * curvature - vy) / tau,
-            curvature * dvx + (vx * curvature - r) / tau,
-        )
-        return w * dynamic + (1 - w) * kinematic
-
-    def _resistance(self, vx):
-        """Rolling resistance and drag along ẋ [N] (0 when ``resistance`` is off)."""
-        p = self.params
-        if not p.resistance.enabled:
-            return 0
-        res, eps = p.resistance, p.speed_eps_mps
-        # Smooth sign(ẋ) and |ẋ|ẋ keep the resistance differentiable at ẋ = 0.
-        return -res.rolling_coefficient * p.mass_kg * GRAVITY * ca.tanh(vx / eps) - (
-            0.5 * res.air_density_kgm3 * res.drag_area_m2 * vx * ca.sqrt(vx**2 + eps**2))
-
-    def _four_wheel_accel(self, xb, F: _Forces):
-        """eq. 2a–2c: [ẍ, ÿ, ψ̈] of the four-wheel model."""
-        p = self.params
-        m, Iz = p.mass_kg, p.yaw_inertia_kgm2
-        a, b, c = p.cg_to_front_m, p.cg_to_rear_m, p.half_track_m
-        vx, vy, r = xb[0], xb[1], xb[2]
-        fx_res = self._resistance(vx)
-        Fx, Fy = F.Fx_body, F.Fy_body
-        dvx = vy * r + (ca.sum1(Fx) + fx_res) / m
-        dvy = -vx * r + ca.sum1(Fy) / m
-        dr = (a * (Fy[0] + Fy[1]) - b * (Fy[2] + Fy[3])
-              + c * (-Fx[0] + Fx[1] - Fx[2] + Fx[3])) / Iz
-        return ca.vertcat(dvx, dvy, dr)
-
-    @staticmethod
-    def _pose_rate(x):
-        psi, vx, vy, r = x[2], x[3], x[4], x[5]
-        return ca.vertcat(vx * ca.cos(psi) - vy * ca.sin(psi),
-                          vx * ca.sin(psi) + vy * ca.cos(psi), r)  # eq. 2d–2e
 
     # ------------------------------------------------------- derived functions
     @cached_property

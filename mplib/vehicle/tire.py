@@ -2,7 +2,9 @@
 
 All functions take and return CasADi expressions (SX or MX) so that the one model
 definition in :mod:`mplib.vehicle.model` yields every numeric function, Jacobian and
-integrator. Forces are in N, loads in N, angles in rad, slip ratios dimensionless.
+integrator; with ``xp`` = :data:`mplib.vehicle.dynamics.NUMPY` the same functions take and
+return numpy arrays (the planning runtime's form, without casadi). Forces are in N, loads
+in N, angles in rad, slip ratios dimensionless.
 
 Combined slip: the force vector points along the slip vector (κ, tan α) — which is
 also the direction of BNP87's theoretical slip (κ, tan α)/(1+κ) — and its magnitude
@@ -35,8 +37,7 @@ slip ratio of 0.1 saturates the rear tire longitudinally and no drift trim exist
 from __future__ import annotations
 
 import math
-
-import casadi as ca
+from typing import Any
 
 from mplib.vehicle.params import MagicFormulaLateral, MagicFormulaLongitudinal, TireParams
 
@@ -56,50 +57,61 @@ follow a C¹ exponential floor that stays > 0, so a locked wheel (κ → −1) o
 angles near 90°) stays finite. Exact for κ ≥ −0.8 and σ ≤ 0.8 [-]."""
 
 
-def _magic(x, C: float, D, B, E):
+def _casadi(xp: Any) -> Any:
+    """``xp``, or the casadi module where it is None (imported only then)."""
+    if xp is not None:
+        return xp
+    import casadi
+
+    return casadi
+
+
+def _magic(x, C: float, D, B, E, xp):
     """D·sin(C·atan(B·φ)), φ = (1−E)·x + (E/B)·atan(B·x)."""
-    phi = (1 - E) * x + (E / B) * ca.atan(B * x)
-    return D * ca.sin(C * ca.atan(B * phi))
+    phi = (1 - E) * x + (E / B) * xp.atan(B * x)
+    return D * xp.sin(C * xp.atan(B * phi))
 
 
-def _soft_load_kN(Fz):
-    return 0.5 * (Fz + ca.sqrt(Fz**2 + LOAD_FLOOR_N**2)) / 1000.0
+def _soft_load_kN(Fz, xp):
+    return 0.5 * (Fz + xp.sqrt(Fz**2 + LOAD_FLOOR_N**2)) / 1000.0
 
 
-def lateral_pure(alpha, Fz, p: MagicFormulaLateral):
+def lateral_pure(alpha, Fz, p: MagicFormulaLateral, xp: Any = None):
     """Nominal (μ = 1) pure lateral force Fy0 [N] at slip angle ``alpha`` [rad], load ``Fz`` [N]."""
+    xp = _casadi(xp)
     a1, a2, a3, a4, a5, a6, a7, a8 = p.a
-    fz = _soft_load_kN(Fz)
+    fz = _soft_load_kN(Fz, xp)
     D = a1 * fz**2 + a2 * fz
-    BCD = a3 * ca.sin(a4 * ca.atan(a5 * fz))
+    BCD = a3 * xp.sin(a4 * xp.atan(a5 * fz))
     B = BCD / (p.C * D)
     E = a6 * fz**2 + a7 * fz + a8
-    return _magic(alpha * (180.0 / math.pi), p.C, D, B, E)
+    return _magic(alpha * (180.0 / math.pi), p.C, D, B, E, xp)
 
 
-def longitudinal_pure(kappa, Fz, p: MagicFormulaLongitudinal):
+def longitudinal_pure(kappa, Fz, p: MagicFormulaLongitudinal, xp: Any = None):
     """Nominal (μ = 1) pure longitudinal force Fx0 [N] at slip ratio ``kappa`` [-], load [N]."""
+    xp = _casadi(xp)
     b1, b2, b3, b4, b5, b6, b7, b8 = p.b
-    fz = _soft_load_kN(Fz)
+    fz = _soft_load_kN(Fz, xp)
     D = b1 * fz**2 + b2 * fz
-    BCD = (b3 * fz**2 + b4 * fz) * ca.exp(-b5 * fz)
+    BCD = (b3 * fz**2 + b4 * fz) * xp.exp(-b5 * fz)
     B = BCD / (p.C * D)
     E = b6 * fz**2 + b7 * fz + b8
-    return _magic(kappa * 100.0, p.C, D, B, E)
+    return _magic(kappa * 100.0, p.C, D, B, E, xp)
 
 
-def _positive(d):
+def _positive(d, xp):
     """d itself above THEORETICAL_SLIP_FLOOR d0, below it d0·exp(d/d0 − 1) (C¹, always > 0)."""
     d0 = THEORETICAL_SLIP_FLOOR
-    return ca.if_else(d > d0, d, d0 * ca.exp(ca.fmin(d / d0 - 1, 0)))
+    return xp.if_else(d > d0, d, d0 * xp.exp(xp.fmin(d / d0 - 1, 0)))
 
 
-def _kappa_of_theoretical_slip(sigma, kappa):
+def _kappa_of_theoretical_slip(sigma, kappa, xp):
     """BNP87: the slip ratio magnitude whose theoretical slip is ``sigma``, on sign κ's branch."""
-    return sigma / _positive(1 - ca.tanh(kappa / SLIP_SIGN_EPS) * sigma)
+    return sigma / _positive(1 - xp.tanh(kappa / SLIP_SIGN_EPS) * sigma, xp)
 
 
-def combined_forces(alpha, kappa, Fz, mu, p: TireParams):
+def combined_forces(alpha, kappa, Fz, mu, p: TireParams, xp: Any = None):
     """Tire forces (Fx, Fy) [N] in the wheel frame under combined slip on road friction μ.
 
     Parameters
@@ -114,14 +126,17 @@ def combined_forces(alpha, kappa, Fz, mu, p: TireParams):
         Road friction coefficient μ [-] relative to the nominal (dry) fit.
     p : TireParams
         Magic-formula coefficients, the combined-slip magnitude and the μ-scaling rule.
+    xp : namespace, optional
+        The array namespace (:mod:`mplib.vehicle.dynamics`); None: casadi.
 
     Returns
     -------
     tuple
         ``(Fx, Fy)`` [N].
     """
-    tan_a = ca.tan(alpha)
-    s = ca.sqrt(kappa**2 + tan_a**2 + SLIP_NORM_EPS**2)
+    xp = _casadi(xp)
+    tan_a = xp.tan(alpha)
+    s = xp.sqrt(kappa**2 + tan_a**2 + SLIP_NORM_EPS**2)
     e = p.stiffness_mu_exponent
     # The slip read on the curve is the slip over mu_div (μ^(1−e) similarity, μ^−e vertical).
     mu_div = mu ** (1 - e) if p.mu_scaling == "similarity" else mu ** (-e)
@@ -133,11 +148,11 @@ def combined_forces(alpha, kappa, Fz, mu, p: TireParams):
     else:
         # slip_vector: the scaling acts on κ before the (1+κ) of the theoretical slip.
         k_eff = kappa / mu_div if p.similarity_form == "slip_vector" else kappa
-        x = s / x_div / _positive(1 + k_eff)
-        kappa_eval = _kappa_of_theoretical_slip(x, kappa)
-    alpha_eval = ca.atan(x)
+        x = s / x_div / _positive(1 + k_eff, xp)
+        kappa_eval = _kappa_of_theoretical_slip(x, kappa, xp)
+    alpha_eval = xp.atan(x)
     if on_curve:  # F = μ·F0(slip/μ) in each curve's own variable, κ and α [rad]
         kappa_eval, alpha_eval = kappa_eval / mu_div, alpha_eval / mu_div
-    fx0 = mu * longitudinal_pure(kappa_eval, Fz, p.longitudinal)
-    fy0 = mu * lateral_pure(alpha_eval, Fz, p.lateral)
+    fx0 = mu * longitudinal_pure(kappa_eval, Fz, p.longitudinal, xp)
+    fy0 = mu * lateral_pure(alpha_eval, Fz, p.lateral, xp)
     return kappa / s * fx0, tan_a / s * fy0
