@@ -13,14 +13,20 @@ the other, on arrays whose last axis runs over n states at once (``vertcat`` sta
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mplib.vehicle.params import GRAVITY, LowSpeed, VehicleParams
 from mplib.vehicle.tire import combined_forces
+
+if TYPE_CHECKING:  # the planning runtime imports this module: no mplib.config (yaml) here
+    from mplib.vehicle.params import LowSpeed, VehicleParams
+
+GRAVITY = 9.81
+"""Gravitational acceleration g [m/s²]."""
 
 NUMPY = SimpleNamespace(
     atan=np.arctan, sin=np.sin, cos=np.cos, tan=np.tan, tanh=np.tanh, exp=np.exp,
@@ -64,21 +70,50 @@ class _Forces:
     v_long: Any
 
 
+def wheelbase_m(p) -> float:
+    """a + b [m] of parameters ``p``."""
+    return p.cg_to_front_m + p.cg_to_rear_m
+
+
+def static_loads_N(p) -> tuple[float, float]:
+    """Static normal load per front and per rear wheel [N] of parameters ``p``."""
+    w = p.mass_kg * GRAVITY
+    return (w * p.cg_to_rear_m / (2 * wheelbase_m(p)),
+            w * p.cg_to_front_m / (2 * wheelbase_m(p)))
+
+
+def library_params(flat: Mapping[str, Any]) -> SimpleNamespace:
+    """The vehicle parameters a library stores (its ``/vehicle`` attributes, keys such as
+    ``tire.lateral.C``: ``VehicleParams.flat()``), nested again as namespaces with the
+    attributes :class:`Dynamics` reads (``low_speed`` None where the library has none).
+    Needs neither the vehicle's YAML nor its validation: the planning runtime's path."""
+    root = SimpleNamespace(low_speed=None)
+    for key, value in flat.items():
+        node = root
+        *parents, name = key.split(".")
+        for part in parents:
+            if not isinstance(getattr(node, part, None), SimpleNamespace):
+                setattr(node, part, SimpleNamespace())
+            node = getattr(node, part)
+        setattr(node, name, value.item() if isinstance(value, np.generic) else value)
+    return root
+
+
 class Dynamics:
     """The four-wheel model's equations for one vehicle on one road, in the array namespace
     ``xp`` (see the module's docstring).
 
     Parameters
     ----------
-    params : VehicleParams
-        Vehicle and tire parameters.
+    params : VehicleParams or namespace
+        Vehicle and tire parameters (a library's: :func:`library_params`).
     mu : float
         Road friction coefficient μ [-].
     xp : namespace
         ``casadi`` or :data:`NUMPY`.
     """
 
-    def __init__(self, params: VehicleParams, mu: float, xp: Any = NUMPY) -> None:
+    def __init__(self, params: VehicleParams | Any, mu: float, xp: Any = NUMPY) -> None:
         if not 0.0 < mu <= 2.0:
             raise ValueError(f"mu: expected 0 < μ ≤ 2, found {mu}")
         self.params = params
@@ -121,7 +156,7 @@ class Dynamics:
         vx, vy, r = xb[0], xb[1], xb[2]
         v_long, v_lat, steer = self._corner_velocities(vx, vy, r, delta)
         kappa = self.xp.vertcat(0, 0, kappa_rear[0], kappa_rear[1])
-        fz_f, fz_r = p.static_loads_N()
+        fz_f, fz_r = static_loads_N(p)
         Fz = self.xp.DM([fz_f, fz_f, fz_r, fz_r])
         alpha, fx, fy, fxb, fyb = self._wheel_forces(v_long, v_lat, steer, kappa, Fz)
         lt = p.load_transfer
@@ -130,7 +165,7 @@ class Dynamics:
             m, h = p.mass_kg, lt.cg_height_m
             ax = self.xp.sum1(fxb) / m
             ay = self.xp.sum1(fyb) / m
-            dz_long = m * ax * h / (2 * p.wheelbase_m) if lt.longitudinal else 0
+            dz_long = m * ax * h / (2 * wheelbase_m(p)) if lt.longitudinal else 0
             roll = m * ay * h / (2 * p.half_track_m) if lt.lateral else 0
             kf = lt.roll_stiffness_front
             Fz = self.xp.vertcat(
@@ -161,7 +196,7 @@ class Dynamics:
         """
         p = self.params
         vx, vy, r = xb[0], xb[1], xb[2]
-        b, wheelbase, tau = p.cg_to_rear_m, p.wheelbase_m, low.relaxation_time_s
+        b, wheelbase, tau = p.cg_to_rear_m, wheelbase_m(p), low.relaxation_time_s
         t = self.xp.fmin(self.xp.fmax((self.xp.fabs(vx) - low.kinematic_below_mps)
                             / (low.dynamic_above_mps - low.kinematic_below_mps), 0), 1)
         w = t**2 * (3 - 2 * t)
@@ -204,4 +239,5 @@ class Dynamics:
                           vx * self.xp.sin(psi) + vy * self.xp.cos(psi), r)  # eq. 2d–2e
 
 
-__all__ = ["NUMPY", "Dynamics", "input_slip_ratio", "tire_slip_ratio"]
+__all__ = ["GRAVITY", "NUMPY", "Dynamics", "input_slip_ratio", "library_params",
+           "static_loads_N", "tire_slip_ratio", "wheelbase_m"]

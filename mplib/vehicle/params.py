@@ -24,6 +24,8 @@ from mplib.config import (
 )
 from mplib.errors import ConfigError
 from mplib.resources import resolve
+from mplib.vehicle.dynamics import GRAVITY as GRAVITY  # g [m/s²], defined with the equations
+from mplib.vehicle.dynamics import static_loads_N, wheelbase_m
 
 
 class _NamesVehicle(Protocol):
@@ -34,9 +36,6 @@ class _NamesVehicle(Protocol):
 
 
 C = TypeVar("C", bound=_NamesVehicle)
-
-GRAVITY = 9.81
-"""Gravitational acceleration g [m/s²]."""
 
 
 @dataclass(frozen=True)
@@ -210,15 +209,11 @@ class VehicleParams:
     @property
     def wheelbase_m(self) -> float:
         """a + b [m]."""
-        return self.cg_to_front_m + self.cg_to_rear_m
+        return wheelbase_m(self)
 
     def static_loads_N(self) -> tuple[float, float]:
         """Static normal load per front and per rear wheel [N]."""
-        w = self.mass_kg * GRAVITY
-        return (
-            w * self.cg_to_rear_m / (2 * self.wheelbase_m),
-            w * self.cg_to_front_m / (2 * self.wheelbase_m),
-        )
+        return static_loads_N(self)
 
     def with_switches(self, **switches: bool) -> VehicleParams:
         """A copy with optional effects toggled: ``resistance``, ``longitudinal``, ``lateral``."""

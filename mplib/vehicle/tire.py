@@ -37,9 +37,10 @@ slip ratio of 0.1 saturates the rear tire longitudinally and no drift trim exist
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from mplib.vehicle.params import MagicFormulaLateral, MagicFormulaLongitudinal, TireParams
+if TYPE_CHECKING:  # the planning runtime imports this module: no mplib.config (yaml) here
+    from mplib.vehicle.params import MagicFormulaLateral, MagicFormulaLongitudinal, TireParams
 
 SLIP_NORM_EPS = 1e-6
 """Regularisation of the slip-vector norm at zero slip [-] (keeps s > 0, smooth)."""
