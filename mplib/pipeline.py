@@ -509,8 +509,8 @@ def plan_scenario(loaded: LoadedScenario, library: str | Path, *, pose=None,
     library : path
         The library file holding the scenario's value function (not an index).
     pose : array (3,), optional
-        Start pose [X m, Y m, ψ rad] (default: the scenario's, with its ``start.speed``:
-        the plan's entry stage starts at that speed).
+        Start pose [X m, Y m, ψ rad] (default: the scenario's, with its ``start.speed``,
+        ``start.yaw_rate`` and ``start.sideslip``: the plan's entry stage starts at them).
     trim : str, optional
         Start trim (default: the scenario's). A given ``pose`` starts in ``trim`` itself.
     exclude : list of str, optional
@@ -539,6 +539,8 @@ def plan_scenario(loaded: LoadedScenario, library: str | Path, *, pose=None,
     result = planner.plan(list(scen.start.pose if pose is None else pose),
                           scen.start.trim if trim is None else trim,
                           speed=scen.start.speed if pose is None else None,
+                          yaw_rate=scen.start.yaw_rate or 0.0,
+                          sideslip=scen.start.sideslip or 0.0,
                           max_expansions=max_expansions, t0=0.0, moving=scen.world.moving,
                           time_limit_s=time_limit_s)
     return planner, result

@@ -263,8 +263,10 @@ class CheckResult:
     check_s: float
     start_error: dict
     """How far the first state lies from the planning problem's initial state:
-    ``position_m``, ``orientation_rad``, ``velocity_mps`` (mplib's standard is 1e-6 in each;
-    the checker's tolerances are 0.1 and 2 m/s)."""
+    ``position_m``, ``orientation_rad``, ``velocity_mps`` and, for a solution whose states
+    have them (ST), ``yaw_rate_radps`` and ``slip_angle_rad`` against the declared values
+    (read from the XML; 0 where absent). mplib's standard is 1e-6 in each; the checker's
+    tolerances are 0.1 and 2 m/s, and it does not test the last two."""
     valid_solution: bool | None = None
     """The drivability checker's own overall verdict on the whole solution file
     (``commonroad_dc.feasibility.solution_checker.valid_solution``: every planning problem
@@ -442,6 +444,11 @@ def _check_one(cr, problem, pps) -> CheckResult:
                                               2 * math.pi)),
         "velocity_mps": abs(float(getattr(state0, "velocity", 0.0))
                             - float(getattr(init, "velocity", 0.0)))}
+    declared = dict(zip(("yaw_rate", "slip_angle"), cr.initial_turning.get(
+        int(pps.planning_problem_id), (0.0, 0.0)), strict=True))
+    for name, unit in (("yaw_rate", "radps"), ("slip_angle", "rad")):
+        if getattr(state0, name, None) is not None:  # the ST model's; KS has neither
+            start_error[f"{name}_{unit}"] = abs(float(getattr(state0, name)) - declared[name])
     return CheckResult(
         planning_problem=int(pps.planning_problem_id), vehicle_model=pps.vehicle_model.name,
         vehicle_type=pps.vehicle_type.name, states=len(traj.state_list),

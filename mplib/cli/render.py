@@ -367,8 +367,10 @@ def check_tables(results, file: Path, solution: Path) -> None:
         t.add_row("valid_solution (the checker's own verdict)", yes[r.valid_solution] + (
             f" ({escape(r.valid_solution_message)})" if r.valid_solution_message else ""))
         e = r.start_error
+        turning = "".join(f", {e[k]:.2g} {unit}" for k, unit in (
+            ("yaw_rate_radps", "rad/s yaw rate"), ("slip_angle_rad", "rad slip angle")) if k in e)
         t.add_row("first state − initial state", f"{e['position_m']:.2g} m, "
-                  f"{e['orientation_rad']:.2g} rad, {e['velocity_mps']:.2g} m/s")
+                  f"{e['orientation_rad']:.2g} rad, {e['velocity_mps']:.2g} m/s{turning}")
         t.add_row("states / duration / length", f"{r.states} / {r.duration_s:.1f} s / "
                   f"{r.length_m:.1f} m")
         t.add_row("smallest clearance", "-" if r.min_clearance_m is None

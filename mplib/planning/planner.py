@@ -485,7 +485,8 @@ class Planner:
         """The scenario has obstacles that appear later (a second value function exists)."""
         return "static" in self._contexts
 
-    def plan(self, pose, trim: str, *, speed: float | None = None, max_expansions: int = 400,
+    def plan(self, pose, trim: str, *, speed: float | None = None, yaw_rate: float = 0.0,
+             sideslip: float = 0.0, max_expansions: int = 400,
              refine: bool = True, known: str = "all", t0: float = 0.0,
              moving: MovingObstacles | None = None, time_limit_s: float | None = None,
              incumbent: list[Action] | None = None) -> Plan:
@@ -505,9 +506,13 @@ class Planner:
         speed : float, optional
             The start speed ‖(ẋ, ẏ)‖ [m/s] where it is no trim's (a CommonRoad initial
             state): the first stage is then an entry stage cut from a stored straight speed
-            change at that speed (:mod:`mplib.planning.entry`), so the plan starts at the
-            pose, heading and speed exactly. None, or a straight trim's speed: start in
-            ``trim`` (that trim).
+            change at that speed and integrated from the whole initial state
+            (:mod:`mplib.planning.entry`), so the plan starts at the pose, heading, speed,
+            ``yaw_rate`` and ``sideslip`` exactly. None, or a straight trim's speed: start
+            in ``trim`` (that trim).
+        yaw_rate, sideslip : float
+            With ``speed``: the initial yaw rate ψ̇ [rad/s] and sideslip β = atan2(ẏ, ẋ)
+            [rad] the entry stage starts at (0: straight ahead).
         max_expansions : int
             Bound on the states expanded before the query gives up.
         refine : bool
@@ -538,7 +543,7 @@ class Planner:
                             f"{self.scenario!r} (planned trims: {', '.join(self.trims)})")
         pose = np.asarray(pose, float)
         t0 = float(t0)
-        trim, no_entry = self._prepare_entry(trim, speed)
+        trim, no_entry = self._prepare_entry(trim, speed, yaw_rate, sideslip)
         if no_entry:
             search = {"method": "none", "expansions": 0, "time_s": 0.0, "weight": None,
                       "passes": 0}
@@ -581,10 +586,11 @@ class Planner:
         return self._assemble(pose, trim, stages, feasible, predicted, reason, candidates,
                               clock, t0, search)
 
-    def _prepare_entry(self, trim: str, speed: float | None) -> tuple[str, str]:
-        """Set the query's entry stages for start ``speed`` [m/s]; the start trim (the
-        straight trim of that speed where there is one) and why no plan can start ("" if
-        one can)."""
+    def _prepare_entry(self, trim: str, speed: float | None, yaw_rate: float = 0.0,
+                       sideslip: float = 0.0) -> tuple[str, str]:
+        """Set the query's entry stages for start ``speed`` [m/s], ``yaw_rate`` [rad/s] and
+        ``sideslip`` [rad]; the start trim (the straight trim of that speed where there is
+        one) and why no plan can start ("" if one can)."""
         self._entry = None
         if speed is None:
             return trim, ""
@@ -593,7 +599,8 @@ class Planner:
             return exact, ""
         names = sorted({x.name for q in self.trims for x in self.actions[q]
                         if x.kind == "maneuver"})
-        entries = entry_actions(self.lib, float(speed), names)
+        entries = entry_actions(self.lib, float(speed), names, yaw_rate=float(yaw_rate),
+                                sideslip=float(sideslip))
         if not entries:
             return trim, (f"the start speed {speed:.3f} m/s is no planned trim's and no "
                           "planned straight speed change passes it (no entry stage)")

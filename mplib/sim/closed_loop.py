@@ -313,7 +313,9 @@ def simulate(loaded: LoadedScenario, library: str | Path, *, progress: Progress 
             previous = (remainder(ref.plan, t - ref.t0, lib)
                         if ref is not None and not braking and not appeared else None)
             plan = (planner.plan(xi[:3], trim, speed=scen.start.speed if k == 0 else None,
-                                 known=known, t0=t, moving=planned_moving,
+                                 yaw_rate=scen.start.yaw_rate or 0.0,
+                                 sideslip=scen.start.sideslip or 0.0, known=known, t0=t,
+                                 moving=planned_moving,
                                  time_limit_s=None if not log.queries
                                  else sim.query_time_limit_s, incumbent=previous)
                     if threat else None)

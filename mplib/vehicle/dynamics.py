@@ -28,11 +28,20 @@ if TYPE_CHECKING:  # the planning runtime imports this module: no mplib.config (
 GRAVITY = 9.81
 """Gravitational acceleration g [m/s²]."""
 
+def _vertcat(*parts):
+    """CasADi's vertcat on numpy: a 2-D part is a block of rows, anything else one row (its
+    n states, or a scalar for all of them)."""
+    blocks = [np.asarray(p, dtype=float) for p in parts]
+    columns = np.broadcast_shapes(*(b.shape[1:] if b.ndim == 2 else b.shape for b in blocks))
+    return np.concatenate([np.broadcast_to(b, (b.shape[0], *columns)) if b.ndim == 2
+                           else np.broadcast_to(b, columns)[None] for b in blocks])
+
+
 NUMPY = SimpleNamespace(
     atan=np.arctan, sin=np.sin, cos=np.cos, tan=np.tan, tanh=np.tanh, exp=np.exp,
     sqrt=np.sqrt, fmin=np.minimum, fmax=np.maximum, fabs=np.abs, if_else=np.where,
-    vertcat=lambda *rows: np.stack(np.broadcast_arrays(*rows)),
-    sum1=lambda x: np.sum(x, axis=0), DM=lambda v: np.asarray(v, float).reshape(-1, 1))
+    vertcat=_vertcat, sum1=lambda x: np.sum(x, axis=0),
+    DM=lambda v: np.asarray(v, float).reshape(-1, 1))
 """numpy under CasADi's names: the equations evaluated on arrays (last axis: n states)."""
 
 
@@ -126,6 +135,16 @@ class Dynamics:
         arrays of shape (3, n) and (2, n) give (3, n)). CasADi's ``f_body`` is this."""
         F = self._forces(xb, u[0], self._rear_kappa(u[1]))
         return self._body_accel(xb, F, u[0])
+
+    def rate(self, x, u):
+        """eq. 3: ξ̇ = f(ξ, u) with ideal rear slip control, ``x`` = ξ (6 rows) [SI]. CasADi's
+        ``f`` is this."""
+        return self.xp.vertcat(self._pose_rate(x), self.body_rate(x[3:6], u))
+
+    def front_slip_angles(self, xb, u):
+        """The front wheels' slip angles α_fl, α_fr [rad] at body states ``xb`` and inputs
+        ``u`` (CasADi's ``tire_info`` has them with the other wheels')."""
+        return self._forces(xb, u[0], self._rear_kappa(u[1])).alpha[0:2]
 
     def _corner_velocities(self, vx, vy, r, delta):
         p = self.params
@@ -236,7 +255,7 @@ class Dynamics:
     def _pose_rate(self, x):
         psi, vx, vy, r = x[2], x[3], x[4], x[5]
         return self.xp.vertcat(vx * self.xp.cos(psi) - vy * self.xp.sin(psi),
-                          vx * self.xp.sin(psi) + vy * self.xp.cos(psi), r)  # eq. 2d–2e
+                               vx * self.xp.sin(psi) + vy * self.xp.cos(psi), r)  # eq. 2d–2e
 
 
 __all__ = ["GRAVITY", "NUMPY", "Dynamics", "input_slip_ratio", "library_params",

@@ -71,10 +71,7 @@ class VehicleModel(Dynamics):
     def f(self) -> ca.Function:
         """eq. 3: ξ̇ = f(ξ, u) with ideal rear slip control (6 states, 2 inputs)."""
         x, u = self._x, self._u
-        xb = x[3:6]
-        F = self._forces(xb, u[0], self._rear_kappa(u[1]))
-        xdot = ca.vertcat(self._pose_rate(x), self._body_accel(xb, F, u[0]))
-        return ca.Function("f", [x, u], [xdot], ["xi", "u"], ["xi_dot"])
+        return ca.Function("f", [x, u], [self.rate(x, u)], ["xi", "u"], ["xi_dot"])
 
     @cached_property
     def f_body(self) -> ca.Function:

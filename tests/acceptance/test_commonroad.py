@@ -428,7 +428,8 @@ def test_check_reports_valid_solution_and_a_start_off_the_initial_speed_is_not_v
     clear = _check(tmp_path, _straight(0.0))
     assert clear.valid_solution and clear.passed
     assert clear.start_error == {"position_m": 0.0, "orientation_rad": 0.0,
-                                 "velocity_mps": 0.0}
+                                 "velocity_mps": 0.0, "yaw_rate_radps": 0.0,
+                                 "slip_angle_rad": 0.0}
     slow = _check(tmp_path, _straight(0.0, speed=19.0, steps=51))
     assert slow.enclosed and slow.boundary_free
     assert slow.valid_solution is False and not slow.passed
@@ -857,7 +858,8 @@ def test_one_solution_file_holds_every_problem_and_check_reports_each(tmp_path):
     assert [r["planning_problem"] for r in results] == [1, 2]
     for r in results:
         assert r["start_error"] == {"position_m": 0.0, "orientation_rad": 0.0,
-                                    "velocity_mps": pytest.approx(0.0, abs=1e-12)}
+                                    "velocity_mps": pytest.approx(0.0, abs=1e-12),
+                                    "yaw_rate_radps": 0.0, "slip_angle_rad": 0.0}
         assert r["collision_free"] and r["enclosed"] and not r["goal_reached"]
         assert "All planning problems" not in r["valid_solution_message"]
     assert "no trajectory for planning problem" not in res.stderr
