@@ -184,3 +184,71 @@ def test_the_look_ahead_plan_starts_at_the_speed_with_one_entry_stage(lane_chang
     assert (ref["X"][0], ref["Y"][0], ref["psi"][0]) == (120.0, 0.0, 0.0)
     assert math.hypot(ref["vx"][0], ref["vy"][0]) == pytest.approx(speed, abs=1e-9)
     assert not lane_change.entering  # nothing of the query is left for the next one
+
+
+# USA_US101-10_2 declares these (tests/data/commonroad/dev): 9.34 m/s, sliding and yawing
+US101_10_2 = {"speed": 9.34, "yaw_rate": -0.01, "sideslip": -0.03}
+
+
+def test_the_entry_stage_starts_at_the_whole_initial_state_and_ends_in_its_trim(lib):
+    """Each offered stage's first sample is (v·cos β, v·sin β, ψ̇) at the pose (0, 0, 0), to the
+    bit, and its last is its end trim's body state within END_TOLERANCE, in the trim's input:
+    the next stage starts there. Both the braking and the accelerating stage converge."""
+    from mplib.planning.entry import END_TOLERANCE
+
+    v, r, beta = US101_10_2["speed"], US101_10_2["yaw_rate"], US101_10_2["sideslip"]
+    stages = entry_actions(lib, v, list(lib.maneuvers), yaw_rate=r, sideslip=beta)
+    assert sorted(a.to_trim for a in stages) == ["straight", "straight_slow"]
+    for a in stages:
+        assert a.params["exact_start"] and "entry_note" not in a.params
+        np.testing.assert_array_equal(a.path[0], [0.0, 0.0, 0.0])
+        assert math.hypot(*a.body[0, :2]) == pytest.approx(v, abs=1e-12)
+        assert math.atan2(a.body[0, 1], a.body[0, 0]) == pytest.approx(beta, abs=1e-12)
+        assert a.body[0, 2] == r
+        end = lib.trims[a.to_trim]
+        assert np.linalg.norm(a.body[-1] - end.body_state) <= END_TOLERANCE
+        assert a.params["entry_end_error"] <= END_TOLERANCE
+        np.testing.assert_allclose(a.inputs[-1], end.input, atol=1e-3)
+        # the whole stored maneuver's duration: the cut, then its end trim
+        assert a.duration == pytest.approx(lib.maneuvers[a.name].duration, abs=1e-12)
+
+
+def test_from_the_cuts_own_state_the_integration_is_the_stored_maneuver(lib):
+    """Straight ahead (no yaw rate, no sideslip) the stage integrated on the numpy model
+    follows the stored cut, which IPOPT solved on the CasADi model: 1 cm, 1 cm/s apart at
+    most over the cut (a wrong numpy form, a wrong time base or a feedback on the wrong
+    reference would part them far more)."""
+    for a in entry_actions(lib, 9.65, list(lib.maneuvers)):
+        stored = cut_at_speed(lib, a.name, 9.65)
+        n = stored.times.size
+        t = a.times[a.times <= stored.times[-1] + 1e-12]
+        for i in range(3):
+            assert np.interp(t, a.times, a.path[:, i]) == pytest.approx(
+                np.interp(t, stored.times, stored.path[:, i]), abs=1e-2)
+            assert np.interp(t, a.times, a.body[:, i]) == pytest.approx(
+                np.interp(t, stored.times, stored.body[:, i]), abs=1e-2)
+        assert n > 2 and a.params["entry_iterations"] <= 1
+
+
+def test_a_start_the_correction_cannot_bring_to_the_trim_keeps_the_stored_cut(lib):
+    """Spinning (2 rad/s, sliding at 0.8 rad) the stage cannot end in a straight trim within
+    the steer's bounds (the Gauss-Newton steps end 7-8 m/s off): the stored cut is offered,
+    straight ahead, and its params say why."""
+    stages = entry_actions(lib, 9.34, list(lib.maneuvers), yaw_rate=2.0, sideslip=0.8)
+    assert stages and all(not a.params["exact_start"] for a in stages)
+    for a in stages:
+        assert "the stored cut" in a.params["entry_note"]
+        stored = cut_at_speed(lib, a.name, 9.34)
+        np.testing.assert_array_equal(a.body, stored.body)
+
+
+def test_below_the_kinematic_blend_speed_the_entry_is_the_stored_cut(lib):
+    """There ẏ and ψ̇ follow the steer (a kinematic single-track model): the stage is
+    today's stored cut, whatever is declared, and says so."""
+    import dataclasses
+
+    slow = dataclasses.replace(lib, vehicle={**lib.vehicle,
+                                             "low_speed.kinematic_below_mps": 9.5})
+    for a in entry_actions(slow, 9.34, list(lib.maneuvers), yaw_rate=-0.01, sideslip=-0.03):
+        assert not a.params["exact_start"] and "kinematic blend" in a.params["entry_note"]
+        np.testing.assert_array_equal(a.body, cut_at_speed(lib, a.name, 9.34).body)
