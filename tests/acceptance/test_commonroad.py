@@ -684,6 +684,40 @@ def test_us101_plan_and_run_start_at_the_exact_initial_state(tmp_path):
 
 
 @pytest.mark.slow
+def test_the_plans_solution_starts_at_the_declared_yaw_rate_and_slip_angle(tmp_path):
+    """USA_US101-10_2 (tests/data/commonroad/dev) declares 9.34 m/s, a yaw rate of
+    -0.01 rad/s and a slip angle of -0.03 rad. The import carries both into ``start``. The
+    plan's entry stage starts at them, integrated from the exact state, and ends in its trim
+    within END_TOLERANCE. The solution's first state equals the initial state to 1e-6 in
+    all five, and the checker verifies it (feasible, valid_solution). Before, the entry
+    stage started straight ahead: 0.01 rad/s and 0.03 rad off."""
+    pytest.importorskip("commonroad_dc", reason="needs commonroad-drivability-checker")
+    import yaml
+
+    from mplib.planning.entry import END_TOLERANCE
+
+    xml = DATA / "dev" / "USA_US101-10_2_T-1.xml"
+    scenario, library = _solved(tmp_path, xml, "paper_car_mu090")
+    start = yaml.safe_load(scenario.read_text())["start"]
+    assert (start["speed"], start["yaw_rate"], start["sideslip"]) == (9.34, -0.01, -0.03)
+    planned = tmp_path / "planned.xml"
+    res = runner.invoke(app, ["plan", str(scenario), "--library", str(library), "--solution",
+                              str(planned), "--json"])
+    assert res.exit_code == 0, res.output
+    first = json.loads(res.stdout[:res.stdout.rindex("}") + 1])["segments"][0]
+    assert first["kind"] == "entry" and first["exact_start"], first
+    assert (first["start_yaw_rate"], first["start_sideslip"]) == (-0.01, -0.03)
+    assert first["entry_end_error"] <= END_TOLERANCE
+    res = runner.invoke(app, ["commonroad", "check", str(xml), str(planned), "--json"])
+    assert res.exit_code == 0, res.output
+    (result,) = json.loads(res.stdout)
+    assert set(result["start_error"]) == {"position_m", "orientation_rad", "velocity_mps",
+                                          "yaw_rate_radps", "slip_angle_rad"}
+    assert max(result["start_error"].values()) < 1e-6, result["start_error"]
+    assert result["feasible"] and result["valid_solution"] and result["passed"], result
+
+
+@pytest.mark.slow
 def test_a_declared_yaw_rate_and_slip_angle_start_the_run_and_its_solution(tmp_path):
     """USA_US101-3_3 with its initial state yawing at 0.03 rad/s and sliding at 0.01 rad
     (the file declares 0): the import carries both into ``start``, and the solution of
