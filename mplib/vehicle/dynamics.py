@@ -31,10 +31,11 @@ GRAVITY = 9.81
 def _vertcat(*parts):
     """CasADi's vertcat on numpy: a 2-D part is a block of rows, anything else one row (its
     n states, or a scalar for all of them)."""
-    blocks = [np.asarray(p, dtype=float) for p in parts]
-    columns = np.broadcast_shapes(*(b.shape[1:] if b.ndim == 2 else b.shape for b in blocks))
-    return np.concatenate([np.broadcast_to(b, (b.shape[0], *columns)) if b.ndim == 2
-                           else np.broadcast_to(b, columns)[None] for b in blocks])
+    rows = [row for p in parts for row in (p if np.ndim(p) == 2 else (p,))]
+    out = np.empty((len(rows), *next((np.shape(r) for r in rows if np.ndim(r)), ())))
+    for i, row in enumerate(rows):
+        out[i] = row
+    return out
 
 
 NUMPY = SimpleNamespace(
