@@ -156,6 +156,8 @@ def _cut(lib: Library, name: str, speed: float) -> _Cut | None:
     f = 0.0 if v[k] == v[k + 1] else (speed - v[k]) / (v[k + 1] - v[k])
     if k + 1 == len(v) - 1 and f >= 1.0 - 1e-12:
         return None  # it reaches the speed only at its end: the start is in its end trim
+    if f >= 1.0 - 1e-12:  # at the next sample: cut there (no interval of length 0)
+        k, f = k + 1, 0.0
     first = (1.0 - f) * m.state[k] + f * m.state[k + 1]
     first[3:5] *= speed / math.hypot(first[3], first[4])
     u_first = (1.0 - f) * m.input[k] + f * m.input[k + 1]
