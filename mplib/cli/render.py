@@ -173,8 +173,13 @@ def value_table(summary: dict, build, j_start: float) -> None:
 def plan_table(planner, result) -> None:
     start = ", ".join(f"{v:.2f}" for v in result.start_pose)
     first = result.segments[0] if result.segments else None
-    state = (f"at {first.params['start_speed']:.2f} m/s (entry stage)"
-             if first is not None and first.kind == "entry" else f"in {result.start_trim}")
+    state = f"in {result.start_trim}"
+    if first is not None and first.kind == "entry":
+        p = first.params
+        state = (f"at {p['start_speed']:.2f} m/s, {p['start_yaw_rate']:g} rad/s, "
+                 f"{p['start_sideslip']:g} rad (entry stage from the exact state)"
+                 if p.get("exact_start") else
+                 f"at {p['start_speed']:.2f} m/s (entry stage: the stored cut, straight ahead)")
     t = Table(title=escape(f"plan for {planner.scenario} from ({start}) {state}"))
     names = [s.name + (f" (a={s.params['a']:.4f}, L={s.params['L']:.1f})"
                        if s.kind == "clothoid" else "") for s in result.segments]
