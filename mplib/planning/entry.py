@@ -7,8 +7,8 @@ built from a stored straight speed change a → b whose speed passes v0 (a slowe
 faster, or the reverse), cut at the first instant t* its speed ‖(ẋ, ẏ)‖ equals v0
 (:func:`cut_at_speed`), then integrated on the library's own vehicle model (the numpy form
 of :mod:`mplib.vehicle.dynamics`) from the whole initial state (ẋ0 = v0·cos β0,
-ẏ0 = v0·sin β0, ψ̇0) with the cut's inputs, its stored TVLQR feedback, and a correction of
-the inputs found by Gauss-Newton so that the stage ends in trim b (:func:`exact_entry`).
+ẏ0 = v0·sin β0, ψ̇0) with the cut's inputs and a correction of them found by Gauss-Newton
+so that the stage ends in trim b (:func:`exact_entry`).
 It starts at the start pose, heading, speed, yaw rate and sideslip exactly, and ends in
 trim b's body state within :data:`END_TOLERANCE`. Where the correction does not get there,
 the stored cut is used as it is (it starts straight ahead at v0), and the stage's
@@ -117,8 +117,7 @@ def entry_actions(lib: Library, speed: float, maneuvers: list[str], *,
 @dataclass(frozen=True)
 class _Cut:
     """A stored maneuver from the instant t* its speed is the start's on, in the frame of its
-    pose at t*: ``t`` [s] from t*, ``state`` (N, 6), ``inputs`` (N, 2), ``gain`` (N, 2, 6)
-    (the stored TVLQR gain of each sample's interval)."""
+    pose at t*: ``t`` [s] from t*, ``state`` (N, 6), ``inputs`` (N, 2)."""
 
     name: str
     speed: float
@@ -126,7 +125,6 @@ class _Cut:
     t: np.ndarray
     state: np.ndarray
     inputs: np.ndarray
-    gain: np.ndarray
 
 
 def cut_at_speed(lib: Library, name: str, speed: float) -> Action | None:
@@ -171,9 +169,7 @@ def _cut(lib: Library, name: str, speed: float) -> _Cut | None:
     dx, dy = state[:, 0] - first[0], state[:, 1] - first[1]
     state[:, 0], state[:, 1] = c * dx + s * dy, -s * dx + c * dy
     state[:, 2] = state[:, 2] - first[2]
-    # the gain of the interval each sample starts; the first sample's is its interval's
-    gain = np.asarray(m.feedback_gain[k:], dtype=float)
-    return _Cut(name, float(speed), t_cut, t, state, inputs, gain)
+    return _Cut(name, float(speed), t_cut, t, state, inputs)
 
 
 def _action(lib: Library, cut: _Cut, extra: dict, result: EntryResult | None = None
@@ -246,11 +242,12 @@ def integrate_entry(lib: Library, cut: _Cut, yaw_rate: float, sideslip: float
     ψ̇0 (v0 = ``cut.speed`` [m/s], β0 = ``sideslip`` [rad], ψ̇0 = ``yaw_rate`` [rad/s]) at the
     pose (0, 0, 0), and correct its inputs so that it ends in its trim.
 
-    The input on the stage is the cut's (linear between samples), plus its stored TVLQR
-    feedback on the error to the cut's state (held over each sample interval, as the
-    library's closed-loop replay of a maneuver does), plus a correction that decays to 0 at
-    the end, Δδ_f = c0·(1 − s) + c1·4s(1 − s), Δσ_r = c2·(1 − s) + c3·4s(1 − s), s = t/T;
-    all clipped to the vehicle's bounds. RK4, steps of at most :data:`MAX_STEP_S`.
+    The input on the stage is the cut's (linear between samples) plus a correction that
+    decays to 0 at the end, Δδ_f = c0·(1 − s) + c1·4s(1 − s), Δσ_r = c2·(1 − s) +
+    c3·4s(1 − s), s = t/T, clipped to the vehicle's bounds. (Not the maneuver's stored TVLQR
+    feedback: it steers back onto the cut's path as well, at steer rates up to 1.6 rad/s on
+    the general family's speed changes, where this needs 0.13 rad/s at most.) RK4, steps of
+    at most :data:`MAX_STEP_S`.
     Gauss-Newton on c (the least-norm step of the 3 × 4 finite-difference Jacobian of the
     end body-state error, all perturbations integrated at once) for at most
     :data:`MAX_ITERATIONS` iterations, until the error is within :data:`END_TOLERANCE`.
@@ -296,10 +293,9 @@ def integrate_entry(lib: Library, cut: _Cut, yaw_rate: float, sideslip: float
 
 def _held(lib: Library, cut: _Cut) -> _Cut:
     """``cut`` followed by its end trim, so that it lasts as long as the whole stored maneuver
-    (samples every :data:`HOLD_SAMPLE_S` at most, the trim's input, and the maneuver's last
-    feedback gain, which holds the trim): the correction from the exact state then has the
-    maneuver's whole duration, whatever the cut left of it, and its input rates stay of the
-    order of the maneuver's own."""
+    (samples every :data:`HOLD_SAMPLE_S` at most, in the trim's input): the correction from
+    the exact state then has the maneuver's whole duration, whatever the cut left of it, and
+    its input rates stay of the order of the maneuver's own."""
     m = lib.maneuvers[cut.name]
     hold = float(m.duration) - float(cut.t[-1])
     if hold <= 1e-9:
@@ -314,8 +310,7 @@ def _held(lib: Library, cut: _Cut) -> _Cut:
                  end[1] + (vx * np.sin(end[2]) + vy * np.cos(end[2])) * tau, psi,
                  np.tile(trim.body_state, (n, 1))]
     return _Cut(cut.name, cut.speed, cut.cut_time, np.r_[cut.t, cut.t[-1] + tau],
-                np.vstack([cut.state, more]), np.vstack([cut.inputs, np.tile(trim.input, (n, 1))]),
-                np.concatenate([cut.gain, np.repeat(cut.gain[-1:], n, axis=0)]))
+                np.vstack([cut.state, more]), np.vstack([cut.inputs, np.tile(trim.input, (n, 1))]))
 
 
 def _simulate(dynamics: Dynamics, cut: _Cut, x0: np.ndarray, corrections: np.ndarray,
@@ -325,30 +320,29 @@ def _simulate(dynamics: Dynamics, cut: _Cut, x0: np.ndarray, corrections: np.nda
     t, total = cut.t, float(cut.t[-1])
     x = np.repeat(x0[:, None], corrections.shape[0], axis=1)
 
-    def applied(tau: float, u_ref: np.ndarray, feedback: np.ndarray) -> np.ndarray:
+    def applied(tau: float, u_ref: np.ndarray) -> np.ndarray:
         s = tau / total
         delta = corrections @ np.array([1.0 - s, 4.0 * s * (1.0 - s), 0.0, 0.0])
         sigma = corrections @ np.array([0.0, 0.0, 1.0 - s, 4.0 * s * (1.0 - s)])
-        u = u_ref[:, None] + feedback + np.vstack([delta, sigma])
+        u = u_ref[:, None] + np.vstack([delta, sigma])
         return np.clip(u, lower[:, None], upper[:, None])
 
     states, inputs = [x], []
     for k in range(t.size - 1):
-        feedback = -cut.gain[k] @ (x - cut.state[k][:, None])  # (2, M), held on the interval
-        inputs.append(applied(float(t[k]), cut.inputs[k], feedback))
+        inputs.append(applied(float(t[k]), cut.inputs[k]))
         n = max(1, math.ceil((t[k + 1] - t[k]) / MAX_STEP_S - 1e-9))
         h = (t[k + 1] - t[k]) / n
         for j in range(n):
             s = (j + 0.5) / n  # the input at the step's middle, held over the step
             u = applied(float(t[k] + s * (t[k + 1] - t[k])),
-                        (1.0 - s) * cut.inputs[k] + s * cut.inputs[k + 1], feedback)
+                        (1.0 - s) * cut.inputs[k] + s * cut.inputs[k + 1])
             k1 = dynamics.rate(x, u)
             k2 = dynamics.rate(x + h / 2 * k1, u)
             k3 = dynamics.rate(x + h / 2 * k2, u)
             k4 = dynamics.rate(x + h * k3, u)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         states.append(x)
-    inputs.append(applied(total, cut.inputs[-1], np.zeros_like(inputs[-1])))
+    inputs.append(applied(total, cut.inputs[-1]))
     return np.array(states), np.array(inputs)
 
 

@@ -231,10 +231,10 @@ def test_from_the_cuts_own_state_the_integration_is_the_stored_maneuver(lib):
 
 
 def test_a_start_the_correction_cannot_bring_to_the_trim_keeps_the_stored_cut(lib):
-    """Spinning (2 rad/s, sliding at 0.8 rad) the stage cannot end in a straight trim within
-    the steer's bounds (the Gauss-Newton steps end 7-8 m/s off): the stored cut is offered,
-    straight ahead, and its params say why."""
-    stages = entry_actions(lib, 9.34, list(lib.maneuvers), yaw_rate=2.0, sideslip=0.8)
+    """Spinning against its slide (-2 rad/s, sliding at 0.5 rad) the stage cannot end in a
+    straight trim within the inputs' bounds (after 8 Gauss-Newton steps its end is 6-17 m/s
+    off): the stored cut is offered, straight ahead, and its params say why."""
+    stages = entry_actions(lib, 9.34, list(lib.maneuvers), yaw_rate=-2.0, sideslip=0.5)
     assert stages and all(not a.params["exact_start"] for a in stages)
     for a in stages:
         assert "the stored cut" in a.params["entry_note"]
