@@ -105,7 +105,7 @@ def entry_actions(lib: Library, speed: float, maneuvers: list[str], *,
             continue
         if abs(m.displacement[1]) > STRAIGHT_TOL or abs(m.displacement[2]) > STRAIGHT_TOL:
             continue
-        cut = _cut(lib, name, speed)
+        cut = stored_cut(lib, name, speed)
         if cut is not None:
             cuts.append(cut)
     if not cuts:
@@ -114,8 +114,9 @@ def entry_actions(lib: Library, speed: float, maneuvers: list[str], *,
     exact = [a for a in stages if a.params["exact_start"]]
     return exact or stages
 
+
 @dataclass(frozen=True)
-class _Cut:
+class StoredCut:
     """A stored maneuver from the instant t* its speed is the start's on, in the frame of its
     pose at t*: ``t`` [s] from t*, ``state`` (N, 6), ``inputs`` (N, 2)."""
 
@@ -138,12 +139,13 @@ def cut_at_speed(lib: Library, name: str, speed: float) -> Action | None:
     ``start_speed`` [m/s] and ``cut_time`` t* [s]; the action's ``from_trim`` is the
     maneuver's (the stage is its tail).
     """
-    cut = _cut(lib, name, speed)
+    cut = stored_cut(lib, name, speed)
     return None if cut is None else _action(lib, cut, {})
 
 
-def _cut(lib: Library, name: str, speed: float) -> _Cut | None:
-    """The data of :func:`cut_at_speed`."""
+def stored_cut(lib: Library, name: str, speed: float) -> StoredCut | None:
+    """The data of :func:`cut_at_speed` (None where it has none): the warm start of
+    :func:`exact_entry`."""
     m = lib.maneuvers[name]
     v = np.hypot(m.state[:, 3], m.state[:, 4])
     crossing = [k for k in np.flatnonzero((v[:-1] - speed) * (v[1:] - speed) <= 0.0)
@@ -169,10 +171,10 @@ def _cut(lib: Library, name: str, speed: float) -> _Cut | None:
     dx, dy = state[:, 0] - first[0], state[:, 1] - first[1]
     state[:, 0], state[:, 1] = c * dx + s * dy, -s * dx + c * dy
     state[:, 2] = state[:, 2] - first[2]
-    return _Cut(name, float(speed), t_cut, t, state, inputs)
+    return StoredCut(name, float(speed), t_cut, t, state, inputs)
 
 
-def _action(lib: Library, cut: _Cut, extra: dict, result: EntryResult | None = None
+def _action(lib: Library, cut: StoredCut, extra: dict, result: EntryResult | None = None
             ) -> Action:
     """The entry action of ``cut`` as stored, or of its integration ``result``."""
     m = lib.maneuvers[cut.name]
@@ -207,7 +209,7 @@ class EntryResult:
     """The largest |δ̇_f| [rad/s] and |σ̇_r| [1/s] between samples."""
 
 
-def exact_entry(lib: Library, cut: _Cut, yaw_rate: float, sideslip: float) -> Action:
+def exact_entry(lib: Library, cut: StoredCut, yaw_rate: float, sideslip: float) -> Action:
     """The entry stage of ``cut`` from the exact initial state: speed ``cut.speed`` [m/s],
     ``yaw_rate`` [rad/s], ``sideslip`` [rad] (:func:`integrate_entry`), or the stored cut
     where that does not reach the trim or the start is below the library's kinematic blend
@@ -236,7 +238,7 @@ def exact_entry(lib: Library, cut: _Cut, yaw_rate: float, sideslip: float) -> Ac
     return _action(lib, cut, info, result)
 
 
-def integrate_entry(lib: Library, cut: _Cut, yaw_rate: float, sideslip: float
+def integrate_entry(lib: Library, cut: StoredCut, yaw_rate: float, sideslip: float
                     ) -> EntryResult:
     """Integrate ``cut`` on the library's vehicle model from ẋ0 = v0·cos β0, ẏ0 = v0·sin β0,
     ψ̇0 (v0 = ``cut.speed`` [m/s], β0 = ``sideslip`` [rad], ψ̇0 = ``yaw_rate`` [rad/s]) at the
@@ -291,7 +293,7 @@ def integrate_entry(lib: Library, cut: _Cut, yaw_rate: float, sideslip: float
                        alpha, rates)
 
 
-def _held(lib: Library, cut: _Cut) -> _Cut:
+def _held(lib: Library, cut: StoredCut) -> StoredCut:
     """``cut`` followed by its end trim, so that it lasts as long as the whole stored maneuver
     (samples every :data:`HOLD_SAMPLE_S` at most, in the trim's input): the correction from
     the exact state then has the maneuver's whole duration, whatever the cut left of it, and
@@ -309,11 +311,11 @@ def _held(lib: Library, cut: _Cut) -> _Cut:
     more = np.c_[end[0] + (vx * np.cos(end[2]) - vy * np.sin(end[2])) * tau,
                  end[1] + (vx * np.sin(end[2]) + vy * np.cos(end[2])) * tau, psi,
                  np.tile(trim.body_state, (n, 1))]
-    return _Cut(cut.name, cut.speed, cut.cut_time, np.r_[cut.t, cut.t[-1] + tau],
+    return StoredCut(cut.name, cut.speed, cut.cut_time, np.r_[cut.t, cut.t[-1] + tau],
                 np.vstack([cut.state, more]), np.vstack([cut.inputs, np.tile(trim.input, (n, 1))]))
 
 
-def _simulate(dynamics: Dynamics, cut: _Cut, x0: np.ndarray, corrections: np.ndarray,
+def _simulate(dynamics: Dynamics, cut: StoredCut, x0: np.ndarray, corrections: np.ndarray,
               lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The stage from ``x0`` (6,) under each row of ``corrections`` (M, 4) at once: states
     (N, 6, M) and the inputs applied at each sample (N, 2, M) (see :func:`integrate_entry`)."""
@@ -346,6 +348,6 @@ def _simulate(dynamics: Dynamics, cut: _Cut, x0: np.ndarray, corrections: np.nda
     return np.array(states), np.array(inputs)
 
 
-__all__ = ["END_TOLERANCE", "ENTRY_KIND", "SPEED_MATCH_MPS", "EntryResult", "cut_at_speed",
-           "entry_actions", "exact_entry", "integrate_entry", "speed_range", "start_trim",
-           "straight_speeds"]
+__all__ = ["END_TOLERANCE", "ENTRY_KIND", "SPEED_MATCH_MPS", "EntryResult", "StoredCut",
+           "cut_at_speed", "entry_actions", "exact_entry", "integrate_entry", "speed_range",
+           "start_trim", "stored_cut", "straight_speeds"]
