@@ -91,12 +91,15 @@ def speed_range(lib: Library, trims: list[str]) -> tuple[float, float] | None:
 
 
 def entry_actions(lib: Library, speed: float, maneuvers: list[str], *,
-                  yaw_rate: float = 0.0, sideslip: float = 0.0) -> list[Action]:
+                  yaw_rate: float = 0.0, sideslip: float = 0.0,
+                  exact: bool = True) -> list[Action]:
     """Every entry stage at start speed ``speed`` [m/s], yaw rate ``yaw_rate`` [rad/s] and
     sideslip ``sideslip`` [rad]: the straight speed changes among ``maneuvers`` (names in
     ``lib``) whose speed passes ``speed``, each cut at the first such instant and integrated
     from the exact state (:func:`exact_entry`). Where at least one reaches its trim, only
-    those are offered; where none does, the stored cuts (:func:`cut_at_speed`)."""
+    those are offered; where none does, the stored cuts (:func:`cut_at_speed`). With
+    ``exact`` false, the stored cuts (the planner's second try where no plan leaves the
+    exact stages)."""
     cuts = []
     for name in maneuvers:
         m = lib.maneuvers[name]
@@ -110,9 +113,16 @@ def entry_actions(lib: Library, speed: float, maneuvers: list[str], *,
             cuts.append(cut)
     if not cuts:
         return []
+    if not exact:
+        note = ("no plan from the stages that start at the exact state within the search's "
+                "limits: the stored cut, straight ahead")
+        return [_action(lib, cut, {"start_yaw_rate": float(yaw_rate),
+                                   "start_sideslip": float(sideslip), "exact_start": False,
+                                   "entry_iterations": 0, "entry_end_error": None,
+                                   "entry_note": note}) for cut in cuts]
     stages = [exact_entry(lib, cut, yaw_rate, sideslip) for cut in cuts]
-    exact = [a for a in stages if a.params["exact_start"]]
-    return exact or stages
+    reached = [a for a in stages if a.params["exact_start"]]
+    return reached or stages
 
 
 @dataclass(frozen=True)

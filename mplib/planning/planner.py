@@ -265,6 +265,7 @@ class Planner:
         self._expanded = 0  # actions sets priced in the current query
         # the current query's entry stages (batch, trims), if any
         self._entry: tuple[StageBatch, np.ndarray] | None = None
+        self._entered_exact = False  # the query's entry stages start at the exact state
         # the least body margin [m] the current query's start stages may have (≤ 0)
         self._start_floor = 0.0
         if exclude:
@@ -534,7 +535,27 @@ class Planner:
             :func:`remainder`), the first plan it holds where they are still clear and end
             in the goal; the plan's ``search["incumbent"]`` says whether it is that plan
             (:class:`~mplib.planning.timed.TimedResult`).
+
+        Notes
+        -----
+        Where the entry stages from the exact initial state lead to no plan within these
+        limits, the query is made once more with the stored cuts, straight ahead at
+        ``speed`` (the first segment's ``exact_start`` false and ``entry_note`` say so), and
+        that plan is returned if it is feasible.
         """
+        query = {"speed": speed, "yaw_rate": yaw_rate, "sideslip": sideslip,
+                 "max_expansions": max_expansions, "refine": refine, "known": known, "t0": t0,
+                 "moving": moving, "time_limit_s": time_limit_s, "incumbent": incumbent}
+        result = self._query(pose, trim, exact_entry=True, **query)
+        if not result.feasible and self._entered_exact:
+            retry = self._query(pose, trim, exact_entry=False, **query)
+            if retry.feasible:
+                return retry
+        return result
+
+    def _query(self, pose, trim: str, *, speed, yaw_rate, sideslip, max_expansions, refine,
+               known, t0, moving, time_limit_s, incumbent, exact_entry: bool) -> Plan:
+        """One query of :meth:`plan`, its entry stages from the exact state or not."""
         clock = time.perf_counter()
         self.use(known)
         self._expanded = 0
@@ -543,7 +564,7 @@ class Planner:
                             f"{self.scenario!r} (planned trims: {', '.join(self.trims)})")
         pose = np.asarray(pose, float)
         t0 = float(t0)
-        trim, no_entry = self._prepare_entry(trim, speed, yaw_rate, sideslip)
+        trim, no_entry = self._prepare_entry(trim, speed, yaw_rate, sideslip, exact_entry)
         if no_entry:
             search = {"method": "none", "expansions": 0, "time_s": 0.0, "weight": None,
                       "passes": 0}
@@ -587,20 +608,22 @@ class Planner:
                               clock, t0, search)
 
     def _prepare_entry(self, trim: str, speed: float | None, yaw_rate: float = 0.0,
-                       sideslip: float = 0.0) -> tuple[str, str]:
+                       sideslip: float = 0.0, exact: bool = True) -> tuple[str, str]:
         """Set the query's entry stages for start ``speed`` [m/s], ``yaw_rate`` [rad/s] and
-        ``sideslip`` [rad]; the start trim (the straight trim of that speed where there is
-        one) and why no plan can start ("" if one can)."""
-        self._entry = None
+        ``sideslip`` [rad] (from the exact state, or with ``exact`` false the stored cuts);
+        the start trim (the straight trim of that speed where there is one) and why no plan
+        can start ("" if one can)."""
+        self._entry, self._entered_exact = None, False
         if speed is None:
             return trim, ""
-        exact = start_trim(self.lib, self.trims, float(speed))
-        if exact is not None:
-            return exact, ""
+        in_trim = start_trim(self.lib, self.trims, float(speed))
+        if in_trim is not None:
+            return in_trim, ""
         names = sorted({x.name for q in self.trims for x in self.actions[q]
                         if x.kind == "maneuver"})
         entries = entry_actions(self.lib, float(speed), names, yaw_rate=float(yaw_rate),
-                                sideslip=float(sideslip))
+                                sideslip=float(sideslip), exact=exact)
+        self._entered_exact = any(a.params["exact_start"] for a in entries)
         if not entries:
             return trim, (f"the start speed {speed:.3f} m/s is no planned trim's and no "
                           "planned straight speed change passes it (no entry stage)")

@@ -252,3 +252,31 @@ def test_below_the_kinematic_blend_speed_the_entry_is_the_stored_cut(lib):
     for a in entry_actions(slow, 9.34, list(lib.maneuvers), yaw_rate=-0.01, sideslip=-0.03):
         assert not a.params["exact_start"] and "kinematic blend" in a.params["entry_note"]
         np.testing.assert_array_equal(a.body, cut_at_speed(lib, a.name, 9.34).body)
+
+
+def test_where_no_plan_leaves_the_exact_stages_the_query_is_made_with_the_stored_cuts(
+        lane_change, monkeypatch):
+    """The exact stages made to leave the road (their paths 50 m aside): the look-ahead and
+    the search find nothing from them, so the planner asks again with the stored cuts and
+    returns that plan, whose first segment says it is the stored cut and why."""
+    import dataclasses
+
+    from mplib.planning import planner as planner_module
+
+    real = planner_module.entry_actions
+
+    def off_the_road(*args, exact=True, **kwargs):
+        stages = real(*args, exact=exact, **kwargs)
+        if not exact:
+            return stages
+        return [dataclasses.replace(a, path=a.path + np.array([0.0, 50.0, 0.0]))
+                for a in stages]
+
+    monkeypatch.setattr(planner_module, "entry_actions", off_the_road)
+    plan = lane_change.plan([120.0, 0.0, 0.0], "straight", speed=9.0, yaw_rate=0.01,
+                            sideslip=0.01)
+    assert plan.feasible, plan.reason
+    first = plan.segments[0]
+    assert first.kind == "entry" and not first.params["exact_start"]
+    assert "no plan from the stages that start at the exact state" in first.params["entry_note"]
+    assert math.hypot(*first.action.body[0, :2]) == pytest.approx(9.0, abs=1e-9)
