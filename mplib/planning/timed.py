@@ -89,6 +89,9 @@ class Goal:
     polygons: list | None = None
     time: tuple | None = None
     speed: tuple | None = None
+    step: float | None = None
+    """The scenario's time step [s] (a CommonRoad scenario's dt), where it has one: its
+    solution holds the states at its multiples only, so the goal is met only there."""
 
     def contains(self, poses: np.ndarray) -> np.ndarray:
         """Whether poses (..., 3) meet the goal's pose part."""
@@ -96,6 +99,14 @@ class Goal:
 
     def in_window(self, t: float) -> bool:
         return self.time is None or self.time[0] - 1e-9 <= t <= self.time[1] + 1e-9
+
+    def at(self, t: float) -> bool:
+        """Whether a plan ending at scenario time ``t`` [s] meets the goal's time: ``t`` in
+        the window, and a multiple of :attr:`step` where there is one (a plan that ends
+        between two time steps is written on to the next, past its end pose)."""
+        if self.step is not None and abs(t / self.step - round(t / self.step)) > 1e-6:
+            return False
+        return self.in_window(t)
 
     def speed_ok(self, vx):
         """Whether speeds ẋ [m/s] are in the speed interval (bool or bool array)."""
@@ -143,12 +154,14 @@ def goal_states(planner) -> list[Goal]:
     """The planner's goal states: the target's ``alternatives``, else the target itself with
     the planner's ``target_time`` and ``target_speed``."""
     alternatives = planner.target.get("alternatives")
+    step = planner.target.get("time_step")
+    step = float(step) if step else None
     if alternatives:
-        return [Goal(x, y, psi, polygons, a.get("time"), a.get("speed"))
+        return [Goal(x, y, psi, polygons, a.get("time"), a.get("speed"), step)
                 for (x, y, psi, polygons), a in zip(planner.target_sets, alternatives,
                                                     strict=True)]
     x, y, psi, polygons = planner.target_sets[0]
-    return [Goal(x, y, psi, polygons, planner.target_time, planner.target_speed)]
+    return [Goal(x, y, psi, polygons, planner.target_time, planner.target_speed, step)]
 
 
 @dataclass
@@ -324,7 +337,7 @@ def timed_search(planner, pose: np.ndarray, trim: str, t0: float,
             closed.add(key)
             if node is not None and bool(planner.in_target(p)):  # a plan has a stage
                 seen["in_target"] = min(seen["in_target"], t)
-                if any(gs.in_window(t) and ok[q] and bool(gs.contains(p))
+                if any(gs.at(t) and ok[q] and bool(gs.contains(p))
                        for gs, ok in zip(goals, speed_ok, strict=True)):
                     if best is None or g < best[0]:
                         best = (g, node, t)
@@ -453,7 +466,7 @@ def _seed(planner, pose: np.ndarray, t0: float, actions: list[Action], moving, m
         node = (act, p, end[0], float(c[0]), node)
         p, t, cost = end[0], t + act.duration, cost + float(c[0])
     vx = float(actions[-1].body[-1, 0])
-    if node is None or not any(g.in_window(t) and bool(g.speed_ok(vx)) and bool(g.contains(p))
+    if node is None or not any(g.at(t) and bool(g.speed_ok(vx)) and bool(g.contains(p))
                                for g in goals):
         return None
     return cost, node, t
@@ -586,7 +599,14 @@ def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, goal: Goal, movin
     lo, hi = max(window[0] - t, GOAL_TIME_STEP_S), min(window[1] - t, MAX_FINAL_COAST_S)
     if hi < lo:
         return None
-    taus = lo + GOAL_TIME_STEP_S * np.arange(int((hi - lo) / GOAL_TIME_STEP_S + 1e-9) + 1)
+    if goal.step is not None:  # the coast ends at a scenario time step
+        k = np.arange(math.ceil((t + lo) / goal.step - 1e-6),
+                      math.floor((t + hi) / goal.step + 1e-6) + 1)
+        taus = k * goal.step - t
+        if taus.size == 0:
+            return None
+    else:
+        taus = lo + GOAL_TIME_STEP_S * np.arange(int((hi - lo) / GOAL_TIME_STEP_S + 1e-9) + 1)
     inside = np.flatnonzero(goal.contains(trim_arc(planner.lib.trims[q].body_state, p, taus)))
     if inside.size == 0:
         return None

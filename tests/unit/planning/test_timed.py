@@ -13,6 +13,7 @@ from mplib.planning.moving import MovingObstacle, MovingObstacles
 from mplib.planning.planner import Planner
 from mplib.planning.timed import (
     GOAL_TIME_STEP_S,
+    goal_states,
     moving_margin,
     padded_for_checks,
     timed_search,
@@ -220,6 +221,31 @@ def test_a_window_narrower_than_the_primitives_is_met_by_a_final_coast(timed_lib
     last = plan.segments[-1]
     assert last.kind == "trim" or "truncated_s" in last.params
     assert _clearance(scen, plan) >= 0
+
+
+def test_a_scenario_with_a_time_step_reaches_its_goal_at_a_time_step(timed_library):
+    """A CommonRoad solution holds the states at multiples of the scenario's dt only, so a
+    plan that met the goal between two of them would be written past its end pose (USA_US101-
+    23_1: in the 2.1 m goal box at 13.74 s, 0.04 m short of it at 13.7 s and 0.57 m past it at
+    13.8 s). With a ``step``, a goal is met only at its multiples, and the final coast into
+    the window ends at one, also from a node whose own time is off the steps."""
+    from mplib.planning.timed import Goal, _coast_into_goal
+
+    _, planner, _ = _setup(timed_library, "overtake_window")
+    goals = goal_states(planner)
+    window = (10.0, 10.3)
+    stepped = Goal(goals[0].x, goals[0].y, goals[0].psi, goals[0].polygons, window, None, 0.1)
+    assert stepped.at(10.1) and stepped.at(10.0 + 3 * 0.1) and not stepped.at(10.13)
+    assert not stepped.at(10.4) and Goal((0, 1), (0, 1), time=window).at(10.13)
+    speed = float(planner.lib.trims["straight"].body_state[0])
+    middle = np.array([0.5 * (stepped.x[0] + stepped.x[1]), 0.5 * (stepped.y[0] + stepped.y[1])])
+    for t in (9.0, 9.03, 9.071):  # at the box's middle at 10.15 s, coasting straight ahead
+        p = np.array([middle[0] - speed * (10.15 - t), middle[1], 0.0])
+        coast = _coast_into_goal(planner, p, "straight", t, stepped, None, 0.0)
+        assert coast is not None
+        end = t + coast[0].duration
+        assert window[0] - 1e-9 <= end <= window[1] + 1e-9
+        assert end / 0.1 == pytest.approx(round(end / 0.1), abs=1e-6)
 
 
 def _stages(result):
