@@ -770,7 +770,7 @@ def _append(segments: list[Segment], action: Action, start: np.ndarray, end: np.
     last = segments[-1] if segments else None
     if action.kind == "coast" and last is not None and last.kind == "trim" and (
             last.from_trim == action.from_trim):
-        tau = last.params["tau"] + action.params["tau"]
+        tau = last.duration + action.duration  # a coast cut at the goal is shorter than its tau
         prev = last.action
         merged = Action("coast", "coast", action.from_trim, action.to_trim, tau,
                         np.concatenate([prev.times, prev.times[-1] + action.times[1:]]),

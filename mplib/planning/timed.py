@@ -583,9 +583,12 @@ def truncated(action: Action, tau: float) -> Action:
         return np.column_stack([np.interp(times, action.times, values[:, i])
                                 for i in range(values.shape[1])])
 
+    params = {**action.params, "truncated_s": float(tau)}
+    if "tau" in params:  # a coast: its length is now tau
+        params["tau"] = float(tau)
     return Action(action.kind, action.name, action.from_trim, action.to_trim, float(tau),
                   times, cut(action.path), cut(action.body), cut(action.inputs),
-                  action.alpha_max, {**action.params, "truncated_s": float(tau)})
+                  action.alpha_max, params)
 
 
 def _coast_into_goal(planner, p: np.ndarray, q: str, t: float, goal: Goal, moving,

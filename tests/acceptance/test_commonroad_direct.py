@@ -156,7 +156,9 @@ def test_solve_dp_on_the_xml_is_found_by_plan_on_the_xml_and_on_the_yaml(tmp_pat
     assert res.exit_code == 3, res.output
     direct = json.loads(res.stdout)
     assert "moving obstacles" in direct["reason"] and direct["search"]["expansions"] > 0
-    assert left_in(tmp_path) == ["lib.h5", "tutorial_11.xml"]
+    # the value function's own file beside the library, and nothing else
+    assert left_in(tmp_path) == ["lib.h5", "lib.h5.vf", "tutorial_11.xml"]
+    assert left_in(tmp_path / "lib.h5.vf") == [f"{stored['scenario']}.h5"]
     res, out = _import(tmp_path, xml, "--library", str(library))
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["plan", str(out), "--library", str(library), "--json"])

@@ -59,7 +59,7 @@ def low_speed_family(request, tmp_path_factory) -> Path:
     from mplib.families.spec import load_spec
 
     key = _family_key()
-    cache = request.config.cache
+    cache = getattr(request.config, "cache", None)  # None with -p no:cacheprovider
     root = (cache.mkdir("mplib-low-speed-family") if cache is not None
             else tmp_path_factory.mktemp("low-speed-build"))
     built = root / key
@@ -109,7 +109,13 @@ def test_starts_at_rest_and_at_0_4_mps_plan_and_drive_and_the_checker_verifies_b
         assert [r["planning_problem"] for r in results] == [1, 2]
         for r in results:
             assert r["feasible"] and r["valid_solution"] and r["passed"], (command, r)
-            assert max(r["start_error"].values()) < 1e-6, (command, r["start_error"])
+            error = r["start_error"]
+            # the standard: position, heading and speed exact to 1e-6; yaw rate and
+            # slip angle are the stored cut's below the kinematic blend speed (2 m/s), where
+            # the sideslip is undefined (docs/planning.md, "The entry stage"): small, not exact
+            assert max(error[k] for k in ("position_m", "orientation_rad", "velocity_mps")
+                       ) < 1e-6, (command, error)
+            assert error["yaw_rate_radps"] < 1e-3 and error["slip_angle_rad"] < 1e-2, error
             assert r["goal_reached"] and r["length_m"] > 25.0  # to a goal 30-40 m ahead
 
 

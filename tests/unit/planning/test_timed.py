@@ -368,6 +368,28 @@ def test_goal_parts_met_is_the_first_part_no_state_meets():
     assert goal.parts_met(np.array([turned, off]), np.array([9.0, 5.5])) == 1
 
 
+def test_a_coast_cut_at_the_goal_merges_with_the_coast_before_it_at_its_cut_length():
+    """USA_US101-3_4 (goal at t = 8 s): the search's plan ends in a 1 s coast cut at 0.5 s,
+    after coasts in the same trim; the plan's merged trim segment must last the sum of the
+    durations driven (5.5 s), not of the coasts' uncut lengths (6.0 s: arrival 8.5 s)."""
+    from mplib.planning.actions import coast_action
+    from mplib.planning.planner import _append
+
+    lib = read_library(ROOT / "libraries" / "paper_car_mu055.h5")
+    whole = coast_action(lib, "straight", 1.0)
+    cut = truncated(coast_action(lib, "straight", 1.0), 0.5)
+    assert cut.duration == 0.5 and cut.params["tau"] == 0.5
+    segments: list = []
+    start = np.zeros(3)
+    for act in (whole, cut):
+        end = start + np.array([act.path[-1, 0], act.path[-1, 1], 0.0])
+        _append(segments, act, start, end, 1.0)
+        start = end
+    (merged,) = segments
+    assert merged.duration == pytest.approx(1.5) and merged.params["tau"] == pytest.approx(1.5)
+    assert merged.action.times[-1] == pytest.approx(1.5)
+
+
 def test_a_goal_met_mid_maneuver_is_found_and_ends_the_plan_there(goal_library):
     """No trim drives at 8.5–9.5 m/s: only the brake from 11 to 7 m/s passes the goal's
     speeds, inside the 3 m box; the plan ends there, the maneuver cut at a time step."""
