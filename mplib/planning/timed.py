@@ -97,16 +97,13 @@ class Goal:
         """Whether poses (..., 3) meet the goal's pose part."""
         return target_set_contains(self.x, self.y, self.psi, self.polygons, poses)
 
-    def in_window(self, t: float) -> bool:
-        return self.time is None or self.time[0] - 1e-9 <= t <= self.time[1] + 1e-9
-
     def at(self, t: float) -> bool:
         """Whether a plan ending at scenario time ``t`` [s] meets the goal's time: ``t`` in
         the window, and a multiple of :attr:`step` where there is one (a plan that ends
         between two time steps is written on to the next, past its end pose)."""
         if self.step is not None and abs(t / self.step - round(t / self.step)) > 1e-6:
             return False
-        return self.in_window(t)
+        return self.time is None or self.time[0] - 1e-9 <= t <= self.time[1] + 1e-9
 
     def speed_ok(self, vx):
         """Whether speeds ẋ [m/s] are in the speed interval (bool or bool array)."""
@@ -481,9 +478,9 @@ def _priority(w: float | None, tier: int, g: float, h: float, to_go: float) -> t
 
 
 GOAL_TIME_STEP_S = 0.02
-"""The final coast into the goal's time window is tried at these steps [s]; and the goal is
-tested inside the actions on this grid of scenario times where the scenario has no time step
-of its own (a CommonRoad scenario's dt)."""
+"""Where the scenario has no time step of its own (a CommonRoad scenario's dt, the target's
+``time_step``): the final coast into the goal's time window is tried at these steps [s], and
+the goal is tested inside the actions on this grid of scenario times."""
 MAX_FINAL_COAST_S = 10.0
 """The longest final coast into the goal's time window tried [s]."""
 
