@@ -55,16 +55,16 @@ from __future__ import annotations
 
 import functools
 import time
-import tracemalloc
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from mplib.errors import MemoryBudgetError
+from mplib.memory import PeakMemory
 from mplib.planning.actions import Action
 from mplib.planning.costs import CostModel
-from mplib.planning.geometry import TargetSet, compose
+from mplib.planning.geometry import TargetSet, compose, place_path, wrap_angle
 from mplib.progress import Progress, Step
 
 _CORNERS = tuple(np.array(c, bool) for c in zip(*[(a, b, c) for a in (0, 1)
@@ -427,7 +427,8 @@ class ValueFunction:
     free_fraction : float
         Share of all grid states (of the bounding box) that are free.
     memory_bytes : int
-        Peak memory the solve allocated, measured (tracemalloc) [bytes].
+        Peak memory the solve took, measured (:class:`~mplib.memory.PeakMemory`: the rise
+        of resident memory) [bytes].
     wall_time : float
         [s].
     road_blocked, obstacle_blocked : int
@@ -565,63 +566,312 @@ def build_transitions(problem: ValueProblem, progress: Progress | None = None,
         If :func:`memory_estimate` exceeds ``max_bytes`` (checked before allocating, and
         again once the free cells are known).
     """
-    p = problem
-    ncell = p.n_cells
-    check_problem_memory(p, max_bytes)
-    index_dtype = np.int32 if compact else np.int64
-    if compact and len(p.trims) * ncell >= 2**31:
-        index_dtype = np.int64
-    free = free_cells(p).ravel()
-    in_target = p.target_cells()
-    start_cells = np.flatnonzero(free & ~in_target)
-    # a free target cell: J = 0 there in every trim, so a successor whose 8 corners all
-    # read it is a target state (a path through a goal state, see ``path_targets``)
-    sinks = np.flatnonzero(free & in_target)
-    sink = int(sinks[0]) if sinks.size and p.path_targets else None
-    check_problem_memory(p, max_bytes, start_cells.size)
-    starts = p.cell_poses(start_cells)
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
-    road_blocked = obstacle_blocked = 0
-    placed, n_actions = 0, sum(len(p.actions[q]) for q in p.trims)
-    if progress is not None:
-        progress(Step("transitions", 0, n_actions))
-    for qi, q in enumerate(p.trims):
-        for ai, action in enumerate(p.actions[q]):
-            to = p.trims.index(action.to_trim)
-            # the starts in chunks: evaluate's footprint samples of all starts at once
-            # would be the solve's largest arrays
-            # (an empty first chunk: with every free cell a target there is nothing to place)
-            chunks = [(np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 8), np.int64),
-                       np.zeros((0, 3)))]
-            for lo in range(0, starts.shape[0], START_CHUNK):
-                cost, ok, end, hit = p.costs.evaluate(starts[lo:lo + START_CHUNK], action)
-                obstacle_blocked += int(np.sum(hit))
-                road_blocked += int(np.sum(~ok & ~hit))
-                keep = np.flatnonzero(ok)
-                idx, w, inside = p.corners_and_fractions(end[keep])
-                if sink is not None:
-                    through = path_meets(p.path_targets, starts[lo:lo + START_CHUNK][keep],
-                                         action)
-                    idx[through], inside = sink, inside | through
-                chunks.append((keep[inside] + lo, cost[keep[inside]], idx[inside],
-                               w[inside]))
-            keep, cost, idx, w = (np.concatenate(c) for c in zip(*chunks, strict=True))
-            parts["src"].append((qi * ncell + start_cells[keep]).astype(index_dtype))
-            parts["act"].append(np.full(keep.size, ai, np.int16))
-            parts["cost"].append(cost)
-            parts["idx"].append(offset_corners(idx, to * ncell).astype(index_dtype))
-            parts["w"].append(w)
-            placed += 1
-            if progress is not None:
-                progress(Step("transitions", placed, n_actions))
-    groups = np.r_[0, np.cumsum([a.size for a in parts["src"]])]
-    # one field at a time, each group's pieces freed once joined: no second full copy
-    joined = {k: np.concatenate(parts.pop(k)) for k in list(parts)}
-    return Transitions(
-        src=joined["src"], action=joined["act"], cost=joined["cost"], corners=joined["idx"],
-        fractions=joined["w"], groups=groups, road_blocked=road_blocked,
-        obstacle_blocked=obstacle_blocked,
-    ), free.reshape(p.indexed_area.n_columns, p.psi.size)
+    starts = Starts.of(problem, max_bytes, compact)
+    everything = np.flatnonzero(starts.placeable)
+    return starts.place(everything, progress), starts.free.reshape(
+        problem.indexed_area.n_columns, problem.psi.size)
+
+
+@dataclass
+class Starts:
+    """The states actions are placed from, and how: every free cell outside the target, in
+    every trim (a target state has J = 0 and no transitions).
+
+    Attributes
+    ----------
+    problem : ValueProblem
+    free : ndarray (n_cells,) bool
+        The cells whose footprint is on the road and clear.
+    placeable : ndarray (n_trims · n_cells,) bool
+        The states with transitions: free and outside the target.
+    sink : int or None
+        A free target cell that a path through a goal state (``path_targets``) leads to.
+    index_dtype : numpy dtype
+        Of the transitions' source and corner indices.
+    """
+
+    problem: ValueProblem
+    free: np.ndarray
+    placeable: np.ndarray
+    sink: int | None
+    index_dtype: type
+
+    @classmethod
+    def of(cls, problem: ValueProblem, max_bytes: float | None = None,
+           compact: bool = True) -> Starts:
+        """The starts of ``problem``; refused (:class:`~mplib.errors.MemoryBudgetError`)
+        where placing every action from all of them could exceed ``max_bytes``."""
+        p = problem
+        check_problem_memory(p, max_bytes)
+        index_dtype = np.int32 if compact else np.int64
+        if compact and len(p.trims) * p.n_cells >= 2**31:
+            index_dtype = np.int64
+        free = free_cells(p).ravel()
+        in_target = p.target_cells()
+        startable = free & ~in_target
+        # a free target cell: J = 0 there in every trim, so a successor whose 8 corners all
+        # read it is a target state (a path through a goal state, see ``path_targets``)
+        sinks = np.flatnonzero(free & in_target)
+        sink = int(sinks[0]) if sinks.size and p.path_targets else None
+        check_problem_memory(p, max_bytes, int(np.count_nonzero(startable)))
+        return cls(p, free, np.tile(startable, len(p.trims)), sink, index_dtype)
+
+    def place(self, states: np.ndarray, progress: Progress | None = None) -> Transitions:
+        """Place, check and price every action of each state's trim from ``states``
+        (sorted flat indices into (n_trims, n_cells), all placeable); the groups are those
+        of every (trim, action), each in the order of ``states`` (the same layout for any
+        subset of the states)."""
+        p = self.problem
+        ncell = p.n_cells
+        trim_of, cells = np.divmod(states, ncell)
+        parts: dict[str, list[np.ndarray]] = {k: [] for k in ("src", "act", "cost", "idx", "w")}
+        road_blocked = obstacle_blocked = 0
+        placed, n_actions = 0, sum(len(p.actions[q]) for q in p.trims)
+        if progress is not None:
+            progress(Step("transitions", 0, n_actions))
+        for qi, q in enumerate(p.trims):
+            start_cells = cells[trim_of == qi]
+            starts = p.cell_poses(start_cells)
+            for ai, action in enumerate(p.actions[q]):
+                to = p.trims.index(action.to_trim)
+                # the starts in chunks: evaluate's footprint samples of all starts at once
+                # would be the solve's largest arrays
+                # (an empty first chunk: there may be nothing to place from this trim)
+                chunks = [(np.zeros(0, np.int64), np.zeros(0), np.zeros((0, 8), np.int64),
+                           np.zeros((0, 3)))]
+                for lo in range(0, starts.shape[0], START_CHUNK):
+                    cost, ok, end, hit = p.costs.evaluate(starts[lo:lo + START_CHUNK], action)
+                    obstacle_blocked += int(np.sum(hit))
+                    road_blocked += int(np.sum(~ok & ~hit))
+                    keep = np.flatnonzero(ok)
+                    idx, w, inside = p.corners_and_fractions(end[keep])
+                    if self.sink is not None:
+                        through = path_meets(p.path_targets, starts[lo:lo + START_CHUNK][keep],
+                                             action)
+                        idx[through], inside = self.sink, inside | through
+                    chunks.append((keep[inside] + lo, cost[keep[inside]], idx[inside],
+                                   w[inside]))
+                keep, cost, idx, w = (np.concatenate(c) for c in zip(*chunks, strict=True))
+                parts["src"].append((qi * ncell + start_cells[keep]).astype(self.index_dtype))
+                parts["act"].append(np.full(keep.size, ai, np.int16))
+                parts["cost"].append(cost)
+                parts["idx"].append(offset_corners(idx, to * ncell).astype(self.index_dtype))
+                parts["w"].append(w)
+                placed += 1
+                if progress is not None:
+                    progress(Step("transitions", placed, n_actions))
+        groups = np.r_[0, np.cumsum([a.size for a in parts["src"]])]
+        # one field at a time, each group's pieces freed once joined: no second full copy
+        joined = {k: np.concatenate(parts.pop(k)) for k in list(parts)}
+        return Transitions(
+            src=joined["src"], action=joined["act"], cost=joined["cost"], corners=joined["idx"],
+            fractions=joined["w"], groups=groups, road_blocked=road_blocked,
+            obstacle_blocked=obstacle_blocked,
+        )
+
+
+LAZY_SHARE = 0.5
+"""Share of the placeable states beyond which :class:`LazyStarts` places all the rest at
+once: past it, placing lazily saves at most as much again, and each placement round costs a
+call per action."""
+PREDECESSOR_SLACK_CELLS = 1e-6
+"""Slack η [grid cells] of :class:`Predecessors`' position offsets: far above the rounding
+of a successor's grid coordinate (~10⁻¹¹ cells), far below a cell."""
+PREDECESSOR_CHUNK = 16384
+"""States whose possible readers :meth:`Predecessors.readers` expands at once."""
+
+
+@dataclass(frozen=True)
+class Predecessors:
+    """Which states may read a state (a superset): the grid is regular, so from a node
+    (i, j, k) in trim q an action's successor lies at a fixed offset, and its corners at
+    (i + Δi, j + Δj, k′), with k′ exact (the successor's heading does not depend on the
+    node) and Δi, Δj each one of two (three where the offset is within
+    :data:`PREDECESSOR_SLACK_CELLS` of a whole cell, which covers the rounding).
+
+    Attributes
+    ----------
+    start : ndarray (n_trims · npsi + 1,)
+        CSR over the keys q′ · npsi + k′ of a corner's trim and heading: the entries of key
+        c are ``start[c]:start[c + 1]``.
+    trim, heading, di, dj : ndarray
+        Per entry: the source's trim and heading, and the corner's offset from the source's
+        node.
+    """
+
+    start: np.ndarray
+    trim: np.ndarray
+    heading: np.ndarray
+    di: np.ndarray
+    dj: np.ndarray
+
+    @classmethod
+    def of(cls, problem: ValueProblem) -> Predecessors:
+        """The table of ``problem``'s actions (feasibility aside)."""
+        p = problem
+        npsi = p.psi.size
+        origin, inv_step, last_cell, _ = p._grid_constants
+        nodes = np.c_[np.full(npsi, p.x[0]), np.full(npsi, p.y[0]), p.psi]
+        heads = np.arange(npsi)
+        keys, trims, headings, dis, djs = [], [], [], [], []
+        for qi, q in enumerate(p.trims):
+            for action in p.actions[q]:
+                to = p.trims.index(action.to_trim)
+                end = place_path(nodes, action.path[-1:])[:, 0]
+                end[:, 2] = wrap_angle(end[:, 2])  # as CostModel.evaluate returns it
+                g = np.subtract(end.T, origin, order="C")  # as corners_and_fractions
+                g *= inv_step
+                g[2] %= npsi
+                k0 = np.minimum(np.maximum(np.floor(g[2]), 0), last_cell[2]).astype(np.int64)
+                # per heading, the offsets lo … hi + 1 on each axis (2 or 3 of them)
+                lo = np.floor(g[:2] - PREDECESSOR_SLACK_CELLS).astype(np.int64)
+                hi = np.floor(g[:2] + PREDECESSOR_SLACK_CELLS).astype(np.int64)
+                step = np.arange(3)
+                di = lo[0][:, None, None, None] + step[None, :, None, None]
+                dj = lo[1][:, None, None, None] + step[None, None, :, None]
+                dk = np.arange(2)[None, None, None, :]
+                shape = (npsi, 3, 3, 2)
+                valid = np.broadcast_to((di <= hi[0][:, None, None, None] + 1)
+                                        & (dj <= hi[1][:, None, None, None] + 1), shape)
+                keys.append(np.broadcast_to(to * npsi + (k0[:, None, None, None] + dk) % npsi,
+                                            shape)[valid])
+                trims.append(np.full(int(np.count_nonzero(valid)), qi))
+                headings.append(np.broadcast_to(heads[:, None, None, None], shape)[valid])
+                dis.append(np.broadcast_to(di, shape)[valid])
+                djs.append(np.broadcast_to(dj, shape)[valid])
+        if not keys:
+            empty = np.zeros(0, np.int64)
+            return cls(np.zeros(len(p.trims) * npsi + 1, np.int64), empty, empty, empty, empty)
+        key = np.concatenate(keys)
+        order = np.argsort(key, kind="stable")
+        start = np.r_[0, np.cumsum(np.bincount(key, minlength=len(p.trims) * npsi))]
+        return cls(start, *(np.concatenate(a)[order] for a in (trims, headings, dis, djs)))
+
+    def readers(self, problem: ValueProblem, states: np.ndarray) -> np.ndarray:
+        """The states (flat, repeats possible) from which an action may have a successor
+        with a corner at one of ``states`` (flat indices into (n_trims, n_cells))."""
+        p = problem
+        npsi, ncell = p.psi.size, p.n_cells
+        columns = p.indexed_area.columns
+        ci, cj = p.indexed_area.ij
+        out = [np.zeros(0, np.int64)]
+        for lo in range(0, states.size, PREDECESSOR_CHUNK):
+            q, cell = np.divmod(states[lo:lo + PREDECESSOR_CHUNK], ncell)
+            column, k = np.divmod(cell, npsi)
+            first = self.start[q * npsi + k]
+            counts = self.start[q * npsi + k + 1] - first
+            entry = _ranges(first, counts)
+            member = np.repeat(np.arange(q.size), counts)
+            i = ci[column[member]] - self.di[entry]
+            j = cj[column[member]] - self.dj[entry]
+            on = (i >= 0) & (i < columns.shape[0]) & (j >= 0) & (j < columns.shape[1])
+            entry, column = entry[on], columns[i[on], j[on]].astype(np.int64)
+            indexed = column >= 0
+            entry, column = entry[indexed], column[indexed]
+            out.append(self.trim[entry] * ncell + column * npsi + self.heading[entry])
+        return np.concatenate(out)
+
+
+class LazyStarts:
+    """Places a state's actions only once a successor of it may read a state that has just
+    become reachable (``method="lazy"`` of :func:`solve`).
+
+    Value iteration from J = ∞ makes a state finite only through a transition with a
+    corner that became finite the sweep before (a total stays ∞ while all its corners are),
+    so a state's transitions, placed at the first sweep after one of its corners became
+    finite, give the totals and minima that placing them all before the first sweep gives:
+    the same sweeps, J and best actions bit for bit, and a state no reachable state leads
+    to is never placed (J = ∞ there either way). The first round places the readers of the
+    target states (and, with ``path_targets``, every state within a path's reach of a goal
+    box). Once the states placed and to place exceed :data:`LAZY_SHARE` of all, the rest is
+    placed at once.
+    """
+
+    def __init__(self, problem: ValueProblem, starts: Starts,
+                 progress: Progress | None = None) -> None:
+        self.problem, self.starts, self.progress = problem, starts, progress
+        self.predecessors = Predecessors.of(problem)
+        self.placed = np.zeros(starts.placeable.size, bool)
+        self.n_placeable = int(np.count_nonzero(starts.placeable))
+        self.n_placed = 0
+        self.seconds = 0.0
+
+    def first(self, targets: np.ndarray) -> Transitions | None:
+        """The transitions of the readers of the states ``targets`` (J = 0), and of the
+        states a path from which may pass through a goal state."""
+        wanted = [self.predecessors.readers(self.problem, targets)]
+        if self.starts.sink is not None:
+            through = self._through_goals()
+            if through is None:  # about everything: place it all
+                return self._place(np.flatnonzero(self.starts.placeable))
+            wanted.append(through)
+        return self._place(np.concatenate(wanted))
+
+    def _through_goals(self) -> np.ndarray | None:
+        """The states (flat, repeats possible) from which an action's path may pass
+        through a goal state (a superset of :func:`path_meets`): a sample of it, placed at
+        the state's node, in the goal's box (within :data:`PREDECESSOR_SLACK_CELLS` of a
+        cell) with its heading (exact: a sample's heading does not depend on the node) in
+        the goal's interval; None where they would be more than all the placeable states."""
+        p = self.problem
+        npsi, ncell = p.psi.size, p.n_cells
+        columns = p.indexed_area.columns
+        steps = (p.x[1] - p.x[0], p.y[1] - p.y[0])
+        nodes = np.c_[np.zeros((npsi, 2)), p.psi]
+        eta = PREDECESSOR_SLACK_CELLS
+        out, count = [np.zeros(0, np.int64)], 0
+        for qi, q in enumerate(p.trims):
+            for action in p.actions[q]:
+                rel = compose(nodes[:, None, :], action.path[None, :, :])  # (npsi, S, 3)
+                for goal in p.path_targets:
+                    k, sample = np.nonzero(goal.heading(rel[..., 2]))
+                    ranges = []
+                    for axis, (grid, box) in enumerate(((p.x, goal.x), (p.y, goal.y))):
+                        shift = grid[0] + rel[k, sample, axis]
+                        lo = np.ceil((box[0] - shift) / steps[axis] - eta).astype(np.int64)
+                        hi = np.floor((box[1] - shift) / steps[axis] + eta).astype(np.int64)
+                        lo, hi = np.maximum(lo, 0), np.minimum(hi, grid.size - 1)
+                        ranges.append((lo, np.maximum(hi - lo + 1, 0)))
+                    (i0, ni), (j0, nj) = ranges
+                    count += int(np.sum(ni * nj))
+                    if count > self.n_placeable:
+                        return None
+                    # every node of each rectangle: its i, then its j
+                    i = _ranges(i0, ni)
+                    rect = np.repeat(np.arange(k.size), ni)
+                    j = _ranges(j0[rect], nj[rect])
+                    rect, i = np.repeat(rect, nj[rect]), np.repeat(i, nj[rect])
+                    column = columns[i, j].astype(np.int64)
+                    on = column >= 0
+                    out.append(qi * ncell + column[on] * npsi + k[rect[on]])
+        return np.concatenate(out)
+
+    def after(self, reached: np.ndarray) -> Transitions | None:
+        """The transitions of the states not placed yet that may read one of the states
+        ``reached`` (those that became finite in the last sweep); None if there are none."""
+        if self.n_placed == self.n_placeable or reached.size == 0:
+            return None
+        return self._place(self.predecessors.readers(self.problem, reached))
+
+    def _place(self, wanted: np.ndarray) -> Transitions | None:
+        clock = time.perf_counter()
+        mask = np.zeros(self.placed.size, bool)
+        mask[wanted] = True
+        mask &= self.starts.placeable & ~self.placed
+        if self.n_placed + int(np.count_nonzero(mask)) > LAZY_SHARE * self.n_placeable:
+            mask = self.starts.placeable & ~self.placed
+        states = np.flatnonzero(mask)
+        if states.size == 0:
+            self.seconds += time.perf_counter() - clock
+            return None
+        self.placed[states] = True
+        self.n_placed += states.size
+        tr = self.starts.place(states)
+        self.seconds += time.perf_counter() - clock
+        if self.progress is not None:
+            self.progress(Step("transitions", self.n_placed, self.n_placeable,
+                               note="states placed (only those a reachable state may need)"))
+        return tr
 
 
 def interpolate(J_flat: np.ndarray, corners: np.ndarray, weights: np.ndarray,
@@ -645,13 +895,13 @@ def _weighted(values: np.ndarray, finite: np.ndarray, weights: np.ndarray, min_w
     return np.where(wsum >= min_weight, val / np.maximum(wsum, min_weight), np.inf)
 
 
-METHODS = ("changed", "jacobi")
+METHODS = ("lazy", "changed", "jacobi")
 """Value-iteration variants of :func:`solve`."""
 
 
 def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 1000,
           progress: Progress | None = None, transitions: Transitions | None = None,
-          max_memory_bytes: float | None = None, method: str = "changed",
+          max_memory_bytes: float | None = None, method: str = "lazy",
           compact: bool = True) -> ValueFunction:
     r"""Value iteration for eq. 13.
 
@@ -669,11 +919,15 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     max_memory_bytes : float, optional
         Refuse (:class:`~mplib.errors.MemoryBudgetError`, before allocating) a grid whose
         :func:`memory_estimate` of the indexed states exceeds this.
-    method : {"changed", "jacobi"}
+    method : {"lazy", "changed", "jacobi"}
         ``jacobi`` re-evaluates every transition in every sweep (the reference).
         ``changed`` gives the same sweeps but re-evaluates only the transitions that read a
         state whose value changed in the previous sweep, and the minimum only at their
         sources (:class:`SweepIndex`): the others would give the same numbers again.
+        ``lazy`` sweeps as ``changed`` does and, unless ``transitions`` are given, places a
+        state's actions only once one of them may read a state that has just become
+        reachable (:class:`LazyStarts`): the same sweeps, J and best actions, without
+        placing the actions of states that can never reach the target.
     compact : bool
         Build the transitions with int32 indices (see :class:`Transitions`); False: int64,
         the reference layout.
@@ -685,19 +939,11 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
-    tracing = not tracemalloc.is_tracing()
-    if tracing:
-        tracemalloc.start()
-    tracemalloc.reset_peak()
-    base = tracemalloc.get_traced_memory()[0]
-    try:
+    with PeakMemory() as peak:
         value = _solve(problem, tol, max_iterations, progress, transitions, max_memory_bytes,
                        method, compact)
-        value.memory_bytes = tracemalloc.get_traced_memory()[1] - base
-        return value
-    finally:
-        if tracing:
-            tracemalloc.stop()
+    value.memory_bytes = peak.bytes
+    return value
 
 
 def _group_minimum(tr: Transitions, total: np.ndarray, src: np.ndarray, size: int
@@ -837,61 +1083,107 @@ class SweepIndex:
                                    np.cumsum(counts) - counts)
 
 
+@dataclass
+class _Batch:
+    """Transitions swept together: a source's transitions are all in one batch, so its
+    minimum is its batch's (``method="lazy"`` adds a batch per placement round)."""
+
+    tr: Transitions
+    sources: np.ndarray     # the states its transitions start from, sorted
+    src: np.ndarray         # each transition's position in ``sources`` (int32)
+    index: SweepIndex | None
+    total: np.ndarray       # each transition's cost + J at its successor
+    sweeps: int = 0         # sweeps done with it
+
+    @classmethod
+    def of(cls, tr: Transitions, method: str) -> _Batch:
+        sources, src = np.unique(tr.src, return_inverse=True)
+        src = src.astype(np.int32)
+        index = None if method == "jacobi" else SweepIndex.build(src, sources.size)
+        return cls(tr, sources, src, index, np.full(tr.src.size, np.inf))
+
+    def sweep(self, values: np.ndarray, finite: np.ndarray, moved: np.ndarray, n_states: int,
+              min_weight: float) -> tuple[np.ndarray, np.ndarray]:
+        """One sweep from J as ``values`` and ``finite`` (see :func:`_update_totals`), the
+        states ``moved`` having changed in the last one: the sources swept and their new
+        values."""
+        tr, index = self.tr, self.index
+        if index is None:  # jacobi: every transition, every source
+            _update_totals(self.total, tr, values, finite, np.arange(tr.src.size), min_weight)
+            at = np.arange(self.sources.size)
+            new = _group_minimum(tr, self.total, self.src, self.sources.size)[0]
+        elif self.sweeps == 0:
+            _update_totals(self.total, tr, values, finite, np.arange(tr.src.size), min_weight)
+            at = np.arange(self.sources.size)
+            new = index.minimum(self.total, at)
+        else:
+            # the transitions with a changed corner, and the minimum only where they start:
+            # the other totals and minima would repeat their numbers (same sweeps as jacobi)
+            if index.readers is None and self.sweeps >= READERS_AFTER_SWEEPS:
+                index = self.index = index.with_readers(tr, n_states)
+            which = index.reading(tr, moved, n_states)
+            _update_totals(self.total, tr, values, finite, which, min_weight)
+            hit = np.zeros(self.sources.size, bool)
+            hit[self.src[which]] = True
+            at = np.flatnonzero(hit)
+            new = index.minimum(self.total, at)
+        self.sweeps += 1
+        return self.sources[at], new
+
+    def best_actions(self, values: np.ndarray, finite: np.ndarray, moved: np.ndarray,
+                     n_states: int, min_weight: float) -> np.ndarray:
+        """The best action of each source at the final J, the first in list order on a
+        tie: only the totals reading the last changes are stale."""
+        tr = self.tr
+        _update_totals(self.total, tr, values, finite, np.arange(tr.src.size)
+                       if self.index is None else self.index.reading(tr, moved, n_states),
+                       min_weight)
+        return _group_minimum(tr, self.total, self.src, self.sources.size)[1]
+
+
 def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Progress | None,
            transitions: Transitions | None, max_memory_bytes: float | None,
            method: str, compact: bool) -> ValueFunction:
     t0 = time.perf_counter()
     nq, _, npsi = problem.state_shape
-    if transitions is None:
-        transitions, free = build_transitions(problem, progress, max_memory_bytes, compact)
-    else:
+    lazy = None
+    if transitions is not None:
         free = free_cells(problem)
-    tr = transitions
-    t_sweeps = time.perf_counter()
+    elif method == "lazy":
+        starts = Starts.of(problem, max_memory_bytes, compact)
+        free = starts.free.reshape(problem.indexed_area.n_columns, npsi)
+        lazy = LazyStarts(problem, starts, progress)
+    else:
+        transitions, free = build_transitions(problem, progress, max_memory_bytes, compact)
+    placing = time.perf_counter() - t0
     mw = problem.min_reachable_weight
     J = np.full(nq * problem.n_cells, np.inf)
     target = np.tile(problem.target_cells() & free.ravel(), nq)
     J[target] = 0.0
-    # only the sources' values change (targets have no transitions): sweep over them alone
-    sources, src = np.unique(tr.src, return_inverse=True)
-    src = src.astype(np.int32)
     values, finite = np.r_[np.where(np.isfinite(J), J, 0.0), 0.0], np.r_[np.isfinite(J), False]
-    total = np.full(tr.src.size, np.inf)
+    first = transitions if lazy is None else lazy.first(np.flatnonzero(target))
+    batches = [] if first is None else [_Batch.of(first, method)]
     residual, iterations, grew, converged = np.inf, 0, 0, False
-    everything = np.arange(tr.src.size)
-    index = SweepIndex.build(src, sources.size) if method == "changed" else None
-    # the positions (among the sources) whose value changed in the last sweep
-    moved = np.zeros(0, np.int64)
+    # the states whose value changed in the last sweep, and those of them that became finite
+    moved = reached = np.zeros(0, np.int64)
     while iterations < max_iterations:
-        if index is None:  # jacobi: every transition, every source
-            _update_totals(total, tr, values, finite, everything, mw)
-            at = np.arange(sources.size)
-            new, _ = _group_minimum(tr, total, src, sources.size)
-        elif iterations == 0:
-            _update_totals(total, tr, values, finite, everything, mw)
-            at = np.arange(sources.size)
-            new = index.minimum(total, at)
-        else:
-            # the transitions with a changed corner, and the minimum only where they start:
-            # the other totals and minima would repeat their numbers (same sweeps as jacobi)
-            if index.readers is None and iterations >= READERS_AFTER_SWEEPS:
-                index = index.with_readers(tr, J.size)
-            which = index.reading(tr, sources[moved], J.size)
-            _update_totals(total, tr, values, finite, which, mw)
-            hit = np.zeros(sources.size, bool)
-            hit[src[which]] = True
-            at = np.flatnonzero(hit)
-            new = index.minimum(total, at)
+        if lazy is not None and iterations > 0:
+            more = lazy.after(reached)
+            if more is not None:
+                batches.append(_Batch.of(more, method))
+        swept = [b.sweep(values, finite, moved, J.size, mw) for b in batches]
+        states = np.concatenate([np.zeros(0, np.int64), *(s for s, _ in swept)])
+        new = np.concatenate([np.zeros(0), *(v for _, v in swept)])
         iterations += 1
-        old = J[sources[at]]
+        old = J[states]
         new_finite, old_finite = np.isfinite(new), np.isfinite(old)
         both = new_finite & old_finite
         residual = float(np.max(np.abs(new[both] - old[both]), initial=0.0))
         grew = int(np.count_nonzero(new_finite & ~old_finite))
-        moved = at[new != old]
-        J[sources[at]] = new
-        finite[sources[at]] = new_finite
-        values[sources[at]] = np.where(new_finite, new, 0.0)
+        moved, reached = states[new != old], states[new_finite & ~old_finite]
+        J[states] = new
+        finite[states] = new_finite
+        values[states] = np.where(new_finite, new, 0.0)
         if progress is not None:
             progress(Step("sweeps", iterations))
         if residual <= tol and grew == 0:
@@ -905,12 +1197,11 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
             f"stopped at max_iterations = {max_iterations} without converging (largest "
             f"change {residual:.3g}, tol {tol:g}; {grew} states newly reachable in the last "
             "sweep)")
-    # the best actions from totals at the final J: only those reading the last changes are
-    # stale
-    _update_totals(total, tr, values, finite, everything if index is None
-                   else index.reading(tr, sources[moved], J.size), mw)
+    if lazy is not None:
+        placing += lazy.seconds
     best_action = np.full(J.size, -1, np.int16)
-    best_action[sources] = _group_minimum(tr, total, src, sources.size)[1]
+    for b in batches:
+        best_action[b.sources] = b.best_actions(values, finite, moved, J.size, mw)
     n_free = int(np.count_nonzero(free))
     reachable = float(np.sum(np.isfinite(J).reshape(nq, -1) & free.ravel()) / max(1, nq * n_free))
     box_cells = problem.x.size * problem.y.size * npsi
@@ -921,7 +1212,7 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
         iterations=iterations, residual=residual, converged=converged, status=status,
         message=message, reachable_fraction=reachable,
         free_fraction=n_free / box_cells, memory_bytes=0,
-        wall_time=t_end - t0, road_blocked=tr.road_blocked,
-        obstacle_blocked=tr.obstacle_blocked,
-        stage_times={"transitions": t_sweeps - t0, "sweeps": t_end - t_sweeps},
+        wall_time=t_end - t0, road_blocked=sum(b.tr.road_blocked for b in batches),
+        obstacle_blocked=sum(b.tr.obstacle_blocked for b in batches),
+        stage_times={"transitions": placing, "sweeps": t_end - t0 - placing},
     )
