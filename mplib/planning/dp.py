@@ -54,8 +54,9 @@ Memory
 from __future__ import annotations
 
 import functools
+import itertools
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -747,14 +748,14 @@ class Predecessors:
         start = np.r_[0, np.cumsum(np.bincount(key, minlength=len(p.trims) * npsi))]
         return cls(start, *(np.concatenate(a)[order] for a in (trims, headings, dis, djs)))
 
-    def readers(self, problem: ValueProblem, states: np.ndarray) -> np.ndarray:
+    def readers(self, problem: ValueProblem, states: np.ndarray) -> Iterator[np.ndarray]:
         """The states (flat, repeats possible) from which an action may have a successor
-        with a corner at one of ``states`` (flat indices into (n_trims, n_cells))."""
+        with a corner at one of ``states`` (flat indices into (n_trims, n_cells)), for
+        :data:`PREDECESSOR_CHUNK` of them at a time."""
         p = problem
         npsi, ncell = p.psi.size, p.n_cells
         columns = p.indexed_area.columns
         ci, cj = p.indexed_area.ij
-        out = [np.zeros(0, np.int64)]
         for lo in range(0, states.size, PREDECESSOR_CHUNK):
             q, cell = np.divmod(states[lo:lo + PREDECESSOR_CHUNK], ncell)
             column, k = np.divmod(cell, npsi)
@@ -768,8 +769,7 @@ class Predecessors:
             entry, column = entry[on], columns[i[on], j[on]].astype(np.int64)
             indexed = column >= 0
             entry, column = entry[indexed], column[indexed]
-            out.append(self.trim[entry] * ncell + column * npsi + self.heading[entry])
-        return np.concatenate(out)
+            yield self.trim[entry] * ncell + column * npsi + self.heading[entry]
 
 
 class LazyStarts:
@@ -792,6 +792,7 @@ class LazyStarts:
         self.problem, self.starts, self.progress = problem, starts, progress
         self.predecessors = Predecessors.of(problem)
         self.placed = np.zeros(starts.placeable.size, bool)
+        self._wanted = np.zeros(starts.placeable.size, bool)  # a round's, cleared after it
         self.n_placeable = int(np.count_nonzero(starts.placeable))
         self.n_placed = 0
         self.seconds = 0.0
@@ -799,13 +800,15 @@ class LazyStarts:
     def first(self, targets: np.ndarray) -> Transitions | None:
         """The transitions of the readers of the states ``targets`` (J = 0), and of the
         states a path from which may pass through a goal state."""
-        wanted = [self.predecessors.readers(self.problem, targets)]
+        if targets.size > self.n_placeable:  # expanding their readers would cost more
+            return self._place([np.flatnonzero(self.starts.placeable)])
+        wanted = self.predecessors.readers(self.problem, targets)
         if self.starts.sink is not None:
             through = self._through_goals()
             if through is None:  # about everything: place it all
-                return self._place(np.flatnonzero(self.starts.placeable))
-            wanted.append(through)
-        return self._place(np.concatenate(wanted))
+                return self._place([np.flatnonzero(self.starts.placeable)])
+            wanted = itertools.chain(wanted, [through])
+        return self._place(wanted)
 
     def _through_goals(self) -> np.ndarray | None:
         """The states (flat, repeats possible) from which an action's path may pass
@@ -853,24 +856,33 @@ class LazyStarts:
             return None
         return self._place(self.predecessors.readers(self.problem, reached))
 
-    def _place(self, wanted: np.ndarray) -> Transitions | None:
+    def _place(self, wanted: Iterable[np.ndarray]) -> Transitions | None:
+        """Place the placeable states not placed yet among ``wanted`` (chunks of flat
+        state indices, repeats possible), or all the rest once they pass
+        :data:`LAZY_SHARE` of all."""
         clock = time.perf_counter()
-        mask = np.zeros(self.placed.size, bool)
-        mask[wanted] = True
-        mask &= self.starts.placeable & ~self.placed
-        if self.n_placed + int(np.count_nonzero(mask)) > LAZY_SHARE * self.n_placeable:
-            mask = self.starts.placeable & ~self.placed
+        placeable, placed, mask = self.starts.placeable, self.placed, self._wanted
+        limit = LAZY_SHARE * self.n_placeable - self.n_placed
+        count = 0
+        for chunk in wanted:
+            chunk = np.unique(chunk[placeable[chunk] & ~placed[chunk] & ~mask[chunk]])
+            mask[chunk] = True
+            count += chunk.size
+            if count > limit:
+                mask[:] = placeable & ~placed
+                break
         states = np.flatnonzero(mask)
-        if states.size == 0:
-            self.seconds += time.perf_counter() - clock
-            return None
-        self.placed[states] = True
-        self.n_placed += states.size
-        tr = self.starts.place(states)
+        mask[states] = False
+        tr = None
+        if states.size:
+            placed[states] = True
+            self.n_placed += states.size
+            tr = self.starts.place(states)
+            if self.progress is not None:
+                self.progress(Step("transitions", self.n_placed, self.n_placeable,
+                                   note="states placed (only those a reachable state may "
+                                   "need)"))
         self.seconds += time.perf_counter() - clock
-        if self.progress is not None:
-            self.progress(Step("transitions", self.n_placed, self.n_placeable,
-                               note="states placed (only those a reachable state may need)"))
         return tr
 
 
