@@ -393,6 +393,85 @@ def test_sweeps_through_the_index_are_jacobi_on_a_commonroad_problem(
     assert sum(evaluated[1:-1]) < 0.5 * (changed.iterations - 1) * tr.src.size
 
 
+def test_every_corner_of_a_placed_action_is_read_by_its_predecessors(lanker_transitions):
+    """Issue 20 (lazy placement): :class:`~mplib.planning.dp.Predecessors` finds the states
+    an action may read from, from the grid's offsets alone; every corner of every placed
+    transition must list the transition's source among its possible readers, or a state
+    would be placed too late and the sweeps would no longer be Jacobi's."""
+    from mplib.planning.dp import Predecessors
+
+    problem, tr = lanker_transitions
+    predecessors = Predecessors.of(problem)
+    # (not the paths through a goal, whose 8 corners are the sink: the next test's)
+    through = (tr.corners == tr.corners[:, :1]).all(axis=1)
+    assert 0 < through.sum() < tr.src.size
+    pick = np.random.default_rng(3).choice(np.flatnonzero(~through), 1000, replace=False)
+    weights = tr.weights
+    for t in pick:
+        for corner in tr.corners[t][(tr.corners[t] >= 0) & (weights[t] != 0)]:
+            readers = np.concatenate(list(predecessors.readers(problem, np.array([corner]))))
+            assert tr.src[t] in readers
+    # and not everything: a corner's readers are a few dozen of the states
+    one = np.concatenate(list(predecessors.readers(problem, tr.corners[pick[:1], 0])))
+    assert 0 < np.unique(one).size < 0.01 * len(problem.trims) * problem.n_cells
+
+
+def test_every_path_through_a_goal_starts_at_a_state_placed_first(lanker_transitions):
+    """A transition through a goal state (``path_targets``) reads the target at once, so
+    its source must be in the first placement round: the box-and-heading superset of
+    :meth:`LazyStarts._through_goals` holds every start that :func:`dp.path_meets` finds."""
+    from mplib.planning import dp
+
+    problem, _ = lanker_transitions
+    starts = dp.Starts.of(problem)
+    assert problem.path_targets and starts.sink is not None
+    through = dp.LazyStarts(problem, starts)._through_goals()
+    assert through is not None
+    first = np.zeros(starts.placeable.size, bool)
+    first[through] = True
+    states = np.flatnonzero(starts.placeable)
+    poses = problem.cell_poses(states % problem.n_cells)
+    met = np.zeros(starts.placeable.size, bool)
+    for qi, q in enumerate(problem.trims):
+        mine = states // problem.n_cells == qi
+        for action in problem.actions[q]:
+            met[states[mine][dp.path_meets(problem.path_targets, poses[mine], action)]] = True
+    assert met.any() and not (met & ~first).any()
+    assert np.count_nonzero(first & starts.placeable) < 0.5 * states.size
+
+
+@pytest.mark.parametrize("share", [0.0, 0.5, 2.0])
+def test_lazy_placement_gives_jacobi_and_places_only_what_the_sweeps_need(
+        lanker_transitions, lanker_jacobi, share, monkeypatch):
+    """Issue 20: ``method="lazy"`` places a state's actions only once a successor of it
+    may read a state that has just become finite: the same sweeps, J and best actions as
+    Jacobi on every transition, whether it places all the rest at once early (share 0),
+    at the default share, or never (2.0: placing round by round to the end)."""
+    from mplib.planning import dp
+
+    problem, tr = lanker_transitions
+    placed = []
+    place = dp.Starts.place
+
+    def counted(self, states, progress=None):
+        placed.append(states.size)
+        return place(self, states, progress)
+
+    monkeypatch.setattr(dp.Starts, "place", counted)
+    monkeypatch.setattr(dp, "LAZY_SHARE", share)
+    lazy = dp.solve(problem)
+    jacobi = lanker_jacobi
+    assert lazy.iterations == jacobi.iterations and lazy.residual == jacobi.residual
+    assert np.array_equal(lazy.J, jacobi.J)
+    assert np.array_equal(lazy.best_action, jacobi.best_action)
+    assert lazy.reachable_fraction == jacobi.reachable_fraction
+    n_placeable = int(np.count_nonzero(dp.Starts.of(problem).placeable))
+    if share == 0.0:
+        assert placed == [n_placeable]
+    if share == 2.0:
+        assert len(placed) > 2 and sum(placed) < n_placeable
+
+
 def _road_only_and_whole(reach: float):
     """The fields of an area road with obstacles and a reference on a box reaching far off
     the road (the tiles a lanelet network's box holds), measured only within ``reach`` of
