@@ -11,7 +11,7 @@
 
 For each: the bounding-box states and their memory estimate (:func:`memory_estimate` of the
 box layout, a lower bound, never allocated), the indexed states and their estimate, the
-measured peak of the solve (tracemalloc, as solve-dp), the 0.2 m field rasters (their bytes
+measured peak of the solve (as solve-dp measures it), the 0.2 m field rasters (their bytes
 and the measured peak of building the problem: rasters, area, target check) and the solve
 time; medians over ``--runs``. Command: ``.venv/bin/python bench/bench_dp_area.py [--runs N]
 [--only NAME]``.

@@ -94,8 +94,8 @@ def solve_task(xml: str, library: str, planning_problem: int | None, settings: d
         ``reason``, ``solution`` (None if none was written), the checker's parts
         (:data:`CHECK_KEYS`), ``value_function`` (``solved`` or ``cached``), the seconds of
         each stage (``<stage>_s``), ``total_s`` and ``solve_dp_peak_mib``: the peak memory
-        the value-function solve allocated, measured (tracemalloc) [MiB]; None where it
-        did not run (a value function already stored, or a refusal before it).
+        the value-function solve took, measured (:class:`mplib.memory.PeakMemory`) [MiB];
+        None where it did not run (a value function already stored, or a refusal before it).
     """
     row = _row(xml, planning_problem, "refused")
     t0 = time.perf_counter()

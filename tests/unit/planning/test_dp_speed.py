@@ -449,7 +449,7 @@ def test_lazy_placement_gives_jacobi_and_places_only_what_the_sweeps_need(
     at the default share, or never (2.0: placing round by round to the end)."""
     from mplib.planning import dp
 
-    problem, tr = lanker_transitions
+    problem, _ = lanker_transitions
     placed = []
     place = dp.Starts.place
 
