@@ -11,8 +11,9 @@ and actions are built once, outside the timing. Peak memory is the solve's
 (``ValueFunction.memory_bytes``, :class:`mplib.memory.PeakMemory`). The ratio reference ÷
 default is taken per run, so that the load of the shared machine cancels. ``--src DIR``
 adds a third solve per run: the default solve of another checkout's ``mplib`` (e.g.
-``git archive <commit> mplib | tar -x -C DIR``), in a new interpreter on the same problem. Then J at the start on three grids (1 m/10°,
-0.75 m/7.5°, 0.5 m/5°) shows its convergence with refinement.
+``git archive <commit> mplib | tar -x -C DIR``), in a new interpreter on the same problem.
+Then J at the start on three grids (1 m/10°, 0.75 m/7.5°, 0.5 m/5°) shows its convergence
+with refinement.
 """
 
 from __future__ import annotations
