@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,26 +40,16 @@ from mplib.library.writer import drop_value_function_files
 from mplib.planning.dp import ValueFunction, ValueProblem
 from mplib.planning.dp import solve as dp_solve
 from mplib.planning.problem import is_static, value_problem
-from mplib.primitives.maneuvers import (
-    LoadedManeuversConfig,
-    ManeuverOptimizer,
-    ManeuverResult,
-    Trim,
-    check_endpoints,
-    clothoid_data,
-    load_maneuvers_config,
-)
-from mplib.primitives.trims import (
-    LoadedTrimsConfig,
-    TrimResult,
-    load_trims_config,
-    solve_trims,
-)
 from mplib.progress import Progress, Step
 from mplib.resources import library_file, working_library
 from mplib.scenario.load import LoadedScenario, load_scenario
-from mplib.vehicle.model import VehicleModel
 from mplib.vehicle.params import LoadedConfig, LoadedVehicle, load_vehicle
+
+if TYPE_CHECKING:  # imported where they run: CasADi and SciPy's optimisers cost ~0.7 s to
+    # import, which solve-dp and plan (numpy and h5py only) need not pay
+    from mplib.primitives.maneuvers import LoadedManeuversConfig, ManeuverResult
+    from mplib.primitives.trims import LoadedTrimsConfig, TrimResult
+    from mplib.vehicle.model import VehicleModel
 
 
 def trim_record(result: TrimResult) -> TrimRecord:
@@ -124,6 +114,9 @@ def build_trims(config: str | Path | LoadedTrimsConfig, out: str | Path | None,
     ------
     ConfigError, SolveError, LibraryError, WriteRefused
     """
+    from mplib.primitives.trims import load_trims_config, solve_trims
+    from mplib.vehicle.model import VehicleModel
+
     loaded = config if isinstance(config, LoadedConfig) else load_trims_config(config)
     path = None
     if out is not None:
@@ -231,6 +224,15 @@ def build_maneuvers(config: str | Path, library: str | Path, *, keep_going: bool
     WriteRefused
         The new primitives would invalidate value functions and ``overwrite`` is false.
     """
+    from mplib.primitives.maneuvers import (
+        ManeuverOptimizer,
+        Trim,
+        check_endpoints,
+        clothoid_data,
+        load_maneuvers_config,
+    )
+    from mplib.vehicle.model import VehicleModel
+
     loaded = load_maneuvers_config(config)
     files = working_library(library_file(library))
     lib = read_library(files.read)

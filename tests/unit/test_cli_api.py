@@ -126,3 +126,17 @@ def test_nav2_targets_one_file_per_library_or_per_member(tmp_path):
             nav2_targets(str(index), out, **bad)
     with pytest.raises(ConfigError, match="expected a folder"):
         nav2_targets(str(index), tmp_path / "x.json")
+
+
+def test_the_value_function_pipeline_imports_no_optimiser():
+    """Issue 20: ``mplib solve-dp`` paid ~0.7 s to import CasADi and SciPy's optimisers,
+    which only the trims and maneuvers builds use; the pipeline imports them where those
+    run."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from mplib.pipeline import solve_dp, build_trims, build_maneuvers; "
+            "print([m for m in ('casadi', 'scipy.optimize') if m in sys.modules])")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True)
+    assert result.stdout.strip() == "[]"
