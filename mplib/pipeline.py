@@ -334,6 +334,7 @@ class DPBuild:
                           "y": [float(p.y[0]), float(p.y[-1]), float(p.y[1] - p.y[0])],
                           "psi_step_deg": 360.0 / p.psi.size},
             "trims": p.trims, "actions": sum(len(p.actions[q]) for q in p.trims),
+            "states_placed": v.states_placed, "states_placeable": v.states_placeable,
             "iterations": v.iterations, "residual": v.residual,
             "converged": v.converged, "status": v.status,
             "free_fraction": v.free_fraction, "reachable_fraction": v.reachable_fraction,
@@ -473,20 +474,29 @@ class _CountedOn:
     the earlier solves, its total the sum of theirs."""
 
     def __init__(self, progress: Progress, solves: int) -> None:
-        self.progress, self.solves = progress, solves
+        self.progress, self.solves, self.solved = progress, solves, 0
         self.base: dict[str, int] = {}
         self.last: dict[str, int] = {}
+        self.base_total: dict[str, int] = {}
+        self.last_total: dict[str, int] = {}
 
     def __call__(self, step: Step, /) -> None:
         self.last[step.stage] = step.done
-        total = None if step.total is None else step.total * self.solves
+        total = None
+        if step.total is not None:  # the earlier solves' totals, this one's for the rest
+            self.last_total[step.stage] = step.total
+            total = self.base_total.get(step.stage, 0) + step.total * (self.solves
+                                                                      - self.solved)
         self.progress(replace(step, done=self.base.get(step.stage, 0) + step.done,
                               total=total))
 
     def next_solve(self) -> None:
         for stage, done in self.last.items():
             self.base[stage] = self.base.get(stage, 0) + done
-        self.last = {}
+        for stage, total in self.last_total.items():
+            self.base_total[stage] = self.base_total.get(stage, 0) + total
+        self.last, self.last_total = {}, {}
+        self.solved += 1
 
 
 def start_value(build: DPBuild) -> tuple[float, str]:

@@ -155,11 +155,14 @@ def value_table(summary: dict, build, j_start: float) -> None:
     t.add_row("indexed (drivable area)", f"{p.area.n_columns:,} (X, Y) columns, "
               f"{v.J.size:,} states")
     t.add_row("trims / actions", f"{len(p.trims)} / {summary['actions']}")
+    t.add_row("states placed (the others cannot reach the target)",
+              f"{v.states_placed:,} of {v.states_placeable:,}")
     t.add_row("value-iteration sweeps / residual", f"{v.iterations} / {v.residual:.1e} "
               f"({v.status})")
     if build.static is not None:  # pop-up obstacles: a second solve without them
         sv = build.static[1]
         t.add_row("and without the pop-up obstacles", f"{summary['actions']} actions, "
+                  f"{sv.states_placed:,} of {sv.states_placeable:,} states placed, "
                   f"{sv.iterations} sweeps / {sv.residual:.1e} ({sv.status})")
     t.add_row("free states (footprint on road, clear)", f"{100 * v.free_fraction:.1f} %")
     t.add_row("reachable (of free states)", f"{100 * v.reachable_fraction:.1f} %")

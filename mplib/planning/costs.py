@@ -24,6 +24,12 @@ STENCIL_SLACK_CELLS = 1e-6
 """Slack η [raster cells] of :meth:`CostModel._stencil`'s cell offsets: far above the rounding
 of a circle centre's raster coordinate (~10⁻¹¹ cells), far below a cell."""
 
+FEW_STARTS = 256
+"""Below this many starts :meth:`CostModel.evaluate` checks the path after its end pose in
+one part rather than chunk by chunk: the placements of lazy placement's small rounds
+(:class:`mplib.planning.dp.LazyStarts`) pay a part's dozen numpy calls more than the samples
+its early exit saves."""
+
 MOVING_CHECK_DT_S = 0.02
 """Time step of the clearance check against moving obstacles [s] (the path samples, about
 1 m apart, are ~0.1 s apart at 11 m/s: too coarse against oncoming traffic)."""
@@ -193,7 +199,10 @@ class CostModel:
         alive = np.arange(starts.shape[0])
         hit = np.zeros(starts.shape[0], bool)
         vouch = self._stencil(starts, path) if self.prefilter else None
-        for part in [np.array([n - 1]), *np.array_split(np.arange(n - 1), max(1, n // chunk))]:
+        # few starts: the rest of the path in one part (a part's calls cost more than the
+        # samples its early exit saves)
+        parts = 1 if starts.shape[0] < FEW_STARTS else max(1, n // chunk)
+        for part in [np.array([n - 1]), *np.array_split(np.arange(n - 1), parts)]:
             if alive.size == 0 or part.size == 0:
                 continue
             # the placements the stencil vouches for are free on this part; the others are

@@ -433,7 +433,10 @@ class ValueFunction:
     wall_time : float
         [s].
     road_blocked, obstacle_blocked : int
-        Transitions dropped for leaving the road / for a collision.
+        Placements dropped for leaving the road / for a collision (of those made).
+    states_placed, states_placeable : int
+        The (trim, cell) states whose actions were placed, of those that have actions (free,
+        outside the target); fewer with lazy placement (``method="lazy"``).
     stage_times : dict
         ``{"transitions": s, "sweeps": s}``: placing, checking and pricing the actions, and
         value iteration [s].
@@ -453,6 +456,8 @@ class ValueFunction:
     road_blocked: int
     obstacle_blocked: int
     stage_times: dict[str, float] = field(default_factory=dict)
+    states_placed: int = 0
+    states_placeable: int = 0
 
 
 TRANSITION_BYTES = 4 + 2 + 8 + 8 * 4 + 3 * 8 + 8 + 4 + 8 * 4 + 4 + 5 * 8
@@ -856,6 +861,14 @@ class LazyStarts:
             return None
         return self._place(self.predecessors.readers(self.problem, reached))
 
+    def finish(self) -> None:
+        """Tell the progress that the stage is done: every placeable state is placed or
+        known not to be needed (no reachable state leads to it)."""
+        if self.progress is not None:
+            self.progress(Step("transitions", self.n_placeable, self.n_placeable,
+                               note=f"states: {self.n_placed:,} placed, the others "
+                               "cannot reach the target"))
+
     def _place(self, wanted: Iterable[np.ndarray]) -> Transitions | None:
         """Place the placeable states not placed yet among ``wanted`` (chunks of flat
         state indices, repeats possible), or all the rest once they pass
@@ -924,8 +937,10 @@ def solve(problem: ValueProblem, *, tol: float = 1e-6, max_iterations: int = 100
         Convergence threshold on the largest change of a finite value.
     max_iterations : int
     progress : Progress, optional
-        Told the :class:`~mplib.progress.Step`\ s ``"transitions"`` (trim-actions placed,
-        checked and priced of all) and ``"sweeps"`` (value-iteration sweeps done; no total).
+        Told the :class:`~mplib.progress.Step`\ s ``"transitions"`` (``lazy``: the states
+        placed of those with actions, all of them once the solve ends; otherwise the
+        trim-actions placed, checked and priced of all) and ``"sweeps"`` (value-iteration
+        sweeps done; no total).
     transitions : Transitions, optional
         Reuse a transition list (e.g. to re-solve with fewer actions).
     max_memory_bytes : float, optional
@@ -1209,8 +1224,10 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
             f"stopped at max_iterations = {max_iterations} without converging (largest "
             f"change {residual:.3g}, tol {tol:g}; {grew} states newly reachable in the last "
             "sweep)")
+    placeable = nq * int(np.count_nonzero(free)) - int(np.count_nonzero(target))
     if lazy is not None:
         placing += lazy.seconds
+        lazy.finish()
     best_action = np.full(J.size, -1, np.int16)
     for b in batches:
         best_action[b.sources] = b.best_actions(values, finite, moved, J.size, mw)
@@ -1227,4 +1244,6 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
         wall_time=t_end - t0, road_blocked=sum(b.tr.road_blocked for b in batches),
         obstacle_blocked=sum(b.tr.obstacle_blocked for b in batches),
         stage_times={"transitions": placing, "sweeps": t_end - t0 - placing},
+        states_placed=placeable if lazy is None else lazy.n_placed,
+        states_placeable=placeable,
     )

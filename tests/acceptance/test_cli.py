@@ -231,15 +231,17 @@ def test_solve_dp_progress_counts_agree_with_its_table(tmp_path):
     shutil.copy(ROOT / "libraries" / "paper_car_mu055.h5", lib)
     res = runner.invoke(app, ["solve-dp", str(path), "--library", str(lib)])
     assert res.exit_code == 0, res.output
-    placed = re.search(r"placing and checking actions \(2 solves.*?\): (\d+)/(\d+) \(.*\) done",
-                       res.stderr)
+    placed = re.search(r"placing and checking actions \(2 solves.*?\): .*?(\d+)/(\d+) \(.*\) "
+                       r"done", res.stderr)
     sweeps = re.search(r"value iteration sweeps \(2 solves.*?\): (\d+) \(.*\) done", res.stderr)
     text = " ".join(res.stdout.split())
-    actions = int(re.search(r"trims / actions │ \d+ / (\d+)", text)[1])
+    placeable = int(re.search(r"states placed \(.*?\) │ [\d,]+ of ([\d,]+)", text)[1]
+                    .replace(",", ""))
     first = int(re.search(r"sweeps / residual │ (\d+) /", text)[1])
-    second = int(re.search(r"without the pop-up obstacles │ \d+ actions, (\d+) sweeps",
-                           text)[1])
-    assert int(placed[1]) == int(placed[2]) == 2 * actions
+    static = re.search(r"without the pop-up obstacles │ \d+ actions, [\d,]+ of ([\d,]+) states "
+                       r"placed, (\d+) sweeps", text)
+    second = int(static[2])
+    assert int(placed[1]) == int(placed[2]) == placeable + int(static[1].replace(",", ""))
     assert int(sweeps[1]) == first + second
 
 

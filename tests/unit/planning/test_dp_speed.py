@@ -615,3 +615,24 @@ def test_the_stencil_vouches_only_for_free_circles(lanker):
             vouched += int(ok.sum())
             checked += ok.size
     assert vouched > 0.05 * checked
+
+
+def test_few_starts_are_checked_in_one_part_with_the_same_verdicts(lanker_transitions):
+    """Below FEW_STARTS starts ``CostModel.evaluate`` checks the path after its end pose in
+    one part (lazy placement's small rounds): each start's cost, feasibility and end pose
+    are those it gets among many starts, checked 8 samples at a time."""
+    from mplib.planning import costs, dp
+
+    problem, _ = lanker_transitions
+    starts = dp.Starts.of(problem)
+    states = np.flatnonzero(starts.placeable)
+    pick = np.random.default_rng(5).choice(states[states < problem.n_cells], 2 * costs.FEW_STARTS)
+    poses = problem.cell_poses(pick)
+    feasible = 0
+    for action in problem.actions[problem.trims[0]]:
+        many = problem.costs.evaluate(poses, action)
+        few = problem.costs.evaluate(poses[:40], action)
+        for a, b in zip(many[:3], few[:3], strict=True):
+            assert np.array_equal(a[:40], b)
+        feasible += int(few[1].sum())
+    assert 0 < feasible < 40 * len(problem.actions[problem.trims[0]])
