@@ -35,6 +35,17 @@ from typing import (
 )
 
 import yaml
+from yaml.composer import Composer
+from yaml.constructor import SafeConstructor
+from yaml.parser import Parser
+from yaml.reader import Reader
+from yaml.resolver import Resolver
+from yaml.scanner import Scanner
+
+try:
+    from yaml._yaml import CParser
+except ImportError:  # PyYAML built without libyaml: the pure-Python loader alone
+    CParser = None
 
 from mplib.errors import ConfigError, clip, short_repr
 from mplib.files import read_small_file
@@ -353,11 +364,12 @@ class _LimitError(yaml.YAMLError):
     """A YAML text beyond what a config may hold (one line, without a parser mark)."""
 
 
-class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader refusing duplicate keys, deep nesting and alias bombs."""
+class _Limits(Composer):
+    """PyYAML's composer refusing duplicate keys, deep nesting and alias bombs, on the events
+    of either parser (:class:`_Loader`, :class:`_CLoader`)."""
 
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
+    def __init__(self) -> None:
+        super().__init__()
         self._depth = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
@@ -391,6 +403,19 @@ class _Loader(yaml.SafeLoader):
         return node
 
 
+class _Loader(Reader, Scanner, Parser, _Limits, SafeConstructor, Resolver):
+    """PyYAML's pure-Python safe loader with the limits of :class:`_Limits`: the reference,
+    whose words every refusal is given in (:func:`parse_yaml`)."""
+
+    def __init__(self, stream: str) -> None:
+        Reader.__init__(self, stream)
+        Scanner.__init__(self)
+        Parser.__init__(self)
+        _Limits.__init__(self)
+        SafeConstructor.__init__(self)
+        Resolver.__init__(self)
+
+
 def _expanded_size(node: yaml.Node, memo: dict[int, tuple[int, int]], open_: set[int]
                    ) -> tuple[int, int]:
     """(nodes, depth) of ``node`` with every alias expanded; a node seen twice costs its size
@@ -418,6 +443,24 @@ def _expanded_size(node: yaml.Node, memo: dict[int, tuple[int, int]], open_: set
     return memo[key]
 
 
+_CLoader: type | None = None
+"""The loader of :class:`_Loader` with libyaml's scanner and parser (C) in place of PyYAML's
+pure-Python ones: the same composer, limits, constructor and resolver on the same events, at
+about a fifth of the CPU on a CommonRoad import's YAML; None where PyYAML lacks libyaml."""
+
+if CParser is not None:
+    class _LibyamlLoader(_Limits, CParser, SafeConstructor, Resolver):
+        """:data:`_CLoader`."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            _Limits.__init__(self)
+            SafeConstructor.__init__(self)
+            Resolver.__init__(self)
+
+    _CLoader = _LibyamlLoader
+
+
 def parse_yaml(text: str, where: str) -> Any:
     """Parse a YAML text (with the limits of :func:`read_yaml`).
 
@@ -427,7 +470,7 @@ def parse_yaml(text: str, where: str) -> Any:
         If ``text`` is not valid YAML or beyond a limit; the message starts with ``where``.
     """
     try:
-        return yaml.load(text, Loader=_Loader)
+        return _load(text)
     except _LimitError as exc:
         raise ConfigError(_at(where, f"refused YAML: {exc}")) from None
     except yaml.YAMLError as exc:
@@ -439,6 +482,29 @@ def parse_yaml(text: str, where: str) -> Any:
     except (ValueError, OverflowError) as exc:  # a scalar PyYAML cannot build: 2001-13-45
         raise ConfigError(_at(where, clip(f"malformed YAML: a value cannot be read ({exc})",
                                           _ITEM_LIMIT))) from None
+
+
+_PYTHON_ONLY = "\t?|>\ufeff!&*%@`\\"
+"""Characters of the YAML syntax libyaml is not held to here: a text holding any is read by
+the pure-Python loader alone. libyaml accepts texts PyYAML refuses with a tab, with ``?``
+inside a flow collection's plain scalar, with ``>#`` or ``|#`` (a block scalar's header and a
+comment without a space) and with a byte order mark inside the text; the rest (tags,
+anchors, aliases, directives, reserved indicators, escapes) are rare in a config and absent
+from the YAML mplib writes, where the two are held equal (tests/unit/test_yaml_load.py:
+the shipped configs, the CommonRoad imports, and damaged texts)."""
+
+
+def _load(text: str) -> Any:
+    """The data of a YAML text, parsed by libyaml where PyYAML has it (:data:`_CLoader`) and
+    the text holds none of :data:`_PYTHON_ONLY`. Whatever libyaml refuses, or fails on, is
+    parsed again by the pure-Python :class:`_Loader`, so every refusal is the pure-Python
+    loader's, in its words (libyaml's messages and marks differ)."""
+    if _CLoader is not None and not any(c in text for c in _PYTHON_ONLY):
+        try:
+            return yaml.load(text, Loader=_CLoader)
+        except (yaml.YAMLError, ValueError, OverflowError):
+            pass
+    return yaml.load(text, Loader=_Loader)
 
 
 def read_yaml(path: str | Path) -> tuple[Any, str]:

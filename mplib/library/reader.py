@@ -310,7 +310,7 @@ def value_function_attrs(library: Path, scenario: str) -> dict[str, Any] | None:
                         return None
                 else:
                     group = _value_function_group(path, h5, scenario)
-                return {key: _to_python(value) for key, value in group.attrs.items()}
+                return _attributes(group)
         except (OSError, LibraryError):
             continue
     return None
@@ -387,7 +387,7 @@ def _read(file: Path, h5: h5py.File, wanted: Collection[str] | None) -> Library:
         vehicle_hash=root[schema.ATTR_VEHICLE_HASH],
         config_hash=root[schema.ATTR_CONFIG_HASH],
         configs=configs,
-        vehicle={key: _to_python(value) for key, value in vehicle.attrs.items()},
+        vehicle=_attributes(vehicle),
         trims=trims,
         maneuvers=maneuvers,
         clothoid=clothoid,
@@ -490,11 +490,16 @@ def _dataset(
     n: int | None,
 ) -> np.ndarray:
     """Read the required dataset ``group[key]`` as a read-only array of checked shape."""
-    obj = group.get(key)
-    if not isinstance(obj, h5py.Dataset):
-        what = "missing" if obj is None else "expected a dataset, found a group:"
-        raise LibraryError(f"{file}: {what} dataset {group.name}/{key}")
-    array = schema.conform_array(f"{file}: {obj.name}", obj[()], shape, dtype, n)
+    dsid = _open_dataset(group, key)
+    array = None if dsid is None else _read_fast(dsid)
+    if array is None:  # not a dataset, or not a plain array: h5py's own read says which
+        obj = group.get(key)
+        if not isinstance(obj, h5py.Dataset):
+            what = "missing" if obj is None else "expected a dataset, found a group:"
+            raise LibraryError(f"{file}: {what} dataset {group.name}/{key}")
+        array, dsid = obj[()], obj.id
+    name = h5py.h5i.get_name(dsid).decode("utf-8", errors="surrogateescape")
+    array = schema.conform_array(f"{file}: {name}", array, shape, dtype, n)
     array.flags.writeable = False
     return array
 
@@ -502,7 +507,7 @@ def _dataset(
 def _attr(file: Path, obj: h5py.HLObject, key: str, kind: type) -> Any:
     """Read the required attribute ``key`` of ``obj`` as the Python type ``kind``."""
     try:
-        value = obj.attrs[key]
+        value = _attribute(obj, key)
     except KeyError:
         raise LibraryError(f"{file}: missing attribute {key!r} of {obj.name}") from None
     return schema.conform_scalar(f"{file}: attribute {key!r} of {obj.name}",
@@ -512,18 +517,19 @@ def _attr(file: Path, obj: h5py.HLObject, key: str, kind: type) -> Any:
 def _extra(file: Path, group: h5py.Group, known: set[str]) -> dict[str, Any]:
     """Attributes (as Python values) and datasets (as arrays) of ``group`` not in ``known``."""
     # names first, values of the unknown ones only: every h5py access costs ~30 µs
-    extra = {key: _to_python(group.attrs[key]) for key in group.attrs if key not in known}
+    extra = {key: _to_python(_attribute(group, key)) for key in group.attrs if key not in known}
     for key in group:
         if key in known:
             continue
-        obj = group[key]
-        if not isinstance(obj, h5py.Dataset):
+        dsid = _open_dataset(group, key)
+        if dsid is None and not isinstance(group[key], h5py.Dataset):
             continue
         if key in extra:
             raise LibraryError(
                 f"{file}: {group.name} has both an attribute and a dataset named {key!r}"
             )
-        extra[key] = _read_array(obj)
+        array = None if dsid is None else _read_fast(dsid)
+        extra[key] = _read_array(group[key]) if array is None else array
     return extra
 
 
@@ -607,10 +613,12 @@ def _read_value_function(file: Path, group: h5py.Group) -> dict[str, dict[str, A
     :data:`~mplib.library.schema.VF_FORMAT_VERSION` (format 1, over the grid's box, has no
     ``format_version``) comes back with its attributes only: the planner refuses it with
     "re-run mplib solve-dp", which replaces it."""
-    version = _to_python(group.attrs.get(schema.VF_FORMAT, 1))
+    try:
+        version = _to_python(_attribute(group, schema.VF_FORMAT))
+    except KeyError:
+        version = 1
     if version != schema.VF_FORMAT_VERSION:
-        return {schema.KEY_ATTRS: {key: _to_python(value) for key, value in group.attrs.items()},
-                schema.KEY_DATASETS: {}}
+        return {schema.KEY_ATTRS: _attributes(group), schema.KEY_DATASETS: {}}
     content = _read_checked(file, group, schema.VALUE_FUNCTION)
     datasets = content[schema.KEY_DATASETS]
     columns, n = datasets["columns"], datasets["J"].shape[1]
@@ -643,17 +651,95 @@ def _read_group_dict(file: Path, group: h5py.Group) -> dict[str, dict[str, Any]]
 
     collect(group, "")
     return {
-        schema.KEY_ATTRS: {key: _to_python(value) for key, value in group.attrs.items()},
+        schema.KEY_ATTRS: _attributes(group),
         schema.KEY_DATASETS: datasets,
     }
 
 
 def _read_array(dataset: h5py.Dataset) -> np.ndarray:
     """A dataset as a read-only numpy array; strings become a ``str`` (``<U``) array."""
+    array = _read_fast(dataset.id)
+    if array is not None:
+        return array
     if h5py.check_string_dtype(dataset.dtype) is not None:
         array = np.asarray(dataset.asstr()[()], dtype=str)
     else:
         array = np.asarray(dataset[()])
+    array.flags.writeable = False
+    return array
+
+
+# --- the same reads with fewer h5py calls ---------------------------------------------------------
+# h5py's high-level reads work out a value's numpy dtype and memory type from its HDF5 type on
+# every call: about half of the ~80 µs an attribute and ~100 of the ~160 µs a dataset take, and
+# a library of 138 maneuvers makes ~3000 attribute and ~1200 dataset reads. These read through
+# h5py's low-level API with one dtype per distinct HDF5 type; what they do not cover (an empty
+# or scalar dataset, strings in a dataset, array-typed elements) or fail on is read by h5py's
+# own call, which also raises its errors. tests/unit/library/test_fast_reads.py holds them to
+# h5py's values, dtypes and types on every attribute and dataset of the libraries.
+
+_TYPES: list[tuple[Any, np.dtype, Any, Any]] = []
+"""(HDF5 type, numpy dtype, memory type, ``h5py.check_string_dtype``) of each type read so far."""
+
+_MAX_TYPES = 32  # a library has about 6 (f8, i8, bool, complex, str); a stranger file, more
+
+
+def _type(tid: Any) -> tuple[np.dtype, Any, Any]:
+    """The numpy dtype and memory type h5py reads ``tid`` with, and its string info (None if
+    not a string); a type equal to one seen before (H5Tequal, ~1 µs) reuses its entry."""
+    for known, dtype, mtype, string in _TYPES:
+        if tid == known:
+            return dtype, mtype, string
+    dtype = tid.dtype
+    entry = (dtype, h5py.h5t.py_create(dtype), h5py.check_string_dtype(dtype))
+    if len(_TYPES) < _MAX_TYPES and not tid.committed():  # a committed type lives in its file
+        _TYPES.append((tid, *entry))
+    return entry
+
+
+def _attribute(obj: h5py.HLObject, key: str) -> Any:
+    """``obj.attrs[key]``, the value h5py gives (a numpy scalar, an array, a str for a
+    variable-length string; KeyError if there is none)."""
+    try:
+        attr = h5py.h5a.open(obj.id, key.encode("utf-8"))  # KeyError if there is none
+        shape = attr.shape
+        dtype, mtype, string = _type(attr.get_type())
+        if shape is None or dtype.subdtype is not None:  # h5py.Empty; array-typed elements
+            return obj.attrs[key]
+        array = np.zeros(shape, dtype=dtype)
+        attr.read(array, mtype=mtype)
+    except (OSError, RuntimeError, TypeError, ValueError):
+        return obj.attrs[key]
+    if string is not None and string.length is None:  # h5py decodes variable-length strings
+        array = np.array([b.decode("utf-8", "surrogateescape") for b in array.flat],
+                         dtype=dtype).reshape(array.shape)
+    return array[()] if array.ndim == 0 else array
+
+
+def _attributes(obj: h5py.HLObject) -> dict[str, Any]:
+    """Every attribute of ``obj`` as a Python value (:func:`_to_python`), in stored order."""
+    return {key: _to_python(_attribute(obj, key)) for key in obj.attrs}
+
+
+def _open_dataset(group: h5py.Group, key: str) -> Any:
+    """The low-level id of the dataset ``group[key]``, None if there is none or it is not a
+    dataset."""
+    try:
+        return h5py.h5d.open(group.id, key.encode("utf-8"))
+    except (KeyError, OSError, RuntimeError, TypeError, ValueError):
+        return None
+
+
+def _read_fast(dsid: Any) -> np.ndarray | None:
+    """The dataset ``dsid`` as the read-only array ``dataset[()]`` gives, None where that is
+    not a plain array of numbers (h5py's own read does the others)."""
+    shape = dsid.shape
+    dtype, mtype, string = _type(dsid.get_type())
+    if not shape or 0 in shape or string is not None or dtype.subdtype is not None or (
+            dtype.kind == "O"):
+        return None
+    array = np.empty(shape, dtype=dtype)
+    dsid.read(h5py.h5s.ALL, h5py.h5s.ALL, array, mtype=mtype)
     array.flags.writeable = False
     return array
 
