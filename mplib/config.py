@@ -371,12 +371,16 @@ class _Limits(Composer):
     def __init__(self) -> None:
         super().__init__()
         self._depth = 0
+        self._nodes = 0
+        self._aliases = False
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         self._depth += 1
         if self._depth > MAX_DEPTH:
             line = self.peek_event().start_mark.line + 1
             raise _LimitError(f"nested deeper than {MAX_DEPTH} levels at line {line}")
+        self._nodes += 1
+        self._aliases = self._aliases or self.check_event(yaml.AliasEvent)
         try:
             return super().compose_node(parent, index)
         finally:
@@ -395,7 +399,8 @@ class _Limits(Composer):
 
     def compose_document(self) -> Any:
         node = super().compose_document()
-        nodes, depth = _expanded_size(node, {}, set())
+        # without aliases the tree is as composed: its nodes counted, its depth checked
+        nodes, depth = _expanded_size(node, {}, set()) if self._aliases else (self._nodes, 0)
         if nodes > MAX_NODES:
             raise _LimitError(f"expands to more than {MAX_NODES} nodes (through aliases)")
         if depth > MAX_DEPTH:
@@ -565,6 +570,19 @@ def yaml_text(data: Any, **style: Any) -> str:
 def dump_yaml(obj: Any) -> str:
     """The resolved config (all defaults filled in) as YAML text, keys in field order."""
     return yaml_text(to_mapping(obj), **DUMP_STYLE)
+
+
+def entry_texts(data: dict[str, Any]) -> dict[str, str]:
+    """The text of each top-level entry of the mapping ``data`` as ``data``'s own resolved
+    text (:data:`DUMP_STYLE`) holds it: ``"".join(entry_texts(data).values()) ==
+    yaml_text(data, **DUMP_STYLE)``. A block mapping's entries are emitted one after the other
+    from column 0, and a :func:`to_mapping` tree shares no list or mapping an anchor could
+    name across two entries; so the text of a mapping with some of these entries left out
+    or replaced is joined from them, without emitting the others again (a scenario's
+    planning text, :func:`mplib.scenario.load.scenario_from_mapping`)."""
+    if not data:
+        raise ValueError("entry_texts: an empty mapping has no entries")  # a programming error
+    return {key: yaml_text({key: value}, **DUMP_STYLE) for key, value in data.items()}
 
 
 def text_hash(text: str) -> str:

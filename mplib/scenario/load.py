@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mplib.config import dump_yaml, from_mapping, read_yaml, text_hash, to_mapping
+from mplib.config import entry_texts, from_mapping, read_yaml, text_hash, to_mapping
 from mplib.errors import ConfigError
 from mplib.resources import resolve
 from mplib.scenario.schema import Scenario
@@ -90,13 +90,18 @@ def scenario_from_mapping(data: Any, path: str | Path) -> LoadedScenario:
     if not road.inside(scenario.start.pose[:2]):
         raise ConfigError(f"{path}: start.pose: the start position is off the road")
     library_path = None if scenario.library is None else resolve(path, scenario.library, "library")
-    text = dump_yaml(scenario)
-    planning = {k: v for k, v in to_mapping(scenario).items()
+    mapping = to_mapping(scenario)
+    entries = entry_texts(mapping)  # the obstacles' entry, the bulk of an import, once
+    text = "".join(entries.values())
+    planning = {k: v for k, v in mapping.items()
                 if k not in ("description", "sim", "library", "start", "expect", "source")}
     planning["vehicle"] = load_vehicle(vehicle_path).hash  # the car, wherever its file is
+    target = planning["target"] = dict(planning["target"])
     if scenario.target.alternatives is None:  # a target of one state hashes as before
-        del planning["target"]["alternatives"]
+        del target["alternatives"]
     if not scenario.target.along_paths:  # the terminal target set hashes as before
-        del planning["target"]["along_paths"]
-    return LoadedScenario(scenario, path, text, text_hash(text),
-                          text_hash(dump_yaml(planning)), vehicle_path, library_path)
+        del target["along_paths"]
+    entries.update(entry_texts({"vehicle": planning["vehicle"], "target": target}))
+    planning_text = "".join(entries[k] for k in planning)
+    return LoadedScenario(scenario, path, text, text_hash(text), text_hash(planning_text),
+                          vehicle_path, library_path)

@@ -94,3 +94,42 @@ def test_without_libyaml_the_pure_python_dumper_is_used():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert done.stdout == "SafeDumper a:\n- 1.5\n- é\n"
+
+
+def whole_dumps(path: Path) -> tuple[str, str, str, str]:
+    """A scenario's resolved text and planning hash as load_scenario gives them, and as
+    dumped whole, one mapping each (as before config.entry_texts)."""
+    loaded = load_scenario(path)
+    scenario = loaded.scenario
+    planning = {k: v for k, v in config.to_mapping(scenario).items()
+                if k not in ("description", "sim", "library", "start", "expect", "source")}
+    planning["vehicle"] = load_vehicle(loaded.vehicle_path).hash
+    if scenario.target.alternatives is None:
+        del planning["target"]["alternatives"]
+    if not scenario.target.along_paths:
+        del planning["target"]["along_paths"]
+    return (loaded.resolved_yaml, loaded.planning_hash, config.dump_yaml(scenario),
+            config.text_hash(config.dump_yaml(planning)))
+
+
+def test_a_scenarios_texts_joined_from_its_entries_are_its_whole_dumps(tmp_path):
+    """The resolved text and the planning hash are joined from one dump of each top-level
+    entry (the obstacles' dumped once, not twice): the same texts as dumping each mapping
+    whole, on every shipped scenario and (with commonroad-io) the test data's imports."""
+    paths = sorted((data_root() / "configs").glob("**/scenarios/*.yaml"))
+    try:
+        import_texts(tmp_path / "imports")
+        paths += sorted((tmp_path / "imports").glob("*.yaml"))
+    except ImportError:
+        pass
+    assert len(paths) >= 9
+    for path in paths:
+        text, planning_hash, whole_text, whole_hash = whole_dumps(path)
+        assert text == whole_text and planning_hash == whole_hash, path.name
+
+
+def test_entry_texts_refuse_an_empty_mapping():
+    with pytest.raises(ValueError):
+        config.entry_texts({})
+    assert "".join(config.entry_texts({"a": [1.5, {"b": "é"}], "c": None}).values()) == (
+        config.yaml_text({"a": [1.5, {"b": "é"}], "c": None}, **config.DUMP_STYLE))

@@ -95,6 +95,7 @@ BAD = {
     "deep through aliases": "a: &a [[[[[[[[1]]]]]]]]\n" + "".join(
         f"k{i}: &k{i} [[[[[[[[*{'a' if i == 0 else f'k{i - 1}'}]]]]]]]]\n" for i in range(8)),
     "recursive alias": "a: &a [1, *a]\n",
+    "too many nodes without aliases": "a: [" + "1, " * config.MAX_NODES + "]\n",
     "unclosed flow": "vehicle: VEH\nmu: [0.5\n",
     "bad indentation": "a:\n  b: 1\n c: 2\n",
     "tab": "a:\n\tb: 1\n",
@@ -151,3 +152,14 @@ def test_without_libyaml_the_pure_python_loader_reads_and_refuses():
                           check=True)
     assert done.stdout == ("None {'a': [1.5, 'x']}\n"
                            "f: refused YAML: duplicate key 'a' at line 2")
+
+
+@pytest.mark.parametrize("loader", [config._CLoader, None], ids=["libyaml", "python"])
+def test_nodes_are_counted_as_the_alias_walk_counts_them(loader):
+    """Without aliases the nodes are counted as composed (no second walk of the tree): the
+    root, the key, the list and its items make MAX_NODES at most, one more is refused."""
+    fits = "a: [" + "1, " * (config.MAX_NODES - 3) + "]\n"
+    assert outcome(fits, loader)[0] == "data"
+    assert outcome(fits.replace("[", "[1, ", 1), loader) == (
+        "refused", f"f.yaml: refused YAML: expands to more than {config.MAX_NODES} nodes "
+        "(through aliases)")
