@@ -408,7 +408,20 @@ class _Limits(Composer):
         return node
 
 
-class _Loader(Reader, Scanner, Parser, _Limits, SafeConstructor, Resolver):
+class _Constructor(SafeConstructor):
+    """PyYAML's safe constructor, whose failures on a tagged scalar it cannot build
+    (``!!int _``, ``!!float ""``, ``!!bool ""``, ``!!timestamp ""``: an IndexError, KeyError
+    or AttributeError inside PyYAML) are a ValueError naming the tag and the text."""
+
+    def construct_object(self, node: Any, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep)
+        except (LookupError, AttributeError, TypeError):
+            tag = str(node.tag).replace("tag:yaml.org,2002:", "!!")
+            raise ValueError(f"{tag} {short_repr(node.value)}") from None
+
+
+class _Loader(Reader, Scanner, Parser, _Limits, _Constructor, Resolver):
     """PyYAML's pure-Python safe loader with the limits of :class:`_Limits`: the reference,
     whose words every refusal is given in (:func:`parse_yaml`)."""
 
@@ -417,7 +430,7 @@ class _Loader(Reader, Scanner, Parser, _Limits, SafeConstructor, Resolver):
         Scanner.__init__(self)
         Parser.__init__(self)
         _Limits.__init__(self)
-        SafeConstructor.__init__(self)
+        _Constructor.__init__(self)
         Resolver.__init__(self)
 
 
@@ -454,13 +467,13 @@ pure-Python ones: the same composer, limits, constructor and resolver on the sam
 about a fifth of the CPU on a CommonRoad import's YAML; None where PyYAML lacks libyaml."""
 
 if CParser is not None:
-    class _LibyamlLoader(_Limits, CParser, SafeConstructor, Resolver):
+    class _LibyamlLoader(_Limits, CParser, _Constructor, Resolver):
         """:data:`_CLoader`."""
 
         def __init__(self, stream: str) -> None:
             CParser.__init__(self, stream)
             _Limits.__init__(self)
-            SafeConstructor.__init__(self)
+            _Constructor.__init__(self)
             Resolver.__init__(self)
 
     _CLoader = _LibyamlLoader

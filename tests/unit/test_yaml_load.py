@@ -103,6 +103,10 @@ BAD = {
     "two documents": "a: 1\n---\nb: 2\n",
     "unbuildable date": "a: 2001-13-45\n",
     "unbuildable int": "a: !!int 0x\n",
+    "empty int (an IndexError in PyYAML)": "a: !!int _\n",
+    "empty float (an IndexError in PyYAML)": "a: [!!float '']\n",
+    "empty bool (a KeyError in PyYAML)": "a: {b: !!bool ''}\n",
+    "empty timestamp (an AttributeError in PyYAML)": "a: !!timestamp ''\n",
     "python tag": "a: !!python/object:os.system x\n",
     "control character": "a: b\x07c\n",
     "mapping in a plain scalar": "a: b: c\n",
@@ -163,3 +167,13 @@ def test_nodes_are_counted_as_the_alias_walk_counts_them(loader):
     assert outcome(fits.replace("[", "[1, ", 1), loader) == (
         "refused", f"f.yaml: refused YAML: expands to more than {config.MAX_NODES} nodes "
         "(through aliases)")
+
+
+@pytest.mark.parametrize(("text", "what"), [
+    ("a: !!int _\n", "!!int '_'"), ("a: [!!float '']\n", "!!float ''"),
+    ("a: {b: !!bool ''}\n", "!!bool ''"), ("a: !!timestamp ''\n", "!!timestamp ''")])
+def test_a_tagged_scalar_pyyaml_fails_on_is_one_line_not_a_traceback(text, what):
+    """PyYAML's constructor fails on these with an IndexError, KeyError or AttributeError,
+    which came through parse_yaml as a traceback."""
+    assert outcome(text, config._CLoader) == outcome(text, None) == (
+        "refused", f"f.yaml: malformed YAML: a value cannot be read ({what})")
