@@ -71,6 +71,17 @@ def digest(value, sha=None) -> str:
     return sha.hexdigest() if top else ""
 
 
+def stop_at_the_problem() -> None:
+    """Make ``solve_dp`` raise :class:`_Stop` where its import stage ends (where it would
+    build the problem)."""
+    import mplib.pipeline as pipeline
+
+    def stop(*args, **kwargs):
+        raise _Stop
+
+    pipeline.value_problem = stop
+
+
 def worker(scenario: str, index: str) -> None:
     """The import stage of solve-dp on ``scenario``, as JSON: CPU [s] of the stage and of
     its two reads, wall [s], and the hashes of what was read."""
@@ -90,12 +101,9 @@ def worker(scenario: str, index: str) -> None:
             return result
         return call
 
-    def stop(*args, **kwargs):
-        raise _Stop
-
     pipeline.load_scenario = timed("load_scenario", pipeline.load_scenario)
     pipeline.read_library = timed("read_library", pipeline.read_library)
-    pipeline.value_problem = stop
+    stop_at_the_problem()
     t0, wall0 = time.process_time(), time.perf_counter()
     try:
         pipeline.solve_dp(scenario, index, write=False)
@@ -153,7 +161,7 @@ def main() -> None:
     folder = Path(tempfile.mkdtemp(prefix="bench_import_"))
     records = []
     print(f"{'scenario':24} " + " ".join(
-        f"{label + ' cpu s':>13} {'yaml':>6} {'library':>7}" for label in trees)
+        f"{label + ' cpu s':>13} {'scen.':>6} {'library':>7}" for label in trees)
           + ("  ratio  same" if args.before else ""))
     for scenario in imported(args.files, args.library, folder):
         runs: dict[str, list[dict]] = {label: [] for label in trees}
