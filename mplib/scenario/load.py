@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from mplib.config import entry_texts, from_mapping, read_yaml, text_hash, to_mapping
-from mplib.errors import ConfigError
+from mplib.errors import ConfigError, clip
 from mplib.resources import resolve
 from mplib.scenario.schema import Scenario
 from mplib.vehicle.params import load_vehicle
@@ -79,7 +79,12 @@ def scenario_from_mapping(data: Any, path: str | Path) -> LoadedScenario:
     path = Path(path)
     scenario = from_mapping(Scenario, _plant_shorthand(data), f"{path}:")
     vehicle_path = resolve(path, scenario.vehicle, "vehicle")
-    if not vehicle_path.is_file():
+    try:
+        found = vehicle_path.is_file()
+    except OSError as exc:  # a name the file system refuses (longer than 255 bytes, say)
+        raise ConfigError(f"{path}: vehicle: cannot look for the file "
+                          f"{clip(str(vehicle_path), 120)}: {exc.strerror}") from None
+    if not found:
         raise ConfigError(f"{path}: vehicle: file not found: {vehicle_path}")
     road = scenario.world.road
     if scenario.reference.kind == "lane_center" and scenario.reference.lane >= road.lanes:

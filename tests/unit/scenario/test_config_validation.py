@@ -489,6 +489,14 @@ def test_corrupted_yaml_text_loads_or_raises_config_error(config, data):
             assert "\n" not in str(exc) and str(exc).startswith(f"{file}: ")
 
 
+def test_a_vehicle_name_too_long_for_the_file_system_is_one_line(tmp_path):
+    """Found by the fuzz above: a 300-character vehicle name made ``is_file`` raise
+    ENAMETOOLONG, a traceback."""
+    path = write(tmp_path, put(shipped("scenarios"), "vehicle", "x" * 300))
+    assert refusal(load_scenario, path).startswith(
+        f"{path}: vehicle: cannot look for the file ")
+
+
 def test_pydantic_stays_off_the_import_and_runtime_paths():
     """Importing the config modules is cheap (pydantic loads at the first validation), and the
     runtime planner needs numpy and h5py only."""
