@@ -35,6 +35,17 @@ from typing import (
 )
 
 import yaml
+from yaml.composer import Composer
+from yaml.constructor import SafeConstructor
+from yaml.parser import Parser
+from yaml.reader import Reader
+from yaml.resolver import Resolver
+from yaml.scanner import Scanner
+
+try:
+    from yaml._yaml import CParser
+except ImportError:  # PyYAML built without libyaml: the pure-Python loader alone
+    CParser = None
 
 from mplib.errors import ConfigError, clip, short_repr
 from mplib.files import read_small_file
@@ -353,18 +364,23 @@ class _LimitError(yaml.YAMLError):
     """A YAML text beyond what a config may hold (one line, without a parser mark)."""
 
 
-class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader refusing duplicate keys, deep nesting and alias bombs."""
+class _Limits(Composer):
+    """PyYAML's composer refusing duplicate keys, deep nesting and alias bombs, on the events
+    of either parser (:class:`_Loader`, :class:`_CLoader`)."""
 
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
+    def __init__(self) -> None:
+        super().__init__()
         self._depth = 0
+        self._nodes = 0
+        self._aliases = False
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         self._depth += 1
         if self._depth > MAX_DEPTH:
             line = self.peek_event().start_mark.line + 1
             raise _LimitError(f"nested deeper than {MAX_DEPTH} levels at line {line}")
+        self._nodes += 1
+        self._aliases = self._aliases or self.check_event(yaml.AliasEvent)
         try:
             return super().compose_node(parent, index)
         finally:
@@ -383,12 +399,39 @@ class _Loader(yaml.SafeLoader):
 
     def compose_document(self) -> Any:
         node = super().compose_document()
-        nodes, depth = _expanded_size(node, {}, set())
+        # without aliases the tree is as composed: its nodes counted, its depth checked
+        nodes, depth = _expanded_size(node, {}, set()) if self._aliases else (self._nodes, 0)
         if nodes > MAX_NODES:
             raise _LimitError(f"expands to more than {MAX_NODES} nodes (through aliases)")
         if depth > MAX_DEPTH:
             raise _LimitError(f"nested deeper than {MAX_DEPTH} levels (through aliases)")
         return node
+
+
+class _Constructor(SafeConstructor):
+    """PyYAML's safe constructor, whose failures on a tagged scalar it cannot build
+    (``!!int _``, ``!!float ""``, ``!!bool ""``, ``!!timestamp ""``: an IndexError, KeyError
+    or AttributeError inside PyYAML) are a ValueError naming the tag and the text."""
+
+    def construct_object(self, node: Any, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep)
+        except (LookupError, AttributeError, TypeError):
+            tag = str(node.tag).replace("tag:yaml.org,2002:", "!!")
+            raise ValueError(f"{tag} {short_repr(node.value)}") from None
+
+
+class _Loader(Reader, Scanner, Parser, _Limits, _Constructor, Resolver):
+    """PyYAML's pure-Python safe loader with the limits of :class:`_Limits`: the reference,
+    whose words every refusal is given in (:func:`parse_yaml`)."""
+
+    def __init__(self, stream: str) -> None:
+        Reader.__init__(self, stream)
+        Scanner.__init__(self)
+        Parser.__init__(self)
+        _Limits.__init__(self)
+        _Constructor.__init__(self)
+        Resolver.__init__(self)
 
 
 def _expanded_size(node: yaml.Node, memo: dict[int, tuple[int, int]], open_: set[int]
@@ -418,6 +461,24 @@ def _expanded_size(node: yaml.Node, memo: dict[int, tuple[int, int]], open_: set
     return memo[key]
 
 
+_CLoader: type | None = None
+"""The loader of :class:`_Loader` with libyaml's scanner and parser (C) in place of PyYAML's
+pure-Python ones: the same composer, limits, constructor and resolver on the same events, at
+about a fifth of the CPU on a CommonRoad import's YAML; None where PyYAML lacks libyaml."""
+
+if CParser is not None:
+    class _LibyamlLoader(_Limits, CParser, _Constructor, Resolver):
+        """:data:`_CLoader`."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            _Limits.__init__(self)
+            _Constructor.__init__(self)
+            Resolver.__init__(self)
+
+    _CLoader = _LibyamlLoader
+
+
 def parse_yaml(text: str, where: str) -> Any:
     """Parse a YAML text (with the limits of :func:`read_yaml`).
 
@@ -427,7 +488,7 @@ def parse_yaml(text: str, where: str) -> Any:
         If ``text`` is not valid YAML or beyond a limit; the message starts with ``where``.
     """
     try:
-        return yaml.load(text, Loader=_Loader)
+        return _load(text)
     except _LimitError as exc:
         raise ConfigError(_at(where, f"refused YAML: {exc}")) from None
     except yaml.YAMLError as exc:
@@ -439,6 +500,29 @@ def parse_yaml(text: str, where: str) -> Any:
     except (ValueError, OverflowError) as exc:  # a scalar PyYAML cannot build: 2001-13-45
         raise ConfigError(_at(where, clip(f"malformed YAML: a value cannot be read ({exc})",
                                           _ITEM_LIMIT))) from None
+
+
+_PYTHON_ONLY = "\t?|>\ufeff!&*%@`\\"
+"""Characters of the YAML syntax libyaml is not held to here: a text holding any is read by
+the pure-Python loader alone. libyaml accepts texts PyYAML refuses with a tab, with ``?``
+inside a flow collection's plain scalar, with ``>#`` or ``|#`` (a block scalar's header and a
+comment without a space) and with a byte order mark inside the text; the rest (tags,
+anchors, aliases, directives, reserved indicators, escapes) are rare in a config and absent
+from the YAML mplib writes, where the two are held equal (tests/unit/test_yaml_load.py:
+the shipped configs, the CommonRoad imports, and damaged texts)."""
+
+
+def _load(text: str) -> Any:
+    """The data of a YAML text, parsed by libyaml where PyYAML has it (:data:`_CLoader`) and
+    the text holds none of :data:`_PYTHON_ONLY`. Whatever libyaml refuses, or fails on, is
+    parsed again by the pure-Python :class:`_Loader`, so every refusal is the pure-Python
+    loader's, in its words (libyaml's messages and marks differ)."""
+    if _CLoader is not None and not any(c in text for c in _PYTHON_ONLY):
+        try:
+            return yaml.load(text, Loader=_CLoader)
+        except (yaml.YAMLError, ValueError, OverflowError):
+            pass
+    return yaml.load(text, Loader=_Loader)
 
 
 def read_yaml(path: str | Path) -> tuple[Any, str]:
@@ -499,6 +583,19 @@ def yaml_text(data: Any, **style: Any) -> str:
 def dump_yaml(obj: Any) -> str:
     """The resolved config (all defaults filled in) as YAML text, keys in field order."""
     return yaml_text(to_mapping(obj), **DUMP_STYLE)
+
+
+def entry_texts(data: dict[str, Any]) -> dict[str, str]:
+    """The text of each top-level entry of the mapping ``data`` as ``data``'s own resolved
+    text (:data:`DUMP_STYLE`) holds it: ``"".join(entry_texts(data).values()) ==
+    yaml_text(data, **DUMP_STYLE)``. A block mapping's entries are emitted one after the other
+    from column 0, and a :func:`to_mapping` tree shares no list or mapping an anchor could
+    name across two entries; so the text of a mapping with some of these entries left out
+    or replaced is joined from them, without emitting the others again (a scenario's
+    planning text, :func:`mplib.scenario.load.scenario_from_mapping`)."""
+    if not data:
+        raise ValueError("entry_texts: an empty mapping has no entries")  # a programming error
+    return {key: yaml_text({key: value}, **DUMP_STYLE) for key, value in data.items()}
 
 
 def text_hash(text: str) -> str:
