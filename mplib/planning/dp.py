@@ -787,9 +787,10 @@ class LazyStarts:
     finite, give the totals and minima that placing them all before the first sweep gives:
     the same sweeps, J and best actions bit for bit, and a state no reachable state leads
     to is never placed (J = ∞ there either way). The first round places the readers of the
-    target states (and, with ``path_targets``, every state within a path's reach of a goal
-    box). Once the states placed and to place exceed :data:`LAZY_SHARE` of all, the rest is
-    placed at once.
+    target states and, with ``path_targets``, the states from which a path may pass through
+    a goal state (:meth:`_through_goals`). Everything is placed at once where the targets
+    outnumber the placeable states or the paths through a goal would be more than all of
+    them, and the rest once the states placed and to place exceed :data:`LAZY_SHARE` of all.
     """
 
     def __init__(self, problem: ValueProblem, starts: Starts,
