@@ -2,7 +2,9 @@
 only).
 
 :class:`PeakMemory` samples the process's resident memory (``/proc/self/statm``, Linux) from
-a background thread and reports the largest rise over the value at the start. Where that file
+a background thread and reports the largest rise over the value at the start, after handing
+the C heap's free pages back to the system (glibc's ``malloc_trim``), so that memory an
+earlier solve freed and this one reuses is counted. Where that file
 does not exist it falls back to :mod:`tracemalloc`, which counts every allocation exactly but
 costs the work itself: the DP's solve ran 1.5–3× slower under it (issue 20), most where it
 does many small numpy steps.
@@ -21,6 +23,19 @@ SAMPLE_INTERVAL_S = 0.005
 """How often [s] the resident memory is sampled: the large arrays of a solve live for tens
 of milliseconds at least, so a peak is missed by at most what is allocated and freed within
 one interval."""
+
+
+def _release_free_heap() -> None:
+    """Return the C heap's free memory to the system (glibc's ``malloc_trim``; nothing
+    elsewhere), so that memory an earlier block freed and this one reuses counts as a rise:
+    after a large solve the heap keeps its freed pages, and the next solve in the same
+    process (a folder of scenarios) measured a rise of 0."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def resident_bytes() -> int | None:
@@ -48,6 +63,7 @@ class PeakMemory:
         self._traced = False
 
     def __enter__(self) -> PeakMemory:
+        _release_free_heap()
         self._base = resident_bytes()
         if self._base is None:
             self._traced = not tracemalloc.is_tracing()

@@ -35,3 +35,21 @@ def test_the_sampling_thread_ends_with_the_block():
     with pytest.raises(ValueError), memory.PeakMemory():
         raise ValueError("inside")
     assert not any(t.name == "mplib-peak-memory" for t in threading.enumerate())
+
+
+def test_memory_an_earlier_block_freed_counts_when_reused():
+    """A folder of scenarios solves in one process: after a large solve the C heap kept its
+    freed pages, the next solve reused them, and its peak read 0 MiB. The meter returns the
+    heap's free memory first (glibc's malloc_trim), so 40 MiB of 1 MiB arrays count, after
+    60 MiB of them were freed."""
+    import ctypes
+
+    if memory.resident_bytes() is None or not hasattr(ctypes.CDLL(None), "malloc_trim"):
+        pytest.skip("needs /proc/self/statm and glibc")
+    big = np.ones(20 * MIB // 8)  # raises glibc's mmap threshold: 1 MiB arrays on the heap
+    del big
+    freed = [np.ones(MIB // 8) for _ in range(60)]
+    del freed
+    with memory.PeakMemory() as peak:
+        held = [np.ones(MIB // 8) for _ in range(40)]
+    assert len(held) == 40 and 38 * MIB <= peak.bytes <= 80 * MIB
