@@ -4,10 +4,10 @@ only).
 :class:`PeakMemory` samples the process's resident memory (``/proc/self/statm``, Linux) from
 a background thread and reports the largest rise over the value at the start, after handing
 the C heap's free pages back to the system (glibc's ``malloc_trim``), so that memory an
-earlier solve freed and this one reuses is counted. Where that file
-does not exist it falls back to :mod:`tracemalloc`, which counts every allocation exactly but
-costs the work itself: the DP's solve ran 1.5–3× slower under it (issue 20), most where it
-does many small numpy steps.
+earlier solve freed and this one reuses is counted. Where that file does not exist it falls
+back to :mod:`tracemalloc`, which counts every allocation exactly but costs the work itself:
+the DP's solve ran 1.5–3× slower under it (issue 20), most where it does many small numpy
+steps.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def _release_free_heap() -> None:
         import ctypes
 
         ctypes.CDLL(None).malloc_trim(0)
-    except (OSError, AttributeError):
+    except (OSError, AttributeError, TypeError):  # no C library by that name or call
         pass
 
 
