@@ -30,7 +30,10 @@ Solution
     (:class:`SweepIndex`: state → the transitions with a corner of nonzero weight there),
     and takes the minimum again only at those transitions' sources (the other totals and
     minima would repeat their numbers), so it is Jacobi exactly at a fraction of the work;
-    ``method="jacobi"`` re-evaluates everything.
+    ``method="jacobi"`` re-evaluates everything. A state's actions are placed only once one
+    of its successors may read a state that has just become finite (:class:`LazyStarts`,
+    ``method="lazy"``, the default): the same sweeps, and a state no reachable state leads
+    to is never placed.
 
 Drivable area
     Only the (X, Y) columns where the footprint is free at some heading are indexed
