@@ -591,6 +591,8 @@ class Starts:
     problem : ValueProblem
     free : ndarray (n_cells,) bool
         The cells whose footprint is on the road and clear.
+    in_target : ndarray (n_cells,) bool
+        The cells in the target set (:meth:`ValueProblem.target_cells`).
     placeable : ndarray (n_trims · n_cells,) bool
         The states with transitions: free and outside the target.
     sink : int or None
@@ -601,6 +603,7 @@ class Starts:
 
     problem: ValueProblem
     free: np.ndarray
+    in_target: np.ndarray
     placeable: np.ndarray
     sink: int | None
     index_dtype: type
@@ -623,7 +626,7 @@ class Starts:
         sinks = np.flatnonzero(free & in_target)
         sink = int(sinks[0]) if sinks.size and p.path_targets else None
         check_problem_memory(p, max_bytes, int(np.count_nonzero(startable)))
-        return cls(p, free, np.tile(startable, len(p.trims)), sink, index_dtype)
+        return cls(p, free, in_target, np.tile(startable, len(p.trims)), sink, index_dtype)
 
     def place(self, states: np.ndarray, progress: Progress | None = None) -> Transitions:
         """Place, check and price every action of each state's trim from ``states``
@@ -1179,17 +1182,18 @@ def _solve(problem: ValueProblem, tol: float, max_iterations: int, progress: Pro
     nq, _, npsi = problem.state_shape
     lazy = None
     if transitions is not None:
-        free = free_cells(problem)
-    elif method == "lazy":
+        free, in_target = free_cells(problem).ravel(), problem.target_cells()
+    else:  # the free and target cells found once, for the placement and the sweeps
         starts = Starts.of(problem, max_memory_bytes, compact)
-        free = starts.free.reshape(problem.indexed_area.n_columns, npsi)
-        lazy = LazyStarts(problem, starts, progress)
-    else:
-        transitions, free = build_transitions(problem, progress, max_memory_bytes, compact)
+        free, in_target = starts.free, starts.in_target
+        if method == "lazy":
+            lazy = LazyStarts(problem, starts, progress)
+        else:
+            transitions = starts.place(np.flatnonzero(starts.placeable), progress)
     placing = time.perf_counter() - t0
     mw = problem.min_reachable_weight
     J = np.full(nq * problem.n_cells, np.inf)
-    target = np.tile(problem.target_cells() & free.ravel(), nq)
+    target = np.tile(in_target & free, nq)
     J[target] = 0.0
     values, finite = np.r_[np.where(np.isfinite(J), J, 0.0), 0.0], np.r_[np.isfinite(J), False]
     first = transitions if lazy is None else lazy.first(np.flatnonzero(target))
